@@ -1,0 +1,54 @@
+# Shared by run.sh, test.sh and build.sh: where things are, and the idempotent install and build steps.
+# Source it; do not run it.
+set -euo pipefail
+
+XYSTAGE_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+XYSTAGE_BUILD="${XYSTAGE_ROOT}/build"
+XYSTAGE_DEVEL="${XYSTAGE_ROOT}/devel"
+# Debian's own interpreter has catkin_pkg and rospkg; a pyenv python3 earlier on PATH does not.
+export PATH="/usr/bin:/bin:${PATH}"
+export PYTHONNOUSERSITE=1
+
+log() { printf '[xystage] %s\n' "$*" >&2; }
+
+# Install the Debian packages of debian-packages.txt that are not installed yet (nothing when all are).
+install_dependencies() {
+  local wanted missing=()
+  wanted=$(grep -v '^\s*#' "${XYSTAGE_ROOT}/src/scripts/debian-packages.txt" | grep -v '^\s*$')
+  for pkg in ${wanted}; do
+    dpkg-query -W -f='${Status}' "${pkg}" 2>/dev/null | grep -q 'install ok installed' || missing+=("${pkg}")
+  done
+  if [ ${#missing[@]} -eq 0 ]; then
+    log "all $(echo "${wanted}" | wc -l) Debian packages already installed"
+    return 0
+  fi
+  log "installing ${#missing[@]} Debian packages: ${missing[*]}"
+  local sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  ${sudo} apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive ${sudo} apt-get install -y -q --no-install-recommends "${missing[@]}"
+}
+
+# Configure (first time) and build the catkin workspace whose source space is the repository root.
+# Extra arguments are passed to catkin_make (e.g. a target such as 'tests').
+build_workspace() {
+  cd "${XYSTAGE_ROOT}"
+  mkdir -p "${XYSTAGE_BUILD}" "${XYSTAGE_DEVEL}"
+  # The build and devel spaces live inside the source space: keep catkin from searching them.
+  touch "${XYSTAGE_BUILD}/CATKIN_IGNORE" "${XYSTAGE_DEVEL}/CATKIN_IGNORE"
+  local jobs
+  jobs=$(nproc)
+  log "building in ${XYSTAGE_BUILD} (${jobs} jobs)"
+  catkin_make --source "${XYSTAGE_ROOT}" --build "${XYSTAGE_BUILD}" \
+    -DCATKIN_DEVEL_PREFIX="${XYSTAGE_DEVEL}" \
+    -DPYTHON_EXECUTABLE=/usr/bin/python3 \
+    -DCMAKE_BUILD_TYPE="${XYSTAGE_BUILD_TYPE:-RelWithDebInfo}" \
+    -j"${jobs}" "$@"
+}
+
+source_workspace() {
+  set +u
+  # shellcheck disable=SC1091
+  source "${XYSTAGE_DEVEL}/setup.bash"
+  set -u
+}

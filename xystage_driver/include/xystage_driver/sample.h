@@ -1,0 +1,70 @@
+// Data that crosses the boundary between the 20 kHz loop, its control law and the non-real-time side.
+// Plain structs of fixed size: copied by value, never allocated on the real-time path.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+namespace xystage_driver {
+
+constexpr int kAxisCount = 2;
+enum Axis : int { kAxisX = 0, kAxisY = 1 };
+
+using AxisArray = std::array<double, kAxisCount>;
+
+/// Controller modes; numerically identical to xystage_msgs/ControllerMode.
+enum class ControllerMode : std::uint8_t {
+  kOff = 0,
+  kFeedback = 1,
+  kFeedforwardFeedback = 2,
+  kFeedforward = 3,
+};
+
+/// Fault and status bits; numerically identical to xystage_msgs/FaultFlags.
+namespace fault {
+constexpr std::uint32_t kNone = 0;
+constexpr std::uint32_t kSensorNan = 1u << 0;
+constexpr std::uint32_t kSensorRange = 1u << 1;
+constexpr std::uint32_t kSensorStuck = 1u << 2;
+constexpr std::uint32_t kControllerStalled = 1u << 3;
+constexpr std::uint32_t kCommandNan = 1u << 4;
+constexpr std::uint32_t kDeviceError = 1u << 5;
+constexpr std::uint32_t kSaturatedX = 1u << 8;
+constexpr std::uint32_t kSaturatedY = 1u << 9;
+constexpr std::uint32_t kSlewLimited = 1u << 10;
+constexpr std::uint32_t kDeadlineMissed = 1u << 11;
+constexpr std::uint32_t kSafeState = 1u << 16;
+/// Bits that are faults (put the loop into its safe state), as opposed to per-sample status.
+constexpr std::uint32_t kFaultMask =
+    kSensorNan | kSensorRange | kSensorStuck | kControllerStalled | kCommandNan | kDeviceError;
+}  // namespace fault
+
+/// What the loop hands to the control law each cycle.
+struct Measurement {
+  std::uint64_t index = 0;   ///< loop sample index, 0 at loop start
+  double time = 0.0;         ///< s, loop time of this sample (index * period in lockstep)
+  AxisArray position{};      ///< m, measured end-effector position
+  std::uint32_t flags = 0;   ///< fault bits seen by the safety layer before the law runs
+};
+
+/// What the control law hands back to the loop each cycle.
+struct ControlOutput {
+  AxisArray reference{};     ///< m, desired position (recorded)
+  AxisArray command{};       ///< V, total amplifier input voltage requested (safety layer clamps it)
+  AxisArray feedforward{};   ///< V, feedforward part of command (recorded)
+  std::array<ControllerMode, kAxisCount> mode{ControllerMode::kOff, ControllerMode::kOff};
+};
+
+/// One full-rate record of the loop: what is published in xystage_msgs/SampleBlock.
+struct Sample {
+  std::uint64_t index = 0;
+  double time = 0.0;         ///< s
+  AxisArray reference{};     ///< m
+  AxisArray position{};      ///< m
+  AxisArray command{};       ///< V, after the safety layer (what was written)
+  AxisArray feedforward{};   ///< V
+  std::array<ControllerMode, kAxisCount> mode{ControllerMode::kOff, ControllerMode::kOff};
+  std::uint32_t flags = 0;   ///< fault:: bits
+};
+
+}  // namespace xystage_driver

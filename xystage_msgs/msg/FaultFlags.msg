@@ -1,0 +1,15 @@
+# Bit flags describing why the loop is (or was) in its safe state. A bitmask in StageState.fault_flags
+# and SampleBlock.flags. The same constants are used by the C++ core (xystage_driver/sample.h).
+uint32 NONE=0
+uint32 SENSOR_NAN=1            # a position reading was NaN or infinite
+uint32 SENSOR_RANGE=2          # a position reading was outside the sensor's measuring range
+uint32 SENSOR_STUCK=4          # a position reading did not change for too long while the command did
+uint32 CONTROLLER_STALLED=8    # the attached control law returned a non-finite output or overran
+uint32 COMMAND_NAN=16          # a commanded voltage was not finite (replaced by the last safe value)
+uint32 DEVICE_ERROR=32         # the device reported a read or write error
+uint32 SATURATED_X=256         # X command clamped to the voltage range this sample (not a fault)
+uint32 SATURATED_Y=512         # Y command clamped to the voltage range this sample (not a fault)
+uint32 SLEW_LIMITED=1024       # a command was slew-rate limited this sample (not a fault)
+uint32 DEADLINE_MISSED=2048    # this sample's deadline was missed (real-time pacing only; not a fault)
+uint32 SAFE_STATE=65536        # output held in the safe state until a reset is requested
+uint32 flags

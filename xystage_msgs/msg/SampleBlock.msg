@@ -1,0 +1,20 @@
+# A contiguous run of full-rate loop samples, published so that a rosbag holds every 50 us sample.
+# Sample k of the block has loop index first_index + k and time header.stamp + k * sample_period.
+# Consecutive blocks are contiguous: next.first_index == this.first_index + count, unless samples were
+# lost (then lost_before counts them, and the gap is visible in the indices).
+std_msgs/Header header        # stamp: loop time of the first sample in the block
+uint64 first_index            # loop index of the first sample
+float64 sample_period         # s
+uint32 count                  # number of samples in every array below
+uint64 lost_before            # samples dropped between the previous block and this one (0 when lossless)
+float64[] reference_x         # m
+float64[] reference_y         # m
+float64[] position_x          # m, measured
+float64[] position_y          # m, measured
+float64[] command_x           # V, written to the amplifier input
+float64[] command_y           # V
+float64[] feedforward_x       # V, feedforward part of command_x
+float64[] feedforward_y       # V
+uint8[] mode_x                # ControllerMode per sample
+uint8[] mode_y                # ControllerMode per sample
+uint32[] flags                # FaultFlags bitmask per sample
