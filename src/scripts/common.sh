@@ -33,7 +33,10 @@ install_dependencies() {
 # Extra arguments are passed to catkin_make (e.g. a target such as 'tests').
 build_workspace() {
   cd "${XYSTAGE_ROOT}"
-  mkdir -p "${XYSTAGE_BUILD}" "${XYSTAGE_DEVEL}"
+  # catkin writes the test environment (env_cached.sh) at configure time and puts only existing folders
+  # on its PYTHONPATH: create the devel python folder first, or a fresh clone's rostests cannot import
+  # the generated messages.
+  mkdir -p "${XYSTAGE_BUILD}" "${XYSTAGE_DEVEL}/lib/python3/dist-packages"
   # The build and devel spaces live inside the source space: keep catkin from searching them.
   touch "${XYSTAGE_BUILD}/CATKIN_IGNORE" "${XYSTAGE_DEVEL}/CATKIN_IGNORE"
   local jobs
