@@ -1,0 +1,99 @@
+#!/usr/bin/python3
+"""rostest: kill -9 of the recorder or of a client in the middle of a run does not stop the stage or corrupt
+the driver's state, and a bag cut short is still readable up to the cut (after `rosbag reindex`)."""
+import glob
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+import rospy
+import rostest
+from xystage_msgs.msg import ControllerMode
+
+import stage_testing as st
+
+CLIENT = """
+import rospy, stage_testing as st
+rospy.init_node('reliability_doomed_client', anonymous=True)
+client = st.trajectory_client()
+client.send_goal(st.sine_goal(amplitude=2e-6, frequency=1.0, cycles=20))
+print('SENT', flush=True)
+rospy.spin()
+"""
+
+
+class Kill(unittest.TestCase):
+    def setUp(self):
+        self.state = st.StateWatcher()
+        self.client = st.trajectory_client()
+        self.state.wait_alive()
+
+    def test_stage_survives_killed_recorder_and_client_and_the_cut_bag_is_readable(self):
+        tally = st.Tally("data integrity")
+        with tempfile.TemporaryDirectory() as folder:
+            # Given a recorder running while the stage tracks a long sine
+            bag = os.path.join(folder, "cut.bag")
+            recorder = subprocess.Popen(["rosbag", "record", "--quiet", "-O", bag, st.NS + "/samples",
+                                         st.NS + "/state", "__name:=reliability_doomed_recorder"])
+            time.sleep(2.0)
+            progress = [0.0]
+            self.client.send_goal(st.sine_goal(amplitude=2e-6, frequency=1.0, cycles=20),
+                                  feedback_cb=lambda feedback: progress.__setitem__(0, feedback.progress))
+            st.wait_for(lambda: progress[0] > 0.3, 120.0, "the sine to be 30 % done")
+            # When the recorder is killed with SIGKILL mid-run
+            before = self.state.wait_alive(states=2)
+            recorder.send_signal(signal.SIGKILL)
+            recorder.wait()
+            after = self.state.wait_alive(states=20)
+            tally.case("state keeps flowing after recorder SIGKILL", after.sample_index > before.sample_index,
+                       f"sample {before.sample_index} -> {after.sample_index}")
+            tally.case("no fault after recorder SIGKILL", (after.fault_flags & 0xFF) == 0,
+                       f"flags 0x{after.fault_flags:x}")
+            tally.case("no lost samples in the loop", after.lost_samples == before.lost_samples,
+                       f"{before.lost_samples} -> {after.lost_samples}")
+            st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 120.0, "the sine to finish")
+            tally.case("the goal running during the kill still succeeds",
+                       st.TERMINAL_STATES[self.client.get_state()] == "SUCCEEDED",
+                       st.TERMINAL_STATES[self.client.get_state()])
+            # Then the cut bag, once reindexed, is readable up to the cut and has no gap
+            active = glob.glob(bag + ".active") or glob.glob(os.path.join(folder, "*.bag.active"))
+            readable = False
+            samples, gaps = 0, ["no bag"]
+            if active:
+                subprocess.run(["rosbag", "reindex", "--output-dir", folder, active[0]], check=False,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                fixed = os.path.join(folder, os.path.basename(active[0]))
+                try:
+                    samples, gaps, _ = st.sample_gaps(fixed)
+                    readable = True
+                except Exception as error:  # noqa: BLE001 -- report whatever rosbag raises
+                    gaps = [str(error)]
+            tally.case("cut bag readable after reindex", readable and samples > 0, f"{samples} samples")
+            tally.case("cut bag has no gap up to the cut", readable and not gaps, str(gaps[:3]))
+
+            # Given a client process that sent a long goal; when it is killed with SIGKILL
+            env = dict(os.environ, PYTHONPATH=os.path.dirname(__file__) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+            doomed = subprocess.Popen([sys.executable, "-c", CLIENT], stdout=subprocess.PIPE, text=True, env=env)
+            sent = doomed.stdout.readline().strip()
+            time.sleep(1.0)
+            doomed.send_signal(signal.SIGKILL)
+            doomed.wait()
+            alive = self.state.wait_alive(states=20)
+            tally.case("state keeps flowing after client SIGKILL", sent == "SENT" and (alive.fault_flags & 0xFF) == 0,
+                       f"client said {sent!r}, flags 0x{alive.fault_flags:x}")
+            # Then the next client's goal takes over and succeeds
+            end, result = st.run_goal(self.client, st.step_goal(18e-6, 22e-6, 0.02))
+            tally.case("a new goal succeeds after the client died", end == "SUCCEEDED", end)
+        crashed = st.dead_nodes((st.NS + "/manager",))
+        print(tally.summary(len(crashed), f", {samples} samples read from the cut bag"))
+        self.assertEqual(crashed, [])
+        self.assertEqual(tally.failures, [], "\n".join(tally.failures))
+
+
+if __name__ == "__main__":
+    rospy.init_node("reliability_kill", anonymous=True)
+    rostest.rosrun("xystage_bringup", "reliability_kill", Kill, sys.argv)

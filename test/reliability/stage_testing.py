@@ -1,0 +1,161 @@
+"""Shared helpers for the reliability rostests: wall-clock waits that say why they timed out, goal builders
+in SI units, and a tally that prints how many cases of a class were tried and how they ended.
+
+The stack runs on sim time (lockstep pacing), so every timeout here is measured on the wall clock."""
+import math
+import time
+
+import actionlib
+import rospy
+from actionlib_msgs.msg import GoalStatus
+from xystage_msgs.msg import ControllerMode, StageState, TrajectoryAction, TrajectoryGoal, TrajectoryResult
+
+NS = "/xystage"
+TRAVEL = 41e-6  # m
+TERMINAL_STATES = {
+    GoalStatus.SUCCEEDED: "SUCCEEDED", GoalStatus.ABORTED: "ABORTED", GoalStatus.REJECTED: "REJECTED",
+    GoalStatus.PREEMPTED: "PREEMPTED", GoalStatus.RECALLED: "RECALLED",
+}
+
+
+class WaitTimeout(AssertionError):
+    pass
+
+
+def wait_for(predicate, timeout, why):
+    """Poll predicate() until true; raise WaitTimeout(why) after `timeout` wall-clock seconds."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return
+        time.sleep(0.01)
+    raise WaitTimeout(f"timed out after {timeout:.0f} s waiting for {why}")
+
+
+class StateWatcher:
+    """Keeps the latest StageState and counts the states seen (the stage is alive while they arrive)."""
+
+    def __init__(self):
+        self.latest = None
+        self.count = 0
+        self._sub = rospy.Subscriber(NS + "/state", StageState, self._on_state, queue_size=10)
+
+    def _on_state(self, msg):
+        self.latest = msg
+        self.count += 1
+
+    def wait_alive(self, timeout=30.0, states=5):
+        start = self.count
+        wait_for(lambda: self.count >= start + states, timeout, f"{states} new {NS}/state messages")
+        return self.latest
+
+
+def trajectory_client(timeout=60.0):
+    client = actionlib.SimpleActionClient(NS + "/trajectory", TrajectoryAction)
+    if not client.wait_for_server(rospy.Duration(0)) and not _wait_server(client, timeout):
+        raise WaitTimeout(f"action server {NS}/trajectory did not come up within {timeout:.0f} s")
+    return client
+
+
+def _wait_server(client, timeout):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if client.wait_for_server(rospy.Duration(0.1)):
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def run_goal(client, goal, timeout=120.0):
+    """Send goal, wait (wall clock) for a terminal state; return (state name, result)."""
+    client.send_goal(goal)
+    wait_for(lambda: client.get_state() in TERMINAL_STATES, timeout, "the goal to reach a terminal state")
+    return TERMINAL_STATES[client.get_state()], client.get_result()
+
+
+def step_goal(x=20e-6, y=20e-6, duration=0.05, mode=ControllerMode.FEEDBACK, axes=TrajectoryGoal.AXIS_XY):
+    goal = TrajectoryGoal(type=TrajectoryGoal.STEP, axes=axes, mode=mode, duration=duration)
+    goal.target = [x, y]
+    return goal
+
+
+def sine_goal(amplitude=2.5e-6, frequency=10.0, cycles=3, offset=(20e-6, 20e-6),
+              mode=ControllerMode.FEEDBACK, axes=TrajectoryGoal.AXIS_X):
+    goal = TrajectoryGoal(type=TrajectoryGoal.SINE, axes=axes, mode=mode, amplitude=amplitude,
+                          frequency=frequency, cycles=cycles)
+    goal.offset = list(offset)
+    return goal
+
+
+def finite(values):
+    return all(math.isfinite(v) for v in values)
+
+
+class Tally:
+    """Counts the cases of one reliability class and prints one summary line CI logs can show."""
+
+    def __init__(self, name):
+        self.name = name
+        self.tried = 0
+        self.failures = []
+
+    def case(self, label, ok, detail=""):
+        self.tried += 1
+        if not ok:
+            self.failures.append(f"{label}: {detail}")
+        print(f"[reliability] {self.name}: {'ok  ' if ok else 'FAIL'} {label} {detail}", flush=True)
+
+    def summary(self, crashed, extra=""):
+        """`crashed`: processes of the stack found dead after the cases (the caller checks)."""
+        line = (f"[reliability] {self.name}: {self.tried} cases tried, {len(self.failures)} failed, "
+                f"{crashed} crashed{extra}")
+        print(line, flush=True)
+        return line
+
+
+def dead_nodes(names=(NS + "/manager", NS + "/model")):
+    """Names of the stack's nodes that no longer answer rosnode ping (a crash)."""
+    import rosnode
+    return [name for name in names if not rosnode.rosnode_ping(name, max_count=1, verbose=False)]
+
+
+def node_pid(name):
+    """PID of a ROS node (through its XML-RPC getPid), or None."""
+    import rosnode
+    import xmlrpc.client
+    uri = rosnode.get_api_uri(rospy.get_master(), name, skip_cache=True)
+    if not uri:
+        return None
+    code, _, pid = xmlrpc.client.ServerProxy(uri).getPid("/reliability")
+    return pid if code == 1 else None
+
+
+def rss_bytes(pid):
+    with open(f"/proc/{pid}/status") as status:
+        for line in status:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) * 1024
+    return 0
+
+
+def sample_gaps(bag_path, topic=NS + "/samples"):
+    """Read every SampleBlock of a bag; return (samples, gaps) where gaps lists (expected, got) first indices.
+
+    A bag cut short (recorder killed) must be reindexed first; the blocks up to the cut are checked."""
+    import rosbag
+    blocks = []
+    with rosbag.Bag(bag_path) as bag:
+        for _, msg, _ in bag.read_messages(topics=[topic]):
+            blocks.append((msg.first_index, msg.count, msg.lost_before, len(msg.position_x)))
+    blocks.sort()
+    gaps = []
+    samples = 0
+    for (first, count, lost, length), following in zip(blocks, blocks[1:] + [None]):
+        samples += count
+        if length != count:
+            gaps.append((first, f"block claims {count} samples, holds {length}"))
+        if lost:
+            gaps.append((first, f"{lost} samples lost before this block"))
+        if following is not None and following[0] != first + count:
+            gaps.append((first + count, following[0]))
+    return samples, gaps, blocks
