@@ -1,0 +1,91 @@
+// The stage's I/O device as the sample loop sees it: two position sensors in, two amplifier voltages
+// out. Backends: SimulatedStage (the default, simulated_stage.h) and ComediDevice (an NI-6221-class DAQ).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "xystage_driver/sample.h"
+
+namespace xystage_driver {
+
+/// Linear calibration of one axis: position = sensor_gain * sensor_voltage + sensor_offset, and
+/// output_voltage = output_gain * command + output_offset (the DAC voltage for a commanded amplifier
+/// input voltage; identity by default).
+struct AxisCalibration {
+  double sensor_gain = 5.0e-6;     ///< m/V: the E-509 maps the sensor range onto 0..10 V
+  double sensor_offset = -5.0e-6;  ///< m, position at 0 V sensor output
+  double output_gain = 1.0;        ///< V/V
+  double output_offset = 0.0;      ///< V
+};
+
+/// Physical limits of the stage (config/stage.yaml). The safety layer enforces them.
+struct DeviceLimits {
+  AxisArray voltage_min{0.0, 0.0};       ///< V, amplifier input range
+  AxisArray voltage_max{10.0, 10.0};     ///< V
+  AxisArray travel_min{0.0, 0.0};        ///< m
+  AxisArray travel_max{41.0e-6, 41.0e-6};///< m
+};
+
+/// What the device reports each cycle.
+struct DeviceReading {
+  AxisArray position{};   ///< m, calibrated
+  std::uint32_t status = fault::kNone;  ///< fault:: bits the device itself detected (e.g. kDeviceError)
+};
+
+/// Kinds of injectable faults; numerically identical to xystage_msgs/InjectFault.
+enum class FaultKind : std::uint8_t {
+  kNone = 0,
+  kSensorNan = 1,
+  kSensorStuck = 2,
+  kSensorJump = 3,
+  kSensorDropout = 4,
+  kAmplifierSaturation = 5,
+  kControllerStall = 6,
+  kLoopOverrun = 7,
+};
+
+/// A fault to inject: `value` as documented in InjectFault.srv, `duration_samples` 0 = until cleared.
+struct FaultInjection {
+  FaultKind kind = FaultKind::kNone;
+  int axis = kAxisX;
+  double value = 0.0;
+  std::uint64_t duration_samples = 0;
+};
+
+class Device {
+ public:
+  virtual ~Device() = default;
+
+  // ---- not real-time safe ----
+
+  /// Acquire the device. Returns false and says why (naming the device file or parameter) on failure;
+  /// never throws for a missing or wrong device.
+  virtual bool open(std::string* why_not) = 0;
+  /// Release the device; idempotent.
+  virtual void close() noexcept = 0;
+  virtual bool isOpen() const noexcept = 0;
+  /// Human-readable backend and device name, e.g. "simulator (seed 1)" or "comedi /dev/comedi0".
+  virtual std::string description() const = 0;
+  virtual const DeviceLimits& limits() const noexcept = 0;
+  virtual const AxisCalibration& calibration(int axis) const noexcept = 0;
+
+  /// Fault injection for reliability tests (sensor and amplifier faults). Thread-safe: may be called
+  /// while the loop runs. Backends that cannot fake faults (hardware) refuse with a reason.
+  virtual bool injectFault(const FaultInjection& fault, std::string* why_not) {
+    (void)fault;
+    if (why_not) *why_not = "fault injection is not supported by the " + description() + " backend";
+    return false;
+  }
+
+  // ---- real-time safe: called on the loop thread only; no allocation, no locks, no throwing ----
+
+  /// Read both calibrated positions. Returns false (and sets fault::kDeviceError in reading.status) on
+  /// an I/O error.
+  virtual bool read(DeviceReading& reading) noexcept = 0;
+  /// Write both amplifier input voltages (V, already range-checked by the safety layer). Returns false on
+  /// an I/O error. For the simulator a write also advances the plant by one sample period.
+  virtual bool write(const AxisArray& voltage) noexcept = 0;
+};
+
+}  // namespace xystage_driver

@@ -1,0 +1,227 @@
+#include "xystage_driver/simulated_stage.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace xystage_driver {
+
+TransferFunction paperPlantSi(int axis) {
+  const TransferFunction um = axis == kAxisX ? TransferFunction::paperGxx() : TransferFunction::paperGyy();
+  std::vector<double> num = um.numerator();
+  for (double& c : num) c *= 1e-6;  // um/V -> m/V
+  return TransferFunction(num, um.denominator());
+}
+
+namespace {
+void require(bool ok, const std::string& what) {
+  if (!ok) throw std::invalid_argument("simulator: " + what);
+}
+const char* axisName(int axis) { return axis == kAxisX ? "x" : "y"; }
+}  // namespace
+
+void SimulatorConfig::validate() const {
+  require(sample_period > 0.0 && std::isfinite(sample_period), "sample_period must be > 0 s");
+  require(noise.position_rms >= 0.0 && std::isfinite(noise.position_rms), "noise.position_rms must be >= 0 m");
+  require(cross_coupling.yx_db < 0.0 && cross_coupling.xy_db < 0.0, "cross_coupling.yx_db and xy_db must be < 0 dB");
+  require(quantisation.dac_max > quantisation.dac_min, "quantisation.dac_max must exceed dac_min");
+  require(quantisation.adc_max > quantisation.adc_min, "quantisation.adc_max must exceed adc_min");
+  for (int a = 0; a < kAxisCount; ++a) {
+    const std::string ax = axisName(a);
+    require(limits.voltage_max[a] > limits.voltage_min[a], "limits.voltage_max[" + ax + "] must exceed voltage_min");
+    require(limits.travel_max[a] > limits.travel_min[a], "limits.travel_max[" + ax + "] must exceed travel_min");
+    require(calibration[a].sensor_gain != 0.0 && std::isfinite(calibration[a].sensor_gain),
+            "calibration." + ax + ".sensor_gain must be finite and non-zero");
+    require(calibration[a].output_gain != 0.0 && std::isfinite(calibration[a].output_gain),
+            "calibration." + ax + ".output_gain must be finite and non-zero");
+    require(std::isfinite(initial_voltage[a]), "initial_voltage must be finite");
+  }
+  // The remaining ranges are checked by the operators' constructors (with the parameter's name).
+}
+
+SimulatorConfig SimulatorConfig::ideal() {
+  SimulatorConfig c;
+  c.mismatch.enabled = false;
+  c.cross_coupling.enabled = false;
+  c.hysteresis.enabled = false;
+  c.creep.enabled = false;
+  c.noise.enabled = false;
+  c.quantisation.enabled = false;
+  c.saturation.voltage = false;
+  c.saturation.travel = false;
+  return c;
+}
+
+SimulatedStage::SimulatedStage(const SimulatorConfig& config)
+    : config_(config), true_plant_(config.nominal), noise_random_(config.seed ^ 0x9e3779b97f4a7c15ull) {
+  config_.validate();
+  std::mt19937_64 mismatch_random(config_.seed);
+  for (int a = 0; a < kAxisCount; ++a) {
+    true_plant_[a] = perturbTransferFunction(config_.nominal[a], config_.mismatch, mismatch_random);
+    plant_[a] = DiscreteStateSpace::zeroOrderHold(true_plant_[a], config_.sample_period);
+    if (config_.hysteresis.enabled) {
+      hysteresis_[a] = HysteresisOperator(config_.hysteresis.loop_width, config_.hysteresis.operators,
+                                          config_.limits.voltage_min[a], config_.limits.voltage_max[a]);
+    }
+    if (config_.creep.enabled) {
+      creep_[a] = CreepOperator(config_.creep.per_decade, config_.creep.tau_min, config_.creep.tau_max,
+                                config_.creep.reference_time, config_.sample_period);
+    }
+  }
+  if (config_.cross_coupling.enabled) {
+    cross_[kAxisY] = std::pow(10.0, config_.cross_coupling.yx_db / 20.0);  // Y from X
+    cross_[kAxisX] = std::pow(10.0, config_.cross_coupling.xy_db / 20.0);  // X from Y
+  }
+  dac_ = Quantiser(config_.quantisation.dac_bits, config_.quantisation.dac_min, config_.quantisation.dac_max);
+  adc_ = Quantiser(config_.quantisation.adc_bits, config_.quantisation.adc_min, config_.quantisation.adc_max);
+  resetPlant();
+}
+
+void SimulatedStage::resetPlant() {
+  noise_random_.seed(config_.seed ^ 0x9e3779b97f4a7c15ull);
+  normal_.reset();
+  samples_.store(0, std::memory_order_relaxed);
+  for (int a = 0; a < kAxisCount; ++a) {
+    plant_[a].reset();
+    double u = config_.initial_voltage[a];
+    if (config_.saturation.voltage) u = std::clamp(u, config_.limits.voltage_min[a], config_.limits.voltage_max[a]);
+    applied_[a] = u;
+    double v = u;
+    if (config_.hysteresis.enabled) {
+      hysteresis_[a].reset();
+      v = hysteresis_[a].apply(u);
+    }
+    if (config_.creep.enabled) creep_[a].settle(v);
+    plant_input_[a] = v;
+    plant_[a].setSteadyState(v);
+    sensor_state_[a] = SensorFaultState{};
+  }
+}
+
+bool SimulatedStage::open(std::string* /*why_not*/) {
+  resetPlant();
+  open_ = true;
+  return true;
+}
+
+std::string SimulatedStage::description() const {
+  std::ostringstream s;
+  s << "simulator (seed " << config_.seed << ")";
+  return s.str();
+}
+
+bool SimulatedStage::injectFault(const FaultInjection& fault, std::string* why_not) {
+  auto fail = [&](const std::string& m) {
+    if (why_not) *why_not = m;
+    return false;
+  };
+  if (fault.kind == FaultKind::kNone) {
+    for (int a = 0; a < kAxisCount; ++a) {
+      sensor_fault_[a].kind.store(0, std::memory_order_release);
+      amplifier_fault_[a].kind.store(0, std::memory_order_release);
+    }
+    return true;
+  }
+  if (fault.axis < 0 || fault.axis >= kAxisCount) return fail("axis must be 0 (X) or 1 (Y)");
+  if (!std::isfinite(fault.value)) return fail("fault value must be finite");
+  const std::uint64_t now = samples_.load(std::memory_order_relaxed);
+  const std::uint64_t until = fault.duration_samples == 0 ? 0 : now + fault.duration_samples;
+  InjectedFault* slot = nullptr;
+  switch (fault.kind) {
+    case FaultKind::kSensorNan:
+    case FaultKind::kSensorStuck:
+    case FaultKind::kSensorJump:
+    case FaultKind::kSensorDropout:
+      slot = &sensor_fault_[fault.axis];
+      break;
+    case FaultKind::kAmplifierSaturation:
+      slot = &amplifier_fault_[fault.axis];
+      break;
+    default:
+      return fail("controller stall and loop overrun are injected into the loop, not the device");
+  }
+  slot->kind.store(0, std::memory_order_release);  // disarm while the fields change
+  slot->value.store(fault.value, std::memory_order_relaxed);
+  slot->until_sample.store(until, std::memory_order_relaxed);
+  slot->kind.store(static_cast<std::uint8_t>(fault.kind), std::memory_order_release);
+  return true;
+}
+
+double SimulatedStage::displacement(int axis) const noexcept {
+  const int other = 1 - axis;
+  double y = plant_[axis].output(plant_input_[axis]) + cross_[axis] * plant_[other].output(plant_input_[other]);
+  if (config_.saturation.travel) y = std::clamp(y, config_.limits.travel_min[axis], config_.limits.travel_max[axis]);
+  return y;
+}
+
+AxisArray SimulatedStage::truePosition() const noexcept { return {displacement(kAxisX), displacement(kAxisY)}; }
+
+namespace {
+// Active kind of an injected fault, honouring its expiry (read on the loop thread).
+template <typename Slot>
+FaultKind activeFault(const Slot& slot, std::uint64_t now, double* value) {
+  const auto kind = static_cast<FaultKind>(slot.kind.load(std::memory_order_acquire));
+  if (kind == FaultKind::kNone) return kind;
+  const std::uint64_t until = slot.until_sample.load(std::memory_order_relaxed);
+  if (until != 0 && now >= until) return FaultKind::kNone;
+  *value = slot.value.load(std::memory_order_relaxed);
+  return kind;
+}
+}  // namespace
+
+bool SimulatedStage::read(DeviceReading& reading) noexcept {
+  reading.status = fault::kNone;
+  if (!open_) {
+    reading.status = fault::kDeviceError;
+    return false;
+  }
+  const std::uint64_t now = samples_.load(std::memory_order_relaxed);
+  for (int a = 0; a < kAxisCount; ++a) {
+    const AxisCalibration& cal = config_.calibration[a];
+    double y = displacement(a);
+    if (config_.noise.enabled) y += config_.noise.position_rms * normal_(noise_random_);
+    double volts = (y - cal.sensor_offset) / cal.sensor_gain;
+    if (config_.quantisation.enabled) volts = adc_.apply(volts);
+    double fault_value = 0.0;
+    const FaultKind kind = activeFault(sensor_fault_[a], now, &fault_value);
+    if (kind == FaultKind::kSensorDropout) volts = 0.0;
+    double position = cal.sensor_gain * volts + cal.sensor_offset;
+    SensorFaultState& state = sensor_state_[a];
+    if (kind == FaultKind::kSensorStuck) {
+      if (!state.stuck_valid) state.stuck_valid = true, state.stuck_value = position;
+      position = state.stuck_value;
+    } else {
+      state.stuck_valid = false;
+    }
+    if (kind == FaultKind::kSensorJump) position += fault_value;
+    if (kind == FaultKind::kSensorNan) position = std::numeric_limits<double>::quiet_NaN();
+    reading.position[a] = position;
+  }
+  return true;
+}
+
+bool SimulatedStage::write(const AxisArray& voltage) noexcept {
+  if (!open_) return false;
+  const std::uint64_t now = samples_.load(std::memory_order_relaxed);
+  for (int a = 0; a < kAxisCount; ++a) {
+    const AxisCalibration& cal = config_.calibration[a];
+    double u = cal.output_gain * voltage[a] + cal.output_offset;
+    if (!std::isfinite(u)) u = applied_[a];  // a DAC cannot output NaN; keep the last level
+    if (config_.quantisation.enabled) u = dac_.apply(u);
+    if (config_.saturation.voltage) u = std::clamp(u, config_.limits.voltage_min[a], config_.limits.voltage_max[a]);
+    double limit = 0.0;
+    if (activeFault(amplifier_fault_[a], now, &limit) == FaultKind::kAmplifierSaturation) u = std::min(u, limit);
+    applied_[a] = u;
+    double v = u;
+    if (config_.hysteresis.enabled) v = hysteresis_[a].apply(v);
+    if (config_.creep.enabled) v = creep_[a].apply(v);
+    plant_input_[a] = v;
+    plant_[a].step(v);
+  }
+  samples_.store(now + 1, std::memory_order_relaxed);
+  return true;
+}
+
+}  // namespace xystage_driver
