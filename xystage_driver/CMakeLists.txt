@@ -4,34 +4,88 @@ project(xystage_driver)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-find_package(catkin REQUIRED)
+find_package(catkin REQUIRED COMPONENTS
+  diagnostic_updater
+  nodelet
+  pluginlib
+  rosgraph_msgs
+  roscpp
+  sensor_msgs
+  std_msgs
+  xystage_msgs
+)
 find_package(Eigen3 REQUIRED)
 find_package(Threads REQUIRED)
+
+# comedilib (libcomedi-dev) is optional: without it the comedi backend is left out of the build.
+find_path(COMEDI_INCLUDE_DIR comedilib.h)
+find_library(COMEDI_LIBRARY comedi)
+if(COMEDI_INCLUDE_DIR AND COMEDI_LIBRARY)
+  set(XYSTAGE_HAVE_COMEDI TRUE)
+  message(STATUS "xystage_driver: comedi backend enabled (${COMEDI_LIBRARY})")
+else()
+  set(XYSTAGE_HAVE_COMEDI FALSE)
+  message(WARNING "xystage_driver: comedilib not found, building without the comedi backend")
+endif()
 
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES xystage_driver_core
+  CATKIN_DEPENDS diagnostic_updater nodelet rosgraph_msgs roscpp sensor_msgs std_msgs xystage_msgs
   DEPENDS EIGEN3
 )
 
 include_directories(include ${EIGEN3_INCLUDE_DIRS})
 
-# ROS-free core: plant models, simulator, device interface, sample loop, loop registry.
-add_library(xystage_driver_core
+# ROS-free core: plant models, simulator, device interface and backends, sample loop, loop registry.
+set(CORE_SOURCES
+  src/comedi_config.cpp
+  src/device_factory.cpp
   src/linear_plant.cpp
   src/loop_registry.cpp
-  src/plant_effects.cpp
-  src/simulated_stage.cpp
   src/loop_timing.cpp
+  src/plant_effects.cpp
   src/sample_loop.cpp
+  src/simulated_stage.cpp
 )
+if(XYSTAGE_HAVE_COMEDI)
+  list(APPEND CORE_SOURCES src/comedi_device.cpp)
+endif()
+add_library(xystage_driver_core ${CORE_SOURCES})
 target_link_libraries(xystage_driver_core Threads::Threads)
+if(XYSTAGE_HAVE_COMEDI)
+  target_compile_definitions(xystage_driver_core PRIVATE XYSTAGE_HAVE_COMEDI)
+  target_include_directories(xystage_driver_core PRIVATE ${COMEDI_INCLUDE_DIR})
+  target_link_libraries(xystage_driver_core ${COMEDI_LIBRARY})
+endif()
 
-install(TARGETS xystage_driver_core
+# Thin ROS layer: parameters, publishers, the nodelet and its stand-alone node.
+add_library(xystage_driver_nodelet
+  src/driver_nodelet.cpp
+  src/ros_params.cpp
+  src/ros_sample_publisher.cpp
+)
+target_include_directories(xystage_driver_nodelet SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(xystage_driver_nodelet xystage_driver_core ${catkin_LIBRARIES})
+add_dependencies(xystage_driver_nodelet ${catkin_EXPORTED_TARGETS})
+
+add_executable(driver_node src/driver_node.cpp)
+target_include_directories(driver_node SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(driver_node ${catkin_LIBRARIES})
+add_dependencies(driver_node ${catkin_EXPORTED_TARGETS})
+
+# Loop benchmark (run by hand, not by ctest): see docs/benchmarks-driver.md.
+add_executable(loop_bench src/loop_bench.cpp)
+target_link_libraries(loop_bench xystage_driver_core)
+
+install(TARGETS xystage_driver_core xystage_driver_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+install(TARGETS driver_node loop_bench
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_linear_plant test/test_linear_plant.cpp)
@@ -42,4 +96,9 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_simulated_stage xystage_driver_core GTest::gtest_main)
   catkin_add_gtest(test_sample_loop test/test_sample_loop.cpp)
   target_link_libraries(test_sample_loop xystage_driver_core GTest::gtest_main)
+  if(XYSTAGE_HAVE_COMEDI)
+    catkin_add_gtest(test_comedi_device test/test_comedi_device.cpp)
+    target_include_directories(test_comedi_device PRIVATE ${COMEDI_INCLUDE_DIR})
+    target_link_libraries(test_comedi_device xystage_driver_core ${COMEDI_LIBRARY} GTest::gtest_main)
+  endif()
 endif()

@@ -28,6 +28,21 @@ const char* pacingName(Pacing pacing) {
   return "?";
 }
 
+std::string describeFaultFlags(std::uint32_t flags) {
+  static const std::pair<std::uint32_t, const char*> kNames[] = {
+      {fault::kSensorNan, "SENSOR_NAN"},         {fault::kSensorRange, "SENSOR_RANGE"},
+      {fault::kSensorStuck, "SENSOR_STUCK"},     {fault::kControllerStalled, "CONTROLLER_STALLED"},
+      {fault::kCommandNan, "COMMAND_NAN"},       {fault::kDeviceError, "DEVICE_ERROR"},
+      {fault::kSaturatedX, "SATURATED_X"},       {fault::kSaturatedY, "SATURATED_Y"},
+      {fault::kSlewLimited, "SLEW_LIMITED"},     {fault::kDeadlineMissed, "DEADLINE_MISSED"},
+      {fault::kSafeState, "SAFE_STATE"}};
+  std::string out;
+  for (const auto& [bit, name] : kNames) {
+    if (flags & bit) out += (out.empty() ? "" : "|") + std::string(name);
+  }
+  return out.empty() ? "NONE" : out;
+}
+
 void LoopConfig::validate() const {
   auto require = [](bool ok, const std::string& what) {
     if (!ok) throw std::invalid_argument("loop: " + what);
@@ -193,6 +208,7 @@ void SampleLoop::loopThread() {
           missed += static_cast<std::uint64_t>(skip);
         }
         missed_.fetch_add(missed, std::memory_order_relaxed);
+        late_ = true;  // flagged on the next sample: this one has already been handed off
       }
     } else {
       if (config_.lockstep_max_speed > 0.0 && ((index_ - first_index) & 63u) == 0) {
@@ -413,7 +429,9 @@ void SampleLoop::cycle() noexcept {
   sample.command = output.command;
   sample.feedforward = output.feedforward;
   sample.mode = output.mode;
-  sample.flags = live | latched_faults_ | status | (safe_state_ ? fault::kSafeState : 0u);
+  sample.flags = live | latched_faults_ | status | (safe_state_ ? fault::kSafeState : 0u) |
+                 (late_ ? fault::kDeadlineMissed : 0u);
+  late_ = false;
   last_measurement_ = measurement;
   last_live_flags_ = live;
   fault_flags_.store(sample.flags, std::memory_order_relaxed);

@@ -38,6 +38,8 @@ enum class Pacing { kRealtime, kLockstep, kManual };
 /// "realtime", "lockstep", "manual"; throws std::invalid_argument naming the bad value otherwise.
 Pacing parsePacing(const std::string& name);
 const char* pacingName(Pacing pacing);
+/// "SENSOR_NAN|SAFE_STATE"-style names of fault:: bits ("NONE" for 0), for logs and diagnostics.
+std::string describeFaultFlags(std::uint32_t flags);
 
 /// Limits the safety layer enforces. SI units.
 struct SafetyConfig {
@@ -174,6 +176,7 @@ class SampleLoop final : public LoopHost {
   std::uint64_t index_ = 0;
   ControlLaw* law_ = nullptr;
   bool safe_state_ = false;
+  bool late_ = false;  // the previous cycle missed its deadline
   std::uint32_t latched_faults_ = 0;
   AxisArray last_command_{};
   AxisArray stuck_reference_command_{};

@@ -1,0 +1,49 @@
+# Parameters of the driver nodelet /xystage/driver (private namespace). SI units. Loaded by
+# launch/driver.launch; config/simulator.yaml goes under ~simulator, config/plant.yaml and config/stage.yaml
+# into the parent namespace (nominal_plant, stage). Every key is required: a missing or malformed one
+# stops the driver with a message naming it.
+backend: simulator                # simulator | comedi (NI-6221-class DAQ, see ~comedi)
+pacing: lockstep                  # realtime (wall clock, SCHED_FIFO when permitted) | lockstep (as fast as allowed, publishes /clock)
+sample_period: 5.0e-5             # s, 20 kHz like the paper's xPC loop
+lockstep_max_speed: 5.0           # multiple of real time the lockstep loop may run at (0 = unbounded); bounds ROS traffic
+ring_capacity: 65536              # samples buffered between the loop and the publishing thread
+initial_voltage: [0.0, 0.0]       # V, output until a command or a controller says otherwise
+
+realtime:
+  sched_fifo: true                # ask for SCHED_FIFO (a warning says so when refused)
+  priority: 80                    # 1..99
+  lock_memory: true               # mlockall (a warning says so when refused)
+  cpu: -1                         # pin the loop thread to this CPU; -1 = no pinning
+  spin_margin: 3.0e-5             # s: sleep until this long before each deadline, spin the rest
+
+safety:
+  slew_rate: 2.0e+4               # V/s largest command change (1 V per sample); 0 = off
+  position_margin: 2.0e-6         # m beyond the travel (stage/travel_min..max) at which a reading is a sensor fault
+  stuck_samples: 400              # identical readings in a row (20 ms) ...
+  stuck_command_change: 0.2       # ... while the command moved more than this (V) = stuck sensor
+  controller_timeout: 0.0         # s a control law's update may take (real-time pacing); 0 = off
+
+calibration:                      # position = sensor_gain * sensor_voltage + sensor_offset; dac = output_gain * command + output_offset
+  x: {sensor_gain: 5.0e-6, sensor_offset: -5.0e-6, output_gain: 1.0, output_offset: 0.0}   # m/V, m, V/V, V
+  y: {sensor_gain: 5.0e-6, sensor_offset: -5.0e-6, output_gain: 1.0, output_offset: 0.0}
+
+publish:
+  state_rate: 200.0               # Hz of loop time, xystage_msgs/StageState on ~/../state
+  joint_state_rate: 100.0         # Hz of loop time, sensor_msgs/JointState (0 = off)
+  samples_per_block: 200          # samples per xystage_msgs/SampleBlock (every sample is published)
+  clock_period: 1.0e-3            # s of sim time between /clock messages (lockstep only)
+  diagnostic_period: 1.0          # s (wall clock) between /diagnostics updates
+
+comedi:                           # only read when backend is comedi
+  device_file: /dev/comedi0
+  ai_subdevice: -1                # -1 = first analog-input subdevice
+  ao_subdevice: -1                # -1 = first analog-output subdevice
+  ai_channels: [0, 1]             # E-509 sensor outputs of X and Y
+  ao_channels: [0, 1]             # E-503 amplifier inputs of X and Y
+  ai_range: -1                    # comedi range index; -1 = narrowest covering ai_span (the 6221: +-10 V)
+  ao_range: -1                    # -1 = narrowest covering stage/voltage_min..max (the 6221: +-10 V)
+  ai_span: [0.0, 10.0]            # V the sensor outputs span
+  ai_aref: diff                   # ground | common | diff | other
+  ao_aref: ground
+  calibration: auto               # auto (softcal if the board is soft-calibrated, else hardcal) | softcal | hardcal | none
+  calibration_file: ""            # softcal file; "" = comedilib's default path (written by comedi_soft_calibrate)

@@ -1,0 +1,98 @@
+// Hardware backend: an NI-6221-class DAQ through comedilib. Two analog inputs read the position
+// sensors' conditioned outputs (E-509, 0..10 V), two analog outputs drive the amplifier inputs
+// (E-503, 0..10 V of the card's +-10 V range). Conversions between raw codes and volts use comedilib's own
+// functions: the calibration polynomials (comedi_get_softcal_converter for soft-calibrated boards such
+// as the M-series 6221, comedi_get_hardcal_converter otherwise) with comedi_to_physical /
+// comedi_from_physical, or the nominal range with comedi_to_phys / comedi_from_phys.
+#pragma once
+
+#include <comedilib.h>
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "xystage_driver/comedi_config.h"
+#include "xystage_driver/device.h"
+
+namespace xystage_driver {
+
+/// Index of the narrowest voltage range (UNIT_volt) that covers [low, high]; -1 when none does.
+int chooseComediRange(const std::vector<comedi_range>& ranges, double low, double high);
+
+/// Raw code <-> volts for one channel, with comedilib's conversion functions. Real-time safe methods.
+class ComediChannelConverter {
+ public:
+  ComediChannelConverter() = default;
+  /// Nominal linear conversion of `range` (comedi_to_phys / comedi_from_phys).
+  ComediChannelConverter(const comedi_range& range, lsampl_t maxdata);
+  /// Calibrated conversion: `to_physical` and `from_physical` polynomials; `range` bounds the output.
+  ComediChannelConverter(const comedi_range& range, lsampl_t maxdata, const comedi_polynomial_t& to_physical,
+                         const comedi_polynomial_t& from_physical);
+
+  double toVolts(lsampl_t raw) const noexcept;
+  /// Volts clamped to the range first, then converted and clamped to [0, maxdata].
+  lsampl_t fromVolts(double volts) const noexcept;
+  bool calibrated() const { return calibrated_; }
+  const comedi_range& range() const { return range_; }
+  lsampl_t maxdata() const { return maxdata_; }
+
+ private:
+  comedi_range range_{0.0, 1.0, UNIT_volt};
+  lsampl_t maxdata_ = 1;
+  bool calibrated_ = false;
+  comedi_polynomial_t to_physical_{};
+  comedi_polynomial_t from_physical_{};
+};
+
+/// Per-axis scaling on top of the converters: position = sensor_gain * volts + sensor_offset;
+/// output volts = output_gain * command + output_offset, clamped to the stage's voltage limits.
+class ComediAxisScaling {
+ public:
+  ComediAxisScaling() = default;
+  ComediAxisScaling(const AxisCalibration& calibration, double voltage_min, double voltage_max)
+      : calibration_(calibration), voltage_min_(voltage_min), voltage_max_(voltage_max) {}
+  double position(double sensor_volts) const noexcept {
+    return calibration_.sensor_gain * sensor_volts + calibration_.sensor_offset;
+  }
+  double outputVolts(double command) const noexcept;
+
+ private:
+  AxisCalibration calibration_;
+  double voltage_min_ = 0.0, voltage_max_ = 10.0;
+};
+
+class ComediDevice final : public Device {
+ public:
+  /// Throws std::invalid_argument for an invalid configuration (no hardware access).
+  explicit ComediDevice(const ComediConfig& config);
+  ~ComediDevice() override { close(); }
+
+  /// Opens the device file, finds subdevices, checks channels, picks ranges, loads calibration.
+  /// Every failure gives one message naming the device file; nothing is left open.
+  bool open(std::string* why_not) override;
+  void close() noexcept override;
+  bool isOpen() const noexcept override { return device_ != nullptr; }
+  std::string description() const override;
+  const DeviceLimits& limits() const noexcept override { return config_.limits; }
+  const AxisCalibration& calibration(int axis) const noexcept override { return config_.axes[axis]; }
+
+  bool read(DeviceReading& reading) noexcept override;
+  bool write(const AxisArray& voltage) noexcept override;
+
+  /// What open() chose, for the log: subdevices, ranges, calibration source.
+  std::string setupSummary() const { return summary_; }
+
+ private:
+  ComediConfig config_;
+  comedi_t* device_ = nullptr;
+  unsigned ai_subdevice_ = 0, ao_subdevice_ = 0;
+  unsigned ai_range_ = 0, ao_range_ = 0;
+  int ai_aref_ = AREF_DIFF, ao_aref_ = AREF_GROUND;
+  std::array<ComediChannelConverter, kAxisCount> ai_{};
+  std::array<ComediChannelConverter, kAxisCount> ao_{};
+  std::array<ComediAxisScaling, kAxisCount> scaling_{};
+  std::string summary_;
+};
+
+}  // namespace xystage_driver

@@ -1,0 +1,53 @@
+// The drain-thread side of the driver: turns the loop's full-rate samples into ROS messages.
+// Runs on the SampleLoop's drain thread (never on the loop thread); publishing is thread-safe in roscpp.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <ros/node_handle.h>
+#include <ros/publisher.h>
+#include <ros/time.h>
+
+#include <xystage_msgs/SampleBlock.h>
+
+#include "xystage_driver/control_law.h"
+#include "xystage_driver/loop_host.h"
+
+namespace xystage_driver {
+
+struct PublishConfig {
+  std::uint32_t samples_per_block = 200;  ///< samples in one SampleBlock
+  std::uint32_t state_decimation = 100;   ///< every n-th sample becomes a StageState (200 Hz at 20 kHz)
+  std::uint32_t joint_decimation = 200;   ///< every n-th sample becomes a JointState (100 Hz)
+  std::uint32_t clock_decimation = 20;    ///< every n-th sample advances /clock (1 ms); 0 = no /clock
+  std::string frame_id = "xystage_base";
+  ros::Time time_origin;                  ///< ROS time of loop time 0 (0 in lockstep: stamps = sim time)
+};
+
+class RosSamplePublisher final : public SampleObserver {
+ public:
+  /// Advertises state, samples, joint_states in `nh`'s namespace and /clock when clock_decimation > 0.
+  RosSamplePublisher(ros::NodeHandle& nh, const PublishConfig& config, const LoopHost& loop);
+
+  void onSamples(const Sample* samples, std::size_t count, std::uint64_t lost_before) override;
+  /// Publish a partially filled block (on shutdown).
+  void flush();
+
+  std::uint64_t blocksPublished() const { return blocks_; }
+
+ private:
+  void startBlock(const Sample& first, std::uint64_t lost_before);
+  void append(const Sample& s);
+  void publishState(const Sample& s);
+  void publishJoints(const Sample& s);
+  void publishClock(const Sample& s);
+
+  PublishConfig config_;
+  const LoopHost& loop_;
+  ros::Publisher samples_pub_, state_pub_, joints_pub_, clock_pub_;
+  xystage_msgs::SampleBlockPtr block_;
+  std::uint64_t blocks_ = 0;
+};
+
+}  // namespace xystage_driver

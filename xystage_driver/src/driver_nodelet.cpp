@@ -1,0 +1,287 @@
+// xystage_driver/DriverNodelet: owns the Device and the SampleLoop, registers the loop in the
+// LoopRegistry under the nodelet's resolved name, and wires the ROS interface (topics, services,
+// diagnostics). Parameters: config/driver.yaml (private), config/simulator.yaml (~simulator),
+// config/plant.yaml (nominal_plant) and config/stage.yaml (stage) in the parent namespace.
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/ros.h>
+
+#include <xystage_msgs/InjectFault.h>
+#include <xystage_msgs/ResetFault.h>
+#include <xystage_msgs/VoltageCommand.h>
+
+#include "xystage_driver/device_factory.h"
+#include "xystage_driver/loop_host.h"
+#include "xystage_driver/ros_params.h"
+#include "xystage_driver/ros_sample_publisher.h"
+#include "xystage_driver/sample_loop.h"
+
+namespace xystage_driver {
+
+class DriverNodelet : public nodelet::Nodelet {
+ public:
+  ~DriverNodelet() override { shutdown(); }
+
+ private:
+  void onInit() override {
+    try {
+      configure();
+    } catch (const std::exception& e) {
+      // Refuse to start: nothing is opened, the reason is logged and reported on /diagnostics.
+      startup_error_ = e.what();
+      NODELET_FATAL("%s: refusing to start: %s", getName().c_str(), e.what());
+      setUpDiagnostics("unconfigured");
+      return;
+    }
+  }
+
+  void configure() {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    const ParamReader driver(pnh);
+    const ParamReader parent(nh);
+    std::vector<std::string> defaults;
+
+    backend_ = driver.getString("backend");
+    const DeviceLimits limits = loadStageLimits(parent.child("stage"));
+    const auto calibration = loadCalibration(driver.child("calibration"));
+    loop_config_ = loadLoopConfig(driver, limits);
+
+    DeviceParameters device_params;
+    device_params.backend = backend_;
+    if (backend_ == "simulator") {
+      device_params.simulator = loadSimulatorConfig(driver.child("simulator"), parent.child("nominal_plant"), limits,
+                                                    calibration, loop_config_.sample_period);
+    } else if (backend_ == "comedi") {
+      device_params.comedi = loadComediConfig(driver.child("comedi"), limits, calibration);
+      if (loop_config_.pacing == Pacing::kLockstep) {
+        driver.fail("pacing", "'lockstep' is only for the simulator; hardware runs in 'realtime'");
+      }
+    } else {
+      driver.fail("backend", "must be 'simulator' or 'comedi', got '" + backend_ + "'");
+    }
+
+    PublishConfig publish;
+    const ParamReader pub = driver.child("publish");
+    const double ts = loop_config_.sample_period;
+    auto decimation = [&](const char* key, bool zero_allowed) -> std::uint32_t {
+      const double rate = pub.getDouble(key);
+      if (rate == 0.0 && zero_allowed) return 0;
+      if (!(rate > 0.0) || rate > 1.0 / ts) pub.fail(key, "must be in (0, " + std::to_string(1.0 / ts) + "] Hz");
+      return static_cast<std::uint32_t>(std::max(1.0, std::round(1.0 / (rate * ts))));
+    };
+    publish.state_decimation = decimation("state_rate", false);
+    publish.joint_decimation = decimation("joint_state_rate", true);
+    const int block = pub.getInt("samples_per_block");
+    if (block < 1 || block > 100000) pub.fail("samples_per_block", "must be in 1..100000");
+    publish.samples_per_block = static_cast<std::uint32_t>(block);
+    const double clock_period = pub.getDouble("clock_period");
+    if (!(clock_period >= ts)) pub.fail("clock_period", "must be >= sample_period");
+    publish.clock_decimation =
+        loop_config_.pacing == Pacing::kLockstep ? static_cast<std::uint32_t>(std::round(clock_period / ts)) : 0;
+    diagnostic_period_ = pub.getDouble("diagnostic_period");
+    if (!(diagnostic_period_ > 0.0)) pub.fail("diagnostic_period", "must be > 0 s");
+    publish.frame_id = parent.child("stage").getString("frame_id");
+    // Lockstep: loop time is sim time (the driver publishes /clock). Real time: wall-clock origin.
+    publish.time_origin = loop_config_.pacing == Pacing::kLockstep ? ros::Time(0, 0) : ros::Time::now();
+    if (loop_config_.pacing == Pacing::kLockstep && !ros::Time::isSimTime()) {
+      NODELET_WARN("%s: lockstep pacing publishes /clock, but use_sim_time is false: other nodes will not follow "
+                   "the simulated time (set /use_sim_time true)", getName().c_str());
+    }
+
+    std::string why;
+    device_ = makeDevice(device_params, &why);
+    if (!device_) throw std::runtime_error(why);
+    if (!device_->open(&why)) throw std::runtime_error(why);
+    NODELET_INFO("%s: device %s open", getName().c_str(), device_->description().c_str());
+
+    loop_ = std::make_unique<SampleLoop>(*device_, loop_config_);
+    publisher_ = std::make_unique<RosSamplePublisher>(nh, publish, *loop_);
+    loop_->addSampleObserver(publisher_.get());
+
+    command_sub_ = nh.subscribe("voltage_command", 10, &DriverNodelet::onVoltageCommand, this);
+    reset_srv_ = pnh.advertiseService("reset_fault", &DriverNodelet::onResetFault, this);
+    inject_srv_ = pnh.advertiseService("inject_fault", &DriverNodelet::onInjectFault, this);
+    setUpDiagnostics(device_->description());
+
+    std::vector<std::string> warnings;
+    if (!loop_->start(&why, &warnings)) throw std::runtime_error("sample loop: " + why);
+    for (const std::string& w : warnings) NODELET_WARN("%s: %s", getName().c_str(), w.c_str());
+    LoopRegistry::instance().add(getName(), loop_.get());
+    registered_ = true;
+    NODELET_INFO("%s: %s loop at %.0f Hz (%s) registered as %s", getName().c_str(), pacingName(loop_config_.pacing),
+                 1.0 / ts, backend_.c_str(), getName().c_str());
+  }
+
+  void setUpDiagnostics(const std::string& hardware_id) {
+    updater_ = std::make_unique<diagnostic_updater::Updater>(getNodeHandle(), getPrivateNodeHandle(), getName());
+    updater_->setHardwareID(hardware_id);
+    updater_->add("sample loop", this, &DriverNodelet::diagnose);
+    last_diag_wall_ = ros::WallTime::now();
+    diag_timer_ = getNodeHandle().createWallTimer(ros::WallDuration(diagnostic_period_),
+                                                  [this](const ros::WallTimerEvent&) { updateDiagnostics(); });
+  }
+
+  void updateDiagnostics() {
+    updater_->force_update();
+  }
+
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
+    if (!loop_) {
+      status.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "not started: " + startup_error_);
+      return;
+    }
+    const LoopStatistics stats = loop_->statistics();
+    const TimingStatistics timing = loop_->timing();
+    const SafetyCounters safety = loop_->safetyCounters();
+    const ros::WallTime now = ros::WallTime::now();
+    const double wall = (now - last_diag_wall_).toSec();
+    const double rate = wall > 0.0 ? (stats.samples - last_diag_samples_) / wall : 0.0;
+    const std::uint64_t new_misses = stats.missed_deadlines - last_diag_misses_;
+    const std::uint64_t new_lost = stats.lost_samples - last_diag_lost_;
+    last_diag_wall_ = now;
+    last_diag_samples_ = stats.samples;
+    last_diag_misses_ = stats.missed_deadlines;
+    last_diag_lost_ = stats.lost_samples;
+
+    const bool safe = (stats.fault_flags & fault::kSafeState) != 0;
+    if (safe && !reported_safe_state_) {
+      NODELET_ERROR("%s: loop entered its safe state (%s); output held; call %s/reset_fault to recover",
+                    getName().c_str(), describeFaultFlags(stats.fault_flags).c_str(), getName().c_str());
+    }
+    reported_safe_state_ = safe;
+    if (safe) {
+      status.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "safe state: " + describeFaultFlags(stats.fault_flags));
+    } else if (new_lost > 0) {
+      status.summary(diagnostic_msgs::DiagnosticStatus::WARN, std::to_string(new_lost) + " samples lost in the hand-off");
+    } else if (new_misses > 0) {
+      status.summary(diagnostic_msgs::DiagnosticStatus::WARN, std::to_string(new_misses) + " deadlines missed");
+    } else {
+      status.summary(diagnostic_msgs::DiagnosticStatus::OK, "running");
+    }
+    status.add("backend", backend_);
+    status.add("pacing", pacingName(loop_config_.pacing));
+    status.add("sample rate (Hz, measured, wall clock)", rate);
+    status.add("sample period (s, nominal)", stats.sample_period);
+    status.add("samples", stats.samples);
+    status.add("loop time (s)", stats.time);
+    status.add("missed deadlines", stats.missed_deadlines);
+    status.add("lost samples", stats.lost_samples);
+    status.add("fault flags", describeFaultFlags(stats.fault_flags));
+    status.add("saturated samples x", safety.saturated[kAxisX]);
+    status.add("saturated samples y", safety.saturated[kAxisY]);
+    status.add("slew-limited samples", safety.slew_limited);
+    status.add("safe-state entries", safety.faults);
+    if (loop_config_.pacing == Pacing::kRealtime) {
+      status.add("period mean (s)", timing.period_mean);
+      status.add("period jitter (s, std)", timing.period_jitter);
+      status.add("period error max (s)", timing.period_error_max);
+      status.add("wake-up latency p50 (s)", timing.latency_p50);
+      status.add("wake-up latency p99 (s)", timing.latency_p99);
+      status.add("wake-up latency max (s)", timing.latency_max);
+      status.add("cycle execution max (s)", timing.execution_max);
+      status.add("SCHED_FIFO", timing.sched_fifo);
+      status.add("memory locked", timing.memory_locked);
+    }
+  }
+
+  void onVoltageCommand(const xystage_msgs::VoltageCommand::ConstPtr& msg) {
+    const AxisArray v{msg->voltage[0], msg->voltage[1]};
+    std::string why;
+    if (!loop_->setVoltageCommand(v, &why)) {
+      NODELET_WARN_THROTTLE(1.0, "%s: voltage_command ignored: %s", getName().c_str(), why.c_str());
+      return;
+    }
+    for (int a = 0; a < kAxisCount; ++a) {
+      if (v[a] < loop_config_.safety.voltage_min[a] || v[a] > loop_config_.safety.voltage_max[a]) {
+        NODELET_WARN_THROTTLE(1.0, "%s: voltage_command %.3f V on %s is outside [%.1f, %.1f] V: clamped",
+                              getName().c_str(), v[a], a == kAxisX ? "X" : "Y", loop_config_.safety.voltage_min[a],
+                              loop_config_.safety.voltage_max[a]);
+      }
+    }
+    if (loop_->statistics().fault_flags & fault::kSafeState) {
+      NODELET_WARN_THROTTLE(1.0, "%s: voltage_command stored, but the loop holds its safe state until reset_fault",
+                            getName().c_str());
+    }
+  }
+
+  bool onResetFault(xystage_msgs::ResetFault::Request&, xystage_msgs::ResetFault::Response& res) {
+    std::string why;
+    std::uint32_t cleared = 0;
+    res.success = loop_->resetFault(&why, &cleared);
+    res.cleared_flags = cleared;
+    res.message = res.success ? "cleared " + describeFaultFlags(cleared) : why;
+    NODELET_INFO("%s: reset_fault: %s", getName().c_str(), res.message.c_str());
+    return true;
+  }
+
+  bool onInjectFault(xystage_msgs::InjectFault::Request& req, xystage_msgs::InjectFault::Response& res) {
+    res.success = false;
+    if (backend_ != "simulator") {
+      res.message = "fault injection is refused on the '" + backend_ + "' hardware backend";
+      return true;
+    }
+    if (req.fault > xystage_msgs::InjectFault::Request::LOOP_OVERRUN) {
+      res.message = "unknown fault " + std::to_string(req.fault);
+      return true;
+    }
+    if (req.axis > 1) {
+      res.message = "axis must be 0 (X) or 1 (Y), got " + std::to_string(req.axis);
+      return true;
+    }
+    if (!std::isfinite(req.duration) || req.duration < 0.0 || !std::isfinite(req.value)) {
+      res.message = "duration must be >= 0 s and value finite";
+      return true;
+    }
+    FaultInjection f;
+    f.kind = static_cast<FaultKind>(req.fault);
+    f.axis = req.axis;
+    f.value = req.value;
+    f.duration_samples = static_cast<std::uint64_t>(std::llround(req.duration / loop_config_.sample_period));
+    if (req.duration > 0.0 && f.duration_samples == 0) f.duration_samples = 1;
+    std::string why;
+    res.success = loop_->injectFault(f, &why);
+    res.message = res.success ? "injected" : why;
+    NODELET_INFO("%s: inject_fault %d on axis %d: %s", getName().c_str(), req.fault, req.axis, res.message.c_str());
+    return true;
+  }
+
+  void shutdown() {
+    diag_timer_.stop();
+    if (registered_) LoopRegistry::instance().remove(getName(), loop_.get());
+    registered_ = false;
+    if (loop_) loop_->stop();
+    if (publisher_) {
+      loop_->removeSampleObserver(publisher_.get());
+      publisher_->flush();
+    }
+    if (device_) device_->close();
+  }
+
+  std::string backend_;
+  std::string startup_error_;
+  LoopConfig loop_config_;
+  double diagnostic_period_ = 1.0;
+  std::unique_ptr<Device> device_;
+  std::unique_ptr<SampleLoop> loop_;
+  std::unique_ptr<RosSamplePublisher> publisher_;
+  std::unique_ptr<diagnostic_updater::Updater> updater_;
+  ros::Subscriber command_sub_;
+  ros::ServiceServer reset_srv_, inject_srv_;
+  ros::WallTimer diag_timer_;
+  ros::WallTime last_diag_wall_;
+  std::uint64_t last_diag_samples_ = 0, last_diag_misses_ = 0, last_diag_lost_ = 0;
+  bool reported_safe_state_ = false;
+  bool registered_ = false;
+};
+
+}  // namespace xystage_driver
+
+PLUGINLIB_EXPORT_CLASS(xystage_driver::DriverNodelet, nodelet::Nodelet)

@@ -1,0 +1,278 @@
+// loop_bench: measures the 20 kHz loop on this machine (not run by ctest).
+//   1. floor:  a bare loop that only waits for the same absolute deadlines, the same way (sleep, then spin)
+//   2. loop:   the SampleLoop in real-time pacing with the simulator (every effect on) and a PID law
+//   3. lockstep: the same plant + law as fast as possible; samples/s and multiple of real time
+// Usage: loop_bench [--duration S] [--period S] [--spin-margin S] [--lockstep-samples N] [--no-rt]
+//                   [--sleep-only-floor]
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <thread>
+
+#include "xystage_driver/loop_timing.h"
+#include "xystage_driver/sample_loop.h"
+#include "xystage_driver/simulated_stage.h"
+
+using namespace xystage_driver;
+
+namespace {
+
+/// PID per axis with a filtered derivative, tracking a 10 Hz circle of 10 um radius around 20 um: the
+/// per-sample work of the controller package's law (feedback part).
+class BenchPid final : public ControlLaw {
+ public:
+  void starting(const Measurement& m, const AxisArray& last) noexcept override {
+    integral_ = last;
+    previous_error_ = {0.0, 0.0};
+    derivative_ = {0.0, 0.0};
+    t0_ = m.time;
+  }
+  void update(const Measurement& m, double period, ControlOutput& out) noexcept override {
+    const double t = m.time - t0_;
+    const AxisArray reference{20e-6 + 10e-6 * std::cos(2 * M_PI * 10 * t), 20e-6 + 10e-6 * std::sin(2 * M_PI * 10 * t)};
+    for (int a = 0; a < kAxisCount; ++a) {
+      const double e = (reference[a] - m.position[a]) / 3.7e-6;  // in volts of plant input
+      integral_[a] += ki_ * period * e;
+      const double raw_derivative = (e - previous_error_[a]) / period;
+      derivative_[a] += 0.1 * (raw_derivative - derivative_[a]);
+      previous_error_[a] = e;
+      out.reference[a] = reference[a];
+      out.command[a] = std::clamp(kp_ * e + integral_[a] + kd_ * derivative_[a], 0.0, 10.0);
+      out.mode[a] = ControllerMode::kFeedback;
+    }
+  }
+  void stopping(const Measurement&) noexcept override {}
+
+ private:
+  double kp_ = 0.2, ki_ = 400.0, kd_ = 1e-5, t0_ = 0.0;
+  AxisArray integral_{}, previous_error_{}, derivative_{};
+};
+
+class CountingObserver final : public SampleObserver {
+ public:
+  void onSamples(const Sample* s, std::size_t n, std::uint64_t lost) override {
+    count += n;
+    lost_reported += lost;
+    if (n > 0) last_index = s[n - 1].index;
+  }
+  std::uint64_t count = 0, lost_reported = 0, last_index = 0;
+};
+
+struct Row {
+  std::string name;
+  std::uint64_t cycles = 0, missed = 0, lost = 0;
+  double lat50 = 0, lat99 = 0, lat999 = 0, latmax = 0, per50 = 0, per99 = 0, per999 = 0, permax = 0, period_mean = 0;
+  bool fifo = false, locked = false;
+};
+
+void printRows(const Row* rows, int n) {
+  std::printf("\n| loop | cycles | missed deadlines | miss rate | lost samples | latency p50 | p99 | p99.9 | max "
+              "| period error p50 | p99 | p99.9 | max | mean period | SCHED_FIFO | mlockall |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|\n");
+  for (int i = 0; i < n; ++i) {
+    const Row& r = rows[i];
+    std::printf("| %s | %llu | %llu | %.3f %% | %llu | %.1f us | %.1f us | %.1f us | %.1f us | %.1f us | %.1f us | %.1f us "
+                "| %.1f us | %.3f us | %s | %s |\n",
+                r.name.c_str(), static_cast<unsigned long long>(r.cycles), static_cast<unsigned long long>(r.missed),
+                r.cycles ? 100.0 * r.missed / r.cycles : 0.0, static_cast<unsigned long long>(r.lost), r.lat50 * 1e6,
+                r.lat99 * 1e6, r.lat999 * 1e6, r.latmax * 1e6, r.per50 * 1e6, r.per99 * 1e6, r.per999 * 1e6,
+                r.permax * 1e6, r.period_mean * 1e6, r.fifo ? "yes" : "no", r.locked ? "yes" : "no");
+  }
+}
+
+/// The bare timing loop: the same deadlines, the same sleeper and the same miss accounting as SampleLoop.
+Row runFloor(const char* name, double period, double spin_margin, double duration, bool rt) {
+  Row row;
+  row.name = name;
+  std::thread thread([&] {
+    const RealtimeSetup setup = requestRealtime(rt, 80, rt);
+    for (const auto& w : setup.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    row.fifo = setup.sched_fifo;
+    row.locked = setup.memory_locked;
+    static DurationHistogram latency, period_error;
+    latency.clear();
+    period_error.clear();
+    const std::int64_t period_ns = std::llround(period * 1e9);
+    const DeadlineSleeper sleeper(std::llround(spin_margin * 1e9));
+    std::int64_t deadline = monotonicNanoseconds() + period_ns;
+    const std::uint64_t cycles = static_cast<std::uint64_t>(duration / period);
+    std::int64_t last_wake = 0;
+    double sum = 0;
+    std::uint64_t missed = 0;
+    for (std::uint64_t k = 0; k < cycles; ++k) {
+      const std::int64_t wake = sleeper.sleepUntil(deadline);
+      latency.add((wake - deadline) * 1e-9);
+      if (last_wake) {
+        const double p = (wake - last_wake) * 1e-9;
+        period_error.add(std::abs(p - period));
+        sum += p;
+        row.permax = std::max(row.permax, std::abs(p - period));
+      }
+      last_wake = wake;
+      const std::int64_t done = monotonicNanoseconds();
+      deadline += period_ns;
+      if (done > deadline) {
+        std::uint64_t m = 1;
+        if (done > deadline + period_ns) {
+          const std::int64_t skip = (done - deadline) / period_ns;
+          deadline += skip * period_ns;
+          m += skip;
+        }
+        missed += m;
+      }
+    }
+    row.cycles = cycles;
+    row.missed = missed;
+    row.period_mean = sum / (cycles - 1);
+    row.lat50 = latency.quantile(0.5), row.lat99 = latency.quantile(0.99), row.lat999 = latency.quantile(0.999);
+    row.latmax = latency.max();
+    row.per50 = period_error.quantile(0.5), row.per99 = period_error.quantile(0.99), row.per999 = period_error.quantile(0.999);
+  });
+  thread.join();
+  return row;
+}
+
+Row runLoop(double period, double spin_margin, double duration, bool rt) {
+  SimulatorConfig sim;
+  sim.sample_period = period;
+  SimulatedStage stage(sim);
+  stage.open(nullptr);
+  LoopConfig config;
+  config.sample_period = period;
+  config.pacing = Pacing::kRealtime;
+  config.spin_margin = spin_margin;
+  config.realtime_priority = rt;
+  config.lock_memory = rt;
+  config.safety.stuck_samples = 0;
+  SampleLoop loop(stage, config);
+  CountingObserver observer;
+  loop.addSampleObserver(&observer);
+  BenchPid law;
+  std::vector<std::string> warnings;
+  std::string why;
+  if (!loop.start(&why, &warnings)) {
+    std::fprintf(stderr, "loop did not start: %s\n", why.c_str());
+    std::exit(1);
+  }
+  for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  if (!loop.attachController(&law, &why)) std::fprintf(stderr, "attach failed: %s\n", why.c_str());
+  std::this_thread::sleep_for(std::chrono::duration<double>(duration));
+  loop.detachController(&law);
+  loop.stop();
+  const TimingStatistics t = loop.timing();
+  const LoopStatistics s = loop.statistics();
+  Row row;
+  row.name = "loop: simulator + PID";
+  row.cycles = s.samples;
+  row.missed = s.missed_deadlines;
+  row.lost = s.lost_samples;
+  row.lat50 = t.latency_p50, row.lat99 = t.latency_p99, row.lat999 = t.latency_p999, row.latmax = t.latency_max;
+  row.per50 = t.period_error_p50, row.per99 = t.period_error_p99, row.per999 = t.period_error_p999;
+  row.permax = t.period_error_max;
+  row.period_mean = t.period_mean;
+  row.fifo = t.sched_fifo, row.locked = t.memory_locked;
+  if (observer.count + observer.lost_reported != s.samples) {
+    std::fprintf(stderr, "error: observer saw %llu + %llu lost of %llu samples\n",
+                 static_cast<unsigned long long>(observer.count), static_cast<unsigned long long>(observer.lost_reported),
+                 static_cast<unsigned long long>(s.samples));
+  }
+  if (s.fault_flags & fault::kSafeState) std::fprintf(stderr, "warning: loop ended in safe state: %s\n", describeFaultFlags(s.fault_flags).c_str());
+  return row;
+}
+
+void runLockstep(double period, std::uint64_t samples) {
+  SimulatorConfig sim;
+  sim.sample_period = period;
+  SimulatedStage stage(sim);
+  stage.open(nullptr);
+  LoopConfig config;
+  config.sample_period = period;
+  config.pacing = Pacing::kLockstep;
+  config.safety.stuck_samples = 0;
+  SampleLoop loop(stage, config);
+  CountingObserver observer;
+  loop.addSampleObserver(&observer);
+  BenchPid law;
+  std::string why;
+  loop.start(&why);
+  loop.attachController(&law, &why);
+  const std::uint64_t first = loop.statistics().samples;
+  const std::int64_t t0 = monotonicNanoseconds();
+  loop.waitForSamples(first + samples, 3600.0);
+  const std::int64_t t1 = monotonicNanoseconds();
+  const std::uint64_t run = loop.statistics().samples - first;
+  loop.detachController(&law);
+  loop.stop();
+  const double wall = (t1 - t0) * 1e-9;
+  std::printf("\n| lockstep: simulator + PID | samples | wall time | samples/s | multiple of real time | lost |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|\n");
+  std::printf("| unbounded speed | %llu | %.3f s | %.0f | %.1fx | %llu |\n", static_cast<unsigned long long>(run), wall,
+              run / wall, run * period / wall, static_cast<unsigned long long>(loop.statistics().lost_samples));
+  // Manual pacing on the calling thread: no hand-off waits, the plant + law cost alone.
+  SimulatedStage stage2(sim);
+  stage2.open(nullptr);
+  LoopConfig manual = config;
+  manual.pacing = Pacing::kManual;
+  SampleLoop loop2(stage2, manual);
+  loop2.start(&why);
+  loop2.attachController(&law, &why);
+  const std::int64_t m0 = monotonicNanoseconds();
+  loop2.runSamples(samples);
+  const double mwall = (monotonicNanoseconds() - m0) * 1e-9;
+  loop2.detachController(&law);
+  loop2.stop();
+  std::printf("| manual (caller's thread) | %llu | %.3f s | %.0f | %.1fx | 0 |\n", static_cast<unsigned long long>(samples),
+              mwall, samples / mwall, samples * period / mwall);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  double duration = 60.0, period = 5e-5, spin_margin = 30e-6;
+  std::uint64_t lockstep_samples = 2000000;
+  bool rt = true, sleep_only_floor = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&] {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "%s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return std::string(argv[++i]);
+    };
+    if (a == "--duration") duration = std::stod(value());
+    else if (a == "--period") period = std::stod(value());
+    else if (a == "--spin-margin") spin_margin = std::stod(value());
+    else if (a == "--lockstep-samples") lockstep_samples = std::stoull(value());
+    else if (a == "--no-rt") rt = false;
+    else if (a == "--sleep-only-floor") sleep_only_floor = true;
+    else {
+      std::fprintf(stderr, "usage: loop_bench [--duration S] [--period S] [--spin-margin S] [--lockstep-samples N] "
+                           "[--no-rt] [--sleep-only-floor]\n");
+      return 2;
+    }
+  }
+  if (!(duration > 0) || !(period > 0) || spin_margin < 0 || spin_margin >= period) {
+    std::fprintf(stderr, "need duration > 0, period > 0 and 0 <= spin margin < period\n");
+    return 2;
+  }
+  std::printf("loop_bench: period %.1f us (%.0f Hz), %.0f s per real-time run, spin margin %.1f us\n", period * 1e6,
+              1.0 / period, duration, spin_margin * 1e6);
+  Row rows[3];
+  int n = 0;
+  rows[n++] = runFloor("floor: bare wait (sleep + spin)", period, spin_margin, duration, rt);
+  if (sleep_only_floor) rows[n++] = runFloor("floor: bare clock_nanosleep only", period, 0.0, duration, rt);
+  rows[n++] = runLoop(period, spin_margin, duration, rt);
+  printRows(rows, n);
+  const Row& floor = rows[0];
+  const Row& loop = rows[n - 1];
+  const double floor_miss = floor.cycles ? double(floor.missed) / floor.cycles : 0.0;
+  const double loop_miss = loop.cycles ? double(loop.missed) / loop.cycles : 0.0;
+  std::printf("\nloop / floor: miss rate %.2fx, p99.9 latency %.2fx (criterion: both <= 2x)\n",
+              floor_miss > 0 ? loop_miss / floor_miss : (loop_miss > 0 ? INFINITY : 1.0),
+              floor.lat999 > 0 ? loop.lat999 / floor.lat999 : 1.0);
+  runLockstep(period, lockstep_samples);
+  return 0;
+}
