@@ -1,0 +1,60 @@
+cmake_minimum_required(VERSION 3.10)
+project(xystage_model)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+find_package(catkin REQUIRED COMPONENTS roscpp xystage_msgs geometry_msgs)
+find_package(Eigen3 REQUIRED)
+find_package(NLopt REQUIRED CONFIG PATHS /usr/lib/x86_64-linux-gnu/cmake/nlopt_cxx NO_DEFAULT_PATH)
+find_package(yaml-cpp REQUIRED)
+find_package(benchmark QUIET)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES xystage_model_core
+  CATKIN_DEPENDS roscpp xystage_msgs geometry_msgs
+  DEPENDS EIGEN3
+)
+
+include_directories(include ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
+
+# The top-level config/ (owned by xystage_bringup) holds the stage geometry and model YAML; the CLI,
+# the benchmark and the tests read them from the source tree unless told otherwise.
+set(XYSTAGE_CONFIG_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../config)
+
+# ROS-free core: hinge compliance, assembly, statics, modes, design checks, optimisation, YAML loading.
+add_library(xystage_model_core
+  src/elastic.cpp
+  src/mechanism.cpp
+  src/stage_model.cpp
+  src/design.cpp
+  src/config.cpp
+)
+target_link_libraries(xystage_model_core NLopt::nlopt_cxx yaml-cpp)
+
+# Paper comparison: Tables II-IV and Eq. (35) beside the model's values.
+add_executable(paper_tables src/paper_tables.cpp)
+target_link_libraries(paper_tables xystage_model_core)
+target_compile_definitions(paper_tables PRIVATE XYSTAGE_CONFIG_DIR="${XYSTAGE_CONFIG_DIR}")
+
+install(TARGETS xystage_model_core
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+install(TARGETS paper_tables RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+catkin_install_python(PROGRAMS scripts/generate_stage_geometry.py
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  catkin_add_gtest(test_model_core
+    test/test_elastic.cpp
+    test/test_closed_form.cpp
+    test/test_paper.cpp
+    test/test_design.cpp
+    test/test_config.cpp
+  )
+  target_link_libraries(test_model_core xystage_model_core GTest::gtest_main)
+  target_compile_definitions(test_model_core PRIVATE XYSTAGE_CONFIG_DIR="${XYSTAGE_CONFIG_DIR}")
+endif()
