@@ -1,0 +1,128 @@
+// Trajectories of the Trajectory action, built and checked off-line: the whole reference and feedforward
+// are sampled at Ts before anything moves (the paper computes u_ff off-line too), validated against the
+// travel, the amplifier range and the model's frequency range, and handed to the loop as one object.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "xystage_control/feedforward.h"
+#include "xystage_driver/sample.h"
+
+namespace xystage_control {
+
+using xystage_driver::AxisArray;
+using xystage_driver::ControllerMode;
+
+/// Numerically identical to xystage_msgs/TrajectoryGoal's type constants.
+enum class Shape : std::uint8_t { kStep = 0, kStaircase = 1, kSine = 2, kTriangle = 3, kCircle = 4 };
+const char* shapeName(Shape shape);
+
+constexpr std::uint8_t kAxisMaskX = 1;
+constexpr std::uint8_t kAxisMaskY = 2;
+
+/// ROS-free mirror of xystage_msgs/TrajectoryGoal (SI units; see Trajectory.action for the meaning of each
+/// field). Counts are signed here so that a negative count from a C++ caller is caught, not wrapped.
+struct TrajectoryRequest {
+  int type = 0;
+  int axes = kAxisMaskX;
+  int mode = static_cast<int>(ControllerMode::kFeedback);
+  AxisArray target{};
+  double step_height = 0.0;
+  std::int64_t step_count = 0;
+  double step_dwell = 0.0;
+  double duration = 0.0;
+  AxisArray offset{};
+  double amplitude = 0.0;
+  double frequency = 0.0;
+  double speed = 0.0;
+  int direction = 0;
+  std::int64_t cycles = 0;
+  std::int64_t settling_cycles = 0;
+  std::int64_t harmonics = 0;
+  double approach_time = 0.0;
+};
+
+/// Limits and defaults the builder applies (config/controller.yaml, config/stage.yaml).
+struct TrajectorySettings {
+  double sample_period = 5e-5;               ///< s
+  AxisArray travel_min{0.0, 0.0};            ///< m
+  AxisArray travel_max{4.1e-5, 4.1e-5};      ///< m
+  AxisArray voltage_min{0.0, 0.0};           ///< V
+  AxisArray voltage_max{10.0, 10.0};         ///< V
+  double voltage_headroom = 0.0;             ///< V kept free at both ends of the range for the feedback
+  double max_frequency = 200.0;              ///< Hz, fundamental of SINE/TRIANGLE/CIRCLE
+  double max_harmonic_frequency = 2000.0;    ///< Hz, highest harmonic inverted (model validity, Ts)
+  double max_duration = 60.0;                ///< s, whole move (memory: 4 doubles per sample)
+  double default_step_duration = 0.2;        ///< s
+  std::int64_t default_cycles = 5;
+  std::int64_t default_settling_cycles = 2;
+  double min_settling_time = 0.5;            ///< s, settling window at least this long (slowest plant pole)
+  std::int64_t default_harmonics = 5;        ///< odd harmonics of a triangle's feedforward (k = 1..9)
+  double approach_speed = 1e-4;              ///< m/s, average speed of the smooth approach
+  double min_approach_time = 0.05;           ///< s
+  double step_pre_hold = 0.01;               ///< s, hold before a STEP so that it starts from rest
+
+  /// Throws std::invalid_argument naming the field when inconsistent.
+  void validate() const;
+};
+
+/// A move as the loop plays it, immutable once built. Sample k of the move (k = 0 at the loop index where the
+/// loop took it) is the approach for k < approach_samples, then the trajectory proper.
+struct PreparedTrajectory {
+  enum class Kind : std::uint8_t {
+    kPlay,  ///< approach + trajectory proper, then hold its last point
+    kHold,  ///< hold the reference the loop had when it took this object (preempt, cancel)
+  };
+  Kind kind = Kind::kPlay;
+  Shape shape = Shape::kStep;
+  std::array<ControllerMode, 2> mode{ControllerMode::kFeedback, ControllerMode::kFeedback};
+  std::array<bool, 2> moving{false, false};
+  AxisArray dc_gain{1.0, 1.0};               ///< m/V, static inverse for approach and holds
+  std::size_t approach_samples = 0;
+  std::vector<double> approach_blend;        ///< 0..1, r = r0 + blend (first - r0); r0 captured by the loop
+  AxisArray first_point{};                   ///< m, first reference of the trajectory proper (moving axes)
+  std::array<std::vector<double>, 2> reference;    ///< m, trajectory proper, moving axes only
+  std::array<std::vector<double>, 2> feedforward;  ///< V, trajectory proper, moving axes only
+  std::size_t settling_samples = 0;          ///< leading samples of the trajectory proper not in the metrics
+  // Geometry for the metrics.
+  AxisArray centre{};                        ///< m, CIRCLE
+  double radius = 0.0;                       ///< m, CIRCLE
+  double frequency = 0.0;                    ///< Hz, periodic shapes
+  std::int64_t settling_cycles = 0;
+  std::string description;                   ///< for logs
+
+  std::size_t properSamples() const { return reference[moving[0] ? 0 : 1].size(); }
+  std::size_t totalSamples() const { return approach_samples + properSamples(); }
+
+  /// Set by the loop thread: index of the loop sample at which it took this object (-1 before), and the
+  /// index of the first sample it no longer played because a newer object replaced it (-1 while current).
+  mutable std::atomic<std::int64_t> start_index{-1};
+  mutable std::atomic<std::int64_t> end_index{-1};
+};
+
+/// A hold command: the loop keeps the reference it has, in `mode`.
+std::shared_ptr<PreparedTrajectory> makeHold(ControllerMode mode, const AxisArray& dc_gain);
+
+class TrajectoryBuilder {
+ public:
+  TrajectoryBuilder(TrajectorySettings settings, std::array<InverseModel, 2> inverse);
+
+  /// Validate `request` and, when valid, build the whole move from the stage's current position `from` (m).
+  /// Returns nullptr and sets *why_not to what was wrong (which field, which value, which limit) otherwise.
+  std::shared_ptr<PreparedTrajectory> build(const TrajectoryRequest& request, const AxisArray& from,
+                                            std::string* why_not) const;
+
+  const TrajectorySettings& settings() const { return settings_; }
+  const InverseModel& inverse(int axis) const { return inverse_[axis]; }
+
+ private:
+  TrajectorySettings settings_;
+  std::array<InverseModel, 2> inverse_;
+};
+
+}  // namespace xystage_control

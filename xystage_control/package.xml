@@ -1,0 +1,16 @@
+<?xml version="1.0"?>
+<package format="2">
+  <name>xystage_control</name>
+  <version>0.1.0</version>
+  <description>Per-axis inversion-based feedforward (Eqs. 39-42) plus discrete PID (Eq. 44) for the XY stage's
+    20 kHz loop, trajectory generation, validation and metrics (ROS-free core), and the controller nodelet
+    with the Trajectory action server and dynamic_reconfigure gains.</description>
+  <maintainer email="xystage@example.org">xystage developers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+  <depend>xystage_driver</depend>
+  <build_depend>eigen</build_depend>
+  <build_export_depend>eigen</build_export_depend>
+  <test_depend>gtest</test_depend>
+</package>

@@ -1,0 +1,35 @@
+// The nominal plants and limits the tests build controllers from (config/plant.yaml, config/stage.yaml,
+// config/controller.yaml), in SI units.
+#pragma once
+
+#include "xystage_control/feedforward.h"
+#include "xystage_control/loop_design.h"
+#include "xystage_control/trajectory.h"
+
+namespace xystage_control::testing {
+
+constexpr double kTs = 50e-6;
+inline xystage_driver::TransferFunction gxx() {
+  return xystage_driver::TransferFunction({8.01e-6, -5.932e-1, 4.794e4, 1.307e9}, {1.0, 3.206e4, 4.279e9, 2.773e13, 3.518e14});
+}
+inline xystage_driver::TransferFunction gyy() {
+  return xystage_driver::TransferFunction({-5.221e-4, 3.847e1, -1.976e6, 3.661e10}, {1.0, 4.749e4, 4.701e9, 6.341e13, 9.992e15});
+}
+inline TrajectoryBuilder builder(TrajectorySettings settings = TrajectorySettings{}) {
+  return TrajectoryBuilder(settings, {InverseModel(gxx(), kTs), InverseModel(gyy(), kTs)});
+}
+/// The default gains: PI, crossover 100 Hz, integral corner at a fifth of it (config/controller.yaml).
+inline std::array<PidParameters, 2> defaultGains() {
+  PidGains limits;
+  limits.output_min = 0.0;
+  limits.output_max = 10.0;
+  std::array<PidParameters, 2> p;
+  int a = 0;
+  for (const auto& tf : {gxx(), gyy()}) {
+    p[a++] = PidParameters::make(
+        designPi(xystage_driver::DiscreteStateSpace::zeroOrderHold(tf, kTs), 100.0, 5.0, kTs, limits), kTs);
+  }
+  return p;
+}
+
+}  // namespace xystage_control::testing

@@ -1,0 +1,238 @@
+// Tier-1 tests of the control law on linear plants: bumpless attach and mode switches, the hand-offs, the
+// metrics of MoveMonitor against an independent recomputation, and no allocation in update().
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+
+#include <gtest/gtest.h>
+
+#include "linear_loop.h"
+#include "test_config.h"
+
+using namespace xystage_control;
+using namespace xystage_control::testing;
+using xystage_driver::DiscreteStateSpace;
+
+// Counting allocator: counts every operator new made while g_count_allocations is set (this thread only).
+namespace {
+thread_local bool g_count_allocations = false;
+std::atomic<int> g_allocations{0};
+}  // namespace
+void* operator new(std::size_t size) {
+  if (g_count_allocations) ++g_allocations;
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+const AxisArray kDcGain{3.715e-6, 3.664e-6};
+
+LinearLoop nominalLoop() {
+  return LinearLoop(DiscreteStateSpace::zeroOrderHold(gxx(), kTs), DiscreteStateSpace::zeroOrderHold(gyy(), kTs), kTs);
+}
+
+/// The "true" plant for these tests differs from the nominal model: 5 % more DC gain on X, 4 % less on Y.
+LinearLoop mismatchedLoop() {
+  auto scaled = [](xystage_driver::TransferFunction tf, double k) {
+    std::vector<double> num = tf.numerator();
+    for (double& c : num) c *= k;
+    return xystage_driver::TransferFunction(num, tf.denominator());
+  };
+  return LinearLoop(DiscreteStateSpace::zeroOrderHold(scaled(gxx(), 1.05), kTs),
+                    DiscreteStateSpace::zeroOrderHold(scaled(gyy(), 0.96), kTs), kTs);
+}
+
+TrajectoryRequest sine10Hz(ControllerMode mode) {
+  TrajectoryRequest r;
+  r.type = static_cast<int>(Shape::kSine);
+  r.axes = kAxisMaskX;
+  r.mode = static_cast<int>(mode);
+  r.offset = {20e-6, 20e-6};
+  r.amplitude = 2.5e-6;
+  r.frequency = 10.0;
+  return r;
+}
+
+struct Run {
+  MoveResult result;
+  std::shared_ptr<PreparedTrajectory> move;
+};
+
+Run runMove(LinearLoop& loop, TrajectoryControlLaw& law, const TrajectoryRequest& r) {
+  MoveMonitor monitor;
+  std::string why;
+  xystage_driver::Sample latest;
+  auto move = builder().build(r, loop.measure().position, &why);
+  EXPECT_NE(move, nullptr) << why;
+  if (!move) return {};
+  auto record = std::make_shared<MoveRecord>(move, kTs);
+  monitor.arm(record);
+  law.play(move);
+  loop.run(move->totalSamples() + 10, &monitor);
+  return {record->result(), move};
+}
+}  // namespace
+
+TEST(TrajectoryControlLaw, AttachIsBumplessAndHoldsTheLastVoltage) {
+  LinearLoop loop = nominalLoop();
+  loop.setSteadyState({5.0, 5.0});
+  TrajectoryControlLaw law(defaultGains(), kDcGain);
+  loop.attach(&law);
+  loop.run(100);
+  EXPECT_NEAR(loop.command()[0], 5.0, 1e-12);
+  // A hold in FEEDBACK: the PID takes over from 5 V without a jump.
+  law.hold(ControllerMode::kFeedback);
+  loop.run(1);
+  EXPECT_NEAR(loop.command()[0], 5.0, 1e-6);
+  loop.run(2000);
+  // Holds where it was: 5 V through the discretised Gxx (its DC gain is Eq. 37's within 1e-4).
+  EXPECT_NEAR(loop.measure().position[0], 5.0 * 3.715e-6, 2e-9);
+}
+
+TEST(TrajectoryControlLaw, FeedforwardCutsTenHertzErrorsOnAMismatchedPlant) {
+  // Given a true plant 5 % off the nominal model, When a 5 um p-p 10 Hz sine is tracked with FB and with FF+FB,
+  // Then the feedforward cuts MTE and RMSTE by >= 70 % (Table VI's claim), from metrics of the sample stream.
+  std::array<MoveResult, 2> results;
+  int i = 0;
+  for (ControllerMode mode : {ControllerMode::kFeedback, ControllerMode::kFeedforwardFeedback}) {
+    LinearLoop loop = mismatchedLoop();
+    loop.setSteadyState({5.0, 5.0});
+    TrajectoryControlLaw law(defaultGains(), kDcGain);
+    loop.attach(&law);
+    results[i++] = runMove(loop, law, sine10Hz(mode)).result;
+  }
+  ASSERT_EQ(results[0].outcome, MoveOutcome::kSucceeded);
+  ASSERT_EQ(results[1].outcome, MoveOutcome::kSucceeded);
+  EXPECT_EQ(results[0].sample_count, 10000u);
+  EXPECT_LT(results[1].max_tracking_error[0], 0.3 * results[0].max_tracking_error[0]);
+  EXPECT_LT(results[1].rms_tracking_error[0], 0.3 * results[0].rms_tracking_error[0]);
+  // Linear loop, so FF+FB leaves only (mismatch 5 %) / |1 + L(10 Hz)| of the sine: well under 10 nm.
+  EXPECT_LT(results[1].max_tracking_error[0], 10e-9);
+}
+
+TEST(TrajectoryControlLaw, MetricsMatchAnIndependentRecomputationFromTheSamples) {
+  LinearLoop loop = nominalLoop();
+  loop.setSteadyState({5.0, 5.0});
+  TrajectoryControlLaw law(defaultGains(), kDcGain);
+  loop.attach(&law);
+  std::string why;
+  auto move = builder().build(sine10Hz(ControllerMode::kFeedback), loop.measure().position, &why);
+  ASSERT_NE(move, nullptr) << why;
+  // Record every sample ourselves, and let the monitor compute.
+  struct Recorder : xystage_driver::SampleObserver {
+    std::vector<xystage_driver::Sample> all;
+    void onSamples(const xystage_driver::Sample* s, std::size_t n, std::uint64_t) override { all.insert(all.end(), s, s + n); }
+  };
+  struct Tee : xystage_driver::SampleObserver {
+    MoveMonitor* monitor = nullptr;
+    Recorder* recorder = nullptr;
+    void onSamples(const xystage_driver::Sample* s, std::size_t n, std::uint64_t lost) override {
+      monitor->onSamples(s, n, lost);
+      recorder->onSamples(s, n, lost);
+    }
+  };
+  MoveMonitor monitor;
+  Recorder recorder;
+  Tee tee;
+  tee.monitor = &monitor;
+  tee.recorder = &recorder;
+  auto record = std::make_shared<MoveRecord>(move, kTs);
+  monitor.arm(record);
+  law.play(move);
+  const std::uint64_t first = loop.index();
+  loop.run(move->totalSamples() + 500, &tee);
+  const MoveResult r = record->result();
+  ASSERT_EQ(r.outcome, MoveOutcome::kSucceeded);
+  EXPECT_EQ(r.trajectory_first_index, first);
+  EXPECT_EQ(r.window_first_index, first + move->approach_samples + move->settling_samples);
+  EXPECT_EQ(r.window_last_index, first + move->totalSamples() - 1);
+  EXPECT_NEAR(r.window_start, 0.5, 1e-12);  // 5 settling cycles of 10 Hz
+  EXPECT_NEAR(r.window_end, 1.0 - kTs, 1e-12);
+  double max_abs = 0.0, sum = 0.0;
+  std::size_t n = 0;
+  for (const auto& s : recorder.all) {
+    if (s.index < r.window_first_index || s.index > r.window_last_index) continue;
+    const double e = s.reference[0] - s.position[0];
+    max_abs = std::max(max_abs, std::abs(e));
+    sum += e * e;
+    ++n;
+  }
+  EXPECT_EQ(n, r.sample_count);
+  EXPECT_NEAR(r.max_tracking_error[0], max_abs, 1e-15);
+  EXPECT_NEAR(r.rms_tracking_error[0], std::sqrt(sum / n), 1e-15);
+  EXPECT_GT(max_abs, 1e-9);  // FB alone at 10 Hz does leave an error: the test can fail
+}
+
+TEST(TrajectoryControlLaw, ModeSwitchAndRetuneAreBumpless) {
+  LinearLoop loop = nominalLoop();
+  loop.setSteadyState({5.0, 5.0});
+  TrajectoryControlLaw law(defaultGains(), kDcGain);
+  loop.attach(&law);
+  law.hold(ControllerMode::kFeedback);
+  loop.run(4000);
+  const double before = loop.command()[0];
+  law.hold(ControllerMode::kFeedforwardFeedback);  // FB -> FF+FB: the static FF appears, the integral gives it back
+  loop.run(1);
+  EXPECT_NEAR(loop.command()[0], before, 1e-4);
+  auto gains = defaultGains();
+  gains[0].gains.kp *= 2.0;
+  gains[0].gains.ki *= 2.0;
+  law.setGains(gains);
+  const std::uint64_t acknowledged = law.acknowledgedGains();
+  loop.run(1);
+  EXPECT_GT(law.acknowledgedGains(), acknowledged);
+  EXPECT_NEAR(loop.command()[0], before, 1e-4);
+}
+
+TEST(TrajectoryControlLaw, PreemptHoldsWhereTheReferenceWasAndMarksTheEnd) {
+  LinearLoop loop = nominalLoop();
+  loop.setSteadyState({5.0, 5.0});
+  TrajectoryControlLaw law(defaultGains(), kDcGain);
+  loop.attach(&law);
+  std::string why;
+  auto move = builder().build(sine10Hz(ControllerMode::kFeedforwardFeedback), loop.measure().position, &why);
+  ASSERT_NE(move, nullptr) << why;
+  MoveMonitor monitor;
+  auto record = std::make_shared<MoveRecord>(move, kTs);
+  monitor.arm(record);
+  law.play(move);
+  loop.run(move->approach_samples + 3000, &monitor);
+  xystage_driver::Sample last;
+  ASSERT_TRUE(monitor.latest(&last));
+  law.hold(ControllerMode::kFeedforwardFeedback);
+  loop.run(4000, &monitor);
+  EXPECT_EQ(move->end_index.load(), static_cast<std::int64_t>(last.index + 1));
+  EXPECT_EQ(record->result().outcome, MoveOutcome::kInterrupted);
+  EXPECT_EQ(record->result().samples_seen, move->approach_samples + 3000);
+  xystage_driver::Sample held;
+  ASSERT_TRUE(monitor.latest(&held));
+  EXPECT_NEAR(held.reference[0], last.reference[0], 1e-9);  // the hold keeps (one sample later) the reference
+  EXPECT_NEAR(held.position[0], held.reference[0], 2e-9);
+}
+
+TEST(TrajectoryControlLaw, UpdateDoesNotAllocate) {
+  LinearLoop loop = nominalLoop();
+  loop.setSteadyState({5.0, 5.0});
+  TrajectoryControlLaw law(defaultGains(), kDcGain);
+  loop.attach(&law);
+  std::string why;
+  auto move = builder().build(sine10Hz(ControllerMode::kFeedforwardFeedback), loop.measure().position, &why);
+  ASSERT_NE(move, nullptr);
+  law.play(move);
+  law.setGains(defaultGains());
+  g_allocations = 0;
+  xystage_driver::ControlOutput out;
+  g_count_allocations = true;
+  for (int k = 0; k < 30000; ++k) law.update(loop.measure(), kTs, out);
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  // The counter works: an allocation under the flag is seen.
+  g_count_allocations = true;
+  void* p = ::operator new(16);
+  g_count_allocations = false;
+  ::operator delete(p);
+  EXPECT_EQ(g_allocations.load(), 1);
+}

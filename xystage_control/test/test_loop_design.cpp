@@ -1,0 +1,87 @@
+// Tier-1 tests of the gain derivation: margins of the sampled loop computed from the frequency response of
+// the ZOH-discretised identified plants (Eqs. 37-38), checked against closed forms.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "xystage_control/loop_design.h"
+
+using namespace xystage_control;
+using xystage_driver::DiscreteStateSpace;
+using xystage_driver::TransferFunction;
+
+namespace {
+constexpr double kTs = 50e-6;
+// Eqs. (37)-(38) in m/V (config/plant.yaml).
+TransferFunction gxx() { return TransferFunction({8.01e-6, -5.932e-1, 4.794e4, 1.307e9}, {1.0, 3.206e4, 4.279e9, 2.773e13, 3.518e14}); }
+TransferFunction gyy() { return TransferFunction({-5.221e-4, 3.847e1, -1.976e6, 3.661e10}, {1.0, 4.749e4, 4.701e9, 6.341e13, 9.992e15}); }
+// The design rule of the default gains (config/controller.yaml): crossover 100 Hz, integral corner 100/5 Hz.
+constexpr double kCrossover = 100.0, kIntegralRatio = 5.0;
+}  // namespace
+
+TEST(DiscreteFrequencyResponse, MatchesContinuousModelPlusHalfSampleDelay) {
+  // The ZOH-discretised plant equals G(jw) e^{-jw Ts/2} to first order in w Ts.
+  const DiscreteStateSpace plant = DiscreteStateSpace::zeroOrderHold(gxx(), kTs);
+  for (double f : {1.0, 10.0, 100.0}) {
+    const std::complex<double> expected = gxx().frequencyResponse(f) * std::polar(1.0, -M_PI * f * kTs);
+    const std::complex<double> got = discreteFrequencyResponse(plant, f, kTs);
+    EXPECT_NEAR(std::abs(got) / std::abs(expected), 1.0, 1e-3) << f << " Hz";
+    EXPECT_NEAR(std::arg(got / expected) * 180 / M_PI, 0.0, 0.1) << f << " Hz";
+  }
+}
+
+TEST(LoopMargins, PiOnAnIntegratorHasTheClosedFormPhaseMargin) {
+  // Given G = K/s and C = Kp (1 + wi/s) with wi = wc/5, Then |L| = 1 at wc and PM = 90 - atan(1/5) minus the
+  // half-sample ZOH delay (180 fc Ts deg) and the backward-Euler integral's half-sample lead correction.
+  const double k = 50.0;
+  const DiscreteStateSpace plant = DiscreteStateSpace::zeroOrderHold(TransferFunction({k}, {1.0, 0.0}), kTs);
+  const PidGains g = designPi(plant, kCrossover, kIntegralRatio, kTs, PidGains{});
+  EXPECT_NEAR(g.kp, 2 * M_PI * kCrossover / k / std::sqrt(1 + 1 / 25.0), 0.01 * g.kp);
+  const LoopMargins m = computeMargins(PidParameters::make(g, kTs), plant, kTs);
+  EXPECT_NEAR(m.crossover_frequency, kCrossover, 0.5);
+  const double expected_pm = 90.0 - std::atan(1.0 / kIntegralRatio) * 180 / M_PI - 180.0 * kCrossover * kTs;
+  EXPECT_NEAR(m.phase_margin, expected_pm, 0.5);
+}
+
+TEST(DefaultGains, DerivedFromEquations37And38HaveTheStatedMargins) {
+  // The figures written in xystage_control/README.md: crossover 100 Hz on both axes, phase margin 74.7 deg (X)
+  // and 87.4 deg (Y), gain margins 39 dB (X, at 4.1 kHz) and 26 dB (Y, at 1.7 kHz).
+  struct Case { TransferFunction tf; double pm, gm, fp; };
+  for (const Case& c : {Case{gxx(), 74.7, 39.1, 4070.0}, Case{gyy(), 87.4, 26.0, 1742.0}}) {
+    const DiscreteStateSpace plant = DiscreteStateSpace::zeroOrderHold(c.tf, kTs);
+    PidGains limits;
+    limits.output_min = 0.0;
+    limits.output_max = 10.0;
+    const PidGains g = designPi(plant, kCrossover, kIntegralRatio, kTs, limits);
+    const LoopMargins m = computeMargins(PidParameters::make(g, kTs), plant, kTs);
+    EXPECT_NEAR(m.crossover_frequency, kCrossover, 0.5);
+    EXPECT_EQ(m.gain_crossings, 1);
+    EXPECT_NEAR(m.phase_margin, c.pm, 1.0);
+    EXPECT_NEAR(m.gain_margin, c.gm, 1.0);
+    EXPECT_NEAR(m.phase_crossover_frequency, c.fp, 0.03 * c.fp);
+    EXPECT_GE(m.phase_margin, 60.0);
+    EXPECT_GE(m.gain_margin, 12.0);
+    EXPECT_LT(m.peak_sensitivity, 1.5);
+  }
+}
+
+TEST(DefaultGains, LinearClosedLoopStepIsFastEnoughForFig21) {
+  // Given the derived X gains on the nominal discretised Gxx without saturation, When the reference steps by
+  // 50 nm (small enough never to saturate), Then the position reaches 63.2 % in well under 15 ms.
+  const DiscreteStateSpace nominal = DiscreteStateSpace::zeroOrderHold(gxx(), kTs);
+  PidGains limits;
+  limits.output_min = -1e3;
+  limits.output_max = 1e3;
+  AxisPid pid(PidParameters::make(designPi(nominal, kCrossover, kIntegralRatio, kTs, limits), kTs));
+  DiscreteStateSpace plant = nominal;
+  double y = 0.0;
+  int k63 = -1;
+  for (int k = 0; k < 2000 && k63 < 0; ++k) {
+    const double u = pid.update(50e-9, y, 0.0).output;
+    y = plant.step(u);
+    if (y >= 50e-9 * (1 - std::exp(-1.0))) k63 = k;
+  }
+  ASSERT_GE(k63, 0);
+  EXPECT_LT(k63 * kTs, 15e-3);
+  EXPECT_LT(k63 * kTs, 3e-3);  // ~1/(2 pi 100 Hz) = 1.6 ms for a 100 Hz crossover
+}
