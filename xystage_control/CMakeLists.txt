@@ -24,6 +24,7 @@ add_library(xystage_control_core
   src/move_monitor.cpp
   src/notch_filter.cpp
   src/pid.cpp
+  src/simulated_session.cpp
   src/trajectory.cpp
   src/trajectory_control_law.cpp
 )
@@ -36,6 +37,12 @@ install(TARGETS xystage_control_core
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 
+# Bench: the Table VI comparison and the step/staircase/circle/cross-coupling figures (not run by ctest).
+add_executable(control_bench src/control_bench.cpp)
+target_link_libraries(control_bench xystage_control_core)
+
+install(TARGETS control_bench RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_control_core
     test/test_pid.cpp
@@ -46,4 +53,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_control_law.cpp
   )
   target_link_libraries(test_control_core xystage_control_core GTest::gtest_main)
+  # In-process integration: SimulatedStage + SampleLoop (manual pacing), all effects on, fixed seed.
+  catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp)
+  target_link_libraries(test_control_simulator xystage_control_core GTest::gtest_main)
 endif()

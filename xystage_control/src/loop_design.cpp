@@ -101,4 +101,28 @@ PidGains designPi(const DiscreteStateSpace& plant, double crossover_hz, double i
   return g;
 }
 
+PidGains designPiForPhaseMargin(const DiscreteStateSpace& plant, double crossover_hz, double phase_margin_deg,
+                                double sample_period, const PidGains& limits_and_filters, double* ratio) {
+  // Phase margin at the crossover as a function of the ratio w_c / w_i; it grows with the ratio (the PI zero
+  // moves down, its lag at w_c shrinks), so bisect on log(ratio).
+  auto marginAt = [&](double r) {
+    const PidGains g = designPi(plant, crossover_hz, r, sample_period, limits_and_filters);
+    const std::complex<double> l = pidFrequencyResponse(PidParameters::make(g, sample_period), crossover_hz) *
+                                   discreteFrequencyResponse(plant, crossover_hz, sample_period);
+    return 180.0 - std::abs(std::arg(l) * 180.0 / M_PI);
+  };
+  double lo = 0.5, hi = 1000.0;
+  if (marginAt(hi) < phase_margin_deg) {
+    throw std::invalid_argument("designPiForPhaseMargin: the plant leaves less than " + std::to_string(phase_margin_deg) +
+                                " deg of phase margin at " + std::to_string(crossover_hz) + " Hz even without integral action");
+  }
+  if (marginAt(lo) >= phase_margin_deg) hi = lo;
+  for (int i = 0; i < 60 && hi > lo; ++i) {
+    const double mid = std::sqrt(lo * hi);
+    (marginAt(mid) < phase_margin_deg ? lo : hi) = mid;
+  }
+  if (ratio != nullptr) *ratio = hi;
+  return designPi(plant, crossover_hz, hi, sample_period, limits_and_filters);
+}
+
 }  // namespace xystage_control

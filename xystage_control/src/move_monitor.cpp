@@ -19,7 +19,9 @@ void MoveRecord::consume(const Sample& s, std::uint64_t lost_before) {
   if (start < 0 || s.index < static_cast<std::uint64_t>(start)) return;
   const std::int64_t end = move_->end_index.load(std::memory_order_acquire);
   if (end >= 0 && s.index >= static_cast<std::uint64_t>(end)) {
-    outcome_ = MoveOutcome::kInterrupted;
+    // The loop stops the law in the very sample that entered the safe state: that is a fault, not a preempt.
+    const bool fault_here = s.index == static_cast<std::uint64_t>(end) && (s.flags & xystage_driver::fault::kSafeState);
+    outcome_ = fault_here ? MoveOutcome::kFaulted : MoveOutcome::kInterrupted;
     return;
   }
   if (!started_) {

@@ -149,8 +149,8 @@ TEST(TrajectoryControlLaw, MetricsMatchAnIndependentRecomputationFromTheSamples)
   EXPECT_EQ(r.trajectory_first_index, first);
   EXPECT_EQ(r.window_first_index, first + move->approach_samples + move->settling_samples);
   EXPECT_EQ(r.window_last_index, first + move->totalSamples() - 1);
-  EXPECT_NEAR(r.window_start, 0.5, 1e-12);  // 5 settling cycles of 10 Hz
-  EXPECT_NEAR(r.window_end, 1.0 - kTs, 1e-12);
+  EXPECT_NEAR(r.window_start, 1.0, 1e-12);  // 10 settling cycles of 10 Hz
+  EXPECT_NEAR(r.window_end, 1.5 - kTs, 1e-12);
   double max_abs = 0.0, sum = 0.0;
   std::size_t n = 0;
   for (const auto& s : recorder.all) {

@@ -37,10 +37,10 @@ TEST(TrajectoryBuilder, SineHasEquation40FeedforwardAndTheStatedWindow) {
   std::string why;
   const auto t = builder().build(sine(10.0, 2.5e-6), kCentre, &why);
   ASSERT_NE(t, nullptr) << why;
-  // Defaults: settling = max(2 cycles, ceil(0.5 s * 10 Hz)) = 5 cycles, then 5 measured cycles.
-  EXPECT_EQ(t->settling_cycles, 5);
-  EXPECT_EQ(t->properSamples(), 20000u);
-  EXPECT_EQ(t->settling_samples, 10000u);
+  // Defaults: settling = max(2 cycles, ceil(1 s * 10 Hz)) = 10 cycles, then 5 measured cycles.
+  EXPECT_EQ(t->settling_cycles, 10);
+  EXPECT_EQ(t->properSamples(), 30000u);
+  EXPECT_EQ(t->settling_samples, 20000u);
   EXPECT_TRUE(t->moving[0]);
   EXPECT_FALSE(t->moving[1]);
   const InverseModel x(gxx(), kTs);

@@ -33,4 +33,12 @@ LoopMargins computeMargins(const PidParameters& controller, const xystage_driver
 PidGains designPi(const xystage_driver::DiscreteStateSpace& plant, double crossover_hz, double integral_ratio,
                   double sample_period, const PidGains& limits_and_filters);
 
+/// The default rule (config/controller.yaml): crossover at `crossover_hz`, and the PI zero placed as high as a
+/// phase margin of `phase_margin_deg` at that crossover allows (more low-frequency gain where the plant has
+/// phase to spare: Gyy keeps 12 deg more than Gxx at 100 Hz). Returns the integral ratio used in *ratio.
+/// Throws std::invalid_argument when the plant alone leaves less than the requested margin.
+PidGains designPiForPhaseMargin(const xystage_driver::DiscreteStateSpace& plant, double crossover_hz,
+                                double phase_margin_deg, double sample_period, const PidGains& limits_and_filters,
+                                double* ratio = nullptr);
+
 }  // namespace xystage_control

@@ -61,7 +61,7 @@ struct TrajectorySettings {
   double default_step_duration = 0.2;        ///< s
   std::int64_t default_cycles = 5;
   std::int64_t default_settling_cycles = 2;
-  double min_settling_time = 0.5;            ///< s, settling window at least this long (slowest plant pole)
+  double min_settling_time = 1.0;            ///< s, settling window at least this long (13 x the slowest pole of Gxx, 79 ms)
   std::int64_t default_harmonics = 5;        ///< odd harmonics of a triangle's feedforward (k = 1..9)
   double approach_speed = 1e-4;              ///< m/s, average speed of the smooth approach
   double min_approach_time = 0.05;           ///< s

@@ -1,0 +1,73 @@
+// In-process closed loop on the driver's simulator: SimulatedStage + SampleLoop in manual pacing +
+// TrajectoryControlLaw + MoveMonitor, the same objects the nodelets wire together, driven synchronously.
+// Used by the integration tests and by control_bench; ROS-free.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "xystage_control/move_monitor.h"
+#include "xystage_control/trajectory_control_law.h"
+#include "xystage_driver/sample_loop.h"
+#include "xystage_driver/simulated_stage.h"
+
+namespace xystage_control {
+
+/// How the default gains are derived (config/controller.yaml, README "Gain derivation").
+struct GainDesign {
+  double crossover_frequency = 100.0;  ///< Hz, |L| = 1
+  double phase_margin = 65.0;          ///< deg at the crossover; sets the PI zero
+  AntiWindup anti_windup = AntiWindup::kConditionalIntegration;
+  double output_min = 0.0;             ///< V
+  double output_max = 10.0;            ///< V
+};
+
+/// Gains of `design` on the nominal plants.
+PidParameterSet defaultGainSet(const std::array<xystage_driver::TransferFunction, 2>& nominal, double sample_period,
+                               const GainDesign& design = GainDesign{});
+
+class SimulatedSession {
+ public:
+  struct Outcome {
+    bool accepted = false;
+    std::string why_not;
+    MoveResult result;
+    std::shared_ptr<PreparedTrajectory> move;
+    std::vector<xystage_driver::Sample> samples;  ///< every sample of the move (when asked for)
+  };
+
+  /// Starts the loop (manual pacing) with the stage resting at `initial_voltage` on both axes, attaches the law
+  /// and holds the current position in FEEDBACK. Throws std::runtime_error when the loop cannot start.
+  SimulatedSession(const xystage_driver::SimulatorConfig& simulator, const PidParameterSet& gains,
+                   const TrajectorySettings& settings, double initial_voltage = 5.0);
+  ~SimulatedSession();
+
+  /// Run `seconds` of loop time.
+  void run(double seconds);
+  /// Validate, play and measure one move; runs the loop until the move is over (plus `tail` s of hold).
+  Outcome move(const TrajectoryRequest& request, bool keep_samples = false, double tail = 0.0);
+
+  xystage_driver::SampleLoop& loop() { return *loop_; }
+  xystage_driver::SimulatedStage& stage() { return *stage_; }
+  TrajectoryControlLaw& law() { return *law_; }
+  const TrajectoryBuilder& builder() const { return *builder_; }
+  xystage_driver::Sample latest() const;
+
+ private:
+  struct Recorder : xystage_driver::SampleObserver {
+    std::vector<xystage_driver::Sample>* target = nullptr;
+    void onSamples(const xystage_driver::Sample* s, std::size_t n, std::uint64_t) override {
+      if (target != nullptr) target->insert(target->end(), s, s + n);
+    }
+  };
+
+  std::unique_ptr<xystage_driver::SimulatedStage> stage_;
+  std::unique_ptr<xystage_driver::SampleLoop> loop_;
+  std::unique_ptr<TrajectoryControlLaw> law_;
+  std::unique_ptr<TrajectoryBuilder> builder_;
+  MoveMonitor monitor_;
+  Recorder recorder_;
+};
+
+}  // namespace xystage_control

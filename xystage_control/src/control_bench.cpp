@@ -1,0 +1,224 @@
+// control_bench: the controller's figures on the simulator (lockstep-equivalent manual pacing, fixed seed,
+// all effects on): Table VI beside the paper, the 5 um step (Fig. 21), the 3 nm staircase (Fig. 20), the
+// circles of Figs. 26-27 and the closed-loop cross-coupling of Table V. Not run by ctest.
+//
+//   control_bench [--seed N] [--crossover HZ] [--ratio-x R] [--ratio-y R] [--conditional] [--tracking-time S]
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "xystage_control/loop_design.h"
+#include "xystage_control/simulated_session.h"
+
+using namespace xystage_control;
+using xystage_driver::SimulatorConfig;
+
+namespace {
+
+constexpr double kUm = 1e6, kNm = 1e9;
+
+TrajectoryRequest sineX(double frequency, ControllerMode mode) {
+  TrajectoryRequest r;
+  r.type = static_cast<int>(Shape::kSine);
+  r.axes = kAxisMaskX;
+  r.mode = static_cast<int>(mode);
+  r.offset = {20e-6, 20e-6};
+  r.amplitude = 2.5e-6;  // 5 um peak-to-peak (Table VI)
+  r.frequency = frequency;
+  return r;
+}
+
+TrajectoryRequest circle(double radius, double speed, double frequency) {
+  TrajectoryRequest r;
+  r.type = static_cast<int>(Shape::kCircle);
+  r.axes = 3;
+  r.mode = static_cast<int>(ControllerMode::kFeedforwardFeedback);
+  r.offset = {18.6e-6, 18.3e-6};  // 5 V on each axis through G(0)
+  r.amplitude = radius;
+  r.speed = speed;
+  r.frequency = frequency;
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  SimulatorConfig sim;  // every effect on (hysteresis, creep, mismatch, noise, quantisation, saturation)
+  GainDesign design;
+  double tracking_time = 0.0;
+  for (int i = 1; i < argc; ++i) {
+    const bool has_value = i + 1 < argc;
+    if (std::strcmp(argv[i], "--seed") == 0 && has_value) sim.seed = std::strtoull(argv[++i], nullptr, 10);
+    else if (std::strcmp(argv[i], "--crossover") == 0 && has_value) design.crossover_frequency = std::atof(argv[++i]);
+    else if (std::strcmp(argv[i], "--phase-margin") == 0 && has_value) design.phase_margin = std::atof(argv[++i]);
+    else if (std::strcmp(argv[i], "--back-calculation") == 0 && has_value) {
+      design.anti_windup = AntiWindup::kBackCalculation;
+      tracking_time = std::atof(argv[++i]);
+    } else {
+      std::fprintf(stderr, "usage: control_bench [--seed N] [--crossover HZ] [--phase-margin DEG] [--back-calculation TT_S]\n");
+      return 2;
+    }
+  }
+  const double ts = sim.sample_period;
+  PidParameterSet gains = defaultGainSet(sim.nominal, ts, design);
+  for (int a = 0; a < 2; ++a) {
+    PidGains g = gains[a].gains;
+    g.tracking_time = tracking_time;
+    gains[a] = PidParameters::make(g, ts);
+  }
+  const TrajectorySettings settings;
+  const auto wall_start = std::chrono::steady_clock::now();
+  std::uint64_t simulated_samples = 0;
+
+  std::printf("control_bench: simulator seed %llu, all effects on (mismatch, cross-coupling, hysteresis, creep,\n"
+              "noise %.1f nm RMS, 16-bit DAC/ADC, saturation); Ts = %.0f us\n\n",
+              static_cast<unsigned long long>(sim.seed), sim.noise.position_rms * kNm, ts * 1e6);
+  {
+    xystage_driver::SimulatedStage probe(sim);
+    std::printf("true plant DC gains (mismatch): X %.4f um/V, Y %.4f um/V (nominal 3.715, 3.664)\n\n",
+                probe.truePlant(0).dcGain() * kUm, probe.truePlant(1).dcGain() * kUm);
+  }
+
+  std::printf("== Gains (PI, crossover %.0f Hz, PI zero for %.0f deg phase margin, %s anti-windup) and margins of the sampled loop ==\n",
+              design.crossover_frequency, design.phase_margin,
+              design.anti_windup == AntiWindup::kConditionalIntegration ? "conditional-integration" : "back-calculation");
+  std::printf("axis  kp [V/um]  ki [V/(um s)]  integral corner [Hz]  crossover [Hz]  phase margin [deg]  gain margin [dB] @ [Hz]  Ms\n");
+  for (int a = 0; a < 2; ++a) {
+    const LoopMargins m =
+        computeMargins(gains[a], xystage_driver::DiscreteStateSpace::zeroOrderHold(sim.nominal[a], ts), ts);
+    std::printf("%s     %8.3f   %12.1f   %19.1f   %13.1f   %17.1f   %14.1f @ %6.0f   %.2f\n", a == 0 ? "X" : "Y",
+                gains[a].gains.kp / kUm, gains[a].gains.ki / kUm, gains[a].gains.ki / gains[a].gains.kp / (2 * M_PI), m.crossover_frequency, m.phase_margin, m.gain_margin,
+                m.phase_crossover_frequency, m.peak_sensitivity);
+  }
+
+  std::printf("\n== Table VI: 5 um p-p sine on X, MTE / RMSTE (um), metrics after the settling cycles ==\n");
+  std::printf("freq  controller             this stack: MTE     RMSTE    | paper: MTE   RMSTE   | window\n");
+  const double paper[2][2][2] = {{{0.097, 0.0024}, {0.041, 0.000767}}, {{0.251, 0.074}, {0.096, 0.021}}};
+  for (int fi = 0; fi < 2; ++fi) {
+    const double f = fi == 0 ? 1.0 : 10.0;
+    double mte[2], rms[2];
+    for (int ci = 0; ci < 2; ++ci) {
+      const ControllerMode mode = ci == 0 ? ControllerMode::kFeedback : ControllerMode::kFeedforwardFeedback;
+      SimulatedSession session(sim, gains, settings);
+      const auto o = session.move(sineX(f, mode));
+      simulated_samples += o.result.samples_seen;
+      mte[ci] = o.result.max_tracking_error[0];
+      rms[ci] = o.result.rms_tracking_error[0];
+      std::printf("%4.0f  %-21s  %9.4f  %9.6f    | %9.3f  %8.6f  | %.2f-%.2f s (%llu samples)\n", f,
+                  ci == 0 ? "feedback" : "feedforward+feedback", mte[ci] * kUm, rms[ci] * kUm, paper[fi][ci][0],
+                  paper[fi][ci][1], o.result.window_start, o.result.window_end,
+                  static_cast<unsigned long long>(o.result.sample_count));
+    }
+    std::printf("      reduction by FF:      MTE %5.1f %%  RMSTE %5.1f %%   | paper: MTE %5.1f %%  RMSTE %5.1f %%\n",
+                100 * (1 - mte[1] / mte[0]), 100 * (1 - rms[1] / rms[0]), 100 * (1 - paper[fi][1][0] / paper[fi][0][0]),
+                100 * (1 - paper[fi][1][1] / paper[fi][0][1]));
+  }
+
+  std::printf("\n== 5 um step on X (Fig. 21), FEEDBACK, from 10 um to 15 um ==\n");
+  {
+    SimulatedSession session(sim, gains, settings);
+    TrajectoryRequest hold;
+    hold.type = static_cast<int>(Shape::kStep);
+    hold.axes = kAxisMaskX;
+    hold.target = {10e-6, 0.0};
+    hold.duration = 0.3;
+    session.move(hold);
+    TrajectoryRequest step = hold;
+    step.target = {15e-6, 0.0};
+    step.duration = 0.2;
+    const auto o = session.move(step);
+    simulated_samples += o.result.samples_seen;
+    const StepFigures& f = o.result.step[0];
+    std::printf("time constant %.2f ms (paper: < 15 ms), rise 10-90 %% %.2f ms, overshoot %.2f %%, 2 %% settling %.2f ms,\n"
+                "steady-state error %.2f nm (mean over the last 10 %% of 0.2 s)\n",
+                f.time_constant * 1e3, f.rise_time * 1e3, f.overshoot * 100, f.settling_time * 1e3, f.steady_state_error * kNm);
+  }
+
+  std::printf("\n== 3 nm staircase on X (Fig. 20), FEEDBACK, 10 steps of 50 ms from 15 um ==\n");
+  {
+    SimulatedSession session(sim, gains, settings);
+    TrajectoryRequest r;
+    r.type = static_cast<int>(Shape::kStaircase);
+    r.axes = kAxisMaskX;
+    r.target = {15e-6, 0.0};
+    r.step_height = 3e-9;
+    r.step_count = 10;
+    r.step_dwell = 0.05;
+    const auto o = session.move(r, true);
+    simulated_samples += o.result.samples_seen;
+    const std::size_t dwell = 1000, first = o.move->approach_samples;
+    std::printf("level  mean position - first level [nm] (last 25 ms of each level)  increment [nm]  std [nm]\n");
+    double previous = 0.0, base = 0.0;
+    for (int level = 0; level <= 10; ++level) {
+      double sum = 0.0, sq = 0.0;
+      for (std::size_t k = first + level * dwell + dwell / 2; k < first + (level + 1) * dwell; ++k) {
+        sum += o.samples[k].position[0];
+        sq += o.samples[k].position[0] * o.samples[k].position[0];
+      }
+      const double n = dwell / 2, mean = sum / n, sd = std::sqrt(std::max(0.0, sq / n - mean * mean));
+      if (level == 0) base = mean;
+      std::printf("%5d  %10.2f  %58s %6.2f  %8.2f\n", level, (mean - base) * kNm, "", level == 0 ? 0.0 : (mean - previous) * kNm,
+                  sd * kNm);
+      previous = mean;
+    }
+    std::printf("MTE %.2f nm, RMSTE %.2f nm over the whole staircase (includes each 3 nm edge)\n",
+                o.result.max_tracking_error[0] * kNm, o.result.rms_tracking_error[0] * kNm);
+  }
+
+  std::printf("\n== Circles (Figs. 26-27), FF+FB, centre (18.6, 18.3) um ==\n");
+  std::printf("radius [um]  speed [um/s]  freq [Hz]  MTE x/y [nm]        RMSTE x/y [nm]      contour max/RMS [nm]\n");
+  struct CircleCase { double radius, speed, frequency; };
+  for (const CircleCase c : {CircleCase{10e-6, 62.8e-6, 0}, CircleCase{10e-6, 125.6e-6, 0}, CircleCase{10e-6, 251.2e-6, 0},
+                             CircleCase{10e-6, 502.4e-6, 0}, CircleCase{7.5e-6, 0, 4.0}, CircleCase{4e-6, 0, 8.0}}) {
+    SimulatedSession session(sim, gains, settings);
+    const auto o = session.move(circle(c.radius, c.speed, c.frequency));
+    const double speed = c.speed > 0 ? c.speed : 2 * M_PI * c.radius * c.frequency;
+    if (!o.accepted) {
+      std::printf("%10.1f  %12.1f  %9.2f  rejected: %s\n", c.radius * kUm, speed * kUm, speed / (2 * M_PI * c.radius),
+                  o.why_not.c_str());
+      continue;
+    }
+    simulated_samples += o.result.samples_seen;
+    std::printf("%10.1f  %12.1f  %9.2f  %7.2f / %7.2f   %7.2f / %7.2f   %7.2f / %7.2f\n", c.radius * kUm, speed * kUm,
+                o.move->frequency, o.result.max_tracking_error[0] * kNm, o.result.max_tracking_error[1] * kNm,
+                o.result.rms_tracking_error[0] * kNm, o.result.rms_tracking_error[1] * kNm, o.result.max_contour_error * kNm,
+                o.result.rms_contour_error * kNm);
+  }
+
+  std::printf("\n== Closed-loop cross-coupling X -> Y (Table V: 1.5 %%), FF+FB, X 1 Hz sine 26 um p-p, Y held ==\n");
+  {
+    SimulatedSession session(sim, gains, settings);
+    TrajectoryRequest r = sineX(1.0, ControllerMode::kFeedforwardFeedback);
+    r.offset = {18e-6, 18e-6};
+    r.amplitude = 13e-6;
+    const auto o = session.move(r, true);
+    simulated_samples += o.result.samples_seen;
+    double y_min = 1, y_max = -1, x_min = 1, x_max = -1;
+    for (std::size_t k = o.move->approach_samples + o.move->settling_samples; k < o.samples.size(); ++k) {
+      y_min = std::min(y_min, o.samples[k].position[1]);
+      y_max = std::max(y_max, o.samples[k].position[1]);
+      x_min = std::min(x_min, o.samples[k].position[0]);
+      x_max = std::max(x_max, o.samples[k].position[0]);
+    }
+    std::printf("X p-p %.3f um, Y p-p %.2f nm: closed-loop coupling %.4f %% (open-loop model: -50 dB = 0.32 %%)\n",
+                (x_max - x_min) * kUm, (y_max - y_min) * kNm, 100 * (y_max - y_min) / (x_max - x_min));
+  }
+
+  std::printf("\n== Feedforward alone (Eq. 40), 10 Hz 5 um p-p sine on X, simulator with the nonlinear effects and mismatch off ==\n");
+  for (bool quantised : {false, true}) {
+    SimulatorConfig ideal = SimulatorConfig::ideal();
+    ideal.quantisation.enabled = quantised;
+    SimulatedSession session(ideal, gains, settings);
+    const auto o = session.move(sineX(10.0, ControllerMode::kFeedforward));
+    simulated_samples += o.result.samples_seen;
+    std::printf("%-34s MTE %.3f nm, RMSTE %.3f nm  (bound: %s)\n", quantised ? "with 16-bit DAC and ADC:" : "without quantisation:",
+                o.result.max_tracking_error[0] * kNm, o.result.rms_tracking_error[0] * kNm,
+                quantised ? "ADC LSB/2 0.38 nm + DAC rounding through Gxx 0.28 nm" : "start transient 12 um x exp(-12.7) = 0.04 nm");
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  std::printf("\nsimulated %.1f s of moves in %.1f s wall clock (incl. settling holds)\n", simulated_samples * ts, wall);
+  return 0;
+}
