@@ -4,6 +4,7 @@
 
 #include "xystage_control/feedforward.h"
 #include "xystage_control/loop_design.h"
+#include "xystage_control/simulated_session.h"
 #include "xystage_control/trajectory.h"
 
 namespace xystage_control::testing {
@@ -18,18 +19,7 @@ inline xystage_driver::TransferFunction gyy() {
 inline TrajectoryBuilder builder(TrajectorySettings settings = TrajectorySettings{}) {
   return TrajectoryBuilder(settings, {InverseModel(gxx(), kTs), InverseModel(gyy(), kTs)});
 }
-/// The default gains: PI, crossover 100 Hz, integral corner at a fifth of it (config/controller.yaml).
-inline std::array<PidParameters, 2> defaultGains() {
-  PidGains limits;
-  limits.output_min = 0.0;
-  limits.output_max = 10.0;
-  std::array<PidParameters, 2> p;
-  int a = 0;
-  for (const auto& tf : {gxx(), gyy()}) {
-    p[a++] = PidParameters::make(
-        designPi(xystage_driver::DiscreteStateSpace::zeroOrderHold(tf, kTs), 100.0, 5.0, kTs, limits), kTs);
-  }
-  return p;
-}
+/// The default gains (config/controller.yaml): PI, crossover 100 Hz, 65 deg phase margin, 0-10 V.
+inline std::array<PidParameters, 2> defaultGains() { return defaultGainSet({gxx(), gyy()}, kTs); }
 
 }  // namespace xystage_control::testing

@@ -44,25 +44,43 @@ TEST(LoopMargins, PiOnAnIntegratorHasTheClosedFormPhaseMargin) {
 }
 
 TEST(DefaultGains, DerivedFromEquations37And38HaveTheStatedMargins) {
-  // The figures written in xystage_control/README.md: crossover 100 Hz on both axes, phase margin 74.7 deg (X)
-  // and 87.4 deg (Y), gain margins 39 dB (X, at 4.1 kHz) and 26 dB (Y, at 1.7 kHz).
-  struct Case { TransferFunction tf; double pm, gm, fp; };
-  for (const Case& c : {Case{gxx(), 74.7, 39.1, 4070.0}, Case{gyy(), 87.4, 26.0, 1742.0}}) {
+  // The default rule (config/controller.yaml, README): crossover 100 Hz, PI zero as high as a 65 deg phase margin
+  // allows. The figures written in the README: integral corners 38.7 Hz (X) and 67.4 Hz (Y), gain margins
+  // 39.8 dB (X, at 4.07 kHz) and 27.3 dB (Y, at 1.69 kHz), peak sensitivity below 1.1.
+  struct Case { TransferFunction tf; double corner, gm, fp; };
+  for (const Case& c : {Case{gxx(), 38.7, 39.8, 4068.0}, Case{gyy(), 67.4, 27.3, 1691.0}}) {
     const DiscreteStateSpace plant = DiscreteStateSpace::zeroOrderHold(c.tf, kTs);
     PidGains limits;
     limits.output_min = 0.0;
     limits.output_max = 10.0;
-    const PidGains g = designPi(plant, kCrossover, kIntegralRatio, kTs, limits);
+    double ratio = 0.0;
+    const PidGains g = designPiForPhaseMargin(plant, kCrossover, 65.0, kTs, limits, &ratio);
+    EXPECT_NEAR(kCrossover / ratio, c.corner, 0.2);
+    EXPECT_NEAR(g.ki / g.kp / (2 * M_PI), c.corner, 0.2);
     const LoopMargins m = computeMargins(PidParameters::make(g, kTs), plant, kTs);
     EXPECT_NEAR(m.crossover_frequency, kCrossover, 0.5);
     EXPECT_EQ(m.gain_crossings, 1);
-    EXPECT_NEAR(m.phase_margin, c.pm, 1.0);
-    EXPECT_NEAR(m.gain_margin, c.gm, 1.0);
-    EXPECT_NEAR(m.phase_crossover_frequency, c.fp, 0.03 * c.fp);
-    EXPECT_GE(m.phase_margin, 60.0);
-    EXPECT_GE(m.gain_margin, 12.0);
-    EXPECT_LT(m.peak_sensitivity, 1.5);
+    EXPECT_NEAR(m.phase_margin, 65.0, 0.2);
+    EXPECT_NEAR(m.gain_margin, c.gm, 0.3);
+    EXPECT_NEAR(m.phase_crossover_frequency, c.fp, 0.02 * c.fp);
+    EXPECT_LT(m.peak_sensitivity, 1.1);
   }
+}
+
+TEST(DefaultGains, RatioFiveDesignLeavesMoreMarginThanNeeded) {
+  // The plain rule w_i = w_c / 5 would leave 74.7 deg (X) and 87.4 deg (Y): Gyy has phase to spare at 100 Hz, which
+  // the phase-margin rule spends on low-frequency gain instead.
+  struct Case { TransferFunction tf; double pm; };
+  for (const Case& c : {Case{gxx(), 74.7}, Case{gyy(), 87.4}}) {
+    const DiscreteStateSpace plant = DiscreteStateSpace::zeroOrderHold(c.tf, kTs);
+    const PidGains g = designPi(plant, kCrossover, kIntegralRatio, kTs, PidGains{});
+    EXPECT_NEAR(computeMargins(PidParameters::make(g, kTs), plant, kTs).phase_margin, c.pm, 0.5);
+  }
+}
+
+TEST(DefaultGains, ImpossibleMarginIsRejected) {
+  const DiscreteStateSpace plant = DiscreteStateSpace::zeroOrderHold(gyy(), kTs);
+  EXPECT_THROW(designPiForPhaseMargin(plant, 2000.0, 65.0, kTs, PidGains{}), std::invalid_argument);
 }
 
 TEST(DefaultGains, LinearClosedLoopStepIsFastEnoughForFig21) {
@@ -72,7 +90,7 @@ TEST(DefaultGains, LinearClosedLoopStepIsFastEnoughForFig21) {
   PidGains limits;
   limits.output_min = -1e3;
   limits.output_max = 1e3;
-  AxisPid pid(PidParameters::make(designPi(nominal, kCrossover, kIntegralRatio, kTs, limits), kTs));
+  AxisPid pid(PidParameters::make(designPiForPhaseMargin(nominal, kCrossover, 65.0, kTs, limits), kTs));
   DiscreteStateSpace plant = nominal;
   double y = 0.0;
   int k63 = -1;
