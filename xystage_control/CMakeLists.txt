@@ -4,13 +4,23 @@ project(xystage_control)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-find_package(catkin REQUIRED COMPONENTS xystage_driver)
+find_package(catkin REQUIRED COMPONENTS
+  actionlib
+  dynamic_reconfigure
+  nodelet
+  pluginlib
+  roscpp
+  xystage_driver
+  xystage_msgs
+)
 find_package(Eigen3 REQUIRED)
+
+generate_dynamic_reconfigure_options(cfg/Gains.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES xystage_control_core
-  CATKIN_DEPENDS xystage_driver
+  LIBRARIES xystage_control_core xystage_controller_nodelet
+  CATKIN_DEPENDS actionlib dynamic_reconfigure nodelet pluginlib roscpp xystage_driver xystage_msgs
   DEPENDS EIGEN3
 )
 
@@ -28,14 +38,21 @@ add_library(xystage_control_core
   src/trajectory.cpp
   src/trajectory_control_law.cpp
 )
-target_link_libraries(xystage_control_core ${catkin_LIBRARIES})
+# Only the driver's ROS-free core: nothing from ros/ in the control math.
+target_link_libraries(xystage_control_core ${xystage_driver_LIBRARIES})
 add_dependencies(xystage_control_core ${catkin_EXPORTED_TARGETS})
 
-install(TARGETS xystage_control_core
+# The ROS wrapper: controller nodelet (parameters, action server, dynamic_reconfigure).
+add_library(xystage_controller_nodelet src/controller_nodelet.cpp)
+target_link_libraries(xystage_controller_nodelet xystage_control_core ${catkin_LIBRARIES})
+add_dependencies(xystage_controller_nodelet ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
+
+install(TARGETS xystage_control_core xystage_controller_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 # Bench: the Table VI comparison and the step/staircase/circle/cross-coupling figures (not run by ctest).
 add_executable(control_bench src/control_bench.cpp)

@@ -10,7 +10,20 @@
 
   <buildtool_depend>catkin</buildtool_depend>
   <depend>xystage_driver</depend>
+  <depend>xystage_msgs</depend>
+  <depend>roscpp</depend>
+  <depend>nodelet</depend>
+  <depend>pluginlib</depend>
+  <depend>actionlib</depend>
+  <depend>dynamic_reconfigure</depend>
   <build_depend>eigen</build_depend>
   <build_export_depend>eigen</build_export_depend>
   <test_depend>gtest</test_depend>
+  <test_depend>rostest</test_depend>
+  <test_depend>rospy</test_depend>
+  <test_depend>actionlib</test_depend>
+
+  <export>
+    <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+  </export>
 </package>

@@ -148,6 +148,11 @@ MoveProgress MoveMonitor::progress(const MoveRecord& record) const {
   return record.progress();
 }
 
+void MoveMonitor::abandon(MoveRecord& record, MoveOutcome outcome) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  record.abandon(outcome);
+}
+
 MoveResult MoveMonitor::result(const MoveRecord& record) const {
   std::lock_guard<std::mutex> lock(mutex_);
   return record.result();

@@ -91,6 +91,8 @@ class MoveMonitor : public xystage_driver::SampleObserver {
   /// Wait until a sample with index >= `index` has been seen.
   bool waitForIndex(std::uint64_t index, std::chrono::milliseconds timeout);
   MoveProgress progress(const MoveRecord& record) const;
+  /// MoveRecord::abandon under the monitor's lock (the drain thread may be feeding the record).
+  void abandon(MoveRecord& record, MoveOutcome outcome);
   MoveResult result(const MoveRecord& record) const;
 
  private:

@@ -1,0 +1,46 @@
+# Controller nodelet /xystage/controller (xystage_control/ControllerNodelet), loaded into its private namespace
+# by launch/controller.launch. SI units. The nominal plants come from config/plant.yaml and the travel and
+# voltage limits from config/stage.yaml (both under /xystage).
+
+# Default gains are DERIVED from the nominal plant (xystage_control/README.md, "Gain derivation"): a PI whose
+# sampled open loop crosses 0 dB at crossover_frequency, with its zero placed as high as phase_margin allows.
+# With Eqs. (37)-(38) this gives kp 1.239e7 V/m, ki 3.012e9 V/(m s) on X and kp 9.14e5 V/m, ki 3.871e8 V/(m s)
+# on Y; gain margins 39.8 dB (X) and 27.3 dB (Y).
+gain_design:
+  crossover_frequency: 100.0   # Hz, about a third of the 340 Hz unloaded resonance (Table V)
+  phase_margin: 65.0           # deg
+
+# Per axis. kp / ki given here replace the derived ones (the log says which are in use). Live changes:
+# rosrun rqt_reconfigure rqt_reconfigure  (or dynparam set /xystage/controller x_kp 1.0e7).
+x:
+  kd: 0.0                          # V s/m, on the measurement (no set-point kick); 0: the PI already has 65 deg
+  derivative_filter_time: 0.0      # s, first-order filter of the derivative term
+  anti_windup: conditional_integration   # or back_calculation (then tracking_time, s; 0 = Ti = kp/ki)
+  tracking_time: 0.0               # s
+  notch1: {frequency: 0.0, width: 50.0, depth: 0.0}   # Hz, Hz, gain at the centre; frequency 0 = off
+  notch2: {frequency: 0.0, width: 50.0, depth: 0.0}
+y:
+  kd: 0.0
+  derivative_filter_time: 0.0
+  anti_windup: conditional_integration
+  tracking_time: 0.0
+  notch1: {frequency: 0.0, width: 50.0, depth: 0.0}
+  notch2: {frequency: 0.0, width: 50.0, depth: 0.0}
+
+# Goal validation and defaults of the Trajectory action (xystage_control/README.md, "Validation rules").
+trajectory:
+  voltage_headroom: 0.0          # V kept free at both ends of 0-10 V when checking the inverse-model voltage
+  max_frequency: 200.0           # Hz, fundamental of SINE / TRIANGLE / CIRCLE
+  max_harmonic_frequency: 2000.0 # Hz, highest harmonic the feedforward inverts
+  max_duration: 60.0             # s, approach + trajectory (the move is sampled in memory: 32 B per sample)
+  default_step_duration: 0.2     # s, STEP hold when duration = 0
+  default_cycles: 5              # measured periods when cycles = 0 (added to the settling cycles)
+  default_settling_cycles: 2     # periods excluded from the metrics when settling_cycles = 0 ...
+  min_settling_time: 1.0         # s ... and at least this long (13 x the 79 ms slowest pole of Gxx)
+  default_harmonics: 5           # TRIANGLE: odd harmonics 1, 3, 5, 7, 9 in the feedforward (Eq. 42)
+  approach_speed: 1.0e-4         # m/s, mean speed of the smooth (quintic) approach to the first point
+  min_approach_time: 0.05        # s
+  step_pre_hold: 0.01            # s, STEP: hold before the step so that it starts from rest
+
+feedback_period: 0.1             # s (wall clock), action feedback rate
+loop_timeout: 10.0               # s to wait for the driver's loop before reporting that it is missing

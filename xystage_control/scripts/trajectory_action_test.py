@@ -1,0 +1,214 @@
+#!/usr/bin/env python3
+"""rostest client for /xystage/trajectory, run as a separate process from the driver + controller nodelets.
+
+Sends every goal type and checks the result's metrics against the samples recorded from /xystage/samples
+(recomputed here from the raw SampleBlock arrays, over the window the result states), plus the rejections
+and preemption. SI units throughout; nm/um only in messages.
+"""
+import math
+import sys
+import threading
+import time
+import unittest
+
+import actionlib
+import numpy as np
+import rospy
+import rostest
+from actionlib_msgs.msg import GoalStatus
+from xystage_msgs.msg import SampleBlock, TrajectoryAction, TrajectoryGoal, TrajectoryResult, ControllerMode
+
+PKG = "xystage_control"
+SERVER_TIMEOUT = 60.0   # s (wall) for the driver and controller to come up
+MOVE_TIMEOUT = 120.0    # s (wall) for one move in lockstep
+REL_TOL = 1e-9          # metrics are recomputed from the very same doubles
+
+
+class SampleRecorder:
+    """Every sample of /xystage/samples, indexed by the loop's sample index."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.blocks = {}
+        self.max_index = -1
+        self.gaps = 0
+        self.sub = rospy.Subscriber("/xystage/samples", SampleBlock, self.callback, queue_size=100000, tcp_nodelay=True)
+
+    def callback(self, msg):
+        with self.lock:
+            if msg.lost_before:
+                self.gaps += 1
+            self.blocks[msg.first_index] = msg
+            self.max_index = max(self.max_index, msg.first_index + msg.count - 1)
+
+    def wait_for(self, index, timeout=30.0):
+        deadline = time.time() + timeout
+        while time.time() < deadline and not rospy.is_shutdown():
+            with self.lock:
+                if self.max_index >= index:
+                    return True
+            time.sleep(0.02)
+        return False
+
+    def arrays(self, first, last):
+        """reference, position (n x 2 each) and flags for loop indices first..last inclusive; None if incomplete."""
+        n = last - first + 1
+        ref = np.full((n, 2), np.nan)
+        pos = np.full((n, 2), np.nan)
+        with self.lock:
+            for start, b in self.blocks.items():
+                end = start + b.count - 1
+                if end < first or start > last:
+                    continue
+                lo, hi = max(first, start), min(last, end)
+                src = slice(lo - start, hi - start + 1)
+                dst = slice(lo - first, hi - first + 1)
+                ref[dst, 0] = np.asarray(b.reference_x)[src]
+                ref[dst, 1] = np.asarray(b.reference_y)[src]
+                pos[dst, 0] = np.asarray(b.position_x)[src]
+                pos[dst, 1] = np.asarray(b.position_y)[src]
+        if np.isnan(ref).any():
+            return None, None
+        return ref, pos
+
+
+class TrajectoryActionTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("trajectory_action_test", anonymous=True)
+        cls.recorder = SampleRecorder()
+        cls.client = actionlib.SimpleActionClient("/xystage/trajectory", TrajectoryAction)
+        if not cls.client.wait_for_server(rospy.Duration(SERVER_TIMEOUT)):
+            raise AssertionError("no action server /xystage/trajectory after %.0f s: is the controller nodelet loaded "
+                                 "into /xystage/manager and attached to the driver's loop?" % SERVER_TIMEOUT)
+        if not cls.recorder.wait_for(0, SERVER_TIMEOUT):
+            raise AssertionError("no SampleBlock on /xystage/samples after %.0f s" % SERVER_TIMEOUT)
+
+    # ---- helpers ----
+    def send(self, goal, timeout=MOVE_TIMEOUT):
+        self.client.send_goal(goal)
+        if not self.client.wait_for_result(rospy.Duration(timeout)):
+            self.client.cancel_goal()
+            self.fail("no result within %.0f s (state %d)" % (timeout, self.client.get_state()))
+        return self.client.get_state(), self.client.get_result()
+
+    def window(self, result):
+        self.assertGreater(result.sample_count, 0, "empty metrics window")
+        self.assertEqual(result.window_last_index - result.window_first_index + 1, result.sample_count)
+        self.assertTrue(self.recorder.wait_for(result.window_last_index),
+                        "the samples up to index %d never arrived on /xystage/samples" % result.window_last_index)
+        ref, pos = self.recorder.arrays(result.window_first_index, result.window_last_index)
+        self.assertIsNotNone(ref, "samples missing from the record in the result's window")
+        return ref, pos
+
+    def check_tracking(self, result, axes):
+        ref, pos = self.window(result)
+        err = ref - pos
+        for a in axes:
+            mte = np.max(np.abs(err[:, a]))
+            rms = math.sqrt(np.mean(err[:, a] ** 2))
+            self.assertAlmostEqual(result.max_tracking_error[a] / mte, 1.0, delta=REL_TOL,
+                                   msg="axis %d MTE %.6g m vs recomputed %.6g m" % (a, result.max_tracking_error[a], mte))
+            self.assertAlmostEqual(result.rms_tracking_error[a] / rms, 1.0, delta=1e-6,
+                                   msg="axis %d RMSTE %.6g m vs recomputed %.6g m" % (a, result.rms_tracking_error[a], rms))
+        return ref, pos
+
+    @staticmethod
+    def goal(**fields):
+        g = TrajectoryGoal()
+        g.axes = TrajectoryGoal.AXIS_X
+        g.mode = ControllerMode.FEEDBACK
+        for k, v in fields.items():
+            setattr(g, k, v)
+        return g
+
+    # ---- tests (named after behaviours; run in alphabetical order) ----
+    def test_a_step_result_matches_recorded_samples(self):
+        state, r = self.send(self.goal(type=TrajectoryGoal.STEP, target=[10e-6, 0.0], duration=0.2))
+        self.assertEqual(state, GoalStatus.SUCCEEDED, r.error_string)
+        state, r = self.send(self.goal(type=TrajectoryGoal.STEP, target=[15e-6, 0.0], duration=0.2))
+        self.assertEqual(state, GoalStatus.SUCCEEDED, r.error_string)
+        self.assertEqual(r.error_code, TrajectoryResult.SUCCESS)
+        ref, pos = self.check_tracking(r, [0])
+        # Time constant recomputed from the recorded positions: first sample at 63.2 % of the 5 um step.
+        initial_ref, _ = self.recorder.arrays(r.window_first_index - 1, r.window_first_index - 1)
+        initial = initial_ref[0, 0]
+        fraction = (pos[:, 0] - initial) / (15e-6 - initial)
+        k63 = int(np.argmax(fraction >= 1 - math.exp(-1)))
+        self.assertAlmostEqual(r.time_constant[0], k63 * 5e-5, delta=1e-9)
+        self.assertLess(r.time_constant[0], 15e-3, "Fig. 21: time constant under 15 ms")
+        self.assertLess(r.overshoot[0], 0.05)
+
+    def test_b_staircase_result_matches_recorded_samples(self):
+        state, r = self.send(self.goal(type=TrajectoryGoal.STAIRCASE, target=[15e-6, 0.0], step_height=3e-9,
+                                       step_count=5, step_dwell=0.05))
+        self.assertEqual(state, GoalStatus.SUCCEEDED, r.error_string)
+        ref, pos = self.check_tracking(r, [0])
+        self.assertAlmostEqual(ref[-1, 0] - ref[0, 0], 15e-9, delta=1e-15)
+        # Each 3 nm level is resolved: means of the last half of each 50 ms level rise by 3 nm +- 1 nm.
+        means = [np.mean(pos[k * 1000 + 500:(k + 1) * 1000, 0]) for k in range(6)]
+        for k in range(1, 6):
+            self.assertAlmostEqual(means[k] - means[k - 1], 3e-9, delta=1e-9, msg="level %d" % k)
+
+    def test_c_sine_feedforward_feedback_result_matches_recorded_samples(self):
+        state, r = self.send(self.goal(type=TrajectoryGoal.SINE, mode=ControllerMode.FEEDFORWARD_FEEDBACK,
+                                       offset=[20e-6, 20e-6], amplitude=2.5e-6, frequency=10.0))
+        self.assertEqual(state, GoalStatus.SUCCEEDED, r.error_string)
+        self.check_tracking(r, [0])
+        self.assertAlmostEqual(r.window_start, 1.0, delta=1e-9)  # 10 settling cycles at 10 Hz
+        self.assertLess(r.max_tracking_error[0], 0.096e-6, "Table VI, FF+FB at 10 Hz")
+
+    def test_d_triangle_result_matches_recorded_samples(self):
+        state, r = self.send(self.goal(type=TrajectoryGoal.TRIANGLE, axes=TrajectoryGoal.AXIS_XY,
+                                       mode=ControllerMode.FEEDFORWARD_FEEDBACK, offset=[20e-6, 18e-6],
+                                       amplitude=2e-6, frequency=2.0, harmonics=5, cycles=4, settling_cycles=2))
+        self.assertEqual(state, GoalStatus.SUCCEEDED, r.error_string)
+        self.check_tracking(r, [0, 1])
+
+    def test_e_circle_contour_error_matches_recorded_samples(self):
+        state, r = self.send(self.goal(type=TrajectoryGoal.CIRCLE, axes=TrajectoryGoal.AXIS_XY,
+                                       mode=ControllerMode.FEEDFORWARD_FEEDBACK, offset=[18.6e-6, 18.3e-6],
+                                       amplitude=10e-6, speed=62.8e-6, cycles=4))
+        self.assertEqual(state, GoalStatus.SUCCEEDED, r.error_string)
+        ref, pos = self.check_tracking(r, [0, 1])
+        contour = np.hypot(pos[:, 0] - 18.6e-6, pos[:, 1] - 18.3e-6) - 10e-6
+        self.assertAlmostEqual(r.max_contour_error / np.max(np.abs(contour)), 1.0, delta=1e-6)
+        self.assertAlmostEqual(r.rms_contour_error / math.sqrt(np.mean(contour ** 2)), 1.0, delta=1e-6)
+
+    def test_f_goal_outside_travel_is_rejected(self):
+        state, r = self.send(self.goal(type=TrajectoryGoal.STEP, target=[45e-6, 0.0]), timeout=10.0)
+        self.assertEqual(state, GoalStatus.ABORTED)
+        self.assertEqual(r.error_code, TrajectoryResult.INVALID_GOAL)
+        self.assertIn("travel", r.error_string)
+
+    def test_g_nan_and_unknown_shape_are_rejected(self):
+        state, r = self.send(self.goal(type=TrajectoryGoal.SINE, amplitude=float("nan"), frequency=1.0), timeout=10.0)
+        self.assertEqual(r.error_code, TrajectoryResult.INVALID_GOAL)
+        self.assertIn("amplitude is not a finite number", r.error_string)
+        state, r = self.send(self.goal(type=7), timeout=10.0)
+        self.assertEqual(r.error_code, TrajectoryResult.INVALID_GOAL)
+        self.assertIn("not a supported shape", r.error_string)
+
+    def test_h_cancel_brings_the_stage_to_a_controlled_hold(self):
+        self.client.send_goal(self.goal(type=TrajectoryGoal.SINE, mode=ControllerMode.FEEDFORWARD_FEEDBACK,
+                                        offset=[20e-6, 20e-6], amplitude=2.5e-6, frequency=1.0, cycles=40))
+        deadline = time.time() + 30.0
+        while self.client.get_state() != GoalStatus.ACTIVE and time.time() < deadline:
+            time.sleep(0.01)
+        time.sleep(0.5)
+        self.client.cancel_goal()
+        self.assertTrue(self.client.wait_for_result(rospy.Duration(30.0)), "no result after cancel")
+        r = self.client.get_result()
+        self.assertEqual(self.client.get_state(), GoalStatus.PREEMPTED)
+        self.assertEqual(r.error_code, TrajectoryResult.PREEMPTED)
+        # The samples up to the preemption are in the record, and afterwards the reference holds still.
+        last = self.recorder.max_index
+        self.assertTrue(self.recorder.wait_for(last + 4000))
+        ref, pos = self.recorder.arrays(last + 2000, last + 4000)
+        self.assertIsNotNone(ref)
+        self.assertLess(np.ptp(ref[:, 0]), 1e-15, "reference moves after the cancel")
+        self.assertLess(np.max(np.abs(ref[:, 0] - pos[:, 0])), 50e-9, "stage not held at the reference")
+
+
+if __name__ == "__main__":
+    rostest.rosrun(PKG, "trajectory_action", TrajectoryActionTest, sys.argv)

@@ -1,0 +1,412 @@
+// xystage_control/ControllerNodelet: the thin ROS wrapper of the controller. Loaded into the driver's nodelet
+// manager, it finds the driver's LoopHost in xystage_driver::LoopRegistry, attaches a TrajectoryControlLaw to the
+// 20 kHz loop, serves the Trajectory action (/xystage/trajectory) and takes gains from dynamic_reconfigure.
+// Everything numeric lives in xystage_control_core; this file only converts parameters and messages.
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <actionlib/server/simple_action_server.h>
+#include <dynamic_reconfigure/server.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/ros.h>
+
+#include "xystage_control/GainsConfig.h"
+#include "xystage_control/loop_design.h"
+#include "xystage_control/move_monitor.h"
+#include "xystage_control/simulated_session.h"
+#include "xystage_control/trajectory_control_law.h"
+#include "xystage_driver/loop_host.h"
+#include "xystage_msgs/TrajectoryAction.h"
+
+namespace xystage_control {
+namespace {
+
+using TrajectoryServer = actionlib::SimpleActionServer<xystage_msgs::TrajectoryAction>;
+using Result = xystage_msgs::TrajectoryResult;
+
+/// A required parameter: missing or of the wrong type is an error naming the full parameter name.
+template <class T>
+T required(const ros::NodeHandle& nh, const std::string& name) {
+  T value;
+  if (!nh.getParam(name, value)) {
+    throw std::runtime_error("missing or malformed required parameter " + nh.resolveName(name));
+  }
+  return value;
+}
+
+/// An optional parameter: its default when absent, logged with the value used.
+template <class T>
+T optional(const ros::NodeHandle& nh, const std::string& name, const T& fallback, bool* given = nullptr) {
+  T value;
+  const bool found = nh.getParam(name, value);
+  if (given != nullptr) *given = found;
+  if (!found) value = fallback;
+  return value;
+}
+
+AxisArray axisPair(const ros::NodeHandle& nh, const std::string& name) {
+  const std::vector<double> v = required<std::vector<double>>(nh, name);
+  if (v.size() != 2 || !std::isfinite(v[0]) || !std::isfinite(v[1])) {
+    throw std::runtime_error("parameter " + nh.resolveName(name) + " must be a list of two finite numbers [x, y]");
+  }
+  return {v[0], v[1]};
+}
+
+xystage_driver::TransferFunction plantFromParameters(const ros::NodeHandle& nh, const std::string& axis) {
+  const std::string base = "nominal_plant/" + axis;
+  try {
+    return xystage_driver::TransferFunction(required<std::vector<double>>(nh, base + "/numerator"),
+                                            required<std::vector<double>>(nh, base + "/denominator"));
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error("parameter " + nh.resolveName(base) + ": " + e.what());
+  }
+}
+
+const char* const kAxisNames[2] = {"x", "y"};
+
+}  // namespace
+
+class ControllerNodelet : public nodelet::Nodelet {
+ public:
+  ~ControllerNodelet() override { shutdown(); }
+
+ private:
+  void onInit() override {
+    ros::NodeHandle& nh = getNodeHandle();          // /xystage
+    ros::NodeHandle& pnh = getPrivateNodeHandle();  // /xystage/controller
+    try {
+      loadConfiguration(nh, pnh);
+    } catch (const std::exception& e) {
+      NODELET_FATAL("controller: %s; the controller stays inactive", e.what());
+      return;
+    }
+    loop_name_ = optional<std::string>(pnh, "loop", nh.resolveName("driver"));
+    NODELET_INFO("controller: looking for the sample loop '%s' (param %s)", loop_name_.c_str(),
+                 pnh.resolveName("loop").c_str());
+    server_ = std::make_unique<TrajectoryServer>(nh, "trajectory", [this](const xystage_msgs::TrajectoryGoalConstPtr& goal) { execute(goal); }, false);
+    reconfigure_ = std::make_unique<dynamic_reconfigure::Server<GainsConfig>>(reconfigure_mutex_, pnh);
+    reconfigure_->setCallback([this](GainsConfig& config, uint32_t level) { reconfigure(config, level); });
+    attach_timer_ = nh.createWallTimer(ros::WallDuration(0.1), &ControllerNodelet::tryAttach, this);
+  }
+
+  void loadConfiguration(const ros::NodeHandle& nh, const ros::NodeHandle& pnh) {
+    ts_ = required<double>(nh, "nominal_plant/sample_period");
+    if (!(ts_ > 0.0)) throw std::runtime_error("parameter " + nh.resolveName("nominal_plant/sample_period") + " must be > 0 s");
+    const std::array<xystage_driver::TransferFunction, 2> nominal{plantFromParameters(nh, "x"), plantFromParameters(nh, "y")};
+
+    TrajectorySettings s;
+    s.sample_period = ts_;
+    s.travel_min = axisPair(nh, "stage/travel_min");
+    s.travel_max = axisPair(nh, "stage/travel_max");
+    s.voltage_min = axisPair(nh, "stage/voltage_min");
+    s.voltage_max = axisPair(nh, "stage/voltage_max");
+    const ros::NodeHandle t(pnh, "trajectory");
+    s.voltage_headroom = optional(t, "voltage_headroom", s.voltage_headroom);
+    s.max_frequency = optional(t, "max_frequency", s.max_frequency);
+    s.max_harmonic_frequency = optional(t, "max_harmonic_frequency", s.max_harmonic_frequency);
+    s.max_duration = optional(t, "max_duration", s.max_duration);
+    s.default_step_duration = optional(t, "default_step_duration", s.default_step_duration);
+    s.default_cycles = optional(t, "default_cycles", static_cast<int>(s.default_cycles));
+    s.default_settling_cycles = optional(t, "default_settling_cycles", static_cast<int>(s.default_settling_cycles));
+    s.min_settling_time = optional(t, "min_settling_time", s.min_settling_time);
+    s.default_harmonics = optional(t, "default_harmonics", static_cast<int>(s.default_harmonics));
+    s.approach_speed = optional(t, "approach_speed", s.approach_speed);
+    s.min_approach_time = optional(t, "min_approach_time", s.min_approach_time);
+    s.step_pre_hold = optional(t, "step_pre_hold", s.step_pre_hold);
+    try {
+      builder_ = std::make_unique<TrajectoryBuilder>(
+          s, std::array<InverseModel, 2>{InverseModel(nominal[0], ts_), InverseModel(nominal[1], ts_)});
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(std::string("parameters under ") + t.getNamespace() + ": " + e.what());
+    }
+    feedback_period_ = optional(pnh, "feedback_period", 0.1);
+    loop_timeout_ = optional(pnh, "loop_timeout", 10.0);
+
+    // Gains: the design rule on the nominal plant, unless a gain is given explicitly in controller.yaml.
+    GainDesign design;
+    const ros::NodeHandle d(pnh, "gain_design");
+    design.crossover_frequency = optional(d, "crossover_frequency", design.crossover_frequency);
+    design.phase_margin = optional(d, "phase_margin", design.phase_margin);
+    design.output_min = std::min(s.voltage_min[0], s.voltage_min[1]);
+    design.output_max = std::max(s.voltage_max[0], s.voltage_max[1]);
+    PidParameterSet derived;
+    try {
+      derived = defaultGainSet(nominal, ts_, design);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(std::string("parameters under ") + d.getNamespace() + ": " + e.what());
+    }
+    for (int a = 0; a < 2; ++a) {
+      const ros::NodeHandle ax(pnh, kAxisNames[a]);
+      PidGains g = derived[a].gains;
+      g.output_min = s.voltage_min[a];
+      g.output_max = s.voltage_max[a];
+      bool kp_given = false, ki_given = false;
+      g.kp = optional(ax, "kp", g.kp, &kp_given);
+      g.ki = optional(ax, "ki", g.ki, &ki_given);
+      g.kd = optional(ax, "kd", g.kd);
+      g.derivative_filter_time = optional(ax, "derivative_filter_time", g.derivative_filter_time);
+      const std::string aw = optional<std::string>(ax, "anti_windup", "conditional_integration");
+      if (aw == "conditional_integration") g.anti_windup = AntiWindup::kConditionalIntegration;
+      else if (aw == "back_calculation") g.anti_windup = AntiWindup::kBackCalculation;
+      else throw std::runtime_error("parameter " + ax.resolveName("anti_windup") + " must be back_calculation or conditional_integration, got '" + aw + "'");
+      g.tracking_time = optional(ax, "tracking_time", g.tracking_time);
+      for (int n = 0; n < kMaxNotches; ++n) {
+        const ros::NodeHandle notch(ax, "notch" + std::to_string(n + 1));
+        g.notches[n].frequency = optional(notch, "frequency", 0.0);
+        g.notches[n].width = optional(notch, "width", 50.0);
+        g.notches[n].depth = optional(notch, "depth", 0.0);
+      }
+      try {
+        gains_[a] = PidParameters::make(g, ts_);
+      } catch (const std::invalid_argument& e) {
+        throw std::runtime_error("parameters under " + ax.getNamespace() + ": " + e.what());
+      }
+      const LoopMargins m = computeMargins(gains_[a], builder_->inverse(a).discretePlant(), ts_);
+      NODELET_INFO("controller %s axis: kp %.4g V/m (%s), ki %.4g V/(m s) (%s), kd %.3g V s/m; on the nominal plant: "
+                   "crossover %.1f Hz, phase margin %.1f deg, gain margin %.1f dB",
+                   kAxisNames[a], g.kp, kp_given ? "from YAML" : "derived", g.ki, ki_given ? "from YAML" : "derived", g.kd,
+                   m.crossover_frequency, m.phase_margin, m.gain_margin);
+      // Seed dynamic_reconfigure with the values in use.
+      const std::string p = kAxisNames[a];
+      pnh.setParam(p + "_kp", g.kp);
+      pnh.setParam(p + "_ki", g.ki);
+      pnh.setParam(p + "_kd", g.kd);
+      pnh.setParam(p + "_derivative_filter_time", g.derivative_filter_time);
+      pnh.setParam(p + "_anti_windup", static_cast<int>(g.anti_windup));
+      pnh.setParam(p + "_tracking_time", g.tracking_time);
+      for (int n = 0; n < kMaxNotches; ++n) {
+        const std::string q = p + "_notch" + std::to_string(n + 1);
+        pnh.setParam(q + "_frequency", g.notches[n].frequency);
+        pnh.setParam(q + "_width", g.notches[n].width);
+        pnh.setParam(q + "_depth", g.notches[n].depth);
+      }
+    }
+    law_ = std::make_unique<TrajectoryControlLaw>(gains_, AxisArray{builder_->inverse(0).dcGain(), builder_->inverse(1).dcGain()});
+  }
+
+  void tryAttach(const ros::WallTimerEvent&) {
+    if (attached_) return;
+    xystage_driver::LoopHost* host = xystage_driver::LoopRegistry::instance().find(loop_name_);
+    if (host == nullptr) {
+      waited_ += 0.1;
+      if (waited_ >= loop_timeout_) {
+        NODELET_ERROR_THROTTLE(10.0, "controller: no sample loop '%s' registered in this process after %.0f s; is the "
+                                     "driver nodelet loaded into the same manager? (param %s)",
+                               loop_name_.c_str(), waited_, getPrivateNodeHandle().resolveName("loop").c_str());
+      }
+      return;
+    }
+    if (std::abs(host->samplePeriod() - ts_) > 1e-12) {
+      NODELET_ERROR_THROTTLE(10.0, "controller: the loop runs at %.3g s but the nominal plant was identified for %.3g s",
+                             host->samplePeriod(), ts_);
+      return;
+    }
+    host->addSampleObserver(&monitor_);
+    std::string why;
+    if (!host->attachController(law_.get(), &why)) {
+      host->removeSampleObserver(&monitor_);
+      NODELET_ERROR_THROTTLE(5.0, "controller: cannot attach to '%s': %s", loop_name_.c_str(), why.c_str());
+      return;
+    }
+    host_ = host;
+    attached_ = true;
+    attach_timer_.stop();
+    law_->hold(xystage_driver::ControllerMode::kFeedback);  // closed-loop hold where the stage is
+    server_->start();
+    NODELET_INFO("controller: attached to '%s', holding position in FEEDBACK; action server %s ready", loop_name_.c_str(),
+                 getNodeHandle().resolveName("trajectory").c_str());
+  }
+
+  void shutdown() {
+    if (server_) server_->shutdown();
+    if (attached_ && xystage_driver::LoopRegistry::instance().find(loop_name_) == host_) {
+      host_->detachController(law_.get());
+      host_->removeSampleObserver(&monitor_);
+    }
+    attached_ = false;
+  }
+
+  void reconfigure(GainsConfig& c, uint32_t) {
+    if (!law_) return;
+    auto axis = [&](int a) {
+      PidGains g = gains_[a].gains;
+      const bool x = a == 0;
+      g.kp = x ? c.x_kp : c.y_kp;
+      g.ki = x ? c.x_ki : c.y_ki;
+      g.kd = x ? c.x_kd : c.y_kd;
+      g.derivative_filter_time = x ? c.x_derivative_filter_time : c.y_derivative_filter_time;
+      g.anti_windup = static_cast<AntiWindup>(x ? c.x_anti_windup : c.y_anti_windup);
+      g.tracking_time = x ? c.x_tracking_time : c.y_tracking_time;
+      g.notches[0] = {x ? c.x_notch1_frequency : c.y_notch1_frequency, x ? c.x_notch1_width : c.y_notch1_width,
+                      x ? c.x_notch1_depth : c.y_notch1_depth};
+      g.notches[1] = {x ? c.x_notch2_frequency : c.y_notch2_frequency, x ? c.x_notch2_width : c.y_notch2_width,
+                      x ? c.x_notch2_depth : c.y_notch2_depth};
+      return PidParameters::make(g, ts_);
+    };
+    try {
+      const PidParameterSet next{axis(0), axis(1)};
+      gains_ = next;
+      law_->setGains(next);
+      NODELET_INFO("controller: new gains x kp %.4g ki %.4g kd %.3g, y kp %.4g ki %.4g kd %.3g", next[0].gains.kp,
+                   next[0].gains.ki, next[0].gains.kd, next[1].gains.kp, next[1].gains.ki, next[1].gains.kd);
+    } catch (const std::invalid_argument& e) {
+      NODELET_ERROR("controller: gains refused, keeping the previous ones: %s", e.what());
+    }
+  }
+
+  static TrajectoryRequest toRequest(const xystage_msgs::TrajectoryGoal& g) {
+    TrajectoryRequest r;
+    r.type = g.type;
+    r.axes = g.axes;
+    r.mode = g.mode;
+    r.target = {g.target[0], g.target[1]};
+    r.step_height = g.step_height;
+    r.step_count = g.step_count;
+    r.step_dwell = g.step_dwell;
+    r.duration = g.duration;
+    r.offset = {g.offset[0], g.offset[1]};
+    r.amplitude = g.amplitude;
+    r.frequency = g.frequency;
+    r.speed = g.speed;
+    r.direction = g.direction;
+    r.cycles = g.cycles;
+    r.settling_cycles = g.settling_cycles;
+    r.harmonics = g.harmonics;
+    r.approach_time = g.approach_time;
+    return r;
+  }
+
+  static void fill(const MoveResult& m, std::uint64_t missed, Result* r) {
+    r->trajectory_first_index = m.trajectory_first_index;
+    r->window_first_index = m.window_first_index;
+    r->window_last_index = m.window_last_index;
+    r->window_start = m.window_start;
+    r->window_end = m.window_end;
+    r->sample_count = m.sample_count;
+    r->missed_deadlines = missed;
+    r->lost_samples = m.lost_samples;
+    for (int a = 0; a < 2; ++a) {
+      r->max_tracking_error[a] = m.max_tracking_error[a];
+      r->rms_tracking_error[a] = m.rms_tracking_error[a];
+      r->rise_time[a] = m.step[a].rise_time;
+      r->overshoot[a] = m.step[a].overshoot;
+      r->settling_time[a] = m.step[a].settling_time;
+      r->steady_state_error[a] = m.step[a].steady_state_error;
+      r->time_constant[a] = m.step[a].time_constant;
+    }
+    r->max_contour_error = m.max_contour_error;
+    r->rms_contour_error = m.rms_contour_error;
+  }
+
+  void abort(std::uint8_t code, const std::string& why) {
+    Result r;
+    r.error_code = code;
+    r.error_string = why;
+    NODELET_WARN("controller: goal not executed: %s", why.c_str());
+    server_->setAborted(r, why);
+  }
+
+  void execute(const xystage_msgs::TrajectoryGoalConstPtr& goal) {
+    if (!attached_ || !law_->running()) {
+      abort(Result::NOT_READY, "the controller is not attached to a running sample loop (loop '" + loop_name_ +
+                                   "'), or the loop is in its safe state");
+      return;
+    }
+    xystage_driver::Sample now;
+    const xystage_driver::LoopStatistics before = host_->statistics();
+    if (!monitor_.waitForIndex(before.samples > 0 ? before.samples - 1 : 0, std::chrono::milliseconds(2000)) ||
+        !monitor_.latest(&now)) {
+      abort(Result::NOT_READY, "no sample from the loop '" + loop_name_ + "' within 2 s");
+      return;
+    }
+    if (now.flags & xystage_driver::fault::kSafeState) {
+      abort(Result::NOT_READY, "the loop is in its safe state (fault flags 0x" + std::to_string(now.flags) +
+                                   "); call /xystage/driver/reset_fault first");
+      return;
+    }
+    std::string why;
+    std::shared_ptr<PreparedTrajectory> move = builder_->build(toRequest(*goal), now.position, &why);
+    if (!move) {
+      abort(Result::INVALID_GOAL, why);
+      return;
+    }
+    NODELET_INFO("controller: executing %s", move->description.c_str());
+    auto record = std::make_shared<MoveRecord>(move, ts_);
+    monitor_.arm(record);
+    law_->play(move);
+    const auto feedback_period = std::chrono::milliseconds(static_cast<int>(feedback_period_ * 1000));
+    std::uint64_t last_seen = 0;
+    auto last_progress = std::chrono::steady_clock::now();
+    bool preempted = false;
+    while (!monitor_.waitDone(*record, feedback_period)) {
+      if (server_->isPreemptRequested() || !ros::ok()) {
+        preempted = true;
+        law_->hold(move->mode[0]);  // controlled hold where the reference is; the move's samples stay recorded
+        monitor_.waitDone(*record, std::chrono::milliseconds(2000));
+        break;
+      }
+      const MoveProgress p = monitor_.progress(*record);
+      xystage_msgs::TrajectoryFeedback f;
+      f.progress = p.progress;
+      f.elapsed = p.elapsed;
+      f.sample_index = p.sample_index;
+      for (int a = 0; a < 2; ++a) {
+        f.error[a] = p.error[a];
+        f.max_tracking_error[a] = p.max_tracking_error[a];
+        f.rms_tracking_error[a] = p.rms_tracking_error[a];
+      }
+      server_->publishFeedback(f);
+      const auto now_wall = std::chrono::steady_clock::now();
+      if (p.sample_index != last_seen) {
+        last_seen = p.sample_index;
+        last_progress = now_wall;
+      } else if (now_wall - last_progress > std::chrono::seconds(5)) {
+        monitor_.abandon(*record, MoveOutcome::kFaulted);  // the loop stopped delivering samples
+        break;
+      }
+    }
+    monitor_.disarm();
+    const MoveResult m = monitor_.result(*record);
+    Result r;
+    fill(m, host_->statistics().missed_deadlines - before.missed_deadlines, &r);
+    if (preempted || m.outcome == MoveOutcome::kInterrupted) {
+      r.error_code = Result::PREEMPTED;
+      r.error_string = "preempted: holding at the reference of the last sample played";
+      server_->setPreempted(r, r.error_string);
+    } else if (m.outcome == MoveOutcome::kFaulted) {
+      r.error_code = Result::FAULT;
+      r.error_string = "the loop entered its safe state (or stopped delivering samples) during the move";
+      server_->setAborted(r, r.error_string);
+    } else {
+      r.error_code = Result::SUCCESS;
+      server_->setSucceeded(r);
+    }
+  }
+
+  double ts_ = 5e-5;
+  double feedback_period_ = 0.1;
+  double loop_timeout_ = 10.0;
+  double waited_ = 0.0;
+  std::string loop_name_;
+  PidParameterSet gains_;
+  std::unique_ptr<TrajectoryBuilder> builder_;
+  std::unique_ptr<TrajectoryControlLaw> law_;
+  MoveMonitor monitor_;
+  xystage_driver::LoopHost* host_ = nullptr;
+  std::atomic<bool> attached_{false};
+  std::unique_ptr<TrajectoryServer> server_;
+  boost::recursive_mutex reconfigure_mutex_;
+  std::unique_ptr<dynamic_reconfigure::Server<GainsConfig>> reconfigure_;
+  ros::WallTimer attach_timer_;
+};
+
+}  // namespace xystage_control
+
+PLUGINLIB_EXPORT_CLASS(xystage_control::ControllerNodelet, nodelet::Nodelet)
