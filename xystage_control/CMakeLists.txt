@@ -1,0 +1,76 @@
+cmake_minimum_required(VERSION 3.10)
+project(xystage_control)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+find_package(catkin REQUIRED COMPONENTS
+  actionlib
+  dynamic_reconfigure
+  nodelet
+  pluginlib
+  roscpp
+  xystage_driver
+  xystage_msgs
+)
+find_package(Eigen3 REQUIRED)
+
+generate_dynamic_reconfigure_options(cfg/Gains.cfg)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES xystage_control_core xystage_controller_nodelet
+  CATKIN_DEPENDS actionlib dynamic_reconfigure nodelet pluginlib roscpp xystage_driver xystage_msgs
+  DEPENDS EIGEN3
+)
+
+include_directories(include ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
+
+# ROS-free core: PID, notch, loop design, feedforward, trajectories, metrics, the control law.
+add_library(xystage_control_core
+  src/feedforward.cpp
+  src/loop_design.cpp
+  src/metrics.cpp
+  src/move_monitor.cpp
+  src/notch_filter.cpp
+  src/pid.cpp
+  src/simulated_session.cpp
+  src/trajectory.cpp
+  src/trajectory_control_law.cpp
+)
+# Only the driver's ROS-free core: nothing from ros/ in the control math.
+target_link_libraries(xystage_control_core ${xystage_driver_LIBRARIES})
+add_dependencies(xystage_control_core ${catkin_EXPORTED_TARGETS})
+
+# The ROS wrapper: controller nodelet (parameters, action server, dynamic_reconfigure).
+add_library(xystage_controller_nodelet src/controller_nodelet.cpp)
+target_link_libraries(xystage_controller_nodelet xystage_control_core ${catkin_LIBRARIES})
+add_dependencies(xystage_controller_nodelet ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
+
+install(TARGETS xystage_control_core xystage_controller_nodelet
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# Bench: the Table VI comparison and the step/staircase/circle/cross-coupling figures (not run by ctest).
+add_executable(control_bench src/control_bench.cpp)
+target_link_libraries(control_bench xystage_control_core)
+
+install(TARGETS control_bench RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  catkin_add_gtest(test_control_core
+    test/test_pid.cpp
+    test/test_loop_design.cpp
+    test/test_feedforward.cpp
+    test/test_trajectory.cpp
+    test/test_metrics.cpp
+    test/test_control_law.cpp
+  )
+  target_link_libraries(test_control_core xystage_control_core GTest::gtest_main)
+  # In-process integration: SimulatedStage + SampleLoop (manual pacing), all effects on, fixed seed.
+  catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp)
+  target_link_libraries(test_control_simulator xystage_control_core GTest::gtest_main)
+endif()
