@@ -1,10 +1,27 @@
 cmake_minimum_required(VERSION 3.10)
 project(xystage_bringup)
 
-find_package(catkin REQUIRED)
-catkin_package()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+find_package(catkin REQUIRED COMPONENTS actionlib roscpp xystage_msgs)
+catkin_python_setup()
+catkin_package(CATKIN_DEPENDS xystage_msgs)
+
+# The C++ action client shown in docs/workflow.md, compiled so that the example cannot rot.
+add_executable(trajectory_client_example examples/trajectory_client_example.cpp)
+target_include_directories(trajectory_client_example SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(trajectory_client_example ${catkin_LIBRARIES})
+add_dependencies(trajectory_client_example ${catkin_EXPORTED_TARGETS})
+
+install(TARGETS trajectory_client_example RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY launch config urdf rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+catkin_install_python(PROGRAMS
+  scripts/check_interface.py
+  scripts/stage_client
+  scripts/stage_report
+  scripts/stage_viz
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
@@ -13,6 +30,6 @@ if(CATKIN_ENABLE_TESTING)
   foreach(system_test ${XYSTAGE_SYSTEM_TESTS})
     add_rostest(${system_test})
   endforeach()
+  # Package tests of the user tools (no stack needed): tests/.
+  add_rostest(tests/report_synthetic.test)
 endif()
-
-catkin_install_python(PROGRAMS scripts/check_interface.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

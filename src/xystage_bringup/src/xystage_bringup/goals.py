@@ -1,0 +1,72 @@
+"""Building xystage_msgs/TrajectoryGoal messages in SI units (used by stage_client and experiment_suite)."""
+import math
+
+from xystage_msgs.msg import ControllerMode, TrajectoryGoal
+
+MODES = {"fb": ControllerMode.FEEDBACK, "feedback": ControllerMode.FEEDBACK,
+         "ff+fb": ControllerMode.FEEDFORWARD_FEEDBACK, "fffb": ControllerMode.FEEDFORWARD_FEEDBACK,
+         "feedforward_feedback": ControllerMode.FEEDFORWARD_FEEDBACK,
+         "ff": ControllerMode.FEEDFORWARD, "feedforward": ControllerMode.FEEDFORWARD}
+AXES = {"x": TrajectoryGoal.AXIS_X, "y": TrajectoryGoal.AXIS_Y, "xy": TrajectoryGoal.AXIS_XY}
+TYPES = {"step": TrajectoryGoal.STEP, "staircase": TrajectoryGoal.STAIRCASE, "sine": TrajectoryGoal.SINE,
+         "triangle": TrajectoryGoal.TRIANGLE, "circle": TrajectoryGoal.CIRCLE}
+CENTRE = 20.5e-6   # m, middle of the 41 um travel
+
+
+def _base(kind: str, axes: str, mode: str) -> TrajectoryGoal:
+    goal = TrajectoryGoal()
+    goal.type = TYPES[kind]
+    goal.axes = AXES[axes.lower()]
+    goal.mode = MODES[mode.lower()]
+    return goal
+
+
+def step(target, axes="x", mode="fb", duration=0.0, approach_time=0.0) -> TrajectoryGoal:
+    goal = _base("step", axes, mode)
+    goal.target = list(target)
+    goal.duration = duration
+    goal.approach_time = approach_time
+    return goal
+
+
+def staircase(start, step_height, step_count, step_dwell, axes="x", mode="fb", approach_time=0.0):
+    goal = _base("staircase", axes, mode)
+    goal.target = list(start)
+    goal.step_height = step_height
+    goal.step_count = step_count
+    goal.step_dwell = step_dwell
+    goal.approach_time = approach_time
+    return goal
+
+
+def periodic(kind, amplitude, frequency, offset=(CENTRE, CENTRE), axes="x", mode="fb", cycles=0,
+             settling_cycles=0, harmonics=0, approach_time=0.0):
+    goal = _base(kind, axes, mode)
+    goal.amplitude = amplitude
+    goal.frequency = frequency
+    goal.offset = list(offset)
+    goal.cycles = cycles
+    goal.settling_cycles = settling_cycles
+    goal.harmonics = harmonics
+    goal.approach_time = approach_time
+    return goal
+
+
+def circle(radius, speed=0.0, frequency=0.0, centre=(CENTRE, CENTRE), direction=1, mode="ff+fb",
+           cycles=0, settling_cycles=0, approach_time=0.0):
+    goal = periodic("circle", radius, frequency, centre, "xy", mode, cycles, settling_cycles, 0, approach_time)
+    goal.speed = speed
+    goal.direction = direction
+    return goal
+
+
+def nominal_duration(goal: TrajectoryGoal) -> float:
+    """s, length of the trajectory proper (without approach), for progress displays and timeouts."""
+    if goal.type == TrajectoryGoal.STEP:
+        return goal.duration
+    if goal.type == TrajectoryGoal.STAIRCASE:
+        return (goal.step_count + 1) * goal.step_dwell
+    frequency = goal.frequency
+    if goal.type == TrajectoryGoal.CIRCLE and goal.speed > 0 and goal.amplitude > 0:
+        frequency = goal.speed / (2 * math.pi * goal.amplitude)
+    return goal.cycles / frequency if frequency > 0 else 0.0

@@ -1,0 +1,81 @@
+"""rviz markers for the stage: reference and actual path magnified about the stage centre, and the current
+errors as text. Pure functions of the state history (no rospy), so that they are testable."""
+from collections import deque
+
+from geometry_msgs.msg import Point
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
+
+
+class PathHistory:
+    """The last `length` reference and measured positions (m)."""
+
+    def __init__(self, length: int):
+        self.reference = deque(maxlen=length)
+        self.position = deque(maxlen=length)
+
+    def add(self, reference, position) -> None:
+        self.reference.append((reference[0], reference[1]))
+        self.position.append((position[0], position[1]))
+
+    def clear(self) -> None:
+        self.reference.clear()
+        self.position.clear()
+
+
+class MarkerBuilder:
+    """Points p are drawn at centre + magnification * (p - centre), at height z above the base frame."""
+
+    def __init__(self, frame_id: str, centre, magnification: float, z: float, namespace: str = "xystage"):
+        self.frame_id = frame_id
+        self.centre = centre
+        self.magnification = magnification
+        self.z = z
+        self.namespace = namespace
+
+    def magnify(self, x: float, y: float) -> Point:
+        return Point(self.centre[0] + self.magnification * (x - self.centre[0]),
+                     self.centre[1] + self.magnification * (y - self.centre[1]), self.z)
+
+    def _marker(self, marker_id: int, kind: int, stamp, color) -> Marker:
+        marker = Marker()
+        marker.header.frame_id = self.frame_id
+        marker.header.stamp = stamp
+        marker.ns = self.namespace
+        marker.id = marker_id
+        marker.type = kind
+        marker.action = Marker.ADD
+        marker.pose.orientation.w = 1.0
+        marker.color = ColorRGBA(*color)
+        return marker
+
+    def build(self, history: PathHistory, state, stamp) -> MarkerArray:
+        markers = MarkerArray()
+        for marker_id, points, color, width in ((0, history.reference, (1.0, 0.2, 0.2, 1.0), 0.0006),
+                                                (1, history.position, (0.2, 0.6, 1.0, 1.0), 0.0004)):
+            line = self._marker(marker_id, Marker.LINE_STRIP, stamp, color)
+            line.scale.x = width
+            line.points = [self.magnify(x, y) for x, y in points]
+            if len(line.points) < 2:
+                line.action = Marker.DELETE
+            markers.markers.append(line)
+        text = self._marker(2, Marker.TEXT_VIEW_FACING, stamp, (1.0, 1.0, 1.0, 1.0))
+        text.scale.z = 0.006
+        text.pose.position = Point(self.centre[0], self.centre[1] - 0.032, self.z + 0.01)
+        text.text = self.error_text(state)
+        markers.markers.append(text)
+        # the current point, so that a stopped stage is still visible
+        dot = self._marker(3, Marker.SPHERE, stamp, (0.2, 0.6, 1.0, 1.0))
+        dot.scale.x = dot.scale.y = dot.scale.z = 0.0015
+        dot.pose.position = self.magnify(state.position[0], state.position[1])
+        markers.markers.append(dot)
+        return markers
+
+    def error_text(self, state) -> str:
+        modes = {0: "off", 1: "FB", 2: "FF+FB", 3: "FF"}
+        line = (f"error x {state.error[0]*1e9:+8.1f} nm  y {state.error[1]*1e9:+8.1f} nm\n"
+                f"pos ({state.position[0]*1e6:.3f}, {state.position[1]*1e6:.3f}) um  "
+                f"[{modes.get(state.mode[0], '?')}/{modes.get(state.mode[1], '?')}]  path x{self.magnification:g}")
+        if state.fault_flags & 65536:
+            line += "\nSAFE STATE"
+        return line

@@ -1,0 +1,345 @@
+"""Segment a recorded run per trajectory goal, recompute its metrics from the samples, and print the
+paper-style tables (Table VI, Fig. 27, Figs. 20-21, Fig. 23 / Table V) beside the paper's numbers."""
+import math
+from dataclasses import dataclass, field
+from typing import List, Optional
+
+import numpy as np
+
+from xystage_bringup import metrics, paper
+from xystage_bringup.bagfile import GoalRecord, Recording
+
+# xystage_msgs/Trajectory constants (kept here so that the math runs without generated messages)
+STEP, STAIRCASE, SINE, TRIANGLE, CIRCLE = range(5)
+TYPE_NAMES = {STEP: "step", STAIRCASE: "staircase", SINE: "sine", TRIANGLE: "triangle", CIRCLE: "circle"}
+AXIS_X, AXIS_Y = 1, 2
+MODE_NAMES = {0: "OFF", 1: "FB", 2: "FF+FB", 3: "FF"}
+# A recomputed metric differing from the server's by more than this (relative, and 0.5 nm absolute) is flagged.
+AGREEMENT_RELATIVE = 0.02
+AGREEMENT_ABSOLUTE = 0.5e-9
+
+
+@dataclass
+class GoalAnalysis:
+    """What the report knows about one goal: the request, the server's result, our own recomputation."""
+    record: GoalRecord
+    kind: str = ""                          # experiment class, see classify()
+    label: str = ""                         # human description
+    moving: List[int] = field(default_factory=list)   # axis numbers 0 (X), 1 (Y) that move
+    window: Optional[object] = None         # SampleWindow of the metrics window
+    move: Optional[object] = None           # SampleWindow of the whole move (approach + trajectory)
+    tracking: List[Optional[metrics.TrackingErrors]] = field(default_factory=lambda: [None, None])
+    contour: Optional[metrics.ContourErrors] = None
+    step: List[Optional[metrics.StepFigures]] = field(default_factory=lambda: [None, None])
+    step_response: Optional[object] = None  # (t, position, reference) of the stepped axis from its edge
+    levels: List[metrics.Level] = field(default_factory=list)
+    coupling: float = math.nan              # held-axis range / moving-axis range
+    problems: List[str] = field(default_factory=list)   # disagreements and missing data
+
+
+def classify(goal) -> str:
+    """Experiment class of a goal by its content, so that any user's bag is reported too."""
+    if goal is None:
+        return "unknown"
+    moving_x = bool(goal.axes & AXIS_X)
+    moving_y = bool(goal.axes & AXIS_Y)
+    if goal.type == STAIRCASE:
+        if abs(goal.step_height) <= 1e-8:
+            return "resolution"
+        if moving_x and not moving_y and abs(abs(goal.step_height) - paper.REPEATABILITY_STEP) < 1e-9:
+            return "repeatability"
+        return "staircase"
+    if goal.type == STEP:
+        return "step"
+    if goal.type == CIRCLE:
+        return "circle"
+    if goal.type in (SINE, TRIANGLE):
+        if moving_x and not moving_y and 2.0 * goal.amplitude >= 20e-6:
+            return "cross_coupling"
+        return TYPE_NAMES[goal.type]
+    return "unknown"
+
+
+def describe(goal) -> str:
+    if goal is None:
+        return "goal not recorded"
+    axes = "".join(name for bit, name in ((AXIS_X, "X"), (AXIS_Y, "Y")) if goal.axes & bit) or "-"
+    mode = MODE_NAMES.get(goal.mode, str(goal.mode))
+    if goal.type == STEP:
+        return f"step {axes} to ({goal.target[0]*1e6:.3f}, {goal.target[1]*1e6:.3f}) um, {mode}"
+    if goal.type == STAIRCASE:
+        return (f"staircase {axes} from ({goal.target[0]*1e6:.3f}, {goal.target[1]*1e6:.3f}) um, "
+                f"{goal.step_count} x {goal.step_height*1e9:+.1f} nm, {goal.step_dwell*1e3:.0f} ms each, {mode}")
+    if goal.type == CIRCLE:
+        speed = goal.speed if goal.speed > 0 else 2 * math.pi * goal.amplitude * goal.frequency
+        return f"circle r={goal.amplitude*1e6:.2f} um at {speed*1e6:.1f} um/s, {mode}"
+    return (f"{TYPE_NAMES.get(goal.type, goal.type)} {axes} {2*goal.amplitude*1e6:.2f} um p-p at "
+            f"{goal.frequency:g} Hz, {mode}")
+
+
+def _agrees(ours: float, theirs: float) -> bool:
+    return abs(ours - theirs) <= max(AGREEMENT_ABSOLUTE, AGREEMENT_RELATIVE * abs(theirs))
+
+
+def analyse_goal(recording: Recording, record: GoalRecord) -> GoalAnalysis:
+    goal, result = record.goal, record.result
+    analysis = GoalAnalysis(record, kind=classify(goal), label=describe(goal))
+    if goal is not None:
+        analysis.moving = [axis for axis, bit in ((0, AXIS_X), (1, AXIS_Y)) if goal.axes & bit]
+    if result is None:
+        analysis.problems.append("no result recorded")
+        return analysis
+    if not record.succeeded:
+        analysis.problems.append(f"{record.status_name}: {result.error_string or 'no reason given'}")
+        return analysis
+    samples = recording.samples
+    try:
+        analysis.window = samples.window(int(result.window_first_index), int(result.window_last_index))
+        analysis.move = samples.window(int(result.trajectory_first_index), int(result.window_last_index))
+    except ValueError as error:
+        analysis.problems.append(str(error))
+        return analysis
+    window = analysis.window
+    if len(window) != result.sample_count:
+        analysis.problems.append(f"window holds {len(window)} samples, result says {result.sample_count}")
+    for axis in (0, 1):
+        ours = metrics.tracking_errors(window.reference[axis], window.position[axis])
+        analysis.tracking[axis] = ours
+        if axis in analysis.moving or goal.type == STAIRCASE:
+            for name, mine, theirs in (("MTE", ours.mte, result.max_tracking_error[axis]),
+                                       ("RMSTE", ours.rmste, result.rms_tracking_error[axis])):
+                if not _agrees(mine, theirs):
+                    analysis.problems.append(f"{'XY'[axis]} {name}: recomputed {mine*1e9:.2f} nm, "
+                                             f"server {theirs*1e9:.2f} nm")
+    if goal.type == CIRCLE:
+        analysis.contour = metrics.contour_errors(window.position[0], window.position[1], goal.offset,
+                                                  goal.amplitude)
+        if not _agrees(analysis.contour.max, result.max_contour_error):
+            analysis.problems.append(f"contour max: recomputed {analysis.contour.max*1e9:.2f} nm, "
+                                     f"server {result.max_contour_error*1e9:.2f} nm")
+    if goal.type == STEP:
+        _analyse_step(analysis)
+    if goal.type == STAIRCASE and analysis.moving:
+        axis = analysis.moving[0]
+        analysis.levels = metrics.staircase_levels(window.reference[axis], window.position[axis],
+                                                   window.position[1 - axis])
+    if analysis.kind == "cross_coupling":
+        analysis.coupling = metrics.cross_coupling(window.position[0], window.position[1])
+    return analysis
+
+
+def _analyse_step(analysis: GoalAnalysis) -> None:
+    """Step figures per moving axis, from the step edge: the first sample of the move whose reference
+    is the target (a jump when the approach is instantaneous), with the position just before it."""
+    goal, move = analysis.record.goal, analysis.move
+    for axis in analysis.moving:
+        reference = move.reference[axis]
+        at_target = np.nonzero(np.abs(reference - goal.target[axis]) <= 1e-12)[0]
+        if at_target.size == 0:
+            analysis.problems.append(f"{'XY'[axis]}: the reference never reaches the target")
+            continue
+        edge = int(at_target[0])
+        initial = float(move.position[axis][max(edge - 1, 0)])
+        t = move.t[edge:] - move.t[edge]
+        try:
+            analysis.step[axis] = metrics.step_figures(t, move.position[axis][edge:], reference[edge:], initial)
+        except ValueError as error:
+            analysis.problems.append(f"{'XY'[axis]}: {error}")
+            continue
+        if analysis.step_response is None:   # for the plot: from a few ms before the edge
+            before = min(edge, 100)
+            analysis.step_response = (axis, move.t[edge - before:] - move.t[edge],
+                                      move.position[axis][edge - before:], reference[edge - before:])
+
+
+def analyse(recording: Recording) -> List[GoalAnalysis]:
+    return [analyse_goal(recording, record) for record in recording.goals]
+
+
+# ---------------------------------------------------------------------------------------- printing
+
+def _nm(value: float, digits: int = 1) -> str:
+    return "-" if value is None or not math.isfinite(value) else f"{value*1e9:.{digits}f}"
+
+
+def _um(value: float, digits: int = 4) -> str:
+    return "-" if value is None or not math.isfinite(value) else f"{value*1e6:.{digits}f}"
+
+
+def _is_number(cell) -> bool:
+    try:
+        float(str(cell).replace("+-", "").replace("%", ""))
+        return True
+    except ValueError:
+        return str(cell) == "-"
+
+
+def _table(header: List[str], rows: List[List[str]]) -> str:
+    columns = list(zip(header, *rows))
+    widths = [max(len(str(cell)) for cell in column) for column in columns]
+    numeric = [all(_is_number(cell) for cell in column[1:]) for column in columns]
+    line = lambda cells: "  ".join(str(c).rjust(w) if right else str(c).ljust(w)
+                                   for c, w, right in zip(cells, widths, numeric)).rstrip()
+    return "\n".join([line(header), line(["-" * w for w in widths]), *map(line, rows)])
+
+
+def sine_rows(analyses: List[GoalAnalysis]):
+    """Table VI rows: (frequency, controller) -> analysis of the last successful goal of that kind."""
+    rows = {}
+    for a in analyses:
+        goal = a.record.goal
+        if a.kind == "sine" and a.window is not None and abs(goal.amplitude - paper.SINE_AMPLITUDE) < 1e-9:
+            rows[(float(goal.frequency), MODE_NAMES.get(goal.mode, "?"))] = a
+    return rows
+
+
+def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
+    out = []
+    samples = recording.samples
+    out.append(f"Recording {recording.path}: {len(samples)} samples (indices {samples.first_index}.."
+               f"{samples.last_index}, Ts = {samples.period*1e6:.1f} us, {len(samples)*samples.period:.2f} s), "
+               f"{len(samples.gaps)} gaps, {samples.duplicates} duplicate blocks, {len(analyses)} goals")
+    for gap in samples.gaps:
+        out.append(f"  GAP: {gap.count} samples missing from index {gap.first_missing} "
+                   f"(driver reported {gap.reported_lost} lost)")
+
+    out.append("\nEvery goal (errors recomputed from the recorded samples over the result's window; nm)")
+    rows = []
+    for n, a in enumerate(analyses):
+        tx, ty = a.tracking
+        rows.append([str(n), a.label, a.record.status_name,
+                     _nm(tx.mte) if tx else "-", _nm(tx.rmste, 2) if tx else "-",
+                     _nm(ty.mte) if ty else "-", _nm(ty.rmste, 2) if ty else "-",
+                     "ok" if not a.problems else "; ".join(a.problems)])
+    out.append(_table(["#", "goal", "status", "MTE x", "RMSTE x", "MTE y", "RMSTE y", "check"], rows))
+
+    table6 = sine_rows(analyses)
+    if table6:
+        out.append("\nTable VI: 5 um p-p sine tracking (moving axis; um). paper | this stack")
+        rows = []
+        for (freq, ctrl), a in sorted(table6.items()):
+            axis = a.moving[0] if a.moving else 0
+            ours = a.tracking[axis]
+            ref = paper.TABLE_VI.get((freq, ctrl))
+            rows.append([f"{freq:g}", ctrl, "XY"[axis],
+                         _um(ref[0], 3) if ref else "-", _um(ours.mte),
+                         _um(ref[1], 6) if ref else "-", _um(ours.rmste, 5)])
+        out.append(_table(["Hz", "controller", "axis", "paper MTE", "MTE", "paper RMSTE", "RMSTE"], rows))
+        for freq in sorted({f for f, _ in table6}):
+            fb, ff = table6.get((freq, "FB")), table6.get((freq, "FF+FB"))
+            if fb and ff:
+                axis = fb.moving[0] if fb.moving else 0
+                cut_mte = 1.0 - ff.tracking[axis].mte / fb.tracking[axis].mte
+                cut_rms = 1.0 - ff.tracking[axis].rmste / fb.tracking[axis].rmste
+                paper_note = ""
+                if (freq, "FB") in paper.TABLE_VI:
+                    p_fb, p_ff = paper.TABLE_VI[(freq, "FB")], paper.TABLE_VI[(freq, "FF+FB")]
+                    paper_note = (f" (paper: {100*(1-p_ff[0]/p_fb[0]):.0f} % and "
+                                  f"{100*(1-p_ff[1]/p_fb[1]):.0f} %)")
+                out.append(f"  {freq:g} Hz: FF+FB cuts MTE by {100*cut_mte:.0f} % and RMSTE by "
+                           f"{100*cut_rms:.0f} % against FB{paper_note}")
+
+    circles = [a for a in analyses if a.kind == "circle" and a.window is not None]
+    if circles:
+        out.append("\nFig. 27: 10 um circles, errors vs speed (nm). The paper gives these only as a figure: "
+                   "errors 'do not increase significantly as the speed increases'.")
+        rows = []
+        for a in sorted(circles, key=lambda a: _circle_speed(a.record.goal)):
+            rows.append([f"{_circle_speed(a.record.goal)*1e6:.1f}", MODE_NAMES.get(a.record.goal.mode, "?"),
+                         _nm(a.tracking[0].mte), _nm(a.tracking[0].rmste), _nm(a.tracking[1].mte),
+                         _nm(a.tracking[1].rmste), _nm(a.contour.max), _nm(a.contour.rms)])
+        out.append(_table(["um/s", "ctrl", "MTE x", "RMSTE x", "MTE y", "RMSTE y", "contour max",
+                           "contour rms"], rows))
+
+    steps = [a for a in analyses if a.kind == "step" and any(a.step)]
+    if steps:
+        out.append("\nFig. 21: step responses (paper, 5 um on X: time constant < 15 ms, low overshoot)")
+        rows = []
+        for a in steps:
+            for axis in a.moving:
+                s = a.step[axis]
+                if s is None:
+                    continue
+                server = a.record.result
+                rows.append([a.label, "XY"[axis], _um(s.height, 3), f"{s.time_constant*1e3:.2f}",
+                             f"{server.time_constant[axis]*1e3:.2f}", f"{s.rise_time*1e3:.2f}",
+                             f"{100*s.overshoot:.2f}", f"{s.settling_time*1e3:.2f}",
+                             _nm(s.steady_state_error, 2)])
+        out.append(_table(["goal", "axis", "height um", "tau ms", "server tau ms", "rise ms", "overshoot %",
+                           "settle 2% ms", "ss error nm"], rows))
+
+    resolution = [a for a in analyses if a.kind == "resolution" and a.levels]
+    for a in resolution:
+        increments = np.diff([level.mean for level in a.levels])
+        noise = np.mean([level.std for level in a.levels])
+        nominal = a.record.goal.step_height
+        out.append(f"\nFig. 20: {a.label}")
+        out.append(f"  measured increments (nm): {' '.join(f'{v*1e9:+.2f}' for v in increments)}")
+        out.append(f"  mean increment {np.mean(increments)*1e9:+.2f} nm (commanded {nominal*1e9:+.2f} nm, "
+                   f"paper resolution {paper.RESOLUTION*1e9:.0f} nm), worst increment error "
+                   f"{np.max(np.abs(increments - nominal))*1e9:.2f} nm, noise within a level {noise*1e9:.2f} nm rms"
+                   f" -> {'resolved' if staircase_resolved(a) else 'NOT resolved'}")
+
+    rep = repeatability_of(analyses)
+    if rep is not None and rep.points:
+        passes = [a for a in analyses if a.kind == "repeatability" and a.levels]
+        out.append(f"\nFig. 23 / Table V: repeatability along X, {len(rep.points)} positions, "
+                   f"{len(passes)} passes (both directions)")
+        rows = [[_um(p.target, 1), _nm(p.deviation), f"+-{_nm(p.repeatability)}", _nm(p.std), str(p.passes)]
+                for p in rep.points]
+        out.append(_table(["target um", "mean dev nm", "repeatability nm", "std nm", "passes"], rows))
+        out.append(_table(["Table V", "paper", "this stack"], [
+            ["repeatability", f"+-{_nm(paper.REPEATABILITY, 0)} nm", f"+-{_nm(rep.repeatability)} nm"],
+            ["max deviation", f"{_nm(paper.DEVIATION, 0)} nm", f"{_nm(rep.max_deviation)} nm"],
+            ["X->Y cross coupling (staircase)", f"{100*paper.CROSS_COUPLING:.1f} %",
+             f"{100*rep.cross_coupling:.3f} %"]]))
+        out.append("  (the paper measured with a laser interferometer; here the recorded capacitive-sensor "
+                   "positions, noise included)")
+    for a in analyses:
+        if a.kind == "cross_coupling" and math.isfinite(a.coupling):
+            out.append(f"\nTable V cross coupling: {a.label}: Y range {_nm(np.ptp(a.window.position[1]))} nm over "
+                       f"X range {_um(np.ptp(a.window.position[0]), 2)} um = {100*a.coupling:.3f} % "
+                       f"(paper: about {100*paper.CROSS_COUPLING:.1f} %)")
+    return "\n".join(out)
+
+
+def _circle_speed(goal) -> float:
+    return goal.speed if goal.speed > 0 else 2 * math.pi * goal.amplitude * goal.frequency
+
+
+def staircase_resolved(a: GoalAnalysis) -> bool:
+    """Every measured increment within half a step of the commanded one."""
+    increments = np.diff([level.mean for level in a.levels])
+    return increments.size > 0 and bool(np.all(np.abs(increments - a.record.goal.step_height)
+                                               < 0.5 * abs(a.record.goal.step_height)))
+
+
+def repeatability_of(analyses: List[GoalAnalysis]) -> Optional[metrics.Repeatability]:
+    passes = [a.levels for a in analyses if a.kind == "repeatability" and a.levels]
+    return metrics.repeatability(passes) if passes else None
+
+
+def summary(recording: Recording, analyses: List[GoalAnalysis]) -> dict:
+    """Machine-readable numbers (SI) for tests and results/summary.json."""
+    out = {"samples": len(recording.samples), "gaps": len(recording.samples.gaps),
+           "duplicates": recording.samples.duplicates, "goals": []}
+    for a in analyses:
+        entry = {"kind": a.kind, "label": a.label, "status": a.record.status_name, "problems": a.problems}
+        if a.window is not None:
+            entry["mte"] = [t.mte for t in a.tracking]
+            entry["rmste"] = [t.rmste for t in a.tracking]
+        if a.contour is not None:
+            entry["contour_max"], entry["contour_rms"] = a.contour.max, a.contour.rms
+        for axis, s in enumerate(a.step):
+            if s is not None:
+                entry.setdefault("step", {})["XY"[axis]] = vars(s)
+        if a.levels:
+            entry["level_means"] = [level.mean for level in a.levels]
+        if math.isfinite(a.coupling):
+            entry["cross_coupling"] = a.coupling
+        out["goals"].append(entry)
+    rep = repeatability_of(analyses)
+    if rep is not None:
+        out["repeatability"] = {"repeatability": rep.repeatability, "max_deviation": rep.max_deviation,
+                                "cross_coupling": rep.cross_coupling, "positions": len(rep.points)}
+    return out

@@ -1,0 +1,108 @@
+"""Full-rate samples of the driver's loop, concatenated from xystage_msgs/SampleBlock messages."""
+from dataclasses import dataclass
+from typing import Iterable, List, Tuple
+
+import numpy as np
+
+FIELDS = ("reference_x", "reference_y", "position_x", "position_y", "command_x", "command_y",
+          "feedforward_x", "feedforward_y", "mode_x", "mode_y", "flags")
+
+
+@dataclass
+class Gap:
+    """Missing samples: indices [first_missing, first_missing + count) are absent."""
+    first_missing: int
+    count: int
+    reported_lost: int        # what the block after the gap said in lost_before
+
+
+class SampleSeries:
+    """Every recorded sample as numpy arrays indexed by position; `index` holds the loop index."""
+
+    def __init__(self, index: np.ndarray, period: float, arrays: dict, gaps: List[Gap], duplicates: int):
+        self.index = index
+        self.period = period
+        self.gaps = gaps
+        self.duplicates = duplicates
+        for name in FIELDS:
+            setattr(self, name, arrays[name])
+
+    @classmethod
+    def from_blocks(cls, blocks: Iterable) -> "SampleSeries":
+        """Blocks in recording order. Overlapping or repeated blocks are counted in `duplicates` and dropped."""
+        chunks = {name: [] for name in FIELDS}
+        indices = []
+        gaps = []
+        duplicates = 0
+        period = None
+        expected = None
+        for block in blocks:
+            count = int(block.count)
+            first = int(block.first_index)
+            if count == 0:
+                continue
+            for name in FIELDS:
+                if len(getattr(block, name)) != count:
+                    raise ValueError(f"SampleBlock at index {first}: field {name} has "
+                                     f"{len(getattr(block, name))} entries, count says {count}")
+            if period is None:
+                period = float(block.sample_period)
+            if expected is not None and first < expected:
+                duplicates += 1
+                continue
+            if expected is not None and first > expected:
+                gaps.append(Gap(expected, first - expected, int(block.lost_before)))
+            expected = first + count
+            indices.append(np.arange(first, first + count, dtype=np.int64))
+            for name in FIELDS:
+                values = getattr(block, name)
+                if isinstance(values, (bytes, bytearray)):   # rospy gives uint8[] as bytes
+                    values = np.frombuffer(values, dtype=np.uint8)
+                chunks[name].append(np.asarray(values))
+        if not indices:
+            return cls(np.zeros(0, dtype=np.int64), period or 0.0,
+                       {name: np.zeros(0) for name in FIELDS}, gaps, duplicates)
+        arrays = {name: np.concatenate(chunks[name]) for name in FIELDS}
+        return cls(np.concatenate(indices), period, arrays, gaps, duplicates)
+
+    def __len__(self) -> int:
+        return int(self.index.size)
+
+    @property
+    def first_index(self) -> int:
+        return int(self.index[0]) if self.index.size else 0
+
+    @property
+    def last_index(self) -> int:
+        return int(self.index[-1]) if self.index.size else -1
+
+    def span(self, first: int, last: int) -> Tuple[int, int]:
+        """Array positions [start, stop) of loop indices first..last inclusive; raises when not recorded."""
+        if self.index.size == 0 or first < self.first_index or last > self.last_index or last < first:
+            raise ValueError(f"samples {first}..{last} are not in the recording "
+                             f"({self.first_index}..{self.last_index})")
+        start = int(np.searchsorted(self.index, first))
+        stop = int(np.searchsorted(self.index, last, side="right"))
+        if stop - start != last - first + 1:
+            raise ValueError(f"samples {first}..{last} have {last - first + 1 - (stop - start)} missing")
+        return start, stop
+
+    def window(self, first: int, last: int) -> "SampleWindow":
+        start, stop = self.span(first, last)
+        return SampleWindow(self, start, stop)
+
+
+class SampleWindow:
+    """A contiguous slice of a SampleSeries with time t (s) relative to its first sample."""
+
+    def __init__(self, series: SampleSeries, start: int, stop: int):
+        self.index = series.index[start:stop]
+        self.t = (self.index - self.index[0]) * series.period
+        self.reference = np.vstack([series.reference_x[start:stop], series.reference_y[start:stop]])
+        self.position = np.vstack([series.position_x[start:stop], series.position_y[start:stop]])
+        self.command = np.vstack([series.command_x[start:stop], series.command_y[start:stop]])
+        self.feedforward = np.vstack([series.feedforward_x[start:stop], series.feedforward_y[start:stop]])
+        self.flags = series.flags[start:stop]
+
+    def __len__(self) -> int:
+        return int(self.index.size)

@@ -1,0 +1,248 @@
+#!/usr/bin/python3
+"""stage_report on synthetic bags whose metrics are known in closed form (Given a bag / When it is reported /
+Then the numbers are the analytical ones). Runs under rostest (tests/report_synthetic.test)."""
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import numpy as np
+import roslib.packages
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import synthetic_bag as syn  # noqa: E402
+from actionlib_msgs.msg import GoalStatus  # noqa: E402
+from xystage_bringup import goals  # noqa: E402
+from xystage_bringup.bagfile import read_recording  # noqa: E402
+from xystage_bringup.report import analyse, format_report, repeatability_of, staircase_resolved  # noqa: E402
+
+NM = 1e-9
+STAGE_REPORT = roslib.packages.find_node("xystage_bringup", "stage_report")[0]   # the installed command
+UM = 1e-6
+X0, Y0 = 10 * UM, 20.5 * UM
+TAU = 2e-3
+ZETA, WN = 0.5, 2 * math.pi * 300
+SINE_ERRORS = {(1.0, "fb"): 50 * NM, (10.0, "ff+fb"): 10 * NM}
+CIRCLE_DELTA = 20 * NM
+REP_OFFSETS = np.linspace(-30, 25, 15) * NM      # per-position mean deviation
+REP_HALF_SPREAD = 12 * NM                         # +- alternating per pass
+REP_COUPLING = 0.004
+CROSS = 0.006
+PASSES = 4
+
+
+def hold(run, x, y, seconds):
+    n = int(round(seconds / syn.TS))
+    return run.add((np.full(n, x), np.full(n, y)), (np.full(n, x), np.full(n, y)))
+
+
+def build_run(wrong_server_rmste=False):
+    run = syn.SyntheticRun()
+    hold(run, X0, Y0, 0.01)
+    # step on X, first order
+    ref, pos = syn.first_order_step(X0, 5 * UM, TAU, 0.1)
+    first = run.add((ref, np.full(ref.size, Y0)), (pos, np.full(ref.size, Y0)))
+    run.add_goal(goals.step([X0 + 5 * UM, Y0], "x"), first, first, first + ref.size - 1,
+                 max_tracking_error=[5 * UM, 0.0],
+                 rms_tracking_error=[float(np.sqrt(np.mean((ref - pos) ** 2))), 0.0])
+    x_now = X0 + 5 * UM
+    # step on Y, second order
+    ref, pos = syn.second_order_step(Y0, -4 * UM, ZETA, WN, 0.05)
+    first = run.add((np.full(ref.size, x_now), ref), (np.full(ref.size, x_now), pos))
+    run.add_goal(goals.step([x_now, Y0 - 4 * UM], "y"), first, first, first + ref.size - 1,
+                 max_tracking_error=[0.0, 4 * UM],
+                 rms_tracking_error=[0.0, float(np.sqrt(np.mean((ref - pos) ** 2)))])
+    y_now = Y0 - 4 * UM
+    # Table VI sines on X
+    for (frequency, mode), error in SINE_ERRORS.items():
+        ref, pos = syn.sine_with_error(x_now, 2.5 * UM, frequency, error, 2)
+        first = run.add((ref, np.full(ref.size, y_now)), (pos, np.full(ref.size, y_now)))
+        rms = error / math.sqrt(2) * (2.0 if wrong_server_rmste and frequency == 10.0 else 1.0)
+        run.add_goal(goals.periodic("sine", 2.5 * UM, frequency, [x_now, y_now], "x", mode, cycles=2),
+                     first, first, first + ref.size - 1, max_tracking_error=[error, 0.0],
+                     rms_tracking_error=[rms, 0.0])
+    # circle r = 10 um at 251.2 um/s (4 Hz), radial error delta cos(3 phi)
+    centre = (20.5 * UM, 20.5 * UM)
+    speed = 251.2 * UM
+    frequency = speed / (2 * math.pi * 10 * UM)
+    t = np.arange(int(round(1.0 / frequency / syn.TS))) * syn.TS
+    phi = 2 * math.pi * frequency * t
+    radius = 10 * UM + CIRCLE_DELTA * np.cos(3 * phi)
+    rx, ry = centre[0] + 10 * UM * np.cos(phi), centre[1] + 10 * UM * np.sin(phi)
+    px, py = centre[0] + radius * np.cos(phi), centre[1] + radius * np.sin(phi)
+    first = run.add((rx, ry), (px, py))
+    run.add_goal(goals.circle(10 * UM, speed, centre=centre, cycles=1), first, first, first + t.size - 1,
+                 max_tracking_error=[float(np.max(np.abs(rx - px))), float(np.max(np.abs(ry - py)))],
+                 rms_tracking_error=[float(np.sqrt(np.mean((rx - px) ** 2))),
+                                     float(np.sqrt(np.mean((ry - py) ** 2)))],
+                 max_contour_error=CIRCLE_DELTA, rms_contour_error=CIRCLE_DELTA / math.sqrt(2))
+    # repeatability: 15 positions over 28 um in 2 um steps, back and forth
+    targets = 5 * UM + 2 * UM * np.arange(15)
+    dwell = int(round(0.01 / syn.TS))
+    for n in range(PASSES):
+        order = range(15) if n % 2 == 0 else range(14, -1, -1)
+        sign = 1.0 if n % 4 < 2 else -1.0          # two passes high, two low: spread +- REP_HALF_SPREAD
+        ref = np.repeat(targets[list(order)], dwell)
+        pos = np.repeat((targets + REP_OFFSETS + sign * REP_HALF_SPREAD)[list(order)], dwell)
+        held = np.full(ref.size, Y0)
+        first = run.add((ref, held), (pos, Y0 + REP_COUPLING * (pos - targets[0])))
+        step = 2 * UM if n % 2 == 0 else -2 * UM
+        start = targets[0] if n % 2 == 0 else targets[-1]
+        errors = ref - pos
+        run.add_goal(goals.staircase([start, Y0], step, 14, 0.01, "x"), first, first, first + ref.size - 1,
+                     max_tracking_error=[float(np.max(np.abs(errors))),
+                                         float(np.max(np.abs(REP_COUPLING * (pos - targets[0]))))],
+                     rms_tracking_error=[float(np.sqrt(np.mean(errors ** 2))),
+                                         float(np.sqrt(np.mean((REP_COUPLING * (pos - targets[0])) ** 2)))])
+    # 3 nm staircase with 1 nm rms sensor noise (seeded)
+    rng = np.random.default_rng(7)
+    levels = 20 * UM + 3 * NM * np.arange(11)
+    ref = np.repeat(levels, 2000)
+    pos = ref + rng.normal(0.0, 1 * NM, ref.size)
+    first = run.add((ref, np.full(ref.size, Y0)), (pos, np.full(ref.size, Y0)))
+    e = ref - pos
+    run.add_goal(goals.staircase([20 * UM, Y0], 3 * NM, 10, 0.1, "x"), first, first, first + ref.size - 1,
+                 max_tracking_error=[float(np.max(np.abs(e))), 0.0],
+                 rms_tracking_error=[float(np.sqrt(np.mean(e ** 2))), 0.0])
+    # cross coupling: X triangle over 30 um, Y follows CROSS * x
+    t = np.arange(int(round(2.0 / syn.TS))) * syn.TS
+    tri = (2 / math.pi) * np.arcsin(np.sin(2 * math.pi * 1.0 * t))
+    x = 20.5 * UM + 15 * UM * tri
+    y = Y0 + CROSS * (x - 20.5 * UM)
+    first = run.add((x, np.full(x.size, Y0)), (x, y))
+    run.add_goal(goals.periodic("triangle", 15 * UM, 1.0, [20.5 * UM, Y0], "x", "fb", cycles=2), first, first,
+                 first + x.size - 1, max_tracking_error=[0.0, float(np.max(np.abs(y - Y0)))],
+                 rms_tracking_error=[0.0, float(np.sqrt(np.mean((y - Y0) ** 2)))])
+    # a rejected goal
+    first = hold(run, 20.5 * UM, Y0, 0.01)
+    rejected = goals.step([50 * UM, Y0], "x")
+    run.add_goal(rejected, first, 0, 0, status=GoalStatus.REJECTED, error_code=1,
+                 error_string="target[0] = 5e-05 m is outside the travel 0..4.1e-05 m", sample_count=0)
+    hold(run, 20.5 * UM, Y0, 0.01)
+    return run
+
+
+class SyntheticBagTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.directory = tempfile.mkdtemp(prefix="xystage_report_test_")
+        cls.good = os.path.join(cls.directory, "good.bag")
+        build_run().write(cls.good)
+        cls.recording = read_recording(cls.good)
+        cls.analyses = analyse(cls.recording)
+        cls.by_kind = {}
+        for a in cls.analyses:
+            cls.by_kind.setdefault(a.kind, []).append(a)
+
+    def test_bag_is_read_without_gaps_and_every_goal_is_segmented(self):
+        self.assertEqual(self.recording.samples.gaps, [])
+        self.assertEqual(len(self.analyses), 2 + 2 + 1 + PASSES + 1 + 1 + 1)
+        self.assertEqual(set(self.by_kind), {"circle", "cross_coupling", "repeatability", "resolution", "sine",
+                                             "step"})
+        self.assertEqual(len(self.by_kind["repeatability"]), PASSES)
+        self.assertEqual(self.by_kind["step"][0].record.status_name, "SUCCEEDED")
+
+    def test_sine_errors_match_closed_form(self):
+        for a in self.by_kind["sine"]:
+            error = SINE_ERRORS[(a.record.goal.frequency, "fb" if a.record.goal.mode == 1 else "ff+fb")]
+            self.assertAlmostEqual(a.tracking[0].mte / NM, error / NM, delta=1e-6)
+            self.assertAlmostEqual(a.tracking[0].rmste / NM, error / math.sqrt(2) / NM, delta=1e-6)
+            self.assertEqual(a.problems, [])
+
+    def test_first_order_step_figures_match_closed_form(self):
+        a = [a for a in self.by_kind["step"] if a.moving == [0] and a.window][0]
+        s = a.step[0]
+        self.assertAlmostEqual(s.height / UM, 5.0, delta=1e-9)
+        self.assertAlmostEqual(s.time_constant / TAU, 1.0, delta=0.01)
+        self.assertAlmostEqual(s.rise_time / (TAU * math.log(9)), 1.0, delta=0.01)
+        self.assertAlmostEqual(s.settling_time / (TAU * math.log(50)), 1.0, delta=0.01)
+        self.assertAlmostEqual(s.overshoot, 0.0, delta=1e-9)
+
+    def test_second_order_overshoot_matches_closed_form(self):
+        a = [a for a in self.by_kind["step"] if a.moving == [1]][0]
+        expected = math.exp(-ZETA * math.pi / math.sqrt(1 - ZETA ** 2))
+        self.assertAlmostEqual(a.step[1].overshoot, expected, delta=0.002)
+        self.assertLess(a.step[1].height, 0.0)
+
+    def test_circle_contour_error_matches_radial_perturbation(self):
+        a = self.by_kind["circle"][0]
+        self.assertAlmostEqual(a.contour.max / NM, CIRCLE_DELTA / NM, delta=1e-3)
+        self.assertAlmostEqual(a.contour.rms / NM, CIRCLE_DELTA / math.sqrt(2) / NM, delta=1e-2)
+
+    def test_repeatability_deviation_and_coupling_match_construction(self):
+        rep = repeatability_of(self.analyses)
+        self.assertEqual(len(rep.points), 15)
+        self.assertAlmostEqual(rep.repeatability / NM, REP_HALF_SPREAD / NM, delta=1e-3)
+        self.assertAlmostEqual(rep.max_deviation / NM, np.max(np.abs(REP_OFFSETS)) / NM, delta=1e-3)
+        self.assertAlmostEqual(rep.cross_coupling, REP_COUPLING, delta=1e-6)
+        for point, offset in zip(rep.points, REP_OFFSETS):
+            self.assertEqual(point.passes, PASSES)
+            self.assertAlmostEqual(point.deviation / NM, offset / NM, delta=1e-3)
+
+    def test_three_nanometre_staircase_is_resolved(self):
+        a = self.by_kind["resolution"][0]
+        self.assertEqual(len(a.levels), 11)
+        self.assertTrue(staircase_resolved(a))
+        increments = np.diff([level.mean for level in a.levels])
+        self.assertAlmostEqual(float(np.mean(increments)) / NM, 3.0, delta=0.1)
+
+    def test_stuck_staircase_is_not_resolved(self):
+        a = self.by_kind["resolution"][0]
+        a_stuck = type(a)(a.record, levels=[type(a.levels[0])(l.reference, a.levels[0].mean, 0.0, 0.0)
+                                            for l in a.levels])
+        self.assertFalse(staircase_resolved(a_stuck))
+
+    def test_cross_coupling_matches_construction(self):
+        a = self.by_kind["cross_coupling"][0]
+        self.assertAlmostEqual(a.coupling, CROSS, delta=1e-6)
+
+    def test_rejected_goal_is_reported_with_its_reason(self):
+        rejected = [a for a in self.analyses if a.record.status == GoalStatus.REJECTED]
+        self.assertEqual(len(rejected), 1)
+        self.assertIn("outside the travel", rejected[0].problems[0])
+        self.assertIn("Table VI", format_report(self.recording, self.analyses))
+
+    def test_disagreeing_server_result_is_flagged(self):
+        path = os.path.join(self.directory, "wrong.bag")
+        build_run(wrong_server_rmste=True).write(path)
+        analyses = analyse(read_recording(path))
+        flagged = [a for a in analyses if a.kind == "sine" and a.problems]
+        self.assertEqual(len(flagged), 1)
+        self.assertIn("RMSTE", flagged[0].problems[0])
+
+    def test_missing_block_is_a_gap_and_spoils_its_window(self):
+        run = build_run()
+        run.drop_blocks = {5}                       # inside the first step's window
+        path = os.path.join(self.directory, "gap.bag")
+        run.write(path)
+        recording = read_recording(path)
+        self.assertEqual(len(recording.samples.gaps), 1)
+        self.assertEqual(recording.samples.gaps[0].first_missing, 5 * syn.BLOCK)
+        self.assertEqual(recording.samples.gaps[0].count, syn.BLOCK)
+        step = [a for a in analyse(recording) if a.kind == "step"][0]
+        self.assertIn("missing", step.problems[0])
+        report = subprocess.run([STAGE_REPORT, path, "--strict"], capture_output=True, text=True)
+        self.assertEqual(report.returncode, 1, report.stderr)
+        self.assertIn("sample gaps", report.stderr)
+
+    def test_command_line_report_writes_plots_and_summary(self):
+        plots = os.path.join(self.directory, "plots")
+        summary_path = os.path.join(self.directory, "summary.json")
+        report = subprocess.run([STAGE_REPORT, self.good, "--plots", plots, "--summary", summary_path],
+                                capture_output=True, text=True)
+        self.assertEqual(report.returncode, 0, report.stderr)
+        for name in ("fig20_staircase.png", "fig21_step.png", "fig23_repeatability.png", "fig25_sine_tracking.png",
+                     "fig26_circles.png", "fig27_circle_errors.png", "fig24_cross_coupling.png"):
+            self.assertGreater(os.path.getsize(os.path.join(plots, name)), 5000, name)
+        with open(summary_path) as f:
+            numbers = json.load(f)
+        self.assertAlmostEqual(numbers["repeatability"]["repeatability"] / NM, REP_HALF_SPREAD / NM, delta=1e-3)
+        self.assertIn("0.097", report.stdout)      # the paper's Table VI value is printed beside ours
+
+
+if __name__ == "__main__":
+    import rostest
+    rostest.rosrun("xystage_bringup", "report_synthetic", SyntheticBagTest)
