@@ -8,7 +8,6 @@
   <material name="aluminium_light"><color rgba="0.82 0.84 0.87 1"/></material>
   <material name="platform"><color rgba="0.35 0.55 0.80 1"/></material>
   <material name="pzt"><color rgba="0.15 0.15 0.15 1"/></material>
-  <material name="mirror"><color rgba="0.95 0.85 0.40 1"/></material>
 
   <link name="xystage_base">
     <visual name="frame_north">
@@ -111,11 +110,6 @@
       <origin xyz="0 0 0"/>
       <geometry><box size="0.05 0.05 0.02"/></geometry>
       <material name="platform"/>
-    </visual>
-    <visual name="target_mirror">
-      <origin xyz="0 0 0.011" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.008" length="0.002"/></geometry>
-      <material name="mirror"/>
     </visual>
   </link>
 

@@ -24,18 +24,29 @@ class PathHistory:
 
 
 class MarkerBuilder:
-    """Points p are drawn at centre + magnification * (p - centre), at height z above the base frame."""
+    """Points p are drawn at centre + magnification * (p - centre), at height z above the base frame.
 
-    def __init__(self, frame_id: str, centre, magnification: float, z: float, namespace: str = "xystage"):
+    Tracking errors are nanometres: even magnified 1000x they would vanish under the line width, so the
+    actual path is drawn at reference + error_magnification * (actual - reference) (1 = true scale); the
+    text says both factors."""
+
+    def __init__(self, frame_id: str, centre, magnification: float, z: float, error_magnification: float = 1.0,
+                 namespace: str = "xystage"):
         self.frame_id = frame_id
         self.centre = centre
         self.magnification = magnification
+        self.error_magnification = error_magnification
         self.z = z
         self.namespace = namespace
 
-    def magnify(self, x: float, y: float) -> Point:
+    def magnify(self, x: float, y: float, z_offset: float = 0.0) -> Point:
         return Point(self.centre[0] + self.magnification * (x - self.centre[0]),
-                     self.centre[1] + self.magnification * (y - self.centre[1]), self.z)
+                     self.centre[1] + self.magnification * (y - self.centre[1]), self.z + z_offset)
+
+    def actual_point(self, reference, position) -> Point:
+        k = self.error_magnification
+        return self.magnify(reference[0] + k * (position[0] - reference[0]),
+                            reference[1] + k * (position[1] - reference[1]), 0.0002)
 
     def _marker(self, marker_id: int, kind: int, stamp, color) -> Marker:
         marker = Marker()
@@ -51,23 +62,25 @@ class MarkerBuilder:
 
     def build(self, history: PathHistory, state, stamp) -> MarkerArray:
         markers = MarkerArray()
-        for marker_id, points, color, width in ((0, history.reference, (1.0, 0.2, 0.2, 1.0), 0.0006),
-                                                (1, history.position, (0.2, 0.6, 1.0, 1.0), 0.0004)):
+        paths = ((0, [self.magnify(x, y) for x, y in history.reference], (1.0, 0.25, 0.25, 1.0), 0.0004),
+                 (1, [self.actual_point(r, p) for r, p in zip(history.reference, history.position)],
+                  (0.3, 0.7, 1.0, 1.0), 0.0003))
+        for marker_id, points, color, width in paths:
             line = self._marker(marker_id, Marker.LINE_STRIP, stamp, color)
             line.scale.x = width
-            line.points = [self.magnify(x, y) for x, y in points]
+            line.points = points
             if len(line.points) < 2:
                 line.action = Marker.DELETE
             markers.markers.append(line)
         text = self._marker(2, Marker.TEXT_VIEW_FACING, stamp, (1.0, 1.0, 1.0, 1.0))
-        text.scale.z = 0.006
-        text.pose.position = Point(self.centre[0], self.centre[1] - 0.032, self.z + 0.01)
+        text.scale.z = 0.0028
+        text.pose.position = Point(self.centre[0], self.centre[1] - 0.036, self.z + 0.002)
         text.text = self.error_text(state)
         markers.markers.append(text)
         # the current point, so that a stopped stage is still visible
         dot = self._marker(3, Marker.SPHERE, stamp, (0.2, 0.6, 1.0, 1.0))
         dot.scale.x = dot.scale.y = dot.scale.z = 0.0015
-        dot.pose.position = self.magnify(state.position[0], state.position[1])
+        dot.pose.position = self.actual_point(state.reference, state.position)
         markers.markers.append(dot)
         return markers
 
@@ -75,7 +88,8 @@ class MarkerBuilder:
         modes = {0: "off", 1: "FB", 2: "FF+FB", 3: "FF"}
         line = (f"error x {state.error[0]*1e9:+8.1f} nm  y {state.error[1]*1e9:+8.1f} nm\n"
                 f"pos ({state.position[0]*1e6:.3f}, {state.position[1]*1e6:.3f}) um  "
-                f"[{modes.get(state.mode[0], '?')}/{modes.get(state.mode[1], '?')}]  path x{self.magnification:g}")
+                f"[{modes.get(state.mode[0], '?')}/{modes.get(state.mode[1], '?')}]\n"
+                f"red reference, blue actual: path x{self.magnification:g}, error x{self.error_magnification:g} more")
         if state.fault_flags & 65536:
             line += "\nSAFE STATE"
         return line
