@@ -20,6 +20,7 @@ catkin_install_python(PROGRAMS
   scripts/check_interface.py
   scripts/stage_client
   scripts/stage_report
+  scripts/experiment_suite
   scripts/stage_viz
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
@@ -32,4 +33,5 @@ if(CATKIN_ENABLE_TESTING)
   endforeach()
   # Package tests of the user tools (no stack needed): tests/.
   add_rostest(tests/report_synthetic.test)
+  add_rostest(tests/viz_markers.test)
 endif()
