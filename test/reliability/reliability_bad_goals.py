@@ -93,7 +93,7 @@ class BadGoals(unittest.TestCase):
         state, result = st.run_goal(self.client, st.step_goal(15e-6, 25e-6, 0.02))
         tally.case("good goal after the bad ones", state == "SUCCEEDED", state)
         crashed = st.dead_nodes((st.NS + "/manager",))
-        print(tally.summary(len(crashed)))
+        tally.summary(len(crashed))
         self.assertEqual(crashed, [], "nodes died")
         self.assertEqual(tally.failures, [], "\n".join(tally.failures))
 

@@ -20,7 +20,9 @@ FAULTS = [
     ("sensor NaN on X", InjectFaultRequest.SENSOR_NAN, 0, 0.0, FaultFlags.SENSOR_NAN, True),
     ("sensor stuck on Y", InjectFaultRequest.SENSOR_STUCK, 1, 0.0, FaultFlags.SENSOR_STUCK, True),
     ("sensor jump +30 um on X", InjectFaultRequest.SENSOR_JUMP, 0, 30e-6, FaultFlags.SENSOR_RANGE, True),
-    ("sensor dropout on X", InjectFaultRequest.SENSOR_DROPOUT, 0, 0.0, FaultFlags.SENSOR_RANGE, True),
+    # A dropout reads 0 V = 0 m, inside the sensor range: it is caught as a reading that no longer moves.
+    ("sensor dropout on X", InjectFaultRequest.SENSOR_DROPOUT, 0, 0.0, FaultFlags.SENSOR_RANGE | FaultFlags.SENSOR_STUCK,
+     True),
     ("controller stall", InjectFaultRequest.CONTROLLER_STALL, 0, 0.0, FaultFlags.CONTROLLER_STALLED, True),
     ("amplifier saturation at 2 V on X", InjectFaultRequest.AMPLIFIER_SATURATION, 0, 2.0,
      FaultFlags.SATURATED_X, False),
@@ -91,7 +93,7 @@ class Faults(unittest.TestCase):
             end, _ = st.run_goal(self.client, st.step_goal(20e-6, 20e-6, 0.02))
             tally.case(f"{label}: a new goal succeeds after recovery", end == "SUCCEEDED", end)
         crashed = st.dead_nodes((st.NS + "/manager",))
-        print(tally.summary(len(crashed)))
+        tally.summary(len(crashed))
         self.assertEqual(crashed, [])
         self.assertEqual(tally.failures, [], "\n".join(tally.failures))
 

@@ -89,7 +89,7 @@ class Kill(unittest.TestCase):
             end, result = st.run_goal(self.client, st.step_goal(18e-6, 22e-6, 0.02))
             tally.case("a new goal succeeds after the client died", end == "SUCCEEDED", end)
         crashed = st.dead_nodes((st.NS + "/manager",))
-        print(tally.summary(len(crashed), f", {samples} samples read from the cut bag"))
+        tally.summary(len(crashed), f", {samples} samples read from the cut bag")
         self.assertEqual(crashed, [])
         self.assertEqual(tally.failures, [], "\n".join(tally.failures))
 

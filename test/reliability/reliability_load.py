@@ -116,7 +116,7 @@ class Load(unittest.TestCase):
             seen = run_load(clients, goals, bag_dir)
         tally = summarise(seen)
         crashed = st.dead_nodes((st.NS + "/manager",))
-        print(tally.summary(len(crashed), f", {seen['samples']} samples recorded"))
+        tally.summary(len(crashed), f", {seen['samples']} samples recorded")
         self.assertEqual(crashed, [])
         self.assertEqual(tally.failures, [], "\n".join(tally.failures))
 
@@ -138,7 +138,7 @@ def main():
     with tempfile.TemporaryDirectory() as bag_dir:
         seen = run_load(args.clients, args.goals, bag_dir)
     tally = summarise(seen)
-    print(tally.summary(len(st.dead_nodes((st.NS + "/manager",))), f", {seen['samples']} samples recorded"))
+    tally.summary(len(st.dead_nodes((st.NS + "/manager",))), f", {seen['samples']} samples recorded")
     return 1 if tally.failures else 0
 
 

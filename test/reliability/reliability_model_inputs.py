@@ -85,7 +85,7 @@ class ModelInputs(unittest.TestCase):
         good = self.evaluate(design=design(), material=Material())
         tally.case("good evaluate_design after the bad ones", good.success, good.message)
         crashed = st.dead_nodes((st.NS + "/model",))
-        print(tally.summary(len(crashed)))
+        tally.summary(len(crashed))
         self.assertEqual(crashed, [], "model node died")
         self.assertEqual(tally.failures, [], "\n".join(tally.failures))
 
