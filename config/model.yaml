@@ -1,11 +1,12 @@
 # Material, design point, design checks and optimiser of the stiffness-matrix model (xystage_model),
 # Sec. III-IV of Lai, Gu & Zhu (2012). Loaded into the model node's private namespace (/xystage/model).
-# SI units. Write every real number with a decimal point (rosparam reads 1e-6 as a string).
+# SI units. Write every real number with a decimal point and a signed exponent (rosparam reads
+# 1e-6 and 7.17e10 as strings; 1.0e-6 and 7.17e+10 are numbers).
 material:                       # Aluminium 7075-T6 (Sec. V.A)
-  youngs_modulus: 7.17e10       # Pa
+  youngs_modulus: 7.17e+10      # Pa
   poisson_ratio: 0.33           # 1; G = E / (2 (1 + nu)) = 26.95 GPa
   density: 2810.0               # kg/m^3
-  yield_strength: 5.03e8        # Pa; / safety factor 2.5 = the paper's 200 MPa allowable stress
+  yield_strength: 5.03e+8       # Pa; / safety factor 2.5 = the paper's 200 MPa allowable stress
 design:                         # the paper's optimum (Sec. IV.A)
   hinge_length: 0.012           # m, l
   hinge_width: 0.020            # m, b (= plate thickness of the monolithic stage)
@@ -13,7 +14,7 @@ design:                         # the paper's optimum (Sec. IV.A)
 shear_terms: true               # include the l/(G b t) terms of Eq. (19)
 design_checks:
   actuator:                     # PI P-840.30 (Sec. V.A), datasheet values
-    stiffness: 1.9e7            # N/m, K_p of Eq. (34)
+    stiffness: 1.9e+7           # N/m, K_p of Eq. (34)
     nominal_stroke: 4.5e-5      # m, Delta L_nom
     preload: 0.0                # N, F_pre (not considered in the design, Sec. IV.A)
     push_force: 1000.0          # N, push force capacity

@@ -4,7 +4,7 @@ project(xystage_model)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-find_package(catkin REQUIRED COMPONENTS roscpp xystage_msgs geometry_msgs)
+find_package(catkin REQUIRED COMPONENTS geometry_msgs roscpp xystage_msgs)
 find_package(Eigen3 REQUIRED)
 find_package(NLopt REQUIRED CONFIG PATHS /usr/lib/x86_64-linux-gnu/cmake/nlopt_cxx NO_DEFAULT_PATH)
 find_package(yaml-cpp REQUIRED)
@@ -13,7 +13,7 @@ find_package(benchmark QUIET)
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES xystage_model_core
-  CATKIN_DEPENDS roscpp xystage_msgs geometry_msgs
+  CATKIN_DEPENDS geometry_msgs roscpp xystage_msgs
   DEPENDS EIGEN3
 )
 
@@ -25,26 +25,40 @@ set(XYSTAGE_CONFIG_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../config)
 
 # ROS-free core: hinge compliance, assembly, statics, modes, design checks, optimisation, YAML loading.
 add_library(xystage_model_core
+  src/config.cpp
+  src/design.cpp
   src/elastic.cpp
   src/mechanism.cpp
   src/stage_model.cpp
-  src/design.cpp
-  src/config.cpp
 )
 target_link_libraries(xystage_model_core NLopt::nlopt_cxx yaml-cpp)
+
+# Model node: thin roscpp wrapper serving the model.
+add_executable(model_node src/model_node.cpp src/ros_conversions.cpp)
+target_link_libraries(model_node xystage_model_core ${catkin_LIBRARIES})
+add_dependencies(model_node ${catkin_EXPORTED_TARGETS})
 
 # Paper comparison: Tables II-IV and Eq. (35) beside the model's values.
 add_executable(paper_tables src/paper_tables.cpp)
 target_link_libraries(paper_tables xystage_model_core)
 target_compile_definitions(paper_tables PRIVATE XYSTAGE_CONFIG_DIR="${XYSTAGE_CONFIG_DIR}")
 
+# Benchmarks (built, never run by ctest): rosrun xystage_model bench_model
+if(benchmark_FOUND)
+  add_executable(bench_model bench/bench_model.cpp)
+  target_link_libraries(bench_model xystage_model_core benchmark::benchmark)
+  target_compile_definitions(bench_model PRIVATE XYSTAGE_CONFIG_DIR="${XYSTAGE_CONFIG_DIR}")
+  install(TARGETS bench_model RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+endif()
+
 install(TARGETS xystage_model_core
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-install(TARGETS paper_tables RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS model_node paper_tables RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
-catkin_install_python(PROGRAMS scripts/generate_stage_geometry.py
+catkin_install_python(PROGRAMS scripts/generate_stage_geometry.py scripts/model_services_test.py
+  scripts/model_bad_params_test.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
