@@ -29,7 +29,7 @@ design_checks:
   lower_bound: {hinge_length: 0.008, hinge_width: 0.018, hinge_thickness: 0.0006}   # m, Sec. IV.A (5)
   upper_bound: {hinge_length: 0.020, hinge_width: 0.025, hinge_thickness: 0.0015}
 optimization:
-  algorithm: LN_COBYLA          # NLopt; also LD_SLSQP, LD_MMA, LD_CCSAQ (finite-difference gradients)
+  algorithm: LD_SLSQP           # NLopt, finite-difference gradients; also LN_COBYLA, LD_MMA, LD_CCSAQ
   relative_tolerance: 1.0e-6    # on the variables scaled to [0, 1] between the bounds
   max_evaluations: 1500
   constraint_tolerance: 1.0e-7

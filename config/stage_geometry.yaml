@@ -14,7 +14,7 @@ stage_geometry:
     - name: limb1_intermediate  # intermediate stage (module A motion stage)
       boxes: [[-0.07, 0, 0.01, 0.036]]
     - name: limb1_module_b_stage  # module B secondary stage
-      boxes: [[-0.0435, 0, 0.019, 0.016]]
+      boxes: [[-0.0435, 0, 0.019, 0.019]]
     - name: limb1_decoupler  # PZT decoupler block
       boxes: [[-0.092, 0, 0.01, 0.012]]
     - name: limb2_module_a_stage  # module A secondary stage (U frame)
@@ -22,7 +22,7 @@ stage_geometry:
     - name: limb2_intermediate  # intermediate stage (module A motion stage)
       boxes: [[0, -0.07, 0.036, 0.01]]
     - name: limb2_module_b_stage  # module B secondary stage
-      boxes: [[0, -0.0435, 0.016, 0.019]]
+      boxes: [[0, -0.0435, 0.019, 0.019]]
     - name: limb2_decoupler  # PZT decoupler block
       boxes: [[0, -0.092, 0.012, 0.01]]
     - name: limb3_module_a_stage  # module A secondary stage (U frame)
@@ -30,13 +30,13 @@ stage_geometry:
     - name: limb3_intermediate  # intermediate stage (module A motion stage)
       boxes: [[0.07, 0, 0.01, 0.036]]
     - name: limb3_module_b_stage  # module B secondary stage
-      boxes: [[0.0435, 0, 0.019, 0.016]]
+      boxes: [[0.0435, 0, 0.019, 0.019]]
     - name: limb4_module_a_stage  # module A secondary stage (U frame)
       boxes: [[-0.035, 0.07, 0.01, 0.01], [-0.037, 0.087, 0.006, 0.024], [-0.0225, 0.102, 0.035, 0.006], [0.035, 0.07, 0.01, 0.01], [0.037, 0.087, 0.006, 0.024], [0.0225, 0.102, 0.035, 0.006]]
     - name: limb4_intermediate  # intermediate stage (module A motion stage)
       boxes: [[0, 0.07, 0.036, 0.01]]
     - name: limb4_module_b_stage  # module B secondary stage
-      boxes: [[0, 0.0435, 0.016, 0.019]]
+      boxes: [[0, 0.0435, 0.019, 0.019]]
     - name: end_effector  # end-effector (moving platform)
       boxes: [[0, 0, 0.07, 0.07]]
       holes: [[0, 0, 0.036, 0.036], [-0.0285, 0, 0.013, 0.016], [0, -0.0285, 0.016, 0.013], [0.0285, 0, 0.013, 0.016], [0, 0.0285, 0.016, 0.013]]
@@ -45,36 +45,36 @@ stage_geometry:
     - {name: limb1_a_outer_pos, from: ground, to: limb1_module_a_stage, root: [-0.07, -0.052, 0], angles: [0, 0, 1.5707963267948966]}
     - {name: limb1_a_inner_neg, from: limb1_intermediate, to: limb1_module_a_stage, root: [-0.07, 0.018, 0], angles: [0, 0, 1.5707963267948966]}
     - {name: limb1_a_outer_neg, from: ground, to: limb1_module_a_stage, root: [-0.07, 0.052, 0], angles: [0, 0, 4.7123889803846897]}
-    - {name: limb1_b_outer_level_pos, from: end_effector, to: limb1_module_b_stage, root: [-0.022, -0.0065, 0], angles: [0, 0, 3.1415926535897931]}
-    - {name: limb1_b_inner_level_pos, from: limb1_module_b_stage, to: limb1_intermediate, root: [-0.053, -0.0065, 0], angles: [0, 0, 3.1415926535897931]}
-    - {name: limb1_b_outer_level_neg, from: end_effector, to: limb1_module_b_stage, root: [-0.022, 0.0065, 0], angles: [0, 0, 3.1415926535897931]}
-    - {name: limb1_b_inner_level_neg, from: limb1_module_b_stage, to: limb1_intermediate, root: [-0.053, 0.0065, 0], angles: [0, 0, 3.1415926535897931]}
+    - {name: limb1_b_outer_level_pos, from: end_effector, to: limb1_module_b_stage, root: [-0.022, -0.008, 0], angles: [0, 0, 3.1415926535897931]}
+    - {name: limb1_b_inner_level_pos, from: limb1_module_b_stage, to: limb1_intermediate, root: [-0.053, -0.008, 0], angles: [0, 0, 3.1415926535897931]}
+    - {name: limb1_b_outer_level_neg, from: end_effector, to: limb1_module_b_stage, root: [-0.022, 0.008, 0], angles: [0, 0, 3.1415926535897931]}
+    - {name: limb1_b_inner_level_neg, from: limb1_module_b_stage, to: limb1_intermediate, root: [-0.053, 0.008, 0], angles: [0, 0, 3.1415926535897931]}
     - {name: limb1_decoupler_leaf, from: limb1_intermediate, to: limb1_decoupler, root: [-0.075, 0, 0], angles: [0, 0, 3.1415926535897931]}
     - {name: limb2_a_inner_pos, from: limb2_intermediate, to: limb2_module_a_stage, root: [0.018, -0.07, 0], angles: [0, 0, 0]}
     - {name: limb2_a_outer_pos, from: ground, to: limb2_module_a_stage, root: [0.052, -0.07, 0], angles: [0, 0, 3.1415926535897931]}
     - {name: limb2_a_inner_neg, from: limb2_intermediate, to: limb2_module_a_stage, root: [-0.018, -0.07, 0], angles: [0, 0, 3.1415926535897931]}
     - {name: limb2_a_outer_neg, from: ground, to: limb2_module_a_stage, root: [-0.052, -0.07, 0], angles: [0, 0, 0]}
-    - {name: limb2_b_outer_level_pos, from: end_effector, to: limb2_module_b_stage, root: [0.0065, -0.022, 0], angles: [0, 0, 4.7123889803846897]}
-    - {name: limb2_b_inner_level_pos, from: limb2_module_b_stage, to: limb2_intermediate, root: [0.0065, -0.053, 0], angles: [0, 0, 4.7123889803846897]}
-    - {name: limb2_b_outer_level_neg, from: end_effector, to: limb2_module_b_stage, root: [-0.0065, -0.022, 0], angles: [0, 0, 4.7123889803846897]}
-    - {name: limb2_b_inner_level_neg, from: limb2_module_b_stage, to: limb2_intermediate, root: [-0.0065, -0.053, 0], angles: [0, 0, 4.7123889803846897]}
+    - {name: limb2_b_outer_level_pos, from: end_effector, to: limb2_module_b_stage, root: [0.008, -0.022, 0], angles: [0, 0, 4.7123889803846897]}
+    - {name: limb2_b_inner_level_pos, from: limb2_module_b_stage, to: limb2_intermediate, root: [0.008, -0.053, 0], angles: [0, 0, 4.7123889803846897]}
+    - {name: limb2_b_outer_level_neg, from: end_effector, to: limb2_module_b_stage, root: [-0.008, -0.022, 0], angles: [0, 0, 4.7123889803846897]}
+    - {name: limb2_b_inner_level_neg, from: limb2_module_b_stage, to: limb2_intermediate, root: [-0.008, -0.053, 0], angles: [0, 0, 4.7123889803846897]}
     - {name: limb2_decoupler_leaf, from: limb2_intermediate, to: limb2_decoupler, root: [0, -0.075, 0], angles: [0, 0, 4.7123889803846897]}
     - {name: limb3_a_inner_pos, from: limb3_intermediate, to: limb3_module_a_stage, root: [0.07, 0.018, 0], angles: [0, 0, 1.5707963267948966]}
     - {name: limb3_a_outer_pos, from: ground, to: limb3_module_a_stage, root: [0.07, 0.052, 0], angles: [0, 0, 4.7123889803846897]}
     - {name: limb3_a_inner_neg, from: limb3_intermediate, to: limb3_module_a_stage, root: [0.07, -0.018, 0], angles: [0, 0, 4.7123889803846897]}
     - {name: limb3_a_outer_neg, from: ground, to: limb3_module_a_stage, root: [0.07, -0.052, 0], angles: [0, 0, 1.5707963267948966]}
-    - {name: limb3_b_outer_level_pos, from: end_effector, to: limb3_module_b_stage, root: [0.022, 0.0065, 0], angles: [0, 0, 0]}
-    - {name: limb3_b_inner_level_pos, from: limb3_module_b_stage, to: limb3_intermediate, root: [0.053, 0.0065, 0], angles: [0, 0, 0]}
-    - {name: limb3_b_outer_level_neg, from: end_effector, to: limb3_module_b_stage, root: [0.022, -0.0065, 0], angles: [0, 0, 0]}
-    - {name: limb3_b_inner_level_neg, from: limb3_module_b_stage, to: limb3_intermediate, root: [0.053, -0.0065, 0], angles: [0, 0, 0]}
+    - {name: limb3_b_outer_level_pos, from: end_effector, to: limb3_module_b_stage, root: [0.022, 0.008, 0], angles: [0, 0, 0]}
+    - {name: limb3_b_inner_level_pos, from: limb3_module_b_stage, to: limb3_intermediate, root: [0.053, 0.008, 0], angles: [0, 0, 0]}
+    - {name: limb3_b_outer_level_neg, from: end_effector, to: limb3_module_b_stage, root: [0.022, -0.008, 0], angles: [0, 0, 0]}
+    - {name: limb3_b_inner_level_neg, from: limb3_module_b_stage, to: limb3_intermediate, root: [0.053, -0.008, 0], angles: [0, 0, 0]}
     - {name: limb4_a_inner_pos, from: limb4_intermediate, to: limb4_module_a_stage, root: [-0.018, 0.07, 0], angles: [0, 0, 3.1415926535897931]}
     - {name: limb4_a_outer_pos, from: ground, to: limb4_module_a_stage, root: [-0.052, 0.07, 0], angles: [0, 0, 0]}
     - {name: limb4_a_inner_neg, from: limb4_intermediate, to: limb4_module_a_stage, root: [0.018, 0.07, 0], angles: [0, 0, 0]}
     - {name: limb4_a_outer_neg, from: ground, to: limb4_module_a_stage, root: [0.052, 0.07, 0], angles: [0, 0, 3.1415926535897931]}
-    - {name: limb4_b_outer_level_pos, from: end_effector, to: limb4_module_b_stage, root: [-0.0065, 0.022, 0], angles: [0, 0, 1.5707963267948966]}
-    - {name: limb4_b_inner_level_pos, from: limb4_module_b_stage, to: limb4_intermediate, root: [-0.0065, 0.053, 0], angles: [0, 0, 1.5707963267948966]}
-    - {name: limb4_b_outer_level_neg, from: end_effector, to: limb4_module_b_stage, root: [0.0065, 0.022, 0], angles: [0, 0, 1.5707963267948966]}
-    - {name: limb4_b_inner_level_neg, from: limb4_module_b_stage, to: limb4_intermediate, root: [0.0065, 0.053, 0], angles: [0, 0, 1.5707963267948966]}
+    - {name: limb4_b_outer_level_pos, from: end_effector, to: limb4_module_b_stage, root: [-0.008, 0.022, 0], angles: [0, 0, 1.5707963267948966]}
+    - {name: limb4_b_inner_level_pos, from: limb4_module_b_stage, to: limb4_intermediate, root: [-0.008, 0.053, 0], angles: [0, 0, 1.5707963267948966]}
+    - {name: limb4_b_outer_level_neg, from: end_effector, to: limb4_module_b_stage, root: [0.008, 0.022, 0], angles: [0, 0, 1.5707963267948966]}
+    - {name: limb4_b_inner_level_neg, from: limb4_module_b_stage, to: limb4_intermediate, root: [0.008, 0.053, 0], angles: [0, 0, 1.5707963267948966]}
   inputs:  # PZT forces (Eq. 35 inputs F1 = x, F2 = y), at the intermediate stages (paper's bodies 2, 6)
     - {body: limb1_intermediate, direction: [1, 0, 0]}
     - {body: limb2_intermediate, direction: [0, 1, 0]}

@@ -20,9 +20,9 @@ EE_APERTURE = 36.0      # central 36 x 36 mm aperture
 EE_SLOT_DEPTH = 13.0    # recess on each side where module B enters the end-effector
 EE_SLOT_WIDTH = 16.0
 B_ATTACH = EE_HALF - EE_SLOT_DEPTH  # x of module B's first-level leaf roots on the end-effector
-B_HALF_GAP = 6.5        # module B leaves at y = +-6.5 mm (parallelogram)
+B_HALF_GAP = 8.0        # module B leaves at y = +-8 mm (parallelogram)
 B_STAGE_LEN = 19.0      # module B secondary stage (body 3) along the limb
-B_STAGE_WIDTH = 16.0
+B_STAGE_WIDTH = 19.0
 MID_LEN = 10.0          # intermediate stage (body 2) along the limb
 A_LINE = B_ATTACH + 2 * LEAF + B_STAGE_LEN + MID_LEN / 2  # x of module A's leaf line (centre of the intermediate stage)
 MID_HALF_WIDTH = 18.0   # intermediate stage half width; module A inner leaves start at its ends

@@ -134,7 +134,7 @@ class ModelServices(unittest.TestCase):
         self.assertTrue(res.evaluation.feasible)
         self.assertIn("l_over_t", res.active_constraints)
         self.assertAlmostEqual(res.optimum.hinge_length / res.optimum.hinge_thickness, 15.0, delta=0.05)
-        self.assertEqual(res.algorithm, "LN_COBYLA")
+        self.assertEqual(res.algorithm, "LD_SLSQP")
         self.assertGreater(res.evaluations, 10)
         paper = proxy("evaluate_design", EvaluateDesign)(design=design(0.012, 0.020, 0.0008), material=Material())
         self.assertGreaterEqual(res.evaluation.translational_frequency,

@@ -37,7 +37,7 @@ int main(int argc, char** argv)
 {
   std::string geometry_path = std::string(XYSTAGE_CONFIG_DIR) + "/stage_geometry.yaml";
   std::string model_path = std::string(XYSTAGE_CONFIG_DIR) + "/model.yaml";
-  bool optimize = false, all_modes = false;
+  bool optimize = false, all_modes = false, bodies = false;
   for (int i = 1; i < argc; ++i)
   {
     if (!std::strcmp(argv[i], "--geometry") && i + 1 < argc)
@@ -48,9 +48,11 @@ int main(int argc, char** argv)
       optimize = true;
     else if (!std::strcmp(argv[i], "--all-modes"))
       all_modes = true;
+    else if (!std::strcmp(argv[i], "--bodies"))
+      bodies = true;
     else
     {
-      std::fprintf(stderr, "usage: %s [--geometry FILE] [--model FILE] [--optimize] [--all-modes]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--geometry FILE] [--model FILE] [--optimize] [--all-modes] [--bodies]\n", argv[0]);
       return 2;
     }
   }
@@ -119,6 +121,21 @@ int main(int argc, char** argv)
                   c.unit.c_str(), c.satisfied ? "ok" : "VIOLATED");
     }
     std::printf("  feasible: %s\n", ev.feasible ? "yes" : "no");
+
+    if (bodies)
+    {
+      std::printf("\nBodies (mass, centre of mass, principal moments of inertia about it):\n");
+      double total = 0.0;
+      for (std::size_t i = 0; i < mech.bodies().size(); ++i)
+      {
+        const MassProperties& b = model.bodies()[i];
+        total += b.mass;
+        std::printf("  %2zu %-22s %7.1f g  at (%7.1f, %7.1f) mm  J = %.3g %.3g %.3g kg m^2\n", i + 1,
+                    mech.bodies()[i].name.c_str(), b.mass * 1e3, b.center.x() * 1e3, b.center.y() * 1e3,
+                    b.inertia(0, 0), b.inertia(1, 1), b.inertia(2, 2));
+      }
+      std::printf("  total %.1f g\n", total * 1e3);
+    }
 
     if (all_modes)
     {

@@ -117,13 +117,33 @@ TEST_F(DesignChecks, optimisationRejectsAStartOutsideTheBounds)
   EXPECT_THROW(optimizeDesign(mechanism_, config_.parameters, config_.design, o), std::invalid_argument);
 }
 
-TEST_F(DesignChecks, gradientBasedSlsqpAgreesWithCobyla)
+TEST_F(DesignChecks, optimumIsAtTheLongestLeafOnTheSlendernessLimit)
+{
+  // The objective is flat in b (stiffness and mass both scale with b) and rises slowly along l = 15 t, so
+  // the gradient-based optimum sits at l = l_max = 20 mm, t = l / 15.
+  const OptimizationResult r = optimizeDesign(mechanism_, config_.parameters, config_.design, config_.optimizer);
+  ASSERT_EQ(config_.optimizer.algorithm, "LD_SLSQP");
+  for (const OptimizationRun& run : r.runs)
+  {
+    EXPECT_NEAR(run.optimum.length, config_.design.limits.upper_bound.length, 1e-6);
+    EXPECT_NE(std::find(run.active_constraints.begin(), run.active_constraints.end(), "hinge_length_max"),
+              run.active_constraints.end());
+  }
+}
+
+TEST_F(DesignChecks, derivativeFreeCobylaStopsOnTheFlatRidgeWithinOnePercent)
 {
   OptimizerConfig o = config_.optimizer;
-  o.algorithm = "LD_SLSQP";
-  o.start_points = {config_.optimizer.start_points.front()};
-  const OptimizationResult r = optimizeDesign(mechanism_, config_.parameters, config_.design, o);
-  ASSERT_EQ(r.best, 0);
-  EXPECT_TRUE(r.runs[0].evaluation.feasible);
-  EXPECT_GE(r.runs[0].evaluation.translational_frequency, evaluation_.translational_frequency * (1.0 - 1e-4));
+  o.algorithm = "LN_COBYLA";
+  const OptimizationResult cobyla = optimizeDesign(mechanism_, config_.parameters, config_.design, o);
+  const OptimizationResult slsqp = optimizeDesign(mechanism_, config_.parameters, config_.design, config_.optimizer);
+  ASSERT_GE(cobyla.best, 0);
+  ASSERT_GE(slsqp.best, 0);
+  const double best = slsqp.runs[slsqp.best].evaluation.translational_frequency;
+  for (const OptimizationRun& run : cobyla.runs)
+  {
+    EXPECT_TRUE(run.evaluation.feasible);
+    EXPECT_NEAR(run.optimum.length / run.optimum.thickness, 15.0, 0.05);
+    EXPECT_NEAR(run.evaluation.translational_frequency / best, 1.0, 0.01);  // measured: up to 0.52 % below
+  }
 }
