@@ -62,6 +62,8 @@ catkin_install_python(PROGRAMS scripts/generate_stage_geometry.py scripts/model_
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
+  # launch/model.launch lives in the top-level launch/ (owned by xystage_bringup, outside any package
+  # directory, which roslaunch_add_file_check cannot resolve); test/model_services.test exercises it.
   catkin_add_gtest(test_model_core
     test/test_elastic.cpp
     test/test_closed_form.cpp
