@@ -68,9 +68,9 @@ TEST_F(DesignChecks, allConstraintsAreMetAtThePapersDesign)
   EXPECT_GE(evaluation_.rotational_frequency / evaluation_.translational_frequency, 2.0);
 }
 
-TEST_F(DesignChecks, aThinnerLongerLeafViolatesTheStressLimitWhenTooShort)
+TEST_F(DesignChecks, aShortThickLeafViolatesSlendernessAndWorkspace)
 {
-  // Given t = 1.5 mm at l = 8 mm (l < 15 t and a stiff, highly stressed leaf)
+  // Given t = 1.5 mm at l = 8 mm (l < 15 t: a leaf 190 times stiffer than the design)
   ModelParameters p = config_.parameters;
   p.section = {0.008, 0.020, 0.0015};
   const DesignEvaluation ev = evaluateDesign(mechanism_, p, config_.design);
