@@ -159,3 +159,42 @@ TEST(ClosedForm, freeingTheBaseGivesSixRigidBodyModes)
   }
   EXPECT_GT(modes[6].frequency, 50.0);
 }
+
+TEST(ClosedForm, degenerateXYPairIsSplitIntoAnXAndAYMode)
+{
+  // Given a square block held by four identical leaves, one on each side (four-fold symmetric: the x and
+  // y modes are exactly degenerate and the eigensolver may return any mix of them)
+  const ModelParameters p = test::paperParameters();
+  const double half = 0.01, l = p.section.length;
+  std::vector<Hinge> hinges;
+  for (int k = 0; k < 4; ++k)
+  {
+    const double a = k * M_PI / 2;
+    const Eigen::Vector3d outward(std::cos(a), std::sin(a), 0.0);
+    hinges.push_back(groundHinge("leaf" + std::to_string(k), (half + l) * outward, Eigen::Vector3d(0, 0, a + M_PI), 0));
+  }
+  const Mechanism mech({Body{"block", {test::block(Eigen::Vector3d::Zero(), 2 * half, 2 * half)}}}, hinges, 0, {});
+  // When the modes are computed
+  const std::vector<Mode> modes = StageModel(mech, p).modes();
+  const Mode* x = lowestMode(modes, {Motion::kX}, 0.0);
+  const Mode* y = lowestMode(modes, {Motion::kY}, 0.0);
+  ASSERT_NE(x, nullptr);
+  ASSERT_NE(y, nullptr);
+  // Then one is a pure x and one a pure y translation at the same frequency
+  EXPECT_NEAR(x->frequency / y->frequency, 1.0, 1e-9);
+  EXPECT_LT(std::abs(x->end_effector_shape(1)), 1e-6 * std::abs(x->end_effector_shape(0)));
+  EXPECT_LT(std::abs(y->end_effector_shape(0)), 1e-6 * std::abs(y->end_effector_shape(1)));
+}
+
+TEST(Mechanism, rejectsInconsistentTopology)
+{
+  const Body block{"block", {test::block(Eigen::Vector3d::Zero(), 0.01, 0.01)}};
+  Hinge self_loop = groundHinge("loop", Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 0);
+  self_loop.from = 0;
+  EXPECT_THROW(Mechanism({block}, {self_loop}, 0, {}), std::invalid_argument);
+  const Hinge dangling = groundHinge("dangling", Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 3);
+  EXPECT_THROW(Mechanism({block}, {dangling}, 0, {}), std::invalid_argument);
+  EXPECT_THROW(Mechanism({block, block}, {}, 0, {}), std::invalid_argument);  // duplicate name
+  EXPECT_THROW(Mechanism({block}, {}, 1, {}), std::invalid_argument);         // end effector out of range
+  EXPECT_THROW(Mechanism({block}, {}, 0, {Input{0, Eigen::Vector3d::Zero()}}), std::invalid_argument);
+}
