@@ -526,9 +526,12 @@ void SampleLoop::drainThread() {
 bool SampleLoop::postRequest(Request request, ControlLaw* law, double timeout) {
   request_law_.store(law, std::memory_order_relaxed);
   request_.store(request, std::memory_order_release);
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
+  const bool bounded = std::isfinite(timeout);
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                            std::chrono::duration<double>(bounded ? timeout : 0.0));
   while (request_.load(std::memory_order_acquire) != kNoRequest) {
-    if (!running() || std::chrono::steady_clock::now() > deadline) {
+    if (!running() || (bounded && std::chrono::steady_clock::now() > deadline)) {
       int expected = request;
       if (request_.compare_exchange_strong(expected, kNoRequest)) return false;  // withdrawn unanswered
     }
@@ -580,9 +583,9 @@ void SampleLoop::detachController(ControlLaw* law) {
     return;
   }
   if (attached_law_.load(std::memory_order_acquire) != law) return;
-  postRequest(kDetach, law, kRequestTimeout);
-  // The loop thread exits without calling the law again once stop() joined it, so after a timeout the
-  // law is still safe only when the loop is not running; the loop answers within one sample normally.
+  // No timeout: the caller may destroy the law when this returns, so wait until the loop has let go of
+  // it (normally within one sample) or has stopped (stop() joins the loop thread, which releases the law).
+  postRequest(kDetach, law, std::numeric_limits<double>::infinity());
 }
 
 bool SampleLoop::resetFault(std::string* why_not, std::uint32_t* cleared) {

@@ -379,6 +379,31 @@ TEST(SampleLoop, LockstepOpenLoopRunIsSampleExactAcrossRuns) {
   EXPECT_NE(run(21), run(22));
 }
 
+TEST(SampleLoop, ThreadedAttachReturnsAfterStartingAndDetachAfterTheLastUpdate) {
+  SimulatedStage stage(SimulatorConfig{});
+  stage.open(nullptr);
+  LoopConfig config;
+  config.pacing = Pacing::kLockstep;
+  config.lockstep_max_speed = 2.0;
+  SampleLoop loop(stage, config);
+  ASSERT_TRUE(loop.start(nullptr));
+  RecordingLaw law;
+  std::string why;
+  ASSERT_TRUE(loop.attachController(&law, &why)) << why;
+  EXPECT_EQ(law.starts, 1) << "attach blocks until the loop thread called starting()";
+  ASSERT_TRUE(loop.waitForSamples(law.start_index + 2000, 30.0));
+  loop.detachController(&law);
+  EXPECT_EQ(law.stops, 1);
+  const int updates = law.updates;
+  EXPECT_GT(updates, 1000);
+  const std::uint64_t now = loop.statistics().samples;
+  ASSERT_TRUE(loop.waitForSamples(now + 1000, 30.0));
+  EXPECT_EQ(law.updates, updates) << "no update after detach returned";
+  loop.stop();
+  EXPECT_FALSE(loop.attachController(&law, &why));
+  EXPECT_NE(why.find("not running"), std::string::npos) << why;
+}
+
 TEST(SampleLoop, RealTimePathDoesNotAllocate) {
   SimulatedStage stage(SimulatorConfig{});  // every effect on
   stage.open(nullptr);
