@@ -5,6 +5,7 @@ import sys
 import time
 import unittest
 
+import rosnode
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -44,6 +45,25 @@ class BadParameters(unittest.TestCase):
         self.assertIn('not started', errors[0])
         self.assertIn('[0, 1/3)', errors[0], 'the message should say what range is allowed')
         self.assertEqual(samples, [], 'a driver with bad parameters must not run its loop')
+
+
+class MissingDevice(unittest.TestCase):
+    def test_missing_comedi_device_is_named_once_and_the_manager_survives(self):
+        rospy.init_node('check_missing_device', anonymous=True)
+        errors = []
+
+        def on_diagnostics(msg):
+            for s in msg.status:
+                if 'driver' in s.name and s.level == DiagnosticStatus.ERROR:
+                    errors.append(s.message)
+        rospy.Subscriber('/diagnostics', DiagnosticArray, on_diagnostics)
+        wait_for(lambda: len(errors) >= 2, 60.0, 'two ERROR statuses of the driver on /diagnostics')
+        self.assertIn('/dev/comedi_absent_for_test', errors[0])
+        self.assertIn('cannot open', errors[0])
+        self.assertEqual(errors[0].count('/dev/comedi_absent_for_test'), 1, errors[0])
+        # The nodelet manager process is still alive (its diagnostics keep coming) and nothing is published.
+        self.assertIn('/xystage/manager', rosnode.get_node_names())
+        self.assertNotIn('/xystage/samples', [topic for topic, _ in rospy.get_published_topics()])
 
 
 class Behaviour(unittest.TestCase):
@@ -125,5 +145,5 @@ class Behaviour(unittest.TestCase):
 
 if __name__ == '__main__':
     case = sys.argv[1] if len(sys.argv) > 1 and not sys.argv[1].startswith('__') else 'Behaviour'
-    test_case = {'BadParameters': BadParameters, 'Behaviour': Behaviour}[case]
+    test_case = {'BadParameters': BadParameters, 'Behaviour': Behaviour, 'MissingDevice': MissingDevice}[case]
     rostest.rosrun(PKG, 'driver_' + case, test_case, sys.argv)
