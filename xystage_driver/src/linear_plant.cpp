@@ -107,8 +107,18 @@ DiscreteStateSpace DiscreteStateSpace::zeroOrderHold(const TransferFunction& tf,
 }
 
 double DiscreteStateSpace::step(double u) noexcept {
-  const double y = c_.dot(x_) + d_ * u;
-  x_ = a_ * x_ + b_ * u;
+  // Plain loops over the (at most kMaxPlantOrder) states: for these tiny sizes they are several times
+  // faster than Eigen's general dynamic-size product, and allocate nothing.
+  const int n = static_cast<int>(x_.size());
+  double y = d_ * u;
+  double next[kMaxPlantOrder];
+  for (int i = 0; i < n; ++i) {
+    y += c_(i) * x_(i);
+    double acc = b_(i) * u;
+    for (int j = 0; j < n; ++j) acc += a_(i, j) * x_(j);
+    next[i] = acc;
+  }
+  for (int i = 0; i < n; ++i) x_(i) = next[i];
   return y;
 }
 

@@ -149,14 +149,15 @@ bool SimulatedStage::injectFault(const FaultInjection& fault, std::string* why_n
   return true;
 }
 
-double SimulatedStage::displacement(int axis) const noexcept {
-  const int other = 1 - axis;
-  double y = plant_[axis].output(plant_input_[axis]) + cross_[axis] * plant_[other].output(plant_input_[other]);
-  if (config_.saturation.travel) y = std::clamp(y, config_.limits.travel_min[axis], config_.limits.travel_max[axis]);
+AxisArray SimulatedStage::truePosition() const noexcept {
+  const AxisArray direct{plant_[kAxisX].output(plant_input_[kAxisX]), plant_[kAxisY].output(plant_input_[kAxisY])};
+  AxisArray y;
+  for (int a = 0; a < kAxisCount; ++a) {
+    y[a] = direct[a] + cross_[a] * direct[1 - a];
+    if (config_.saturation.travel) y[a] = std::clamp(y[a], config_.limits.travel_min[a], config_.limits.travel_max[a]);
+  }
   return y;
 }
-
-AxisArray SimulatedStage::truePosition() const noexcept { return {displacement(kAxisX), displacement(kAxisY)}; }
 
 namespace {
 // Active kind of an injected fault, honouring its expiry (read on the loop thread).
@@ -178,9 +179,10 @@ bool SimulatedStage::read(DeviceReading& reading) noexcept {
     return false;
   }
   const std::uint64_t now = samples_.load(std::memory_order_relaxed);
+  const AxisArray true_position = truePosition();
   for (int a = 0; a < kAxisCount; ++a) {
     const AxisCalibration& cal = config_.calibration[a];
-    double y = displacement(a);
+    double y = true_position[a];
     if (config_.noise.enabled) y += config_.noise.position_rms * normal_(noise_random_);
     double volts = (y - cal.sensor_offset) / cal.sensor_gain;
     if (config_.quantisation.enabled) volts = adc_.apply(volts);

@@ -124,7 +124,6 @@ class SimulatedStage final : public Device {
   };
 
   void resetPlant();
-  double displacement(int axis) const noexcept;
 
   SimulatorConfig config_;
   std::array<TransferFunction, kAxisCount> true_plant_;
