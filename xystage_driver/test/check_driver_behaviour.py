@@ -142,6 +142,26 @@ class Behaviour(unittest.TestCase):
         self.assertFalse(reply.success)
         self.assertIn('duration', reply.message)
 
+    def test_5_diagnostics_report_loop_health(self):
+        statuses = []
+
+        def on_diagnostics(msg):
+            statuses.extend(s for s in msg.status if 'driver' in s.name)
+        sub = rospy.Subscriber('/diagnostics', DiagnosticArray, on_diagnostics)
+        wait_for(lambda: len(statuses) >= 2, 30.0, 'two driver statuses on /diagnostics')
+        sub.unregister()
+        values = {kv.key: kv.value for kv in statuses[-1].values}
+        for key in ('sample rate (Hz, measured, wall clock)', 'missed deadlines', 'lost samples', 'fault flags',
+                    'saturated samples x', 'saturated samples y', 'safe-state entries', 'pacing'):
+            self.assertIn(key, values)
+        self.assertEqual(values['pacing'], 'lockstep')
+        self.assertEqual(values['lost samples'], '0', 'lockstep never loses a sample')
+        # Lockstep at max 2x real time: the measured rate is at most 40 kHz of wall clock (and not zero).
+        rate = float(values['sample rate (Hz, measured, wall clock)'])
+        self.assertGreater(rate, 0.0)
+        self.assertLess(rate, 2.0 * 20000.0 * 1.05)
+        self.assertGreaterEqual(int(values['safe-state entries']), 1, 'test 3 entered the safe state once')
+
 
 if __name__ == '__main__':
     case = sys.argv[1] if len(sys.argv) > 1 and not sys.argv[1].startswith('__') else 'Behaviour'
