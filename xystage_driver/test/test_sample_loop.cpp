@@ -404,6 +404,34 @@ TEST(SampleLoop, ThreadedAttachReturnsAfterStartingAndDetachAfterTheLastUpdate) 
   EXPECT_NE(why.find("not running"), std::string::npos) << why;
 }
 
+TEST(SampleLoop, InjectedOverrunIsCountedAsMissedDeadlinesAndFlaggedOnTheSamples) {
+  // Given real-time pacing, When every cycle of 100 samples busy-waits 120 us (> 2 periods), Then each of
+  // them ends after its next deadline: at least 100 misses, skipped periods not run in a burst, and the
+  // samples after a late cycle carry DEADLINE_MISSED. (A logical consequence, not a timing limit.)
+  SimulatedStage stage(SimulatorConfig{});
+  stage.open(nullptr);
+  LoopConfig config;
+  config.pacing = Pacing::kRealtime;
+  config.realtime_priority = false;
+  config.lock_memory = false;
+  SampleLoop loop(stage, config);
+  CollectingObserver observer;
+  loop.addSampleObserver(&observer);
+  ASSERT_TRUE(loop.start(nullptr));
+  ASSERT_TRUE(loop.waitForSamples(200, 30.0));
+  std::string why;
+  ASSERT_TRUE(loop.injectFault({FaultKind::kLoopOverrun, 0, 120e-6, 100}, &why)) << why;
+  const std::uint64_t injected_at = loop.statistics().samples;
+  ASSERT_TRUE(loop.waitForSamples(injected_at + 400, 30.0));
+  loop.stop();
+  EXPECT_GE(loop.statistics().missed_deadlines, 100u);
+  std::uint64_t flagged = 0;
+  for (const Sample& s : observer.received) flagged += (s.flags & fault::kDeadlineMissed) ? 1 : 0;
+  EXPECT_GE(flagged, 100u);
+  EXPECT_EQ(observer.gaps, 0u) << "skipped deadlines do not skip sample indices";
+  EXPECT_GE(loop.timing().execution_max, 120e-6);
+}
+
 TEST(SampleLoop, RealTimePathDoesNotAllocate) {
   SimulatedStage stage(SimulatorConfig{});  // every effect on
   stage.open(nullptr);
