@@ -299,8 +299,8 @@ void SampleLoop::handleRequest(const Measurement& measurement, std::uint32_t liv
       const std::uint32_t persisting = live_flags & fault::kFaultMask;
       if (!safe_state_) {
         ok = true;
-      } else if (persisting != 0 || stall_injected_.load(std::memory_order_relaxed)) {
-        flags = persisting | (stall_injected_.load(std::memory_order_relaxed) ? fault::kControllerStalled : 0u);
+      } else if (persisting != 0 || stallActive(measurement.index)) {
+        flags = persisting | (stallActive(measurement.index) ? fault::kControllerStalled : 0u);
         ok = false;
       } else {
         flags = latched_faults_;
@@ -335,6 +335,12 @@ bool SampleLoop::readOpenLoop(AxisArray* command) noexcept {
     }
   }
   return false;  // writer busy for 16 attempts: keep the previous command this sample
+}
+
+bool SampleLoop::stallActive(std::uint64_t index) const noexcept {
+  if (!stall_injected_.load(std::memory_order_acquire)) return false;
+  const std::uint64_t until = stall_until_.load(std::memory_order_relaxed);
+  return until == 0 || index < until;
 }
 
 std::uint32_t SampleLoop::outputSafety(AxisArray& command) noexcept {
@@ -385,15 +391,12 @@ void SampleLoop::cycle() noexcept {
   std::uint32_t status = 0;
   if (!safe_state_) {
     if (law_) {
-      const bool stalled = stall_injected_.load(std::memory_order_relaxed) &&
-                           [&] {
-                             const std::uint64_t until = stall_until_.load(std::memory_order_relaxed);
-                             return until == 0 || index < until;
-                           }();
-      if (stalled) {
+      if (stallActive(index)) {
         output.command = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
       } else {
-        const std::int64_t t0 = config_.safety.controller_timeout > 0.0 ? monotonicNanoseconds() : 0;
+        // The update-time watchdog only in real-time pacing: elsewhere it would make runs timing-dependent.
+        const bool watch = config_.pacing == Pacing::kRealtime && config_.safety.controller_timeout > 0.0;
+        const std::int64_t t0 = watch ? monotonicNanoseconds() : 0;
         law_->update(measurement, config_.sample_period, output);
         if (t0 != 0 && (monotonicNanoseconds() - t0) * 1e-9 > config_.safety.controller_timeout) {
           enterSafeState(fault::kControllerStalled, measurement);

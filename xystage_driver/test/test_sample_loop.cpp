@@ -260,11 +260,19 @@ TEST(SampleLoop, NonFiniteLawOutputAndInjectedStallAreControllerStalls) {
   std::uint32_t cleared = 0;
   ASSERT_TRUE(loop.resetFault(nullptr, &cleared));
   EXPECT_TRUE(cleared & fault::kControllerStalled);
-  // Injected stall: refused reset while it lasts, recoverable after it expires.
+  // Injected stall: refused reset while it lasts, recoverable after it expires (50 samples) or is cleared.
   std::string why;
   ASSERT_TRUE(loop.injectFault({FaultKind::kControllerStall, 0, 0.0, 50}, &why)) << why;
   loop.runSamples(10);
   EXPECT_TRUE(loop.statistics().fault_flags & fault::kSafeState);
+  EXPECT_FALSE(loop.resetFault(&why, &cleared));
+  EXPECT_NE(why.find("stall"), std::string::npos) << why;
+  loop.runSamples(50);
+  EXPECT_TRUE(loop.resetFault(&why, &cleared)) << why;
+  EXPECT_TRUE(cleared & fault::kControllerStalled);
+  ASSERT_TRUE(loop.injectFault({FaultKind::kControllerStall, 0, 0.0, 0}, &why)) << why;
+  loop.runSamples(10);
+  EXPECT_FALSE(loop.resetFault(&why, &cleared)) << "until cleared";
   ASSERT_TRUE(loop.injectFault({FaultKind::kNone, 0, 0.0, 0}, &why));
   loop.runSamples(1);
   EXPECT_TRUE(loop.resetFault(&why, &cleared)) << why;

@@ -162,6 +162,7 @@ class SampleLoop final : public LoopHost {
   void handOff(const Sample& sample) noexcept;
   void publishLatest(const Sample& sample) noexcept;
   bool readOpenLoop(AxisArray* command) noexcept;
+  bool stallActive(std::uint64_t index) const noexcept;
 
   // Drain side.
   void drainThread();
