@@ -7,6 +7,7 @@ pacing: lockstep                  # realtime (wall clock, SCHED_FIFO when permit
 sample_period: 5.0e-5             # s, 20 kHz like the paper's xPC loop
 lockstep_max_speed: 5.0           # multiple of real time the lockstep loop may run at (0 = unbounded); bounds ROS traffic
 ring_capacity: 65536              # samples buffered between the loop and the publishing thread
+lockstep_start_on_subscriber: false  # lockstep: stay at sample 0 until ~/../samples has a subscriber (a recorder gets every sample)
 initial_voltage: [0.0, 0.0]       # V, output until a command or a controller says otherwise
 
 realtime:

@@ -111,13 +111,37 @@ class DriverNodelet : public nodelet::Nodelet {
     inject_srv_ = pnh.advertiseService("inject_fault", &DriverNodelet::onInjectFault, this);
     setUpDiagnostics(device_->description());
 
+    // Optional: in lockstep, hold the loop at sample 0 until someone subscribes to `samples` (a recorder
+    // then gets every sample from index 0).
+    const bool wait_for_subscriber = driver.getBool("lockstep_start_on_subscriber", false, &defaults);
+    for (const std::string& d : defaults) NODELET_INFO("%s: %s", getName().c_str(), d.c_str());
+    if (wait_for_subscriber && loop_config_.pacing == Pacing::kLockstep) {
+      NODELET_INFO("%s: lockstep loop waits for a subscriber on %s", getName().c_str(),
+                   nh.resolveName("samples").c_str());
+      start_timer_ = nh.createWallTimer(ros::WallDuration(0.01), [this](const ros::WallTimerEvent&) {
+        if (publisher_->samplesSubscribers() == 0) return;
+        start_timer_.stop();
+        try {
+          startLoop();
+        } catch (const std::exception& e) {
+          startup_error_ = e.what();
+          NODELET_FATAL("%s: %s", getName().c_str(), e.what());
+        }
+      });
+      return;
+    }
+    startLoop();
+  }
+
+  void startLoop() {
+    std::string why;
     std::vector<std::string> warnings;
     if (!loop_->start(&why, &warnings)) throw std::runtime_error("sample loop: " + why);
     for (const std::string& w : warnings) NODELET_WARN("%s: %s", getName().c_str(), w.c_str());
     LoopRegistry::instance().add(getName(), loop_.get());
     registered_ = true;
     NODELET_INFO("%s: %s loop at %.0f Hz (%s) registered as %s", getName().c_str(), pacingName(loop_config_.pacing),
-                 1.0 / ts, backend_.c_str(), getName().c_str());
+                 1.0 / loop_config_.sample_period, backend_.c_str(), getName().c_str());
   }
 
   void setUpDiagnostics(const std::string& hardware_id) {
@@ -134,8 +158,12 @@ class DriverNodelet : public nodelet::Nodelet {
   }
 
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
-    if (!loop_) {
+    if (!loop_ || !startup_error_.empty()) {
       status.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "not started: " + startup_error_);
+      return;
+    }
+    if (!loop_->running()) {
+      status.summary(diagnostic_msgs::DiagnosticStatus::OK, "waiting for a subscriber on samples to start the lockstep loop");
       return;
     }
     const LoopStatistics stats = loop_->statistics();
@@ -254,6 +282,7 @@ class DriverNodelet : public nodelet::Nodelet {
   }
 
   void shutdown() {
+    start_timer_.stop();
     diag_timer_.stop();
     if (registered_) LoopRegistry::instance().remove(getName(), loop_.get());
     registered_ = false;
@@ -276,6 +305,7 @@ class DriverNodelet : public nodelet::Nodelet {
   ros::Subscriber command_sub_;
   ros::ServiceServer reset_srv_, inject_srv_;
   ros::WallTimer diag_timer_;
+  ros::WallTimer start_timer_;
   ros::WallTime last_diag_wall_;
   std::uint64_t last_diag_samples_ = 0, last_diag_misses_ = 0, last_diag_lost_ = 0;
   bool reported_safe_state_ = false;

@@ -120,6 +120,14 @@ int ParamReader::getInt(const std::string& key, int fallback, std::vector<std::s
   return getInt(key);
 }
 
+bool ParamReader::getBool(const std::string& key, bool fallback, std::vector<std::string>* used_defaults) const {
+  if (!has(key)) {
+    if (used_defaults) used_defaults->push_back(fullName(key) + " = " + (fallback ? "true" : "false") + " (default)");
+    return fallback;
+  }
+  return getBool(key);
+}
+
 // ------------------------------------------------------------------------------------------------
 
 std::array<TransferFunction, kAxisCount> loadNominalPlants(const ParamReader& nominal_plant) {

@@ -19,6 +19,7 @@ class SampleBagTest(unittest.TestCase):
         self.bag_path = rospy.get_param('~bag')
         self.min_duration = float(rospy.get_param('~min_duration', 10.0))
         self.wait = float(rospy.get_param('~wait', 120.0))
+        self.first_index = rospy.get_param('~first_index', -1)  # -1: any (contiguity from the first block)
 
     def wait_for_closed_bag(self):
         deadline = time.monotonic() + self.wait
@@ -57,6 +58,8 @@ class SampleBagTest(unittest.TestCase):
                 samples += msg.count
                 blocks += 1
         self.assertIsNotNone(first_index, 'the bag holds no /xystage/samples message')
+        if self.first_index >= 0:
+            self.assertEqual(first_index, self.first_index, 'the bag should start at sample %d' % self.first_index)
         duration = samples * period
         rospy.loginfo('bag: %d blocks, %d contiguous samples from index %d (%.3f s of loop time)',
                       blocks, samples, first_index, duration)

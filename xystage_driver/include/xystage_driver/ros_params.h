@@ -41,6 +41,7 @@ class ParamReader {
   /// Optional parameter: the default is used (and reported through `used_defaults`) when absent.
   double getDouble(const std::string& key, double fallback, std::vector<std::string>* used_defaults) const;
   int getInt(const std::string& key, int fallback, std::vector<std::string>* used_defaults) const;
+  bool getBool(const std::string& key, bool fallback, std::vector<std::string>* used_defaults) const;
 
   /// Full name of a key, for messages.
   std::string fullName(const std::string& key) const { return nh_.resolveName(key); }

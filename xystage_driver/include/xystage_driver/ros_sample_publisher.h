@@ -35,6 +35,7 @@ class RosSamplePublisher final : public SampleObserver {
   void flush();
 
   std::uint64_t blocksPublished() const { return blocks_; }
+  std::uint32_t samplesSubscribers() const { return samples_pub_.getNumSubscribers(); }
 
  private:
   void startBlock(const Sample& first, std::uint64_t lost_before);
