@@ -299,8 +299,8 @@ void SampleLoop::handleRequest(const Measurement& measurement, std::uint32_t liv
       const std::uint32_t persisting = live_flags & fault::kFaultMask;
       if (!safe_state_) {
         ok = true;
-      } else if (persisting != 0 || stall_injected_.load(std::memory_order_relaxed)) {
-        flags = persisting | (stall_injected_.load(std::memory_order_relaxed) ? fault::kControllerStalled : 0u);
+      } else if (persisting != 0 || stallActive(measurement.index)) {
+        flags = persisting | (stallActive(measurement.index) ? fault::kControllerStalled : 0u);
         ok = false;
       } else {
         flags = latched_faults_;
@@ -335,6 +335,12 @@ bool SampleLoop::readOpenLoop(AxisArray* command) noexcept {
     }
   }
   return false;  // writer busy for 16 attempts: keep the previous command this sample
+}
+
+bool SampleLoop::stallActive(std::uint64_t index) const noexcept {
+  if (!stall_injected_.load(std::memory_order_acquire)) return false;
+  const std::uint64_t until = stall_until_.load(std::memory_order_relaxed);
+  return until == 0 || index < until;
 }
 
 std::uint32_t SampleLoop::outputSafety(AxisArray& command) noexcept {
@@ -385,15 +391,12 @@ void SampleLoop::cycle() noexcept {
   std::uint32_t status = 0;
   if (!safe_state_) {
     if (law_) {
-      const bool stalled = stall_injected_.load(std::memory_order_relaxed) &&
-                           [&] {
-                             const std::uint64_t until = stall_until_.load(std::memory_order_relaxed);
-                             return until == 0 || index < until;
-                           }();
-      if (stalled) {
+      if (stallActive(index)) {
         output.command = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
       } else {
-        const std::int64_t t0 = config_.safety.controller_timeout > 0.0 ? monotonicNanoseconds() : 0;
+        // The update-time watchdog only in real-time pacing: elsewhere it would make runs timing-dependent.
+        const bool watch = config_.pacing == Pacing::kRealtime && config_.safety.controller_timeout > 0.0;
+        const std::int64_t t0 = watch ? monotonicNanoseconds() : 0;
         law_->update(measurement, config_.sample_period, output);
         if (t0 != 0 && (monotonicNanoseconds() - t0) * 1e-9 > config_.safety.controller_timeout) {
           enterSafeState(fault::kControllerStalled, measurement);
@@ -526,9 +529,12 @@ void SampleLoop::drainThread() {
 bool SampleLoop::postRequest(Request request, ControlLaw* law, double timeout) {
   request_law_.store(law, std::memory_order_relaxed);
   request_.store(request, std::memory_order_release);
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
+  const bool bounded = std::isfinite(timeout);
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                            std::chrono::duration<double>(bounded ? timeout : 0.0));
   while (request_.load(std::memory_order_acquire) != kNoRequest) {
-    if (!running() || std::chrono::steady_clock::now() > deadline) {
+    if (!running() || (bounded && std::chrono::steady_clock::now() > deadline)) {
       int expected = request;
       if (request_.compare_exchange_strong(expected, kNoRequest)) return false;  // withdrawn unanswered
     }
@@ -580,9 +586,9 @@ void SampleLoop::detachController(ControlLaw* law) {
     return;
   }
   if (attached_law_.load(std::memory_order_acquire) != law) return;
-  postRequest(kDetach, law, kRequestTimeout);
-  // The loop thread exits without calling the law again once stop() joined it, so after a timeout the
-  // law is still safe only when the loop is not running; the loop answers within one sample normally.
+  // No timeout: the caller may destroy the law when this returns, so wait until the loop has let go of
+  // it (normally within one sample) or has stopped (stop() joins the loop thread, which releases the law).
+  postRequest(kDetach, law, std::numeric_limits<double>::infinity());
 }
 
 bool SampleLoop::resetFault(std::string* why_not, std::uint32_t* cleared) {
