@@ -59,6 +59,7 @@ add_executable(control_bench src/control_bench.cpp)
 target_link_libraries(control_bench xystage_control_core)
 
 install(TARGETS control_bench RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+catkin_install_python(PROGRAMS scripts/trajectory_action_test.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_control_core
@@ -73,4 +74,8 @@ if(CATKIN_ENABLE_TESTING)
   # In-process integration: SimulatedStage + SampleLoop (manual pacing), all effects on, fixed seed.
   catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp)
   target_link_libraries(test_control_simulator xystage_control_core GTest::gtest_main)
+  # Stand-in driver manager for the controller nodelet's system test (test/control_nodelet.test).
+  add_executable(fake_driver_manager test/fake_driver_manager.cpp)
+  target_link_libraries(fake_driver_manager ${catkin_LIBRARIES})
+  add_dependencies(fake_driver_manager ${catkin_EXPORTED_TARGETS})
 endif()

@@ -51,8 +51,44 @@ T optional(const ros::NodeHandle& nh, const std::string& name, const T& fallback
   return value;
 }
 
+/// A list of numbers. YAML 1.1 (PyYAML, rosparam) reads an exponent without a sign, such as 3.206e4 in
+/// config/plant.yaml, as a string; such entries are accepted when the whole string is a number.
+std::vector<double> numberList(const ros::NodeHandle& nh, const std::string& name) {
+  XmlRpc::XmlRpcValue list;
+  if (!nh.getParam(name, list)) throw std::runtime_error("missing required parameter " + nh.resolveName(name));
+  if (list.getType() != XmlRpc::XmlRpcValue::TypeArray) {
+    throw std::runtime_error("parameter " + nh.resolveName(name) + " must be a list of numbers");
+  }
+  std::vector<double> values;
+  for (int i = 0; i < list.size(); ++i) {
+    XmlRpc::XmlRpcValue& v = list[i];
+    switch (v.getType()) {
+      case XmlRpc::XmlRpcValue::TypeDouble: values.push_back(static_cast<double>(v)); break;
+      case XmlRpc::XmlRpcValue::TypeInt: values.push_back(static_cast<int>(v)); break;
+      case XmlRpc::XmlRpcValue::TypeString: {
+        const std::string text = static_cast<std::string>(v);
+        std::size_t used = 0;
+        double number = 0.0;
+        try {
+          number = std::stod(text, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used == 0 || used != text.size()) {
+          throw std::runtime_error("parameter " + nh.resolveName(name) + "[" + std::to_string(i) + "] is not a number: '" + text + "'");
+        }
+        values.push_back(number);
+        break;
+      }
+      default:
+        throw std::runtime_error("parameter " + nh.resolveName(name) + "[" + std::to_string(i) + "] is not a number");
+    }
+  }
+  return values;
+}
+
 AxisArray axisPair(const ros::NodeHandle& nh, const std::string& name) {
-  const std::vector<double> v = required<std::vector<double>>(nh, name);
+  const std::vector<double> v = numberList(nh, name);
   if (v.size() != 2 || !std::isfinite(v[0]) || !std::isfinite(v[1])) {
     throw std::runtime_error("parameter " + nh.resolveName(name) + " must be a list of two finite numbers [x, y]");
   }
@@ -62,8 +98,7 @@ AxisArray axisPair(const ros::NodeHandle& nh, const std::string& name) {
 xystage_driver::TransferFunction plantFromParameters(const ros::NodeHandle& nh, const std::string& axis) {
   const std::string base = "nominal_plant/" + axis;
   try {
-    return xystage_driver::TransferFunction(required<std::vector<double>>(nh, base + "/numerator"),
-                                            required<std::vector<double>>(nh, base + "/denominator"));
+    return xystage_driver::TransferFunction(numberList(nh, base + "/numerator"), numberList(nh, base + "/denominator"));
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error("parameter " + nh.resolveName(base) + ": " + e.what());
   }

@@ -1,0 +1,90 @@
+// Test fixture (tier 2): a stand-in for the driver's nodelet manager. It runs a SimulatedStage + SampleLoop in
+// lockstep in this process, registers the loop in xystage_driver::LoopRegistry as "/xystage/driver", publishes
+// every sample on /xystage/samples (SampleBlock) and offers a nodelet manager named /xystage/manager into which
+// controller.launch loads the controller nodelet. Lets the controller's ROS wrapper be tested without the driver
+// nodelet.
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <nodelet/loader.h>
+#include <ros/ros.h>
+
+#include "xystage_driver/sample_loop.h"
+#include "xystage_driver/simulated_stage.h"
+#include "xystage_msgs/SampleBlock.h"
+
+namespace {
+
+class SamplePublisher : public xystage_driver::SampleObserver {
+ public:
+  SamplePublisher(ros::NodeHandle& nh, double period) : period_(period) {
+    pub_ = nh.advertise<xystage_msgs::SampleBlock>("samples", 1000);
+  }
+  void onSamples(const xystage_driver::Sample* s, std::size_t n, std::uint64_t lost) override {
+    xystage_msgs::SampleBlock b;
+    b.header.stamp.fromSec(s[0].time);
+    b.first_index = s[0].index;
+    b.sample_period = period_;
+    b.count = static_cast<std::uint32_t>(n);
+    b.lost_before = lost;
+    for (std::size_t i = 0; i < n; ++i) {
+      b.reference_x.push_back(s[i].reference[0]);
+      b.reference_y.push_back(s[i].reference[1]);
+      b.position_x.push_back(s[i].position[0]);
+      b.position_y.push_back(s[i].position[1]);
+      b.command_x.push_back(s[i].command[0]);
+      b.command_y.push_back(s[i].command[1]);
+      b.feedforward_x.push_back(s[i].feedforward[0]);
+      b.feedforward_y.push_back(s[i].feedforward[1]);
+      b.mode_x.push_back(static_cast<std::uint8_t>(s[i].mode[0]));
+      b.mode_y.push_back(static_cast<std::uint8_t>(s[i].mode[1]));
+      b.flags.push_back(s[i].flags);
+    }
+    pub_.publish(b);
+  }
+
+ private:
+  ros::Publisher pub_;
+  double period_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "manager");  // launched as /xystage/manager
+  ros::NodeHandle nh("/xystage");
+  ros::NodeHandle pnh("~");
+  xystage_driver::SimulatorConfig sim;
+  sim.seed = static_cast<std::uint64_t>(pnh.param("seed", 1));
+  sim.initial_voltage = {5.0, 5.0};
+  xystage_driver::SimulatedStage stage(sim);
+  std::string why;
+  if (!stage.open(&why)) {
+    ROS_FATAL("fake driver: %s", why.c_str());
+    return 1;
+  }
+  xystage_driver::LoopConfig lc;
+  lc.pacing = xystage_driver::Pacing::kLockstep;
+  lc.lockstep_max_speed = pnh.param("lockstep_max_speed", 2.0);
+  lc.initial_voltage = sim.initial_voltage;
+  xystage_driver::SampleLoop loop(stage, lc);
+  SamplePublisher publisher(nh, lc.sample_period);
+  loop.addSampleObserver(&publisher);
+  if (!loop.start(&why)) {
+    ROS_FATAL("fake driver: %s", why.c_str());
+    return 1;
+  }
+  xystage_driver::LoopRegistry::instance().add("/xystage/driver", &loop);
+  nodelet::Loader manager(pnh);  // load/unload services of a nodelet manager under /xystage/manager
+  ros::AsyncSpinner spinner(4);
+  spinner.start();
+  ros::waitForShutdown();
+  // The controller detaches itself when it is unloaded; make sure nothing is left attached.
+  manager.clear();
+  xystage_driver::LoopRegistry::instance().remove("/xystage/driver", &loop);
+  loop.removeSampleObserver(&publisher);
+  loop.stop();
+  return 0;
+}
