@@ -85,8 +85,8 @@ class TrajectoryActionTest(unittest.TestCase):
             raise AssertionError("no SampleBlock on /xystage/samples after %.0f s" % SERVER_TIMEOUT)
 
     # ---- helpers ----
-    def send(self, goal, timeout=MOVE_TIMEOUT):
-        self.client.send_goal(goal)
+    def send(self, goal, timeout=MOVE_TIMEOUT, feedback=None):
+        self.client.send_goal(goal, feedback_cb=(feedback.append if feedback is not None else None))
         if not self.client.wait_for_result(rospy.Duration(timeout)):
             self.client.cancel_goal()
             self.fail("no result within %.0f s (state %d)" % (timeout, self.client.get_state()))
@@ -151,9 +151,17 @@ class TrajectoryActionTest(unittest.TestCase):
             self.assertAlmostEqual(means[k] - means[k - 1], 3e-9, delta=1e-9, msg="level %d" % k)
 
     def test_c_sine_feedforward_feedback_result_matches_recorded_samples(self):
+        feedback = []
         state, r = self.send(self.goal(type=TrajectoryGoal.SINE, mode=ControllerMode.FEEDFORWARD_FEEDBACK,
-                                       offset=[20e-6, 20e-6], amplitude=2.5e-6, frequency=10.0))
+                                       offset=[20e-6, 20e-6], amplitude=2.5e-6, frequency=10.0), feedback=feedback)
         self.assertEqual(state, GoalStatus.SUCCEEDED, r.error_string)
+        # Feedback: progress grows towards 1, elapsed loop time grows, running errors are finite.
+        self.assertGreaterEqual(len(feedback), 2, "fewer than two feedback messages during a 1.6 s move")
+        progress = [f.progress for f in feedback]
+        self.assertEqual(progress, sorted(progress))
+        self.assertTrue(0.0 < progress[-1] <= 1.0)
+        self.assertTrue(all(math.isfinite(f.error[0]) for f in feedback))
+        self.assertGreater(feedback[-1].elapsed, feedback[0].elapsed)
         self.check_tracking(r, [0])
         self.assertAlmostEqual(r.window_start, 1.0, delta=1e-9)  # 10 settling cycles at 10 Hz
         self.assertLess(r.max_tracking_error[0], 0.096e-6, "Table VI, FF+FB at 10 Hz")
@@ -208,6 +216,19 @@ class TrajectoryActionTest(unittest.TestCase):
         self.assertIsNotNone(ref)
         self.assertLess(np.ptp(ref[:, 0]), 1e-15, "reference moves after the cancel")
         self.assertLess(np.max(np.abs(ref[:, 0] - pos[:, 0])), 50e-9, "stage not held at the reference")
+
+    def test_i_gains_change_live_through_dynamic_reconfigure(self):
+        from dynamic_reconfigure.client import Client
+        client = Client("/xystage/controller", timeout=30)
+        before = client.get_configuration(timeout=10)
+        self.assertGreater(before["x_kp"], 1e6, "the derived X gain (1.24e7 V/m) was not seeded into dynamic_reconfigure")
+        after = client.update_configuration({"x_kp": 0.5 * before["x_kp"], "x_ki": 0.5 * before["x_ki"]})
+        self.assertAlmostEqual(after["x_kp"], 0.5 * before["x_kp"], delta=1e-6 * before["x_kp"])
+        # The softer loop still does its job (time constant still under 15 ms: the amplifier limit dominates).
+        state, r = self.send(self.goal(type=TrajectoryGoal.STEP, target=[12e-6, 0.0], duration=0.2))
+        self.assertEqual(state, GoalStatus.SUCCEEDED, r.error_string)
+        self.check_tracking(r, [0])
+        client.update_configuration({"x_kp": before["x_kp"], "x_ki": before["x_ki"]})
 
 
 if __name__ == "__main__":
