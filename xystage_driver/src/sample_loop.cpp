@@ -28,6 +28,21 @@ const char* pacingName(Pacing pacing) {
   return "?";
 }
 
+std::string describeFaultFlags(std::uint32_t flags) {
+  static const std::pair<std::uint32_t, const char*> kNames[] = {
+      {fault::kSensorNan, "SENSOR_NAN"},         {fault::kSensorRange, "SENSOR_RANGE"},
+      {fault::kSensorStuck, "SENSOR_STUCK"},     {fault::kControllerStalled, "CONTROLLER_STALLED"},
+      {fault::kCommandNan, "COMMAND_NAN"},       {fault::kDeviceError, "DEVICE_ERROR"},
+      {fault::kSaturatedX, "SATURATED_X"},       {fault::kSaturatedY, "SATURATED_Y"},
+      {fault::kSlewLimited, "SLEW_LIMITED"},     {fault::kDeadlineMissed, "DEADLINE_MISSED"},
+      {fault::kSafeState, "SAFE_STATE"}};
+  std::string out;
+  for (const auto& [bit, name] : kNames) {
+    if (flags & bit) out += (out.empty() ? "" : "|") + std::string(name);
+  }
+  return out.empty() ? "NONE" : out;
+}
+
 void LoopConfig::validate() const {
   auto require = [](bool ok, const std::string& what) {
     if (!ok) throw std::invalid_argument("loop: " + what);
@@ -193,6 +208,7 @@ void SampleLoop::loopThread() {
           missed += static_cast<std::uint64_t>(skip);
         }
         missed_.fetch_add(missed, std::memory_order_relaxed);
+        late_ = true;  // flagged on the next sample: this one has already been handed off
       }
     } else {
       if (config_.lockstep_max_speed > 0.0 && ((index_ - first_index) & 63u) == 0) {
@@ -413,7 +429,9 @@ void SampleLoop::cycle() noexcept {
   sample.command = output.command;
   sample.feedforward = output.feedforward;
   sample.mode = output.mode;
-  sample.flags = live | latched_faults_ | status | (safe_state_ ? fault::kSafeState : 0u);
+  sample.flags = live | latched_faults_ | status | (safe_state_ ? fault::kSafeState : 0u) |
+                 (late_ ? fault::kDeadlineMissed : 0u);
+  late_ = false;
   last_measurement_ = measurement;
   last_live_flags_ = live;
   fault_flags_.store(sample.flags, std::memory_order_relaxed);
@@ -508,9 +526,12 @@ void SampleLoop::drainThread() {
 bool SampleLoop::postRequest(Request request, ControlLaw* law, double timeout) {
   request_law_.store(law, std::memory_order_relaxed);
   request_.store(request, std::memory_order_release);
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
+  const bool bounded = std::isfinite(timeout);
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                            std::chrono::duration<double>(bounded ? timeout : 0.0));
   while (request_.load(std::memory_order_acquire) != kNoRequest) {
-    if (!running() || std::chrono::steady_clock::now() > deadline) {
+    if (!running() || (bounded && std::chrono::steady_clock::now() > deadline)) {
       int expected = request;
       if (request_.compare_exchange_strong(expected, kNoRequest)) return false;  // withdrawn unanswered
     }
@@ -562,9 +583,9 @@ void SampleLoop::detachController(ControlLaw* law) {
     return;
   }
   if (attached_law_.load(std::memory_order_acquire) != law) return;
-  postRequest(kDetach, law, kRequestTimeout);
-  // The loop thread exits without calling the law again once stop() joined it, so after a timeout the
-  // law is still safe only when the loop is not running; the loop answers within one sample normally.
+  // No timeout: the caller may destroy the law when this returns, so wait until the loop has let go of
+  // it (normally within one sample) or has stopped (stop() joins the loop thread, which releases the law).
+  postRequest(kDetach, law, std::numeric_limits<double>::infinity());
 }
 
 bool SampleLoop::resetFault(std::string* why_not, std::uint32_t* cleared) {
