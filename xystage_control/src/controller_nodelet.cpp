@@ -223,7 +223,9 @@ class ControllerNodelet : public nodelet::Nodelet {
         pnh.setParam(q + "_depth", g.notches[n].depth);
       }
     }
-    law_ = std::make_unique<TrajectoryControlLaw>(gains_, AxisArray{builder_->inverse(0).dcGain(), builder_->inverse(1).dcGain()});
+    // FEEDBACK start mode: after attaching, and after every fault reset, the stage is held in closed loop where it is.
+    law_ = std::make_unique<TrajectoryControlLaw>(gains_, AxisArray{builder_->inverse(0).dcGain(), builder_->inverse(1).dcGain()},
+                                                  xystage_driver::ControllerMode::kFeedback);
   }
 
   void tryAttach(const ros::WallTimerEvent&) {
@@ -253,7 +255,6 @@ class ControllerNodelet : public nodelet::Nodelet {
     host_ = host;
     attached_ = true;
     attach_timer_.stop();
-    law_->hold(xystage_driver::ControllerMode::kFeedback);  // closed-loop hold where the stage is
     server_->start();
     NODELET_INFO("controller: attached to '%s', holding position in FEEDBACK; action server %s ready", loop_name_.c_str(),
                  getNodeHandle().resolveName("trajectory").c_str());

@@ -16,8 +16,9 @@ bool usesFeedforward(ControllerMode m) {
 }
 }  // namespace
 
-TrajectoryControlLaw::TrajectoryControlLaw(const PidParameterSet& gains, const AxisArray& dc_gain)
-    : dc_gain_(dc_gain), pid_{AxisPid(gains[0]), AxisPid(gains[1])} {
+TrajectoryControlLaw::TrajectoryControlLaw(const PidParameterSet& gains, const AxisArray& dc_gain,
+                                           ControllerMode start_mode)
+    : dc_gain_(dc_gain), start_mode_(start_mode), pid_{AxisPid(gains[0]), AxisPid(gains[1])} {
   // The gain set is taken by the loop at its first poll, so that every later change is a swap.
   gains_.offer(std::make_shared<PidParameterSet>(gains));
 }
@@ -31,8 +32,9 @@ void TrajectoryControlLaw::setGains(const PidParameterSet& gains) {
 }
 
 void TrajectoryControlLaw::starting(const Measurement& m, const AxisArray& last_command) noexcept {
-  // Attach bumplessly: keep the voltage the loop was writing, reference = where the stage is, mode OFF
-  // until a move or hold asks for something else. A move that was playing before a stop is not resumed.
+  // Attach bumplessly: keep the voltage the loop was writing, reference = where the stage is, then the start mode
+  // (OFF, or a closed-loop hold from that voltage) until a move or hold asks for something else. A move that was
+  // playing before a stop is not resumed.
   active_ = nullptr;
   finished_ = false;
   cursor_ = 0;
@@ -45,6 +47,11 @@ void TrajectoryControlLaw::starting(const Measurement& m, const AxisArray& last_
   bool changed = false;
   if (const PidParameterSet* g = gains_.poll(&changed); g != nullptr && changed) {
     for (int a = 0; a < 2; ++a) pid_[a].setParameters((*g)[a]);
+  }
+  if (start_mode_ != ControllerMode::kOff) {
+    for (int a = 0; a < 2; ++a) {
+      if (std::isfinite(m.position[a])) enterHold(a, reference_[a], start_mode_, m.position[a]);
+    }
   }
   running_.store(true, std::memory_order_release);
 }

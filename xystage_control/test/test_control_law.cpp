@@ -92,6 +92,24 @@ TEST(TrajectoryControlLaw, AttachIsBumplessAndHoldsTheLastVoltage) {
   EXPECT_NEAR(loop.measure().position[0], 5.0 * 3.715e-6, 2e-9);
 }
 
+TEST(TrajectoryControlLaw, FeedbackStartModeHoldsThePositionFromTheLastVoltage) {
+  // Given a law made to start in FEEDBACK, When it is attached to a stage resting at 5 V, Then its first command is
+  // the 5 V (bumpless) and it then holds the position it found, in closed loop.
+  LinearLoop loop = nominalLoop();
+  loop.setSteadyState({5.0, 5.0});
+  const double start = loop.measure().position[0];
+  TrajectoryControlLaw law(defaultGains(), kDcGain, ControllerMode::kFeedback);
+  loop.attach(&law);
+  loop.run(1);
+  EXPECT_NEAR(loop.command()[0], 5.0, 1e-9);
+  loop.run(4000);
+  EXPECT_NEAR(loop.measure().position[0], start, 1e-12);
+  xystage_driver::ControlOutput out;
+  law.update(loop.measure(), kTs, out);
+  EXPECT_EQ(out.mode[0], ControllerMode::kFeedback);
+  EXPECT_NEAR(out.reference[0], start, 1e-15);
+}
+
 TEST(TrajectoryControlLaw, FeedforwardCutsTenHertzErrorsOnAMismatchedPlant) {
   // Given a true plant 5 % off the nominal model, When a 5 um p-p 10 Hz sine is tracked with FB and with FF+FB,
   // Then the feedforward cuts MTE and RMSTE by >= 70 % (Table VI's claim), from metrics of the sample stream.

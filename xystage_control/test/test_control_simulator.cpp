@@ -228,3 +228,33 @@ TEST(Faults, SensorFaultDuringAMoveEndsItAsFaulted) {
   EXPECT_GT(record->result().samples_seen, 5000u);
   EXPECT_FALSE(s->law().running());  // the loop stopped the law when it entered its safe state
 }
+
+TEST(Faults, AfterAResetTheLawHoldsInClosedLoopAndTakesGoalsAgain) {
+  // A law made to start in FEEDBACK (as the nodelet makes it) is restarted by the loop after resetFault() and holds
+  // where the stage is; the next goal runs normally.
+  SimulatorConfig sim = allEffects();
+  TrajectoryControlLaw law(defaultGainSet(sim.nominal, sim.sample_period), AxisArray{3.715e-6, 3.664e-6},
+                           ControllerMode::kFeedback);
+  auto s = session(sim);
+  s->loop().detachController(&s->law());
+  std::string why;
+  ASSERT_TRUE(s->loop().attachController(&law, &why)) << why;
+  s->run(0.2);
+  xystage_driver::FaultInjection fault;
+  fault.kind = xystage_driver::FaultKind::kSensorNan;
+  fault.axis = 1;
+  fault.duration_samples = 100;
+  ASSERT_TRUE(s->loop().injectFault(fault, &why)) << why;
+  s->run(0.1);
+  EXPECT_FALSE(law.running());
+  std::uint32_t cleared = 0;
+  ASSERT_TRUE(s->loop().resetFault(&why, &cleared)) << why;
+  s->run(0.3);
+  EXPECT_TRUE(law.running());
+  const xystage_driver::Sample held = s->loop().latestSample();
+  EXPECT_EQ(held.mode[0], ControllerMode::kFeedback);
+  EXPECT_EQ(held.flags & xystage_driver::fault::kSafeState, 0u);
+  EXPECT_NEAR(held.position[0], held.reference[0], 10e-9);
+  EXPECT_NEAR(held.position[1], held.reference[1], 10e-9);
+  s->loop().detachController(&law);
+}

@@ -18,8 +18,11 @@ using PidParameterSet = std::array<PidParameters, 2>;
 
 class TrajectoryControlLaw : public xystage_driver::ControlLaw {
  public:
-  /// `dc_gain`: nominal G(0) per axis in m/V (static inverse used while holding).
-  TrajectoryControlLaw(const PidParameterSet& gains, const AxisArray& dc_gain);
+  /// `dc_gain`: nominal G(0) per axis in m/V (static inverse used while holding). `start_mode`: what the law does
+  /// from starting() on (attachment, and the restart after a fault reset) until it gets a move: kOff keeps the
+  /// voltage the loop was writing; kFeedback / kFeedforwardFeedback hold the measured position in closed loop.
+  TrajectoryControlLaw(const PidParameterSet& gains, const AxisArray& dc_gain,
+                       ControllerMode start_mode = ControllerMode::kOff);
 
   // ---- not real-time safe ----
 
@@ -48,6 +51,7 @@ class TrajectoryControlLaw : public xystage_driver::ControlLaw {
   void enterHold(int axis, double reference, ControllerMode mode, double measured) noexcept;
 
   AxisArray dc_gain_;
+  ControllerMode start_mode_;
   RealtimeHandoff<PreparedTrajectory> moves_;
   RealtimeHandoff<PidParameterSet> gains_;
   std::atomic<bool> running_{false};
