@@ -230,6 +230,35 @@ class TrajectoryActionTest(unittest.TestCase):
         self.check_tracking(r, [0])
         client.update_configuration({"x_kp": before["x_kp"], "x_ki": before["x_ki"]})
 
+    def test_j_sensor_fault_aborts_the_move_and_reset_restores_the_hold(self):
+        if not rospy.get_param("~driver_services", False):
+            self.skipTest("the stand-in manager offers no inject_fault / reset_fault services")
+        from xystage_msgs.srv import InjectFault, InjectFaultRequest, ResetFault
+        rospy.wait_for_service("/xystage/driver/inject_fault", timeout=30)
+        inject = rospy.ServiceProxy("/xystage/driver/inject_fault", InjectFault)
+        reset = rospy.ServiceProxy("/xystage/driver/reset_fault", ResetFault)
+        self.client.send_goal(self.goal(type=TrajectoryGoal.SINE, mode=ControllerMode.FEEDFORWARD_FEEDBACK,
+                                        offset=[20e-6, 20e-6], amplitude=2.5e-6, frequency=1.0, cycles=40))
+        deadline = time.time() + 30.0
+        while self.client.get_state() != GoalStatus.ACTIVE and time.time() < deadline:
+            time.sleep(0.01)
+        time.sleep(0.3)
+        reply = inject(fault=InjectFaultRequest.SENSOR_NAN, axis=0, value=0.0, duration=0.05)
+        self.assertTrue(reply.success, reply.message)
+        self.assertTrue(self.client.wait_for_result(rospy.Duration(60.0)), "no result after the sensor fault")
+        r = self.client.get_result()
+        self.assertEqual(self.client.get_state(), GoalStatus.ABORTED)
+        self.assertEqual(r.error_code, TrajectoryResult.FAULT, r.error_string)
+        # While the loop is held safe, a new goal is refused as NOT_READY, saying why.
+        state, r = self.send(self.goal(type=TrajectoryGoal.STEP, target=[12e-6, 0.0]), timeout=20.0)
+        self.assertEqual(r.error_code, TrajectoryResult.NOT_READY, r.error_string)
+        time.sleep(0.2)  # the injected fault lasts 50 ms of loop time
+        reply = reset()
+        self.assertTrue(reply.success, reply.message)
+        state, r = self.send(self.goal(type=TrajectoryGoal.STEP, target=[12e-6, 0.0], duration=0.2))
+        self.assertEqual(state, GoalStatus.SUCCEEDED, r.error_string)
+        self.check_tracking(r, [0])
+
 
 if __name__ == "__main__":
     rostest.rosrun(PKG, "trajectory_action", TrajectoryActionTest, sys.argv)
