@@ -218,6 +218,43 @@ int main(int argc, char** argv) {
                 o.result.max_tracking_error[0] * kNm, o.result.rms_tracking_error[0] * kNm,
                 quantised ? "ADC LSB/2 0.38 nm + DAC rounding through Gxx 0.28 nm" : "start transient 12 um x exp(-12.7) = 0.04 nm");
   }
+  std::printf("\n== Cost on this machine (wall clock, single thread) ==\n");
+  {
+    // The law's update() alone, FF+FB on both axes along a prepared 10 Hz circle-like sine, fed measurements from
+    // the trajectory itself (no plant): what the 50 us loop pays for the controller.
+    TrajectoryBuilder builder(settings, {InverseModel(sim.nominal[0], ts), InverseModel(sim.nominal[1], ts)});
+    TrajectoryRequest r = sineX(10.0, ControllerMode::kFeedforwardFeedback);
+    r.axes = 3;
+    r.cycles = 60;
+    r.settling_cycles = 1;
+    std::string why;
+    const auto build_start = std::chrono::steady_clock::now();
+    auto move = builder.build(r, AxisArray{20e-6, 20e-6}, &why);
+    const double build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - build_start).count();
+    TrajectoryControlLaw law(gains, AxisArray{builder.inverse(0).dcGain(), builder.inverse(1).dcGain()},
+                             ControllerMode::kFeedback);
+    xystage_driver::Measurement m;
+    m.position = {20e-6, 20e-6};
+    law.starting(m, AxisArray{5.0, 5.0});
+    law.play(move);
+    xystage_driver::ControlOutput out;
+    out.reference = m.position;
+    const std::size_t n = move->totalSamples();
+    double checksum = 0.0;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (std::size_t k = 0; k < n; ++k) {
+      m.index = k;
+      m.position = out.reference;  // perfect tracking: keeps the PID in its linear range
+      law.update(m, ts, out);
+      checksum += out.command[0];
+    }
+    const double update_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("TrajectoryControlLaw::update (2 axes, FF+FB): %.1f ns per sample over %zu samples (%.2f %% of Ts)\n",
+                update_s / n * 1e9, n, 100.0 * update_s / n / ts);
+    if (!(checksum > 0.0)) std::printf("(unexpected: no output)\n");
+    std::printf("TrajectoryBuilder::build of a %.1f s two-axis sine (feedforward by Eq. 40 for every sample): %.1f ms\n",
+                n * ts, build_s * 1e3);
+  }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   std::printf("\nsimulated %.1f s of moves in %.1f s wall clock (incl. settling holds)\n", simulated_samples * ts, wall);
   return 0;
