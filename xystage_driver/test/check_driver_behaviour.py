@@ -5,6 +5,7 @@ import sys
 import time
 import unittest
 
+import rosnode
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -44,6 +45,25 @@ class BadParameters(unittest.TestCase):
         self.assertIn('not started', errors[0])
         self.assertIn('[0, 1/3)', errors[0], 'the message should say what range is allowed')
         self.assertEqual(samples, [], 'a driver with bad parameters must not run its loop')
+
+
+class MissingDevice(unittest.TestCase):
+    def test_missing_comedi_device_is_named_once_and_the_manager_survives(self):
+        rospy.init_node('check_missing_device', anonymous=True)
+        errors = []
+
+        def on_diagnostics(msg):
+            for s in msg.status:
+                if 'driver' in s.name and s.level == DiagnosticStatus.ERROR:
+                    errors.append(s.message)
+        rospy.Subscriber('/diagnostics', DiagnosticArray, on_diagnostics)
+        wait_for(lambda: len(errors) >= 2, 60.0, 'two ERROR statuses of the driver on /diagnostics')
+        self.assertIn('/dev/comedi_absent_for_test', errors[0])
+        self.assertIn('cannot open', errors[0])
+        self.assertEqual(errors[0].count('/dev/comedi_absent_for_test'), 1, errors[0])
+        # The nodelet manager process is still alive (its diagnostics keep coming) and nothing is published.
+        self.assertIn('/xystage/manager', rosnode.get_node_names())
+        self.assertNotIn('/xystage/samples', [topic for topic, _ in rospy.get_published_topics()])
 
 
 class Behaviour(unittest.TestCase):
@@ -122,8 +142,28 @@ class Behaviour(unittest.TestCase):
         self.assertFalse(reply.success)
         self.assertIn('duration', reply.message)
 
+    def test_5_diagnostics_report_loop_health(self):
+        statuses = []
+
+        def on_diagnostics(msg):
+            statuses.extend(s for s in msg.status if 'driver' in s.name)
+        sub = rospy.Subscriber('/diagnostics', DiagnosticArray, on_diagnostics)
+        wait_for(lambda: len(statuses) >= 2, 30.0, 'two driver statuses on /diagnostics')
+        sub.unregister()
+        values = {kv.key: kv.value for kv in statuses[-1].values}
+        for key in ('sample rate (Hz, measured, wall clock)', 'missed deadlines', 'lost samples', 'fault flags',
+                    'saturated samples x', 'saturated samples y', 'safe-state entries', 'pacing'):
+            self.assertIn(key, values)
+        self.assertEqual(values['pacing'], 'lockstep')
+        self.assertEqual(values['lost samples'], '0', 'lockstep never loses a sample')
+        # Lockstep at max 2x real time: the measured rate is at most 40 kHz of wall clock (and not zero).
+        rate = float(values['sample rate (Hz, measured, wall clock)'])
+        self.assertGreater(rate, 0.0)
+        self.assertLess(rate, 2.0 * 20000.0 * 1.05)
+        self.assertGreaterEqual(int(values['safe-state entries']), 1, 'test 3 entered the safe state once')
+
 
 if __name__ == '__main__':
     case = sys.argv[1] if len(sys.argv) > 1 and not sys.argv[1].startswith('__') else 'Behaviour'
-    test_case = {'BadParameters': BadParameters, 'Behaviour': Behaviour}[case]
+    test_case = {'BadParameters': BadParameters, 'Behaviour': Behaviour, 'MissingDevice': MissingDevice}[case]
     rostest.rosrun(PKG, 'driver_' + case, test_case, sys.argv)
