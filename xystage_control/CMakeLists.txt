@@ -75,8 +75,9 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp)
   target_link_libraries(test_control_simulator xystage_control_core GTest::gtest_main)
   # Stand-in driver manager for the controller nodelet's system test (test/control_nodelet.test).
-  #catkin_lint: ignore_once uninstalled_target
   add_executable(fake_driver_manager test/fake_driver_manager.cpp)
   target_link_libraries(fake_driver_manager ${catkin_LIBRARIES})
   add_dependencies(fake_driver_manager ${catkin_EXPORTED_TARGETS})
+  # Installed so that the installed package can run its system test too.
+  install(TARGETS fake_driver_manager RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()
