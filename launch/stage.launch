@@ -1,0 +1,59 @@
+<!-- The whole xystage stack: simulated (or comedi) driver and controller in one nodelet manager, the
+     trajectory action server, model node, robot_state_publisher and rviz markers; optional rviz and recording. -->
+<launch>
+  <arg name="ns" default="xystage" doc="namespace of this stage (every node, topic, service and action is inside it)" />
+  <arg name="pacing" default="realtime" doc="realtime (wall clock, for rviz and hardware) or lockstep (as fast as allowed, deterministic, publishes /clock; tests and batch runs)" />
+  <arg name="backend" default="simulator" doc="simulator (the plant model of config/simulator.yaml) or comedi (NI-6221-class DAQ, config/driver.yaml ~comedi)" />
+  <arg name="lockstep_max_speed" default="5.0" doc="lockstep only: at most this multiple of real time (0 = unbounded); bounds ROS and rosbag traffic" />
+  <arg name="seed" default="1" doc="simulator seed: the same seed repeats a run bit for bit" />
+  <arg name="rviz" default="false" doc="start rviz with rviz/xystage.rviz" />
+  <arg name="record" default="false" doc="record samples, state, tf and the action into a rosbag (launch/record.launch)" />
+  <arg name="bag" default="$(env HOME)/xystage.bag" doc="bag file when record is true (absolute path)" />
+  <arg name="model" default="true" doc="start the model node (compliance, modes, statics, design services)" />
+  <arg name="viz" default="true" doc="start stage_viz (magnified path markers and error text for rviz)" />
+  <arg name="magnification" default="1000.0" doc="stage_viz: path magnification about the stage centre (1000: 1 um drawn as 1 mm)" />
+  <arg name="error_magnification" default="100.0" doc="stage_viz: extra magnification of the tracking error in the drawn actual path (1 = true scale)" />
+  <arg name="tf_prefix" default="" doc="prefix of this stage's tf frames (set it when two stages share one tf tree)" />
+  <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files" />
+
+  <!-- lockstep: the driver owns /clock, every node runs on the loop's time -->
+  <param name="/use_sim_time" value="$(eval pacing == 'lockstep')" />
+
+  <group ns="$(arg ns)">
+    <rosparam file="$(arg config_dir)/plant.yaml" command="load" />
+    <rosparam file="$(arg config_dir)/stage.yaml" command="load" />
+
+    <!-- driver and controller share one process: the controller's law is called by the 20 kHz loop -->
+    <node pkg="nodelet" type="nodelet" name="manager" args="manager" output="screen" required="true">
+      <param name="num_worker_threads" value="4" />
+    </node>
+    <node pkg="nodelet" type="nodelet" name="driver" args="load xystage_driver/DriverNodelet manager"
+          output="screen" required="true">
+      <rosparam file="$(arg config_dir)/driver.yaml" command="load" />
+      <rosparam file="$(arg config_dir)/simulator.yaml" command="load" ns="simulator" />
+      <param name="backend" value="$(arg backend)" />
+      <param name="pacing" value="$(arg pacing)" />
+      <param name="lockstep_max_speed" value="$(arg lockstep_max_speed)" type="double" />
+      <param name="simulator/seed" value="$(arg seed)" type="int" />
+    </node>
+
+    <param name="robot_description" textfile="$(find xystage_bringup)/urdf/xystage.urdf" />
+    <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher">
+      <param name="tf_prefix" value="$(arg tf_prefix)" />
+      <param name="publish_frequency" value="50.0" />
+    </node>
+    <node if="$(arg viz)" pkg="xystage_bringup" type="stage_viz" name="viz">
+      <param name="magnification" value="$(arg magnification)" />
+      <param name="error_magnification" value="$(arg error_magnification)" />
+      <param if="$(eval tf_prefix != '')" name="frame_id" value="$(arg tf_prefix)/xystage_base" />
+    </node>
+  </group>
+
+  <include if="$(arg record)" file="$(find xystage_bringup)/launch/record.launch">
+    <arg name="ns" value="$(arg ns)" />
+    <arg name="bag" value="$(arg bag)" />
+  </include>
+  <include if="$(arg rviz)" file="$(find xystage_bringup)/launch/rviz.launch">
+    <arg name="ns" value="$(arg ns)" />
+  </include>
+</launch>
