@@ -5,11 +5,11 @@
 nominal_plant:
   sample_period: 5.0e-5          # s, Ts of the paper's xPC loop (20 kHz)
   x:                             # Gxx(s), Eq. (37); DC gain 3.715e-6 m/V
-    numerator: [8.01e-6, -5.932e-1, 4.794e4, 1.307e9]
-    denominator: [1.0, 3.206e4, 4.279e9, 2.773e13, 3.518e14]
+    numerator: [8.01e-6, -5.932e-1, 4.794e+4, 1.307e+9]
+    denominator: [1.0, 3.206e+4, 4.279e+9, 2.773e+13, 3.518e+14]
   y:                             # Gyy(s), Eq. (38); DC gain 3.664e-6 m/V
-    numerator: [-5.221e-4, 3.847e1, -1.976e6, 3.661e10]
-    denominator: [1.0, 4.749e4, 4.701e9, 6.341e13, 9.992e15]
+    numerator: [-5.221e-4, 3.847e+1, -1.976e+6, 3.661e+10]
+    denominator: [1.0, 4.749e+4, 4.701e+9, 6.341e+13, 9.992e+15]
   cross_coupling_db:             # dB of |G_cross| below the direct term (Fig. 18)
     yx: -50.0                    # Y motion caused by the X input, relative to Gxx
     xy: -45.0                    # X motion caused by the Y input, relative to Gyy

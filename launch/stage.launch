@@ -9,7 +9,6 @@
   <arg name="rviz" default="false" doc="start rviz with rviz/xystage.rviz" />
   <arg name="record" default="false" doc="record samples, state, tf and the action into a rosbag (launch/record.launch)" />
   <arg name="bag" default="$(env HOME)/xystage.bag" doc="bag file when record is true (absolute path)" />
-  <arg name="model" default="true" doc="start the model node (compliance, modes, statics, design services)" />
   <arg name="viz" default="true" doc="start stage_viz (magnified path markers and error text for rviz)" />
   <arg name="magnification" default="1000.0" doc="stage_viz: path magnification about the stage centre (1000: 1 um drawn as 1 mm)" />
   <arg name="error_magnification" default="100.0" doc="stage_viz: extra magnification of the tracking error in the drawn actual path (1 = true scale)" />
@@ -35,6 +34,12 @@
       <param name="pacing" value="$(arg pacing)" />
       <param name="lockstep_max_speed" value="$(arg lockstep_max_speed)" type="double" />
       <param name="simulator/seed" value="$(arg seed)" type="int" />
+    </node>
+    <!-- as launch/controller.launch, inside this stage's namespace; ~loop is the driver's resolved name -->
+    <node pkg="nodelet" type="nodelet" name="controller" args="load xystage_control/ControllerNodelet manager"
+          output="screen" required="true">
+      <rosparam file="$(arg config_dir)/controller.yaml" command="load" />
+      <param name="loop" value="/$(arg ns)/driver" />
     </node>
 
     <param name="robot_description" textfile="$(find xystage_bringup)/urdf/xystage.urdf" />

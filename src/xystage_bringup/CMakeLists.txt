@@ -4,7 +4,7 @@ project(xystage_bringup)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-find_package(catkin REQUIRED COMPONENTS actionlib roscpp xystage_msgs)
+find_package(catkin REQUIRED COMPONENTS actionlib rosbag roscpp std_msgs topic_tools xystage_msgs)
 catkin_python_setup()
 catkin_package(CATKIN_DEPENDS xystage_msgs)
 
@@ -14,7 +14,13 @@ target_include_directories(trajectory_client_example SYSTEM PRIVATE ${catkin_INC
 target_link_libraries(trajectory_client_example ${catkin_LIBRARIES})
 add_dependencies(trajectory_client_example ${catkin_EXPORTED_TARGETS})
 
-install(TARGETS trajectory_client_example RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# rosbag record without its 100-message subscriber queue: lockstep recordings keep every sample.
+add_executable(lossless_recorder src/lossless_recorder.cpp)
+target_include_directories(lossless_recorder SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(lossless_recorder ${catkin_LIBRARIES})
+add_dependencies(lossless_recorder ${catkin_EXPORTED_TARGETS})
+
+install(TARGETS trajectory_client_example lossless_recorder RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY launch config urdf rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 catkin_install_python(PROGRAMS
   scripts/check_interface.py

@@ -10,7 +10,10 @@
 
   <buildtool_depend>catkin</buildtool_depend>
   <depend>actionlib</depend>
+  <depend>rosbag</depend>
   <depend>roscpp</depend>
+  <depend>std_msgs</depend>
+  <depend>topic_tools</depend>
   <depend>xystage_msgs</depend>
   <exec_depend>actionlib_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
@@ -18,10 +21,8 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>robot_state_publisher</exec_depend>
-  <exec_depend>rosbag</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>rviz</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>xystage_driver</exec_depend>
   <test_depend>rostest</test_depend>

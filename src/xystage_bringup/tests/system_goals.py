@@ -4,14 +4,10 @@ recording): every goal type from this separate client process and from the stage
 recorder is stopped and the bag is checked: no sample gaps, and every result's metrics recomputed from
 the recorded samples."""
 import math
-import os
 import subprocess
 import sys
-import time
 import unittest
 
-import rosgraph
-import rosnode
 import roslib.packages
 import rospy
 from actionlib_msgs.msg import GoalStatus
@@ -19,6 +15,7 @@ from actionlib_msgs.msg import GoalStatus
 from xystage_bringup import goals
 from xystage_bringup.action_client import TrajectoryClient
 from xystage_bringup.bagfile import read_recording
+from xystage_bringup.recording import close_recording, wait_for_recorder
 from xystage_bringup.report import analyse
 
 NS = "/xystage"
@@ -26,8 +23,8 @@ C = goals.CENTRE
 STAGE_CLIENT = roslib.packages.find_node("xystage_bringup", "stage_client")[0]
 # (name, goal): one of every type and mode a user sends
 GOALS = [
+    ("step_xy", goals.step([C, C], "xy", "fb", duration=0.2)),     # first: off the 0 V end of both axes
     ("step", goals.step([15e-6, C], "x", "fb", duration=0.1)),
-    ("step_xy", goals.step([25e-6, 18e-6], "xy", "fb", duration=0.1)),
     ("staircase", goals.staircase([20e-6, 20e-6], 3e-9, 5, 0.02, "x", "fb")),
     ("sine_fb", goals.periodic("sine", 2.5e-6, 10.0, [C, C], "x", "fb", cycles=4, settling_cycles=1)),
     ("sine_fffb", goals.periodic("sine", 2.5e-6, 10.0, [C, C], "x", "ff+fb", cycles=4, settling_cycles=1)),
@@ -46,13 +43,7 @@ class SystemGoalsTest(unittest.TestCase):
         cls.client = TrajectoryClient(NS + "/trajectory")
         cls.client.wait_for_server(90.0)
         cls.bag = rospy.get_param(NS + "/recorder/bag")
-        master = rosgraph.Master(rospy.get_name())
-        deadline = time.monotonic() + 60.0
-        while NS + "/recorder" not in dict(master.getSystemState()[1]).get(NS + "/samples", []):
-            if time.monotonic() > deadline:
-                raise AssertionError("the recorder never subscribed /xystage/samples")
-            time.sleep(0.2)
-        time.sleep(1.0)
+        wait_for_recorder(NS + "/recorder", NS + "/samples", 60.0)
         cls.outcomes = {}
         for name, goal in GOALS:
             cls.outcomes[name] = cls.client.run(goal, GOAL_TIMEOUT)
@@ -65,13 +56,9 @@ class SystemGoalsTest(unittest.TestCase):
                                     capture_output=True, text=True, timeout=GOAL_TIMEOUT)
         cls.cli_bad = subprocess.run([STAGE_CLIENT, "--quiet", "step", "--target-um", "45", "20"],
                                      capture_output=True, text=True, timeout=GOAL_TIMEOUT)
-        # stop the recorder so that rosbag closes the bag, then read it back
-        rosnode.kill_nodes([NS + "/recorder"])
-        deadline = time.monotonic() + 60.0
-        while not os.path.exists(cls.bag) or os.path.exists(cls.bag + ".active"):
-            if time.monotonic() > deadline:
-                raise AssertionError(f"bag {cls.bag} was not closed")
-            time.sleep(0.2)
+        # stop the recorder once it has written every sample of every window, then read the bag back
+        samples_end = max(r.window_last_index + 1 for _, r in cls.outcomes.values() if r is not None)
+        close_recording(NS + "/recorder", cls.bag, samples_end, 180.0)
         cls.recording = read_recording(cls.bag)
         cls.analyses = {a.record.goal_id: a for a in analyse(cls.recording)}
 

@@ -1,16 +1,27 @@
 """The experiments of Sec. V-VI of the paper as trajectory goals (SI units), in the order the suite runs them."""
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 from typing import List
 
 from xystage_bringup import goals, paper
 
 C = goals.CENTRE
+FALLBACK_RADII = (7.5e-6, 5e-6, 4e-6, 3e-6, 2e-6)   # m
+MEASURED_CYCLES = 3      # periods in the metrics window of every periodic experiment
+SETTLING_TIME = 1.0      # s excluded before the window (at least two periods)
+
+
+def settling_cycles(frequency: float) -> int:
+    return max(2, int(math.ceil(SETTLING_TIME * frequency - 1e-9)))
 
 
 @dataclass
 class Experiment:
     name: str           # what it reproduces
     goal: object        # xystage_msgs/TrajectoryGoal
+    # Tried in order when the server rejects `goal` as INVALID_GOAL (for example a path whose inverse-model
+    # voltage leaves the 0-10 V range): the nearest experiment this stage can do, reported as such.
+    fallbacks: List[object] = field(default_factory=list)
 
 
 def suite(round_trips: int = paper.REPEATABILITY_ROUND_TRIPS, repeatability_dwell: float = 0.05) -> List[Experiment]:
@@ -20,6 +31,8 @@ def suite(round_trips: int = paper.REPEATABILITY_ROUND_TRIPS, repeatability_dwel
     if not repeatability_dwell > 0:
         raise ValueError(f"repeatability_dwell must be > 0 s, got {repeatability_dwell}")
     out = []
+    # both axes to the middle of the travel first: an axis left at 0 m sits against the 0 V end of its range
+    out.append(Experiment("set-up: both axes to the centre", goals.step([C, C], "xy", "fb", duration=0.5)))
     # Fig. 20: 3 nm staircase with the PID only
     out.append(Experiment("Fig. 20 resolution: 3 nm staircase on X",
                           goals.staircase([C, C], paper.RESOLUTION, 10, 0.1, "x", "fb")))
@@ -38,24 +51,35 @@ def suite(round_trips: int = paper.REPEATABILITY_ROUND_TRIPS, repeatability_dwel
         out.append(Experiment(f"Fig. 23 repeatability: backward pass {trip + 1}/{round_trips}",
                               goals.staircase([last, C], -paper.REPEATABILITY_STEP, count, repeatability_dwell,
                                               "x", "fb")))
-    # Table VI, Figs. 24-25: 5 um p-p sines at 1 and 10 Hz, feedback only and feedforward + feedback
-    for frequency, cycles, settling in ((1.0, 3, 1), (10.0, 10, 2)):
+    # Table VI, Figs. 24-25: 5 um p-p sines at 1 and 10 Hz, feedback only and feedforward + feedback.
+    # Metrics over MEASURED_CYCLES periods after settling (creep and the integrator need about 1 s).
+    for frequency in (1.0, 10.0):
         for mode in ("fb", "ff+fb"):
+            settle = settling_cycles(frequency)
             out.append(Experiment(f"Table VI: {frequency:g} Hz sine, {mode.upper()}",
                                   goals.periodic("sine", paper.SINE_AMPLITUDE, frequency, [C, C], "x", mode,
-                                                 cycles=cycles, settling_cycles=settling)))
+                                                 cycles=settle + MEASURED_CYCLES, settling_cycles=settle)))
     # Eqs. 41-42: triangle with the harmonic feedforward
     for mode in ("fb", "ff+fb"):
+        settle = settling_cycles(5.0)
         out.append(Experiment(f"Eq. 42: 5 um p-p 5 Hz triangle, {mode.upper()}",
-                              goals.periodic("triangle", paper.SINE_AMPLITUDE, 5.0, [C, C], "x", mode, cycles=5,
-                                             settling_cycles=1, harmonics=9)))
-    # Figs. 26-27: 10 um circles at four speeds
+                              goals.periodic("triangle", paper.SINE_AMPLITUDE, 5.0, [C, C], "x", mode,
+                                             cycles=settle + MEASURED_CYCLES, settling_cycles=settle, harmonics=9)))
+    # Figs. 26-27: 10 um circles at four speeds (1, 2, 4, 8 Hz). Eq. (37) has a pole near 2 Hz, so at 4 and
+    # 8 Hz the inverse needs more than the 0-10 V amplifier input for 10 um; then the same frequency is run
+    # with the largest of FALLBACK_RADII the server accepts.
     for speed in paper.CIRCLE_SPEEDS:
-        out.append(Experiment(f"Figs. 26-27: circle at {speed * 1e6:.1f} um/s",
-                              goals.circle(paper.CIRCLE_RADIUS, speed, centre=[C, C], mode="ff+fb", cycles=3,
-                                           settling_cycles=1)))
+        frequency = speed / (2 * math.pi * paper.CIRCLE_RADIUS)
+        settle = settling_cycles(frequency)
+
+        def circle(radius):
+            return goals.circle(radius, 2 * math.pi * radius * frequency, centre=[C, C], mode="ff+fb",
+                                cycles=settle + MEASURED_CYCLES, settling_cycles=settle)
+        out.append(Experiment(f"Figs. 26-27: circle at {speed * 1e6:.1f} um/s", circle(paper.CIRCLE_RADIUS),
+                              [circle(r) for r in FALLBACK_RADII]))
     # Table V / Fig. 24(a): X over 30 um while Y holds, closed loop
+    # slow (0.25 Hz): the harmonics of a 30 um triangle must stay inside 0-10 V through Eq. (37)'s 2 Hz pole
     out.append(Experiment("Table V cross coupling: X triangle over 30 um, Y held",
-                          goals.periodic("triangle", 15e-6, 0.5, [C, C], "x", "fb", cycles=2, settling_cycles=0,
+                          goals.periodic("triangle", 15e-6, 0.25, [C, C], "x", "fb", cycles=2, settling_cycles=1,
                                          harmonics=9)))
     return out

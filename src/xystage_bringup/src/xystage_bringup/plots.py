@@ -141,7 +141,7 @@ def write_plots(analyses: List[GoalAnalysis], directory: str) -> List[str]:
             ax.plot(x * 1e6, y * 1e6, "-", color="tab:blue", lw=1.0, label="actual")
             ax.plot(rx * 1e6, ry * 1e6, "--", color="tab:red", lw=1.0, label="reference")
             ax.set_aspect("equal")
-            ax.set_title(f"{_circle_speed(a.record.goal)*1e6:.1f} um/s", fontsize=10)
+            ax.set_title(f"{_circle_speed(a.record.goal)*1e6:.1f} um/s, r = {a.record.goal.amplitude*1e6:g} um", fontsize=10)
             ax.set_xlabel("X (um)")
             ax.set_ylabel("Y (um)")
             ax.grid(True, alpha=0.3)

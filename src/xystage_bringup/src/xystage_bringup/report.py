@@ -105,7 +105,7 @@ def analyse_goal(recording: Recording, record: GoalRecord) -> GoalAnalysis:
     for axis in (0, 1):
         ours = metrics.tracking_errors(window.reference[axis], window.position[axis])
         analysis.tracking[axis] = ours
-        if axis in analysis.moving or goal.type == STAIRCASE:
+        if axis in analysis.moving:   # the server reports zero for held axes
             for name, mine, theirs in (("MTE", ours.mte, result.max_tracking_error[axis]),
                                        ("RMSTE", ours.rmste, result.rms_tracking_error[axis])):
                 if not _agrees(mine, theirs):
@@ -245,11 +245,15 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
                    "errors 'do not increase significantly as the speed increases'.")
         rows = []
         for a in sorted(circles, key=lambda a: _circle_speed(a.record.goal)):
-            rows.append([f"{_circle_speed(a.record.goal)*1e6:.1f}", MODE_NAMES.get(a.record.goal.mode, "?"),
+            rows.append([f"{_circle_speed(a.record.goal)*1e6:.1f}", f"{a.record.goal.amplitude*1e6:.1f}",
+                         f"{_circle_frequency(a.record.goal):g}", MODE_NAMES.get(a.record.goal.mode, "?"),
                          _nm(a.tracking[0].mte), _nm(a.tracking[0].rmste), _nm(a.tracking[1].mte),
                          _nm(a.tracking[1].rmste), _nm(a.contour.max), _nm(a.contour.rms)])
-        out.append(_table(["um/s", "ctrl", "MTE x", "RMSTE x", "MTE y", "RMSTE y", "contour max",
-                           "contour rms"], rows))
+        out.append(_table(["um/s", "radius um", "Hz", "ctrl", "MTE x", "RMSTE x", "MTE y", "RMSTE y",
+                           "contour max", "contour rms"], rows))
+    for a in analyses:
+        if a.kind == "circle" and a.window is None and a.record.result is not None:
+            out.append(f"  not run: {a.label}: {a.record.result.error_string}")
 
     steps = [a for a in analyses if a.kind == "step" and any(a.step)]
     if steps:
@@ -303,6 +307,10 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
     return "\n".join(out)
 
 
+def _circle_frequency(goal) -> float:
+    return goal.speed / (2 * math.pi * goal.amplitude) if goal.speed > 0 else goal.frequency
+
+
 def _circle_speed(goal) -> float:
     return goal.speed if goal.speed > 0 else 2 * math.pi * goal.amplitude * goal.frequency
 
@@ -324,7 +332,8 @@ def summary(recording: Recording, analyses: List[GoalAnalysis]) -> dict:
     out = {"samples": len(recording.samples), "gaps": len(recording.samples.gaps),
            "duplicates": recording.samples.duplicates, "goals": []}
     for a in analyses:
-        entry = {"kind": a.kind, "label": a.label, "status": a.record.status_name, "problems": a.problems}
+        entry = {"kind": a.kind, "label": a.label, "status": a.record.status_name, "problems": a.problems,
+                 "invalid_goal": a.record.result is not None and a.record.result.error_code == 1}
         if a.window is not None:
             entry["mte"] = [t.mte for t in a.tracking]
             entry["rmste"] = [t.rmste for t in a.tracking]
