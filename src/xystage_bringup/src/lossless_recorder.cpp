@@ -7,7 +7,9 @@
 // Parameters (private): ~bag (file, required; written as <bag>.active and renamed on close, like rosbag
 // record), ~topics (list of topic names, resolved in this node's namespace), ~samples_topic (default
 // "samples": the xystage_msgs/SampleBlock topic whose progress is published).
-// Publishes ~written_end (std_msgs/UInt64, latched): loop index one past the last sample written.
+// Publishes ~written_end (std_msgs/UInt64, latched) and sets the parameter ~written_end (double, exact below
+// 2^53) every 0.2 s: loop index one past the last sample written. Clients poll the parameter: it needs no
+// connection to this (busy) node.
 #include <algorithm>
 #include <cstdio>
 #include <stdexcept>
@@ -48,6 +50,8 @@ class LosslessRecorder {
       subscribers_.push_back(nh.subscribe(options));
     }
     progress_ = pnh.advertise<std_msgs::UInt64>("written_end", 1, true);
+    progress_param_ = pnh.resolveName("written_end");
+    ros::param::set(progress_param_, 0.0);
     progress_timer_ = nh.createWallTimer(ros::WallDuration(0.2), [this](const ros::WallTimerEvent&) { publishProgress(); });
     ROS_INFO("recording %zu topics to %s", topics.size(), bag_path_.c_str());
   }
@@ -79,6 +83,10 @@ class LosslessRecorder {
     std_msgs::UInt64 message;
     message.data = written_end_;
     progress_.publish(message);
+    if (written_end_ != last_param_) {
+      ros::param::set(progress_param_, static_cast<double>(written_end_));
+      last_param_ = written_end_;
+    }
   }
 
   std::string bag_path_;
@@ -87,6 +95,8 @@ class LosslessRecorder {
   std::vector<ros::Subscriber> subscribers_;
   ros::Publisher progress_;
   ros::WallTimer progress_timer_;
+  std::string progress_param_;
+  std::uint64_t last_param_ = 0;
   std::uint64_t messages_ = 0;
   std::uint64_t written_end_ = 0;  // touched only by the (single) spinner thread
 };

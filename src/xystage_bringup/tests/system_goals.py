@@ -31,7 +31,7 @@ GOALS = [
     ("sine_y", goals.periodic("sine", 2.0e-6, 5.0, [C, C], "y", "ff+fb", cycles=2, settling_cycles=1)),
     ("triangle", goals.periodic("triangle", 2.5e-6, 5.0, [C, C], "x", "ff+fb", cycles=3, settling_cycles=1,
                                 harmonics=9)),
-    ("circle", goals.circle(10e-6, 251.2e-6, centre=[C, C], mode="ff+fb", cycles=2, settling_cycles=1)),
+    ("circle", goals.circle(10e-6, 125.6e-6, centre=[C, C], mode="ff+fb", cycles=3, settling_cycles=1)),
 ]
 GOAL_TIMEOUT = 120.0   # wall s, generous: lockstep runs many times faster than real time
 
@@ -52,7 +52,7 @@ class SystemGoalsTest(unittest.TestCase):
         nan_goal = goals.periodic("sine", float("nan"), 1.0, [C, C], "x", "fb", cycles=1)
         cls.outcomes["nan_amplitude"] = cls.client.run(nan_goal, GOAL_TIMEOUT)
         cls.cli_ok = subprocess.run([STAGE_CLIENT, "--quiet", "sine", "--axes", "x", "--amplitude-um", "1",
-                                     "--frequency", "20", "--cycles", "4", "--mode", "ff+fb"],
+                                     "--frequency", "20", "--cycles", "6", "--settling-cycles", "2", "--mode", "ff+fb"],
                                     capture_output=True, text=True, timeout=GOAL_TIMEOUT)
         cls.cli_bad = subprocess.run([STAGE_CLIENT, "--quiet", "step", "--target-um", "45", "20"],
                                      capture_output=True, text=True, timeout=GOAL_TIMEOUT)

@@ -5,6 +5,7 @@ import threading
 import time
 
 import actionlib
+from actionlib.simple_action_client import SimpleGoalState
 from actionlib_msgs.msg import GoalStatus
 from xystage_msgs.msg import TrajectoryAction, TrajectoryResult
 
@@ -45,12 +46,12 @@ class TrajectoryClient:
         cancelled and TimeoutError raised."""
         self.client.send_goal(goal, feedback_cb=feedback)
         deadline = time.monotonic() + timeout if timeout > 0 else math.inf
-        while self.client.get_state() not in TERMINAL:
+        # DONE only once the result message is in: the status topic may say SUCCEEDED before it arrives
+        while self.client.simple_state != SimpleGoalState.DONE:
             if time.monotonic() > deadline:
                 self.client.cancel_goal()
                 raise TimeoutError(f"goal did not finish within {timeout:.0f} s; cancelled")
             time.sleep(0.01)
-        # the result arrives with the terminal status; give the callback thread a moment
         result = self.client.get_result()
         return self.client.get_state(), result
 

@@ -1,12 +1,10 @@
 """Working with the stack's recorder node (launch/record.launch, lossless_recorder) from a client."""
 import os
-import threading
 import time
 
 import rosgraph
 import rosnode
 import rospy
-from std_msgs.msg import UInt64
 
 
 def wait_for_recorder(recorder: str, topic: str, timeout: float) -> None:
@@ -24,21 +22,17 @@ def wait_for_recorder(recorder: str, topic: str, timeout: float) -> None:
 
 
 def close_recording(recorder: str, bag: str, samples_end: int, timeout: float) -> None:
-    """Wait until the recorder has written every sample before loop index `samples_end` (its ~written_end),
+    """Wait until the recorder has written every sample before loop index `samples_end` (its ~written_end
+    parameter),
     stop it, and wait until the bag is closed (<bag>.active renamed to <bag>)."""
-    written = [0]
-    arrived = threading.Event()
-
-    def on_progress(message):
-        written[0] = message.data
-        if message.data >= samples_end:
-            arrived.set()
-    subscriber = rospy.Subscriber(recorder + "/written_end", UInt64, on_progress)
-    caught_up = arrived.wait(timeout)
-    subscriber.unregister()
-    if not caught_up:
-        raise RuntimeError(f"recorder {recorder} wrote samples only up to index {written[0]} within {timeout:.0f} s, "
-                           f"{samples_end} needed")
+    deadline = time.monotonic() + timeout
+    written = 0
+    while written < samples_end:
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"recorder {recorder} wrote samples only up to index {written} within "
+                               f"{timeout:.0f} s, {samples_end} needed")
+        time.sleep(0.2)
+        written = int(rospy.get_param(recorder + "/written_end", 0))
     rosnode.kill_nodes([recorder])
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
