@@ -1,5 +1,6 @@
 """A Trajectory action client that waits in wall-clock time (so that it works the same under lockstep
 sim time, where /clock may run 100x faster than the wall, or stall) and formats results for humans."""
+import logging
 import math
 import threading
 import time
@@ -17,6 +18,17 @@ STATE_NAMES = {GoalStatus.PENDING: "PENDING", GoalStatus.ACTIVE: "ACTIVE", GoalS
                GoalStatus.RECALLED: "RECALLED", GoalStatus.LOST: "LOST"}
 TERMINAL = {GoalStatus.PREEMPTED, GoalStatus.SUCCEEDED, GoalStatus.ABORTED, GoalStatus.REJECTED,
             GoalStatus.RECALLED, GoalStatus.LOST}
+
+
+class _DropUntrackedTransitions(logging.Filter):
+    """actionlib's SimpleActionClient logs an error for every status update of a goal it sent before the
+    current one; harmless (the old goal is finished), but it buries the output of a suite of goals."""
+
+    def filter(self, record):
+        return "goal handle that we're not tracking" not in record.getMessage()
+
+
+logging.getLogger("rosout").addFilter(_DropUntrackedTransitions())
 
 
 class ServerUnavailable(RuntimeError):

@@ -24,7 +24,7 @@ class Experiment:
     fallbacks: List[object] = field(default_factory=list)
 
 
-def suite(round_trips: int = paper.REPEATABILITY_ROUND_TRIPS, repeatability_dwell: float = 0.05) -> List[Experiment]:
+def suite(round_trips: int = paper.REPEATABILITY_ROUND_TRIPS, repeatability_dwell: float = 0.1) -> List[Experiment]:
     """Every experiment of the paper's Sec. V-VI. `round_trips` shortens the repeatability test (Fig. 23)."""
     if round_trips < 1:
         raise ValueError(f"round_trips must be >= 1, got {round_trips}")

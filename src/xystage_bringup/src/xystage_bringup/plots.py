@@ -148,7 +148,7 @@ def write_plots(analyses: List[GoalAnalysis], directory: str) -> List[str]:
         for ax in list(axes.flat)[len(circles):]:
             ax.axis("off")
         axes.flat[0].legend(loc="lower left", fontsize=8)
-        fig.suptitle("Fig. 26 analogue: 10 um circular contouring")
+        fig.suptitle("Fig. 26 analogue: circular contouring (dashed reference, solid actual)")
         _save(fig, directory, "fig26_circles.png", written)
 
         fig, ax = plt.subplots(figsize=(6.4, 4.0))

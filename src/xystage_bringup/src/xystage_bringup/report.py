@@ -241,12 +241,12 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
 
     circles = [a for a in analyses if a.kind == "circle" and a.window is not None]
     if circles:
-        out.append("\nFig. 27: 10 um circles, errors vs speed (nm). The paper gives these only as a figure: "
-                   "errors 'do not increase significantly as the speed increases'.")
+        out.append("\nFig. 27: circles (10 um radius, smaller where the 0-10 V range forced it), errors vs speed (nm).\n"
+                   "  The paper gives these only as a figure: errors 'do not increase significantly as the speed increases'.")
         rows = []
         for a in sorted(circles, key=lambda a: _circle_speed(a.record.goal)):
             rows.append([f"{_circle_speed(a.record.goal)*1e6:.1f}", f"{a.record.goal.amplitude*1e6:.1f}",
-                         f"{_circle_frequency(a.record.goal):g}", MODE_NAMES.get(a.record.goal.mode, "?"),
+                         f"{_circle_frequency(a.record.goal):.2f}", MODE_NAMES.get(a.record.goal.mode, "?"),
                          _nm(a.tracking[0].mte), _nm(a.tracking[0].rmste), _nm(a.tracking[1].mte),
                          _nm(a.tracking[1].rmste), _nm(a.contour.max), _nm(a.contour.rms)])
         out.append(_table(["um/s", "radius um", "Hz", "ctrl", "MTE x", "RMSTE x", "MTE y", "RMSTE y",
