@@ -6,7 +6,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
 find_package(catkin REQUIRED COMPONENTS actionlib rosbag roscpp std_msgs topic_tools xystage_msgs)
 catkin_python_setup()
-catkin_package(CATKIN_DEPENDS xystage_msgs)
+catkin_package(CATKIN_DEPENDS actionlib roscpp std_msgs topic_tools xystage_msgs)
 
 # The C++ action client shown in docs/workflow.md, compiled so that the example cannot rot.
 add_executable(trajectory_client_example examples/trajectory_client_example.cpp)
