@@ -9,6 +9,7 @@
   <arg name="rviz" default="false" doc="start rviz with rviz/xystage.rviz" />
   <arg name="record" default="false" doc="record samples, state, tf and the action into a rosbag (launch/record.launch)" />
   <arg name="bag" default="$(env HOME)/xystage.bag" doc="bag file when record is true (absolute path)" />
+  <arg name="model" default="true" doc="start the model node (compliance, modes, statics, design services)" />
   <arg name="viz" default="true" doc="start stage_viz (magnified path markers and error text for rviz)" />
   <arg name="magnification" default="1000.0" doc="stage_viz: path magnification about the stage centre (1000: 1 um drawn as 1 mm)" />
   <arg name="error_magnification" default="100.0" doc="stage_viz: extra magnification of the tracking error in the drawn actual path (1 = true scale)" />
@@ -40,6 +41,12 @@
           output="screen" required="true">
       <rosparam file="$(arg config_dir)/controller.yaml" command="load" />
       <param name="loop" value="/$(arg ns)/driver" />
+    </node>
+
+    <!-- as launch/model.launch, inside this stage's namespace -->
+    <node if="$(arg model)" pkg="xystage_model" type="model_node" name="model" output="screen" required="true">
+      <rosparam file="$(arg config_dir)/stage_geometry.yaml" command="load" />
+      <rosparam file="$(arg config_dir)/model.yaml" command="load" />
     </node>
 
     <param name="robot_description" textfile="$(find xystage_bringup)/urdf/xystage.urdf" />
