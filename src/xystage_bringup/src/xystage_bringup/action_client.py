@@ -6,6 +6,7 @@ import threading
 import time
 
 import actionlib
+import rospy
 from actionlib.simple_action_client import SimpleGoalState
 from actionlib_msgs.msg import GoalStatus
 from xystage_msgs.msg import TrajectoryAction, TrajectoryResult
@@ -50,6 +51,23 @@ class TrajectoryClient:
         if waiter.is_alive():
             raise ServerUnavailable(f"action server {self.action_name} did not appear within {timeout:.0f} s "
                                 f"(is the stack up? roslaunch xystage_bringup stage.launch)")
+        self._wait_for_goal_subscribers(min(timeout, 10.0))
+
+    def _wait_for_goal_subscribers(self, timeout: float) -> None:
+        """Until every node subscribed to <action>/goal (the server, a recorder) is connected to this client:
+        a goal published earlier would not reach a recorder that is still connecting, and the bag would
+        hold its result without the goal."""
+        import rosgraph
+        topic = rospy.resolve_name(self.action_name + "/goal")
+        publisher = self.client.action_client.pub_goal
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            _, subscribers, _ = rosgraph.Master(rospy.get_name()).getSystemState()
+            wanted = len(dict(subscribers).get(topic, []))
+            if publisher.get_num_connections() >= wanted:
+                return
+            time.sleep(0.05)
+        rospy.logwarn("%s: not every subscriber of %s connected within %.0f s", rospy.get_name(), topic, timeout)
 
     def run(self, goal, timeout: float = 0.0, feedback=None):
         """Send `goal`, call feedback(msg) on every feedback, wait for a terminal state.

@@ -92,6 +92,9 @@ def analyse_goal(recording: Recording, record: GoalRecord) -> GoalAnalysis:
     if not record.succeeded:
         analysis.problems.append(f"{record.status_name}: {result.error_string or 'no reason given'}")
         return analysis
+    if goal is None:
+        analysis.problems.append("the goal is not in the recording (sent before the recorder connected)")
+        return analysis
     samples = recording.samples
     try:
         analysis.window = samples.window(int(result.window_first_index), int(result.window_last_index))
