@@ -107,9 +107,10 @@ class Level:
 
 
 def staircase_levels(reference: np.ndarray, position: np.ndarray, other_position: np.ndarray,
-                     tail_fraction: float = 0.5, min_samples: int = 4) -> List[Level]:
+                     tail_fraction: float = 0.5, min_samples: int = 4, tail_samples: int = 0) -> List[Level]:
     """Split a staircase record at its reference changes and average the last `tail_fraction` of each
-    level (after the transient). Levels shorter than `min_samples` are ignored."""
+    level (after the transient), or its last `tail_samples` samples when > 0 (one short reading, like an
+    interferometer's). Levels shorter than `min_samples` are ignored."""
     reference = np.asarray(reference, dtype=float)
     edges = np.nonzero(np.diff(reference) != 0.0)[0] + 1
     bounds = [0, *edges.tolist(), reference.size]
@@ -117,7 +118,8 @@ def staircase_levels(reference: np.ndarray, position: np.ndarray, other_position
     for start, stop in zip(bounds[:-1], bounds[1:]):
         if stop - start < min_samples:
             continue
-        tail_start = stop - max(min_samples // 2, int((stop - start) * tail_fraction))
+        tail = tail_samples if tail_samples > 0 else int((stop - start) * tail_fraction)
+        tail_start = stop - min(stop - start, max(min_samples // 2, tail))
         segment = slice(tail_start, stop)
         levels.append(Level(float(reference[start]), float(np.mean(position[segment])),
                             float(np.std(position[segment])), float(np.mean(other_position[segment]))))

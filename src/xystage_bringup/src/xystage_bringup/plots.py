@@ -160,6 +160,10 @@ def write_plots(analyses: List[GoalAnalysis], directory: str) -> List[str]:
                 ([a.contour.max for a in circles], "^--", "max contour error"),
                 ([a.contour.rms for a in circles], "v--", "rms contour error")):
             ax.plot(speeds, np.array(values) * 1e9, style, label=label)
+        for a, speed in zip(circles, speeds):   # name the radius where the voltage range forced a smaller one
+            if abs(a.record.goal.amplitude - 10e-6) > 1e-9:
+                ax.annotate(f"r = {a.record.goal.amplitude*1e6:g} um", (speed, a.contour.max * 1e9),
+                            textcoords="offset points", xytext=(-50, 8), fontsize=8)
         ax.set_xlabel("speed (um/s)")
         ax.set_ylabel("error (nm)")
         ax.set_title("Fig. 27 analogue: circular errors versus speed "

@@ -17,6 +17,7 @@ MODE_NAMES = {0: "OFF", 1: "FB", 2: "FF+FB", 3: "FF"}
 # A recomputed metric differing from the server's by more than this (relative, and 0.5 nm absolute) is flagged.
 AGREEMENT_RELATIVE = 0.02
 AGREEMENT_ABSOLUTE = 0.5e-9
+REPEATABILITY_READING = 1e-3   # s averaged into one reading of a position (Fig. 23)
 
 
 @dataclass
@@ -124,8 +125,11 @@ def analyse_goal(recording: Recording, record: GoalRecord) -> GoalAnalysis:
         _analyse_step(analysis)
     if goal.type == STAIRCASE and analysis.moving:
         axis = analysis.moving[0]
+        # repeatability: one reading per visit, the mean of the level's last REPEATABILITY_READING s (sensor
+        # noise included, as in a single interferometer reading); resolution: the settled half of each level
+        tail = int(round(REPEATABILITY_READING / recording.samples.period)) if analysis.kind == "repeatability" else 0
         analysis.levels = metrics.staircase_levels(window.reference[axis], window.position[axis],
-                                                   window.position[1 - axis])
+                                                   window.position[1 - axis], tail_samples=tail)
     if analysis.kind == "cross_coupling":
         analysis.coupling = metrics.cross_coupling(window.position[0], window.position[1])
     return analysis
@@ -300,8 +304,9 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
             ["max deviation", f"{_nm(paper.DEVIATION, 0)} nm", f"{_nm(rep.max_deviation)} nm"],
             ["X->Y cross coupling (staircase)", f"{100*paper.CROSS_COUPLING:.1f} %",
              f"{100*rep.cross_coupling:.3f} %"]]))
-        out.append("  (the paper measured with a laser interferometer; here the recorded capacitive-sensor "
-                   "positions, noise included)")
+        out.append(f"  (one reading per visit: the mean of the last {REPEATABILITY_READING*1e3:g} ms of the level, from the "
+                   "recorded capacitive-sensor position the loop regulates, noise included;\n   the paper read an "
+                   "independent laser interferometer, which also sees what the sensor does not)")
     for a in analyses:
         if a.kind == "cross_coupling" and math.isfinite(a.coupling):
             out.append(f"\nTable V cross coupling: {a.label}: Y range {_nm(np.ptp(a.window.position[1]))} nm over "
