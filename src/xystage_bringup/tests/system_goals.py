@@ -4,6 +4,7 @@ recording): every goal type from this separate client process and from the stage
 recorder is stopped and the bag is checked: no sample gaps, and every result's metrics recomputed from
 the recorded samples."""
 import math
+import os
 import subprocess
 import sys
 import unittest
@@ -61,6 +62,11 @@ class SystemGoalsTest(unittest.TestCase):
         close_recording(NS + "/recorder", cls.bag, samples_end, 180.0)
         cls.recording = read_recording(cls.bag)
         cls.analyses = {a.record.goal_id: a for a in analyse(cls.recording)}
+
+    @classmethod
+    def tearDownClass(cls):
+        if os.path.exists(cls.bag):   # tens of MB per run in /tmp
+            os.remove(cls.bag)
 
     def test_every_goal_type_succeeds(self):
         for name, _ in GOALS:
