@@ -175,8 +175,19 @@ def repeatability(passes: Sequence[Sequence[Level]], resolution: float = 1e-9) -
     return result
 
 
-def cross_coupling(moving: np.ndarray, held: np.ndarray) -> float:
-    """Closed-loop cross coupling (Table V): range of the held axis over range of the moving axis."""
+def moving_average(values: np.ndarray, samples: int) -> np.ndarray:
+    """Mean of each run of `samples` consecutive values (valid part only); `samples` <= 1 returns the input."""
+    values = np.asarray(values, dtype=float)
+    if samples <= 1 or values.size < samples:
+        return values
+    cumulative = np.cumsum(np.insert(values, 0, 0.0))
+    return (cumulative[samples:] - cumulative[:-samples]) / samples
+
+
+def cross_coupling(moving: np.ndarray, held: np.ndarray, smoothing: int = 1) -> float:
+    """Closed-loop cross coupling (Table V): range of the held axis over range of the moving axis, both
+    averaged over `smoothing` samples first (a reading, not single noisy samples)."""
+    moving, held = moving_average(moving, smoothing), moving_average(held, smoothing)
     travel = float(np.ptp(moving))
     if travel <= 0.0:
         raise ValueError("cross_coupling: the moving axis did not move")

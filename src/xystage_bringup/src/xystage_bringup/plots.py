@@ -9,6 +9,7 @@ matplotlib.use("Agg")   # files only: no display needed
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from xystage_bringup import metrics  # noqa: E402
 from xystage_bringup.report import MODE_NAMES, GoalAnalysis, _circle_speed, repeatability_of, sine_rows  # noqa: E402
 
 MAX_POINTS = 20000
@@ -86,7 +87,12 @@ def write_plots(analyses: List[GoalAnalysis], directory: str) -> List[str]:
     for n, a in enumerate(a for a in ok if a.kind == "cross_coupling"):
         fig, ax = plt.subplots(figsize=(6.4, 4.0))
         x, y = _thin(a.window.position[0], a.window.position[1])
-        ax.plot(x * 1e6, (y - np.mean(y)) * 1e9, "-", lw=0.8)
+        ax.plot(x * 1e6, (y - np.mean(y)) * 1e9, "-", lw=0.5, color="0.7", label="every sample")
+        reading = 20   # 1 ms at 20 kHz, as the report's readings
+        xs, ys = _thin(metrics.moving_average(a.window.position[0], reading),
+                       metrics.moving_average(a.window.position[1], reading))
+        ax.plot(xs * 1e6, (ys - np.mean(ys)) * 1e9, "-", lw=1.0, color="tab:blue", label="1 ms readings")
+        ax.legend(loc="upper right")
         ax.set_xlabel("X position (um)")
         ax.set_ylabel("Y deviation from its mean (nm)")
         ax.set_title(f"Fig. 24(a) analogue: X->Y cross coupling {100*a.coupling:.3f} %")

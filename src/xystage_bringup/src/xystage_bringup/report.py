@@ -131,7 +131,8 @@ def analyse_goal(recording: Recording, record: GoalRecord) -> GoalAnalysis:
         analysis.levels = metrics.staircase_levels(window.reference[axis], window.position[axis],
                                                    window.position[1 - axis], tail_samples=tail)
     if analysis.kind == "cross_coupling":
-        analysis.coupling = metrics.cross_coupling(window.position[0], window.position[1])
+        reading = int(round(REPEATABILITY_READING / recording.samples.period))
+        analysis.coupling = metrics.cross_coupling(window.position[0], window.position[1], reading)
     return analysis
 
 
@@ -309,8 +310,11 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
                    "independent laser interferometer, which also sees what the sensor does not)")
     for a in analyses:
         if a.kind == "cross_coupling" and math.isfinite(a.coupling):
-            out.append(f"\nTable V cross coupling: {a.label}: Y range {_nm(np.ptp(a.window.position[1]))} nm over "
-                       f"X range {_um(np.ptp(a.window.position[0]), 2)} um = {100*a.coupling:.3f} % "
+            reading = int(round(REPEATABILITY_READING / recording.samples.period))
+            y = metrics.moving_average(a.window.position[1], reading)
+            x = metrics.moving_average(a.window.position[0], reading)
+            out.append(f"\nTable V cross coupling: {a.label}: Y range {_nm(np.ptp(y))} nm over X range "
+                       f"{_um(np.ptp(x), 2)} um ({REPEATABILITY_READING*1e3:g} ms readings) = {100*a.coupling:.3f} % "
                        f"(paper: about {100*paper.CROSS_COUPLING:.1f} %)")
     return "\n".join(out)
 
