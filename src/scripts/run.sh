@@ -33,6 +33,13 @@ stop_stack() {
 }
 trap stop_stack EXIT
 
+# the suite waits for the action server itself; here only for the master, and stop early if the launch died
+for _ in $(seq 1 120); do
+  rosnode list > /dev/null 2>&1 && break
+  kill -0 "${launch_pid}" 2>/dev/null || { log "the stack did not start:"; tail -n 30 "${results}/launch.log" >&2; exit 1; }
+  sleep 0.5
+done
+
 status=0
 rosrun xystage_bringup experiment_suite --output "${results}" --bag "${bag}" "$@" || status=$?
 if [ "${status}" -ne 0 ]; then
