@@ -23,11 +23,14 @@
     <rosparam file="$(arg config_dir)/plant.yaml" command="load" />
     <rosparam file="$(arg config_dir)/stage.yaml" command="load" />
 
-    <!-- driver and controller share one process: the controller's law is called by the 20 kHz loop -->
+    <!-- driver and controller share one process: the controller's law is called by the 20 kHz loop.
+         no bond: its heartbeat runs on ROS time, which lockstep advances 5x faster than the wall, so a busy
+         machine "broke" it and unloaded the controller mid-run (the manager is required; roslaunch's
+         shutdown still unloads both through their loaders) -->
     <node pkg="nodelet" type="nodelet" name="manager" args="manager" output="screen" required="true">
       <param name="num_worker_threads" value="4" />
     </node>
-    <node pkg="nodelet" type="nodelet" name="driver" args="load xystage_driver/DriverNodelet manager"
+    <node pkg="nodelet" type="nodelet" name="driver" args="load xystage_driver/DriverNodelet manager --no-bond"
           output="screen" required="true">
       <rosparam file="$(arg config_dir)/driver.yaml" command="load" />
       <rosparam file="$(arg config_dir)/simulator.yaml" command="load" ns="simulator" />
@@ -37,7 +40,7 @@
       <param name="simulator/seed" value="$(arg seed)" type="int" />
     </node>
     <!-- as launch/controller.launch, inside this stage's namespace; ~loop is the driver's resolved name -->
-    <node pkg="nodelet" type="nodelet" name="controller" args="load xystage_control/ControllerNodelet manager"
+    <node pkg="nodelet" type="nodelet" name="controller" args="load xystage_control/ControllerNodelet manager --no-bond"
           output="screen" required="true">
       <rosparam file="$(arg config_dir)/controller.yaml" command="load" />
       <param name="loop" value="/$(arg ns)/driver" />
