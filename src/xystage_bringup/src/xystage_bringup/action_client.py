@@ -7,7 +7,7 @@ import time
 
 import actionlib
 import rospy
-from actionlib.simple_action_client import SimpleGoalState
+from actionlib.action_client import CommState
 from actionlib_msgs.msg import GoalStatus
 from xystage_msgs.msg import TrajectoryAction, TrajectoryResult
 
@@ -22,8 +22,9 @@ TERMINAL = {GoalStatus.PREEMPTED, GoalStatus.SUCCEEDED, GoalStatus.ABORTED, Goal
 
 
 class _DropUntrackedTransitions(logging.Filter):
-    """actionlib's SimpleActionClient logs an error for every status update of a goal it sent before the
-    current one; harmless (the old goal is finished), but it buries the output of a suite of goals."""
+    """actionlib's SimpleActionClient logs an error for every status update of a goal handle it is not
+    tracking (an earlier goal, or a new goal answered before send_goal() returned); TrajectoryClient does
+    not depend on those transitions (see run()), and the messages bury the output of a suite of goals."""
 
     def filter(self, record):
         return "goal handle that we're not tracking" not in record.getMessage()
@@ -75,15 +76,18 @@ class TrajectoryClient:
         Returns (goal status, result or None). timeout in wall s, 0 = no limit; on timeout the goal is
         cancelled and TimeoutError raised."""
         self.client.send_goal(goal, feedback_cb=feedback)
+        # Watch the goal handle's own state machine, not SimpleActionClient's: when the server answers before
+        # send_goal() has stored the new handle (a goal rejected at once), SimpleActionClient drops that
+        # transition ("a goal handle that we're not tracking") and would wait forever.
+        handle = self.client.gh
         deadline = time.monotonic() + timeout if timeout > 0 else math.inf
-        # DONE only once the result message is in: the status topic may say SUCCEEDED before it arrives
-        while self.client.simple_state != SimpleGoalState.DONE:
+        while handle.get_comm_state() != CommState.DONE:
             if time.monotonic() > deadline:
                 self.client.cancel_goal()
                 raise TimeoutError(f"goal did not finish within {timeout:.0f} s; cancelled")
             time.sleep(0.01)
-        result = self.client.get_result()
-        return self.client.get_state(), result
+        result = handle.get_result()
+        return handle.get_goal_status(), result
 
 
 def format_result(state: int, result) -> str:
