@@ -1,10 +1,13 @@
 """A Trajectory action client that waits in wall-clock time (so that it works the same under lockstep
 sim time, where /clock may run 100x faster than the wall, or stall) and formats results for humans."""
+import logging
 import math
 import threading
 import time
 
 import actionlib
+import rospy
+from actionlib.action_client import CommState
 from actionlib_msgs.msg import GoalStatus
 from xystage_msgs.msg import TrajectoryAction, TrajectoryResult
 
@@ -16,6 +19,18 @@ STATE_NAMES = {GoalStatus.PENDING: "PENDING", GoalStatus.ACTIVE: "ACTIVE", GoalS
                GoalStatus.RECALLED: "RECALLED", GoalStatus.LOST: "LOST"}
 TERMINAL = {GoalStatus.PREEMPTED, GoalStatus.SUCCEEDED, GoalStatus.ABORTED, GoalStatus.REJECTED,
             GoalStatus.RECALLED, GoalStatus.LOST}
+
+
+class _DropUntrackedTransitions(logging.Filter):
+    """actionlib's SimpleActionClient logs an error for every status update of a goal handle it is not
+    tracking (an earlier goal, or a new goal answered before send_goal() returned); TrajectoryClient does
+    not depend on those transitions (see run()), and the messages bury the output of a suite of goals."""
+
+    def filter(self, record):
+        return "goal handle that we're not tracking" not in record.getMessage()
+
+
+logging.getLogger("rosout").addFilter(_DropUntrackedTransitions())
 
 
 class ServerUnavailable(RuntimeError):
@@ -37,6 +52,23 @@ class TrajectoryClient:
         if waiter.is_alive():
             raise ServerUnavailable(f"action server {self.action_name} did not appear within {timeout:.0f} s "
                                 f"(is the stack up? roslaunch xystage_bringup stage.launch)")
+        self._wait_for_goal_subscribers(min(timeout, 10.0))
+
+    def _wait_for_goal_subscribers(self, timeout: float) -> None:
+        """Until every node subscribed to <action>/goal (the server, a recorder) is connected to this client:
+        a goal published earlier would not reach a recorder that is still connecting, and the bag would
+        hold its result without the goal."""
+        import rosgraph
+        topic = rospy.resolve_name(self.action_name + "/goal")
+        publisher = self.client.action_client.pub_goal
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            _, subscribers, _ = rosgraph.Master(rospy.get_name()).getSystemState()
+            wanted = len(dict(subscribers).get(topic, []))
+            if publisher.get_num_connections() >= wanted:
+                return
+            time.sleep(0.05)
+        rospy.logwarn("%s: not every subscriber of %s connected within %.0f s", rospy.get_name(), topic, timeout)
 
     def run(self, goal, timeout: float = 0.0, feedback=None):
         """Send `goal`, call feedback(msg) on every feedback, wait for a terminal state.
@@ -44,15 +76,18 @@ class TrajectoryClient:
         Returns (goal status, result or None). timeout in wall s, 0 = no limit; on timeout the goal is
         cancelled and TimeoutError raised."""
         self.client.send_goal(goal, feedback_cb=feedback)
+        # Watch the goal handle's own state machine, not SimpleActionClient's: when the server answers before
+        # send_goal() has stored the new handle (a goal rejected at once), SimpleActionClient drops that
+        # transition ("a goal handle that we're not tracking") and would wait forever.
+        handle = self.client.gh
         deadline = time.monotonic() + timeout if timeout > 0 else math.inf
-        while self.client.get_state() not in TERMINAL:
+        while handle.get_comm_state() != CommState.DONE:
             if time.monotonic() > deadline:
                 self.client.cancel_goal()
                 raise TimeoutError(f"goal did not finish within {timeout:.0f} s; cancelled")
             time.sleep(0.01)
-        # the result arrives with the terminal status; give the callback thread a moment
-        result = self.client.get_result()
-        return self.client.get_state(), result
+        result = handle.get_result()
+        return handle.get_goal_status(), result
 
 
 def format_result(state: int, result) -> str:

@@ -9,6 +9,7 @@ matplotlib.use("Agg")   # files only: no display needed
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from xystage_bringup import metrics  # noqa: E402
 from xystage_bringup.report import MODE_NAMES, GoalAnalysis, _circle_speed, repeatability_of, sine_rows  # noqa: E402
 
 MAX_POINTS = 20000
@@ -86,7 +87,12 @@ def write_plots(analyses: List[GoalAnalysis], directory: str) -> List[str]:
     for n, a in enumerate(a for a in ok if a.kind == "cross_coupling"):
         fig, ax = plt.subplots(figsize=(6.4, 4.0))
         x, y = _thin(a.window.position[0], a.window.position[1])
-        ax.plot(x * 1e6, (y - np.mean(y)) * 1e9, "-", lw=0.8)
+        ax.plot(x * 1e6, (y - np.mean(y)) * 1e9, "-", lw=0.5, color="0.7", label="every sample")
+        reading = 20   # 1 ms at 20 kHz, as the report's readings
+        xs, ys = _thin(metrics.moving_average(a.window.position[0], reading),
+                       metrics.moving_average(a.window.position[1], reading))
+        ax.plot(xs * 1e6, (ys - np.mean(ys)) * 1e9, "-", lw=1.0, color="tab:blue", label="1 ms readings")
+        ax.legend(loc="upper right")
         ax.set_xlabel("X position (um)")
         ax.set_ylabel("Y deviation from its mean (nm)")
         ax.set_title(f"Fig. 24(a) analogue: X->Y cross coupling {100*a.coupling:.3f} %")
@@ -141,14 +147,14 @@ def write_plots(analyses: List[GoalAnalysis], directory: str) -> List[str]:
             ax.plot(x * 1e6, y * 1e6, "-", color="tab:blue", lw=1.0, label="actual")
             ax.plot(rx * 1e6, ry * 1e6, "--", color="tab:red", lw=1.0, label="reference")
             ax.set_aspect("equal")
-            ax.set_title(f"{_circle_speed(a.record.goal)*1e6:.1f} um/s", fontsize=10)
+            ax.set_title(f"{_circle_speed(a.record.goal)*1e6:.1f} um/s, r = {a.record.goal.amplitude*1e6:g} um", fontsize=10)
             ax.set_xlabel("X (um)")
             ax.set_ylabel("Y (um)")
             ax.grid(True, alpha=0.3)
         for ax in list(axes.flat)[len(circles):]:
             ax.axis("off")
         axes.flat[0].legend(loc="lower left", fontsize=8)
-        fig.suptitle("Fig. 26 analogue: 10 um circular contouring")
+        fig.suptitle("Fig. 26 analogue: circular contouring (dashed reference, solid actual)")
         _save(fig, directory, "fig26_circles.png", written)
 
         fig, ax = plt.subplots(figsize=(6.4, 4.0))
@@ -160,6 +166,10 @@ def write_plots(analyses: List[GoalAnalysis], directory: str) -> List[str]:
                 ([a.contour.max for a in circles], "^--", "max contour error"),
                 ([a.contour.rms for a in circles], "v--", "rms contour error")):
             ax.plot(speeds, np.array(values) * 1e9, style, label=label)
+        for a, speed in zip(circles, speeds):   # name the radius where the voltage range forced a smaller one
+            if abs(a.record.goal.amplitude - 10e-6) > 1e-9:
+                ax.annotate(f"r = {a.record.goal.amplitude*1e6:g} um", (speed, a.contour.max * 1e9),
+                            textcoords="offset points", xytext=(-50, 8), fontsize=8)
         ax.set_xlabel("speed (um/s)")
         ax.set_ylabel("error (nm)")
         ax.set_title("Fig. 27 analogue: circular errors versus speed "
