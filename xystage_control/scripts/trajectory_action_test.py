@@ -2,8 +2,8 @@
 """rostest client for /xystage/trajectory, run as a separate process from the driver + controller nodelets.
 
 Sends every goal type and checks the result's metrics against the samples recorded from /xystage/samples
-(recomputed here from the raw SampleBlock arrays, over the window the result states), plus the rejections
-and preemption. SI units throughout; nm/um only in messages.
+(recomputed here from the raw SampleBlock arrays, over the window the result states), plus the rejections,
+preemption, and that /xystage/state names the executing goal (StageState.active_goal). SI units throughout; nm/um only in messages.
 """
 import math
 import sys
@@ -16,7 +16,7 @@ import numpy as np
 import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
-from xystage_msgs.msg import SampleBlock, TrajectoryAction, TrajectoryGoal, TrajectoryResult, ControllerMode
+from xystage_msgs.msg import SampleBlock, StageState, TrajectoryAction, TrajectoryGoal, TrajectoryResult, ControllerMode
 
 PKG = "xystage_control"
 SERVER_TIMEOUT = 60.0   # s (wall) for the driver and controller to come up
@@ -72,11 +72,41 @@ class SampleRecorder:
         return ref, pos
 
 
+class StateRecorder:
+    """(sample_index, active_goal) of every /xystage/state message."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.goals = {}
+        self.max_index = -1
+        self.sub = rospy.Subscriber("/xystage/state", StageState, self.callback, queue_size=100000, tcp_nodelay=True)
+
+    def callback(self, msg):
+        with self.lock:
+            self.goals[msg.sample_index] = msg.active_goal
+            self.max_index = max(self.max_index, msg.sample_index)
+
+    def wait_for(self, index, timeout=30.0):
+        deadline = time.time() + timeout
+        while time.time() < deadline and not rospy.is_shutdown():
+            with self.lock:
+                if self.max_index >= index:
+                    return True
+            time.sleep(0.02)
+        return False
+
+    def between(self, first, last):
+        """{sample_index: active_goal} of the states with first <= sample_index <= last."""
+        with self.lock:
+            return {i: g for i, g in self.goals.items() if first <= i <= last}
+
+
 class TrajectoryActionTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node("trajectory_action_test", anonymous=True)
         cls.recorder = SampleRecorder()
+        cls.states = StateRecorder()
         cls.client = actionlib.SimpleActionClient("/xystage/trajectory", TrajectoryAction)
         if not cls.client.wait_for_server(rospy.Duration(SERVER_TIMEOUT)):
             raise AssertionError("no action server /xystage/trajectory after %.0f s: is the controller nodelet loaded "
@@ -258,6 +288,55 @@ class TrajectoryActionTest(unittest.TestCase):
         state, r = self.send(self.goal(type=TrajectoryGoal.STEP, target=[12e-6, 0.0], duration=0.2))
         self.assertEqual(state, GoalStatus.SUCCEEDED, r.error_string)
         self.check_tracking(r, [0])
+
+    # ---- StageState.active_goal ----
+    STATE_DECIMATION = 100   # samples per StageState (200 Hz at 20 kHz, the driver's default)
+    CLEAR_MARGIN = 20000     # samples (1 s of loop time) after the result by which the goal must be cleared
+
+    def goal_id(self):
+        gh = self.client.gh  # the SimpleActionClient's handle of the goal it sent last
+        return gh.comm_state_machine.action_goal.goal_id.id
+
+    def assert_goal_cleared_after_result(self, goal_id):
+        seen = self.states.max_index
+        first, last = seen + self.CLEAR_MARGIN, seen + self.CLEAR_MARGIN + 4000
+        self.assertTrue(self.states.wait_for(last), "no /xystage/state up to sample %d" % last)
+        after = self.states.between(first, last)
+        self.assertGreaterEqual(len(after), 30, "states missing after the result")
+        named = {i: g for i, g in after.items() if g != ""}
+        self.assertEqual(named, {}, "active_goal still set 1 s of loop time after the result of goal %s" % goal_id)
+
+    def test_k_state_names_the_executing_goal_and_clears_it_afterwards(self):
+        state, r = self.send(self.goal(type=TrajectoryGoal.STEP, target=[14e-6, 0.0], duration=0.2))
+        self.assertEqual(state, GoalStatus.SUCCEEDED, r.error_string)
+        step_id = self.goal_id()
+        self.assertTrue(step_id, "the client's goal has no id")
+        # Every state taken from a sample of the move carries the goal's id (the driver tags by sample index).
+        self.assertTrue(self.states.wait_for(r.window_last_index))
+        during = self.states.between(r.trajectory_first_index, r.window_last_index)
+        expected = (r.window_last_index - r.trajectory_first_index) // self.STATE_DECIMATION
+        self.assertGreaterEqual(len(during), expected, "states missing during the move")
+        wrong = {i: g for i, g in during.items() if g != step_id}
+        self.assertEqual(wrong, {}, "states during the move of goal %s name another goal" % step_id)
+        self.assert_goal_cleared_after_result(step_id)
+
+        # A cancelled goal: named while it runs, cleared after the preemption; a new goal gets a new id.
+        self.client.send_goal(self.goal(type=TrajectoryGoal.SINE, mode=ControllerMode.FEEDFORWARD_FEEDBACK,
+                                        offset=[20e-6, 20e-6], amplitude=2.5e-6, frequency=1.0, cycles=40))
+        deadline = time.time() + 30.0
+        while self.client.get_state() != GoalStatus.ACTIVE and time.time() < deadline:
+            time.sleep(0.01)
+        sine_id = self.goal_id()
+        self.assertNotEqual(sine_id, step_id)
+        time.sleep(0.5)
+        running = self.states.max_index
+        self.assertGreater(running, r.window_last_index)
+        self.assertEqual(self.states.between(running, running)[running], sine_id,
+                         "the latest state while the sine runs does not name its goal")
+        self.client.cancel_goal()
+        self.assertTrue(self.client.wait_for_result(rospy.Duration(30.0)), "no result after cancel")
+        self.assertEqual(self.client.get_state(), GoalStatus.PREEMPTED)
+        self.assert_goal_cleared_after_result(sine_id)
 
 
 if __name__ == "__main__":

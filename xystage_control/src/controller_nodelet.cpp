@@ -11,12 +11,12 @@
 #include <string>
 #include <vector>
 
-#include <actionlib/server/simple_action_server.h>
 #include <dynamic_reconfigure/server.h>
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 
+#include "single_goal_server.h"
 #include "xystage_control/GainsConfig.h"
 #include "xystage_control/loop_design.h"
 #include "xystage_control/move_monitor.h"
@@ -28,7 +28,8 @@
 namespace xystage_control {
 namespace {
 
-using TrajectoryServer = actionlib::SimpleActionServer<xystage_msgs::TrajectoryAction>;
+using TrajectoryServer = SingleGoalServer<xystage_msgs::TrajectoryAction>;
+using GoalHandle = TrajectoryServer::GoalHandle;
 using Result = xystage_msgs::TrajectoryResult;
 
 /// A required parameter: missing or of the wrong type is an error naming the full parameter name.
@@ -125,7 +126,7 @@ class ControllerNodelet : public nodelet::Nodelet {
     loop_name_ = optional<std::string>(pnh, "loop", nh.resolveName("driver"));
     NODELET_INFO("controller: looking for the sample loop '%s' (param %s)", loop_name_.c_str(),
                  pnh.resolveName("loop").c_str());
-    server_ = std::make_unique<TrajectoryServer>(nh, "trajectory", [this](const xystage_msgs::TrajectoryGoalConstPtr& goal) { execute(goal); }, false);
+    server_ = std::make_unique<TrajectoryServer>(nh, "trajectory", [this](GoalHandle& goal) { execute(goal); });
     reconfigure_ = std::make_unique<dynamic_reconfigure::Server<GainsConfig>>(reconfigure_mutex_, pnh);
     reconfigure_->setCallback([this](GainsConfig& config, uint32_t level) { reconfigure(config, level); });
     attach_timer_ = nh.createWallTimer(ros::WallDuration(0.1), &ControllerNodelet::tryAttach, this);
@@ -341,17 +342,18 @@ class ControllerNodelet : public nodelet::Nodelet {
     r->rms_contour_error = m.rms_contour_error;
   }
 
-  void abort(std::uint8_t code, const std::string& why) {
+  void abort(GoalHandle& handle, std::uint8_t code, const std::string& why) {
     Result r;
     r.error_code = code;
     r.error_string = why;
     NODELET_WARN("controller: goal not executed: %s", why.c_str());
-    server_->setAborted(r, why);
+    handle.setAborted(r, why);
   }
 
-  void execute(const xystage_msgs::TrajectoryGoalConstPtr& goal) {
+  void execute(GoalHandle& handle) {
+    const xystage_msgs::TrajectoryGoalConstPtr goal = handle.getGoal();
     if (!attached_ || !law_->running()) {
-      abort(Result::NOT_READY, "the controller is not attached to a running sample loop (loop '" + loop_name_ +
+      abort(handle, Result::NOT_READY, "the controller is not attached to a running sample loop (loop '" + loop_name_ +
                                    "'), or the loop is in its safe state");
       return;
     }
@@ -359,30 +361,33 @@ class ControllerNodelet : public nodelet::Nodelet {
     const xystage_driver::LoopStatistics before = host_->statistics();
     if (!monitor_.waitForIndex(before.samples > 0 ? before.samples - 1 : 0, std::chrono::milliseconds(2000)) ||
         !monitor_.latest(&now)) {
-      abort(Result::NOT_READY, "no sample from the loop '" + loop_name_ + "' within 2 s");
+      abort(handle, Result::NOT_READY, "no sample from the loop '" + loop_name_ + "' within 2 s");
       return;
     }
     if (now.flags & xystage_driver::fault::kSafeState) {
-      abort(Result::NOT_READY, "the loop is in its safe state (fault flags 0x" + std::to_string(now.flags) +
+      abort(handle, Result::NOT_READY, "the loop is in its safe state (fault flags 0x" + std::to_string(now.flags) +
                                    "); call /xystage/driver/reset_fault first");
       return;
     }
     std::string why;
     std::shared_ptr<PreparedTrajectory> move = builder_->build(toRequest(*goal), now.position, &why);
     if (!move) {
-      abort(Result::INVALID_GOAL, why);
+      abort(handle, Result::INVALID_GOAL, why);
       return;
     }
     NODELET_INFO("controller: executing %s", move->description.c_str());
     auto record = std::make_shared<MoveRecord>(move, ts_);
     monitor_.arm(record);
+    // Named before the law plays the move, so every sample of the move carries the goal's id.
+    const std::string goal_id = handle.getGoalID().id;
+    host_->setActiveGoal(goal_id);
     law_->play(move);
     const auto feedback_period = std::chrono::milliseconds(static_cast<int>(feedback_period_ * 1000));
     std::uint64_t last_seen = 0;
     auto last_progress = std::chrono::steady_clock::now();
     bool preempted = false;
     while (!monitor_.waitDone(*record, feedback_period)) {
-      if (server_->isPreemptRequested() || !ros::ok()) {
+      if (server_->preemptRequested() || !ros::ok()) {
         preempted = true;
         law_->hold(move->mode[0]);  // controlled hold where the reference is; the move's samples stay recorded
         monitor_.waitDone(*record, std::chrono::milliseconds(2000));
@@ -398,7 +403,7 @@ class ControllerNodelet : public nodelet::Nodelet {
         f.max_tracking_error[a] = p.max_tracking_error[a];
         f.rms_tracking_error[a] = p.rms_tracking_error[a];
       }
-      server_->publishFeedback(f);
+      handle.publishFeedback(f);
       const auto now_wall = std::chrono::steady_clock::now();
       if (p.sample_index != last_seen) {
         last_seen = p.sample_index;
@@ -409,20 +414,21 @@ class ControllerNodelet : public nodelet::Nodelet {
       }
     }
     monitor_.disarm();
+    host_->setActiveGoal("");  // before the result goes out: the client may look at the state next
     const MoveResult m = monitor_.result(*record);
     Result r;
     fill(m, host_->statistics().missed_deadlines - before.missed_deadlines, &r);
     if (preempted || m.outcome == MoveOutcome::kInterrupted) {
       r.error_code = Result::PREEMPTED;
       r.error_string = "preempted: holding at the reference of the last sample played";
-      server_->setPreempted(r, r.error_string);
+      handle.setCanceled(r, r.error_string);  // ACTIVE/PREEMPTING -> PREEMPTED
     } else if (m.outcome == MoveOutcome::kFaulted) {
       r.error_code = Result::FAULT;
       r.error_string = "the loop entered its safe state (or stopped delivering samples) during the move";
-      server_->setAborted(r, r.error_string);
+      handle.setAborted(r, r.error_string);
     } else {
       r.error_code = Result::SUCCESS;
-      server_->setSucceeded(r);
+      handle.setSucceeded(r);
     }
   }
 

@@ -1,6 +1,7 @@
 // Test fixture (tier 2): a stand-in for the driver's nodelet manager. It runs a SimulatedStage + SampleLoop in
 // lockstep in this process, registers the loop in xystage_driver::LoopRegistry as "/xystage/driver", publishes
-// every sample on /xystage/samples (SampleBlock) and offers a nodelet manager named /xystage/manager into which
+// every sample on /xystage/samples (SampleBlock), every 100th as /xystage/state (StageState, with the
+// active goal the controller names through LoopHost::setActiveGoal) and offers a nodelet manager named /xystage/manager into which
 // controller.launch loads the controller nodelet. Lets the controller's ROS wrapper be tested without the driver
 // nodelet.
 #include <memory>
@@ -14,13 +15,15 @@
 #include "xystage_driver/sample_loop.h"
 #include "xystage_driver/simulated_stage.h"
 #include "xystage_msgs/SampleBlock.h"
+#include "xystage_msgs/StageState.h"
 
 namespace {
 
 class SamplePublisher : public xystage_driver::SampleObserver {
  public:
-  SamplePublisher(ros::NodeHandle& nh, double period) : period_(period) {
+  SamplePublisher(ros::NodeHandle& nh, const xystage_driver::LoopHost& loop) : loop_(loop), period_(loop.samplePeriod()) {
     pub_ = nh.advertise<xystage_msgs::SampleBlock>("samples", 1000);
+    state_pub_ = nh.advertise<xystage_msgs::StageState>("state", 1000);
   }
   void onSamples(const xystage_driver::Sample* s, std::size_t n, std::uint64_t lost) override {
     xystage_msgs::SampleBlock b;
@@ -41,12 +44,34 @@ class SamplePublisher : public xystage_driver::SampleObserver {
       b.mode_x.push_back(static_cast<std::uint8_t>(s[i].mode[0]));
       b.mode_y.push_back(static_cast<std::uint8_t>(s[i].mode[1]));
       b.flags.push_back(s[i].flags);
+      if (s[i].index % kStateDecimation == 0) publishState(s[i]);
     }
     pub_.publish(b);
   }
 
  private:
-  ros::Publisher pub_;
+  static constexpr std::uint64_t kStateDecimation = 100;  // 200 Hz at 20 kHz, as the driver's default
+
+  void publishState(const xystage_driver::Sample& s) {
+    xystage_msgs::StageState m;
+    m.header.stamp.fromSec(s.time);
+    m.sample_index = s.index;
+    m.sample_period = period_;
+    for (int a = 0; a < 2; ++a) {
+      m.reference[a] = s.reference[a];
+      m.position[a] = s.position[a];
+      m.error[a] = s.reference[a] - s.position[a];
+      m.command[a] = s.command[a];
+      m.feedforward[a] = s.feedforward[a];
+      m.mode[a] = static_cast<std::uint8_t>(s.mode[a]);
+    }
+    m.fault_flags = s.flags;
+    m.active_goal = loop_.activeGoal(s.index);
+    state_pub_.publish(m);
+  }
+
+  const xystage_driver::LoopHost& loop_;
+  ros::Publisher pub_, state_pub_;
   double period_;
 };
 
@@ -70,7 +95,7 @@ int main(int argc, char** argv) {
   lc.lockstep_max_speed = pnh.param("lockstep_max_speed", 2.0);
   lc.initial_voltage = sim.initial_voltage;
   xystage_driver::SampleLoop loop(stage, lc);
-  SamplePublisher publisher(nh, lc.sample_period);
+  SamplePublisher publisher(nh, loop);
   loop.addSampleObserver(&publisher);
   if (!loop.start(&why)) {
     ROS_FATAL("fake driver: %s", why.c_str());

@@ -96,6 +96,7 @@ void RosSamplePublisher::publishState(const Sample& s) {
   const LoopStatistics stats = loop_.statistics();
   m->missed_deadlines = stats.missed_deadlines;
   m->lost_samples = stats.lost_samples;
+  m->active_goal = loop_.activeGoal(s.index);
   state_pub_.publish(m);
 }
 

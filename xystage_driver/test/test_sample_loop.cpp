@@ -468,3 +468,40 @@ TEST(SampleLoop, RejectsBadConfigurationAndClosedDevice) {
   RecordingLaw law;
   EXPECT_FALSE(loop.attachController(&law, &why));
 }
+
+TEST(SampleLoop, ActiveGoalAppliesFromTheNextSampleAndIsClearedAfterwards) {
+  ScriptedDevice device;
+  device.open(nullptr);
+  SampleLoop loop(device, manualConfig());
+  ASSERT_TRUE(loop.start(nullptr));
+  loop.runSamples(5);                    // samples 0..4: no goal
+  loop.setActiveGoal("goal-a");
+  loop.runSamples(10);                   // samples 5..14
+  loop.setActiveGoal("");
+  loop.runSamples(3);                    // samples 15..17
+  loop.setActiveGoal("goal-b");          // from sample 18 on
+  for (std::uint64_t i = 0; i < 5; ++i) EXPECT_EQ(loop.activeGoal(i), "") << "sample " << i;
+  for (std::uint64_t i = 5; i < 15; ++i) EXPECT_EQ(loop.activeGoal(i), "goal-a") << "sample " << i;
+  for (std::uint64_t i = 15; i < 18; ++i) EXPECT_EQ(loop.activeGoal(i), "") << "sample " << i;
+  EXPECT_EQ(loop.activeGoal(18), "goal-b");
+  EXPECT_EQ(loop.activeGoal(1000), "goal-b");
+}
+
+TEST(ActiveGoalTimeline, NewestChangeAtAnEarlierIndexWinsAndOldEntriesAreForgotten) {
+  ActiveGoalTimeline timeline;
+  timeline.set(100, "a");
+  timeline.set(200, "b");
+  timeline.set(150, "c");  // replaces "b" (from 200) as well: the newest call wins
+  EXPECT_EQ(timeline.at(99), "");
+  EXPECT_EQ(timeline.at(120), "a");
+  EXPECT_EQ(timeline.at(250), "c");
+  // A long history keeps only the latest kHistory changes.
+  for (std::uint64_t k = 0; k < 2 * ActiveGoalTimeline::kHistory; ++k) {
+    timeline.set(1000 + 10 * k, "g" + std::to_string(k));
+  }
+  const std::uint64_t last = 2 * ActiveGoalTimeline::kHistory - 1;
+  EXPECT_EQ(timeline.at(1000 + 10 * last + 5), "g" + std::to_string(last));
+  EXPECT_EQ(timeline.at(1000 + 10 * (last - ActiveGoalTimeline::kHistory + 1)),
+            "g" + std::to_string(last - ActiveGoalTimeline::kHistory + 1));
+  EXPECT_EQ(timeline.at(1000), "") << "changes older than the history are forgotten";
+}

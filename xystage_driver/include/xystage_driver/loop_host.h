@@ -44,6 +44,14 @@ class LoopHost {
 
   virtual double samplePeriod() const = 0;
   virtual LoopStatistics statistics() const = 0;
+
+  /// Name the trajectory goal the attached controller executes from now on ("" = none; shown in
+  /// StageState.active_goal). Applies from the next sample the loop runs (statistics().samples): call it
+  /// before handing the move to the law, and clear it once the move has ended, aborted or been preempted.
+  /// Kept under a mutex the loop thread never takes.
+  virtual void setActiveGoal(const std::string& goal_id) = 0;
+  /// The goal that was active when sample `index` ran ("" when none); for the publishing thread.
+  virtual std::string activeGoal(std::uint64_t index) const = 0;
 };
 
 /// Process-wide map from a loop's name (the driver nodelet's resolved namespace, e.g. "/xystage/driver")
