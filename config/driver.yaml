@@ -32,7 +32,7 @@ publish:
   state_rate: 200.0               # Hz of loop time, xystage_msgs/StageState on ~/../state
   joint_state_rate: 100.0         # Hz of loop time, sensor_msgs/JointState (0 = off)
   samples_per_block: 200          # samples per xystage_msgs/SampleBlock (every sample is published)
-  clock_period: 1.0e-3            # s of sim time between /clock messages (lockstep only)
+  clock_period: 1.0e-2            # s of sim time between /clock messages (lockstep only); every sim-time node handles each one
   diagnostic_period: 1.0          # s (wall clock) between /diagnostics updates
 
 comedi:                           # only read when backend is comedi
