@@ -41,6 +41,8 @@ trajectory:
   approach_speed: 1.0e-4         # m/s, mean speed of the smooth (quintic) approach to the first point
   min_approach_time: 0.05        # s
   step_pre_hold: 0.01            # s, STEP: hold before the step so that it starts from rest
+  max_following_error: 5.0e-6    # m: |reference - position| beyond this on a moving axis at two action feedbacks in a
+                                 # row aborts the goal with FAULT (saturated amplifier, blocked actuator); 0 = off
 
 feedback_period: 0.1             # s (wall clock), action feedback rate
 loop_timeout: 10.0               # s to wait for the driver's loop before reporting that it is missing

@@ -5,10 +5,12 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <actionlib/server/simple_action_server.h>
@@ -23,6 +25,7 @@
 #include "xystage_control/simulated_session.h"
 #include "xystage_control/trajectory_control_law.h"
 #include "xystage_driver/loop_host.h"
+#include "xystage_driver/sample_loop.h"
 #include "xystage_msgs/TrajectoryAction.h"
 
 namespace xystage_control {
@@ -42,11 +45,19 @@ T required(const ros::NodeHandle& nh, const std::string& name) {
 }
 
 /// An optional parameter: its default when absent, logged with the value used.
+/// Present but of the wrong type (a string for a gain, 5.0 for a count) is an error naming the parameter,
+/// never a silent fall-back to the default.
 template <class T>
 T optional(const ros::NodeHandle& nh, const std::string& name, const T& fallback, bool* given = nullptr) {
   T value;
   const bool found = nh.getParam(name, value);
   if (given != nullptr) *given = found;
+  if (!found && nh.hasParam(name)) {
+    throw std::runtime_error("parameter " + nh.resolveName(name) + " has the wrong type (expected " +
+                             (std::is_same<T, std::string>::value ? "a string"
+                              : std::is_same<T, int>::value   ? "an integer"
+                                                              : "a number") + ")");
+  }
   if (!found) value = fallback;
   return value;
 }
@@ -161,7 +172,14 @@ class ControllerNodelet : public nodelet::Nodelet {
     } catch (const std::invalid_argument& e) {
       throw std::runtime_error(std::string("parameters under ") + t.getNamespace() + ": " + e.what());
     }
+    max_following_error_ = optional(t, "max_following_error", 5.0e-6);
+    if (!(max_following_error_ >= 0.0) || !std::isfinite(max_following_error_)) {
+      throw std::runtime_error("parameter " + t.resolveName("max_following_error") + " must be >= 0 m (0 = off)");
+    }
     feedback_period_ = optional(pnh, "feedback_period", 0.1);
+    if (!(feedback_period_ > 0.0) || feedback_period_ > 10.0) {
+      throw std::runtime_error("parameter " + pnh.resolveName("feedback_period") + " must be in (0, 10] s");
+    }
     loop_timeout_ = optional(pnh, "loop_timeout", 10.0);
 
     // Gains: the design rule on the nominal plant, unless a gain is given explicitly in controller.yaml.
@@ -381,6 +399,8 @@ class ControllerNodelet : public nodelet::Nodelet {
     std::uint64_t last_seen = 0;
     auto last_progress = std::chrono::steady_clock::now();
     bool preempted = false;
+    std::string following;     // why the move was stopped for a following error, empty otherwise
+    int over_limit_checks = 0;  // consecutive feedback periods with an error beyond max_following_error
     while (!monitor_.waitDone(*record, feedback_period)) {
       if (server_->isPreemptRequested() || !ros::ok()) {
         preempted = true;
@@ -399,6 +419,27 @@ class ControllerNodelet : public nodelet::Nodelet {
         f.rms_tracking_error[a] = p.rms_tracking_error[a];
       }
       server_->publishFeedback(f);
+      // Following error: the stage no longer follows the command (amplifier saturated or failed, actuator
+      // blocked). Two feedback periods in a row, so that the transient of a step never counts.
+      int worst = -1;
+      for (int a = 0; a < 2; ++a) {
+        if (max_following_error_ > 0.0 && move->moving[a] && std::abs(p.error[a]) > max_following_error_ &&
+            (worst < 0 || std::abs(p.error[a]) > std::abs(p.error[worst]))) {
+          worst = a;
+        }
+      }
+      over_limit_checks = worst >= 0 ? over_limit_checks + 1 : 0;
+      if (over_limit_checks >= 2) {
+        char text[256];
+        std::snprintf(text, sizeof(text),
+                      "following error on %s: %.3g um, beyond max_following_error %.3g um for %.2f s of wall time "
+                      "(amplifier saturated or failed, or the actuator blocked?); holding the reference",
+                      kAxisNames[worst], p.error[worst] * 1e6, max_following_error_ * 1e6, 2 * feedback_period_);
+        following = text;
+        law_->hold(move->mode[0]);
+        monitor_.abandon(*record, MoveOutcome::kFaulted);
+        break;
+      }
       const auto now_wall = std::chrono::steady_clock::now();
       if (p.sample_index != last_seen) {
         last_seen = p.sample_index;
@@ -418,7 +459,15 @@ class ControllerNodelet : public nodelet::Nodelet {
       server_->setPreempted(r, r.error_string);
     } else if (m.outcome == MoveOutcome::kFaulted) {
       r.error_code = Result::FAULT;
-      r.error_string = "the loop entered its safe state (or stopped delivering samples) during the move";
+      const std::uint32_t flags = host_->statistics().fault_flags;
+      if (!following.empty()) {
+        r.error_string = following;
+      } else if (flags & xystage_driver::fault::kSafeState) {
+        r.error_string = "the loop entered its safe state during the move (" + xystage_driver::describeFaultFlags(flags) +
+                         "); call " + loop_name_ + "/reset_fault once the cause is gone";
+      } else {
+        r.error_string = "the loop stopped delivering samples during the move";
+      }
       server_->setAborted(r, r.error_string);
     } else {
       r.error_code = Result::SUCCESS;
@@ -428,6 +477,7 @@ class ControllerNodelet : public nodelet::Nodelet {
 
   double ts_ = 5e-5;
   double feedback_period_ = 0.1;
+  double max_following_error_ = 5.0e-6;
   double loop_timeout_ = 10.0;
   double waited_ = 0.0;
   std::string loop_name_;
