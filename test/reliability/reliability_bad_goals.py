@@ -23,49 +23,66 @@ def goal(**fields):
     return g
 
 
-SINE = dict(type=TrajectoryGoal.SINE, axes=TrajectoryGoal.AXIS_X, amplitude=2.5e-6, frequency=10.0, cycles=2)
+# Valid templates: each bad case breaks one field of one of these (the test first shows that every
+# template itself succeeds, so a refusal is caused by the broken field and nothing else).
+STEP = dict(type=TrajectoryGoal.STEP, axes=TrajectoryGoal.AXIS_XY, target=[20e-6, 20e-6], duration=0.02)
+SINE = dict(type=TrajectoryGoal.SINE, axes=TrajectoryGoal.AXIS_X, amplitude=2.5e-6, frequency=10.0, cycles=3,
+            settling_cycles=1)
 TRI = dict(SINE, type=TrajectoryGoal.TRIANGLE)
-CIRCLE = dict(type=TrajectoryGoal.CIRCLE, axes=TrajectoryGoal.AXIS_XY, amplitude=10e-6, speed=62.8e-6, cycles=1)
+CIRCLE = dict(type=TrajectoryGoal.CIRCLE, axes=TrajectoryGoal.AXIS_XY, amplitude=10e-6, speed=62.8e-6, cycles=2,
+              settling_cycles=1)
 STAIR = dict(type=TrajectoryGoal.STAIRCASE, axes=TrajectoryGoal.AXIS_X, step_height=3e-9, step_count=4,
              step_dwell=0.01)
+TEMPLATES = [("step", STEP), ("sine", SINE), ("triangle", TRI), ("circle", CIRCLE), ("staircase", STAIR)]
 
-# (label, goal): each must be refused with INVALID_GOAL.
+# (label, goal, a word the reason must contain): each must be refused with INVALID_GOAL before anything moves.
 BAD_GOALS = [
-    ("step beyond travel (42 um)", goal(target=[42e-6, 20e-6])),
-    ("step below travel (-1 um)", goal(target=[20e-6, -1e-6])),
-    ("step target NaN", goal(target=[NAN, 20e-6])),
-    ("step target inf", goal(target=[20e-6, INF])),
-    ("step duration negative", goal(duration=-1.0)),
-    ("step duration NaN", goal(duration=NAN)),
-    ("step duration huge (1e9 s)", goal(duration=1e9)),
-    ("unknown type 9", goal(type=9)),
-    ("unknown mode 7", goal(mode=7)),
-    ("mode OFF", goal(mode=ControllerMode.OFF)),
-    ("no axes", goal(axes=0)),
-    ("unknown axes bit", goal(axes=4)),
-    ("approach_time negative", goal(approach_time=-0.1)),
-    ("approach_time NaN", goal(approach_time=NAN)),
-    ("staircase leaves travel", goal(**dict(STAIR, target=[40.9e-6, 20e-6], step_height=1e-6))),
-    ("staircase step_height NaN", goal(**dict(STAIR, step_height=NAN))),
-    ("staircase step_dwell zero", goal(**dict(STAIR, step_dwell=0.0))),
-    ("staircase step_dwell negative", goal(**dict(STAIR, step_dwell=-0.01))),
-    ("staircase step_count huge", goal(**dict(STAIR, step_count=4000000000))),
-    ("sine amplitude NaN", goal(**dict(SINE, amplitude=NAN))),
-    ("sine amplitude negative", goal(**dict(SINE, amplitude=-1e-6))),
-    ("sine leaves travel", goal(**dict(SINE, amplitude=25e-6))),
-    ("sine offset inf", goal(**dict(SINE, offset=[INF, 20e-6]))),
-    ("sine frequency zero", goal(**dict(SINE, frequency=0.0))),
-    ("sine frequency negative", goal(**dict(SINE, frequency=-10.0))),
-    ("sine frequency NaN", goal(**dict(SINE, frequency=NAN))),
-    ("sine frequency above Nyquist (15 kHz)", goal(**dict(SINE, frequency=15000.0))),
-    ("sine cycles huge", goal(**dict(SINE, cycles=4000000000))),
-    ("triangle frequency too fast (5 kHz)", goal(**dict(TRI, frequency=5000.0))),
-    ("triangle harmonics huge", goal(**dict(TRI, harmonics=100000000))),
-    ("circle on one axis", goal(**dict(CIRCLE, axes=TrajectoryGoal.AXIS_X))),
-    ("circle radius beyond travel", goal(**dict(CIRCLE, amplitude=25e-6))),
-    ("circle speed NaN", goal(**dict(CIRCLE, speed=NAN))),
-    ("circle speed 1 m/s", goal(**dict(CIRCLE, speed=1.0))),
-    ("circle speed negative", goal(**dict(CIRCLE, speed=-1e-4))),
+    ("empty goal (every field zero)", TrajectoryGoal(), "mode"),
+    ("step beyond travel (42 um)", goal(**dict(STEP, target=[42e-6, 20e-6])), "travel"),
+    ("step below travel (-1 um)", goal(**dict(STEP, target=[20e-6, -1e-6])), "travel"),
+    ("step target huge (1e300 m)", goal(**dict(STEP, target=[1e300, 20e-6])), "travel"),
+    ("step target NaN", goal(**dict(STEP, target=[NAN, 20e-6])), "target[0]"),
+    ("step target inf", goal(**dict(STEP, target=[20e-6, INF])), "target[1]"),
+    ("step target -inf", goal(**dict(STEP, target=[-INF, 20e-6])), "target[0]"),
+    ("step duration negative", goal(**dict(STEP, duration=-1.0)), "duration"),
+    ("step duration NaN", goal(**dict(STEP, duration=NAN)), "duration"),
+    ("step duration huge (1e9 s)", goal(**dict(STEP, duration=1e9)), "max_duration"),
+    ("unknown type 9", goal(**dict(STEP, type=9)), "type"),
+    ("unknown mode 7", goal(**dict(STEP, mode=7)), "mode"),
+    ("mode OFF", goal(**dict(STEP, mode=ControllerMode.OFF)), "mode"),
+    ("no axes", goal(**dict(STEP, axes=0)), "axes"),
+    ("unknown axes bit", goal(**dict(STEP, axes=4)), "axes"),
+    ("approach_time negative", goal(**dict(STEP, approach_time=-0.1)), "approach_time"),
+    ("approach_time NaN", goal(**dict(STEP, approach_time=NAN)), "approach_time"),
+    ("approach_time huge (1e6 s)", goal(**dict(SINE, approach_time=1e6)), "max_duration"),
+    ("staircase leaves travel", goal(**dict(STAIR, target=[40.9e-6, 20e-6], step_height=1e-6)), "travel"),
+    ("staircase step_height NaN", goal(**dict(STAIR, step_height=NAN)), "step_height"),
+    ("staircase step_count zero", goal(**dict(STAIR, step_count=0)), "step_count"),
+    ("staircase step_dwell zero", goal(**dict(STAIR, step_dwell=0.0)), "step_dwell"),
+    ("staircase step_dwell below two samples", goal(**dict(STAIR, step_dwell=5e-5)), "step_dwell"),
+    ("staircase step_dwell negative", goal(**dict(STAIR, step_dwell=-0.01)), "step_dwell"),
+    ("staircase step_count huge", goal(**dict(STAIR, step_count=4000000000)), "max_duration"),
+    ("sine amplitude zero", goal(**dict(SINE, amplitude=0.0)), "amplitude"),
+    ("sine amplitude NaN", goal(**dict(SINE, amplitude=NAN)), "amplitude"),
+    ("sine amplitude negative", goal(**dict(SINE, amplitude=-1e-6)), "amplitude"),
+    ("sine leaves travel", goal(**dict(SINE, amplitude=25e-6)), "travel"),
+    ("sine offset inf", goal(**dict(SINE, offset=[INF, 20e-6])), "offset[0]"),
+    ("sine frequency zero", goal(**dict(SINE, frequency=0.0)), "frequency"),
+    ("sine frequency negative", goal(**dict(SINE, frequency=-10.0)), "frequency"),
+    ("sine frequency NaN", goal(**dict(SINE, frequency=NAN)), "frequency"),
+    ("sine frequency above Nyquist (15 kHz)", goal(**dict(SINE, frequency=15000.0)), "max_frequency"),
+    ("sine inside travel but beyond 0-10 V (2-38 um)", goal(**dict(SINE, amplitude=18e-6, frequency=1.0)),
+     "amplifier input"),
+    ("sine cycles huge", goal(**dict(SINE, cycles=4000000000)), "max_duration"),
+    ("sine settling_cycles not below cycles", goal(**dict(SINE, settling_cycles=3)), "settling_cycles"),
+    ("triangle frequency too fast (5 kHz)", goal(**dict(TRI, frequency=5000.0)), "max_frequency"),
+    ("triangle harmonics huge", goal(**dict(TRI, harmonics=100000000)), "harmonic"),
+    ("circle on one axis", goal(**dict(CIRCLE, axes=TrajectoryGoal.AXIS_X)), "axes"),
+    ("circle radius beyond travel", goal(**dict(CIRCLE, amplitude=25e-6)), "travel"),
+    ("circle speed NaN", goal(**dict(CIRCLE, speed=NAN)), "speed"),
+    ("circle speed 1 m/s", goal(**dict(CIRCLE, speed=1.0)), "max_frequency"),
+    ("circle speed negative", goal(**dict(CIRCLE, speed=-1e-4)), "speed"),
+    ("circle direction 5", goal(**dict(CIRCLE, direction=5)), "direction"),
 ]
 
 
@@ -77,18 +94,25 @@ class BadGoals(unittest.TestCase):
 
     def test_every_bad_goal_is_refused_with_a_reason_and_nothing_moves(self):
         tally = st.Tally("bad goals")
-        # Given the stage holding at a known point
-        ok_state, _ = st.run_goal(self.client, st.step_goal(20e-6, 20e-6, 0.02))
+        # Given: every template the bad cases are made from is itself a goal that succeeds
+        for label, fields in TEMPLATES:
+            state, result = st.run_goal(self.client, goal(**fields))
+            tally.case(f"template {label} succeeds", state == "SUCCEEDED",
+                       f"-> {state}: {result.error_string if result else 'no result'}")
+        # and the stage holding at a known point
+        ok_state, _ = st.run_goal(self.client, goal(**STEP))
         self.assertEqual(ok_state, "SUCCEEDED")
-        for label, bad in BAD_GOALS:
+        for label, bad, word in BAD_GOALS:
             before = self.state.wait_alive(states=2)
             state, result = st.run_goal(self.client, bad, timeout=30.0)
             after = self.state.wait_alive(states=2)
-            refused = state in ("REJECTED", "ABORTED") and result is not None \
-                and result.error_code == TrajectoryResult.INVALID_GOAL and len(result.error_string) > 5
-            still = max(abs(a - b) for a, b in zip(after.reference, before.reference)) < 1e-12
             reason = result.error_string if result is not None else "no result"
-            tally.case(label, refused and still, f"-> {state}: {reason}" + ("" if still else " (reference moved)"))
+            refused = state in ("REJECTED", "ABORTED") and result is not None \
+                and result.error_code == TrajectoryResult.INVALID_GOAL
+            still = max(abs(a - b) for a, b in zip(after.reference, before.reference)) < 1e-12
+            tally.case(label, refused and still and word in reason,
+                       f"-> {state}: {reason}" + ("" if still else " (the reference moved)") +
+                       ("" if word in reason else f" (the reason does not say '{word}')"))
         # Then the server still executes a good goal
         state, result = st.run_goal(self.client, st.step_goal(15e-6, 25e-6, 0.02))
         tally.case("good goal after the bad ones", state == "SUCCEEDED", state)

@@ -15,17 +15,21 @@ from xystage_msgs.srv import InjectFault, InjectFaultRequest, ResetFault
 
 import stage_testing as st
 
-# (label, fault, axis, value, state bit that must be raised, whether the loop must enter its safe state)
+# (label, fault, axis, value, state bit that must be raised, whether the loop must enter its safe state,
+#  a word the aborted goal's reason must contain)
 FAULTS = [
-    ("sensor NaN on X", InjectFaultRequest.SENSOR_NAN, 0, 0.0, FaultFlags.SENSOR_NAN, True),
-    ("sensor stuck on Y", InjectFaultRequest.SENSOR_STUCK, 1, 0.0, FaultFlags.SENSOR_STUCK, True),
-    ("sensor jump +30 um on X", InjectFaultRequest.SENSOR_JUMP, 0, 30e-6, FaultFlags.SENSOR_RANGE, True),
-    # A dropout reads 0 V = 0 m, inside the sensor range: it is caught as a reading that no longer moves.
-    ("sensor dropout on X", InjectFaultRequest.SENSOR_DROPOUT, 0, 0.0, FaultFlags.SENSOR_RANGE | FaultFlags.SENSOR_STUCK,
-     True),
-    ("controller stall", InjectFaultRequest.CONTROLLER_STALL, 0, 0.0, FaultFlags.CONTROLLER_STALLED, True),
-    ("amplifier saturation at 2 V on X", InjectFaultRequest.AMPLIFIER_SATURATION, 0, 2.0,
-     FaultFlags.SATURATED_X, False),
+    ("sensor NaN on X", InjectFaultRequest.SENSOR_NAN, 0, 0.0, FaultFlags.SENSOR_NAN, True, "SENSOR_NAN"),
+    ("sensor stuck on Y", InjectFaultRequest.SENSOR_STUCK, 1, 0.0, FaultFlags.SENSOR_STUCK, True, "SENSOR_STUCK"),
+    ("sensor jump +30 um on X", InjectFaultRequest.SENSOR_JUMP, 0, 30e-6, FaultFlags.SENSOR_RANGE, True,
+     "SENSOR_RANGE"),
+    # A dropout reads 0 V, which the calibration maps to -5 um: below the travel, a range fault.
+    ("sensor dropout on X", InjectFaultRequest.SENSOR_DROPOUT, 0, 0.0, FaultFlags.SENSOR_RANGE, True, "SENSOR_RANGE"),
+    ("controller stall", InjectFaultRequest.CONTROLLER_STALL, 0, 0.0, FaultFlags.CONTROLLER_STALLED, True,
+     "CONTROLLER_STALLED"),
+    # The amplifier's own limit is invisible to the loop (its command stays inside 0-10 V): what shows is the
+    # following error, which aborts the goal; the loop itself is healthy and keeps holding.
+    ("amplifier saturation at 2 V on X", InjectFaultRequest.AMPLIFIER_SATURATION, 0, 2.0, None, False,
+     "following error"),
 ]
 
 
@@ -53,7 +57,7 @@ class Faults(unittest.TestCase):
 
     def test_each_fault_is_made_safe_reported_and_recoverable(self):
         tally = st.Tally("faults")
-        for label, fault, axis, value, bit, safe in FAULTS:
+        for label, fault, axis, value, bit, safe, word in FAULTS:
             # Given a goal running
             progress = [0.0]
             self.client.send_goal(st.sine_goal(amplitude=2e-6, frequency=1.0, cycles=20),
@@ -62,33 +66,43 @@ class Faults(unittest.TestCase):
             first_diag = len(self.diagnostics)
             # When the fault is injected
             answer = self.inject(fault=fault, axis=axis, value=value, duration=0.0)
-            raised = answer.success and self.flags_seen(bit)
-            tally.case(f"{label}: flag raised", raised, answer.message)
+            tally.case(f"{label}: injected", answer.success, answer.message)
+            if bit is not None:
+                tally.case(f"{label}: flag 0x{bit:x} raised in the state", self.flags_seen(bit), "")
+            st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 60.0, "the goal to end")
+            result = self.client.get_result()
+            aborted = st.TERMINAL_STATES[self.client.get_state()] == "ABORTED" and result is not None \
+                and result.error_code == TrajectoryResult.FAULT and word in result.error_string
+            tally.case(f"{label}: goal aborted with FAULT and a reason saying '{word}'", aborted,
+                       result.error_string if result is not None else "no result")
             if safe:
                 in_safe = self.flags_seen(FaultFlags.SAFE_STATE)
-                st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 60.0, "the goal to end")
-                result = self.client.get_result()
-                aborted = st.TERMINAL_STATES[self.client.get_state()] == "ABORTED" and result is not None \
-                    and result.error_code == TrajectoryResult.FAULT and len(result.error_string) > 5
-                command = self.state.wait_alive(states=5).command
-                in_range = all(math.isfinite(v) and 0.0 <= v <= 10.0 for v in command)
-                tally.case(f"{label}: safe state, output finite in 0..10 V", in_safe and in_range,
-                           f"command {command[0]:.3f}/{command[1]:.3f} V")
-                tally.case(f"{label}: goal aborted with a reason", aborted,
-                           result.error_string if result is not None else "no result")
+                held = self.state.wait_alive(states=5).command
+                later = self.state.wait_alive(states=20).command
+                in_range = all(math.isfinite(v) and 0.0 <= v <= 10.0 for v in held)
+                tally.case(f"{label}: safe state holds the output (finite, in 0..10 V, constant)",
+                           in_safe and in_range and list(held) == list(later),
+                           f"command {held[0]:.3f}/{held[1]:.3f} V then {later[0]:.3f}/{later[1]:.3f} V")
                 time.sleep(1.5)  # diagnostics are published at ~1 Hz
                 tally.case(f"{label}: diagnostics ERROR", self.diagnostics_error_since(first_diag), "")
                 refused = self.reset()
                 tally.case(f"{label}: reset refused while the fault is present", not refused.success,
                            refused.message)
+                during = self.state.latest
+                refused_goal, refused_result = st.run_goal(self.client, st.step_goal(20e-6, 20e-6, 0.02))
+                tally.case(f"{label}: a goal is refused NOT_READY while in the safe state",
+                           refused_goal == "ABORTED" and refused_result.error_code == TrajectoryResult.NOT_READY,
+                           f"{refused_goal}: {refused_result.error_string if refused_result else ''}")
+            else:
+                alive = self.state.wait_alive(states=5)
+                tally.case(f"{label}: no safe state (the loop is healthy)", not alive.fault_flags & FaultFlags.SAFE_STATE,
+                           f"flags 0x{alive.fault_flags:x}")
             # Then clearing the fault and resetting brings the stage back
             self.inject(fault=InjectFaultRequest.NONE, axis=0, value=0.0, duration=0.0)
             time.sleep(0.2)
-            if not safe:
-                st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 120.0, "the goal to end")
             reset = self.reset()
             cleared = self.state.wait_alive(states=5)
-            tally.case(f"{label}: reset clears the safe state", reset.success or not safe,
+            tally.case(f"{label}: reset clears the safe state", reset.success and not cleared.fault_flags & 0xFF,
                        f"{reset.message} flags 0x{cleared.fault_flags:x}")
             end, _ = st.run_goal(self.client, st.step_goal(20e-6, 20e-6, 0.02))
             tally.case(f"{label}: a new goal succeeds after recovery", end == "SUCCEEDED", end)

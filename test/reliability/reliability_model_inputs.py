@@ -63,6 +63,21 @@ class ModelInputs(unittest.TestCase):
         self.refused(tally, "evaluate_design NaN density",
                      self.evaluate(design=design(), material=Material(youngs_modulus=7.17e10, poisson_ratio=0.33,
                                                                       density=NAN, yield_strength=5.03e8)))
+        self.refused(tally, "evaluate_design Poisson ratio 0.6 (above 0.5)",
+                     self.evaluate(design=design(), material=Material(youngs_modulus=7.17e10, poisson_ratio=0.6,
+                                                                      density=2810.0, yield_strength=5.03e8)))
+        self.refused(tally, "evaluate_design material half given (only E)",
+                     self.evaluate(design=design(), material=Material(youngs_modulus=7.17e10)))
+        self.refused(tally, "statics NaN force", self.statics(bodies=["end_effector"], wrenches=[wrench(NAN)],
+                                                              query_bodies=[]))
+        self.refused(tally, "statics inf force", self.statics(bodies=["end_effector"], wrenches=[wrench(0.0, INF)],
+                                                              query_bodies=[]))
+        self.refused(tally, "optimize NaN start point",
+                     self.optimize(lower_bound=design(8e-3, 18e-3, 0.6e-3), upper_bound=design(20e-3, 25e-3, 1.5e-3),
+                                   start_points=[design(NAN, 20e-3, 0.8e-3)], material=Material()))
+        self.refused(tally, "optimize start point outside the bounds",
+                     self.optimize(lower_bound=design(8e-3, 18e-3, 0.6e-3), upper_bound=design(20e-3, 25e-3, 1.5e-3),
+                                   start_points=[design(50e-3, 20e-3, 0.8e-3)], material=Material()))
         self.refused(tally, "optimize lower > upper",
                      self.optimize(lower_bound=design(20e-3, 30e-3, 1.5e-3), upper_bound=design(10e-3, 10e-3, 0.5e-3),
                                    start_points=[], material=Material()))
