@@ -187,6 +187,13 @@ class ControllerNodelet : public nodelet::Nodelet {
     const ros::NodeHandle d(pnh, "gain_design");
     design.crossover_frequency = optional(d, "crossover_frequency", design.crossover_frequency);
     design.phase_margin = optional(d, "phase_margin", design.phase_margin);
+    if (!(design.crossover_frequency > 0.0) || !(design.crossover_frequency < 0.5 / ts_)) {
+      throw std::runtime_error("parameter " + d.resolveName("crossover_frequency") + " must be in (0, " +
+                               std::to_string(0.5 / ts_) + ") Hz, below the loop's Nyquist frequency");
+    }
+    if (!(design.phase_margin > 0.0) || !(design.phase_margin < 90.0)) {
+      throw std::runtime_error("parameter " + d.resolveName("phase_margin") + " must be in (0, 90) deg (a PI has less than 90)");
+    }
     design.output_min = std::min(s.voltage_min[0], s.voltage_min[1]);
     design.output_max = std::max(s.voltage_max[0], s.voltage_max[1]);
     PidParameterSet derived;

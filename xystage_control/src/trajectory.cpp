@@ -64,7 +64,7 @@ void TrajectorySettings::validate() const {
     }
   }
   if (max_frequency >= 0.5 / sample_period || max_harmonic_frequency >= 0.5 / sample_period) {
-    throw std::invalid_argument("trajectory settings: frequency limits must be below the Nyquist frequency");
+    throw std::invalid_argument("trajectory settings: max_frequency and max_harmonic_frequency must be below the Nyquist frequency (" + std::to_string(0.5 / sample_period) + " Hz)");
   }
 }
 
