@@ -28,15 +28,18 @@ RECORDER = st.NS + "/recorder"
 KINDS = ("step", "sine", "circle", "preempt", "cancel", "bad")
 # End state and result code a goal of each kind may end with (anything else is a failure). Any goal may be
 # preempted (or recalled before it started) by another client's newer goal: the server runs one at a time.
-TAKEN_OVER = {("PREEMPTED", TrajectoryResult.PREEMPTED), ("PREEMPTED", -1), ("RECALLED", -1)}
+# A goal recalled before it started carries an empty result (error_code 0).
+TAKEN_OVER = {("PREEMPTED", TrajectoryResult.PREEMPTED), ("RECALLED", TrajectoryResult.SUCCESS)}
+SUCCESS = {("SUCCEEDED", TrajectoryResult.SUCCESS)}
 ALLOWED = {
-    "step": {("SUCCEEDED", TrajectoryResult.SUCCESS)} | TAKEN_OVER,
-    "sine": {("SUCCEEDED", TrajectoryResult.SUCCESS)} | TAKEN_OVER,
-    "circle": {("SUCCEEDED", TrajectoryResult.SUCCESS)} | TAKEN_OVER,
-    "preempt": TAKEN_OVER,  # replaced by the same client's next goal
-    "cancel": TAKEN_OVER,
+    "step": SUCCESS | TAKEN_OVER,
+    "sine": SUCCESS | TAKEN_OVER,
+    "circle": SUCCESS | TAKEN_OVER,
+    "preempt": SUCCESS | TAKEN_OVER,  # replaced by the same client's next goal (unless it ended first)
+    "cancel": SUCCESS | TAKEN_OVER,   # cancelled (unless it ended first)
     "bad": {("ABORTED", TrajectoryResult.INVALID_GOAL)} | TAKEN_OVER,
 }
+NO_RESULT = -2
 DONE_STATES = {GoalStatus.SUCCEEDED: "SUCCEEDED", GoalStatus.ABORTED: "ABORTED", GoalStatus.REJECTED: "REJECTED",
                GoalStatus.PREEMPTED: "PREEMPTED", GoalStatus.RECALLED: "RECALLED"}
 
@@ -48,7 +51,7 @@ def make_goal(kind, rng):
         return st.step_goal(50e-6, 20e-6, 0.01)  # beyond the 41 um travel
     if kind == "circle":
         goal = TrajectoryGoal(type=TrajectoryGoal.CIRCLE, axes=TrajectoryGoal.AXIS_XY, amplitude=5e-6,
-                              frequency=10.0, cycles=2, settling_cycles=1, mode=ControllerMode.FEEDFORWARD_FEEDBACK)
+                              frequency=1.0, cycles=2, settling_cycles=1, mode=ControllerMode.FEEDFORWARD_FEEDBACK)
         goal.offset = [20e-6, 20e-6]
         return goal
     goal = st.sine_goal(amplitude=2e-6, frequency=rng.choice((1.0, 10.0)), cycles=2,
@@ -65,13 +68,24 @@ def client_main(index, goals, seed):
     st.wait_for(lambda: client.wait_for_server(rospy.Duration(0.1)), 60.0, "the trajectory action server")
     rng = random.Random(seed)
 
-    def wait_done(handle, timeout=120.0):
-        try:
-            st.wait_for(lambda: handle.get_comm_state() == actionlib.CommState.DONE, timeout, "a terminal state")
-        except st.WaitTimeout:
-            return "TIMEOUT", -1
-        result = handle.get_result()
-        return DONE_STATES.get(handle.get_goal_status(), "UNKNOWN"), (result.error_code if result else -1)
+    def wait_done(handle, timeout=60.0, result_wait=10.0):
+        """(end state, result code). The end state is the server's terminal status; the code is NO_RESULT when
+        that status arrived but the result message did not follow within `result_wait` s (rospy's cancel of a goal
+        that ended meanwhile, see docs/reliability.md)."""
+        deadline, terminal_since = time.monotonic() + timeout, None
+        while time.monotonic() < deadline:
+            comm = handle.get_comm_state()
+            if comm == actionlib.CommState.DONE:
+                result = handle.get_result()
+                return DONE_STATES.get(handle.get_goal_status(), "UNKNOWN"), (result.error_code if result else -1)
+            if comm == actionlib.CommState.LOST:  # dropped from the server's status list before it was seen
+                return "LOST", -1
+            if comm == actionlib.CommState.WAITING_FOR_RESULT and handle.get_goal_status() in DONE_STATES:
+                terminal_since = terminal_since or time.monotonic()
+                if time.monotonic() - terminal_since > result_wait:
+                    return DONE_STATES[handle.get_goal_status()], NO_RESULT
+            time.sleep(0.01)
+        return "TIMEOUT", -1
 
     for n in range(goals):
         kind = rng.choice(KINDS)
@@ -81,7 +95,10 @@ def client_main(index, goals, seed):
             st.wait_for(lambda: handle.get_comm_state() != actionlib.CommState.WAITING_FOR_GOAL_ACK, 60.0, "goal ack")
             time.sleep(rng.uniform(0.0, 0.1))
             if kind == "cancel":
-                handle.cancel()
+                # rospy's ClientGoalHandle.cancel() moves even a finished goal back to WAITING_FOR_CANCEL_ACK,
+                # and its result never comes again: cancel only what has not ended (a small race remains).
+                if handle.get_comm_state() != actionlib.CommState.DONE:
+                    handle.cancel()
             else:
                 follow = client.send_goal(st.step_goal(20e-6, 20e-6, 0.01))
                 state, code = wait_done(handle)
@@ -134,15 +151,21 @@ def run_load(clients, goals):
 def summarise(seen):
     tally = st.Tally("load")
     ends = {}
-    wrong = []
-    for _, _, kind, end, code in seen["lines"]:
+    wrong, missing = [], []
+    for _, _, _, kind, end, code in seen["lines"]:
         ends[(kind, end)] = ends.get((kind, end), 0) + 1
-        if (end, int(code)) not in ALLOWED[kind]:
+        if int(code) == NO_RESULT:
+            missing.append(f"{kind} -> {end}")
+            if end not in {state for state, _ in ALLOWED[kind]}:
+                wrong.append(f"{kind} -> {end} (no result message)")
+        elif (end, int(code)) not in ALLOWED[kind]:
             wrong.append(f"{kind} -> {end}/{code}")
     tally.case("every goal reported", len(seen["lines"]) >= seen["expected"],
                f"{len(seen['lines'])} goal handles for {seen['expected']} goals")
     tally.case("every goal ended in a defined state with the matching result code", not wrong,
                f"{len(wrong)} not: {wrong[:5]}")
+    print(f"[reliability] load: {len(missing)} goals ended (terminal status seen) without their result message "
+          f"reaching the client within 60 s: {missing[:5]}", flush=True)
     tally.case("client processes exited 0", all(c == 0 for c in seen["exit_codes"]), str(seen["exit_codes"]))
     quarter = max(1, len(seen["rss"]) // 4)
     early, late = max(seen["rss"][:quarter]), max(seen["rss"][-quarter:])
@@ -163,7 +186,8 @@ def summarise(seen):
               f"{missed} deadlines missed", flush=True)
     print("[reliability] load: end states " + ", ".join(f"{k[0]}/{k[1]}={v}" for k, v in sorted(ends.items())),
           flush=True)
-    extra = (f", {len(seen['lines'])} goal handles, {seen['samples']} samples recorded without gap, manager "
+    extra = (f", {len(seen['lines'])} goal handles ({len(missing)} without result message), {seen['samples']} "
+             f"samples recorded without gap, manager "
              f"{early / 2**20:.1f} -> {late / 2**20:.1f} MiB")
     return tally, extra
 

@@ -121,12 +121,13 @@ def dead_nodes(names=(NS + "/manager", NS + "/model")):
 
 def node_pid(name):
     """PID of a ROS node (through its XML-RPC getPid), or None."""
-    import rosnode
+    import rosgraph
     import xmlrpc.client
-    uri = rosnode.get_api_uri(rospy.get_master(), name, skip_cache=True)
-    if not uri:
+    try:
+        uri = rosgraph.Master(rospy.get_name()).lookupNode(name)
+    except rosgraph.MasterError:
         return None
-    code, _, pid = xmlrpc.client.ServerProxy(uri).getPid("/reliability")
+    code, _, pid = xmlrpc.client.ServerProxy(uri).getPid(rospy.get_name())
     return pid if code == 1 else None
 
 
