@@ -9,6 +9,7 @@
   <arg name="rviz" default="false" doc="start rviz with rviz/xystage.rviz" />
   <arg name="record" default="false" doc="record samples, state, tf and the action into a rosbag (launch/record.launch)" />
   <arg name="bag" default="$(env HOME)/xystage.bag" doc="bag file when record is true (absolute path)" />
+  <arg name="model" default="true" doc="start the model node (compliance, modes, statics, design services)" />
   <arg name="viz" default="true" doc="start stage_viz (magnified path markers and error text for rviz)" />
   <arg name="magnification" default="1000.0" doc="stage_viz: path magnification about the stage centre (1000: 1 um drawn as 1 mm)" />
   <arg name="error_magnification" default="100.0" doc="stage_viz: extra magnification of the tracking error in the drawn actual path (1 = true scale)" />
@@ -22,11 +23,14 @@
     <rosparam file="$(arg config_dir)/plant.yaml" command="load" />
     <rosparam file="$(arg config_dir)/stage.yaml" command="load" />
 
-    <!-- driver and controller share one process: the controller's law is called by the 20 kHz loop -->
+    <!-- driver and controller share one process: the controller's law is called by the 20 kHz loop.
+         no bond: its heartbeat runs on ROS time, which lockstep advances 5x faster than the wall, so a busy
+         machine "broke" it and unloaded the controller mid-run (the manager is required; roslaunch's
+         shutdown still unloads both through their loaders) -->
     <node pkg="nodelet" type="nodelet" name="manager" args="manager" output="screen" required="true">
       <param name="num_worker_threads" value="4" />
     </node>
-    <node pkg="nodelet" type="nodelet" name="driver" args="load xystage_driver/DriverNodelet manager"
+    <node pkg="nodelet" type="nodelet" name="driver" args="load xystage_driver/DriverNodelet manager --no-bond"
           output="screen" required="true">
       <rosparam file="$(arg config_dir)/driver.yaml" command="load" />
       <rosparam file="$(arg config_dir)/simulator.yaml" command="load" ns="simulator" />
@@ -36,10 +40,16 @@
       <param name="simulator/seed" value="$(arg seed)" type="int" />
     </node>
     <!-- as launch/controller.launch, inside this stage's namespace; ~loop is the driver's resolved name -->
-    <node pkg="nodelet" type="nodelet" name="controller" args="load xystage_control/ControllerNodelet manager"
+    <node pkg="nodelet" type="nodelet" name="controller" args="load xystage_control/ControllerNodelet manager --no-bond"
           output="screen" required="true">
       <rosparam file="$(arg config_dir)/controller.yaml" command="load" />
       <param name="loop" value="/$(arg ns)/driver" />
+    </node>
+
+    <!-- as launch/model.launch, inside this stage's namespace -->
+    <node if="$(arg model)" pkg="xystage_model" type="model_node" name="model" output="screen" required="true">
+      <rosparam file="$(arg config_dir)/stage_geometry.yaml" command="load" />
+      <rosparam file="$(arg config_dir)/model.yaml" command="load" />
     </node>
 
     <param name="robot_description" textfile="$(find xystage_bringup)/urdf/xystage.urdf" />

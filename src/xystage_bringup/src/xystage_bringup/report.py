@@ -17,6 +17,7 @@ MODE_NAMES = {0: "OFF", 1: "FB", 2: "FF+FB", 3: "FF"}
 # A recomputed metric differing from the server's by more than this (relative, and 0.5 nm absolute) is flagged.
 AGREEMENT_RELATIVE = 0.02
 AGREEMENT_ABSOLUTE = 0.5e-9
+REPEATABILITY_READING = 1e-3   # s averaged into one reading of a position (Fig. 23)
 
 
 @dataclass
@@ -92,6 +93,9 @@ def analyse_goal(recording: Recording, record: GoalRecord) -> GoalAnalysis:
     if not record.succeeded:
         analysis.problems.append(f"{record.status_name}: {result.error_string or 'no reason given'}")
         return analysis
+    if goal is None:
+        analysis.problems.append("the goal is not in the recording (sent before the recorder connected)")
+        return analysis
     samples = recording.samples
     try:
         analysis.window = samples.window(int(result.window_first_index), int(result.window_last_index))
@@ -121,10 +125,14 @@ def analyse_goal(recording: Recording, record: GoalRecord) -> GoalAnalysis:
         _analyse_step(analysis)
     if goal.type == STAIRCASE and analysis.moving:
         axis = analysis.moving[0]
+        # repeatability: one reading per visit, the mean of the level's last REPEATABILITY_READING s (sensor
+        # noise included, as in a single interferometer reading); resolution: the settled half of each level
+        tail = int(round(REPEATABILITY_READING / recording.samples.period)) if analysis.kind == "repeatability" else 0
         analysis.levels = metrics.staircase_levels(window.reference[axis], window.position[axis],
-                                                   window.position[1 - axis])
+                                                   window.position[1 - axis], tail_samples=tail)
     if analysis.kind == "cross_coupling":
-        analysis.coupling = metrics.cross_coupling(window.position[0], window.position[1])
+        reading = int(round(REPEATABILITY_READING / recording.samples.period))
+        analysis.coupling = metrics.cross_coupling(window.position[0], window.position[1], reading)
     return analysis
 
 
@@ -241,12 +249,12 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
 
     circles = [a for a in analyses if a.kind == "circle" and a.window is not None]
     if circles:
-        out.append("\nFig. 27: 10 um circles, errors vs speed (nm). The paper gives these only as a figure: "
-                   "errors 'do not increase significantly as the speed increases'.")
+        out.append("\nFig. 27: circles (10 um radius, smaller where the 0-10 V range forced it), errors vs speed (nm).\n"
+                   "  The paper gives these only as a figure: errors 'do not increase significantly as the speed increases'.")
         rows = []
         for a in sorted(circles, key=lambda a: _circle_speed(a.record.goal)):
             rows.append([f"{_circle_speed(a.record.goal)*1e6:.1f}", f"{a.record.goal.amplitude*1e6:.1f}",
-                         f"{_circle_frequency(a.record.goal):g}", MODE_NAMES.get(a.record.goal.mode, "?"),
+                         f"{_circle_frequency(a.record.goal):.2f}", MODE_NAMES.get(a.record.goal.mode, "?"),
                          _nm(a.tracking[0].mte), _nm(a.tracking[0].rmste), _nm(a.tracking[1].mte),
                          _nm(a.tracking[1].rmste), _nm(a.contour.max), _nm(a.contour.rms)])
         out.append(_table(["um/s", "radius um", "Hz", "ctrl", "MTE x", "RMSTE x", "MTE y", "RMSTE y",
@@ -297,12 +305,16 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
             ["max deviation", f"{_nm(paper.DEVIATION, 0)} nm", f"{_nm(rep.max_deviation)} nm"],
             ["X->Y cross coupling (staircase)", f"{100*paper.CROSS_COUPLING:.1f} %",
              f"{100*rep.cross_coupling:.3f} %"]]))
-        out.append("  (the paper measured with a laser interferometer; here the recorded capacitive-sensor "
-                   "positions, noise included)")
+        out.append(f"  (one reading per visit: the mean of the last {REPEATABILITY_READING*1e3:g} ms of the level, from the "
+                   "recorded capacitive-sensor position the loop regulates, noise included;\n   the paper read an "
+                   "independent laser interferometer, which also sees what the sensor does not)")
     for a in analyses:
         if a.kind == "cross_coupling" and math.isfinite(a.coupling):
-            out.append(f"\nTable V cross coupling: {a.label}: Y range {_nm(np.ptp(a.window.position[1]))} nm over "
-                       f"X range {_um(np.ptp(a.window.position[0]), 2)} um = {100*a.coupling:.3f} % "
+            reading = int(round(REPEATABILITY_READING / recording.samples.period))
+            y = metrics.moving_average(a.window.position[1], reading)
+            x = metrics.moving_average(a.window.position[0], reading)
+            out.append(f"\nTable V cross coupling: {a.label}: Y range {_nm(np.ptp(y))} nm over X range "
+                       f"{_um(np.ptp(x), 2)} um ({REPEATABILITY_READING*1e3:g} ms readings) = {100*a.coupling:.3f} % "
                        f"(paper: about {100*paper.CROSS_COUPLING:.1f} %)")
     return "\n".join(out)
 
