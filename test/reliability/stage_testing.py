@@ -140,14 +140,25 @@ def rss_bytes(pid):
 
 
 def sample_gaps(bag_path, topic=NS + "/samples"):
-    """Read every SampleBlock of a bag; return (samples, gaps) where gaps lists (expected, got) first indices.
+    """Read every SampleBlock of a bag; return (samples, gaps, blocks): gaps lists (expected, got) first indices,
+    blocks (first_index, count, lost_before, length of position_x), sorted.
 
-    A bag cut short (recorder killed) must be reindexed first; the blocks up to the cut are checked."""
+    Only each block's header fields are decoded (raw read): a 1 000-goal bag holds ~10^8 samples. A bag cut
+    short (recorder killed) must be reindexed first; the blocks up to the cut are checked."""
+    import struct
     import rosbag
     blocks = []
     with rosbag.Bag(bag_path) as bag:
-        for _, msg, _ in bag.read_messages(topics=[topic]):
-            blocks.append((msg.first_index, msg.count, msg.lost_before, len(msg.position_x)))
+        for _, raw, _ in bag.read_messages(topics=[topic], raw=True):
+            data = raw[1]
+            frame_length = struct.unpack_from("<I", data, 12)[0]   # Header: seq, stamp (2 x uint32), frame_id
+            offset = 16 + frame_length
+            first, _, count, lost = struct.unpack_from("<QdIQ", data, offset)
+            offset += 28
+            for _ in range(2):  # skip reference_x, reference_y (uint32 length + float64s)
+                offset += 4 + 8 * struct.unpack_from("<I", data, offset)[0]
+            length = struct.unpack_from("<I", data, offset)[0]     # position_x
+            blocks.append((first, count, lost, length))
     blocks.sort()
     gaps = []
     samples = 0
