@@ -187,8 +187,7 @@ def summarise(seen):
     print("[reliability] load: end states " + ", ".join(f"{k[0]}/{k[1]}={v}" for k, v in sorted(ends.items())),
           flush=True)
     extra = (f", {len(seen['lines'])} goal handles ({len(missing)} without result message), {seen['samples']} "
-             f"samples recorded without gap, manager "
-             f"{early / 2**20:.1f} -> {late / 2**20:.1f} MiB")
+             f"samples recorded without gap, manager RSS {early / 2**20:.1f} MiB early, {late / 2**20:.1f} MiB late")
     return tally, extra
 
 
