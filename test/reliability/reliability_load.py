@@ -193,11 +193,13 @@ def summarise(seen):
 
 class Load(unittest.TestCase):
     def test_many_goals_from_several_clients_end_defined_and_lose_nothing(self):
+        bag = rospy.get_param(RECORDER + "/bag", "")
+        # the recording of a run is ~1 GB: never leave it behind, whatever happens
+        self.addCleanup(lambda: [os.remove(f) for f in (bag, bag + ".active") if bag and os.path.exists(f)])
         seen = run_load(rospy.get_param("~clients", 3), rospy.get_param("~goals", 20))
         tally, extra = summarise(seen)
         crashed = st.dead_nodes((st.NS + "/manager",))
         tally.summary(len(crashed), extra)
-        os.remove(seen["bag"])
         self.assertEqual(crashed, [])
         self.assertEqual(tally.failures, [], "\n".join(tally.failures))
 
