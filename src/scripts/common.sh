@@ -26,7 +26,9 @@ install_dependencies() {
   local sudo=""
   [ "$(id -u)" -eq 0 ] || sudo="sudo"
   ${sudo} apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive ${sudo} apt-get install -y -q --no-install-recommends "${missing[@]}"
+  # With recommends: that is how the tests were verified (Debian ROS python modules such as
+  # python3-tf2-ros come in as recommends of the -dev packages).
+  DEBIAN_FRONTEND=noninteractive ${sudo} apt-get install -y -q "${missing[@]}"
 }
 
 # Configure (first time) and build the catkin workspace whose source space is the repository root.
