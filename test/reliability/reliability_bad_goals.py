@@ -99,19 +99,22 @@ class BadGoals(unittest.TestCase):
             state, result = st.run_goal(self.client, goal(**fields))
             tally.case(f"template {label} succeeds", state == "SUCCEEDED",
                        f"-> {state}: {result.error_string if result else 'no result'}")
-        # and the stage holding at a known point
+        # and the stage holding at a known point: from here on, every state's reference is compared with it
         ok_state, _ = st.run_goal(self.client, goal(**STEP))
         self.assertEqual(ok_state, "SUCCEEDED")
+        self.state.watch_hold(STEP["target"])
         for label, bad, word in BAD_GOALS:
-            before = self.state.wait_alive(states=2)
+            self.state.max_hold_deviation = 0.0
             state, result = st.run_goal(self.client, bad, timeout=30.0)
-            after = self.state.wait_alive(states=2)
+            # states up to 20 ms of loop time past the refusal (the client's clock lags the loop's, never leads)
+            self.state.wait_past(rospy.Time.now() + rospy.Duration(0.02))
+            moved = self.state.max_hold_deviation
             reason = result.error_string if result is not None else "no result"
             refused = state in ("REJECTED", "ABORTED") and result is not None \
                 and result.error_code == TrajectoryResult.INVALID_GOAL
-            still = max(abs(a - b) for a, b in zip(after.reference, before.reference)) < 1e-12
+            still = moved < 1e-12
             tally.case(label, refused and still and word in reason,
-                       f"-> {state}: {reason}" + ("" if still else " (the reference moved)") +
+                       f"-> {state}: {reason}" + ("" if still else f" (the reference moved {moved * 1e9:.3f} nm)") +
                        ("" if word in reason else f" (the reason does not say '{word}')"))
         # Then the server still executes a good goal
         state, result = st.run_goal(self.client, st.step_goal(15e-6, 25e-6, 0.02))

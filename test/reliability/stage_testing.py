@@ -40,9 +40,31 @@ class StateWatcher:
         self.count = 0
         self._sub = rospy.Subscriber(NS + "/state", StageState, self._on_state, queue_size=10)
 
+        self._hold = None
+        self.max_hold_deviation = 0.0
+
     def _on_state(self, msg):
         self.latest = msg
         self.count += 1
+        if self._hold is not None:
+            deviation = max(abs(r - h) for r, h in zip(msg.reference, self._hold))
+            self.max_hold_deviation = max(self.max_hold_deviation, deviation)
+
+    def watch_hold(self, point, timeout=30.0):
+        """Wait until the reference sits at `point` (m, x y), then track the largest distance of the reference
+        from it over every state that arrives. States reach a subscriber late, so a state taken right after
+        a goal's result may still show the goal's motion: waiting for the point itself skips them."""
+        wait_for(lambda: self.latest is not None and
+                 max(abs(r - p) for r, p in zip(self.latest.reference, point)) < 1e-12,
+                 timeout, f"the reference to hold at {point}")
+        self._hold = list(self.latest.reference)
+        self.max_hold_deviation = 0.0
+
+    def wait_past(self, stamp, timeout=30.0):
+        """Wait for a state taken at loop time `stamp` or later (rospy.Time); return it."""
+        wait_for(lambda: self.latest is not None and self.latest.header.stamp >= stamp, timeout,
+                 f"a {NS}/state stamped {stamp.to_sec():.3f} s or later")
+        return self.latest
 
     def wait_alive(self, timeout=30.0, states=5):
         start = self.count
