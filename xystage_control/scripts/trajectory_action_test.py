@@ -239,13 +239,22 @@ class TrajectoryActionTest(unittest.TestCase):
         r = self.client.get_result()
         self.assertEqual(self.client.get_state(), GoalStatus.PREEMPTED)
         self.assertEqual(r.error_code, TrajectoryResult.PREEMPTED)
-        # The samples up to the preemption are in the record, and afterwards the reference holds still.
-        last = self.recorder.max_index
-        self.assertTrue(self.recorder.wait_for(last + 4000))
-        ref, pos = self.recorder.arrays(last + 2000, last + 4000)
+        # The samples up to the preemption are in the record, and afterwards the reference holds still. The
+        # recorder may lag the loop when the result arrives, so look well past both it and the last sample the
+        # server counted, and find where the reference stopped moving.
+        first = max(r.trajectory_first_index, r.window_last_index)  # the window may not have opened yet
+        self.assertGreater(r.trajectory_first_index, 0, "the cancelled move has no first sample")
+        last = max(first, self.recorder.max_index) + 20000
+        self.assertTrue(self.recorder.wait_for(last), "samples missing after the cancel")
+        ref, pos = self.recorder.arrays(first, last)
         self.assertIsNotNone(ref)
-        self.assertLess(np.ptp(ref[:, 0]), 1e-15, "reference moves after the cancel")
-        self.assertLess(np.max(np.abs(ref[:, 0] - pos[:, 0])), 50e-9, "stage not held at the reference")
+        moving = np.nonzero(np.abs(ref[:, 0] - ref[-1, 0]) > 1e-15)[0]
+        hold_from = moving[-1] + 1 if moving.size else 0
+        self.assertGreaterEqual(len(ref) - hold_from, 4000,
+                                "reference still moving %d samples after the last one the server counted" % hold_from)
+        self.assertGreater(hold_from, 0, "the reference never moved: the sine did not run before the cancel")
+        held = slice(hold_from, None)
+        self.assertLess(np.max(np.abs(ref[held, 0] - pos[held, 0])), 50e-9, "stage not held at the reference")
 
     def test_i_gains_change_live_through_dynamic_reconfigure(self):
         from dynamic_reconfigure.client import Client
