@@ -55,6 +55,13 @@ class Faults(unittest.TestCase):
         except st.WaitTimeout:
             return False
 
+    def flags_clear(self, mask, timeout=20.0):
+        try:
+            st.wait_for(lambda: not self.state.latest.fault_flags & mask, timeout, f"fault bits 0x{mask:x} clear")
+            return True
+        except st.WaitTimeout:
+            return False
+
     def test_each_fault_is_made_safe_reported_and_recoverable(self):
         tally = st.Tally("faults")
         for label, fault, axis, value, bit, safe, word in FAULTS:
@@ -76,7 +83,7 @@ class Faults(unittest.TestCase):
             tally.case(f"{label}: goal aborted with FAULT and a reason saying '{word}'", aborted,
                        result.error_string if result is not None else "no result")
             if safe:
-                in_safe = self.flags_seen(FaultFlags.SAFE_STATE)
+                in_safe = self.flags_seen(FaultFlags.SAFE_STATE)  # waits past states taken before the fault
                 held = self.state.wait_alive(states=5).command
                 later = self.state.wait_alive(states=20).command
                 in_range = all(math.isfinite(v) and 0.0 <= v <= 10.0 for v in held)
@@ -101,9 +108,10 @@ class Faults(unittest.TestCase):
             self.inject(fault=InjectFaultRequest.NONE, axis=0, value=0.0, duration=0.0)
             time.sleep(0.2)
             reset = self.reset()
-            cleared = self.state.wait_alive(states=5)
-            tally.case(f"{label}: reset clears the safe state", reset.success and not cleared.fault_flags & 0xFF,
-                       f"{reset.message} flags 0x{cleared.fault_flags:x}")
+            # states taken before the reset may still be arriving: wait for a clear one (or time out)
+            cleared = self.flags_clear(0xFF)
+            tally.case(f"{label}: reset clears the safe state", reset.success and cleared,
+                       f"{reset.message} flags 0x{self.state.latest.fault_flags:x}")
             end, _ = st.run_goal(self.client, st.step_goal(20e-6, 20e-6, 0.02))
             tally.case(f"{label}: a new goal succeeds after recovery", end == "SUCCEEDED", end)
         crashed = st.dead_nodes((st.NS + "/manager",))
