@@ -1,16 +1,20 @@
-<!-- Adds the controller nodelet (feedforward + PID, Trajectory action /xystage/trajectory) to the running driver's nodelet manager. -->
+<!-- Adds the controller nodelet <ns>/controller (feedforward + PID, Trajectory action <ns>/trajectory) to the
+     running driver's nodelet manager: the controller's law is called by the driver's 20 kHz loop. -->
 <launch>
-  <arg name="manager" default="/xystage/manager" doc="nodelet manager that runs the driver nodelet" />
-  <arg name="loop" default="/xystage/driver" doc="name of the driver's sample loop in xystage_driver::LoopRegistry" />
-  <arg name="config" default="$(find xystage_bringup)/config/controller.yaml" doc="gains, gain design and goal validation" />
-  <arg name="plant" default="$(find xystage_bringup)/config/plant.yaml" doc="nominal identified plants (Eqs. 37-38, SI)" />
-  <arg name="stage" default="$(find xystage_bringup)/config/stage.yaml" doc="travel and voltage limits" />
+  <arg name="ns" default="xystage" doc="namespace of this stage" />
+  <arg name="manager" default="/$(arg ns)/manager" doc="nodelet manager that runs the driver nodelet" />
+  <arg name="loop" default="/$(arg ns)/driver" doc="name of the driver's sample loop in xystage_driver::LoopRegistry" />
+  <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files" />
+  <arg name="config" default="$(arg config_dir)/controller.yaml" doc="gains, gain design and goal validation" />
+  <arg name="plant" default="$(arg config_dir)/plant.yaml" doc="nominal identified plants (Eqs. 37-38, SI)" />
+  <arg name="stage" default="$(arg config_dir)/stage.yaml" doc="travel and voltage limits" />
 
-  <group ns="xystage">
+  <group ns="$(arg ns)">
     <rosparam command="load" file="$(arg plant)" />
     <rosparam command="load" file="$(arg stage)" />
-    <node pkg="nodelet" type="nodelet" name="controller" args="load xystage_control/ControllerNodelet $(arg manager)"
-          output="screen" required="true">
+    <!-- no bond, for the reason given in driver.launch -->
+    <node pkg="nodelet" type="nodelet" name="controller"
+          args="load xystage_control/ControllerNodelet $(arg manager) --no-bond" output="screen" required="true">
       <rosparam command="load" file="$(arg config)" />
       <param name="loop" value="$(arg loop)" />
     </node>

@@ -1,22 +1,31 @@
-<!-- Starts the /xystage/manager nodelet manager and the /xystage/driver nodelet (simulated stage by default). -->
+<!-- Starts the nodelet manager <ns>/manager and the driver nodelet <ns>/driver (simulated stage by default).
+     launch/stage.launch includes it; on its own it is the bare driver for tests and bring-up. -->
 <launch>
+  <arg name="ns" default="xystage" doc="namespace of this stage"/>
   <arg name="pacing" default="lockstep" doc="lockstep (deterministic, publishes /clock) or realtime (wall clock)"/>
   <arg name="backend" default="simulator" doc="simulator or comedi"/>
   <arg name="lockstep_max_speed" default="5.0" doc="multiple of real time lockstep may run at (0 = unbounded)"/>
   <arg name="seed" default="1" doc="simulator seed"/>
-  <arg name="start_manager" default="true" doc="false when an including launch file starts /xystage/manager"/>
+  <arg name="start_manager" default="true" doc="false when an including launch file starts &lt;ns&gt;/manager"/>
+  <arg name="required" default="false" doc="true: roslaunch stops everything when the manager or the driver dies (stage.launch)"/>
   <arg name="use_sim_time" default="$(eval pacing == 'lockstep')" doc="true under lockstep, where the driver owns /clock"/>
-  <arg name="driver_config" default="$(find xystage_bringup)/config/driver.yaml"/>
-  <arg name="simulator_config" default="$(find xystage_bringup)/config/simulator.yaml"/>
+  <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files"/>
+  <arg name="driver_config" default="$(arg config_dir)/driver.yaml"/>
+  <arg name="simulator_config" default="$(arg config_dir)/simulator.yaml"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
-  <group ns="xystage">
-    <rosparam file="$(find xystage_bringup)/config/plant.yaml" command="load"/>
-    <rosparam file="$(find xystage_bringup)/config/stage.yaml" command="load"/>
-    <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="manager" args="manager" output="screen">
+  <group ns="$(arg ns)">
+    <rosparam file="$(arg config_dir)/plant.yaml" command="load"/>
+    <rosparam file="$(arg config_dir)/stage.yaml" command="load"/>
+    <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="manager" args="manager" output="screen"
+          required="$(arg required)">
       <param name="num_worker_threads" value="4"/>
     </node>
-    <node pkg="nodelet" type="nodelet" name="driver" args="load xystage_driver/DriverNodelet manager" output="screen">
+    <!-- no bond: its heartbeat runs on ROS time, which lockstep advances 5x faster than the wall, so a busy
+         machine "broke" it and unloaded the driver mid-run (roslaunch's shutdown still unloads the nodelet
+         through its loader) -->
+    <node pkg="nodelet" type="nodelet" name="driver" args="load xystage_driver/DriverNodelet manager --no-bond"
+          output="screen" required="$(arg required)">
       <rosparam file="$(arg driver_config)" command="load"/>
       <rosparam file="$(arg simulator_config)" command="load" ns="simulator"/>
       <param name="backend" value="$(arg backend)"/>

@@ -1,9 +1,11 @@
-<!-- Starts the stiffness-matrix model node /xystage/model with the stage geometry and model parameters. -->
+<!-- Starts the stiffness-matrix model node <ns>/model with the stage geometry and model parameters. -->
 <launch>
-  <arg name="geometry" default="$(find xystage_bringup)/config/stage_geometry.yaml" doc="mechanism as data" />
-  <arg name="model_config" default="$(find xystage_bringup)/config/model.yaml" doc="material, design, checks, optimiser" />
+  <arg name="ns" default="xystage" doc="namespace of this stage" />
+  <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files" />
+  <arg name="geometry" default="$(arg config_dir)/stage_geometry.yaml" doc="mechanism as data" />
+  <arg name="model_config" default="$(arg config_dir)/model.yaml" doc="material, design, checks, optimiser" />
   <arg name="output" default="screen" />
-  <group ns="xystage">
+  <group ns="$(arg ns)">
     <node name="model" pkg="xystage_model" type="model_node" output="$(arg output)" required="true">
       <rosparam command="load" file="$(arg geometry)" />
       <rosparam command="load" file="$(arg model_config)" />

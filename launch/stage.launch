@@ -16,42 +16,27 @@
   <arg name="tf_prefix" default="" doc="prefix of this stage's tf frames (set it when two stages share one tf tree)" />
   <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files" />
 
-  <!-- lockstep: the driver owns /clock, every node runs on the loop's time -->
-  <param name="/use_sim_time" value="$(eval pacing == 'lockstep')" />
+  <!-- driver and controller share one process (the controller's law is called by the 20 kHz loop); under
+       lockstep the driver owns /clock and every node runs on the loop's time -->
+  <include file="$(find xystage_bringup)/launch/driver.launch">
+    <arg name="ns" value="$(arg ns)" />
+    <arg name="pacing" value="$(arg pacing)" />
+    <arg name="backend" value="$(arg backend)" />
+    <arg name="lockstep_max_speed" value="$(arg lockstep_max_speed)" />
+    <arg name="seed" value="$(arg seed)" />
+    <arg name="required" value="true" />
+    <arg name="config_dir" value="$(arg config_dir)" />
+  </include>
+  <include file="$(find xystage_bringup)/launch/controller.launch">
+    <arg name="ns" value="$(arg ns)" />
+    <arg name="config_dir" value="$(arg config_dir)" />
+  </include>
+  <include if="$(arg model)" file="$(find xystage_bringup)/launch/model.launch">
+    <arg name="ns" value="$(arg ns)" />
+    <arg name="config_dir" value="$(arg config_dir)" />
+  </include>
 
   <group ns="$(arg ns)">
-    <rosparam file="$(arg config_dir)/plant.yaml" command="load" />
-    <rosparam file="$(arg config_dir)/stage.yaml" command="load" />
-
-    <!-- driver and controller share one process: the controller's law is called by the 20 kHz loop.
-         no bond: its heartbeat runs on ROS time, which lockstep advances 5x faster than the wall, so a busy
-         machine "broke" it and unloaded the controller mid-run (the manager is required; roslaunch's
-         shutdown still unloads both through their loaders) -->
-    <node pkg="nodelet" type="nodelet" name="manager" args="manager" output="screen" required="true">
-      <param name="num_worker_threads" value="4" />
-    </node>
-    <node pkg="nodelet" type="nodelet" name="driver" args="load xystage_driver/DriverNodelet manager --no-bond"
-          output="screen" required="true">
-      <rosparam file="$(arg config_dir)/driver.yaml" command="load" />
-      <rosparam file="$(arg config_dir)/simulator.yaml" command="load" ns="simulator" />
-      <param name="backend" value="$(arg backend)" />
-      <param name="pacing" value="$(arg pacing)" />
-      <param name="lockstep_max_speed" value="$(arg lockstep_max_speed)" type="double" />
-      <param name="simulator/seed" value="$(arg seed)" type="int" />
-    </node>
-    <!-- as launch/controller.launch, inside this stage's namespace; ~loop is the driver's resolved name -->
-    <node pkg="nodelet" type="nodelet" name="controller" args="load xystage_control/ControllerNodelet manager --no-bond"
-          output="screen" required="true">
-      <rosparam file="$(arg config_dir)/controller.yaml" command="load" />
-      <param name="loop" value="/$(arg ns)/driver" />
-    </node>
-
-    <!-- as launch/model.launch, inside this stage's namespace -->
-    <node if="$(arg model)" pkg="xystage_model" type="model_node" name="model" output="screen" required="true">
-      <rosparam file="$(arg config_dir)/stage_geometry.yaml" command="load" />
-      <rosparam file="$(arg config_dir)/model.yaml" command="load" />
-    </node>
-
     <param name="robot_description" textfile="$(find xystage_bringup)/urdf/xystage.urdf" />
     <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher">
       <param name="tf_prefix" value="$(arg tf_prefix)" />

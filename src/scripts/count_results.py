@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Count test cases in catkin's JUnit XML results and print 'N passed, N failed' as the last line.
 
 Exits 1 when any case failed or errored, or when no case ran at all."""

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """rostest client for /xystage/trajectory, run as a separate process from the driver + controller nodelets.
 
 Sends every goal type and checks the result's metrics against the samples recorded from /xystage/samples

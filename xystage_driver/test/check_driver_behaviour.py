@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """rostest checks of the driver nodelet through its ROS interface (argument: the TestCase to run)."""
 import math
 import sys

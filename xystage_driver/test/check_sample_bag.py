@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """rostest: waits for the bag written by `rosbag record` of /xystage/samples, then checks with the rosbag
 API that it holds at least `min_duration` s of samples with no gap in the loop indices."""
 import os

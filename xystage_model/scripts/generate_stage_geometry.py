@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Writes config/stage_geometry.yaml: the reconstructed 15-body, four-limb stage of Lai, Gu & Zhu (2012).
 
 The paper's Fig. 10 (dimensions) is not available; every dimension below is an assumption documented in

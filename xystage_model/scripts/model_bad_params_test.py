@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """rostest: model_node refuses to start with one clear message naming the key when a parameter is missing
 or has the wrong type, and starts with the repository's files."""
 import copy

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """rostest client for /xystage/model: every service with good and bad requests, checked against the paper.
 
 Tolerances are the issue's (see xystage_model/README.md); the model node keeps serving after bad requests.
