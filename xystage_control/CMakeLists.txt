@@ -26,13 +26,15 @@ catkin_package(
 
 include_directories(include ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
 
-# ROS-free core: PID, notch, loop design, feedforward, trajectories, metrics, the control law.
+# ROS-free core: PID, notch, loop design, feedforward, trajectories, metrics, the control law, and the paper's
+# experiments shared by control_bench and the integration tests.
 add_library(xystage_control_core
   src/feedforward.cpp
   src/loop_design.cpp
   src/metrics.cpp
   src/move_monitor.cpp
   src/notch_filter.cpp
+  src/paper_experiments.cpp
   src/pid.cpp
   src/simulated_session.cpp
   src/trajectory.cpp
@@ -69,6 +71,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_trajectory.cpp
     test/test_metrics.cpp
     test/test_control_law.cpp
+    test/test_paper_experiments.cpp
   )
   target_link_libraries(test_control_core xystage_control_core GTest::gtest_main)
   # In-process integration: SimulatedStage + SampleLoop (manual pacing), all effects on, fixed seed.

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "xystage_control/loop_design.h"
+#include "xystage_control/paper_experiments.h"
 #include "xystage_control/simulated_session.h"
 
 using namespace xystage_control;
@@ -19,29 +20,6 @@ using xystage_driver::SimulatorConfig;
 namespace {
 
 constexpr double kUm = 1e6, kNm = 1e9;
-
-TrajectoryRequest sineX(double frequency, ControllerMode mode) {
-  TrajectoryRequest r;
-  r.type = static_cast<int>(Shape::kSine);
-  r.axes = kAxisMaskX;
-  r.mode = static_cast<int>(mode);
-  r.offset = {20e-6, 20e-6};
-  r.amplitude = 2.5e-6;  // 5 um peak-to-peak (Table VI)
-  r.frequency = frequency;
-  return r;
-}
-
-TrajectoryRequest circle(double radius, double speed, double frequency) {
-  TrajectoryRequest r;
-  r.type = static_cast<int>(Shape::kCircle);
-  r.axes = 3;
-  r.mode = static_cast<int>(ControllerMode::kFeedforwardFeedback);
-  r.offset = {18.6e-6, 18.3e-6};  // 5 V on each axis through G(0)
-  r.amplitude = radius;
-  r.speed = speed;
-  r.frequency = frequency;
-  return r;
-}
 
 }  // namespace
 
@@ -103,7 +81,7 @@ int main(int argc, char** argv) {
     for (int ci = 0; ci < 2; ++ci) {
       const ControllerMode mode = ci == 0 ? ControllerMode::kFeedback : ControllerMode::kFeedforwardFeedback;
       SimulatedSession session(sim, gains, settings);
-      const auto o = session.move(sineX(f, mode));
+      const auto o = session.move(paperSineRequest(f, mode));
       simulated_samples += o.result.samples_seen;
       mte[ci] = o.result.max_tracking_error[0];
       rms[ci] = o.result.rms_tracking_error[0];
@@ -120,16 +98,9 @@ int main(int argc, char** argv) {
   std::printf("\n== 5 um step on X (Fig. 21), FEEDBACK, from 10 um to 15 um ==\n");
   {
     SimulatedSession session(sim, gains, settings);
-    TrajectoryRequest hold;
-    hold.type = static_cast<int>(Shape::kStep);
-    hold.axes = kAxisMaskX;
-    hold.target = {10e-6, 0.0};
-    hold.duration = 0.3;
-    session.move(hold);
-    TrajectoryRequest step = hold;
-    step.target = {15e-6, 0.0};
-    step.duration = 0.2;
-    const auto o = session.move(step);
+    const StepExperiment e = paperStepRequests();
+    session.move(e.hold);
+    const auto o = session.move(e.step);
     simulated_samples += o.result.samples_seen;
     const StepFigures& f = o.result.step[0];
     std::printf("time constant %.2f ms (paper: < 15 ms), rise 10-90 %% %.2f ms, overshoot %.2f %%, 2 %% settling %.2f ms,\n"
@@ -140,29 +111,14 @@ int main(int argc, char** argv) {
   std::printf("\n== 3 nm staircase on X (Fig. 20), FEEDBACK, 10 steps of 50 ms from 15 um ==\n");
   {
     SimulatedSession session(sim, gains, settings);
-    TrajectoryRequest r;
-    r.type = static_cast<int>(Shape::kStaircase);
-    r.axes = kAxisMaskX;
-    r.target = {15e-6, 0.0};
-    r.step_height = 3e-9;
-    r.step_count = 10;
-    r.step_dwell = 0.05;
-    const auto o = session.move(r, true);
+    const auto o = session.move(paperStaircaseRequest(), true);
     simulated_samples += o.result.samples_seen;
-    const std::size_t dwell = 1000, first = o.move->approach_samples;
+    const auto levels = staircaseLevels(o.samples, o.move->approach_samples, 1000, 11);  // 50 ms dwells, levels 0..10
     std::printf("level  mean position - first level [nm] (last 25 ms of each level)  increment [nm]  std [nm]\n");
-    double previous = 0.0, base = 0.0;
-    for (int level = 0; level <= 10; ++level) {
-      double sum = 0.0, sq = 0.0;
-      for (std::size_t k = first + level * dwell + dwell / 2; k < first + (level + 1) * dwell; ++k) {
-        sum += o.samples[k].position[0];
-        sq += o.samples[k].position[0] * o.samples[k].position[0];
-      }
-      const double n = dwell / 2, mean = sum / n, sd = std::sqrt(std::max(0.0, sq / n - mean * mean));
-      if (level == 0) base = mean;
-      std::printf("%5d  %10.2f  %58s %6.2f  %8.2f\n", level, (mean - base) * kNm, "", level == 0 ? 0.0 : (mean - previous) * kNm,
-                  sd * kNm);
-      previous = mean;
+    for (std::size_t level = 0; level < levels.size(); ++level) {
+      const double mean = levels[level].mean, base = levels[0].mean;
+      std::printf("%5zu  %10.2f  %58s %6.2f  %8.2f\n", level, (mean - base) * kNm, "",
+                  level == 0 ? 0.0 : (mean - levels[level - 1].mean) * kNm, levels[level].std_dev * kNm);
     }
     std::printf("MTE %.2f nm, RMSTE %.2f nm over the whole staircase (includes each 3 nm edge)\n",
                 o.result.max_tracking_error[0] * kNm, o.result.rms_tracking_error[0] * kNm);
@@ -174,7 +130,7 @@ int main(int argc, char** argv) {
   for (const CircleCase c : {CircleCase{10e-6, 62.8e-6, 0}, CircleCase{10e-6, 125.6e-6, 0}, CircleCase{10e-6, 251.2e-6, 0},
                              CircleCase{10e-6, 502.4e-6, 0}, CircleCase{7.5e-6, 0, 4.0}, CircleCase{4e-6, 0, 8.0}}) {
     SimulatedSession session(sim, gains, settings);
-    const auto o = session.move(circle(c.radius, c.speed, c.frequency));
+    const auto o = session.move(paperCircleRequest(c.radius, c.speed, c.frequency));
     const double speed = c.speed > 0 ? c.speed : 2 * M_PI * c.radius * c.frequency;
     if (!o.accepted) {
       std::printf("%10.1f  %12.1f  %9.2f  rejected: %s\n", c.radius * kUm, speed * kUm, speed / (2 * M_PI * c.radius),
@@ -191,20 +147,11 @@ int main(int argc, char** argv) {
   std::printf("\n== Closed-loop cross-coupling X -> Y (Table V: 1.5 %%), FF+FB, X 1 Hz sine 26 um p-p, Y held ==\n");
   {
     SimulatedSession session(sim, gains, settings);
-    TrajectoryRequest r = sineX(1.0, ControllerMode::kFeedforwardFeedback);
-    r.offset = {18e-6, 18e-6};
-    r.amplitude = 13e-6;
-    const auto o = session.move(r, true);
+    const auto o = session.move(paperCrossCouplingRequest(), true);
     simulated_samples += o.result.samples_seen;
-    double y_min = 1, y_max = -1, x_min = 1, x_max = -1;
-    for (std::size_t k = o.move->approach_samples + o.move->settling_samples; k < o.samples.size(); ++k) {
-      y_min = std::min(y_min, o.samples[k].position[1]);
-      y_max = std::max(y_max, o.samples[k].position[1]);
-      x_min = std::min(x_min, o.samples[k].position[0]);
-      x_max = std::max(x_max, o.samples[k].position[0]);
-    }
+    const AxisArray pp = peakToPeak(o.samples, o.move->approach_samples + o.move->settling_samples);
     std::printf("X p-p %.3f um, Y p-p %.2f nm: closed-loop coupling %.4f %% (open-loop model: -50 dB = 0.32 %%)\n",
-                (x_max - x_min) * kUm, (y_max - y_min) * kNm, 100 * (y_max - y_min) / (x_max - x_min));
+                pp[0] * kUm, pp[1] * kNm, 100 * pp[1] / pp[0]);
   }
 
   std::printf("\n== Feedforward alone (Eq. 40), 10 Hz 5 um p-p sine on X, simulator with the nonlinear effects and mismatch off ==\n");
@@ -212,7 +159,7 @@ int main(int argc, char** argv) {
     SimulatorConfig ideal = SimulatorConfig::ideal();
     ideal.quantisation.enabled = quantised;
     SimulatedSession session(ideal, gains, settings);
-    const auto o = session.move(sineX(10.0, ControllerMode::kFeedforward));
+    const auto o = session.move(paperSineRequest(10.0, ControllerMode::kFeedforward));
     simulated_samples += o.result.samples_seen;
     std::printf("%-34s MTE %.3f nm, RMSTE %.3f nm  (bound: %s)\n", quantised ? "with 16-bit DAC and ADC:" : "without quantisation:",
                 o.result.max_tracking_error[0] * kNm, o.result.rms_tracking_error[0] * kNm,
@@ -223,7 +170,7 @@ int main(int argc, char** argv) {
     // The law's update() alone, FF+FB on both axes along a prepared 10 Hz circle-like sine, fed measurements from
     // the trajectory itself (no plant): what the 50 us loop pays for the controller.
     TrajectoryBuilder builder(settings, {InverseModel(sim.nominal[0], ts), InverseModel(sim.nominal[1], ts)});
-    TrajectoryRequest r = sineX(10.0, ControllerMode::kFeedforwardFeedback);
+    TrajectoryRequest r = paperSineRequest(10.0, ControllerMode::kFeedforwardFeedback);
     r.axes = 3;
     r.cycles = 60;
     r.settling_cycles = 1;

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "xystage_control/paper_experiments.h"
 #include "xystage_control/simulated_session.h"
 
 using namespace xystage_control;
@@ -23,29 +24,6 @@ std::unique_ptr<SimulatedSession> session(const SimulatorConfig& sim = allEffect
   return std::make_unique<SimulatedSession>(sim, defaultGainSet(sim.nominal, sim.sample_period), TrajectorySettings{});
 }
 
-TrajectoryRequest sineX(double frequency, ControllerMode mode) {
-  TrajectoryRequest r;
-  r.type = static_cast<int>(Shape::kSine);
-  r.axes = kAxisMaskX;
-  r.mode = static_cast<int>(mode);
-  r.offset = {20e-6, 20e-6};
-  r.amplitude = 2.5e-6;  // 5 um peak-to-peak, Table VI
-  r.frequency = frequency;
-  return r;
-}
-
-TrajectoryRequest circle(double radius, double speed, double frequency = 0.0) {
-  TrajectoryRequest r;
-  r.type = static_cast<int>(Shape::kCircle);
-  r.axes = 3;
-  r.mode = static_cast<int>(ControllerMode::kFeedforwardFeedback);
-  r.offset = {18.6e-6, 18.3e-6};  // 5 V through G(0) on each axis: the most room for the sine voltages
-  r.amplitude = radius;
-  r.speed = speed;
-  r.frequency = frequency;
-  return r;
-}
-
 MoveResult run(const TrajectoryRequest& r) {
   auto s = session();
   const auto o = s->move(r);
@@ -58,8 +36,8 @@ MoveResult run(const TrajectoryRequest& r) {
 TEST(TableVI, TenHertzFeedforwardCutsMteAndRmsteBySeventyPercent) {
   // Given the 5 um p-p 10 Hz sine, When tracked with feedback only and with feedforward + feedback, Then FF+FB
   // cuts both MTE and RMSTE by >= 70 % (Sec. VI.B.2), and FF+FB beats the paper's own 0.096 / 0.021 um.
-  const MoveResult fb = run(sineX(10.0, ControllerMode::kFeedback));
-  const MoveResult ff = run(sineX(10.0, ControllerMode::kFeedforwardFeedback));
+  const MoveResult fb = run(paperSineRequest(10.0, ControllerMode::kFeedback));
+  const MoveResult ff = run(paperSineRequest(10.0, ControllerMode::kFeedforwardFeedback));
   EXPECT_EQ(fb.sample_count, 10000u);  // 5 measured cycles after 10 settling cycles
   EXPECT_NEAR(fb.window_start, 1.0, 1e-9);
   EXPECT_GT(fb.rms_tracking_error[0], 20e-9);  // feedback alone does leave a 10 Hz error to cut
@@ -73,8 +51,8 @@ TEST(TableVI, TenHertzFeedforwardCutsMteAndRmsteBySeventyPercent) {
 TEST(TableVI, OneHertzErrorsAreWithinThePapersFigures) {
   // At 1 Hz both controllers are near the sensor noise floor (1 nm RMS, so an MTE of ~5 nm): MTE below the paper's
   // 0.097 um (FB) and 0.041 um (FF+FB), and the feedforward still lowers the RMS error.
-  const MoveResult fb = run(sineX(1.0, ControllerMode::kFeedback));
-  const MoveResult ff = run(sineX(1.0, ControllerMode::kFeedforwardFeedback));
+  const MoveResult fb = run(paperSineRequest(1.0, ControllerMode::kFeedback));
+  const MoveResult ff = run(paperSineRequest(1.0, ControllerMode::kFeedforwardFeedback));
   EXPECT_LT(fb.max_tracking_error[0], 0.097e-6);
   EXPECT_LT(ff.max_tracking_error[0], 0.041e-6);
   EXPECT_LT(ff.rms_tracking_error[0], fb.rms_tracking_error[0]);
@@ -83,15 +61,9 @@ TEST(TableVI, OneHertzErrorsAreWithinThePapersFigures) {
 
 TEST(Fig21, FiveMicrometreStepHasTimeConstantUnder15msAndSmallOvershoot) {
   auto s = session();
-  TrajectoryRequest r;
-  r.type = static_cast<int>(Shape::kStep);
-  r.axes = kAxisMaskX;
-  r.target = {10e-6, 0.0};
-  r.duration = 0.3;
-  ASSERT_TRUE(s->move(r).accepted);
-  r.target = {15e-6, 0.0};
-  r.duration = 0.2;
-  const auto o = s->move(r);
+  const StepExperiment e = paperStepRequests();
+  ASSERT_TRUE(s->move(e.hold).accepted);
+  const auto o = s->move(e.step);
   ASSERT_TRUE(o.accepted) << o.why_not;
   const StepFigures& f = o.result.step[0];
   EXPECT_LT(f.time_constant, 15e-3);
@@ -107,32 +79,21 @@ TEST(Fig20, ThreeNanometreStaircaseIsResolved) {
   // Given 10 steps of 3 nm held 50 ms each, Then the mean position over the last 25 ms of each level rises by
   // 3 nm +- 1 nm at every step (the sensor noise is 1 nm RMS per sample, 0.05 nm on a 500-sample mean).
   auto s = session();
-  TrajectoryRequest r;
-  r.type = static_cast<int>(Shape::kStaircase);
-  r.axes = kAxisMaskX;
-  r.target = {15e-6, 0.0};
-  r.step_height = 3e-9;
-  r.step_count = 10;
-  r.step_dwell = 0.05;
-  const auto o = s->move(r, true);
+  const auto o = s->move(paperStaircaseRequest(), true);
   ASSERT_TRUE(o.accepted) << o.why_not;
   const std::size_t dwell = 1000, first = o.move->approach_samples;
   ASSERT_GE(o.samples.size(), first + 11 * dwell);
-  double previous = 0.0;
-  for (std::size_t level = 0; level <= 10; ++level) {
-    double sum = 0.0;
-    for (std::size_t k = first + level * dwell + dwell / 2; k < first + (level + 1) * dwell; ++k) sum += o.samples[k].position[0];
-    const double mean = sum / (dwell / 2);
-    if (level > 0) EXPECT_NEAR(mean - previous, 3e-9, 1e-9) << "level " << level;
-    previous = mean;
-  }
+  const auto levels = staircaseLevels(o.samples, first, dwell, 11);
+  ASSERT_EQ(levels.size(), 11u);
+  for (std::size_t level = 1; level <= 10; ++level)
+    EXPECT_NEAR(levels[level].mean - levels[level - 1].mean, 3e-9, 1e-9) << "level " << level;
 }
 
 TEST(Fig26, TenMicrometreCirclesAtTheFeasibleSpeeds) {
   // 62.8 and 125.6 um/s (1 and 2 Hz): contour error well under 1 % of the radius, and doubling the speed does
   // not more than double it.
-  const MoveResult slow = run(circle(10e-6, 62.8e-6));
-  const MoveResult fast = run(circle(10e-6, 125.6e-6));
+  const MoveResult slow = run(paperCircleRequest(10e-6, 62.8e-6));
+  const MoveResult fast = run(paperCircleRequest(10e-6, 125.6e-6));
   for (const MoveResult* r : {&slow, &fast}) {
     EXPECT_LT(r->rms_contour_error, 20e-9);
     EXPECT_LT(r->max_contour_error, 60e-9);
@@ -146,7 +107,7 @@ TEST(Fig26, FasterTenMicrometreCirclesAreRejectedBecauseTheAmplifierCannotDriveT
   // more than the 0-10 V amplifier input. The goal is refused before anything moves, saying so.
   for (double speed : {251.2e-6, 502.4e-6}) {
     auto s = session();
-    const auto o = s->move(circle(10e-6, speed));
+    const auto o = s->move(paperCircleRequest(10e-6, speed));
     EXPECT_FALSE(o.accepted);
     EXPECT_NE(o.why_not.find("x axis"), std::string::npos) << o.why_not;
     EXPECT_NE(o.why_not.find("0 .. 10 V"), std::string::npos) << o.why_not;
@@ -156,8 +117,8 @@ TEST(Fig26, FasterTenMicrometreCirclesAreRejectedBecauseTheAmplifierCannotDriveT
 TEST(Fig27, CircleErrorsStayWithinBoundsUpToEightHertz) {
   // At 4 and 8 Hz with the largest radii the amplifier can drive (7.5 and 4 um), the contour error stays below
   // 1 % of the radius.
-  const MoveResult f4 = run(circle(7.5e-6, 0.0, 4.0));
-  const MoveResult f8 = run(circle(4e-6, 0.0, 8.0));
+  const MoveResult f4 = run(paperCircleRequest(7.5e-6, 0.0, 4.0));
+  const MoveResult f8 = run(paperCircleRequest(4e-6, 0.0, 8.0));
   EXPECT_LT(f4.rms_contour_error, 0.01 * 7.5e-6);
   EXPECT_LT(f8.rms_contour_error, 0.01 * 4e-6);
 }
@@ -166,21 +127,12 @@ TEST(TableV, ClosedLoopCrossCouplingIsBelowOnePointFivePercent) {
   // X tracks a 26 um p-p 1 Hz sine while Y holds in closed loop: Y's peak-to-peak motion is below 1.5 % of X's
   // (Table V), and below the open-loop coupling of the model (-50 dB = 0.32 %), which the Y loop rejects.
   auto s = session();
-  TrajectoryRequest r = sineX(1.0, ControllerMode::kFeedforwardFeedback);
-  r.offset = {18e-6, 18e-6};
-  r.amplitude = 13e-6;
-  const auto o = s->move(r, true);
+  const auto o = s->move(paperCrossCouplingRequest(), true);
   ASSERT_TRUE(o.accepted) << o.why_not;
-  double x_lo = 1, x_hi = -1, y_lo = 1, y_hi = -1;
-  for (std::size_t k = o.move->approach_samples + o.move->settling_samples; k < o.samples.size(); ++k) {
-    x_lo = std::min(x_lo, o.samples[k].position[0]);
-    x_hi = std::max(x_hi, o.samples[k].position[0]);
-    y_lo = std::min(y_lo, o.samples[k].position[1]);
-    y_hi = std::max(y_hi, o.samples[k].position[1]);
-  }
-  EXPECT_NEAR(x_hi - x_lo, 26e-6, 0.1e-6);
-  EXPECT_LT((y_hi - y_lo) / (x_hi - x_lo), 0.015);
-  EXPECT_LT((y_hi - y_lo) / (x_hi - x_lo), std::pow(10.0, -50.0 / 20.0));
+  const AxisArray pp = peakToPeak(o.samples, o.move->approach_samples + o.move->settling_samples);
+  EXPECT_NEAR(pp[0], 26e-6, 0.1e-6);
+  EXPECT_LT(pp[1] / pp[0], 0.015);
+  EXPECT_LT(pp[1] / pp[0], std::pow(10.0, -50.0 / 20.0));
 }
 
 TEST(Feedforward, AloneReproducesTheSineThroughTheLinearSimulator) {
@@ -191,7 +143,7 @@ TEST(Feedforward, AloneReproducesTheSineThroughTheLinearSimulator) {
   SimulatorConfig sim = SimulatorConfig::ideal();
   sim.quantisation.enabled = true;
   auto s = session(sim);
-  const auto o = s->move(sineX(10.0, ControllerMode::kFeedforward));
+  const auto o = s->move(paperSineRequest(10.0, ControllerMode::kFeedforward));
   ASSERT_TRUE(o.accepted) << o.why_not;
   EXPECT_LT(o.result.max_tracking_error[0], 0.7e-9);
   // And it is the inversion that does it: a static inverse p / G(0) would be off by microns (|Gxx(10 Hz)| is a
@@ -200,15 +152,15 @@ TEST(Feedforward, AloneReproducesTheSineThroughTheLinearSimulator) {
 }
 
 TEST(Determinism, SameSeedGivesTheSameResult) {
-  const MoveResult a = run(sineX(10.0, ControllerMode::kFeedforwardFeedback));
-  const MoveResult b = run(sineX(10.0, ControllerMode::kFeedforwardFeedback));
+  const MoveResult a = run(paperSineRequest(10.0, ControllerMode::kFeedforwardFeedback));
+  const MoveResult b = run(paperSineRequest(10.0, ControllerMode::kFeedforwardFeedback));
   EXPECT_EQ(a.max_tracking_error[0], b.max_tracking_error[0]);  // bit-identical by design (seeded simulator)
   EXPECT_EQ(a.rms_tracking_error[0], b.rms_tracking_error[0]);
 }
 
 TEST(Faults, SensorFaultDuringAMoveEndsItAsFaulted) {
   auto s = session();
-  TrajectoryRequest r = sineX(10.0, ControllerMode::kFeedforwardFeedback);
+  TrajectoryRequest r = paperSineRequest(10.0, ControllerMode::kFeedforwardFeedback);
   std::string why;
   auto move = s->builder().build(r, s->latest().position, &why);
   ASSERT_NE(move, nullptr) << why;
