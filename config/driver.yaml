@@ -10,6 +10,10 @@ ring_capacity: 65536              # samples buffered between the loop and the pu
 lockstep_start_on_subscriber: false  # lockstep: stay at sample 0 until ~/../samples has a subscriber (a recorder gets every sample)
 initial_voltage: [0.0, 0.0]       # V, output until a command or a controller says otherwise
 
+stop:                             # when the driver stops (node shutdown, Ctrl-C of roslaunch)
+  ramp_time: 0.5                  # s: ramp both outputs from the last command to rest_voltage, controller detached; 0 = hold the last command
+  rest_voltage: [0.0, 0.0]        # V the amplifier inputs are left at (0 V: the PZTs unloaded)
+
 realtime:
   sched_fifo: true                # ask for SCHED_FIFO (a warning says so when refused)
   priority: 80                    # 1..99

@@ -2,6 +2,7 @@
 // LoopRegistry under the nodelet's resolved name, and wires the ROS interface (topics, services,
 // diagnostics). Parameters: config/driver.yaml (private), config/simulator.yaml (~simulator),
 // config/plant.yaml (nominal_plant) and config/stage.yaml (stage) in the parent namespace.
+#include <cstdio>
 #include <memory>
 #include <mutex>
 #include <sstream>
@@ -286,7 +287,16 @@ class DriverNodelet : public nodelet::Nodelet {
     diag_timer_.stop();
     if (registered_) LoopRegistry::instance().remove(getName(), loop_.get());
     registered_ = false;
-    if (loop_) loop_->stop();
+    if (loop_ && loop_->running()) {
+      const AxisArray from = loop_->latestSample().command;
+      loop_->stop();
+      const AxisArray to = loop_->latestSample().command;
+      // stderr as well: at roslaunch's Ctrl-C rosout may already be gone
+      std::fprintf(stderr, "%s: stopped; output %.3f / %.3f V -> %.3f / %.3f V (stop/ramp_time %.3g s)\n",
+                   getName().c_str(), from[0], from[1], to[0], to[1], loop_config_.stop_ramp_time);
+    } else if (loop_) {
+      loop_->stop();
+    }
     if (publisher_) {
       loop_->removeSampleObserver(publisher_.get());
       publisher_->flush();

@@ -296,6 +296,15 @@ LoopConfig loadLoopConfig(const ParamReader& driver, const DeviceLimits& limits)
   if (c.safety.stuck_command_change < 0.0) safety.fail("stuck_command_change", "must be >= 0 V");
   if (c.safety.controller_timeout < 0.0) safety.fail("controller_timeout", "must be >= 0 s");
   c.initial_voltage = driver.getAxisArray("initial_voltage");
+  const ParamReader stop = driver.child("stop");
+  c.stop_ramp_time = stop.getDouble("ramp_time");
+  if (c.stop_ramp_time < 0.0) stop.fail("ramp_time", "must be >= 0 s (0 = hold the last command)");
+  c.rest_voltage = stop.getAxisArray("rest_voltage");
+  for (int a = 0; a < kAxisCount; ++a) {
+    if (c.rest_voltage[a] < limits.voltage_min[a] || c.rest_voltage[a] > limits.voltage_max[a]) {
+      stop.fail("rest_voltage", "must lie in stage/voltage_min..voltage_max");
+    }
+  }
   try {
     c.validate();
   } catch (const std::invalid_argument& e) {

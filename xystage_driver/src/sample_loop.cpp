@@ -63,6 +63,18 @@ void LoopConfig::validate() const {
     require(std::isfinite(initial_voltage[a]) && initial_voltage[a] >= safety.voltage_min[a] &&
                 initial_voltage[a] <= safety.voltage_max[a],
             "initial_voltage[" + ax + "] must lie in the voltage range");
+    require(std::isfinite(rest_voltage[a]) && rest_voltage[a] >= safety.voltage_min[a] &&
+                rest_voltage[a] <= safety.voltage_max[a],
+            "stop rest_voltage[" + ax + "] must lie in the voltage range");
+  }
+  require(std::isfinite(stop_ramp_time) && stop_ramp_time >= 0.0 && stop_ramp_time <= 60.0,
+          "stop ramp_time must be in [0, 60] s");
+  if (stop_ramp_time > 0.0 && safety.slew_rate > 0.0) {
+    // A ramp steeper than the slew limit would end before the output got to rest.
+    const double widest = std::max(safety.voltage_max[0] - safety.voltage_min[0], safety.voltage_max[1] - safety.voltage_min[1]);
+    require(stop_ramp_time >= widest / safety.slew_rate,
+            "stop ramp_time must be >= the voltage range / safety.slew_rate (" + std::to_string(widest / safety.slew_rate) +
+                " s), or the slew limit cuts the ramp short");
   }
 }
 
@@ -105,6 +117,7 @@ bool SampleLoop::start(std::string* why_not, std::vector<std::string>* warnings)
   if (!device_.isOpen()) return fail("the device (" + device_.description() + ") is not open");
   stop_requested_.store(false);
   loop_finished_.store(false);
+  ramping_ = false;
   if (config_.pacing == Pacing::kManual) {
     running_.store(true, std::memory_order_release);
     return true;
@@ -129,6 +142,10 @@ void SampleLoop::stop() {
   loop_finished_.store(true, std::memory_order_release);
   if (drain_thread_.joinable()) drain_thread_.join();
   if (config_.pacing == Pacing::kManual) {
+    if (config_.stop_ramp_time > 0.0 && running()) {
+      beginStopRamp();
+      while (!stopRampDone()) cycle();
+    }
     if (law_) law_->stopping(last_measurement_);
     law_ = nullptr;
     attached_law_.store(nullptr);
@@ -174,7 +191,12 @@ void SampleLoop::loopThread() {
   std::int64_t deadline = start_ns;
   const std::uint64_t first_index = index_;
 
-  while (!stop_requested_.load(std::memory_order_acquire)) {
+  for (;;) {
+    if (stop_requested_.load(std::memory_order_acquire)) {
+      if (config_.stop_ramp_time <= 0.0) break;
+      if (!ramping_) beginStopRamp();
+      if (stopRampDone()) break;
+    }
     if (config_.pacing == Pacing::kRealtime) {
       const std::int64_t wake = sleeper.sleepUntil(deadline);
       const double latency = (wake - deadline) * 1e-9;
@@ -229,6 +251,16 @@ void SampleLoop::loopThread() {
   }
 }
 
+void SampleLoop::beginStopRamp() noexcept {
+  if (law_) law_->stopping(last_measurement_);
+  law_ = nullptr;
+  attached_law_.store(nullptr, std::memory_order_release);
+  ramp_from_ = last_command_;
+  ramp_samples_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(config_.stop_ramp_time / config_.sample_period)));
+  ramp_done_ = 0;
+  ramping_ = true;
+}
+
 std::uint32_t SampleLoop::inputSafety(const DeviceReading& reading) noexcept {
   std::uint32_t flags = reading.status & fault::kDeviceError;
   const SafetyConfig& s = config_.safety;
@@ -275,7 +307,7 @@ void SampleLoop::handleRequest(const Measurement& measurement, std::uint32_t liv
   switch (request) {
     case kAttach: {
       ControlLaw* law = request_law_.load(std::memory_order_relaxed);
-      if (law_ == nullptr && !safe_state_ && law != nullptr) {
+      if (law_ == nullptr && !safe_state_ && !ramping_ && law != nullptr) {
         law->starting(measurement, last_command_);
         law_ = law;
         attached_law_.store(law, std::memory_order_release);
@@ -411,6 +443,14 @@ void SampleLoop::cycle() noexcept {
   }
   if (safe_state_) {
     output.command = last_command_;  // hold the last safe output
+    output.mode = {ControllerMode::kOff, ControllerMode::kOff};
+  }
+  if (ramping_) {  // stopping: to rest, also from the safe state (the law is detached; nothing else commands)
+    ++ramp_done_;
+    const double s = std::min(1.0, static_cast<double>(ramp_done_) / static_cast<double>(ramp_samples_));
+    for (int a = 0; a < kAxisCount; ++a) {
+      output.command[a] = ramp_from_[a] + (config_.rest_voltage[a] - ramp_from_[a]) * s;
+    }
     output.mode = {ControllerMode::kOff, ControllerMode::kOff};
   }
   status |= outputSafety(output.command);

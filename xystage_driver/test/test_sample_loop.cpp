@@ -281,6 +281,87 @@ TEST(SampleLoop, NonFiniteLawOutputAndInjectedStallAreControllerStalls) {
   EXPECT_NE(why.find("scripted"), std::string::npos) << why;
 }
 
+TEST(SampleLoop, StopRampsTheOutputToRestWithTheLawDetachedAndRecordsTheRamp) {
+  ScriptedDevice device;
+  device.open(nullptr);
+  LoopConfig config = manualConfig();
+  config.stop_ramp_time = 0.01;  // 200 samples
+  config.rest_voltage = {0.5, 1.0};
+  SampleLoop loop(device, config);
+  CollectingObserver observer;
+  loop.addSampleObserver(&observer);
+  ASSERT_TRUE(loop.start(nullptr));
+  RecordingLaw law;
+  ASSERT_TRUE(loop.attachController(&law, nullptr));
+  loop.runSamples(20000);  // the PI law holds X at 10 um, Y at 20 um: about 2.70 V and 5.41 V
+  const AxisArray last = device.written.back();
+  ASSERT_GT(last[1], 5.0);
+  const std::size_t before = device.written.size();
+  const int updates = law.updates;
+  // When the loop stops, Then the law is stopped once and no longer updated, and the output goes linearly
+  // from the last command to the rest voltage in 200 samples, which the observer receives like any other.
+  loop.stop();
+  EXPECT_EQ(law.stops, 1);
+  EXPECT_EQ(law.updates, updates);
+  ASSERT_EQ(device.written.size(), before + 200);
+  for (std::size_t k = 0; k < 200; ++k) {
+    const double s = (k + 1) / 200.0;
+    for (int a = 0; a < kAxisCount; ++a) {
+      ASSERT_NEAR(device.written[before + k][a], last[a] + (config.rest_voltage[a] - last[a]) * s, 1e-12)
+          << "sample " << k << " axis " << a;
+    }
+  }
+  EXPECT_NEAR(device.written.back()[0], 0.5, 1e-12);
+  EXPECT_NEAR(device.written.back()[1], 1.0, 1e-12);
+  ASSERT_EQ(observer.received.size(), before + 200);
+  EXPECT_EQ(observer.gaps, 0u);
+  EXPECT_EQ(observer.received.back().mode[0], ControllerMode::kOff);
+  EXPECT_NEAR(observer.received.back().command[1], 1.0, 1e-12);
+  loop.stop();  // idempotent: no second ramp
+  EXPECT_EQ(device.written.size(), before + 200);
+}
+
+TEST(SampleLoop, StopRampAlsoLeavesTheSafeStateOutputAtRestInLockstep) {
+  ScriptedDevice device;
+  device.open(nullptr);
+  LoopConfig config;
+  config.pacing = Pacing::kLockstep;
+  config.initial_voltage = {4.0, 6.0};
+  config.stop_ramp_time = 0.005;  // 100 samples
+  device.frozen = true;
+  device.position[0] = NAN;  // set before the loop thread starts: the safe state from sample 0 holds 4 V / 6 V ...
+  SampleLoop loop(device, config);
+  ASSERT_TRUE(loop.start(nullptr));
+  ASSERT_TRUE(loop.waitForSamples(2000, 30.0));
+  EXPECT_TRUE(loop.statistics().fault_flags & fault::kSafeState);
+  loop.stop();
+  // ... until the stop ramp takes the output to 0 V: a stopped driver leaves no voltage on the PZTs.
+  const std::size_t n = device.written.size();
+  ASSERT_GT(n, 100u);
+  EXPECT_NEAR(device.written[n - 101][1], 6.0, 1e-12);
+  EXPECT_NEAR(device.written[n - 51][1], 3.0, 1e-12);
+  EXPECT_NEAR(device.written[n - 1][0], 0.0, 1e-12);
+  EXPECT_NEAR(device.written[n - 1][1], 0.0, 1e-12);
+}
+
+TEST(SampleLoop, StopRampSteeperThanTheSlewLimitOrOutsideTheVoltageRangeIsRefused) {
+  ScriptedDevice device;
+  LoopConfig config = manualConfig();
+  config.stop_ramp_time = 1e-4;  // 10 V in 0.1 ms: 1e5 V/s, above the 2e4 V/s slew limit
+  try {
+    SampleLoop loop(device, config);
+    FAIL() << "a ramp faster than the slew limit was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("slew_rate"), std::string::npos) << e.what();
+  }
+  config.stop_ramp_time = 0.5;
+  config.rest_voltage = {0.0, 12.0};
+  EXPECT_THROW(SampleLoop(device, config), std::invalid_argument);
+  config.rest_voltage = {0.0, 0.0};
+  config.stop_ramp_time = -1.0;
+  EXPECT_THROW(SampleLoop(device, config), std::invalid_argument);
+}
+
 TEST(SampleLoop, ManualRunDeliversEverySampleInOrderThroughASmallRing) {
   SimulatedStage stage(SimulatorConfig{});
   stage.open(nullptr);

@@ -66,6 +66,11 @@ struct LoopConfig {
   int cpu = -1;                       ///< pin the loop thread to this CPU (-1 = no pinning)
   double spin_margin = 30.0e-6;       ///< s before each deadline at which sleeping stops and spinning starts
   AxisArray initial_voltage{0.0, 0.0};///< V, command until someone gives another
+  /// s: stop() first ramps the output linearly from the last command to rest_voltage over this time, the
+  /// controller detached (a real stage is not left energised at whatever the last goal needed); 0 = stop at
+  /// once and hold the last command. The ramp runs at the loop's pacing and its samples reach the observers.
+  double stop_ramp_time = 0.0;
+  AxisArray rest_voltage{0.0, 0.0};   ///< V, where the stop ramp leaves the output
   SafetyConfig safety;
 
   /// Throws std::invalid_argument naming the offending field.
@@ -109,7 +114,8 @@ class SampleLoop final : public LoopHost {
   /// device is not open or the loop already runs; `warnings` receives what real-time setup was refused.
   bool start(std::string* why_not, std::vector<std::string>* warnings = nullptr);
   /// Stop and join the threads; every sample already run is delivered to the observers before return.
-  /// An attached law gets stopping(). Idempotent.
+  /// An attached law gets stopping(). With stop_ramp_time > 0 the output is ramped to rest_voltage first
+  /// (this call then lasts that long in real-time pacing). Idempotent.
   void stop();
   bool running() const { return running_.load(std::memory_order_acquire); }
   const LoopConfig& config() const { return config_; }
@@ -166,6 +172,8 @@ class SampleLoop final : public LoopHost {
   void publishLatest(const Sample& sample) noexcept;
   bool readOpenLoop(AxisArray* command) noexcept;
   bool stallActive(std::uint64_t index) const noexcept;
+  void beginStopRamp() noexcept;
+  bool stopRampDone() const noexcept { return ramp_done_ >= ramp_samples_; }
 
   // Drain side.
   void drainThread();
@@ -192,6 +200,9 @@ class SampleLoop final : public LoopHost {
   Measurement last_measurement_{};
   std::uint32_t last_live_flags_ = 0;
   std::int64_t last_wake_ns_ = 0;
+  bool ramping_ = false;  // stopping: the output goes from ramp_from_ to rest_voltage in ramp_samples_ cycles
+  AxisArray ramp_from_{};
+  std::uint64_t ramp_samples_ = 0, ramp_done_ = 0;
   double period_sum_ = 0.0, period_sq_sum_ = 0.0;
   std::uint64_t period_count_ = 0;
 
