@@ -89,9 +89,17 @@ class Overrun(unittest.TestCase):
         tally.case("the goal during the storm ends and its result counts the misses",
                    st.TERMINAL_STATES[self.client.get_state()] == "SUCCEEDED" and result.missed_deadlines >= missed // 2,
                    f"{st.TERMINAL_STATES[self.client.get_state()]}, result.missed_deadlines {result.missed_deadlines}")
-        lost = after.lost_samples - before.lost_samples
+        # The state and the sample blocks travel on different connections, and a loss is counted in the state
+        # at once but reported by the next block drained: wait (bounded) for the two counts to agree.
+        def lost_in_state():
+            return self.state.latest.lost_samples - before.lost_samples
+        try:
+            st.wait_for(lambda: lost_in_state() == self.blocks_lost[0], 10.0, "the lost-sample counts to agree")
+            agree = True
+        except st.WaitTimeout:
+            agree = False
         tally.case("no sample lost silently (state lost_samples == SampleBlock lost_before)",
-                   lost == self.blocks_lost[0], f"state {lost}, blocks {self.blocks_lost[0]}")
+                   agree, f"state {lost_in_state()}, blocks {self.blocks_lost[0]}")
 
         # Given a CPU hog on every core beside the loop, for 3 s
         quiet = self.state.wait_alive(states=5)
