@@ -48,19 +48,19 @@ class Faults(unittest.TestCase):
         return any(status.level == DiagnosticStatus.ERROR
                    for array in self.diagnostics[start:] for status in array.status)
 
-    def flags_seen(self, bit, timeout=20.0):
+    def state_shows(self, predicate, why, timeout=20.0):
+        """True once the latest state satisfies predicate(flags) (states taken earlier may still be arriving)."""
         try:
-            st.wait_for(lambda: self.state.latest.fault_flags & bit, timeout, f"fault bit 0x{bit:x} in the state")
+            st.wait_for(lambda: predicate(self.state.latest.fault_flags), timeout, why)
             return True
         except st.WaitTimeout:
             return False
 
-    def flags_clear(self, mask, timeout=20.0):
-        try:
-            st.wait_for(lambda: not self.state.latest.fault_flags & mask, timeout, f"fault bits 0x{mask:x} clear")
-            return True
-        except st.WaitTimeout:
-            return False
+    def flags_seen(self, bit):
+        return self.state_shows(lambda flags: flags & bit, f"fault bit 0x{bit:x} in the state")
+
+    def flags_clear(self, mask):
+        return self.state_shows(lambda flags: not flags & mask, f"fault bits 0x{mask:x} clear")
 
     def test_each_fault_is_made_safe_reported_and_recoverable(self):
         tally = st.Tally("faults")

@@ -24,22 +24,12 @@ MOVE_TIMEOUT = 120.0    # s (wall) for one move in lockstep
 REL_TOL = 1e-9          # metrics are recomputed from the very same doubles
 
 
-class SampleRecorder:
-    """Every sample of /xystage/samples, indexed by the loop's sample index."""
+class IndexedRecorder:
+    """Base of the recorders below: the highest loop index received so far, under a lock."""
 
     def __init__(self):
         self.lock = threading.Lock()
-        self.blocks = {}
         self.max_index = -1
-        self.gaps = 0
-        self.sub = rospy.Subscriber("/xystage/samples", SampleBlock, self.callback, queue_size=100000, tcp_nodelay=True)
-
-    def callback(self, msg):
-        with self.lock:
-            if msg.lost_before:
-                self.gaps += 1
-            self.blocks[msg.first_index] = msg
-            self.max_index = max(self.max_index, msg.first_index + msg.count - 1)
 
     def wait_for(self, index, timeout=30.0):
         deadline = time.time() + timeout
@@ -49,6 +39,23 @@ class SampleRecorder:
                     return True
             time.sleep(0.02)
         return False
+
+
+class SampleRecorder(IndexedRecorder):
+    """Every sample of /xystage/samples, indexed by the loop's sample index."""
+
+    def __init__(self):
+        super().__init__()
+        self.blocks = {}
+        self.gaps = 0
+        self.sub = rospy.Subscriber("/xystage/samples", SampleBlock, self.callback, queue_size=100000, tcp_nodelay=True)
+
+    def callback(self, msg):
+        with self.lock:
+            if msg.lost_before:
+                self.gaps += 1
+            self.blocks[msg.first_index] = msg
+            self.max_index = max(self.max_index, msg.first_index + msg.count - 1)
 
     def arrays(self, first, last):
         """reference, position (n x 2 each) and flags for loop indices first..last inclusive; None if incomplete."""
@@ -72,28 +79,18 @@ class SampleRecorder:
         return ref, pos
 
 
-class StateRecorder:
+class StateRecorder(IndexedRecorder):
     """(sample_index, active_goal) of every /xystage/state message."""
 
     def __init__(self):
-        self.lock = threading.Lock()
+        super().__init__()
         self.goals = {}
-        self.max_index = -1
         self.sub = rospy.Subscriber("/xystage/state", StageState, self.callback, queue_size=100000, tcp_nodelay=True)
 
     def callback(self, msg):
         with self.lock:
             self.goals[msg.sample_index] = msg.active_goal
             self.max_index = max(self.max_index, msg.sample_index)
-
-    def wait_for(self, index, timeout=30.0):
-        deadline = time.time() + timeout
-        while time.time() < deadline and not rospy.is_shutdown():
-            with self.lock:
-                if self.max_index >= index:
-                    return True
-            time.sleep(0.02)
-        return False
 
     def between(self, first, last):
         """{sample_index: active_goal} of the states with first <= sample_index <= last."""

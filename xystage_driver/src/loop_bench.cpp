@@ -134,18 +134,28 @@ Row runFloor(const char* name, double period, double spin_margin, double duratio
   return row;
 }
 
-Row runLoop(double period, double spin_margin, double duration, bool rt) {
+SimulatorConfig simulatorAt(double period) {
   SimulatorConfig sim;
   sim.sample_period = period;
-  SimulatedStage stage(sim);
-  stage.open(nullptr);
+  return sim;
+}
+
+/// The loop both benches run (timing, not the safety layer: the stuck-sensor check is off).
+LoopConfig loopConfigAt(double period, Pacing pacing) {
   LoopConfig config;
   config.sample_period = period;
-  config.pacing = Pacing::kRealtime;
+  config.pacing = pacing;
+  config.safety.stuck_samples = 0;
+  return config;
+}
+
+Row runLoop(double period, double spin_margin, double duration, bool rt) {
+  SimulatedStage stage(simulatorAt(period));
+  stage.open(nullptr);
+  LoopConfig config = loopConfigAt(period, Pacing::kRealtime);
   config.spin_margin = spin_margin;
   config.realtime_priority = rt;
   config.lock_memory = rt;
-  config.safety.stuck_samples = 0;
   SampleLoop loop(stage, config);
   CountingObserver observer;
   loop.addSampleObserver(&observer);
@@ -183,14 +193,9 @@ Row runLoop(double period, double spin_margin, double duration, bool rt) {
 }
 
 void runLockstep(double period, std::uint64_t samples) {
-  SimulatorConfig sim;
-  sim.sample_period = period;
-  SimulatedStage stage(sim);
+  SimulatedStage stage(simulatorAt(period));
   stage.open(nullptr);
-  LoopConfig config;
-  config.sample_period = period;
-  config.pacing = Pacing::kLockstep;
-  config.safety.stuck_samples = 0;
+  const LoopConfig config = loopConfigAt(period, Pacing::kLockstep);
   SampleLoop loop(stage, config);
   CountingObserver observer;
   loop.addSampleObserver(&observer);
@@ -211,11 +216,9 @@ void runLockstep(double period, std::uint64_t samples) {
   std::printf("| unbounded speed | %llu | %.3f s | %.0f | %.1fx | %llu |\n", static_cast<unsigned long long>(run), wall,
               run / wall, run * period / wall, static_cast<unsigned long long>(loop.statistics().lost_samples));
   // Manual pacing on the calling thread: no hand-off waits, the plant + law cost alone.
-  SimulatedStage stage2(sim);
+  SimulatedStage stage2(simulatorAt(period));
   stage2.open(nullptr);
-  LoopConfig manual = config;
-  manual.pacing = Pacing::kManual;
-  SampleLoop loop2(stage2, manual);
+  SampleLoop loop2(stage2, loopConfigAt(period, Pacing::kManual));
   loop2.start(&why);
   loop2.attachController(&law, &why);
   const std::int64_t m0 = monotonicNanoseconds();

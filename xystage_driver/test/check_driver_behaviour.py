@@ -28,16 +28,20 @@ def wait_for(predicate, timeout, why):
     raise AssertionError('timed out after %.0f s waiting for %s' % (timeout, why))
 
 
+def collect_driver_errors():
+    """A list that fills with the messages of the driver's ERROR statuses on /diagnostics."""
+    errors = []
+
+    def on_diagnostics(msg):
+        errors.extend(s.message for s in msg.status if 'driver' in s.name and s.level == DiagnosticStatus.ERROR)
+    rospy.Subscriber('/diagnostics', DiagnosticArray, on_diagnostics)
+    return errors
+
+
 class BadParameters(unittest.TestCase):
     def test_malformed_parameter_is_named_and_nothing_runs(self):
         rospy.init_node('check_bad_parameters', anonymous=True)
-        errors = []
-
-        def on_diagnostics(msg):
-            for s in msg.status:
-                if 'driver' in s.name and s.level == DiagnosticStatus.ERROR:
-                    errors.append(s.message)
-        rospy.Subscriber('/diagnostics', DiagnosticArray, on_diagnostics)
+        errors = collect_driver_errors()
         samples = []
         rospy.Subscriber('/xystage/samples', SampleBlock, lambda m: samples.append(m.first_index))
         wait_for(lambda: errors, 60.0, 'an ERROR status of the driver on /diagnostics')
@@ -50,13 +54,7 @@ class BadParameters(unittest.TestCase):
 class MissingDevice(unittest.TestCase):
     def test_missing_comedi_device_is_named_once_and_the_manager_survives(self):
         rospy.init_node('check_missing_device', anonymous=True)
-        errors = []
-
-        def on_diagnostics(msg):
-            for s in msg.status:
-                if 'driver' in s.name and s.level == DiagnosticStatus.ERROR:
-                    errors.append(s.message)
-        rospy.Subscriber('/diagnostics', DiagnosticArray, on_diagnostics)
+        errors = collect_driver_errors()
         wait_for(lambda: len(errors) >= 2, 60.0, 'two ERROR statuses of the driver on /diagnostics')
         self.assertIn('/dev/comedi_absent_for_test', errors[0])
         self.assertIn('cannot open', errors[0])
