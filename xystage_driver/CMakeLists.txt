@@ -46,6 +46,7 @@ set(CORE_SOURCES
   src/loop_registry.cpp
   src/loop_timing.cpp
   src/plant_effects.cpp
+  src/loop_config.cpp
   src/sample_loop.cpp
   src/simulated_stage.cpp
 )

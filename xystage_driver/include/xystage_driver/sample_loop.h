@@ -29,53 +29,15 @@
 
 #include "xystage_driver/active_goal_timeline.h"
 #include "xystage_driver/device.h"
+#include "xystage_driver/loop_config.h"
 #include "xystage_driver/loop_host.h"
 #include "xystage_driver/loop_timing.h"
 #include "xystage_driver/spsc_ring.h"
 
 namespace xystage_driver {
 
-enum class Pacing { kRealtime, kLockstep, kManual };
-/// "realtime", "lockstep", "manual"; throws std::invalid_argument naming the bad value otherwise.
-Pacing parsePacing(const std::string& name);
-const char* pacingName(Pacing pacing);
 /// "SENSOR_NAN|SAFE_STATE"-style names of fault:: bits ("NONE" for 0), for logs and diagnostics.
 std::string describeFaultFlags(std::uint32_t flags);
-
-/// Limits the safety layer enforces. SI units.
-struct SafetyConfig {
-  AxisArray voltage_min{0.0, 0.0};   ///< V, commands are clamped to [voltage_min, voltage_max]
-  AxisArray voltage_max{10.0, 10.0}; ///< V
-  double slew_rate = 2.0e4;          ///< V/s, largest command change per second (0 = no limit)
-  AxisArray position_min{-2.0e-6, -2.0e-6};  ///< m, a reading outside [min, max] is a sensor range fault
-  AxisArray position_max{43.0e-6, 43.0e-6};  ///< m (41 um travel plus margin)
-  std::uint32_t stuck_samples = 400;  ///< identical readings in a row ...
-  double stuck_command_change = 0.2;  ///< ... while the command moved by more than this (V) = stuck sensor
-  double controller_timeout = 0.0;    ///< s, an update() longer than this stalls the law (real-time pacing; 0 = off)
-};
-
-struct LoopConfig {
-  double sample_period = 5.0e-5;      ///< s (20 kHz)
-  Pacing pacing = Pacing::kLockstep;
-  double lockstep_max_speed = 0.0;    ///< multiple of real time, 0 = as fast as possible
-  std::size_t ring_capacity = 1 << 16;///< samples buffered between loop and drain (rounded up to 2^k)
-  std::size_t drain_block = 200;      ///< largest batch handed to an observer in one call
-  bool realtime_priority = true;      ///< ask for SCHED_FIFO (real-time pacing)
-  int priority = 80;                  ///< SCHED_FIFO priority
-  bool lock_memory = true;            ///< mlockall (real-time pacing)
-  int cpu = -1;                       ///< pin the loop thread to this CPU (-1 = no pinning)
-  double spin_margin = 30.0e-6;       ///< s before each deadline at which sleeping stops and spinning starts
-  AxisArray initial_voltage{0.0, 0.0};///< V, command until someone gives another
-  /// s: stop() first ramps the output linearly from the last command to rest_voltage over this time, the
-  /// controller detached (a real stage is not left energised at whatever the last goal needed); 0 = stop at
-  /// once and hold the last command. The ramp runs at the loop's pacing and its samples reach the observers.
-  double stop_ramp_time = 0.0;
-  AxisArray rest_voltage{0.0, 0.0};   ///< V, where the stop ramp leaves the output
-  SafetyConfig safety;
-
-  /// Throws std::invalid_argument naming the offending field.
-  void validate() const;
-};
 
 /// Timing of the real-time pacing (zero in the other pacings).
 struct TimingStatistics {
