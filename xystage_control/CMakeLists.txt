@@ -14,6 +14,7 @@ find_package(catkin REQUIRED COMPONENTS
   xystage_msgs
 )
 find_package(Eigen3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
 
 generate_dynamic_reconfigure_options(cfg/Gains.cfg)
 
@@ -26,15 +27,13 @@ catkin_package(
 
 include_directories(include ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
 
-# ROS-free core: PID, notch, loop design, feedforward, trajectories, metrics, the control law, and the paper's
-# experiments shared by control_bench and the integration tests.
+# ROS-free core: PID, notch, loop design, feedforward, trajectories, metrics, the control law.
 add_library(xystage_control_core
   src/feedforward.cpp
   src/loop_design.cpp
   src/metrics.cpp
   src/move_monitor.cpp
   src/notch_filter.cpp
-  src/paper_experiments.cpp
   src/pid.cpp
   src/simulated_session.cpp
   src/trajectory.cpp
@@ -56,9 +55,17 @@ install(TARGETS xystage_control_core xystage_controller_nodelet
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
+# The paper's experiments as config/experiments.yaml defines them (the table experiment_suite reads too), for
+# control_bench and the integration tests; static and not exported, so that the core needs no YAML. The table's
+# path is fixed at build time: it lives in the source tree (xystage_bringup's config/).
+add_library(xystage_paper_experiments STATIC src/paper_experiments.cpp)
+target_link_libraries(xystage_paper_experiments xystage_control_core yaml-cpp)
+target_compile_definitions(xystage_paper_experiments PRIVATE
+  XYSTAGE_EXPERIMENTS_FILE="${CMAKE_CURRENT_SOURCE_DIR}/../config/experiments.yaml")
+
 # Bench: the Table VI comparison and the step/staircase/circle/cross-coupling figures (not run by ctest).
 add_executable(control_bench src/control_bench.cpp)
-target_link_libraries(control_bench xystage_control_core)
+target_link_libraries(control_bench xystage_paper_experiments)
 
 install(TARGETS control_bench RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 catkin_install_python(PROGRAMS scripts/trajectory_action_test.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -73,10 +80,10 @@ if(CATKIN_ENABLE_TESTING)
     test/test_control_law.cpp
     test/test_paper_experiments.cpp
   )
-  target_link_libraries(test_control_core xystage_control_core GTest::gtest_main)
+  target_link_libraries(test_control_core xystage_paper_experiments GTest::gtest_main)
   # In-process integration: SimulatedStage + SampleLoop (manual pacing), all effects on, fixed seed.
   catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp)
-  target_link_libraries(test_control_simulator xystage_control_core GTest::gtest_main)
+  target_link_libraries(test_control_simulator xystage_paper_experiments GTest::gtest_main)
   # Stand-in driver manager for the controller nodelet's system test (test/control_nodelet.test).
   add_executable(fake_driver_manager test/fake_driver_manager.cpp)
   target_link_libraries(fake_driver_manager ${catkin_LIBRARIES})

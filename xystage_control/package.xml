@@ -16,6 +16,7 @@
   <depend>pluginlib</depend>
   <depend>actionlib</depend>
   <depend>dynamic_reconfigure</depend>
+  <depend>yaml-cpp</depend>
   <build_depend>eigen</build_depend>
   <build_export_depend>eigen</build_export_depend>
   <test_depend>gtest</test_depend>

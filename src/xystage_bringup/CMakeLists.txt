@@ -39,5 +39,6 @@ if(CATKIN_ENABLE_TESTING)
   endforeach()
   # Package tests of the user tools (no stack needed): tests/.
   add_rostest(tests/report_synthetic.test)
+  add_rostest(tests/experiments_table.test)
   add_rostest(tests/viz_markers.test)
 endif()

@@ -20,10 +20,12 @@
   <exec_depend>nodelet</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>rviz</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>xystage_driver</exec_depend>
   <test_depend>rostest</test_depend>
+  <test_depend>xystage_control</test_depend>
 </package>

@@ -1,14 +1,17 @@
 // control_bench: the controller's figures on the simulator (lockstep-equivalent manual pacing, fixed seed,
 // all effects on): Table VI beside the paper, the 5 um step (Fig. 21), the 3 nm staircase (Fig. 20), the
-// circles of Figs. 26-27 and the closed-loop cross-coupling of Table V. Not run by ctest.
+// circles of Figs. 26-27 and the closed-loop cross-coupling of Table V, each as config/experiments.yaml defines it
+// (the table experiment_suite runs through ROS). Not run by ctest.
 //
-//   control_bench [--seed N] [--crossover HZ] [--ratio-x R] [--ratio-y R] [--conditional] [--tracking-time S]
+//   control_bench [--seed N] [--crossover HZ] [--phase-margin DEG] [--back-calculation TT_S] [--experiments FILE]
+//   control_bench --list-experiments [--experiments FILE]   # every request of the table, one line each
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "xystage_control/loop_design.h"
 #include "xystage_control/paper_experiments.h"
@@ -21,24 +24,49 @@ namespace {
 
 constexpr double kUm = 1e6, kNm = 1e9;
 
+TrajectoryRequest withMode(TrajectoryRequest r, ControllerMode mode) {
+  r.mode = static_cast<int>(mode);
+  return r;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   SimulatorConfig sim;  // every effect on (hysteresis, creep, mismatch, noise, quantisation, saturation)
   GainDesign design;
   double tracking_time = 0.0;
+  std::string table_path = defaultExperimentsFile();
+  bool list_experiments = false;
   for (int i = 1; i < argc; ++i) {
     const bool has_value = i + 1 < argc;
-    if (std::strcmp(argv[i], "--seed") == 0 && has_value) sim.seed = std::strtoull(argv[++i], nullptr, 10);
+    if (std::strcmp(argv[i], "--experiments") == 0 && has_value) table_path = argv[++i];
+    else if (std::strcmp(argv[i], "--list-experiments") == 0) list_experiments = true;
+    else if (std::strcmp(argv[i], "--seed") == 0 && has_value) sim.seed = std::strtoull(argv[++i], nullptr, 10);
     else if (std::strcmp(argv[i], "--crossover") == 0 && has_value) design.crossover_frequency = std::atof(argv[++i]);
     else if (std::strcmp(argv[i], "--phase-margin") == 0 && has_value) design.phase_margin = std::atof(argv[++i]);
     else if (std::strcmp(argv[i], "--back-calculation") == 0 && has_value) {
       design.anti_windup = AntiWindup::kBackCalculation;
       tracking_time = std::atof(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: control_bench [--seed N] [--crossover HZ] [--phase-margin DEG] [--back-calculation TT_S]\n");
+      std::fprintf(stderr, "usage: control_bench [--seed N] [--crossover HZ] [--phase-margin DEG] [--back-calculation TT_S] "
+                           "[--experiments FILE] [--list-experiments]\n");
       return 2;
     }
+  }
+  ExperimentTable table;
+  try {
+    table = ExperimentTable::load(table_path);
+  } catch (const std::invalid_argument& error) {
+    std::fprintf(stderr, "control_bench: %s\n", error.what());
+    return 2;
+  }
+  if (list_experiments) {  // read by the Python test that both sides read the same table
+    for (const Experiment& e : table.experiments()) {
+      std::printf("%s %s\n", e.label.c_str(), formatRequest(e.request).c_str());
+      for (std::size_t k = 0; k < e.fallbacks.size(); ++k)
+        std::printf("%s/fallback_%zu %s\n", e.label.c_str(), k + 1, formatRequest(e.fallbacks[k]).c_str());
+    }
+    return 0;
   }
   const double ts = sim.sample_period;
   PidParameterSet gains = defaultGainSet(sim.nominal, ts, design);
@@ -52,8 +80,9 @@ int main(int argc, char** argv) {
   std::uint64_t simulated_samples = 0;
 
   std::printf("control_bench: simulator seed %llu, all effects on (mismatch, cross-coupling, hysteresis, creep,\n"
-              "noise %.1f nm RMS, 16-bit DAC/ADC, saturation); Ts = %.0f us\n\n",
+              "noise %.1f nm RMS, 16-bit DAC/ADC, saturation); Ts = %.0f us\n",
               static_cast<unsigned long long>(sim.seed), sim.noise.position_rms * kNm, ts * 1e6);
+  std::printf("experiments: %s\n\n", table.path().c_str());
   {
     xystage_driver::SimulatedStage probe(sim);
     std::printf("true plant DC gains (mismatch): X %.4f um/V, Y %.4f um/V (nominal 3.715, 3.664)\n\n",
@@ -75,13 +104,14 @@ int main(int argc, char** argv) {
   std::printf("\n== Table VI: 5 um p-p sine on X, MTE / RMSTE (um), metrics after the settling cycles ==\n");
   std::printf("freq  controller             this stack: MTE     RMSTE    | paper: MTE   RMSTE   | window\n");
   const double paper[2][2][2] = {{{0.097, 0.0024}, {0.041, 0.000767}}, {{0.251, 0.074}, {0.096, 0.021}}};
+  const char* const sine_labels[2][2] = {{"table6_sine_1hz_fb", "table6_sine_1hz_ffb"},
+                                          {"table6_sine_10hz_fb", "table6_sine_10hz_ffb"}};
   for (int fi = 0; fi < 2; ++fi) {
-    const double f = fi == 0 ? 1.0 : 10.0;
     double mte[2], rms[2];
+    const double f = table.at(sine_labels[fi][0]).request.frequency;
     for (int ci = 0; ci < 2; ++ci) {
-      const ControllerMode mode = ci == 0 ? ControllerMode::kFeedback : ControllerMode::kFeedforwardFeedback;
       SimulatedSession session(sim, gains, settings);
-      const auto o = session.move(paperSineRequest(f, mode));
+      const auto o = session.move(table.at(sine_labels[fi][ci]).request);
       simulated_samples += o.result.samples_seen;
       mte[ci] = o.result.max_tracking_error[0];
       rms[ci] = o.result.rms_tracking_error[0];
@@ -95,26 +125,34 @@ int main(int argc, char** argv) {
                 100 * (1 - paper[fi][1][1] / paper[fi][0][1]));
   }
 
-  std::printf("\n== 5 um step on X (Fig. 21), FEEDBACK, from 10 um to 15 um ==\n");
   {
+    const TrajectoryRequest& hold = table.at("fig21_step_hold").request;
+    const TrajectoryRequest& step = table.at("fig21_step_5um").request;
+    std::printf("\n== %.0f um step on X (Fig. 21), FEEDBACK, from %.1f um (held %.1f s) to %.1f um ==\n",
+                (step.target[0] - hold.target[0]) * kUm, hold.target[0] * kUm, hold.duration, step.target[0] * kUm);
     SimulatedSession session(sim, gains, settings);
-    const StepExperiment e = paperStepRequests();
-    session.move(e.hold);
-    const auto o = session.move(e.step);
+    session.move(hold);
+    const auto o = session.move(step);
     simulated_samples += o.result.samples_seen;
     const StepFigures& f = o.result.step[0];
     std::printf("time constant %.2f ms (paper: < 15 ms), rise 10-90 %% %.2f ms, overshoot %.2f %%, 2 %% settling %.2f ms,\n"
-                "steady-state error %.2f nm (mean over the last 10 %% of 0.2 s)\n",
-                f.time_constant * 1e3, f.rise_time * 1e3, f.overshoot * 100, f.settling_time * 1e3, f.steady_state_error * kNm);
+                "steady-state error %.2f nm (mean over the last 10 %% of %.1f s)\n",
+                f.time_constant * 1e3, f.rise_time * 1e3, f.overshoot * 100, f.settling_time * 1e3, f.steady_state_error * kNm,
+                step.duration);
   }
 
-  std::printf("\n== 3 nm staircase on X (Fig. 20), FEEDBACK, 10 steps of 50 ms from 15 um ==\n");
   {
+    const TrajectoryRequest& stairs = table.at("fig20_staircase_3nm").request;
+    const auto dwell = static_cast<std::size_t>(std::lround(stairs.step_dwell / ts));
+    std::printf("\n== %.0f nm staircase on X (Fig. 20), FEEDBACK, %lld steps of %.0f ms from %.1f um ==\n",
+                stairs.step_height * kNm, static_cast<long long>(stairs.step_count), stairs.step_dwell * 1e3,
+                stairs.target[0] * kUm);
     SimulatedSession session(sim, gains, settings);
-    const auto o = session.move(paperStaircaseRequest(), true);
+    const auto o = session.move(stairs, true);
     simulated_samples += o.result.samples_seen;
-    const auto levels = staircaseLevels(o.samples, o.move->approach_samples, 1000, 11);  // 50 ms dwells, levels 0..10
-    std::printf("level  mean position - first level [nm] (last 25 ms of each level)  increment [nm]  std [nm]\n");
+    const auto levels = staircaseLevels(o.samples, o.move->approach_samples, dwell, stairs.step_count + 1);
+    std::printf("level  mean position - first level [nm] (last %2.0f ms of each level)  increment [nm]  std [nm]\n",
+                stairs.step_dwell / 2 * 1e3);
     for (std::size_t level = 0; level < levels.size(); ++level) {
       const double mean = levels[level].mean, base = levels[0].mean;
       std::printf("%5zu  %10.2f  %58s %6.2f  %8.2f\n", level, (mean - base) * kNm, "",
@@ -124,33 +162,40 @@ int main(int argc, char** argv) {
                 o.result.max_tracking_error[0] * kNm, o.result.rms_tracking_error[0] * kNm);
   }
 
-  std::printf("\n== Circles (Figs. 26-27), FF+FB, centre (18.6, 18.3) um ==\n");
-  std::printf("radius [um]  speed [um/s]  freq [Hz]  MTE x/y [nm]        RMSTE x/y [nm]      contour max/RMS [nm]\n");
-  struct CircleCase { double radius, speed, frequency; };
-  for (const CircleCase c : {CircleCase{10e-6, 62.8e-6, 0}, CircleCase{10e-6, 125.6e-6, 0}, CircleCase{10e-6, 251.2e-6, 0},
-                             CircleCase{10e-6, 502.4e-6, 0}, CircleCase{7.5e-6, 0, 4.0}, CircleCase{4e-6, 0, 8.0}}) {
-    SimulatedSession session(sim, gains, settings);
-    const auto o = session.move(paperCircleRequest(c.radius, c.speed, c.frequency));
-    const double speed = c.speed > 0 ? c.speed : 2 * M_PI * c.radius * c.frequency;
-    if (!o.accepted) {
-      std::printf("%10.1f  %12.1f  %9.2f  rejected: %s\n", c.radius * kUm, speed * kUm, speed / (2 * M_PI * c.radius),
-                  o.why_not.c_str());
-      continue;
+  std::printf("\n== Circles (Figs. 26-27), FF+FB; a rejected circle is followed by its fallbacks until one is accepted ==\n");
+  std::printf("label                 radius [um]  centre [um]   speed [um/s]  freq [Hz]  MTE x/y [nm]        RMSTE x/y [nm]      contour max/RMS [nm]\n");
+  for (const Experiment& e : table.experiments()) {
+    if (e.report != "circle") continue;
+    std::vector<TrajectoryRequest> tries{e.request};
+    tries.insert(tries.end(), e.fallbacks.begin(), e.fallbacks.end());
+    for (const TrajectoryRequest& c : tries) {
+      SimulatedSession session(sim, gains, settings);
+      const auto o = session.move(c);
+      const double speed = c.speed > 0 ? c.speed : 2 * M_PI * c.amplitude * c.frequency;
+      std::printf("%-20s  %10.1f  %5.1f,%5.1f  %12.1f  %9.2f  ", e.label.c_str(), c.amplitude * kUm, c.offset[0] * kUm,
+                  c.offset[1] * kUm, speed * kUm, speed / (2 * M_PI * c.amplitude));
+      if (!o.accepted) {
+        std::printf("rejected: %s\n", o.why_not.c_str());
+        continue;
+      }
+      simulated_samples += o.result.samples_seen;
+      std::printf("%7.2f / %7.2f   %7.2f / %7.2f   %7.2f / %7.2f\n", o.result.max_tracking_error[0] * kNm,
+                  o.result.max_tracking_error[1] * kNm, o.result.rms_tracking_error[0] * kNm,
+                  o.result.rms_tracking_error[1] * kNm, o.result.max_contour_error * kNm, o.result.rms_contour_error * kNm);
+      break;
     }
-    simulated_samples += o.result.samples_seen;
-    std::printf("%10.1f  %12.1f  %9.2f  %7.2f / %7.2f   %7.2f / %7.2f   %7.2f / %7.2f\n", c.radius * kUm, speed * kUm,
-                o.move->frequency, o.result.max_tracking_error[0] * kNm, o.result.max_tracking_error[1] * kNm,
-                o.result.rms_tracking_error[0] * kNm, o.result.rms_tracking_error[1] * kNm, o.result.max_contour_error * kNm,
-                o.result.rms_contour_error * kNm);
   }
 
-  std::printf("\n== Closed-loop cross-coupling X -> Y (Table V: 1.5 %%), FF+FB, X 1 Hz sine 26 um p-p, Y held ==\n");
   {
+    const TrajectoryRequest& coupling = table.at("table5_cross_coupling").request;
+    std::printf("\n== Closed-loop cross-coupling X -> Y (Table V: 1.5 %%), %s, X %g Hz %s %.0f um p-p, Y held ==\n",
+                coupling.mode == 1 ? "FB" : "FF+FB", coupling.frequency,
+                shapeName(static_cast<Shape>(coupling.type)), 2 * coupling.amplitude * kUm);
     SimulatedSession session(sim, gains, settings);
-    const auto o = session.move(paperCrossCouplingRequest(), true);
+    const auto o = session.move(coupling, true);
     simulated_samples += o.result.samples_seen;
     const AxisArray pp = peakToPeak(o.samples, o.move->approach_samples + o.move->settling_samples);
-    std::printf("X p-p %.3f um, Y p-p %.2f nm: closed-loop coupling %.4f %% (open-loop model: -50 dB = 0.32 %%)\n",
+    std::printf("X p-p %.3f um, Y p-p %.2f nm (every sample): closed-loop coupling %.4f %% (open-loop model: -50 dB = 0.32 %%)\n",
                 pp[0] * kUm, pp[1] * kNm, 100 * pp[1] / pp[0]);
   }
 
@@ -159,7 +204,7 @@ int main(int argc, char** argv) {
     SimulatorConfig ideal = SimulatorConfig::ideal();
     ideal.quantisation.enabled = quantised;
     SimulatedSession session(ideal, gains, settings);
-    const auto o = session.move(paperSineRequest(10.0, ControllerMode::kFeedforward));
+    const auto o = session.move(withMode(table.at("table6_sine_10hz_fb").request, ControllerMode::kFeedforward));
     simulated_samples += o.result.samples_seen;
     std::printf("%-34s MTE %.3f nm, RMSTE %.3f nm  (bound: %s)\n", quantised ? "with 16-bit DAC and ADC:" : "without quantisation:",
                 o.result.max_tracking_error[0] * kNm, o.result.rms_tracking_error[0] * kNm,
@@ -170,7 +215,7 @@ int main(int argc, char** argv) {
     // The law's update() alone, FF+FB on both axes along a prepared 10 Hz circle-like sine, fed measurements from
     // the trajectory itself (no plant): what the 50 us loop pays for the controller.
     TrajectoryBuilder builder(settings, {InverseModel(sim.nominal[0], ts), InverseModel(sim.nominal[1], ts)});
-    TrajectoryRequest r = paperSineRequest(10.0, ControllerMode::kFeedforwardFeedback);
+    TrajectoryRequest r = table.at("table6_sine_10hz_ffb").request;
     r.axes = 3;
     r.cycles = 60;
     r.settling_cycles = 1;

@@ -1,6 +1,7 @@
 // Tier-2 (in-process integration) tests: the controller closed around the driver's SimulatedStage through its
 // SampleLoop in manual pacing, every effect on (mismatch, cross-coupling, hysteresis, creep, 1 nm noise, 16-bit
-// DAC/ADC, saturation), fixed seed. The acceptance figures of issue 5, compared with the paper's numbers.
+// DAC/ADC, saturation), fixed seed. The acceptance figures of issue 5, compared with the paper's numbers, on the
+// experiments of config/experiments.yaml (the table experiment_suite runs through ROS).
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -13,6 +14,18 @@ using xystage_driver::SimulatorConfig;
 
 namespace {
 constexpr std::uint64_t kSeed = 1;
+constexpr double kTs = 5e-5;  // s, the simulator's sample period
+
+const ExperimentTable& table() {
+  static const ExperimentTable t = ExperimentTable::load(defaultExperimentsFile());
+  return t;
+}
+const TrajectoryRequest& request(const std::string& label) { return table().at(label).request; }
+
+TrajectoryRequest withMode(TrajectoryRequest r, ControllerMode mode) {
+  r.mode = static_cast<int>(mode);
+  return r;
+}
 
 SimulatorConfig allEffects() {
   SimulatorConfig sim;
@@ -36,10 +49,12 @@ MoveResult run(const TrajectoryRequest& r) {
 TEST(TableVI, TenHertzFeedforwardCutsMteAndRmsteBySeventyPercent) {
   // Given the 5 um p-p 10 Hz sine, When tracked with feedback only and with feedforward + feedback, Then FF+FB
   // cuts both MTE and RMSTE by >= 70 % (Sec. VI.B.2), and FF+FB beats the paper's own 0.096 / 0.021 um.
-  const MoveResult fb = run(paperSineRequest(10.0, ControllerMode::kFeedback));
-  const MoveResult ff = run(paperSineRequest(10.0, ControllerMode::kFeedforwardFeedback));
-  EXPECT_EQ(fb.sample_count, 10000u);  // 5 measured cycles after 10 settling cycles
-  EXPECT_NEAR(fb.window_start, 1.0, 1e-9);
+  const TrajectoryRequest& r = request("table6_sine_10hz_fb");
+  const MoveResult fb = run(r);
+  const MoveResult ff = run(request("table6_sine_10hz_ffb"));
+  // the window is the measured cycles after the settling ones, as the table says
+  EXPECT_EQ(fb.sample_count, static_cast<std::uint64_t>(std::lround((r.cycles - r.settling_cycles) / r.frequency / kTs)));
+  EXPECT_NEAR(fb.window_start, r.settling_cycles / r.frequency, 1e-9);
   EXPECT_GT(fb.rms_tracking_error[0], 20e-9);  // feedback alone does leave a 10 Hz error to cut
   EXPECT_LE(ff.max_tracking_error[0], 0.30 * fb.max_tracking_error[0]);
   EXPECT_LE(ff.rms_tracking_error[0], 0.30 * fb.rms_tracking_error[0]);
@@ -51,8 +66,8 @@ TEST(TableVI, TenHertzFeedforwardCutsMteAndRmsteBySeventyPercent) {
 TEST(TableVI, OneHertzErrorsAreWithinThePapersFigures) {
   // At 1 Hz both controllers are near the sensor noise floor (1 nm RMS, so an MTE of ~5 nm): MTE below the paper's
   // 0.097 um (FB) and 0.041 um (FF+FB), and the feedforward still lowers the RMS error.
-  const MoveResult fb = run(paperSineRequest(1.0, ControllerMode::kFeedback));
-  const MoveResult ff = run(paperSineRequest(1.0, ControllerMode::kFeedforwardFeedback));
+  const MoveResult fb = run(request("table6_sine_1hz_fb"));
+  const MoveResult ff = run(request("table6_sine_1hz_ffb"));
   EXPECT_LT(fb.max_tracking_error[0], 0.097e-6);
   EXPECT_LT(ff.max_tracking_error[0], 0.041e-6);
   EXPECT_LT(ff.rms_tracking_error[0], fb.rms_tracking_error[0]);
@@ -61,9 +76,11 @@ TEST(TableVI, OneHertzErrorsAreWithinThePapersFigures) {
 
 TEST(Fig21, FiveMicrometreStepHasTimeConstantUnder15msAndSmallOvershoot) {
   auto s = session();
-  const StepExperiment e = paperStepRequests();
-  ASSERT_TRUE(s->move(e.hold).accepted);
-  const auto o = s->move(e.step);
+  const TrajectoryRequest& hold = request("fig21_step_hold");
+  const TrajectoryRequest& step = request("fig21_step_5um");
+  ASSERT_NEAR(step.target[0] - hold.target[0], 5e-6, 1e-12);  // the paper's 5 um
+  ASSERT_TRUE(s->move(hold).accepted);
+  const auto o = s->move(step);
   ASSERT_TRUE(o.accepted) << o.why_not;
   const StepFigures& f = o.result.step[0];
   EXPECT_LT(f.time_constant, 15e-3);
@@ -71,17 +88,20 @@ TEST(Fig21, FiveMicrometreStepHasTimeConstantUnder15msAndSmallOvershoot) {
   EXPECT_LT(f.overshoot, 0.05);
   EXPECT_LT(f.settling_time, 50e-3);
   EXPECT_LT(std::abs(f.steady_state_error), 2e-9);
-  // The result's figures are those of the recorded positions: the step is 5 um from 10 um.
-  EXPECT_EQ(o.result.sample_count, 4000u);
+  // The result's window is the step's whole hold.
+  EXPECT_EQ(o.result.sample_count, static_cast<std::uint64_t>(std::lround(step.duration / kTs)));
 }
 
 TEST(Fig20, ThreeNanometreStaircaseIsResolved) {
-  // Given 10 steps of 3 nm held 50 ms each, Then the mean position over the last 25 ms of each level rises by
-  // 3 nm +- 1 nm at every step (the sensor noise is 1 nm RMS per sample, 0.05 nm on a 500-sample mean).
+  // Given the table's 10 steps of 3 nm, Then the mean position over the last half of each level rises by
+  // 3 nm +- 1 nm at every step (the sensor noise is 1 nm RMS per sample, 0.03 nm on a 1000-sample mean).
+  const TrajectoryRequest& r = request("fig20_staircase_3nm");
+  ASSERT_EQ(r.step_height, 3e-9);
+  ASSERT_EQ(r.step_count, 10);
   auto s = session();
-  const auto o = s->move(paperStaircaseRequest(), true);
+  const auto o = s->move(r, true);
   ASSERT_TRUE(o.accepted) << o.why_not;
-  const std::size_t dwell = 1000, first = o.move->approach_samples;
+  const std::size_t dwell = std::lround(r.step_dwell / kTs), first = o.move->approach_samples;
   ASSERT_GE(o.samples.size(), first + 11 * dwell);
   const auto levels = staircaseLevels(o.samples, first, dwell, 11);
   ASSERT_EQ(levels.size(), 11u);
@@ -92,8 +112,8 @@ TEST(Fig20, ThreeNanometreStaircaseIsResolved) {
 TEST(Fig26, TenMicrometreCirclesAtTheFeasibleSpeeds) {
   // 62.8 and 125.6 um/s (1 and 2 Hz): contour error well under 1 % of the radius, and doubling the speed does
   // not more than double it.
-  const MoveResult slow = run(paperCircleRequest(10e-6, 62.8e-6));
-  const MoveResult fast = run(paperCircleRequest(10e-6, 125.6e-6));
+  const MoveResult slow = run(request("fig26_circle_62um_s"));
+  const MoveResult fast = run(request("fig26_circle_126um_s"));
   for (const MoveResult* r : {&slow, &fast}) {
     EXPECT_LT(r->rms_contour_error, 20e-9);
     EXPECT_LT(r->max_contour_error, 60e-9);
@@ -105,9 +125,9 @@ TEST(Fig26, TenMicrometreCirclesAtTheFeasibleSpeeds) {
 TEST(Fig26, FasterTenMicrometreCirclesAreRejectedBecauseTheAmplifierCannotDriveThem) {
   // |Gxx| is 1.68 um/V at 4 Hz and 0.91 um/V at 8 Hz (Eq. 37): 10 um of radius needs a 12 V or 22 V swing on X,
   // more than the 0-10 V amplifier input. The goal is refused before anything moves, saying so.
-  for (double speed : {251.2e-6, 502.4e-6}) {
+  for (const char* label : {"fig26_circle_251um_s", "fig26_circle_502um_s"}) {
     auto s = session();
-    const auto o = s->move(paperCircleRequest(10e-6, speed));
+    const auto o = s->move(request(label));
     EXPECT_FALSE(o.accepted);
     EXPECT_NE(o.why_not.find("x axis"), std::string::npos) << o.why_not;
     EXPECT_NE(o.why_not.find("0 .. 10 V"), std::string::npos) << o.why_not;
@@ -115,22 +135,38 @@ TEST(Fig26, FasterTenMicrometreCirclesAreRejectedBecauseTheAmplifierCannotDriveT
 }
 
 TEST(Fig27, CircleErrorsStayWithinBoundsUpToEightHertz) {
-  // At 4 and 8 Hz with the largest radii the amplifier can drive (7.5 and 4 um), the contour error stays below
-  // 1 % of the radius.
-  const MoveResult f4 = run(paperCircleRequest(7.5e-6, 0.0, 4.0));
-  const MoveResult f8 = run(paperCircleRequest(4e-6, 0.0, 8.0));
-  EXPECT_LT(f4.rms_contour_error, 0.01 * 7.5e-6);
-  EXPECT_LT(f8.rms_contour_error, 0.01 * 4e-6);
+  // At 4 and 8 Hz the first of the table's fallbacks that the amplifier can drive is the largest radius (7.5 and
+  // 4 um), and its contour error stays below 1 % of the radius.
+  struct Case { const char* label; double radius, frequency; };
+  for (const Case c : {Case{"fig26_circle_251um_s", 7.5e-6, 4.0}, Case{"fig26_circle_502um_s", 4e-6, 8.0}}) {
+    const TrajectoryRequest* accepted = nullptr;
+    MoveResult result;
+    for (const TrajectoryRequest& f : table().at(c.label).fallbacks) {
+      auto s = session();
+      const auto o = s->move(f);
+      if (!o.accepted) continue;
+      accepted = &f;
+      result = o.result;
+      break;
+    }
+    ASSERT_NE(accepted, nullptr) << c.label << ": no fallback accepted";
+    EXPECT_EQ(accepted->amplitude, c.radius) << c.label;
+    EXPECT_EQ(accepted->frequency, c.frequency) << c.label;
+    EXPECT_EQ(result.outcome, MoveOutcome::kSucceeded) << c.label;
+    EXPECT_LT(result.rms_contour_error, 0.01 * c.radius) << c.label;
+  }
 }
 
 TEST(TableV, ClosedLoopCrossCouplingIsBelowOnePointFivePercent) {
-  // X tracks a 26 um p-p 1 Hz sine while Y holds in closed loop: Y's peak-to-peak motion is below 1.5 % of X's
-  // (Table V), and below the open-loop coupling of the model (-50 dB = 0.32 %), which the Y loop rejects.
+  // X tracks the table's 30 um p-p triangle while Y holds in closed loop: Y's peak-to-peak motion is below 1.5 %
+  // of X's (Table V), and below the open-loop coupling of the model (-50 dB = 0.32 %), which the Y loop rejects.
+  const TrajectoryRequest& r = request("table5_cross_coupling");
+  ASSERT_EQ(r.axes, kAxisMaskX);
   auto s = session();
-  const auto o = s->move(paperCrossCouplingRequest(), true);
+  const auto o = s->move(r, true);
   ASSERT_TRUE(o.accepted) << o.why_not;
   const AxisArray pp = peakToPeak(o.samples, o.move->approach_samples + o.move->settling_samples);
-  EXPECT_NEAR(pp[0], 26e-6, 0.1e-6);
+  EXPECT_NEAR(pp[0], 2 * r.amplitude, 0.1e-6);
   EXPECT_LT(pp[1] / pp[0], 0.015);
   EXPECT_LT(pp[1] / pp[0], std::pow(10.0, -50.0 / 20.0));
 }
@@ -143,7 +179,7 @@ TEST(Feedforward, AloneReproducesTheSineThroughTheLinearSimulator) {
   SimulatorConfig sim = SimulatorConfig::ideal();
   sim.quantisation.enabled = true;
   auto s = session(sim);
-  const auto o = s->move(paperSineRequest(10.0, ControllerMode::kFeedforward));
+  const auto o = s->move(withMode(request("table6_sine_10hz_fb"), ControllerMode::kFeedforward));
   ASSERT_TRUE(o.accepted) << o.why_not;
   EXPECT_LT(o.result.max_tracking_error[0], 0.7e-9);
   // And it is the inversion that does it: a static inverse p / G(0) would be off by microns (|Gxx(10 Hz)| is a
@@ -152,15 +188,15 @@ TEST(Feedforward, AloneReproducesTheSineThroughTheLinearSimulator) {
 }
 
 TEST(Determinism, SameSeedGivesTheSameResult) {
-  const MoveResult a = run(paperSineRequest(10.0, ControllerMode::kFeedforwardFeedback));
-  const MoveResult b = run(paperSineRequest(10.0, ControllerMode::kFeedforwardFeedback));
+  const MoveResult a = run(request("table6_sine_10hz_ffb"));
+  const MoveResult b = run(request("table6_sine_10hz_ffb"));
   EXPECT_EQ(a.max_tracking_error[0], b.max_tracking_error[0]);  // bit-identical by design (seeded simulator)
   EXPECT_EQ(a.rms_tracking_error[0], b.rms_tracking_error[0]);
 }
 
 TEST(Faults, SensorFaultDuringAMoveEndsItAsFaulted) {
   auto s = session();
-  TrajectoryRequest r = paperSineRequest(10.0, ControllerMode::kFeedforwardFeedback);
+  TrajectoryRequest r = request("table6_sine_10hz_ffb");
   std::string why;
   auto move = s->builder().build(r, s->latest().position, &why);
   ASSERT_NE(move, nullptr) << why;

@@ -1,5 +1,7 @@
-// staircaseLevels and peakToPeak: what the Fig. 20 and Table V tests and control_bench read off the samples.
+// The experiments table (config/experiments.yaml) as the C++ side reads it, and staircaseLevels and peakToPeak: what
+// the Fig. 20 and Table V tests and control_bench read off the samples.
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -45,4 +47,107 @@ TEST(StaircaseLevels, RefusesSamplesThatEndBeforeTheLastDwell) {
   EXPECT_THROW(staircaseLevels(samples, 7, 12, 5), std::invalid_argument);
   EXPECT_THROW(staircaseLevels(samples, 0, 1, 4), std::invalid_argument);
   EXPECT_NO_THROW(staircaseLevels(samples, 7, 12, 4));
+}
+
+namespace {
+const char* const kSmallTable = R"(
+experiments:
+  - label: a_circle
+    reproduces: "Fig. 26"
+    report: circle
+    goal: {type: circle, axes: xy, mode: ff+fb, offset: [18.6e-6, 18.3e-6], amplitude: 10.0e-6, speed: 251.2e-6,
+           cycles: 9, settling_cycles: 4}
+    fallbacks:
+      - {amplitude: 7.5e-6, speed: 0.0, frequency: 4.0}
+  - label: passes
+    reproduces: "Fig. 23"
+    report: repeatability
+    goal: {type: staircase, axes: x, mode: fb, target: [5.0e-6, 20.5e-6], step_height: 2.0e-6, step_count: 14,
+           step_dwell: 0.1}
+    round_trips: 20
+)";
+
+// The error `yaml` gets from the reader ("" when it is accepted).
+std::string refusal(const std::string& yaml) {
+  try {
+    ExperimentTable::parse(yaml, "bad.yaml");
+  } catch (const std::invalid_argument& error) {
+    return error.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(ExperimentTable, ReadsEveryGoalFieldAndFallbacksOverrideOnlyWhatTheyName) {
+  const ExperimentTable t = ExperimentTable::parse(kSmallTable, "small.yaml");
+  ASSERT_EQ(t.experiments().size(), 2u);
+  const Experiment& c = t.at("a_circle");
+  EXPECT_EQ(c.report, "circle");
+  EXPECT_EQ(c.request.type, static_cast<int>(Shape::kCircle));
+  EXPECT_EQ(c.request.axes, 3);
+  EXPECT_EQ(c.request.mode, static_cast<int>(ControllerMode::kFeedforwardFeedback));
+  EXPECT_EQ(c.request.offset[0], 18.6e-6);
+  EXPECT_EQ(c.request.offset[1], 18.3e-6);
+  EXPECT_EQ(c.request.speed, 251.2e-6);
+  EXPECT_EQ(c.request.cycles, 9);
+  EXPECT_EQ(c.request.settling_cycles, 4);
+  EXPECT_EQ(c.request.frequency, 0.0);  // not in the table: the message's 0
+  ASSERT_EQ(c.fallbacks.size(), 1u);
+  EXPECT_EQ(c.fallbacks[0].amplitude, 7.5e-6);
+  EXPECT_EQ(c.fallbacks[0].speed, 0.0);
+  EXPECT_EQ(c.fallbacks[0].frequency, 4.0);
+  EXPECT_EQ(c.fallbacks[0].offset, c.request.offset);  // inherited
+  EXPECT_EQ(c.fallbacks[0].cycles, 9);
+  const Experiment& p = t.at("passes");
+  EXPECT_EQ(p.round_trips, 20);
+  EXPECT_EQ(p.request.step_count, 14);
+  EXPECT_EQ(p.request.target[0], 5e-6);
+  EXPECT_THROW(t.at("no_such_label"), std::invalid_argument);
+}
+
+TEST(ExperimentTable, RefusesWrongEntriesNamingTheFileAndTheKey) {
+  const std::string good = "  - {label: s, reproduces: x, report: sine, goal: {type: sine, axes: x, mode: fb}}\n";
+  EXPECT_EQ(refusal("experiments:\n" + good), "");
+  EXPECT_EQ(refusal("experiments:\n" + good +
+                    "  - {label: t, reproduces: x, report: sine, goal: {type: sine, axes: x, mode: fb, amplitde: 1}}\n"),
+            "bad.yaml: experiments[1] (t).goal.amplitde: unknown goal field (see xystage_msgs/action/Trajectory.action)");
+  EXPECT_NE(refusal("experiments:\n  - {label: t, report: sine, goal: {type: sine, axes: x}}\n")
+                .find("experiments[0] (t).goal.mode: is missing"),
+            std::string::npos);
+  EXPECT_NE(refusal("experiments:\n" + good + good).find("experiments[1].label: 's' appears twice"), std::string::npos);
+  EXPECT_NE(refusal("experiments:\n  - {label: t, report: sine, goal: {type: sine, axes: x, mode: fb, cycles: 2.5}}\n")
+                .find("experiments[0] (t).goal.cycles: '2.5' must be an integer"),
+            std::string::npos);
+  EXPECT_NE(refusal("experiments:\n  - {label: t, report: sine, goal: {type: sine, axes: x, mode: fb, offset: [1]}}\n")
+                .find("goal.offset: must be a list [x, y] in m"),
+            std::string::npos);
+  EXPECT_NE(refusal("experiments:\n  - {label: T, report: sine, goal: {type: sine, axes: x, mode: fb}}\n")
+                .find("experiments[0].label: 'T' must be [a-z0-9_]+"),
+            std::string::npos);
+  EXPECT_NE(refusal("experiments:\n  - {label: t, report: plot, goal: {type: sine, axes: x, mode: fb}}\n")
+                .find("report: 'plot'"),
+            std::string::npos);
+  EXPECT_NE(refusal("experiments:\n  - {label: t, report: sine, goal: {type: sine, axes: z, mode: fb}}\n")
+                .find("goal.axes: 'z' must be one of x, xy, y"),
+            std::string::npos);
+  EXPECT_NE(refusal("experiment: []\n").find("needs a list 'experiments'"), std::string::npos);
+}
+
+TEST(ExperimentTable, TheRepositorysTableHoldsThePapersTableViSine) {
+  // config/experiments.yaml, the file experiment_suite reads (tests/test_experiments.py checks that the Python side
+  // reads every field of every entry as this side does).
+  const ExperimentTable t = ExperimentTable::load(defaultExperimentsFile());
+  const TrajectoryRequest& r = t.at("table6_sine_10hz_ffb").request;
+  EXPECT_EQ(r.type, static_cast<int>(Shape::kSine));
+  EXPECT_EQ(r.axes, kAxisMaskX);
+  EXPECT_EQ(r.mode, static_cast<int>(ControllerMode::kFeedforwardFeedback));
+  EXPECT_EQ(r.amplitude, 2.5e-6);  // 5 um peak-to-peak, Table VI
+  EXPECT_EQ(r.frequency, 10.0);
+  EXPECT_EQ(r.cycles - r.settling_cycles, 5);
+  EXPECT_EQ(t.at("table6_sine_10hz_ffb").report, "sine");
+  for (const char* label : {"setup_centre", "fig20_staircase_3nm", "fig21_step_hold", "fig21_step_5um",
+                            "fig23_repeatability", "table6_sine_1hz_fb", "table6_sine_1hz_ffb", "table6_sine_10hz_fb",
+                            "fig26_circle_62um_s", "fig26_circle_502um_s", "table5_cross_coupling"})
+    EXPECT_NO_THROW(t.at(label)) << label;
+  EXPECT_THROW(ExperimentTable::load("/nonexistent/experiments.yaml"), std::invalid_argument);
 }

@@ -109,11 +109,11 @@ class SystemGoalsTest(unittest.TestCase):
     def test_result_metrics_match_the_recorded_samples(self):
         for analysis in self.analyses.values():
             if analysis.record.succeeded:
-                self.assertEqual(analysis.problems, [], analysis.label)
+                self.assertEqual(analysis.problems, [], analysis.description)
 
     def test_tracking_is_in_the_paper_league(self):
         # loose bounds: a broken controller or a scaled unit (um vs m) fails them by orders of magnitude
-        by_label = {a.label: a for a in self.analyses.values() if a.record.succeeded}
+        by_label = {a.description: a for a in self.analyses.values() if a.record.succeeded}
         fb = [a for a in by_label.values() if a.kind == "sine" and a.record.goal.mode == 1][0]
         fffb = [a for a in by_label.values() if a.kind == "sine" and a.record.goal.mode == 2
                 and a.record.goal.frequency == 10.0][0]

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """stage_report on synthetic bags whose metrics are known in closed form (Given a bag / When it is reported /
-Then the numbers are the analytical ones). Runs under rostest (tests/report_synthetic.test)."""
+Then the numbers are the analytical ones), with goals labelled as experiment_suite labels them (and a bag
+without labels). Runs under rostest (tests/report_synthetic.test)."""
 import json
 import math
 import os
@@ -15,9 +16,9 @@ import roslib.packages
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import synthetic_bag as syn  # noqa: E402
 from actionlib_msgs.msg import GoalStatus  # noqa: E402
-from xystage_bringup import goals  # noqa: E402
+from xystage_bringup import experiments, goals  # noqa: E402
 from xystage_bringup.bagfile import read_recording  # noqa: E402
-from xystage_bringup.report import analyse, format_report, repeatability_of, staircase_resolved  # noqa: E402
+from xystage_bringup.report import analyse, classify, format_report, repeatability_of, staircase_resolved  # noqa: E402
 
 NM = 1e-9
 STAGE_REPORT = roslib.packages.find_node("xystage_bringup", "stage_report")[0]   # the installed command
@@ -32,6 +33,13 @@ REP_HALF_SPREAD = 12 * NM                         # +- alternating per pass
 REP_COUPLING = 0.004
 CROSS = 0.006
 PASSES = 4
+KINDS = experiments.report_kinds(experiments.load_table())   # config/experiments.yaml
+
+
+def labelled(goal, label, labels=True):
+    """The goal with its label (as experiment_suite sends it), or none (a bag older than the label field)."""
+    goal.label = label if labels else ""
+    return goal
 
 
 def hold(run, x, y, seconds):
@@ -39,20 +47,24 @@ def hold(run, x, y, seconds):
     return run.add((np.full(n, x), np.full(n, y)), (np.full(n, x), np.full(n, y)))
 
 
-def build_run(wrong_server_rmste=False):
+def build_run(wrong_server_rmste=False, labels=True):
+    """Every kind of experiment with closed-form metrics. With `labels` each goal carries the label of its
+    entry in config/experiments.yaml; the Y step is labelled as the Fig. 21 set-up hold, which its content
+    alone would call a step (so that the labels are seen to decide); the rejected goal has a label the table
+    does not know."""
     run = syn.SyntheticRun()
     hold(run, X0, Y0, 0.01)
     # step on X, first order
     ref, pos = syn.first_order_step(X0, 5 * UM, TAU, 0.1)
     first = run.add((ref, np.full(ref.size, Y0)), (pos, np.full(ref.size, Y0)))
-    run.add_goal(goals.step([X0 + 5 * UM, Y0], "x"), first, first, first + ref.size - 1,
+    run.add_goal(labelled(goals.step([X0 + 5 * UM, Y0], "x"), "fig21_step_5um", labels), first, first, first + ref.size - 1,
                  max_tracking_error=[5 * UM, 0.0],
                  rms_tracking_error=[float(np.sqrt(np.mean((ref - pos) ** 2))), 0.0])
     x_now = X0 + 5 * UM
     # step on Y, second order
     ref, pos = syn.second_order_step(Y0, -4 * UM, ZETA, WN, 0.05)
     first = run.add((np.full(ref.size, x_now), ref), (np.full(ref.size, x_now), pos))
-    run.add_goal(goals.step([x_now, Y0 - 4 * UM], "y"), first, first, first + ref.size - 1,
+    run.add_goal(labelled(goals.step([x_now, Y0 - 4 * UM], "y"), "fig21_step_hold", labels), first, first, first + ref.size - 1,
                  max_tracking_error=[0.0, 4 * UM],
                  rms_tracking_error=[0.0, float(np.sqrt(np.mean((ref - pos) ** 2)))])
     y_now = Y0 - 4 * UM
@@ -61,8 +73,9 @@ def build_run(wrong_server_rmste=False):
         ref, pos = syn.sine_with_error(x_now, 2.5 * UM, frequency, error, 2)
         first = run.add((ref, np.full(ref.size, y_now)), (pos, np.full(ref.size, y_now)))
         rms = error / math.sqrt(2) * (2.0 if wrong_server_rmste and frequency == 10.0 else 1.0)
-        run.add_goal(goals.periodic("sine", 2.5 * UM, frequency, [x_now, y_now], "x", mode, cycles=2),
-                     first, first, first + ref.size - 1, max_tracking_error=[error, 0.0],
+        label = f"table6_sine_{frequency:g}hz_{'fb' if mode == 'fb' else 'ffb'}"
+        run.add_goal(labelled(goals.periodic("sine", 2.5 * UM, frequency, [x_now, y_now], "x", mode, cycles=2),
+                              label, labels), first, first, first + ref.size - 1, max_tracking_error=[error, 0.0],
                      rms_tracking_error=[rms, 0.0])
     # circle r = 10 um at 251.2 um/s (4 Hz), radial error delta cos(3 phi)
     centre = (20.5 * UM, 20.5 * UM)
@@ -74,7 +87,8 @@ def build_run(wrong_server_rmste=False):
     rx, ry = centre[0] + 10 * UM * np.cos(phi), centre[1] + 10 * UM * np.sin(phi)
     px, py = centre[0] + radius * np.cos(phi), centre[1] + radius * np.sin(phi)
     first = run.add((rx, ry), (px, py))
-    run.add_goal(goals.circle(10 * UM, speed, centre=centre, cycles=1), first, first, first + t.size - 1,
+    run.add_goal(labelled(goals.circle(10 * UM, speed, centre=centre, cycles=1), "fig26_circle_251um_s", labels),
+                 first, first, first + t.size - 1,
                  max_tracking_error=[float(np.max(np.abs(rx - px))), float(np.max(np.abs(ry - py)))],
                  rms_tracking_error=[float(np.sqrt(np.mean((rx - px) ** 2))),
                                      float(np.sqrt(np.mean((ry - py) ** 2)))],
@@ -92,7 +106,9 @@ def build_run(wrong_server_rmste=False):
         step = 2 * UM if n % 2 == 0 else -2 * UM
         start = targets[0] if n % 2 == 0 else targets[-1]
         errors = ref - pos
-        run.add_goal(goals.staircase([start, Y0], step, 14, 0.01, "x"), first, first, first + ref.size - 1,
+        direction = "forward" if n % 2 == 0 else "backward"
+        run.add_goal(labelled(goals.staircase([start, Y0], step, 14, 0.01, "x"),
+                              f"fig23_repeatability/{direction}_{n // 2 + 1}", labels), first, first, first + ref.size - 1,
                      max_tracking_error=[float(np.max(np.abs(errors))),
                                          float(np.max(np.abs(REP_COUPLING * (pos - targets[0]))))],
                      rms_tracking_error=[float(np.sqrt(np.mean(errors ** 2))),
@@ -104,7 +120,8 @@ def build_run(wrong_server_rmste=False):
     pos = ref + rng.normal(0.0, 1 * NM, ref.size)
     first = run.add((ref, np.full(ref.size, Y0)), (pos, np.full(ref.size, Y0)))
     e = ref - pos
-    run.add_goal(goals.staircase([20 * UM, Y0], 3 * NM, 10, 0.1, "x"), first, first, first + ref.size - 1,
+    run.add_goal(labelled(goals.staircase([20 * UM, Y0], 3 * NM, 10, 0.1, "x"), "fig20_staircase_3nm", labels),
+                 first, first, first + ref.size - 1,
                  max_tracking_error=[float(np.max(np.abs(e))), 0.0],
                  rms_tracking_error=[float(np.sqrt(np.mean(e ** 2))), 0.0])
     # cross coupling: X triangle over 30 um, Y follows CROSS * x
@@ -113,12 +130,13 @@ def build_run(wrong_server_rmste=False):
     x = 20.5 * UM + 15 * UM * tri
     y = Y0 + CROSS * (x - 20.5 * UM)
     first = run.add((x, np.full(x.size, Y0)), (x, y))
-    run.add_goal(goals.periodic("triangle", 15 * UM, 1.0, [20.5 * UM, Y0], "x", "fb", cycles=2), first, first,
+    run.add_goal(labelled(goals.periodic("triangle", 15 * UM, 1.0, [20.5 * UM, Y0], "x", "fb", cycles=2),
+                          "table5_cross_coupling", labels), first, first,
                  first + x.size - 1, max_tracking_error=[0.0, float(np.max(np.abs(y - Y0)))],
                  rms_tracking_error=[0.0, float(np.sqrt(np.mean((y - Y0) ** 2)))])
     # a rejected goal
     first = hold(run, 20.5 * UM, Y0, 0.01)
-    rejected = goals.step([50 * UM, Y0], "x")
+    rejected = labelled(goals.step([50 * UM, Y0], "x"), "stage_client_step", labels)
     run.add_goal(rejected, first, 0, 0, status=GoalStatus.REJECTED, error_code=1,
                  error_string="target[0] = 5e-05 m is outside the travel 0..4.1e-05 m", sample_count=0)
     hold(run, 20.5 * UM, Y0, 0.01)
@@ -132,7 +150,7 @@ class SyntheticBagTest(unittest.TestCase):
         cls.good = os.path.join(cls.directory, "good.bag")
         build_run().write(cls.good)
         cls.recording = read_recording(cls.good)
-        cls.analyses = analyse(cls.recording)
+        cls.analyses = analyse(cls.recording, KINDS)
         cls.by_kind = {}
         for a in cls.analyses:
             cls.by_kind.setdefault(a.kind, []).append(a)
@@ -140,9 +158,11 @@ class SyntheticBagTest(unittest.TestCase):
     def test_bag_is_read_without_gaps_and_every_goal_is_segmented(self):
         self.assertEqual(self.recording.samples.gaps, [])
         self.assertEqual(len(self.analyses), 2 + 2 + 1 + PASSES + 1 + 1 + 1)
-        self.assertEqual(set(self.by_kind), {"circle", "cross_coupling", "repeatability", "resolution", "sine",
+        self.assertEqual(set(self.by_kind), {"circle", "cross_coupling", "repeatability", "resolution", "setup", "sine",
                                              "step"})
         self.assertEqual(len(self.by_kind["repeatability"]), PASSES)
+        # the Y step is labelled as a set-up hold; the rejected step's label is not in the table: guessed
+        self.assertEqual([a.label for a in self.by_kind["step"]], ["fig21_step_5um", "stage_client_step"])
         self.assertEqual(self.by_kind["step"][0].record.status_name, "SUCCEEDED")
 
     def test_sine_errors_match_closed_form(self):
@@ -162,7 +182,7 @@ class SyntheticBagTest(unittest.TestCase):
         self.assertAlmostEqual(s.overshoot, 0.0, delta=1e-9)
 
     def test_second_order_overshoot_matches_closed_form(self):
-        a = [a for a in self.by_kind["step"] if a.moving == [1]][0]
+        a = [a for a in self.by_kind["setup"] if a.moving == [1]][0]   # step figures of any step goal
         expected = math.exp(-ZETA * math.pi / math.sqrt(1 - ZETA ** 2))
         self.assertAlmostEqual(a.step[1].overshoot, expected, delta=0.002)
         self.assertLess(a.step[1].height, 0.0)
@@ -205,10 +225,40 @@ class SyntheticBagTest(unittest.TestCase):
         self.assertIn("outside the travel", rejected[0].problems[0])
         self.assertIn("Table VI", format_report(self.recording, self.analyses))
 
+    def test_labels_decide_the_experiment_and_unknown_labels_are_guessed_and_said(self):
+        by_label = {a.label: a for a in self.analyses}
+        self.assertEqual(by_label["fig21_step_hold"].kind, "setup")
+        self.assertEqual(classify(by_label["fig21_step_hold"].record.goal), "step")   # what content alone says
+        self.assertFalse(by_label["fig23_repeatability/backward_2"].guessed)
+        self.assertTrue(by_label["stage_client_step"].guessed)
+        self.assertEqual(sum(a.guessed for a in self.analyses), 1)
+        text = format_report(self.recording, self.analyses)
+        self.assertIn("NOTE: 1 of 12 goals (0 without a label, 1 with a label config/experiments.yaml does not have)",
+                      text)
+        self.assertIn("table6_sine_10hz_ffb", text)
+        step_table = text.split("Fig. 21")[1].split("Fig. 20")[0]
+        self.assertIn("5.000", step_table)                                            # the X step only,
+        self.assertNotIn("-4.000", step_table)                                        # not the 4 um Y hold
+
+    def test_a_bag_without_labels_is_reported_by_content_and_says_so(self):
+        path = os.path.join(self.directory, "unlabelled.bag")
+        build_run(labels=False).write(path)
+        recording = read_recording(path)
+        analyses = analyse(recording, KINDS)
+        self.assertTrue(all(a.guessed and a.label == "" for a in analyses))
+        kinds = [a.kind for a in analyses]
+        self.assertEqual(kinds.count("step"), 2 + 1)                # both steps and the rejected one: no labels
+        self.assertEqual(kinds.count("repeatability"), PASSES)
+        self.assertEqual(kinds.count("cross_coupling"), 1)
+        self.assertEqual(kinds.count("setup"), 0)
+        self.assertIn("NOTE: 12 of 12 goals (12 without a label, 0 with a label", format_report(recording, analyses))
+        rep = repeatability_of(analyses)
+        self.assertAlmostEqual(rep.repeatability / NM, REP_HALF_SPREAD / NM, delta=1e-3)   # same numbers
+
     def test_disagreeing_server_result_is_flagged(self):
         path = os.path.join(self.directory, "wrong.bag")
         build_run(wrong_server_rmste=True).write(path)
-        analyses = analyse(read_recording(path))
+        analyses = analyse(read_recording(path), KINDS)
         flagged = [a for a in analyses if a.kind == "sine" and a.problems]
         self.assertEqual(len(flagged), 1)
         self.assertIn("RMSTE", flagged[0].problems[0])
@@ -222,7 +272,7 @@ class SyntheticBagTest(unittest.TestCase):
         self.assertEqual(len(recording.samples.gaps), 1)
         self.assertEqual(recording.samples.gaps[0].first_missing, 5 * syn.BLOCK)
         self.assertEqual(recording.samples.gaps[0].count, syn.BLOCK)
-        step = [a for a in analyse(recording) if a.kind == "step"][0]
+        step = [a for a in analyse(recording, KINDS) if a.kind == "step"][0]
         self.assertIn("missing", step.problems[0])
         report = subprocess.run([STAGE_REPORT, path, "--strict"], capture_output=True, text=True)
         self.assertEqual(report.returncode, 1, report.stderr)
@@ -241,6 +291,9 @@ class SyntheticBagTest(unittest.TestCase):
             numbers = json.load(f)
         self.assertAlmostEqual(numbers["repeatability"]["repeatability"] / NM, REP_HALF_SPREAD / NM, delta=1e-3)
         self.assertIn("0.097", report.stdout)      # the paper's Table VI value is printed beside ours
+        self.assertNotIn("NOTE: 0", report.stdout)
+        self.assertEqual([g["label"] for g in numbers["goals"]][:3],
+                         ["fig21_step_5um", "fig21_step_hold", "table6_sine_1hz_fb"])
 
 
 if __name__ == "__main__":

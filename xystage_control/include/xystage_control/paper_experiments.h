@@ -1,9 +1,12 @@
-// The paper's control experiments as TrajectoryRequests, and how its staircase figure is read off the recorded
-// samples: one definition shared by control_bench (which prints them beside the paper's numbers) and the
-// integration tests (which assert on them), so that both always run the same experiment. ROS-free, SI units.
+// The paper's control experiments, read from the one table config/experiments.yaml that experiment_suite
+// (Python) reads too, and how its staircase and cross-coupling figures are read off the recorded samples:
+// control_bench prints them beside the paper's numbers and the integration tests assert on them, so that the
+// suite, the bench and the tests always run the same experiments. ROS-free, SI units.
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
+#include <string>
 #include <vector>
 
 #include "xystage_control/trajectory.h"
@@ -11,28 +14,42 @@
 
 namespace xystage_control {
 
-/// Table VI: a 5 um peak-to-peak sine on X at `frequency` (the paper uses 1 Hz and 10 Hz) around 20 um on both
-/// axes, tracked with `mode`; cycles and settling cycles are the builder's defaults.
-TrajectoryRequest paperSineRequest(double frequency, ControllerMode mode);
-
-/// Fig. 21: the 5 um step on X from 10 um to 15 um, FEEDBACK. `hold` brings X to 10 um and rests there 0.3 s so
-/// that the step starts from rest; `step` then goes to 15 um and is measured over 0.2 s.
-struct StepExperiment {
-  TrajectoryRequest hold;
-  TrajectoryRequest step;
+/// One entry of config/experiments.yaml (the file's header documents every key).
+struct Experiment {
+  std::string label;                          ///< [a-z0-9_]+, what TrajectoryGoal.label carries
+  std::string reproduces;                     ///< the paper's figure or table, in words
+  std::string report;                         ///< what the report takes from it: setup, resolution, step, ...
+  TrajectoryRequest request;                  ///< every goal field (0 where the table says nothing)
+  std::vector<TrajectoryRequest> fallbacks;   ///< tried in order when `request` is rejected as infeasible
+  std::int64_t round_trips = 0;               ///< repeatability only: forward + backward passes
 };
-StepExperiment paperStepRequests();
 
-/// Fig. 20: the 3 nm staircase on X, FEEDBACK: 10 steps of 3 nm held 50 ms each (1000 samples at 50 us), from 15 um.
-TrajectoryRequest paperStaircaseRequest();
+/// The table, validated on load.
+class ExperimentTable {
+ public:
+  /// Throws std::invalid_argument naming the file and the key (e.g. "experiments[3] (fig21_step_5um).goal.amplitde:
+  /// unknown goal field") when the file cannot be read or an entry is wrong.
+  static ExperimentTable load(const std::string& path);
+  /// Parses `yaml` text; `path` only names it in the errors.
+  static ExperimentTable parse(const std::string& yaml, const std::string& path);
 
-/// Figs. 26-27: a circle of `radius` on both axes, FF+FB, centred at (18.6, 18.3) um (5 V through G(0) on each
-/// axis: the most room for the sine voltages); set either `speed` (m/s) or `frequency` (Hz), the other 0.
-TrajectoryRequest paperCircleRequest(double radius, double speed, double frequency = 0.0);
+  /// The entry labelled `label`; throws std::invalid_argument naming the label and the file.
+  const Experiment& at(const std::string& label) const;
+  const std::vector<Experiment>& experiments() const { return experiments_; }
+  const std::string& path() const { return path_; }
 
-/// Table V: X tracks a 26 um peak-to-peak 1 Hz sine (FF+FB) around 18 um while Y holds in closed loop, to measure
-/// the closed-loop cross-coupling X -> Y.
-TrajectoryRequest paperCrossCouplingRequest();
+ private:
+  std::string path_;
+  std::vector<Experiment> experiments_;
+};
+
+/// The repository's config/experiments.yaml (the path is fixed at build time: the table lives in the source tree,
+/// in xystage_bringup's config/).
+std::string defaultExperimentsFile();
+
+/// `request` as one line "type=sine axes=1 mode=2 target=a,b ..." with every field at full precision (%.17g): what
+/// `control_bench --list-experiments` prints and the Python test compares with its own reading of the table.
+std::string formatRequest(const TrajectoryRequest& request);
 
 /// Peak-to-peak position of each axis over samples[first ..]: Table V's closed-loop cross-coupling is Y's over X's,
 /// from `first` = the end of the approach and settling cycles. Throws std::invalid_argument when nothing is left.

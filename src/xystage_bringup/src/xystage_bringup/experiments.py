@@ -1,85 +1,164 @@
-"""The experiments of Sec. V-VI of the paper as trajectory goals (SI units), in the order the suite runs them."""
-import math
+"""The paper's experiments (Sec. V-VI) from the one table config/experiments.yaml, which control_bench and the
+C++ tests read too (xystage_control/paper_experiments.h); as labelled trajectory goals (SI units), in the order
+the suite runs them."""
+import os
+import re
 from dataclasses import dataclass, field
-from typing import List
+from typing import Dict, List, Optional
 
-from xystage_bringup import goals, paper
+import yaml
 
-C = goals.CENTRE
-FALLBACK_RADII = (7.5e-6, 5e-6, 4e-6, 3e-6, 2e-6)   # m
-MEASURED_CYCLES = 3      # periods in the metrics window of every periodic experiment
-SETTLING_TIME = 1.0      # s excluded before the window (at least two periods)
+from xystage_bringup import goals
+
+LABEL_PATTERN = re.compile(r"^[a-z0-9_]+$")
+REPORTS = ("setup", "resolution", "step", "repeatability", "sine", "triangle", "circle", "cross_coupling")
+ENTRY_KEYS = {"label", "reproduces", "report", "goal", "fallbacks", "round_trips"}
+PAIR_FIELDS = ("target", "offset")
+FLOAT_FIELDS = ("step_height", "step_dwell", "duration", "amplitude", "frequency", "speed", "approach_time")
+INT_FIELDS = ("step_count", "direction", "cycles", "settling_cycles", "harmonics")
+ENUM_FIELDS = {"type": goals.TYPES, "axes": goals.AXES, "mode": goals.MODES}
+GOAL_FIELDS = set(PAIR_FIELDS) | set(FLOAT_FIELDS) | set(INT_FIELDS) | set(ENUM_FIELDS)
+SEPARATOR = "/"   # goal label = "<experiment label>" or "<experiment label>/<pass or fallback>"
 
 
-def settling_cycles(frequency: float) -> int:
-    return max(2, int(math.ceil(SETTLING_TIME * frequency - 1e-9)))
+@dataclass
+class TableEntry:
+    """One experiment of config/experiments.yaml."""
+    label: str
+    reproduces: str
+    report: str
+    goal: object                                        # xystage_msgs/TrajectoryGoal, label set
+    fallbacks: List[object] = field(default_factory=list)
+    round_trips: int = 0
 
 
 @dataclass
 class Experiment:
-    name: str           # what it reproduces
-    goal: object        # xystage_msgs/TrajectoryGoal
-    # Tried in order when the server rejects `goal` as INVALID_GOAL (for example a path whose inverse-model
-    # voltage leaves the 0-10 V range): the nearest experiment this stage can do, reported as such.
+    """One step of the suite: a labelled goal and, tried in order when the server rejects it as INVALID_GOAL
+    (for example a path whose inverse-model voltage leaves the 0-10 V range), the nearest experiments this
+    stage can do, reported as such."""
+    name: str
+    goal: object
     fallbacks: List[object] = field(default_factory=list)
 
 
-def suite(round_trips: int = paper.REPEATABILITY_ROUND_TRIPS, repeatability_dwell: float = 0.1) -> List[Experiment]:
-    """Every experiment of the paper's Sec. V-VI. `round_trips` shortens the repeatability test (Fig. 23)."""
-    if round_trips < 1:
+def default_path() -> str:
+    """$XYSTAGE_EXPERIMENTS, else config/experiments.yaml of the xystage_bringup package."""
+    if os.environ.get("XYSTAGE_EXPERIMENTS"):
+        return os.environ["XYSTAGE_EXPERIMENTS"]
+    import rospkg
+    return os.path.join(rospkg.RosPack().get_path("xystage_bringup"), "config", "experiments.yaml")
+
+
+def experiment_of(label: str) -> str:
+    """The table label a goal label belongs to ("fig23_repeatability/forward_2" -> "fig23_repeatability")."""
+    return (label or "").split(SEPARATOR, 1)[0]
+
+
+def _goal_fields(goal, values, where: str, path: str) -> None:
+    if not isinstance(values, dict):
+        raise ValueError(f"{path}: {where} must be a mapping of goal fields, got {values!r}")
+    for key, value in values.items():
+        name = f"{where}.{key}"
+        if key not in GOAL_FIELDS:
+            raise ValueError(f"{path}: {name}: unknown goal field (known: {', '.join(sorted(GOAL_FIELDS))})")
+        try:
+            if key in ENUM_FIELDS:
+                if str(value).lower() not in ENUM_FIELDS[key]:
+                    raise ValueError(f"one of {', '.join(ENUM_FIELDS[key])}")
+                setattr(goal, key, ENUM_FIELDS[key][str(value).lower()])
+            elif key in PAIR_FIELDS:
+                if not isinstance(value, list) or len(value) != 2:
+                    raise ValueError("a list [x, y] in m")
+                setattr(goal, key, [float(v) for v in value])
+            elif key in INT_FIELDS:
+                if isinstance(value, bool) or not isinstance(value, int):
+                    raise ValueError("an integer")
+                setattr(goal, key, value)
+            else:
+                if isinstance(value, bool) or not isinstance(value, (int, float)):
+                    raise ValueError("a number (SI units)")
+                setattr(goal, key, float(value))
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"{path}: {name} = {value!r} must be {error}") from None
+
+
+def load_table(path: Optional[str] = None) -> List[TableEntry]:
+    """Every entry of the table, validated; ValueError names the file and the key that is wrong."""
+    path = path or default_path()
+    with open(path) as f:
+        document = yaml.safe_load(f)
+    if not isinstance(document, dict) or not isinstance(document.get("experiments"), list):
+        raise ValueError(f"{path}: needs a list 'experiments'")
+    entries, seen = [], set()
+    for n, item in enumerate(document["experiments"]):
+        where = f"experiments[{n}]"
+        if not isinstance(item, dict):
+            raise ValueError(f"{path}: {where} must be a mapping")
+        unknown = set(item) - ENTRY_KEYS
+        if unknown:
+            raise ValueError(f"{path}: {where}.{sorted(unknown)[0]}: unknown key (known: {', '.join(sorted(ENTRY_KEYS))})")
+        label = item.get("label")
+        if not isinstance(label, str) or not LABEL_PATTERN.match(label):
+            raise ValueError(f"{path}: {where}.label = {label!r} must be [a-z0-9_]+")
+        if label in seen:
+            raise ValueError(f"{path}: {where}.label = {label!r} appears twice")
+        seen.add(label)
+        where = f"experiments[{n}] ({label})"
+        if item.get("report") not in REPORTS:
+            raise ValueError(f"{path}: {where}.report = {item.get('report')!r} must be one of {', '.join(REPORTS)}")
+        for key in ("type", "axes", "mode"):
+            if key not in (item.get("goal") or {}):
+                raise ValueError(f"{path}: {where}.goal.{key} is missing")
+        goal = goals.TrajectoryGoal()
+        _goal_fields(goal, item["goal"], where + ".goal", path)
+        goal.label = label
+        fallbacks = []
+        for k, override in enumerate(item.get("fallbacks") or []):
+            fallback = goals.copy(goal)
+            _goal_fields(fallback, override, f"{where}.fallbacks[{k}]", path)
+            fallback.label = f"{label}{SEPARATOR}fallback_{k + 1}"
+            fallbacks.append(fallback)
+        round_trips = item.get("round_trips", 0)
+        if isinstance(round_trips, bool) or not isinstance(round_trips, int) or round_trips < 0:
+            raise ValueError(f"{path}: {where}.round_trips = {round_trips!r} must be an integer >= 0")
+        if round_trips and goal.type != goals.TYPES["staircase"]:
+            raise ValueError(f"{path}: {where}.round_trips needs a staircase goal")
+        entries.append(TableEntry(label, str(item.get("reproduces", "")), item["report"], goal, fallbacks,
+                                  round_trips))
+    return entries
+
+
+def report_kinds(entries: List[TableEntry]) -> Dict[str, str]:
+    """Table label -> what the report takes from it."""
+    return {entry.label: entry.report for entry in entries}
+
+
+def suite(round_trips: Optional[int] = None, repeatability_dwell: Optional[float] = None,
+          path: Optional[str] = None) -> List[Experiment]:
+    """Every experiment of the table as labelled goals. `round_trips` and `repeatability_dwell` override the
+    table's repeatability test (Fig. 23) to shorten it."""
+    if round_trips is not None and round_trips < 1:
         raise ValueError(f"round_trips must be >= 1, got {round_trips}")
-    if not repeatability_dwell > 0:
+    if repeatability_dwell is not None and not repeatability_dwell > 0:
         raise ValueError(f"repeatability_dwell must be > 0 s, got {repeatability_dwell}")
     out = []
-    # both axes to the middle of the travel first: an axis left at 0 m sits against the 0 V end of its range
-    out.append(Experiment("set-up: both axes to the centre", goals.step([C, C], "xy", "fb", duration=0.5)))
-    # Fig. 20: 3 nm staircase with the PID only
-    out.append(Experiment("Fig. 20 resolution: 3 nm staircase on X",
-                          goals.staircase([C, C], paper.RESOLUTION, 10, 0.1, "x", "fb")))
-    # Fig. 21: 5 um step on X from a settled start
-    out.append(Experiment("Fig. 21 set-up: hold X at 15 um", goals.step([15e-6, C], "x", "fb", duration=0.1)))
-    out.append(Experiment("Fig. 21: 5 um step on X", goals.step([15e-6 + paper.STEP_HEIGHT, C], "x", "fb",
-                                                              duration=0.2)))
-    # Fig. 23 / Table V: 15 positions along X, 2 um apart, back and forth
-    first = 5e-6
-    last = first + (paper.REPEATABILITY_POSITIONS - 1) * paper.REPEATABILITY_STEP
-    count = paper.REPEATABILITY_POSITIONS - 1
-    for trip in range(round_trips):
-        out.append(Experiment(f"Fig. 23 repeatability: forward pass {trip + 1}/{round_trips}",
-                              goals.staircase([first, C], paper.REPEATABILITY_STEP, count, repeatability_dwell,
-                                              "x", "fb")))
-        out.append(Experiment(f"Fig. 23 repeatability: backward pass {trip + 1}/{round_trips}",
-                              goals.staircase([last, C], -paper.REPEATABILITY_STEP, count, repeatability_dwell,
-                                              "x", "fb")))
-    # Table VI, Figs. 24-25: 5 um p-p sines at 1 and 10 Hz, feedback only and feedforward + feedback.
-    # Metrics over MEASURED_CYCLES periods after settling (creep and the integrator need about 1 s).
-    for frequency in (1.0, 10.0):
-        for mode in ("fb", "ff+fb"):
-            settle = settling_cycles(frequency)
-            out.append(Experiment(f"Table VI: {frequency:g} Hz sine, {mode.upper()}",
-                                  goals.periodic("sine", paper.SINE_AMPLITUDE, frequency, [C, C], "x", mode,
-                                                 cycles=settle + MEASURED_CYCLES, settling_cycles=settle)))
-    # Eqs. 41-42: triangle with the harmonic feedforward
-    for mode in ("fb", "ff+fb"):
-        settle = settling_cycles(5.0)
-        out.append(Experiment(f"Eq. 42: 5 um p-p 5 Hz triangle, {mode.upper()}",
-                              goals.periodic("triangle", paper.SINE_AMPLITUDE, 5.0, [C, C], "x", mode,
-                                             cycles=settle + MEASURED_CYCLES, settling_cycles=settle, harmonics=9)))
-    # Figs. 26-27: 10 um circles at four speeds (1, 2, 4, 8 Hz). Eq. (37) has a pole near 2 Hz, so at 4 and
-    # 8 Hz the inverse needs more than the 0-10 V amplifier input for 10 um; then the same frequency is run
-    # with the largest of FALLBACK_RADII the server accepts.
-    for speed in paper.CIRCLE_SPEEDS:
-        frequency = speed / (2 * math.pi * paper.CIRCLE_RADIUS)
-        settle = settling_cycles(frequency)
-
-        def circle(radius):
-            return goals.circle(radius, 2 * math.pi * radius * frequency, centre=[C, C], mode="ff+fb",
-                                cycles=settle + MEASURED_CYCLES, settling_cycles=settle)
-        out.append(Experiment(f"Figs. 26-27: circle at {speed * 1e6:.1f} um/s", circle(paper.CIRCLE_RADIUS),
-                              [circle(r) for r in FALLBACK_RADII]))
-    # Table V / Fig. 24(a): X over 30 um while Y holds, closed loop
-    # slow (0.25 Hz): the harmonics of a 30 um triangle must stay inside 0-10 V through Eq. (37)'s 2 Hz pole
-    out.append(Experiment("Table V cross coupling: X triangle over 30 um, Y held",
-                          goals.periodic("triangle", 15e-6, 0.25, [C, C], "x", "fb", cycles=2, settling_cycles=1,
-                                         harmonics=9)))
+    for entry in load_table(path):
+        if not entry.round_trips:
+            out.append(Experiment(entry.reproduces, entry.goal, entry.fallbacks))
+            continue
+        trips = round_trips or entry.round_trips
+        forward = goals.copy(entry.goal)
+        if repeatability_dwell is not None:
+            forward.step_dwell = repeatability_dwell
+        backward = goals.copy(forward)
+        backward.target = [forward.target[0], forward.target[1]]
+        moving = 0 if forward.axes & goals.AXES["x"] else 1
+        backward.target[moving] += forward.step_count * forward.step_height
+        backward.step_height = -forward.step_height
+        for trip in range(1, trips + 1):
+            for direction, template in (("forward", forward), ("backward", backward)):
+                goal = goals.copy(template)
+                goal.label = f"{entry.label}{SEPARATOR}{direction}_{trip}"
+                out.append(Experiment(f"{entry.reproduces}: {direction} pass {trip}/{trips}", goal))
     return out

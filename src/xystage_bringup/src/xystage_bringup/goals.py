@@ -1,4 +1,5 @@
 """Building xystage_msgs/TrajectoryGoal messages in SI units (used by stage_client and experiment_suite)."""
+import copy as _copy
 import math
 
 from xystage_msgs.msg import ControllerMode, TrajectoryGoal
@@ -58,6 +59,11 @@ def circle(radius, speed=0.0, frequency=0.0, centre=(CENTRE, CENTRE), direction=
     goal.speed = speed
     goal.direction = direction
     return goal
+
+
+def copy(goal: TrajectoryGoal) -> TrajectoryGoal:
+    """An independent copy (the arrays too), label included."""
+    return _copy.deepcopy(goal)
 
 
 def nominal_duration(goal: TrajectoryGoal) -> float:

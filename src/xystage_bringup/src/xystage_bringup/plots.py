@@ -130,7 +130,7 @@ def write_plots(analyses: List[GoalAnalysis], directory: str) -> List[str]:
         axis = a.moving[0] if a.moving else 0
         fig, ax = plt.subplots(figsize=(6.4, 4.0))
         _trace(ax, a.window.t, a.window.reference[axis], a.window.position[axis], 1e6)
-        ax.set_title(f"triangle tracking: {a.label}", fontsize=10)
+        ax.set_title(f"triangle tracking: {a.description}", fontsize=10)
         ax.set_xlabel("time (s)")
         ax.set_ylabel(f"{'XY'[axis]} position (um)")
         ax.legend(loc="upper right")

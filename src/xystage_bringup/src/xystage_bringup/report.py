@@ -1,8 +1,13 @@
 """Segment a recorded run per trajectory goal, recompute its metrics from the samples, and print the
-paper-style tables (Table VI, Fig. 27, Figs. 20-21, Fig. 23 / Table V) beside the paper's numbers."""
+paper-style tables (Table VI, Fig. 27, Figs. 20-21, Fig. 23 / Table V) beside the paper's numbers.
+
+Which table a goal belongs to comes from its label (TrajectoryGoal.label, set by experiment_suite from
+config/experiments.yaml). Goals without a label (bags recorded before goals carried one, or another client's
+goals) and labels the table does not know are classified from the goal's content instead (classify()), and
+the report says so."""
 import math
 from dataclasses import dataclass, field
-from typing import List, Optional
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -24,8 +29,10 @@ REPEATABILITY_READING = 1e-3   # s averaged into one reading of a position (Fig.
 class GoalAnalysis:
     """What the report knows about one goal: the request, the server's result, our own recomputation."""
     record: GoalRecord
-    kind: str = ""                          # experiment class, see classify()
-    label: str = ""                         # human description
+    kind: str = ""                          # experiment class: the table's `report` of its label, or classify()
+    description: str = ""                   # human description of the goal
+    label: str = ""                         # the goal's label (TrajectoryGoal.label), "" when it had none
+    guessed: bool = False                   # kind from classify() (no label, or a label the table does not know)
     moving: List[int] = field(default_factory=list)   # axis numbers 0 (X), 1 (Y) that move
     window: Optional[object] = None         # SampleWindow of the metrics window
     move: Optional[object] = None           # SampleWindow of the whole move (approach + trajectory)
@@ -38,8 +45,20 @@ class GoalAnalysis:
     problems: List[str] = field(default_factory=list)   # disagreements and missing data
 
 
+def goal_label(goal) -> str:
+    """The goal's label; "" for goals without one (also goals of bags older than the field)."""
+    return str(getattr(goal, "label", "") or "") if goal is not None else ""
+
+
+def kind_of(goal, kinds: Optional[Dict[str, str]]) -> Tuple[str, bool]:
+    """(experiment class, guessed): the table's `report` for the goal's label, else classify()."""
+    from xystage_bringup.experiments import experiment_of   # yaml only when reporting
+    kind = (kinds or {}).get(experiment_of(goal_label(goal)))
+    return (kind, False) if kind else (classify(goal), True)
+
+
 def classify(goal) -> str:
-    """Experiment class of a goal by its content, so that any user's bag is reported too."""
+    """Experiment class of a goal by its content (thresholds), for goals without a label the table knows."""
     if goal is None:
         return "unknown"
     moving_x = bool(goal.axes & AXIS_X)
@@ -82,9 +101,10 @@ def _agrees(ours: float, theirs: float) -> bool:
     return abs(ours - theirs) <= max(AGREEMENT_ABSOLUTE, AGREEMENT_RELATIVE * abs(theirs))
 
 
-def analyse_goal(recording: Recording, record: GoalRecord) -> GoalAnalysis:
+def analyse_goal(recording: Recording, record: GoalRecord, kinds: Optional[Dict[str, str]] = None) -> GoalAnalysis:
     goal, result = record.goal, record.result
-    analysis = GoalAnalysis(record, kind=classify(goal), label=describe(goal))
+    kind, guessed = kind_of(goal, kinds)
+    analysis = GoalAnalysis(record, kind=kind, description=describe(goal), label=goal_label(goal), guessed=guessed)
     if goal is not None:
         analysis.moving = [axis for axis, bit in ((0, AXIS_X), (1, AXIS_Y)) if goal.axes & bit]
     if result is None:
@@ -160,8 +180,9 @@ def _analyse_step(analysis: GoalAnalysis) -> None:
                                       move.position[axis][edge - before:], reference[edge - before:])
 
 
-def analyse(recording: Recording) -> List[GoalAnalysis]:
-    return [analyse_goal(recording, record) for record in recording.goals]
+def analyse(recording: Recording, kinds: Optional[Dict[str, str]] = None) -> List[GoalAnalysis]:
+    """`kinds`: table label -> report (experiments.report_kinds()); None or {} classifies every goal by content."""
+    return [analyse_goal(recording, record, kinds) for record in recording.goals]
 
 
 # ---------------------------------------------------------------------------------------- printing
@@ -211,15 +232,22 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
         out.append(f"  GAP: {gap.count} samples missing from index {gap.first_missing} "
                    f"(driver reported {gap.reported_lost} lost)")
 
+    unlabelled = [a for a in analyses if a.guessed and a.record.goal is not None]
+    if unlabelled:
+        without = sum(1 for a in unlabelled if not a.label)
+        out.append(f"NOTE: {len(unlabelled)} of {len(analyses)} goals ({without} without a label, "
+                   f"{len(unlabelled) - without} with a label config/experiments.yaml does not have) are assigned to "
+                   "the paper's tables by their content (thresholds), not by a label: marked '?' below")
+
     out.append("\nEvery goal (errors recomputed from the recorded samples over the result's window; nm)")
     rows = []
     for n, a in enumerate(analyses):
         tx, ty = a.tracking
-        rows.append([str(n), a.label, a.record.status_name,
+        rows.append([str(n), (a.label or "-") + (" ?" if a.guessed else ""), a.description, a.record.status_name,
                      _nm(tx.mte) if tx else "-", _nm(tx.rmste, 2) if tx else "-",
                      _nm(ty.mte) if ty else "-", _nm(ty.rmste, 2) if ty else "-",
                      "ok" if not a.problems else "; ".join(a.problems)])
-    out.append(_table(["#", "goal", "status", "MTE x", "RMSTE x", "MTE y", "RMSTE y", "check"], rows))
+    out.append(_table(["#", "label", "goal", "status", "MTE x", "RMSTE x", "MTE y", "RMSTE y", "check"], rows))
 
     table6 = sine_rows(analyses)
     if table6:
@@ -261,7 +289,7 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
                            "contour max", "contour rms"], rows))
     for a in analyses:
         if a.kind == "circle" and a.window is None and a.record.result is not None:
-            out.append(f"  not run: {a.label}: {a.record.result.error_string}")
+            out.append(f"  not run: {a.label or a.description}: {a.record.result.error_string}")
 
     steps = [a for a in analyses if a.kind == "step" and any(a.step)]
     if steps:
@@ -273,7 +301,7 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
                 if s is None:
                     continue
                 server = a.record.result
-                rows.append([a.label, "XY"[axis], _um(s.height, 3), f"{s.time_constant*1e3:.2f}",
+                rows.append([a.description, "XY"[axis], _um(s.height, 3), f"{s.time_constant*1e3:.2f}",
                              f"{server.time_constant[axis]*1e3:.2f}", f"{s.rise_time*1e3:.2f}",
                              f"{100*s.overshoot:.2f}", f"{s.settling_time*1e3:.2f}",
                              _nm(s.steady_state_error, 2)])
@@ -285,7 +313,7 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
         increments = np.diff([level.mean for level in a.levels])
         noise = np.mean([level.std for level in a.levels])
         nominal = a.record.goal.step_height
-        out.append(f"\nFig. 20: {a.label}")
+        out.append(f"\nFig. 20: {a.description}")
         out.append(f"  measured increments (nm): {' '.join(f'{v*1e9:+.2f}' for v in increments)}")
         out.append(f"  mean increment {np.mean(increments)*1e9:+.2f} nm (commanded {nominal*1e9:+.2f} nm, "
                    f"paper resolution {paper.RESOLUTION*1e9:.0f} nm), worst increment error "
@@ -313,7 +341,7 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
             reading = int(round(REPEATABILITY_READING / recording.samples.period))
             y = metrics.moving_average(a.window.position[1], reading)
             x = metrics.moving_average(a.window.position[0], reading)
-            out.append(f"\nTable V cross coupling: {a.label}: Y range {_nm(np.ptp(y))} nm over X range "
+            out.append(f"\nTable V cross coupling: {a.description}: Y range {_nm(np.ptp(y))} nm over X range "
                        f"{_um(np.ptp(x), 2)} um ({REPEATABILITY_READING*1e3:g} ms readings) = {100*a.coupling:.3f} % "
                        f"(paper: about {100*paper.CROSS_COUPLING:.1f} %)")
     return "\n".join(out)
@@ -344,7 +372,8 @@ def summary(recording: Recording, analyses: List[GoalAnalysis]) -> dict:
     out = {"samples": len(recording.samples), "gaps": len(recording.samples.gaps),
            "duplicates": recording.samples.duplicates, "goals": []}
     for a in analyses:
-        entry = {"kind": a.kind, "label": a.label, "status": a.record.status_name, "problems": a.problems,
+        entry = {"kind": a.kind, "label": a.label, "description": a.description, "guessed": a.guessed,
+                 "status": a.record.status_name, "problems": a.problems,
                  "invalid_goal": a.record.result is not None and a.record.result.error_code == 1}
         if a.window is not None:
             entry["mte"] = [t.mte for t in a.tracking]
