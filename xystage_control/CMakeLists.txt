@@ -74,7 +74,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_paper_experiments.cpp
   )
   target_link_libraries(test_control_core xystage_control_core GTest::gtest_main)
-  # In-process integration: SimulatedStage + SampleLoop (manual pacing), all effects on, fixed seed.
+  # In-process integration: SimulatedStage + SteppedLoop (stepped LoopCore), all effects on, fixed seed.
   catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp)
   target_link_libraries(test_control_simulator xystage_control_core GTest::gtest_main)
   # Stand-in driver manager for the controller nodelet's system test (test/control_nodelet.test).

@@ -42,11 +42,16 @@ set(CORE_SOURCES
   src/active_goal_timeline.cpp
   src/comedi_config.cpp
   src/device_factory.cpp
+  src/fault_injecting_device.cpp
   src/linear_plant.cpp
   src/loop_registry.cpp
   src/loop_timing.cpp
   src/plant_effects.cpp
   src/loop_config.cpp
+  src/loop_core.cpp
+  src/pacer.cpp
+  src/safety_filter.cpp
+  src/sample_drain.cpp
   src/sample_loop.cpp
   src/simulated_stage.cpp
 )
@@ -98,6 +103,12 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_simulated_stage xystage_driver_core GTest::gtest_main)
   catkin_add_gtest(test_sample_loop test/test_sample_loop.cpp)
   target_link_libraries(test_sample_loop xystage_driver_core GTest::gtest_main)
+  catkin_add_gtest(test_safety_filter test/test_safety_filter.cpp)
+  target_link_libraries(test_safety_filter xystage_driver_core GTest::gtest_main)
+  catkin_add_gtest(test_handoff test/test_handoff.cpp)
+  target_link_libraries(test_handoff xystage_driver_core GTest::gtest_main)
+  catkin_add_gtest(test_loop_core test/test_loop_core.cpp)
+  target_link_libraries(test_loop_core xystage_driver_core GTest::gtest_main)
   catkin_add_gmock(test_loop_call_order test/test_loop_call_order.cpp)
   target_link_libraries(test_loop_call_order xystage_driver_core GTest::gmock_main)
   # Needs a ROS master: run by the top-level test/driver_params.test (rostest), not by ctest directly.

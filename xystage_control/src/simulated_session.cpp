@@ -33,9 +33,9 @@ SimulatedSession::SimulatedSession(const xystage_driver::SimulatorConfig& simula
   if (!stage_->open(&why)) throw std::runtime_error("simulated stage: " + why);
   xystage_driver::LoopConfig lc;
   lc.sample_period = sim.sample_period;
-  lc.pacing = xystage_driver::Pacing::kManual;
   lc.initial_voltage = {initial_voltage, initial_voltage};
-  loop_ = std::make_unique<xystage_driver::SampleLoop>(*stage_, lc);
+  device_ = std::make_unique<xystage_driver::FaultInjectingDevice>(*stage_, sim.sample_period);
+  loop_ = std::make_unique<xystage_driver::SteppedLoop>(*device_, lc);
   if (!loop_->start(&why)) throw std::runtime_error("sample loop: " + why);
   builder_ = std::make_unique<TrajectoryBuilder>(
       settings, std::array<InverseModel, 2>{InverseModel(sim.nominal[0], sim.sample_period),

@@ -1,5 +1,7 @@
 #include "xystage_driver/device_factory.h"
 
+#include "xystage_driver/fault_injecting_device.h"
+
 #ifdef XYSTAGE_HAVE_COMEDI
 #include "xystage_driver/comedi_device.h"
 #endif
@@ -16,7 +18,11 @@ bool comediBackendAvailable() {
 
 std::unique_ptr<Device> makeDevice(const DeviceParameters& parameters, std::string* why_not) {
   try {
-    if (parameters.backend == "simulator") return std::make_unique<SimulatedStage>(parameters.simulator);
+    if (parameters.backend == "simulator") {
+      // Controller stalls and loop overruns are injected around the simulator (the hardware has none).
+      return std::make_unique<FaultInjectingDevice>(std::make_unique<SimulatedStage>(parameters.simulator),
+                                                    parameters.simulator.sample_period);
+    }
     if (parameters.backend == "comedi") {
 #ifdef XYSTAGE_HAVE_COMEDI
       return std::make_unique<ComediDevice>(parameters.comedi);

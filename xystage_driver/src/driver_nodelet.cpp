@@ -276,7 +276,7 @@ class DriverNodelet : public nodelet::Nodelet {
     f.duration_samples = static_cast<std::uint64_t>(std::llround(req.duration / loop_config_.sample_period));
     if (req.duration > 0.0 && f.duration_samples == 0) f.duration_samples = 1;
     std::string why;
-    res.success = loop_->injectFault(f, &why);
+    res.success = device_->injectFault(f, &why);  // the simulator is wrapped in a FaultInjectingDevice
     res.message = res.success ? "injected" : why;
     NODELET_INFO("%s: inject_fault %d on axis %d: %s", getName().c_str(), req.fault, req.axis, res.message.c_str());
     return true;

@@ -14,6 +14,7 @@
 #include "xystage_driver/loop_timing.h"
 #include "xystage_driver/sample_loop.h"
 #include "xystage_driver/simulated_stage.h"
+#include "xystage_driver/testing/stepped_loop.h"
 
 using namespace xystage_driver;
 
@@ -215,10 +216,10 @@ void runLockstep(double period, std::uint64_t samples) {
   std::printf("|---|---:|---:|---:|---:|---:|\n");
   std::printf("| unbounded speed | %llu | %.3f s | %.0f | %.1fx | %llu |\n", static_cast<unsigned long long>(run), wall,
               run / wall, run * period / wall, static_cast<unsigned long long>(loop.statistics().lost_samples));
-  // Manual pacing on the calling thread: no hand-off waits, the plant + law cost alone.
+  // The LoopCore stepped on the calling thread: no hand-off waits, the plant + law cost alone.
   SimulatedStage stage2(simulatorAt(period));
   stage2.open(nullptr);
-  SampleLoop loop2(stage2, loopConfigAt(period, Pacing::kManual));
+  SteppedLoop loop2(stage2, loopConfigAt(period, Pacing::kLockstep));
   loop2.start(&why);
   loop2.attachController(&law, &why);
   const std::int64_t m0 = monotonicNanoseconds();

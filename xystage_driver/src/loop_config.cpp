@@ -9,15 +9,13 @@ namespace xystage_driver {
 Pacing parsePacing(const std::string& name) {
   if (name == "realtime") return Pacing::kRealtime;
   if (name == "lockstep") return Pacing::kLockstep;
-  if (name == "manual") return Pacing::kManual;
-  throw std::invalid_argument("pacing must be 'realtime', 'lockstep' or 'manual', got '" + name + "'");
+  throw std::invalid_argument("pacing must be 'realtime' or 'lockstep', got '" + name + "'");
 }
 
 const char* pacingName(Pacing pacing) {
   switch (pacing) {
     case Pacing::kRealtime: return "realtime";
     case Pacing::kLockstep: return "lockstep";
-    case Pacing::kManual: return "manual";
   }
   return "?";
 }

@@ -261,7 +261,6 @@ LoopConfig loadLoopConfig(const ParamReader& driver, const DeviceLimits& limits)
   } catch (const std::invalid_argument& e) {
     driver.fail("pacing", e.what());
   }
-  if (c.pacing == Pacing::kManual) driver.fail("pacing", "'manual' is for tests; use 'realtime' or 'lockstep'");
   c.lockstep_max_speed = driver.getDouble("lockstep_max_speed");
   if (c.lockstep_max_speed < 0.0) driver.fail("lockstep_max_speed", "must be >= 0 (0 = unbounded)");
   const int ring = driver.getInt("ring_capacity");

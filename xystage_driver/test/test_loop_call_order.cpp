@@ -1,9 +1,10 @@
-// Tier-2 test of the loop against a strict mock device: the loop calls exactly read() then write() once
-// per cycle, writes the safety layer's output, and stops calling the device once stopped.
+// Tier-2 test of the loop (its LoopCore, stepped on the test thread) against a strict mock device: the loop
+// calls exactly read() then write() once per cycle, writes the safety layer's output, and stops calling the
+// device once stopped.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "xystage_driver/sample_loop.h"
+#include "xystage_driver/testing/stepped_loop.h"
 
 using namespace xystage_driver;
 using ::testing::_;
@@ -36,10 +37,9 @@ DeviceReading at(double x, double y) {
 TEST(LoopCallOrder, ReadThenWriteOncePerCycleAndNothingAfterStop) {
   StrictMock<MockDevice> device;
   LoopConfig config;
-  config.pacing = Pacing::kManual;
   config.initial_voltage = {2.0, 3.0};
   EXPECT_CALL(device, isOpen()).WillRepeatedly(Return(true));
-  SampleLoop loop(device, config);
+  SteppedLoop loop(device, config);
   {
     InSequence order;
     for (int k = 0; k < 3; ++k) {
@@ -64,9 +64,8 @@ TEST(LoopCallOrder, ReadThenWriteOncePerCycleAndNothingAfterStop) {
 TEST(LoopCallOrder, ReadFailureIsADeviceErrorFault) {
   StrictMock<MockDevice> device;
   LoopConfig config;
-  config.pacing = Pacing::kManual;
   EXPECT_CALL(device, isOpen()).WillRepeatedly(Return(true));
-  SampleLoop loop(device, config);
+  SteppedLoop loop(device, config);
   {
     InSequence order;
     EXPECT_CALL(device, read(_)).WillOnce(Return(false));

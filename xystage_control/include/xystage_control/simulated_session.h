@@ -1,5 +1,6 @@
-// In-process closed loop on the driver's simulator: SimulatedStage + SampleLoop in manual pacing +
-// TrajectoryControlLaw + MoveMonitor, the same objects the nodelets wire together, driven synchronously.
+// In-process closed loop on the driver's simulator: SimulatedStage (in a FaultInjectingDevice) + its LoopCore
+// stepped on the caller's thread (SteppedLoop) + TrajectoryControlLaw + MoveMonitor, the same objects the
+// nodelets wire together, driven synchronously.
 // Used by the integration tests and by control_bench; ROS-free.
 #pragma once
 
@@ -9,8 +10,9 @@
 
 #include "xystage_control/move_monitor.h"
 #include "xystage_control/trajectory_control_law.h"
-#include "xystage_driver/sample_loop.h"
+#include "xystage_driver/fault_injecting_device.h"
 #include "xystage_driver/simulated_stage.h"
+#include "xystage_driver/testing/stepped_loop.h"
 
 namespace xystage_control {
 
@@ -37,7 +39,7 @@ class SimulatedSession {
     std::vector<xystage_driver::Sample> samples;  ///< every sample of the move (when asked for)
   };
 
-  /// Starts the loop (manual pacing) with the stage resting at `initial_voltage` on both axes, attaches the law
+  /// Starts the loop (stepped) with the stage resting at `initial_voltage` on both axes, attaches the law
   /// and holds the current position in FEEDBACK. Throws std::runtime_error when the loop cannot start.
   SimulatedSession(const xystage_driver::SimulatorConfig& simulator, const PidParameterSet& gains,
                    const TrajectorySettings& settings, double initial_voltage = 5.0);
@@ -48,7 +50,7 @@ class SimulatedSession {
   /// Validate, play and measure one move; runs the loop until the move is over (plus `tail` s of hold).
   Outcome move(const TrajectoryRequest& request, bool keep_samples = false, double tail = 0.0);
 
-  xystage_driver::SampleLoop& loop() { return *loop_; }
+  xystage_driver::SteppedLoop& loop() { return *loop_; }
   xystage_driver::SimulatedStage& stage() { return *stage_; }
   TrajectoryControlLaw& law() { return *law_; }
   const TrajectoryBuilder& builder() const { return *builder_; }
@@ -63,7 +65,8 @@ class SimulatedSession {
   };
 
   std::unique_ptr<xystage_driver::SimulatedStage> stage_;
-  std::unique_ptr<xystage_driver::SampleLoop> loop_;
+  std::unique_ptr<xystage_driver::FaultInjectingDevice> device_;  // stalls and overruns around the stage
+  std::unique_ptr<xystage_driver::SteppedLoop> loop_;
   std::unique_ptr<TrajectoryControlLaw> law_;
   std::unique_ptr<TrajectoryBuilder> builder_;
   MoveMonitor monitor_;

@@ -18,7 +18,7 @@ struct DeviceParameters {
 /// True when this build includes the comedilib backend.
 bool comediBackendAvailable();
 
-/// A closed device of the requested backend, or nullptr with the reason (unknown backend, comedi not
+/// A closed device of the requested backend (the simulator wrapped in a FaultInjectingDevice), or nullptr with the reason (unknown backend, comedi not
 /// built, invalid configuration).
 std::unique_ptr<Device> makeDevice(const DeviceParameters& parameters, std::string* why_not);
 

@@ -10,8 +10,8 @@
 
 namespace xystage_driver {
 
-enum class Pacing { kRealtime, kLockstep, kManual };
-/// "realtime", "lockstep", "manual"; throws std::invalid_argument naming the bad value otherwise.
+enum class Pacing { kRealtime, kLockstep };
+/// "realtime", "lockstep"; throws std::invalid_argument naming the bad value otherwise.
 Pacing parsePacing(const std::string& name);
 const char* pacingName(Pacing pacing);
 

@@ -92,7 +92,7 @@ class SimulatedStage final : public Device {
   const DeviceLimits& limits() const noexcept override { return config_.limits; }
   const AxisCalibration& calibration(int axis) const noexcept override { return config_.calibration[axis]; }
   /// Sensor faults (NaN, stuck, jump, dropout) and the amplifier limit; controller stall and loop
-  /// overrun are the loop's (SampleLoop::injectFault). kNone clears every injected fault of this device.
+  /// overrun are FaultInjectingDevice's, which wraps this stage. kNone clears every injected fault of this device.
   bool injectFault(const FaultInjection& fault, std::string* why_not) override;
 
   /// The "true" plants after mismatch (m/V), for tests and reports.

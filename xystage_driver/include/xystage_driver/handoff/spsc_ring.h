@@ -1,4 +1,4 @@
-// Bounded lock-free single-producer single-consumer ring: the hand-off from the loop thread (producer)
+// Bounded lock-free single-producer single-consumer ring: the hand-off of every Sample from the loop thread (producer)
 // to the drain thread (consumer). Storage is allocated once in the constructor.
 #pragma once
 

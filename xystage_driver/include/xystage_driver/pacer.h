@@ -1,0 +1,99 @@
+// When the loop thread runs the next cycle, and what it does when the sample hand-off is full.
+//  * RealtimePacer: absolute deadlines t0 + k Ts (sleep, then spin the last `spin_margin`), asks for
+//    SCHED_FIFO and mlockall (warnings when refused), counts deadline misses (wholly missed periods are
+//    skipped, not run in a burst), measures period and wake-up latency; a full ring drops the sample.
+//  * LockstepPacer: back-to-back, optionally no faster than `lockstep_max_speed` x real time; a full ring
+//    makes the loop wait (no sample is ever lost).
+// The pacers read the clock; the cycle they pace does not.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "xystage_driver/loop_config.h"
+#include "xystage_driver/loop_timing.h"
+
+namespace xystage_driver {
+
+/// Timing of the real-time pacing (zero in the other pacings).
+struct TimingStatistics {
+  std::uint64_t cycles = 0;
+  double period_mean = 0.0;        ///< s, mean measured period between wake-ups
+  double period_jitter = 0.0;      ///< s, standard deviation of the period
+  double period_error_max = 0.0;   ///< s, largest |period - Ts|
+  double latency_mean = 0.0;       ///< s, mean wake-up latency after the deadline
+  double latency_p50 = 0.0, latency_p99 = 0.0, latency_p999 = 0.0, latency_max = 0.0;  ///< s
+  double period_error_p50 = 0.0, period_error_p99 = 0.0, period_error_p999 = 0.0;       ///< s, |period - Ts|
+  double execution_max = 0.0;      ///< s, longest read-update-write of one cycle
+  bool sched_fifo = false;
+  bool memory_locked = false;
+};
+
+class Pacer {
+ public:
+  virtual ~Pacer() = default;
+
+  // ---- not real-time safe: on the loop thread, before the first cycle ----
+  /// Real-time setup of the calling thread; returns the warnings (what was refused).
+  virtual std::vector<std::string> setUpThread() { return {}; }
+
+  // ---- real-time safe: the loop thread only ----
+  virtual void begin(std::uint64_t first_index) noexcept = 0;
+  /// Wait until cycle `index` may run; returns flags for its sample (kDeadlineMissed after a late cycle).
+  virtual std::uint32_t waitForCycle(std::uint64_t index) noexcept = 0;
+  virtual void cycleDone() noexcept {}
+  /// The sample ring is full: true after waiting a little (try again), false to drop the sample.
+  virtual bool waitOnFullRing() noexcept = 0;
+
+  // ---- any thread ----
+  virtual std::uint64_t missedDeadlines() const noexcept { return 0; }
+  virtual TimingStatistics timing() const { return {}; }
+};
+
+/// The pacer for `config.pacing`.
+std::unique_ptr<Pacer> makePacer(const LoopConfig& config);
+
+class RealtimePacer final : public Pacer {
+ public:
+  explicit RealtimePacer(const LoopConfig& config);
+  std::vector<std::string> setUpThread() override;
+  void begin(std::uint64_t first_index) noexcept override;
+  std::uint32_t waitForCycle(std::uint64_t index) noexcept override;
+  void cycleDone() noexcept override;
+  bool waitOnFullRing() noexcept override { return false; }
+  std::uint64_t missedDeadlines() const noexcept override { return missed_.load(std::memory_order_relaxed); }
+  TimingStatistics timing() const override;
+
+ private:
+  const LoopConfig config_;
+  const std::int64_t period_ns_;
+  const DeadlineSleeper sleeper_;
+  // loop thread
+  std::int64_t deadline_ = 0, wake_ = 0, last_wake_ = 0;
+  bool late_ = false;  // the previous cycle missed its deadline
+  double period_sum_ = 0.0, period_sq_sum_ = 0.0;
+  std::uint64_t period_count_ = 0;
+  // any thread
+  std::atomic<std::uint64_t> missed_{0};
+  std::atomic<double> period_mean_{0.0}, period_jitter_{0.0}, period_error_max_{0.0}, execution_max_{0.0};
+  DurationHistogram latency_histogram_;
+  DurationHistogram period_error_histogram_;
+  RealtimeSetup setup_;  // written before the first cycle, read afterwards
+};
+
+class LockstepPacer final : public Pacer {
+ public:
+  explicit LockstepPacer(const LoopConfig& config) : config_(config) {}
+  void begin(std::uint64_t first_index) noexcept override;
+  std::uint32_t waitForCycle(std::uint64_t index) noexcept override;
+  bool waitOnFullRing() noexcept override;
+
+ private:
+  const LoopConfig config_;
+  std::int64_t start_ns_ = 0;
+  std::uint64_t first_index_ = 0;
+};
+
+}  // namespace xystage_driver

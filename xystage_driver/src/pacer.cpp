@@ -1,0 +1,118 @@
+#include "xystage_driver/pacer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "xystage_driver/sample.h"
+
+namespace xystage_driver {
+
+std::unique_ptr<Pacer> makePacer(const LoopConfig& config) {
+  if (config.pacing == Pacing::kRealtime) return std::make_unique<RealtimePacer>(config);
+  return std::make_unique<LockstepPacer>(config);
+}
+
+// ---- RealtimePacer ----
+
+RealtimePacer::RealtimePacer(const LoopConfig& config)
+    : config_(config),
+      period_ns_(static_cast<std::int64_t>(std::llround(config.sample_period * 1e9))),
+      sleeper_(static_cast<std::int64_t>(config.spin_margin * 1e9)) {}
+
+std::vector<std::string> RealtimePacer::setUpThread() {
+  setup_ = requestRealtime(config_.realtime_priority, config_.priority, config_.lock_memory, config_.cpu);
+  return setup_.warnings;
+}
+
+void RealtimePacer::begin(std::uint64_t) noexcept {
+  deadline_ = monotonicNanoseconds() + period_ns_;
+  last_wake_ = 0;
+  late_ = false;
+}
+
+std::uint32_t RealtimePacer::waitForCycle(std::uint64_t) noexcept {
+  wake_ = sleeper_.sleepUntil(deadline_);
+  latency_histogram_.add((wake_ - deadline_) * 1e-9);
+  if (last_wake_ != 0) {
+    const double period = (wake_ - last_wake_) * 1e-9;
+    const double error = std::abs(period - config_.sample_period);
+    period_error_histogram_.add(error);
+    period_sum_ += period;
+    period_sq_sum_ += period * period;
+    ++period_count_;
+    const double mean = period_sum_ / period_count_;
+    period_mean_.store(mean, std::memory_order_relaxed);
+    period_jitter_.store(std::sqrt(std::max(0.0, period_sq_sum_ / period_count_ - mean * mean)),
+                         std::memory_order_relaxed);
+    if (error > period_error_max_.load(std::memory_order_relaxed)) period_error_max_.store(error, std::memory_order_relaxed);
+  }
+  last_wake_ = wake_;
+  const std::uint32_t flags = late_ ? fault::kDeadlineMissed : 0u;  // this sample follows a late cycle
+  late_ = false;
+  return flags;
+}
+
+void RealtimePacer::cycleDone() noexcept {
+  const std::int64_t done = monotonicNanoseconds();
+  const double execution = (done - wake_) * 1e-9;
+  if (execution > execution_max_.load(std::memory_order_relaxed)) execution_max_.store(execution, std::memory_order_relaxed);
+  deadline_ += period_ns_;
+  if (done > deadline_) {
+    // This cycle ended after the next deadline: a miss. Deadlines that passed entirely are skipped (not
+    // run in a burst), each counted as missed; the sample index stays contiguous.
+    std::uint64_t missed = 1;
+    if (done > deadline_ + period_ns_) {
+      const std::int64_t skip = (done - deadline_) / period_ns_;
+      deadline_ += skip * period_ns_;
+      missed += static_cast<std::uint64_t>(skip);
+    }
+    missed_.fetch_add(missed, std::memory_order_relaxed);
+    late_ = true;
+  }
+}
+
+TimingStatistics RealtimePacer::timing() const {
+  TimingStatistics t;
+  t.cycles = latency_histogram_.count();
+  t.period_mean = period_mean_.load(std::memory_order_relaxed);
+  t.period_jitter = period_jitter_.load(std::memory_order_relaxed);
+  t.period_error_max = period_error_max_.load(std::memory_order_relaxed);
+  t.latency_mean = latency_histogram_.mean();
+  t.latency_p50 = latency_histogram_.quantile(0.5);
+  t.latency_p99 = latency_histogram_.quantile(0.99);
+  t.latency_p999 = latency_histogram_.quantile(0.999);
+  t.latency_max = latency_histogram_.max();
+  t.period_error_p50 = period_error_histogram_.quantile(0.5);
+  t.period_error_p99 = period_error_histogram_.quantile(0.99);
+  t.period_error_p999 = period_error_histogram_.quantile(0.999);
+  t.execution_max = execution_max_.load(std::memory_order_relaxed);
+  t.sched_fifo = setup_.sched_fifo;
+  t.memory_locked = setup_.memory_locked;
+  return t;
+}
+
+// ---- LockstepPacer ----
+
+void LockstepPacer::begin(std::uint64_t first_index) noexcept {
+  start_ns_ = monotonicNanoseconds() + static_cast<std::int64_t>(std::llround(config_.sample_period * 1e9));
+  first_index_ = first_index;
+}
+
+std::uint32_t LockstepPacer::waitForCycle(std::uint64_t index) noexcept {
+  if (config_.lockstep_max_speed > 0.0 && ((index - first_index_) & 63u) == 0) {
+    const double sim_elapsed = (index - first_index_) * config_.sample_period;
+    const auto target = start_ns_ + static_cast<std::int64_t>(sim_elapsed / config_.lockstep_max_speed * 1e9);
+    if (monotonicNanoseconds() < target) DeadlineSleeper(0).sleepUntil(target);
+  }
+  return 0;
+}
+
+bool LockstepPacer::waitOnFullRing() noexcept {
+  // Wait for the drain (it runs until the loop has finished, also while stopping): no loss.
+  std::this_thread::sleep_for(std::chrono::duration<double>(2e-5));
+  return true;
+}
+
+}  // namespace xystage_driver
