@@ -1,6 +1,7 @@
 // Tier-2 (in-process integration) tests: the controller closed around the driver's SimulatedStage through its
 // loop stepped on the test thread (SteppedLoop), every effect on (mismatch, cross-coupling, hysteresis, creep,
-// 1 nm noise, 16-bit DAC/ADC, saturation), fixed seed. The acceptance figures of issue 5, compared with the paper's numbers.
+// 1 nm noise, 16-bit DAC/ADC, saturation), fixed seed. The acceptance figures of issue 5, compared with the
+// paper's numbers.
 #include <cmath>
 
 #include <gtest/gtest.h>

@@ -46,7 +46,9 @@ std::uint32_t RealtimePacer::waitForCycle(std::uint64_t) noexcept {
     period_mean_.store(mean, std::memory_order_relaxed);
     period_jitter_.store(std::sqrt(std::max(0.0, period_sq_sum_ / period_count_ - mean * mean)),
                          std::memory_order_relaxed);
-    if (error > period_error_max_.load(std::memory_order_relaxed)) period_error_max_.store(error, std::memory_order_relaxed);
+    if (error > period_error_max_.load(std::memory_order_relaxed)) {
+      period_error_max_.store(error, std::memory_order_relaxed);
+    }
   }
   last_wake_ = wake_;
   const std::uint32_t flags = late_ ? fault::kDeadlineMissed : 0u;  // this sample follows a late cycle
@@ -57,7 +59,9 @@ std::uint32_t RealtimePacer::waitForCycle(std::uint64_t) noexcept {
 void RealtimePacer::cycleDone() noexcept {
   const std::int64_t done = monotonicNanoseconds();
   const double execution = (done - wake_) * 1e-9;
-  if (execution > execution_max_.load(std::memory_order_relaxed)) execution_max_.store(execution, std::memory_order_relaxed);
+  if (execution > execution_max_.load(std::memory_order_relaxed)) {
+    execution_max_.store(execution, std::memory_order_relaxed);
+  }
   deadline_ += period_ns_;
   if (done > deadline_) {
     // This cycle ended after the next deadline: a miss. Deadlines that passed entirely are skipped (not

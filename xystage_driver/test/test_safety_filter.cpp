@@ -70,7 +70,8 @@ TEST(SafetyFilter, SensorNanAndReadingsOutsideTheRangeAreFaultsAndTheLimitsThems
   EXPECT_EQ(filter.checkInput(at(1e-6, -2.001e-6)), fault::kSensorRange);
   EXPECT_EQ(filter.checkInput(at(NAN, 1e-6)), fault::kSensorNan);
   // Fault bits the device reports are live conditions; status bits are not.
-  EXPECT_EQ(filter.checkInput(at(2e-6, 2e-6, fault::kControllerStalled | fault::kSaturatedX)), fault::kControllerStalled);
+  EXPECT_EQ(filter.checkInput(at(2e-6, 2e-6, fault::kControllerStalled | fault::kSaturatedX)),
+            fault::kControllerStalled);
 }
 
 TEST(SafetyFilter, StuckAfterExactlyStuckSamplesIdenticalReadingsWhileTheCommandMoved) {

@@ -18,8 +18,8 @@ struct DeviceParameters {
 /// True when this build includes the comedilib backend.
 bool comediBackendAvailable();
 
-/// A closed device of the requested backend (the simulator wrapped in a FaultInjectingDevice), or nullptr with the reason (unknown backend, comedi not
-/// built, invalid configuration).
+/// A closed device of the requested backend (the simulator wrapped in a FaultInjectingDevice), or nullptr with
+/// the reason (unknown backend, comedi not built, invalid configuration).
 std::unique_ptr<Device> makeDevice(const DeviceParameters& parameters, std::string* why_not);
 
 }  // namespace xystage_driver
