@@ -26,11 +26,16 @@ catkin_package(
 
 include_directories(include ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
 
-# ROS-free core: PID, notch, loop design, feedforward, trajectories, metrics, the control law, and the paper's
-# experiments shared by control_bench and the integration tests.
+# ROS-free core: PID, notch, loop design, feedforward, trajectories, metrics, the control law, the gain table,
+# goal supervision, the weak handle on the driver's loop (LoopLink, with the active-goal timeline), and the
+# paper's experiments shared by control_bench and the integration tests.
 add_library(xystage_control_core
+  src/active_goal_timeline.cpp
   src/feedforward.cpp
+  src/gain_table.cpp
+  src/goal_supervisor.cpp
   src/loop_design.cpp
+  src/loop_link.cpp
   src/metrics.cpp
   src/move_monitor.cpp
   src/notch_filter.cpp
@@ -44,8 +49,8 @@ add_library(xystage_control_core
 target_link_libraries(xystage_control_core ${xystage_driver_LIBRARIES})
 add_dependencies(xystage_control_core ${catkin_EXPORTED_TARGETS})
 
-# The ROS wrapper: controller nodelet (parameters, action server, dynamic_reconfigure).
-add_library(xystage_controller_nodelet src/controller_nodelet.cpp)
+# The ROS wrapper: controller nodelet (wiring), its parameters and dynamic_reconfigure mapping, message conversion.
+add_library(xystage_controller_nodelet src/controller_nodelet.cpp src/controller_config.cpp src/trajectory_messages.cpp)
 target_link_libraries(xystage_controller_nodelet xystage_control_core ${catkin_LIBRARIES})
 add_dependencies(xystage_controller_nodelet ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
 
@@ -72,8 +77,16 @@ if(CATKIN_ENABLE_TESTING)
     test/test_metrics.cpp
     test/test_control_law.cpp
     test/test_paper_experiments.cpp
+    test/test_goal_supervisor.cpp
+    test/test_gain_table.cpp
+    test/test_loop_link.cpp
   )
   target_link_libraries(test_control_core xystage_control_core GTest::gtest_main)
+  # The ROS side of the gain table: the generated GainsConfig names the same parameters (no ROS master needed).
+  catkin_add_gtest(test_controller_config test/test_controller_config.cpp src/controller_config.cpp)
+  target_include_directories(test_controller_config PRIVATE src)
+  target_link_libraries(test_controller_config xystage_control_core ${catkin_LIBRARIES} GTest::gtest_main)
+  add_dependencies(test_controller_config ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
   # In-process integration: SimulatedStage + SampleLoop (manual pacing), all effects on, fixed seed.
   catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp)
   target_link_libraries(test_control_simulator xystage_control_core GTest::gtest_main)

@@ -39,7 +39,6 @@ include_directories(include ${EIGEN3_INCLUDE_DIRS})
 
 # ROS-free core: plant models, simulator, device interface and backends, sample loop, loop registry.
 set(CORE_SOURCES
-  src/active_goal_timeline.cpp
   src/comedi_config.cpp
   src/device_factory.cpp
   src/linear_plant.cpp

@@ -1,7 +1,7 @@
 // Test fixture (tier 2): a stand-in for the driver's nodelet manager. It runs a SimulatedStage + SampleLoop in
 // lockstep in this process, registers the loop in xystage_driver::LoopRegistry as "/xystage/driver", publishes
 // every sample on /xystage/samples (SampleBlock), every 100th as /xystage/state (StageState, with the
-// active goal the controller names through LoopHost::setActiveGoal) and offers a nodelet manager named /xystage/manager into which
+// active goal asked of the controller through LoopRegistry::activeGoal) and offers a nodelet manager named /xystage/manager into which
 // controller.launch loads the controller nodelet. Lets the controller's ROS wrapper be tested without the driver
 // nodelet.
 #include <memory>
@@ -19,9 +19,11 @@
 
 namespace {
 
+const char* const kLoopName = "/xystage/driver";
+
 class SamplePublisher : public xystage_driver::SampleObserver {
  public:
-  SamplePublisher(ros::NodeHandle& nh, const xystage_driver::LoopHost& loop) : loop_(loop), period_(loop.samplePeriod()) {
+  SamplePublisher(ros::NodeHandle& nh, const xystage_driver::LoopHost& loop) : period_(loop.samplePeriod()) {
     pub_ = nh.advertise<xystage_msgs::SampleBlock>("samples", 1000);
     state_pub_ = nh.advertise<xystage_msgs::StageState>("state", 1000);
   }
@@ -66,11 +68,10 @@ class SamplePublisher : public xystage_driver::SampleObserver {
       m.mode[a] = static_cast<std::uint8_t>(s.mode[a]);
     }
     m.fault_flags = s.flags;
-    m.active_goal = loop_.activeGoal(s.index);
+    m.active_goal = xystage_driver::LoopRegistry::instance().activeGoal(kLoopName, s.index);
     state_pub_.publish(m);
   }
 
-  const xystage_driver::LoopHost& loop_;
   ros::Publisher pub_, state_pub_;
   double period_;
 };
@@ -94,22 +95,23 @@ int main(int argc, char** argv) {
   lc.pacing = xystage_driver::Pacing::kLockstep;
   lc.lockstep_max_speed = pnh.param("lockstep_max_speed", 2.0);
   lc.initial_voltage = sim.initial_voltage;
-  xystage_driver::SampleLoop loop(stage, lc);
-  SamplePublisher publisher(nh, loop);
-  loop.addSampleObserver(&publisher);
-  if (!loop.start(&why)) {
+  // Owned here; the controller holds a weak handle (as with the driver nodelet).
+  const auto loop = std::make_shared<xystage_driver::SampleLoop>(stage, lc);
+  SamplePublisher publisher(nh, *loop);
+  loop->addSampleObserver(&publisher);
+  if (!loop->start(&why)) {
     ROS_FATAL("fake driver: %s", why.c_str());
     return 1;
   }
-  xystage_driver::LoopRegistry::instance().add("/xystage/driver", &loop);
+  xystage_driver::LoopRegistry::instance().add(kLoopName, loop);
   nodelet::Loader manager(pnh);  // load/unload services of a nodelet manager under /xystage/manager
   ros::AsyncSpinner spinner(4);
   spinner.start();
   ros::waitForShutdown();
   // The controller detaches itself when it is unloaded; make sure nothing is left attached.
   manager.clear();
-  xystage_driver::LoopRegistry::instance().remove("/xystage/driver", &loop);
-  loop.removeSampleObserver(&publisher);
-  loop.stop();
+  xystage_driver::LoopRegistry::instance().remove(kLoopName, loop.get());
+  loop->removeSampleObserver(&publisher);
+  loop->stop();
   return 0;
 }

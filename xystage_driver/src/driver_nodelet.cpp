@@ -103,8 +103,13 @@ class DriverNodelet : public nodelet::Nodelet {
     if (!device_->open(&why)) throw std::runtime_error(why);
     NODELET_INFO("%s: device %s open", getName().c_str(), device_->description().c_str());
 
-    loop_ = std::make_unique<SampleLoop>(*device_, loop_config_);
-    publisher_ = std::make_unique<RosSamplePublisher>(nh, publish, *loop_);
+    // The loop is shared with the registry's weak handles; its deleter keeps the device it drives alive until
+    // the last user (a controller mid-call while this nodelet unloads) lets go of it.
+    const std::shared_ptr<Device> device = device_;
+    loop_ = std::shared_ptr<SampleLoop>(new SampleLoop(*device_, loop_config_), [device](SampleLoop* l) { delete l; });
+    // StageState.active_goal: asked of the controller attached to this loop (it owns that state).
+    publisher_ = std::make_unique<RosSamplePublisher>(
+        nh, publish, *loop_, [name = getName()](std::uint64_t index) { return LoopRegistry::instance().activeGoal(name, index); });
     loop_->addSampleObserver(publisher_.get());
 
     command_sub_ = nh.subscribe("voltage_command", 10, &DriverNodelet::onVoltageCommand, this);
@@ -139,7 +144,7 @@ class DriverNodelet : public nodelet::Nodelet {
     std::vector<std::string> warnings;
     if (!loop_->start(&why, &warnings)) throw std::runtime_error("sample loop: " + why);
     for (const std::string& w : warnings) NODELET_WARN("%s: %s", getName().c_str(), w.c_str());
-    LoopRegistry::instance().add(getName(), loop_.get());
+    LoopRegistry::instance().add(getName(), loop_);
     registered_ = true;
     NODELET_INFO("%s: %s loop at %.0f Hz (%s) registered as %s", getName().c_str(), pacingName(loop_config_.pacing),
                  1.0 / loop_config_.sample_period, backend_.c_str(), getName().c_str());
@@ -308,8 +313,8 @@ class DriverNodelet : public nodelet::Nodelet {
   std::string startup_error_;
   LoopConfig loop_config_;
   double diagnostic_period_ = 1.0;
-  std::unique_ptr<Device> device_;
-  std::unique_ptr<SampleLoop> loop_;
+  std::shared_ptr<Device> device_;
+  std::shared_ptr<SampleLoop> loop_;  // owned here; the registry and the controller hold weak_ptrs
   std::unique_ptr<RosSamplePublisher> publisher_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;
   ros::Subscriber command_sub_;

@@ -4,6 +4,8 @@
 #include <sensor_msgs/JointState.h>
 #include <xystage_msgs/StageState.h>
 
+#include <utility>
+
 #include "xystage_driver/sample.h"
 
 namespace xystage_driver {
@@ -15,8 +17,9 @@ constexpr std::uint32_t kBlockQueue = 5000;
 constexpr std::uint32_t kStateQueue = 1000;
 }  // namespace
 
-RosSamplePublisher::RosSamplePublisher(ros::NodeHandle& nh, const PublishConfig& config, const LoopHost& loop)
-    : config_(config), loop_(loop) {
+RosSamplePublisher::RosSamplePublisher(ros::NodeHandle& nh, const PublishConfig& config, const LoopHost& loop,
+                                       ActiveGoalLookup active_goal)
+    : config_(config), loop_(loop), active_goal_(std::move(active_goal)) {
   samples_pub_ = nh.advertise<xystage_msgs::SampleBlock>("samples", kBlockQueue);
   state_pub_ = nh.advertise<xystage_msgs::StageState>("state", kStateQueue);
   joints_pub_ = nh.advertise<sensor_msgs::JointState>("joint_states", kStateQueue);
@@ -96,7 +99,7 @@ void RosSamplePublisher::publishState(const Sample& s) {
   const LoopStatistics stats = loop_.statistics();
   m->missed_deadlines = stats.missed_deadlines;
   m->lost_samples = stats.lost_samples;
-  m->active_goal = loop_.activeGoal(s.index);
+  if (active_goal_) m->active_goal = active_goal_(s.index);
   state_pub_.publish(m);
 }
 

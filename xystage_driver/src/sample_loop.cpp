@@ -683,12 +683,6 @@ LoopStatistics SampleLoop::statistics() const {
   return s;
 }
 
-void SampleLoop::setActiveGoal(const std::string& goal_id) {
-  active_goal_.set(samples_.load(std::memory_order_acquire), goal_id);
-}
-
-std::string SampleLoop::activeGoal(std::uint64_t index) const { return active_goal_.at(index); }
-
 TimingStatistics SampleLoop::timing() const {
   TimingStatistics t;
   t.cycles = latency_histogram_.count();

@@ -1,5 +1,10 @@
 // What a controller living in the driver's process sees of the sample loop, and the process-wide
 // registry through which a controller nodelet finds the loop of the driver nodelet it belongs to.
+//
+// Ownership: the driver nodelet owns its loop (std::shared_ptr<LoopHost>); the registry and the controller
+// hold std::weak_ptr only, and lock it for each use. When the driver unloads first, the controller's next
+// lock() fails and it reports that the loop is gone instead of calling through a dangling pointer. The
+// controller in turn owns what it knows about goals (ActiveGoalSource) and lends the driver a weak_ptr to it.
 #pragma once
 
 #include <cstdint>
@@ -44,31 +49,45 @@ class LoopHost {
 
   virtual double samplePeriod() const = 0;
   virtual LoopStatistics statistics() const = 0;
+};
 
-  /// Name the trajectory goal the attached controller executes from now on ("" = none; shown in
-  /// StageState.active_goal). Applies from the next sample the loop runs (statistics().samples): call it
-  /// before handing the move to the law, and clear it once the move has ended, aborted or been preempted.
-  /// Kept under a mutex the loop thread never takes.
-  virtual void setActiveGoal(const std::string& goal_id) = 0;
-  /// The goal that was active when sample `index` ran ("" when none); for the publishing thread.
+/// Which trajectory goal a sample belongs to (StageState.active_goal). A controller concept: the controller
+/// implements and owns it; the driver's publishing thread only asks. Not real-time safe.
+class ActiveGoalSource {
+ public:
+  virtual ~ActiveGoalSource() = default;
+  /// The goal that was active when sample `index` ran ("" when none).
   virtual std::string activeGoal(std::uint64_t index) const = 0;
 };
 
-/// Process-wide map from a loop's name (the driver nodelet's resolved namespace, e.g. "/xystage/driver")
-/// to its LoopHost. Lives in the xystage_driver core library, so nodelets loaded into the same manager
-/// share it.
+/// Process-wide directory from a loop's name (the driver nodelet's resolved namespace, e.g. "/xystage/driver")
+/// to its LoopHost, and to the active-goal source the attached controller lends it. Owns nothing: weak
+/// pointers only, so an entry whose owner is gone reads as absent. Lives in the xystage_driver core library,
+/// so nodelets loaded into the same manager share it.
 class LoopRegistry {
  public:
   static LoopRegistry& instance();
 
-  void add(const std::string& name, LoopHost* host);
-  void remove(const std::string& name, LoopHost* host);
-  /// nullptr when no loop of that name is registered.
-  LoopHost* find(const std::string& name) const;
+  /// Register `host` under `name` (replacing an earlier entry). The caller keeps the owning pointer.
+  void add(const std::string& name, const std::shared_ptr<LoopHost>& host);
+  /// Remove `name` if it still names `host` (or an owner that is gone).
+  void remove(const std::string& name, const LoopHost* host);
+  /// Expired (lock() gives nullptr) when no loop of that name is registered or its owner is gone.
+  std::weak_ptr<LoopHost> find(const std::string& name) const;
+
+  /// The controller attached to loop `name` lends that loop's publisher its view of the active goal; the
+  /// registry does not keep it alive. False when no loop of that name is registered.
+  bool lendActiveGoalSource(const std::string& name, const std::weak_ptr<const ActiveGoalSource>& source);
+  /// The goal active when sample `index` of loop `name` ran; "" when no source is lent or it is gone.
+  std::string activeGoal(const std::string& name, std::uint64_t index) const;
 
  private:
+  struct Entry {
+    std::weak_ptr<LoopHost> host;
+    std::weak_ptr<const ActiveGoalSource> goals;
+  };
   mutable std::mutex mutex_;
-  std::unordered_map<std::string, LoopHost*> hosts_;
+  std::unordered_map<std::string, Entry> entries_;
 };
 
 }  // namespace xystage_driver

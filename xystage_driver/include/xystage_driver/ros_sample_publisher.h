@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include <ros/node_handle.h>
@@ -27,8 +28,13 @@ struct PublishConfig {
 
 class RosSamplePublisher final : public SampleObserver {
  public:
+  /// The goal a sample belongs to (StageState.active_goal), asked of whoever knows it (the controller,
+  /// through LoopRegistry::activeGoal); "" when nobody does.
+  using ActiveGoalLookup = std::function<std::string(std::uint64_t index)>;
+
   /// Advertises state, samples, joint_states in `nh`'s namespace and /clock when clock_decimation > 0.
-  RosSamplePublisher(ros::NodeHandle& nh, const PublishConfig& config, const LoopHost& loop);
+  RosSamplePublisher(ros::NodeHandle& nh, const PublishConfig& config, const LoopHost& loop,
+                     ActiveGoalLookup active_goal);
 
   void onSamples(const Sample* samples, std::size_t count, std::uint64_t lost_before) override;
   /// Publish a partially filled block (on shutdown).
@@ -46,6 +52,7 @@ class RosSamplePublisher final : public SampleObserver {
 
   PublishConfig config_;
   const LoopHost& loop_;
+  ActiveGoalLookup active_goal_;
   ros::Publisher samples_pub_, state_pub_, joints_pub_, clock_pub_;
   xystage_msgs::SampleBlockPtr block_;
   std::uint64_t blocks_ = 0;

@@ -27,7 +27,6 @@
 #include <thread>
 #include <vector>
 
-#include "xystage_driver/active_goal_timeline.h"
 #include "xystage_driver/device.h"
 #include "xystage_driver/loop_config.h"
 #include "xystage_driver/loop_host.h"
@@ -113,8 +112,6 @@ class SampleLoop final : public LoopHost {
   void removeSampleObserver(SampleObserver* observer) override;
   double samplePeriod() const override { return config_.sample_period; }
   LoopStatistics statistics() const override;
-  void setActiveGoal(const std::string& goal_id) override;
-  std::string activeGoal(std::uint64_t index) const override;
 
  private:
   struct RingEntry {
@@ -204,9 +201,6 @@ class SampleLoop final : public LoopHost {
   // latest sample (seqlock)
   mutable std::atomic<std::uint64_t> latest_sequence_{0};
   std::atomic<std::uint64_t> latest_words_[sizeof(Sample) / 8 + 1];
-
-  // --- non-real-time only (controller and publishing threads) ---
-  ActiveGoalTimeline active_goal_;
 
   // --- drain ---
   std::mutex observers_mutex_;

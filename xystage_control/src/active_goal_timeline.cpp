@@ -1,6 +1,6 @@
-#include "xystage_driver/active_goal_timeline.h"
+#include "xystage_control/active_goal_timeline.h"
 
-namespace xystage_driver {
+namespace xystage_control {
 
 void ActiveGoalTimeline::set(std::uint64_t from_index, const std::string& goal_id) {
   std::lock_guard<std::mutex> lock(mutex_);
@@ -18,4 +18,4 @@ std::string ActiveGoalTimeline::at(std::uint64_t index) const {
   return std::string();
 }
 
-}  // namespace xystage_driver
+}  // namespace xystage_control

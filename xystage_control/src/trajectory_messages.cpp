@@ -1,0 +1,62 @@
+#include "trajectory_messages.h"
+
+namespace xystage_control {
+
+TrajectoryRequest toRequest(const xystage_msgs::TrajectoryGoal& g) {
+  TrajectoryRequest r;
+  r.type = g.type;
+  r.axes = g.axes;
+  r.mode = g.mode;
+  r.target = {g.target[0], g.target[1]};
+  r.step_height = g.step_height;
+  r.step_count = g.step_count;
+  r.step_dwell = g.step_dwell;
+  r.duration = g.duration;
+  r.offset = {g.offset[0], g.offset[1]};
+  r.amplitude = g.amplitude;
+  r.frequency = g.frequency;
+  r.speed = g.speed;
+  r.direction = g.direction;
+  r.cycles = g.cycles;
+  r.settling_cycles = g.settling_cycles;
+  r.harmonics = g.harmonics;
+  r.approach_time = g.approach_time;
+  return r;
+}
+
+xystage_msgs::TrajectoryFeedback toFeedback(const MoveProgress& p) {
+  xystage_msgs::TrajectoryFeedback f;
+  f.progress = p.progress;
+  f.elapsed = p.elapsed;
+  f.sample_index = p.sample_index;
+  for (int a = 0; a < 2; ++a) {
+    f.error[a] = p.error[a];
+    f.max_tracking_error[a] = p.max_tracking_error[a];
+    f.rms_tracking_error[a] = p.rms_tracking_error[a];
+  }
+  return f;
+}
+
+void fillResult(const MoveResult& m, std::uint64_t missed, xystage_msgs::TrajectoryResult* r) {
+  r->trajectory_first_index = m.trajectory_first_index;
+  r->window_first_index = m.window_first_index;
+  r->window_last_index = m.window_last_index;
+  r->window_start = m.window_start;
+  r->window_end = m.window_end;
+  r->sample_count = m.sample_count;
+  r->missed_deadlines = missed;
+  r->lost_samples = m.lost_samples;
+  for (int a = 0; a < 2; ++a) {
+    r->max_tracking_error[a] = m.max_tracking_error[a];
+    r->rms_tracking_error[a] = m.rms_tracking_error[a];
+    r->rise_time[a] = m.step[a].rise_time;
+    r->overshoot[a] = m.step[a].overshoot;
+    r->settling_time[a] = m.step[a].settling_time;
+    r->steady_state_error[a] = m.step[a].steady_state_error;
+    r->time_constant[a] = m.step[a].time_constant;
+  }
+  r->max_contour_error = m.max_contour_error;
+  r->rms_contour_error = m.rms_contour_error;
+}
+
+}  // namespace xystage_control

@@ -1,0 +1,17 @@
+// Conversions between the Trajectory action's messages and the control core's types (field by field, SI).
+#pragma once
+
+#include <cstdint>
+
+#include "xystage_control/move_monitor.h"
+#include "xystage_control/trajectory.h"
+#include "xystage_msgs/TrajectoryAction.h"
+
+namespace xystage_control {
+
+TrajectoryRequest toRequest(const xystage_msgs::TrajectoryGoal& goal);
+xystage_msgs::TrajectoryFeedback toFeedback(const MoveProgress& progress);
+/// The metrics part of the result; `missed`: deadlines missed during the move.
+void fillResult(const MoveResult& move, std::uint64_t missed, xystage_msgs::TrajectoryResult* result);
+
+}  // namespace xystage_control
