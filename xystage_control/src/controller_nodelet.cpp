@@ -28,13 +28,6 @@ using TrajectoryServer = SingleGoalServer<xystage_msgs::TrajectoryAction>;
 using GoalHandle = TrajectoryServer::GoalHandle;
 using Result = xystage_msgs::TrajectoryResult;
 
-static_assert(static_cast<int>(GoalCode::kSuccess) == Result::SUCCESS &&
-                  static_cast<int>(GoalCode::kInvalidGoal) == Result::INVALID_GOAL &&
-                  static_cast<int>(GoalCode::kPreempted) == Result::PREEMPTED &&
-                  static_cast<int>(GoalCode::kFault) == Result::FAULT &&
-                  static_cast<int>(GoalCode::kNotReady) == Result::NOT_READY,
-              "GoalCode must match Trajectory.action's error codes");
-
 double wallSeconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
@@ -113,17 +106,11 @@ class ControllerNodelet : public nodelet::Nodelet {
     }
   }
 
-  void end(GoalHandle& handle, const GoalVerdict& v, Result r) {
-    r.error_code = static_cast<std::uint8_t>(v.code);
-    r.error_string = v.reason;
+  void end(GoalHandle& handle, const GoalVerdict& v, const Result& r = Result()) {
     if (v.code == GoalCode::kNotReady || v.code == GoalCode::kInvalidGoal) {
       NODELET_WARN("controller: goal not executed: %s", v.reason.c_str());
     }
-    switch (v.end) {
-      case GoalVerdict::End::kSucceeded: handle.setSucceeded(r); break;
-      case GoalVerdict::End::kCanceled: handle.setCanceled(r, v.reason); break;  // ACTIVE/PREEMPTING -> PREEMPTED
-      case GoalVerdict::End::kAborted: handle.setAborted(r, v.reason); break;
-    }
+    endGoal(handle, v, r);
   }
 
   void execute(GoalHandle& handle) {
@@ -138,10 +125,10 @@ class ControllerNodelet : public nodelet::Nodelet {
                           monitor_.latest(&now);
       ready.sample_flags = now.flags;
     }
-    if (const auto refused = checkReady(ready, config_.loop_name)) return end(handle, *refused, Result());
+    if (const auto refused = checkReady(ready, config_.loop_name)) return end(handle, *refused);
     std::string why;
     const std::shared_ptr<PreparedTrajectory> move = config_.builder->build(toRequest(*handle.getGoal()), now.position, &why);
-    if (!move) return end(handle, {GoalVerdict::End::kAborted, GoalCode::kInvalidGoal, why}, Result());
+    if (!move) return end(handle, {GoalVerdict::End::kAborted, GoalCode::kInvalidGoal, why});
     NODELET_INFO("controller: executing %s", move->description.c_str());
     auto record = std::make_shared<MoveRecord>(move, config_.sample_period);
     monitor_.arm(record);

@@ -59,4 +59,21 @@ void fillResult(const MoveResult& m, std::uint64_t missed, xystage_msgs::Traject
   r->rms_contour_error = m.rms_contour_error;
 }
 
+void endGoal(actionlib::ServerGoalHandle<xystage_msgs::TrajectoryAction>& handle, const GoalVerdict& v,
+             xystage_msgs::TrajectoryResult r) {
+  static_assert(static_cast<int>(GoalCode::kSuccess) == xystage_msgs::TrajectoryResult::SUCCESS &&
+                    static_cast<int>(GoalCode::kInvalidGoal) == xystage_msgs::TrajectoryResult::INVALID_GOAL &&
+                    static_cast<int>(GoalCode::kPreempted) == xystage_msgs::TrajectoryResult::PREEMPTED &&
+                    static_cast<int>(GoalCode::kFault) == xystage_msgs::TrajectoryResult::FAULT &&
+                    static_cast<int>(GoalCode::kNotReady) == xystage_msgs::TrajectoryResult::NOT_READY,
+                "GoalCode must match Trajectory.action's error codes");
+  r.error_code = static_cast<std::uint8_t>(v.code);
+  r.error_string = v.reason;
+  switch (v.end) {
+    case GoalVerdict::End::kSucceeded: handle.setSucceeded(r); break;
+    case GoalVerdict::End::kCanceled: handle.setCanceled(r, v.reason); break;  // ACTIVE/PREEMPTING -> PREEMPTED
+    case GoalVerdict::End::kAborted: handle.setAborted(r, v.reason); break;
+  }
+}
+
 }  // namespace xystage_control

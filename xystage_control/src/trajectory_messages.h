@@ -3,6 +3,9 @@
 
 #include <cstdint>
 
+#include <actionlib/server/action_server.h>
+
+#include "xystage_control/goal_supervisor.h"
 #include "xystage_control/move_monitor.h"
 #include "xystage_control/trajectory.h"
 #include "xystage_msgs/TrajectoryAction.h"
@@ -13,5 +16,8 @@ TrajectoryRequest toRequest(const xystage_msgs::TrajectoryGoal& goal);
 xystage_msgs::TrajectoryFeedback toFeedback(const MoveProgress& progress);
 /// The metrics part of the result; `missed`: deadlines missed during the move.
 void fillResult(const MoveResult& move, std::uint64_t missed, xystage_msgs::TrajectoryResult* result);
+/// End the goal as the verdict says (succeeded / canceled = PREEMPTED / aborted), with its code and reason.
+void endGoal(actionlib::ServerGoalHandle<xystage_msgs::TrajectoryAction>& handle, const GoalVerdict& verdict,
+             xystage_msgs::TrajectoryResult result);
 
 }  // namespace xystage_control
