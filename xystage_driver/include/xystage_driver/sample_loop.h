@@ -15,7 +15,6 @@
 #include <thread>
 #include <vector>
 
-#include "xystage_driver/active_goal_timeline.h"
 #include "xystage_driver/device.h"
 #include "xystage_driver/loop_config.h"
 #include "xystage_driver/loop_core.h"
@@ -70,8 +69,6 @@ class SampleLoop final : public LoopHost {
   void removeSampleObserver(SampleObserver* observer) override { drain_.removeObserver(observer); }
   double samplePeriod() const override { return core_.config().sample_period; }
   LoopStatistics statistics() const override;
-  void setActiveGoal(const std::string& goal_id) override;
-  std::string activeGoal(std::uint64_t index) const override;
 
  private:
   void loopThread();
@@ -86,9 +83,6 @@ class SampleLoop final : public LoopHost {
   std::atomic<bool> stop_requested_{false};
   std::mutex control_mutex_;  // serialises non-RT requests
   std::vector<std::string> setup_warnings_;
-
-  // --- non-real-time only (controller and publishing threads) ---
-  ActiveGoalTimeline active_goal_;
 
   std::thread loop_thread_;
   std::mutex start_mutex_;
