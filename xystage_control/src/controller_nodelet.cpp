@@ -3,6 +3,8 @@
 // xystage_driver::LoopRegistry), serves the Trajectory action (/xystage/trajectory) and takes gains from
 // dynamic_reconfigure. Parameters: controller_config.cpp; messages: trajectory_messages.cpp; what to do while a
 // goal runs and how it ends: GoalSupervisor. This file only wires them together.
+#include <array>
+#include <atomic>
 #include <chrono>
 #include <memory>
 #include <string>
@@ -17,6 +19,7 @@
 #include "trajectory_messages.h"
 #include "xystage_control/gain_table.h"
 #include "xystage_control/goal_supervisor.h"
+#include "xystage_control/loop_design.h"
 #include "xystage_control/loop_link.h"
 #include "xystage_control/move_monitor.h"
 #include "xystage_control/trajectory_control_law.h"
@@ -50,6 +53,7 @@ class ControllerNodelet : public nodelet::Nodelet {
     }
     for (const std::string& note : config_.notes) NODELET_INFO("controller %s", note.c_str());
     seedReconfigure(pnh, config_.gains);
+    allow_unstable_gains_ = pnh.param("allow_unstable_gains", false);
     // FEEDBACK start mode: after attaching, and after every fault reset, the stage is held in closed loop where it is.
     const TrajectoryBuilder& b = *config_.builder;
     law_ = std::make_unique<TrajectoryControlLaw>(config_.gains, AxisArray{b.inverse(0).dcGain(), b.inverse(1).dcGain()},
@@ -57,7 +61,9 @@ class ControllerNodelet : public nodelet::Nodelet {
     link_ = std::make_unique<LoopLink>(config_.loop_name);
     NODELET_INFO("controller: looking for the sample loop '%s' (param %s)", config_.loop_name.c_str(),
                  pnh.resolveName("loop").c_str());
-    server_ = std::make_unique<TrajectoryServer>(nh, "trajectory", [this](GoalHandle& goal) { execute(goal); });
+    server_ = std::make_unique<TrajectoryServer>(
+        nh, "trajectory", [this](GoalHandle& goal) { execute(goal); },
+        [this] { law_->hold(hold_mode_.load(std::memory_order_acquire)); });
     reconfigure_ = std::make_unique<dynamic_reconfigure::Server<GainsConfig>>(reconfigure_mutex_, pnh);
     reconfigure_->setCallback([this](GainsConfig& config, uint32_t level) { reconfigure(config, level); });
     attach_timer_ = nh.createWallTimer(ros::WallDuration(0.1), &ControllerNodelet::tryAttach, this);
@@ -90,20 +96,51 @@ class ControllerNodelet : public nodelet::Nodelet {
     if (link_) link_->detach();  // a no-op when the driver went away first
   }
 
+  // dynamic_reconfigure: a new gain set is checked (every value finite and in its gain-table range, then the
+  // margins of each axis's sampled loop on the nominal plant) before it is offered to the loop. A refused set
+  // changes nothing, and `c` (the config the server echoes and `dynparam get` shows) is put back to the set in force.
   void reconfigure(GainsConfig& c, uint32_t) {
     if (!law_) return;
-    try {
-      PidParameterSet next;
-      for (int a = 0; a < 2; ++a) {
-        next[a] = PidParameters::make(gainsFromReconfigure(c, a, config_.gains[a].gains), config_.sample_period);
-      }
-      config_.gains = next;
-      law_->setGains(next);
-      NODELET_INFO("controller: new gains x: %s; y: %s", describeGains(next[0].gains).c_str(),
-                   describeGains(next[1].gains).c_str());
-    } catch (const std::invalid_argument& e) {
-      NODELET_ERROR("controller: gains refused, keeping the previous ones: %s", e.what());
+    if (!have_accepted_) {  // the first call carries the seeded gains, which are in force already
+      accepted_ = c;
+      have_accepted_ = true;
     }
+    static const char* const kAxes[2] = {"x", "y"};
+    const std::string prefix = getPrivateNodeHandle().getNamespace() + "/";
+    std::string why;
+    PidParameterSet next;
+    std::array<LoopMargins, 2> margins{};
+    try {
+      for (int a = 0; a < 2 && why.empty(); ++a) {
+        const PidGains g = gainsFromReconfigure(c, a, config_.gains[a].gains);
+        why = checkGainValues(g, kAxes[a], prefix);
+        if (!why.empty()) break;
+        next[a] = PidParameters::make(g, config_.sample_period);
+        margins[a] = computeMargins(next[a], config_.builder->inverse(a).discretePlant(), config_.sample_period);
+        const std::string shortfall = marginShortfall(margins[a], MarginRequirement{});
+        if (shortfall.empty()) continue;
+        if (allow_unstable_gains_) {
+          NODELET_WARN("controller: %s axis gains accepted although %s (%sallow_unstable_gains is true)", kAxes[a],
+                       shortfall.c_str(), prefix.c_str());
+        } else {
+          why = std::string(kAxes[a]) + " axis: " + shortfall + "; set " + prefix +
+                "allow_unstable_gains to true to apply such gains anyway";
+        }
+      }
+    } catch (const std::invalid_argument& e) {
+      why = e.what();
+    }
+    if (!why.empty()) {
+      NODELET_ERROR("controller: gains refused, keeping the ones in force: %s", why.c_str());
+      c = accepted_;
+      return;
+    }
+    accepted_ = c;
+    config_.gains = next;
+    law_->setGains(next);
+    NODELET_INFO("controller: new gains x: %s (%s); y: %s (%s)", describeGains(next[0].gains).c_str(),
+                 describeMargins(margins[0]).c_str(), describeGains(next[1].gains).c_str(),
+                 describeMargins(margins[1]).c_str());
   }
 
   void end(GoalHandle& handle, const GoalVerdict& v, const Result& r = Result()) {
@@ -129,11 +166,19 @@ class ControllerNodelet : public nodelet::Nodelet {
     std::string why;
     const std::shared_ptr<PreparedTrajectory> move = config_.builder->build(toRequest(*handle.getGoal()), now.position, &why);
     if (!move) return end(handle, {GoalVerdict::End::kAborted, GoalCode::kInvalidGoal, why});
+    if (server_->preemptRequested()) {
+      return end(handle, {GoalVerdict::End::kCanceled, GoalCode::kPreempted,
+                          "preempted (cancelled or replaced by a newer goal) before it started moving"});
+    }
     NODELET_INFO("controller: executing %s", move->description.c_str());
     auto record = std::make_shared<MoveRecord>(move, config_.sample_period);
     monitor_.arm(record);
     link_->setActiveGoal(handle.getGoalID().id);  // before the law plays the move: all its samples carry the id
+    hold_mode_.store(move->mode[0], std::memory_order_release);
     law_->play(move);
+    // The server's preempt hook hands the law a hold the moment a cancel or newer goal arrives; one that came
+    // between the check above and play() offered its hold before the move, so hold again.
+    if (server_->preemptRequested()) law_->hold(move->mode[0]);
     GoalSupervisor supervisor(config_.supervisor, move->moving, wallSeconds());
     const auto period = std::chrono::milliseconds(static_cast<int>(config_.supervisor.feedback_period * 1000));
     while (!monitor_.waitDone(*record, period)) {
@@ -164,9 +209,13 @@ class ControllerNodelet : public nodelet::Nodelet {
   ControllerConfig config_;
   double waited_ = 0.0;
   std::unique_ptr<TrajectoryControlLaw> law_;
+  std::atomic<ControllerMode> hold_mode_{ControllerMode::kFeedback};  // the executing move's, for the preempt hook
   MoveMonitor monitor_;
   std::unique_ptr<LoopLink> link_;  // after law_ and monitor_: detaches them before they are destroyed
   std::unique_ptr<TrajectoryServer> server_;
+  bool allow_unstable_gains_ = false;  // ~allow_unstable_gains
+  bool have_accepted_ = false;
+  GainsConfig accepted_;              // the dynamic_reconfigure config of the gains in force
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<GainsConfig>> reconfigure_;
   ros::WallTimer attach_timer_;

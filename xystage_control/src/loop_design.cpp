@@ -1,6 +1,7 @@
 #include "xystage_control/loop_design.h"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <vector>
@@ -123,6 +124,24 @@ PidGains designPiForPhaseMargin(const DiscreteStateSpace& plant, double crossove
   }
   if (ratio != nullptr) *ratio = hi;
   return designPi(plant, crossover_hz, hi, sample_period, limits_and_filters);
+}
+
+std::string describeMargins(const LoopMargins& m) {
+  char text[200];
+  std::snprintf(text, sizeof text, "phase margin %.1f deg at %.1f Hz, gain margin %.1f dB at %.0f Hz, max |S| %.2f",
+                m.phase_margin, m.crossover_frequency, m.gain_margin, m.phase_crossover_frequency,
+                m.peak_sensitivity);
+  return text;
+}
+
+std::string marginShortfall(const LoopMargins& m, const MarginRequirement& r) {
+  const bool unstable = m.gain_margin < 0.0;
+  if (!unstable && m.phase_margin >= r.min_phase_margin && m.gain_margin >= r.min_gain_margin) return "";
+  char text[160];
+  std::snprintf(text, sizeof text, " (required: phase margin >= %.0f deg, gain margin >= %.0f dB)",
+                r.min_phase_margin, r.min_gain_margin);
+  return (unstable ? "the closed loop on the nominal plant would be unstable: " : "too little stability margin: ") +
+         describeMargins(m) + text;
 }
 
 }  // namespace xystage_control

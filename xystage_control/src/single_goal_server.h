@@ -2,6 +2,7 @@
 // executes at a time on a thread of its own; a newer goal preempts the executing one and replaces a waiting
 // one; cancel preempts), built on actionlib::ActionServer because SimpleActionServer does not tell its
 // execute callback the id of the goal it runs, and the driver shows that id in StageState.active_goal.
+// The transport is FilteredActionServer (actionlib's topics, but cancels stamped in the future are dropped).
 #pragma once
 
 #include <atomic>
@@ -12,24 +13,34 @@
 #include <string>
 #include <thread>
 
-#include <actionlib/server/action_server.h>
+#include <actionlib/server/server_goal_handle.h>
 #include <ros/node_handle.h>
+
+#include "filtered_action_server.h"
 
 namespace xystage_control {
 
 template <class Action>
 class SingleGoalServer {
  public:
-  using Server = actionlib::ActionServer<Action>;
+  using Server = FilteredActionServer<Action>;
   using GoalHandle = typename Server::GoalHandle;
   using Result = typename Server::Result;
   /// Runs one goal on the server's thread. The handle is accepted (ACTIVE) when it is called; the
   /// callback must end it (setSucceeded / setAborted / setCanceled) and should poll preemptRequested().
   using Execute = std::function<void(GoalHandle&)>;
+  /// Called the moment the executing goal is cancelled or a newer goal arrives (on the ROS callback thread,
+  /// with the server's locks held): it must only hand the law a hold, so that the loop stops the old move at
+  /// its next sample instead of when the execute callback next looks at preemptRequested().
+  using Preempt = std::function<void()>;
 
-  SingleGoalServer(const ros::NodeHandle& nh, const std::string& name, Execute execute)
+  /// `cancel_future_tolerance`: cancels stamped later than now + this are ignored (FilteredActionServer).
+  SingleGoalServer(const ros::NodeHandle& nh, const std::string& name, Execute execute, Preempt preempt = Preempt(),
+                   ros::Duration cancel_future_tolerance = ros::Duration(1.0))
       : execute_(std::move(execute)),
-        server_(nh, name, [this](GoalHandle g) { onGoal(g); }, [this](GoalHandle g) { onCancel(g); }, false),
+        preempt_hook_(std::move(preempt)),
+        server_(nh, name, [this](GoalHandle g) { onGoal(g); }, [this](GoalHandle g) { onCancel(g); },
+                cancel_future_tolerance),
         worker_([this] { run(); }) {}
 
   ~SingleGoalServer() { shutdown(); }
@@ -61,10 +72,24 @@ class SingleGoalServer {
       std::swap(left, waiting_goal_);
     }
     // Outside mutex_: the handle takes the ActionServer's lock, which onGoal() holds while taking mutex_.
-    if (was_waiting) left.setCanceled(Result(), "the controller shut down before this goal started");
+    if (was_waiting) {
+      left.setCanceled(cancelled("recalled: the controller shut down before this goal started"), "shut down");
+    }
   }
 
  private:
+  static constexpr const char* kReplaced = "recalled: replaced by a newer goal before it started";
+  static constexpr const char* kCancelledEarly = "recalled: cancelled before it started";
+
+  // A RECALLED result says why in the result too (not only in the status text). Needs the Trajectory result's
+  // error_code / error_string and PREEMPTED constant.
+  static Result cancelled(const std::string& why) {
+    Result r;
+    r.error_code = Result::PREEMPTED;
+    r.error_string = why;
+    return r;
+  }
+
   // ActionServer callbacks: called with the ActionServer's lock held (so the handle methods called here
   // re-enter that lock; the worker never calls them while holding mutex_).
   void onGoal(GoalHandle goal) {
@@ -73,21 +98,27 @@ class SingleGoalServer {
       goal.setRejected(Result(), "the controller is shutting down");
       return;
     }
-    if (waiting_) waiting_goal_.setCanceled(Result(), "replaced by a newer goal before it started");
+    if (waiting_) waiting_goal_.setCanceled(cancelled(kReplaced), kReplaced);
     waiting_goal_ = goal;
     waiting_ = true;
-    if (executing_) preempt_.store(true, std::memory_order_release);
+    if (executing_) requestPreempt();
     wake_.notify_one();
   }
 
   void onCancel(GoalHandle goal) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (waiting_ && waiting_goal_ == goal) {
-      waiting_goal_.setCanceled(Result(), "cancelled before it started");
+      waiting_goal_.setCanceled(cancelled(kCancelledEarly), kCancelledEarly);
       waiting_ = false;
     } else if (executing_ && executing_goal_ == goal) {
-      preempt_.store(true, std::memory_order_release);
+      requestPreempt();
     }
+  }
+
+  // With mutex_ held. The flag first: an execute callback that plays its move after the hook ran sees it.
+  void requestPreempt() {
+    preempt_.store(true, std::memory_order_release);
+    if (preempt_hook_) preempt_hook_();
   }
 
   void run() {
@@ -113,6 +144,7 @@ class SingleGoalServer {
   }
 
   Execute execute_;
+  Preempt preempt_hook_;
   Server server_;
   std::mutex mutex_;
   std::condition_variable wake_;

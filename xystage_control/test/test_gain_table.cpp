@@ -1,4 +1,5 @@
 // The gain table (tier 1): every entry addresses its own PidGains member, names follow one rule.
+#include <cmath>
 #include <set>
 #include <string>
 
@@ -88,3 +89,28 @@ TEST(GainTable, DescriptionListsEveryKeyWithValueUnitAndSource) {
 
 }  // namespace
 }  // namespace xystage_control
+
+// Issue 11 item 2c: dynamic_reconfigure clamps to the .cfg range (now +-kReconfigureBound) before the callback, so
+// the callback checks finiteness and the real range itself, naming the full key.
+TEST(GainValues, NanInfAndOutOfRangeAreRefusedNamingTheKey) {
+  PidGains g;
+  g.kp = 1.0e7;
+  g.ki = 1.0e9;
+  for (NotchSpec& n : g.notches) n.width = 50.0;  // the table's fallback; 0 (a bare NotchSpec) is out of range
+  EXPECT_EQ(checkGainValues(g, "x", "/xystage/controller/"), "");
+  PidGains bad = g;
+  bad.kp = std::nan("");
+  EXPECT_EQ(checkGainValues(bad, "x", "/xystage/controller/"), "/xystage/controller/x_kp is not finite (NaN)");
+  bad = g;
+  bad.ki = kReconfigureBound;  // what dynamic_reconfigure makes of +inf
+  EXPECT_EQ(checkGainValues(bad, "y", ""), "y_ki is not finite (+inf)");
+  bad = g;
+  bad.kp = -5.0;  // the old .cfg range would have turned this into 0 silently
+  EXPECT_EQ(checkGainValues(bad, "x", ""), "x_kp = -5 V/m is outside its range 0 .. 1e+09 V/m");
+  bad = g;
+  bad.kp = 2.0e9;
+  EXPECT_EQ(checkGainValues(bad, "x", ""), "x_kp = 2e+09 V/m is outside its range 0 .. 1e+09 V/m");
+  bad = g;
+  bad.notches[1].width = 0.05;
+  EXPECT_EQ(checkGainValues(bad, "y", ""), "y_notch2_width = 0.05 Hz is outside its range 0.1 .. 5000 Hz");
+}

@@ -103,3 +103,43 @@ TEST(DefaultGains, LinearClosedLoopStepIsFastEnoughForFig21) {
   EXPECT_LT(k63 * kTs, 15e-3);
   EXPECT_LT(k63 * kTs, 3e-3);  // ~1/(2 pi 100 Hz) = 1.6 ms for a 100 Hz crossover
 }
+
+// Issue 11 item 2a: the gains dynamic_reconfigure offers are checked on the nominal plant before the loop gets them.
+TEST(MarginCheck, DefaultGainsPassAndTheIssuesGainsAreRefusedWithTheirMargins) {
+  PidGains limits;
+  limits.output_min = 0.0;
+  limits.output_max = 10.0;
+  const DiscreteStateSpace px = DiscreteStateSpace::zeroOrderHold(gxx(), kTs);
+  const DiscreteStateSpace py = DiscreteStateSpace::zeroOrderHold(gyy(), kTs);
+  for (const DiscreteStateSpace* p : {&px, &py}) {
+    const PidGains g = designPiForPhaseMargin(*p, kCrossover, 65.0, kTs, limits);
+    EXPECT_EQ(marginShortfall(computeMargins(PidParameters::make(g, kTs), *p, kTs), MarginRequirement{}), "");
+  }
+  PidGains wild = limits;  // kp 1e9 V/m, ki 1e12 V/(m s): inside the old .cfg ranges, 81x / 1094x the defaults
+  wild.kp = 1.0e9;
+  wild.ki = 1.0e12;
+  // X: 39.8 dB of gain margin minus 20 log10(1e9 / 1.239e7) = 38.1 dB leaves ~1.7 dB, below the 6 dB floor.
+  const LoopMargins mx = computeMargins(PidParameters::make(wild, kTs), px, kTs);
+  EXPECT_NEAR(mx.gain_margin, 1.7, 0.5);
+  const std::string why_x = marginShortfall(mx, MarginRequirement{});
+  EXPECT_NE(why_x.find("too little stability margin"), std::string::npos) << why_x;
+  EXPECT_NE(why_x.find("gain margin 1."), std::string::npos) << why_x;
+  // Y: 27.3 dB minus 60.8 dB: |L| > 1 at the phase crossover, an unstable closed loop.
+  const LoopMargins my = computeMargins(PidParameters::make(wild, kTs), py, kTs);
+  EXPECT_LT(my.gain_margin, 0.0);
+  const std::string why_y = marginShortfall(my, MarginRequirement{});
+  EXPECT_NE(why_y.find("would be unstable"), std::string::npos) << why_y;
+  EXPECT_NE(why_y.find("required: phase margin >= 30 deg, gain margin >= 6 dB"), std::string::npos) << why_y;
+}
+
+TEST(MarginCheck, AtTheMinimumPassesJustBelowIsRefused) {
+  LoopMargins m;
+  m.phase_margin = 30.0;
+  m.gain_margin = 6.0;
+  EXPECT_EQ(marginShortfall(m, MarginRequirement{}), "");
+  m.phase_margin = 29.9;
+  EXPECT_NE(marginShortfall(m, MarginRequirement{}), "");
+  m.phase_margin = 45.0;
+  m.gain_margin = 5.9;
+  EXPECT_NE(marginShortfall(m, MarginRequirement{}), "");
+}

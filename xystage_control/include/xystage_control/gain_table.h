@@ -22,6 +22,8 @@ struct GainField {
   double fixed;  ///< the fallback value when fallback == kFixed
   double (*get)(const PidGains&);
   void (*set)(PidGains&, double);  ///< kAntiWindup: the AntiWindup value as a number
+  double min;  ///< accepted range (inclusive), SI; dynamic_reconfigure's own .cfg range is wider (checkGainValues)
+  double max;
 };
 
 constexpr std::size_t kGainFieldCount = 6 + 3 * kMaxNotches;
@@ -34,6 +36,15 @@ using GainSources = std::array<GainSource, kGainFieldCount>;
 
 /// dynamic_reconfigure parameter name of `field` on `axis` ("x", "y"): "x_notch1_frequency".
 std::string reconfigureName(const std::string& axis, const GainField& field);
+
+/// dynamic_reconfigure clamps every value to the .cfg range before our callback sees it, so Gains.cfg declares
+/// +-kReconfigureBound and the real range is checked here: a value at that bound is a clamped +-inf.
+constexpr double kReconfigureBound = 1.0e300;
+
+/// Empty when every field of `gains` is finite and inside its table range; otherwise the first offending field,
+/// named as `prefix` + reconfigureName(axis, field) (e.g. prefix "/xystage/controller/" gives the full key),
+/// with the value and the range.
+std::string checkGainValues(const PidGains& gains, const std::string& axis, const std::string& prefix = "");
 
 /// "back_calculation" / "conditional_integration".
 const char* antiWindupName(AntiWindup a);

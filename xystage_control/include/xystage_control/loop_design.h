@@ -4,6 +4,7 @@
 #pragma once
 
 #include <complex>
+#include <string>
 
 #include "xystage_control/pid.h"
 #include "xystage_driver/linear_plant.h"
@@ -26,6 +27,20 @@ struct LoopMargins {
 /// Margins of L = C(z) G(z) over 0.1 Hz .. Nyquist, from a dense logarithmic grid refined by bisection.
 LoopMargins computeMargins(const PidParameters& controller, const xystage_driver::DiscreteStateSpace& plant,
                            double sample_period);
+
+/// The least a gain set offered at run time must keep (dynamic_reconfigure, issue 11 item 2a): 30 deg and 6 dB,
+/// the usual textbook floor; the default design keeps 65 deg and 27-40 dB.
+struct MarginRequirement {
+  double min_phase_margin = 30.0;  ///< deg
+  double min_gain_margin = 6.0;    ///< dB
+};
+
+/// Empty when `m` meets `r`; otherwise why, with the margins and where they are taken. A gain margin below 0 dB
+/// (|L| > 1 where L crosses -180 deg) means the sampled closed loop is unstable, and the text says so.
+std::string marginShortfall(const LoopMargins& m, const MarginRequirement& r);
+
+/// "phase margin 65.0 deg at 100.0 Hz, gain margin 39.8 dB at 4070 Hz, max |S| 1.08".
+std::string describeMargins(const LoopMargins& m);
 
 /// Rule used for the default gains: a PI controller C = Kp (1 + w_i / s) with w_i = w_c / integral_ratio,
 /// Kp chosen so that |C G| = 1 at the crossover w_c on the discretised plant. Kd = 0 (see README: the

@@ -1,0 +1,179 @@
+#!/usr/bin/python3
+"""rostest (issue 11 item 1): a cancel or a newer goal stops the executing move at once.
+
+Measured from outside, from the recorded samples: the first held sample is the first whose reference equals the
+one before it (a sine's reference changes every sample). Its wall time is estimated from when the SampleBlocks
+arrive: block b proves the loop had produced its last index by its arrival time t_b, so at the cancel's send time
+t_c the loop had produced at least max_b(last_b + rate (t_c - t_b)) samples (rate: 20 kHz in realtime, fitted in
+lockstep). The latency printed is therefore an upper bound: it includes the client -> server hop and the
+shortest publication delay of a block. Run under both pacings (reliability_runtime.test: lockstep,
+reliability_preempt_realtime.test: realtime); the ~pacing parameter only labels the output."""
+import collections
+import random
+import sys
+import threading
+import time
+import unittest
+
+import rospy
+import rostest
+from actionlib_msgs.msg import GoalID
+from xystage_msgs.msg import ControllerMode, SampleBlock, TrajectoryResult
+
+import stage_testing as st
+
+TS = 50e-6                 # s, the loop's sample period
+LATENCY_LIMIT = 2.0e-3     # s (wall), upper bound asserted: the requirement is 1 ms plus the measurement's slack
+TRIALS = 8
+
+
+class Recorder:
+    """Every SampleBlock's reference_x by index, and (arrival time, last index) of each block."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.reference = {}
+        self.arrivals = collections.deque(maxlen=20000)
+        self.sub = rospy.Subscriber(st.NS + "/samples", SampleBlock, self.on_block, queue_size=2000,
+                                    tcp_nodelay=True)
+
+    def on_block(self, msg):
+        now = time.monotonic()
+        with self.lock:
+            for k, r in enumerate(msg.reference_x):
+                self.reference[msg.first_index + k] = r
+            self.arrivals.append((now, msg.first_index + msg.count - 1))
+
+    def last_index(self):
+        with self.lock:
+            return self.arrivals[-1][1] if self.arrivals else 0
+
+    def index_at(self, t, realtime):
+        """Lower bound of the index the loop had produced at monotonic time t (see the module docstring)."""
+        with self.lock:
+            near = [(a, i) for a, i in self.arrivals if abs(a - t) < 0.2]
+        if realtime:
+            rate = 1.0 / TS
+        else:
+            (a0, i0), (a1, i1) = near[0], near[-1]
+            rate = (i1 - i0) / (a1 - a0)
+        return max(i + rate * (t - a) for a, i in near), rate
+
+    def first_held(self, start, until):
+        with self.lock:
+            for k in range(start + 1, until):
+                if k in self.reference and k - 1 in self.reference and self.reference[k] == self.reference[k - 1]:
+                    return k
+        return None
+
+
+def percentile(values, q):
+    values = sorted(values)
+    return values[min(len(values) - 1, int(round(q * (len(values) - 1))))]
+
+
+class Preempt(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.pacing = rospy.get_param("~pacing", "lockstep")
+        cls.realtime = cls.pacing == "realtime"
+        cls.recorder = Recorder()
+        cls.client = st.trajectory_client()
+        st.wait_for(lambda: cls.recorder.last_index() > 0, 30.0, "samples on " + st.NS + "/samples")
+        cls.tally = st.Tally(f"preempt latency {cls.pacing}")
+        random.seed(11)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tally.summary(len(st.dead_nodes(names=(st.NS + "/manager",))))
+
+    def run_until(self, goal, fraction):
+        """Send goal; return once the feedback says `fraction` of it is played (or None if it ended first)."""
+        seen = []
+        self.client.send_goal(goal, feedback_cb=lambda f: seen.append(f.progress))
+        st.wait_for(lambda: (seen and seen[-1] >= fraction) or self.client.get_state() in st.TERMINAL_STATES,
+                    60.0, f"{fraction:.0%} of the goal played")
+
+    def sine(self, cycles):
+        return st.sine_goal(amplitude=2.0e-6, frequency=10.0, cycles=cycles, mode=ControllerMode.FEEDBACK)
+
+    def test_a_cancel_reaches_the_loop_within_a_millisecond(self):
+        latencies = []
+        for trial in range(TRIALS):
+            self.run_until(self.sine(40), 0.4)
+            time.sleep(random.uniform(0.0, 0.03))
+            sent = time.monotonic()
+            self.client.cancel_goal()
+            st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 30.0, "the cancelled goal's result")
+            state, r = st.TERMINAL_STATES[self.client.get_state()], self.client.get_result()
+            label = f"cancel {trial + 1}"
+            if state != "PREEMPTED" or r is None or r.error_code != TrajectoryResult.PREEMPTED or not r.error_string:
+                self.tally.case(label, False, f"ended {state}, {r.error_string if r else 'no result'!r}")
+                continue
+            st.wait_for(lambda: self.recorder.last_index() > r.window_last_index + 400, 30.0, "samples after the hold")
+            held = self.recorder.first_held(r.window_first_index, r.window_last_index + 400)
+            index_sent, rate = self.recorder.index_at(sent, self.realtime)
+            latency = (held - index_sent) / rate if held is not None else float("nan")
+            ok = held is not None and held == r.window_last_index + 1 and latency <= LATENCY_LIMIT
+            latencies.append(latency)
+            self.tally.case(label, ok, f"first held sample {held}, window ends at {r.window_last_index}, "
+                                       f"cancel-to-hold <= {latency * 1e3:.3f} ms (wall), loop at {rate / 2e4:.2f}x")
+        if latencies:
+            print(f"[reliability] preempt latency {self.pacing}: cancel-to-hold p50 {percentile(latencies, 0.5) * 1e3:.3f} ms, "
+                  f"max {max(latencies) * 1e3:.3f} ms over {len(latencies)} cancels (wall, upper bound)", flush=True)
+        self.assertEqual(len(latencies), TRIALS, self.tally.failures)
+        self.assertLessEqual(max(latencies), LATENCY_LIMIT, self.tally.failures)
+        self.assertFalse(self.tally.failures, self.tally.failures)
+
+    def test_b_cancel_just_before_the_end_preempts(self):
+        # 4 cycles at 10 Hz after 1 s of settling: cancel once 95 % is played, ~0.25 s of loop time before the end.
+        self.run_until(self.sine(14), 0.95)
+        self.client.cancel_goal()
+        st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 30.0, "the cancelled goal's result")
+        state, r = st.TERMINAL_STATES[self.client.get_state()], self.client.get_result()
+        ok = state == "PREEMPTED" and r.error_code == TrajectoryResult.PREEMPTED and bool(r.error_string)
+        self.tally.case("cancel 5 % before the end", ok, f"ended {state}: {r.error_string!r}")
+        self.assertTrue(ok, f"ended {state}: {r.error_string!r}")
+
+    def test_c_the_last_goal_of_a_burst_runs(self):
+        st.run_goal(self.client, st.step_goal(x=15e-6, y=15e-6, duration=0.1))
+        clients = [self.client] + [st.trajectory_client() for _ in range(2)]
+        targets = [(18e-6, 18e-6, 0.3), (22e-6, 22e-6, 0.3), (25e-6, 25e-6, 0.1)]
+        for c, (x, y, d) in zip(clients, targets):
+            c.send_goal(st.step_goal(x=x, y=y, duration=d))
+            time.sleep(0.002)
+        for c in clients:
+            st.wait_for(lambda: c.get_state() in st.TERMINAL_STATES, 60.0, "every goal of the burst to end")
+        states = [st.TERMINAL_STATES[c.get_state()] for c in clients]
+        results = [c.get_result() for c in clients]
+        reasons = [r.error_string if r else "" for r in results]
+        ok = (states[0] in ("PREEMPTED", "RECALLED") and states[1] in ("PREEMPTED", "RECALLED")
+              and states[2] == "SUCCEEDED" and all(reasons[:2]))
+        self.tally.case("burst of three goals 2 ms apart", ok, f"{states}, reasons {reasons[:2]}")
+        self.assertTrue(ok, f"{states}, reasons {reasons}")
+
+    def test_d_a_cancel_stamped_in_the_future_blocks_nothing(self):
+        # actionlib would recall every goal stamped before the newest cancel's stamp (issue 11 item 6).
+        tally = st.Tally("future cancel")
+        pub = rospy.Publisher(st.NS + "/trajectory/cancel", GoalID, queue_size=1, latch=True)
+        st.wait_for(lambda: pub.get_num_connections() > 0, 30.0, "the action server to subscribe to cancel")
+        for label, ahead in (("cancel-all stamped 1 day ahead", 86400.0), ("cancel-all stamped 10 s ahead", 10.0)):
+            pub.publish(GoalID(stamp=rospy.Time.now() + rospy.Duration(ahead), id=""))
+            time.sleep(0.2)
+            state, r = st.run_goal(self.client, st.step_goal(x=18e-6, y=18e-6, duration=0.05), timeout=60.0)
+            ok = state == "SUCCEEDED"
+            tally.case(label, ok, f"the next goal ended {state}: {r.error_string if r else 'no result'!r}")
+        # A cancel-all stamped now still cancels the running goal, with a reason.
+        self.run_until(self.sine(40), 0.3)
+        pub.publish(GoalID(stamp=rospy.Time.now(), id=""))
+        st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 30.0, "the cancelled goal's result")
+        state, r = st.TERMINAL_STATES[self.client.get_state()], self.client.get_result()
+        ok = state == "PREEMPTED" and bool(r.error_string)
+        tally.case("cancel-all stamped now", ok, f"ended {state}: {r.error_string if r else 'no result'!r}")
+        tally.summary(0)
+        self.assertFalse(tally.failures, tally.failures)
+
+
+if __name__ == "__main__":
+    rospy.init_node("reliability_preempt", anonymous=True)
+    rostest.rosrun("xystage_bringup", "reliability_preempt", Preempt, sys.argv)
