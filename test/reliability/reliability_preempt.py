@@ -32,7 +32,7 @@ class Recorder:
 
     def __init__(self):
         self.lock = threading.Lock()
-        self.reference = {}
+        self.blocks = collections.deque(maxlen=2000)   # (first index, reference_x): the last 20 s of loop time
         self.arrivals = collections.deque(maxlen=20000)
         self.sub = rospy.Subscriber(st.NS + "/samples", SampleBlock, self.on_block, queue_size=2000,
                                     tcp_nodelay=True)
@@ -40,8 +40,7 @@ class Recorder:
     def on_block(self, msg):
         now = time.monotonic()
         with self.lock:
-            for k, r in enumerate(msg.reference_x):
-                self.reference[msg.first_index + k] = r
+            self.blocks.append((msg.first_index, msg.reference_x))
             self.arrivals.append((now, msg.first_index + msg.count - 1))
 
     def last_index(self):
@@ -61,9 +60,11 @@ class Recorder:
 
     def first_held(self, start, until):
         with self.lock:
-            for k in range(start + 1, until):
-                if k in self.reference and k - 1 in self.reference and self.reference[k] == self.reference[k - 1]:
-                    return k
+            reference = {first + k: r for first, refs in self.blocks if first + len(refs) > start and first < until
+                         for k, r in enumerate(refs)}
+        for k in range(start + 1, until):
+            if k in reference and k - 1 in reference and reference[k] == reference[k - 1]:
+                return k
         return None
 
 
@@ -87,11 +88,20 @@ class Preempt(unittest.TestCase):
     def tearDownClass(cls):
         cls.tally.summary(len(st.dead_nodes(names=(st.NS + "/manager",))))
 
-    def run_until(self, goal, fraction):
-        """Send goal; return once the feedback says `fraction` of it is played (or None if it ended first)."""
+    def run_until(self, goal, fraction, remaining=0.0):
+        """Send goal; return once the loop has played `fraction` of it (or it ended). Feedback comes every 0.1 s of
+        wall time (0.5 s of loop time at 5x lockstep), too coarse: the first one fixes the move's first index and
+        length (progress and elapsed include the approach), then the sample stream tells where the loop is."""
         seen = []
-        self.client.send_goal(goal, feedback_cb=lambda f: seen.append(f.progress))
-        st.wait_for(lambda: (seen and seen[-1] >= fraction) or self.client.get_state() in st.TERMINAL_STATES,
+        self.client.send_goal(goal, feedback_cb=lambda f: seen.append(f))
+        st.wait_for(lambda: (seen and seen[0].progress > 0) or self.client.get_state() in st.TERMINAL_STATES,
+                    60.0, "the goal's first feedback")
+        if not seen:
+            return
+        first = seen[0]
+        start = first.sample_index - first.elapsed / TS
+        target = start + (fraction * first.elapsed / first.progress - remaining) / TS
+        st.wait_for(lambda: self.recorder.last_index() >= target or self.client.get_state() in st.TERMINAL_STATES,
                     60.0, f"{fraction:.0%} of the goal played")
 
     def sine(self, cycles):
@@ -126,13 +136,13 @@ class Preempt(unittest.TestCase):
         self.assertFalse(self.tally.failures, self.tally.failures)
 
     def test_b_cancel_just_before_the_end_preempts(self):
-        # 4 cycles at 10 Hz after 1 s of settling: cancel once 95 % is played, ~0.25 s of loop time before the end.
-        self.run_until(self.sine(14), 0.95)
+        # The issue's case: a cancel 0.2 s of loop time before the end came back SUCCEEDED.
+        self.run_until(self.sine(14), 1.0, remaining=0.2)
         self.client.cancel_goal()
         st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 30.0, "the cancelled goal's result")
         state, r = st.TERMINAL_STATES[self.client.get_state()], self.client.get_result()
         ok = state == "PREEMPTED" and r.error_code == TrajectoryResult.PREEMPTED and bool(r.error_string)
-        self.tally.case("cancel 5 % before the end", ok, f"ended {state}: {r.error_string!r}")
+        self.tally.case("cancel 0.2 s before the end", ok, f"ended {state}: {r.error_string!r}")
         self.assertTrue(ok, f"ended {state}: {r.error_string!r}")
 
     def test_c_the_last_goal_of_a_burst_runs(self):

@@ -12,6 +12,7 @@
 
 #include <string>
 
+#include <actionlib/enclosure_deleter.h>
 #include <actionlib/server/action_server_base.h>
 #include <actionlib_msgs/GoalID.h>
 #include <actionlib_msgs/GoalStatusArray.h>

@@ -71,7 +71,11 @@ std::string checkGainValues(const PidGains& gains, const std::string& axis, cons
                     std::isnan(v) ? "NaN" : (v > 0 ? "+inf" : "-inf"));
       return text;
     }
-    if (v < f.min || v > f.max) {
+    // A notch's width and depth matter only while it is on (pid.cpp validates them then, too).
+    const std::string k = f.key;
+    const bool idle_notch = k.rfind("notch", 0) == 0 && k.find("/frequency") == std::string::npos &&
+                            !gains.notches[k[5] - '1'].enabled();
+    if (!idle_notch && (v < f.min || v > f.max)) {
       std::snprintf(text, sizeof text, "%s = %g %s is outside its range %g .. %g %s", key.c_str(), v, unit, f.min,
                     f.max, unit);
       return text;

@@ -13,7 +13,7 @@
 #include <string>
 #include <thread>
 
-#include <actionlib/server/server_goal_handle.h>
+#include <actionlib/server/action_server_base.h>
 #include <ros/node_handle.h>
 
 #include "filtered_action_server.h"

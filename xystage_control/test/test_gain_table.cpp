@@ -112,5 +112,7 @@ TEST(GainValues, NanInfAndOutOfRangeAreRefusedNamingTheKey) {
   EXPECT_EQ(checkGainValues(bad, "x", ""), "x_kp = 2e+09 V/m is outside its range 0 .. 1e+09 V/m");
   bad = g;
   bad.notches[1].width = 0.05;
+  EXPECT_EQ(checkGainValues(bad, "y", ""), "") << "an idle notch's width is not used";
+  bad.notches[1].frequency = 300.0;
   EXPECT_EQ(checkGainValues(bad, "y", ""), "y_notch2_width = 0.05 Hz is outside its range 0.1 .. 5000 Hz");
 }
