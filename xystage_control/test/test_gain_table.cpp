@@ -87,8 +87,6 @@ TEST(GainTable, DescriptionListsEveryKeyWithValueUnitAndSource) {
   EXPECT_EQ(plain.find("default"), std::string::npos) << "no sources without a source list: " << plain;
 }
 
-}  // namespace
-}  // namespace xystage_control
 
 // Issue 11 item 2c: dynamic_reconfigure clamps to the .cfg range (now +-kReconfigureBound) before the callback, so
 // the callback checks finiteness and the real range itself, naming the full key.
@@ -116,3 +114,6 @@ TEST(GainValues, NanInfAndOutOfRangeAreRefusedNamingTheKey) {
   bad.notches[1].frequency = 300.0;
   EXPECT_EQ(checkGainValues(bad, "y", ""), "y_notch2_width = 0.05 Hz is outside its range 0.1 .. 5000 Hz");
 }
+
+}  // namespace
+}  // namespace xystage_control
