@@ -36,7 +36,8 @@ class Gains(unittest.TestCase):
             shown = client.get_configuration(timeout=10)
             same = all(echoed[k] == before[k] and shown[k] == before[k] for k in keys)
             tally.case(label, same, "" if same else
-                       f"echoed {[echoed[k] for k in keys]}, shown {[shown[k] for k in keys]}, in force {[before[k] for k in keys]}")
+                       f"echoed {[echoed[k] for k in keys]}, shown {[shown[k] for k in keys]}, "
+                       f"in force {[before[k] for k in keys]}")
         # A reasonable change is taken, and a step still runs with it.
         softer = {"x_kp": 0.5 * before["x_kp"], "x_ki": 0.5 * before["x_ki"]}
         echoed = client.update_configuration(softer)

@@ -136,7 +136,8 @@ class Preempt(unittest.TestCase):
             self.tally.case(label, ok, f"first held sample {held}, window ends at {r.window_last_index}, "
                                        f"cancel-to-hold <= {latency * 1e3:.3f} ms (wall), loop at {rate / 2e4:.2f}x")
         if latencies:
-            print(f"[reliability] preempt latency {self.pacing}: cancel-to-hold p50 {percentile(latencies, 0.5) * 1e3:.3f} ms, "
+            print(f"[reliability] preempt latency {self.pacing}: cancel-to-hold "
+                  f"p50 {percentile(latencies, 0.5) * 1e3:.3f} ms, "
                   f"max {max(latencies) * 1e3:.3f} ms over {len(latencies)} cancels (wall, upper bound)", flush=True)
         self.assertEqual(len(latencies), TRIALS, self.tally.failures)
         self.assertLessEqual(max(latencies), LATENCY_LIMIT, self.tally.failures)
