@@ -27,6 +27,9 @@ safety:
   stuck_samples: 400              # identical readings in a row (20 ms) ...
   stuck_command_change: 0.2       # ... while the command moved more than this (V) = stuck sensor
   controller_timeout: 0.0         # s a control law's update may take (real-time pacing); 0 = off
+  oscillation_swing: 5.0          # V a command reversal must swing to count as large (0 = oscillation detector off)
+  oscillation_reversals: 10       # large reversals on one axis ...
+  oscillation_window: 0.05        # ... within this many s = OSCILLATION fault (1 kHz 0-10 V chatter: 5 ms)
 
 calibration:                      # position = sensor_gain * sensor_voltage + sensor_offset; dac = output_gain * command + output_offset
   x: {sensor_gain: 5.0e-6, sensor_offset: -5.0e-6, output_gain: 1.0, output_offset: 0.0}   # m/V, m, V/V, V

@@ -3,6 +3,7 @@
 // 1 nm noise, 16-bit DAC/ADC, saturation), fixed seed. The acceptance figures of issue 5, compared with the
 // paper's numbers, on the experiments of config/experiments.yaml (the table experiment_suite runs through ROS).
 #include <cmath>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
@@ -244,5 +245,93 @@ TEST(Faults, AfterAResetTheLawHoldsInClosedLoopAndTakesGoalsAgain) {
   EXPECT_EQ(held.flags & xystage_driver::fault::kSafeState, 0u);
   EXPECT_NEAR(held.position[0], held.reference[0], 10e-9);
   EXPECT_NEAR(held.position[1], held.reference[1], 10e-9);
+  s->loop().detachController(&law);
+}
+
+namespace {
+// Issue 11 item 2: X gains inside dynamic_reconfigure's ranges that make the loop unstable.
+PidParameterSet unstableOnX(const SimulatorConfig& sim) {
+  PidParameterSet g = defaultGainSet(sim.nominal, sim.sample_period);
+  PidGains x = g[0].gains;
+  x.kp = 1e9;   // V/m
+  x.ki = 1e12;  // V/(m s)
+  g[0] = PidParameters::make(x, sim.sample_period);
+  return g;
+}
+
+constexpr double kOscillationDetectionBound = 50e-3;  // s of loop time from the new gains to OSCILLATION
+
+// Steps the session one sample at a time until the loop is in its safe state; returns the samples run (or
+// `limit` when it never got there).
+std::uint64_t samplesUntilSafe(SimulatedSession& s, std::uint64_t limit) {
+  for (std::uint64_t n = 1; n <= limit; ++n) {
+    s.loop().runSamples(1);
+    if (s.loop().latestSample().flags & xystage_driver::fault::kSafeState) return n;
+  }
+  return limit;
+}
+}  // namespace
+
+TEST(Faults, UnstableGainsDuringAMoveLatchOscillationWithinFiftyMillisecondsAndFaultTheMove) {
+  // Given the 10 Hz FF+FB sine running for 0.3 s, When X's gains become kp 1e9 V/m, ki 1e12 V/(m s), Then the
+  // command chatters between the rails and the safety layer latches OSCILLATION within 50 ms of loop time; the
+  // move ends FAULTED, the law is stopped and the output holds.
+  SimulatorConfig sim = allEffects();
+  auto s = session(sim);
+  std::string why;
+  auto move = s->builder().build(request("table6_sine_10hz_ffb"), s->latest().position, &why);
+  ASSERT_NE(move, nullptr) << why;
+  MoveMonitor monitor;
+  auto record = std::make_shared<MoveRecord>(move, kTs);
+  monitor.arm(record);
+  s->loop().addSampleObserver(&monitor);
+  s->law().play(move);
+  s->run(0.3);
+  ASSERT_EQ(s->loop().latestSample().flags & xystage_driver::fault::kSafeState, 0u) << "healthy before";
+  s->law().setGains(unstableOnX(sim));
+  const std::uint64_t n = samplesUntilSafe(*s, 20000);
+  const double detection = n * kTs;
+  std::printf("[ measured ] unstable gains during the 10 Hz sine: OSCILLATION after %llu samples = %.2f ms\n",
+              static_cast<unsigned long long>(n), detection * 1e3);
+  EXPECT_LT(detection, kOscillationDetectionBound);
+  const xystage_driver::Sample tripped = s->loop().latestSample();
+  EXPECT_EQ(xystage_driver::describeFaultFlags(tripped.flags & (xystage_driver::fault::kFaultMask |
+                                                                xystage_driver::fault::kSafeState)),
+            "OSCILLATION|SAFE_STATE");
+  s->run(0.1);
+  s->loop().removeSampleObserver(&monitor);
+  EXPECT_EQ(record->result().outcome, MoveOutcome::kFaulted);
+  EXPECT_FALSE(s->law().running());
+  EXPECT_EQ(s->loop().latestSample().command[0], tripped.command[0]) << "the output holds where it tripped";
+}
+
+TEST(Faults, UnstableGainsAtHoldLatchOscillationAndAResetWithTheGainsStillUnstableTripsAgain) {
+  // At hold (no move), the same gains trip within the same bound. A reset is accepted (the chatter stopped with
+  // the held output), the law restarts, and with the gains unchanged it trips again; with the nominal gains back,
+  // a reset holds the stage without tripping.
+  SimulatorConfig sim = allEffects();
+  TrajectoryControlLaw law(defaultGainSet(sim.nominal, sim.sample_period), AxisArray{3.715e-6, 3.664e-6},
+                           ControllerMode::kFeedback);
+  auto s = session(sim);
+  s->loop().detachController(&s->law());
+  std::string why;
+  ASSERT_TRUE(s->loop().attachController(&law, &why)) << why;
+  s->run(0.2);
+  law.setGains(unstableOnX(sim));
+  const std::uint64_t first = samplesUntilSafe(*s, 20000);
+  std::printf("[ measured ] unstable gains at hold: OSCILLATION after %llu samples = %.2f ms\n",
+              static_cast<unsigned long long>(first), first * kTs * 1e3);
+  EXPECT_LT(first * kTs, kOscillationDetectionBound);
+  EXPECT_NE(s->loop().latestSample().flags & xystage_driver::fault::kOscillation, 0u);
+  std::uint32_t cleared = 0;
+  ASSERT_TRUE(s->loop().resetFault(&why, &cleared)) << why;
+  EXPECT_EQ(cleared & xystage_driver::fault::kOscillation, xystage_driver::fault::kOscillation);
+  const std::uint64_t again = samplesUntilSafe(*s, 20000);
+  EXPECT_LT(again * kTs, kOscillationDetectionBound) << "still unstable: trips again";
+  law.setGains(defaultGainSet(sim.nominal, sim.sample_period));
+  ASSERT_TRUE(s->loop().resetFault(&why, &cleared)) << why;
+  s->run(0.5);
+  EXPECT_EQ(s->loop().latestSample().flags & xystage_driver::fault::kSafeState, 0u);
+  EXPECT_TRUE(law.running());
   s->loop().detachController(&law);
 }

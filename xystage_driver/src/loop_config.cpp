@@ -33,6 +33,12 @@ void LoopConfig::validate() const {
   require(safety.slew_rate >= 0.0 && std::isfinite(safety.slew_rate), "safety.slew_rate must be >= 0 V/s");
   require(safety.controller_timeout >= 0.0, "safety.controller_timeout must be >= 0 s");
   require(safety.stuck_command_change >= 0.0, "safety.stuck_command_change must be >= 0 V");
+  require(safety.oscillation_swing >= 0.0 && std::isfinite(safety.oscillation_swing),
+          "safety.oscillation_swing must be >= 0 V (0 = off)");
+  require(safety.oscillation_reversals >= 2 && safety.oscillation_reversals <= kMaxOscillationReversals,
+          "safety.oscillation_reversals must be in 2.." + std::to_string(kMaxOscillationReversals));
+  require(safety.oscillation_window >= sample_period && std::isfinite(safety.oscillation_window),
+          "safety.oscillation_window must be >= sample_period (s)");
   for (int a = 0; a < kAxisCount; ++a) {
     const std::string ax = a == kAxisX ? "x" : "y";
     require(safety.voltage_max[a] > safety.voltage_min[a], "safety.voltage_max[" + ax + "] must exceed voltage_min");

@@ -67,6 +67,8 @@ const Sample& LoopCore::cycle(std::uint32_t pacing_flags) noexcept {
   }
   const std::uint32_t status = safety_.limitOutput(output.command);
   if (!device_.write(output.command)) enterSafeState(fault::kDeviceError, measurement);
+  const std::uint32_t chatter = safety_.checkOscillation(output.command, index);
+  if (chatter) enterSafeState(chatter, measurement);  // from the next sample on the output holds this command
 
   sample_.index = index;
   sample_.time = time;

@@ -294,6 +294,13 @@ LoopConfig loadLoopConfig(const ParamReader& driver, const DeviceLimits& limits)
   c.safety.controller_timeout = safety.getDouble("controller_timeout");
   if (c.safety.stuck_command_change < 0.0) safety.fail("stuck_command_change", "must be >= 0 V");
   if (c.safety.controller_timeout < 0.0) safety.fail("controller_timeout", "must be >= 0 s");
+  c.safety.oscillation_swing = safety.getDouble("oscillation_swing");
+  if (c.safety.oscillation_swing < 0.0) safety.fail("oscillation_swing", "must be >= 0 V (0 = off)");
+  const int reversals = safety.getInt("oscillation_reversals");
+  if (reversals < 2 || reversals > static_cast<int>(kMaxOscillationReversals))
+    safety.fail("oscillation_reversals", "must be in 2.." + std::to_string(kMaxOscillationReversals));
+  c.safety.oscillation_reversals = static_cast<std::uint32_t>(reversals);
+  c.safety.oscillation_window = safety.getDouble("oscillation_window");
   c.initial_voltage = driver.getAxisArray("initial_voltage");
   const ParamReader stop = driver.child("stop");
   c.stop_ramp_time = stop.getDouble("ramp_time");

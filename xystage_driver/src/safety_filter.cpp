@@ -11,6 +11,7 @@ std::string describeFaultFlags(std::uint32_t flags) {
       {fault::kSensorNan, "SENSOR_NAN"},         {fault::kSensorRange, "SENSOR_RANGE"},
       {fault::kSensorStuck, "SENSOR_STUCK"},     {fault::kControllerStalled, "CONTROLLER_STALLED"},
       {fault::kCommandNan, "COMMAND_NAN"},       {fault::kDeviceError, "DEVICE_ERROR"},
+      {fault::kOscillation, "OSCILLATION"},
       {fault::kSaturatedX, "SATURATED_X"},       {fault::kSaturatedY, "SATURATED_Y"},
       {fault::kSlewLimited, "SLEW_LIMITED"},     {fault::kDeadlineMissed, "DEADLINE_MISSED"},
       {fault::kSafeState, "SAFE_STATE"}};
@@ -24,7 +25,8 @@ std::string describeFaultFlags(std::uint32_t flags) {
 SafetyFilter::SafetyFilter(const SafetyConfig& config, double sample_period, const AxisArray& initial_command)
     : config_(config),
       max_step_(config.slew_rate > 0.0 ? config.slew_rate * sample_period : INFINITY),
-      last_command_(initial_command) {
+      last_command_(initial_command),
+      window_samples_(static_cast<std::uint64_t>(std::llround(config.oscillation_window / sample_period))) {
   for (auto& s : saturated_) s.store(0, std::memory_order_relaxed);
 }
 
@@ -81,6 +83,56 @@ std::uint32_t SafetyFilter::limitOutput(AxisArray& command) noexcept {
   return flags;
 }
 
+bool SafetyFilter::turned(ReversalTrack& t, double u) const noexcept {
+  const double swing = config_.oscillation_swing;
+  if (!t.started) {
+    t.started = true;
+    t.high = t.low = u;
+    return false;
+  }
+  if (t.direction >= 0) t.high = std::max(t.high, u);
+  if (t.direction <= 0) t.low = std::min(t.low, u);
+  if (t.direction >= 0 && u <= t.high - swing) {  // came down a full swing from the top
+    const bool turn = t.direction > 0;              // the first move of all is not a reversal
+    t.direction = -1;
+    t.low = u;
+    return turn;
+  }
+  if (t.direction <= 0 && u >= t.low + swing) {   // went up a full swing from the bottom
+    const bool turn = t.direction < 0;
+    t.direction = +1;
+    t.high = u;
+    return turn;
+  }
+  return false;
+}
+
+std::uint32_t SafetyFilter::turnsInWindow(const ReversalTrack& t, std::uint64_t index) const noexcept {
+  std::uint32_t n = 0;
+  for (std::uint32_t k = 0; k < std::min(t.count, config_.oscillation_reversals); ++k) {
+    if (index - t.turns[k] <= window_samples_) ++n;
+  }
+  return n;
+}
+
+std::uint32_t SafetyFilter::checkOscillation(const AxisArray& command, std::uint64_t index) noexcept {
+  if (config_.oscillation_swing <= 0.0) return 0;
+  std::uint32_t flags = 0;
+  const std::uint32_t size = config_.oscillation_reversals;
+  for (int a = 0; a < kAxisCount; ++a) {
+    ReversalTrack& t = reversal_[a];
+    if (!turned(t, command[a])) continue;
+    t.turns[t.head] = index;
+    t.head = (t.head + 1) % size;
+    if (t.count < size) ++t.count;
+    const std::uint32_t recent = turnsInWindow(t, index);
+    if (recent > reversals_peak_.load(std::memory_order_relaxed)) reversals_peak_.store(recent, std::memory_order_relaxed);
+    // The ring's oldest entry (at head) is the size-th most recent turn.
+    if (t.count == size && index - t.turns[t.head] <= window_samples_) flags |= fault::kOscillation;
+  }
+  return flags;
+}
+
 bool SafetyFilter::latch(std::uint32_t faults) noexcept {
   latched_ |= faults;
   if (safe_) return false;
@@ -105,6 +157,7 @@ SafetyFilter::ResetResult SafetyFilter::reset(std::uint32_t live) noexcept {
   latched_ = 0;
   safe_ = false;
   for (auto& c : stuck_count_) c = 0;
+  for (auto& t : reversal_) t = ReversalTrack{};  // the chatter that tripped is history; count afresh
   return r;
 }
 
@@ -113,6 +166,7 @@ SafetyCounters SafetyFilter::counters() const noexcept {
   for (int a = 0; a < kAxisCount; ++a) c.saturated[a] = saturated_[a].load(std::memory_order_relaxed);
   c.slew_limited = slew_limited_.load(std::memory_order_relaxed);
   c.faults = faults_entered_.load(std::memory_order_relaxed);
+  c.reversals_peak = reversals_peak_.load(std::memory_order_relaxed);
   return c;
 }
 
@@ -124,6 +178,7 @@ std::string SafetyFilter::explainRefusal(std::uint32_t flags) {
   if (flags & fault::kSensorStuck) m << ": sensor stuck";
   if (flags & fault::kControllerStalled) m << ": controller stall injected";
   if (flags & fault::kDeviceError) m << ": device error";
+  if (flags & fault::kOscillation) m << ": command oscillating";
   return m.str();
 }
 

@@ -15,6 +15,9 @@ enum class Pacing { kRealtime, kLockstep };
 Pacing parsePacing(const std::string& name);
 const char* pacingName(Pacing pacing);
 
+/// Most large reversals the oscillation detector can be asked to count (its fixed-size history).
+constexpr std::uint32_t kMaxOscillationReversals = 64;
+
 /// Limits the safety layer enforces. SI units.
 struct SafetyConfig {
   AxisArray voltage_min{0.0, 0.0};   ///< V, commands are clamped to [voltage_min, voltage_max]
@@ -25,6 +28,13 @@ struct SafetyConfig {
   std::uint32_t stuck_samples = 400;  ///< identical readings in a row ...
   double stuck_command_change = 0.2;  ///< ... while the command moved by more than this (V) = stuck sensor
   double controller_timeout = 0.0;    ///< s, an update() longer than this stalls the law (real-time pacing; 0 = off)
+  /// Oscillation detector: a large reversal is the written command turning back by at least oscillation_swing
+  /// after having moved at least that much the other way; oscillation_reversals of them on one axis within
+  /// oscillation_window latch OSCILLATION. A 0-10 V chatter at 1 kHz trips in 5 ms; the fastest legitimate
+  /// move (8 Hz circle, 16 reversals/s) makes at most 1-2 in a window.
+  double oscillation_swing = 5.0;            ///< V (0 = detector off)
+  std::uint32_t oscillation_reversals = 10;  ///< 2 .. kMaxOscillationReversals
+  double oscillation_window = 0.05;          ///< s
 };
 
 struct LoopConfig {

@@ -29,6 +29,7 @@ constexpr std::uint32_t kSensorStuck = 1u << 2;
 constexpr std::uint32_t kControllerStalled = 1u << 3;
 constexpr std::uint32_t kCommandNan = 1u << 4;
 constexpr std::uint32_t kDeviceError = 1u << 5;
+constexpr std::uint32_t kOscillation = 1u << 6;  ///< sustained large command reversals (unstable loop), latched only
 constexpr std::uint32_t kSaturatedX = 1u << 8;
 constexpr std::uint32_t kSaturatedY = 1u << 9;
 constexpr std::uint32_t kSlewLimited = 1u << 10;
@@ -36,7 +37,7 @@ constexpr std::uint32_t kDeadlineMissed = 1u << 11;
 constexpr std::uint32_t kSafeState = 1u << 16;
 /// Bits that are faults (put the loop into its safe state), as opposed to per-sample status.
 constexpr std::uint32_t kFaultMask =
-    kSensorNan | kSensorRange | kSensorStuck | kControllerStalled | kCommandNan | kDeviceError;
+    kSensorNan | kSensorRange | kSensorStuck | kControllerStalled | kCommandNan | kDeviceError | kOscillation;
 }  // namespace fault
 
 /// What the loop hands to the control law each cycle.
