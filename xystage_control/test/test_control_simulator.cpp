@@ -335,3 +335,31 @@ TEST(Faults, UnstableGainsAtHoldLatchOscillationAndAResetWithTheGainsStillUnstab
   EXPECT_TRUE(law.running());
   s->loop().detachController(&law);
 }
+
+TEST(Faults, EveryExperimentOfTheTableStaysFarBelowTheOscillationThreshold) {
+  // Every experiment of config/experiments.yaml (and every fallback the amplifier can drive), played from the
+  // session's hold with all effects on, succeeds without OSCILLATION, and makes at most 3 large (5 V) reversals
+  // within any 50 ms window on one axis: the detector needs 10.
+  constexpr std::uint32_t kLegitimateReversalsBound = 3;
+  std::uint32_t worst = 0;
+  std::string worst_label;
+  for (const Experiment& e : table().experiments()) {
+    std::vector<TrajectoryRequest> requests{e.request};
+    requests.insert(requests.end(), e.fallbacks.begin(), e.fallbacks.end());
+    for (const TrajectoryRequest& r : requests) {
+      auto s = session();
+      const auto o = s->move(r);
+      if (!o.accepted) continue;  // refused before anything moved (the 10 um circles at 4 and 8 Hz)
+      EXPECT_EQ(o.result.outcome, MoveOutcome::kSucceeded) << e.label;
+      EXPECT_EQ(s->loop().latestSample().flags & xystage_driver::fault::kOscillation, 0u) << e.label;
+      const std::uint32_t peak = s->loop().safetyCounters().reversals_peak;
+      EXPECT_LE(peak, kLegitimateReversalsBound) << e.label;
+      if (peak >= worst) {
+        worst = peak;
+        worst_label = e.label;
+      }
+    }
+  }
+  std::printf("[ measured ] most large reversals in one 50 ms window over the table: %u (%s)\n", worst,
+              worst_label.c_str());
+}
