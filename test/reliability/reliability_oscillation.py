@@ -85,7 +85,7 @@ class Oscillation(unittest.TestCase):
         end, _ = st.run_goal(self.client, st.step_goal(20e-6, 20e-6, 0.05))
         tally.case("a new goal succeeds after recovery", end == "SUCCEEDED", end)
         crashed = st.dead_nodes((st.NS + "/manager",))
-        tally.summary(len(crashed), f", detection <= {detection * 1e3:.1f} ms")
+        tally.summary(len(crashed), f", detection at most {detection * 1e3:.1f} ms of loop time")
         self.assertEqual(crashed, [])
         self.assertEqual(tally.failures, [], "\n".join(tally.failures))
 
