@@ -1,6 +1,7 @@
-// Minimal C++ user of the stage: draw one 10 um circle at 251.2 um/s with feedforward + feedback and
+// Minimal C++ user of the stage: draw one 10 um circle at 62.8 um/s (1 Hz) with feedforward + feedback and
 // print the contour error. Build: part of xystage_bringup (target trajectory_client_example).
 // Run with the stack up:  rosrun xystage_bringup trajectory_client_example
+// Exit status 0 on success, 1 when the goal was refused or failed (the reason is logged).
 #include <actionlib/client/simple_action_client.h>
 #include <ros/ros.h>
 #include <xystage_msgs/ControllerMode.h>
@@ -21,8 +22,9 @@ int main(int argc, char** argv) {
   goal.mode = xystage_msgs::ControllerMode::FEEDFORWARD_FEEDBACK;
   goal.offset = {20.5e-6, 20.5e-6};  // centre of the 41 um travel
   goal.amplitude = 10e-6;            // radius
-  goal.speed = 251.2e-6;             // tangential speed -> 4 Hz
-  goal.cycles = 2;
+  goal.speed = 62.8e-6;              // tangential speed -> 1 Hz
+  goal.cycles = 3;                   // periods in all ...
+  goal.settling_cycles = 1;          // ... the first one not in the metrics
 
   client.sendGoal(goal, actionlib::SimpleActionClient<xystage_msgs::TrajectoryAction>::SimpleDoneCallback(),
                   actionlib::SimpleActionClient<xystage_msgs::TrajectoryAction>::SimpleActiveCallback(),

@@ -89,8 +89,8 @@ class SystemGoalsTest(unittest.TestCase):
     def test_command_line_client_exit_codes(self):
         self.assertEqual(self.cli_ok.returncode, 0, self.cli_ok.stdout + self.cli_ok.stderr)
         self.assertIn("MTE", self.cli_ok.stdout)
-        self.assertEqual(self.cli_bad.returncode, 2, self.cli_bad.stdout + self.cli_bad.stderr)
-        self.assertIn("INVALID_GOAL", self.cli_bad.stdout)
+        self.assertEqual(self.cli_bad.returncode, 3, self.cli_bad.stdout + self.cli_bad.stderr)   # 3: REFUSED
+        self.assertTrue(self.cli_bad.stdout.startswith("REFUSED: "), self.cli_bad.stdout)
 
     def test_bag_holds_every_sample_without_gaps(self):
         samples = self.recording.samples

@@ -1,5 +1,6 @@
 """A Trajectory action client that waits in wall-clock time (so that it works the same under lockstep
-sim time, where /clock may run 100x faster than the wall, or stall) and formats results for humans."""
+sim time, where /clock may run 100x faster than the wall, or stall), the exit codes of the command-line
+tools, and the formatting of results for humans."""
 import logging
 import math
 import threading
@@ -9,7 +10,7 @@ import actionlib
 import rospy
 from actionlib.action_client import CommState
 from actionlib_msgs.msg import GoalStatus
-from xystage_msgs.msg import TrajectoryAction, TrajectoryResult
+from xystage_msgs.msg import TrajectoryAction, TrajectoryGoal, TrajectoryResult
 
 RESULT_NAMES = {TrajectoryResult.SUCCESS: "SUCCESS", TrajectoryResult.INVALID_GOAL: "INVALID_GOAL",
                 TrajectoryResult.PREEMPTED: "PREEMPTED", TrajectoryResult.FAULT: "FAULT",
@@ -19,6 +20,22 @@ STATE_NAMES = {GoalStatus.PENDING: "PENDING", GoalStatus.ACTIVE: "ACTIVE", GoalS
                GoalStatus.RECALLED: "RECALLED", GoalStatus.LOST: "LOST"}
 TERMINAL = {GoalStatus.PREEMPTED, GoalStatus.SUCCEEDED, GoalStatus.ABORTED, GoalStatus.REJECTED,
             GoalStatus.RECALLED, GoalStatus.LOST}
+
+# Exit codes of stage_client (documented in its --help and the README). 2 is argparse's own usage error.
+EXIT_OK = 0
+EXIT_USAGE = 2        # bad command line (argparse)
+EXIT_REFUSED = 3      # the stack refused the request: invalid goal, gain out of range, reset refused
+EXIT_ABORTED = 4      # the goal started but ended in a fault, or the stage was not ready
+EXIT_PREEMPTED = 5    # the goal was cancelled or replaced by a newer one
+EXIT_UNREACHABLE = 6  # no server / topic / service within --timeout, or the result not within --goal-timeout
+EXIT_CODES = {EXIT_OK: "success", EXIT_USAGE: "usage error (bad command line)",
+              EXIT_REFUSED: "REFUSED: the stack refused the request and says why (nothing moved)",
+              EXIT_ABORTED: "ABORTED: the goal ended in a fault or the stage was not ready",
+              EXIT_PREEMPTED: "PREEMPTED: the goal was cancelled or replaced",
+              EXIT_UNREACHABLE: "no server within --timeout, or no result within --goal-timeout"}
+
+# A step axis whose reference moved by less than this did not make a step: its figures are fractions of ~0.
+MIN_STEP_HEIGHT = 1e-10   # m (0.1 nm, a thirtieth of the 3 nm staircase increment)
 
 
 class _DropUntrackedTransitions(logging.Filter):
@@ -37,22 +54,34 @@ class ServerUnavailable(RuntimeError):
     pass
 
 
+def wait_wall(predicate, timeout: float, period: float = 0.01) -> bool:
+    """True as soon as predicate() is true, False when `timeout` wall s passed first (ROS time may stall)."""
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(period)
+    return True
+
+
 class TrajectoryClient:
     def __init__(self, action_name: str):
         self.action_name = action_name
         self.client = actionlib.SimpleActionClient(action_name, TrajectoryAction)
 
     def wait_for_server(self, timeout: float) -> None:
-        """Raise ServerUnavailable naming the action when it does not appear within `timeout` wall s."""
+        """Raise ServerUnavailable naming the action when it is not there within `timeout` wall s in all
+        (the server, then every goal subscriber)."""
+        started = time.monotonic()
         # actionlib's own timeout runs on ROS time, which stands still until the driver publishes /clock
         # under lockstep: wait on a helper thread and bound the wait in wall-clock time instead.
         waiter = threading.Thread(target=self.client.wait_for_server, daemon=True)
         waiter.start()
         waiter.join(timeout)
         if waiter.is_alive():
-            raise ServerUnavailable(f"action server {self.action_name} did not appear within {timeout:.0f} s "
-                                f"(is the stack up? roslaunch xystage_bringup stage.launch)")
-        self._wait_for_goal_subscribers(min(timeout, 10.0))
+            raise ServerUnavailable(f"action server {self.action_name} did not appear within {timeout:g} s "
+                                    f"(is the stack up? roslaunch xystage_bringup stage.launch; --ns?)")
+        self._wait_for_goal_subscribers(max(0.0, min(timeout - (time.monotonic() - started), 10.0)))
 
     def _wait_for_goal_subscribers(self, timeout: float) -> None:
         """Until every node subscribed to <action>/goal (the server, a recorder) is connected to this client:
@@ -61,14 +90,12 @@ class TrajectoryClient:
         import rosgraph
         topic = rospy.resolve_name(self.action_name + "/goal")
         publisher = self.client.action_client.pub_goal
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
+
+        def connected():
             _, subscribers, _ = rosgraph.Master(rospy.get_name()).getSystemState()
-            wanted = len(dict(subscribers).get(topic, []))
-            if publisher.get_num_connections() >= wanted:
-                return
-            time.sleep(0.05)
-        rospy.logwarn("%s: not every subscriber of %s connected within %.0f s", rospy.get_name(), topic, timeout)
+            return publisher.get_num_connections() >= len(dict(subscribers).get(topic, []))
+        if not wait_wall(connected, timeout, 0.05):
+            rospy.logwarn("%s: not every subscriber of %s connected within %.0f s", rospy.get_name(), topic, timeout)
 
     def run(self, goal, timeout: float = 0.0, feedback=None):
         """Send `goal`, call feedback(msg) on every feedback, wait for a terminal state.
@@ -80,17 +107,30 @@ class TrajectoryClient:
         # send_goal() has stored the new handle (a goal rejected at once), SimpleActionClient drops that
         # transition ("a goal handle that we're not tracking") and would wait forever.
         handle = self.client.gh
-        deadline = time.monotonic() + timeout if timeout > 0 else math.inf
-        while handle.get_comm_state() != CommState.DONE:
-            if time.monotonic() > deadline:
-                self.client.cancel_goal()
-                raise TimeoutError(f"goal did not finish within {timeout:.0f} s; cancelled")
-            time.sleep(0.01)
-        result = handle.get_result()
-        return handle.get_goal_status(), result
+        if not wait_wall(lambda: handle.get_comm_state() == CommState.DONE, timeout if timeout > 0 else math.inf):
+            self.client.cancel_goal()
+            raise TimeoutError(f"goal did not finish within {timeout:g} s (--goal-timeout); cancelled")
+        return handle.get_goal_status(), handle.get_result()
 
 
-def format_result(state: int, result) -> str:
+def is_refusal(state: int, result) -> bool:
+    return state == GoalStatus.REJECTED or (result is not None and result.error_code == TrajectoryResult.INVALID_GOAL)
+
+
+def step_moved(goal, start_reference, axis: int) -> bool:
+    """Whether `axis` made a step in STEP `goal` that started from `start_reference` (m, per axis; None when
+    unknown: then only the axis mask counts)."""
+    if not goal.axes & (1 << axis):
+        return False
+    return start_reference is None or abs(goal.target[axis] - start_reference[axis]) >= MIN_STEP_HEIGHT
+
+
+def format_result(state: int, result, goal=None, start_reference=None) -> str:
+    """Human-readable result; a refusal is one line "REFUSED: <reason>". `goal` and the reference the move
+    started from (m) tell which axes of a STEP moved: the others print "did not move", not figures of a
+    zero-height step."""
+    if is_refusal(state, result):
+        return f"REFUSED: {result.error_string if result is not None and result.error_string else 'no reason given'}"
     lines = [f"state {STATE_NAMES.get(state, state)}"]
     if result is None:
         lines.append("no result received")
@@ -109,23 +149,43 @@ def format_result(state: int, result) -> str:
         if result.max_contour_error or result.rms_contour_error:
             lines.append(f"contour error: max {result.max_contour_error*1e9:.2f} nm, "
                          f"rms {result.rms_contour_error*1e9:.3f} nm")
-        for axis, name in enumerate("XY"):
-            if result.time_constant[axis] or result.rise_time[axis]:
-                lines.append(f"{name} step: time constant {result.time_constant[axis]*1e3:.3f} ms, rise "
-                             f"{result.rise_time[axis]*1e3:.3f} ms, overshoot {100*result.overshoot[axis]:.2f} %, "
-                             f"2 % settling {result.settling_time[axis]*1e3:.3f} ms, steady-state error "
-                             f"{result.steady_state_error[axis]*1e9:.2f} nm")
+        if goal is not None and goal.type == TrajectoryGoal.STEP:
+            lines += _step_lines(goal, start_reference, result)
     return "\n".join(lines)
 
 
+def _step_lines(goal, start_reference, result):
+    lines = []
+    for axis, name in enumerate("XY"):
+        figures = [result.time_constant[axis], result.rise_time[axis], result.overshoot[axis],
+                   result.settling_time[axis]]
+        if not step_moved(goal, start_reference, axis):
+            height = "" if start_reference is None or not goal.axes & (1 << axis) else \
+                f" (step height {abs(goal.target[axis] - start_reference[axis])*1e9:.2f} nm)"
+            lines.append(f"{name} step: did not move{height}")
+            continue
+        def ms(value):
+            return f"{value*1e3:.3f} ms" if math.isfinite(value) else "not reached"
+        overshoot = f"{100*result.overshoot[axis]:.2f} %" if math.isfinite(result.overshoot[axis]) else "n/a"
+        if not all(math.isfinite(v) for v in figures):
+            name += " step (did not settle within the hold)"
+        else:
+            name += " step"
+        lines.append(f"{name}: time constant {ms(result.time_constant[axis])}, rise {ms(result.rise_time[axis])}, "
+                     f"overshoot {overshoot}, 2 % settling {ms(result.settling_time[axis])}, steady-state error "
+                     f"{result.steady_state_error[axis]*1e9:.2f} nm")
+    return lines
+
+
 def exit_code(state: int, result) -> int:
-    """0 on success; 2 rejected/invalid goal, 3 aborted (fault, not ready), 4 preempted, 5 anything else."""
+    """EXIT_OK on success, EXIT_REFUSED (invalid goal), EXIT_ABORTED (fault, not ready), EXIT_PREEMPTED,
+    EXIT_UNREACHABLE for anything else (lost goal, no result)."""
     if state == GoalStatus.SUCCEEDED and result is not None and result.error_code == TrajectoryResult.SUCCESS:
-        return 0
-    if state == GoalStatus.REJECTED or (result is not None and result.error_code == TrajectoryResult.INVALID_GOAL):
-        return 2
+        return EXIT_OK
+    if is_refusal(state, result):
+        return EXIT_REFUSED
     if state == GoalStatus.ABORTED:
-        return 3
+        return EXIT_ABORTED
     if state in (GoalStatus.PREEMPTED, GoalStatus.RECALLED):
-        return 4
-    return 5
+        return EXIT_PREEMPTED
+    return EXIT_UNREACHABLE
