@@ -8,7 +8,7 @@ find_package(catkin REQUIRED COMPONENTS actionlib rosbag roscpp std_msgs topic_t
 catkin_python_setup()
 catkin_package(CATKIN_DEPENDS actionlib roscpp std_msgs topic_tools xystage_msgs)
 
-# The C++ action client shown in docs/workflow.md, compiled so that the example cannot rot.
+# The C++ action client shown in the README, compiled so that the example cannot rot (test/stage_client.test runs it).
 add_executable(trajectory_client_example examples/trajectory_client_example.cpp)
 target_include_directories(trajectory_client_example SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(trajectory_client_example ${catkin_LIBRARIES})
@@ -28,6 +28,7 @@ catkin_install_python(PROGRAMS
   scripts/stage_report
   scripts/experiment_suite
   scripts/stage_viz
+  examples/trajectory_client_example.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
@@ -40,4 +41,5 @@ if(CATKIN_ENABLE_TESTING)
   # Package tests of the user tools (no stack needed): tests/.
   add_rostest(tests/report_synthetic.test)
   add_rostest(tests/viz_markers.test)
+  add_rostest(tests/stage_client_args.test)
 endif()

@@ -1,0 +1,145 @@
+#!/usr/bin/python3
+"""Unit test of stage_client without a stack (tests/stage_client_args.test): the command line (global options
+anywhere, units, usage errors), the exit codes, and the result text (REFUSED, axes that did not move)."""
+import importlib.machinery
+import importlib.util
+import math
+import shlex
+import subprocess
+import sys
+import unittest
+
+import roslib.packages
+from actionlib_msgs.msg import GoalStatus
+from xystage_msgs.msg import TrajectoryResult
+
+from xystage_bringup import goals
+from xystage_bringup.action_client import (EXIT_ABORTED, EXIT_OK, EXIT_PREEMPTED, EXIT_REFUSED, EXIT_UNREACHABLE,
+                                           exit_code, format_result)
+from xystage_bringup.stage_tools import parse_assignments
+
+STAGE_CLIENT = roslib.packages.find_node("xystage_bringup", "stage_client")[0]
+_loader = importlib.machinery.SourceFileLoader("stage_client", STAGE_CLIENT)
+_spec = importlib.util.spec_from_loader("stage_client", _loader)
+cli = importlib.util.module_from_spec(_spec)
+_loader.exec_module(cli)
+SI_TOLERANCE = 1e-18   # m, unit conversion is a multiplication
+
+
+def parse(line):
+    args = cli.build_parser().parse_args(shlex.split(line))
+    if args.kind in cli.GOAL_KINDS:
+        cli.resolve_lengths(args)
+    return args
+
+
+class CommandLineTest(unittest.TestCase):
+    def test_global_options_count_before_and_after_the_command(self):
+        before = parse("--ns other --timeout 4 --quiet circle --radius-um 10 --speed-um 62.8")
+        after = parse("circle --radius-um 10 --quiet --speed-um 62.8 --ns other --timeout 4")
+        for args in (before, after):
+            self.assertEqual(args.ns, "other")
+            self.assertEqual(args.timeout, 4.0)
+            self.assertTrue(args.quiet)
+        nested = parse("gains set x_kp=1e7 --ns other")
+        self.assertEqual((nested.ns, nested.assignments), ("other", ["x_kp=1e7"]))
+
+    def test_defaults_when_no_global_option_is_given(self):
+        args = parse("status")
+        self.assertEqual((args.ns, args.timeout, args.goal_timeout, args.quiet), ("xystage", 10.0, 0.0, False))
+
+    def test_lengths_and_speeds_are_converted_to_si(self):
+        args = parse("circle --radius-nm 7500 --speed-um 251.2 --centre-um 20 21")
+        self.assertAlmostEqual(args.radius, 7.5e-6, delta=SI_TOLERANCE)
+        self.assertAlmostEqual(args.speed, 251.2e-6, delta=SI_TOLERANCE)
+        self.assertAlmostEqual(args.centre[1], 21e-6, delta=SI_TOLERANCE)
+        self.assertAlmostEqual(parse("sine --amplitude-um 1 --frequency 5").offset[0], goals.CENTRE, delta=SI_TOLERANCE)
+
+    def test_every_help_example_parses(self):
+        text = subprocess.run([STAGE_CLIENT, "--help"], capture_output=True, text=True, check=True).stdout
+        lines = [l.split("#")[0].strip() for l in text.split("Examples", 1)[1].split("Exit codes")[0].splitlines()
+                 if l.strip().startswith("stage_client ")]
+        self.assertGreater(len(lines), 10)
+        for line in lines:
+            with self.subTest(line=line):
+                parse(line[len("stage_client "):])
+
+    def test_help_shows_defaults_and_the_exit_codes(self):
+        text = " ".join(subprocess.run([STAGE_CLIENT, "sine", "--help"], capture_output=True, text=True,
+                                       check=True).stdout.split())
+        self.assertIn("(default: fb)", text)
+        self.assertIn("(default: xystage)", text)
+        self.assertIn("max(2, ceil(1 s x frequency))", text)
+        self.assertIn("--frequency FREQUENCY Hz (required)", text)
+        top = subprocess.run([STAGE_CLIENT, "--help"], capture_output=True, text=True, check=True).stdout
+        for code in ("2  usage error", "3  REFUSED", "6  no server"):
+            self.assertIn(code, top)
+
+    def test_a_missing_required_length_is_a_usage_error(self):
+        done = subprocess.run([STAGE_CLIENT, "step", "--axes", "x"], capture_output=True, text=True)
+        self.assertEqual(done.returncode, 2)
+        self.assertIn("--target (or its -um/-nm form) is required", done.stderr)
+
+
+def result(**fields):
+    r = TrajectoryResult()
+    for key, value in fields.items():
+        setattr(r, key, value)
+    return r
+
+
+class ResultTextTest(unittest.TestCase):
+    def test_exit_codes_tell_refusal_abort_and_preemption_apart(self):
+        self.assertEqual(exit_code(GoalStatus.SUCCEEDED, result()), EXIT_OK)
+        self.assertEqual(exit_code(GoalStatus.REJECTED, result(error_code=1)), EXIT_REFUSED)
+        self.assertEqual(exit_code(GoalStatus.ABORTED, result(error_code=TrajectoryResult.INVALID_GOAL)), EXIT_REFUSED)
+        self.assertEqual(exit_code(GoalStatus.ABORTED, result(error_code=TrajectoryResult.FAULT)), EXIT_ABORTED)
+        self.assertEqual(exit_code(GoalStatus.PREEMPTED, result(error_code=TrajectoryResult.PREEMPTED)), EXIT_PREEMPTED)
+        self.assertEqual(exit_code(GoalStatus.LOST, None), EXIT_UNREACHABLE)
+        self.assertEqual(len({EXIT_OK, 2, EXIT_REFUSED, EXIT_ABORTED, EXIT_PREEMPTED, EXIT_UNREACHABLE}), 6)
+
+    def test_a_refusal_is_one_reason_line(self):
+        text = format_result(GoalStatus.ABORTED, result(error_code=1, error_string="target[0] 45 um is outside"))
+        self.assertEqual(text, "REFUSED: target[0] 45 um is outside")
+
+    def test_a_step_axis_that_did_not_move_prints_no_figures(self):
+        # Given a step of Y from 20.5 to 25.5 um while X stays at 20.5 um (the server's X figures are NaN / noise)
+        goal = goals.step([20.5e-6, 25.5e-6], "xy")
+        nan = float("nan")
+        r = result(sample_count=100, time_constant=[nan, 0.011], rise_time=[nan, 0.009], overshoot=[2.1681, 0.01],
+                   settling_time=[nan, 0.02], steady_state_error=[0.0, 1e-9])
+        text = format_result(GoalStatus.SUCCEEDED, r, goal, [20.5e-6, 20.5e-6])
+        self.assertIn("X step: did not move (step height 0.00 nm)", text)
+        self.assertIn("Y step: time constant 11.000 ms", text)
+        self.assertNotIn("nan", text.lower())
+        self.assertNotIn("216", text)
+
+    def test_an_axis_outside_the_mask_did_not_move(self):
+        r = result(sample_count=100, time_constant=[0.01, 0.0], rise_time=[0.008, 0.0], settling_time=[0.02, 0.0])
+        text = format_result(GoalStatus.SUCCEEDED, r, goals.step([10e-6, 20.5e-6], "x"), [20.5e-6, 20.5e-6])
+        self.assertIn("Y step: did not move", text)
+        self.assertIn("X step: time constant 10.000 ms", text)
+
+    def test_a_step_that_never_settled_says_not_reached(self):
+        nan = float("nan")
+        r = result(sample_count=100, time_constant=[0.01, 0.0], rise_time=[0.008, 0.0], settling_time=[nan, 0.0])
+        text = format_result(GoalStatus.SUCCEEDED, r, goals.step([10e-6, 20.5e-6], "x"), [20.5e-6, 20.5e-6])
+        self.assertIn("2 % settling not reached", text)
+        self.assertTrue(math.isnan(r.settling_time[0]))
+
+    def test_gain_assignments(self):
+        self.assertEqual(parse_assignments(["x_kp=1.5e7", "y_anti_windup=back_calculation"]),
+                         {"x_kp": 1.5e7, "y_anti_windup": 0.0})
+        for bad, word in ((["x_kp"], "NAME=VALUE"), (["x_kp=fast"], "not a number"), (["=3"], "NAME=VALUE")):
+            with self.assertRaises(ValueError) as raised:
+                parse_assignments(bad)
+            self.assertIn(word, str(raised.exception))
+
+
+class StageClientArgsTest(CommandLineTest, ResultTextTest):
+    """Both groups in one rostest case."""
+
+
+if __name__ == "__main__":
+    import rostest
+    rostest.rosrun("xystage_bringup", "stage_client_args", StageClientArgsTest, sys.argv)
