@@ -4,6 +4,7 @@ anywhere, units, usage errors), the exit codes, and the result text (REFUSED, ax
 import importlib.machinery
 import importlib.util
 import math
+import os
 import shlex
 import subprocess
 import sys
@@ -19,7 +20,9 @@ from xystage_bringup.action_client import (EXIT_ABORTED, EXIT_OK, EXIT_PREEMPTED
 from xystage_bringup.stage_tools import parse_assignments
 
 STAGE_CLIENT = roslib.packages.find_node("xystage_bringup", "stage_client")[0]
-_loader = importlib.machinery.SourceFileLoader("stage_client", STAGE_CLIENT)
+# the script itself (find_node may give catkin's devel wrapper, which only executes it)
+_loader = importlib.machinery.SourceFileLoader(
+    "stage_client", os.path.join(roslib.packages.get_pkg_dir("xystage_bringup"), "scripts", "stage_client"))
 _spec = importlib.util.spec_from_loader("stage_client", _loader)
 cli = importlib.util.module_from_spec(_spec)
 _loader.exec_module(cli)
