@@ -136,17 +136,13 @@ class StageClientTest(unittest.TestCase):
                 self.assert_exit(done, code, line)
                 if code == 3:
                     self.assertTrue(done.stdout.startswith("REFUSED: "), done.stdout)
+                if "trajectory_client_example" in line:   # the C++ and Python examples print the contour error
+                    figures = re.search(r"contour error: max ([\d.]+) nm, rms ([\d.]+) nm", done.stdout + done.stderr)
+                    self.assertIsNotNone(figures, done.stdout + done.stderr)
+                    self.assertGreater(float(figures.group(1)), 0.0)
+                    self.assertLess(float(figures.group(1)), 500.0, "a 10 um circle at 1 Hz is tracked to nm, not um")
         self.assertIn("trajectory_client_example", " ".join(line for _, _, line in examples), "C++ example")
         self.assertIn("trajectory_client_example.py", " ".join(line for _, _, line in examples), "Python example")
-
-    def test_examples_of_both_languages_print_the_contour_error(self):
-        for program in ("trajectory_client_example", "trajectory_client_example.py"):
-            done, _ = run(["rosrun", "xystage_bringup", program])
-            self.assert_exit(done, 0, program)
-            figures = re.search(r"contour error: max ([\d.]+) nm, rms ([\d.]+) nm", done.stdout + done.stderr)
-            self.assertIsNotNone(figures, done.stdout + done.stderr)
-            self.assertGreater(float(figures.group(1)), 0.0)
-            self.assertLess(float(figures.group(1)), 500.0, "a 10 um circle at 1 Hz is tracked to nm, not um")
 
     def test_global_options_are_accepted_before_and_after_the_command(self):
         for words in (["--ns", "xystage", "--quiet", "status"], ["status", "--ns", "/xystage", "--quiet"],
@@ -204,9 +200,9 @@ class StageClientTest(unittest.TestCase):
         self.assertIn("active goal: none", done.stdout)
 
     def test_cancel_preempts_the_active_goal(self):
-        # Given a 30 s circle running
+        # Given a 50 s circle running
         circle = subprocess.Popen([STAGE_CLIENT, "--quiet", "circle", "--radius-um", "5", "--frequency", "1",
-                                   "--cycles", "30", "--settling-cycles", "1"], stdout=subprocess.PIPE,
+                                   "--cycles", "50", "--settling-cycles", "1"], stdout=subprocess.PIPE,
                                   stderr=subprocess.PIPE, text=True)
         try:
             goal = self.state.wait(lambda s: s.active_goal, "the circle to start").active_goal
