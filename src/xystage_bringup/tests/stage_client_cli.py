@@ -235,7 +235,12 @@ class StageClientTest(unittest.TestCase):
         # When the sensor is healthy again
         self.inject(fault=InjectFaultRequest.NONE, axis=0, value=0.0, duration=0.0)
         self.state.wait(lambda s: all(math.isfinite(p) for p in s.position), "a finite X reading")
+        # the loop judges the reset on its latest sample: one taken before the clear may still be the latest
+        deadline = time.monotonic() + RUN_LIMIT
         done, _ = client("reset-fault")
+        while done.returncode == 3 and "still present" in done.stdout and time.monotonic() < deadline:
+            self.state.wait(lambda s: True, "the next state")
+            done, _ = client("reset-fault")
         self.assert_exit(done, 0, "reset after the sensor recovered")
         self.state.wait(lambda s: not s.fault_flags & FaultFlags.SAFE_STATE, "the safe state to end")
         after, _ = client("status")

@@ -117,6 +117,12 @@ class ResultTextTest(unittest.TestCase):
         self.assertNotIn("nan", text.lower())
         self.assertNotIn("216", text)
 
+    def test_a_step_below_the_sensor_noise_did_not_move(self):
+        r = result(sample_count=100, time_constant=[0.01, 0.00045], overshoot=[0.0133, 2.0157], rise_time=[0.01, 0.0004])
+        text = format_result(GoalStatus.SUCCEEDED, r, goals.step([20.5e-6, 20.5e-6], "xy"), [25.5e-6, 20.49984e-6])
+        self.assertIn("Y step: did not move (step height 0.16 nm)", text)
+        self.assertIn("X step: time constant 10.000 ms", text)
+
     def test_an_axis_outside_the_mask_did_not_move(self):
         r = result(sample_count=100, time_constant=[0.01, 0.0], rise_time=[0.008, 0.0], settling_time=[0.02, 0.0])
         text = format_result(GoalStatus.SUCCEEDED, r, goals.step([10e-6, 20.5e-6], "x"), [20.5e-6, 20.5e-6])

@@ -34,8 +34,9 @@ EXIT_CODES = {EXIT_OK: "success", EXIT_USAGE: "usage error (bad command line)",
               EXIT_PREEMPTED: "PREEMPTED: the goal was cancelled or replaced",
               EXIT_UNREACHABLE: "no server within --timeout, or no result within --goal-timeout"}
 
-# A step axis whose reference moved by less than this did not make a step: its figures are fractions of ~0.
-MIN_STEP_HEIGHT = 1e-10   # m (0.1 nm, a thirtieth of the 3 nm staircase increment)
+# A step axis whose reference moved by less than this did not make a step: its figures would be fractions of the
+# sensor noise (1 nm rms in config/simulator.yaml; a 0.16 nm "step" printed 201 % overshoot).
+MIN_STEP_HEIGHT = 1e-9   # m
 
 
 class _DropUntrackedTransitions(logging.Filter):
