@@ -80,7 +80,7 @@ class TrajectoryClient:
         waiter.start()
         waiter.join(timeout)
         if waiter.is_alive():
-            raise ServerUnavailable(f"action server {self.action_name} did not appear within {timeout:g} s "
+            raise ServerUnavailable(f"action server {self.action_name} did not appear in time "
                                     f"(is the stack up? roslaunch xystage_bringup stage.launch; --ns?)")
         self._wait_for_goal_subscribers(max(0.0, min(timeout - (time.monotonic() - started), 10.0)))
 

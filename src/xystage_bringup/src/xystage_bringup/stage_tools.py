@@ -20,6 +20,10 @@ FAULT_NAMES = [(getattr(FaultFlags, n), n) for n in ("SAFE_STATE", "SENSOR_NAN",
                                                     "CONTROLLER_STALLED", "COMMAND_NAN", "DEVICE_ERROR")]
 
 
+# s: once the stack answered (the --timeout budget is for that), later waits on it get at least this long
+AFTER_CONTACT = 10.0
+
+
 class Unreachable(RuntimeError):
     """A topic, service or parameter of the stack was not there within the timeout; says which."""
 
@@ -59,7 +63,7 @@ def wait_for_state(ns: str, timeout: float) -> StageState:
     sub = rospy.Subscriber(ns + "/state", StageState, keep, queue_size=1)
     try:
         if not event.wait(timeout):
-            raise Unreachable(f"no {ns}/state message within {timeout:g} s (is the stack up? --ns?)")
+            raise Unreachable(f"no {ns}/state message in time (is the stack up? --ns?)")
     finally:
         sub.unregister()
     return got[0]
@@ -95,7 +99,7 @@ def _active_goals(ns: str, timeout: float):
     sub = rospy.Subscriber(ns + "/trajectory/status", GoalStatusArray, keep, queue_size=1)
     try:
         if not event.wait(timeout):
-            raise Unreachable(f"no {ns}/trajectory/status within {timeout:g} s (is the action server up? --ns?)")
+            raise Unreachable(f"no {ns}/trajectory/status in time (is the action server up? --ns?)")
     finally:
         sub.unregister()
     return [s.goal_id.id for s in got[0].status_list if s.status in (GoalStatus.PENDING, GoalStatus.ACTIVE)]
@@ -115,21 +119,20 @@ def _goal_status(ns: str, goal_id: str, timeout: float):
 
 
 def cancel(ns: str, timeout: float) -> int:
-    started = time.monotonic()
     active = _active_goals(ns, timeout)
     if not active:
         print("no active goal; nothing cancelled")
         return EXIT_OK
     pub = rospy.Publisher(ns + "/trajectory/cancel", GoalID, queue_size=len(active))
-    if not wait_wall(lambda: pub.get_num_connections() > 0, timeout - (time.monotonic() - started)):
-        raise Unreachable(f"the action server did not subscribe to {ns}/trajectory/cancel within {timeout:g} s")
+    if not wait_wall(lambda: pub.get_num_connections() > 0, max(timeout, AFTER_CONTACT)):
+        raise Unreachable(f"the action server did not subscribe to {ns}/trajectory/cancel in time")
     for goal_id in active:
         pub.publish(GoalID(id=goal_id))
     code = EXIT_OK
     for goal_id in active:
-        final = _goal_status(ns, goal_id, max(0.5, timeout - (time.monotonic() - started)))
+        final = _goal_status(ns, goal_id, max(timeout, AFTER_CONTACT))
         if final is None:
-            print(f"goal {goal_id}: cancel sent, still not finished after {timeout:g} s")
+            print(f"goal {goal_id}: cancel sent, still not finished after {max(timeout, AFTER_CONTACT):g} s")
             code = EXIT_UNREACHABLE
         else:
             print(f"cancelled goal {goal_id}: {STATE_NAMES.get(final, final)}")
@@ -142,7 +145,7 @@ def reset_fault(ns: str, timeout: float) -> int:
     try:
         rospy.wait_for_service(name, timeout)
     except rospy.ROSException:
-        raise Unreachable(f"service {name} did not appear within {timeout:g} s (is the driver up? --ns?)")
+        raise Unreachable(f"service {name} did not appear in time (is the driver up? --ns?)")
     response = rospy.ServiceProxy(name, ResetFault)()
     if not response.success:
         print(f"REFUSED: {response.message}")
@@ -159,25 +162,29 @@ ANTI_WINDUP = {0: "back_calculation", 1: "conditional_integration"}
 
 
 def _gains_client(ns: str, timeout: float):
-    import dynamic_reconfigure.client
     name = ns + "/controller"
-    try:
-        return dynamic_reconfigure.client.Client(name, timeout=timeout)
+    try:   # before importing dynamic_reconfigure.client, which takes seconds on a loaded machine (rosdep2)
+        rospy.wait_for_service(name + "/set_parameters", timeout)
     except rospy.ROSException:
-        raise Unreachable(f"dynamic_reconfigure server {name} did not appear within {timeout:g} s (--ns?)")
+        raise Unreachable(f"dynamic_reconfigure server {name} did not appear in time (--ns?)")
+    import contextlib
+    import io
+    with contextlib.redirect_stderr(io.StringIO()):   # Debian's rospkg: "the rosdep view is empty", unrelated
+        import dynamic_reconfigure.client
+    return dynamic_reconfigure.client.Client(name, timeout=max(timeout, AFTER_CONTACT))
 
 
 def _descriptions(client, timeout):
-    descriptions = client.get_parameter_descriptions(timeout)
+    descriptions = client.get_parameter_descriptions(max(timeout, AFTER_CONTACT))
     if descriptions is None:
-        raise Unreachable(f"no parameter descriptions from {client.name} within {timeout:g} s")
+        raise Unreachable(f"no parameter descriptions from {client.name} in time")
     return {d["name"]: d for d in descriptions}
 
 
 def _configuration(client, timeout):
-    config = client.get_configuration(timeout)
+    config = client.get_configuration(max(timeout, AFTER_CONTACT))
     if config is None:
-        raise Unreachable(f"no configuration from {client.name} within {timeout:g} s")
+        raise Unreachable(f"no configuration from {client.name} in time")
     return config
 
 
