@@ -273,7 +273,7 @@ def gains_save(ns: str, timeout: float, path: str) -> int:
     config = _configuration(client, timeout)
     doc = controller_yaml(ns, config)
     header = (f"# Controller configuration saved by stage_client gains save from {ns}/controller: the gains in\n"
-              f"# force (kp, ki given explicitly: they replace the derived ones). Schema of config/controller.yaml;\n"
+              f"# force (kp, ki given explicitly: they replace the derived ones). Schema of config/controller.yaml.\n"
               f"# To start with these gains: put it as controller.yaml into a copy of config/ and pass that folder\n"
               f"# as stage.launch config_dir:=..., or replace config/controller.yaml with it.\n")
     with open(path, "w") as out:
