@@ -11,12 +11,16 @@
 
   <group ns="$(arg ns)">
     <rosparam command="load" file="$(arg plant)" />
+    <param name="nominal_plant/config_file" value="$(arg plant)" />
     <rosparam command="load" file="$(arg stage)" />
+    <param name="stage/config_file" value="$(arg stage)" />
     <!-- no bond, for the reason given in driver.launch -->
     <node pkg="nodelet" type="nodelet" name="controller"
           args="load xystage_control/ControllerNodelet $(arg manager) --no-bond" output="screen" required="true">
       <rosparam command="load" file="$(arg config)" />
+      <param name="config_file" value="$(arg config)" />
       <param name="loop" value="$(arg loop)" />
+      <rosparam param="config_overrides" subst_value="true">{loop: "$(dirname)/controller.launch arg loop"}</rosparam>
     </node>
   </group>
 </launch>

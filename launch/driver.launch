@@ -14,9 +14,14 @@
   <arg name="simulator_config" default="$(arg config_dir)/simulator.yaml"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
+  <!-- Beside each rosparam load, `config_file` records the file (roslaunch does not), and `config_overrides`
+       the launch arguments that replace file values, so that a refused parameter is named with its source
+       (xystage_params/param_tree.h). -->
   <group ns="$(arg ns)">
     <rosparam file="$(arg config_dir)/plant.yaml" command="load"/>
+    <param name="nominal_plant/config_file" value="$(arg config_dir)/plant.yaml"/>
     <rosparam file="$(arg config_dir)/stage.yaml" command="load"/>
+    <param name="stage/config_file" value="$(arg config_dir)/stage.yaml"/>
     <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="manager" args="manager" output="screen"
           required="$(arg required)">
       <param name="num_worker_threads" value="4"/>
@@ -27,11 +32,18 @@
     <node pkg="nodelet" type="nodelet" name="driver" args="load xystage_driver/DriverNodelet manager --no-bond"
           output="screen" required="$(arg required)">
       <rosparam file="$(arg driver_config)" command="load"/>
+      <param name="config_file" value="$(arg driver_config)"/>
       <rosparam file="$(arg simulator_config)" command="load" ns="simulator"/>
+      <param name="simulator/config_file" value="$(arg simulator_config)"/>
       <param name="backend" value="$(arg backend)"/>
       <param name="pacing" value="$(arg pacing)"/>
       <param name="lockstep_max_speed" value="$(arg lockstep_max_speed)" type="double"/>
       <param name="simulator/seed" value="$(arg seed)" type="int"/>
+      <rosparam param="config_overrides" subst_value="true">
+        {backend: "$(dirname)/driver.launch arg backend", pacing: "$(dirname)/driver.launch arg pacing",
+         lockstep_max_speed: "$(dirname)/driver.launch arg lockstep_max_speed",
+         simulator: {seed: "$(dirname)/driver.launch arg seed"}}
+      </rosparam>
     </node>
   </group>
 </launch>

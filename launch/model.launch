@@ -7,8 +7,11 @@
   <arg name="output" default="screen" />
   <group ns="$(arg ns)">
     <node name="model" pkg="xystage_model" type="model_node" output="$(arg output)" required="true">
+      <!-- config_file beside each load: errors name the file (xystage_params/param_tree.h) -->
       <rosparam command="load" file="$(arg geometry)" />
+      <param name="stage_geometry/config_file" value="$(arg geometry)" />
       <rosparam command="load" file="$(arg model_config)" />
+      <param name="config_file" value="$(arg model_config)" />
     </node>
   </group>
 </launch>

@@ -13,6 +13,7 @@ find_package(catkin REQUIRED COMPONENTS
   sensor_msgs
   std_msgs
   xystage_msgs
+  xystage_params
 )
 find_package(Eigen3 REQUIRED)
 find_package(Threads REQUIRED)
@@ -30,18 +31,20 @@ endif()
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES xystage_driver_core
-  CATKIN_DEPENDS diagnostic_updater nodelet rosgraph_msgs roscpp sensor_msgs std_msgs xystage_msgs
+  LIBRARIES xystage_driver_core xystage_driver_params
+  CATKIN_DEPENDS diagnostic_updater nodelet rosgraph_msgs roscpp sensor_msgs std_msgs xystage_msgs xystage_params
   DEPENDS EIGEN3
 )
 
-include_directories(include ${EIGEN3_INCLUDE_DIRS})
+include_directories(include ${EIGEN3_INCLUDE_DIRS} ${xystage_params_INCLUDE_DIRS})
 
 # ROS-free core: plant models, simulator, device interface and backends, sample loop, loop registry.
 set(CORE_SOURCES
   src/active_goal_timeline.cpp
   src/comedi_config.cpp
   src/device_factory.cpp
+  src/device_limits.cpp
+  src/driver_config.cpp
   src/linear_plant.cpp
   src/loop_registry.cpp
   src/loop_timing.cpp
@@ -54,6 +57,7 @@ if(XYSTAGE_HAVE_COMEDI)
   list(APPEND CORE_SOURCES src/comedi_device.cpp)
 endif()
 add_library(xystage_driver_core ${CORE_SOURCES})
+# Of xystage_params the core uses only the header-only, ROS-free config_error.h.
 target_link_libraries(xystage_driver_core Threads::Threads)
 if(XYSTAGE_HAVE_COMEDI)
   target_compile_definitions(xystage_driver_core PRIVATE XYSTAGE_HAVE_COMEDI)
@@ -61,14 +65,19 @@ if(XYSTAGE_HAVE_COMEDI)
   target_link_libraries(xystage_driver_core ${COMEDI_LIBRARY})
 endif()
 
-# Thin ROS layer: parameters, publishers, the nodelet and its stand-alone node.
+# The driver's parameter mapping (ros_params.cpp), also used by the controller for nominal_plant/ and stage/.
+add_library(xystage_driver_params src/ros_params.cpp)
+target_include_directories(xystage_driver_params SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(xystage_driver_params xystage_driver_core ${catkin_LIBRARIES})
+add_dependencies(xystage_driver_params ${catkin_EXPORTED_TARGETS})
+
+# Thin ROS layer: publishers, the nodelet and its stand-alone node.
 add_library(xystage_driver_nodelet
   src/driver_nodelet.cpp
-  src/ros_params.cpp
   src/ros_sample_publisher.cpp
 )
 target_include_directories(xystage_driver_nodelet SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
-target_link_libraries(xystage_driver_nodelet xystage_driver_core ${catkin_LIBRARIES})
+target_link_libraries(xystage_driver_nodelet xystage_driver_params xystage_driver_core ${catkin_LIBRARIES})
 add_dependencies(xystage_driver_nodelet ${catkin_EXPORTED_TARGETS})
 
 add_executable(driver_node src/driver_node.cpp)
@@ -80,7 +89,7 @@ add_dependencies(driver_node ${catkin_EXPORTED_TARGETS})
 add_executable(loop_bench src/loop_bench.cpp)
 target_link_libraries(loop_bench xystage_driver_core)
 
-install(TARGETS xystage_driver_core xystage_driver_nodelet
+install(TARGETS xystage_driver_core xystage_driver_params xystage_driver_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
@@ -103,7 +112,10 @@ if(CATKIN_ENABLE_TESTING)
   # Needs a ROS master: run by the top-level test/driver_params.test (rostest), not by ctest directly.
   catkin_add_executable_with_gtest(test_ros_params test/test_ros_params.cpp EXCLUDE_FROM_ALL)
   target_include_directories(test_ros_params SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
-  target_link_libraries(test_ros_params xystage_driver_nodelet ${catkin_LIBRARIES})
+  target_link_libraries(test_ros_params xystage_driver_params ${catkin_LIBRARIES})
+  # Every rule of the config structs refuses naming its field (ROS-free).
+  catkin_add_gtest(test_driver_config test/test_driver_config.cpp)
+  target_link_libraries(test_driver_config xystage_driver_core GTest::gtest_main)
   add_dependencies(tests test_ros_params)
   if(XYSTAGE_HAVE_COMEDI)
     catkin_add_gtest(test_comedi_device test/test_comedi_device.cpp)

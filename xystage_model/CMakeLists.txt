@@ -4,7 +4,7 @@ project(xystage_model)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-find_package(catkin REQUIRED COMPONENTS geometry_msgs roscpp xystage_msgs)
+find_package(catkin REQUIRED COMPONENTS geometry_msgs roscpp xystage_msgs xystage_params)
 find_package(Eigen3 REQUIRED)
 find_package(NLopt REQUIRED CONFIG PATHS /usr/lib/x86_64-linux-gnu/cmake/nlopt_cxx NO_DEFAULT_PATH)
 find_package(yaml-cpp REQUIRED)
@@ -13,7 +13,7 @@ find_package(benchmark QUIET)
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES xystage_model_core
-  CATKIN_DEPENDS geometry_msgs roscpp xystage_msgs
+  CATKIN_DEPENDS geometry_msgs roscpp xystage_msgs xystage_params
   DEPENDS EIGEN3
 )
 

@@ -15,6 +15,7 @@
   <depend>yaml-cpp</depend>
   <depend>roscpp</depend>
   <depend>xystage_msgs</depend>
+  <depend>xystage_params</depend>
   <depend>geometry_msgs</depend>
   <exec_depend>xystage_bringup</exec_depend>
   <test_depend>gtest</test_depend>

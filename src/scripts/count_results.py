@@ -1,32 +1,62 @@
 #!/usr/bin/python3
-"""Count test cases in catkin's JUnit XML results and print 'N passed, N failed' as the last line.
+"""Read catkin's JUnit XML results (build/test_results) with a real XML parser and report them.
 
-Exits 1 when any case failed or errored, or when no case ran at all."""
+Prints, in this order: the reliability suite's per-class tallies and each reliability case that failed
+(the "[reliability] ..." lines a rostest keeps in its result file's system-out), every failed test case,
+and as the very last line 'N passed, N failed'. Exits 1 when any case failed or errored, or when no case
+ran at all."""
 import pathlib
+import re
 import sys
 import xml.etree.ElementTree as ElementTree
+
+TALLY = re.compile(r"\[reliability\] [a-z -]+: [0-9]+ cases tried.*")
+FAILED_CASE = re.compile(r"\[reliability\] [a-z -]+: FAIL .*")
+
+
+def reliability_lines(root):
+    """The tally and FAIL lines of every text in the result file (system-out, failure messages, ...)."""
+    tallies, failures = set(), set()
+    for element in root.iter():
+        for text in (element.text, element.get("message")):
+            for line in (text or "").splitlines():
+                line = line.strip()
+                if TALLY.fullmatch(line):
+                    tallies.add(line)
+                elif FAILED_CASE.fullmatch(line):
+                    failures.add(line)
+    return tallies, failures
 
 
 def main(results_dir: str) -> int:
     passed = failed = skipped = 0
+    tallies, reliability_failures, failed_cases = set(), set(), []
     for path in sorted(pathlib.Path(results_dir).rglob("*.xml")):
         try:
             root = ElementTree.parse(path).getroot()
         except ElementTree.ParseError as error:
-            print(f"unreadable result file {path}: {error}", file=sys.stderr)
+            failed_cases.append(f"unreadable result file {path}: {error}")
             failed += 1
             continue
+        t, f = reliability_lines(root)
+        tallies |= t
+        reliability_failures |= f
         for case in root.iter("testcase"):
             if case.find("failure") is not None or case.find("error") is not None:
                 failed += 1
-                print(f"FAILED: {path.parent.name}/{path.name}: {case.get('classname')}.{case.get('name')}")
+                failed_cases.append(f"FAILED: {path.parent.name}/{path.name}: {case.get('classname')}.{case.get('name')}")
             elif case.find("skipped") is not None or case.get("status") == "notrun":
                 skipped += 1
             else:
                 passed += 1
+    for line in sorted(tallies) + sorted(reliability_failures):
+        print(line, file=sys.stderr)
+    for line in failed_cases:
+        print(line)
     line = f"{passed} passed, {failed} failed"
     if skipped:
         line += f", {skipped} skipped"
+    sys.stderr.flush()
     print(line)
     return 0 if failed == 0 and passed > 0 else 1
 

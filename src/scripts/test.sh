@@ -23,11 +23,8 @@ log "per-test results (catkin_test_results):"
 results_status=0
 catkin_test_results --verbose "${XYSTAGE_BUILD}/test_results" > "${XYSTAGE_BUILD}/test_results_summary.txt" 2>&1 || results_status=$?
 grep -v '^$' "${XYSTAGE_BUILD}/test_results_summary.txt" | tail -n 40 >&2 || true
-# The reliability suite's per-class tallies (rostest keeps a test's stdout in its result file).
-grep -rhoE '\[reliability\] [a-z -]+: [0-9]+ cases tried[^<&]*' "${XYSTAGE_BUILD}/test_results" 2>/dev/null | sort -u >&2 || true
-# ... and every reliability case that failed, named (the rostest output above is cut by CI logs).
-grep -rhoE '\[reliability\] [a-z -]+: FAIL [^<]*' "${XYSTAGE_BUILD}/test_results" 2>/dev/null \
-  | sed 's/&gt;/>/g; s/&lt;/</g; s/&amp;/\&/g' | sort -u >&2 || true
+# The reliability suite's per-class tallies, each reliability case and test case that failed, and the last
+# line "N passed, N failed": read from the JUnit XML with python's xml.etree (count_results.py).
 /usr/bin/python3 "${XYSTAGE_ROOT}/src/scripts/count_results.py" "${XYSTAGE_BUILD}/test_results" || results_status=1
 
 if [ "${ctest_status}" -ne 0 ] || [ "${results_status}" -ne 0 ]; then

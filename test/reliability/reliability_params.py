@@ -1,9 +1,11 @@
 #!/usr/bin/python3
 """rostest: every node started with a malformed parameter file -- a missing key, a wrong type, an
-out-of-range value -- refuses to start with one clear message that names the key, and does not crash.
+out-of-range value, a cross-constraint -- REFUSES TO START: the process exits by itself with a non-zero
+status (driver_node, model_node, `nodelet load`), the nodelet is not in its manager's list, nothing
+crashes, and the one message it prints names the key (and, for the driver and the model, the file).
 
-Each case loads the real config/*.yaml into a fresh namespace, breaks one key, starts the node there and
-reads what it prints."""
+Each case loads the real config/*.yaml into a fresh namespace as the launch files do (each file's content
+plus a config_file parameter naming it), breaks one key, starts the node there and waits for it to exit."""
 import copy
 import os
 import subprocess
@@ -51,6 +53,7 @@ DRIVER_CASES = [
     ("driver.yaml", "sample_period", "fast", "wrong type"),
     ("driver.yaml", "sample_period", -5e-5, "negative"),
     ("driver.yaml", "sample_period", 0.0, "zero"),
+    ("driver.yaml", "sample_period", 1.0e-6, "below realtime/spin_margin (the changed key is named)"),
     ("driver.yaml", "lockstep_max_speed", -1.0, "negative"),
     ("driver.yaml", "ring_capacity", 0, "zero"),
     ("driver.yaml", "initial_voltage", [20.0, 0.0], "outside 0..10 V"),
@@ -117,34 +120,83 @@ CONTROLLER_CASES = [
 ]
 
 
-def run_node(command, ns, timeout=30.0, refuse=("refusing to start", "FATAL"), healthy=None):
-    """Start `command` in namespace `ns`; return (refused, message, crashed, alive).
+REFUSAL = ("refusing to start", "Failed to initialize", "FATAL")
 
-    Waits until a line containing one of `refuse` appears, the process exits, or `timeout` passes (a line
-    containing `healthy` ends the wait early: the node started). crashed: killed by a signal."""
-    process = subprocess.Popen(command + [f"__ns:={ns}"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    lines = []
-    reader = threading.Thread(target=lambda: lines.extend(iter(process.stdout.readline, "")), daemon=True)
-    reader.start()
-    message, started = "", False
+
+class Process:
+    """A child process whose output a thread collects."""
+
+    def __init__(self, command):
+        env = dict(os.environ, ROSCONSOLE_STDOUT_LINE_BUFFERED="1")  # output survives terminate()
+        self.process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+        self.lines = []
+        self.reader = threading.Thread(target=lambda: self.lines.extend(iter(self.process.stdout.readline, "")),
+                                       daemon=True)
+        self.reader.start()
+
+    def said(self, words):
+        return any(word in line for line in list(self.lines) for word in words)
+
+    def message(self):
+        """The line that gives the reason of a refusal, or ''."""
+        return next((line for line in list(self.lines) if any(word in line for word in REFUSAL)), "")
+
+    def code(self):
+        return self.process.poll()
+
+    def stop(self):
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+        self.reader.join(timeout=2.0)
+
+
+class Outcome:
+    """How a start attempt ended: exit code (None = still running at the end of the wait), message, and for
+    nodelets whether the manager lists the nodelet and is still alive."""
+
+    def __init__(self, code, message, listed=None, manager_alive=True):
+        self.code, self.message, self.listed, self.manager_alive = code, message.strip(), listed, manager_alive
+
+    @property
+    def crashed(self):
+        return self.code is not None and self.code < 0  # killed by a signal
+
+    @property
+    def refused(self):
+        """Exited by itself with a non-zero status, its nodelet (if any) unloaded, its manager alive."""
+        return self.code is not None and self.code > 0 and not self.listed and self.manager_alive
+
+    @property
+    def running(self):
+        return self.code is None and self.listed is not False
+
+
+def wait(condition, timeout):
     deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline and process.poll() is None and not message and not started:
-        message = next((line for line in list(lines) if any(word in line for word in refuse)), "")
-        started = healthy is not None and any(healthy in line for line in list(lines))
+    while time.monotonic() < deadline and not condition():
         time.sleep(0.05)
-    reader.join(timeout=1.0) if process.poll() is not None else None
-    if not message:  # the process may have printed its reason just before exiting
-        message = next((line for line in list(lines) if any(word in line for word in refuse)), "")
-    crashed = process.poll() is not None and process.returncode < 0  # killed by a signal = crash
-    alive = process.poll() is None
-    if alive:
-        process.terminate()
-        try:
-            process.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            process.kill()
+
+
+def run_exiting(command, ns, timeout, healthy=None):
+    """Start a node in `ns`; wait until it exits (or says `healthy`, or `timeout` passes)."""
+    node = Process(command + [f"__ns:={ns}"])
+    wait(lambda: node.code() is not None or (healthy is not None and node.said([healthy])), timeout)
+    code = node.code()
+    node.stop()
     rospy.delete_param(ns)
-    return bool(message), message, crashed, alive
+    return Outcome(code, node.message())
+
+
+def with_sources(ns, files):
+    """rospy.set_param of each (namespace, file name, content) plus its config_file, as the launch files do."""
+    for where, name, content in files:
+        content = dict(content)
+        content["config_file"] = f"config/{name}"
+        rospy.set_param(ns + where, content)
 
 
 def run_driver_case(index, file, path, value):
@@ -155,10 +207,11 @@ def run_driver_case(index, file, path, value):
         driver = mutate(driver, path, value)
     elif file == "simulator.yaml":
         simulator = mutate(simulator, path, value)
-    driver["simulator"] = simulator
-    rospy.set_param(ns, dict(load("plant.yaml"), **load("stage.yaml")))
-    rospy.set_param(ns + "/driver", driver)
-    return run_node(["rosrun", "xystage_driver", "driver_node"], ns)
+    plant, stage = load("plant.yaml"), load("stage.yaml")
+    with_sources(ns, [("/nominal_plant", "plant.yaml", plant["nominal_plant"]),
+                      ("/stage", "stage.yaml", stage["stage"]), ("/driver", "driver.yaml", driver),
+                      ("/driver/simulator", "simulator.yaml", simulator)])
+    return run_exiting(["rosrun", "xystage_driver", "driver_node"], ns, timeout=30.0)
 
 
 def run_model_case(index, file, path, value):
@@ -167,20 +220,59 @@ def run_model_case(index, file, path, value):
     files = {name: load(name) for name in ("model.yaml", "stage_geometry.yaml")}
     if file is not None:
         files[file] = mutate(files[file], path, value)
-    rospy.set_param(ns + "/model", dict(files["model.yaml"], **files["stage_geometry.yaml"]))
-    return run_node(["rosrun", "xystage_model", "model_node", "__name:=model"], ns, timeout=10.0)
+    if "stage_geometry" in files["stage_geometry.yaml"]:
+        with_sources(ns, [("/model/stage_geometry", "stage_geometry.yaml", files["stage_geometry.yaml"]["stage_geometry"])])
+    with_sources(ns, [("/model", "model.yaml", files["model.yaml"])])
+    return run_exiting(["rosrun", "xystage_model", "model_node", "__name:=model"], ns, timeout=10.0,
+                       healthy="serving in")
+
+
+def nodelets(manager):
+    """The manager's loaded nodelets (its list service), or None when it does not answer."""
+    from nodelet.srv import NodeletList
+    try:
+        rospy.wait_for_service(manager + "/list", timeout=5.0)
+        return rospy.ServiceProxy(manager + "/list", NodeletList)().nodelets
+    except (rospy.ROSException, rospy.ServiceException):
+        return None
 
 
 def run_controller_case(index, file, path, value):
-    """The controller nodelet standalone in /param_case_c<index> with one key broken (or none)."""
+    """The controller nodelet loaded with `nodelet load` into a manager of its own in /param_case_c<index>,
+    as launch/controller.launch does, with one key broken (or none)."""
     ns = f"/param_case_c{index}"
     files = {name: load(name) for name in ("controller.yaml", "plant.yaml", "stage.yaml")}
     if file is not None:
         files[file] = mutate(files[file], path, value)
     rospy.set_param(ns, dict(files["plant.yaml"], **files["stage.yaml"]))
     rospy.set_param(ns + "/controller", files["controller.yaml"])
-    return run_node(["rosrun", "nodelet", "nodelet", "standalone", "xystage_control/ControllerNodelet",
-                     "__name:=controller"], ns, refuse=("FATAL", "stays inactive"), healthy="looking for the sample loop")
+    manager = Process(["rosrun", "nodelet", "nodelet", "manager", "__name:=manager", f"__ns:={ns}"])
+    try:
+        if nodelets(ns + "/manager") is None:
+            return Outcome(None, "the nodelet manager did not start", listed=None, manager_alive=False)
+        loader = Process(["rosrun", "nodelet", "nodelet", "load", "xystage_control/ControllerNodelet", ns + "/manager",
+                          "--no-bond", "__name:=controller", f"__ns:={ns}"])
+        wait(lambda: loader.code() is not None or manager.said(["looking for the sample loop"]), 30.0)
+        code = loader.code()
+        listed = ns + "/controller" in (nodelets(ns + "/manager") or [])
+        alive = manager.code() is None
+        loader.stop()
+        return Outcome(code, manager.message() or loader.message(), listed=listed, manager_alive=alive)
+    finally:
+        manager.stop()
+        rospy.delete_param(ns)
+
+
+def key_of(name, file, path, ns_index):
+    """The text the refusal must contain: the full key for the driver and the model, the last part otherwise."""
+    if name == "driver":
+        where = "/driver/simulator/" if file == "simulator.yaml" else "/driver/"
+        return f"/param_case_{ns_index}{where}{path}"
+    if name == "model":  # up to the first list position (the model writes those as [i])
+        parts = path.split("/")
+        return f"/param_case_m{ns_index}/model/" + "/".join(parts[:next((i for i, p in enumerate(parts) if p.isdigit()),
+                                                                          len(parts))])
+    return path.split("/")[-1]
 
 
 class Params(unittest.TestCase):
@@ -191,16 +283,19 @@ class Params(unittest.TestCase):
                                     ("controller", run_controller_case, CONTROLLER_CASES)):
             # Given the repository's files, the node starts (so a refusal below is caused by the broken key)
             if name != "driver":  # driver_node with good files runs the loop: covered by the stack's tests
-                refused, message, crash, alive = runner(99, None, None, None)
-                crashed += crash
-                tally.case(f"{name} starts with the repository's files", not refused and alive and not crash,
-                           f"-> {message.strip()[-160:]!r}")
+                outcome = runner(99, None, None, None)
+                crashed += outcome.crashed
+                tally.case(f"{name} starts with the repository's files", outcome.running and not outcome.message,
+                           f"-> exit {outcome.code}, listed {outcome.listed}: {outcome.message[-160:]!r}")
             for index, (file, path, value, what, *word) in enumerate(cases):
-                refused, message, crash, _ = runner(index, file, path, value)
-                crashed += crash
-                key = word[0] if word else path.split("/")[-1]  # the key the message must name
-                tally.case(f"{name} {file}:{path} {what}", refused and key in message and not crash,
-                           f"-> {message.strip()[-200:]!r}")
+                outcome = runner(index, file, path, value)
+                crashed += outcome.crashed
+                key = word[0] if word else key_of(name, file, path, index)  # the message must name it ...
+                source = file if name in ("driver", "model") else ""        # ... and the file it came from
+                tally.case(f"{name} {file}:{path} {what}",
+                           outcome.refused and key in outcome.message and source in outcome.message,
+                           f"-> exit {outcome.code}, listed {outcome.listed}, manager alive {outcome.manager_alive}: "
+                           f"{outcome.message[-220:]!r}")
         tally.summary(crashed)
         self.assertEqual(crashed, 0)
         self.assertEqual(tally.failures, [], "\n".join(tally.failures))

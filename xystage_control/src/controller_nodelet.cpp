@@ -131,8 +131,9 @@ class ControllerNodelet : public nodelet::Nodelet {
     try {
       loadConfiguration(nh, pnh);
     } catch (const std::exception& e) {
-      NODELET_FATAL("controller: %s; the controller stays inactive", e.what());
-      return;
+      // Rethrown: nodelet's loader unloads a nodelet whose onInit() throws, `nodelet load` exits non-zero.
+      NODELET_FATAL("controller: refusing to start: %s", e.what());
+      throw;
     }
     loop_name_ = optional<std::string>(pnh, "loop", nh.resolveName("driver"));
     NODELET_INFO("controller: looking for the sample loop '%s' (param %s)", loop_name_.c_str(),

@@ -2,8 +2,16 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <utility>
+
+#include "xystage_params/config_error.h"
 
 namespace xystage_driver {
+
+using xystage_params::element;
+using xystage_params::nested;
+using xystage_params::require;
+using xystage_params::requireRelated;
 
 int parseAnalogReference(const std::string& name) {
   // Values of comedilib's AREF_GROUND, AREF_COMMON, AREF_DIFF, AREF_OTHER (comedi.h).
@@ -15,28 +23,29 @@ int parseAnalogReference(const std::string& name) {
 }
 
 void ComediConfig::validate() const {
-  auto require = [](bool ok, const std::string& what) {
-    if (!ok) throw std::invalid_argument("comedi: " + what);
-  };
-  require(!device_file.empty(), "device_file must not be empty");
-  require(ai_subdevice >= -1 && ao_subdevice >= -1, "ai_subdevice/ao_subdevice must be >= 0 or -1 (auto)");
-  require(ai_range >= -1 && ao_range >= -1, "ai_range/ao_range must be >= 0 or -1 (auto)");
+  require(!device_file.empty(), "device_file", "must not be empty");
+  require(ai_subdevice >= -1, "ai_subdevice", "must be >= 0 or -1 (auto)");
+  require(ao_subdevice >= -1, "ao_subdevice", "must be >= 0 or -1 (auto)");
+  require(ai_range >= -1, "ai_range", "must be >= 0 or -1 (auto)");
+  require(ao_range >= -1, "ao_range", "must be >= 0 or -1 (auto)");
   for (int a = 0; a < kAxisCount; ++a) {
-    require(ai_channels[a] >= 0 && ao_channels[a] >= 0, "channels must be >= 0");
-    require(axes[a].sensor_gain != 0.0 && std::isfinite(axes[a].sensor_gain), "calibration sensor_gain must be finite and non-zero");
-    require(axes[a].output_gain != 0.0 && std::isfinite(axes[a].output_gain), "calibration output_gain must be finite and non-zero");
-    require(limits.voltage_max[a] > limits.voltage_min[a], "voltage_max must exceed voltage_min");
+    require(ai_channels[a] >= 0, element("ai_channels", a), "must be >= 0");
+    require(ao_channels[a] >= 0, element("ao_channels", a), "must be >= 0");
+    nested(element("axes", a) + ".", [&] { axes[a].validate(); });
   }
-  require(ai_channels[0] != ai_channels[1], "ai_channels must differ for X and Y");
-  require(ao_channels[0] != ao_channels[1], "ao_channels must differ for X and Y");
-  require(ai_max > ai_min, "ai_max must exceed ai_min");
+  nested("limits.", [&] { limits.validate(); });
+  require(ai_channels[0] != ai_channels[1], "ai_channels", "must differ for X and Y");
+  require(ao_channels[0] != ao_channels[1], "ao_channels", "must differ for X and Y");
+  requireRelated(ai_max > ai_min, {"ai_max", "ai_min"}, "ai_max must exceed ai_min (V)");
   require(calibration == "auto" || calibration == "softcal" || calibration == "hardcal" || calibration == "none",
-          "calibration must be 'auto', 'softcal', 'hardcal' or 'none', got '" + calibration + "'");
-  try {
-    parseAnalogReference(ai_aref);
-    parseAnalogReference(ao_aref);
-  } catch (const std::invalid_argument& e) {
-    require(false, std::string("ai_aref/ao_aref: ") + e.what());
+          "calibration", "must be 'auto', 'softcal', 'hardcal' or 'none', got '" + calibration + "'");
+  for (const auto& [field, name] : {std::pair<const char*, std::string>{"ai_aref", ai_aref},
+                                 std::pair<const char*, std::string>{"ao_aref", ao_aref}}) {
+    try {
+      parseAnalogReference(name);
+    } catch (const std::invalid_argument& e) {
+      throw xystage_params::ConfigError(field, e.what());
+    }
   }
 }
 

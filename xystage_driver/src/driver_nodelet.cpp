@@ -1,7 +1,8 @@
 // xystage_driver/DriverNodelet: owns the Device and the SampleLoop, registers the loop in the
 // LoopRegistry under the nodelet's resolved name, and wires the ROS interface (topics, services,
 // diagnostics). Parameters: config/driver.yaml (private), config/simulator.yaml (~simulator),
-// config/plant.yaml (nominal_plant) and config/stage.yaml (stage) in the parent namespace.
+// config/plant.yaml (nominal_plant) and config/stage.yaml (stage) in the parent namespace (ros_params.h).
+// Refused parameters make onInit() throw, which unloads the nodelet (nodelet's Loader::load catches it).
 #include <cstdio>
 #include <memory>
 #include <mutex>
@@ -23,6 +24,7 @@
 #include "xystage_driver/ros_params.h"
 #include "xystage_driver/ros_sample_publisher.h"
 #include "xystage_driver/sample_loop.h"
+#include "xystage_params/ros_param_tree.h"
 
 namespace xystage_driver {
 
@@ -34,8 +36,13 @@ class DriverNodelet : public nodelet::Nodelet {
   void onInit() override {
     try {
       configure();
+    } catch (const ParamError& e) {
+      // A refused configuration unloads the nodelet: the manager's load service fails, `nodelet load`
+      // exits non-zero and required="true" stops the stack with this message.
+      NODELET_FATAL("%s: refusing to start: %s", getName().c_str(), e.what());
+      throw;
     } catch (const std::exception& e) {
-      // Refuse to start: nothing is opened, the reason is logged and reported on /diagnostics.
+      // The device cannot be opened or started: the reason is logged and reported on /diagnostics.
       startup_error_ = e.what();
       NODELET_FATAL("%s: refusing to start: %s", getName().c_str(), e.what());
       setUpDiagnostics("unconfigured");
@@ -46,50 +53,26 @@ class DriverNodelet : public nodelet::Nodelet {
   void configure() {
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
-    const ParamReader driver(pnh);
-    const ParamReader parent(nh);
-    std::vector<std::string> defaults;
-
-    backend_ = driver.getString("backend");
-    const DeviceLimits limits = loadStageLimits(parent.child("stage"));
-    const auto calibration = loadCalibration(driver.child("calibration"));
-    loop_config_ = loadLoopConfig(driver, limits);
-
+    // Parameters: mapped by ros_params.cpp, every rule in the config structs' validate(); a refusal throws
+    // xystage_params::ParamError naming the key and its file.
+    const DriverConfig config =
+        loadDriverConfig(xystage_params::fetchParamTree(nh, getName()), xystage_params::relativeName(nh, getName()));
+    backend_ = config.backend;
+    loop_config_ = config.loop;
+    diagnostic_period_ = config.publish.diagnostic_period;
     DeviceParameters device_params;
     device_params.backend = backend_;
-    if (backend_ == "simulator") {
-      device_params.simulator = loadSimulatorConfig(driver.child("simulator"), parent.child("nominal_plant"), limits,
-                                                    calibration, loop_config_.sample_period);
-    } else if (backend_ == "comedi") {
-      device_params.comedi = loadComediConfig(driver.child("comedi"), limits, calibration);
-      if (loop_config_.pacing == Pacing::kLockstep) {
-        driver.fail("pacing", "'lockstep' is only for the simulator; hardware runs in 'realtime'");
-      }
-    } else {
-      driver.fail("backend", "must be 'simulator' or 'comedi', got '" + backend_ + "'");
-    }
+    device_params.simulator = config.simulator;
+    device_params.comedi = config.comedi;
 
     PublishConfig publish;
-    const ParamReader pub = driver.child("publish");
     const double ts = loop_config_.sample_period;
-    auto decimation = [&](const char* key, bool zero_allowed) -> std::uint32_t {
-      const double rate = pub.getDouble(key);
-      if (rate == 0.0 && zero_allowed) return 0;
-      if (!(rate > 0.0) || rate > 1.0 / ts) pub.fail(key, "must be in (0, " + std::to_string(1.0 / ts) + "] Hz");
-      return static_cast<std::uint32_t>(std::max(1.0, std::round(1.0 / (rate * ts))));
-    };
-    publish.state_decimation = decimation("state_rate", false);
-    publish.joint_decimation = decimation("joint_state_rate", true);
-    const int block = pub.getInt("samples_per_block");
-    if (block < 1 || block > 100000) pub.fail("samples_per_block", "must be in 1..100000");
-    publish.samples_per_block = static_cast<std::uint32_t>(block);
-    const double clock_period = pub.getDouble("clock_period");
-    if (!(clock_period >= ts)) pub.fail("clock_period", "must be >= sample_period");
+    publish.state_decimation = decimation(config.publish.state_rate, ts);
+    publish.joint_decimation = decimation(config.publish.joint_state_rate, ts);
+    publish.samples_per_block = config.publish.samples_per_block;
     publish.clock_decimation =
-        loop_config_.pacing == Pacing::kLockstep ? static_cast<std::uint32_t>(std::round(clock_period / ts)) : 0;
-    diagnostic_period_ = pub.getDouble("diagnostic_period");
-    if (!(diagnostic_period_ > 0.0)) pub.fail("diagnostic_period", "must be > 0 s");
-    publish.frame_id = parent.child("stage").getString("frame_id");
+        loop_config_.pacing == Pacing::kLockstep ? static_cast<std::uint32_t>(std::round(config.publish.clock_period / ts)) : 0;
+    publish.frame_id = config.frame_id;
     // Lockstep: loop time is sim time (the driver publishes /clock). Real time: wall-clock origin.
     publish.time_origin = loop_config_.pacing == Pacing::kLockstep ? ros::Time(0, 0) : ros::Time::now();
     if (loop_config_.pacing == Pacing::kLockstep && !ros::Time::isSimTime()) {
@@ -114,9 +97,7 @@ class DriverNodelet : public nodelet::Nodelet {
 
     // Optional: in lockstep, hold the loop at sample 0 until someone subscribes to `samples` (a recorder
     // then gets every sample from index 0).
-    const bool wait_for_subscriber = driver.getBool("lockstep_start_on_subscriber", false, &defaults);
-    for (const std::string& d : defaults) NODELET_INFO("%s: %s", getName().c_str(), d.c_str());
-    if (wait_for_subscriber && loop_config_.pacing == Pacing::kLockstep) {
+    if (config.lockstep_start_on_subscriber && loop_config_.pacing == Pacing::kLockstep) {
       NODELET_INFO("%s: lockstep loop waits for a subscriber on %s", getName().c_str(),
                    nh.resolveName("samples").c_str());
       start_timer_ = nh.createWallTimer(ros::WallDuration(0.01), [this](const ros::WallTimerEvent&) {

@@ -3,8 +3,16 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
+
+#include "xystage_params/config_error.h"
 
 namespace xystage_driver {
+
+using xystage_params::element;
+using xystage_params::nested;
+using xystage_params::require;
+using xystage_params::requireRelated;
 
 Pacing parsePacing(const std::string& name) {
   if (name == "realtime") return Pacing::kRealtime;
@@ -22,38 +30,48 @@ const char* pacingName(Pacing pacing) {
   return "?";
 }
 
+// Field names are LoopConfig's own; the loader (ros_params.cpp) maps them to the parameter keys.
 void LoopConfig::validate() const {
-  auto require = [](bool ok, const std::string& what) {
-    if (!ok) throw std::invalid_argument("loop: " + what);
-  };
-  require(sample_period > 0.0 && std::isfinite(sample_period), "sample_period must be > 0 s");
-  require(lockstep_max_speed >= 0.0 && std::isfinite(lockstep_max_speed), "lockstep_max_speed must be >= 0 (0 = unbounded)");
-  require(ring_capacity >= 2, "ring_capacity must be >= 2 samples");
-  require(drain_block >= 1, "drain_block must be >= 1");
-  require(spin_margin >= 0.0 && spin_margin < 1.0, "spin_margin must be in [0, 1) s");
-  require(priority >= 1 && priority <= 99, "priority must be in 1..99");
-  require(safety.slew_rate >= 0.0 && std::isfinite(safety.slew_rate), "safety.slew_rate must be >= 0 V/s");
-  require(safety.controller_timeout >= 0.0, "safety.controller_timeout must be >= 0 s");
-  require(safety.stuck_command_change >= 0.0, "safety.stuck_command_change must be >= 0 V");
+  require(std::isfinite(sample_period) && sample_period > 0.0 && sample_period < 1.0, "sample_period",
+          "must be in (0, 1) s");
+  require(std::isfinite(lockstep_max_speed) && lockstep_max_speed >= 0.0, "lockstep_max_speed",
+          "must be >= 0 (0 = unbounded)");
+  require(ring_capacity >= 2, "ring_capacity", "must be >= 2 samples");
+  require(drain_block >= 1, "drain_block", "must be >= 1");
+  // Spinning longer than a period would never sleep: the margin is a part of the period.
+  requireRelated(std::isfinite(spin_margin) && spin_margin >= 0.0 && spin_margin < sample_period,
+          {"spin_margin", "sample_period"}, "spin_margin must be in [0, sample_period) s");
+  require(priority >= 1 && priority <= 99, "priority", "must be in 1..99");
+  require(cpu >= -1, "cpu", "must be a CPU number or -1 (no pinning)");
+  nested("safety.", [&] { safety.validate(); });
   for (int a = 0; a < kAxisCount; ++a) {
-    const std::string ax = a == kAxisX ? "x" : "y";
-    require(safety.voltage_max[a] > safety.voltage_min[a], "safety.voltage_max[" + ax + "] must exceed voltage_min");
-    require(safety.position_max[a] > safety.position_min[a], "safety.position_max[" + ax + "] must exceed position_min");
-    require(std::isfinite(initial_voltage[a]) && initial_voltage[a] >= safety.voltage_min[a] &&
-                initial_voltage[a] <= safety.voltage_max[a],
-            "initial_voltage[" + ax + "] must lie in the voltage range");
-    require(std::isfinite(rest_voltage[a]) && rest_voltage[a] >= safety.voltage_min[a] &&
-                rest_voltage[a] <= safety.voltage_max[a],
-            "stop rest_voltage[" + ax + "] must lie in the voltage range");
+    for (const auto& [field, v] : {std::pair<std::string, double>{element("initial_voltage", a), initial_voltage[a]},
+                                   std::pair<std::string, double>{element("rest_voltage", a), rest_voltage[a]}}) {
+      require(std::isfinite(v), field, "must be finite (V)");
+      requireRelated(v >= safety.voltage_min[a], {field, element("safety.voltage_min", a)}, "must be >= voltage_min");
+      requireRelated(v <= safety.voltage_max[a], {field, element("safety.voltage_max", a)}, "must be <= voltage_max");
+    }
   }
-  require(std::isfinite(stop_ramp_time) && stop_ramp_time >= 0.0 && stop_ramp_time <= 60.0,
-          "stop ramp_time must be in [0, 60] s");
+  require(std::isfinite(stop_ramp_time) && stop_ramp_time >= 0.0 && stop_ramp_time <= 60.0, "stop_ramp_time",
+          "must be in [0, 60] s (0 = hold the last command)");
   if (stop_ramp_time > 0.0 && safety.slew_rate > 0.0) {
     // A ramp steeper than the slew limit would end before the output got to rest.
     const double widest = std::max(safety.voltage_max[0] - safety.voltage_min[0], safety.voltage_max[1] - safety.voltage_min[1]);
-    require(stop_ramp_time >= widest / safety.slew_rate,
-            "stop ramp_time must be >= the voltage range / safety.slew_rate (" + std::to_string(widest / safety.slew_rate) +
+    requireRelated(stop_ramp_time >= widest / safety.slew_rate, {"stop_ramp_time", "safety.slew_rate"},
+            "the stop ramp must be >= the voltage range / slew_rate (" + std::to_string(widest / safety.slew_rate) +
                 " s), or the slew limit cuts the ramp short");
+  }
+}
+
+void SafetyConfig::validate() const {
+  require(std::isfinite(slew_rate) && slew_rate >= 0.0, "slew_rate", "must be >= 0 V/s (0 = off)");
+  require(std::isfinite(controller_timeout) && controller_timeout >= 0.0, "controller_timeout", "must be >= 0 s (0 = off)");
+  require(std::isfinite(stuck_command_change) && stuck_command_change >= 0.0, "stuck_command_change", "must be >= 0 V");
+  for (int a = 0; a < kAxisCount; ++a) {
+    requireRelated(voltage_max[a] > voltage_min[a], {element("voltage_max", a), element("voltage_min", a)},
+            "voltage_max must exceed voltage_min");
+    requireRelated(position_max[a] > position_min[a], {element("position_max", a), element("position_min", a)},
+            "position_max must exceed position_min");
   }
 }
 

@@ -5,6 +5,9 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
+
+#include "xystage_params/config_error.h"
 
 namespace xystage_driver {
 
@@ -15,30 +18,43 @@ TransferFunction paperPlantSi(int axis) {
   return TransferFunction(num, um.denominator());
 }
 
-namespace {
-void require(bool ok, const std::string& what) {
-  if (!ok) throw std::invalid_argument("simulator: " + what);
-}
-const char* axisName(int axis) { return axis == kAxisX ? "x" : "y"; }
-}  // namespace
+using xystage_params::element;
+using xystage_params::nested;
+using xystage_params::require;
+using xystage_params::requireRelated;
 
+// Field names are SimulatorConfig's own; the loader (ros_params.cpp) maps them to config/simulator.yaml,
+// plant.yaml and stage.yaml. The operators' constructors keep their own checks for direct use.
 void SimulatorConfig::validate() const {
-  require(sample_period > 0.0 && std::isfinite(sample_period), "sample_period must be > 0 s");
-  require(noise.position_rms >= 0.0 && std::isfinite(noise.position_rms), "noise.position_rms must be >= 0 m");
-  require(cross_coupling.yx_db < 0.0 && cross_coupling.xy_db < 0.0, "cross_coupling.yx_db and xy_db must be < 0 dB");
-  require(quantisation.dac_max > quantisation.dac_min, "quantisation.dac_max must exceed dac_min");
-  require(quantisation.adc_max > quantisation.adc_min, "quantisation.adc_max must exceed adc_min");
-  for (int a = 0; a < kAxisCount; ++a) {
-    const std::string ax = axisName(a);
-    require(limits.voltage_max[a] > limits.voltage_min[a], "limits.voltage_max[" + ax + "] must exceed voltage_min");
-    require(limits.travel_max[a] > limits.travel_min[a], "limits.travel_max[" + ax + "] must exceed travel_min");
-    require(calibration[a].sensor_gain != 0.0 && std::isfinite(calibration[a].sensor_gain),
-            "calibration." + ax + ".sensor_gain must be finite and non-zero");
-    require(calibration[a].output_gain != 0.0 && std::isfinite(calibration[a].output_gain),
-            "calibration." + ax + ".output_gain must be finite and non-zero");
-    require(std::isfinite(initial_voltage[a]), "initial_voltage must be finite");
+  require(std::isfinite(sample_period) && sample_period > 0.0, "sample_period", "must be > 0 s");
+  for (const auto& [field, v] : {std::pair<const char*, double>{"mismatch.dc_gain", mismatch.dc_gain},
+                                 std::pair<const char*, double>{"mismatch.pole_shift", mismatch.pole_shift},
+                                 std::pair<const char*, double>{"mismatch.zero_shift", mismatch.zero_shift}}) {
+    require(v >= 0.0 && v < 0.5, field, "must be a relative change in [0, 0.5)");
   }
-  // The remaining ranges are checked by the operators' constructors (with the parameter's name).
+  require(cross_coupling.yx_db < 0.0, "cross_coupling.yx_db", "must be < 0 dB");
+  require(cross_coupling.xy_db < 0.0, "cross_coupling.xy_db", "must be < 0 dB");
+  require(hysteresis.loop_width >= 0.0 && hysteresis.loop_width < 1.0 / 3.0, "hysteresis.loop_width",
+          "must be in [0, 1/3) of the stroke");
+  require(hysteresis.operators >= 1 && hysteresis.operators <= HysteresisOperator::kMaxOperators, "hysteresis.operators",
+          "must be in 1.." + std::to_string(HysteresisOperator::kMaxOperators));
+  require(creep.per_decade >= 0.0, "creep.per_decade", "must be >= 0");
+  require(creep.tau_min > 0.0, "creep.tau_min", "must be > 0 s");
+  requireRelated(creep.tau_max >= creep.tau_min && creep.tau_max / creep.tau_min <= 1e7, {"creep.tau_max", "creep.tau_min"},
+          "tau_max must be >= tau_min and within 7 decades of it");
+  require(creep.reference_time > 0.0, "creep.reference_time", "must be > 0 s");
+  require(std::isfinite(noise.position_rms) && noise.position_rms >= 0.0, "noise.position_rms", "must be >= 0 m");
+  require(quantisation.dac_bits >= 1 && quantisation.dac_bits <= 31, "quantisation.dac_bits", "must be in 1..31");
+  require(quantisation.adc_bits >= 1 && quantisation.adc_bits <= 31, "quantisation.adc_bits", "must be in 1..31");
+  requireRelated(quantisation.dac_max > quantisation.dac_min, {"quantisation.dac_max", "quantisation.dac_min"},
+          "must be [min, max] with max > min (V)");
+  requireRelated(quantisation.adc_max > quantisation.adc_min, {"quantisation.adc_max", "quantisation.adc_min"},
+          "must be [min, max] with max > min (V)");
+  nested("limits.", [&] { limits.validate(); });
+  for (int a = 0; a < kAxisCount; ++a) {
+    nested(element("calibration", a) + ".", [&] { calibration[a].validate(); });
+    require(std::isfinite(initial_voltage[a]), element("initial_voltage", a), "must be finite (V)");
+  }
 }
 
 SimulatorConfig SimulatorConfig::ideal() {

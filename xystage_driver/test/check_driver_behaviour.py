@@ -39,15 +39,36 @@ def collect_driver_errors():
 
 
 class BadParameters(unittest.TestCase):
-    def test_malformed_parameter_is_named_and_nothing_runs(self):
+    """driver.launch with a malformed simulator file: the driver nodelet refuses its configuration and
+    unloads itself (its `nodelet load` exits non-zero, so required="true" would stop the stack)."""
+
+    def test_malformed_parameter_unloads_the_driver_naming_the_key_and_file(self):
+        import subprocess
+        from nodelet.srv import NodeletList
+        from rosgraph_msgs.msg import Log
         rospy.init_node('check_bad_parameters', anonymous=True)
-        errors = collect_driver_errors()
-        samples = []
+        samples, log = [], []
         rospy.Subscriber('/xystage/samples', SampleBlock, lambda m: samples.append(m.first_index))
-        wait_for(lambda: errors, 60.0, 'an ERROR status of the driver on /diagnostics')
-        self.assertIn('/xystage/driver/simulator/hysteresis/loop_width', errors[0])
-        self.assertIn('not started', errors[0])
-        self.assertIn('[0, 1/3)', errors[0], 'the message should say what range is allowed')
+        rospy.Subscriber('/rosout', Log, lambda m: log.append(m.msg))
+        rospy.wait_for_service('/xystage/manager/list', 60.0)
+        listed = rospy.ServiceProxy('/xystage/manager/list', NodeletList)
+        # The launch file's own driver refused too (it is not in the manager); to see its exit code and
+        # message without racing its start, load the same parameters once more, under a name of our own.
+        wait_for(lambda: rospy.has_param('/xystage/driver/simulator/config_file'), 30.0, 'the driver parameters')
+        rospy.set_param('/xystage/driver_again', rospy.get_param('/xystage/driver'))
+        time.sleep(1.0)  # the /rosout subscription is connected
+        loader = subprocess.run(['rosrun', 'nodelet', 'nodelet', 'load', 'xystage_driver/DriverNodelet',
+                                 '/xystage/manager', '--no-bond', '__name:=driver_again', '__ns:=/xystage'],
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=60)
+        self.assertNotEqual(loader.returncode, 0, 'nodelet load must fail:\n' + loader.stdout)
+        key = '/xystage/driver_again/simulator/hysteresis/loop_width'
+        message = wait_for(lambda: next((m for m in log if key in m), None), 10.0, 'the refusal on /rosout')
+        self.assertIn('refusing to start', message)
+        self.assertIn('bad_simulator.yaml', message, 'the message should name the file the key came from')
+        self.assertIn('[0, 1/3)', message, 'the message should say what range is allowed')
+        nodelets = listed().nodelets
+        self.assertNotIn('/xystage/driver_again', nodelets)
+        self.assertNotIn('/xystage/driver', nodelets, 'the launch file\'s driver must have unloaded as well')
         self.assertEqual(samples, [], 'a driver with bad parameters must not run its loop')
 
 

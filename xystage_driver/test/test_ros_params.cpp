@@ -1,35 +1,30 @@
 // Tier-2 test of the ROS parameter layer (run by test/driver_params.test, which loads the real
-// config/*.yaml under /params_test): the shipped files load to the documented values, and each kind of
-// malformed entry is refused with a message naming the full parameter.
+// config/*.yaml under /params_test with their config_file parameters, as the launch files do): the shipped
+// files load to the documented values, and each kind of malformed entry is refused with a message naming
+// the full parameter and the file it came from.
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <ros/ros.h>
 
 #include "xystage_driver/ros_params.h"
+#include "xystage_params/ros_param_tree.h"
 
 using namespace xystage_driver;
 
 namespace {
 const std::string kNs = "/params_test";
 
-struct Loaded {
-  SimulatorConfig simulator;
-  LoopConfig loop;
-  ComediConfig comedi;
-};
+std::vector<std::string> defaults_logged;
 
-Loaded loadAll() {
-  const ParamReader parent{ros::NodeHandle(kNs)};
-  const ParamReader driver = parent.child("driver");
-  const DeviceLimits limits = loadStageLimits(parent.child("stage"));
-  const auto calibration = loadCalibration(driver.child("calibration"));
-  Loaded l;
-  l.loop = loadLoopConfig(driver, limits);
-  l.simulator = loadSimulatorConfig(driver.child("simulator"), parent.child("nominal_plant"), limits, calibration,
-                                    l.loop.sample_period);
-  l.comedi = loadComediConfig(driver.child("comedi"), limits, calibration);
-  return l;
+DriverConfig loadAll() {
+  const ros::NodeHandle nh(kNs);
+  XmlRpc::XmlRpcValue root;
+  EXPECT_TRUE(nh.getParam(kNs, root));
+  // Same tree as fetchParamTree(), with the defaults captured instead of logged.
+  const xystage_params::ParamTree tree(root, kNs, [](const std::string& line) { defaults_logged.push_back(line); });
+  return loadDriverConfig(tree, "driver");
 }
 
 /// Sets one parameter to a bad value for the scope of the test, then restores the original.
@@ -69,31 +64,52 @@ std::string loadError() {
 }  // namespace
 
 TEST(RosParams, ShippedConfigurationLoadsToTheDocumentedValues) {
-  const Loaded l = loadAll();
-  EXPECT_NEAR(l.loop.sample_period, 5e-5, 1e-15);
-  EXPECT_EQ(l.loop.pacing, Pacing::kLockstep);
-  EXPECT_NEAR(l.loop.safety.slew_rate, 2e4, 1e-9);
-  EXPECT_NEAR(l.loop.safety.position_max[kAxisX], 41e-6 + 2e-6, 1e-15);
-  EXPECT_NEAR(l.loop.safety.voltage_max[kAxisY], 10.0, 1e-12);
-  EXPECT_EQ(l.simulator.seed, 1u);
-  EXPECT_NEAR(l.simulator.hysteresis.loop_width, 0.12, 1e-12);
-  EXPECT_NEAR(l.simulator.creep.per_decade, 0.02, 1e-12);
-  EXPECT_NEAR(l.simulator.noise.position_rms, 1e-9, 1e-21);
-  EXPECT_NEAR(l.simulator.cross_coupling.yx_db, -50.0, 1e-12);
-  EXPECT_NEAR(l.simulator.cross_coupling.xy_db, -45.0, 1e-12);
-  // config/plant.yaml is Eqs. (37)-(38) in m/V (including its "4.794e4"-style numbers YAML reads as strings).
-  EXPECT_NEAR(l.simulator.nominal[kAxisX].dcGain(), 3.715e-6, 0.001e-6);
-  EXPECT_NEAR(l.simulator.nominal[kAxisY].dcGain(), 3.664e-6, 0.001e-6);
-  EXPECT_NEAR(l.simulator.calibration[kAxisX].sensor_gain, 5e-6, 1e-18);
-  EXPECT_EQ(l.comedi.device_file, "/dev/comedi0");
-  EXPECT_EQ(l.comedi.ai_channels[kAxisY], 1);
+  defaults_logged.clear();
+  const DriverConfig c = loadAll();
+  EXPECT_NEAR(c.loop.sample_period, 5e-5, 1e-15);
+  EXPECT_EQ(c.loop.pacing, Pacing::kLockstep);
+  EXPECT_NEAR(c.loop.safety.slew_rate, 2e4, 1e-9);
+  EXPECT_NEAR(c.loop.safety.position_max[kAxisX], 41e-6 + 2e-6, 1e-15);
+  EXPECT_NEAR(c.loop.safety.voltage_max[kAxisY], 10.0, 1e-12);
+  EXPECT_NEAR(c.loop.spin_margin, 3e-5, 1e-15);
+  EXPECT_NEAR(c.loop.stop_ramp_time, 0.5, 1e-12);
+  EXPECT_EQ(c.simulator.seed, 1u);
+  EXPECT_NEAR(c.simulator.hysteresis.loop_width, 0.12, 1e-12);
+  EXPECT_NEAR(c.simulator.creep.per_decade, 0.02, 1e-12);
+  EXPECT_NEAR(c.simulator.noise.position_rms, 1e-9, 1e-21);
+  EXPECT_NEAR(c.simulator.cross_coupling.yx_db, -50.0, 1e-12);
+  EXPECT_NEAR(c.simulator.cross_coupling.xy_db, -45.0, 1e-12);
+  // config/plant.yaml is Eqs. (37)-(38) in m/V.
+  EXPECT_NEAR(c.simulator.nominal[kAxisX].dcGain(), 3.715e-6, 0.001e-6);
+  EXPECT_NEAR(c.simulator.nominal[kAxisY].dcGain(), 3.664e-6, 0.001e-6);
+  EXPECT_NEAR(c.simulator.calibration[kAxisX].sensor_gain, 5e-6, 1e-18);
+  EXPECT_EQ(c.publish.samples_per_block, 200u);
+  EXPECT_EQ(defaults_logged, std::vector<std::string>{}) << "driver.yaml gives every key";
 }
 
-TEST(RosParams, MissingKeyIsNamed) {
+TEST(RosParams, YamlNumberStringsAreNumbers) {
+  // PyYAML reads an exponent without a sign (3.206e4) as a string; the loader takes it as the number.
+  ScopedParam p("nominal_plant/x/denominator", std::vector<std::string>{"1.0", "3.206e4", "4.279e9", "2.773e13", "3.518e14"});
+  const DriverConfig c = loadAll();
+  EXPECT_NEAR(c.simulator.nominal[kAxisX].dcGain(), 3.715e-6, 0.001e-6);
+}
+
+TEST(RosParams, AbsentOptionalKeyIsLoggedWithItsDefault) {
+  ScopedParam p("driver/lockstep_start_on_subscriber");
+  defaults_logged.clear();
+  const DriverConfig c = loadAll();
+  EXPECT_FALSE(c.lockstep_start_on_subscriber);
+  ASSERT_EQ(defaults_logged.size(), 1u);
+  EXPECT_NE(defaults_logged[0].find("/params_test/driver/lockstep_start_on_subscriber not set in "), std::string::npos)
+      << defaults_logged[0];
+  EXPECT_NE(defaults_logged[0].find("driver.yaml: using the default false"), std::string::npos) << defaults_logged[0];
+}
+
+TEST(RosParams, MissingKeyIsNamedWithItsFile) {
   ScopedParam p("driver/simulator/noise/position_rms");
   const std::string e = loadError();
-  EXPECT_NE(e.find("/params_test/driver/simulator/noise/position_rms"), std::string::npos) << e;
-  EXPECT_NE(e.find("missing"), std::string::npos) << e;
+  EXPECT_NE(e.find("/params_test/driver/simulator/noise/position_rms ("), std::string::npos) << e;
+  EXPECT_NE(e.find("simulator.yaml): missing"), std::string::npos) << e;
 }
 
 TEST(RosParams, WrongTypeIsNamed) {
@@ -106,21 +122,30 @@ TEST(RosParams, WrongTypeIsNamed) {
 TEST(RosParams, WrongListLengthIsNamed) {
   ScopedParam p("stage/travel_max", std::vector<double>{41e-6, 41e-6, 41e-6});
   const std::string e = loadError();
-  EXPECT_NE(e.find("/params_test/stage/travel_max"), std::string::npos) << e;
-  EXPECT_NE(e.find("2 elements"), std::string::npos) << e;
+  EXPECT_NE(e.find("/params_test/stage/travel_max ("), std::string::npos) << e;
+  EXPECT_NE(e.find("stage.yaml): must be a list of 2 numbers, got 3"), std::string::npos) << e;
+}
+
+TEST(RosParams, ChangedSamplePeriodIsNamedWhenItCollidesWithTheSpinMargin) {
+  ScopedParam p("driver/sample_period", 1.0e-6);
+  const std::string e = loadError();
+  EXPECT_NE(e.find("/params_test/driver/sample_period ("), std::string::npos) << e;
+  EXPECT_NE(e.find("driver.yaml) = 1e-06"), std::string::npos) << e;
+  EXPECT_NE(e.find("/params_test/driver/realtime/spin_margin"), std::string::npos) << e;
 }
 
 TEST(RosParams, OutOfRangeValuesAreNamedWithTheAllowedRange) {
   {
     ScopedParam p("driver/simulator/hysteresis/loop_width", 0.4);
     const std::string e = loadError();
-    EXPECT_NE(e.find("/params_test/driver/simulator/hysteresis/loop_width"), std::string::npos) << e;
-    EXPECT_NE(e.find("[0, 1/3)"), std::string::npos) << e;
+    EXPECT_NE(e.find("/params_test/driver/simulator/hysteresis/loop_width ("), std::string::npos) << e;
+    EXPECT_NE(e.find("simulator.yaml) = 0.4: must be in [0, 1/3)"), std::string::npos) << e;
   }
   {
-    ScopedParam p("driver/realtime/spin_margin", 1e-4);
+    ScopedParam p("driver/realtime/priority", 500);
     const std::string e = loadError();
-    EXPECT_NE(e.find("/params_test/driver/realtime/spin_margin"), std::string::npos) << e;
+    EXPECT_NE(e.find("/params_test/driver/realtime/priority ("), std::string::npos) << e;
+    EXPECT_NE(e.find("= 500: must be in 1..99"), std::string::npos) << e;
   }
   {
     ScopedParam p("driver/pacing", std::string("turbo"));
@@ -131,18 +156,27 @@ TEST(RosParams, OutOfRangeValuesAreNamedWithTheAllowedRange) {
   {
     ScopedParam p("driver/calibration/y/sensor_gain", 0.0);
     const std::string e = loadError();
-    EXPECT_NE(e.find("/params_test/driver/calibration/y/sensor_gain"), std::string::npos) << e;
+    EXPECT_NE(e.find("/params_test/driver/calibration/y/sensor_gain ("), std::string::npos) << e;
   }
   {
+    ScopedParam p("driver/initial_voltage", std::vector<double>{0.0, 20.0});
+    const std::string e = loadError();
+    EXPECT_NE(e.find("/params_test/driver/initial_voltage[1] ("), std::string::npos) << e;
+    EXPECT_NE(e.find("/params_test/stage/voltage_max[1] ("), std::string::npos) << e;
+  }
+  {
+    ScopedParam b("driver/backend", std::string("comedi"));
+    ScopedParam pacing("driver/pacing", std::string("realtime"));
     ScopedParam p("driver/comedi/ai_channels", std::vector<int>{0, 0});
     const std::string e = loadError();
-    EXPECT_NE(e.find("/params_test/driver/comedi"), std::string::npos) << e;
-    EXPECT_NE(e.find("ai_channels"), std::string::npos) << e;
+    EXPECT_NE(e.find("/params_test/driver/comedi/ai_channels ("), std::string::npos) << e;
+    EXPECT_NE(e.find("must differ"), std::string::npos) << e;
   }
   {
     ScopedParam p("nominal_plant/x/denominator", std::vector<double>{0.0, 1.0});
     const std::string e = loadError();
-    EXPECT_NE(e.find("/params_test/nominal_plant/x"), std::string::npos) << e;
+    EXPECT_NE(e.find("/params_test/nominal_plant/x ("), std::string::npos) << e;
+    EXPECT_NE(e.find("plant.yaml)"), std::string::npos) << e;
   }
   EXPECT_EQ(loadError(), "") << "every scoped change was restored";
 }

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
-"""rostest: model_node refuses to start with one clear message naming the key when a parameter is missing
-or has the wrong type, and starts with the repository's files."""
+"""rostest: model_node refuses to start -- it EXITS with status 1 -- with one clear message naming the key
+and the file it came from when a parameter is missing or has the wrong type. The parameters are set as
+launch/model.launch sets them: each file's content plus a config_file naming it."""
 import copy
 import os
 import subprocess
@@ -27,7 +28,8 @@ class ModelBadParams(unittest.TestCase):
         for key, value in params.items():
             rospy.set_param(namespace + "/model/" + key, value)
         proc = subprocess.Popen(["rosrun", "xystage_model", "model_node", "__ns:=" + namespace, "__name:=model"],
-                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                env=dict(os.environ, ROSCONSOLE_STDOUT_LINE_BUFFERED="1"))
         try:
             out, _ = proc.communicate(timeout=START_TIMEOUT)
         except subprocess.TimeoutExpired:
@@ -39,37 +41,48 @@ class ModelBadParams(unittest.TestCase):
     def good_params(self):
         params = copy.deepcopy(repository_config("model.yaml"))
         params.update(repository_config("stage_geometry.yaml"))
+        params["config_file"] = "config/model.yaml"
+        params["stage_geometry"]["config_file"] = "config/stage_geometry.yaml"
         return params
+
+    def assertRefused(self, code, out, message):
+        """The node exited by itself with status 1 (not killed, not still running) and said `message`."""
+        self.assertIsNotNone(code, "node kept running:\n" + out)
+        self.assertEqual(code, 1, out)
+        self.assertIn(message, out)
 
     def test_missingYoungsModulusIsNamed(self):
         params = self.good_params()
         del params["material"]["youngs_modulus"]
         code, out = self.run_node("/bad_missing", params)
-        self.assertIsNotNone(code, "node kept running without a Young's modulus:\n" + out)
-        self.assertNotEqual(code, 0)
-        self.assertIn("/bad_missing/model/material/youngs_modulus: missing", out)
+        self.assertRefused(code, out, "/bad_missing/model/material/youngs_modulus (config/model.yaml): missing")
 
     def test_stringThicknessIsNamed(self):
         params = self.good_params()
         params["design"]["hinge_thickness"] = "0.8 mm"
         code, out = self.run_node("/bad_type", params)
-        self.assertIsNotNone(code, out)
-        self.assertNotEqual(code, 0)
-        self.assertIn("/bad_type/model/design/hinge_thickness: expected a number", out)
+        self.assertRefused(code, out, "/bad_type/model/design/hinge_thickness (config/model.yaml): expected a number")
 
     def test_missingGeometryIsNamed(self):
         params = self.good_params()
         del params["stage_geometry"]
         code, out = self.run_node("/bad_geometry", params)
-        self.assertIsNotNone(code, out)
-        self.assertIn("/bad_geometry/model/stage_geometry: missing", out)
+        self.assertRefused(code, out, "/bad_geometry/model/stage_geometry (config/model.yaml): missing")
 
     def test_hingeToAnUnknownBodyIsNamed(self):
         params = self.good_params()
         params["stage_geometry"]["hinges"][0]["to"] = "phantom"
         code, out = self.run_node("/bad_body", params)
-        self.assertIsNotNone(code, out)
-        self.assertIn("/bad_body/model/stage_geometry/hinges[0]/to: unknown body 'phantom'", out)
+        self.assertRefused(code, out, "/bad_body/model/stage_geometry/hinges[0]/to (config/stage_geometry.yaml): "
+                           "unknown body 'phantom'")
+
+    def test_numberWrittenWithoutExponentSignIsANumber(self):
+        # YAML 1.1 reads 7.17e10 as a string; the loader's rule takes it as the number (the node starts).
+        params = self.good_params()
+        params["material"]["youngs_modulus"] = "7.17e10"
+        code, out = self.run_node("/number_string", params)
+        self.assertIsNone(code, "the node should keep serving:\n" + out)
+        self.assertIn("serving in /number_string/model", out)
 
 
 if __name__ == "__main__":

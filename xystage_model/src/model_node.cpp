@@ -18,6 +18,7 @@
 #include "xystage_model/design.h"
 #include "xystage_model/ros_conversions.h"
 #include "xystage_model/stage_model.h"
+#include "xystage_params/ros_param_tree.h"
 
 namespace xystage_model
 {
@@ -337,6 +338,15 @@ int main(int argc, char** argv)
   {
     xystage_model::ModelServer server(private_nh);
     ros::spin();
+  }
+  catch (const xystage_model::ConfigError& e)
+  {
+    // The key with the file it came from (config_file beside each rosparam load, launch/model.launch).
+    const xystage_params::ParamTree tree = xystage_params::fetchParamTree(private_nh, "model");
+    const std::string source = tree.sourceOf(xystage_params::relativeName(private_nh, e.key()));
+    ROS_FATAL("model: refusing to start: %s%s: %s", e.key().c_str(), source.empty() ? "" : (" (" + source + ")").c_str(),
+              e.problem().c_str());
+    return 1;
   }
   catch (const std::exception& e)
   {

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "xystage_model/config.h"
+#include "xystage_params/config_error.h"
 
 namespace xystage_model
 {
@@ -21,10 +22,19 @@ YAML::Node toYaml(const XmlRpc::XmlRpcValue& value)
     case XmlRpc::XmlRpcValue::TypeDouble:
       node = static_cast<double>(v);
       break;
-    case XmlRpc::XmlRpcValue::TypeString:
-      node = static_cast<std::string>(v);
-      node.SetTag(kStringTag);
+    case XmlRpc::XmlRpcValue::TypeString: {
+      // YAML 1.1 (rosparam) reads 7.17e10 as a string: the loaders' one rule (xystage_params::parseNumber)
+      // takes a string that is a decimal number as that number; any other string stays a string.
+      const std::string text = static_cast<std::string>(v);
+      double number = 0.0;
+      if (xystage_params::parseNumber(text, &number)) {
+        node = number;
+      } else {
+        node = text;
+        node.SetTag(kStringTag);
+      }
       break;
+    }
     case XmlRpc::XmlRpcValue::TypeArray:
       node = YAML::Node(YAML::NodeType::Sequence);
       for (int i = 0; i < v.size(); ++i)

@@ -26,7 +26,8 @@ struct ComediConfig {
   DeviceLimits limits;
   std::array<AxisCalibration, kAxisCount> axes{};
 
-  /// Throws std::invalid_argument naming the bad field (e.g. "comedi: ai_aref must be ...").
+  /// Every rule on these values. Throws xystage_params::ConfigError (a std::invalid_argument) naming the
+  /// offending field(s) ("ai_aref", "axes[1].sensor_gain").
   void validate() const;
 };
 

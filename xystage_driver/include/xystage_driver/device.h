@@ -17,6 +17,8 @@ struct AxisCalibration {
   double sensor_offset = -5.0e-6;  ///< m, position at 0 V sensor output
   double output_gain = 1.0;        ///< V/V
   double output_offset = 0.0;      ///< V
+  /// Throws xystage_params::ConfigError naming the field (gains finite and non-zero, offsets finite).
+  void validate() const;
 };
 
 /// Physical limits of the stage (config/stage.yaml). The safety layer enforces them.
@@ -25,6 +27,8 @@ struct DeviceLimits {
   AxisArray voltage_max{10.0, 10.0};     ///< V
   AxisArray travel_min{0.0, 0.0};        ///< m
   AxisArray travel_max{41.0e-6, 41.0e-6};///< m
+  /// Throws xystage_params::ConfigError naming the field ("voltage_max[1]": max above min on each axis).
+  void validate() const;
 };
 
 /// What the device reports each cycle.

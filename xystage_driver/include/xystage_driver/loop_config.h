@@ -25,6 +25,9 @@ struct SafetyConfig {
   std::uint32_t stuck_samples = 400;  ///< identical readings in a row ...
   double stuck_command_change = 0.2;  ///< ... while the command moved by more than this (V) = stuck sensor
   double controller_timeout = 0.0;    ///< s, an update() longer than this stalls the law (real-time pacing; 0 = off)
+
+  /// Throws xystage_params::ConfigError naming the offending field(s).
+  void validate() const;
 };
 
 struct LoopConfig {
@@ -46,7 +49,8 @@ struct LoopConfig {
   AxisArray rest_voltage{0.0, 0.0};   ///< V, where the stop ramp leaves the output
   SafetyConfig safety;
 
-  /// Throws std::invalid_argument naming the offending field.
+  /// Every rule on these values. Throws xystage_params::ConfigError (a std::invalid_argument) naming the
+  /// offending field(s) as paths in this struct ("spin_margin", "safety.voltage_max[1]").
   void validate() const;
 };
 

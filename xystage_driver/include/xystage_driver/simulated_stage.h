@@ -73,7 +73,8 @@ struct SimulatorConfig {
   std::array<AxisCalibration, kAxisCount> calibration{};
   AxisArray initial_voltage{0.0, 0.0};  ///< V the stage has rested at before the start
 
-  /// Throws std::invalid_argument naming the offending field.
+  /// Every rule on these values. Throws xystage_params::ConfigError (a std::invalid_argument) naming the
+  /// offending field(s) as paths in this struct ("hysteresis.loop_width", "limits.voltage_max[1]").
   void validate() const;
   /// Every non-ideal effect off (nominal linear plant only), e.g. for the paper comparison tests.
   static SimulatorConfig ideal();

@@ -19,13 +19,15 @@ class ConfigError : public std::runtime_error
 {
 public:
   ConfigError(const std::string& key, const std::string& problem)
-    : std::runtime_error(key + ": " + problem), key_(key)
+    : std::runtime_error(key + ": " + problem), key_(key), problem_(problem)
   {
   }
   const std::string& key() const { return key_; }
+  const std::string& problem() const { return problem_; }
 
 private:
   std::string key_;
+  std::string problem_;
 };
 
 /// Tag given to scalars that were strings at their source (a quoted YAML scalar, or a string rosparam):
