@@ -220,9 +220,9 @@ def run_model_case(index, file, path, value):
     files = {name: load(name) for name in ("model.yaml", "stage_geometry.yaml")}
     if file is not None:
         files[file] = mutate(files[file], path, value)
+    with_sources(ns, [("/model", "model.yaml", files["model.yaml"])])  # first: setting a dict replaces the namespace
     if "stage_geometry" in files["stage_geometry.yaml"]:
         with_sources(ns, [("/model/stage_geometry", "stage_geometry.yaml", files["stage_geometry.yaml"]["stage_geometry"])])
-    with_sources(ns, [("/model", "model.yaml", files["model.yaml"])])
     return run_exiting(["rosrun", "xystage_model", "model_node", "__name:=model"], ns, timeout=10.0,
                        healthy="serving in")
 
