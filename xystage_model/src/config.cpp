@@ -1,5 +1,7 @@
 #include "xystage_model/config.h"
 
+#include "xystage_params/config_error.h"
+
 #include <cmath>
 #include <map>
 
@@ -241,6 +243,10 @@ ModelConfig loadModelConfig(const YAML::Node& root, const std::string& prefix)
   try
   {
     m.validate();
+  }
+  catch (const xystage_params::ConfigError& e)
+  {
+    throw ConfigError(join(mat_key, e.fields().front()), e.rule());  // the field's own key
   }
   catch (const std::invalid_argument& e)
   {

@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "xystage_params/config_error.h"
+
 namespace xystage_model
 {
 namespace
@@ -24,7 +26,7 @@ void Material::validate() const
   requirePositive(yield_strength, "yield_strength");
   if (!std::isfinite(poisson_ratio) || poisson_ratio <= -1.0 || poisson_ratio >= 0.5)
   {
-    throw std::invalid_argument("poisson_ratio must lie in (-1, 0.5) (got " + std::to_string(poisson_ratio) + ")");
+    throw xystage_params::ConfigError("poisson_ratio", "must lie in (-1, 0.5) (got " + std::to_string(poisson_ratio) + ")");
   }
 }
 
