@@ -45,8 +45,9 @@ class ControllerNodelet : public nodelet::Nodelet {
     try {
       config_ = loadControllerConfig(nh, pnh);
     } catch (const std::exception& e) {
-      NODELET_FATAL("controller: %s; the controller stays inactive", e.what());
-      return;
+      // Rethrown: nodelet's loader unloads a nodelet whose onInit() throws, `nodelet load` exits non-zero.
+      NODELET_FATAL("controller: refusing to start: %s", e.what());
+      throw;
     }
     for (const std::string& note : config_.notes) NODELET_INFO("controller %s", note.c_str());
     seedReconfigure(pnh, config_.gains);
