@@ -13,6 +13,7 @@
   <arg name="viz" default="true" doc="start stage_viz (magnified path markers and error text for rviz)" />
   <arg name="magnification" default="1000.0" doc="stage_viz: path magnification about the stage centre (1000: 1 um drawn as 1 mm)" />
   <arg name="error_magnification" default="100.0" doc="stage_viz: extra magnification of the tracking error in the drawn actual path (1 = true scale)" />
+  <arg name="trail" default="2.0" doc="stage_viz: s of path drawn in rviz (the last goal's path stays drawn until the next goal starts)" />
   <arg name="tf_prefix" default="" doc="prefix of this stage's tf frames (set it when two stages share one tf tree)" />
   <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files" />
 
@@ -45,6 +46,7 @@
     <node if="$(arg viz)" pkg="xystage_bringup" type="stage_viz" name="viz">
       <param name="magnification" value="$(arg magnification)" />
       <param name="error_magnification" value="$(arg error_magnification)" />
+      <param name="history" value="$(arg trail)" />
       <param if="$(eval tf_prefix != '')" name="frame_id" value="$(arg tf_prefix)/xystage_base" />
     </node>
   </group>

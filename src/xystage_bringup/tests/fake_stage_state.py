@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """Test stand-in for the driver's decimated outputs: publishes <ns>/state and <ns>/joint_states of a
-10 um circle at 4 Hz whose measured position lags the reference (ONLY for viz tests and screenshots
+10 um circle at 4 Hz whose measured position lags the reference, for ~goal_duration s (0: forever; then
+idle, resting where the goal ended) (ONLY for viz tests and screenshots
 without the driver; the real stack never starts it)."""
 import math
 
@@ -14,13 +15,15 @@ if __name__ == "__main__":
     radius = float(rospy.get_param("~radius", 10e-6))
     frequency = float(rospy.get_param("~frequency", 4.0))
     lag = float(rospy.get_param("~lag", 1e-4))             # s, how far the measurement trails
+    goal_duration = float(rospy.get_param("~goal_duration", 0.0))   # s the goal lasts, then idle; 0 = forever
     state_pub = rospy.Publisher("state", StageState, queue_size=10)
     joint_pub = rospy.Publisher("joint_states", JointState, queue_size=10)
     centre = 20.5e-6
     k = 0
     rate = rospy.Rate(rate_hz)
     while not rospy.is_shutdown():
-        t = k / rate_hz
+        idle = goal_duration > 0 and k / rate_hz >= goal_duration
+        t = min(k / rate_hz, goal_duration) if idle else k / rate_hz   # idle: the stage rests where the goal ended
         phi, phi_lag = 2 * math.pi * frequency * t, 2 * math.pi * frequency * (t - lag)
         state = StageState()
         state.header.stamp = rospy.Time.now()
@@ -31,7 +34,7 @@ if __name__ == "__main__":
         state.position = [centre + 0.998 * radius * math.cos(phi_lag), centre + 0.998 * radius * math.sin(phi_lag)]
         state.error = [r - p for r, p in zip(state.reference, state.position)]
         state.mode = [2, 2]
-        state.active_goal = "fake-circle"
+        state.active_goal = "" if idle else "fake-circle"
         state_pub.publish(state)
         joints = JointState()
         joints.header.stamp = state.header.stamp

@@ -17,6 +17,7 @@ class SyntheticRun:
     def __init__(self):
         self.reference = [[], []]
         self.position = [[], []]
+        self.command = [[], []]  # V; zeros where add() was given none
         self.goals = []          # (goal, result, status, first index of the goal)
         self.drop_blocks = set() # block numbers left out of the bag (gap tests)
 
@@ -24,12 +25,14 @@ class SyntheticRun:
     def next_index(self) -> int:
         return sum(len(chunk) for chunk in self.reference[0])
 
-    def add(self, reference_xy, position_xy) -> int:
-        """Append samples; returns the loop index of the first one."""
+    def add(self, reference_xy, position_xy, command_xy=None) -> int:
+        """Append samples (m; command in V, zeros when None); returns the loop index of the first one."""
         first = self.next_index
         for axis in (0, 1):
             self.reference[axis].append(np.asarray(reference_xy[axis], dtype=float))
             self.position[axis].append(np.asarray(position_xy[axis], dtype=float))
+            n = self.reference[axis][-1].size
+            self.command[axis].append(np.zeros(n) if command_xy is None else np.asarray(command_xy[axis], dtype=float))
         return first
 
     def add_goal(self, goal, first, window_first, window_last, status=GoalStatus.SUCCEEDED, **result_fields):
@@ -46,6 +49,7 @@ class SyntheticRun:
     def write(self, path: str) -> None:
         reference = [np.concatenate(r) for r in self.reference]
         position = [np.concatenate(p) for p in self.position]
+        command = [np.concatenate(c) for c in self.command]
         total = reference[0].size
         with rosbag.Bag(path, "w") as bag:
             goals = sorted(self.goals, key=lambda g: g[3])
@@ -58,7 +62,7 @@ class SyntheticRun:
                     bag.write("/xystage/trajectory/goal", self._action_goal(goal, first, stamp), stamp)
                     pending_results.append((result, status, first))
                 if number not in self.drop_blocks:
-                    bag.write("/xystage/samples", self._block(reference, position, start, stop, stamp), stamp)
+                    bag.write("/xystage/samples", self._block(reference, position, command, start, stop, stamp), stamp)
                 for item in list(pending_results):
                     result, status, first = item
                     if result.window_last_index < stop:
@@ -67,7 +71,7 @@ class SyntheticRun:
                         pending_results.remove(item)
 
     @staticmethod
-    def _block(reference, position, start, stop, stamp):
+    def _block(reference, position, command, start, stop, stamp):
         block = SampleBlock()
         block.header.stamp = stamp
         block.first_index = start
@@ -77,8 +81,10 @@ class SyntheticRun:
         block.reference_y = reference[1][start:stop].tolist()
         block.position_x = position[0][start:stop].tolist()
         block.position_y = position[1][start:stop].tolist()
+        block.command_x = command[0][start:stop].tolist()
+        block.command_y = command[1][start:stop].tolist()
         zeros = [0.0] * block.count
-        block.command_x = block.command_y = block.feedforward_x = block.feedforward_y = zeros
+        block.feedforward_x = block.feedforward_y = zeros
         block.mode_x = block.mode_y = bytes([1] * block.count)
         block.flags = [0] * block.count
         return block
@@ -114,6 +120,15 @@ def first_order_step(initial, height, tau, duration):
     """Position initial + h (1 - exp(-t/tau)): time constant tau, rise time tau ln 9, 2 % settling tau ln 50."""
     t = np.arange(int(round(duration / TS))) * TS
     return np.full(t.size, initial + height), initial + height * (1.0 - np.exp(-t / tau))
+
+
+def rail_limited_step(initial, height, speed, duration, rail=10.0):
+    """A step that ramps at `speed` (m/s) with the command on `rail` (V) until it reaches the target, then
+    holds at rail / 2: what an amplifier at the end of its range does. (reference, position, command)"""
+    t = np.arange(int(round(duration / TS))) * TS
+    position = initial + np.sign(height) * np.minimum(speed * t, abs(height))
+    command = np.where(np.abs(position - initial) < abs(height), rail, rail / 2.0)
+    return np.full(t.size, initial + height), position, command
 
 
 def second_order_step(initial, height, zeta, natural_frequency, duration):

@@ -18,6 +18,8 @@ import synthetic_bag as syn  # noqa: E402
 from actionlib_msgs.msg import GoalStatus  # noqa: E402
 from xystage_bringup import experiments, goals  # noqa: E402
 from xystage_bringup.bagfile import read_recording  # noqa: E402
+from xystage_bringup.export import SUMMARY_NAME, read_goal_samples, write_csv  # noqa: E402
+from xystage_bringup.limits import CommandLimits  # noqa: E402
 from xystage_bringup.report import analyse, classify, format_report, repeatability_of, staircase_resolved  # noqa: E402
 
 NM = 1e-9
@@ -34,6 +36,9 @@ REP_COUPLING = 0.004
 CROSS = 0.006
 PASSES = 4
 KINDS = experiments.report_kinds(experiments.load_table())   # config/experiments.yaml
+LIMITS = CommandLimits((0.0, 0.0), (10.0, 10.0), 2.0e4, "test")   # as config/stage.yaml, driver.yaml
+STEP_COMMAND = 4.0          # V, the first-order step's command: at no rail, changing slower than the slew limit
+RAMP_SPEED = 0.4e-3         # m/s of the rail-limited step (5 um in 12.5 ms)
 
 
 def labelled(goal, label, labels=True):
@@ -56,7 +61,8 @@ def build_run(wrong_server_rmste=False, labels=True):
     hold(run, X0, Y0, 0.01)
     # step on X, first order
     ref, pos = syn.first_order_step(X0, 5 * UM, TAU, 0.1)
-    first = run.add((ref, np.full(ref.size, Y0)), (pos, np.full(ref.size, Y0)))
+    first = run.add((ref, np.full(ref.size, Y0)), (pos, np.full(ref.size, Y0)),
+                    (np.full(ref.size, STEP_COMMAND), np.full(ref.size, 5.0)))
     run.add_goal(labelled(goals.step([X0 + 5 * UM, Y0], "x"), "fig21_step_5um", labels), first, first, first + ref.size - 1,
                  max_tracking_error=[5 * UM, 0.0],
                  rms_tracking_error=[float(np.sqrt(np.mean((ref - pos) ** 2))), 0.0])
@@ -150,7 +156,7 @@ class SyntheticBagTest(unittest.TestCase):
         cls.good = os.path.join(cls.directory, "good.bag")
         build_run().write(cls.good)
         cls.recording = read_recording(cls.good)
-        cls.analyses = analyse(cls.recording, KINDS)
+        cls.analyses = analyse(cls.recording, KINDS, LIMITS)
         cls.by_kind = {}
         for a in cls.analyses:
             cls.by_kind.setdefault(a.kind, []).append(a)
@@ -284,8 +290,11 @@ class SyntheticBagTest(unittest.TestCase):
         report = subprocess.run([STAGE_REPORT, self.good, "--plots", plots, "--summary", summary_path],
                                 capture_output=True, text=True)
         self.assertEqual(report.returncode, 0, report.stderr)
-        for name in ("fig20_staircase.png", "fig21_step.png", "fig23_repeatability.png", "fig25_sine_tracking.png",
-                     "fig26_circles.png", "fig27_circle_errors.png", "fig24_cross_coupling.png"):
+        # named after the figure and the experiment (the goals' labels)
+        self.assertEqual(sorted(os.listdir(plots)), sorted([
+            "fig20_staircase_3nm.png", "fig21_step_5um.png", "fig23_repeatability.png", "fig24a_cross_coupling.png",
+            "fig25_sine_5um_fb_vs_ffb.png", "fig26_circles.png", "fig27_circle_errors.png"]))
+        for name in os.listdir(plots):
             self.assertGreater(os.path.getsize(os.path.join(plots, name)), 5000, name)
         with open(summary_path) as f:
             numbers = json.load(f)
@@ -294,6 +303,82 @@ class SyntheticBagTest(unittest.TestCase):
         self.assertNotIn("NOTE: 0", report.stdout)
         self.assertEqual([g["label"] for g in numbers["goals"]][:3],
                          ["fig21_step_5um", "fig21_step_hold", "table6_sine_1hz_fb"])
+
+    def test_first_order_step_is_not_slew_limited_and_keeps_its_time_constant(self):
+        a = [a for a in self.by_kind["step"] if a.moving == [0] and a.window][0]
+        self.assertFalse(a.rise_limit[0].limited)
+        self.assertEqual(a.rise_limit[0].at_rail, 0)
+        step_table = format_report(self.recording, self.analyses).split("Fig. 21")[1].split("Fig. 20")[0]
+        self.assertIn(f"{TAU*1e3:.2f}", step_table)
+        self.assertNotIn("slew-limited", step_table)
+
+    def test_step_with_the_command_on_the_rail_is_slew_limited_and_quotes_no_time_constant(self):
+        run = syn.SyntheticRun()
+        hold(run, X0, Y0, 0.01)
+        ref, pos, command = syn.rail_limited_step(X0, 5 * UM, RAMP_SPEED, 0.1)
+        first = run.add((ref, np.full(ref.size, Y0)), (pos, np.full(ref.size, Y0)), (command, np.full(ref.size, 5.0)))
+        run.add_goal(labelled(goals.step([X0 + 5 * UM, Y0], "x"), "fig21_step_5um"), first, first,
+                     first + ref.size - 1, max_tracking_error=[5 * UM, 0.0],
+                     rms_tracking_error=[float(np.sqrt(np.mean((ref - pos) ** 2))), 0.0])
+        path = os.path.join(self.directory, "ramp.bag")
+        run.write(path)
+        recording = read_recording(path)
+        a = analyse(recording, KINDS, LIMITS)[0]
+        limit = a.rise_limit[0]
+        # the rise (edge to 90 %) is 0.9 x 5 um / RAMP_SPEED, every sample of it on the 10 V rail
+        self.assertAlmostEqual(limit.samples * syn.TS, 0.9 * 5 * UM / RAMP_SPEED, delta=2 * syn.TS)
+        self.assertEqual(limit.at_rail, limit.samples)
+        self.assertTrue(limit.limited)
+        self.assertIn("slew-limited (command at a rail 100 %", limit.describe())
+        text = format_report(recording, [a])
+        self.assertIn("slew-limited", text.split("Fig. 21")[1])
+        # the figure shows the command and names the experiment
+        plots = os.path.join(self.directory, "ramp_plots")
+        from xystage_bringup.plots import write_plots
+        self.assertEqual([os.path.basename(p) for p in write_plots([a], plots)], ["fig21_step_5um.png"])
+
+    def test_csv_export_has_every_sample_of_each_goal_in_si_and_a_summary_per_goal(self):
+        directory = os.path.join(self.directory, "csv")
+        report = subprocess.run([STAGE_REPORT, self.good, "--csv", directory], capture_output=True, text=True)
+        self.assertEqual(report.returncode, 0, report.stderr)
+        samples = self.recording.samples
+        # Given the first-order step (goal 0) When its CSV is read back Then it is the bag's samples
+        step = read_goal_samples(os.path.join(directory, "00_fig21_step_5um.csv"))
+        self.assertEqual(list(step), ["index", "t [s]", "reference_x [m]", "reference_y [m]", "position_x [m]",
+                                      "position_y [m]", "command_x [V]", "command_y [V]", "error_x [m]",
+                                      "error_y [m]"])
+        result = self.analyses[0].record.result
+        start, stop = samples.span(result.trajectory_first_index, result.window_last_index)
+        np.testing.assert_array_equal(step["index"], samples.index[start:stop])
+        np.testing.assert_allclose(step["t [s]"], np.arange(stop - start) * syn.TS, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(step["position_x [m]"], samples.position_x[start:stop])
+        np.testing.assert_array_equal(step["reference_y [m]"], samples.reference_y[start:stop])
+        np.testing.assert_array_equal(step["command_x [V]"], np.full(stop - start, STEP_COMMAND))
+        np.testing.assert_allclose(step["error_x [m]"], samples.reference_x[start:stop] - samples.position_x[start:stop],
+                                   rtol=0, atol=1e-18)
+        # the analytical first-order step: position at t = tau is 63.2 % of the 5 um
+        at_tau = int(round(TAU / syn.TS))
+        self.assertAlmostEqual((step["position_x [m]"][at_tau] - X0) / (5 * UM), 1 - math.exp(-1), delta=1e-9)
+        # a repeatability pass: the label's '/' becomes '.'
+        self.assertTrue(os.path.exists(os.path.join(directory, "06_fig23_repeatability.backward_1.csv")))
+        # the summary: every goal, the metrics in SI
+        import csv
+        with open(os.path.join(directory, SUMMARY_NAME), newline="") as f:
+            rows = list(csv.DictReader(f))
+        self.assertEqual(len(rows), len(self.analyses))
+        by_label = {row["label"]: row for row in rows}
+        sine = by_label["table6_sine_1hz_fb"]
+        self.assertAlmostEqual(float(sine["mte_x [m]"]) / NM, SINE_ERRORS[(1.0, "fb")] / NM, delta=1e-6)
+        self.assertAlmostEqual(float(sine["rmste_x [m]"]) / NM, SINE_ERRORS[(1.0, "fb")] / math.sqrt(2) / NM,
+                               delta=1e-6)
+        self.assertAlmostEqual(float(by_label["fig21_step_5um"]["time_constant [s]"]) / TAU, 1.0, delta=0.01)
+        self.assertEqual(by_label["fig21_step_5um"]["slew_limited"], "no")
+        self.assertAlmostEqual(float(by_label["fig26_circle_251um_s"]["contour_max [m]"]) / NM, CIRCLE_DELTA / NM,
+                               delta=1e-3)
+        rejected = by_label["stage_client_step"]
+        self.assertEqual((rejected["status"], rejected["file"]), ("REJECTED", ""))
+        self.assertIn("outside the travel", rejected["problems"])
+        self.assertEqual(len([n for n in os.listdir(directory) if n.endswith(".csv")]), len(self.analyses))   # no file for the rejected goal, plus the summary
 
 
 if __name__ == "__main__":

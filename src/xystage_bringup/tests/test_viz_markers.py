@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """rostest (tests/viz_markers.test): stage_viz turns <ns>/state into magnified path markers. Fed by
-fake_stage_state.py (a 10 um circle whose measurement lags); checks where the points are drawn."""
+fake_stage_state.py (a 10 um circle whose measurement lags); checks where the points are drawn, and (in
+/xystage_ended, a goal that ends after 3 s, 0.5 s trail) that the finished goal's path stays drawn."""
 import math
 import sys
 import unittest
@@ -11,6 +12,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 CENTRE = 20.5e-6
 MAGNIFICATION = 1000.0      # as set in viz_markers.test
 ERROR_MAGNIFICATION = 100.0
+ENDED_TRAIL_POINTS = 100    # 0.5 s of history at the 200 Hz state rate (viz_markers.test)
 
 
 class VizMarkersTest(unittest.TestCase):
@@ -52,6 +54,30 @@ class VizMarkersTest(unittest.TestCase):
         self.assertIn("nm", text.text)
         self.assertIn("x1000", text.text)
         self.assertIn("x100", text.text)
+
+
+    def test_finished_goals_path_stays_drawn_until_the_next_goal(self):
+        idle = None
+        for _ in range(100):   # the fake's goal ends 3 s after it starts
+            markers = rospy.wait_for_message("/xystage_ended/markers", MarkerArray, timeout=10.0)
+            if "idle" in [m for m in markers.markers if m.id == 2][0].text:
+                idle = markers
+                break
+        self.assertIsNotNone(idle, "stage_viz never said the goal ended")
+        rospy.sleep(1.0)       # 2 trail lengths of resting states later
+        later = rospy.wait_for_message("/xystage_ended/markers", MarkerArray, timeout=10.0)
+        for markers in (idle, later):
+            reference = [m for m in markers.markers if m.id == 0][0]
+            self.assertEqual(reference.action, Marker.ADD)
+            # the circle's last 0.5 s (two turns at 4 Hz), not the resting point repeated
+            self.assertGreater(len(reference.points), 0.9 * ENDED_TRAIL_POINTS)
+            self.assertLessEqual(len(reference.points), ENDED_TRAIL_POINTS)
+            distinct = {(round(p.x, 7), round(p.y, 7)) for p in reference.points}
+            self.assertGreater(len(distinct), 0.45 * ENDED_TRAIL_POINTS)
+            for p in reference.points:
+                self.assertAlmostEqual(math.hypot(p.x - CENTRE, p.y - CENTRE), MAGNIFICATION * 10e-6, delta=1e-9)
+        self.assertEqual([(p.x, p.y) for p in [m for m in idle.markers if m.id == 0][0].points],
+                         [(p.x, p.y) for p in [m for m in later.markers if m.id == 0][0].points])
 
 
 if __name__ == "__main__":

@@ -8,15 +8,32 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 
 class PathHistory:
-    """The last `length` reference and measured positions (m)."""
+    """The last `length` reference and measured positions (m): the trail rviz draws.
+
+    add_state() follows the goals: a new goal starts a new trail, and when a goal ends its trail is kept
+    (`frozen`) until the next goal starts, so that a finished circle stays drawn instead of shrinking to
+    the resting point. Before the first goal the trail follows the stage."""
 
     def __init__(self, length: int):
         self.reference = deque(maxlen=length)
         self.position = deque(maxlen=length)
+        self.goal = None       # id of the last goal seen active
+        self.frozen = False    # the last goal ended: its trail is kept as it was
 
     def add(self, reference, position) -> None:
         self.reference.append((reference[0], reference[1]))
         self.position.append((position[0], position[1]))
+
+    def add_state(self, active_goal: str, reference, position) -> None:
+        if active_goal:
+            if active_goal != self.goal:
+                self.clear()
+                self.goal = active_goal
+            self.frozen = False
+        elif self.goal is not None:
+            self.frozen = True
+        if not self.frozen:
+            self.add(reference, position)
 
     def clear(self) -> None:
         self.reference.clear()
@@ -76,6 +93,8 @@ class MarkerBuilder:
         text.scale.z = 0.0028
         text.pose.position = Point(self.centre[0], self.centre[1] - 0.036, self.z + 0.002)
         text.text = self.error_text(state)
+        if history.frozen:
+            text.text += "\nidle: the path of the last goal"
         markers.markers.append(text)
         # the current point, so that a stopped stage is still visible
         dot = self._marker(3, Marker.SPHERE, stamp, (0.2, 0.6, 1.0, 1.0))

@@ -1,18 +1,24 @@
-"""PNG figures in the style of the paper's Figs. 20, 21, 23, 24, 25, 26 and 27: reference dashed, actual
-solid, positions in um (nm for the 3 nm staircase), time in s."""
+"""PNG figures in the style of the paper's Figs. 20, 21, 23, 24(a), 25, 26 and 27 and of the triangle of
+Eq. 42: reference dashed, actual solid, every axis labelled with its unit (um, nm, ms, V on the plots; the
+data are SI). File names say the figure and the experiment: the goal's label where it has one
+(fig21_step_5um.png), else a name from the goal's content."""
 import math
 import os
-from typing import List
+from typing import Dict, List
 
 import matplotlib
 matplotlib.use("Agg")   # files only: no display needed
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from xystage_bringup import metrics  # noqa: E402
-from xystage_bringup.report import MODE_NAMES, GoalAnalysis, _circle_speed, repeatability_of, sine_rows  # noqa: E402
+from xystage_bringup import metrics, paper  # noqa: E402
+from xystage_bringup.report import (MODE_NAMES, GoalAnalysis, _circle_frequency, _circle_speed,  # noqa: E402
+                                    repeatability_of, sine_rows)
 
 MAX_POINTS = 20000
+MODE_FILE = {"FB": "fb", "FF+FB": "ffb", "FF": "ff", "OFF": "off"}
+MODE_COLOUR = {"FB": "tab:orange", "FF+FB": "tab:blue", "FF": "tab:green", "OFF": "0.5"}
+FIG26_ERROR_SHARE = 0.15     # Fig. 26: the magnified error takes about this fraction of the radius
 
 
 def _thin(*arrays):
@@ -21,70 +27,145 @@ def _thin(*arrays):
     return [a[::n] for a in arrays]
 
 
-def _save(fig, directory: str, name: str, written: List[str]) -> None:
-    path = os.path.join(directory, name)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    written.append(path)
+class _Writer:
+    """Saves figures into one directory under names that are unique within the run."""
+
+    def __init__(self, directory: str):
+        os.makedirs(directory, exist_ok=True)
+        self.directory = directory
+        self.written: List[str] = []
+
+    def name_for(self, a: GoalAnalysis, fallback: str) -> str:
+        name = a.label.replace("/", ".") if a.label and not a.guessed else fallback
+        return self.unique(name)
+
+    def unique(self, name: str) -> str:
+        taken = {os.path.basename(p) for p in self.written}
+        candidate, n = name, 2
+        while candidate + ".png" in taken:
+            candidate, n = f"{name}_{n}", n + 1
+        return candidate
+
+    def save(self, fig, name: str) -> None:
+        path = os.path.join(self.directory, name + ".png")
+        fig.savefig(path, dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        self.written.append(path)
 
 
-def _trace(ax, t, reference, position, scale, label_ref="reference", label_pos="actual"):
+def _trace(ax, t, reference, position, scale, label_ref="reference", label_pos="actual", colour="tab:blue"):
     t, reference, position = _thin(t, reference, position)
-    ax.plot(t, position * scale, "-", color="tab:blue", lw=1.2, label=label_pos)
+    ax.plot(t, position * scale, "-", color=colour, lw=1.2, label=label_pos)
     ax.plot(t, reference * scale, "--", color="tab:red", lw=1.2, label=label_ref)
     ax.grid(True, alpha=0.3)
 
 
-def write_plots(analyses: List[GoalAnalysis], directory: str) -> List[str]:
-    os.makedirs(directory, exist_ok=True)
-    written = []
-    ok = [a for a in analyses if a.window is not None]
+def _mode(a: GoalAnalysis) -> str:
+    return MODE_NAMES.get(a.record.goal.mode, "?")
 
-    for n, a in enumerate(a for a in ok if a.kind == "resolution" and a.levels):
+
+def _nice_factor(value: float) -> float:
+    """The largest 1-2-5 number not above `value` (at least 1)."""
+    if not value > 1.0:
+        return 1.0
+    decade = 10.0 ** math.floor(math.log10(value))
+    return max(m * decade for m in (1.0, 2.0, 5.0) if m * decade <= value)
+
+
+def write_plots(analyses: List[GoalAnalysis], directory: str) -> List[str]:
+    out = _Writer(directory)
+    ok = [a for a in analyses if a.window is not None]
+    _staircases(out, ok)
+    _steps(out, ok)
+    _repeatability(out, ok)
+    _cross_coupling(out, ok)
+    _sines(out, ok)
+    _triangles(out, ok)
+    _circles(out, ok, analyses)
+    return out.written
+
+
+def _staircases(out: _Writer, ok: List[GoalAnalysis]) -> None:
+    for a in (a for a in ok if a.kind == "resolution" and a.levels):
         axis = a.moving[0]
         base = a.window.reference[axis][0]
+        height = a.record.goal.step_height
         fig, ax = plt.subplots(figsize=(6.4, 4.0))
         _trace(ax, a.window.t, a.window.reference[axis] - base, a.window.position[axis] - base, 1e9)
+        ax.plot([], [], " ", label=f"level means: {np.mean(np.diff([l.mean for l in a.levels]))*1e9:+.2f} nm "
+                                   "mean increment")
         ax.set_xlabel("time (s)")
         ax.set_ylabel(f"{'XY'[axis]} position - {base*1e6:.3f} um (nm)")
-        ax.set_title(f"Fig. 20 analogue: {a.record.goal.step_height*1e9:.0f} nm staircase")
-        ax.legend(loc="upper left")
-        _save(fig, directory, f"fig20_staircase{n or ''}.png", written)
+        ax.set_title(f"Fig. 20: {height*1e9:.0f} nm staircase on {'XY'[axis]}, {_mode(a)}")
+        ax.legend(loc="upper left", fontsize=9)
+        out.save(fig, out.name_for(a, f"fig20_staircase_{abs(height)*1e9:g}nm"))
 
-    for n, a in enumerate(a for a in ok if a.kind == "step" and a.step_response is not None):
-        axis, t, position, reference = a.step_response
-        fig, ax = plt.subplots(figsize=(6.4, 4.0))
-        limit = min(t.size, max(10, int(np.searchsorted(t, 0.1))))     # the first 100 ms, as in Fig. 21
-        _trace(ax, t[:limit], reference[:limit], position[:limit], 1e6)
-        if a.record.goal.approach_time > 0:
-            ax.text(0.02, 0.95, "reference reached through the approach ramp", transform=ax.transAxes,
-                    fontsize=8, va="top")
-        s = a.step[axis]
-        ax.set_title(f"Fig. 21 analogue: {s.height*1e6:.1f} um step on {'XY'[axis]}, "
-                     f"tau = {s.time_constant*1e3:.2f} ms, overshoot {100*s.overshoot:.1f} %")
-        ax.set_xlabel("time from the step (s)")
-        ax.set_ylabel(f"{'XY'[axis]} position (um)")
-        ax.legend(loc="lower right")
-        _save(fig, directory, f"fig21_step{n or ''}.png", written)
 
+def _steps(out: _Writer, ok: List[GoalAnalysis]) -> None:
+    """Fig. 21: position and the amplifier command, so that a rise spent on a rail (a ramp) is seen;
+    a time constant only where the command was not at a limit."""
+    for a in (a for a in ok if a.kind == "step" and a.step_response is not None):
+        axis, t, position, reference, command = a.step_response
+        s, limit = a.step[axis], a.rise_limit[axis]
+        limit_ms = 0.1 if s.settling_time is None or not math.isfinite(s.settling_time) else \
+            max(0.1, 2.0 * s.settling_time)
+        stop = min(t.size, max(10, int(np.searchsorted(t, limit_ms))))
+        fig, (top, bottom) = plt.subplots(2, 1, figsize=(6.4, 5.6), sharex=True,
+                                          gridspec_kw={"height_ratios": [3, 2]})
+        _trace(top, t[:stop] * 1e3, reference[:stop], position[:stop], 1e6)
+        top.set_ylabel(f"{'XY'[axis]} position (um)")
+        start = position[0]
+        if limit is not None and limit.limited:
+            figure_text = limit.describe()
+            headline = "slew-limited"
+        else:
+            figure_text = f"time constant {s.time_constant*1e3:.2f} ms (paper: < {paper.STEP_TIME_CONSTANT_MAX*1e3:.0f} ms)"
+            headline = f"tau = {s.time_constant*1e3:.2f} ms"
+        top.set_title(f"Fig. 21: {s.height*1e6:.1f} um step on {'XY'[axis]} ({start*1e6:.1f} -> "
+                      f"{reference[-1]*1e6:.1f} um), {_mode(a)}: {headline}", fontsize=10)
+        top.text(0.98, 0.05, f"{figure_text}\nrise 10-90 % {s.rise_time*1e3:.2f} ms, overshoot "
+                             f"{100*s.overshoot:.1f} %, 2 % settling {s.settling_time*1e3:.1f} ms",
+                 transform=top.transAxes, ha="right", va="bottom", fontsize=8,
+                 bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "0.8"})
+        top.legend(loc="center right", fontsize=9)
+        tc, cc = _thin(t[:stop] * 1e3, command[:stop])
+        bottom.plot(tc, cc, "-", color="tab:green", lw=1.2, label="amplifier command")
+        for rail in (0.0, 10.0):
+            bottom.axhline(rail, ls=":", color="0.3", lw=1.0)
+        bottom.plot([], [], ":", color="0.3", label="0 V / 10 V rails")
+        bottom.set_ylim(-0.8, 10.8)
+        bottom.set_ylabel(f"{'XY'[axis]} command (V)")
+        bottom.set_xlabel("time from the step (ms)")
+        bottom.grid(True, alpha=0.3)
+        bottom.legend(loc="center right", fontsize=9)
+        fig.tight_layout()
+        out.save(fig, out.name_for(a, f"fig21_step_{abs(s.height)*1e6:g}um_{'xy'[axis]}"))
+
+
+def _repeatability(out: _Writer, ok: List[GoalAnalysis]) -> None:
     rep = repeatability_of(ok)
-    if rep is not None and rep.points:
-        fig, ax = plt.subplots(figsize=(6.4, 4.0))
-        targets = np.array([p.target for p in rep.points]) * 1e6
-        ax.errorbar(targets, [p.deviation * 1e9 for p in rep.points],
-                    yerr=[p.repeatability * 1e9 for p in rep.points], fmt="o-", capsize=3,
-                    label="mean deviation, +- repeatability")
-        ax.axhline(0.0, ls="--", color="tab:red", lw=1.0, label="commanded")
-        ax.set_xlabel("commanded X position (um)")
-        ax.set_ylabel("deviation (nm)")
-        ax.set_title(f"Fig. 23 analogue: repeatability +-{rep.repeatability*1e9:.1f} nm, "
-                     f"max deviation {rep.max_deviation*1e9:.1f} nm")
-        ax.grid(True, alpha=0.3)
-        ax.legend()
-        _save(fig, directory, "fig23_repeatability.png", written)
+    if rep is None or not rep.points:
+        return
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    targets = np.array([p.target for p in rep.points]) * 1e6
+    ax.errorbar(targets, [p.deviation * 1e9 for p in rep.points],
+                yerr=[p.repeatability * 1e9 for p in rep.points], fmt="o-", capsize=3,
+                label=f"mean deviation, +- repeatability ({rep.points[0].passes} passes)")
+    ax.axhline(0.0, ls="--", color="tab:red", lw=1.0, label="commanded")
+    low, high = ax.get_ylim()
+    ax.set_ylim(low, high + 0.3 * (high - low))   # room for the legend
+    ax.set_xlabel("commanded X position (um)")
+    ax.set_ylabel("deviation from the commanded position (nm)")
+    ax.set_title(f"Fig. 23: repeatability +-{rep.repeatability*1e9:.1f} nm, max deviation "
+                 f"{rep.max_deviation*1e9:.1f} nm (paper: +-{paper.REPEATABILITY*1e9:.0f} nm, "
+                 f"{paper.DEVIATION*1e9:.0f} nm)", fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=9)
+    out.save(fig, out.unique("fig23_repeatability"))
 
-    for n, a in enumerate(a for a in ok if a.kind == "cross_coupling"):
+
+def _cross_coupling(out: _Writer, ok: List[GoalAnalysis]) -> None:
+    for a in (a for a in ok if a.kind == "cross_coupling"):
         fig, ax = plt.subplots(figsize=(6.4, 4.0))
         x, y = _thin(a.window.position[0], a.window.position[1])
         ax.plot(x * 1e6, (y - np.mean(y)) * 1e9, "-", lw=0.5, color="0.7", label="every sample")
@@ -92,89 +173,171 @@ def write_plots(analyses: List[GoalAnalysis], directory: str) -> List[str]:
         xs, ys = _thin(metrics.moving_average(a.window.position[0], reading),
                        metrics.moving_average(a.window.position[1], reading))
         ax.plot(xs * 1e6, (ys - np.mean(ys)) * 1e9, "-", lw=1.0, color="tab:blue", label="1 ms readings")
-        ax.legend(loc="upper right")
+        ax.legend(loc="upper right", fontsize=9)
         ax.set_xlabel("X position (um)")
         ax.set_ylabel("Y deviation from its mean (nm)")
-        ax.set_title(f"Fig. 24(a) analogue: X->Y cross coupling {100*a.coupling:.3f} %")
+        ax.set_title(f"Fig. 24(a): X -> Y cross coupling {100*a.coupling:.3f} % "
+                     f"(paper: {100*paper.CROSS_COUPLING:.1f} %)", fontsize=10)
         ax.grid(True, alpha=0.3)
-        _save(fig, directory, f"fig24_cross_coupling{n or ''}.png", written)
+        out.save(fig, out.unique("fig24a_cross_coupling"))
 
+
+def _tracking_pair(fig_axes, runs: List[GoalAnalysis], periods: float) -> None:
+    """Top: reference and each run's position; bottom: each run's error (nm). The first `periods` periods."""
+    top, bottom = fig_axes
+    axis = runs[0].moving[0] if runs[0].moving else 0
+    for n, a in enumerate(runs):
+        w = a.window
+        stop = min(len(w), int(np.searchsorted(w.t, periods / a.record.goal.frequency)))
+        mode = _mode(a)
+        t, r, p = _thin(w.t[:stop], w.reference[axis][:stop], w.position[axis][:stop])
+        width = 1.0 if n == 0 else 0.8
+        if n == 0:
+            top.plot(t, r * 1e6, "--", color="tab:red", lw=1.4, label="reference", zorder=3)
+        top.plot(t, p * 1e6, "-", color=MODE_COLOUR.get(mode, "k"), lw=1.0, label=f"actual, {mode}")
+        e = a.tracking[axis]
+        bottom.plot(t, (r - p) * 1e9, "-", color=MODE_COLOUR.get(mode, "k"), lw=width, alpha=0.85,
+                    label=f"{mode}: MTE {e.mte*1e9:.1f} nm, RMSTE {e.rmste*1e9:.2f} nm")
+    top.set_ylabel(f"{'XY'[axis]} position (um)")
+    bottom.set_ylabel(f"{'XY'[axis]} tracking error (nm)")
+    bottom.set_xlabel("time (s)")
+    for ax, room in ((top, 0.3), (bottom, 0.45)):   # room above the data for the legend
+        low, high = ax.get_ylim()
+        ax.set_ylim(low, high + room * (high - low))
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8, ncol=2 if ax is bottom else 3)
+
+
+def _sines(out: _Writer, ok: List[GoalAnalysis]) -> None:
+    """Fig. 25 / Table VI: one column per frequency, FB and FF+FB together, position above, error below."""
     table6 = sine_rows(ok)
-    if table6:
-        keys = sorted(table6)
-        columns = 2
-        rows = int(math.ceil(len(keys) / columns))
-        fig, axes = plt.subplots(rows, columns, figsize=(11, 3.6 * rows), squeeze=False)
-        for ax, key in zip(axes.flat, keys):
-            a = table6[key]
-            axis = a.moving[0] if a.moving else 0
-            _trace(ax, a.window.t, a.window.reference[axis], a.window.position[axis], 1e6)
-            e = a.tracking[axis]
-            error_axis = ax.twinx()   # the error is invisible at the trajectory's scale
-            t, error = _thin(a.window.t, a.window.reference[axis] - a.window.position[axis])
-            error_axis.plot(t, error * 1e9, "-", color="0.6", lw=0.6)
-            error_axis.set_ylabel("error (nm, grey)", color="0.4")
-            ax.set_zorder(error_axis.get_zorder() + 1)
-            ax.patch.set_visible(False)
-            ax.set_title(f"{key[0]:g} Hz {key[1]}: MTE {e.mte*1e6:.4f} um, RMSTE {e.rmste*1e6:.5f} um",
-                         fontsize=10)
-            ax.set_xlabel("time (s)")
-            ax.set_ylabel(f"{'XY'[axis]} position (um)")
-        for ax in list(axes.flat)[len(keys):]:
-            ax.axis("off")
-        axes.flat[0].legend(loc="upper right")
-        fig.suptitle("Fig. 25 analogue: 5 um p-p sine tracking (dashed reference, solid actual)")
-        _save(fig, directory, "fig25_sine_tracking.png", written)
+    if not table6:
+        return
+    frequencies = sorted({f for f, _ in table6})
+    fig, axes = plt.subplots(2, len(frequencies), figsize=(5.6 * len(frequencies), 6.4), squeeze=False,
+                             gridspec_kw={"height_ratios": [3, 2]})
+    for column, frequency in enumerate(frequencies):
+        runs = [table6[key] for key in sorted(table6) if key[0] == frequency]
+        runs.sort(key=lambda a: a.record.goal.mode)
+        _tracking_pair((axes[0][column], axes[1][column]), runs, 2.0)
+        axes[0][column].set_title(f"{frequency:g} Hz, 5 um p-p (first 2 periods of the measured "
+                                  f"{runs[0].record.goal.cycles - runs[0].record.goal.settling_cycles})",
+                                  fontsize=10)
+    fig.suptitle("Fig. 25 / Table VI: sine tracking, feedback (FB) against feedforward + feedback (FF+FB)")
+    fig.tight_layout()
+    out.save(fig, out.unique("fig25_sine_5um_fb_vs_ffb"))
 
-    for n, a in enumerate(a for a in ok if a.kind == "triangle"):
-        axis = a.moving[0] if a.moving else 0
-        fig, ax = plt.subplots(figsize=(6.4, 4.0))
-        _trace(ax, a.window.t, a.window.reference[axis], a.window.position[axis], 1e6)
-        ax.set_title(f"triangle tracking: {a.description}", fontsize=10)
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel(f"{'XY'[axis]} position (um)")
-        ax.legend(loc="upper right")
-        _save(fig, directory, f"triangle{n or ''}.png", written)
 
-    circles = sorted((a for a in ok if a.kind == "circle"), key=lambda a: _circle_speed(a.record.goal))
-    if circles:
-        columns = min(4, len(circles))
-        rows = int(math.ceil(len(circles) / columns))
-        fig, axes = plt.subplots(rows, columns, figsize=(3.6 * columns, 3.8 * rows), squeeze=False)
-        for ax, a in zip(axes.flat, circles):
-            x, y, rx, ry = _thin(a.window.position[0], a.window.position[1], a.window.reference[0],
-                                 a.window.reference[1])
-            ax.plot(x * 1e6, y * 1e6, "-", color="tab:blue", lw=1.0, label="actual")
-            ax.plot(rx * 1e6, ry * 1e6, "--", color="tab:red", lw=1.0, label="reference")
-            ax.set_aspect("equal")
-            ax.set_title(f"{_circle_speed(a.record.goal)*1e6:.1f} um/s, r = {a.record.goal.amplitude*1e6:g} um", fontsize=10)
-            ax.set_xlabel("X (um)")
-            ax.set_ylabel("Y (um)")
-            ax.grid(True, alpha=0.3)
-        for ax in list(axes.flat)[len(circles):]:
-            ax.axis("off")
-        axes.flat[0].legend(loc="lower left", fontsize=8)
-        fig.suptitle("Fig. 26 analogue: circular contouring (dashed reference, solid actual)")
-        _save(fig, directory, "fig26_circles.png", written)
+def _triangles(out: _Writer, ok: List[GoalAnalysis]) -> None:
+    """Eq. 42: per triangle (frequency, amplitude), FB against FF+FB, position above, error below."""
+    groups: Dict[tuple, List[GoalAnalysis]] = {}
+    for a in (a for a in ok if a.kind == "triangle"):
+        g = a.record.goal
+        groups.setdefault((float(g.frequency), float(g.amplitude), tuple(a.moving)), []).append(a)
+    for (frequency, amplitude, _), runs in sorted(groups.items()):
+        runs.sort(key=lambda a: a.record.goal.mode)
+        modes = [_mode(a) for a in runs]
+        fig, axes = plt.subplots(2, 1, figsize=(7.0, 6.0), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+        _tracking_pair(axes, runs, 2.0)
+        axes[0].set_title(f"Eq. 42: {2*amplitude*1e6:g} um p-p {frequency:g} Hz triangle "
+                          f"({runs[0].record.goal.harmonics} odd harmonics), {' vs '.join(modes)}", fontsize=10)
+        fig.tight_layout()
+        stem = "eq42_triangle" if all(a.label.startswith("eq42") for a in runs) else "triangle"
+        out.save(fig, out.unique(f"{stem}_{2*amplitude*1e6:g}um_{frequency:g}hz_"
+                                 + "_vs_".join(MODE_FILE.get(m, m.lower()) for m in modes)))
 
-        fig, ax = plt.subplots(figsize=(6.4, 4.0))
-        speeds = [_circle_speed(a.record.goal) * 1e6 for a in circles]
-        for values, style, label in (
-                ([max(a.tracking[0].mte, a.tracking[1].mte) for a in circles], "o-", "MTE (worse axis)"),
-                ([math.hypot(a.tracking[0].rmste, a.tracking[1].rmste) for a in circles], "s-",
-                 "RMSTE (both axes)"),
-                ([a.contour.max for a in circles], "^--", "max contour error"),
-                ([a.contour.rms for a in circles], "v--", "rms contour error")):
-            ax.plot(speeds, np.array(values) * 1e9, style, label=label)
-        for a, speed in zip(circles, speeds):   # name the radius where the voltage range forced a smaller one
-            if abs(a.record.goal.amplitude - 10e-6) > 1e-9:
-                ax.annotate(f"r = {a.record.goal.amplitude*1e6:g} um", (speed, a.contour.max * 1e9),
-                            textcoords="offset points", xytext=(-50, 8), fontsize=8)
-        ax.set_xlabel("speed (um/s)")
-        ax.set_ylabel("error (nm)")
-        ax.set_title("Fig. 27 analogue: circular errors versus speed "
-                     f"({', '.join(sorted({MODE_NAMES.get(a.record.goal.mode, '?') for a in circles}))})")
+
+def _is_paper_circle(a: GoalAnalysis) -> bool:
+    return abs(a.record.goal.amplitude - paper.CIRCLE_RADIUS) < 1e-9
+
+
+def _circle_name(a: GoalAnalysis) -> str:
+    g = a.record.goal
+    return f"r = {g.amplitude*1e6:g} um, {_circle_frequency(g):.2f} Hz ({_circle_speed(g)*1e6:.1f} um/s)"
+
+
+def _circles(out: _Writer, ok: List[GoalAnalysis], analyses: List[GoalAnalysis]) -> None:
+    circles = sorted((a for a in ok if a.kind == "circle"),
+                     key=lambda a: (not _is_paper_circle(a), _circle_speed(a.record.goal)))
+    if not circles:
+        return
+    # Fig. 26: reference and reference + k x error, k per panel, so that nm errors show on a 10 um circle
+    columns = int(math.ceil(math.sqrt(len(circles))))
+    rows = int(math.ceil(len(circles) / columns))
+    fig, axes = plt.subplots(rows, columns, figsize=(4.8 * columns, 4.6 * rows), squeeze=False)
+    for ax, a in zip(axes.flat, circles):
+        w, g = a.window, a.record.goal
+        error = w.position - w.reference
+        k = _nice_factor(FIG26_ERROR_SHARE * g.amplitude / max(np.max(np.hypot(error[0], error[1])), 1e-15))
+        rx, ry, ex, ey = _thin(w.reference[0], w.reference[1], error[0], error[1])
+        ax.plot((rx + k * ex) * 1e6, (ry + k * ey) * 1e6, "-", color="tab:blue", lw=0.8,
+                label=f"reference + {k:g} x error")
+        ax.plot(rx * 1e6, ry * 1e6, "--", color="tab:red", lw=1.2, label="reference")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(("" if _is_paper_circle(a) else "smaller circle: ") + _circle_name(a), fontsize=9)
+        ax.set_xlabel("X (um)")
+        ax.set_ylabel("Y (um)")
         ax.grid(True, alpha=0.3)
-        ax.legend()
-        _save(fig, directory, "fig27_circle_errors.png", written)
-    return written
+        ax.legend(loc="center", fontsize=8, frameon=False)   # inside the circle: nothing is drawn there
+        ax.text(0.5, 0.62, f"max contour error {a.contour.max*1e9:.1f} nm", transform=ax.transAxes,
+                ha="center", va="center", fontsize=8, color="0.3")
+    for ax in list(axes.flat)[len(circles):]:
+        ax.axis("off")
+    fig.suptitle(f"Fig. 26: circular contouring, {'/'.join(sorted({_mode(a) for a in circles}))} "
+                 "(error magnified k times about the reference, k in each legend)")
+    fig.tight_layout()
+    out.save(fig, out.unique("fig26_circles"))
+    _circle_errors(out, circles, [a for a in analyses if a.kind == "circle" and a.window is None])
+
+
+def _error_values(a: GoalAnalysis):
+    return [max(a.tracking[0].mte, a.tracking[1].mte), math.hypot(a.tracking[0].rmste, a.tracking[1].rmste),
+            a.contour.max, a.contour.rms]
+
+
+ERROR_NAMES = ("MTE (worse axis)", "RMSTE (both axes)", "max contour error", "rms contour error")
+ERROR_STYLES = ("o-", "s-", "^--", "v--")
+
+
+def _circle_errors(out: _Writer, circles: List[GoalAnalysis], not_run: List[GoalAnalysis]) -> None:
+    """Fig. 27: the paper's 10 um circles against speed; circles of another radius (and so another
+    frequency: what the 0-10 V range allowed) in their own panel, each named by radius and frequency."""
+    paper_circles = [a for a in circles if _is_paper_circle(a)]
+    others = [a for a in circles if not _is_paper_circle(a)]
+    panels = int(bool(paper_circles)) + int(bool(others))
+    fig, axes = plt.subplots(1, panels, figsize=(6.0 * panels, 4.6), squeeze=False)
+    axes = list(axes.flat)
+    if paper_circles:
+        ax = axes.pop(0)
+        speeds = [_circle_speed(a.record.goal) * 1e6 for a in paper_circles]
+        values = np.array([_error_values(a) for a in paper_circles]) * 1e9
+        for column, (name, style) in enumerate(zip(ERROR_NAMES, ERROR_STYLES)):
+            ax.plot(speeds, values[:, column], style, label=name)
+        skipped = sorted({_circle_speed(a.record.goal) * 1e6 for a in not_run if _is_paper_circle(a)})
+        if skipped:
+            ax.text(0.02, 0.97, "not run at r = 10 um (outside 0-10 V): "
+                    + ", ".join(f"{s:.1f}" for s in skipped) + " um/s", transform=ax.transAxes,
+                    va="top", fontsize=8)
+        ax.set_xlabel("tangential speed (um/s)")
+        ax.set_ylabel("error (nm)")
+        ax.set_ylim(bottom=0.0, top=1.25 * float(np.max(values)))
+        ax.set_title(f"Fig. 27: r = {paper.CIRCLE_RADIUS*1e6:g} um circles against speed", fontsize=10)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="lower right", fontsize=8)
+    if others:
+        ax = axes.pop(0)
+        values = np.array([_error_values(a) for a in others]) * 1e9
+        positions = np.arange(len(others))
+        width = 0.2
+        for column, name in enumerate(ERROR_NAMES):
+            ax.bar(positions + (column - 1.5) * width, values[:, column], width, label=name)
+        ax.set_xticks(positions)
+        ax.set_xticklabels([_circle_name(a).replace(", ", "\n", 1).replace(" (", "\n(") for a in others],
+                           fontsize=8)
+        ax.set_ylabel("error (nm)")
+        ax.set_title("smaller circles where r = 10 um needs more than 0-10 V\n(other radius and frequency: "
+                     "not points of the speed curve)", fontsize=10)
+        ax.grid(True, axis="y", alpha=0.3)
+        ax.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    out.save(fig, out.unique("fig27_circle_errors"))

@@ -4,7 +4,10 @@ paper-style tables (Table VI, Fig. 27, Figs. 20-21, Fig. 23 / Table V) beside th
 Which table a goal belongs to comes from its label (TrajectoryGoal.label, set by experiment_suite from
 config/experiments.yaml). Goals without a label (bags recorded before goals carried one, or another client's
 goals) and labels the table does not know are classified from the goal's content instead (classify()), and
-the report says so."""
+the report says so.
+
+Over 400 lines: the analysis and the printing of each paper table sit together so that a table prints what
+was computed for it; the CSV export is in export.py, the figures in plots.py."""
 import math
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Tuple
@@ -13,6 +16,7 @@ import numpy as np
 
 from xystage_bringup import metrics, paper
 from xystage_bringup.bagfile import GoalRecord, Recording
+from xystage_bringup.limits import CommandLimits, RiseLimit, limit_of_rise, load_limits
 
 # xystage_msgs/Trajectory constants (kept here so that the math runs without generated messages)
 STEP, STAIRCASE, SINE, TRIANGLE, CIRCLE = range(5)
@@ -39,7 +43,8 @@ class GoalAnalysis:
     tracking: List[Optional[metrics.TrackingErrors]] = field(default_factory=lambda: [None, None])
     contour: Optional[metrics.ContourErrors] = None
     step: List[Optional[metrics.StepFigures]] = field(default_factory=lambda: [None, None])
-    step_response: Optional[object] = None  # (t, position, reference) of the stepped axis from its edge
+    step_response: Optional[object] = None  # (axis, t, position, reference, command) of the stepped axis
+    rise_limit: List[Optional[RiseLimit]] = field(default_factory=lambda: [None, None])   # per stepped axis
     levels: List[metrics.Level] = field(default_factory=list)
     coupling: float = math.nan              # held-axis range / moving-axis range
     problems: List[str] = field(default_factory=list)   # disagreements and missing data
@@ -101,7 +106,8 @@ def _agrees(ours: float, theirs: float) -> bool:
     return abs(ours - theirs) <= max(AGREEMENT_ABSOLUTE, AGREEMENT_RELATIVE * abs(theirs))
 
 
-def analyse_goal(recording: Recording, record: GoalRecord, kinds: Optional[Dict[str, str]] = None) -> GoalAnalysis:
+def analyse_goal(recording: Recording, record: GoalRecord, kinds: Optional[Dict[str, str]] = None,
+                 limits: Optional[CommandLimits] = None) -> GoalAnalysis:
     goal, result = record.goal, record.result
     kind, guessed = kind_of(goal, kinds)
     analysis = GoalAnalysis(record, kind=kind, description=describe(goal), label=goal_label(goal), guessed=guessed)
@@ -142,7 +148,7 @@ def analyse_goal(recording: Recording, record: GoalRecord, kinds: Optional[Dict[
             analysis.problems.append(f"contour max: recomputed {analysis.contour.max*1e9:.2f} nm, "
                                      f"server {result.max_contour_error*1e9:.2f} nm")
     if goal.type == STEP:
-        _analyse_step(analysis)
+        _analyse_step(analysis, recording.samples.period, limits or CommandLimits())
     if goal.type == STAIRCASE and analysis.moving:
         axis = analysis.moving[0]
         # repeatability: one reading per visit, the mean of the level's last REPEATABILITY_READING s (sensor
@@ -156,9 +162,10 @@ def analyse_goal(recording: Recording, record: GoalRecord, kinds: Optional[Dict[
     return analysis
 
 
-def _analyse_step(analysis: GoalAnalysis) -> None:
+def _analyse_step(analysis: GoalAnalysis, period: float, limits: CommandLimits) -> None:
     """Step figures per moving axis, from the step edge: the first sample of the move whose reference
-    is the target (a jump when the approach is instantaneous), with the position just before it."""
+    is the target (a jump when the approach is instantaneous), with the position just before it; and
+    whether the command sat at a rail or the slew limit during the rise (edge to 90 %)."""
     goal, move = analysis.record.goal, analysis.move
     for axis in analysis.moving:
         reference = move.reference[axis]
@@ -174,15 +181,23 @@ def _analyse_step(analysis: GoalAnalysis) -> None:
         except ValueError as error:
             analysis.problems.append(f"{'XY'[axis]}: {error}")
             continue
+        progress = (move.position[axis][edge:] - initial) / analysis.step[axis].height
+        reached = np.nonzero(progress >= 0.9)[0]
+        rise_end = edge + (int(reached[0]) + 1 if reached.size else progress.size)
+        analysis.rise_limit[axis] = limit_of_rise(move.command[axis][max(edge - 1, 0):rise_end], period, axis, limits)
         if analysis.step_response is None:   # for the plot: from a few ms before the edge
             before = min(edge, 100)
             analysis.step_response = (axis, move.t[edge - before:] - move.t[edge],
-                                      move.position[axis][edge - before:], reference[edge - before:])
+                                      move.position[axis][edge - before:], reference[edge - before:],
+                                      move.command[axis][edge - before:])
 
 
-def analyse(recording: Recording, kinds: Optional[Dict[str, str]] = None) -> List[GoalAnalysis]:
-    """`kinds`: table label -> report (experiments.report_kinds()); None or {} classifies every goal by content."""
-    return [analyse_goal(recording, record, kinds) for record in recording.goals]
+def analyse(recording: Recording, kinds: Optional[Dict[str, str]] = None,
+            limits: Optional[CommandLimits] = None) -> List[GoalAnalysis]:
+    """`kinds`: table label -> report (experiments.report_kinds()); None or {} classifies every goal by content.
+    `limits`: the command's rails and slew rate (default: the package's config/stage.yaml and driver.yaml)."""
+    limits = limits or load_limits()
+    return [analyse_goal(recording, record, kinds, limits) for record in recording.goals]
 
 
 # ---------------------------------------------------------------------------------------- printing
@@ -301,12 +316,19 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
                 if s is None:
                     continue
                 server = a.record.result
-                rows.append([a.description, "XY"[axis], _um(s.height, 3), f"{s.time_constant*1e3:.2f}",
+                limited = a.rise_limit[axis] is not None and a.rise_limit[axis].limited
+                rows.append([a.description, "XY"[axis], _um(s.height, 3),
+                             "slew-limited" if limited else f"{s.time_constant*1e3:.2f}",
                              f"{server.time_constant[axis]*1e3:.2f}", f"{s.rise_time*1e3:.2f}",
                              f"{100*s.overshoot:.2f}", f"{s.settling_time*1e3:.2f}",
                              _nm(s.steady_state_error, 2)])
         out.append(_table(["goal", "axis", "height um", "tau ms", "server tau ms", "rise ms", "overshoot %",
                            "settle 2% ms", "ss error nm"], rows))
+        for a in steps:
+            for axis in a.moving:
+                if a.rise_limit[axis] is not None and a.rise_limit[axis].limited:
+                    out.append(f"  {a.label or a.description} {'XY'[axis]}: {a.rise_limit[axis].describe()}: "
+                               "the rise is the amplifier's ramp, no time constant of the loop is read off it")
 
     resolution = [a for a in analyses if a.kind == "resolution" and a.levels]
     for a in resolution:
