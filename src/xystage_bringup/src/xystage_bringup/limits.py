@@ -48,6 +48,7 @@ class RiseLimit:
     samples: int = 0             # samples in the rise
     at_rail: int = 0             # of them, command within RAIL_TOLERANCE of a rail
     at_slew: int = 0             # of them, command changed by the slew limit
+    rails: tuple = (0.0, 10.0)   # V, the axis' voltage range it was judged against
 
     @property
     def limited(self) -> bool:
@@ -68,7 +69,7 @@ def limit_of_rise(command: np.ndarray, period: float, axis: int, limits: Command
     """`command` (V) from the step edge to the 90 % crossing."""
     command = np.asarray(command, dtype=float)
     if command.size == 0:
-        return RiseLimit()
+        return RiseLimit(rails=(limits.voltage_min[axis], limits.voltage_max[axis]))
     at_rail = (np.abs(command - limits.voltage_min[axis]) <= RAIL_TOLERANCE) | \
               (np.abs(command - limits.voltage_max[axis]) <= RAIL_TOLERANCE)
     at_slew = np.zeros(command.size, dtype=bool)
@@ -76,4 +77,5 @@ def limit_of_rise(command: np.ndarray, period: float, axis: int, limits: Command
         largest = limits.slew_rate * period
         at_slew[1:] = np.abs(np.diff(command)) >= largest * (1.0 - SLEW_TOLERANCE)
         at_slew &= ~at_rail
-    return RiseLimit(int(command.size), int(np.count_nonzero(at_rail)), int(np.count_nonzero(at_slew)))
+    return RiseLimit(int(command.size), int(np.count_nonzero(at_rail)), int(np.count_nonzero(at_slew)),
+                     (limits.voltage_min[axis], limits.voltage_max[axis]))

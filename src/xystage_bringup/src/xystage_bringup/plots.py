@@ -130,10 +130,11 @@ def _steps(out: _Writer, ok: List[GoalAnalysis]) -> None:
         top.legend(loc="center right", fontsize=9)
         tc, cc = _thin(t[:stop] * 1e3, command[:stop])
         bottom.plot(tc, cc, "-", color="tab:green", lw=1.2, label="amplifier command")
-        for rail in (0.0, 10.0):
+        low, high = limit.rails if limit is not None else (0.0, 10.0)
+        for rail in (low, high):
             bottom.axhline(rail, ls=":", color="0.3", lw=1.0)
-        bottom.plot([], [], ":", color="0.3", label="0 V / 10 V rails")
-        bottom.set_ylim(-0.8, 10.8)
+        bottom.plot([], [], ":", color="0.3", label=f"{low:g} V / {high:g} V rails")
+        bottom.set_ylim(low - 0.08 * (high - low), high + 0.08 * (high - low))
         bottom.set_ylabel(f"{'XY'[axis]} command (V)")
         bottom.set_xlabel("time from the step (ms)")
         bottom.grid(True, alpha=0.3)
