@@ -107,9 +107,8 @@ def _steps(out: _Writer, ok: List[GoalAnalysis]) -> None:
     for a in (a for a in ok if a.kind == "step" and a.step_response is not None):
         axis, t, position, reference, command = a.step_response
         s, limit = a.step[axis], a.rise_limit[axis]
-        limit_ms = 0.1 if s.settling_time is None or not math.isfinite(s.settling_time) else \
-            max(0.1, 2.0 * s.settling_time)
-        stop = min(t.size, max(10, int(np.searchsorted(t, limit_ms))))
+        shown = 0.1 if not math.isfinite(s.settling_time) else max(0.1, 2.0 * s.settling_time)   # s, as Fig. 21
+        stop = min(t.size, max(10, int(np.searchsorted(t, shown))))
         fig, (top, bottom) = plt.subplots(2, 1, figsize=(6.4, 5.6), sharex=True,
                                           gridspec_kw={"height_ratios": [3, 2]})
         _trace(top, t[:stop] * 1e3, reference[:stop], position[:stop], 1e6)

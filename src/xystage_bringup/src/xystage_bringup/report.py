@@ -319,7 +319,7 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
                 limited = a.rise_limit[axis] is not None and a.rise_limit[axis].limited
                 rows.append([a.description, "XY"[axis], _um(s.height, 3),
                              "slew-limited" if limited else f"{s.time_constant*1e3:.2f}",
-                             f"{server.time_constant[axis]*1e3:.2f}", f"{s.rise_time*1e3:.2f}",
+                             "-" if limited else f"{server.time_constant[axis]*1e3:.2f}", f"{s.rise_time*1e3:.2f}",
                              f"{100*s.overshoot:.2f}", f"{s.settling_time*1e3:.2f}",
                              _nm(s.steady_state_error, 2)])
         out.append(_table(["goal", "axis", "height um", "tau ms", "server tau ms", "rise ms", "overshoot %",
@@ -328,7 +328,7 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
             for axis in a.moving:
                 if a.rise_limit[axis] is not None and a.rise_limit[axis].limited:
                     out.append(f"  {a.label or a.description} {'XY'[axis]}: {a.rise_limit[axis].describe()}: "
-                               "the rise is the amplifier's ramp, no time constant of the loop is read off it")
+                               "the rise is the amplifier's ramp, no time constant (ours or the server's) is read off it")
 
     resolution = [a for a in analyses if a.kind == "resolution" and a.levels]
     for a in resolution:
@@ -404,7 +404,8 @@ def summary(recording: Recording, analyses: List[GoalAnalysis]) -> dict:
             entry["contour_max"], entry["contour_rms"] = a.contour.max, a.contour.rms
         for axis, s in enumerate(a.step):
             if s is not None:
-                entry.setdefault("step", {})["XY"[axis]] = vars(s)
+                limit = a.rise_limit[axis]
+                entry.setdefault("step", {})["XY"[axis]] = dict(vars(s), slew_limited=bool(limit and limit.limited))
         if a.levels:
             entry["level_means"] = [level.mean for level in a.levels]
         if math.isfinite(a.coupling):
