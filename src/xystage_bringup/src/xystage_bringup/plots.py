@@ -201,11 +201,11 @@ def _tracking_pair(fig_axes, runs: List[GoalAnalysis], periods: float) -> None:
     top.set_ylabel(f"{'XY'[axis]} position (um)")
     bottom.set_ylabel(f"{'XY'[axis]} tracking error (nm)")
     bottom.set_xlabel("time (s)")
-    for ax, room in ((top, 0.3), (bottom, 0.45)):   # room above the data for the legend
+    for ax, room, columns in ((top, 0.3, 3), (bottom, 0.25 + 0.2 * len(runs), 1)):   # room for the legend
         low, high = ax.get_ylim()
         ax.set_ylim(low, high + room * (high - low))
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper right", fontsize=8, ncol=2 if ax is bottom else 3)
+        ax.legend(loc="upper right", fontsize=8, ncol=columns)
 
 
 def _sines(out: _Writer, ok: List[GoalAnalysis]) -> None:
