@@ -172,8 +172,5 @@ LoopStatistics SampleLoop::statistics() const {
   return s;
 }
 
-void SampleLoop::setActiveGoal(const std::string& goal_id) { active_goal_.set(core_.samples(), goal_id); }
-
-std::string SampleLoop::activeGoal(std::uint64_t index) const { return active_goal_.at(index); }
 
 }  // namespace xystage_driver

@@ -186,39 +186,3 @@ TEST(SampleLoop, RejectsBadConfigurationAndClosedDevice) {
   RecordingLaw law;
   EXPECT_FALSE(loop.attachController(&law, &why));
 }
-
-TEST(SampleLoop, ActiveGoalAppliesFromTheNextSampleAndIsClearedAfterwards) {
-  // Checked on a stopped loop, where "the next sample" does not move while the test sets goals.
-  ScriptedDevice device;
-  device.open(nullptr);
-  SampleLoop loop(device, LoopConfig{});
-  ASSERT_TRUE(loop.start(nullptr));
-  ASSERT_TRUE(loop.waitForSamples(5, 30.0));
-  loop.stop();
-  const std::uint64_t next = loop.statistics().samples;
-  loop.setActiveGoal("goal-a");  // from sample `next` on
-  EXPECT_EQ(loop.activeGoal(next - 1), "");
-  EXPECT_EQ(loop.activeGoal(next), "goal-a");
-  EXPECT_EQ(loop.activeGoal(next + 1000), "goal-a");
-  loop.setActiveGoal("");
-  EXPECT_EQ(loop.activeGoal(next), "") << "the newest call wins";
-}
-
-TEST(ActiveGoalTimeline, NewestChangeAtAnEarlierIndexWinsAndOldEntriesAreForgotten) {
-  ActiveGoalTimeline timeline;
-  timeline.set(100, "a");
-  timeline.set(200, "b");
-  timeline.set(150, "c");  // replaces "b" (from 200) as well: the newest call wins
-  EXPECT_EQ(timeline.at(99), "");
-  EXPECT_EQ(timeline.at(120), "a");
-  EXPECT_EQ(timeline.at(250), "c");
-  // A long history keeps only the latest kHistory changes.
-  for (std::uint64_t k = 0; k < 2 * ActiveGoalTimeline::kHistory; ++k) {
-    timeline.set(1000 + 10 * k, "g" + std::to_string(k));
-  }
-  const std::uint64_t last = 2 * ActiveGoalTimeline::kHistory - 1;
-  EXPECT_EQ(timeline.at(1000 + 10 * last + 5), "g" + std::to_string(last));
-  EXPECT_EQ(timeline.at(1000 + 10 * (last - ActiveGoalTimeline::kHistory + 1)),
-            "g" + std::to_string(last - ActiveGoalTimeline::kHistory + 1));
-  EXPECT_EQ(timeline.at(1000), "") << "changes older than the history are forgotten";
-}

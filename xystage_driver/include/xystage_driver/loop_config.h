@@ -35,6 +35,9 @@ struct SafetyConfig {
   double oscillation_swing = 5.0;            ///< V (0 = detector off)
   std::uint32_t oscillation_reversals = 10;  ///< 2 .. kMaxOscillationReversals
   double oscillation_window = 0.05;          ///< s
+
+  /// Throws xystage_params::ConfigError naming the offending field(s).
+  void validate() const;
 };
 
 struct LoopConfig {
@@ -56,7 +59,8 @@ struct LoopConfig {
   AxisArray rest_voltage{0.0, 0.0};   ///< V, where the stop ramp leaves the output
   SafetyConfig safety;
 
-  /// Throws std::invalid_argument naming the offending field.
+  /// Every rule on these values. Throws xystage_params::ConfigError (a std::invalid_argument) naming the
+  /// offending field(s) as paths in this struct ("spin_margin", "safety.voltage_max[1]").
   void validate() const;
 };
 
