@@ -16,6 +16,7 @@
   <depend>topic_tools</depend>
   <depend>xystage_msgs</depend>
   <exec_depend>actionlib_msgs</exec_depend>
+  <exec_depend>dynamic_reconfigure</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nodelet</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
