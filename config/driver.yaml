@@ -10,6 +10,14 @@ ring_capacity: 65536              # samples buffered between the loop and the pu
 lockstep_start_on_subscriber: false  # lockstep: stay at sample 0 until ~/../samples has a subscriber (a recorder gets every sample)
 initial_voltage: [0.0, 0.0]       # V, output until a command or a controller says otherwise
 
+open_loop:
+  enabled: false                  # follow ~/../voltage_command (V) while no law is attached; off: refused, warned, counted (docs/security.md)
+fault_injection:
+  enabled: false                  # advertise ~inject_fault (simulator only); on only in the test launch files that inject faults
+controller_loss:                  # the control law detached while the driver runs (controller nodelet unloaded)
+  action: hold                    # hold (the last command) | ramp (to stop/rest_voltage over stop/ramp_time)
+  shutdown_after: 5.0             # s (wall clock) with no law attached again, then the driver shuts its manager (the stack) down; 0 = never
+
 stop:                             # when the driver stops (node shutdown, Ctrl-C of roslaunch)
   ramp_time: 0.5                  # s: ramp both outputs from the last command to rest_voltage, controller detached; 0 = hold the last command
   rest_voltage: [0.0, 0.0]        # V the amplifier inputs are left at (0 V: the PZTs unloaded)

@@ -9,6 +9,10 @@
   <arg name="start_manager" default="true" doc="false when an including launch file starts &lt;ns&gt;/manager"/>
   <arg name="required" default="false" doc="true: roslaunch stops everything when the manager or the driver dies (stage.launch)"/>
   <arg name="use_sim_time" default="$(eval pacing == 'lockstep')" doc="true under lockstep, where the driver owns /clock"/>
+  <arg name="open_loop" default="false" doc="true: follow open-loop voltage_command messages (otherwise refused and counted; docs/security.md)"/>
+  <arg name="fault_injection" default="false" doc="true: advertise ~inject_fault (simulator faults, for tests)"/>
+  <arg name="controller_loss" default="hold" doc="hold or ramp (to rest) when the controller's law detaches while the driver runs"/>
+  <arg name="controller_loss_shutdown_after" default="5.0" doc="s without a law after a controller loss until the driver shuts the stack down (0 = never)"/>
   <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files"/>
   <arg name="driver_config" default="$(arg config_dir)/driver.yaml"/>
   <arg name="simulator_config" default="$(arg config_dir)/simulator.yaml"/>
@@ -32,6 +36,10 @@
       <param name="pacing" value="$(arg pacing)"/>
       <param name="lockstep_max_speed" value="$(arg lockstep_max_speed)" type="double"/>
       <param name="simulator/seed" value="$(arg seed)" type="int"/>
+      <param name="open_loop/enabled" value="$(arg open_loop)" type="bool"/>
+      <param name="fault_injection/enabled" value="$(arg fault_injection)" type="bool"/>
+      <param name="controller_loss/action" value="$(arg controller_loss)" type="str"/>
+      <param name="controller_loss/shutdown_after" value="$(arg controller_loss_shutdown_after)" type="double"/>
     </node>
   </group>
 </launch>

@@ -14,6 +14,10 @@
   <arg name="magnification" default="1000.0" doc="stage_viz: path magnification about the stage centre (1000: 1 um drawn as 1 mm)" />
   <arg name="error_magnification" default="100.0" doc="stage_viz: extra magnification of the tracking error in the drawn actual path (1 = true scale)" />
   <arg name="tf_prefix" default="" doc="prefix of this stage's tf frames (set it when two stages share one tf tree)" />
+  <arg name="open_loop" default="false" doc="true: the driver follows open-loop voltage_command messages (anyone on the network could then drive the piezo; docs/security.md)" />
+  <arg name="fault_injection" default="false" doc="true: the driver advertises ~inject_fault (simulator only; tests)" />
+  <arg name="controller_loss" default="hold" doc="hold or ramp (to rest) when the controller's law detaches while the stack runs" />
+  <arg name="controller_loss_shutdown_after" default="5.0" doc="s after a controller loss until the driver shuts the stack down (0 = never)" />
   <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files" />
 
   <!-- driver and controller share one process (the controller's law is called by the 20 kHz loop); under
@@ -25,6 +29,10 @@
     <arg name="lockstep_max_speed" value="$(arg lockstep_max_speed)" />
     <arg name="seed" value="$(arg seed)" />
     <arg name="required" value="true" />
+    <arg name="open_loop" value="$(arg open_loop)" />
+    <arg name="fault_injection" value="$(arg fault_injection)" />
+    <arg name="controller_loss" value="$(arg controller_loss)" />
+    <arg name="controller_loss_shutdown_after" value="$(arg controller_loss_shutdown_after)" />
     <arg name="config_dir" value="$(arg config_dir)" />
   </include>
   <include file="$(find xystage_bringup)/launch/controller.launch">

@@ -108,6 +108,8 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_handoff xystage_driver_core GTest::gtest_main)
   catkin_add_gtest(test_loop_core test/test_loop_core.cpp)
   target_link_libraries(test_loop_core xystage_driver_core GTest::gtest_main)
+  catkin_add_gtest(test_controller_watch test/test_controller_watch.cpp)
+  target_link_libraries(test_controller_watch xystage_driver_core GTest::gtest_main)
   catkin_add_gmock(test_loop_call_order test/test_loop_call_order.cpp)
   target_link_libraries(test_loop_call_order xystage_driver_core GTest::gmock_main)
   # Needs a ROS master: run by the top-level test/driver_params.test (rostest), not by ctest directly.

@@ -2,7 +2,12 @@
 // LoopRegistry under the nodelet's resolved name, and wires the ROS interface (topics, services,
 // diagnostics). Parameters: config/driver.yaml (private), config/simulator.yaml (~simulator),
 // config/plant.yaml (nominal_plant) and config/stage.yaml (stage) in the parent namespace.
+// What it exposes is deliberately small (docs/security.md): voltage_command is followed only with
+// ~open_loop/enabled, ~inject_fault is advertised only with ~fault_injection/enabled, and a controller that goes
+// away makes it hold (or ramp to rest) and, after ~controller_loss/shutdown_after s, shut the stack down.
+#include <atomic>
 #include <cstdio>
+#include <ctime>
 #include <memory>
 #include <mutex>
 #include <sstream>
@@ -18,6 +23,7 @@
 #include <xystage_msgs/ResetFault.h>
 #include <xystage_msgs/VoltageCommand.h>
 
+#include "xystage_driver/controller_watch.h"
 #include "xystage_driver/device_factory.h"
 #include "xystage_driver/loop_host.h"
 #include "xystage_driver/ros_params.h"
@@ -112,10 +118,15 @@ class DriverNodelet : public nodelet::Nodelet {
         nh, publish, *loop_, [name = getName()](std::uint64_t index) { return LoopRegistry::instance().activeGoal(name, index); });
     loop_->addSampleObserver(publisher_.get());
 
+    loadExposure(driver, &defaults);
+    // Subscribed either way: refused commands are counted and warned about, not silently dropped.
     command_sub_ = nh.subscribe("voltage_command", 10, &DriverNodelet::onVoltageCommand, this);
     reset_srv_ = pnh.advertiseService("reset_fault", &DriverNodelet::onResetFault, this);
-    inject_srv_ = pnh.advertiseService("inject_fault", &DriverNodelet::onInjectFault, this);
+    if (fault_injection_) inject_srv_ = pnh.advertiseService("inject_fault", &DriverNodelet::onInjectFault, this);
+    NODELET_INFO("%s: open-loop voltage_command %s; inject_fault %s", getName().c_str(),
+                 open_loop_ ? "ENABLED (~open_loop/enabled)" : "refused", fault_injection_ ? "advertised" : "off");
     setUpDiagnostics(device_->description());
+    watch_timer_ = nh.createWallTimer(ros::WallDuration(kWatchPeriod), [this](const ros::WallTimerEvent&) { watch(); });
 
     // Optional: in lockstep, hold the loop at sample 0 until someone subscribes to `samples` (a recorder
     // then gets every sample from index 0).
@@ -137,6 +148,59 @@ class DriverNodelet : public nodelet::Nodelet {
       return;
     }
     startLoop();
+  }
+
+  // Minimal reads; ros_params.cpp is to take them over (the keys are in config/driver.yaml).
+  void loadExposure(const ParamReader& driver, std::vector<std::string>* defaults) {
+    open_loop_ = driver.child("open_loop").getBool("enabled", false, defaults);
+    fault_injection_ = driver.child("fault_injection").getBool("enabled", false, defaults);
+    const ParamReader loss = driver.child("controller_loss");
+    const std::string action = loss.has("action") ? loss.getString("action") : "hold";
+    if (action != "hold" && action != "ramp") loss.fail("action", "must be 'hold' or 'ramp', got '" + action + "'");
+    ControllerLossConfig c;
+    c.ramp_to_rest = action == "ramp";
+    c.ramp_time = loop_config_.stop_ramp_time;
+    c.rest_voltage = loop_config_.rest_voltage;
+    c.shutdown_after = loss.getDouble("shutdown_after", 5.0, defaults);
+    if (!(c.shutdown_after >= 0.0)) loss.fail("shutdown_after", "must be >= 0 s (0 = never shut down)");
+    watch_ = std::make_unique<ControllerWatch>(c);
+  }
+
+  // Wall timer (a ROS thread): notices a controller that went away, holds or ramps, shuts the stack down.
+  void watch() {
+    if (!loop_ || !loop_->running() || !watch_) return;
+    const Sample s = loop_->latestSample();
+    const double wall = ros::WallTime::now().toSec();
+    const ControllerLossConfig& c = watch_->config();
+    switch (watch_->poll(loop_->controllerAttached(), wall, s.time, s.command)) {
+      case ControllerWatch::Event::kLost:
+        publisher_->setStateFlags(fault::kControllerLost);
+        NODELET_ERROR("%s: the control law detached while the driver runs (controller unloaded?); output %s from "
+                      "%.3f / %.3f V%s", getName().c_str(), c.ramp_to_rest ? "ramps to rest" : "held", s.command[0],
+                      s.command[1], c.shutdown_after > 0.0 ? (", the stack shuts down in " +
+                      std::to_string(c.shutdown_after) + " s unless a controller attaches").c_str() : "");
+        break;
+      case ControllerWatch::Event::kReturned:
+        publisher_->setStateFlags(0);
+        NODELET_INFO("%s: a control law is attached again", getName().c_str());
+        break;
+      case ControllerWatch::Event::kShutdown:
+        NODELET_FATAL("%s: no control law attached for %.1f s (~controller_loss/shutdown_after): shutting the "
+                      "stack down", getName().c_str(), c.shutdown_after);
+        std::fprintf(stderr, "%s: no control law attached for %.1f s: shutting the stack down\n", getName().c_str(),
+                     c.shutdown_after);
+        ros::requestShutdown();  // the manager process ends; stage.launch marks it required
+        break;
+      case ControllerWatch::Event::kNone:
+        break;
+    }
+    // The driver's own command, through the open-loop hand-off (the loop follows commands newer than the detach).
+    if (watch_->lost() && c.ramp_to_rest && !ramp_done_) {
+      std::string why;
+      loop_->setVoltageCommand(watch_->rampCommand(s.time), &why);
+      ramp_done_ = watch_->rampDone(s.time);
+    }
+    if (!watch_->lost()) ramp_done_ = false;
   }
 
   void startLoop() {
@@ -191,8 +255,16 @@ class DriverNodelet : public nodelet::Nodelet {
                     getName().c_str(), describeFaultFlags(stats.fault_flags).c_str(), getName().c_str());
     }
     reported_safe_state_ = safe;
+    const bool lost = watch_ && watch_->lost();
     if (safe) {
       status.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "safe state: " + describeFaultFlags(stats.fault_flags));
+    } else if (lost) {
+      char since[64];
+      const std::time_t t = static_cast<std::time_t>(watch_->lostSinceWall());
+      std::strftime(since, sizeof since, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+      status.summary(diagnostic_msgs::DiagnosticStatus::ERROR,
+                     std::string("no control law attached since ") + since + " (controller gone); output " +
+                         (watch_->config().ramp_to_rest ? "ramped to rest" : "held"));
     } else if (new_lost > 0) {
       status.summary(diagnostic_msgs::DiagnosticStatus::WARN, std::to_string(new_lost) + " samples lost in the hand-off");
     } else if (new_misses > 0) {
@@ -213,6 +285,10 @@ class DriverNodelet : public nodelet::Nodelet {
     status.add("saturated samples y", safety.saturated[kAxisY]);
     status.add("slew-limited samples", safety.slew_limited);
     status.add("safe-state entries", safety.faults);
+    status.add("control law attached", loop_->controllerAttached());
+    status.add("open-loop commands", open_loop_ ? "enabled" : "refused");
+    status.add("refused voltage commands", refused_commands_.load(std::memory_order_relaxed));
+    status.add("fault injection", fault_injection_ ? "advertised" : "off");
     if (loop_config_.pacing == Pacing::kRealtime) {
       status.add("period mean (s)", timing.period_mean);
       status.add("period jitter (s, std)", timing.period_jitter);
@@ -227,6 +303,20 @@ class DriverNodelet : public nodelet::Nodelet {
   }
 
   void onVoltageCommand(const xystage_msgs::VoltageCommand::ConstPtr& msg) {
+    if (!open_loop_) {
+      refused_commands_.fetch_add(1, std::memory_order_relaxed);
+      NODELET_WARN_THROTTLE(1.0, "%s: voltage_command refused: open-loop commands are off (set %s true, launch arg "
+                            "open_loop:=true); %llu refused so far", getName().c_str(),
+                            getPrivateNodeHandle().resolveName("open_loop/enabled").c_str(),
+                            static_cast<unsigned long long>(refused_commands_.load(std::memory_order_relaxed)));
+      return;
+    }
+    if (watch_ && watch_->lost()) {
+      refused_commands_.fetch_add(1, std::memory_order_relaxed);
+      NODELET_WARN_THROTTLE(1.0, "%s: voltage_command refused: the controller went away; the output stays held",
+                            getName().c_str());
+      return;
+    }
     const AxisArray v{msg->voltage[0], msg->voltage[1]};
     std::string why;
     if (!loop_->setVoltageCommand(v, &why)) {
@@ -290,6 +380,7 @@ class DriverNodelet : public nodelet::Nodelet {
   void shutdown() {
     start_timer_.stop();
     diag_timer_.stop();
+    watch_timer_.stop();
     if (registered_) LoopRegistry::instance().remove(getName(), loop_.get());
     registered_ = false;
     if (loop_ && loop_->running()) {
@@ -321,6 +412,13 @@ class DriverNodelet : public nodelet::Nodelet {
   ros::ServiceServer reset_srv_, inject_srv_;
   ros::WallTimer diag_timer_;
   ros::WallTimer start_timer_;
+  ros::WallTimer watch_timer_;
+  static constexpr double kWatchPeriod = 0.002;  // s: also the step of the rest ramp after a controller loss
+  std::unique_ptr<ControllerWatch> watch_;
+  bool ramp_done_ = false;
+  bool open_loop_ = false;
+  bool fault_injection_ = false;
+  std::atomic<std::uint64_t> refused_commands_{0};
   ros::WallTime last_diag_wall_;
   std::uint64_t last_diag_samples_ = 0, last_diag_misses_ = 0, last_diag_lost_ = 0;
   bool reported_safe_state_ = false;

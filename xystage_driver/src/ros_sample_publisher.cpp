@@ -95,7 +95,7 @@ void RosSamplePublisher::publishState(const Sample& s) {
   }
   m->saturated[kAxisX] = (s.flags & fault::kSaturatedX) != 0;
   m->saturated[kAxisY] = (s.flags & fault::kSaturatedY) != 0;
-  m->fault_flags = s.flags;
+  m->fault_flags = s.flags | state_flags_.load(std::memory_order_relaxed);
   const LoopStatistics stats = loop_.statistics();
   m->missed_deadlines = stats.missed_deadlines;
   m->lost_samples = stats.lost_samples;

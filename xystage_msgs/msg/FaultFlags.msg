@@ -11,5 +11,7 @@ uint32 SATURATED_X=256         # X command clamped to the voltage range this sam
 uint32 SATURATED_Y=512         # Y command clamped to the voltage range this sample (not a fault)
 uint32 SLEW_LIMITED=1024       # a command was slew-rate limited this sample (not a fault)
 uint32 DEADLINE_MISSED=2048    # this sample's deadline was missed (real-time pacing only; not a fault)
+uint32 CONTROLLER_LOST=4096    # StageState only: the control law that was attached went away (controller unloaded);
+                              # the driver holds or ramps to rest (driver ~controller_loss; not a fault)
 uint32 SAFE_STATE=65536        # output held in the safe state until a reset is requested
 uint32 flags

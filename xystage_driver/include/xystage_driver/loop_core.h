@@ -58,6 +58,8 @@ class LoopCore {
   std::uint32_t faultFlags() const noexcept { return fault_flags_.load(std::memory_order_relaxed); }
   bool safeState() const noexcept { return safe_flag_.load(std::memory_order_acquire); }
   SafetyCounters safetyCounters() const noexcept { return safety_.counters(); }
+  /// A law is attached or its attach is waiting to be served.
+  bool lawClaimed() const noexcept { return slot_.claimed() != nullptr; }
   Sample latestSample() const noexcept { return latest_.read(); }
   const LoopConfig& config() const noexcept { return config_; }
   Device& device() noexcept { return device_; }

@@ -2,6 +2,7 @@
 // Runs on the SampleLoop's drain thread (never on the loop thread); publishing is thread-safe in roscpp.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -42,6 +43,8 @@ class RosSamplePublisher final : public SampleObserver {
 
   std::uint64_t blocksPublished() const { return blocks_; }
   std::uint32_t samplesSubscribers() const { return samples_pub_.getNumSubscribers(); }
+  /// Bits OR-ed into every StageState.fault_flags from now on (fault::kControllerLost); any thread.
+  void setStateFlags(std::uint32_t flags) { state_flags_.store(flags, std::memory_order_relaxed); }
 
  private:
   void startBlock(const Sample& first, std::uint64_t lost_before);
@@ -56,6 +59,7 @@ class RosSamplePublisher final : public SampleObserver {
   ros::Publisher samples_pub_, state_pub_, joints_pub_, clock_pub_;
   xystage_msgs::SampleBlockPtr block_;
   std::uint64_t blocks_ = 0;
+  std::atomic<std::uint32_t> state_flags_{0};
 };
 
 }  // namespace xystage_driver

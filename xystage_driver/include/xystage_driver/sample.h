@@ -33,6 +33,7 @@ constexpr std::uint32_t kSaturatedX = 1u << 8;
 constexpr std::uint32_t kSaturatedY = 1u << 9;
 constexpr std::uint32_t kSlewLimited = 1u << 10;
 constexpr std::uint32_t kDeadlineMissed = 1u << 11;
+constexpr std::uint32_t kControllerLost = 1u << 12;  // StageState only, set by the driver nodelet (not a fault)
 constexpr std::uint32_t kSafeState = 1u << 16;
 /// Bits that are faults (put the loop into its safe state), as opposed to per-sample status.
 constexpr std::uint32_t kFaultMask =

@@ -59,6 +59,8 @@ class SampleLoop final : public LoopHost {
 
   TimingStatistics timing() const { return pacer_->timing(); }
   SafetyCounters safetyCounters() const { return core_.safetyCounters(); }
+  /// True while a control law is attached (or its attach is being served); any thread.
+  bool controllerAttached() const { return core_.lawClaimed(); }
   /// The latest sample run (a copy).
   Sample latestSample() const { return core_.latestSample(); }
 
