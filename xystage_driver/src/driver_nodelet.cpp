@@ -175,10 +175,16 @@ class DriverNodelet : public nodelet::Nodelet {
     switch (watch_->poll(loop_->controllerAttached(), wall, s.time, s.command)) {
       case ControllerWatch::Event::kLost:
         publisher_->setStateFlags(fault::kControllerLost);
+      {
+        char then[96] = "";
+        if (c.shutdown_after > 0.0) {
+          std::snprintf(then, sizeof then, "; the stack shuts down in %.1f s unless a controller attaches",
+                        c.shutdown_after);
+        }
         NODELET_ERROR("%s: the control law detached while the driver runs (controller unloaded?); output %s from "
                       "%.3f / %.3f V%s", getName().c_str(), c.ramp_to_rest ? "ramps to rest" : "held", s.command[0],
-                      s.command[1], c.shutdown_after > 0.0 ? (", the stack shuts down in " +
-                      std::to_string(c.shutdown_after) + " s unless a controller attaches").c_str() : "");
+                      s.command[1], then);
+      }
         break;
       case ControllerWatch::Event::kReturned:
         publisher_->setStateFlags(0);
