@@ -17,6 +17,7 @@ from xystage_msgs.msg import FaultFlags, VoltageCommand
 import stage_testing as st
 
 HOLD_TOLERANCE = 0.05  # V: a held output moves by the slew of nothing; 10 V commands would move it by volts
+AWAY_FROM_REST = 1.0  # V: the 20 um step needs a few volts on each axis
 SHUTDOWN_MARGIN = 10.0  # s of wall time beyond shutdown_after for the manager to end
 
 
@@ -35,13 +36,16 @@ class ControllerLoss(unittest.TestCase):
     def _value(self, key):
         return {kv.key: kv.value for kv in self.driver_status.values}.get(key)
 
-    def test_unloaded_controller_leaves_the_output_held_refuses_open_loop_and_ends_the_stack(self):
-        st.trajectory_client(timeout=60.0)  # the controller is up and attached
+    def test_unloaded_controller_stops_the_output_refuses_open_loop_and_ends_the_stack(self):
+        client = st.trajectory_client(timeout=60.0)  # the controller is up and attached
         st.wait_for(lambda: self.driver_status is not None and self._value("control law attached") == "True", 30.0,
                     "the driver's diagnostics to show the law attached")
         manager_pid = st.node_pid(st.NS + "/manager")
         self.assertIsNotNone(manager_pid)
+        # away from rest first, so that holding and ramping to rest differ by volts
+        st.run_goal(client, st.step_goal(x=20e-6, y=20e-6, duration=0.05))
         before = self.state.wait_alive()
+        self.assertGreater(min(before.command), AWAY_FROM_REST, f"command {before.command} at the step")
 
         rospy.wait_for_service(st.NS + "/manager/unload_nodelet", 10.0)
         unload = rospy.ServiceProxy(st.NS + "/manager/unload_nodelet", NodeletUnload)
@@ -53,9 +57,12 @@ class ControllerLoss(unittest.TestCase):
             self.command.publish(VoltageCommand(voltage=[10.0, 10.0]))
             time.sleep(0.05)
         after = self.state.wait_alive()
+        ramp = rospy.get_param("~action", "hold") == "ramp"
+        target = [0.0, 0.0] if ramp else before.command  # stop/rest_voltage of config/driver.yaml
         for a in range(2):
-            self.assertLess(abs(after.command[a] - before.command[a]), HOLD_TOLERANCE,
-                            f"axis {a}: output {after.command[a]:.3f} V, was {before.command[a]:.3f} V at hold")
+            self.assertLess(abs(after.command[a] - target[a]), HOLD_TOLERANCE,
+                            f"axis {a}: output {after.command[a]:.3f} V, expected {target[a]:.3f} V "
+                            f"({'ramped to rest' if ramp else 'held'}); {before.command[a]:.3f} V before the unload")
         self.assertTrue(after.fault_flags & FaultFlags.CONTROLLER_LOST, f"fault_flags {after.fault_flags}")
 
         st.wait_for(lambda: self.driver_status is not None and
