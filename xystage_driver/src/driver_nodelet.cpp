@@ -5,6 +5,7 @@
 // What it exposes is deliberately small (docs/security.md): voltage_command is followed only with
 // ~open_loop/enabled, ~inject_fault is advertised only with ~fault_injection/enabled, and a controller that goes
 // away makes it hold (or ramp to rest) and, after ~controller_loss/shutdown_after s, shut the stack down.
+// (Over 400 lines: one nodelet's ROS wiring; the decisions live in ROS-free classes, ControllerWatch among them.)
 #include <atomic>
 #include <cstdio>
 #include <ctime>
