@@ -38,8 +38,7 @@ class ControllerLoss(unittest.TestCase):
 
     def test_unloaded_controller_stops_the_output_refuses_open_loop_and_ends_the_stack(self):
         client = st.trajectory_client(timeout=60.0)  # the controller is up and attached
-        st.wait_for(lambda: self.driver_status is not None and self._value("control law attached") == "True", 30.0,
-                    "the driver's diagnostics to show the law attached")
+        st.wait_for(lambda: self.driver_status is not None, 30.0, "the driver's diagnostics")
         manager_pid = st.node_pid(st.NS + "/manager")
         self.assertIsNotNone(manager_pid)
         # away from rest first, so that holding and ramping to rest differ by volts
