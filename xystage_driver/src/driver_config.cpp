@@ -31,6 +31,10 @@ void DriverConfig::validate() const {
   nested("stage.", [&] { stage.validate(); });
   for (int a = 0; a < kAxisCount; ++a) nested(element("calibration", a) + ".", [&] { calibration[a].validate(); });
   require(std::isfinite(position_margin) && position_margin >= 0.0, "position_margin", "must be >= 0 m");
+  require(exposure.controller_loss_action == "hold" || exposure.controller_loss_action == "ramp",
+          "exposure.controller_loss_action", "must be 'hold' or 'ramp'");
+  require(std::isfinite(exposure.controller_loss_shutdown_after) && exposure.controller_loss_shutdown_after >= 0.0,
+          "exposure.controller_loss_shutdown_after", "must be >= 0 s (0 = never shut down)");
   nested("loop.", [&] { loop.validate(); });
   if (backend == "simulator") nested("simulator.", [&] { simulator.validate(); });
   if (backend == "comedi") {

@@ -102,7 +102,7 @@ class DriverNodelet : public nodelet::Nodelet {
         nh, publish, *loop_, [name = getName()](std::uint64_t index) { return LoopRegistry::instance().activeGoal(name, index); });
     loop_->addSampleObserver(publisher_.get());
 
-    loadExposure(driver, &defaults);
+    useExposure(config.exposure);
     // Subscribed either way: refused commands are counted and warned about, not silently dropped.
     command_sub_ = nh.subscribe("voltage_command", 10, &DriverNodelet::onVoltageCommand, this);
     reset_srv_ = pnh.advertiseService("reset_fault", &DriverNodelet::onResetFault, this);
@@ -132,19 +132,14 @@ class DriverNodelet : public nodelet::Nodelet {
     startLoop();
   }
 
-  // Minimal reads; ros_params.cpp is to take them over (the keys are in config/driver.yaml).
-  void loadExposure(const ParamReader& driver, std::vector<std::string>* defaults) {
-    open_loop_ = driver.child("open_loop").getBool("enabled", false, defaults);
-    fault_injection_ = driver.child("fault_injection").getBool("enabled", false, defaults);
-    const ParamReader loss = driver.child("controller_loss");
-    const std::string action = loss.has("action") ? loss.getString("action") : "hold";
-    if (action != "hold" && action != "ramp") loss.fail("action", "must be 'hold' or 'ramp', got '" + action + "'");
+  void useExposure(const ExposureConfig& e) {
+    open_loop_ = e.open_loop_enabled;
+    fault_injection_ = e.fault_injection_enabled;
     ControllerLossConfig c;
-    c.ramp_to_rest = action == "ramp";
+    c.ramp_to_rest = e.controller_loss_action == "ramp";
     c.ramp_time = loop_config_.stop_ramp_time;
     c.rest_voltage = loop_config_.rest_voltage;
-    c.shutdown_after = loss.getDouble("shutdown_after", 5.0, defaults);
-    if (!(c.shutdown_after >= 0.0)) loss.fail("shutdown_after", "must be >= 0 s (0 = never shut down)");
+    c.shutdown_after = e.controller_loss_shutdown_after;
     watch_ = std::make_unique<ControllerWatch>(c);
   }
 

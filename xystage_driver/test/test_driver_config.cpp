@@ -138,3 +138,17 @@ TEST(DriverConfig, DeriveCopiesTheStageIntoTheSafetyLayerWithTheMargin) {
   EXPECT_EQ(decimation(0.0, 5e-5), 0u);
   EXPECT_EQ(decimation(1e6, 5e-5), 1u);
 }
+
+TEST(DriverConfig, ExposureRulesNameTheirFieldAndDefaultsExposeNothing) {
+  // Given the shipped defaults: no open-loop commands, no fault injection (docs/security.md).
+  const DriverConfig defaults;
+  EXPECT_FALSE(defaults.exposure.open_loop_enabled);
+  EXPECT_FALSE(defaults.exposure.fault_injection_enabled);
+  EXPECT_EQ(defaults.exposure.controller_loss_action, "hold");
+  // When a loss action or a shutdown delay is malformed, then the refusal names exactly that field.
+  EXPECT_EQ(refusal([](DriverConfig& c) { c.exposure.controller_loss_action = "explode"; }),
+            Fields{"exposure.controller_loss_action"});
+  EXPECT_EQ(refusal([](DriverConfig& c) { c.exposure.controller_loss_shutdown_after = -1.0; }),
+            Fields{"exposure.controller_loss_shutdown_after"});
+  EXPECT_EQ(refusal([](DriverConfig& c) { c.exposure.controller_loss_action = "ramp"; }), Fields{});
+}

@@ -23,6 +23,15 @@ struct PublishRates {
   double diagnostic_period = 1.0;        ///< s, wall clock
 };
 
+/// What the driver exposes beyond the controller's action (docs/security.md), and what it does when the
+/// controller goes away.
+struct ExposureConfig {
+  bool open_loop_enabled = false;        ///< follow voltage_command (only while no law is attached)
+  bool fault_injection_enabled = false;  ///< advertise ~inject_fault (simulator only)
+  std::string controller_loss_action = "hold";  ///< hold | ramp (to stop/rest_voltage over stop/ramp_time)
+  double controller_loss_shutdown_after = 5.0;  ///< s (wall) after a controller loss until the stack stops (0 = never)
+};
+
 struct DriverConfig {
   std::string backend = "simulator";  ///< simulator | comedi
   DeviceLimits stage;                 ///< config/stage.yaml
@@ -34,6 +43,7 @@ struct DriverConfig {
   ComediConfig comedi;                ///< used when backend is comedi
   PublishRates publish;
   bool lockstep_start_on_subscriber = false;
+  ExposureConfig exposure;
 
   /// Copies the shared values into the parts: stage limits and calibration into the loop's safety layer
   /// (position range = travel +- position_margin), the simulator and the comedi backend; the loop's sample
