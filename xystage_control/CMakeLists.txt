@@ -12,6 +12,7 @@ find_package(catkin REQUIRED COMPONENTS
   roscpp
   xystage_driver
   xystage_msgs
+  xystage_params
 )
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
@@ -21,7 +22,7 @@ generate_dynamic_reconfigure_options(cfg/Gains.cfg)
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES xystage_control_core xystage_controller_nodelet
-  CATKIN_DEPENDS actionlib dynamic_reconfigure nodelet pluginlib roscpp xystage_driver xystage_msgs
+  CATKIN_DEPENDS actionlib dynamic_reconfigure nodelet pluginlib roscpp xystage_driver xystage_msgs xystage_params
   DEPENDS EIGEN3
 )
 
@@ -92,7 +93,8 @@ if(CATKIN_ENABLE_TESTING)
   # The ROS side of the gain table: the generated GainsConfig names the same parameters (no ROS master needed).
   catkin_add_gtest(test_controller_config test/test_controller_config.cpp src/controller_config.cpp)
   target_include_directories(test_controller_config PRIVATE src)
-  target_link_libraries(test_controller_config xystage_control_core ${catkin_LIBRARIES} GTest::gtest_main)
+  target_link_libraries(test_controller_config xystage_control_core ${catkin_LIBRARIES} yaml-cpp GTest::gtest_main)
+  target_compile_definitions(test_controller_config PRIVATE XYSTAGE_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../config")
   add_dependencies(test_controller_config ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
   # In-process integration: SimulatedStage + SteppedLoop (stepped LoopCore), all effects on, fixed seed.
   catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp)

@@ -10,6 +10,7 @@
 
   <buildtool_depend>catkin</buildtool_depend>
   <depend>xystage_driver</depend>
+  <depend>xystage_params</depend>
   <depend>xystage_msgs</depend>
   <depend>roscpp</depend>
   <depend>nodelet</depend>

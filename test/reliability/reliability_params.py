@@ -2,7 +2,7 @@
 """rostest: every node started with a malformed parameter file -- a missing key, a wrong type, an
 out-of-range value, a cross-constraint -- REFUSES TO START: the process exits by itself with a non-zero
 status (driver_node, model_node, `nodelet load`), the nodelet is not in its manager's list, nothing
-crashes, and the one message it prints names the key (and, for the driver and the model, the file).
+crashes, and the one message it prints names the full key and the file it came from.
 
 Each case loads the real config/*.yaml into a fresh namespace as the launch files do (each file's content
 plus a config_file parameter naming it), breaks one key, starts the node there and waits for it to exit."""
@@ -44,7 +44,11 @@ def mutate(tree, path, value):
     return tree
 
 
-# (file, key path, bad value, what is wrong): the driver's own file and the simulator's (under ~simulator).
+# Eq. (37)'s denominator with its constant term negated: one real pole at about +12.7 rad/s.
+UNSTABLE_DENOMINATOR = [1.0, 3.206e4, 4.279e9, 2.773e13, -3.518e14]
+
+# (file, key path, bad value, what is wrong): the driver's own file, the simulator's (under ~simulator) and
+# plant.yaml.
 DRIVER_CASES = [
     ("driver.yaml", "backend", MISSING, "missing"),
     ("driver.yaml", "backend", "banana", "unknown backend"),
@@ -75,6 +79,10 @@ DRIVER_CASES = [
     ("simulator.yaml", "quantisation/dac_bits", 64, "too many bits"),
     ("simulator.yaml", "creep/tau_min", 0.0, "zero"),
     ("simulator.yaml", "mismatch/enabled", "yes please", "wrong type"),
+    # The plant the simulator is built on: unstable (a negative constant term: one pole in the right
+    # half-plane, the simulator would diverge to NaN) or improper (numerator degree 5 > 4).
+    ("plant.yaml", "nominal_plant/x/denominator", UNSTABLE_DENOMINATOR, "unstable (a pole with Re > 0)"),
+    ("plant.yaml", "nominal_plant/y/numerator", [1.0e-6] * 6, "improper"),
 ]
 
 
@@ -106,7 +114,8 @@ CONTROLLER_CASES = [
     ("controller.yaml", "y/ki", -3.0e8, "negative"),
     ("controller.yaml", "x/kd", float("nan"), "NaN"),
     ("controller.yaml", "x/anti_windup", "sometimes", "unknown strategy"),
-    ("controller.yaml", "y/notch1", {"frequency": 340.0, "width": 50.0, "depth": 1.5}, "depth outside 0..1", "depth"),
+    ("controller.yaml", "y/notch1/depth", 1.5, "depth outside 0..1 (notch at 340 Hz)", None,
+     {"y/notch1": {"frequency": 340.0, "width": 50.0, "depth": 1.5}}),
     ("controller.yaml", "gain_design/crossover_frequency", 20000.0, "above Nyquist"),
     ("controller.yaml", "gain_design/phase_margin", 120.0, "unreachable"),
     ("controller.yaml", "trajectory/max_frequency", -1.0, "negative"),
@@ -114,6 +123,10 @@ CONTROLLER_CASES = [
     ("controller.yaml", "trajectory/default_cycles", "five", "wrong type"),  # (5.5: roscpp rounds it to 6)
     ("controller.yaml", "trajectory/max_following_error", -1e-6, "negative"),
     ("controller.yaml", "feedback_period", 0.0, "zero"),
+    ("controller.yaml", "loop_timeout", -1.0, "negative"),
+    ("controller.yaml", "trajectory/voltage_headroom", 6.0, "wider than half the 0..10 V range"),
+    ("plant.yaml", "nominal_plant/x/denominator", UNSTABLE_DENOMINATOR, "unstable (a pole with Re > 0)"),
+    ("plant.yaml", "nominal_plant/y/numerator", [1.0e-6] * 6, "improper"),
     ("plant.yaml", "nominal_plant/x/numerator", MISSING, "missing"),
     ("plant.yaml", "nominal_plant/sample_period", -5e-5, "negative"),
     ("stage.yaml", "stage/travel_max", [41e-6], "one element"),
@@ -208,6 +221,8 @@ def run_driver_case(index, file, path, value):
     elif file == "simulator.yaml":
         simulator = mutate(simulator, path, value)
     plant, stage = load("plant.yaml"), load("stage.yaml")
+    if file == "plant.yaml":
+        plant = mutate(plant, path, value)
     with_sources(ns, [("/nominal_plant", "plant.yaml", plant["nominal_plant"]),
                       ("/stage", "stage.yaml", stage["stage"]), ("/driver", "driver.yaml", driver),
                       ("/driver/simulator", "simulator.yaml", simulator)])
@@ -244,8 +259,9 @@ def run_controller_case(index, file, path, value):
     files = {name: load(name) for name in ("controller.yaml", "plant.yaml", "stage.yaml")}
     if file is not None:
         files[file] = mutate(files[file], path, value)
-    rospy.set_param(ns, dict(files["plant.yaml"], **files["stage.yaml"]))
-    rospy.set_param(ns + "/controller", files["controller.yaml"])
+    with_sources(ns, [("/nominal_plant", "plant.yaml", files["plant.yaml"]["nominal_plant"]),
+                      ("/stage", "stage.yaml", files["stage.yaml"]["stage"]),
+                      ("/controller", "controller.yaml", files["controller.yaml"])])
     manager = Process(["rosrun", "nodelet", "nodelet", "manager", "__name:=manager", f"__ns:={ns}"])
     try:
         if nodelets(ns + "/manager") is None:
@@ -265,9 +281,13 @@ def run_controller_case(index, file, path, value):
 
 def key_of(name, file, path, ns_index):
     """The text the refusal must contain: the full key for the driver and the model, the last part otherwise."""
+    if file in ("plant.yaml", "stage.yaml"):  # in the stage's namespace, shared by the driver and the controller
+        return f"/param_case_{'c' if name == 'controller' else ''}{ns_index}/{path}"
     if name == "driver":
         where = "/driver/simulator/" if file == "simulator.yaml" else "/driver/"
         return f"/param_case_{ns_index}{where}{path}"
+    if name == "controller":
+        return f"/param_case_c{ns_index}/controller/{path}"
     if name == "model":  # up to the first list position (the model writes those as [i])
         parts = path.split("/")
         return f"/param_case_m{ns_index}/model/" + "/".join(parts[:next((i for i, p in enumerate(parts) if p.isdigit()),
@@ -287,11 +307,16 @@ class Params(unittest.TestCase):
                 crashed += outcome.crashed
                 tally.case(f"{name} starts with the repository's files", outcome.running and not outcome.message,
                            f"-> exit {outcome.code}, listed {outcome.listed}: {outcome.message[-160:]!r}")
-            for index, (file, path, value, what, *word) in enumerate(cases):
-                outcome = runner(index, file, path, value)
+            for index, (file, path, value, what, *extra) in enumerate(cases):
+                word, setting = (extra + [None, None])[:2]  # the text to find (default: the key); what to set
+                if setting:  # a whole sub-tree set at once (a notch's three keys), `path` the one that is wrong
+                    (set_path, set_value), = setting.items()
+                    outcome = runner(index, file, set_path, set_value)
+                else:
+                    outcome = runner(index, file, path, value)
                 crashed += outcome.crashed
-                key = word[0] if word else key_of(name, file, path, index)  # the message must name it ...
-                source = file if name in ("driver", "model") else ""        # ... and the file it came from
+                key = word or key_of(name, file, path, index)  # the message must name it ...
+                source = file                                  # ... and the file it came from
                 tally.case(f"{name} {file}:{path} {what}",
                            outcome.refused and key in outcome.message and source in outcome.message,
                            f"-> exit {outcome.code}, listed {outcome.listed}, manager alive {outcome.manager_alive}: "

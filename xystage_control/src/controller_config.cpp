@@ -2,143 +2,69 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <map>
 #include <stdexcept>
-#include <type_traits>
+#include <utility>
 
 #include <boost/any.hpp>
 
 #include "xystage_control/gain_table.h"
 #include "xystage_control/loop_design.h"
-#include "xystage_control/simulated_session.h"  // defaultGainSet, GainDesign
+#include "xystage_driver/ros_params.h"  // loadNominalPlants, loadStageLimits
+#include "xystage_params/ros_param_tree.h"
 
 namespace xystage_control {
+
+using xystage_params::Bindings;
+using xystage_params::ConfigError;
+using xystage_params::nested;
+using xystage_params::Section;
+
 namespace {
 
 const char* const kAxisNames[2] = {"x", "y"};
 
-/// A required parameter: missing or of the wrong type is an error naming the full parameter name.
-template <class T>
-T required(const ros::NodeHandle& nh, const std::string& name) {
-  T value;
-  if (!nh.getParam(name, value)) {
-    throw std::runtime_error("missing or malformed required parameter " + nh.resolveName(name));
+void loadTrajectory(const Section& t, TrajectorySettings& s) {
+  t.optional("voltage_headroom", s.voltage_headroom);
+  t.optional("max_frequency", s.max_frequency);
+  t.optional("max_harmonic_frequency", s.max_harmonic_frequency);
+  t.optional("max_duration", s.max_duration);
+  t.optional("default_step_duration", s.default_step_duration);
+  // Counts are std::int64_t in the struct; the loader reads int.
+  for (const auto& [key, field] : {std::pair<const char*, std::int64_t*>{"default_cycles", &s.default_cycles},
+                                   std::pair<const char*, std::int64_t*>{"default_settling_cycles", &s.default_settling_cycles},
+                                   std::pair<const char*, std::int64_t*>{"default_harmonics", &s.default_harmonics}}) {
+    int v = static_cast<int>(*field);
+    t.optional(key, v);
+    *field = v;
   }
-  return value;
+  t.optional("min_settling_time", s.min_settling_time);
+  t.optional("approach_speed", s.approach_speed);
+  t.optional("min_approach_time", s.min_approach_time);
+  t.optional("step_pre_hold", s.step_pre_hold);
 }
 
-/// An optional parameter: its default when absent. Present but of the wrong type (a string for a gain, 5.0
-/// for a count) is an error naming the parameter, never a silent fall-back to the default.
-template <class T>
-T optional(const ros::NodeHandle& nh, const std::string& name, const T& fallback, bool* given = nullptr) {
-  T value;
-  const bool found = nh.getParam(name, value);
-  if (given != nullptr) *given = found;
-  if (!found && nh.hasParam(name)) {
-    throw std::runtime_error("parameter " + nh.resolveName(name) + " has the wrong type (expected " +
-                             (std::is_same<T, std::string>::value ? "a string"
-                              : std::is_same<T, int>::value   ? "an integer"
-                                                              : "a number") + ")");
-  }
-  if (!found) value = fallback;
-  return value;
-}
-
-/// A list of numbers. YAML 1.1 (PyYAML, rosparam) reads an exponent without a sign, such as 3.206e4 in
-/// config/plant.yaml, as a string; such entries are accepted when the whole string is a number.
-std::vector<double> numberList(const ros::NodeHandle& nh, const std::string& name) {
-  XmlRpc::XmlRpcValue list;
-  if (!nh.getParam(name, list)) throw std::runtime_error("missing required parameter " + nh.resolveName(name));
-  if (list.getType() != XmlRpc::XmlRpcValue::TypeArray) {
-    throw std::runtime_error("parameter " + nh.resolveName(name) + " must be a list of numbers");
-  }
-  std::vector<double> values;
-  for (int i = 0; i < list.size(); ++i) {
-    XmlRpc::XmlRpcValue& v = list[i];
-    switch (v.getType()) {
-      case XmlRpc::XmlRpcValue::TypeDouble: values.push_back(static_cast<double>(v)); break;
-      case XmlRpc::XmlRpcValue::TypeInt: values.push_back(static_cast<int>(v)); break;
-      case XmlRpc::XmlRpcValue::TypeString: {
-        const std::string text = static_cast<std::string>(v);
-        std::size_t used = 0;
-        double number = 0.0;
-        try {
-          number = std::stod(text, &used);
-        } catch (const std::exception&) {
-          used = 0;
-        }
-        if (used == 0 || used != text.size()) {
-          throw std::runtime_error("parameter " + nh.resolveName(name) + "[" + std::to_string(i) + "] is not a number: '" + text + "'");
-        }
-        values.push_back(number);
-        break;
-      }
-      default:
-        throw std::runtime_error("parameter " + nh.resolveName(name) + "[" + std::to_string(i) + "] is not a number");
-    }
-  }
-  return values;
-}
-
-AxisArray axisPair(const ros::NodeHandle& nh, const std::string& name) {
-  const std::vector<double> v = numberList(nh, name);
-  if (v.size() != 2 || !std::isfinite(v[0]) || !std::isfinite(v[1])) {
-    throw std::runtime_error("parameter " + nh.resolveName(name) + " must be a list of two finite numbers [x, y]");
-  }
-  return {v[0], v[1]};
-}
-
-xystage_driver::TransferFunction plantFromParameters(const ros::NodeHandle& nh, const std::string& axis) {
-  const std::string base = "nominal_plant/" + axis;
-  try {
-    return xystage_driver::TransferFunction(numberList(nh, base + "/numerator"), numberList(nh, base + "/denominator"));
-  } catch (const std::invalid_argument& e) {
-    throw std::runtime_error("parameter " + nh.resolveName(base) + ": " + e.what());
-  }
-}
-
-TrajectorySettings trajectorySettings(const ros::NodeHandle& nh, const ros::NodeHandle& t, double ts) {
-  TrajectorySettings s;
-  s.sample_period = ts;
-  s.travel_min = axisPair(nh, "stage/travel_min");
-  s.travel_max = axisPair(nh, "stage/travel_max");
-  s.voltage_min = axisPair(nh, "stage/voltage_min");
-  s.voltage_max = axisPair(nh, "stage/voltage_max");
-  s.voltage_headroom = optional(t, "voltage_headroom", s.voltage_headroom);
-  s.max_frequency = optional(t, "max_frequency", s.max_frequency);
-  s.max_harmonic_frequency = optional(t, "max_harmonic_frequency", s.max_harmonic_frequency);
-  s.max_duration = optional(t, "max_duration", s.max_duration);
-  s.default_step_duration = optional(t, "default_step_duration", s.default_step_duration);
-  s.default_cycles = optional(t, "default_cycles", static_cast<int>(s.default_cycles));
-  s.default_settling_cycles = optional(t, "default_settling_cycles", static_cast<int>(s.default_settling_cycles));
-  s.min_settling_time = optional(t, "min_settling_time", s.min_settling_time);
-  s.default_harmonics = optional(t, "default_harmonics", static_cast<int>(s.default_harmonics));
-  s.approach_speed = optional(t, "approach_speed", s.approach_speed);
-  s.min_approach_time = optional(t, "min_approach_time", s.min_approach_time);
-  s.step_pre_hold = optional(t, "step_pre_hold", s.step_pre_hold);
-  return s;
-}
-
-/// One axis's gains through the gain table: each key under `ax`, or its fallback (the derived value of
-/// `derived`, or the table's fixed default).
-PidGains axisGains(const ros::NodeHandle& ax, PidGains derived, GainSources* sources) {
+/// One axis's gains through the gain table (the single naming of the gains): each key under the axis's
+/// namespace, or its fallback (the derived value of `derived`, or the table's fixed default), logged.
+PidGains loadAxisGains(const Section& ax, PidGains derived, GainSources* sources) {
   PidGains g = derived;
   const GainTable& table = gainTable();
   for (std::size_t i = 0; i < table.size(); ++i) {
     const GainField& f = table[i];
     const double fallback = f.fallback == GainField::Fallback::kDerived ? f.get(derived) : f.fixed;
-    bool given = false;
+    const bool given = ax.has(f.key);
     if (f.kind == GainField::Kind::kAntiWindup) {
-      const std::string name = optional<std::string>(ax, f.key, antiWindupName(static_cast<AntiWindup>(static_cast<int>(fallback))), &given);
+      std::string name = antiWindupName(static_cast<AntiWindup>(static_cast<int>(fallback)));
+      ax.optional(f.key, name);
       AntiWindup a;
-      if (!antiWindupFromName(name, &a)) {
-        throw std::runtime_error("parameter " + ax.resolveName(f.key) +
-                                 " must be back_calculation or conditional_integration, got '" + name + "'");
-      }
+      if (!antiWindupFromName(name, &a)) ax.fail(f.key, "must be back_calculation or conditional_integration");
       f.set(g, static_cast<double>(a));
     } else {
-      f.set(g, optional(ax, f.key, fallback, &given));
+      double v = fallback;
+      ax.optional(f.key, v);
+      f.set(g, v);
     }
     (*sources)[i] = given ? GainSource::kYaml
                     : f.fallback == GainField::Fallback::kDerived ? GainSource::kDerived
@@ -149,70 +75,104 @@ PidGains axisGains(const ros::NodeHandle& ax, PidGains derived, GainSources* sou
 
 }  // namespace
 
-ControllerConfig loadControllerConfig(const ros::NodeHandle& nh, const ros::NodeHandle& pnh) {
-  ControllerConfig c;
-  const double ts = c.sample_period = required<double>(nh, "nominal_plant/sample_period");
-  if (!(ts > 0.0)) throw std::runtime_error("parameter " + nh.resolveName("nominal_plant/sample_period") + " must be > 0 s");
-  const std::array<xystage_driver::TransferFunction, 2> nominal{plantFromParameters(nh, "x"), plantFromParameters(nh, "y")};
+void ControllerSettings::validate() const {
+  xystage_params::require(sample_period > 0.0 && std::isfinite(sample_period), "sample_period", "must be > 0 s");
+  nested("trajectory.", [&] { trajectory.validate(); });
+  nested("supervisor.", [&] { supervisor.validate(); });
+  nested("gain_design.", [&] { gain_design.validate(sample_period); });
+  for (int a = 0; a < 2; ++a) nested(std::string(kAxisNames[a]) + ".", [&] { axes[a].validate(sample_period); });
+  xystage_params::require(loop_timeout > 0.0 && std::isfinite(loop_timeout), "loop_timeout", "must be > 0 s");
+  xystage_params::require(!loop_name.empty(), "loop_name", "must name the driver's sample loop");
+}
 
-  const ros::NodeHandle t(pnh, "trajectory");
-  const TrajectorySettings s = trajectorySettings(nh, t, ts);
-  try {
-    c.builder = std::make_unique<TrajectoryBuilder>(
-        s, std::array<InverseModel, 2>{InverseModel(nominal[0], ts), InverseModel(nominal[1], ts)});
-  } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(std::string("parameters under ") + t.getNamespace() + ": " + e.what());
+ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, const std::string& controller) {
+  Bindings b;
+  ControllerSettings s;
+
+  // nominal_plant/ and stage/: the driver's readers (one reader of each for every package).
+  const Section nominal = tree.section("nominal_plant", &b);
+  nominal.get("sample_period", s.sample_period);
+  for (const char* f : {"trajectory.sample_period", "gain_design.sample_period"}) nominal.bind("sample_period", f);
+  const std::array<xystage_driver::TransferFunction, 2> plants =
+      xystage_driver::loadNominalPlants(tree.section("nominal_plant", &b, "nominal."));
+  const xystage_driver::DeviceLimits stage = xystage_driver::loadStageLimits(tree.section("stage", &b, "stage."));
+  const Section st = tree.section("stage", &b);
+  s.trajectory.sample_period = s.sample_period;
+  s.trajectory.travel_min = stage.travel_min;
+  s.trajectory.travel_max = stage.travel_max;
+  s.trajectory.voltage_min = stage.voltage_min;
+  s.trajectory.voltage_max = stage.voltage_max;
+  for (const char* k : {"travel_min", "travel_max", "voltage_min", "voltage_max"}) st.bind(k, std::string("trajectory.") + k);
+  s.gain_design.output_min = std::min(stage.voltage_min[0], stage.voltage_min[1]);
+  s.gain_design.output_max = std::max(stage.voltage_max[0], stage.voltage_max[1]);
+  st.bind("voltage_min", "gain_design.output_min");
+  st.bind("voltage_max", "gain_design.output_max");
+  for (int a = 0; a < 2; ++a) {
+    s.axes[a].output_min = stage.voltage_min[a];
+    s.axes[a].output_max = stage.voltage_max[a];
+    st.bind("voltage_min", std::string(kAxisNames[a]) + ".output_min");
+    st.bind("voltage_max", std::string(kAxisNames[a]) + ".output_max");
   }
-  c.supervisor.max_following_error = optional(t, "max_following_error", 5.0e-6);
-  if (!(c.supervisor.max_following_error >= 0.0) || !std::isfinite(c.supervisor.max_following_error)) {
-    throw std::runtime_error("parameter " + t.resolveName("max_following_error") + " must be >= 0 m (0 = off)");
-  }
-  c.supervisor.feedback_period = optional(pnh, "feedback_period", 0.1);
-  if (!(c.supervisor.feedback_period > 0.0) || c.supervisor.feedback_period > 10.0) {
-    throw std::runtime_error("parameter " + pnh.resolveName("feedback_period") + " must be in (0, 10] s");
-  }
-  c.loop_timeout = optional(pnh, "loop_timeout", 10.0);
-  c.loop_name = optional<std::string>(pnh, "loop", nh.resolveName("driver"));
+
+  // controller.yaml.
+  const Section c = tree.section(controller, &b);
+  const Section t = c.child("trajectory", "trajectory.");
+  loadTrajectory(t, s.trajectory);
+  t.optional("max_following_error", s.supervisor.max_following_error, "supervisor.max_following_error");
+  c.optional("feedback_period", s.supervisor.feedback_period, "supervisor.feedback_period");
+  c.optional("loop_timeout", s.loop_timeout);
+  s.loop_name = tree.fullKey("driver");
+  c.optional("loop", s.loop_name, "loop_name");
+  const Section d = c.child("gain_design", "gain_design.");
+  d.optional("crossover_frequency", s.gain_design.crossover_frequency);
+  d.optional("phase_margin", s.gain_design.phase_margin);
+  tree.validate(s, b);  // what the gain design needs (the axes still hold valid zero gains)
 
   // Gains: the design rule on the nominal plant, unless a gain is given explicitly in controller.yaml.
-  GainDesign design;
-  const ros::NodeHandle d(pnh, "gain_design");
-  design.crossover_frequency = optional(d, "crossover_frequency", design.crossover_frequency);
-  design.phase_margin = optional(d, "phase_margin", design.phase_margin);
-  if (!(design.crossover_frequency > 0.0) || !(design.crossover_frequency < 0.5 / ts)) {
-    throw std::runtime_error("parameter " + d.resolveName("crossover_frequency") + " must be in (0, " +
-                             std::to_string(0.5 / ts) + ") Hz, below the loop's Nyquist frequency");
-  }
-  if (!(design.phase_margin > 0.0) || !(design.phase_margin < 90.0)) {
-    throw std::runtime_error("parameter " + d.resolveName("phase_margin") + " must be in (0, 90) deg (a PI has less than 90)");
-  }
-  design.output_min = std::min(s.voltage_min[0], s.voltage_min[1]);
-  design.output_max = std::max(s.voltage_max[0], s.voltage_max[1]);
   PidParameterSet derived;
   try {
-    derived = defaultGainSet(nominal, ts, design);
+    derived = defaultGainSet(plants, s.sample_period, s.gain_design);
   } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(std::string("parameters under ") + d.getNamespace() + ": " + e.what());
+    throw tree.explain(ConfigError(std::vector<std::string>{"gain_design.crossover_frequency", "gain_design.phase_margin"},
+                                   std::string("no PI gains on the nominal plant: ") + e.what()), b);
   }
+  std::array<GainSources, 2> sources{};
   for (int a = 0; a < 2; ++a) {
-    const ros::NodeHandle ax(pnh, kAxisNames[a]);
     PidGains base = derived[a].gains;
-    base.output_min = s.voltage_min[a];
-    base.output_max = s.voltage_max[a];
-    GainSources sources{};
-    const PidGains g = axisGains(ax, base, &sources);
+    base.output_min = s.axes[a].output_min;
+    base.output_max = s.axes[a].output_max;
+    s.axes[a] = loadAxisGains(c.child(kAxisNames[a], std::string(kAxisNames[a]) + "."), base, &sources[a]);
+  }
+  tree.validate(s, b);
+
+  ControllerConfig config;
+  config.sample_period = s.sample_period;
+  config.loop_name = s.loop_name;
+  config.loop_timeout = s.loop_timeout;
+  config.supervisor = s.supervisor;
+  auto inverseOf = [&](int a) {
     try {
-      c.gains[a] = PidParameters::make(g, ts);
-    } catch (const std::invalid_argument& e) {
-      throw std::runtime_error("parameters under " + ax.getNamespace() + ": " + e.what());
+      return InverseModel(plants[a], s.sample_period);
+    } catch (const std::invalid_argument& e) {  // zero DC gain: nothing to invert
+      nominal.child(kAxisNames[a]).fail("numerator", e.what());
     }
-    const LoopMargins m = computeMargins(c.gains[a], c.builder->inverse(a).discretePlant(), ts);
+  };
+  std::array<InverseModel, 2> inverse{inverseOf(0), inverseOf(1)};
+  config.builder = std::make_unique<TrajectoryBuilder>(s.trajectory, std::move(inverse));
+  for (int a = 0; a < 2; ++a) {
+    config.gains[a] = PidParameters::make(s.axes[a], s.sample_period);  // validated above
+    const LoopMargins m = computeMargins(config.gains[a], config.builder->inverse(a).discretePlant(), s.sample_period);
     char margins[160];
     std::snprintf(margins, sizeof(margins), "crossover %.1f Hz, phase margin %.1f deg, gain margin %.1f dB",
                   m.crossover_frequency, m.phase_margin, m.gain_margin);
-    c.notes.push_back(std::string(kAxisNames[a]) + " axis: " + describeGains(g, &sources) + "; on the nominal plant: " + margins);
+    config.notes.push_back(std::string(kAxisNames[a]) + " axis: " + describeGains(s.axes[a], &sources[a]) +
+                           "; on the nominal plant: " + margins);
   }
-  return c;
+  return config;
+}
+
+ControllerConfig loadControllerConfig(const ros::NodeHandle& nh, const std::string& name) {
+  return loadControllerConfig(xystage_params::fetchParamTree(nh, name), xystage_params::relativeName(nh, name));
 }
 
 void seedReconfigure(const ros::NodeHandle& pnh, const PidParameterSet& gains) {

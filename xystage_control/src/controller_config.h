@@ -1,7 +1,11 @@
-// The controller nodelet's parameters: read from the parameter server into the core's types, validated, with
-// every error naming the full parameter. Also the dynamic_reconfigure side of the gain table (gain_table.h).
+// The controller nodelet's parameters, read through the shared loader (xystage_params: every refusal names
+// the full key and the file it came from, defaults are logged with their value): nominal_plant/ and stage/
+// by the driver's own readers (xystage_driver_params), controller.yaml here. The rules live in the settings
+// structs' validate() (ControllerSettings and the core structs it nests), never in the loader. Also the
+// dynamic_reconfigure side of the gain table (gain_table.h).
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -10,10 +14,28 @@
 
 #include "xystage_control/GainsConfig.h"
 #include "xystage_control/goal_supervisor.h"
+#include "xystage_control/simulated_session.h"  // GainDesign
 #include "xystage_control/trajectory.h"
 #include "xystage_control/trajectory_control_law.h"
+#include "xystage_params/param_tree.h"
 
 namespace xystage_control {
+
+/// Everything the controller reads, ROS-free. Field paths (what validate() names): "sample_period",
+/// "trajectory.max_frequency", "supervisor.feedback_period", "gain_design.phase_margin", "x.kp",
+/// "y.notch1.frequency", "loop_timeout", "loop_name".
+struct ControllerSettings {
+  double sample_period = 5e-5;  ///< s, nominal_plant/sample_period
+  TrajectorySettings trajectory;
+  SupervisorSettings supervisor;
+  GainDesign gain_design;
+  std::array<PidGains, 2> axes{};  ///< x, y
+  double loop_timeout = 10.0;      ///< s before a missing loop is reported
+  std::string loop_name;           ///< the driver's registry name
+
+  /// Throws xystage_params::ConfigError naming the fields.
+  void validate() const;
+};
 
 struct ControllerConfig {
   double sample_period = 5e-5;  ///< s, nominal_plant/sample_period
@@ -25,9 +47,11 @@ struct ControllerConfig {
   std::vector<std::string> notes;  ///< what to log: the gains in use and where they came from, margins
 };
 
-/// Reads nominal_plant/*, stage/* (in `nh`) and controller.yaml's parameters (in `pnh`). Throws
-/// std::runtime_error naming the full parameter on a missing, malformed or out-of-range value.
-ControllerConfig loadControllerConfig(const ros::NodeHandle& nh, const ros::NodeHandle& pnh);
+/// Reads nominal_plant/*, stage/* and the controller's namespace `controller` ("controller", relative to the
+/// tree's root /xystage). Throws xystage_params::ParamError naming the full key and its file.
+ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, const std::string& controller);
+/// The same from the master: the tree under nh's namespace; `name` is the nodelet's full name.
+ControllerConfig loadControllerConfig(const ros::NodeHandle& nh, const std::string& name);
 
 /// Seed `pnh`'s dynamic_reconfigure parameters (x_kp, ...) with the gains in use, before its server starts.
 void seedReconfigure(const ros::NodeHandle& pnh, const PidParameterSet& gains);

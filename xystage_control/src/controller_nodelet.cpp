@@ -43,7 +43,7 @@ class ControllerNodelet : public nodelet::Nodelet {
     ros::NodeHandle& nh = getNodeHandle();          // /xystage
     ros::NodeHandle& pnh = getPrivateNodeHandle();  // /xystage/controller
     try {
-      config_ = loadControllerConfig(nh, pnh);
+      config_ = loadControllerConfig(nh, getName());  // throws xystage_params::ParamError naming key and file
     } catch (const std::exception& e) {
       // Rethrown: nodelet's loader unloads a nodelet whose onInit() throws, `nodelet load` exits non-zero.
       NODELET_FATAL("controller: refusing to start: %s", e.what());

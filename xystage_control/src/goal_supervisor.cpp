@@ -6,6 +6,7 @@
 
 #include "xystage_driver/sample.h"
 #include "xystage_driver/sample_loop.h"  // describeFaultFlags
+#include "xystage_params/config_error.h"
 
 namespace xystage_control {
 namespace {
@@ -13,6 +14,14 @@ const char* const kAxisNames[2] = {"x", "y"};
 
 GoalVerdict notReady(std::string reason) { return {GoalVerdict::End::kAborted, GoalCode::kNotReady, std::move(reason)}; }
 }  // namespace
+
+void SupervisorSettings::validate() const {
+  using xystage_params::require;
+  require(max_following_error >= 0.0 && std::isfinite(max_following_error), "max_following_error", "must be >= 0 m (0 = off)");
+  require(following_error_periods >= 1, "following_error_periods", "must be >= 1");
+  require(feedback_period > 0.0 && feedback_period <= 10.0, "feedback_period", "must be in (0, 10] s");
+  require(no_progress_timeout > 0.0 && std::isfinite(no_progress_timeout), "no_progress_timeout", "must be > 0 s");
+}
 
 std::optional<GoalVerdict> checkReady(const Readiness& r, const std::string& loop_name) {
   if (r.attached && !r.loop_alive) {

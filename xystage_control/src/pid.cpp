@@ -5,37 +5,42 @@
 #include <stdexcept>
 #include <string>
 
+#include "xystage_params/config_error.h"
+
 namespace xystage_control {
 namespace {
 
-void requireNonNegative(double value, const char* name) {
-  if (!std::isfinite(value) || value < 0.0) {
-    throw std::invalid_argument(std::string("PID gains: ") + name + " must be finite and >= 0 (got " +
-                                std::to_string(value) + ")");
-  }
+void requireNonNegative(double value, const char* field) {
+  xystage_params::require(std::isfinite(value) && value >= 0.0, field,
+                          "must be finite and >= 0 (got " + std::to_string(value) + ")");
 }
 
 }  // namespace
 
+// Field names are the gain table's keys with '/' -> '.' ("kp", "notch1.frequency"), so that the controller's
+// loader reports them as the keys of controller.yaml they came from; output_min/max come from stage.yaml.
 void PidGains::validate(double sample_period) const {
   requireNonNegative(kp, "kp");
   requireNonNegative(ki, "ki");
   requireNonNegative(kd, "kd");
   requireNonNegative(derivative_filter_time, "derivative_filter_time");
-  if (!std::isfinite(tracking_time)) throw std::invalid_argument("PID gains: tracking_time must be finite");
-  if (!std::isfinite(output_min) || !std::isfinite(output_max) || !(output_min < output_max)) {
-    throw std::invalid_argument("PID gains: output_min must be < output_max (got " + std::to_string(output_min) +
-                                ", " + std::to_string(output_max) + ")");
-  }
-  if (anti_windup != AntiWindup::kBackCalculation && anti_windup != AntiWindup::kConditionalIntegration) {
-    throw std::invalid_argument("PID gains: unknown anti_windup strategy");
-  }
+  xystage_params::require(std::isfinite(tracking_time), "tracking_time", "must be finite");
+  xystage_params::requireRelated(std::isfinite(output_min) && std::isfinite(output_max) && output_min < output_max,
+                                 {"output_min", "output_max"},
+                                 "output_min must be < output_max (got " + std::to_string(output_min) + ", " +
+                                     std::to_string(output_max) + " V)");
+  xystage_params::require(anti_windup == AntiWindup::kBackCalculation || anti_windup == AntiWindup::kConditionalIntegration,
+                          "anti_windup", "unknown anti_windup strategy");
+  // BiquadCoefficients::notch()'s rules (it keeps them for direct use), here with the field each concerns.
   for (int i = 0; i < kMaxNotches; ++i) {
-    try {
-      BiquadCoefficients::notch(notches[i], sample_period);
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument("PID gains: notch " + std::to_string(i + 1) + ": " + e.what());
-    }
+    const NotchSpec& n = notches[i];
+    if (!n.enabled()) continue;
+    const std::string field = "notch" + std::to_string(i + 1) + ".";
+    xystage_params::require(std::isfinite(n.frequency) && n.frequency < 0.5 / sample_period, field + "frequency",
+                            "must be below the Nyquist frequency " + std::to_string(0.5 / sample_period) + " Hz");
+    xystage_params::require(n.width > 0.0 && std::isfinite(n.width), field + "width", "must be > 0 Hz");
+    xystage_params::require(n.depth >= 0.0 && n.depth < 1.0, field + "depth", "must be in [0, 1)");
+    BiquadCoefficients::notch(n, sample_period);
   }
 }
 

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+#include <utility>
+
+#include "xystage_params/config_error.h"
 
 namespace xystage_control {
 namespace {
@@ -41,31 +44,42 @@ const char* shapeName(Shape shape) {
   return "UNKNOWN";
 }
 
+// Field names are the struct's own ("max_frequency", "travel_min[1]"); the controller's loader maps them to
+// controller.yaml's trajectory/ keys, stage.yaml and plant.yaml's sample_period.
 void TrajectorySettings::validate() const {
-  auto positive = [](double v, const char* name) {
-    if (!(v > 0.0) || !std::isfinite(v)) throw std::invalid_argument(std::string("trajectory settings: ") + name + " must be > 0");
+  using xystage_params::element;
+  using xystage_params::require;
+  using xystage_params::requireRelated;
+  auto positive = [](double v, const char* field, const char* unit) {
+    require(v > 0.0 && std::isfinite(v), field, std::string("must be > 0 ") + unit);
   };
-  positive(sample_period, "sample_period");
-  positive(max_frequency, "max_frequency");
-  positive(max_harmonic_frequency, "max_harmonic_frequency");
-  positive(max_duration, "max_duration");
-  positive(default_step_duration, "default_step_duration");
-  positive(approach_speed, "approach_speed");
-  if (!(min_approach_time >= 0.0) || !(step_pre_hold >= 0.0) || !(min_settling_time >= 0.0) || !(voltage_headroom >= 0.0)) {
-    throw std::invalid_argument("trajectory settings: min_approach_time, step_pre_hold, min_settling_time and voltage_headroom must be >= 0");
+  positive(sample_period, "sample_period", "s");
+  positive(max_frequency, "max_frequency", "Hz");
+  positive(max_harmonic_frequency, "max_harmonic_frequency", "Hz");
+  positive(max_duration, "max_duration", "s");
+  positive(default_step_duration, "default_step_duration", "s");
+  positive(approach_speed, "approach_speed", "m/s");
+  for (const auto& [field, v] : {std::pair<const char*, double>{"min_approach_time", min_approach_time},
+                                 std::pair<const char*, double>{"step_pre_hold", step_pre_hold},
+                                 std::pair<const char*, double>{"min_settling_time", min_settling_time},
+                                 std::pair<const char*, double>{"voltage_headroom", voltage_headroom}}) {
+    require(v >= 0.0 && std::isfinite(v), field, std::string("must be >= 0 ") + (std::string(field) == "voltage_headroom" ? "V" : "s"));
   }
-  if (default_cycles < 1 || default_settling_cycles < 0 || default_harmonics < 1) {
-    throw std::invalid_argument("trajectory settings: default_cycles >= 1, default_settling_cycles >= 0, default_harmonics >= 1");
-  }
+  require(default_cycles >= 1, "default_cycles", "must be >= 1");
+  require(default_settling_cycles >= 0, "default_settling_cycles", "must be >= 0");
+  require(default_harmonics >= 1, "default_harmonics", "must be >= 1");
   for (int a = 0; a < 2; ++a) {
-    if (!(travel_min[a] < travel_max[a])) throw std::invalid_argument("trajectory settings: travel_min must be < travel_max");
-    if (!(voltage_min[a] + 2 * voltage_headroom < voltage_max[a])) {
-      throw std::invalid_argument("trajectory settings: voltage_min + 2 headroom must be < voltage_max");
-    }
+    requireRelated(travel_min[a] < travel_max[a], {element("travel_min", a), element("travel_max", a)},
+                   "travel_min must be < travel_max (m)");
+    requireRelated(voltage_min[a] + 2 * voltage_headroom < voltage_max[a],
+                   {element("voltage_min", a), "voltage_headroom", element("voltage_max", a)},
+                   "voltage_min + 2 voltage_headroom must be < voltage_max (V)");
   }
-  if (max_frequency >= 0.5 / sample_period || max_harmonic_frequency >= 0.5 / sample_period) {
-    throw std::invalid_argument("trajectory settings: max_frequency and max_harmonic_frequency must be below the Nyquist frequency (" + std::to_string(0.5 / sample_period) + " Hz)");
-  }
+  const std::string nyquist = " Hz, the sampling's Nyquist frequency)";
+  requireRelated(max_frequency < 0.5 / sample_period, {"max_frequency", "sample_period"},
+                 "max_frequency must be below 1 / (2 sample_period) (" + std::to_string(0.5 / sample_period) + nyquist);
+  requireRelated(max_harmonic_frequency < 0.5 / sample_period, {"max_harmonic_frequency", "sample_period"},
+                 "max_harmonic_frequency must be below 1 / (2 sample_period) (" + std::to_string(0.5 / sample_period) + nyquist);
 }
 
 std::shared_ptr<PreparedTrajectory> makeHold(ControllerMode mode, const AxisArray& dc_gain) {

@@ -1,11 +1,14 @@
 // The ROS side of the gain table: the dynamic_reconfigure parameters generated from cfg/Gains.cfg are exactly
 // the table's names (so the two definitions cannot drift apart), with the types the mapping expects, and a
-// GainsConfig maps onto PidGains through the table. No ROS master needed.
+// GainsConfig maps onto PidGains through the table; and the loader on the repository's own files (read with
+// yaml-cpp into the tree rosparam would set, each with its config_file): accepted, and a broken key refused
+// naming the full key and its file. No ROS master needed.
 #include <map>
 #include <set>
 #include <string>
 
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include "controller_config.h"
 #include "xystage_control/gain_table.h"
@@ -55,6 +58,118 @@ TEST(GainsConfig, MapsOntoPidGainsThroughTheTableKeepingTheLimits) {
   EXPECT_NEAR(g.notches[1].width, 50.0, kExact) << "Gains.cfg's default width";
   EXPECT_NEAR(g.output_min, -1.0, kExact);
   EXPECT_NEAR(g.output_max, 9.0, kExact);
+}
+
+// YAML roughly as rosparam sets it: scalars as bool, int, double or string (yaml-cpp reads 3.206e4 as a
+// double where PyYAML gives a string; the loader accepts both).
+XmlRpc::XmlRpcValue toXmlRpc(const YAML::Node& n) {
+  XmlRpc::XmlRpcValue v;
+  if (n.IsMap()) {
+    v.begin();
+    for (const auto& kv : n) v[kv.first.as<std::string>()] = toXmlRpc(kv.second);
+  } else if (n.IsSequence()) {
+    v.setSize(static_cast<int>(n.size()));
+    for (std::size_t i = 0; i < n.size(); ++i) v[static_cast<int>(i)] = toXmlRpc(n[i]);
+  } else {
+    const std::string text = n.as<std::string>();
+    int i = 0;
+    double d = 0.0;
+    if (text == "true" || text == "false") {
+      v = text == "true";
+    } else if (YAML::convert<int>::decode(n, i) && text.find_first_of(".eE") == std::string::npos) {
+      v = i;
+    } else if (YAML::convert<double>::decode(n, d)) {
+      v = d;
+    } else {
+      v = text;
+    }
+  }
+  return v;
+}
+
+XmlRpc::XmlRpcValue load(const std::string& name) {
+  XmlRpc::XmlRpcValue v = toXmlRpc(YAML::LoadFile(std::string(XYSTAGE_CONFIG_DIR) + "/" + name));
+  return v;
+}
+
+/// /xystage with plant.yaml, stage.yaml and controller.yaml (in controller/) as controller.launch loads them.
+XmlRpc::XmlRpcValue repositoryTree() {
+  XmlRpc::XmlRpcValue root;
+  root.begin();
+  root["nominal_plant"] = load("plant.yaml")["nominal_plant"];
+  root["nominal_plant"]["config_file"] = "config/plant.yaml";
+  root["stage"] = load("stage.yaml")["stage"];
+  root["stage"]["config_file"] = "config/stage.yaml";
+  root["controller"] = load("controller.yaml");
+  root["controller"]["config_file"] = "config/controller.yaml";
+  return root;
+}
+
+std::string refusal(XmlRpc::XmlRpcValue root) {
+  const xystage_params::ParamTree tree(root, "/xystage");
+  try {
+    loadControllerConfig(tree, "controller");
+  } catch (const xystage_params::ParamError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ControllerParameters, RepositoryFilesAreAcceptedWithTheDerivedGainsAndDefaultsLogged) {
+  std::vector<std::string> logged;
+  XmlRpc::XmlRpcValue root = repositoryTree();
+  const xystage_params::ParamTree tree(root, "/xystage", [&](const std::string& line) { logged.push_back(line); });
+  const ControllerConfig c = loadControllerConfig(tree, "controller");
+  EXPECT_NEAR(c.sample_period, 5e-5, kExact);
+  EXPECT_EQ(c.loop_name, "/xystage/driver");
+  EXPECT_GT(c.gains[0].gains.kp, 0.0) << "kp derived by the gain design (not in controller.yaml)";
+  ASSERT_EQ(c.notes.size(), 2u);
+  bool kp_logged = false;
+  for (const std::string& l : logged) kp_logged |= l.find("/xystage/controller/x/kp") != std::string::npos;
+  EXPECT_TRUE(kp_logged) << "the derived kp is logged as a default with its value";
+}
+
+TEST(ControllerParameters, RefusalsNameTheFullKeyAndItsFile) {
+  XmlRpc::XmlRpcValue r = repositoryTree();
+  r["controller"]["trajectory"]["max_frequency"] = -1.0;
+  std::string why = refusal(r);
+  EXPECT_NE(why.find("/xystage/controller/trajectory/max_frequency (config/controller.yaml) = -1"), std::string::npos) << why;
+
+  r = repositoryTree();
+  r["controller"]["gain_design"]["crossover_frequency"] = 20000.0;
+  why = refusal(r);
+  EXPECT_NE(why.find("/xystage/controller/gain_design/crossover_frequency (config/controller.yaml)"), std::string::npos) << why;
+  EXPECT_NE(why.find("/xystage/nominal_plant/sample_period (config/plant.yaml)"), std::string::npos) << why;
+
+  r = repositoryTree();
+  r["controller"]["y"]["notch1"]["frequency"] = 340.0;
+  r["controller"]["y"]["notch1"]["depth"] = 1.5;
+  why = refusal(r);
+  EXPECT_NE(why.find("/xystage/controller/y/notch1/depth (config/controller.yaml) = 1.5: must be in [0, 1)"), std::string::npos) << why;
+
+  r = repositoryTree();
+  r["controller"]["x"]["anti_windup"] = "sometimes";
+  why = refusal(r);
+  EXPECT_NE(why.find("/xystage/controller/x/anti_windup (config/controller.yaml)"), std::string::npos) << why;
+
+  r = repositoryTree();
+  r["controller"]["trajectory"]["max_following_error"] = -1e-6;
+  why = refusal(r);
+  EXPECT_NE(why.find("/xystage/controller/trajectory/max_following_error (config/controller.yaml)"), std::string::npos) << why;
+
+  // An unstable nominal plant: (s + 4)(s - 1), a pole at +1 rad/s.
+  r = repositoryTree();
+  XmlRpc::XmlRpcValue den;
+  den.setSize(3);
+  den[0] = 1.0, den[1] = 3.0, den[2] = -4.0;
+  XmlRpc::XmlRpcValue num;
+  num.setSize(1);
+  num[0] = 1e-6;
+  r["nominal_plant"]["x"]["numerator"] = num;
+  r["nominal_plant"]["x"]["denominator"] = den;
+  why = refusal(r);
+  EXPECT_NE(why.find("/xystage/nominal_plant/x/denominator (config/plant.yaml)"), std::string::npos) << why;
+  EXPECT_NE(why.find("pole at s = 1 "), std::string::npos) << why;
 }
 
 }  // namespace

@@ -2,10 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
 #include <Eigen/Eigenvalues>
+
+#include "xystage_params/config_error.h"
 
 namespace xystage_driver {
 
@@ -30,6 +33,17 @@ std::vector<std::complex<double>> polynomialRoots(const std::vector<double>& coe
   Eigen::EigenSolver<Eigen::MatrixXd> solver(companion, false);
   for (int i = 0; i < m; ++i) roots.push_back(solver.eigenvalues()(i) * w);
   return roots;
+}
+
+void requireStablePlant(const TransferFunction& plant) {
+  for (const std::complex<double>& p : polynomialRoots(plant.denominator())) {
+    if (!(p.real() < 0.0)) {
+      char text[160];
+      std::snprintf(text, sizeof(text), "has a pole at s = %.6g %+.6gj rad/s: the plant must be stable (every pole Re < 0)",
+                    p.real(), p.imag());
+      throw xystage_params::ConfigError("denominator", text);
+    }
+  }
 }
 
 std::vector<double> polynomialFromRoots(const std::vector<std::complex<double>>& roots, double lead) {

@@ -2,6 +2,8 @@
 
 #include <vector>
 
+#include "xystage_driver/plant_effects.h"
+
 namespace xystage_driver {
 
 using xystage_params::Bindings;
@@ -123,10 +125,19 @@ std::array<TransferFunction, kAxisCount> loadNominalPlants(const Section& nomina
     axis.get("numerator", num);
     axis.get("denominator", den);
     axis.bind("", element(withoutDot(nominal_plant.fieldPrefix()), a));
+    if (num.size() > den.size()) {
+      axis.fail("numerator", "degree " + std::to_string(num.size() - 1) + " > the denominator's " +
+                                 std::to_string(den.size() - 1) + ": the plant must be proper");
+    }
     try {
       plants[a] = TransferFunction(num, den);
     } catch (const std::invalid_argument& e) {
       axis.fail("", std::string("numerator/denominator: ") + e.what());
+    }
+    try {
+      requireStablePlant(plants[a]);
+    } catch (const xystage_params::ConfigError& e) {
+      axis.fail(e.fields().front(), e.rule());
     }
   }
   return plants;

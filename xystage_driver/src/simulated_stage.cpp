@@ -52,6 +52,8 @@ void SimulatorConfig::validate() const {
           "must be [min, max] with max > min (V)");
   nested("limits.", [&] { limits.validate(); });
   for (int a = 0; a < kAxisCount; ++a) {
+    // The true plant's poles are the nominal's scaled in magnitude (mismatch): stable iff the nominal is.
+    nested(element("nominal", a) + ".", [&] { requireStablePlant(nominal[a]); });
     nested(element("calibration", a) + ".", [&] { calibration[a].validate(); });
     require(std::isfinite(initial_voltage[a]), element("initial_voltage", a), "must be finite (V)");
   }
@@ -142,6 +144,9 @@ bool SimulatedStage::injectFault(const FaultInjection& fault, std::string* why_n
   }
   if (fault.axis < 0 || fault.axis >= kAxisCount) return fail("axis must be 0 (X) or 1 (Y)");
   if (!std::isfinite(fault.value)) return fail("fault value must be finite");
+  if (fault.kind == FaultKind::kAmplifierSaturation && !(fault.value >= 0.0)) {
+    return fail("value (the amplifier saturation voltage) must be >= 0 V, got " + std::to_string(fault.value) + " V");
+  }
   const std::uint64_t now = samples_.load(std::memory_order_relaxed);
   const std::uint64_t until = fault.duration_samples == 0 ? 0 : now + fault.duration_samples;
   InjectedFault* slot = nullptr;

@@ -160,6 +160,10 @@ class Behaviour(unittest.TestCase):
         reply = self.inject(InjectFaultRequest(fault=InjectFaultRequest.SENSOR_STUCK, axis=0, duration=-1.0))
         self.assertFalse(reply.success)
         self.assertIn('duration', reply.message)
+        # A negative saturation voltage (the amplifier output limited to -1 V) is refused naming the field.
+        reply = self.inject(InjectFaultRequest(fault=InjectFaultRequest.AMPLIFIER_SATURATION, axis=0, value=-1.0))
+        self.assertFalse(reply.success)
+        self.assertIn('value (the amplifier saturation voltage) must be >= 0 V', reply.message)
 
     def test_5_diagnostics_report_loop_health(self):
         statuses = []

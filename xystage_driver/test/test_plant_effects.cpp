@@ -2,11 +2,14 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "xystage_driver/plant_effects.h"
 #include "xystage_driver/simulated_stage.h"
+#include "xystage_params/config_error.h"
 
 using namespace xystage_driver;
 
@@ -30,6 +33,38 @@ TEST(PolynomialRoots, PaperDenominatorRoundTripsWithTinyRelativeError) {
   const auto den = TransferFunction::paperGxx().denominator();
   const auto rebuilt = polynomialFromRoots(polynomialRoots(den), den.front());
   for (std::size_t i = 0; i < den.size(); ++i) EXPECT_NEAR(rebuilt[i], den[i], 1e-9 * std::abs(den[i]));
+}
+
+// The rule: every pole with Re < 0 strictly; a pole on the axis or to its right is refused.
+TEST(StablePlant, PaperPlantsAreAcceptedAndAPoleAtPlusOneRadPerSecondIsRefusedNamingTheDenominator) {
+  EXPECT_NO_THROW(requireStablePlant(TransferFunction::paperGxx()));
+  EXPECT_NO_THROW(requireStablePlant(TransferFunction::paperGyy()));
+  EXPECT_NO_THROW(requireStablePlant(TransferFunction({1.0}, {1.0, 1e-9})));  // pole at -1e-9 rad/s: stable
+  try {
+    requireStablePlant(TransferFunction({1.0}, {1.0, 3.0, -4.0}));  // (s + 4)(s - 1): a pole at +1 rad/s
+    FAIL() << "a pole at +1 rad/s was accepted";
+  } catch (const xystage_params::ConfigError& e) {
+    EXPECT_EQ(e.fields(), std::vector<std::string>{"denominator"});
+    EXPECT_NE(e.rule().find("pole at s = 1 "), std::string::npos) << e.rule();
+  }
+  EXPECT_THROW(requireStablePlant(TransferFunction({1.0}, {1.0, 0.0})), xystage_params::ConfigError);  // integrator
+  EXPECT_THROW(requireStablePlant(TransferFunction({1.0}, {1.0, 0.0, 4.0})), xystage_params::ConfigError);  // +-2j
+  EXPECT_THROW(requireStablePlant(TransferFunction({1.0}, {1.0, -2.0, 5.0})), xystage_params::ConfigError);  // 1 +- 2j
+  // Eq. (37)'s denominator with its constant term negated (reliability_params' case): one pole at ~ +12.7 rad/s.
+  EXPECT_THROW(requireStablePlant(TransferFunction({1.0}, {1.0, 3.206e4, 4.279e9, 2.773e13, -3.518e14})),
+               xystage_params::ConfigError);
+}
+
+TEST(StablePlant, SimulatorConfigRefusesAnUnstableNominalNamingTheAxis) {
+  SimulatorConfig c;
+  EXPECT_NO_THROW(c.validate());
+  c.nominal[kAxisY] = TransferFunction({1e-6}, {1.0, 3.0, -4.0});
+  try {
+    c.validate();
+    FAIL() << "an unstable nominal plant was accepted";
+  } catch (const xystage_params::ConfigError& e) {
+    EXPECT_EQ(e.fields(), std::vector<std::string>{"nominal[1].denominator"});
+  }
 }
 
 TEST(Mismatch, ChangesDcGainAndPolesWithinTheConfiguredBoundsAndIsSeeded) {

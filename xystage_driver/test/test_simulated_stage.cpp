@@ -301,6 +301,10 @@ TEST(SimulatedStage, InjectedSensorFaultsShowInTheReadingAndExpire) {
   ASSERT_TRUE(stage.injectFault({FaultKind::kSensorStuck, kAxisX, 0.0, 0}, &why));
   const double stuck = cycle(stage, {5.0, 5.0})[kAxisX];
   for (int k = 0; k < 100; ++k) EXPECT_EQ(cycle(stage, {1.0, 5.0})[kAxisX], stuck);
+  EXPECT_FALSE(stage.injectFault({FaultKind::kAmplifierSaturation, kAxisY, -1.0, 0}, &why));
+  EXPECT_NE(why.find("value (the amplifier saturation voltage) must be >= 0 V"), std::string::npos) << why;
+  cycle(stage, {5.0, 5.0});
+  EXPECT_NEAR(stage.appliedVoltage()[kAxisY], 5.0, 1e-12) << "a refused saturation must not limit the output";
   ASSERT_TRUE(stage.injectFault({FaultKind::kAmplifierSaturation, kAxisY, 2.0, 0}, &why));
   cycle(stage, {5.0, 5.0});
   EXPECT_NEAR(stage.appliedVoltage()[kAxisY], 2.0, 1e-12);

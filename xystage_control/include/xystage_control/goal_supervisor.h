@@ -29,6 +29,10 @@ struct SupervisorSettings {
   int following_error_periods = 2;      ///< consecutive feedback periods beyond the limit that abort the move
   double feedback_period = 0.1;         ///< s of wall time between two check() calls (for the reason text)
   double no_progress_timeout = 5.0;     ///< s of wall time without a new sample index that abort the move
+
+  /// Throws xystage_params::ConfigError naming the field: max_following_error >= 0 m (0 = off),
+  /// following_error_periods >= 1, feedback_period in (0, 10] s, no_progress_timeout > 0 s.
+  void validate() const;
 };
 
 /// Before a goal is taken: NOT_READY with a reason, or nothing when the goal may run.

@@ -33,7 +33,8 @@ struct PidGains {
   double output_max = 10.0;             ///< V
   std::array<NotchSpec, kMaxNotches> notches{};
 
-  /// Throws std::invalid_argument naming the offending field (negative gain, NaN, min >= max, bad notch).
+  /// Throws xystage_params::ConfigError (a std::invalid_argument) naming the offending field as the gain
+  /// table's key ("kp", "notch1"): negative gain, NaN, min >= max, bad notch.
   void validate(double sample_period) const;
 };
 

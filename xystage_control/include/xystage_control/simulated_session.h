@@ -23,6 +23,11 @@ struct GainDesign {
   AntiWindup anti_windup = AntiWindup::kConditionalIntegration;
   double output_min = 0.0;             ///< V
   double output_max = 10.0;            ///< V
+
+  /// Throws xystage_params::ConfigError naming the field: crossover_frequency in (0, 1 / (2 sample_period))
+  /// Hz (below the loop's Nyquist frequency; field "sample_period" named too), phase_margin in (0, 90) deg
+  /// (a PI has less than 90), output_min < output_max.
+  void validate(double sample_period) const;
 };
 
 /// Gains of `design` on the nominal plants.

@@ -67,7 +67,7 @@ struct TrajectorySettings {
   double min_approach_time = 0.05;           ///< s
   double step_pre_hold = 0.01;               ///< s, hold before a STEP so that it starts from rest
 
-  /// Throws std::invalid_argument naming the field when inconsistent.
+  /// Throws xystage_params::ConfigError (a std::invalid_argument) naming the fields when inconsistent.
   void validate() const;
 };
 

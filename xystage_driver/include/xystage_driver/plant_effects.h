@@ -20,6 +20,13 @@ std::vector<std::complex<double>> polynomialRoots(const std::vector<double>& coe
 /// Real polynomial with leading coefficient `lead` and the given roots (complex ones in conjugate pairs).
 std::vector<double> polynomialFromRoots(const std::vector<std::complex<double>>& roots, double lead);
 
+/// The rule on a configured plant (nominal_plant/<axis>, the simulator's nominal): asymptotically stable,
+/// every continuous-time pole with Re(p) < 0 strictly (a pole at -1e-9 rad/s passes, one at 0 or +1 rad/s
+/// is refused: the loop design and the simulator assume a stable plant, an unstable one diverges to NaN).
+/// Properness (deg num <= deg den) is TransferFunction's own rule. Throws xystage_params::ConfigError on
+/// field "denominator" naming the offending pole in rad/s.
+void requireStablePlant(const TransferFunction& plant);
+
 /// How much the simulator's "true" plant differs from the nominal identified model. Each relative change
 /// is drawn with a random sign and a magnitude uniform in [0.5, 1] x the bound, so that a mismatch is
 /// never accidentally zero.

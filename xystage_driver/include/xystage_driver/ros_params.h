@@ -20,7 +20,8 @@ using xystage_params::ParamError;
 
 /// nominal_plant/{x,y}/{numerator,denominator} (m/V, highest power first; number-strings accepted).
 /// Binds fields <prefix>[0] and <prefix>[1] (the section's field prefix without its '.'). An improper or
-/// degenerate plant is refused naming nominal_plant/<axis>.
+/// degenerate plant is refused naming nominal_plant/<axis>, an improper one naming nominal_plant/<axis>/numerator,
+/// an unstable one (requireStablePlant: a pole with Re >= 0) naming nominal_plant/<axis>/denominator.
 std::array<TransferFunction, kAxisCount> loadNominalPlants(const xystage_params::Section& nominal_plant);
 
 /// stage/{voltage,travel}_{min,max} ([x, y]), validated by DeviceLimits::validate() (fields
