@@ -125,7 +125,7 @@ std::array<TransferFunction, kAxisCount> loadNominalPlants(const Section& nomina
     axis.get("numerator", num);
     axis.get("denominator", den);
     axis.bind("", element(withoutDot(nominal_plant.fieldPrefix()), a));
-    if (num.size() > den.size()) {
+    if (!den.empty() && den.front() != 0.0 && num.size() > den.size()) {  // (a zero leading coefficient: below)
       axis.fail("numerator", "degree " + std::to_string(num.size() - 1) + " > the denominator's " +
                                  std::to_string(den.size() - 1) + ": the plant must be proper");
     }

@@ -178,6 +178,13 @@ TEST(RosParams, OutOfRangeValuesAreNamedWithTheAllowedRange) {
     EXPECT_NE(e.find("/params_test/nominal_plant/x ("), std::string::npos) << e;
     EXPECT_NE(e.find("plant.yaml)"), std::string::npos) << e;
   }
+  {  // (s + 4)(s - 1): a pole at +1 rad/s, refused by requireStablePlant naming the denominator
+    ScopedParam n("nominal_plant/x/numerator", std::vector<double>{1e-6});
+    ScopedParam d("nominal_plant/x/denominator", std::vector<double>{1.0, 3.0, -4.0});
+    const std::string e = loadError();
+    EXPECT_NE(e.find("/params_test/nominal_plant/x/denominator ("), std::string::npos) << e;
+    EXPECT_NE(e.find("pole at s = 1 "), std::string::npos) << e;
+  }
   EXPECT_EQ(loadError(), "") << "every scoped change was restored";
 }
 
