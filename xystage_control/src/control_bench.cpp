@@ -39,17 +39,23 @@ int main(int argc, char** argv) {
   bool list_experiments = false;
   for (int i = 1; i < argc; ++i) {
     const bool has_value = i + 1 < argc;
-    if (std::strcmp(argv[i], "--experiments") == 0 && has_value) table_path = argv[++i];
-    else if (std::strcmp(argv[i], "--list-experiments") == 0) list_experiments = true;
-    else if (std::strcmp(argv[i], "--seed") == 0 && has_value) sim.seed = std::strtoull(argv[++i], nullptr, 10);
-    else if (std::strcmp(argv[i], "--crossover") == 0 && has_value) design.crossover_frequency = std::atof(argv[++i]);
-    else if (std::strcmp(argv[i], "--phase-margin") == 0 && has_value) design.phase_margin = std::atof(argv[++i]);
+    if (std::strcmp(argv[i], "--experiments") == 0 && has_value)
+      table_path = argv[++i];
+    else if (std::strcmp(argv[i], "--list-experiments") == 0)
+      list_experiments = true;
+    else if (std::strcmp(argv[i], "--seed") == 0 && has_value)
+      sim.seed = std::strtoull(argv[++i], nullptr, 10);
+    else if (std::strcmp(argv[i], "--crossover") == 0 && has_value)
+      design.crossover_frequency = std::atof(argv[++i]);
+    else if (std::strcmp(argv[i], "--phase-margin") == 0 && has_value)
+      design.phase_margin = std::atof(argv[++i]);
     else if (std::strcmp(argv[i], "--back-calculation") == 0 && has_value) {
       design.anti_windup = AntiWindup::kBackCalculation;
       tracking_time = std::atof(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: control_bench [--seed N] [--crossover HZ] [--phase-margin DEG] [--back-calculation TT_S] "
-                           "[--experiments FILE] [--list-experiments]\n");
+      std::fprintf(stderr,
+                   "usage: control_bench [--seed N] [--crossover HZ] [--phase-margin DEG] [--back-calculation TT_S] "
+                   "[--experiments FILE] [--list-experiments]\n");
       return 2;
     }
   }
@@ -79,9 +85,10 @@ int main(int argc, char** argv) {
   const auto wall_start = std::chrono::steady_clock::now();
   std::uint64_t simulated_samples = 0;
 
-  std::printf("control_bench: simulator seed %llu, all effects on (mismatch, cross-coupling, hysteresis, creep,\n"
-              "noise %.1f nm RMS, 16-bit DAC/ADC, saturation); Ts = %.0f us\n",
-              static_cast<unsigned long long>(sim.seed), sim.noise.position_rms * kNm, ts * 1e6);
+  std::printf(
+      "control_bench: simulator seed %llu, all effects on (mismatch, cross-coupling, hysteresis, creep,\n"
+      "noise %.1f nm RMS, 16-bit DAC/ADC, saturation); Ts = %.0f us\n",
+      static_cast<unsigned long long>(sim.seed), sim.noise.position_rms * kNm, ts * 1e6);
   std::printf("experiments: %s\n\n", table.path().c_str());
   {
     xystage_driver::SimulatedStage probe(sim);
@@ -89,23 +96,27 @@ int main(int argc, char** argv) {
                 probe.truePlant(0).dcGain() * kUm, probe.truePlant(1).dcGain() * kUm);
   }
 
-  std::printf("== Gains (PI, crossover %.0f Hz, PI zero for %.0f deg phase margin, %s anti-windup) and margins of the sampled loop ==\n",
-              design.crossover_frequency, design.phase_margin,
-              design.anti_windup == AntiWindup::kConditionalIntegration ? "conditional-integration" : "back-calculation");
-  std::printf("axis  kp [V/um]  ki [V/(um s)]  integral corner [Hz]  crossover [Hz]  phase margin [deg]  gain margin [dB] @ [Hz]  Ms\n");
+  std::printf(
+      "== Gains (PI, crossover %.0f Hz, PI zero for %.0f deg phase margin, %s anti-windup) and margins of the sampled "
+      "loop ==\n",
+      design.crossover_frequency, design.phase_margin,
+      design.anti_windup == AntiWindup::kConditionalIntegration ? "conditional-integration" : "back-calculation");
+  std::printf(
+      "axis  kp [V/um]  ki [V/(um s)]  integral corner [Hz]  crossover [Hz]  phase margin [deg]  gain margin [dB] @ "
+      "[Hz]  Ms\n");
   for (int a = 0; a < 2; ++a) {
     const LoopMargins m =
         computeMargins(gains[a], xystage_driver::DiscreteStateSpace::zeroOrderHold(sim.nominal[a], ts), ts);
     std::printf("%s     %8.3f   %12.1f   %19.1f   %13.1f   %17.1f   %14.1f @ %6.0f   %.2f\n", a == 0 ? "X" : "Y",
-                gains[a].gains.kp / kUm, gains[a].gains.ki / kUm, gains[a].gains.ki / gains[a].gains.kp / (2 * M_PI), m.crossover_frequency, m.phase_margin, m.gain_margin,
-                m.phase_crossover_frequency, m.peak_sensitivity);
+                gains[a].gains.kp / kUm, gains[a].gains.ki / kUm, gains[a].gains.ki / gains[a].gains.kp / (2 * M_PI),
+                m.crossover_frequency, m.phase_margin, m.gain_margin, m.phase_crossover_frequency, m.peak_sensitivity);
   }
 
   std::printf("\n== Table VI: 5 um p-p sine on X, MTE / RMSTE (um), metrics after the settling cycles ==\n");
   std::printf("freq  controller             this stack: MTE     RMSTE    | paper: MTE   RMSTE   | window\n");
   const double paper[2][2][2] = {{{0.097, 0.0024}, {0.041, 0.000767}}, {{0.251, 0.074}, {0.096, 0.021}}};
   const char* const sine_labels[2][2] = {{"table6_sine_1hz_fb", "table6_sine_1hz_ffb"},
-                                          {"table6_sine_10hz_fb", "table6_sine_10hz_ffb"}};
+                                         {"table6_sine_10hz_fb", "table6_sine_10hz_ffb"}};
   for (int fi = 0; fi < 2; ++fi) {
     double mte[2], rms[2];
     const double f = table.at(sine_labels[fi][0]).request.frequency;
@@ -135,10 +146,11 @@ int main(int argc, char** argv) {
     const auto o = session.move(step);
     simulated_samples += o.result.samples_seen;
     const StepFigures& f = o.result.step[0];
-    std::printf("time constant %.2f ms (paper: < 15 ms), rise 10-90 %% %.2f ms, overshoot %.2f %%, 2 %% settling %.2f ms,\n"
-                "steady-state error %.2f nm (mean over the last 10 %% of %.1f s)\n",
-                f.time_constant * 1e3, f.rise_time * 1e3, f.overshoot * 100, f.settling_time * 1e3, f.steady_state_error * kNm,
-                step.duration);
+    std::printf(
+        "time constant %.2f ms (paper: < 15 ms), rise 10-90 %% %.2f ms, overshoot %.2f %%, 2 %% settling %.2f ms,\n"
+        "steady-state error %.2f nm (mean over the last 10 %% of %.1f s)\n",
+        f.time_constant * 1e3, f.rise_time * 1e3, f.overshoot * 100, f.settling_time * 1e3, f.steady_state_error * kNm,
+        step.duration);
   }
 
   {
@@ -162,8 +174,11 @@ int main(int argc, char** argv) {
                 o.result.max_tracking_error[0] * kNm, o.result.rms_tracking_error[0] * kNm);
   }
 
-  std::printf("\n== Circles (Figs. 26-27), FF+FB; a rejected circle is followed by its fallbacks until one is accepted ==\n");
-  std::printf("label                 radius [um]  centre [um]   speed [um/s]  freq [Hz]  MTE x/y [nm]        RMSTE x/y [nm]      contour max/RMS [nm]\n");
+  std::printf(
+      "\n== Circles (Figs. 26-27), FF+FB; a rejected circle is followed by its fallbacks until one is accepted ==\n");
+  std::printf(
+      "label                 radius [um]  centre [um]   speed [um/s]  freq [Hz]  MTE x/y [nm]        RMSTE x/y [nm]    "
+      "  contour max/RMS [nm]\n");
   for (const Experiment& e : table.experiments()) {
     if (e.report != "circle") continue;
     std::vector<TrajectoryRequest> tries{e.request};
@@ -181,7 +196,8 @@ int main(int argc, char** argv) {
       simulated_samples += o.result.samples_seen;
       std::printf("%7.2f / %7.2f   %7.2f / %7.2f   %7.2f / %7.2f\n", o.result.max_tracking_error[0] * kNm,
                   o.result.max_tracking_error[1] * kNm, o.result.rms_tracking_error[0] * kNm,
-                  o.result.rms_tracking_error[1] * kNm, o.result.max_contour_error * kNm, o.result.rms_contour_error * kNm);
+                  o.result.rms_tracking_error[1] * kNm, o.result.max_contour_error * kNm,
+                  o.result.rms_contour_error * kNm);
       break;
     }
   }
@@ -189,26 +205,32 @@ int main(int argc, char** argv) {
   {
     const TrajectoryRequest& coupling = table.at("table5_cross_coupling").request;
     std::printf("\n== Closed-loop cross-coupling X -> Y (Table V: 1.5 %%), %s, X %g Hz %s %.0f um p-p, Y held ==\n",
-                coupling.mode == 1 ? "FB" : "FF+FB", coupling.frequency,
-                shapeName(static_cast<Shape>(coupling.type)), 2 * coupling.amplitude * kUm);
+                coupling.mode == 1 ? "FB" : "FF+FB", coupling.frequency, shapeName(static_cast<Shape>(coupling.type)),
+                2 * coupling.amplitude * kUm);
     SimulatedSession session(sim, gains, settings);
     const auto o = session.move(coupling, true);
     simulated_samples += o.result.samples_seen;
     const AxisArray pp = peakToPeak(o.samples, o.move->approach_samples + o.move->settling_samples);
-    std::printf("X p-p %.3f um, Y p-p %.2f nm (every sample): closed-loop coupling %.4f %% (open-loop model: -50 dB = 0.32 %%)\n",
-                pp[0] * kUm, pp[1] * kNm, 100 * pp[1] / pp[0]);
+    std::printf(
+        "X p-p %.3f um, Y p-p %.2f nm (every sample): closed-loop coupling %.4f %% (open-loop model: -50 dB = 0.32 "
+        "%%)\n",
+        pp[0] * kUm, pp[1] * kNm, 100 * pp[1] / pp[0]);
   }
 
-  std::printf("\n== Feedforward alone (Eq. 40), 10 Hz 5 um p-p sine on X, simulator with the nonlinear effects and mismatch off ==\n");
+  std::printf(
+      "\n== Feedforward alone (Eq. 40), 10 Hz 5 um p-p sine on X, simulator with the nonlinear effects and mismatch "
+      "off ==\n");
   for (bool quantised : {false, true}) {
     SimulatorConfig ideal = SimulatorConfig::ideal();
     ideal.quantisation.enabled = quantised;
     SimulatedSession session(ideal, gains, settings);
     const auto o = session.move(withMode(table.at("table6_sine_10hz_fb").request, ControllerMode::kFeedforward));
     simulated_samples += o.result.samples_seen;
-    std::printf("%-34s MTE %.3f nm, RMSTE %.3f nm  (bound: %s)\n", quantised ? "with 16-bit DAC and ADC:" : "without quantisation:",
-                o.result.max_tracking_error[0] * kNm, o.result.rms_tracking_error[0] * kNm,
-                quantised ? "ADC LSB/2 0.38 nm + DAC rounding through Gxx 0.28 nm" : "start transient 12 um x exp(-12.7) = 0.04 nm");
+    std::printf("%-34s MTE %.3f nm, RMSTE %.3f nm  (bound: %s)\n",
+                quantised ? "with 16-bit DAC and ADC:" : "without quantisation:", o.result.max_tracking_error[0] * kNm,
+                o.result.rms_tracking_error[0] * kNm,
+                quantised ? "ADC LSB/2 0.38 nm + DAC rounding through Gxx 0.28 nm"
+                          : "start transient 12 um x exp(-12.7) = 0.04 nm");
   }
   std::printf("\n== Cost on this machine (wall clock, single thread) ==\n");
   {
@@ -244,10 +266,12 @@ int main(int argc, char** argv) {
     std::printf("TrajectoryControlLaw::update (2 axes, FF+FB): %.1f ns per sample over %zu samples (%.2f %% of Ts)\n",
                 update_s / n * 1e9, n, 100.0 * update_s / n / ts);
     if (!(checksum > 0.0)) std::printf("(unexpected: no output)\n");
-    std::printf("TrajectoryBuilder::build of a %.1f s two-axis sine (feedforward by Eq. 40 for every sample): %.1f ms\n",
-                n * ts, build_s * 1e3);
+    std::printf(
+        "TrajectoryBuilder::build of a %.1f s two-axis sine (feedforward by Eq. 40 for every sample): %.1f ms\n",
+        n * ts, build_s * 1e3);
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  std::printf("\nsimulated %.1f s of moves in %.1f s wall clock (incl. settling holds)\n", simulated_samples * ts, wall);
+  std::printf("\nsimulated %.1f s of moves in %.1f s wall clock (incl. settling holds)\n", simulated_samples * ts,
+              wall);
   return 0;
 }

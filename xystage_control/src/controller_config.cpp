@@ -33,9 +33,10 @@ void loadTrajectory(const Section& t, TrajectorySettings& s) {
   t.optional("max_duration", s.max_duration);
   t.optional("default_step_duration", s.default_step_duration);
   // Counts are std::int64_t in the struct; the loader reads int.
-  for (const auto& [key, field] : {std::pair<const char*, std::int64_t*>{"default_cycles", &s.default_cycles},
-                                   std::pair<const char*, std::int64_t*>{"default_settling_cycles", &s.default_settling_cycles},
-                                   std::pair<const char*, std::int64_t*>{"default_harmonics", &s.default_harmonics}}) {
+  for (const auto& [key, field] :
+       {std::pair<const char*, std::int64_t*>{"default_cycles", &s.default_cycles},
+        std::pair<const char*, std::int64_t*>{"default_settling_cycles", &s.default_settling_cycles},
+        std::pair<const char*, std::int64_t*>{"default_harmonics", &s.default_harmonics}}) {
     int v = static_cast<int>(*field);
     t.optional(key, v);
     *field = v;
@@ -66,7 +67,7 @@ PidGains loadAxisGains(const Section& ax, PidGains derived, GainSources* sources
       ax.optional(f.key, v);
       f.set(g, v);
     }
-    (*sources)[i] = given ? GainSource::kYaml
+    (*sources)[i] = given                                         ? GainSource::kYaml
                     : f.fallback == GainField::Fallback::kDerived ? GainSource::kDerived
                                                                   : GainSource::kDefault;
   }
@@ -102,7 +103,8 @@ ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, con
   s.trajectory.travel_max = stage.travel_max;
   s.trajectory.voltage_min = stage.voltage_min;
   s.trajectory.voltage_max = stage.voltage_max;
-  for (const char* k : {"travel_min", "travel_max", "voltage_min", "voltage_max"}) st.bind(k, std::string("trajectory.") + k);
+  for (const char* k : {"travel_min", "travel_max", "voltage_min", "voltage_max"})
+    st.bind(k, std::string("trajectory.") + k);
   s.gain_design.output_min = std::min(stage.voltage_min[0], stage.voltage_min[1]);
   s.gain_design.output_max = std::max(stage.voltage_max[0], stage.voltage_max[1]);
   st.bind("voltage_min", "gain_design.output_min");
@@ -133,8 +135,10 @@ ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, con
   try {
     derived = defaultGainSet(plants, s.sample_period, s.gain_design);
   } catch (const std::invalid_argument& e) {
-    throw tree.explain(ConfigError(std::vector<std::string>{"gain_design.crossover_frequency", "gain_design.phase_margin"},
-                                   std::string("no PI gains on the nominal plant: ") + e.what()), b);
+    throw tree.explain(
+        ConfigError(std::vector<std::string>{"gain_design.crossover_frequency", "gain_design.phase_margin"},
+                    std::string("no PI gains on the nominal plant: ") + e.what()),
+        b);
   }
   std::array<GainSources, 2> sources{};
   for (int a = 0; a < 2; ++a) {

@@ -57,8 +57,9 @@ class ControllerNodelet : public nodelet::Nodelet {
     allow_unstable_gains_ = pnh.param("allow_unstable_gains", false);
     // FEEDBACK start mode: after attaching, and after every fault reset, the stage is held in closed loop where it is.
     const TrajectoryBuilder& b = *config_.builder;
-    law_ = std::make_unique<TrajectoryControlLaw>(config_.gains, AxisArray{b.inverse(0).dcGain(), b.inverse(1).dcGain()},
-                                                  xystage_driver::ControllerMode::kFeedback);
+    law_ =
+        std::make_unique<TrajectoryControlLaw>(config_.gains, AxisArray{b.inverse(0).dcGain(), b.inverse(1).dcGain()},
+                                               xystage_driver::ControllerMode::kFeedback);
     link_ = std::make_unique<LoopLink>(config_.loop_name);
     NODELET_INFO("controller: looking for the sample loop '%s' (param %s)", config_.loop_name.c_str(),
                  pnh.resolveName("loop").c_str());
@@ -82,13 +83,18 @@ class ControllerNodelet : public nodelet::Nodelet {
       case LoopLink::Attach::kNoLoop:
         waited_ += 0.1;
         if (waited_ >= config_.loop_timeout) {
-          NODELET_ERROR_THROTTLE(10.0, "controller: %s after %.0f s; is the driver nodelet loaded into the same "
-                                       "manager? (param %s)",
+          NODELET_ERROR_THROTTLE(10.0,
+                                 "controller: %s after %.0f s; is the driver nodelet loaded into the same "
+                                 "manager? (param %s)",
                                  why.c_str(), waited_, getPrivateNodeHandle().resolveName("loop").c_str());
         }
         return;
-      case LoopLink::Attach::kWrongPeriod: NODELET_ERROR_THROTTLE(10.0, "controller: %s", why.c_str()); return;
-      case LoopLink::Attach::kRefused: NODELET_ERROR_THROTTLE(5.0, "controller: %s", why.c_str()); return;
+      case LoopLink::Attach::kWrongPeriod:
+        NODELET_ERROR_THROTTLE(10.0, "controller: %s", why.c_str());
+        return;
+      case LoopLink::Attach::kRefused:
+        NODELET_ERROR_THROTTLE(5.0, "controller: %s", why.c_str());
+        return;
     }
   }
 
@@ -165,7 +171,8 @@ class ControllerNodelet : public nodelet::Nodelet {
     }
     if (const auto refused = checkReady(ready, config_.loop_name)) return end(handle, *refused);
     std::string why;
-    const std::shared_ptr<PreparedTrajectory> move = config_.builder->build(toRequest(*handle.getGoal()), now.position, &why);
+    const std::shared_ptr<PreparedTrajectory> move =
+        config_.builder->build(toRequest(*handle.getGoal()), now.position, &why);
     if (!move) return end(handle, {GoalVerdict::End::kAborted, GoalCode::kInvalidGoal, why});
     if (server_->preemptRequested()) {
       return end(handle, {GoalVerdict::End::kCanceled, GoalCode::kPreempted,
@@ -216,7 +223,7 @@ class ControllerNodelet : public nodelet::Nodelet {
   std::unique_ptr<TrajectoryServer> server_;
   bool allow_unstable_gains_ = false;  // ~allow_unstable_gains
   bool have_accepted_ = false;
-  GainsConfig accepted_;              // the dynamic_reconfigure config of the gains in force
+  GainsConfig accepted_;  // the dynamic_reconfigure config of the gains in force
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<GainsConfig>> reconfigure_;
   ros::WallTimer attach_timer_;

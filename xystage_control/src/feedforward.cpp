@@ -24,7 +24,9 @@ PeriodicSignal triangleSeries(double offset, double amplitude, double frequency,
   return s;
 }
 
-double unitTriangle(double phase) { return (2.0 / M_PI) * std::asin(std::sin(phase)); }
+double unitTriangle(double phase) {
+  return (2.0 / M_PI) * std::asin(std::sin(phase));
+}
 
 InverseModel::InverseModel(const xystage_driver::TransferFunction& plant, double sample_period)
     : plant_(xystage_driver::DiscreteStateSpace::zeroOrderHold(plant, sample_period)),

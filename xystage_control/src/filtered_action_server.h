@@ -61,9 +61,8 @@ class FilteredActionServer : public actionlib::ActionServerBase<ActionSpec> {
         if (this->started_) publishStatus();
       });
     }
-    goal_sub_ = node_.subscribe<ActionGoal>("goal", sub_queue, [this](const boost::shared_ptr<const ActionGoal>& g) {
-      this->goalCallback(g);
-    });
+    goal_sub_ = node_.subscribe<ActionGoal>(
+        "goal", sub_queue, [this](const boost::shared_ptr<const ActionGoal>& g) { this->goalCallback(g); });
     cancel_sub_ = node_.subscribe<actionlib_msgs::GoalID>(
         "cancel", sub_queue, [this](const actionlib_msgs::GoalIDConstPtr& id) { onCancel(id); });
   }
@@ -96,8 +95,8 @@ class FilteredActionServer : public actionlib::ActionServerBase<ActionSpec> {
     for (auto it = this->status_list_.begin(); it != this->status_list_.end();) {
       array.status_list.push_back(it->status_);
       // A goal whose last handle went away is listed for status_list_timeout more, then forgotten.
-      const bool expired = !it->handle_destruction_time_.isZero() &&
-                           it->handle_destruction_time_ + this->status_list_timeout_ < now;
+      const bool expired =
+          !it->handle_destruction_time_.isZero() && it->handle_destruction_time_ + this->status_list_timeout_ < now;
       it = expired ? this->status_list_.erase(it) : std::next(it);
     }
     status_pub_.publish(array);
@@ -108,9 +107,10 @@ class FilteredActionServer : public actionlib::ActionServerBase<ActionSpec> {
     const ros::Time now = ros::Time::now();
     if (!cancelStampAcceptable(id->stamp, now, tolerance_)) {
       ++dropped_;
-      ROS_WARN("%s: ignored a cancel (goal id '%s') stamped %.3f s, more than %.3f s after now (%.3f s): "
-               "actionlib would recall every goal stamped before it",
-               node_.getNamespace().c_str(), id->id.c_str(), id->stamp.toSec(), tolerance_.toSec(), now.toSec());
+      ROS_WARN(
+          "%s: ignored a cancel (goal id '%s') stamped %.3f s, more than %.3f s after now (%.3f s): "
+          "actionlib would recall every goal stamped before it",
+          node_.getNamespace().c_str(), id->id.c_str(), id->stamp.toSec(), tolerance_.toSec(), now.toSec());
       return;
     }
     this->cancelCallback(id);

@@ -7,17 +7,29 @@ namespace xystage_control {
 namespace {
 
 template <int N>
-double notchFrequency(const PidGains& g) { return g.notches[N].frequency; }
+double notchFrequency(const PidGains& g) {
+  return g.notches[N].frequency;
+}
 template <int N>
-void setNotchFrequency(PidGains& g, double v) { g.notches[N].frequency = v; }
+void setNotchFrequency(PidGains& g, double v) {
+  g.notches[N].frequency = v;
+}
 template <int N>
-double notchWidth(const PidGains& g) { return g.notches[N].width; }
+double notchWidth(const PidGains& g) {
+  return g.notches[N].width;
+}
 template <int N>
-void setNotchWidth(PidGains& g, double v) { g.notches[N].width = v; }
+void setNotchWidth(PidGains& g, double v) {
+  g.notches[N].width = v;
+}
 template <int N>
-double notchDepth(const PidGains& g) { return g.notches[N].depth; }
+double notchDepth(const PidGains& g) {
+  return g.notches[N].depth;
+}
 template <int N>
-void setNotchDepth(PidGains& g, double v) { g.notches[N].depth = v; }
+void setNotchDepth(PidGains& g, double v) {
+  g.notches[N].depth = v;
+}
 
 using K = GainField::Kind;
 using F = GainField::Fallback;
@@ -49,7 +61,9 @@ const GainTable kTable{{
 
 }  // namespace
 
-const GainTable& gainTable() { return kTable; }
+const GainTable& gainTable() {
+  return kTable;
+}
 
 std::string reconfigureName(const std::string& axis, const GainField& field) {
   std::string name = axis + "_" + field.key;
@@ -73,8 +87,8 @@ std::string checkGainValues(const PidGains& gains, const std::string& axis, cons
     }
     // A notch's width and depth matter only while it is on (pid.cpp validates them then, too).
     const std::string k = f.key;
-    const bool idle_notch = k.rfind("notch", 0) == 0 && k.find("/frequency") == std::string::npos &&
-                            !gains.notches[k[5] - '1'].enabled();
+    const bool idle_notch =
+        k.rfind("notch", 0) == 0 && k.find("/frequency") == std::string::npos && !gains.notches[k[5] - '1'].enabled();
     if (!idle_notch && (v < f.min || v > f.max)) {
       std::snprintf(text, sizeof text, "%s = %g %s is outside its range %g .. %g %s", key.c_str(), v, unit, f.min,
                     f.max, unit);

@@ -12,12 +12,15 @@ namespace xystage_control {
 namespace {
 const char* const kAxisNames[2] = {"x", "y"};
 
-GoalVerdict notReady(std::string reason) { return {GoalVerdict::End::kAborted, GoalCode::kNotReady, std::move(reason)}; }
+GoalVerdict notReady(std::string reason) {
+  return {GoalVerdict::End::kAborted, GoalCode::kNotReady, std::move(reason)};
+}
 }  // namespace
 
 void SupervisorSettings::validate() const {
   using xystage_params::require;
-  require(max_following_error >= 0.0 && std::isfinite(max_following_error), "max_following_error", "must be >= 0 m (0 = off)");
+  require(max_following_error >= 0.0 && std::isfinite(max_following_error), "max_following_error",
+          "must be >= 0 m (0 = off)");
   require(following_error_periods >= 1, "following_error_periods", "must be >= 1");
   require(feedback_period > 0.0 && feedback_period <= 10.0, "feedback_period", "must be in (0, 10] s");
   require(no_progress_timeout > 0.0 && std::isfinite(no_progress_timeout), "no_progress_timeout", "must be > 0 s");
@@ -25,7 +28,8 @@ void SupervisorSettings::validate() const {
 
 std::optional<GoalVerdict> checkReady(const Readiness& r, const std::string& loop_name) {
   if (r.attached && !r.loop_alive) {
-    return notReady("the sample loop '" + loop_name + "' is gone (the driver nodelet was unloaded); restart the "
+    return notReady("the sample loop '" + loop_name +
+                    "' is gone (the driver nodelet was unloaded); restart the "
                     "driver and the controller");
   }
   if (!r.attached || !r.law_running) {

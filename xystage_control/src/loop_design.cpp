@@ -25,14 +25,18 @@ std::complex<double> discreteFrequencyResponse(const DiscreteStateSpace& plant, 
 
 namespace {
 
-double phaseDeg(std::complex<double> v) { return std::arg(v) * 180.0 / M_PI; }
+double phaseDeg(std::complex<double> v) {
+  return std::arg(v) * 180.0 / M_PI;
+}
 
 }  // namespace
 
 LoopMargins computeMargins(const PidParameters& controller, const DiscreteStateSpace& plant, double sample_period) {
   const double f_min = 0.1, f_max = 0.4999 / sample_period;
   const int points = 20000;
-  auto loop = [&](double f) { return pidFrequencyResponse(controller, f) * discreteFrequencyResponse(plant, f, sample_period); };
+  auto loop = [&](double f) {
+    return pidFrequencyResponse(controller, f) * discreteFrequencyResponse(plant, f, sample_period);
+  };
   LoopMargins m;
   m.phase_margin = std::numeric_limits<double>::infinity();
   m.gain_margin = std::numeric_limits<double>::infinity();
@@ -114,8 +118,9 @@ PidGains designPiForPhaseMargin(const DiscreteStateSpace& plant, double crossove
   };
   double lo = 0.5, hi = 1000.0;
   if (marginAt(hi) < phase_margin_deg) {
-    throw std::invalid_argument("designPiForPhaseMargin: the plant leaves less than " + std::to_string(phase_margin_deg) +
-                                " deg of phase margin at " + std::to_string(crossover_hz) + " Hz even without integral action");
+    throw std::invalid_argument("designPiForPhaseMargin: the plant leaves less than " +
+                                std::to_string(phase_margin_deg) + " deg of phase margin at " +
+                                std::to_string(crossover_hz) + " Hz even without integral action");
   }
   if (marginAt(lo) >= phase_margin_deg) hi = lo;
   for (int i = 0; i < 60 && hi > lo; ++i) {
@@ -129,8 +134,7 @@ PidGains designPiForPhaseMargin(const DiscreteStateSpace& plant, double crossove
 std::string describeMargins(const LoopMargins& m) {
   char text[200];
   std::snprintf(text, sizeof text, "phase margin %.1f deg at %.1f Hz, gain margin %.1f dB at %.0f Hz, max |S| %.2f",
-                m.phase_margin, m.crossover_frequency, m.gain_margin, m.phase_crossover_frequency,
-                m.peak_sensitivity);
+                m.phase_margin, m.crossover_frequency, m.gain_margin, m.phase_crossover_frequency, m.peak_sensitivity);
   return text;
 }
 
@@ -138,8 +142,8 @@ std::string marginShortfall(const LoopMargins& m, const MarginRequirement& r) {
   const bool unstable = m.gain_margin < 0.0;
   if (!unstable && m.phase_margin >= r.min_phase_margin && m.gain_margin >= r.min_gain_margin) return "";
   char text[160];
-  std::snprintf(text, sizeof text, " (required: phase margin >= %.0f deg, gain margin >= %.0f dB)",
-                r.min_phase_margin, r.min_gain_margin);
+  std::snprintf(text, sizeof text, " (required: phase margin >= %.0f deg, gain margin >= %.0f dB)", r.min_phase_margin,
+                r.min_gain_margin);
   return (unstable ? "the closed loop on the nominal plant would be unstable: " : "too little stability margin: ") +
          describeMargins(m) + text;
 }

@@ -63,7 +63,9 @@ void LoopLink::detach() {
   observer_ = nullptr;
 }
 
-bool LoopLink::alive() const { return attached() && lock() != nullptr; }
+bool LoopLink::alive() const {
+  return attached() && lock() != nullptr;
+}
 
 bool LoopLink::statistics(xystage_driver::LoopStatistics* out) const {
   const std::shared_ptr<xystage_driver::LoopHost> host = lock();

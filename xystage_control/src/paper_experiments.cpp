@@ -25,8 +25,8 @@ const std::map<std::string, int> kTypes{{"step", 0}, {"staircase", 1}, {"sine", 
 const std::map<std::string, int> kAxes{{"x", kAxisMaskX}, {"y", kAxisMaskY}, {"xy", kAxisMaskX | kAxisMaskY}};
 const std::map<std::string, int> kModes{
     {"fb", 1}, {"feedback", 1}, {"ff+fb", 2}, {"fffb", 2}, {"feedforward_feedback", 2}, {"ff", 3}, {"feedforward", 3}};
-const std::set<std::string> kReports{"setup",  "resolution", "step",   "repeatability",
-                                     "sine",   "triangle",   "circle", "cross_coupling"};
+const std::set<std::string> kReports{"setup", "resolution", "step",   "repeatability",
+                                     "sine",  "triangle",   "circle", "cross_coupling"};
 const std::set<std::string> kEntryKeys{"label", "reproduces", "report", "goal", "fallbacks", "round_trips"};
 
 struct Context {
@@ -37,7 +37,9 @@ struct Context {
   }
 };
 
-bool isString(const YAML::Node& n) { return n.IsScalar() && n.Tag() == "!"; }
+bool isString(const YAML::Node& n) {
+  return n.IsScalar() && n.Tag() == "!";
+}
 
 double number(const YAML::Node& n, const Context& c, const std::string& key) {
   double v = 0.0;
@@ -71,33 +73,48 @@ void applyGoalFields(const YAML::Node& goal, const Context& c, TrajectoryRequest
   for (const auto& item : goal) {
     const std::string key = item.first.as<std::string>();
     const YAML::Node& v = item.second;
-    if (key == "type") r.type = named(v, kTypes, c, key);
-    else if (key == "axes") r.axes = named(v, kAxes, c, key);
-    else if (key == "mode") r.mode = named(v, kModes, c, key);
+    if (key == "type")
+      r.type = named(v, kTypes, c, key);
+    else if (key == "axes")
+      r.axes = named(v, kAxes, c, key);
+    else if (key == "mode")
+      r.mode = named(v, kModes, c, key);
     else if (key == "target" || key == "offset") {
       if (!v.IsSequence() || v.size() != 2) c.fail(key, "must be a list [x, y] in m");
       AxisArray& pair = key == "target" ? r.target : r.offset;
       pair = {number(v[0], c, key), number(v[1], c, key)};
-    } else if (key == "step_height") r.step_height = number(v, c, key);
-    else if (key == "step_dwell") r.step_dwell = number(v, c, key);
-    else if (key == "duration") r.duration = number(v, c, key);
-    else if (key == "amplitude") r.amplitude = number(v, c, key);
-    else if (key == "frequency") r.frequency = number(v, c, key);
-    else if (key == "speed") r.speed = number(v, c, key);
-    else if (key == "approach_time") r.approach_time = number(v, c, key);
-    else if (key == "step_count") r.step_count = integer(v, c, key);
-    else if (key == "direction") r.direction = static_cast<int>(integer(v, c, key));
-    else if (key == "cycles") r.cycles = integer(v, c, key);
-    else if (key == "settling_cycles") r.settling_cycles = integer(v, c, key);
-    else if (key == "harmonics") r.harmonics = integer(v, c, key);
-    else c.fail(key, "unknown goal field (see xystage_msgs/action/Trajectory.action)");
+    } else if (key == "step_height")
+      r.step_height = number(v, c, key);
+    else if (key == "step_dwell")
+      r.step_dwell = number(v, c, key);
+    else if (key == "duration")
+      r.duration = number(v, c, key);
+    else if (key == "amplitude")
+      r.amplitude = number(v, c, key);
+    else if (key == "frequency")
+      r.frequency = number(v, c, key);
+    else if (key == "speed")
+      r.speed = number(v, c, key);
+    else if (key == "approach_time")
+      r.approach_time = number(v, c, key);
+    else if (key == "step_count")
+      r.step_count = integer(v, c, key);
+    else if (key == "direction")
+      r.direction = static_cast<int>(integer(v, c, key));
+    else if (key == "cycles")
+      r.cycles = integer(v, c, key);
+    else if (key == "settling_cycles")
+      r.settling_cycles = integer(v, c, key);
+    else if (key == "harmonics")
+      r.harmonics = integer(v, c, key);
+    else
+      c.fail(key, "unknown goal field (see xystage_msgs/action/Trajectory.action)");
   }
 }
 
 bool validLabel(const std::string& s) {
-  return !s.empty() && std::all_of(s.begin(), s.end(), [](unsigned char ch) {
-    return std::islower(ch) || std::isdigit(ch) || ch == '_';
-  });
+  return !s.empty() && std::all_of(s.begin(), s.end(),
+                                   [](unsigned char ch) { return std::islower(ch) || std::isdigit(ch) || ch == '_'; });
 }
 
 Experiment parseEntry(const YAML::Node& item, std::size_t n, const std::string& path) {
@@ -172,7 +189,9 @@ const Experiment& ExperimentTable::at(const std::string& label) const {
   throw std::invalid_argument(path_ + ": no experiment labelled '" + label + "'");
 }
 
-std::string defaultExperimentsFile() { return XYSTAGE_EXPERIMENTS_FILE; }
+std::string defaultExperimentsFile() {
+  return XYSTAGE_EXPERIMENTS_FILE;
+}
 
 std::string formatRequest(const TrajectoryRequest& r) {
   char buffer[1024];
@@ -180,10 +199,10 @@ std::string formatRequest(const TrajectoryRequest& r) {
                 "type=%d axes=%d mode=%d target=%.17g,%.17g step_height=%.17g step_count=%lld step_dwell=%.17g "
                 "duration=%.17g offset=%.17g,%.17g amplitude=%.17g frequency=%.17g speed=%.17g direction=%d "
                 "cycles=%lld settling_cycles=%lld harmonics=%lld approach_time=%.17g",
-                r.type, r.axes, r.mode, r.target[0], r.target[1], r.step_height,
-                static_cast<long long>(r.step_count), r.step_dwell, r.duration, r.offset[0], r.offset[1], r.amplitude,
-                r.frequency, r.speed, r.direction, static_cast<long long>(r.cycles),
-                static_cast<long long>(r.settling_cycles), static_cast<long long>(r.harmonics), r.approach_time);
+                r.type, r.axes, r.mode, r.target[0], r.target[1], r.step_height, static_cast<long long>(r.step_count),
+                r.step_dwell, r.duration, r.offset[0], r.offset[1], r.amplitude, r.frequency, r.speed, r.direction,
+                static_cast<long long>(r.cycles), static_cast<long long>(r.settling_cycles),
+                static_cast<long long>(r.harmonics), r.approach_time);
   return buffer;
 }
 

@@ -25,12 +25,12 @@ void PidGains::validate(double sample_period) const {
   requireNonNegative(kd, "kd");
   requireNonNegative(derivative_filter_time, "derivative_filter_time");
   xystage_params::require(std::isfinite(tracking_time), "tracking_time", "must be finite");
-  xystage_params::requireRelated(std::isfinite(output_min) && std::isfinite(output_max) && output_min < output_max,
-                                 {"output_min", "output_max"},
-                                 "output_min must be < output_max (got " + std::to_string(output_min) + ", " +
-                                     std::to_string(output_max) + " V)");
-  xystage_params::require(anti_windup == AntiWindup::kBackCalculation || anti_windup == AntiWindup::kConditionalIntegration,
-                          "anti_windup", "unknown anti_windup strategy");
+  xystage_params::requireRelated(
+      std::isfinite(output_min) && std::isfinite(output_max) && output_min < output_max, {"output_min", "output_max"},
+      "output_min must be < output_max (got " + std::to_string(output_min) + ", " + std::to_string(output_max) + " V)");
+  xystage_params::require(
+      anti_windup == AntiWindup::kBackCalculation || anti_windup == AntiWindup::kConditionalIntegration, "anti_windup",
+      "unknown anti_windup strategy");
   // BiquadCoefficients::notch()'s rules (it keeps them for direct use), here with the field each concerns.
   for (int i = 0; i < kMaxNotches; ++i) {
     const NotchSpec& n = notches[i];
@@ -123,8 +123,8 @@ PidTerms AxisPid::update(double reference, double measured, double feedforward) 
   t.proportional = g.kp * error;
   // Backward-Euler filtered derivative of -y: D = (Tf D_prev - Kd (y - y_prev)) / (Tf + Ts). With Tf = 0
   // and a constant reference this is Eq. (44)'s Kd (e(k) - e(k-1)) / Ts, without the kick of a set-point step.
-  derivative_ = (g.derivative_filter_time * derivative_ - g.kd * (measured - last_measured_)) /
-                (g.derivative_filter_time + ts);
+  derivative_ =
+      (g.derivative_filter_time * derivative_ - g.kd * (measured - last_measured_)) / (g.derivative_filter_time + ts);
   t.derivative = derivative_;
   const double integral_candidate = integral_ + g.ki * ts * error;  // Eq. (44): sum_{i=1..k} e(i Ts) Ts
   double feedback = t.proportional + integral_candidate + derivative_;
@@ -143,8 +143,8 @@ PidTerms AxisPid::update(double reference, double measured, double feedforward) 
       break;
     }
     case AntiWindup::kConditionalIntegration: {
-      const bool pushes_further = (unsaturated > g.output_max && error > 0.0) ||
-                                  (unsaturated < g.output_min && error < 0.0);
+      const bool pushes_further =
+          (unsaturated > g.output_max && error > 0.0) || (unsaturated < g.output_min && error < 0.0);
       if (!pushes_further) integral_ = integral_candidate;
       break;
     }

@@ -30,9 +30,10 @@ PidParameterSet defaultGainSet(const std::array<xystage_driver::TransferFunction
   limits.anti_windup = design.anti_windup;
   PidParameterSet set;
   for (int a = 0; a < 2; ++a) {
-    set[a] = PidParameters::make(designPiForPhaseMargin(DiscreteStateSpace::zeroOrderHold(nominal[a], sample_period),
-                                                        design.crossover_frequency, design.phase_margin, sample_period, limits),
-                                 sample_period);
+    set[a] = PidParameters::make(
+        designPiForPhaseMargin(DiscreteStateSpace::zeroOrderHold(nominal[a], sample_period), design.crossover_frequency,
+                               design.phase_margin, sample_period, limits),
+        sample_period);
   }
   return set;
 }
@@ -53,7 +54,8 @@ SimulatedSession::SimulatedSession(const xystage_driver::SimulatorConfig& simula
   builder_ = std::make_unique<TrajectoryBuilder>(
       settings, std::array<InverseModel, 2>{InverseModel(sim.nominal[0], sim.sample_period),
                                             InverseModel(sim.nominal[1], sim.sample_period)});
-  law_ = std::make_unique<TrajectoryControlLaw>(gains, AxisArray{builder_->inverse(0).dcGain(), builder_->inverse(1).dcGain()});
+  law_ = std::make_unique<TrajectoryControlLaw>(
+      gains, AxisArray{builder_->inverse(0).dcGain(), builder_->inverse(1).dcGain()});
   loop_->addSampleObserver(&monitor_);
   loop_->addSampleObserver(&recorder_);
   if (!loop_->attachController(law_.get(), &why)) throw std::runtime_error("attach: " + why);

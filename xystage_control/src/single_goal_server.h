@@ -39,8 +39,9 @@ class SingleGoalServer {
                    ros::Duration cancel_future_tolerance = ros::Duration(1.0))
       : execute_(std::move(execute)),
         preempt_hook_(std::move(preempt)),
-        server_(nh, name, [this](GoalHandle g) { onGoal(g); }, [this](GoalHandle g) { onCancel(g); },
-                cancel_future_tolerance),
+        server_(
+            nh, name, [this](GoalHandle g) { onGoal(g); }, [this](GoalHandle g) { onCancel(g); },
+            cancel_future_tolerance),
         worker_([this] { run(); }) {}
 
   ~SingleGoalServer() { shutdown(); }

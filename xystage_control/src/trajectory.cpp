@@ -19,27 +19,38 @@ std::string format(const char* fmt, double a) {
   return buffer;
 }
 
-std::string um(double metres) { return format("%.4g um", metres * 1e6); }
+std::string um(double metres) {
+  return format("%.4g um", metres * 1e6);
+}
 
 bool fail(std::string* why_not, const std::string& reason) {
   if (why_not != nullptr) *why_not = reason;
   return false;
 }
 
-std::size_t samplesFor(double seconds, double ts) { return static_cast<std::size_t>(std::llround(seconds / ts)); }
+std::size_t samplesFor(double seconds, double ts) {
+  return static_cast<std::size_t>(std::llround(seconds / ts));
+}
 
 /// Quintic smooth step: zero velocity and acceleration at both ends.
-double smoothStep(double s) { return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s); }
+double smoothStep(double s) {
+  return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+}
 
 }  // namespace
 
 const char* shapeName(Shape shape) {
   switch (shape) {
-    case Shape::kStep: return "STEP";
-    case Shape::kStaircase: return "STAIRCASE";
-    case Shape::kSine: return "SINE";
-    case Shape::kTriangle: return "TRIANGLE";
-    case Shape::kCircle: return "CIRCLE";
+    case Shape::kStep:
+      return "STEP";
+    case Shape::kStaircase:
+      return "STAIRCASE";
+    case Shape::kSine:
+      return "SINE";
+    case Shape::kTriangle:
+      return "TRIANGLE";
+    case Shape::kCircle:
+      return "CIRCLE";
   }
   return "UNKNOWN";
 }
@@ -63,7 +74,8 @@ void TrajectorySettings::validate() const {
                                  std::pair<const char*, double>{"step_pre_hold", step_pre_hold},
                                  std::pair<const char*, double>{"min_settling_time", min_settling_time},
                                  std::pair<const char*, double>{"voltage_headroom", voltage_headroom}}) {
-    require(v >= 0.0 && std::isfinite(v), field, std::string("must be >= 0 ") + (std::string(field) == "voltage_headroom" ? "V" : "s"));
+    require(v >= 0.0 && std::isfinite(v), field,
+            std::string("must be >= 0 ") + (std::string(field) == "voltage_headroom" ? "V" : "s"));
   }
   require(default_cycles >= 1, "default_cycles", "must be >= 1");
   require(default_settling_cycles >= 0, "default_settling_cycles", "must be >= 0");
@@ -78,8 +90,9 @@ void TrajectorySettings::validate() const {
   const std::string nyquist = " Hz, the sampling's Nyquist frequency)";
   requireRelated(max_frequency < 0.5 / sample_period, {"max_frequency", "sample_period"},
                  "max_frequency must be below 1 / (2 sample_period) (" + std::to_string(0.5 / sample_period) + nyquist);
-  requireRelated(max_harmonic_frequency < 0.5 / sample_period, {"max_harmonic_frequency", "sample_period"},
-                 "max_harmonic_frequency must be below 1 / (2 sample_period) (" + std::to_string(0.5 / sample_period) + nyquist);
+  requireRelated(
+      max_harmonic_frequency < 0.5 / sample_period, {"max_harmonic_frequency", "sample_period"},
+      "max_harmonic_frequency must be below 1 / (2 sample_period) (" + std::to_string(0.5 / sample_period) + nyquist);
 }
 
 std::shared_ptr<PreparedTrajectory> makeHold(ControllerMode mode, const AxisArray& dc_gain) {
@@ -124,10 +137,10 @@ std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryReq
     return nullptr;
   }
   const std::pair<const char*, double> scalars[] = {
-      {"target[0]", r.target[0]}, {"target[1]", r.target[1]}, {"step_height", r.step_height},
-      {"step_dwell", r.step_dwell}, {"duration", r.duration}, {"offset[0]", r.offset[0]},
-      {"offset[1]", r.offset[1]}, {"amplitude", r.amplitude}, {"frequency", r.frequency},
-      {"speed", r.speed}, {"approach_time", r.approach_time}};
+      {"target[0]", r.target[0]},   {"target[1]", r.target[1]},        {"step_height", r.step_height},
+      {"step_dwell", r.step_dwell}, {"duration", r.duration},          {"offset[0]", r.offset[0]},
+      {"offset[1]", r.offset[1]},   {"amplitude", r.amplitude},        {"frequency", r.frequency},
+      {"speed", r.speed},           {"approach_time", r.approach_time}};
   for (const auto& [name, value] : scalars) {
     if (!std::isfinite(value)) {
       fail(why_not, std::string(name) + " is not a finite number");
@@ -148,9 +161,9 @@ std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryReq
       return nullptr;
     }
   }
-  const std::pair<const char*, double> non_negative[] = {
-      {"duration", r.duration}, {"approach_time", r.approach_time}, {"speed", r.speed},
-      {"step_dwell", r.step_dwell}, {"frequency", r.frequency}, {"amplitude", r.amplitude}};
+  const std::pair<const char*, double> non_negative[] = {{"duration", r.duration},   {"approach_time", r.approach_time},
+                                                         {"speed", r.speed},         {"step_dwell", r.step_dwell},
+                                                         {"frequency", r.frequency}, {"amplitude", r.amplitude}};
   for (const auto& [name, value] : non_negative) {
     if (value < 0.0) {
       fail(why_not, std::string(name) + format(" must not be negative (got %g)", value));
@@ -174,27 +187,34 @@ std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryReq
   std::size_t proper = 0;
   bool approach_is_hold = false;
   auto periodicSetup = [&](double frequency, std::int64_t harmonics_needed) -> bool {
-    if (!(frequency > 0.0)) return fail(why_not, std::string(shapeName(shape)) + " needs frequency > 0 Hz (or speed > 0 m/s for CIRCLE)");
+    if (!(frequency > 0.0))
+      return fail(why_not, std::string(shapeName(shape)) + " needs frequency > 0 Hz (or speed > 0 m/s for CIRCLE)");
     if (frequency > s.max_frequency) {
-      return fail(why_not, format("frequency %g Hz", frequency) + format(" is above the %g Hz limit (max_frequency)", s.max_frequency));
+      return fail(why_not, format("frequency %g Hz", frequency) +
+                               format(" is above the %g Hz limit (max_frequency)", s.max_frequency));
     }
     const double top = frequency * (2.0 * harmonics_needed - 1.0);
     if (top > s.max_harmonic_frequency) {
-      return fail(why_not, format("the highest inverted harmonic (%g Hz)", top) +
-                               format(" is above the %g Hz up to which the identified model is used (max_harmonic_frequency); "
-                                      "use fewer harmonics or a lower frequency", s.max_harmonic_frequency));
+      return fail(why_not,
+                  format("the highest inverted harmonic (%g Hz)", top) +
+                      format(" is above the %g Hz up to which the identified model is used (max_harmonic_frequency); "
+                             "use fewer harmonics or a lower frequency",
+                             s.max_harmonic_frequency));
     }
     t->frequency = frequency;
-    t->settling_cycles = r.settling_cycles > 0 ? r.settling_cycles
-                                               : std::max<std::int64_t>(s.default_settling_cycles,
-                                                                        static_cast<std::int64_t>(std::ceil(s.min_settling_time * frequency)));
+    t->settling_cycles =
+        r.settling_cycles > 0
+            ? r.settling_cycles
+            : std::max<std::int64_t>(s.default_settling_cycles,
+                                     static_cast<std::int64_t>(std::ceil(s.min_settling_time * frequency)));
     const std::int64_t cycles = r.cycles > 0 ? r.cycles : t->settling_cycles + s.default_cycles;
     if (cycles <= t->settling_cycles) {
       return fail(why_not, "cycles (" + std::to_string(cycles) + ") must exceed settling_cycles (" +
                                std::to_string(t->settling_cycles) + "), or nothing is left to measure");
     }
     if (cycles / frequency > s.max_duration) {
-      return fail(why_not, format("the move would last %g s", cycles / frequency) + format(", above max_duration %g s", s.max_duration));
+      return fail(why_not, format("the move would last %g s", cycles / frequency) +
+                               format(", above max_duration %g s", s.max_duration));
     }
     proper = samplesFor(cycles / frequency, ts);
     t->settling_samples = samplesFor(t->settling_cycles / frequency, ts);
@@ -230,7 +250,8 @@ std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryReq
       }
       const double duration = (r.step_count + 1) * r.step_dwell;
       if (duration > s.max_duration) {
-        fail(why_not, format("the staircase would last %g s", duration) + format(", above max_duration %g s", s.max_duration));
+        fail(why_not,
+             format("the staircase would last %g s", duration) + format(", above max_duration %g s", s.max_duration));
         return nullptr;
       }
       proper = dwell * static_cast<std::size_t>(r.step_count + 1);
@@ -238,7 +259,8 @@ std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryReq
         if (!t->moving[a]) continue;
         t->first_point[a] = r.target[a];
         t->reference[a].resize(proper);
-        for (std::size_t k = 0; k < proper; ++k) t->reference[a][k] = r.target[a] + static_cast<double>(k / dwell) * r.step_height;
+        for (std::size_t k = 0; k < proper; ++k)
+          t->reference[a][k] = r.target[a] + static_cast<double>(k / dwell) * r.step_height;
       }
       break;
     }
@@ -248,16 +270,19 @@ std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryReq
         fail(why_not, std::string(shapeName(shape)) + " needs amplitude > 0 m");
         return nullptr;
       }
-      const std::int64_t harmonics = shape == Shape::kTriangle ? (r.harmonics > 0 ? r.harmonics : s.default_harmonics) : 1;
+      const std::int64_t harmonics =
+          shape == Shape::kTriangle ? (r.harmonics > 0 ? r.harmonics : s.default_harmonics) : 1;
       if (!periodicSetup(r.frequency, harmonics)) return nullptr;
       for (int a = 0; a < 2; ++a) {
         if (!t->moving[a]) continue;
-        series[a] = shape == Shape::kSine ? PeriodicSignal{r.offset[a], {{r.frequency, r.amplitude, 0.0}}}
-                                          : triangleSeries(r.offset[a], r.amplitude, r.frequency, static_cast<int>(harmonics));
+        series[a] = shape == Shape::kSine
+                        ? PeriodicSignal{r.offset[a], {{r.frequency, r.amplitude, 0.0}}}
+                        : triangleSeries(r.offset[a], r.amplitude, r.frequency, static_cast<int>(harmonics));
         t->reference[a].resize(proper);
         for (std::size_t k = 0; k < proper; ++k) {
           const double phase = 2.0 * M_PI * r.frequency * k * ts;
-          t->reference[a][k] = r.offset[a] + r.amplitude * (shape == Shape::kSine ? std::sin(phase) : unitTriangle(phase));
+          t->reference[a][k] =
+              r.offset[a] + r.amplitude * (shape == Shape::kSine ? std::sin(phase) : unitTriangle(phase));
         }
         t->first_point[a] = t->reference[a][0];
       }
@@ -323,7 +348,8 @@ std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryReq
   for (int a = 0; a < 2; ++a) {
     if (t->moving[a] && !approach_is_hold) distance = std::max(distance, std::abs(t->first_point[a] - from[a]));
   }
-  double approach_time = r.approach_time > 0.0 ? r.approach_time : std::max(s.min_approach_time, distance / s.approach_speed);
+  double approach_time =
+      r.approach_time > 0.0 ? r.approach_time : std::max(s.min_approach_time, distance / s.approach_speed);
   if (approach_is_hold) approach_time = r.approach_time > 0.0 ? r.approach_time : s.step_pre_hold;
   t->approach_samples = samplesFor(approach_time, ts);
   if ((t->approach_samples + proper) * ts > s.max_duration) {
@@ -335,8 +361,8 @@ std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryReq
   for (std::size_t k = 0; k < t->approach_samples; ++k) {
     t->approach_blend[k] = approach_is_hold ? 0.0 : smoothStep(static_cast<double>(k + 1) / t->approach_samples);
   }
-  t->description = std::string(shapeName(shape)) + " axes=" + std::to_string(r.axes) + " mode=" + std::to_string(r.mode) +
-                   " samples=" + std::to_string(t->totalSamples());
+  t->description = std::string(shapeName(shape)) + " axes=" + std::to_string(r.axes) +
+                   " mode=" + std::to_string(r.mode) + " samples=" + std::to_string(t->totalSamples());
   return t;
 }
 

@@ -23,9 +23,13 @@ TrajectoryControlLaw::TrajectoryControlLaw(const PidParameterSet& gains, const A
   gains_.offer(std::make_shared<PidParameterSet>(gains));
 }
 
-void TrajectoryControlLaw::play(std::shared_ptr<const PreparedTrajectory> move) { moves_.offer(std::move(move)); }
+void TrajectoryControlLaw::play(std::shared_ptr<const PreparedTrajectory> move) {
+  moves_.offer(std::move(move));
+}
 
-void TrajectoryControlLaw::hold(ControllerMode mode) { moves_.offer(makeHold(mode, dc_gain_)); }
+void TrajectoryControlLaw::hold(ControllerMode mode) {
+  moves_.offer(makeHold(mode, dc_gain_));
+}
 
 void TrajectoryControlLaw::setGains(const PidParameterSet& gains) {
   gains_.offer(std::make_shared<PidParameterSet>(gains));
@@ -150,7 +154,8 @@ void TrajectoryControlLaw::update(const Measurement& m, double period, ControlOu
       case ControllerMode::kFeedforward: {
         ff_out = feedforward;
         const PidGains& g = pid_[a].parameters().gains;
-        command = std::isfinite(feedforward) ? std::min(std::max(feedforward, g.output_min), g.output_max) : last_command_[a];
+        command =
+            std::isfinite(feedforward) ? std::min(std::max(feedforward, g.output_min), g.output_max) : last_command_[a];
         break;
       }
     }

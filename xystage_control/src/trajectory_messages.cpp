@@ -70,9 +70,15 @@ void endGoal(actionlib::ServerGoalHandle<xystage_msgs::TrajectoryAction>& handle
   r.error_code = static_cast<std::uint8_t>(v.code);
   r.error_string = v.reason;
   switch (v.end) {
-    case GoalVerdict::End::kSucceeded: handle.setSucceeded(r); break;
-    case GoalVerdict::End::kCanceled: handle.setCanceled(r, v.reason); break;  // ACTIVE/PREEMPTING -> PREEMPTED
-    case GoalVerdict::End::kAborted: handle.setAborted(r, v.reason); break;
+    case GoalVerdict::End::kSucceeded:
+      handle.setSucceeded(r);
+      break;
+    case GoalVerdict::End::kCanceled:
+      handle.setCanceled(r, v.reason);
+      break;  // ACTIVE/PREEMPTING -> PREEMPTED
+    case GoalVerdict::End::kAborted:
+      handle.setAborted(r, v.reason);
+      break;
   }
 }
 

@@ -24,8 +24,12 @@ void* operator new(std::size_t size) {
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
   throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
 
 namespace {
 const AxisArray kDcGain{3.715e-6, 3.664e-6};
@@ -142,7 +146,9 @@ TEST(TrajectoryControlLaw, MetricsMatchAnIndependentRecomputationFromTheSamples)
   // Record every sample ourselves, and let the monitor compute.
   struct Recorder : xystage_driver::SampleObserver {
     std::vector<xystage_driver::Sample> all;
-    void onSamples(const xystage_driver::Sample* s, std::size_t n, std::uint64_t) override { all.insert(all.end(), s, s + n); }
+    void onSamples(const xystage_driver::Sample* s, std::size_t n, std::uint64_t) override {
+      all.insert(all.end(), s, s + n);
+    }
   };
   struct Tee : xystage_driver::SampleObserver {
     MoveMonitor* monitor = nullptr;

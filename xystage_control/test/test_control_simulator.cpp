@@ -21,7 +21,9 @@ const ExperimentTable& table() {
   static const ExperimentTable t = ExperimentTable::load(defaultExperimentsFile());
   return t;
 }
-const TrajectoryRequest& request(const std::string& label) { return table().at(label).request; }
+const TrajectoryRequest& request(const std::string& label) {
+  return table().at(label).request;
+}
 
 TrajectoryRequest withMode(TrajectoryRequest r, ControllerMode mode) {
   r.mode = static_cast<int>(mode);
@@ -54,7 +56,8 @@ TEST(TableVI, TenHertzFeedforwardCutsMteAndRmsteBySeventyPercent) {
   const MoveResult fb = run(r);
   const MoveResult ff = run(request("table6_sine_10hz_ffb"));
   // the window is the measured cycles after the settling ones, as the table says
-  EXPECT_EQ(fb.sample_count, static_cast<std::uint64_t>(std::lround((r.cycles - r.settling_cycles) / r.frequency / kTs)));
+  EXPECT_EQ(fb.sample_count,
+            static_cast<std::uint64_t>(std::lround((r.cycles - r.settling_cycles) / r.frequency / kTs)));
   EXPECT_NEAR(fb.window_start, r.settling_cycles / r.frequency, 1e-9);
   EXPECT_GT(fb.rms_tracking_error[0], 20e-9);  // feedback alone does leave a 10 Hz error to cut
   EXPECT_LE(ff.max_tracking_error[0], 0.30 * fb.max_tracking_error[0]);
@@ -138,7 +141,10 @@ TEST(Fig26, FasterTenMicrometreCirclesAreRejectedBecauseTheAmplifierCannotDriveT
 TEST(Fig27, CircleErrorsStayWithinBoundsUpToEightHertz) {
   // At 4 and 8 Hz the first of the table's fallbacks that the amplifier can drive is the largest radius (7.5 and
   // 4 um), and its contour error stays below 1 % of the radius.
-  struct Case { const char* label; double radius, frequency; };
+  struct Case {
+    const char* label;
+    double radius, frequency;
+  };
   for (const Case c : {Case{"fig26_circle_251um_s", 7.5e-6, 4.0}, Case{"fig26_circle_502um_s", 4e-6, 8.0}}) {
     const TrajectoryRequest* accepted = nullptr;
     MoveResult result;
@@ -295,8 +301,8 @@ TEST(Faults, UnstableGainsDuringAMoveLatchOscillationWithinFiftyMillisecondsAndF
               static_cast<unsigned long long>(n), detection * 1e3);
   EXPECT_LT(detection, kOscillationDetectionBound);
   const xystage_driver::Sample tripped = s->loop().latestSample();
-  EXPECT_EQ(xystage_driver::describeFaultFlags(tripped.flags & (xystage_driver::fault::kFaultMask |
-                                                                xystage_driver::fault::kSafeState)),
+  EXPECT_EQ(xystage_driver::describeFaultFlags(tripped.flags &
+                                               (xystage_driver::fault::kFaultMask | xystage_driver::fault::kSafeState)),
             "OSCILLATION|SAFE_STATE");
   s->run(0.1);
   s->loop().removeSampleObserver(&monitor);

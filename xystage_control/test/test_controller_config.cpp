@@ -35,7 +35,8 @@ TEST(GainsConfig, ListsExactlyTheNamesOfTheGainTable) {
     }
   }
   for (const auto& [name, type] : generated) {
-    EXPECT_EQ(from_table.count(name), 1u) << "cfg/Gains.cfg has " << name << " (" << type << "), the gain table does not";
+    EXPECT_EQ(from_table.count(name), 1u)
+        << "cfg/Gains.cfg has " << name << " (" << type << "), the gain table does not";
   }
   EXPECT_EQ(generated.size(), 2 * kGainFieldCount);
 }
@@ -133,19 +134,23 @@ TEST(ControllerParameters, RefusalsNameTheFullKeyAndItsFile) {
   XmlRpc::XmlRpcValue r = repositoryTree();
   r["controller"]["trajectory"]["max_frequency"] = -1.0;
   std::string why = refusal(r);
-  EXPECT_NE(why.find("/xystage/controller/trajectory/max_frequency (config/controller.yaml) = -1"), std::string::npos) << why;
+  EXPECT_NE(why.find("/xystage/controller/trajectory/max_frequency (config/controller.yaml) = -1"), std::string::npos)
+      << why;
 
   r = repositoryTree();
   r["controller"]["gain_design"]["crossover_frequency"] = 20000.0;
   why = refusal(r);
-  EXPECT_NE(why.find("/xystage/controller/gain_design/crossover_frequency (config/controller.yaml)"), std::string::npos) << why;
+  EXPECT_NE(why.find("/xystage/controller/gain_design/crossover_frequency (config/controller.yaml)"), std::string::npos)
+      << why;
   EXPECT_NE(why.find("/xystage/nominal_plant/sample_period (config/plant.yaml)"), std::string::npos) << why;
 
   r = repositoryTree();
   r["controller"]["y"]["notch1"]["frequency"] = 340.0;
   r["controller"]["y"]["notch1"]["depth"] = 1.5;
   why = refusal(r);
-  EXPECT_NE(why.find("/xystage/controller/y/notch1/depth (config/controller.yaml) = 1.5: must be in [0, 1)"), std::string::npos) << why;
+  EXPECT_NE(why.find("/xystage/controller/y/notch1/depth (config/controller.yaml) = 1.5: must be in [0, 1)"),
+            std::string::npos)
+      << why;
 
   r = repositoryTree();
   r["controller"]["x"]["anti_windup"] = "sometimes";
@@ -155,7 +160,8 @@ TEST(ControllerParameters, RefusalsNameTheFullKeyAndItsFile) {
   r = repositoryTree();
   r["controller"]["trajectory"]["max_following_error"] = -1e-6;
   why = refusal(r);
-  EXPECT_NE(why.find("/xystage/controller/trajectory/max_following_error (config/controller.yaml)"), std::string::npos) << why;
+  EXPECT_NE(why.find("/xystage/controller/trajectory/max_following_error (config/controller.yaml)"), std::string::npos)
+      << why;
 
   // An unstable nominal plant: (s + 4)(s - 1), a pole at +1 rad/s.
   r = repositoryTree();

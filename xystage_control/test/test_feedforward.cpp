@@ -13,11 +13,17 @@ using xystage_driver::TransferFunction;
 
 namespace {
 constexpr double kTs = 50e-6;
-TransferFunction gxx() { return TransferFunction({8.01e-6, -5.932e-1, 4.794e4, 1.307e9}, {1.0, 3.206e4, 4.279e9, 2.773e13, 3.518e14}); }
-TransferFunction gyy() { return TransferFunction({-5.221e-4, 3.847e1, -1.976e6, 3.661e10}, {1.0, 4.749e4, 4.701e9, 6.341e13, 9.992e15}); }
+TransferFunction gxx() {
+  return TransferFunction({8.01e-6, -5.932e-1, 4.794e4, 1.307e9}, {1.0, 3.206e4, 4.279e9, 2.773e13, 3.518e14});
+}
+TransferFunction gyy() {
+  return TransferFunction({-5.221e-4, 3.847e1, -1.976e6, 3.661e10}, {1.0, 4.749e4, 4.701e9, 6.341e13, 9.992e15});
+}
 constexpr double kDacLsb = 10.0 / 65535.0;  // V, 16-bit DAC over 0-10 V
 
-double quantise(double v) { return std::round(v / kDacLsb) * kDacLsb; }
+double quantise(double v) {
+  return std::round(v / kDacLsb) * kDacLsb;
+}
 
 /// l1 norm of the plant's impulse response: the worst-case gain from a bounded input error to the output.
 double impulseResponseL1(DiscreteStateSpace plant, int samples) {

@@ -87,7 +87,6 @@ TEST(GainTable, DescriptionListsEveryKeyWithValueUnitAndSource) {
   EXPECT_EQ(plain.find("default"), std::string::npos) << "no sources without a source list: " << plain;
 }
 
-
 // Issue 11 item 2c: dynamic_reconfigure clamps to the .cfg range (now +-kReconfigureBound) before the callback, so
 // the callback checks finiteness and the real range itself, naming the full key.
 TEST(GainValues, NanInfAndOutOfRangeAreRefusedNamingTheKey) {

@@ -9,8 +9,8 @@ namespace {
 
 using Decision = GoalSupervisor::Decision;
 
-constexpr double kPeriod = 0.1;     // s between checks, as the nodelet's default feedback_period
-constexpr double kLimit = 5.0e-6;   // m, max_following_error
+constexpr double kPeriod = 0.1;    // s between checks, as the nodelet's default feedback_period
+constexpr double kLimit = 5.0e-6;  // m, max_following_error
 const std::string kLoop = "/xystage/driver";
 
 SupervisorSettings settings() {

@@ -13,8 +13,12 @@ using xystage_driver::TransferFunction;
 namespace {
 constexpr double kTs = 50e-6;
 // Eqs. (37)-(38) in m/V (config/plant.yaml).
-TransferFunction gxx() { return TransferFunction({8.01e-6, -5.932e-1, 4.794e4, 1.307e9}, {1.0, 3.206e4, 4.279e9, 2.773e13, 3.518e14}); }
-TransferFunction gyy() { return TransferFunction({-5.221e-4, 3.847e1, -1.976e6, 3.661e10}, {1.0, 4.749e4, 4.701e9, 6.341e13, 9.992e15}); }
+TransferFunction gxx() {
+  return TransferFunction({8.01e-6, -5.932e-1, 4.794e4, 1.307e9}, {1.0, 3.206e4, 4.279e9, 2.773e13, 3.518e14});
+}
+TransferFunction gyy() {
+  return TransferFunction({-5.221e-4, 3.847e1, -1.976e6, 3.661e10}, {1.0, 4.749e4, 4.701e9, 6.341e13, 9.992e15});
+}
 // The design rule of the default gains (config/controller.yaml): crossover 100 Hz, integral corner 100/5 Hz.
 constexpr double kCrossover = 100.0, kIntegralRatio = 5.0;
 }  // namespace
@@ -47,7 +51,10 @@ TEST(DefaultGains, DerivedFromEquations37And38HaveTheStatedMargins) {
   // The default rule (config/controller.yaml, README): crossover 100 Hz, PI zero as high as a 65 deg phase margin
   // allows. The figures written in the README: integral corners 38.7 Hz (X) and 67.4 Hz (Y), gain margins
   // 39.8 dB (X, at 4.07 kHz) and 27.3 dB (Y, at 1.69 kHz), peak sensitivity below 1.1.
-  struct Case { TransferFunction tf; double corner, gm, fp; };
+  struct Case {
+    TransferFunction tf;
+    double corner, gm, fp;
+  };
   for (const Case& c : {Case{gxx(), 38.7, 39.8, 4068.0}, Case{gyy(), 67.4, 27.3, 1691.0}}) {
     const DiscreteStateSpace plant = DiscreteStateSpace::zeroOrderHold(c.tf, kTs);
     PidGains limits;
@@ -70,7 +77,10 @@ TEST(DefaultGains, DerivedFromEquations37And38HaveTheStatedMargins) {
 TEST(DefaultGains, RatioFiveDesignLeavesMoreMarginThanNeeded) {
   // The plain rule w_i = w_c / 5 would leave 74.7 deg (X) and 87.4 deg (Y): Gyy has phase to spare at 100 Hz, which
   // the phase-margin rule spends on low-frequency gain instead.
-  struct Case { TransferFunction tf; double pm; };
+  struct Case {
+    TransferFunction tf;
+    double pm;
+  };
   for (const Case& c : {Case{gxx(), 74.7}, Case{gyy(), 87.4}}) {
     const DiscreteStateSpace plant = DiscreteStateSpace::zeroOrderHold(c.tf, kTs);
     const PidGains g = designPi(plant, kCrossover, kIntegralRatio, kTs, PidGains{});

@@ -169,7 +169,7 @@ TEST(LoopLink, ActiveGoalAppliesFromTheNextSampleAndIsLentToTheDriver) {
   ASSERT_TRUE(link->setActiveGoal("goal-a"));
   host->samples = 15;  // 5..14
   link->setActiveGoal("");
-  host->samples = 18;  // 15..17
+  host->samples = 18;             // 15..17
   link->setActiveGoal("goal-b");  // from sample 18 on
   // What the driver's publisher asks, through the registry:
   for (std::uint64_t i = 0; i < 5; ++i) EXPECT_EQ(registry.activeGoal("/xystage/driver", i), "") << "sample " << i;

@@ -22,7 +22,8 @@ TEST(StepFigures, FirstOrderResponseGivesTauAndLogRatios) {
   EXPECT_NEAR(f.rise_time, tau * std::log(9.0), 2 * kTs);
   EXPECT_NEAR(f.settling_time, tau * std::log(50.0), 2 * kTs);
   EXPECT_NEAR(f.overshoot, 0.0, 1e-12);
-  EXPECT_NEAR(f.steady_state_error, h * std::exp(-0.9 * 4000 * kTs / tau) * 0.5, 0.5 * h * std::exp(-0.9 * 4000 * kTs / tau));
+  EXPECT_NEAR(f.steady_state_error, h * std::exp(-0.9 * 4000 * kTs / tau) * 0.5,
+              0.5 * h * std::exp(-0.9 * 4000 * kTs / tau));
 }
 
 TEST(StepFigures, UnderdampedOvershootMatchesClosedForm) {
@@ -32,7 +33,8 @@ TEST(StepFigures, UnderdampedOvershootMatchesClosedForm) {
   std::vector<double> y(20000);
   for (std::size_t k = 0; k < y.size(); ++k) {
     const double t = k * kTs;
-    y[k] = y0 + h * (1 - std::exp(-zeta * wn * t) * (std::cos(wd * t) + zeta / std::sqrt(1 - zeta * zeta) * std::sin(wd * t)));
+    y[k] = y0 + h * (1 - std::exp(-zeta * wn * t) *
+                             (std::cos(wd * t) + zeta / std::sqrt(1 - zeta * zeta) * std::sin(wd * t)));
   }
   const StepFigures f = computeStepFigures(y.data(), y.size(), y0, y0 + h, kTs);
   EXPECT_NEAR(f.overshoot, std::exp(-M_PI * zeta / std::sqrt(1 - zeta * zeta)), 1e-3);

@@ -108,9 +108,10 @@ TEST(ExperimentTable, ReadsEveryGoalFieldAndFallbacksOverrideOnlyWhatTheyName) {
 TEST(ExperimentTable, RefusesWrongEntriesNamingTheFileAndTheKey) {
   const std::string good = "  - {label: s, reproduces: x, report: sine, goal: {type: sine, axes: x, mode: fb}}\n";
   EXPECT_EQ(refusal("experiments:\n" + good), "");
-  EXPECT_EQ(refusal("experiments:\n" + good +
-                    "  - {label: t, reproduces: x, report: sine, goal: {type: sine, axes: x, mode: fb, amplitde: 1}}\n"),
-            "bad.yaml: experiments[1] (t).goal.amplitde: unknown goal field (see xystage_msgs/action/Trajectory.action)");
+  EXPECT_EQ(
+      refusal("experiments:\n" + good +
+              "  - {label: t, reproduces: x, report: sine, goal: {type: sine, axes: x, mode: fb, amplitde: 1}}\n"),
+      "bad.yaml: experiments[1] (t).goal.amplitde: unknown goal field (see xystage_msgs/action/Trajectory.action)");
   EXPECT_NE(refusal("experiments:\n  - {label: t, report: sine, goal: {type: sine, axes: x}}\n")
                 .find("experiments[0] (t).goal.mode: is missing"),
             std::string::npos);

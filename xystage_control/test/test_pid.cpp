@@ -50,7 +50,13 @@ TEST(AxisPid, DerivativeFilterIsFirstOrderOnMeasurement) {
   // Given Kd and Tf, When the measurement steps by dy once, Then D(k) = -Kd dy / (Tf + Ts) (Tf/(Tf+Ts))^k, and a
   // reference step produces no derivative kick at all.
   const double kd = 2.0, tf = 5 * kTs, dy = 1e-6;
-  AxisPid pid(PidParameters::make([&] { PidGains g = unlimited(0.0, 0.0, kd); g.derivative_filter_time = tf; return g; }(), kTs));
+  AxisPid pid(PidParameters::make(
+      [&] {
+        PidGains g = unlimited(0.0, 0.0, kd);
+        g.derivative_filter_time = tf;
+        return g;
+      }(),
+      kTs));
   pid.update(0.0, 0.0, 0.0);
   EXPECT_NEAR(pid.update(1e-5, 0.0, 0.0).derivative, 0.0, kTol);  // set-point step: no kick
   for (int k = 0; k < 20; ++k) {

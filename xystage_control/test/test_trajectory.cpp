@@ -30,7 +30,9 @@ std::string rejection(const TrajectoryRequest& r, AxisArray from = kCentre) {
   return why;
 }
 
-bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+bool contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
 }  // namespace
 
 TEST(TrajectoryBuilder, SineHasEquation40FeedforwardAndTheStatedWindow) {

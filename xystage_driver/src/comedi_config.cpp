@@ -40,7 +40,7 @@ void ComediConfig::validate() const {
   require(calibration == "auto" || calibration == "softcal" || calibration == "hardcal" || calibration == "none",
           "calibration", "must be 'auto', 'softcal', 'hardcal' or 'none', got '" + calibration + "'");
   for (const auto& [field, name] : {std::pair<const char*, std::string>{"ai_aref", ai_aref},
-                                 std::pair<const char*, std::string>{"ao_aref", ao_aref}}) {
+                                    std::pair<const char*, std::string>{"ao_aref", ao_aref}}) {
     try {
       parseAnalogReference(name);
     } catch (const std::invalid_argument& e) {

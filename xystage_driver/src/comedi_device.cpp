@@ -38,12 +38,11 @@ lsampl_t ComediChannelConverter::fromVolts(double volts) const noexcept {
   volts = std::clamp(volts, range_.min, range_.max);
   if (calibrated_) {
     // The calibration polynomial may map the range edges slightly beyond the codes: clamp the code.
-    const double code = std::round(
-        [&] {
-          double x = volts - from_physical_.expansion_origin, term = 1.0, sum = 0.0;
-          for (unsigned i = 0; i <= from_physical_.order; ++i) sum += from_physical_.coefficients[i] * term, term *= x;
-          return sum;
-        }());
+    const double code = std::round([&] {
+      double x = volts - from_physical_.expansion_origin, term = 1.0, sum = 0.0;
+      for (unsigned i = 0; i <= from_physical_.order; ++i) sum += from_physical_.coefficients[i] * term, term *= x;
+      return sum;
+    }());
     if (code <= 0.0) return 0;
     if (code >= static_cast<double>(maxdata_)) return maxdata_;
     return std::min(comedi_from_physical(volts, &from_physical_), maxdata_);
@@ -67,7 +66,9 @@ ComediDevice::ComediDevice(const ComediConfig& config) : config_(config) {
   }
 }
 
-std::string ComediDevice::description() const { return "comedi " + config_.device_file; }
+std::string ComediDevice::description() const {
+  return "comedi " + config_.device_file;
+}
 
 void ComediDevice::close() noexcept {
   if (device_ != nullptr) comedi_close(device_);
@@ -75,7 +76,9 @@ void ComediDevice::close() noexcept {
 }
 
 namespace {
-std::string comediError() { return comedi_strerror(comedi_errno()); }
+std::string comediError() {
+  return comedi_strerror(comedi_errno());
+}
 }  // namespace
 
 bool ComediDevice::open(std::string* why_not) {
@@ -91,7 +94,8 @@ bool ComediDevice::open(std::string* why_not) {
   // A reading at the rail is a number (the safety layer's range check catches it), not NaN.
   comedi_set_global_oor_behavior(COMEDI_OOR_NUMBER);
   device_ = comedi_open(file.c_str());
-  if (device_ == nullptr) return fail("cannot open (" + comediError() + "); is the board present and its driver loaded?");
+  if (device_ == nullptr)
+    return fail("cannot open (" + comediError() + "); is the board present and its driver loaded?");
 
   auto find_subdevice = [&](int wanted, int type, const char* name, unsigned* out) {
     if (wanted >= 0) {
@@ -133,7 +137,8 @@ bool ComediDevice::open(std::string* why_not) {
     const comedi_range& r = ranges[index];
     if (r.min > low || r.max < high) {
       std::ostringstream m;
-      m << what << " range " << index << " [" << r.min << ", " << r.max << "] V does not cover [" << low << ", " << high << "] V";
+      m << what << " range " << index << " [" << r.min << ", " << r.max << "] V does not cover [" << low << ", " << high
+        << "] V";
       return fail(m.str());
     }
     *out = static_cast<unsigned>(index);
@@ -153,8 +158,11 @@ bool ComediDevice::open(std::string* why_not) {
                   std::to_string(ao_channels) + " channels)");
     }
   }
-  if (!pick_range(ai_subdevice_, config_.ai_channels[0], config_.ai_range, config_.ai_min, config_.ai_max, "analog-input", &ai_range_)) return false;
-  if (!pick_range(ao_subdevice_, config_.ao_channels[0], config_.ao_range, vmin, vmax, "analog-output", &ao_range_)) return false;
+  if (!pick_range(ai_subdevice_, config_.ai_channels[0], config_.ai_range, config_.ai_min, config_.ai_max,
+                  "analog-input", &ai_range_))
+    return false;
+  if (!pick_range(ao_subdevice_, config_.ao_channels[0], config_.ao_range, vmin, vmax, "analog-output", &ao_range_))
+    return false;
 
   // Calibration.
   const bool soft = (comedi_get_subdevice_flags(device_, ai_subdevice_) & SDF_SOFT_CALIBRATED) != 0;
@@ -170,7 +178,8 @@ bool ComediDevice::open(std::string* why_not) {
     }
     calibration = path.empty() ? nullptr : comedi_parse_calibration_file(path.c_str());
     if (calibration == nullptr) {
-      return fail("soft calibration file '" + path + "' cannot be read; run comedi_soft_calibrate, give ~comedi/calibration_file, "
+      return fail("soft calibration file '" + path +
+                  "' cannot be read; run comedi_soft_calibrate, give ~comedi/calibration_file, "
                   "or set ~comedi/calibration to 'none'");
     }
     calibration_source = "softcal " + path;

@@ -27,7 +27,8 @@ std::unique_ptr<Device> makeDevice(const DeviceParameters& parameters, std::stri
 #ifdef XYSTAGE_HAVE_COMEDI
       return std::make_unique<ComediDevice>(parameters.comedi);
 #else
-      if (why_not) *why_not = "backend 'comedi' requested, but this build has no comedilib (install libcomedi-dev and rebuild)";
+      if (why_not)
+        *why_not = "backend 'comedi' requested, but this build has no comedilib (install libcomedi-dev and rebuild)";
       return nullptr;
 #endif
     }

@@ -21,9 +21,9 @@ void AxisCalibration::validate() const {
 void DeviceLimits::validate() const {
   for (int a = 0; a < kAxisCount; ++a) {
     requireRelated(std::isfinite(voltage_min[a]) && std::isfinite(voltage_max[a]) && voltage_max[a] > voltage_min[a],
-            {element("voltage_max", a), element("voltage_min", a)}, "voltage_max must exceed voltage_min (V)");
+                   {element("voltage_max", a), element("voltage_min", a)}, "voltage_max must exceed voltage_min (V)");
     requireRelated(std::isfinite(travel_min[a]) && std::isfinite(travel_max[a]) && travel_max[a] > travel_min[a],
-            {element("travel_max", a), element("travel_min", a)}, "travel_max must exceed travel_min (m)");
+                   {element("travel_max", a), element("travel_min", a)}, "travel_max must exceed travel_min (m)");
   }
 }
 

@@ -40,18 +40,18 @@ void DriverConfig::validate() const {
   if (backend == "comedi") {
     nested("comedi.", [&] { comedi.validate(); });
     requireRelated(loop.pacing != Pacing::kLockstep, {"loop.pacing", "backend"},
-            "'lockstep' is only for the simulator; hardware runs in 'realtime'");
+                   "'lockstep' is only for the simulator; hardware runs in 'realtime'");
   }
   const double max_rate = 1.0 / loop.sample_period;
   const std::string in_range = "must be in (0, 1/sample_period = " + std::to_string(max_rate) + "] Hz";
-  requireRelated(publish.state_rate > 0.0 && publish.state_rate <= max_rate, {"publish.state_rate", "loop.sample_period"},
-          "state_rate " + in_range);
+  requireRelated(publish.state_rate > 0.0 && publish.state_rate <= max_rate,
+                 {"publish.state_rate", "loop.sample_period"}, "state_rate " + in_range);
   requireRelated(publish.joint_state_rate >= 0.0 && publish.joint_state_rate <= max_rate,
-          {"publish.joint_state_rate", "loop.sample_period"}, "joint_state_rate " + in_range + " (0 = off)");
+                 {"publish.joint_state_rate", "loop.sample_period"}, "joint_state_rate " + in_range + " (0 = off)");
   require(publish.samples_per_block >= 1 && publish.samples_per_block <= 100000, "publish.samples_per_block",
           "must be in 1..100000");
   requireRelated(publish.clock_period >= loop.sample_period, {"publish.clock_period", "loop.sample_period"},
-          "clock_period must be >= sample_period");
+                 "clock_period must be >= sample_period");
   require(publish.diagnostic_period > 0.0, "publish.diagnostic_period", "must be > 0 s");
 }
 

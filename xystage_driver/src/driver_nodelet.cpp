@@ -77,14 +77,17 @@ class DriverNodelet : public nodelet::Nodelet {
     publish.state_decimation = decimation(config.publish.state_rate, ts);
     publish.joint_decimation = decimation(config.publish.joint_state_rate, ts);
     publish.samples_per_block = config.publish.samples_per_block;
-    publish.clock_decimation =
-        loop_config_.pacing == Pacing::kLockstep ? static_cast<std::uint32_t>(std::round(config.publish.clock_period / ts)) : 0;
+    publish.clock_decimation = loop_config_.pacing == Pacing::kLockstep
+                                   ? static_cast<std::uint32_t>(std::round(config.publish.clock_period / ts))
+                                   : 0;
     publish.frame_id = config.frame_id;
     // Lockstep: loop time is sim time (the driver publishes /clock). Real time: wall-clock origin.
     publish.time_origin = loop_config_.pacing == Pacing::kLockstep ? ros::Time(0, 0) : ros::Time::now();
     if (loop_config_.pacing == Pacing::kLockstep && !ros::Time::isSimTime()) {
-      NODELET_WARN("%s: lockstep pacing publishes /clock, but use_sim_time is false: other nodes will not follow "
-                   "the simulated time (set /use_sim_time true)", getName().c_str());
+      NODELET_WARN(
+          "%s: lockstep pacing publishes /clock, but use_sim_time is false: other nodes will not follow "
+          "the simulated time (set /use_sim_time true)",
+          getName().c_str());
     }
 
     std::string why;
@@ -98,8 +101,9 @@ class DriverNodelet : public nodelet::Nodelet {
     const std::shared_ptr<Device> device = device_;
     loop_ = std::shared_ptr<SampleLoop>(new SampleLoop(*device_, loop_config_), [device](SampleLoop* l) { delete l; });
     // StageState.active_goal: asked of the controller attached to this loop (it owns that state).
-    publisher_ = std::make_unique<RosSamplePublisher>(
-        nh, publish, *loop_, [name = getName()](std::uint64_t index) { return LoopRegistry::instance().activeGoal(name, index); });
+    publisher_ = std::make_unique<RosSamplePublisher>(nh, publish, *loop_, [name = getName()](std::uint64_t index) {
+      return LoopRegistry::instance().activeGoal(name, index);
+    });
     loop_->addSampleObserver(publisher_.get());
 
     useExposure(config.exposure);
@@ -152,24 +156,27 @@ class DriverNodelet : public nodelet::Nodelet {
     switch (watch_->poll(loop_->controllerAttached(), wall, s.time, s.command)) {
       case ControllerWatch::Event::kLost:
         publisher_->setStateFlags(fault::kControllerLost);
-      {
-        char then[96] = "";
-        if (c.shutdown_after > 0.0) {
-          std::snprintf(then, sizeof then, "; the stack shuts down in %.1f s unless a controller attaches",
-                        c.shutdown_after);
+        {
+          char then[96] = "";
+          if (c.shutdown_after > 0.0) {
+            std::snprintf(then, sizeof then, "; the stack shuts down in %.1f s unless a controller attaches",
+                          c.shutdown_after);
+          }
+          NODELET_ERROR(
+              "%s: the control law detached while the driver runs (controller unloaded?); output %s from "
+              "%.3f / %.3f V%s",
+              getName().c_str(), c.ramp_to_rest ? "ramps to rest" : "held", s.command[0], s.command[1], then);
         }
-        NODELET_ERROR("%s: the control law detached while the driver runs (controller unloaded?); output %s from "
-                      "%.3f / %.3f V%s", getName().c_str(), c.ramp_to_rest ? "ramps to rest" : "held", s.command[0],
-                      s.command[1], then);
-      }
         break;
       case ControllerWatch::Event::kReturned:
         publisher_->setStateFlags(0);
         NODELET_INFO("%s: a control law is attached again", getName().c_str());
         break;
       case ControllerWatch::Event::kShutdown:
-        NODELET_FATAL("%s: no control law attached for %.1f s (~controller_loss/shutdown_after): shutting the "
-                      "stack down", getName().c_str(), c.shutdown_after);
+        NODELET_FATAL(
+            "%s: no control law attached for %.1f s (~controller_loss/shutdown_after): shutting the "
+            "stack down",
+            getName().c_str(), c.shutdown_after);
         std::fprintf(stderr, "%s: no control law attached for %.1f s: shutting the stack down\n", getName().c_str(),
                      c.shutdown_after);
         ros::requestShutdown();  // the manager process ends; stage.launch marks it required
@@ -206,9 +213,7 @@ class DriverNodelet : public nodelet::Nodelet {
                                                   [this](const ros::WallTimerEvent&) { updateDiagnostics(); });
   }
 
-  void updateDiagnostics() {
-    updater_->force_update();
-  }
+  void updateDiagnostics() { updater_->force_update(); }
 
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
     if (!loop_ || !startup_error_.empty()) {
@@ -216,7 +221,8 @@ class DriverNodelet : public nodelet::Nodelet {
       return;
     }
     if (!loop_->running()) {
-      status.summary(diagnostic_msgs::DiagnosticStatus::OK, "waiting for a subscriber on samples to start the lockstep loop");
+      status.summary(diagnostic_msgs::DiagnosticStatus::OK,
+                     "waiting for a subscriber on samples to start the lockstep loop");
       return;
     }
     const LoopStatistics stats = loop_->statistics();
@@ -249,7 +255,8 @@ class DriverNodelet : public nodelet::Nodelet {
                      std::string("no control law attached since ") + since + " (controller gone); output " +
                          (watch_->config().ramp_to_rest ? "ramped to rest" : "held"));
     } else if (new_lost > 0) {
-      status.summary(diagnostic_msgs::DiagnosticStatus::WARN, std::to_string(new_lost) + " samples lost in the hand-off");
+      status.summary(diagnostic_msgs::DiagnosticStatus::WARN,
+                     std::to_string(new_lost) + " samples lost in the hand-off");
     } else if (new_misses > 0) {
       status.summary(diagnostic_msgs::DiagnosticStatus::WARN, std::to_string(new_misses) + " deadlines missed");
     } else {
@@ -288,9 +295,10 @@ class DriverNodelet : public nodelet::Nodelet {
   void onVoltageCommand(const xystage_msgs::VoltageCommand::ConstPtr& msg) {
     if (!open_loop_) {
       refused_commands_.fetch_add(1, std::memory_order_relaxed);
-      NODELET_WARN_THROTTLE(1.0, "%s: voltage_command refused: open-loop commands are off (set %s true, launch arg "
-                            "open_loop:=true); %llu refused so far", getName().c_str(),
-                            getPrivateNodeHandle().resolveName("open_loop/enabled").c_str(),
+      NODELET_WARN_THROTTLE(1.0,
+                            "%s: voltage_command refused: open-loop commands are off (set %s true, launch arg "
+                            "open_loop:=true); %llu refused so far",
+                            getName().c_str(), getPrivateNodeHandle().resolveName("open_loop/enabled").c_str(),
                             static_cast<unsigned long long>(refused_commands_.load(std::memory_order_relaxed)));
       return;
     }

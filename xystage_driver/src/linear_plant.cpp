@@ -12,7 +12,8 @@ namespace {
 
 void requireFinite(const std::vector<double>& coefficients, const char* what) {
   for (double c : coefficients) {
-    if (!std::isfinite(c)) throw std::invalid_argument(std::string("TransferFunction: ") + what + " has a non-finite coefficient");
+    if (!std::isfinite(c))
+      throw std::invalid_argument(std::string("TransferFunction: ") + what + " has a non-finite coefficient");
   }
 }
 
@@ -30,10 +31,12 @@ TransferFunction::TransferFunction(std::vector<double> numerator, std::vector<do
   if (numerator_.empty()) throw std::invalid_argument("TransferFunction: empty numerator");
   requireFinite(numerator_, "numerator");
   requireFinite(denominator_, "denominator");
-  if (denominator_.front() == 0.0) throw std::invalid_argument("TransferFunction: leading denominator coefficient is zero");
+  if (denominator_.front() == 0.0)
+    throw std::invalid_argument("TransferFunction: leading denominator coefficient is zero");
   if (numerator_.size() > denominator_.size()) {
-    throw std::invalid_argument("TransferFunction: improper (numerator degree " + std::to_string(numerator_.size() - 1) +
-                                " > denominator degree " + std::to_string(denominator_.size() - 1) + ")");
+    throw std::invalid_argument("TransferFunction: improper (numerator degree " +
+                                std::to_string(numerator_.size() - 1) + " > denominator degree " +
+                                std::to_string(denominator_.size() - 1) + ")");
   }
   numerator_.insert(numerator_.begin(), denominator_.size() - numerator_.size(), 0.0);
 }

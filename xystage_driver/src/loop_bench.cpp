@@ -69,17 +69,19 @@ struct Row {
 };
 
 void printRows(const Row* rows, int n) {
-  std::printf("\n| loop | cycles | missed deadlines | miss rate | lost samples | latency p50 | p99 | p99.9 | max "
-              "| period error p50 | p99 | p99.9 | max | mean period | SCHED_FIFO | mlockall |\n");
+  std::printf(
+      "\n| loop | cycles | missed deadlines | miss rate | lost samples | latency p50 | p99 | p99.9 | max "
+      "| period error p50 | p99 | p99.9 | max | mean period | SCHED_FIFO | mlockall |\n");
   std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|\n");
   for (int i = 0; i < n; ++i) {
     const Row& r = rows[i];
-    std::printf("| %s | %llu | %llu | %.3f %% | %llu | %.1f us | %.1f us | %.1f us | %.1f us | %.1f us | %.1f us | %.1f us "
-                "| %.1f us | %.3f us | %s | %s |\n",
-                r.name.c_str(), static_cast<unsigned long long>(r.cycles), static_cast<unsigned long long>(r.missed),
-                r.cycles ? 100.0 * r.missed / r.cycles : 0.0, static_cast<unsigned long long>(r.lost), r.lat50 * 1e6,
-                r.lat99 * 1e6, r.lat999 * 1e6, r.latmax * 1e6, r.per50 * 1e6, r.per99 * 1e6, r.per999 * 1e6,
-                r.permax * 1e6, r.period_mean * 1e6, r.fifo ? "yes" : "no", r.locked ? "yes" : "no");
+    std::printf(
+        "| %s | %llu | %llu | %.3f %% | %llu | %.1f us | %.1f us | %.1f us | %.1f us | %.1f us | %.1f us | %.1f us "
+        "| %.1f us | %.3f us | %s | %s |\n",
+        r.name.c_str(), static_cast<unsigned long long>(r.cycles), static_cast<unsigned long long>(r.missed),
+        r.cycles ? 100.0 * r.missed / r.cycles : 0.0, static_cast<unsigned long long>(r.lost), r.lat50 * 1e6,
+        r.lat99 * 1e6, r.lat999 * 1e6, r.latmax * 1e6, r.per50 * 1e6, r.per99 * 1e6, r.per999 * 1e6, r.permax * 1e6,
+        r.period_mean * 1e6, r.fifo ? "yes" : "no", r.locked ? "yes" : "no");
   }
 }
 
@@ -129,7 +131,8 @@ Row runFloor(const char* name, double period, double spin_margin, double duratio
     row.period_mean = sum / (cycles - 1);
     row.lat50 = latency.quantile(0.5), row.lat99 = latency.quantile(0.99), row.lat999 = latency.quantile(0.999);
     row.latmax = latency.max();
-    row.per50 = period_error.quantile(0.5), row.per99 = period_error.quantile(0.99), row.per999 = period_error.quantile(0.999);
+    row.per50 = period_error.quantile(0.5), row.per99 = period_error.quantile(0.99),
+    row.per999 = period_error.quantile(0.999);
   });
   thread.join();
   return row;
@@ -186,10 +189,11 @@ Row runLoop(double period, double spin_margin, double duration, bool rt) {
   row.fifo = t.sched_fifo, row.locked = t.memory_locked;
   if (observer.count + observer.lost_reported != s.samples) {
     std::fprintf(stderr, "error: observer saw %llu + %llu lost of %llu samples\n",
-                 static_cast<unsigned long long>(observer.count), static_cast<unsigned long long>(observer.lost_reported),
-                 static_cast<unsigned long long>(s.samples));
+                 static_cast<unsigned long long>(observer.count),
+                 static_cast<unsigned long long>(observer.lost_reported), static_cast<unsigned long long>(s.samples));
   }
-  if (s.fault_flags & fault::kSafeState) std::fprintf(stderr, "warning: loop ended in safe state: %s\n", describeFaultFlags(s.fault_flags).c_str());
+  if (s.fault_flags & fault::kSafeState)
+    std::fprintf(stderr, "warning: loop ended in safe state: %s\n", describeFaultFlags(s.fault_flags).c_str());
   return row;
 }
 
@@ -227,8 +231,8 @@ void runLockstep(double period, std::uint64_t samples) {
   const double mwall = (monotonicNanoseconds() - m0) * 1e-9;
   loop2.detachController(&law);
   loop2.stop();
-  std::printf("| manual (caller's thread) | %llu | %.3f s | %.0f | %.1fx | 0 |\n", static_cast<unsigned long long>(samples),
-              mwall, samples / mwall, samples * period / mwall);
+  std::printf("| manual (caller's thread) | %llu | %.3f s | %.0f | %.1fx | 0 |\n",
+              static_cast<unsigned long long>(samples), mwall, samples / mwall, samples * period / mwall);
 }
 
 }  // namespace
@@ -246,15 +250,22 @@ int main(int argc, char** argv) {
       }
       return std::string(argv[++i]);
     };
-    if (a == "--duration") duration = std::stod(value());
-    else if (a == "--period") period = std::stod(value());
-    else if (a == "--spin-margin") spin_margin = std::stod(value());
-    else if (a == "--lockstep-samples") lockstep_samples = std::stoull(value());
-    else if (a == "--no-rt") rt = false;
-    else if (a == "--sleep-only-floor") sleep_only_floor = true;
+    if (a == "--duration")
+      duration = std::stod(value());
+    else if (a == "--period")
+      period = std::stod(value());
+    else if (a == "--spin-margin")
+      spin_margin = std::stod(value());
+    else if (a == "--lockstep-samples")
+      lockstep_samples = std::stoull(value());
+    else if (a == "--no-rt")
+      rt = false;
+    else if (a == "--sleep-only-floor")
+      sleep_only_floor = true;
     else {
-      std::fprintf(stderr, "usage: loop_bench [--duration S] [--period S] [--spin-margin S] [--lockstep-samples N] "
-                           "[--no-rt] [--sleep-only-floor]\n");
+      std::fprintf(stderr,
+                   "usage: loop_bench [--duration S] [--period S] [--spin-margin S] [--lockstep-samples N] "
+                   "[--no-rt] [--sleep-only-floor]\n");
       return 2;
     }
   }

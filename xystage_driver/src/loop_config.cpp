@@ -22,8 +22,10 @@ Pacing parsePacing(const std::string& name) {
 
 const char* pacingName(Pacing pacing) {
   switch (pacing) {
-    case Pacing::kRealtime: return "realtime";
-    case Pacing::kLockstep: return "lockstep";
+    case Pacing::kRealtime:
+      return "realtime";
+    case Pacing::kLockstep:
+      return "lockstep";
   }
   return "?";
 }
@@ -38,7 +40,7 @@ void LoopConfig::validate() const {
   require(drain_block >= 1, "drain_block", "must be >= 1");
   // Spinning longer than a period would never sleep: the margin is a part of the period.
   requireRelated(std::isfinite(spin_margin) && spin_margin >= 0.0 && spin_margin < sample_period,
-          {"spin_margin", "sample_period"}, "spin_margin must be in [0, sample_period) s");
+                 {"spin_margin", "sample_period"}, "spin_margin must be in [0, sample_period) s");
   require(priority >= 1 && priority <= 99, "priority", "must be in 1..99");
   require(cpu >= -1, "cpu", "must be a CPU number or -1 (no pinning)");
   nested("safety.", [&] { safety.validate(); });
@@ -56,25 +58,28 @@ void LoopConfig::validate() const {
           "must be in [0, 60] s (0 = hold the last command)");
   if (stop_ramp_time > 0.0 && safety.slew_rate > 0.0) {
     // A ramp steeper than the slew limit would end before the output got to rest.
-    const double widest = std::max(safety.voltage_max[0] - safety.voltage_min[0], safety.voltage_max[1] - safety.voltage_min[1]);
+    const double widest =
+        std::max(safety.voltage_max[0] - safety.voltage_min[0], safety.voltage_max[1] - safety.voltage_min[1]);
     requireRelated(stop_ramp_time >= widest / safety.slew_rate, {"stop_ramp_time", "safety.slew_rate"},
-            "the stop ramp must be >= the voltage range / slew_rate (" + std::to_string(widest / safety.slew_rate) +
-                " s), or the slew limit cuts the ramp short");
+                   "the stop ramp must be >= the voltage range / slew_rate (" +
+                       std::to_string(widest / safety.slew_rate) + " s), or the slew limit cuts the ramp short");
   }
 }
 
 void SafetyConfig::validate() const {
   require(std::isfinite(slew_rate) && slew_rate >= 0.0, "slew_rate", "must be >= 0 V/s (0 = off)");
-  require(std::isfinite(controller_timeout) && controller_timeout >= 0.0, "controller_timeout", "must be >= 0 s (0 = off)");
+  require(std::isfinite(controller_timeout) && controller_timeout >= 0.0, "controller_timeout",
+          "must be >= 0 s (0 = off)");
   require(std::isfinite(stuck_command_change) && stuck_command_change >= 0.0, "stuck_command_change", "must be >= 0 V");
-  require(std::isfinite(oscillation_swing) && oscillation_swing >= 0.0, "oscillation_swing", "must be >= 0 V (0 = off)");
+  require(std::isfinite(oscillation_swing) && oscillation_swing >= 0.0, "oscillation_swing",
+          "must be >= 0 V (0 = off)");
   require(oscillation_reversals >= 2 && oscillation_reversals <= kMaxOscillationReversals, "oscillation_reversals",
           "must be in 2.." + std::to_string(kMaxOscillationReversals));
   for (int a = 0; a < kAxisCount; ++a) {
     requireRelated(voltage_max[a] > voltage_min[a], {element("voltage_max", a), element("voltage_min", a)},
-            "voltage_max must exceed voltage_min");
+                   "voltage_max must exceed voltage_min");
     requireRelated(position_max[a] > position_min[a], {element("position_max", a), element("position_min", a)},
-            "position_max must exceed position_min");
+                   "position_max must exceed position_min");
   }
 }
 

@@ -7,7 +7,9 @@
 namespace xystage_driver {
 
 namespace {
-bool finite(const AxisArray& a) { return std::isfinite(a[0]) && std::isfinite(a[1]); }
+bool finite(const AxisArray& a) {
+  return std::isfinite(a[0]) && std::isfinite(a[1]);
+}
 }  // namespace
 
 LoopCore::LoopCore(Device& device, const LoopConfig& config)

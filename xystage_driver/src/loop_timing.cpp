@@ -96,7 +96,8 @@ RealtimeSetup requestRealtime(bool sched_fifo, int priority, bool lock_memory, i
     CPU_ZERO(&set);
     CPU_SET(cpu, &set);
     const int rc = pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
-    if (rc != 0) setup.warnings.push_back("could not pin the loop to CPU " + std::to_string(cpu) + " (" + std::strerror(rc) + ")");
+    if (rc != 0)
+      setup.warnings.push_back("could not pin the loop to CPU " + std::to_string(cpu) + " (" + std::strerror(rc) + ")");
   }
   if (stack_bytes > 0) {
     // Touch the stack now so that the loop does not page-fault on it later.

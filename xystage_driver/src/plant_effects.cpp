@@ -39,8 +39,9 @@ void requireStablePlant(const TransferFunction& plant) {
   for (const std::complex<double>& p : polynomialRoots(plant.denominator())) {
     if (!(p.real() < 0.0)) {
       char text[160];
-      std::snprintf(text, sizeof(text), "has a pole at s = %.6g %+.6gj rad/s: the plant must be stable (every pole Re < 0)",
-                    p.real(), p.imag());
+      std::snprintf(text, sizeof(text),
+                    "has a pole at s = %.6g %+.6gj rad/s: the plant must be stable (every pole Re < 0)", p.real(),
+                    p.imag());
       throw xystage_params::ConfigError("denominator", text);
     }
   }
@@ -158,11 +159,11 @@ double HysteresisOperator::apply(double u) noexcept {
 }
 
 // ---------------------------------------------------------------------------------------------------
-CreepOperator::CreepOperator(double per_decade, double tau_min, double tau_max, double reference_time,
-                             double period) {
+CreepOperator::CreepOperator(double per_decade, double tau_min, double tau_max, double reference_time, double period) {
   if (!(per_decade >= 0.0) || !std::isfinite(per_decade)) throw std::invalid_argument("creep.per_decade must be >= 0");
   if (!(tau_min > 0.0)) throw std::invalid_argument("creep.tau_min must be > 0 s");
-  if (!(tau_max >= tau_min) || !std::isfinite(tau_max)) throw std::invalid_argument("creep.tau_max must be >= creep.tau_min");
+  if (!(tau_max >= tau_min) || !std::isfinite(tau_max))
+    throw std::invalid_argument("creep.tau_max must be >= creep.tau_min");
   if (!(reference_time > 0.0)) throw std::invalid_argument("creep.reference_time must be > 0 s");
   if (!(period > 0.0)) throw std::invalid_argument("creep: sample period must be > 0 s");
   const double half_decade = std::sqrt(10.0);
@@ -200,7 +201,8 @@ double CreepOperator::unitStepResponse(double t) const {
 
 // ---------------------------------------------------------------------------------------------------
 Quantiser::Quantiser(int bits, double min, double max) : min_(min), max_(max) {
-  if (bits < 1 || bits > 31) throw std::invalid_argument("quantiser: bits must be in 1..31, got " + std::to_string(bits));
+  if (bits < 1 || bits > 31)
+    throw std::invalid_argument("quantiser: bits must be in 1..31, got " + std::to_string(bits));
   if (!(max > min)) throw std::invalid_argument("quantiser: range is empty");
   levels_ = (1u << bits);
   step_ = (max - min) / static_cast<double>(levels_ - 1);

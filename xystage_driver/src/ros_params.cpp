@@ -186,7 +186,8 @@ DriverConfig loadDriverConfig(const xystage_params::ParamTree& tree, const std::
   publish.get("clock_period", c.publish.clock_period);
   publish.get("diagnostic_period", c.publish.diagnostic_period);
   driver.optional("lockstep_start_on_subscriber", c.lockstep_start_on_subscriber);
-  driver.child("open_loop", "exposure.").optional("enabled", c.exposure.open_loop_enabled, "exposure.open_loop_enabled");
+  driver.child("open_loop", "exposure.")
+      .optional("enabled", c.exposure.open_loop_enabled, "exposure.open_loop_enabled");
   driver.child("fault_injection", "exposure.")
       .optional("enabled", c.exposure.fault_injection_enabled, "exposure.fault_injection_enabled");
   const Section loss = driver.child("controller_loss", "exposure.");

@@ -8,13 +8,12 @@ namespace xystage_driver {
 
 std::string describeFaultFlags(std::uint32_t flags) {
   static const std::pair<std::uint32_t, const char*> kNames[] = {
-      {fault::kSensorNan, "SENSOR_NAN"},         {fault::kSensorRange, "SENSOR_RANGE"},
-      {fault::kSensorStuck, "SENSOR_STUCK"},     {fault::kControllerStalled, "CONTROLLER_STALLED"},
-      {fault::kCommandNan, "COMMAND_NAN"},       {fault::kDeviceError, "DEVICE_ERROR"},
-      {fault::kOscillation, "OSCILLATION"},
-      {fault::kSaturatedX, "SATURATED_X"},       {fault::kSaturatedY, "SATURATED_Y"},
-      {fault::kSlewLimited, "SLEW_LIMITED"},     {fault::kDeadlineMissed, "DEADLINE_MISSED"},
-      {fault::kSafeState, "SAFE_STATE"}};
+      {fault::kSensorNan, "SENSOR_NAN"},           {fault::kSensorRange, "SENSOR_RANGE"},
+      {fault::kSensorStuck, "SENSOR_STUCK"},       {fault::kControllerStalled, "CONTROLLER_STALLED"},
+      {fault::kCommandNan, "COMMAND_NAN"},         {fault::kDeviceError, "DEVICE_ERROR"},
+      {fault::kOscillation, "OSCILLATION"},        {fault::kSaturatedX, "SATURATED_X"},
+      {fault::kSaturatedY, "SATURATED_Y"},         {fault::kSlewLimited, "SLEW_LIMITED"},
+      {fault::kDeadlineMissed, "DEADLINE_MISSED"}, {fault::kSafeState, "SAFE_STATE"}};
   std::string out;
   for (const auto& [bit, name] : kNames) {
     if (flags & bit) out += (out.empty() ? "" : "|") + std::string(name);
@@ -93,12 +92,12 @@ bool SafetyFilter::turned(ReversalTrack& t, double u) const noexcept {
   if (t.direction >= 0) t.high = std::max(t.high, u);
   if (t.direction <= 0) t.low = std::min(t.low, u);
   if (t.direction >= 0 && u <= t.high - swing) {  // came down a full swing from the top
-    const bool turn = t.direction > 0;              // the first move of all is not a reversal
+    const bool turn = t.direction > 0;            // the first move of all is not a reversal
     t.direction = -1;
     t.low = u;
     return turn;
   }
-  if (t.direction <= 0 && u >= t.low + swing) {   // went up a full swing from the bottom
+  if (t.direction <= 0 && u >= t.low + swing) {  // went up a full swing from the bottom
     const bool turn = t.direction < 0;
     t.direction = +1;
     t.high = u;
@@ -126,7 +125,8 @@ std::uint32_t SafetyFilter::checkOscillation(const AxisArray& command, std::uint
     t.head = (t.head + 1) % size;
     if (t.count < size) ++t.count;
     const std::uint32_t recent = turnsInWindow(t, index);
-    if (recent > reversals_peak_.load(std::memory_order_relaxed)) reversals_peak_.store(recent, std::memory_order_relaxed);
+    if (recent > reversals_peak_.load(std::memory_order_relaxed))
+      reversals_peak_.store(recent, std::memory_order_relaxed);
     // The ring's oldest entry (at head) is the size-th most recent turn.
     if (t.count == size && index - t.turns[t.head] <= window_samples_) flags |= fault::kOscillation;
   }

@@ -10,7 +10,9 @@ SampleDrain::SampleDrain(std::size_t ring_capacity, std::size_t block) : ring_(r
   samples_.resize(entries_.size());
 }
 
-SampleDrain::~SampleDrain() { finishThread(); }
+SampleDrain::~SampleDrain() {
+  finishThread();
+}
 
 bool SampleDrain::push(const Sample& sample) noexcept {
   Entry entry;

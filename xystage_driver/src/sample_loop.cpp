@@ -9,7 +9,9 @@ namespace xystage_driver {
 namespace {
 constexpr double kRequestTimeout = 2.0;  // s a non-RT caller waits for the loop to acknowledge
 
-void sleepFor(double seconds) { std::this_thread::sleep_for(std::chrono::duration<double>(seconds)); }
+void sleepFor(double seconds) {
+  std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+}
 }  // namespace
 
 SampleLoop::SampleLoop(Device& device, const LoopConfig& config)
@@ -17,7 +19,9 @@ SampleLoop::SampleLoop(Device& device, const LoopConfig& config)
   if (config.pacing == Pacing::kRealtime) core_.watchUpdates(&monotonicNanoseconds);
 }
 
-SampleLoop::~SampleLoop() { stop(); }
+SampleLoop::~SampleLoop() {
+  stop();
+}
 
 bool SampleLoop::start(std::string* why_not, std::vector<std::string>* warnings) {
   auto fail = [&](const std::string& m) {
@@ -97,9 +101,9 @@ bool SampleLoop::request(LawSlot::Kind kind, ControlLaw* law, double timeout, La
   LawSlot::Ticket ticket = 0;
   if (!slot.post(kind, law, &ticket)) return false;
   const bool bounded = std::isfinite(timeout);
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                            std::chrono::duration<double>(bounded ? timeout : 0.0));
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                             std::chrono::duration<double>(bounded ? timeout : 0.0));
   while (!slot.answered(ticket, reply)) {
     if (!running() || (bounded && std::chrono::steady_clock::now() > deadline)) {
       if (slot.withdraw(ticket, LawSlot::Request{kind, law})) return false;  // withdrawn unanswered
@@ -171,6 +175,5 @@ LoopStatistics SampleLoop::statistics() const {
   s.time = s.samples == 0 ? 0.0 : (s.samples - 1) * s.sample_period;
   return s;
 }
-
 
 }  // namespace xystage_driver

@@ -36,20 +36,20 @@ void SimulatorConfig::validate() const {
   require(cross_coupling.xy_db < 0.0, "cross_coupling.xy_db", "must be < 0 dB");
   require(hysteresis.loop_width >= 0.0 && hysteresis.loop_width < 1.0 / 3.0, "hysteresis.loop_width",
           "must be in [0, 1/3) of the stroke");
-  require(hysteresis.operators >= 1 && hysteresis.operators <= HysteresisOperator::kMaxOperators, "hysteresis.operators",
-          "must be in 1.." + std::to_string(HysteresisOperator::kMaxOperators));
+  require(hysteresis.operators >= 1 && hysteresis.operators <= HysteresisOperator::kMaxOperators,
+          "hysteresis.operators", "must be in 1.." + std::to_string(HysteresisOperator::kMaxOperators));
   require(creep.per_decade >= 0.0, "creep.per_decade", "must be >= 0");
   require(creep.tau_min > 0.0, "creep.tau_min", "must be > 0 s");
-  requireRelated(creep.tau_max >= creep.tau_min && creep.tau_max / creep.tau_min <= 1e7, {"creep.tau_max", "creep.tau_min"},
-          "tau_max must be >= tau_min and within 7 decades of it");
+  requireRelated(creep.tau_max >= creep.tau_min && creep.tau_max / creep.tau_min <= 1e7,
+                 {"creep.tau_max", "creep.tau_min"}, "tau_max must be >= tau_min and within 7 decades of it");
   require(creep.reference_time > 0.0, "creep.reference_time", "must be > 0 s");
   require(std::isfinite(noise.position_rms) && noise.position_rms >= 0.0, "noise.position_rms", "must be >= 0 m");
   require(quantisation.dac_bits >= 1 && quantisation.dac_bits <= 31, "quantisation.dac_bits", "must be in 1..31");
   require(quantisation.adc_bits >= 1 && quantisation.adc_bits <= 31, "quantisation.adc_bits", "must be in 1..31");
   requireRelated(quantisation.dac_max > quantisation.dac_min, {"quantisation.dac_max", "quantisation.dac_min"},
-          "must be [min, max] with max > min (V)");
+                 "must be [min, max] with max > min (V)");
   requireRelated(quantisation.adc_max > quantisation.adc_min, {"quantisation.adc_max", "quantisation.adc_min"},
-          "must be [min, max] with max > min (V)");
+                 "must be [min, max] with max > min (V)");
   nested("limits.", [&] { limits.validate(); });
   for (int a = 0; a < kAxisCount; ++a) {
     // The true plant's poles are the nominal's scaled in magnitude (mismatch): stable iff the nominal is.

@@ -78,7 +78,8 @@ class RecordingLaw : public ControlLaw {
 class CollectingObserver : public SampleObserver {
  public:
   void onSamples(const Sample* samples, std::size_t count, std::uint64_t lost_before) override {
-    if (sleep_first_call_s > 0.0 && calls == 0) std::this_thread::sleep_for(std::chrono::duration<double>(sleep_first_call_s));
+    if (sleep_first_call_s > 0.0 && calls == 0)
+      std::this_thread::sleep_for(std::chrono::duration<double>(sleep_first_call_s));
     ++calls;
     lost += lost_before;
     for (std::size_t i = 0; i < count; ++i) {

@@ -38,8 +38,8 @@ TEST(ComediConverter, NominalConversionIsTheRangesLinearMap) {
   for (lsampl_t raw : {1u, 1000u, 32768u, 49151u, 65534u}) {
     EXPECT_NEAR(c.toVolts(raw), -10.0 + 20.0 * raw / 65535.0, 1e-9) << raw;
   }
-  EXPECT_EQ(c.fromVolts(5.0), 49151u);  // round(15 / 20 * 65535) = round(49151.25)
-  EXPECT_EQ(c.fromVolts(0.0), 32768u);  // round(32767.5)
+  EXPECT_EQ(c.fromVolts(5.0), 49151u);   // round(15 / 20 * 65535) = round(49151.25)
+  EXPECT_EQ(c.fromVolts(0.0), 32768u);   // round(32767.5)
   EXPECT_EQ(c.fromVolts(12.0), kMax16);  // clamped to the range
   EXPECT_EQ(c.fromVolts(-12.0), 0u);
   EXPECT_EQ(c.fromVolts(NAN), 0u);
@@ -130,5 +130,6 @@ TEST(ComediDevice, MissingDeviceFileGivesOneClearErrorAndNoCrash) {
   EXPECT_TRUE(reading.status & fault::kDeviceError);
   EXPECT_FALSE(device->write({1.0, 1.0}));
   std::string inject_why;
-  EXPECT_FALSE(device->injectFault({FaultKind::kSensorNan, 0, 0.0, 0}, &inject_why)) << "hardware refuses fault injection";
+  EXPECT_FALSE(device->injectFault({FaultKind::kSensorNan, 0, 0.0, 0}, &inject_why))
+      << "hardware refuses fault injection";
 }

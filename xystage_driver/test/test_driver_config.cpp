@@ -39,7 +39,11 @@ Fields refusal(const std::function<void(DriverConfig&)>& change) {
 
 TEST(DriverConfig, ShippedDefaultsAreAccepted) {
   EXPECT_EQ(refusal([](DriverConfig&) {}), Fields{});
-  EXPECT_EQ(refusal([](DriverConfig& c) { c.backend = "comedi"; c.loop.pacing = Pacing::kRealtime; }), Fields{});
+  EXPECT_EQ(refusal([](DriverConfig& c) {
+              c.backend = "comedi";
+              c.loop.pacing = Pacing::kRealtime;
+            }),
+            Fields{});
 }
 
 TEST(DriverConfig, EachLoopRuleNamesItsField) {
@@ -102,7 +106,8 @@ TEST(DriverConfig, EachSimulatorRuleNamesItsField) {
   EXPECT_EQ(refusal([](DriverConfig& c) { c.simulator.creep.tau_min = 0.0; }), Fields{"simulator.creep.tau_min"});
   EXPECT_EQ(refusal([](DriverConfig& c) { c.simulator.creep.tau_max = 1e6; }),
             (Fields{"simulator.creep.tau_max", "simulator.creep.tau_min"}));
-  EXPECT_EQ(refusal([](DriverConfig& c) { c.simulator.noise.position_rms = -1e-9; }), Fields{"simulator.noise.position_rms"});
+  EXPECT_EQ(refusal([](DriverConfig& c) { c.simulator.noise.position_rms = -1e-9; }),
+            Fields{"simulator.noise.position_rms"});
   EXPECT_EQ(refusal([](DriverConfig& c) { c.simulator.quantisation.dac_bits = 64; }),
             Fields{"simulator.quantisation.dac_bits"});
   EXPECT_EQ(refusal([](DriverConfig& c) { c.simulator.quantisation.adc_max = -1.0; }),

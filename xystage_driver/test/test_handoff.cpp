@@ -49,7 +49,10 @@ TEST(LawSlot, ARefusedOrWithdrawnAttachGivesUpItsClaim) {
   EXPECT_TRUE(slot.withdraw(ticket, {LawSlot::Kind::kAttach, &law}));
   EXPECT_EQ(slot.claimed(), nullptr);
   int served = 0;
-  slot.serve([&](const LawSlot::Request&) { ++served; return LawSlot::Reply{true, 0}; });
+  slot.serve([&](const LawSlot::Request&) {
+    ++served;
+    return LawSlot::Reply{true, 0};
+  });
   EXPECT_EQ(served, 0) << "a withdrawn request is not served";
   LawSlot::Reply reply;
   EXPECT_FALSE(slot.answered(ticket, &reply));

@@ -10,8 +10,8 @@ using xystage_driver::DiscreteStateSpace;
 using xystage_driver::TransferFunction;
 
 namespace {
-constexpr double kTs = 50e-6;               // s, the paper's sample period
-constexpr double kRelTol = 1e-3;            // relative, for closed-form comparisons
+constexpr double kTs = 50e-6;     // s, the paper's sample period
+constexpr double kRelTol = 1e-3;  // relative, for closed-form comparisons
 }  // namespace
 
 TEST(TransferFunction, PaperDcGainsMatchSectionV) {
@@ -69,8 +69,7 @@ TEST(ZeroOrderHold, SinusoidalSteadyStateMatchesFrequencyResponse) {
   const std::complex<double> measured(2.0 * sum_sin / measure, 2.0 * sum_cos / measure);
   // ZOH of a sampled sine adds a delay of T/2 (phase -w T/2) and an amplitude factor sinc(w T/2).
   const double wt2 = M_PI * f * kTs;
-  const std::complex<double> expected =
-      tf.frequencyResponse(f) * std::polar(std::sin(wt2) / wt2, -wt2);
+  const std::complex<double> expected = tf.frequencyResponse(f) * std::polar(std::sin(wt2) / wt2, -wt2);
   EXPECT_NEAR(std::abs(measured), std::abs(expected), 0.01 * std::abs(expected));
   EXPECT_NEAR(std::arg(measured), std::arg(expected), 1.0 * M_PI / 180.0);
 }

@@ -48,7 +48,7 @@ TEST(StablePlant, PaperPlantsAreAcceptedAndAPoleAtPlusOneRadPerSecondIsRefusedNa
     EXPECT_NE(e.rule().find("pole at s = 1 "), std::string::npos) << e.rule();
   }
   EXPECT_THROW(requireStablePlant(TransferFunction({1.0}, {1.0, 0.0})), xystage_params::ConfigError);  // integrator
-  EXPECT_THROW(requireStablePlant(TransferFunction({1.0}, {1.0, 0.0, 4.0})), xystage_params::ConfigError);  // +-2j
+  EXPECT_THROW(requireStablePlant(TransferFunction({1.0}, {1.0, 0.0, 4.0})), xystage_params::ConfigError);   // +-2j
   EXPECT_THROW(requireStablePlant(TransferFunction({1.0}, {1.0, -2.0, 5.0})), xystage_params::ConfigError);  // 1 +- 2j
   // Eq. (37)'s denominator with its constant term negated (reliability_params' case): one pole at ~ +12.7 rad/s.
   EXPECT_THROW(requireStablePlant(TransferFunction({1.0}, {1.0, 3.206e4, 4.279e9, 2.773e13, -3.518e14})),
@@ -117,7 +117,8 @@ TEST(Hysteresis, IsRateIndependent) {
   HysteresisOperator coarse(0.1, 8, 0.0, 10.0), fine(0.1, 8, 0.0, 10.0);
   for (int i = 0; i <= 10; ++i) {
     const double u = i * 0.7;
-    if (i > 0) for (int k = 1; k <= 9; ++k) fine.apply((i - 1 + k / 10.0) * 0.7);
+    if (i > 0)
+      for (int k = 1; k <= 9; ++k) fine.apply((i - 1 + k / 10.0) * 0.7);
     EXPECT_NEAR(coarse.apply(u), fine.apply(u), 1e-12);
   }
   EXPECT_THROW(HysteresisOperator(0.4, 8, 0.0, 10.0), std::invalid_argument);

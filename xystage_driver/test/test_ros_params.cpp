@@ -43,8 +43,10 @@ class ScopedParam {
   ScopedParam(const ScopedParam&) = delete;
   ScopedParam& operator=(const ScopedParam&) = delete;
   ~ScopedParam() {
-    if (had_) ros::param::set(name_, original_);
-    else ros::param::del(name_);
+    if (had_)
+      ros::param::set(name_, original_);
+    else
+      ros::param::del(name_);
   }
 
  private:
@@ -89,7 +91,8 @@ TEST(RosParams, ShippedConfigurationLoadsToTheDocumentedValues) {
 
 TEST(RosParams, YamlNumberStringsAreNumbers) {
   // PyYAML reads an exponent without a sign (3.206e4) as a string; the loader takes it as the number.
-  ScopedParam p("nominal_plant/x/denominator", std::vector<std::string>{"1.0", "3.206e4", "4.279e9", "2.773e13", "3.518e14"});
+  ScopedParam p("nominal_plant/x/denominator",
+                std::vector<std::string>{"1.0", "3.206e4", "4.279e9", "2.773e13", "3.518e14"});
   const DriverConfig c = loadAll();
   EXPECT_NEAR(c.simulator.nominal[kAxisX].dcGain(), 3.715e-6, 0.001e-6);
 }

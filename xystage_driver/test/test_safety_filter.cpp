@@ -10,9 +10,9 @@
 using namespace xystage_driver;
 
 namespace {
-constexpr double kTs = 5e-5;          // s
-constexpr double kVoltTol = 1e-12;    // V
-constexpr double kNanoVolt = 1e-9;    // V
+constexpr double kTs = 5e-5;        // s
+constexpr double kVoltTol = 1e-12;  // V
+constexpr double kNanoVolt = 1e-9;  // V
 
 DeviceReading at(double x, double y, std::uint32_t status = 0) {
   DeviceReading r;
@@ -24,7 +24,7 @@ DeviceReading at(double x, double y, std::uint32_t status = 0) {
 
 TEST(SafetyFilter, ASlewStepOfExactlySlewRateTimesTsPassesAndOneNanovoltMoreIsLimited) {
   SafetyConfig config;
-  config.slew_rate = 2.0e4;  // V/s
+  config.slew_rate = 2.0e4;                    // V/s
   const double step = config.slew_rate * kTs;  // 1 V per sample
   SafetyFilter filter(config, kTs, {0.0, 0.0});
   AxisArray u{step, 0.0};
@@ -243,9 +243,14 @@ TEST(SafetyFilter, OscillationParametersAreValidatedByName) {
     return std::string("accepted");
   };
   EXPECT_EQ(why([](SafetyConfig&) {}), "accepted");
-  EXPECT_NE(why([](SafetyConfig& s) { s.oscillation_swing = -1.0; }).find("safety.oscillation_swing"), std::string::npos);
-  EXPECT_NE(why([](SafetyConfig& s) { s.oscillation_reversals = 1; }).find("safety.oscillation_reversals"), std::string::npos);
-  EXPECT_NE(why([](SafetyConfig& s) { s.oscillation_reversals = kMaxOscillationReversals + 1; })
-                .find("safety.oscillation_reversals"), std::string::npos);
-  EXPECT_NE(why([](SafetyConfig& s) { s.oscillation_window = 0.0; }).find("safety.oscillation_window"), std::string::npos);
+  EXPECT_NE(why([](SafetyConfig& s) { s.oscillation_swing = -1.0; }).find("safety.oscillation_swing"),
+            std::string::npos);
+  EXPECT_NE(why([](SafetyConfig& s) { s.oscillation_reversals = 1; }).find("safety.oscillation_reversals"),
+            std::string::npos);
+  EXPECT_NE(why([](SafetyConfig& s) {
+              s.oscillation_reversals = kMaxOscillationReversals + 1;
+            }).find("safety.oscillation_reversals"),
+            std::string::npos);
+  EXPECT_NE(why([](SafetyConfig& s) { s.oscillation_window = 0.0; }).find("safety.oscillation_window"),
+            std::string::npos);
 }

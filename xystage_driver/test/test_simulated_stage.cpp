@@ -86,7 +86,7 @@ TEST_P(IdealStage, DcGainIsThePapersWithEffectsOff) {
   // DC gain: 3.715 um/V (X) and 3.664 um/V (Y).
   const int axis = GetParam();
   auto stage_owner = openStage(SimulatorConfig::ideal());
-    SimulatedStage& stage = *stage_owner;
+  SimulatedStage& stage = *stage_owner;
   AxisArray y{};
   for (int k = 0; k < 40000; ++k) y = cycle(stage, {5.0, 5.0});
   const double paper = axis == kAxisX ? 3.715e-6 : 3.664e-6;
@@ -96,7 +96,7 @@ TEST_P(IdealStage, DcGainIsThePapersWithEffectsOff) {
 TEST_P(IdealStage, StepResponseMatchesTheClosedFormOfThePapersTransferFunction) {
   const int axis = GetParam();
   auto stage_owner = openStage(SimulatorConfig::ideal());
-    SimulatedStage& stage = *stage_owner;
+  SimulatedStage& stage = *stage_owner;
   const TransferFunction paper = paperPlantSi(axis);
   const double final_value = 5.0 * paper.dcGain();
   const std::vector<double> times{1e-4, 5e-4, 1e-3, 2e-3, 5e-3, 2e-2, 0.1, 0.5};
@@ -151,7 +151,7 @@ TEST(SimulatedStage, MismatchMakesTheTruePlantDifferFromTheNominalOne) {
   config.mismatch.enabled = true;
   config.seed = 7;
   auto stage_owner = openStage(config);
-    SimulatedStage& stage = *stage_owner;
+  SimulatedStage& stage = *stage_owner;
   for (int axis : {kAxisX, kAxisY}) {
     const double nominal = paperPlantSi(axis).dcGain();
     const double change = std::abs(stage.truePlant(axis).dcGain() / nominal - 1.0);
@@ -174,7 +174,7 @@ TEST(SimulatedStage, HysteresisLoopWidthIsTheConfiguredFractionOfTheStroke) {
   config.hysteresis.loop_width = 0.12;
   config.mismatch.enabled = true;
   auto stage_owner = openStage(config);
-    SimulatedStage& stage = *stage_owner;
+  SimulatedStage& stage = *stage_owner;
   const int levels = 100, hold = static_cast<int>(0.6 / kTs);
   std::vector<AxisArray> up(levels + 1), down(levels + 1);
   auto settle_at = [&](double v) {
@@ -200,7 +200,7 @@ TEST(SimulatedStage, CreepDriftsTheConfiguredPercentagePerDecade) {
   config.creep.enabled = true;
   config.creep.per_decade = 0.02;
   auto stage_owner = openStage(config);
-    SimulatedStage& stage = *stage_owner;
+  SimulatedStage& stage = *stage_owner;
   AxisArray at_1s{}, at_10s{};
   for (int k = 0; k <= static_cast<int>(std::lround(10.0 / kTs)); ++k) {
     const AxisArray y = cycle(stage, {5.0, 5.0});
@@ -219,7 +219,7 @@ TEST(SimulatedStage, QuantisationStepsAreThe16BitOnesOverTenVolts) {
   SimulatorConfig config = SimulatorConfig::ideal();
   config.quantisation.enabled = true;
   auto stage_owner = openStage(config);
-    SimulatedStage& stage = *stage_owner;
+  SimulatedStage& stage = *stage_owner;
   const AxisCalibration& cal = stage.calibration(kAxisX);
   const double volt_step = 10.0 / 65535.0;
   const double position_step = cal.sensor_gain * volt_step;
@@ -233,7 +233,8 @@ TEST(SimulatedStage, QuantisationStepsAreThe16BitOnesOverTenVolts) {
     ASSERT_NEAR(codes, std::round(codes), 1e-6) << "sample " << k;
     const double applied = stage.appliedVoltage()[kAxisX] / volt_step;
     ASSERT_NEAR(applied, std::round(applied), 1e-6);
-    if (k > 0 && y[kAxisX] != previous[kAxisX]) smallest_change = std::min(smallest_change, std::abs(y[kAxisX] - previous[kAxisX]));
+    if (k > 0 && y[kAxisX] != previous[kAxisX])
+      smallest_change = std::min(smallest_change, std::abs(y[kAxisX] - previous[kAxisX]));
     previous = y;
   }
   EXPECT_NEAR(smallest_change, position_step, 1e-3 * position_step);
@@ -244,7 +245,7 @@ TEST(SimulatedStage, SensorNoiseHasTheConfiguredRms) {
   config.noise.enabled = true;
   config.noise.position_rms = 1e-9;
   auto stage_owner = openStage(config);
-    SimulatedStage& stage = *stage_owner;
+  SimulatedStage& stage = *stage_owner;
   double sum_sq = 0.0;
   const int n = 40000;
   for (int k = 0; k < n; ++k) {
@@ -261,12 +262,12 @@ TEST(SimulatedStage, SaturatesTheVoltageAndTheTravel) {
   config.saturation.travel = true;
   config.limits.travel_max = {20e-6, 41e-6};
   auto stage_owner = openStage(config);
-    SimulatedStage& stage = *stage_owner;
+  SimulatedStage& stage = *stage_owner;
   AxisArray y{};
   for (int k = 0; k < 40000; ++k) y = cycle(stage, {12.0, 12.0});
   EXPECT_NEAR(stage.appliedVoltage()[kAxisX], 10.0, 1e-12);
-  EXPECT_NEAR(y[kAxisX], 20e-6, 1e-12);                          // hit the (lowered) travel stop
-  EXPECT_NEAR(y[kAxisY], 10.0 * 3.664e-6, 0.001 * 36.64e-6);     // 10 V, not 12 V
+  EXPECT_NEAR(y[kAxisX], 20e-6, 1e-12);                       // hit the (lowered) travel stop
+  EXPECT_NEAR(y[kAxisY], 10.0 * 3.664e-6, 0.001 * 36.64e-6);  // 10 V, not 12 V
 }
 
 TEST(SimulatedStage, SameSeedRepeatsExactlyAndAnotherSeedDoesNot) {
@@ -286,7 +287,7 @@ TEST(SimulatedStage, SameSeedRepeatsExactlyAndAnotherSeedDoesNot) {
 TEST(SimulatedStage, InjectedSensorFaultsShowInTheReadingAndExpire) {
   SimulatorConfig config = SimulatorConfig::ideal();
   auto stage_owner = openStage(config);
-    SimulatedStage& stage = *stage_owner;
+  SimulatedStage& stage = *stage_owner;
   for (int k = 0; k < 2000; ++k) cycle(stage, {5.0, 5.0});
   std::string why;
   ASSERT_TRUE(stage.injectFault({FaultKind::kSensorNan, kAxisY, 0.0, 10}, &why)) << why;

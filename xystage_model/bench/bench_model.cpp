@@ -10,26 +10,20 @@
 
 using namespace xystage_model;
 
-namespace
-{
-const Mechanism& stage()
-{
-  static const Mechanism m =
-      loadMechanism(loadYamlFile(std::string(XYSTAGE_CONFIG_DIR) + "/stage_geometry.yaml")["stage_geometry"],
-                    "stage_geometry");
+namespace {
+const Mechanism& stage() {
+  static const Mechanism m = loadMechanism(
+      loadYamlFile(std::string(XYSTAGE_CONFIG_DIR) + "/stage_geometry.yaml")["stage_geometry"], "stage_geometry");
   return m;
 }
 
-const ModelConfig& config()
-{
+const ModelConfig& config() {
   static const ModelConfig c = loadModelConfig(loadYamlFile(std::string(XYSTAGE_CONFIG_DIR) + "/model.yaml"), "model");
   return c;
 }
 
-void assemblyAndModalSolve(benchmark::State& state)
-{
-  for (auto _ : state)
-  {
+void assemblyAndModalSolve(benchmark::State& state) {
+  for (auto _ : state) {
     const StageModel model(stage(), config().parameters);
     benchmark::DoNotOptimize(model.modes());
   }
@@ -37,20 +31,16 @@ void assemblyAndModalSolve(benchmark::State& state)
 }
 BENCHMARK(assemblyAndModalSolve)->Unit(benchmark::kMillisecond);
 
-void designEvaluation(benchmark::State& state)
-{
-  for (auto _ : state)
-  {
+void designEvaluation(benchmark::State& state) {
+  for (auto _ : state) {
     benchmark::DoNotOptimize(evaluateDesign(stage(), config().parameters, config().design));
   }
 }
 BENCHMARK(designEvaluation)->Unit(benchmark::kMillisecond);
 
-void fullOptimisation(benchmark::State& state)
-{
+void fullOptimisation(benchmark::State& state) {
   int evaluations = 0;
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     const OptimizationResult r = optimizeDesign(stage(), config().parameters, config().design, config().optimizer);
     evaluations = r.total_evaluations;
     benchmark::DoNotOptimize(r);

@@ -6,39 +6,32 @@
 
 #include "xystage_params/config_error.h"
 
-namespace xystage_model
-{
-namespace
-{
-void requirePositive(double value, const char* name)
-{
-  if (!std::isfinite(value) || value <= 0.0)
-  {
+namespace xystage_model {
+namespace {
+void requirePositive(double value, const char* name) {
+  if (!std::isfinite(value) || value <= 0.0) {
     throw std::invalid_argument(std::string(name) + " must be finite and > 0 (got " + std::to_string(value) + ")");
   }
 }
 }  // namespace
 
-void Material::validate() const
-{
+void Material::validate() const {
   requirePositive(youngs_modulus, "youngs_modulus");
   requirePositive(density, "density");
   requirePositive(yield_strength, "yield_strength");
-  if (!std::isfinite(poisson_ratio) || poisson_ratio <= -1.0 || poisson_ratio >= 0.5)
-  {
-    throw xystage_params::ConfigError("poisson_ratio", "must lie in (-1, 0.5) (got " + std::to_string(poisson_ratio) + ")");
+  if (!std::isfinite(poisson_ratio) || poisson_ratio <= -1.0 || poisson_ratio >= 0.5) {
+    throw xystage_params::ConfigError("poisson_ratio",
+                                      "must lie in (-1, 0.5) (got " + std::to_string(poisson_ratio) + ")");
   }
 }
 
-void HingeSection::validate() const
-{
+void HingeSection::validate() const {
   requirePositive(length, "hinge_length");
   requirePositive(width, "hinge_width");
   requirePositive(thickness, "hinge_thickness");
 }
 
-Matrix6d hingeCompliance(const HingeSection& s, const Material& m, ShearTerms shear)
-{
+Matrix6d hingeCompliance(const HingeSection& s, const Material& m, ShearTerms shear) {
   const double l = s.length, b = s.width, t = s.thickness;
   const double E = m.youngs_modulus, G = m.shearModulus();
   const double shear_term = shear == ShearTerms::kIncluded ? l / (G * b * t) : 0.0;
@@ -54,34 +47,29 @@ Matrix6d hingeCompliance(const HingeSection& s, const Material& m, ShearTerms sh
   return c;
 }
 
-Matrix6d hingeStiffness(const HingeSection& s, const Material& m, ShearTerms shear)
-{
+Matrix6d hingeStiffness(const HingeSection& s, const Material& m, ShearTerms shear) {
   return hingeCompliance(s, m, shear).llt().solve(Matrix6d::Identity());
 }
 
-Eigen::Matrix3d rotationXYZ(const Eigen::Vector3d& a)
-{
+Eigen::Matrix3d rotationXYZ(const Eigen::Vector3d& a) {
   return (Eigen::AngleAxisd(a.x(), Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(a.y(), Eigen::Vector3d::UnitY()) *
           Eigen::AngleAxisd(a.z(), Eigen::Vector3d::UnitZ()))
       .toRotationMatrix();
 }
 
-Eigen::Matrix3d crossMatrix(const Eigen::Vector3d& r)
-{
+Eigen::Matrix3d crossMatrix(const Eigen::Vector3d& r) {
   Eigen::Matrix3d c;
   c << 0.0, -r.z(), r.y(), r.z(), 0.0, -r.x(), -r.y(), r.x(), 0.0;
   return c;
 }
 
-Matrix6d screwTransform(const Eigen::Vector3d& r, const Eigen::Matrix3d& rotation)
-{
+Matrix6d screwTransform(const Eigen::Vector3d& r, const Eigen::Matrix3d& rotation) {
   Matrix6d shift = Matrix6d::Identity();
   shift.block<3, 3>(3, 0) = crossMatrix(r);
   return shift * blockRotation(rotation);
 }
 
-Matrix6d blockRotation(const Eigen::Matrix3d& rotation)
-{
+Matrix6d blockRotation(const Eigen::Matrix3d& rotation) {
   Matrix6d r = Matrix6d::Zero();
   r.block<3, 3>(0, 0) = rotation;
   r.block<3, 3>(3, 3) = rotation;

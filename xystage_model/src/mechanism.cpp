@@ -4,24 +4,19 @@
 #include <set>
 #include <stdexcept>
 
-namespace xystage_model
-{
-MassProperties Body::massProperties(double plate_thickness, double density) const
-{
+namespace xystage_model {
+MassProperties Body::massProperties(double plate_thickness, double density) const {
   MassProperties out;
   Eigen::Vector3d first_moment = Eigen::Vector3d::Zero();
-  struct Part
-  {
+  struct Part {
     double mass;
     Eigen::Vector3d center;
     Eigen::Matrix3d inertia;  // about its own centre, base axes
   };
   std::vector<Part> parts;
-  for (const Box& box : boxes)
-  {
+  for (const Box& box : boxes) {
     Eigen::Vector3d size = box.size;
-    if (box.depth_is_hinge_width)
-    {
+    if (box.depth_is_hinge_width) {
       size.z() = plate_thickness;
     }
     const double mass = box.sign * density * size.x() * size.y() * size.z();
@@ -32,13 +27,11 @@ MassProperties Body::massProperties(double plate_thickness, double density) cons
     out.mass += mass;
     first_moment += mass * box.center;
   }
-  if (!(out.mass > 0.0))
-  {
+  if (!(out.mass > 0.0)) {
     throw std::invalid_argument("body '" + name + "' has no positive mass");
   }
   out.center = first_moment / out.mass;
-  for (const Part& p : parts)
-  {
+  for (const Part& p : parts) {
     const Eigen::Vector3d d = p.center - out.center;
     out.inertia += p.inertia + p.mass * (d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose());
   }
@@ -46,128 +39,101 @@ MassProperties Body::massProperties(double plate_thickness, double density) cons
 }
 
 Mechanism::Mechanism(std::vector<Body> bodies, std::vector<Hinge> hinges, int end_effector, std::vector<Input> inputs)
-  : bodies_(std::move(bodies)), hinges_(std::move(hinges)), end_effector_(end_effector), inputs_(std::move(inputs))
-{
+    : bodies_(std::move(bodies)), hinges_(std::move(hinges)), end_effector_(end_effector), inputs_(std::move(inputs)) {
   const int n = static_cast<int>(bodies_.size());
-  if (n == 0)
-  {
+  if (n == 0) {
     throw std::invalid_argument("the mechanism has no bodies");
   }
   std::set<std::string> names;
-  for (const Body& b : bodies_)
-  {
-    if (b.name.empty() || b.name == "ground" || !names.insert(b.name).second)
-    {
+  for (const Body& b : bodies_) {
+    if (b.name.empty() || b.name == "ground" || !names.insert(b.name).second) {
       throw std::invalid_argument("body name '" + b.name + "' is empty, reserved or duplicated");
     }
-    if (b.boxes.empty())
-    {
+    if (b.boxes.empty()) {
       throw std::invalid_argument("body '" + b.name + "' has no boxes");
     }
   }
-  for (const Hinge& h : hinges_)
-  {
-    if (h.to < 0 || h.to >= n || h.from < Hinge::kGround || h.from >= n || h.from == h.to)
-    {
+  for (const Hinge& h : hinges_) {
+    if (h.to < 0 || h.to >= n || h.from < Hinge::kGround || h.from >= n || h.from == h.to) {
       throw std::invalid_argument("hinge '" + h.name + "' joins invalid bodies");
     }
-    if (!h.root.allFinite() || !(h.orientation.transpose() * h.orientation).isIdentity(1e-9))
-    {
+    if (!h.root.allFinite() || !(h.orientation.transpose() * h.orientation).isIdentity(1e-9)) {
       throw std::invalid_argument("hinge '" + h.name + "' has a non-finite root or non-orthonormal axes");
     }
   }
-  if (end_effector_ < 0 || end_effector_ >= n)
-  {
+  if (end_effector_ < 0 || end_effector_ >= n) {
     throw std::invalid_argument("end effector index out of range");
   }
-  for (Input& in : inputs_)
-  {
-    if (in.body < 0 || in.body >= n || !in.direction.allFinite() || in.direction.norm() < 1e-12)
-    {
+  for (Input& in : inputs_) {
+    if (in.body < 0 || in.body >= n || !in.direction.allFinite() || in.direction.norm() < 1e-12) {
       throw std::invalid_argument("input with an invalid body or a zero direction");
     }
     in.direction.normalize();
   }
 }
 
-int Mechanism::bodyIndex(const std::string& name) const
-{
-  for (std::size_t i = 0; i < bodies_.size(); ++i)
-  {
-    if (bodies_[i].name == name)
-    {
+int Mechanism::bodyIndex(const std::string& name) const {
+  for (std::size_t i = 0; i < bodies_.size(); ++i) {
+    if (bodies_[i].name == name) {
       return static_cast<int>(i);
     }
   }
   return -1;
 }
 
-Mechanism Mechanism::transformed(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation) const
-{
+Mechanism Mechanism::transformed(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation) const {
   std::vector<Body> bodies = bodies_;
-  for (Body& b : bodies)
-  {
-    for (Box& box : b.boxes)
-    {
+  for (Body& b : bodies) {
+    for (Box& box : b.boxes) {
       box.center = rotation * box.center + translation;
       box.orientation = rotation * box.orientation;
     }
   }
   std::vector<Hinge> hinges = hinges_;
-  for (Hinge& h : hinges)
-  {
+  for (Hinge& h : hinges) {
     h.root = rotation * h.root + translation;
     h.orientation = rotation * h.orientation;
   }
   std::vector<Input> inputs = inputs_;
-  for (Input& in : inputs)
-  {
+  for (Input& in : inputs) {
     in.direction = rotation * in.direction;
   }
   return Mechanism(bodies, hinges, end_effector_, inputs);
 }
 
-Mechanism Mechanism::withFreedBase(const Box& base_box) const
-{
+Mechanism Mechanism::withFreedBase(const Box& base_box) const {
   std::vector<Body> bodies = bodies_;
   bodies.push_back(Body{"freed_base", {base_box}});
   const int base = static_cast<int>(bodies.size()) - 1;
   std::vector<Hinge> hinges = hinges_;
-  for (Hinge& h : hinges)
-  {
-    if (h.from == Hinge::kGround)
-    {
+  for (Hinge& h : hinges) {
+    if (h.from == Hinge::kGround) {
       h.from = base;
     }
   }
   return Mechanism(bodies, hinges, end_effector_, inputs_);
 }
 
-std::vector<MassProperties> bodyMassProperties(const Mechanism& mechanism, const ModelParameters& p)
-{
+std::vector<MassProperties> bodyMassProperties(const Mechanism& mechanism, const ModelParameters& p) {
   std::vector<MassProperties> out;
   out.reserve(mechanism.bodies().size());
-  for (const Body& b : mechanism.bodies())
-  {
+  for (const Body& b : mechanism.bodies()) {
     out.push_back(b.massProperties(p.section.width, p.material.density));
   }
   return out;
 }
 
-Eigen::MatrixXd assembleStiffness(const Mechanism& mechanism, const ModelParameters& p)
-{
+Eigen::MatrixXd assembleStiffness(const Mechanism& mechanism, const ModelParameters& p) {
   const std::vector<MassProperties> props = bodyMassProperties(mechanism, p);
   const Matrix6d k0 = hingeStiffness(p.section, p.material, p.shear);
   Eigen::MatrixXd k = Eigen::MatrixXd::Zero(mechanism.dof(), mechanism.dof());
-  for (const Hinge& h : mechanism.hinges())
-  {
+  for (const Hinge& h : mechanism.hinges()) {
     // Both bodies' motions are carried to the hinge tip; the hinge resists their difference there.
     const Eigen::Vector3d tip = h.tip(p.section.length);
     const Matrix6d j_to = screwTransform(tip - props[h.to].center, h.orientation);
     const Matrix6d kj_to = k0 * j_to.transpose();
     k.block<6, 6>(6 * h.to, 6 * h.to) += j_to * kj_to;  // Eq. (23)
-    if (h.from != Hinge::kGround)
-    {
+    if (h.from != Hinge::kGround) {
       const Matrix6d j_from = screwTransform(tip - props[h.from].center, h.orientation);
       k.block<6, 6>(6 * h.from, 6 * h.from) += j_from * k0 * j_from.transpose();
       const Matrix6d coupling = j_from * kj_to;  // Eq. (28)
@@ -178,15 +144,12 @@ Eigen::MatrixXd assembleStiffness(const Mechanism& mechanism, const ModelParamet
   return k;
 }
 
-Eigen::MatrixXd assembleMass(const Mechanism& mechanism, const ModelParameters& p)
-{
+Eigen::MatrixXd assembleMass(const Mechanism& mechanism, const ModelParameters& p) {
   const std::vector<MassProperties> props = bodyMassProperties(mechanism, p);
   Eigen::MatrixXd m = Eigen::MatrixXd::Zero(mechanism.dof(), mechanism.dof());
-  for (std::size_t i = 0; i < props.size(); ++i)
-  {
+  for (std::size_t i = 0; i < props.size(); ++i) {
     double mass = props[i].mass;
-    if (static_cast<int>(i) == mechanism.endEffector())
-    {
+    if (static_cast<int>(i) == mechanism.endEffector()) {
       mass += p.payload_mass;
     }
     m.block<3, 3>(6 * i, 6 * i) = mass * Eigen::Matrix3d::Identity();

@@ -20,23 +20,20 @@
 #include "xystage_model/stage_model.h"
 #include "xystage_params/ros_param_tree.h"
 
-namespace xystage_model
-{
-namespace
-{
+namespace xystage_model {
+namespace {
 constexpr unsigned kDefaultModeCount = 6;
 
-bool finite(double v) { return std::isfinite(v); }
+bool finite(double v) {
+  return std::isfinite(v);
+}
 
 // The part of the private namespace that config/model.yaml fills, as one YAML map.
-YAML::Node modelParameters(const ros::NodeHandle& pnh)
-{
+YAML::Node modelParameters(const ros::NodeHandle& pnh) {
   YAML::Node root(YAML::NodeType::Map);
-  for (const char* key : {"material", "design", "shear_terms", "design_checks", "optimization"})
-  {
+  for (const char* key : {"material", "design", "shear_terms", "design_checks", "optimization"}) {
     XmlRpc::XmlRpcValue value;
-    if (pnh.getParam(key, value))
-    {
+    if (pnh.getParam(key, value)) {
       root[key] = toYaml(value);
     }
   }
@@ -44,16 +41,14 @@ YAML::Node modelParameters(const ros::NodeHandle& pnh)
 }
 }  // namespace
 
-class ModelServer
-{
-public:
+class ModelServer {
+ public:
   /// Throws ConfigError (naming the parameter) when the configuration is missing or malformed.
   explicit ModelServer(ros::NodeHandle pnh)
-    : pnh_(pnh)
-    , mechanism_(loadGeometry(pnh))
-    , config_(loadModelConfig(modelParameters(pnh), pnh.getNamespace()))
-    , model_(mechanism_, config_.parameters)
-  {
+      : pnh_(pnh),
+        mechanism_(loadGeometry(pnh)),
+        config_(loadModelConfig(modelParameters(pnh), pnh.getNamespace())),
+        model_(mechanism_, config_.parameters) {
     services_.push_back(pnh_.advertiseService("get_compliance", &ModelServer::getCompliance, this));
     services_.push_back(pnh_.advertiseService("get_modes", &ModelServer::getModes, this));
     services_.push_back(pnh_.advertiseService("compute_statics", &ModelServer::computeStatics, this));
@@ -65,47 +60,37 @@ public:
              pnh_.getNamespace().c_str());
   }
 
-private:
-  static Mechanism loadGeometry(const ros::NodeHandle& pnh)
-  {
+ private:
+  static Mechanism loadGeometry(const ros::NodeHandle& pnh) {
     const std::string key = pnh.getNamespace() + "/stage_geometry";
     XmlRpc::XmlRpcValue value;
-    if (!pnh.getParam("stage_geometry", value))
-    {
+    if (!pnh.getParam("stage_geometry", value)) {
       throw ConfigError(key, "missing (load config/stage_geometry.yaml into the node's namespace)");
     }
     return loadMechanism(toYaml(value), key);
   }
 
-  int bodyOrEndEffector(const std::string& name, std::string& error) const
-  {
-    if (name.empty())
-    {
+  int bodyOrEndEffector(const std::string& name, std::string& error) const {
+    if (name.empty()) {
       return mechanism_.endEffector();
     }
     const int index = mechanism_.bodyIndex(name);
-    if (index < 0)
-    {
+    if (index < 0) {
       error = "unknown body '" + name + "'";
     }
     return index;
   }
 
   // Material of a request: all zero = the configured one; otherwise it must be physical.
-  bool requestMaterial(const xystage_msgs::Material& msg, Material& out, std::string& error) const
-  {
-    if (isZero(msg))
-    {
+  bool requestMaterial(const xystage_msgs::Material& msg, Material& out, std::string& error) const {
+    if (isZero(msg)) {
       out = config_.parameters.material;
       return true;
     }
     out = fromMsg(msg);
-    try
-    {
+    try {
       out.validate();
-    }
-    catch (const std::invalid_argument& e)
-    {
+    } catch (const std::invalid_argument& e) {
       error = std::string("material: ") + e.what();
       return false;
     }
@@ -113,44 +98,34 @@ private:
   }
 
   static bool requestSection(const xystage_msgs::DesignParameters& msg, const char* what, HingeSection& out,
-                             std::string& error)
-  {
+                             std::string& error) {
     out = fromMsg(msg);
-    try
-    {
+    try {
       out.validate();
-    }
-    catch (const std::invalid_argument& e)
-    {
+    } catch (const std::invalid_argument& e) {
       error = std::string(what) + ": " + e.what();
       return false;
     }
     return true;
   }
 
-  bool getCompliance(xystage_msgs::GetCompliance::Request& req, xystage_msgs::GetCompliance::Response& res)
-  {
+  bool getCompliance(xystage_msgs::GetCompliance::Request& req, xystage_msgs::GetCompliance::Response& res) {
     const int body = bodyOrEndEffector(req.body, res.message);
-    if (body < 0)
-    {
+    if (body < 0) {
       res.success = false;
       return true;
     }
     const Matrix6d k = model_.outputStiffness(body);
     const Matrix6d c = model_.bodyCompliance(body);
-    for (int r = 0; r < 6; ++r)
-    {
-      for (int col = 0; col < 6; ++col)
-      {
+    for (int r = 0; r < 6; ++r) {
+      for (int col = 0; col < 6; ++col) {
         res.output_stiffness[6 * r + col] = k(r, col);
         res.output_compliance[6 * r + col] = c(r, col);
       }
     }
     const InputOutputCompliance io = model_.inputOutputCompliance();
-    for (int r = 0; r < 2; ++r)
-    {
-      for (int col = 0; col < 2; ++col)
-      {
+    for (int r = 0; r < 2; ++r) {
+      for (int col = 0; col < 2; ++col) {
         res.input_output_compliance[2 * r + col] = io.direct(r, col);
       }
     }
@@ -159,10 +134,8 @@ private:
     return true;
   }
 
-  bool getModes(xystage_msgs::GetModes::Request& req, xystage_msgs::GetModes::Response& res)
-  {
-    if (!finite(req.payload_mass) || req.payload_mass < 0.0)
-    {
+  bool getModes(xystage_msgs::GetModes::Request& req, xystage_msgs::GetModes::Response& res) {
+    if (!finite(req.payload_mass) || req.payload_mass < 0.0) {
       res.success = false;
       res.message = "payload_mass must be finite and >= 0 kg (got " + std::to_string(req.payload_mass) + ")";
       return true;
@@ -172,12 +145,10 @@ private:
     const std::vector<Mode> stage =
         stageModes(StageModel(mechanism_, p).modes(), config_.design.limits.min_end_effector_energy_fraction);
     const unsigned wanted = req.count == 0 ? kDefaultModeCount : req.count;
-    for (std::size_t i = 0; i < stage.size() && i < wanted; ++i)
-    {
+    for (std::size_t i = 0; i < stage.size() && i < wanted; ++i) {
       res.modes.push_back(toMsg(stage[i]));
     }
-    if (res.modes.size() < wanted)
-    {
+    if (res.modes.size() < wanted) {
       res.message = "only " + std::to_string(res.modes.size()) + " stage modes (end-effector kinetic-energy share >= " +
                     std::to_string(config_.design.limits.min_end_effector_energy_fraction) + ")";
     }
@@ -185,54 +156,44 @@ private:
     return true;
   }
 
-  bool computeStatics(xystage_msgs::ComputeStatics::Request& req, xystage_msgs::ComputeStatics::Response& res)
-  {
+  bool computeStatics(xystage_msgs::ComputeStatics::Request& req, xystage_msgs::ComputeStatics::Response& res) {
     res.success = false;
-    if (req.bodies.size() != req.wrenches.size())
-    {
+    if (req.bodies.size() != req.wrenches.size()) {
       res.message = "bodies and wrenches differ in length (" + std::to_string(req.bodies.size()) + " vs " +
                     std::to_string(req.wrenches.size()) + ")";
       return true;
     }
     Eigen::VectorXd load = Eigen::VectorXd::Zero(mechanism_.dof());
-    for (std::size_t i = 0; i < req.bodies.size(); ++i)
-    {
+    for (std::size_t i = 0; i < req.bodies.size(); ++i) {
       const int body = mechanism_.bodyIndex(req.bodies[i]);
-      if (body < 0)
-      {
+      if (body < 0) {
         res.message = "unknown body '" + req.bodies[i] + "'";
         return true;
       }
       const geometry_msgs::Wrench& w = req.wrenches[i];
       Vector6d screw;
       screw << w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z;
-      if (!screw.allFinite())
-      {
+      if (!screw.allFinite()) {
         res.message = "wrench " + std::to_string(i) + " has a non-finite component";
         return true;
       }
       load.segment<6>(6 * body) += screw;
     }
     std::vector<int> query;
-    if (req.query_bodies.empty())
-    {
+    if (req.query_bodies.empty()) {
       query.push_back(mechanism_.endEffector());
     }
-    for (const std::string& name : req.query_bodies)
-    {
+    for (const std::string& name : req.query_bodies) {
       const int body = mechanism_.bodyIndex(name);
-      if (body < 0)
-      {
+      if (body < 0) {
         res.message = "unknown query body '" + name + "'";
         return true;
       }
       query.push_back(body);
     }
     const Eigen::VectorXd q = model_.statics(load);
-    for (int body : query)
-    {
-      for (int k = 0; k < 6; ++k)
-      {
+    for (int body : query) {
+      for (int k = 0; k < 6; ++k) {
         res.displacements.push_back(q(6 * body + k));
       }
     }
@@ -240,65 +201,51 @@ private:
     return true;
   }
 
-  bool evaluateDesign(xystage_msgs::EvaluateDesign::Request& req, xystage_msgs::EvaluateDesign::Response& res)
-  {
+  bool evaluateDesign(xystage_msgs::EvaluateDesign::Request& req, xystage_msgs::EvaluateDesign::Response& res) {
     ModelParameters p = config_.parameters;
     res.success = requestSection(req.design, "design", p.section, res.message) &&
                   requestMaterial(req.material, p.material, res.message);
-    if (!res.success)
-    {
+    if (!res.success) {
       return true;
     }
-    try
-    {
+    try {
       res.evaluation = toMsg(xystage_model::evaluateDesign(mechanism_, p, config_.design));
-    }
-    catch (const std::exception& e)
-    {
+    } catch (const std::exception& e) {
       res.success = false;
       res.message = e.what();
     }
     return true;
   }
 
-  bool optimizeDesign(xystage_msgs::OptimizeDesign::Request& req, xystage_msgs::OptimizeDesign::Response& res)
-  {
+  bool optimizeDesign(xystage_msgs::OptimizeDesign::Request& req, xystage_msgs::OptimizeDesign::Response& res) {
     res.success = false;
     ModelParameters p = config_.parameters;
     DesignConfig design = config_.design;
     OptimizerConfig optimizer = config_.optimizer;
-    if (!requestMaterial(req.material, p.material, res.message))
-    {
+    if (!requestMaterial(req.material, p.material, res.message)) {
       return true;
     }
-    if (!isZero(req.lower_bound) || !isZero(req.upper_bound))
-    {
+    if (!isZero(req.lower_bound) || !isZero(req.upper_bound)) {
       if (!requestSection(req.lower_bound, "lower_bound", design.limits.lower_bound, res.message) ||
-          !requestSection(req.upper_bound, "upper_bound", design.limits.upper_bound, res.message))
-      {
+          !requestSection(req.upper_bound, "upper_bound", design.limits.upper_bound, res.message)) {
         return true;
       }
     }
-    if (!req.start_points.empty())
-    {
+    if (!req.start_points.empty()) {
       optimizer.start_points.clear();
-      for (std::size_t i = 0; i < req.start_points.size(); ++i)
-      {
+      for (std::size_t i = 0; i < req.start_points.size(); ++i) {
         HingeSection s;
-        if (!requestSection(req.start_points[i], ("start_points[" + std::to_string(i) + "]").c_str(), s, res.message))
-        {
+        if (!requestSection(req.start_points[i], ("start_points[" + std::to_string(i) + "]").c_str(), s, res.message)) {
           return true;
         }
         optimizer.start_points.push_back(s);
       }
     }
-    try
-    {
+    try {
       const OptimizationResult r = xystage_model::optimizeDesign(mechanism_, p, design, optimizer);
       res.algorithm = r.algorithm;
       res.evaluations = static_cast<uint32_t>(r.total_evaluations);
-      if (r.best < 0)
-      {
+      if (r.best < 0) {
         res.message = "no start point reached a feasible design";
         return true;
       }
@@ -312,9 +259,7 @@ private:
               << best.status << ")";
       res.message = summary.str();
       res.success = true;
-    }
-    catch (const std::exception& e)
-    {
+    } catch (const std::exception& e) {
       res.message = e.what();
     }
     return true;
@@ -329,27 +274,21 @@ private:
 
 }  // namespace xystage_model
 
-int main(int argc, char** argv)
-{
+int main(int argc, char** argv) {
   ros::init(argc, argv, "model");
   // Outlives the server: destroying the last NodeHandle shuts roscpp (and its logging) down.
   ros::NodeHandle private_nh("~");
-  try
-  {
+  try {
     xystage_model::ModelServer server(private_nh);
     ros::spin();
-  }
-  catch (const xystage_model::ConfigError& e)
-  {
+  } catch (const xystage_model::ConfigError& e) {
     // The key with the file it came from (config_file beside each rosparam load, launch/model.launch).
     const xystage_params::ParamTree tree = xystage_params::fetchParamTree(private_nh, "model");
     const std::string source = tree.sourceOf(xystage_params::relativeName(private_nh, e.key()));
-    ROS_FATAL("model: refusing to start: %s%s: %s", e.key().c_str(), source.empty() ? "" : (" (" + source + ")").c_str(),
-              e.problem().c_str());
+    ROS_FATAL("model: refusing to start: %s%s: %s", e.key().c_str(),
+              source.empty() ? "" : (" (" + source + ")").c_str(), e.problem().c_str());
     return 1;
-  }
-  catch (const std::exception& e)
-  {
+  } catch (const std::exception& e) {
     ROS_FATAL("model: refusing to start: %s", e.what());
     return 1;
   }

@@ -5,14 +5,11 @@
 #include "xystage_model/config.h"
 #include "xystage_params/config_error.h"
 
-namespace xystage_model
-{
-YAML::Node toYaml(const XmlRpc::XmlRpcValue& value)
-{
+namespace xystage_model {
+YAML::Node toYaml(const XmlRpc::XmlRpcValue& value) {
   XmlRpc::XmlRpcValue v = value;  // the accessors are non-const
   YAML::Node node;
-  switch (v.getType())
-  {
+  switch (v.getType()) {
     case XmlRpc::XmlRpcValue::TypeBoolean:
       node = static_cast<bool>(v);
       break;
@@ -37,15 +34,13 @@ YAML::Node toYaml(const XmlRpc::XmlRpcValue& value)
     }
     case XmlRpc::XmlRpcValue::TypeArray:
       node = YAML::Node(YAML::NodeType::Sequence);
-      for (int i = 0; i < v.size(); ++i)
-      {
+      for (int i = 0; i < v.size(); ++i) {
         node.push_back(toYaml(v[i]));
       }
       break;
     case XmlRpc::XmlRpcValue::TypeStruct:
       node = YAML::Node(YAML::NodeType::Map);
-      for (auto it = v.begin(); it != v.end(); ++it)
-      {
+      for (auto it = v.begin(); it != v.end(); ++it) {
         node[it->first] = toYaml(it->second);
       }
       break;
@@ -57,18 +52,15 @@ YAML::Node toYaml(const XmlRpc::XmlRpcValue& value)
   return node;
 }
 
-bool isZero(const xystage_msgs::Material& m)
-{
+bool isZero(const xystage_msgs::Material& m) {
   return m.youngs_modulus == 0.0 && m.poisson_ratio == 0.0 && m.density == 0.0 && m.yield_strength == 0.0;
 }
 
-bool isZero(const xystage_msgs::DesignParameters& d)
-{
+bool isZero(const xystage_msgs::DesignParameters& d) {
   return d.hinge_length == 0.0 && d.hinge_width == 0.0 && d.hinge_thickness == 0.0;
 }
 
-Material fromMsg(const xystage_msgs::Material& m)
-{
+Material fromMsg(const xystage_msgs::Material& m) {
   Material out;
   out.youngs_modulus = m.youngs_modulus;
   out.poisson_ratio = m.poisson_ratio;
@@ -77,10 +69,11 @@ Material fromMsg(const xystage_msgs::Material& m)
   return out;
 }
 
-HingeSection fromMsg(const xystage_msgs::DesignParameters& d) { return {d.hinge_length, d.hinge_width, d.hinge_thickness}; }
+HingeSection fromMsg(const xystage_msgs::DesignParameters& d) {
+  return {d.hinge_length, d.hinge_width, d.hinge_thickness};
+}
 
-xystage_msgs::DesignParameters toMsg(const HingeSection& s)
-{
+xystage_msgs::DesignParameters toMsg(const HingeSection& s) {
   xystage_msgs::DesignParameters d;
   d.hinge_length = s.length;
   d.hinge_width = s.width;
@@ -88,30 +81,24 @@ xystage_msgs::DesignParameters toMsg(const HingeSection& s)
   return d;
 }
 
-xystage_msgs::Mode toMsg(const Mode& mode)
-{
+xystage_msgs::Mode toMsg(const Mode& mode) {
   xystage_msgs::Mode m;
   m.frequency = mode.frequency;
   m.dominant_motion = motionName(mode.dominant_motion);
-  for (int i = 0; i < 6; ++i)
-  {
+  for (int i = 0; i < 6; ++i) {
     m.end_effector_shape[i] = mode.end_effector_shape(i);
   }
   return m;
 }
 
-xystage_msgs::DesignEvaluation toMsg(const DesignEvaluation& ev)
-{
+xystage_msgs::DesignEvaluation toMsg(const DesignEvaluation& ev) {
   xystage_msgs::DesignEvaluation m;
   m.design = toMsg(ev.section);
-  for (int i = 0; i < 6; ++i)
-  {
+  for (int i = 0; i < 6; ++i) {
     m.output_stiffness[i] = ev.output_stiffness(i);
   }
-  for (int r = 0; r < 2; ++r)
-  {
-    for (int c = 0; c < 2; ++c)
-    {
+  for (int r = 0; r < 2; ++r) {
+    for (int c = 0; c < 2; ++c) {
       m.input_output_compliance[2 * r + c] = ev.input_output.direct(r, c);
     }
   }
@@ -122,8 +109,7 @@ xystage_msgs::DesignEvaluation toMsg(const DesignEvaluation& ev)
   m.nominal_stress = ev.nominal_stress;
   m.workspace = ev.workspace;
   m.max_driving_force = ev.max_driving_force;
-  for (const ConstraintResult& c : ev.constraints)
-  {
+  for (const ConstraintResult& c : ev.constraints) {
     xystage_msgs::DesignConstraint dc;
     dc.name = c.name;
     dc.value = c.value;

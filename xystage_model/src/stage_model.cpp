@@ -6,30 +6,24 @@
 
 #include <Eigen/Eigenvalues>
 
-namespace xystage_model
-{
-namespace
-{
+namespace xystage_model {
+namespace {
 constexpr double kTwoPi = 2.0 * M_PI;
 // Eigenvalues closer than this (relative) form one (nearly) degenerate cluster: the x/y and theta_x/theta_y
 // pairs of the stage, split by ~1e-5 only because two limbs carry a decoupler block and two do not.
 constexpr double kDegenerateRelativeGap = 1e-4;
 
-Vector6d kineticShares(const Vector6d& shape, const Matrix6d& body_mass)
-{
+Vector6d kineticShares(const Vector6d& shape, const Matrix6d& body_mass) {
   Vector6d shares;
-  for (int i = 0; i < 6; ++i)
-  {
+  for (int i = 0; i < 6; ++i) {
     shares(i) = body_mass(i, i) * shape(i) * shape(i);
   }
   return shares;
 }
 }  // namespace
 
-const char* motionName(Motion motion)
-{
-  switch (motion)
-  {
+const char* motionName(Motion motion) {
+  switch (motion) {
     case Motion::kX:
       return "x";
     case Motion::kY:
@@ -46,18 +40,15 @@ const char* motionName(Motion motion)
   return "unknown";
 }
 
-bool isRotation(Motion motion)
-{
+bool isRotation(Motion motion) {
   return motion == Motion::kThetaX || motion == Motion::kThetaY || motion == Motion::kThetaZ;
 }
 
 StageModel::StageModel(const Mechanism& mechanism, const ModelParameters& parameters)
-  : mechanism_(mechanism), parameters_(parameters)
-{
+    : mechanism_(mechanism), parameters_(parameters) {
   parameters_.section.validate();
   parameters_.material.validate();
-  if (!std::isfinite(parameters_.payload_mass) || parameters_.payload_mass < 0.0)
-  {
+  if (!std::isfinite(parameters_.payload_mass) || parameters_.payload_mass < 0.0) {
     throw std::invalid_argument("payload_mass must be finite and >= 0");
   }
   bodies_ = bodyMassProperties(mechanism_, parameters_);
@@ -69,38 +60,31 @@ StageModel::StageModel(const Mechanism& mechanism, const ModelParameters& parame
   grounded_ = factorisation_.info() == Eigen::Success && pivots.minCoeff() > 1e-11 * largest;
 }
 
-void StageModel::requireGrounded() const
-{
-  if (!grounded_)
-  {
+void StageModel::requireGrounded() const {
+  if (!grounded_) {
     throw std::logic_error("the stiffness matrix is singular (the mechanism is not grounded)");
   }
 }
 
-Eigen::VectorXd StageModel::statics(const Eigen::VectorXd& load) const
-{
+Eigen::VectorXd StageModel::statics(const Eigen::VectorXd& load) const {
   requireGrounded();
-  if (load.size() != mechanism_.dof() || !load.allFinite())
-  {
+  if (load.size() != mechanism_.dof() || !load.allFinite()) {
     throw std::invalid_argument("load vector has the wrong size or non-finite entries");
   }
   return factorisation_.solve(load);
 }
 
-Vector6d StageModel::hingeDeflection(const Eigen::VectorXd& q, int index) const
-{
+Vector6d StageModel::hingeDeflection(const Eigen::VectorXd& q, int index) const {
   const Hinge& h = mechanism_.hinges().at(index);
   const Eigen::Vector3d tip = h.tip(parameters_.section.length);
   Vector6d d = screwTransform(tip - bodies_[h.to].center, h.orientation).transpose() * bodyDisplacement(q, h.to);
-  if (h.from != Hinge::kGround)
-  {
+  if (h.from != Hinge::kGround) {
     d -= screwTransform(tip - bodies_[h.from].center, h.orientation).transpose() * bodyDisplacement(q, h.from);
   }
   return d;
 }
 
-Matrix6d StageModel::transferCompliance(int response_body, int load_body) const
-{
+Matrix6d StageModel::transferCompliance(int response_body, int load_body) const {
   requireGrounded();
   Eigen::MatrixXd unit = Eigen::MatrixXd::Zero(mechanism_.dof(), 6);
   unit.block<6, 6>(6 * load_body, 0).setIdentity();
@@ -108,35 +92,29 @@ Matrix6d StageModel::transferCompliance(int response_body, int load_body) const
   return q.block<6, 6>(6 * response_body, 0);
 }
 
-Matrix6d StageModel::bodyCompliance(int body) const
-{
+Matrix6d StageModel::bodyCompliance(int body) const {
   const Matrix6d c = transferCompliance(body, body);
   return 0.5 * (c + c.transpose());
 }
 
-Matrix6d StageModel::outputStiffness(int body) const
-{
+Matrix6d StageModel::outputStiffness(int body) const {
   const Matrix6d k = bodyCompliance(body).llt().solve(Matrix6d::Identity());
   return 0.5 * (k + k.transpose());
 }
 
-double StageModel::inputCompliance(std::size_t input) const
-{
+double StageModel::inputCompliance(std::size_t input) const {
   const Input& in = mechanism_.inputs().at(input);
   const Matrix6d c = bodyCompliance(in.body);
   return in.direction.dot(c.block<3, 3>(0, 0) * in.direction);
 }
 
-InputOutputCompliance StageModel::inputOutputCompliance() const
-{
-  if (mechanism_.inputs().size() < 2)
-  {
+InputOutputCompliance StageModel::inputOutputCompliance() const {
+  if (mechanism_.inputs().size() < 2) {
     throw std::logic_error("Eq. (35) needs two inputs");
   }
   InputOutputCompliance out;
   const int ee = mechanism_.endEffector();
-  for (int k = 0; k < 2; ++k)
-  {
+  for (int k = 0; k < 2; ++k) {
     const Input& in = mechanism_.inputs()[k];
     Vector6d load = Vector6d::Zero();
     load.head<3>() = in.direction;
@@ -149,22 +127,19 @@ InputOutputCompliance StageModel::inputOutputCompliance() const
   return out;
 }
 
-Eigen::VectorXd StageModel::naturalFrequencies() const
-{
-  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> solver(stiffness_, mass_, Eigen::EigenvaluesOnly | Eigen::Ax_lBx);
-  if (solver.info() != Eigen::Success)
-  {
+Eigen::VectorXd StageModel::naturalFrequencies() const {
+  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> solver(stiffness_, mass_,
+                                                                   Eigen::EigenvaluesOnly | Eigen::Ax_lBx);
+  if (solver.info() != Eigen::Success) {
     throw std::runtime_error("generalised eigenproblem K x = lambda M x did not converge");
   }
   return solver.eigenvalues().cwiseMax(0.0).cwiseSqrt() / kTwoPi;
 }
 
-std::vector<Mode> StageModel::modes() const
-{
+std::vector<Mode> StageModel::modes() const {
   Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> solver(stiffness_, mass_,
-                                                                    Eigen::ComputeEigenvectors | Eigen::Ax_lBx);
-  if (solver.info() != Eigen::Success)
-  {
+                                                                   Eigen::ComputeEigenvectors | Eigen::Ax_lBx);
+  if (solver.info() != Eigen::Success) {
     throw std::runtime_error("generalised eigenproblem K x = lambda M x did not converge");
   }
   Eigen::VectorXd lambda = solver.eigenvalues();
@@ -178,27 +153,23 @@ std::vector<Mode> StageModel::modes() const
   // For a nearly degenerate cluster this mixes modes whose frequencies differ by < 1e-4 (relative); each
   // mixed mode's frequency is then its Rayleigh quotient.
   Matrix6d weights = Matrix6d::Zero();
-  for (int i = 0; i < 6; ++i)
-  {
+  for (int i = 0; i < 6; ++i) {
     weights(i, i) = ee_mass(i, i) * (1.0 + i);
   }
   const int n = static_cast<int>(lambda.size());
-  for (int start = 0; start < n;)
-  {
+  for (int start = 0; start < n;) {
     int end = start + 1;
-    while (end < n && std::abs(lambda(end) - lambda(start)) <= kDegenerateRelativeGap * std::max(std::abs(lambda(start)), 1e-6 * scale))
-    {
+    while (end < n && std::abs(lambda(end) - lambda(start)) <=
+                          kDegenerateRelativeGap * std::max(std::abs(lambda(start)), 1e-6 * scale)) {
       ++end;
     }
     const int size = end - start;
-    if (size > 1)
-    {
+    if (size > 1) {
       const Eigen::MatrixXd ee_part = shapes.block(6 * ee, start, 6, size);
       const Eigen::MatrixXd form = ee_part.transpose() * weights * ee_part;
       Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> mix(form);
       shapes.middleCols(start, size) = shapes.middleCols(start, size) * mix.eigenvectors();
-      for (int i = start; i < end; ++i)
-      {
+      for (int i = start; i < end; ++i) {
         lambda(i) = shapes.col(i).dot(stiffness_ * shapes.col(i));
       }
     }
@@ -206,8 +177,7 @@ std::vector<Mode> StageModel::modes() const
   }
 
   std::vector<Mode> out(n);
-  for (int i = 0; i < n; ++i)
-  {
+  for (int i = 0; i < n; ++i) {
     Mode& m = out[i];
     m.frequency = std::sqrt(std::max(lambda(i), 0.0)) / kTwoPi;
     m.shape = shapes.col(i);
@@ -221,13 +191,10 @@ std::vector<Mode> StageModel::modes() const
   return out;
 }
 
-std::vector<Mode> stageModes(const std::vector<Mode>& modes, double min_energy_fraction)
-{
+std::vector<Mode> stageModes(const std::vector<Mode>& modes, double min_energy_fraction) {
   std::vector<Mode> out;
-  for (const Mode& m : modes)
-  {
-    if (m.end_effector_energy_fraction >= min_energy_fraction)
-    {
+  for (const Mode& m : modes) {
+    if (m.end_effector_energy_fraction >= min_energy_fraction) {
       out.push_back(m);
     }
   }
@@ -235,13 +202,10 @@ std::vector<Mode> stageModes(const std::vector<Mode>& modes, double min_energy_f
 }
 
 const Mode* lowestMode(const std::vector<Mode>& modes, std::initializer_list<Motion> motions,
-                       double min_energy_fraction)
-{
-  for (const Mode& m : modes)
-  {
+                       double min_energy_fraction) {
+  for (const Mode& m : modes) {
     if (m.end_effector_energy_fraction >= min_energy_fraction &&
-        std::find(motions.begin(), motions.end(), m.dominant_motion) != motions.end())
-    {
+        std::find(motions.begin(), motions.end(), m.dominant_motion) != motions.end()) {
       return &m;
     }
   }

@@ -9,12 +9,10 @@
 
 using namespace xystage_model;
 
-namespace
-{
+namespace {
 constexpr double kRelTol = 1e-9;
 
-Hinge groundHinge(const std::string& name, const Eigen::Vector3d& root, const Eigen::Vector3d& angles, int to)
-{
+Hinge groundHinge(const std::string& name, const Eigen::Vector3d& root, const Eigen::Vector3d& angles, int to) {
   Hinge h;
   h.name = name;
   h.from = Hinge::kGround;
@@ -25,18 +23,18 @@ Hinge groundHinge(const std::string& name, const Eigen::Vector3d& root, const Ei
 }
 
 // One body fixed to the free end of one ground hinge, its centre of mass at the hinge tip.
-Mechanism cantilever(const Eigen::Vector3d& root, const Eigen::Vector3d& angles, double l)
-{
+Mechanism cantilever(const Eigen::Vector3d& root, const Eigen::Vector3d& angles, double l) {
   const Hinge h = groundHinge("leaf", root, angles, 0);
   Body tip{"tip", {test::block(h.tip(l), 0.004, 0.004)}};
   return Mechanism({tip}, {h}, 0, {});
 }
 
-double relativeError(double a, double b) { return std::abs(a - b) / std::max(std::abs(b), 1e-300); }
+double relativeError(double a, double b) {
+  return std::abs(a - b) / std::max(std::abs(b), 1e-300);
+}
 }  // namespace
 
-TEST(ClosedForm, cantileverTipComplianceIsEquation19)
-{
+TEST(ClosedForm, cantileverTipComplianceIsEquation19) {
   // Given one hinge from the ground in a skew pose, and a body at its tip
   const ModelParameters p = test::paperParameters();
   const Eigen::Vector3d angles(0.4, -0.3, 2.1);
@@ -50,8 +48,7 @@ TEST(ClosedForm, cantileverTipComplianceIsEquation19)
   EXPECT_LT((c - expected).norm(), kRelTol * expected.norm()) << c << "\n\n" << expected;
 }
 
-TEST(ClosedForm, parallelPairHasTheGuidedBeamStiffness)
-{
+TEST(ClosedForm, parallelPairHasTheGuidedBeamStiffness) {
   // Given two parallel leaves along x at y = +-d from the ground to one body (a parallelogram)
   const ModelParameters p = test::paperParameters();
   const double l = p.section.length, d = 0.010;
@@ -62,7 +59,7 @@ TEST(ClosedForm, parallelPairHasTheGuidedBeamStiffness)
   const Mechanism mech({Body{"stage", {test::block(Eigen::Vector3d(l, 0, 0), 0.004, 0.030)}}}, hinges, 0, {});
   // When its stiffness and compliance are computed
   const StageModel model(mech, p);
-  const double k_guided = model.outputStiffness(0)(1, 1);   // diagonal term: the body's rotation held
+  const double k_guided = model.outputStiffness(0)(1, 1);     // diagonal term: the body's rotation held
   const double k_free = 1.0 / model.bodyCompliance(0)(1, 1);  // the body's rotation free
   // Then the diagonal term is the guided-beam value 2 / (l^3/(E b t^3) + l/(G b t))
   const double guided = 2.0 / (l * l * l / (E * b * t * t * t) + l / (G * b * t));
@@ -77,8 +74,7 @@ TEST(ClosedForm, parallelPairHasTheGuidedBeamStiffness)
   EXPECT_NEAR(k_free / guided, 1.0 - t * t / (4.0 * (t * t / 3.0 + d * d)), 2e-5);
 }
 
-TEST(ClosedForm, massOnAHingeVibratesAtSqrtKOverMOverTwoPi)
-{
+TEST(ClosedForm, massOnAHingeVibratesAtSqrtKOverMOverTwoPi) {
   // Given a block on the tip of one hinge, centred on the hinge axis
   const ModelParameters p = test::paperParameters();
   const Mechanism mech = cantilever(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), p.section.length);
@@ -99,8 +95,7 @@ TEST(ClosedForm, massOnAHingeVibratesAtSqrtKOverMOverTwoPi)
   EXPECT_NEAR(axial->end_effector_energy_fraction, 1.0, 1e-9);
 }
 
-TEST(ClosedForm, resultsAreInvariantUnderARigidMotionOfTheWholeMechanism)
-{
+TEST(ClosedForm, resultsAreInvariantUnderARigidMotionOfTheWholeMechanism) {
   // Given the reconstructed stage and a copy rotated and shifted in space
   const Mechanism stage = test::paperStage();
   const Eigen::Matrix3d r = rotationXYZ(Eigen::Vector3d(0.7, -1.2, 0.4));
@@ -110,8 +105,7 @@ TEST(ClosedForm, resultsAreInvariantUnderARigidMotionOfTheWholeMechanism)
   // Then the frequencies are the same
   const Eigen::VectorXd fa = a.naturalFrequencies(), fb = b.naturalFrequencies();
   ASSERT_EQ(fa.size(), fb.size());
-  for (int i = 0; i < fa.size(); ++i)
-  {
+  for (int i = 0; i < fa.size(); ++i) {
     EXPECT_LT(relativeError(fb(i), fa(i)), 1e-8) << "mode " << i;
   }
   // And the end-effector's output stiffness is the rotated one
@@ -121,8 +115,7 @@ TEST(ClosedForm, resultsAreInvariantUnderARigidMotionOfTheWholeMechanism)
   EXPECT_LT((got - expected).norm(), 1e-7 * expected.norm());
 }
 
-TEST(ClosedForm, stiffnessAndMassMatricesAreSymmetricAndPositiveDefinite)
-{
+TEST(ClosedForm, stiffnessAndMassMatricesAreSymmetricAndPositiveDefinite) {
   const StageModel model(test::paperStage(), test::paperParameters());
   const Eigen::MatrixXd& k = model.stiffness();
   const Eigen::MatrixXd& m = model.mass();
@@ -133,8 +126,7 @@ TEST(ClosedForm, stiffnessAndMassMatricesAreSymmetricAndPositiveDefinite)
   EXPECT_EQ(Eigen::LLT<Eigen::MatrixXd>(k).info(), Eigen::Success);
 }
 
-TEST(ClosedForm, staticsSolvesKqEqualsQ)
-{
+TEST(ClosedForm, staticsSolvesKqEqualsQ) {
   const StageModel model(test::paperStage(), test::paperParameters());
   Eigen::VectorXd load = Eigen::VectorXd::Zero(model.stiffness().rows());
   load(0) = 3.0;
@@ -143,8 +135,7 @@ TEST(ClosedForm, staticsSolvesKqEqualsQ)
   EXPECT_LT((model.stiffness() * q - load).norm(), 1e-9 * load.norm());
 }
 
-TEST(ClosedForm, freeingTheBaseGivesSixRigidBodyModes)
-{
+TEST(ClosedForm, freeingTheBaseGivesSixRigidBodyModes) {
   // Given the stage with its ground replaced by a free base body
   Box base = test::block(Eigen::Vector3d::Zero(), 0.25, 0.25);
   const Mechanism free = test::paperStage().withFreedBase(base);
@@ -153,22 +144,19 @@ TEST(ClosedForm, freeingTheBaseGivesSixRigidBodyModes)
   EXPECT_FALSE(model.isGrounded());
   EXPECT_THROW(model.bodyCompliance(0), std::logic_error);
   const std::vector<Mode> modes = model.modes();
-  for (int i = 0; i < 6; ++i)
-  {
+  for (int i = 0; i < 6; ++i) {
     EXPECT_LT(modes[i].frequency, 0.5) << "mode " << i;
   }
   EXPECT_GT(modes[6].frequency, 50.0);
 }
 
-TEST(ClosedForm, degenerateXYPairIsSplitIntoAnXAndAYMode)
-{
+TEST(ClosedForm, degenerateXYPairIsSplitIntoAnXAndAYMode) {
   // Given a square block held by four identical leaves, one on each side (four-fold symmetric: the x and
   // y modes are exactly degenerate and the eigensolver may return any mix of them)
   const ModelParameters p = test::paperParameters();
   const double half = 0.01, l = p.section.length;
   std::vector<Hinge> hinges;
-  for (int k = 0; k < 4; ++k)
-  {
+  for (int k = 0; k < 4; ++k) {
     const double a = k * M_PI / 2;
     const Eigen::Vector3d outward(std::cos(a), std::sin(a), 0.0);
     hinges.push_back(groundHinge("leaf" + std::to_string(k), (half + l) * outward, Eigen::Vector3d(0, 0, a + M_PI), 0));
@@ -186,8 +174,7 @@ TEST(ClosedForm, degenerateXYPairIsSplitIntoAnXAndAYMode)
   EXPECT_LT(std::abs(y->end_effector_shape(0)), 1e-6 * std::abs(y->end_effector_shape(1)));
 }
 
-TEST(Mechanism, rejectsInconsistentTopology)
-{
+TEST(Mechanism, rejectsInconsistentTopology) {
   const Body block{"block", {test::block(Eigen::Vector3d::Zero(), 0.01, 0.01)}};
   Hinge self_loop = groundHinge("loop", Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 0);
   self_loop.from = 0;

@@ -7,24 +7,18 @@
 
 using namespace xystage_model;
 
-namespace
-{
-std::string errorOf(const std::function<void()>& f)
-{
-  try
-  {
+namespace {
+std::string errorOf(const std::function<void()>& f) {
+  try {
     f();
-  }
-  catch (const ConfigError& e)
-  {
+  } catch (const ConfigError& e) {
     return e.what();
   }
   return "";
 }
 }  // namespace
 
-TEST(Config, repositoryFilesLoad)
-{
+TEST(Config, repositoryFilesLoad) {
   const ModelConfig c = test::paperConfig();
   EXPECT_NEAR(c.parameters.section.length, 0.012, 1e-15);
   EXPECT_NEAR(c.parameters.material.youngs_modulus, 7.17e10, 1.0);
@@ -32,16 +26,14 @@ TEST(Config, repositoryFilesLoad)
   EXPECT_NO_THROW(test::paperStage());
 }
 
-TEST(Config, missingMaterialEntryIsNamed)
-{
+TEST(Config, missingMaterialEntryIsNamed) {
   YAML::Node root = loadYamlFile(test::configPath("model.yaml"));
   root["material"].remove("youngs_modulus");
   EXPECT_EQ(errorOf([&] { loadModelConfig(root, "/xystage/model"); }),
             "/xystage/model/material/youngs_modulus: missing");
 }
 
-TEST(Config, wrongTypedEntryIsNamed)
-{
+TEST(Config, wrongTypedEntryIsNamed) {
   YAML::Node root = loadYamlFile(test::configPath("model.yaml"));
   root["design"]["hinge_thickness"] = "thin";
   EXPECT_NE(errorOf([&] { loadModelConfig(root, "m"); }).find("m/design/hinge_thickness: expected"), std::string::npos);
@@ -52,16 +44,14 @@ TEST(Config, wrongTypedEntryIsNamed)
             std::string::npos);
 }
 
-TEST(Config, unknownBodyInAHingeIsNamed)
-{
+TEST(Config, unknownBodyInAHingeIsNamed) {
   YAML::Node geometry = loadYamlFile(test::configPath("stage_geometry.yaml"))["stage_geometry"];
   geometry["hinges"][3]["to"] = "no_such_body";
   EXPECT_NE(errorOf([&] { loadMechanism(geometry, "g"); }).find("g/hinges[3]/to: unknown body 'no_such_body'"),
             std::string::npos);
 }
 
-TEST(Config, nonPositiveThicknessIsRejected)
-{
+TEST(Config, nonPositiveThicknessIsRejected) {
   YAML::Node root = loadYamlFile(test::configPath("model.yaml"));
   root["design"]["hinge_thickness"] = -0.0008;
   EXPECT_EQ(errorOf([&] { loadModelConfig(root, "m"); }), "m/design/hinge_thickness: must be > 0");

@@ -6,13 +6,11 @@
 
 using namespace xystage_model;
 
-namespace
-{
+namespace {
 constexpr double kRelTol = 1e-12;
 }
 
-TEST(HingeCompliance, matchesEquation19EntryByEntry)
-{
+TEST(HingeCompliance, matchesEquation19EntryByEntry) {
   // Given the paper's hinge (l = 12, b = 20, t = 0.8 mm) in Al 7075
   const HingeSection s = test::paperSection();
   const Material m = test::aluminium7075();
@@ -32,8 +30,7 @@ TEST(HingeCompliance, matchesEquation19EntryByEntry)
   EXPECT_DOUBLE_EQ(c(3, 4), 0.0);
 }
 
-TEST(HingeCompliance, guidedLeafStiffnessIsAboutPoint42NPerMicron)
-{
+TEST(HingeCompliance, guidedLeafStiffnessIsAboutPoint42NPerMicron) {
   // The hand value: one guided leaf at 12/20/0.8 mm is ~0.42 N/um: 1/(l^3/(E b t^3) + l/(G b t))
   // = 1/(2.3536e-6 + 2.782e-8) m/N (shear adds 1.2 %).
   const Matrix6d c = hingeCompliance(test::paperSection(), test::aluminium7075());
@@ -41,8 +38,7 @@ TEST(HingeCompliance, guidedLeafStiffnessIsAboutPoint42NPerMicron)
   EXPECT_NEAR(guided, 0.41992e6, 0.00001e6);
 }
 
-TEST(HingeCompliance, neglectingShearRemovesOnlyTheShearTerms)
-{
+TEST(HingeCompliance, neglectingShearRemovesOnlyTheShearTerms) {
   const HingeSection s = test::paperSection();
   const Material m = test::aluminium7075();
   const Matrix6d with = hingeCompliance(s, m, ShearTerms::kIncluded);
@@ -53,16 +49,14 @@ TEST(HingeCompliance, neglectingShearRemovesOnlyTheShearTerms)
   EXPECT_NEAR(with(3, 3), without(3, 3), 1e-15);
 }
 
-TEST(HingeStiffness, isTheInverseOfTheCompliance)
-{
+TEST(HingeStiffness, isTheInverseOfTheCompliance) {
   const HingeSection s = test::paperSection();
   const Material m = test::aluminium7075();
   const Matrix6d product = hingeStiffness(s, m) * hingeCompliance(s, m);
   EXPECT_TRUE(product.isIdentity(1e-9)) << product;
 }
 
-TEST(Transforms, rotationIsRxRyRzOfEquations13To16)
-{
+TEST(Transforms, rotationIsRxRyRzOfEquations13To16) {
   const Eigen::Vector3d a(0.3, -0.7, 1.1);
   Eigen::Matrix3d rx, ry, rz;
   rx << 1, 0, 0, 0, std::cos(a.x()), -std::sin(a.x()), 0, std::sin(a.x()), std::cos(a.x());
@@ -71,14 +65,12 @@ TEST(Transforms, rotationIsRxRyRzOfEquations13To16)
   EXPECT_TRUE(rotationXYZ(a).isApprox(rx * ry * rz, 1e-14));
 }
 
-TEST(Transforms, crossMatrixIsTheCrossProduct)
-{
+TEST(Transforms, crossMatrixIsTheCrossProduct) {
   const Eigen::Vector3d r(0.1, -0.2, 0.3), f(4.0, 5.0, -6.0);
   EXPECT_TRUE((crossMatrix(r) * f).isApprox(r.cross(f), 1e-14));
 }
 
-TEST(Transforms, screwTransformMovesAForceToAMoment)
-{
+TEST(Transforms, screwTransformMovesAForceToAMoment) {
   // Given a force along y at r = (0.1, 0, 0) in unrotated axes
   Vector6d wrench = Vector6d::Zero();
   wrench(1) = 2.0;
@@ -93,8 +85,7 @@ TEST(Transforms, screwTransformMovesAForceToAMoment)
   EXPECT_NEAR(at_r(1), 1e-4, 1e-18);
 }
 
-TEST(Validation, rejectsNonPositiveOrNonFiniteDimensionsAndMaterial)
-{
+TEST(Validation, rejectsNonPositiveOrNonFiniteDimensionsAndMaterial) {
   HingeSection s = test::paperSection();
   s.thickness = -0.001;
   EXPECT_THROW(s.validate(), std::invalid_argument);

@@ -6,12 +6,9 @@
 #include "xystage_model/config.h"
 #include "xystage_model/mechanism.h"
 
-namespace xystage_model
-{
-namespace test
-{
-inline Material aluminium7075()
-{
+namespace xystage_model {
+namespace test {
+inline Material aluminium7075() {
   Material m;
   m.youngs_modulus = 7.17e10;
   m.poisson_ratio = 0.33;
@@ -20,10 +17,11 @@ inline Material aluminium7075()
   return m;
 }
 
-inline HingeSection paperSection() { return {0.012, 0.020, 0.0008}; }
+inline HingeSection paperSection() {
+  return {0.012, 0.020, 0.0008};
+}
 
-inline ModelParameters paperParameters()
-{
+inline ModelParameters paperParameters() {
   ModelParameters p;
   p.section = paperSection();
   p.material = aluminium7075();
@@ -31,22 +29,24 @@ inline ModelParameters paperParameters()
 }
 
 /// A cube-ish block of the plate (depth = hinge width) centred at 'center'.
-inline Box block(const Eigen::Vector3d& center, double size_x, double size_y)
-{
+inline Box block(const Eigen::Vector3d& center, double size_x, double size_y) {
   Box b;
   b.center = center;
   b.size = Eigen::Vector3d(size_x, size_y, 0.0);
   return b;
 }
 
-inline std::string configPath(const std::string& file) { return std::string(XYSTAGE_CONFIG_DIR) + "/" + file; }
+inline std::string configPath(const std::string& file) {
+  return std::string(XYSTAGE_CONFIG_DIR) + "/" + file;
+}
 
-inline Mechanism paperStage()
-{
+inline Mechanism paperStage() {
   return loadMechanism(loadYamlFile(configPath("stage_geometry.yaml"))["stage_geometry"], "stage_geometry");
 }
 
-inline ModelConfig paperConfig() { return loadModelConfig(loadYamlFile(configPath("model.yaml")), "model"); }
+inline ModelConfig paperConfig() {
+  return loadModelConfig(loadYamlFile(configPath("model.yaml")), "model");
+}
 
 }  // namespace test
 }  // namespace xystage_model

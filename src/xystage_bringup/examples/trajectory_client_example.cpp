@@ -39,7 +39,6 @@ int main(int argc, char** argv) {
     return 1;
   }
   ROS_INFO("contour error: max %.2f nm, rms %.2f nm; MTE x %.2f nm, y %.2f nm", result->max_contour_error * 1e9,
-           result->rms_contour_error * 1e9, result->max_tracking_error[0] * 1e9,
-           result->max_tracking_error[1] * 1e9);
+           result->rms_contour_error * 1e9, result->max_tracking_error[0] * 1e9, result->max_tracking_error[1] * 1e9);
   return 0;
 }

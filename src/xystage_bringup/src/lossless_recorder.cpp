@@ -52,7 +52,8 @@ class LosslessRecorder {
     progress_ = pnh.advertise<std_msgs::UInt64>("written_end", 1, true);
     progress_param_ = pnh.resolveName("written_end");
     ros::param::set(progress_param_, 0.0);
-    progress_timer_ = nh.createWallTimer(ros::WallDuration(0.2), [this](const ros::WallTimerEvent&) { publishProgress(); });
+    progress_timer_ =
+        nh.createWallTimer(ros::WallDuration(0.2), [this](const ros::WallTimerEvent&) { publishProgress(); });
     ROS_INFO("recording %zu topics to %s", topics.size(), bag_path_.c_str());
   }
 

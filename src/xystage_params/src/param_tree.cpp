@@ -33,10 +33,16 @@ std::string fieldOf(const std::string& key) {
 bool number(const XmlRpc::XmlRpcValue& v, double* out) {
   XmlRpc::XmlRpcValue& m = const_cast<XmlRpc::XmlRpcValue&>(v);  // the accessors are non-const
   switch (v.getType()) {
-    case XmlRpc::XmlRpcValue::TypeDouble: *out = static_cast<double>(m); return true;
-    case XmlRpc::XmlRpcValue::TypeInt: *out = static_cast<int>(m); return true;
-    case XmlRpc::XmlRpcValue::TypeString: return parseNumber(static_cast<std::string>(m), out);
-    default: return false;
+    case XmlRpc::XmlRpcValue::TypeDouble:
+      *out = static_cast<double>(m);
+      return true;
+    case XmlRpc::XmlRpcValue::TypeInt:
+      *out = static_cast<int>(m);
+      return true;
+    case XmlRpc::XmlRpcValue::TypeString:
+      return parseNumber(static_cast<std::string>(m), out);
+    default:
+      return false;
   }
 }
 
@@ -44,17 +50,29 @@ std::string literal(const XmlRpc::XmlRpcValue& v) {
   XmlRpc::XmlRpcValue& m = const_cast<XmlRpc::XmlRpcValue&>(v);
   std::ostringstream s;
   switch (v.getType()) {
-    case XmlRpc::XmlRpcValue::TypeBoolean: s << (static_cast<bool>(m) ? "true" : "false"); break;
-    case XmlRpc::XmlRpcValue::TypeInt: s << static_cast<int>(m); break;
-    case XmlRpc::XmlRpcValue::TypeDouble: s << static_cast<double>(m); break;
-    case XmlRpc::XmlRpcValue::TypeString: s << "'" << static_cast<std::string>(m) << "'"; break;
+    case XmlRpc::XmlRpcValue::TypeBoolean:
+      s << (static_cast<bool>(m) ? "true" : "false");
+      break;
+    case XmlRpc::XmlRpcValue::TypeInt:
+      s << static_cast<int>(m);
+      break;
+    case XmlRpc::XmlRpcValue::TypeDouble:
+      s << static_cast<double>(m);
+      break;
+    case XmlRpc::XmlRpcValue::TypeString:
+      s << "'" << static_cast<std::string>(m) << "'";
+      break;
     case XmlRpc::XmlRpcValue::TypeArray:
       s << "[";
       for (int i = 0; i < v.size(); ++i) s << (i ? ", " : "") << literal(v[i]);
       s << "]";
       break;
-    case XmlRpc::XmlRpcValue::TypeStruct: s << "{...}"; break;
-    default: s << "?"; break;
+    case XmlRpc::XmlRpcValue::TypeStruct:
+      s << "{...}";
+      break;
+    default:
+      s << "?";
+      break;
   }
   return s.str();
 }
@@ -62,13 +80,20 @@ std::string literal(const XmlRpc::XmlRpcValue& v) {
 
 std::string describeValue(const XmlRpc::XmlRpcValue& v) {
   switch (v.getType()) {
-    case XmlRpc::XmlRpcValue::TypeBoolean: return "a boolean " + literal(v);
-    case XmlRpc::XmlRpcValue::TypeInt: return "an integer " + literal(v);
-    case XmlRpc::XmlRpcValue::TypeDouble: return "a number " + literal(v);
-    case XmlRpc::XmlRpcValue::TypeString: return "a string " + literal(v);
-    case XmlRpc::XmlRpcValue::TypeArray: return "a list of " + std::to_string(v.size());
-    case XmlRpc::XmlRpcValue::TypeStruct: return "a dictionary";
-    default: return "an unsupported type";
+    case XmlRpc::XmlRpcValue::TypeBoolean:
+      return "a boolean " + literal(v);
+    case XmlRpc::XmlRpcValue::TypeInt:
+      return "an integer " + literal(v);
+    case XmlRpc::XmlRpcValue::TypeDouble:
+      return "a number " + literal(v);
+    case XmlRpc::XmlRpcValue::TypeString:
+      return "a string " + literal(v);
+    case XmlRpc::XmlRpcValue::TypeArray:
+      return "a list of " + std::to_string(v.size());
+    case XmlRpc::XmlRpcValue::TypeStruct:
+      return "a dictionary";
+    default:
+      return "an unsupported type";
   }
 }
 
@@ -111,7 +136,9 @@ Section ParamTree::section(const std::string& path, Bindings* bindings, const st
   return Section(this, path, field_prefix, bindings);
 }
 
-std::string ParamTree::fullKey(const std::string& path) const { return root_name_ + "/" + path; }
+std::string ParamTree::fullKey(const std::string& path) const {
+  return root_name_ + "/" + path;
+}
 
 const XmlRpc::XmlRpcValue* ParamTree::find(const std::string& path) const {
   const XmlRpc::XmlRpcValue* node = &root_;
@@ -134,11 +161,13 @@ std::string ParamTree::sourceOf(const std::string& path) const {
     std::string rest;
     for (std::size_t i = n; i < parts.size(); ++i) rest = join(rest, parts[i]);
     const XmlRpc::XmlRpcValue* o = find(join(join(prefix(n), "config_overrides"), rest));
-    if (o && o->getType() == XmlRpc::XmlRpcValue::TypeString) return static_cast<std::string>(*const_cast<XmlRpc::XmlRpcValue*>(o));
+    if (o && o->getType() == XmlRpc::XmlRpcValue::TypeString)
+      return static_cast<std::string>(*const_cast<XmlRpc::XmlRpcValue*>(o));
   }
   for (std::size_t n = parts.size(); n-- > 0;) {
     const XmlRpc::XmlRpcValue* f = find(join(prefix(n), "config_file"));
-    if (f && f->getType() == XmlRpc::XmlRpcValue::TypeString) return static_cast<std::string>(*const_cast<XmlRpc::XmlRpcValue*>(f));
+    if (f && f->getType() == XmlRpc::XmlRpcValue::TypeString)
+      return static_cast<std::string>(*const_cast<XmlRpc::XmlRpcValue*>(f));
   }
   return "";
 }
@@ -182,11 +211,17 @@ Section Section::child(const std::string& key, const std::string& field_prefix) 
   return Section(tree_, join(path_, key), field_prefix, bindings_);
 }
 
-Section Section::child(const std::string& key) const { return child(key, field_prefix_ + fieldOf(key) + "."); }
+Section Section::child(const std::string& key) const {
+  return child(key, field_prefix_ + fieldOf(key) + ".");
+}
 
-bool Section::has(const std::string& key) const { return tree_->find(join(path_, key)) != nullptr; }
+bool Section::has(const std::string& key) const {
+  return tree_->find(join(path_, key)) != nullptr;
+}
 
-std::string Section::fullKey(const std::string& key) const { return tree_->fullKey(join(path_, key)); }
+std::string Section::fullKey(const std::string& key) const {
+  return tree_->fullKey(join(path_, key));
+}
 
 void Section::fail(const std::string& key, const std::string& what) const {
   throw ParamError(tree_->describe(join(path_, key), false) + ": " + what, {fullKey(key)});
@@ -291,6 +326,8 @@ std::string Section::show(double v) {
   return s.str();
 }
 
-std::string Section::show(int v) { return std::to_string(v); }
+std::string Section::show(int v) {
+  return std::to_string(v);
+}
 
 }  // namespace xystage_params

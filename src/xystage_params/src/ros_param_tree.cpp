@@ -10,7 +10,8 @@ ParamTree fetchParamTree(const ros::NodeHandle& nh, const std::string& who) {
     root = XmlRpc::XmlRpcValue();
     root.begin();  // makes it an empty struct
   }
-  return ParamTree(root, nh.getNamespace(), [who](const std::string& line) { ROS_INFO("%s: %s", who.c_str(), line.c_str()); });
+  return ParamTree(root, nh.getNamespace(),
+                   [who](const std::string& line) { ROS_INFO("%s: %s", who.c_str(), line.c_str()); });
 }
 
 std::string relativeName(const ros::NodeHandle& nh, const std::string& full_name) {

@@ -16,8 +16,8 @@ constexpr double kTol = 1e-12;
 
 // A config struct in the shape the packages use: a rule per field plus one cross-constraint.
 struct Demo {
-  double period = 5e-5;   // s
-  double margin = 3e-5;   // s, must stay below period
+  double period = 5e-5;  // s
+  double margin = 3e-5;  // s, must stay below period
   int priority = 80;
   bool enabled = true;
   std::array<double, 2> range{0.0, 10.0};

@@ -15,8 +15,8 @@ namespace xystage_control {
 struct GainField {
   enum class Kind { kNumber, kAntiWindup };  ///< kAntiWindup: a name in YAML, an int enum in dynamic_reconfigure
   enum class Fallback { kDerived, kFixed };  ///< absent from YAML: the design rule's value, or `fixed`
-  const char* key;   ///< "kp", "notch1/frequency"
-  const char* unit;  ///< SI unit for the log ("" for the anti-windup choice)
+  const char* key;                           ///< "kp", "notch1/frequency"
+  const char* unit;                          ///< SI unit for the log ("" for the anti-windup choice)
   Kind kind;
   Fallback fallback;
   double fixed;  ///< the fallback value when fallback == kFixed

@@ -64,7 +64,8 @@ class GoalSupervisor {
 
   /// The verdict for the move's end. `outcome`: the MoveRecord's; `fault_flags`: the loop's at the end;
   /// `loop_alive`: whether the driver still owns the loop.
-  GoalVerdict verdict(MoveOutcome outcome, std::uint32_t fault_flags, bool loop_alive, const std::string& loop_name) const;
+  GoalVerdict verdict(MoveOutcome outcome, std::uint32_t fault_flags, bool loop_alive,
+                      const std::string& loop_name) const;
 
   Decision decision() const { return decision_; }
   /// Why kFollowingError was decided ("" otherwise).

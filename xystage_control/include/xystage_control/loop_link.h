@@ -18,7 +18,8 @@ namespace xystage_control {
 class LoopLink {
  public:
   /// `loop_name`: the driver's registry name (e.g. "/xystage/driver").
-  explicit LoopLink(std::string loop_name, xystage_driver::LoopRegistry& registry = xystage_driver::LoopRegistry::instance());
+  explicit LoopLink(std::string loop_name,
+                    xystage_driver::LoopRegistry& registry = xystage_driver::LoopRegistry::instance());
   ~LoopLink() { detach(); }
   LoopLink(const LoopLink&) = delete;
   LoopLink& operator=(const LoopLink&) = delete;

@@ -16,12 +16,12 @@ namespace xystage_control {
 
 /// One entry of config/experiments.yaml (the file's header documents every key).
 struct Experiment {
-  std::string label;                          ///< [a-z0-9_]+, what TrajectoryGoal.label carries
-  std::string reproduces;                     ///< the paper's figure or table, in words
-  std::string report;                         ///< what the report takes from it: setup, resolution, step, ...
-  TrajectoryRequest request;                  ///< every goal field (0 where the table says nothing)
-  std::vector<TrajectoryRequest> fallbacks;   ///< tried in order when `request` is rejected as infeasible
-  std::int64_t round_trips = 0;               ///< repeatability only: forward + backward passes
+  std::string label;                         ///< [a-z0-9_]+, what TrajectoryGoal.label carries
+  std::string reproduces;                    ///< the paper's figure or table, in words
+  std::string report;                        ///< what the report takes from it: setup, resolution, step, ...
+  TrajectoryRequest request;                 ///< every goal field (0 where the table says nothing)
+  std::vector<TrajectoryRequest> fallbacks;  ///< tried in order when `request` is rejected as infeasible
+  std::int64_t round_trips = 0;              ///< repeatability only: forward + backward passes
 };
 
 /// The table, validated on load.

@@ -28,9 +28,9 @@ struct PidGains {
   double kd = 0.0;                      ///< V s/m
   double derivative_filter_time = 0.0;  ///< s, time constant of the first-order derivative filter
   AntiWindup anti_windup = AntiWindup::kBackCalculation;
-  double tracking_time = 0.0;           ///< s, back-calculation time constant Tt (<= 0: Tt = Ti = kp/ki)
-  double output_min = 0.0;              ///< V, amplifier input range
-  double output_max = 10.0;             ///< V
+  double tracking_time = 0.0;  ///< s, back-calculation time constant Tt (<= 0: Tt = Ti = kp/ki)
+  double output_min = 0.0;     ///< V, amplifier input range
+  double output_max = 10.0;    ///< V
   std::array<NotchSpec, kMaxNotches> notches{};
 
   /// Throws xystage_params::ConfigError (a std::invalid_argument) naming the offending field as the gain
@@ -89,8 +89,8 @@ class AxisPid {
 
   PidParameters p_;
   std::array<Biquad, kMaxNotches> notch_{};
-  double integral_ = 0.0;     // V
-  double derivative_ = 0.0;   // V, filtered derivative term
+  double integral_ = 0.0;    // V
+  double derivative_ = 0.0;  // V, filtered derivative term
   double last_measured_ = 0.0;
   double last_error_ = 0.0;
   double last_output_ = 0.0;

@@ -21,8 +21,8 @@ struct GainDesign {
   double crossover_frequency = 100.0;  ///< Hz, |L| = 1
   double phase_margin = 65.0;          ///< deg at the crossover; sets the PI zero
   AntiWindup anti_windup = AntiWindup::kConditionalIntegration;
-  double output_min = 0.0;             ///< V
-  double output_max = 10.0;            ///< V
+  double output_min = 0.0;   ///< V
+  double output_max = 10.0;  ///< V
 
   /// Throws xystage_params::ConfigError naming the field: crossover_frequency in (0, 1 / (2 sample_period))
   /// Hz (below the loop's Nyquist frequency; field "sample_period" named too), phase_margin in (0, 90) deg

@@ -49,23 +49,23 @@ struct TrajectoryRequest {
 
 /// Limits and defaults the builder applies (config/controller.yaml, config/stage.yaml).
 struct TrajectorySettings {
-  double sample_period = 5e-5;               ///< s
-  AxisArray travel_min{0.0, 0.0};            ///< m
-  AxisArray travel_max{4.1e-5, 4.1e-5};      ///< m
-  AxisArray voltage_min{0.0, 0.0};           ///< V
-  AxisArray voltage_max{10.0, 10.0};         ///< V
-  double voltage_headroom = 0.0;             ///< V kept free at both ends of the range for the feedback
-  double max_frequency = 200.0;              ///< Hz, fundamental of SINE/TRIANGLE/CIRCLE
-  double max_harmonic_frequency = 2000.0;    ///< Hz, highest harmonic inverted (model validity, Ts)
-  double max_duration = 60.0;                ///< s, whole move (memory: 4 doubles per sample)
-  double default_step_duration = 0.2;        ///< s
+  double sample_period = 5e-5;             ///< s
+  AxisArray travel_min{0.0, 0.0};          ///< m
+  AxisArray travel_max{4.1e-5, 4.1e-5};    ///< m
+  AxisArray voltage_min{0.0, 0.0};         ///< V
+  AxisArray voltage_max{10.0, 10.0};       ///< V
+  double voltage_headroom = 0.0;           ///< V kept free at both ends of the range for the feedback
+  double max_frequency = 200.0;            ///< Hz, fundamental of SINE/TRIANGLE/CIRCLE
+  double max_harmonic_frequency = 2000.0;  ///< Hz, highest harmonic inverted (model validity, Ts)
+  double max_duration = 60.0;              ///< s, whole move (memory: 4 doubles per sample)
+  double default_step_duration = 0.2;      ///< s
   std::int64_t default_cycles = 5;
   std::int64_t default_settling_cycles = 2;
-  double min_settling_time = 1.0;            ///< s, settling window at least this long (13 x the slowest pole of Gxx, 79 ms)
-  std::int64_t default_harmonics = 5;        ///< odd harmonics of a triangle's feedforward (k = 1..9)
-  double approach_speed = 1e-4;              ///< m/s, average speed of the smooth approach
-  double min_approach_time = 0.05;           ///< s
-  double step_pre_hold = 0.01;               ///< s, hold before a STEP so that it starts from rest
+  double min_settling_time = 1.0;      ///< s, settling window at least this long (13 x the slowest pole of Gxx, 79 ms)
+  std::int64_t default_harmonics = 5;  ///< odd harmonics of a triangle's feedforward (k = 1..9)
+  double approach_speed = 1e-4;        ///< m/s, average speed of the smooth approach
+  double min_approach_time = 0.05;     ///< s
+  double step_pre_hold = 0.01;         ///< s, hold before a STEP so that it starts from rest
 
   /// Throws xystage_params::ConfigError (a std::invalid_argument) naming the fields when inconsistent.
   void validate() const;
@@ -82,19 +82,19 @@ struct PreparedTrajectory {
   Shape shape = Shape::kStep;
   std::array<ControllerMode, 2> mode{ControllerMode::kFeedback, ControllerMode::kFeedback};
   std::array<bool, 2> moving{false, false};
-  AxisArray dc_gain{1.0, 1.0};               ///< m/V, static inverse for approach and holds
+  AxisArray dc_gain{1.0, 1.0};  ///< m/V, static inverse for approach and holds
   std::size_t approach_samples = 0;
-  std::vector<double> approach_blend;        ///< 0..1, r = r0 + blend (first - r0); r0 captured by the loop
-  AxisArray first_point{};                   ///< m, first reference of the trajectory proper (moving axes)
+  std::vector<double> approach_blend;              ///< 0..1, r = r0 + blend (first - r0); r0 captured by the loop
+  AxisArray first_point{};                         ///< m, first reference of the trajectory proper (moving axes)
   std::array<std::vector<double>, 2> reference;    ///< m, trajectory proper, moving axes only
   std::array<std::vector<double>, 2> feedforward;  ///< V, trajectory proper, moving axes only
-  std::size_t settling_samples = 0;          ///< leading samples of the trajectory proper not in the metrics
+  std::size_t settling_samples = 0;                ///< leading samples of the trajectory proper not in the metrics
   // Geometry for the metrics.
-  AxisArray centre{};                        ///< m, CIRCLE
-  double radius = 0.0;                       ///< m, CIRCLE
-  double frequency = 0.0;                    ///< Hz, periodic shapes
+  AxisArray centre{};      ///< m, CIRCLE
+  double radius = 0.0;     ///< m, CIRCLE
+  double frequency = 0.0;  ///< Hz, periodic shapes
   std::int64_t settling_cycles = 0;
-  std::string description;                   ///< for logs
+  std::string description;  ///< for logs
 
   std::size_t properSamples() const { return reference[moving[0] ? 0 : 1].size(); }
   std::size_t totalSamples() const { return approach_samples + properSamples(); }

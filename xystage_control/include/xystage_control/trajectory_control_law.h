@@ -59,12 +59,12 @@ class TrajectoryControlLaw : public xystage_driver::ControlLaw {
   // Loop-thread state.
   std::array<AxisPid, 2> pid_;
   const PreparedTrajectory* active_ = nullptr;
-  std::size_t cursor_ = 0;             // sample of the active move about to be played
-  bool finished_ = false;              // active move played to its end, now holding its last point
-  AxisArray start_reference_{};        // r0: where the approach starts
-  AxisArray reference_{};              // m, current reference
-  AxisArray hold_reference_{};         // m, reference while holding
-  AxisArray last_command_{};           // V
+  std::size_t cursor_ = 0;       // sample of the active move about to be played
+  bool finished_ = false;        // active move played to its end, now holding its last point
+  AxisArray start_reference_{};  // r0: where the approach starts
+  AxisArray reference_{};        // m, current reference
+  AxisArray hold_reference_{};   // m, reference while holding
+  AxisArray last_command_{};     // V
   std::array<ControllerMode, 2> mode_{ControllerMode::kOff, ControllerMode::kOff};
 };
 

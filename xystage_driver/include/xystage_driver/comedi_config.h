@@ -11,18 +11,18 @@ namespace xystage_driver {
 
 struct ComediConfig {
   std::string device_file = "/dev/comedi0";
-  int ai_subdevice = -1;                  ///< -1: the first analog-input subdevice
-  int ao_subdevice = -1;                  ///< -1: the first analog-output subdevice
+  int ai_subdevice = -1;                          ///< -1: the first analog-input subdevice
+  int ao_subdevice = -1;                          ///< -1: the first analog-output subdevice
   std::array<int, kAxisCount> ai_channels{0, 1};  ///< sensor inputs (E-509 outputs), X and Y
   std::array<int, kAxisCount> ao_channels{0, 1};  ///< amplifier inputs (E-503), X and Y
-  int ai_range = -1;                      ///< comedi range index; -1: narrowest covering [ai_min, ai_max]
-  int ao_range = -1;                      ///< -1: narrowest covering the stage's voltage limits
-  double ai_min = 0.0;                    ///< V, sensor output span the input range must cover
-  double ai_max = 10.0;                   ///< V
-  std::string ai_aref = "diff";           ///< ground | common | diff | other
+  int ai_range = -1;                              ///< comedi range index; -1: narrowest covering [ai_min, ai_max]
+  int ao_range = -1;                              ///< -1: narrowest covering the stage's voltage limits
+  double ai_min = 0.0;                            ///< V, sensor output span the input range must cover
+  double ai_max = 10.0;                           ///< V
+  std::string ai_aref = "diff";                   ///< ground | common | diff | other
   std::string ao_aref = "ground";
-  std::string calibration = "auto";       ///< auto | softcal | hardcal | none
-  std::string calibration_file;           ///< softcal file; empty: comedilib's default path for the device
+  std::string calibration = "auto";  ///< auto | softcal | hardcal | none
+  std::string calibration_file;      ///< softcal file; empty: comedilib's default path for the device
   DeviceLimits limits;
   std::array<AxisCalibration, kAxisCount> axes{};
 

@@ -11,8 +11,8 @@
 namespace xystage_driver {
 
 struct ControllerLossConfig {
-  bool ramp_to_rest = false;   ///< false: hold the last command; true: ramp to rest_voltage over ramp_time
-  double ramp_time = 0.5;      ///< s of loop time
+  bool ramp_to_rest = false;  ///< false: hold the last command; true: ramp to rest_voltage over ramp_time
+  double ramp_time = 0.5;     ///< s of loop time
   AxisArray rest_voltage{0.0, 0.0};
   double shutdown_after = 0.0;  ///< s of wall time after the loss at which the stack shuts down; 0 = never
 };
@@ -53,8 +53,8 @@ class ControllerWatch {
   /// While lost and ramping: the command for loop time `loop_time`, linear from the command at the loss to
   /// rest_voltage, reached after ramp_time (and held there).
   AxisArray rampCommand(double loop_time) const {
-    const double f = config_.ramp_time > 0.0 ? std::clamp((loop_time - lost_loop_time_) / config_.ramp_time, 0.0, 1.0)
-                                             : 1.0;
+    const double f =
+        config_.ramp_time > 0.0 ? std::clamp((loop_time - lost_loop_time_) / config_.ramp_time, 0.0, 1.0) : 1.0;
     AxisArray v;
     for (int a = 0; a < kAxisCount; ++a) v[a] = from_[a] + (config_.rest_voltage[a] - from_[a]) * f;
     return v;

@@ -23,17 +23,17 @@ struct AxisCalibration {
 
 /// Physical limits of the stage (config/stage.yaml). The safety layer enforces them.
 struct DeviceLimits {
-  AxisArray voltage_min{0.0, 0.0};       ///< V, amplifier input range
-  AxisArray voltage_max{10.0, 10.0};     ///< V
-  AxisArray travel_min{0.0, 0.0};        ///< m
-  AxisArray travel_max{41.0e-6, 41.0e-6};///< m
+  AxisArray voltage_min{0.0, 0.0};         ///< V, amplifier input range
+  AxisArray voltage_max{10.0, 10.0};       ///< V
+  AxisArray travel_min{0.0, 0.0};          ///< m
+  AxisArray travel_max{41.0e-6, 41.0e-6};  ///< m
   /// Throws xystage_params::ConfigError naming the field ("voltage_max[1]": max above min on each axis).
   void validate() const;
 };
 
 /// What the device reports each cycle.
 struct DeviceReading {
-  AxisArray position{};   ///< m, calibrated
+  AxisArray position{};                 ///< m, calibrated
   std::uint32_t status = fault::kNone;  ///< fault:: bits the device itself detected (e.g. kDeviceError)
 };
 

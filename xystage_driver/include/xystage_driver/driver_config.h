@@ -16,18 +16,18 @@ namespace xystage_driver {
 
 /// What the driver publishes and how often (loop time unless said otherwise).
 struct PublishRates {
-  double state_rate = 200.0;             ///< Hz, StageState
-  double joint_state_rate = 100.0;       ///< Hz, JointState (0 = off)
-  std::uint32_t samples_per_block = 200; ///< samples per SampleBlock (every sample is published)
-  double clock_period = 1.0e-2;          ///< s of sim time between /clock messages (lockstep)
-  double diagnostic_period = 1.0;        ///< s, wall clock
+  double state_rate = 200.0;              ///< Hz, StageState
+  double joint_state_rate = 100.0;        ///< Hz, JointState (0 = off)
+  std::uint32_t samples_per_block = 200;  ///< samples per SampleBlock (every sample is published)
+  double clock_period = 1.0e-2;           ///< s of sim time between /clock messages (lockstep)
+  double diagnostic_period = 1.0;         ///< s, wall clock
 };
 
 /// What the driver exposes beyond the controller's action (docs/security.md), and what it does when the
 /// controller goes away.
 struct ExposureConfig {
-  bool open_loop_enabled = false;        ///< follow voltage_command (only while no law is attached)
-  bool fault_injection_enabled = false;  ///< advertise ~inject_fault (simulator only)
+  bool open_loop_enabled = false;               ///< follow voltage_command (only while no law is attached)
+  bool fault_injection_enabled = false;         ///< advertise ~inject_fault (simulator only)
   std::string controller_loss_action = "hold";  ///< hold | ramp (to stop/rest_voltage over stop/ramp_time)
   double controller_loss_shutdown_after = 5.0;  ///< s (wall) after a controller loss until the stack stops (0 = never)
 };
@@ -37,10 +37,10 @@ struct DriverConfig {
   DeviceLimits stage;                 ///< config/stage.yaml
   std::string frame_id = "xystage_base";
   std::array<AxisCalibration, kAxisCount> calibration{};
-  double position_margin = 2.0e-6;    ///< m beyond the travel at which a reading is a sensor fault
-  LoopConfig loop;                    ///< safety limits derived from stage and position_margin by derive()
-  SimulatorConfig simulator;          ///< used when backend is simulator
-  ComediConfig comedi;                ///< used when backend is comedi
+  double position_margin = 2.0e-6;  ///< m beyond the travel at which a reading is a sensor fault
+  LoopConfig loop;                  ///< safety limits derived from stage and position_margin by derive()
+  SimulatorConfig simulator;        ///< used when backend is simulator
+  ComediConfig comedi;              ///< used when backend is comedi
   PublishRates publish;
   bool lockstep_start_on_subscriber = false;
   ExposureConfig exposure;

@@ -77,7 +77,7 @@ class LawSlot {
   }
 
   RequestQueue<Request, Reply, 8> queue_;
-  ControlLaw* law_ = nullptr;               // loop thread only
+  ControlLaw* law_ = nullptr;  // loop thread only
   std::atomic<ControlLaw*> claimed_{nullptr};
 };
 

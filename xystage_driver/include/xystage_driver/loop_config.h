@@ -20,14 +20,14 @@ constexpr std::uint32_t kMaxOscillationReversals = 64;
 
 /// Limits the safety layer enforces. SI units.
 struct SafetyConfig {
-  AxisArray voltage_min{0.0, 0.0};   ///< V, commands are clamped to [voltage_min, voltage_max]
-  AxisArray voltage_max{10.0, 10.0}; ///< V
-  double slew_rate = 2.0e4;          ///< V/s, largest command change per second (0 = no limit)
+  AxisArray voltage_min{0.0, 0.0};           ///< V, commands are clamped to [voltage_min, voltage_max]
+  AxisArray voltage_max{10.0, 10.0};         ///< V
+  double slew_rate = 2.0e4;                  ///< V/s, largest command change per second (0 = no limit)
   AxisArray position_min{-2.0e-6, -2.0e-6};  ///< m, a reading outside [min, max] is a sensor range fault
   AxisArray position_max{43.0e-6, 43.0e-6};  ///< m (41 um travel plus margin)
-  std::uint32_t stuck_samples = 400;  ///< identical readings in a row ...
-  double stuck_command_change = 0.2;  ///< ... while the command moved by more than this (V) = stuck sensor
-  double controller_timeout = 0.0;    ///< s, an update() longer than this stalls the law (real-time pacing; 0 = off)
+  std::uint32_t stuck_samples = 400;         ///< identical readings in a row ...
+  double stuck_command_change = 0.2;         ///< ... while the command moved by more than this (V) = stuck sensor
+  double controller_timeout = 0.0;  ///< s, an update() longer than this stalls the law (real-time pacing; 0 = off)
   /// Oscillation detector: a large reversal is the written command turning back by at least oscillation_swing
   /// after having moved at least that much the other way; oscillation_reversals of them on one axis within
   /// oscillation_window latch OSCILLATION. A 0-10 V chatter at 1 kHz trips in 5 ms; the fastest legitimate
@@ -41,22 +41,22 @@ struct SafetyConfig {
 };
 
 struct LoopConfig {
-  double sample_period = 5.0e-5;      ///< s (20 kHz)
+  double sample_period = 5.0e-5;  ///< s (20 kHz)
   Pacing pacing = Pacing::kLockstep;
-  double lockstep_max_speed = 0.0;    ///< multiple of real time, 0 = as fast as possible
-  std::size_t ring_capacity = 1 << 16;///< samples buffered between loop and drain (rounded up to 2^k)
-  std::size_t drain_block = 200;      ///< largest batch handed to an observer in one call
-  bool realtime_priority = true;      ///< ask for SCHED_FIFO (real-time pacing)
-  int priority = 80;                  ///< SCHED_FIFO priority
-  bool lock_memory = true;            ///< mlockall (real-time pacing)
-  int cpu = -1;                       ///< pin the loop thread to this CPU (-1 = no pinning)
-  double spin_margin = 30.0e-6;       ///< s before each deadline at which sleeping stops and spinning starts
-  AxisArray initial_voltage{0.0, 0.0};///< V, command until someone gives another
+  double lockstep_max_speed = 0.0;      ///< multiple of real time, 0 = as fast as possible
+  std::size_t ring_capacity = 1 << 16;  ///< samples buffered between loop and drain (rounded up to 2^k)
+  std::size_t drain_block = 200;        ///< largest batch handed to an observer in one call
+  bool realtime_priority = true;        ///< ask for SCHED_FIFO (real-time pacing)
+  int priority = 80;                    ///< SCHED_FIFO priority
+  bool lock_memory = true;              ///< mlockall (real-time pacing)
+  int cpu = -1;                         ///< pin the loop thread to this CPU (-1 = no pinning)
+  double spin_margin = 30.0e-6;         ///< s before each deadline at which sleeping stops and spinning starts
+  AxisArray initial_voltage{0.0, 0.0};  ///< V, command until someone gives another
   /// s: stop() first ramps the output linearly from the last command to rest_voltage over this time, the
   /// controller detached (a real stage is not left energised at whatever the last goal needed); 0 = stop at
   /// once and hold the last command. The ramp runs at the loop's pacing and its samples reach the observers.
   double stop_ramp_time = 0.0;
-  AxisArray rest_voltage{0.0, 0.0};   ///< V, where the stop ramp leaves the output
+  AxisArray rest_voltage{0.0, 0.0};  ///< V, where the stop ramp leaves the output
   SafetyConfig safety;
 
   /// Every rule on these values. Throws xystage_params::ConfigError (a std::invalid_argument) naming the

@@ -77,8 +77,7 @@ class LoopCore {
   void prepareStart() noexcept;
 
  private:
-  LawSlot::Reply handle(const LawSlot::Request& request, const Measurement& measurement,
-                        std::uint32_t live) noexcept;
+  LawSlot::Reply handle(const LawSlot::Request& request, const Measurement& measurement, std::uint32_t live) noexcept;
   void enterSafeState(std::uint32_t faults, const Measurement& measurement) noexcept;
   bool readOpenLoop(AxisArray* command) noexcept;
 
@@ -97,8 +96,8 @@ class LoopCore {
   Sample sample_{};
 
   // hand-offs
-  SeqLock<AxisArray> openloop_;      // ROS thread -> loop
-  SeqLock<Sample> latest_;           // loop -> ROS threads
+  SeqLock<AxisArray> openloop_;  // ROS thread -> loop
+  SeqLock<Sample> latest_;       // loop -> ROS threads
   std::atomic<std::uint64_t> samples_{0};
   std::atomic<std::uint32_t> fault_flags_{0};
   std::atomic<bool> safe_flag_{false};

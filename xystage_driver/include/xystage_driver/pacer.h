@@ -20,13 +20,13 @@ namespace xystage_driver {
 /// Timing of the real-time pacing (zero in the other pacings).
 struct TimingStatistics {
   std::uint64_t cycles = 0;
-  double period_mean = 0.0;        ///< s, mean measured period between wake-ups
-  double period_jitter = 0.0;      ///< s, standard deviation of the period
-  double period_error_max = 0.0;   ///< s, largest |period - Ts|
-  double latency_mean = 0.0;       ///< s, mean wake-up latency after the deadline
+  double period_mean = 0.0;       ///< s, mean measured period between wake-ups
+  double period_jitter = 0.0;     ///< s, standard deviation of the period
+  double period_error_max = 0.0;  ///< s, largest |period - Ts|
+  double latency_mean = 0.0;      ///< s, mean wake-up latency after the deadline
   double latency_p50 = 0.0, latency_p99 = 0.0, latency_p999 = 0.0, latency_max = 0.0;  ///< s
-  double period_error_p50 = 0.0, period_error_p99 = 0.0, period_error_p999 = 0.0;       ///< s, |period - Ts|
-  double execution_max = 0.0;      ///< s, longest read-update-write of one cycle
+  double period_error_p50 = 0.0, period_error_p99 = 0.0, period_error_p999 = 0.0;      ///< s, |period - Ts|
+  double execution_max = 0.0;  ///< s, longest read-update-write of one cycle
   bool sched_fifo = false;
   bool memory_locked = false;
 };

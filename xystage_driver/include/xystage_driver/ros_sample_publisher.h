@@ -24,7 +24,7 @@ struct PublishConfig {
   std::uint32_t joint_decimation = 200;   ///< every n-th sample becomes a JointState (100 Hz)
   std::uint32_t clock_decimation = 20;    ///< every n-th sample advances /clock (1 ms); 0 = no /clock
   std::string frame_id = "xystage_base";
-  ros::Time time_origin;                  ///< ROS time of loop time 0 (0 in lockstep: stamps = sim time)
+  ros::Time time_origin;  ///< ROS time of loop time 0 (0 in lockstep: stamps = sim time)
 };
 
 class RosSamplePublisher final : public SampleObserver {

@@ -27,7 +27,7 @@ std::string describeFaultFlags(std::uint32_t flags);
 struct SafetyCounters {
   std::uint64_t saturated[kAxisCount] = {0, 0};
   std::uint64_t slew_limited = 0;
-  std::uint64_t faults = 0;        ///< times the safe state was entered
+  std::uint64_t faults = 0;          ///< times the safe state was entered
   std::uint32_t reversals_peak = 0;  ///< most large reversals seen within one oscillation_window on one axis
 };
 

@@ -43,30 +43,30 @@ constexpr std::uint32_t kFaultMask =
 
 /// What the loop hands to the control law each cycle.
 struct Measurement {
-  std::uint64_t index = 0;   ///< loop sample index, 0 at loop start
-  double time = 0.0;         ///< s, loop time of this sample (index * period in lockstep)
-  AxisArray position{};      ///< m, measured end-effector position
-  std::uint32_t flags = 0;   ///< fault bits seen by the safety layer before the law runs
+  std::uint64_t index = 0;  ///< loop sample index, 0 at loop start
+  double time = 0.0;        ///< s, loop time of this sample (index * period in lockstep)
+  AxisArray position{};     ///< m, measured end-effector position
+  std::uint32_t flags = 0;  ///< fault bits seen by the safety layer before the law runs
 };
 
 /// What the control law hands back to the loop each cycle.
 struct ControlOutput {
-  AxisArray reference{};     ///< m, desired position (recorded)
-  AxisArray command{};       ///< V, total amplifier input voltage requested (safety layer clamps it)
-  AxisArray feedforward{};   ///< V, feedforward part of command (recorded)
+  AxisArray reference{};    ///< m, desired position (recorded)
+  AxisArray command{};      ///< V, total amplifier input voltage requested (safety layer clamps it)
+  AxisArray feedforward{};  ///< V, feedforward part of command (recorded)
   std::array<ControllerMode, kAxisCount> mode{ControllerMode::kOff, ControllerMode::kOff};
 };
 
 /// One full-rate record of the loop: what is published in xystage_msgs/SampleBlock.
 struct Sample {
   std::uint64_t index = 0;
-  double time = 0.0;         ///< s
-  AxisArray reference{};     ///< m
-  AxisArray position{};      ///< m
-  AxisArray command{};       ///< V, after the safety layer (what was written)
-  AxisArray feedforward{};   ///< V
+  double time = 0.0;        ///< s
+  AxisArray reference{};    ///< m
+  AxisArray position{};     ///< m
+  AxisArray command{};      ///< V, after the safety layer (what was written)
+  AxisArray feedforward{};  ///< V
   std::array<ControllerMode, kAxisCount> mode{ControllerMode::kOff, ControllerMode::kOff};
-  std::uint32_t flags = 0;   ///< fault:: bits
+  std::uint32_t flags = 0;  ///< fault:: bits
 };
 
 }  // namespace xystage_driver

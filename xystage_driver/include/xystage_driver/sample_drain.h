@@ -59,7 +59,7 @@ class SampleDrain {
   std::atomic<bool> producer_finished_{false};
   std::mutex observers_mutex_;
   std::vector<SampleObserver*> observers_;
-  std::vector<Entry> entries_;   // consumer's scratch, sized once
+  std::vector<Entry> entries_;  // consumer's scratch, sized once
   std::vector<Sample> samples_;
   std::thread thread_;
 };

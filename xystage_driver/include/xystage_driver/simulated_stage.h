@@ -24,7 +24,7 @@ TransferFunction paperPlantSi(int axis);
 /// Every parameter of the simulator (config/simulator.yaml). SI units.
 struct SimulatorConfig {
   double sample_period = 5.0e-5;  ///< s
-  std::uint64_t seed = 1;          ///< same seed => bit-identical run
+  std::uint64_t seed = 1;         ///< same seed => bit-identical run
 
   /// Nominal plants (m/V) the mismatch perturbs; default Eqs. (37)-(38) (config/plant.yaml).
   std::array<TransferFunction, kAxisCount> nominal{paperPlantSi(kAxisX), paperPlantSi(kAxisY)};
@@ -58,8 +58,8 @@ struct SimulatorConfig {
 
   struct Quantisation {
     bool enabled = true;
-    int dac_bits = 16;  ///< over [dac_min, dac_max]
-    int adc_bits = 16;  ///< over [adc_min, adc_max] of the sensor voltage
+    int dac_bits = 16;                     ///< over [dac_min, dac_max]
+    int adc_bits = 16;                     ///< over [adc_min, adc_max] of the sensor voltage
     double dac_min = 0.0, dac_max = 10.0;  ///< V
     double adc_min = 0.0, adc_max = 10.0;  ///< V
   } quantisation;

@@ -12,20 +12,16 @@
 #include "xystage_model/design.h"
 #include "xystage_model/mechanism.h"
 
-namespace xystage_model
-{
+namespace xystage_model {
 /// A missing or wrong-typed configuration entry; what() names the full key.
-class ConfigError : public std::runtime_error
-{
-public:
+class ConfigError : public std::runtime_error {
+ public:
   ConfigError(const std::string& key, const std::string& problem)
-    : std::runtime_error(key + ": " + problem), key_(key), problem_(problem)
-  {
-  }
+      : std::runtime_error(key + ": " + problem), key_(key), problem_(problem) {}
   const std::string& key() const { return key_; }
   const std::string& problem() const { return problem_; }
 
-private:
+ private:
   std::string key_;
   std::string problem_;
 };
@@ -35,8 +31,7 @@ private:
 extern const char* const kStringTag;
 
 /// Everything in config/model.yaml.
-struct ModelConfig
-{
+struct ModelConfig {
   ModelParameters parameters;  ///< material, design point (l, b, t), shear terms, no payload
   DesignConfig design;
   OptimizerConfig optimizer;

@@ -9,40 +9,35 @@
 #include "xystage_model/mechanism.h"
 #include "xystage_model/stage_model.h"
 
-namespace xystage_model
-{
+namespace xystage_model {
 /// The PZT of Eq. (34) (P-840.30 in the paper).
-struct Actuator
-{
-  double stiffness = 0.0;        ///< K_p, N/m
-  double nominal_stroke = 0.0;   ///< Delta L_nom, m
-  double preload = 0.0;          ///< F_pre, N (not considered in the paper's design)
-  double push_force = 0.0;       ///< N, push force capacity
+struct Actuator {
+  double stiffness = 0.0;       ///< K_p, N/m
+  double nominal_stroke = 0.0;  ///< Delta L_nom, m
+  double preload = 0.0;         ///< F_pre, N (not considered in the paper's design)
+  double push_force = 0.0;      ///< N, push force capacity
 };
 
-struct DesignLimits
-{
-  double safety_factor = 2.5;                ///< n of Eq. (33)
-  double stress_concentration_factor = 2.0;  ///< K of Eq. (33) used in the design
-  double min_workspace = 4.0e-5;             ///< m, Table I
-  double max_force_fraction = 0.1;           ///< max driving force <= fraction * push force
-  double min_frequency_ratio = 2.0;          ///< rotational / translational
-  double min_length_over_thickness = 15.0;   ///< l >= 15 t
-  double min_translational_frequency = 250.0;  ///< Hz, Table I
+struct DesignLimits {
+  double safety_factor = 2.5;                      ///< n of Eq. (33)
+  double stress_concentration_factor = 2.0;        ///< K of Eq. (33) used in the design
+  double min_workspace = 4.0e-5;                   ///< m, Table I
+  double max_force_fraction = 0.1;                 ///< max driving force <= fraction * push force
+  double min_frequency_ratio = 2.0;                ///< rotational / translational
+  double min_length_over_thickness = 15.0;         ///< l >= 15 t
+  double min_translational_frequency = 250.0;      ///< Hz, Table I
   HingeSection lower_bound{0.008, 0.018, 0.0006};  ///< m, Sec. IV.A (5)
   HingeSection upper_bound{0.020, 0.025, 0.0015};
   /// Modes in which the end-effector carries less kinetic energy than this are local limb modes.
   double min_end_effector_energy_fraction = 0.25;
 };
 
-struct DesignConfig
-{
+struct DesignConfig {
   Actuator actuator;
   DesignLimits limits;
 };
 
-struct ConstraintResult
-{
+struct ConstraintResult {
   std::string name;
   double value = 0.0;  ///< satisfied when value <= limit
   double limit = 0.0;
@@ -51,8 +46,7 @@ struct ConstraintResult
   bool active = false;
 };
 
-struct DesignEvaluation
-{
+struct DesignEvaluation {
   HingeSection section;
   Vector6d output_stiffness = Vector6d::Zero();  ///< diagonal of the condensed end-effector stiffness
   InputOutputCompliance input_output;
@@ -65,7 +59,7 @@ struct DesignEvaluation
   double workspace = 0.0;                ///< m, end-effector stroke of one axis
   double max_driving_force = 0.0;        ///< N
   double max_hinge_deflection = 0.0;     ///< m, largest in-plane hinge deflection, both axes at full stroke
-  std::string most_stressed_hinge;        ///< where the nominal stress occurs (both axes at full stroke)
+  std::string most_stressed_hinge;       ///< where the nominal stress occurs (both axes at full stroke)
   double single_axis_stress = 0.0;       ///< Pa, Eq. (33) with K = 1, one axis at full stroke (the paper's case)
   double nominal_stress = 0.0;           ///< Pa, Eq. (33) with K = 1, worst of one axis / both axes
   double max_stress = 0.0;               ///< Pa, Eq. (33) with the stress concentration factor
@@ -83,18 +77,16 @@ DesignEvaluation evaluateDesign(const Mechanism& mechanism, const ModelParameter
 /// (excluding the parameter ranges, which are bounds).
 std::vector<double> normalisedConstraints(const DesignEvaluation& evaluation, const DesignConfig& config);
 
-struct OptimizerConfig
-{
+struct OptimizerConfig {
   std::string algorithm = "LN_COBYLA";  ///< NLopt algorithm name (derivative-free, with inequality constraints)
   double relative_tolerance = 1e-6;     ///< on the scaled variables
   int max_evaluations = 2000;
-  double constraint_tolerance = 1e-6;   ///< NLopt's tolerance on g <= 0
-  double active_tolerance = 2e-3;       ///< |g| below this at the optimum = an active constraint
+  double constraint_tolerance = 1e-6;  ///< NLopt's tolerance on g <= 0
+  double active_tolerance = 2e-3;      ///< |g| below this at the optimum = an active constraint
   std::vector<HingeSection> start_points;
 };
 
-struct OptimizationRun
-{
+struct OptimizationRun {
   HingeSection start;
   HingeSection optimum;
   DesignEvaluation evaluation;
@@ -104,8 +96,7 @@ struct OptimizationRun
   std::vector<std::string> active_constraints;
 };
 
-struct OptimizationResult
-{
+struct OptimizationResult {
   std::vector<OptimizationRun> runs;  ///< one per start point
   int best = -1;                      ///< index of the feasible run with the highest frequency, -1 if none
   int total_evaluations = 0;

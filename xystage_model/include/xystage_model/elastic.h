@@ -5,14 +5,12 @@
 
 #include <Eigen/Dense>
 
-namespace xystage_model
-{
+namespace xystage_model {
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 
 /// Isotropic linear-elastic material. G is derived from E and nu (G = E / (2 (1 + nu))).
-struct Material
-{
+struct Material {
   double youngs_modulus = 0.0;  ///< E, Pa
   double poisson_ratio = 0.0;   ///< nu, 1
   double density = 0.0;         ///< rho, kg/m^3
@@ -25,8 +23,7 @@ struct Material
 
 /// Dimensions of one straight leaf hinge (Fig. 7): length l along the leaf, width b out of plane,
 /// thickness t in the bending direction. Also the design variables of Sec. IV.A.
-struct HingeSection
-{
+struct HingeSection {
   double length = 0.0;     ///< l, m
   double width = 0.0;      ///< b, m
   double thickness = 0.0;  ///< t, m
@@ -35,11 +32,7 @@ struct HingeSection
 };
 
 /// Whether the l/(G b t) shear terms of Eq. (19) are included (they are in the paper).
-enum class ShearTerms
-{
-  kIncluded,
-  kNeglected
-};
+enum class ShearTerms { kIncluded, kNeglected };
 
 /// Eq. (19): compliance of the free end of a leaf clamped at its other end, in the leaf frame
 /// (x along the leaf from the clamp to the free end, y along the thickness t, z along the width b).

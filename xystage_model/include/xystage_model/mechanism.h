@@ -10,14 +10,12 @@
 
 #include "xystage_model/elastic.h"
 
-namespace xystage_model
-{
+namespace xystage_model {
 /// A solid (or, with sign -1, a hole) rectangular box of a body, in the base frame.
-struct Box
-{
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();        ///< m
+struct Box {
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();           ///< m
   Eigen::Matrix3d orientation = Eigen::Matrix3d::Identity();  ///< box axes as columns
-  Eigen::Vector3d size = Eigen::Vector3d::Zero();          ///< m, edge lengths along the box axes
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();             ///< m, edge lengths along the box axes
   /// The box's third edge is the plate thickness, which equals the hinge width b of the design
   /// (monolithic stage cut from one plate); size.z() is then ignored.
   bool depth_is_hinge_width = true;
@@ -25,15 +23,13 @@ struct Box
 };
 
 /// Mass properties of a body about its centre of mass, in base-frame axes.
-struct MassProperties
-{
-  double mass = 0.0;                                     ///< kg
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();      ///< m, centre of mass = the body's reference point
-  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();     ///< kg m^2, about the centre of mass
+struct MassProperties {
+  double mass = 0.0;                                  ///< kg
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();   ///< m, centre of mass = the body's reference point
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  ///< kg m^2, about the centre of mass
 };
 
-struct Body
-{
+struct Body {
   std::string name;
   std::vector<Box> boxes;
   /// Mass properties for a given plate thickness (= hinge width) and density.
@@ -42,12 +38,11 @@ struct Body
 
 /// A leaf hinge. Its root end is clamped to body 'from' (or to the ground), its free end (the tip, at
 /// root + l * x-axis) to body 'to'. Local axes as in Fig. 7 / Eq. (19): x along the leaf, y along t, z along b.
-struct Hinge
-{
+struct Hinge {
   static constexpr int kGround = -1;
   std::string name;
-  int from = kGround;  ///< body index, or kGround
-  int to = 0;          ///< body index
+  int from = kGround;                                         ///< body index, or kGround
+  int to = 0;                                                 ///< body index
   Eigen::Vector3d root = Eigen::Vector3d::Zero();             ///< m, base frame
   Eigen::Matrix3d orientation = Eigen::Matrix3d::Identity();  ///< hinge axes as columns (Eq. 13)
 
@@ -55,15 +50,13 @@ struct Hinge
 };
 
 /// A PZT input: a force along 'direction' (unit, base frame) at a body's reference point.
-struct Input
-{
+struct Input {
   int body = 0;
   Eigen::Vector3d direction = Eigen::Vector3d::UnitX();
 };
 
-class Mechanism
-{
-public:
+class Mechanism {
+ public:
   Mechanism() = default;
   /// Throws std::invalid_argument when the data is inconsistent (index out of range, duplicate or
   /// empty names, a hinge joining a body to itself, a zero input direction, no end effector).
@@ -82,7 +75,7 @@ public:
   /// The same mechanism with every ground hinge attached to a new free body instead (rigid-body modes).
   Mechanism withFreedBase(const Box& base_box) const;
 
-private:
+ private:
   std::vector<Body> bodies_;
   std::vector<Hinge> hinges_;
   int end_effector_ = 0;
@@ -90,8 +83,7 @@ private:
 };
 
 /// A design point: hinge section (all hinges alike, Sec. IV.A), material and model options.
-struct ModelParameters
-{
+struct ModelParameters {
   HingeSection section;
   Material material;
   ShearTerms shear = ShearTerms::kIncluded;

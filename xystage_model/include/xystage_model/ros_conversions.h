@@ -12,8 +12,7 @@
 #include "xystage_model/design.h"
 #include "xystage_model/stage_model.h"
 
-namespace xystage_model
-{
+namespace xystage_model {
 /// A rosparam tree as YAML, so the core's loader checks it; strings keep a tag that marks them as strings.
 YAML::Node toYaml(const XmlRpc::XmlRpcValue& value);
 

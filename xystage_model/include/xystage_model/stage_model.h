@@ -10,23 +10,13 @@
 
 #include "xystage_model/mechanism.h"
 
-namespace xystage_model
-{
+namespace xystage_model {
 /// The end-effector's dominant motion in a mode (largest share of its kinetic energy).
-enum class Motion
-{
-  kX = 0,
-  kY,
-  kZ,
-  kThetaX,
-  kThetaY,
-  kThetaZ
-};
+enum class Motion { kX = 0, kY, kZ, kThetaX, kThetaY, kThetaZ };
 const char* motionName(Motion motion);
 bool isRotation(Motion motion);
 
-struct Mode
-{
+struct Mode {
   double frequency = 0.0;  ///< Hz, Eq. (32)
   Motion dominant_motion = Motion::kX;
   Vector6d end_effector_shape = Vector6d::Zero();  ///< mass-normalised over the whole mechanism
@@ -35,16 +25,14 @@ struct Mode
 };
 
 /// Eq. (35): end-effector [x y] per PZT input force [F1 F2] and its yaw for equal forces.
-struct InputOutputCompliance
-{
-  Eigen::Matrix2d direct = Eigen::Matrix2d::Zero();  ///< m/N, row = output x/y, column = input 1/2
+struct InputOutputCompliance {
+  Eigen::Matrix2d direct = Eigen::Matrix2d::Zero();   ///< m/N, row = output x/y, column = input 1/2
   Eigen::Vector2d theta_z = Eigen::Vector2d::Zero();  ///< rad/N, end-effector yaw per input force
-  double theta_z_per_equal_force = 0.0;             ///< rad/N, yaw for F1 = F2 = 1 N
+  double theta_z_per_equal_force = 0.0;               ///< rad/N, yaw for F1 = F2 = 1 N
 };
 
-class StageModel
-{
-public:
+class StageModel {
+ public:
   /// Assembles K and M and factorises K. Throws std::invalid_argument for invalid parameters.
   StageModel(const Mechanism& mechanism, const ModelParameters& parameters);
 
@@ -80,7 +68,7 @@ public:
   /// All 6n modes, lowest first (Eqs. 31-32), each classified by the end-effector's dominant motion.
   std::vector<Mode> modes() const;
 
-private:
+ private:
   Mechanism mechanism_;
   ModelParameters parameters_;
   std::vector<MassProperties> bodies_;

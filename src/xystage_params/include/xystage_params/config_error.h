@@ -18,8 +18,7 @@ namespace xystage_params {
 
 class ConfigError : public std::invalid_argument {
  public:
-  ConfigError(const std::string& field, const std::string& rule)
-      : ConfigError(std::vector<std::string>{field}, rule) {}
+  ConfigError(const std::string& field, const std::string& rule) : ConfigError(std::vector<std::string>{field}, rule) {}
   /// fields: every field the rule relates (at least one).
   ConfigError(std::vector<std::string> fields, const std::string& rule)
       : std::invalid_argument(describe(fields, rule)), fields_(std::move(fields)), rule_(rule) {}
@@ -64,7 +63,9 @@ void nested(const std::string& prefix, F&& validate) {
 }
 
 /// "[i]" appended: field paths of array elements.
-inline std::string element(const std::string& field, int i) { return field + "[" + std::to_string(i) + "]"; }
+inline std::string element(const std::string& field, int i) {
+  return field + "[" + std::to_string(i) + "]";
+}
 
 /// A number written as text: YAML 1.1 (PyYAML, hence rosparam) reads 3.206e4 (an exponent without a sign) as
 /// a string. Accepts decimal notation only ("1.5", "-2", "3.206e4", "1E-6"), the whole text; never "nan",
@@ -96,6 +97,5 @@ inline bool parseNumber(const std::string& text, double* value) {
   *value = v;
   return true;
 }
-
 
 }  // namespace xystage_params

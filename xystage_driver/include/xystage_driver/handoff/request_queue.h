@@ -45,9 +45,7 @@ class RequestQueue {
   }
 
   /// Forget every request; only while no consumer runs.
-  void clear() noexcept {
-    tail_.store(head_.load(std::memory_order_relaxed), std::memory_order_release);
-  }
+  void clear() noexcept { tail_.store(head_.load(std::memory_order_relaxed), std::memory_order_release); }
 
   // ---- real-time consumer side (the loop thread only) ----
 
