@@ -28,8 +28,8 @@ RECORDER = st.NS + "/recorder"
 KINDS = ("step", "sine", "circle", "preempt", "cancel", "bad")
 # End state and result code a goal of each kind may end with (anything else is a failure). Any goal may be
 # preempted (or recalled before it started) by another client's newer goal: the server runs one at a time.
-# A goal recalled before it started carries an empty result (error_code 0).
-TAKEN_OVER = {("PREEMPTED", TrajectoryResult.PREEMPTED), ("RECALLED", TrajectoryResult.SUCCESS)}
+# A goal recalled before it started carries error_code PREEMPTED and a reason, like a preempted one.
+TAKEN_OVER = {("PREEMPTED", TrajectoryResult.PREEMPTED), ("RECALLED", TrajectoryResult.PREEMPTED)}
 SUCCESS = {("SUCCEEDED", TrajectoryResult.SUCCESS)}
 ALLOWED = {
     "step": SUCCESS | TAKEN_OVER,

@@ -252,8 +252,10 @@ class StageClientTest(unittest.TestCase):
         config = self.gains.get_configuration(60.0)
         self.assertAlmostEqual(config["x_kp"], 1.1e7, delta=1.0)
         self.assertAlmostEqual(config["y_ki"], 3.5e8, delta=1.0)
-        for words, reason in ((["x_kp=2e9"], r"x_kp 2e\+09 is outside \[0, 1e\+09\]"),
-                              (["x_notch1_depth=1.5"], r"x_notch1_depth 1.5 is outside \[0, 0.99\]"),
+        # Ranges are the controller's (its gain table; Gains.cfg declares +-1e300 so that dynamic_reconfigure
+        # does not clamp silently): an out-of-range set reaches the controller, which keeps the gains in force.
+        for words, reason in ((["x_kp=2e9"], r"the controller kept its gains: .*x_kp is 1.1e\+07, not 2e\+09"),
+                              (["x_ki=-1"], r"the controller kept its gains: .*x_ki is [0-9.e+]+, not -1"),
                               (["x_kq=1"], r"x_kq is not a gain"), (["x_kp"], r"not NAME=VALUE")):
             refused, _ = client("gains", "set", "y_kp=8e5", *words)
             self.assert_exit(refused, 3, " ".join(words))

@@ -215,8 +215,9 @@ def parse_assignments(assignments):
 
 
 def gains_set(ns: str, timeout: float, assignments) -> int:
-    """Refuse (before sending) unknown names and values outside the ranges the server declares (the server would
-    clamp them silently); report every value the controller did not take."""
+    """Refuse (before sending) unknown names and non-finite values; report every value the controller did not take
+    (the controller checks the ranges of its gain table and the loop margins, and keeps the gains in force when it
+    refuses a set; Gains.cfg declares +-1e300 so that dynamic_reconfigure does not clamp silently)."""
     try:
         changes = parse_assignments(assignments)
     except ValueError as error:
@@ -230,7 +231,7 @@ def gains_set(ns: str, timeout: float, assignments) -> int:
         if d is None:
             problems.append(f"{name} is not a gain of {client.name} (stage_client gains get lists them)")
         elif not math.isfinite(value) or not d["min"] <= value <= d["max"]:
-            problems.append(f"{name} {value:g} is outside [{d['min']:g}, {d['max']:g}] ({d['description']})")
+            problems.append(f"{name} {value:g} is not a finite value in [{d['min']:g}, {d['max']:g}]")
         elif d["type"] == "int":
             if value != int(value):
                 problems.append(f"{name} must be an integer, got {value:g}")
