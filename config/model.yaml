@@ -34,6 +34,7 @@ optimization:
   max_evaluations: 1500
   constraint_tolerance: 1.0e-7
   active_tolerance: 2.0e-3      # a constraint within this (normalised) of its bound is reported active
+  time_budget: 30.0             # s of wall time per optimize_design call (NLopt maxtime; the reply says if it ran out)
   start_points:
     - {hinge_length: 0.012, hinge_width: 0.020, hinge_thickness: 0.0008}
     - {hinge_length: 0.018, hinge_width: 0.024, hinge_thickness: 0.0010}

@@ -69,6 +69,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_closed_form.cpp
     test/test_paper.cpp
     test/test_design.cpp
+    test/test_design_guards.cpp
     test/test_config.cpp
   )
   target_link_libraries(test_model_core xystage_model_core GTest::gtest_main)

@@ -5,6 +5,8 @@ Tolerances are the issue's (see xystage_model/README.md); the model node keeps s
 """
 import math
 import sys
+import threading
+import time
 import unittest
 
 import rospy
@@ -15,6 +17,8 @@ from xystage_msgs.srv import ComputeStatics, EvaluateDesign, GetCompliance, GetM
 
 NS = "/xystage/model/"
 SERVICE_TIMEOUT = 30.0  # s, the node builds its model at start-up
+MAX_START_POINTS = 16  # xystage_model::kMaxStartPoints
+MAX_LATENCY_DURING_OPTIMIZE = 2.0  # s of wall time for get_modes while optimize_design runs (issue 11 item 9)
 
 
 def proxy(name, srv_type):
@@ -146,6 +150,58 @@ class ModelServices(unittest.TestCase):
                            start_points=[design(0.05, 0.020, 0.0008)], material=Material())
         self.assertFalse(outside.success)
         self.assertIn("outside", outside.message)
+
+    def test_getModesAnswersWhileAnOptimisationRuns(self):
+        optimize = proxy("optimize_design", OptimizeDesign)
+        get_modes = proxy("get_modes", GetModes)
+        # 16 distinct starts inside the configured bounds (~0.5-1 s each): the optimisation runs for seconds
+        starts = [design(0.009 + 0.0007 * i, 0.019 + 0.0003 * i, 0.0006 + 0.00002 * i)
+                  for i in range(MAX_START_POINTS)]
+        answer = {}
+
+        def run():
+            answer["res"] = optimize(lower_bound=DesignParameters(), upper_bound=DesignParameters(),
+                                     start_points=starts, material=Material())
+            answer["done"] = time.monotonic()
+
+        worker = threading.Thread(target=run)
+        began = time.monotonic()
+        worker.start()
+        time.sleep(1.0)  # the optimisation is under way
+        latencies = []
+        for _ in range(3):
+            t0 = time.monotonic()
+            res = get_modes(payload_mass=0.0, count=1)
+            latencies.append(time.monotonic() - t0)
+            self.assertTrue(res.success, res.message)
+            self.assertEqual(len(res.modes), 1)
+        asked = time.monotonic()
+        worker.join(timeout=90.0)
+        self.assertIn("res", answer, "optimize_design did not answer within 90 s")
+        print("get_modes during optimize_design: latencies %s s; optimisation took %.2f s"
+              % (", ".join("%.3f" % x for x in latencies), answer["done"] - began))
+        self.assertGreater(answer["done"], asked, "optimisation ended before get_modes was asked: no overlap")
+        self.assertLess(max(latencies), MAX_LATENCY_DURING_OPTIMIZE)
+        self.assertTrue(answer["res"].success, answer["res"].message)
+        self.assertIn("%d start points" % MAX_START_POINTS, answer["res"].message)
+
+    def test_tooManyStartPointsAndAbsurdSizesAreRefusedNamingTheField(self):
+        optimize = proxy("optimize_design", OptimizeDesign)
+        res = optimize(lower_bound=DesignParameters(), upper_bound=DesignParameters(),
+                       start_points=[design(0.012, 0.020, 0.0008)] * (MAX_START_POINTS + 1), material=Material())
+        self.assertFalse(res.success)
+        self.assertEqual(res.message, "start_points: 17 given, at most 16")
+        evaluate = proxy("evaluate_design", EvaluateDesign)
+        res = evaluate(design=design(1e300, 0.020, 0.0008), material=Material())
+        self.assertFalse(res.success)
+        self.assertEqual(res.message, "design.hinge_length: 1e+300 m is outside 1e-05 .. 1 m")
+        res = evaluate(design=design(0.012, 0.020, 1e-12), material=Material())
+        self.assertFalse(res.success)
+        self.assertEqual(res.message, "design.hinge_thickness: 1e-12 m is outside 1e-05 .. 1 m")
+        res = optimize(lower_bound=DesignParameters(), upper_bound=DesignParameters(),
+                       start_points=[design(0.012, 0.020, 0.0008), design(0.012, 1e-12, 0.0008)], material=Material())
+        self.assertFalse(res.success)
+        self.assertIn("start_points[1].hinge_width: 1e-12 m", res.message)
 
     def test_nodeStillServesAfterBadRequests(self):
         proxy("get_modes", GetModes)(payload_mass=float("nan"), count=0)

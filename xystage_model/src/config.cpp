@@ -238,12 +238,18 @@ ModelConfig loadModelConfig(const YAML::Node& root, const std::string& prefix) {
   o.max_evaluations = static_cast<int>(positive(opt, "max_evaluations", opt_key));
   o.constraint_tolerance = positive(opt, "constraint_tolerance", opt_key);
   o.active_tolerance = positive(opt, "active_tolerance", opt_key);
+  if (opt["time_budget"]) {  // optional: s of wall time per optimize_design call
+    o.time_budget = positive(opt, "time_budget", opt_key);
+  }
   const YAML::Node starts = sequence(opt, "start_points", opt_key);
   for (std::size_t i = 0; i < starts.size(); ++i) {
     o.start_points.push_back(section(starts[i], indexed(join(opt_key, "start_points"), i)));
   }
   if (o.start_points.empty()) {
     throw ConfigError(join(opt_key, "start_points"), "needs at least one start point");
+  }
+  if (o.start_points.size() > kMaxStartPoints) {
+    throw ConfigError(join(opt_key, "start_points"), "at most " + std::to_string(kMaxStartPoints) + " start points");
   }
   return c;
 }

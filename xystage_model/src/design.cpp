@@ -1,10 +1,13 @@
 #include "xystage_model/design.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <map>
+#include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include <nlopt.hpp>
 
@@ -244,9 +247,15 @@ double constraintThunk(unsigned n, const double* x, double* grad, void* data) {
   return h->problem->call(n, x, grad, h->index);
 }
 
-std::string resultName(nlopt::result r) {
+std::string resultName(int r) {
   const char* name = nlopt_result_to_string(static_cast<nlopt_result>(r));
   return name ? name : "UNKNOWN";
+}
+
+std::string formatMetres(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
 }
 
 void validateBounds(const DesignLimits& lim) {
@@ -259,6 +268,33 @@ void validateBounds(const DesignLimits& lim) {
 }
 }  // namespace
 
+std::string implausibleSection(const HingeSection& s, const std::string& field) {
+  const std::pair<const char*, double> members[] = {
+      {"hinge_length", s.length}, {"hinge_width", s.width}, {"hinge_thickness", s.thickness}};
+  for (const auto& [name, value] : members) {
+    if (!(value >= kMinSectionSize && value <= kMaxSectionSize)) {
+      return field + "." + name + ": " + formatMetres(value) + " m is outside " + formatMetres(kMinSectionSize) +
+             " .. " + formatMetres(kMaxSectionSize) + " m";
+    }
+  }
+  if (!(s.thickness < s.length)) {
+    return field + ".hinge_thickness: " + formatMetres(s.thickness) + " m must be below hinge_length (" +
+           formatMetres(s.length) + " m)";
+  }
+  return "";
+}
+
+NloptOutcome nloptOutcome(int code, const std::string& detail) {
+  NloptOutcome o;
+  o.failed = code < 0;
+  o.out_of_time = code == NLOPT_MAXTIME_REACHED;
+  o.reason = resultName(code);
+  if (!detail.empty()) {
+    o.reason += " (" + detail + ")";
+  }
+  return o;
+}
+
 OptimizationResult optimizeDesign(const Mechanism& mechanism, const ModelParameters& parameters,
                                   const DesignConfig& config, const OptimizerConfig& optimizer) {
   validateLimits(config);
@@ -267,6 +303,15 @@ OptimizationResult optimizeDesign(const Mechanism& mechanism, const ModelParamet
   if (optimizer.start_points.empty()) {
     throw std::invalid_argument("no start points");
   }
+  if (optimizer.start_points.size() > kMaxStartPoints) {
+    throw std::invalid_argument("start_points: " + std::to_string(optimizer.start_points.size()) +
+                                " given, at most " + std::to_string(kMaxStartPoints));
+  }
+  if (!std::isfinite(optimizer.time_budget) || !(optimizer.time_budget > 0.0)) {
+    throw std::invalid_argument("time_budget must be finite and > 0 s");
+  }
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point started = Clock::now();
   const nlopt_algorithm algorithm = nlopt_algorithm_from_string(optimizer.algorithm.c_str());
   if (algorithm != NLOPT_LN_COBYLA && algorithm != NLOPT_LD_SLSQP && algorithm != NLOPT_LD_MMA &&
       algorithm != NLOPT_LD_CCSAQ) {
@@ -283,6 +328,12 @@ OptimizationResult optimizeDesign(const Mechanism& mechanism, const ModelParamet
   double best_frequency = -1.0;
   for (const HingeSection& start : optimizer.start_points) {
     start.validate();
+    const double remaining = optimizer.time_budget - std::chrono::duration<double>(Clock::now() - started).count();
+    if (remaining <= 0.0) {
+      result.budget_exhausted = true;
+      result.skipped_start_points = static_cast<int>(optimizer.start_points.size() - result.runs.size());
+      break;
+    }
     ScaledProblem problem(mechanism, parameters, config, gradient_based);
     std::vector<double> u = problem.scaled(start);
     for (double v : u) {
@@ -315,6 +366,7 @@ OptimizationResult optimizeDesign(const Mechanism& mechanism, const ModelParamet
     opt.set_xtol_abs(std::vector<double>(3, optimizer.relative_tolerance));
     opt.set_ftol_rel(optimizer.relative_tolerance * 1e-2);
     opt.set_maxeval(optimizer.max_evaluations);
+    opt.set_maxtime(remaining);
     if (algorithm == NLOPT_LN_COBYLA) {
       opt.set_initial_step(std::vector<double>(3, 0.05));
     }
@@ -322,23 +374,35 @@ OptimizationResult optimizeDesign(const Mechanism& mechanism, const ModelParamet
     OptimizationRun run;
     run.start = start;
     double value = 0.0;
-    nlopt::result status = nlopt::FAILURE;
+    // nlopt::opt::optimize throws for the codes < 0: map each exception back to its code.
+    int status = NLOPT_FAILURE;
+    std::string detail;
     try {
       status = opt.optimize(u, value);
-      run.status = resultName(status);
     } catch (const nlopt::roundoff_limited&) {
-      run.status = "ROUNDOFF_LIMITED";
-      status = nlopt::ROUNDOFF_LIMITED;
+      status = NLOPT_ROUNDOFF_LIMITED;
+    } catch (const nlopt::forced_stop&) {
+      status = NLOPT_FORCED_STOP;
+    } catch (const std::bad_alloc&) {
+      status = NLOPT_OUT_OF_MEMORY;
+    } catch (const std::invalid_argument& e) {
+      status = NLOPT_INVALID_ARGS;
+      detail = e.what();
     } catch (const std::exception& e) {
-      run.status = std::string("FAILURE: ") + e.what();
+      status = NLOPT_FAILURE;
+      detail = e.what();
     }
+    const NloptOutcome outcome = nloptOutcome(status, detail);
+    run.status = outcome.reason;
+    run.failed = outcome.failed;
+    result.budget_exhausted = result.budget_exhausted || outcome.out_of_time;
     run.optimum = problem.section(u);
     ModelParameters p = parameters;
     p.section = run.optimum;
     run.evaluation = evaluateDesign(mechanism, p, config);
     run.evaluations = problem.evaluations();
     run.converged =
-        status > 0 && status != nlopt::MAXEVAL_REACHED && status != nlopt::MAXTIME_REACHED && run.evaluation.feasible;
+        status > 0 && status != NLOPT_MAXEVAL_REACHED && status != NLOPT_MAXTIME_REACHED && run.evaluation.feasible;
 
     const std::vector<double> g = normalisedConstraints(run.evaluation, config);
     for (std::size_t c = 0; c < kConstraintCount; ++c) {
@@ -359,7 +423,7 @@ OptimizationResult optimizeDesign(const Mechanism& mechanism, const ModelParamet
       }
     }
     result.total_evaluations += run.evaluations;
-    if (run.evaluation.feasible && run.evaluation.translational_frequency > best_frequency) {
+    if (!run.failed && run.evaluation.feasible && run.evaluation.translational_frequency > best_frequency) {
       best_frequency = run.evaluation.translational_frequency;
       result.best = static_cast<int>(result.runs.size());
     }

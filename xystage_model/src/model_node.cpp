@@ -1,11 +1,13 @@
 // model_node: serves the stiffness-matrix model of the stage (/xystage/model/...). A thin wrapper: it
 // loads the geometry and model parameters from its private namespace, builds the core's StageModel
 // once, and answers get_compliance, get_modes, compute_statics, evaluate_design and optimize_design.
-// A bad request gets success = false and a reason; the node keeps serving.
+// A bad request gets success = false and a reason; the node keeps serving. optimize_design (seconds per
+// call) has its own callback queue served by its own thread, so the other services answer while it runs.
 #include <cmath>
 #include <sstream>
 #include <string>
 
+#include <ros/callback_queue.h>
 #include <ros/ros.h>
 
 #include <xystage_msgs/ComputeStatics.h>
@@ -46,6 +48,7 @@ class ModelServer {
   /// Throws ConfigError (naming the parameter) when the configuration is missing or malformed.
   explicit ModelServer(ros::NodeHandle pnh)
       : pnh_(pnh),
+        optimize_nh_(pnh),
         mechanism_(loadGeometry(pnh)),
         config_(loadModelConfig(modelParameters(pnh), pnh.getNamespace())),
         model_(mechanism_, config_.parameters) {
@@ -53,7 +56,10 @@ class ModelServer {
     services_.push_back(pnh_.advertiseService("get_modes", &ModelServer::getModes, this));
     services_.push_back(pnh_.advertiseService("compute_statics", &ModelServer::computeStatics, this));
     services_.push_back(pnh_.advertiseService("evaluate_design", &ModelServer::evaluateDesign, this));
-    services_.push_back(pnh_.advertiseService("optimize_design", &ModelServer::optimizeDesign, this));
+    // Only reads mechanism_ and config_ (const after construction), so it needs no lock against the others.
+    optimize_nh_.setCallbackQueue(&optimize_queue_);
+    services_.push_back(optimize_nh_.advertiseService("optimize_design", &ModelServer::optimizeDesign, this));
+    optimize_spinner_.start();
     const HingeSection& s = config_.parameters.section;
     ROS_INFO("model: %zu bodies, %zu hinges, design l = %.4g m, b = %.4g m, t = %.4g m; serving in %s",
              mechanism_.bodies().size(), mechanism_.hinges().size(), s.length, s.width, s.thickness,
@@ -97,16 +103,18 @@ class ModelServer {
     return true;
   }
 
-  static bool requestSection(const xystage_msgs::DesignParameters& msg, const char* what, HingeSection& out,
+  // A request's section must be valid and plausible (design.h: 1e-5 .. 1 m each, t < l).
+  static bool requestSection(const xystage_msgs::DesignParameters& msg, const std::string& what, HingeSection& out,
                              std::string& error) {
     out = fromMsg(msg);
     try {
       out.validate();
     } catch (const std::invalid_argument& e) {
-      error = std::string(what) + ": " + e.what();
+      error = what + ": " + e.what();
       return false;
     }
-    return true;
+    error = implausibleSection(out, what);
+    return error.empty();
   }
 
   bool getCompliance(xystage_msgs::GetCompliance::Request& req, xystage_msgs::GetCompliance::Response& res) {
@@ -231,11 +239,16 @@ class ModelServer {
         return true;
       }
     }
+    if (req.start_points.size() > kMaxStartPoints) {
+      res.message = "start_points: " + std::to_string(req.start_points.size()) + " given, at most " +
+                    std::to_string(kMaxStartPoints);
+      return true;
+    }
     if (!req.start_points.empty()) {
       optimizer.start_points.clear();
       for (std::size_t i = 0; i < req.start_points.size(); ++i) {
         HingeSection s;
-        if (!requestSection(req.start_points[i], ("start_points[" + std::to_string(i) + "]").c_str(), s, res.message)) {
+        if (!requestSection(req.start_points[i], "start_points[" + std::to_string(i) + "]", s, res.message)) {
           return true;
         }
         optimizer.start_points.push_back(s);
@@ -245,8 +258,18 @@ class ModelServer {
       const OptimizationResult r = xystage_model::optimizeDesign(mechanism_, p, design, optimizer);
       res.algorithm = r.algorithm;
       res.evaluations = static_cast<uint32_t>(r.total_evaluations);
+      std::ostringstream notes;  // NLopt failures and the time budget, appended to either answer
+      for (std::size_t i = 0; i < r.runs.size(); ++i) {
+        if (r.runs[i].failed) {
+          notes << "; start point " << i << ": NLopt failed: " << r.runs[i].status;
+        }
+      }
+      if (r.budget_exhausted) {
+        notes << "; time budget of " << optimizer.time_budget << " s (optimization/time_budget) ran out after "
+              << r.runs.size() << " of " << optimizer.start_points.size() << " start points";
+      }
       if (r.best < 0) {
-        res.message = "no start point reached a feasible design";
+        res.message = "no start point reached a feasible design" + notes.str();
         return true;
       }
       const OptimizationRun& best = r.runs[r.best];
@@ -256,7 +279,7 @@ class ModelServer {
       res.active_constraints = best.active_constraints;
       std::ostringstream summary;
       summary << r.runs.size() << " start points; best " << best.evaluation.translational_frequency << " Hz ("
-              << best.status << ")";
+              << best.status << ")" << notes.str();
       res.message = summary.str();
       res.success = true;
     } catch (const std::exception& e) {
@@ -266,6 +289,9 @@ class ModelServer {
   }
 
   ros::NodeHandle pnh_;
+  ros::NodeHandle optimize_nh_;  ///< pnh_'s namespace, callbacks on optimize_queue_
+  ros::CallbackQueue optimize_queue_;
+  ros::AsyncSpinner optimize_spinner_{1, &optimize_queue_};
   Mechanism mechanism_;
   ModelConfig config_;
   StageModel model_;

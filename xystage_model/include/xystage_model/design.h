@@ -3,6 +3,7 @@
 // natural frequency under them (the paper used MATLAB's fmincon; here NLopt). ROS-free.
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -84,13 +85,36 @@ struct OptimizerConfig {
   double constraint_tolerance = 1e-6;  ///< NLopt's tolerance on g <= 0
   double active_tolerance = 2e-3;      ///< |g| below this at the optimum = an active constraint
   std::vector<HingeSection> start_points;
+  double time_budget = 30.0;  ///< s of wall time for the whole call (NLopt's maxtime; later starts are skipped)
 };
+
+/// Plausible hinge sizes for a flexure stage of this kind: l, b and t each within
+/// [kMinSectionSize, kMaxSectionSize] m (10 um .. 1 m) and t < l. Outside them the model has no meaning
+/// (and at 1e300 m or 1e-12 m the stiffness matrix is numerically singular).
+constexpr double kMinSectionSize = 1e-5;  ///< m
+constexpr double kMaxSectionSize = 1.0;   ///< m
+/// At most this many start points per optimisation (each costs ~0.5-1 s).
+constexpr std::size_t kMaxStartPoints = 16;
+
+/// Empty when 's' is plausible, otherwise the reason naming the field, e.g.
+/// "design.hinge_thickness: 1e-12 m is outside 1e-05 .. 1 m". 'field' prefixes the member name.
+std::string implausibleSection(const HingeSection& s, const std::string& field);
+
+/// How an NLopt result code reads: failed for every code < 0 (FAILURE, INVALID_ARGS, OUT_OF_MEMORY,
+/// ROUNDOFF_LIMITED, FORCED_STOP); 'reason' is NLopt's name, then 'detail' (its error message) if any.
+struct NloptOutcome {
+  bool failed = false;
+  bool out_of_time = false;  ///< MAXTIME_REACHED
+  std::string reason;
+};
+NloptOutcome nloptOutcome(int code, const std::string& detail = "");
 
 struct OptimizationRun {
   HingeSection start;
   HingeSection optimum;
   DesignEvaluation evaluation;
-  std::string status;  ///< NLopt's result name
+  std::string status;  ///< NLopt's result name (with its error message when it failed)
+  bool failed = false;  ///< NLopt returned a code < 0 or threw; never chosen as the best run
   bool converged = false;
   int evaluations = 0;
   std::vector<std::string> active_constraints;
@@ -101,10 +125,13 @@ struct OptimizationResult {
   int best = -1;                      ///< index of the feasible run with the highest frequency, -1 if none
   int total_evaluations = 0;
   std::string algorithm;
+  bool budget_exhausted = false;  ///< the time budget stopped a run or skipped start points
+  int skipped_start_points = 0;   ///< not started because the budget was spent
 };
 
 /// Maximises the translational frequency over (l, b, t) within config.limits' bounds from every start
-/// point. Throws std::invalid_argument for an empty start list, a start outside the bounds or bad bounds.
+/// point, within optimizer.time_budget. Throws std::invalid_argument for an empty start list or more than
+/// kMaxStartPoints, a start outside the bounds, bad bounds or a time budget that is not finite and > 0.
 OptimizationResult optimizeDesign(const Mechanism& mechanism, const ModelParameters& parameters,
                                   const DesignConfig& config, const OptimizerConfig& optimizer);
 
