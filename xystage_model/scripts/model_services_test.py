@@ -167,7 +167,7 @@ class ModelServices(unittest.TestCase):
         worker = threading.Thread(target=run)
         began = time.monotonic()
         worker.start()
-        time.sleep(1.0)  # the optimisation is under way
+        time.sleep(0.5)  # the optimisation is under way (it takes ~2-3 s here)
         latencies = []
         for _ in range(3):
             t0 = time.monotonic()
@@ -175,12 +175,13 @@ class ModelServices(unittest.TestCase):
             latencies.append(time.monotonic() - t0)
             self.assertTrue(res.success, res.message)
             self.assertEqual(len(res.modes), 1)
-        asked = time.monotonic()
+        answered = time.monotonic()
         worker.join(timeout=90.0)
         self.assertIn("res", answer, "optimize_design did not answer within 90 s")
         print("get_modes during optimize_design: latencies %s s; optimisation took %.2f s"
               % (", ".join("%.3f" % x for x in latencies), answer["done"] - began))
-        self.assertGreater(answer["done"], asked, "optimisation ended before get_modes was asked: no overlap")
+        # A single-threaded node would answer get_modes only after the optimisation: it must come before
+        self.assertGreater(answer["done"], answered, "get_modes answered only after optimize_design finished")
         self.assertLess(max(latencies), MAX_LATENCY_DURING_OPTIMIZE)
         self.assertTrue(answer["res"].success, answer["res"].message)
         self.assertIn("%d start points" % MAX_START_POINTS, answer["res"].message)
