@@ -57,6 +57,16 @@ class ModelInputs(unittest.TestCase):
                          ("thickness zero", design(t=0.0)), ("length inf", design(l=INF)),
                          ("width negative", design(b=-20e-3)), ("length zero", design(l=0.0))):
             self.refused(tally, f"evaluate_design {label}", self.evaluate(design=d, material=Material()))
+        # Absurd sizes (issue 11 item 9): refused naming the field, not "stiffness matrix is singular"
+        for label, d, field in (("length 1e300 m", design(l=1e300), "design.hinge_length"),
+                                ("thickness 1e-12 m", design(t=1e-12), "design.hinge_thickness")):
+            response = self.evaluate(design=d, material=Material())
+            tally.case(f"evaluate_design {label} names {field}",
+                       (not response.success) and response.message.startswith(field), f"-> {response.message!r}")
+        response = self.optimize(lower_bound=design(8e-3, 18e-3, 0.6e-3), upper_bound=design(20e-3, 25e-3, 1.5e-3),
+                                 start_points=[design()] * 17, material=Material())
+        tally.case("optimize 17 start points names start_points",
+                   (not response.success) and response.message.startswith("start_points"), f"-> {response.message!r}")
         self.refused(tally, "evaluate_design negative Young's modulus",
                      self.evaluate(design=design(), material=Material(youngs_modulus=-7.17e10, poisson_ratio=0.33,
                                                                       density=2810.0, yield_strength=5.03e8)))
