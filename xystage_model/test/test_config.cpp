@@ -56,3 +56,21 @@ TEST(Config, nonPositiveThicknessIsRejected) {
   root["design"]["hinge_thickness"] = -0.0008;
   EXPECT_EQ(errorOf([&] { loadModelConfig(root, "m"); }), "m/design/hinge_thickness: must be > 0");
 }
+
+TEST(Config, timeBudgetIsReadAndANonPositiveOneIsNamed) {
+  YAML::Node root = loadYamlFile(test::configPath("model.yaml"));
+  EXPECT_NEAR(loadModelConfig(root, "m").optimizer.time_budget, 30.0, 1e-12);  // config/model.yaml
+  root["optimization"]["time_budget"] = 0.0;
+  EXPECT_EQ(errorOf([&] { loadModelConfig(root, "m"); }), "m/optimization/time_budget: must be > 0");
+  root["optimization"].remove("time_budget");
+  EXPECT_NEAR(loadModelConfig(root, "m").optimizer.time_budget, OptimizerConfig().time_budget, 1e-12);
+}
+
+TEST(Config, moreThan16StartPointsAreNamed) {
+  YAML::Node root = loadYamlFile(test::configPath("model.yaml"));
+  const YAML::Node first = YAML::Clone(root["optimization"]["start_points"][0]);
+  while (root["optimization"]["start_points"].size() <= kMaxStartPoints) {
+    root["optimization"]["start_points"].push_back(YAML::Clone(first));
+  }
+  EXPECT_EQ(errorOf([&] { loadModelConfig(root, "m"); }), "m/optimization/start_points: at most 16 start points");
+}
