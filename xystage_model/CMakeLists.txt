@@ -27,6 +27,7 @@ set(XYSTAGE_CONFIG_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../config)
 add_library(xystage_model_core
   src/config.cpp
   src/design.cpp
+  src/design_guards.cpp
   src/elastic.cpp
   src/mechanism.cpp
   src/stage_model.cpp
