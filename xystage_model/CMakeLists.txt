@@ -27,6 +27,7 @@ set(XYSTAGE_CONFIG_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../config)
 add_library(xystage_model_core
   src/config.cpp
   src/design.cpp
+  src/design_guards.cpp
   src/elastic.cpp
   src/mechanism.cpp
   src/stage_model.cpp
@@ -69,6 +70,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_closed_form.cpp
     test/test_paper.cpp
     test/test_design.cpp
+    test/test_design_guards.cpp
     test/test_config.cpp
   )
   target_link_libraries(test_model_core xystage_model_core GTest::gtest_main)

@@ -1,6 +1,7 @@
 #include "xystage_model/design.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -244,11 +245,6 @@ double constraintThunk(unsigned n, const double* x, double* grad, void* data) {
   return h->problem->call(n, x, grad, h->index);
 }
 
-std::string resultName(nlopt::result r) {
-  const char* name = nlopt_result_to_string(static_cast<nlopt_result>(r));
-  return name ? name : "UNKNOWN";
-}
-
 void validateBounds(const DesignLimits& lim) {
   lim.lower_bound.validate();
   lim.upper_bound.validate();
@@ -267,6 +263,15 @@ OptimizationResult optimizeDesign(const Mechanism& mechanism, const ModelParamet
   if (optimizer.start_points.empty()) {
     throw std::invalid_argument("no start points");
   }
+  if (optimizer.start_points.size() > kMaxStartPoints) {
+    throw std::invalid_argument("start_points: " + std::to_string(optimizer.start_points.size()) +
+                                " given, at most " + std::to_string(kMaxStartPoints));
+  }
+  if (!std::isfinite(optimizer.time_budget) || !(optimizer.time_budget > 0.0)) {
+    throw std::invalid_argument("time_budget must be finite and > 0 s");
+  }
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point started = Clock::now();
   const nlopt_algorithm algorithm = nlopt_algorithm_from_string(optimizer.algorithm.c_str());
   if (algorithm != NLOPT_LN_COBYLA && algorithm != NLOPT_LD_SLSQP && algorithm != NLOPT_LD_MMA &&
       algorithm != NLOPT_LD_CCSAQ) {
@@ -283,6 +288,12 @@ OptimizationResult optimizeDesign(const Mechanism& mechanism, const ModelParamet
   double best_frequency = -1.0;
   for (const HingeSection& start : optimizer.start_points) {
     start.validate();
+    const double remaining = optimizer.time_budget - std::chrono::duration<double>(Clock::now() - started).count();
+    if (remaining <= 0.0) {
+      result.budget_exhausted = true;
+      result.skipped_start_points = static_cast<int>(optimizer.start_points.size() - result.runs.size());
+      break;
+    }
     ScaledProblem problem(mechanism, parameters, config, gradient_based);
     std::vector<double> u = problem.scaled(start);
     for (double v : u) {
@@ -315,6 +326,7 @@ OptimizationResult optimizeDesign(const Mechanism& mechanism, const ModelParamet
     opt.set_xtol_abs(std::vector<double>(3, optimizer.relative_tolerance));
     opt.set_ftol_rel(optimizer.relative_tolerance * 1e-2);
     opt.set_maxeval(optimizer.max_evaluations);
+    opt.set_maxtime(remaining);
     if (algorithm == NLOPT_LN_COBYLA) {
       opt.set_initial_step(std::vector<double>(3, 0.05));
     }
@@ -322,23 +334,35 @@ OptimizationResult optimizeDesign(const Mechanism& mechanism, const ModelParamet
     OptimizationRun run;
     run.start = start;
     double value = 0.0;
-    nlopt::result status = nlopt::FAILURE;
+    // nlopt::opt::optimize throws for the codes < 0: map each exception back to its code.
+    int status = NLOPT_FAILURE;
+    std::string detail;
     try {
       status = opt.optimize(u, value);
-      run.status = resultName(status);
     } catch (const nlopt::roundoff_limited&) {
-      run.status = "ROUNDOFF_LIMITED";
-      status = nlopt::ROUNDOFF_LIMITED;
+      status = NLOPT_ROUNDOFF_LIMITED;
+    } catch (const nlopt::forced_stop&) {
+      status = NLOPT_FORCED_STOP;
+    } catch (const std::bad_alloc&) {
+      status = NLOPT_OUT_OF_MEMORY;
+    } catch (const std::invalid_argument& e) {
+      status = NLOPT_INVALID_ARGS;
+      detail = e.what();
     } catch (const std::exception& e) {
-      run.status = std::string("FAILURE: ") + e.what();
+      status = NLOPT_FAILURE;
+      detail = e.what();
     }
+    const NloptOutcome outcome = nloptOutcome(status, detail);
+    run.status = outcome.reason;
+    run.failed = outcome.failed;
+    result.budget_exhausted = result.budget_exhausted || outcome.out_of_time;
     run.optimum = problem.section(u);
     ModelParameters p = parameters;
     p.section = run.optimum;
     run.evaluation = evaluateDesign(mechanism, p, config);
     run.evaluations = problem.evaluations();
     run.converged =
-        status > 0 && status != nlopt::MAXEVAL_REACHED && status != nlopt::MAXTIME_REACHED && run.evaluation.feasible;
+        status > 0 && status != NLOPT_MAXEVAL_REACHED && status != NLOPT_MAXTIME_REACHED && run.evaluation.feasible;
 
     const std::vector<double> g = normalisedConstraints(run.evaluation, config);
     for (std::size_t c = 0; c < kConstraintCount; ++c) {
@@ -359,7 +383,7 @@ OptimizationResult optimizeDesign(const Mechanism& mechanism, const ModelParamet
       }
     }
     result.total_evaluations += run.evaluations;
-    if (run.evaluation.feasible && run.evaluation.translational_frequency > best_frequency) {
+    if (!run.failed && run.evaluation.feasible && run.evaluation.translational_frequency > best_frequency) {
       best_frequency = run.evaluation.translational_frequency;
       result.best = static_cast<int>(result.runs.size());
     }
