@@ -76,7 +76,8 @@ class Faults(unittest.TestCase):
             tally.case(f"{label}: injected", answer.success, answer.message)
             if bit is not None:
                 tally.case(f"{label}: flag 0x{bit:x} raised in the state", self.flags_seen(bit), "")
-            st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 60.0, "the goal to end")
+            st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES and self.client.get_result() is not None,
+                        60.0, "the goal to end and its result to arrive")  # status and result: two topics
             result = self.client.get_result()
             aborted = st.TERMINAL_STATES[self.client.get_state()] == "ABORTED" and result is not None \
                 and result.error_code == TrajectoryResult.FAULT and word in result.error_string

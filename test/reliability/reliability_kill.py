@@ -58,7 +58,9 @@ class Kill(unittest.TestCase):
                        f"flags 0x{after.fault_flags:x}")
             tally.case("no lost samples in the loop", after.lost_samples == before.lost_samples,
                        f"{before.lost_samples} -> {after.lost_samples}")
-            st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 120.0, "the sine to finish")
+            # The terminal status and the result travel on different topics: wait for both.
+            st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES and self.client.get_result() is not None,
+                        120.0, "the sine to finish and its result to arrive")
             result = self.client.get_result()
             tally.case("the goal running during the kill still succeeds",
                        st.TERMINAL_STATES[self.client.get_state()] == "SUCCEEDED" and result.lost_samples == 0,

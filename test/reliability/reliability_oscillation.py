@@ -55,7 +55,8 @@ class Oscillation(unittest.TestCase):
         tally.case("unstable gains accepted by dynamic_reconfigure (inside its ranges)",
                    all(applied[k] == v for k, v in UNSTABLE.items()), str({k: applied[k] for k in UNSTABLE}))
         # Then the goal aborts with FAULT naming OSCILLATION, well before its 20 s
-        st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 60.0, "the goal to end")
+        st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES and self.client.get_result() is not None,
+                    60.0, "the goal to end and its result to arrive")  # status and result: two topics
         result = self.client.get_result()
         end = st.TERMINAL_STATES[self.client.get_state()]
         tally.case("goal aborted with FAULT and a reason naming OSCILLATION",

@@ -84,7 +84,8 @@ class Overrun(unittest.TestCase):
         tally.case("the loop keeps running, not in its safe state",
                    after.sample_index > before.sample_index and not after.fault_flags & FaultFlags.SAFE_STATE,
                    f"sample {before.sample_index} -> {after.sample_index}, flags 0x{after.fault_flags:x}")
-        st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 120.0, "the goal to end")
+        st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES and self.client.get_result() is not None,
+                    120.0, "the goal to end and its result to arrive")  # status and result: two topics
         result = self.client.get_result()
         tally.case("the goal during the storm ends and its result counts the misses",
                    st.TERMINAL_STATES[self.client.get_state()] == "SUCCEEDED" and result.missed_deadlines >= missed // 2,
