@@ -1,5 +1,6 @@
 <!-- The whole xystage stack: simulated (or comedi) driver and controller in one nodelet manager, the
-     trajectory action server, model node, robot_state_publisher and rviz markers; optional rviz and recording. -->
+     trajectory action server, model node, robot_state_publisher and rviz markers; optional rviz, recording and
+     the live view web page. -->
 <launch>
   <arg name="ns" default="xystage" doc="namespace of this stage (every node, topic, service and action is inside it)" />
   <arg name="pacing" default="realtime" doc="realtime (wall clock, for rviz and hardware) or lockstep (as fast as allowed, deterministic, publishes /clock; tests and batch runs)" />
@@ -14,6 +15,9 @@
   <arg name="magnification" default="1000.0" doc="stage_viz: path magnification about the stage centre (1000: 1 um drawn as 1 mm)" />
   <arg name="error_magnification" default="100.0" doc="stage_viz: extra magnification of the tracking error in the drawn actual path (1 = true scale)" />
   <arg name="trail" default="2.0" doc="stage_viz: s of path drawn in rviz (the last goal's path stays drawn until the next goal starts)" />
+  <arg name="live_view" default="false" doc="serve the live view web page (scripts/live_view: plots, state, goal, gains, stop and reset; docs/security.md)" />
+  <arg name="live_view_port" default="8090" doc="live view: TCP port of the page (0 = any free port, logged and set as ~url)" />
+  <arg name="live_view_address" default="127.0.0.1" doc="live view: address the page is bound to (0.0.0.0 = every interface: anyone who reaches it can move the stage and change the gains)" />
   <arg name="tf_prefix" default="" doc="prefix of this stage's tf frames (set it when two stages share one tf tree)" />
   <arg name="open_loop" default="false" doc="true: the driver follows open-loop voltage_command messages (anyone on the network could then drive the piezo; docs/security.md)" />
   <arg name="fault_injection" default="false" doc="true: the driver advertises ~inject_fault (simulator only; tests)" />
@@ -56,6 +60,10 @@
       <param name="error_magnification" value="$(arg error_magnification)" />
       <param name="history" value="$(arg trail)" />
       <param if="$(eval tf_prefix != '')" name="frame_id" value="$(arg tf_prefix)/xystage_base" />
+    </node>
+    <node if="$(arg live_view)" pkg="xystage_bringup" type="live_view" name="live_view">
+      <param name="port" value="$(arg live_view_port)" />
+      <param name="address" value="$(arg live_view_address)" />
     </node>
   </group>
 

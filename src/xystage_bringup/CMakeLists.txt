@@ -21,13 +21,15 @@ target_link_libraries(lossless_recorder ${catkin_LIBRARIES})
 add_dependencies(lossless_recorder ${catkin_EXPORTED_TARGETS})
 
 install(TARGETS trajectory_client_example lossless_recorder RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(DIRECTORY launch config urdf rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY launch config urdf rviz web DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 catkin_install_python(PROGRAMS
   scripts/check_interface.py
   scripts/stage_client
   scripts/stage_report
   scripts/experiment_suite
   scripts/stage_viz
+  scripts/live_view
+  scripts/live_view_screenshot
   examples/trajectory_client_example.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
@@ -43,4 +45,5 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(tests/experiments_table.test)
   add_rostest(tests/viz_markers.test)
   add_rostest(tests/stage_client_args.test)
+  add_rostest(tests/live_view_core.test)
 endif()

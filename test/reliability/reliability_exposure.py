@@ -76,7 +76,10 @@ class Exposure(unittest.TestCase):
             xmlrpc_port = int(uri.rstrip("/").rpartition(":")[2])
             for address, port in sockets.get(pid, []):
                 measured.add((node, "XML-RPC" if port == xmlrpc_port else "TCPROS", address))
-        documented = {(r[0], r[1], r[2]) for r in doc_table("exposure")}
+        rows = doc_table("exposure")
+        documented = {(r[0], r[1], r[2]) for r in rows if r[0] in STACK_NODES}
+        for optional in {r[0] for r in rows} - set(STACK_NODES):   # the live view: off by default
+            self.assertIsNone(self._uri(master, optional), f"{optional} runs in the default bring-up")
         rospy.loginfo("measured sockets: %s", sorted(measured))
         self.assertEqual(measured - documented, set(), "listening but not in docs/security.md")
         self.assertEqual(documented - measured, set(), "in docs/security.md but not listening")
