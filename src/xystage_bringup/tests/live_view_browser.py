@@ -3,7 +3,9 @@
 Chromium loads the page through the DevTools protocol; the plots grow while a circle runs and hold that circle;
 a gain typed into the page and applied reaches the controller (dynamic_reconfigure and its parameter); a gain
 the controller refuses shows the controller's reason and changes nothing; a malformed gain is refused in the
-page; Stop ends the running goal; the page's sockets are the ones docs/security.md lists."""
+page; Stop ends the running goal; the websocket refuses other sites' pages; the page's sockets are the ones
+docs/security.md lists."""
+import asyncio
 import math
 import os
 import sys
@@ -13,6 +15,8 @@ import xmlrpc.client
 
 import rosgraph
 import rospy
+import tornado.httpclient
+import tornado.websocket
 from actionlib_msgs.msg import GoalStatus
 
 from xystage_bringup import goals
@@ -141,6 +145,15 @@ class LiveViewBrowserTest(unittest.TestCase):
         self.assertEqual(self.js("liveView.replies.length"), sent)
         self.js("document.getElementById('revert-gains').click()")
 
+    def test_websocket_refuses_other_sites_and_rebound_names(self):
+        ws_url = self.url.replace("http://", "ws://") + "ws"
+        host = self.url.split("/")[2]
+        self.assertEqual(websocket_status(ws_url, {"Origin": self.url.rstrip("/")}), 101)   # the page itself
+        self.assertEqual(websocket_status(ws_url, {"Origin": "http://evil.example"}), 403)
+        port = host.rpartition(":")[2]
+        self.assertEqual(websocket_status(ws_url, {"Origin": f"http://evil.example:{port}",
+                                                   "Host": f"evil.example:{port}"}), 403)
+
     def test_sockets_of_the_page_are_the_ones_docs_security_lists(self):
         master = rosgraph.Master(rospy.get_name())
         node = NS + "/live_view"
@@ -154,6 +167,19 @@ class LiveViewBrowserTest(unittest.TestCase):
             kind = "XML-RPC" if port == xmlrpc_port else documented_http(documented) if port == http_port else "TCPROS"
             measured.add((kind, address))
         self.assertEqual(measured, documented)
+
+
+def websocket_status(url, headers):
+    """HTTP status of a websocket handshake with these headers (101: switched to the websocket)."""
+    async def attempt():
+        try:
+            connection = await tornado.websocket.websocket_connect(
+                tornado.httpclient.HTTPRequest(url, headers=headers))
+        except tornado.httpclient.HTTPClientError as error:
+            return error.code
+        connection.close()
+        return 101
+    return asyncio.new_event_loop().run_until_complete(asyncio.wait_for(attempt(), PAGE_TIMEOUT))
 
 
 def documented_http(documented):
