@@ -109,21 +109,22 @@ class LiveViewBrowserTest(unittest.TestCase):
         self.assertEqual(self.action.get_state(), GoalStatus.PREEMPTED)
 
     def test_gain_applied_on_the_page_reaches_the_controller(self):
-        before = self.gains.get_configuration(30.0)
+        before = controller_gains()
         wanted = float(f"{0.8 * before['x_kp']:.6g}")
         try:
             reply = self.apply_gains_from_page({"x_kp": str(wanted)})
             self.assertIsNotNone(reply, self.js("document.getElementById('gains-msg').textContent"))
             self.assertTrue(reply["ok"], reply["message"])
-            self.assertTrue(math.isclose(self.gains.get_configuration(30.0)["x_kp"], wanted, rel_tol=1e-12))
-            self.assertTrue(math.isclose(rospy.get_param(NS + "/controller/x_kp"), wanted, rel_tol=1e-12))
+            self.assertTrue(math.isclose(controller_gains()["x_kp"], wanted, rel_tol=1e-12))
+            st.wait_for(lambda: math.isclose(self.gains.get_configuration(30.0)["x_kp"], wanted, rel_tol=1e-12),
+                        PAGE_TIMEOUT, "dynamic_reconfigure's published configuration to hold the new x_kp")
             self.browser.wait_for(f"Math.abs(liveView.gains.config.x_kp - {wanted}) <= 1e-12 * {wanted}",
                                   PAGE_TIMEOUT, "the page to show the new gain in force")
         finally:
             self.gains.update_configuration({"x_kp": before["x_kp"]})
 
     def test_gain_the_controller_refuses_shows_its_reason_and_changes_nothing(self):
-        before = self.gains.get_configuration(30.0)
+        before = controller_gains()
         # 1.7 dB gain margin on the nominal plant (test/reliability/reliability_gains.py): refused
         reply = self.apply_gains_from_page({"x_kp": "1e9", "x_ki": "1e12"})
         self.assertIsNotNone(reply)
@@ -131,7 +132,7 @@ class LiveViewBrowserTest(unittest.TestCase):
         shown = self.js("document.getElementById('gains-msg').textContent")
         self.assertIn("REFUSED by the controller", shown)
         self.assertIn("x axis: too little stability margin", shown)
-        after = self.gains.get_configuration(30.0)
+        after = controller_gains()
         self.assertEqual((after["x_kp"], after["x_ki"]), (before["x_kp"], before["x_ki"]))
         self.browser.wait_for(f"Math.abs(Number(document.getElementById('gain-x_kp').value) - {before['x_kp']!r}) "
                               f"<= {SHOWN_REL_TOL} * {before['x_kp']!r}", PAGE_TIMEOUT,
@@ -167,6 +168,12 @@ class LiveViewBrowserTest(unittest.TestCase):
             kind = "XML-RPC" if port == xmlrpc_port else documented_http(documented) if port == http_port else "TCPROS"
             measured.add((kind, address))
         self.assertEqual(measured, documented)
+
+
+def controller_gains():
+    """The gains in force: the dynamic_reconfigure server sets its parameters before it answers a set (the
+    client's cached configuration follows later, on a topic)."""
+    return rospy.get_param(NS + "/controller")
 
 
 def websocket_status(url, headers):
