@@ -19,6 +19,7 @@ import tornado.httpclient
 import tornado.websocket
 from actionlib_msgs.msg import GoalStatus
 
+from xystage_msgs.srv import ResetFault
 from xystage_bringup import goals
 from xystage_bringup.devtools import HeadlessChromium
 
@@ -145,6 +146,14 @@ class LiveViewBrowserTest(unittest.TestCase):
         time.sleep(0.3)
         self.assertEqual(self.js("liveView.replies.length"), sent)
         self.js("document.getElementById('revert-gains').click()")
+
+    def test_reset_fault_button_shows_the_drivers_answer(self):
+        before = self.js("liveView.replies.length")
+        self.js("document.getElementById('reset').click()")
+        self.browser.wait_for(f"liveView.replies.length > {before}", PAGE_TIMEOUT, "the reply to reset_fault")
+        shown = self.js("document.getElementById('command-msg').textContent")
+        direct = rospy.ServiceProxy(NS + "/driver/reset_fault", ResetFault)()   # no fault: the same answer again
+        self.assertEqual(shown, ("reset: " if direct.success else "REFUSED: ") + direct.message)
 
     def test_websocket_refuses_other_sites_and_rebound_names(self):
         ws_url = self.url.replace("http://", "ws://") + "ws"
