@@ -3,8 +3,8 @@
 Chromium loads the page through the DevTools protocol; the plots grow while a circle runs and hold that circle;
 a gain typed into the page and applied reaches the controller (dynamic_reconfigure and its parameter); a gain
 the controller refuses shows the controller's reason and changes nothing; a malformed gain is refused in the
-page; Stop ends the running goal; the websocket refuses other sites' pages; the page's sockets are the ones
-docs/security.md lists."""
+page; Stop ends the running goal; Reset fault shows the driver's answer; the websocket refuses other sites'
+pages; the page's sockets are the ones docs/security.md lists. Runs in ~50 s (chromium starts in ~5 s)."""
 import asyncio
 import math
 import os
