@@ -86,17 +86,23 @@ class LiveViewBrowserTest(unittest.TestCase):
         st.wait_for(lambda: self.action.get_state() == GoalStatus.ACTIVE, 30.0, "the circle to start")
         self.browser.wait_for("document.getElementById('goal').textContent.startsWith('ACTIVE: CIRCLE')",
                               PAGE_TIMEOUT, "the goal panel to show the running circle")
-        time.sleep(1.0)   # the approach is over and buckets of the circle arrive
-        # When the page is read twice, 1 wall s apart
+        # (the approach to the circle's first point, at most 41 um at 100 um/s, is over 1 s of loop time later)
+        started = self.js("liveView.last.t")
+        self.browser.wait_for(f"liveView.last.t >= {started} + 1.0", PAGE_TIMEOUT, "1 s of the circle on the page")
+        # When the page's counter of drawn points is read twice while the circle runs
         first = self.js("liveView.pointsDrawn")
-        time.sleep(1.0)
+        time.sleep(1.0)   # 100 buckets at real-time speed (lockstep_max_speed 1)
         second = self.js("liveView.pointsDrawn")
-        # Then more buckets were drawn, and the last second of them traces the circle's X span
-        self.assertGreaterEqual(second - first, MIN_NEW_POINTS, f"pointsDrawn {first} -> {second}")
+        if second - first < MIN_NEW_POINTS:   # a loaded machine runs lockstep slower: give it time, not a pass
+            st.wait_for(lambda: self.js("liveView.pointsDrawn") >= first + MIN_NEW_POINTS, 20.0,
+                        f"{MIN_NEW_POINTS} more drawn points (pointsDrawn {first} -> {second} in 1 s)")
+        self.assertEqual(self.action.get_state(), GoalStatus.ACTIVE, "the points were drawn while the circle ran")
+        # Then more buckets were drawn, and the last 50 (2 periods) trace the circle's X span
         ref_x = [v for v in self.js("liveView.column('ref_x').slice(-50)") if v is not None]
-        self.assertGreater(len(ref_x), 40)
+        self.assertEqual(len(ref_x), 50)
         lo, hi = goals.CENTRE - RADIUS - POSITION_TOL, goals.CENTRE + RADIUS + POSITION_TOL
-        self.assertTrue(all(lo <= v <= hi for v in ref_x), f"reference X outside the circle: {min(ref_x)}..{max(ref_x)}")
+        self.assertTrue(all(lo <= v <= hi for v in ref_x),
+                        f"reference X outside the circle: {min(ref_x)}..{max(ref_x)} m")
         self.assertGreater(max(ref_x) - min(ref_x), RADIUS, "50 buckets (2 periods) span most of the diameter")
         # and every drawn error bucket lies inside its own full-rate envelope
         inside = self.js("(() => { const e = liveView.column('err_x'), lo = liveView.column('err_min_x'), "
