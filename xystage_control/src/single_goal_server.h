@@ -41,7 +41,7 @@ class SingleGoalServer {
         preempt_hook_(std::move(preempt)),
         server_(
             nh, name, [this](GoalHandle g) { onGoal(g); }, [this](GoalHandle g) { onCancel(g); },
-            cancel_future_tolerance),
+            cancel_future_tolerance, &SingleGoalServer::completeResult),
         worker_([this] { run(); }) {}
 
   ~SingleGoalServer() { shutdown(); }
@@ -81,6 +81,7 @@ class SingleGoalServer {
  private:
   static constexpr const char* kReplaced = "recalled: replaced by a newer goal before it started";
   static constexpr const char* kCancelledEarly = "recalled: cancelled before it started";
+  static constexpr const char* kCancelledBeforeArrival = "recalled: cancelled before the server received the goal";
 
   // A RECALLED result says why in the result too (not only in the status text). Needs the Trajectory result's
   // error_code / error_string and PREEMPTED constant.
@@ -89,6 +90,19 @@ class SingleGoalServer {
     r.error_code = Result::PREEMPTED;
     r.error_string = why;
     return r;
+  }
+
+  // Every result goes through here (FilteredActionServer's hook). The RECALLED results ActionServerBase makes
+  // itself (a goal cancelled by id before it arrived, or stamped before the last cancel) carry an empty Result,
+  // error_code SUCCESS: give them the code and reason of our own recalls.
+  static void completeResult(const actionlib_msgs::GoalStatus& status, Result& r) {
+    using actionlib_msgs::GoalStatus;
+    if ((status.status != GoalStatus::RECALLED && status.status != GoalStatus::PREEMPTED) || !r.error_string.empty()) {
+      return;
+    }
+    r.error_code = Result::PREEMPTED;
+    const char* what = status.status == GoalStatus::RECALLED ? "recalled: " : "preempted: ";
+    r.error_string = status.text.empty() ? std::string(kCancelledBeforeArrival) : what + status.text;
   }
 
   // ActionServer callbacks: called with the ActionServer's lock held (so the handle methods called here
@@ -111,6 +125,7 @@ class SingleGoalServer {
     if (waiting_ && waiting_goal_ == goal) {
       waiting_goal_.setCanceled(cancelled(kCancelledEarly), kCancelledEarly);
       waiting_ = false;
+      waiting_goal_ = GoalHandle();
     } else if (executing_ && executing_goal_ == goal) {
       requestPreempt();
     }
@@ -129,7 +144,7 @@ class SingleGoalServer {
         std::unique_lock<std::mutex> lock(mutex_);
         wake_.wait(lock, [this] { return stopping_ || waiting_; });
         if (stopping_) return;
-        goal = waiting_goal_;
+        std::swap(goal, waiting_goal_);  // no copy left behind: an ended goal's handle goes with its execution
         waiting_ = false;
         executing_goal_ = goal;
         executing_ = true;
