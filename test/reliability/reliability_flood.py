@@ -6,7 +6,7 @@ cancel one goal in ten by id right after sending it. Each counts the result mess
 Every goal the server accepted must get exactly one result, none may stay pending, and the manager's RSS,
 some seconds after the flood, must be back within a stated bound of its value before it.
 
-    rostest: test/reliability_flood.test (shortened: ~rate goals/s per client for ~seconds s)
+    rostest: test/reliability_flood.test (shortened: ~rate goals/s per client for ~seconds s, RSS ~settle s after)
     bench, against a stack started as the rostest does (the issue's 2 x 100 goals/s for 20 s):
       roslaunch xystage_bringup stage.launch pacing:=lockstep viz:=false model:=false
       rosrun xystage_bringup reliability_flood.py --clients 2 --rate 100 --seconds 20"""
@@ -32,8 +32,8 @@ CANCEL_EVERY = 10        # one goal in ten is cancelled by id right after it is 
 RESULT_WAIT = 15.0       # wall s after the last goal for the last results to arrive
 # RSS after the flood and the settle time must be within this of the RSS before it (the bound docs/reliability.md
 # states: the server keeps ended goals for status_list_timeout, then forgets them and hands the heap back).
-RSS_BOUND = 6 * 2**20
-SETTLE = 10.0            # wall s after the last result before the "after" RSS is taken
+RSS_BOUND = 4 * 2**20
+SETTLE = 10.0            # wall s after the flood before the "after" RSS is taken (the rostest: ~settle)
 
 
 def flood_goal(rng):
@@ -107,7 +107,7 @@ def client_main(index, rate, seconds, seed, report_path):
     os._exit(0)  # rospy's exit can hang for minutes with a connection still flooded; the report is written
 
 
-def run_flood(clients, rate, seconds):
+def run_flood(clients, rate, seconds, settle=SETTLE):
     """Flood the running stack from `clients` processes; return what they saw and the manager's RSS."""
     st.StateWatcher().wait_alive()
     pid = st.node_pid(st.NS + "/manager")
@@ -133,7 +133,7 @@ def run_flood(clients, rate, seconds):
                     p.kill()
     wall = time.monotonic() - started
     rss_end = st.rss_bytes(pid)
-    time.sleep(SETTLE)
+    time.sleep(settle)
     rss_settled = st.rss_bytes(pid)
     reports = []
     for path in paths:
@@ -141,7 +141,7 @@ def run_flood(clients, rate, seconds):
             with open(path) as report:
                 reports.append(json.load(report))
     folder.cleanup()
-    return dict(reports=reports, clients=clients, exit_codes=[p.returncode for p in procs], wall=wall,
+    return dict(reports=reports, clients=clients, exit_codes=[p.returncode for p in procs], wall=wall, settle=settle,
                 rss_before=rss_before, rss_peak=rss_peak, rss_end=rss_end, rss_settled=rss_settled)
 
 
@@ -169,8 +169,9 @@ def summarise(seen):
                     codes_without_reason.append(gid)
     names = {GoalStatus.SUCCEEDED: "SUCCEEDED", GoalStatus.ABORTED: "ABORTED", GoalStatus.REJECTED: "REJECTED",
              GoalStatus.PREEMPTED: "PREEMPTED", GoalStatus.RECALLED: "RECALLED"}
-    tally.case("both client processes reported", len(seen["reports"]) == seen["clients"] and
-               all(c == 0 for c in seen["exit_codes"]), f"{len(seen['reports'])} reports, exit codes {seen['exit_codes']}")
+    tally.case("both client processes reported",
+               len(seen["reports"]) == seen["clients"] and all(c == 0 for c in seen["exit_codes"]),
+               f"{len(seen['reports'])} reports, exit codes {seen['exit_codes']}")
     tally.case("every goal sent reached the server", not unknown, f"{len(unknown)} of {sent} never seen: {unknown[:3]}")
     tally.case("every accepted goal got a result message", not missing,
                f"{len(missing)} of {accepted} without: {missing[:3]}")
@@ -180,9 +181,10 @@ def summarise(seen):
                f"{len(codes_without_reason)}: {codes_without_reason[:3]}")
     mib = 2**20
     grew = seen["rss_settled"] - seen["rss_before"]
-    tally.case(f"manager RSS {SETTLE:.0f} s after the flood within {RSS_BOUND / mib:.0f} MiB of before", grew <= RSS_BOUND,
+    tally.case(f"manager RSS {seen['settle']:.0f} s after the flood within {RSS_BOUND / mib:.0f} MiB of before",
+               grew <= RSS_BOUND,
                f"{seen['rss_before'] / mib:.1f} MiB before, {seen['rss_peak'] / mib:.1f} peak, "
-               f"{seen['rss_end'] / mib:.1f} at the end, {seen['rss_settled'] / mib:.1f} {SETTLE:.0f} s later")
+               f"{seen['rss_end'] / mib:.1f} at the end, {seen['rss_settled'] / mib:.1f} {seen['settle']:.0f} s later")
     send = max((r["send_time"] for r in seen["reports"]), default=0.0)
     print(f"[reliability] flood: {sent} goals sent in {send:.1f} s by {seen['clients']} processes, "
           f"{accepted - len(missing)} of {accepted} accepted goals got their result; ends "
@@ -190,14 +192,14 @@ def summarise(seen):
           flush=True)
     extra = (f", {accepted - len(missing)} of {accepted} results delivered, manager RSS "
              f"{seen['rss_before'] / mib:.1f} -> {seen['rss_peak'] / mib:.1f} (peak) -> "
-             f"{seen['rss_settled'] / mib:.1f} MiB {SETTLE:.0f} s after")
+             f"{seen['rss_settled'] / mib:.1f} MiB {seen['settle']:.0f} s after")
     return tally, extra
 
 
 class Flood(unittest.TestCase):
     def test_every_goal_of_a_flood_gets_one_result_and_memory_returns(self):
         seen = run_flood(rospy.get_param("~clients", 2), rospy.get_param("~rate", 100.0),
-                         rospy.get_param("~seconds", 5.0))
+                         rospy.get_param("~seconds", 10.0), rospy.get_param("~settle", SETTLE))
         tally, extra = summarise(seen)
         crashed = st.dead_nodes((st.NS + "/manager",))
         tally.summary(len(crashed), extra)
