@@ -11,7 +11,8 @@ gain_design:
   phase_margin: 65.0           # deg
 
 # Per axis. kp / ki given here replace the derived ones (the log says which are in use). Live changes:
-# rosrun rqt_reconfigure rqt_reconfigure  (or dynparam set /xystage/controller x_kp 1.0e7).
+# rosrun xystage_bringup stage_client gains set x_kp=1.0e7 (or: rosrun dynamic_reconfigure dynparam set
+# /xystage/controller x_kp 1.0e7); docs/tuning.md. Debian 12 has no rqt.
 x:
   kd: 0.0                          # V s/m, on the measurement (no set-point kick); 0: the PI already has 65 deg
   derivative_filter_time: 0.0      # s, first-order filter of the derivative term

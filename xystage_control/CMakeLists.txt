@@ -93,8 +93,10 @@ if(CATKIN_ENABLE_TESTING)
   # The ROS side of the gain table: the generated GainsConfig names the same parameters (no ROS master needed).
   catkin_add_gtest(test_controller_config test/test_controller_config.cpp src/controller_config.cpp)
   target_include_directories(test_controller_config PRIVATE src)
-  target_link_libraries(test_controller_config xystage_control_core ${catkin_LIBRARIES} yaml-cpp GTest::gtest_main)
-  target_compile_definitions(test_controller_config PRIVATE XYSTAGE_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../config")
+  target_link_libraries(test_controller_config xystage_paper_experiments ${catkin_LIBRARIES} yaml-cpp GTest::gtest_main)
+  # The READMEs' numbers are checked against what the controller computes (DocumentedNumbers).
+  target_compile_definitions(test_controller_config PRIVATE XYSTAGE_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../config"
+    XYSTAGE_SOURCE_ROOT="${CMAKE_CURRENT_SOURCE_DIR}/..")
   add_dependencies(test_controller_config ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
   # In-process integration: SimulatedStage + SteppedLoop (stepped LoopCore), all effects on, fixed seed.
   catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp)

@@ -189,6 +189,10 @@ void seedReconfigure(const ros::NodeHandle& pnh, const PidParameterSet& gains) {
       } else {
         pnh.setParam(name, v);
       }
+      // The ranges the callback enforces (the .cfg's own are +-1e300): what `stage_client gains get` prints.
+      pnh.setParam("gain_ranges/" + name + "/min", f.min);
+      pnh.setParam("gain_ranges/" + name + "/max", f.max);
+      pnh.setParam("gain_ranges/" + name + "/unit", std::string(f.unit));
     }
   }
 }

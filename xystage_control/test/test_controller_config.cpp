@@ -3,7 +3,10 @@
 // GainsConfig maps onto PidGains through the table; and the loader on the repository's own files (read with
 // yaml-cpp into the tree rosparam would set, each with its config_file): accepted, and a broken key refused
 // naming the full key and its file. No ROS master needed.
+#include <cstdio>
+#include <fstream>
 #include <map>
+#include <sstream>
 #include <set>
 #include <string>
 
@@ -12,6 +15,7 @@
 
 #include "controller_config.h"
 #include "xystage_control/gain_table.h"
+#include "xystage_control/paper_experiments.h"
 
 namespace xystage_control {
 namespace {
@@ -176,6 +180,53 @@ TEST(ControllerParameters, RefusalsNameTheFullKeyAndItsFile) {
   why = refusal(r);
   EXPECT_NE(why.find("/xystage/nominal_plant/x/denominator (config/plant.yaml)"), std::string::npos) << why;
   EXPECT_NE(why.find("pole at s = 1 "), std::string::npos) << why;
+}
+
+
+// Numbers the READMEs quote: the controller computes them from the repository's files, so a change of plant,
+// range or experiment that moves them fails here until the text says the new value.
+std::string readFile(const std::string& relative) {
+  std::ifstream in(std::string(XYSTAGE_SOURCE_ROOT) + "/" + relative);
+  EXPECT_TRUE(in.good()) << relative;
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+std::string formatted(const char* format, double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, format, value);
+  return buffer;
+}
+
+TEST(DocumentedNumbers, ReachableRangeIsTheDcGainTimesTheVoltageRange) {
+  XmlRpc::XmlRpcValue root = repositoryTree();
+  const ControllerConfig c = loadControllerConfig(xystage_params::ParamTree(root, "/xystage"), "controller");
+  const std::string readme = readFile("README.md");
+  for (int a = 0; a < 2; ++a) {
+    const double reach = c.builder->inverse(a).dcGain() * c.builder->settings().voltage_max[a];
+    const std::string um = formatted("%.2f um", reach * 1e6);
+    EXPECT_NE(readme.find(um), std::string::npos) << "README.md should quote the reachable range " << um;
+  }
+}
+
+TEST(DocumentedNumbers, RefusedCirclesQuoteTheVoltagesTheControllerNames) {
+  XmlRpc::XmlRpcValue root = repositoryTree();
+  const ControllerConfig c = loadControllerConfig(xystage_params::ParamTree(root, "/xystage"), "controller");
+  const ExperimentTable table = ExperimentTable::load(defaultExperimentsFile());
+  const std::string readme = readFile("README.md"), control_readme = readFile("xystage_control/README.md");
+  for (const char* label : {"fig26_circle_251um_s", "fig26_circle_502um_s"}) {
+    const TrajectoryRequest& request = table.at(label).request;
+    std::string why;
+    EXPECT_EQ(c.builder->build(request, request.offset, &why), nullptr) << label << " is expected to be refused";
+    const std::size_t needs = why.find("needs "), end = why.find(" at the amplifier input");
+    ASSERT_NE(needs, std::string::npos) << why;
+    ASSERT_NE(end, std::string::npos) << why;
+    const std::string range = why.substr(needs, end - needs);  // "needs -0.958 V .. 11 V"
+    EXPECT_NE(readme.find(range), std::string::npos) << "README.md should quote \"" << range << "\" for " << label;
+    EXPECT_NE(control_readme.find(range), std::string::npos)
+        << "xystage_control/README.md should quote \"" << range << "\" for " << label;
+  }
 }
 
 }  // namespace

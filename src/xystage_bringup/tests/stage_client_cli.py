@@ -11,6 +11,7 @@ import math
 import os
 import re
 import shlex
+import signal
 import subprocess
 import sys
 import tempfile
@@ -27,6 +28,9 @@ from xystage_msgs.srv import InjectFault, InjectFaultRequest
 NS = "/xystage"
 PACKAGE_DIR = roslib.packages.get_pkg_dir("xystage_bringup")
 README = os.path.realpath(os.path.join(PACKAGE_DIR, "..", "..", "README.md"))
+# The user's documents whose stage_client / example lines are run like the README's.
+DOCUMENTS = [README] + [os.path.realpath(os.path.join(PACKAGE_DIR, "..", "..", "docs", name))
+                        for name in ("workflow.md", "tuning.md")]
 CONTROLLER_YAML = os.path.join(PACKAGE_DIR, "config", "controller.yaml")
 STAGE_CLIENT = roslib.packages.find_node("xystage_bringup", "stage_client")[0]
 RUN_LIMIT = 300.0        # wall s for one command: generous, a CPU hog only slows lockstep down
@@ -62,9 +66,16 @@ def help_examples():
 
 def readme_examples():
     """(argv, expected exit, line) of every `rosrun xystage_bringup stage_client|trajectory_client_example` line in
-    the README's code blocks."""
+    the code blocks of the README and of the user's documents (DOCUMENTS)."""
+    found = []
+    for path in DOCUMENTS:
+        found.extend(document_examples(path))
+    return found
+
+
+def document_examples(path):
     found, in_block = [], False
-    with open(README) as readme:
+    with open(path) as readme:
         for line in readme:
             if line.startswith("```"):
                 in_block = not in_block
@@ -151,6 +162,14 @@ class StageClientTest(unittest.TestCase):
             done, _ = client(*words)
             self.assert_exit(done, 0, " ".join(words))
 
+    def test_gains_get_prints_the_ranges_the_controller_enforces(self):
+        done, _ = client("gains", "get")
+        self.assert_exit(done, 0, "gains get")
+        # The gain table's ranges (kp 0 .. 1e9 V/m), not dynamic_reconfigure's +-1e300 declared in Gains.cfg.
+        self.assertRegex(done.stdout, r"x_kp .*\[0 \.\. 1e\+09 V/m\]")
+        self.assertRegex(done.stdout, r"y_notch1_depth .*\[0 \.\. 0\.99\]")
+        self.assertNotIn("1e+300", done.stdout)
+
     def test_usage_errors_and_refusals_have_distinct_exit_codes(self):
         usage, _ = client("step")
         self.assert_exit(usage, 2, "step without --target")
@@ -222,6 +241,25 @@ class StageClientTest(unittest.TestCase):
         nothing, _ = client("cancel")
         self.assert_exit(nothing, 0, "cancel without a goal")
         self.assertIn("no active goal", nothing.stdout)
+
+    def test_ctrl_c_cancels_the_goal_and_the_stage_holds(self):
+        # Given a 50 s circle running from stage_client
+        circle = subprocess.Popen([STAGE_CLIENT, "--quiet", "circle", "--radius-um", "5", "--frequency", "1",
+                                   "--cycles", "50", "--settling-cycles", "1"], stdout=subprocess.PIPE,
+                                  stderr=subprocess.PIPE, text=True)
+        try:
+            goal = self.state.wait(lambda s: s.active_goal, "the circle to start").active_goal
+            # When the user presses Ctrl-C in that shell
+            circle.send_signal(signal.SIGINT)
+            out, err = circle.communicate(timeout=RUN_LIMIT)
+        finally:
+            if circle.poll() is None:
+                circle.kill()
+        # Then the client says so, exits as preempted, and the server has no active goal left (the stage holds)
+        self.assertEqual(circle.returncode, 5, out + err)
+        self.assertIn("PREEMPTED: interrupted (Ctrl-C)", out)
+        held = self.state.wait(lambda s: s.active_goal != goal, "the cancelled goal to end", timeout=30.0)
+        self.assertEqual(held.active_goal, "", "nothing runs after Ctrl-C")
 
     def test_reset_fault_is_refused_while_the_fault_is_present_then_clears_it(self):
         # Given the X sensor reading NaN: the loop holds its safe state

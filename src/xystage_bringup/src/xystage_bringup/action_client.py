@@ -55,6 +55,9 @@ class ServerUnavailable(RuntimeError):
     pass
 
 
+CANCEL_WAIT = 5.0  # wall s to wait for the server's answer to the cancel Ctrl-C sends
+
+
 def wait_wall(predicate, timeout: float, period: float = 0.01) -> bool:
     """True as soon as predicate() is true, False when `timeout` wall s passed first (ROS time may stall)."""
     deadline = time.monotonic() + timeout
@@ -108,7 +111,16 @@ class TrajectoryClient:
         # send_goal() has stored the new handle (a goal rejected at once), SimpleActionClient drops that
         # transition ("a goal handle that we're not tracking") and would wait forever.
         handle = self.client.gh
-        if not wait_wall(lambda: handle.get_comm_state() == CommState.DONE, timeout if timeout > 0 else math.inf):
+        done = lambda: handle.get_comm_state() == CommState.DONE  # noqa: E731
+        try:
+            finished = wait_wall(done, timeout if timeout > 0 else math.inf)
+        except KeyboardInterrupt:
+            # Ctrl-C means "stop the stage", not "leave it running": cancel (the law holds at the next sample) and
+            # wait a little for the server's answer, then let the caller report the interruption.
+            self.client.cancel_goal()
+            wait_wall(done, CANCEL_WAIT, 0.05)
+            raise
+        if not finished:
             self.client.cancel_goal()
             raise TimeoutError(f"goal did not finish within {timeout:g} s (--goal-timeout); cancelled")
         return handle.get_goal_status(), handle.get_result()

@@ -191,10 +191,19 @@ def _configuration(client, timeout):
 def gains_get(ns: str, timeout: float) -> int:
     client = _gains_client(ns, timeout)
     descriptions, config = _descriptions(client, timeout), _configuration(client, timeout)
+    # The ranges the controller enforces (its gain table, published as ~gain_ranges); the .cfg's own are +-1e300.
+    ranges = rospy.get_param(client.name + "/gain_ranges", {})
     for name, d in descriptions.items():
         value = config[name]
         shown = f"{value} ({ANTI_WINDUP.get(value, '?')})" if name.endswith("anti_windup") else f"{value:.6g}"
-        print(f"{name:28s} {shown:>26s}   {d['description']}  [{d['min']:g} .. {d['max']:g}]")
+        r = ranges.get(name)
+        allowed = ""
+        if r and "min" in r:
+            unit = f" {r['unit']}" if r.get("unit") else ""
+            allowed = f"  [{r['min']:g} .. {r['max']:g}{unit}]"
+        if name.endswith("anti_windup"):
+            allowed = "  [" + " | ".join(f"{k} {v}" for k, v in sorted(ANTI_WINDUP.items())) + "]"
+        print(f"{name:28s} {shown:>26s}   {d['description']}{allowed}")
     return EXIT_OK
 
 
