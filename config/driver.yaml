@@ -8,6 +8,9 @@ sample_period: 5.0e-5             # s, 20 kHz like the paper's xPC loop
 lockstep_max_speed: 5.0           # multiple of real time the lockstep loop may run at (0 = unbounded); bounds ROS traffic
 ring_capacity: 65536              # samples buffered between the loop and the publishing thread
 lockstep_start_on_subscriber: false  # lockstep: stay at sample 0 until ~/../samples has a subscriber (a recorder gets every sample)
+lockstep_recorder:                # lockstep: back-pressure from the recorder (~/../recorder/written_end), so that a slow
+  max_lead: 10.0                  #   recorder on a busy machine loses nothing: s of loop time the loop may run ahead of
+  stall_timeout: 5.0              #   what it wrote (0 = do not follow); s (wall) without progress after which it runs on
 initial_voltage: [0.0, 0.0]       # V, output until a command or a controller says otherwise
 
 open_loop:

@@ -35,6 +35,10 @@ void DriverConfig::validate() const {
           "exposure.controller_loss_action", "must be 'hold' or 'ramp'");
   require(std::isfinite(exposure.controller_loss_shutdown_after) && exposure.controller_loss_shutdown_after >= 0.0,
           "exposure.controller_loss_shutdown_after", "must be >= 0 s (0 = never shut down)");
+  require(std::isfinite(recorder_gate.max_lead) && recorder_gate.max_lead >= 0.0, "recorder_gate.max_lead",
+          "must be >= 0 s of loop time (0 = do not follow the recorder)");
+  require(std::isfinite(recorder_gate.stall_timeout) && recorder_gate.stall_timeout > 0.0,
+          "recorder_gate.stall_timeout", "must be > 0 s");
   nested("loop.", [&] { loop.validate(); });
   if (backend == "simulator") nested("simulator.", [&] { simulator.validate(); });
   if (backend == "comedi") {

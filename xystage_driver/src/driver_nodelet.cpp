@@ -8,6 +8,7 @@
 // away makes it hold (or ramp to rest) and, after ~controller_loss/shutdown_after s, shut the stack down.
 // (Over 400 lines: one nodelet's ROS wiring; the decisions live in ROS-free classes, ControllerWatch among them.)
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <memory>
@@ -20,6 +21,7 @@
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
+#include <std_msgs/UInt64.h>
 
 #include <xystage_msgs/InjectFault.h>
 #include <xystage_msgs/ResetFault.h>
@@ -28,6 +30,7 @@
 #include "xystage_driver/controller_watch.h"
 #include "xystage_driver/device_factory.h"
 #include "xystage_driver/loop_host.h"
+#include "xystage_driver/loop_timing.h"
 #include "xystage_driver/ros_params.h"
 #include "xystage_driver/ros_sample_publisher.h"
 #include "xystage_driver/sample_loop.h"
@@ -55,6 +58,25 @@ class DriverNodelet : public nodelet::Nodelet {
       setUpDiagnostics("unconfigured");
       return;
     }
+  }
+
+  /// Lockstep: the loop runs at most recorder_gate.max_lead ahead of `recorder/written_end` (RecordingGate).
+  void followRecorder(const DriverConfig& config) {
+    ros::NodeHandle& nh = getNodeHandle();
+    const auto lead = static_cast<std::uint64_t>(std::llround(config.recorder_gate.max_lead / loop_config_.sample_period));
+    recording_gate_ = std::make_shared<RecordingGate>(
+        lead, static_cast<std::int64_t>(std::llround(config.recorder_gate.stall_timeout * 1e9)));
+    loop_->followRecording(recording_gate_);
+    recorder_sub_ = nh.subscribe<std_msgs::UInt64>(
+        "recorder/written_end", 10, [gate = recording_gate_](const std_msgs::UInt64::ConstPtr& m) {
+          gate->recorded(m->data, monotonicNanoseconds());
+        });
+    // A recorder that exits (record stopped, crashed) leaves no publisher: run free again.
+    recorder_timer_ = nh.createWallTimer(ros::WallDuration(0.2), [this](const ros::WallTimerEvent&) {
+      if (recorder_sub_.getNumPublishers() == 0) recording_gate_->recorderGone();
+    });
+    NODELET_INFO("%s: lockstep loop runs at most %g s of loop time ahead of %s (lockstep_recorder/max_lead)",
+                 getName().c_str(), config.recorder_gate.max_lead, nh.resolveName("recorder/written_end").c_str());
   }
 
   void configure() {
@@ -105,6 +127,7 @@ class DriverNodelet : public nodelet::Nodelet {
       return LoopRegistry::instance().activeGoal(name, index);
     });
     loop_->addSampleObserver(publisher_.get());
+    if (loop_config_.pacing == Pacing::kLockstep && config.recorder_gate.max_lead > 0.0) followRecorder(config);
 
     useExposure(config.exposure);
     // Subscribed either way: refused commands are counted and warned about, not silently dropped.
@@ -400,6 +423,9 @@ class DriverNodelet : public nodelet::Nodelet {
   std::unique_ptr<RosSamplePublisher> publisher_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;
   ros::Subscriber command_sub_;
+  std::shared_ptr<RecordingGate> recording_gate_;  // lockstep: the recorder's progress, read by the pacer
+  ros::Subscriber recorder_sub_;
+  ros::WallTimer recorder_timer_;
   ros::ServiceServer reset_srv_, inject_srv_;
   ros::WallTimer diag_timer_;
   ros::WallTimer start_timer_;

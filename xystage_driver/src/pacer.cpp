@@ -105,6 +105,15 @@ void LockstepPacer::begin(std::uint64_t first_index) noexcept {
 }
 
 std::uint32_t LockstepPacer::waitForCycle(std::uint64_t index) noexcept {
+  if (gate_ && !gate_->withinLead(index) && !gate_->mayRun(index, monotonicNanoseconds())) {
+    recorder_waits_.fetch_add(1, std::memory_order_relaxed);
+    const std::int64_t waited_from = monotonicNanoseconds();
+    while (!gate_->mayRun(index, monotonicNanoseconds())) {
+      std::this_thread::sleep_for(std::chrono::microseconds(500));
+    }
+    // The speed cap measures from a start that moves with the wait: no burst to make up for it afterwards.
+    start_ns_ += monotonicNanoseconds() - waited_from;
+  }
   if (config_.lockstep_max_speed > 0.0 && ((index - first_index_) & 63u) == 0) {
     const double sim_elapsed = (index - first_index_) * config_.sample_period;
     const auto target = start_ns_ + static_cast<std::int64_t>(sim_elapsed / config_.lockstep_max_speed * 1e9);

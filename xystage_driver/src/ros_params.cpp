@@ -186,6 +186,9 @@ DriverConfig loadDriverConfig(const xystage_params::ParamTree& tree, const std::
   publish.get("clock_period", c.publish.clock_period);
   publish.get("diagnostic_period", c.publish.diagnostic_period);
   driver.optional("lockstep_start_on_subscriber", c.lockstep_start_on_subscriber);
+  const Section recorder = driver.child("lockstep_recorder", "recorder_gate.");
+  recorder.optional("max_lead", c.recorder_gate.max_lead);
+  recorder.optional("stall_timeout", c.recorder_gate.stall_timeout);
   driver.child("open_loop", "exposure.")
       .optional("enabled", c.exposure.open_loop_enabled, "exposure.open_loop_enabled");
   driver.child("fault_injection", "exposure.")

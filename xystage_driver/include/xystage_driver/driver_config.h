@@ -32,6 +32,12 @@ struct ExposureConfig {
   double controller_loss_shutdown_after = 5.0;  ///< s (wall) after a controller loss until the stack stops (0 = never)
 };
 
+/// Lockstep only: how far the loop may run ahead of the recorder (RecordingGate); key lockstep_recorder/.
+struct RecorderFollowing {
+  double max_lead = 10.0;      ///< s of loop time past the recorder's written_end (0 = do not follow it)
+  double stall_timeout = 5.0;  ///< s (wall) without the recorder's progress after which the loop runs on
+};
+
 struct DriverConfig {
   std::string backend = "simulator";  ///< simulator | comedi
   DeviceLimits stage;                 ///< config/stage.yaml
@@ -43,6 +49,7 @@ struct DriverConfig {
   ComediConfig comedi;              ///< used when backend is comedi
   PublishRates publish;
   bool lockstep_start_on_subscriber = false;
+  RecorderFollowing recorder_gate;
   ExposureConfig exposure;
 
   /// Copies the shared values into the parts: stage limits and calibration into the loop's safety layer

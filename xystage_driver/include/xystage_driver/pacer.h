@@ -2,8 +2,9 @@
 //  * RealtimePacer: absolute deadlines t0 + k Ts (sleep, then spin the last `spin_margin`), asks for
 //    SCHED_FIFO and mlockall (warnings when refused), counts deadline misses (wholly missed periods are
 //    skipped, not run in a burst), measures period and wake-up latency; a full ring drops the sample.
-//  * LockstepPacer: back-to-back, optionally no faster than `lockstep_max_speed` x real time; a full ring
-//    makes the loop wait (no sample is ever lost).
+//  * LockstepPacer: back-to-back, optionally no faster than `lockstep_max_speed` x real time and no further
+//    ahead of the recorder than its RecordingGate allows; a full ring makes the loop wait (no sample is ever
+//    lost).
 // The pacers read the clock; the cycle they pace does not.
 #pragma once
 
@@ -14,6 +15,7 @@
 
 #include "xystage_driver/loop_config.h"
 #include "xystage_driver/loop_timing.h"
+#include "xystage_driver/recording_gate.h"
 
 namespace xystage_driver {
 
@@ -38,6 +40,8 @@ class Pacer {
   // ---- not real-time safe: on the loop thread, before the first cycle ----
   /// Real-time setup of the calling thread; returns the warnings (what was refused).
   virtual std::vector<std::string> setUpThread() { return {}; }
+  /// Before the loop starts: a recorder the pacing must not outrun (lockstep only; the others ignore it).
+  virtual void followRecording(std::shared_ptr<const RecordingGate> /*gate*/) {}
 
   // ---- real-time safe: the loop thread only ----
   virtual void begin(std::uint64_t first_index) noexcept = 0;
@@ -86,14 +90,19 @@ class RealtimePacer final : public Pacer {
 class LockstepPacer final : public Pacer {
  public:
   explicit LockstepPacer(const LoopConfig& config) : config_(config) {}
+  void followRecording(std::shared_ptr<const RecordingGate> gate) override { gate_ = std::move(gate); }
   void begin(std::uint64_t first_index) noexcept override;
   std::uint32_t waitForCycle(std::uint64_t index) noexcept override;
   bool waitOnFullRing() noexcept override;
+  /// Cycles that waited for the recorder (any thread).
+  std::uint64_t recorderWaits() const noexcept { return recorder_waits_.load(std::memory_order_relaxed); }
 
  private:
   const LoopConfig config_;
+  std::shared_ptr<const RecordingGate> gate_;
   std::int64_t start_ns_ = 0;
   std::uint64_t first_index_ = 0;
+  std::atomic<std::uint64_t> recorder_waits_{0};
 };
 
 }  // namespace xystage_driver

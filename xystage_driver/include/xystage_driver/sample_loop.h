@@ -46,6 +46,8 @@ class SampleLoop final : public LoopHost {
   void stop();
   bool running() const { return running_.load(std::memory_order_acquire); }
   const LoopConfig& config() const { return core_.config(); }
+  /// Before start(): in lockstep the loop runs no further ahead of the recorder than `gate` allows.
+  void followRecording(std::shared_ptr<const RecordingGate> gate) { pacer_->followRecording(std::move(gate)); }
 
   /// Wait until at least `count` samples have been run (or the timeout, s, passes).
   bool waitForSamples(std::uint64_t count, double timeout) const;
