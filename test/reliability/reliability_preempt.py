@@ -28,6 +28,7 @@ TS = 50e-6                 # s, the loop's sample period
 # reach several ms in real time (docs/reliability.md). Before the fix the hold came ~100 ms late.
 LATENCY_LIMIT = 20.0e-3
 TRIALS = 8
+ATTEMPTS = 5               # tries of the cancel-before-the-end case (a try whose cancel left too late proves nothing)
 
 
 class Recorder:
@@ -49,6 +50,12 @@ class Recorder:
     def last_index(self):
         with self.lock:
             return self.arrivals[-1][1] if self.arrivals else 0
+
+    def produced_by(self, t):
+        """A strict lower bound of the index the loop had produced at monotonic time t: the last index of the
+        blocks that had arrived by then."""
+        with self.lock:
+            return max((i for a, i in self.arrivals if a <= t), default=0)
 
     def index_at(self, t, realtime):
         """Lower bound of the index the loop had produced at monotonic time t (see the module docstring)."""
@@ -113,7 +120,9 @@ class Preempt(unittest.TestCase):
     def test_a_cancel_reaches_the_loop_within_a_millisecond(self):
         latencies = []
         for trial in range(TRIALS):
-            self.run_until(self.sine(40), 0.4)
+            # 16 s of sine, cancelled after 10 %: the same 1.6 s played as ever, and 14 s of loop time (~3 s of wall
+            # at 5x) left for the cancel to arrive on a loaded machine before the move would end by itself.
+            self.run_until(self.sine(160), 0.1)
             time.sleep(random.uniform(0.0, 0.03))
             sent = time.monotonic()
             self.client.cancel_goal()
@@ -144,14 +153,34 @@ class Preempt(unittest.TestCase):
         self.assertFalse(self.tally.failures, self.tally.failures)
 
     def test_b_cancel_just_before_the_end_preempts(self):
-        # The issue's case: a cancel 0.2 s of loop time before the end came back SUCCEEDED.
-        self.run_until(self.sine(14), 1.0, remaining=0.2)
-        self.client.cancel_goal()
-        st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 30.0, "the cancelled goal's result")
-        state, r = st.TERMINAL_STATES[self.client.get_state()], self.client.get_result()
-        ok = state == "PREEMPTED" and r.error_code == TrajectoryResult.PREEMPTED and bool(r.error_string)
-        self.tally.case("cancel 0.2 s before the end", ok, f"ended {state}: {r.error_string!r}")
-        self.assertTrue(ok, f"ended {state}: {r.error_string!r}")
+        # The issue's case: a cancel 0.2 s of loop time before the end came back SUCCEEDED. 0.2 s of loop time is
+        # 40 ms of wall time at 5x: on a loaded machine this client may send its cancel only after the move has
+        # ended (the samples then say the loop had passed the end when it was sent). Such a try proves nothing
+        # and is repeated; a cancel sent before the end must preempt.
+        for attempt in range(1, ATTEMPTS + 1):
+            self.run_until(self.sine(14), 1.0, remaining=0.2)
+            sent = time.monotonic()
+            self.client.cancel_goal()
+            st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 30.0, "the cancelled goal's result")
+            try:
+                st.wait_for(lambda: self.client.get_result() is not None, 5.0, "the result message")
+            except st.WaitTimeout:
+                pass
+            state, r = st.TERMINAL_STATES[self.client.get_state()], self.client.get_result()
+            if state == "SUCCEEDED" and r is not None:
+                st.wait_for(lambda: self.recorder.last_index() > r.window_last_index, 30.0, "samples after the end")
+                index_sent = self.recorder.produced_by(sent)
+                if index_sent > r.window_last_index:
+                    print(f"[reliability] cancel before the end, try {attempt}: sent after the move ended "
+                          f"(loop at >= {index_sent}, end {r.window_last_index}); repeated", flush=True)
+                    continue
+            ok = state == "PREEMPTED" and r is not None and r.error_code == TrajectoryResult.PREEMPTED and bool(
+                r.error_string)
+            self.tally.case("cancel 0.2 s before the end", ok, f"ended {state}: {r.error_string if r else ''!r}")
+            self.assertTrue(ok, f"ended {state}: {r.error_string if r else 'no result'!r}")
+            return
+        self.tally.case("cancel 0.2 s before the end", False, f"no cancel left before the end in {ATTEMPTS} tries")
+        self.fail(f"this client sent no cancel before the move's end in {ATTEMPTS} tries (machine too loaded?)")
 
     def test_c_the_last_goal_of_a_burst_runs(self):
         st.run_goal(self.client, st.step_goal(x=15e-6, y=15e-6, duration=0.1))
@@ -182,7 +211,7 @@ class Preempt(unittest.TestCase):
             ok = state == "SUCCEEDED"
             tally.case(label, ok, f"the next goal ended {state}: {r.error_string if r else 'no result'!r}")
         # A cancel-all stamped now still cancels the running goal, with a reason.
-        self.run_until(self.sine(40), 0.3)
+        self.run_until(self.sine(160), 0.075)
         pub.publish(GoalID(stamp=rospy.Time.now(), id=""))
         st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 30.0, "the cancelled goal's result")
         state, r = st.TERMINAL_STATES[self.client.get_state()], self.client.get_result()
