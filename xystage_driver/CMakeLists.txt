@@ -133,5 +133,17 @@ if(CATKIN_ENABLE_TESTING)
     catkin_add_gtest(test_comedi_device test/test_comedi_device.cpp)
     target_include_directories(test_comedi_device PRIVATE ${COMEDI_INCLUDE_DIR})
     target_link_libraries(test_comedi_device xystage_driver_core ${COMEDI_LIBRARY} GTest::gtest_main)
+    # The fake NI-6221 (test/fake_comedi/README.md): a shared library that shadows libcomedi's functions when
+    # it comes first (LD_PRELOAD for the launch-level tests, link order for the gtest). Never installed.
+    add_library(xystage_fake_comedi SHARED EXCLUDE_FROM_ALL test/fake_comedi/fake_board.cpp
+                test/fake_comedi/fake_comedi.cpp)
+    target_include_directories(xystage_fake_comedi PRIVATE ${COMEDI_INCLUDE_DIR})
+    target_link_libraries(xystage_fake_comedi xystage_driver_core)
+    add_dependencies(tests xystage_fake_comedi)
+    catkin_add_gtest(test_comedi_fake test/test_comedi_fake.cpp)
+    target_include_directories(test_comedi_fake PRIVATE ${COMEDI_INCLUDE_DIR} test)
+    # the fake first: its comedi_* definitions win over libcomedi's (which xystage_driver_core needs)
+    target_link_libraries(test_comedi_fake -Wl,--no-as-needed xystage_fake_comedi
+                          xystage_driver_core GTest::gtest_main)
   endif()
 endif()

@@ -25,10 +25,31 @@ ComediChannelConverter::ComediChannelConverter(const comedi_range& range, lsampl
 ComediChannelConverter::ComediChannelConverter(const comedi_range& range, lsampl_t maxdata,
                                                const comedi_polynomial_t& to_physical,
                                                const comedi_polynomial_t& from_physical)
-    : range_(range), maxdata_(maxdata), calibrated_(true), to_physical_(to_physical), from_physical_(from_physical) {}
+    : range_(range),
+      maxdata_(maxdata),
+      calibrated_to_(true),
+      calibrated_from_(true),
+      to_physical_(to_physical),
+      from_physical_(from_physical) {}
+
+ComediChannelConverter ComediChannelConverter::input(const comedi_range& range, lsampl_t maxdata,
+                                                     const comedi_polynomial_t& to) {
+  ComediChannelConverter c(range, maxdata);
+  c.calibrated_to_ = true;
+  c.to_physical_ = to;
+  return c;
+}
+
+ComediChannelConverter ComediChannelConverter::output(const comedi_range& range, lsampl_t maxdata,
+                                                      const comedi_polynomial_t& from) {
+  ComediChannelConverter c(range, maxdata);
+  c.calibrated_from_ = true;
+  c.from_physical_ = from;
+  return c;
+}
 
 double ComediChannelConverter::toVolts(lsampl_t raw) const noexcept {
-  if (calibrated_) return comedi_to_physical(raw, &to_physical_);
+  if (calibrated_to_) return comedi_to_physical(raw, &to_physical_);
   comedi_range range = range_;  // comedi_to_phys takes a non-const pointer
   return comedi_to_phys(raw, &range, maxdata_);
 }
@@ -36,7 +57,7 @@ double ComediChannelConverter::toVolts(lsampl_t raw) const noexcept {
 lsampl_t ComediChannelConverter::fromVolts(double volts) const noexcept {
   if (!std::isfinite(volts)) volts = range_.min;
   volts = std::clamp(volts, range_.min, range_.max);
-  if (calibrated_) {
+  if (calibrated_from_) {
     // The calibration polynomial may map the range edges slightly beyond the codes: clamp the code.
     const double code = std::round([&] {
       double x = volts - from_physical_.expansion_origin, term = 1.0, sum = 0.0;
@@ -170,8 +191,8 @@ bool ComediDevice::open(std::string* why_not) {
   if (mode == "auto") mode = soft ? "softcal" : "hardcal";
   comedi_calibration_t* calibration = nullptr;
   std::string calibration_source = "nominal range (no calibration)";
+  std::string path = config_.calibration_file;
   if (mode == "softcal") {
-    std::string path = config_.calibration_file;
     if (path.empty()) {
       char* default_path = comedi_get_default_calibration_path(device_);
       if (default_path) path = default_path, std::free(default_path);
@@ -195,26 +216,35 @@ bool ComediDevice::open(std::string* why_not) {
       ao_[a] = ComediChannelConverter(ao_r, ao_max);
       continue;
     }
-    comedi_polynomial_t ai_to{}, ai_from{}, ao_to{}, ao_from{};
-    int rc = 0;
-    if (mode == "softcal") {
-      rc |= comedi_get_softcal_converter(ai_subdevice_, ai_ch, ai_range_, COMEDI_TO_PHYSICAL, calibration, &ai_to);
-      rc |= comedi_get_softcal_converter(ai_subdevice_, ai_ch, ai_range_, COMEDI_FROM_PHYSICAL, calibration, &ai_from);
-      rc |= comedi_get_softcal_converter(ao_subdevice_, ao_ch, ao_range_, COMEDI_TO_PHYSICAL, calibration, &ao_to);
-      rc |= comedi_get_softcal_converter(ao_subdevice_, ao_ch, ao_range_, COMEDI_FROM_PHYSICAL, calibration, &ao_from);
-    } else {
-      rc |= comedi_get_hardcal_converter(device_, ai_subdevice_, ai_ch, ai_range_, COMEDI_TO_PHYSICAL, &ai_to);
-      rc |= comedi_get_hardcal_converter(device_, ai_subdevice_, ai_ch, ai_range_, COMEDI_FROM_PHYSICAL, &ai_from);
-      rc |= comedi_get_hardcal_converter(device_, ao_subdevice_, ao_ch, ao_range_, COMEDI_TO_PHYSICAL, &ao_to);
-      rc |= comedi_get_hardcal_converter(device_, ao_subdevice_, ao_ch, ao_range_, COMEDI_FROM_PHYSICAL, &ao_from);
+    // Only the directions used: codes -> volts on the inputs, volts -> codes on the outputs. A soft-calibration
+    // file has no from-physical polynomial for an M-series input (found by the fake NI-6221: asking for all
+    // four refused every real softcal file).
+    comedi_polynomial_t ai_to{}, ao_from{};
+    auto converter = [&](unsigned subdevice, unsigned channel, unsigned range, comedi_conversion_direction direction,
+                         comedi_polynomial_t* out) {
+      return mode == "softcal"
+                 ? comedi_get_softcal_converter(subdevice, channel, range, direction, calibration, out)
+                 : comedi_get_hardcal_converter(device_, subdevice, channel, range, direction, out);
+    };
+    const char* failed = nullptr;
+    unsigned failed_subdevice = 0, failed_channel = 0, failed_range = 0;
+    if (converter(ai_subdevice_, ai_ch, ai_range_, COMEDI_TO_PHYSICAL, &ai_to) < 0) {
+      failed = "to-physical converter for analog-input", failed_subdevice = ai_subdevice_;
+      failed_channel = ai_ch, failed_range = ai_range_;
+    } else if (converter(ao_subdevice_, ao_ch, ao_range_, COMEDI_FROM_PHYSICAL, &ao_from) < 0) {
+      failed = "from-physical converter for analog-output", failed_subdevice = ao_subdevice_;
+      failed_channel = ao_ch, failed_range = ao_range_;
     }
-    if (rc < 0) {
+    if (failed != nullptr) {
       if (calibration) comedi_cleanup_calibration(calibration);
-      return fail("no " + mode + " converter for channel " + std::to_string(ai_ch) + "/" + std::to_string(ao_ch) +
-                  " in the chosen ranges (" + comediError() + ")");
+      return fail("no " + mode + " " + failed + " subdevice " + std::to_string(failed_subdevice) + " channel " +
+                  std::to_string(failed_channel) + " range " + std::to_string(failed_range) +
+                  (mode == "softcal" ? " in " + path
+                                     : std::string(" (") + comediError() + ")") +
+                  "; set ~comedi/calibration to 'none' to use the nominal range");
     }
-    ai_[a] = ComediChannelConverter(ai_r, ai_max, ai_to, ai_from);
-    ao_[a] = ComediChannelConverter(ao_r, ao_max, ao_to, ao_from);
+    ai_[a] = ComediChannelConverter::input(ai_r, ai_max, ai_to);
+    ao_[a] = ComediChannelConverter::output(ao_r, ao_max, ao_from);
     if (mode == "hardcal") calibration_source = "hardcal";
   }
   if (calibration) comedi_cleanup_calibration(calibration);

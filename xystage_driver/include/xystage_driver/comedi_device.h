@@ -29,18 +29,24 @@ class ComediChannelConverter {
   /// Calibrated conversion: `to_physical` and `from_physical` polynomials; `range` bounds the output.
   ComediChannelConverter(const comedi_range& range, lsampl_t maxdata, const comedi_polynomial_t& to_physical,
                          const comedi_polynomial_t& from_physical);
+  /// An input channel: only codes -> volts is calibrated (a soft-calibration file holds only the to-physical
+  /// polynomial of an analog input; a cubic one has no inverse in the file); fromVolts() is nominal.
+  static ComediChannelConverter input(const comedi_range& range, lsampl_t maxdata, const comedi_polynomial_t& to);
+  /// An output channel: only volts -> codes is calibrated (the file's from-physical polynomial); toVolts() is nominal.
+  static ComediChannelConverter output(const comedi_range& range, lsampl_t maxdata, const comedi_polynomial_t& from);
 
   double toVolts(lsampl_t raw) const noexcept;
   /// Volts clamped to the range first, then converted and clamped to [0, maxdata].
   lsampl_t fromVolts(double volts) const noexcept;
-  bool calibrated() const { return calibrated_; }
+  /// True when a direction is calibrated.
+  bool calibrated() const { return calibrated_to_ || calibrated_from_; }
   const comedi_range& range() const { return range_; }
   lsampl_t maxdata() const { return maxdata_; }
 
  private:
   comedi_range range_{0.0, 1.0, UNIT_volt};
   lsampl_t maxdata_ = 1;
-  bool calibrated_ = false;
+  bool calibrated_to_ = false, calibrated_from_ = false;
   comedi_polynomial_t to_physical_{};
   comedi_polynomial_t from_physical_{};
 };
