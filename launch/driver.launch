@@ -13,6 +13,8 @@
   <arg name="fault_injection" default="false" doc="true: advertise ~inject_fault (simulator faults, for tests)"/>
   <arg name="controller_loss" default="hold" doc="hold or ramp (to rest) when the controller's law detaches while the driver runs"/>
   <arg name="controller_loss_shutdown_after" default="5.0" doc="s without a law after a controller loss until the driver shuts the stack down (0 = never)"/>
+  <arg name="guard" default="$(eval backend == 'comedi')" doc="comedi: start the guard process <ns>/guard, which writes the rest voltage when the loop's heartbeat stops (xystage_driver README)"/>
+  <arg name="guard_timeout" default="0.1" doc="s of heartbeat silence after which the guard writes stop/rest_voltage"/>
   <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files"/>
   <arg name="driver_config" default="$(arg config_dir)/driver.yaml"/>
   <arg name="simulator_config" default="$(arg config_dir)/simulator.yaml"/>
@@ -52,6 +54,10 @@
       <param name="fault_injection/enabled" value="$(arg fault_injection)" type="bool"/>
       <param name="controller_loss/action" value="$(arg controller_loss)" type="str"/>
       <param name="controller_loss/shutdown_after" value="$(arg controller_loss_shutdown_after)" type="double"/>
+    </node>
+    <!-- a separate process: it outlives a killed manager and then writes the rest voltage itself -->
+    <node if="$(arg guard)" pkg="xystage_driver" type="comedi_guard" name="guard" output="screen">
+      <param name="timeout" value="$(arg guard_timeout)" type="double"/>
     </node>
   </group>
 </launch>

@@ -45,6 +45,7 @@ set(CORE_SOURCES
   src/device_limits.cpp
   src/driver_config.cpp
   src/fault_injecting_device.cpp
+  src/heartbeat.cpp
   src/linear_plant.cpp
   src/loop_registry.cpp
   src/loop_timing.cpp
@@ -58,7 +59,7 @@ set(CORE_SOURCES
   src/simulated_stage.cpp
 )
 if(XYSTAGE_HAVE_COMEDI)
-  list(APPEND CORE_SOURCES src/comedi_device.cpp)
+  list(APPEND CORE_SOURCES src/comedi_device.cpp src/comedi_guard.cpp)
 endif()
 add_library(xystage_driver_core ${CORE_SOURCES})
 # Of xystage_params the core uses only the header-only, ROS-free config_error.h.
@@ -88,6 +89,16 @@ add_executable(driver_node src/driver_node.cpp)
 target_include_directories(driver_node SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(driver_node ${catkin_LIBRARIES})
 add_dependencies(driver_node ${catkin_EXPORTED_TARGETS})
+
+# The guard process of the comedi bring-up (outputs to rest when the loop's heartbeat stops): comedi_guard.h.
+if(XYSTAGE_HAVE_COMEDI)
+  add_executable(comedi_guard src/comedi_guard_main.cpp)
+  target_include_directories(comedi_guard SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+  target_include_directories(comedi_guard PRIVATE ${COMEDI_INCLUDE_DIR})
+  target_link_libraries(comedi_guard xystage_driver_params xystage_driver_core ${catkin_LIBRARIES})
+  add_dependencies(comedi_guard ${catkin_EXPORTED_TARGETS})
+  install(TARGETS comedi_guard RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+endif()
 
 # Loop benchmark (run by hand, not by ctest): see docs/benchmarks-driver.md.
 add_executable(loop_bench src/loop_bench.cpp)
@@ -144,6 +155,10 @@ if(CATKIN_ENABLE_TESTING)
     target_include_directories(test_comedi_fake PRIVATE ${COMEDI_INCLUDE_DIR} test)
     # the fake first: its comedi_* definitions win over libcomedi's (which xystage_driver_core needs)
     target_link_libraries(test_comedi_fake -Wl,--no-as-needed xystage_fake_comedi
+                          xystage_driver_core GTest::gtest_main)
+    catkin_add_gtest(test_comedi_guard test/test_comedi_guard.cpp)
+    target_include_directories(test_comedi_guard PRIVATE ${COMEDI_INCLUDE_DIR} test)
+    target_link_libraries(test_comedi_guard -Wl,--no-as-needed xystage_fake_comedi
                           xystage_driver_core GTest::gtest_main)
   endif()
 endif()

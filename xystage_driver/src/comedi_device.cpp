@@ -78,7 +78,8 @@ double ComediAxisScaling::outputVolts(double command) const noexcept {
   return std::clamp(v, voltage_min_, voltage_max_);
 }
 
-ComediDevice::ComediDevice(const ComediConfig& config) : config_(config) {
+ComediDevice::ComediDevice(const ComediConfig& config, bool publish_heartbeat)
+    : config_(config), publish_heartbeat_(publish_heartbeat) {
   config_.validate();
   ai_aref_ = parseAnalogReference(config_.ai_aref);
   ao_aref_ = parseAnalogReference(config_.ao_aref);
@@ -94,6 +95,23 @@ std::string ComediDevice::description() const {
 void ComediDevice::close() noexcept {
   if (device_ != nullptr) comedi_close(device_);
   device_ = nullptr;
+  heartbeat_.markClosed();  // a clean stop: the guard leaves the outputs to the stop ramp
+  heartbeat_.unmap();
+}
+
+std::string ComediDevice::takeIoErrorDetail() {
+  std::string detail;
+  auto add = [&](int channel_plus_one, int error, const char* call, const char* kind, unsigned subdevice) {
+    if (channel_plus_one == 0) return;
+    if (!detail.empty()) detail += "; ";
+    detail += std::string(call) + " of " + kind + " subdevice " + std::to_string(subdevice) + " channel " +
+              std::to_string(channel_plus_one - 1) + " failed (" + comedi_strerror(error) + ")";
+  };
+  add(read_error_channel_.exchange(0, std::memory_order_relaxed), read_errno_.load(std::memory_order_relaxed),
+      "comedi_data_read", "analog-input", ai_subdevice_);
+  add(write_error_channel_.exchange(0, std::memory_order_relaxed), write_errno_.load(std::memory_order_relaxed),
+      "comedi_data_write", "analog-output", ao_subdevice_);
+  return detail.empty() ? detail : description() + ": " + detail;
 }
 
 namespace {
@@ -254,6 +272,12 @@ bool ComediDevice::open(std::string* why_not) {
           << ao_subdevice_ << " channels " << config_.ao_channels[0] << "," << config_.ao_channels[1] << " range "
           << ao_range_ << " [" << ao_[0].range().min << ", " << ao_[0].range().max << "] V; " << calibration_source;
   summary_ = summary.str();
+  if (publish_heartbeat_) {
+    std::string why;
+    if (!heartbeat_.map(heartbeatFile(), &why)) return fail(why + "; the comedi guard watches it");
+    heartbeat_.markRunning();
+  }
+  read_error_channel_.store(0), write_error_channel_.store(0);
   return true;
 }
 
@@ -266,6 +290,8 @@ bool ComediDevice::read(DeviceReading& reading) noexcept {
   for (int a = 0; a < kAxisCount; ++a) {
     lsampl_t raw = 0;
     if (comedi_data_read(device_, ai_subdevice_, config_.ai_channels[a], ai_range_, ai_aref_, &raw) < 0) {
+      read_errno_.store(comedi_errno(), std::memory_order_relaxed);
+      read_error_channel_.store(config_.ai_channels[a] + 1, std::memory_order_relaxed);
       reading.status = fault::kDeviceError;
       reading.position[a] = std::numeric_limits<double>::quiet_NaN();
       continue;
@@ -280,8 +306,13 @@ bool ComediDevice::write(const AxisArray& voltage) noexcept {
   bool ok = true;
   for (int a = 0; a < kAxisCount; ++a) {
     const lsampl_t raw = ao_[a].fromVolts(scaling_[a].outputVolts(voltage[a]));
-    if (comedi_data_write(device_, ao_subdevice_, config_.ao_channels[a], ao_range_, ao_aref_, raw) < 0) ok = false;
+    if (comedi_data_write(device_, ao_subdevice_, config_.ao_channels[a], ao_range_, ao_aref_, raw) < 0) {
+      write_errno_.store(comedi_errno(), std::memory_order_relaxed);
+      write_error_channel_.store(config_.ao_channels[a] + 1, std::memory_order_relaxed);
+      ok = false;
+    }
   }
+  heartbeat_.beat();  // the guard's sign of life: one relaxed store per cycle
   return ok;
 }
 

@@ -240,8 +240,12 @@ class DriverNodelet : public nodelet::Nodelet {
 
     const bool safe = (stats.fault_flags & fault::kSafeState) != 0;
     if (safe && !reported_safe_state_) {
-      NODELET_ERROR("%s: loop entered its safe state (%s); output held; call %s/reset_fault to recover",
-                    getName().c_str(), describeFaultFlags(stats.fault_flags).c_str(), getName().c_str());
+      // a device error names its channel (the backend's account, e.g. comedi's subdevice and channel)
+      const std::string detail = (stats.fault_flags & fault::kDeviceError) && device_ ? device_->takeIoErrorDetail() : "";
+      const std::string suffix = detail.empty() ? "" : ": " + detail;
+      NODELET_ERROR("%s: loop entered its safe state (%s)%s; output held; call %s/reset_fault to recover",
+                    getName().c_str(), describeFaultFlags(stats.fault_flags).c_str(), suffix.c_str(),
+                    getName().c_str());
     }
     reported_safe_state_ = safe;
     const bool lost = watch_ && watch_->lost();

@@ -179,6 +179,27 @@ TEST_F(FakeComedi, ReadErrorOfOneChannelIsADeviceErrorAndAnUnreadablePosition) {
   EXPECT_TRUE(reading.status & fault::kDeviceError);
   EXPECT_TRUE(std::isfinite(reading.position[0]));
   EXPECT_TRUE(std::isnan(reading.position[1]));
+  EXPECT_EQ(device.takeIoErrorDetail(), "comedi " + device_file_ +
+                                            ": comedi_data_read of analog-input subdevice 0 channel 1 failed "
+                                            "(Input/output error)");
+  EXPECT_EQ(device.takeIoErrorDetail(), "") << "taken once";
+}
+
+TEST_F(FakeComedi, EveryWriteBeatsTheHeartbeatAndACleanCloseMarksItClosed) {
+  ComediDevice device(config());
+  std::string why;
+  ASSERT_TRUE(device.open(&why)) << why;
+  ASSERT_EQ(device.heartbeatFile(), "/dev/shm/xystage_heartbeat_" + name_);
+  HeartbeatMapping watch;
+  ASSERT_TRUE(watch.map(device.heartbeatFile(), &why)) << why;
+  EXPECT_EQ(watch.state(), HeartbeatState::kRunning);
+  EXPECT_EQ(watch.pid(), ::getpid());
+  const std::uint64_t before = watch.counter();
+  for (int i = 0; i < 5; ++i) device.write({1.0, 1.0});
+  EXPECT_EQ(watch.counter(), before + 5);
+  device.close();
+  EXPECT_EQ(watch.state(), HeartbeatState::kClosed);
+  ::unlink(device.heartbeatFile().c_str());
 }
 
 TEST_F(FakeComedi, StuckChannelRepeatsItsLastCodeWhileTheStageMoves) {

@@ -9,11 +9,13 @@
 #include <comedilib.h>
 
 #include <array>
+#include <atomic>
 #include <string>
 #include <vector>
 
 #include "xystage_driver/comedi_config.h"
 #include "xystage_driver/device.h"
+#include "xystage_driver/heartbeat.h"
 
 namespace xystage_driver {
 
@@ -70,8 +72,9 @@ class ComediAxisScaling {
 
 class ComediDevice final : public Device {
  public:
-  /// Throws std::invalid_argument for an invalid configuration (no hardware access).
-  explicit ComediDevice(const ComediConfig& config);
+  /// Throws std::invalid_argument for an invalid configuration (no hardware access). `publish_heartbeat`: every
+  /// write() beats defaultHeartbeatFile(device_file) for the guard (heartbeat.h); the guard's own device does not.
+  explicit ComediDevice(const ComediConfig& config, bool publish_heartbeat = true);
   ~ComediDevice() override { close(); }
 
   /// Opens the device file, finds subdevices, checks channels, picks ranges, loads calibration.
@@ -88,6 +91,10 @@ class ComediDevice final : public Device {
 
   /// What open() chose, for the log: subdevices, ranges, calibration source.
   std::string setupSummary() const { return summary_; }
+  /// "comedi /dev/comedi0: comedi_data_read of analog-input subdevice 0 channel 1 failed (<reason>)".
+  std::string takeIoErrorDetail() override;
+  /// The heartbeat file this device beats ("" when it does not).
+  std::string heartbeatFile() const { return publish_heartbeat_ ? defaultHeartbeatFile(config_.device_file) : ""; }
 
  private:
   ComediConfig config_;
@@ -99,6 +106,10 @@ class ComediDevice final : public Device {
   std::array<ComediChannelConverter, kAxisCount> ao_{};
   std::array<ComediAxisScaling, kAxisCount> scaling_{};
   std::string summary_;
+  bool publish_heartbeat_ = true;
+  HeartbeatMapping heartbeat_;
+  // The latest I/O error, recorded by the loop thread (relaxed stores): channel + 1 (0 = none), errno.
+  std::atomic<int> read_error_channel_{0}, write_error_channel_{0}, read_errno_{0}, write_errno_{0};
 };
 
 }  // namespace xystage_driver

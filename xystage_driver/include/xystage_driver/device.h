@@ -82,6 +82,10 @@ class Device {
     return false;
   }
 
+  /// The device's own account of its read/write errors since the last call (which channel, the library's
+  /// reason), "" when none; for the log line of a DEVICE_ERROR. Thread-safe (the loop thread records them).
+  virtual std::string takeIoErrorDetail() { return ""; }
+
   // ---- real-time safe: called on the loop thread only; no allocation, no locks, no throwing ----
 
   /// Read both calibrated positions. Returns false (and sets fault::kDeviceError in reading.status) on
