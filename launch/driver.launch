@@ -13,7 +13,7 @@
   <arg name="fault_injection" default="false" doc="true: advertise ~inject_fault (simulator faults, for tests)"/>
   <arg name="controller_loss" default="hold" doc="hold or ramp (to rest) when the controller's law detaches while the driver runs"/>
   <arg name="controller_loss_shutdown_after" default="5.0" doc="s without a law after a controller loss until the driver shuts the stack down (0 = never)"/>
-  <arg name="guard" default="$(eval backend == 'comedi')" doc="comedi: start the guard process <ns>/guard, which writes the rest voltage when the loop's heartbeat stops (xystage_driver README)"/>
+  <arg name="guard" default="$(eval backend == 'comedi')" doc="comedi: start the guard process &lt;ns&gt;/guard, which writes the rest voltage when the loop's heartbeat stops (xystage_driver README)"/>
   <arg name="guard_timeout" default="0.1" doc="s of heartbeat silence after which the guard writes stop/rest_voltage"/>
   <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files"/>
   <arg name="driver_config" default="$(arg config_dir)/driver.yaml"/>

@@ -30,16 +30,21 @@ from xystage_msgs.srv import ResetFault
 
 NS = "/xystage"
 SUBSET = ["setup_centre", "fig21_step_hold", "fig21_step_5um", "table6_sine_10hz_fb"]
-# The simulator backend's results for SUBSET (realtime pacing, seed 1; docs/benchmarks-driver.md), and the margins
-# the fake-backed run must land within. Margins: the 6221's +-10 V converters are 1.5 nm per code where the
-# simulator quantises 0.76 nm, the calibration leaves ~1 code, and realtime pacing on a shared machine misses
-# deadlines (the fake's plant runs on in wall time, the simulator's waits for the loop).
+# The simulator backend's results for SUBSET (realtime pacing, seed 1, measured by comedi_simulator_reference.test;
+# docs/benchmarks-driver.md), and the margins the fake-backed run must land within (the simulator's own run is
+# held to the same). The fake differs by its +-10 V converters (1.5 nm per code where the simulator quantises
+# 0.76 nm), the calibration residual (~1 code), and wall time: a missed deadline (hundreds per run on a shared
+# machine) delays the simulator's plant with the loop but not the fake's, so a late cycle is a real disturbance.
+# That shows in the sine's MTE (a maximum: one late burst) and not in the RMS, hence its wide margin. And skipped
+# periods do not advance the loop's sample index while the fake's plant moves on: in loop time the plant looks
+# faster by the skipped fraction (a 5 um step with ~100 skipped periods rose in 11.3 ms instead of 12.4 ms),
+# hence the step times' margins (about 15 %), until realtime pacing keeps the wall-clock grid (issue 16 item 3).
 REFERENCE = {
-    "fig21_step_5um": {"rise_time": 1.75e-3, "overshoot": 0.0, "settling_time": 3.0e-3, "steady_state_error": 0.0},
-    "table6_sine_10hz_fb": {"mte": 120e-9, "rmste": 80e-9},
+    "fig21_step_5um": {"rise_time": 12.4e-3, "overshoot": 0.0185, "settling_time": 15.8e-3, "steady_state_error": 0.0},
+    "table6_sine_10hz_fb": {"mte": 75e-9, "rmste": 51e-9},
 }
-MARGIN = {"rise_time": 0.5e-3, "overshoot": 0.03, "settling_time": 3.0e-3, "steady_state_error": 5e-9,
-          "mte": 40e-9, "rmste": 25e-9}
+MARGIN = {"rise_time": 2.0e-3, "overshoot": 0.005, "settling_time": 3.0e-3, "steady_state_error": 2e-9,
+          "mte": 300e-9, "rmste": 10e-9}
 
 SHM_AO_CODE, SHM_AO_WRITES, SHM_PLANT_STEPS, SHM_AO_VOLTS, SHM_FAULTS = 8, 16, 112, 144, 160
 
@@ -127,7 +132,10 @@ class Suite(unittest.TestCase):
         steps = self.board.plant_steps() - steps0
         print(f"[comedi_fake] plant samples {steps} over {wall_steps:.0f} wall periods", flush=True)
         self.assertGreater(steps, 0.99 * wall_steps - 2000)
-        self.check_runtime_faults()
+        try:
+            self.check_runtime_faults()
+        finally:
+            self.board.set_fault()
 
     def wait_flags(self, mask, present, timeout=5.0, why=""):
         return wait_for(lambda: self.state is not None and bool(self.state.fault_flags & mask) == present,
@@ -137,6 +145,7 @@ class Suite(unittest.TestCase):
         reset = rospy.ServiceProxy(NS + "/driver/reset_fault", ResetFault)
         wait_for(lambda: reset().success, 5.0, "reset_fault to succeed once the fake's fault is cleared")
         self.wait_flags(FaultFlags.SAFE_STATE, False, 5.0, "the safe state to clear")
+        time.sleep(1.5)  # the driver reports a new safe state from its 1 s diagnostics timer: let it see this one end
 
     def check_runtime_faults(self):
         device = rospy.get_param(NS + "/driver/comedi/device_file")
@@ -146,6 +155,7 @@ class Suite(unittest.TestCase):
                   "comedi_data_write of analog-output subdevice 1 channel 0")]
         for name, fault, flag, named in cases:
             before = self.board.ao_volts()
+            self.log.lines.clear()
             self.board.set_fault(**fault)
             self.wait_flags(flag | FaultFlags.SAFE_STATE, True, 5.0, f"{name}: the safe state")
             time.sleep(0.2)
@@ -201,8 +211,9 @@ class Guard(unittest.TestCase):
         self.assertEqual(result.error_code, TrajectoryResult.SUCCESS, result.error_string)
         volts = board.ao_volts()
         self.assertGreater(min(volts), 3.0, f"DACs {volts} V: away from rest before the kill")
-        uri = rosnode.get_api_uri(rospy.get_master(), NS + "/manager")
-        code, _, pid = xmlrpc.client.ServerProxy(uri).getPid("/comedi_fake_guard")
+        import rosgraph
+        uri = rosgraph.Master(rospy.get_name()).lookupNode(NS + "/manager")
+        code, _, pid = xmlrpc.client.ServerProxy(uri).getPid(rospy.get_name())
         self.assertEqual(code, 1)
         killed = time.monotonic()
         os.kill(pid, signal.SIGKILL)

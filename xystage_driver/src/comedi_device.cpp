@@ -296,6 +296,9 @@ bool ComediDevice::read(DeviceReading& reading) noexcept {
       reading.position[a] = std::numeric_limits<double>::quiet_NaN();
       continue;
     }
+    // a channel that reads again is no longer the cause to name (a stale record would blame it for a later fault)
+    if (read_error_channel_.load(std::memory_order_relaxed) == config_.ai_channels[a] + 1)
+      read_error_channel_.store(0, std::memory_order_relaxed);
     reading.position[a] = scaling_[a].position(ai_[a].toVolts(raw));
   }
   return reading.status == fault::kNone;
@@ -310,6 +313,8 @@ bool ComediDevice::write(const AxisArray& voltage) noexcept {
       write_errno_.store(comedi_errno(), std::memory_order_relaxed);
       write_error_channel_.store(config_.ao_channels[a] + 1, std::memory_order_relaxed);
       ok = false;
+    } else if (write_error_channel_.load(std::memory_order_relaxed) == config_.ao_channels[a] + 1) {
+      write_error_channel_.store(0, std::memory_order_relaxed);
     }
   }
   heartbeat_.beat();  // the guard's sign of life: one relaxed store per cycle

@@ -176,10 +176,12 @@ comedi_t* comedi_open(const char* fn) {
   dev->seed = std::strtoull(env("FAKE_COMEDI_SEED", "1").c_str(), nullptr, 10);
   dev->calibration_path = "/var/lib/comedi/calibrations/ni_pcimio_pci-6221_" + base;
   dev->plant = std::make_unique<WallTimePlant>(dev->seed);  // here: data_read must not allocate
+  // Every open sets the run-time faults from the environment (none unless listed): a block left by an earlier
+  // run carries none over.
   int channel = 0;
-  if (hasFault(faults, "read_error", &channel)) dev->shm->faults.read_error_channel.store(channel);
-  if (hasFault(faults, "stuck", &channel)) dev->shm->faults.stuck_channel.store(channel);
-  if (hasFault(faults, "write_error", &channel)) dev->shm->faults.write_error_channel.store(channel);
+  dev->shm->faults.read_error_channel.store(hasFault(faults, "read_error", &channel) ? channel : -1);
+  dev->shm->faults.stuck_channel.store(hasFault(faults, "stuck", &channel) ? channel : -1);
+  dev->shm->faults.write_error_channel.store(hasFault(faults, "write_error", &channel) ? channel : -1);
   return dev.release();
 }
 
