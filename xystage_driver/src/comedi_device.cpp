@@ -25,10 +25,31 @@ ComediChannelConverter::ComediChannelConverter(const comedi_range& range, lsampl
 ComediChannelConverter::ComediChannelConverter(const comedi_range& range, lsampl_t maxdata,
                                                const comedi_polynomial_t& to_physical,
                                                const comedi_polynomial_t& from_physical)
-    : range_(range), maxdata_(maxdata), calibrated_(true), to_physical_(to_physical), from_physical_(from_physical) {}
+    : range_(range),
+      maxdata_(maxdata),
+      calibrated_to_(true),
+      calibrated_from_(true),
+      to_physical_(to_physical),
+      from_physical_(from_physical) {}
+
+ComediChannelConverter ComediChannelConverter::input(const comedi_range& range, lsampl_t maxdata,
+                                                     const comedi_polynomial_t& to) {
+  ComediChannelConverter c(range, maxdata);
+  c.calibrated_to_ = true;
+  c.to_physical_ = to;
+  return c;
+}
+
+ComediChannelConverter ComediChannelConverter::output(const comedi_range& range, lsampl_t maxdata,
+                                                      const comedi_polynomial_t& from) {
+  ComediChannelConverter c(range, maxdata);
+  c.calibrated_from_ = true;
+  c.from_physical_ = from;
+  return c;
+}
 
 double ComediChannelConverter::toVolts(lsampl_t raw) const noexcept {
-  if (calibrated_) return comedi_to_physical(raw, &to_physical_);
+  if (calibrated_to_) return comedi_to_physical(raw, &to_physical_);
   comedi_range range = range_;  // comedi_to_phys takes a non-const pointer
   return comedi_to_phys(raw, &range, maxdata_);
 }
@@ -36,7 +57,7 @@ double ComediChannelConverter::toVolts(lsampl_t raw) const noexcept {
 lsampl_t ComediChannelConverter::fromVolts(double volts) const noexcept {
   if (!std::isfinite(volts)) volts = range_.min;
   volts = std::clamp(volts, range_.min, range_.max);
-  if (calibrated_) {
+  if (calibrated_from_) {
     // The calibration polynomial may map the range edges slightly beyond the codes: clamp the code.
     const double code = std::round([&] {
       double x = volts - from_physical_.expansion_origin, term = 1.0, sum = 0.0;
@@ -57,7 +78,8 @@ double ComediAxisScaling::outputVolts(double command) const noexcept {
   return std::clamp(v, voltage_min_, voltage_max_);
 }
 
-ComediDevice::ComediDevice(const ComediConfig& config) : config_(config) {
+ComediDevice::ComediDevice(const ComediConfig& config, bool publish_heartbeat)
+    : config_(config), publish_heartbeat_(publish_heartbeat) {
   config_.validate();
   ai_aref_ = parseAnalogReference(config_.ai_aref);
   ao_aref_ = parseAnalogReference(config_.ao_aref);
@@ -73,6 +95,23 @@ std::string ComediDevice::description() const {
 void ComediDevice::close() noexcept {
   if (device_ != nullptr) comedi_close(device_);
   device_ = nullptr;
+  heartbeat_.markClosed();  // a clean stop: the guard leaves the outputs to the stop ramp
+  heartbeat_.unmap();
+}
+
+std::string ComediDevice::takeIoErrorDetail() {
+  std::string detail;
+  auto add = [&](int channel_plus_one, int error, const char* call, const char* kind, unsigned subdevice) {
+    if (channel_plus_one == 0) return;
+    if (!detail.empty()) detail += "; ";
+    detail += std::string(call) + " of " + kind + " subdevice " + std::to_string(subdevice) + " channel " +
+              std::to_string(channel_plus_one - 1) + " failed (" + comedi_strerror(error) + ")";
+  };
+  add(read_error_channel_.exchange(0, std::memory_order_relaxed), read_errno_.load(std::memory_order_relaxed),
+      "comedi_data_read", "analog-input", ai_subdevice_);
+  add(write_error_channel_.exchange(0, std::memory_order_relaxed), write_errno_.load(std::memory_order_relaxed),
+      "comedi_data_write", "analog-output", ao_subdevice_);
+  return detail.empty() ? detail : description() + ": " + detail;
 }
 
 namespace {
@@ -170,8 +209,8 @@ bool ComediDevice::open(std::string* why_not) {
   if (mode == "auto") mode = soft ? "softcal" : "hardcal";
   comedi_calibration_t* calibration = nullptr;
   std::string calibration_source = "nominal range (no calibration)";
+  std::string path = config_.calibration_file;
   if (mode == "softcal") {
-    std::string path = config_.calibration_file;
     if (path.empty()) {
       char* default_path = comedi_get_default_calibration_path(device_);
       if (default_path) path = default_path, std::free(default_path);
@@ -195,26 +234,35 @@ bool ComediDevice::open(std::string* why_not) {
       ao_[a] = ComediChannelConverter(ao_r, ao_max);
       continue;
     }
-    comedi_polynomial_t ai_to{}, ai_from{}, ao_to{}, ao_from{};
-    int rc = 0;
-    if (mode == "softcal") {
-      rc |= comedi_get_softcal_converter(ai_subdevice_, ai_ch, ai_range_, COMEDI_TO_PHYSICAL, calibration, &ai_to);
-      rc |= comedi_get_softcal_converter(ai_subdevice_, ai_ch, ai_range_, COMEDI_FROM_PHYSICAL, calibration, &ai_from);
-      rc |= comedi_get_softcal_converter(ao_subdevice_, ao_ch, ao_range_, COMEDI_TO_PHYSICAL, calibration, &ao_to);
-      rc |= comedi_get_softcal_converter(ao_subdevice_, ao_ch, ao_range_, COMEDI_FROM_PHYSICAL, calibration, &ao_from);
-    } else {
-      rc |= comedi_get_hardcal_converter(device_, ai_subdevice_, ai_ch, ai_range_, COMEDI_TO_PHYSICAL, &ai_to);
-      rc |= comedi_get_hardcal_converter(device_, ai_subdevice_, ai_ch, ai_range_, COMEDI_FROM_PHYSICAL, &ai_from);
-      rc |= comedi_get_hardcal_converter(device_, ao_subdevice_, ao_ch, ao_range_, COMEDI_TO_PHYSICAL, &ao_to);
-      rc |= comedi_get_hardcal_converter(device_, ao_subdevice_, ao_ch, ao_range_, COMEDI_FROM_PHYSICAL, &ao_from);
+    // Only the directions used: codes -> volts on the inputs, volts -> codes on the outputs. A soft-calibration
+    // file has no from-physical polynomial for an M-series input (found by the fake NI-6221: asking for all
+    // four refused every real softcal file).
+    comedi_polynomial_t ai_to{}, ao_from{};
+    auto converter = [&](unsigned subdevice, unsigned channel, unsigned range, comedi_conversion_direction direction,
+                         comedi_polynomial_t* out) {
+      return mode == "softcal"
+                 ? comedi_get_softcal_converter(subdevice, channel, range, direction, calibration, out)
+                 : comedi_get_hardcal_converter(device_, subdevice, channel, range, direction, out);
+    };
+    const char* failed = nullptr;
+    unsigned failed_subdevice = 0, failed_channel = 0, failed_range = 0;
+    if (converter(ai_subdevice_, ai_ch, ai_range_, COMEDI_TO_PHYSICAL, &ai_to) < 0) {
+      failed = "to-physical converter for analog-input", failed_subdevice = ai_subdevice_;
+      failed_channel = ai_ch, failed_range = ai_range_;
+    } else if (converter(ao_subdevice_, ao_ch, ao_range_, COMEDI_FROM_PHYSICAL, &ao_from) < 0) {
+      failed = "from-physical converter for analog-output", failed_subdevice = ao_subdevice_;
+      failed_channel = ao_ch, failed_range = ao_range_;
     }
-    if (rc < 0) {
+    if (failed != nullptr) {
       if (calibration) comedi_cleanup_calibration(calibration);
-      return fail("no " + mode + " converter for channel " + std::to_string(ai_ch) + "/" + std::to_string(ao_ch) +
-                  " in the chosen ranges (" + comediError() + ")");
+      return fail("no " + mode + " " + failed + " subdevice " + std::to_string(failed_subdevice) + " channel " +
+                  std::to_string(failed_channel) + " range " + std::to_string(failed_range) +
+                  (mode == "softcal" ? " in " + path
+                                     : std::string(" (") + comediError() + ")") +
+                  "; set ~comedi/calibration to 'none' to use the nominal range");
     }
-    ai_[a] = ComediChannelConverter(ai_r, ai_max, ai_to, ai_from);
-    ao_[a] = ComediChannelConverter(ao_r, ao_max, ao_to, ao_from);
+    ai_[a] = ComediChannelConverter::input(ai_r, ai_max, ai_to);
+    ao_[a] = ComediChannelConverter::output(ao_r, ao_max, ao_from);
     if (mode == "hardcal") calibration_source = "hardcal";
   }
   if (calibration) comedi_cleanup_calibration(calibration);
@@ -224,6 +272,12 @@ bool ComediDevice::open(std::string* why_not) {
           << ao_subdevice_ << " channels " << config_.ao_channels[0] << "," << config_.ao_channels[1] << " range "
           << ao_range_ << " [" << ao_[0].range().min << ", " << ao_[0].range().max << "] V; " << calibration_source;
   summary_ = summary.str();
+  if (publish_heartbeat_) {
+    std::string why;
+    if (!heartbeat_.map(heartbeatFile(), &why)) return fail(why + "; the comedi guard watches it");
+    heartbeat_.markRunning();
+  }
+  read_error_channel_.store(0), write_error_channel_.store(0);
   return true;
 }
 
@@ -236,10 +290,15 @@ bool ComediDevice::read(DeviceReading& reading) noexcept {
   for (int a = 0; a < kAxisCount; ++a) {
     lsampl_t raw = 0;
     if (comedi_data_read(device_, ai_subdevice_, config_.ai_channels[a], ai_range_, ai_aref_, &raw) < 0) {
+      read_errno_.store(comedi_errno(), std::memory_order_relaxed);
+      read_error_channel_.store(config_.ai_channels[a] + 1, std::memory_order_relaxed);
       reading.status = fault::kDeviceError;
       reading.position[a] = std::numeric_limits<double>::quiet_NaN();
       continue;
     }
+    // a channel that reads again is no longer the cause to name (a stale record would blame it for a later fault)
+    if (read_error_channel_.load(std::memory_order_relaxed) == config_.ai_channels[a] + 1)
+      read_error_channel_.store(0, std::memory_order_relaxed);
     reading.position[a] = scaling_[a].position(ai_[a].toVolts(raw));
   }
   return reading.status == fault::kNone;
@@ -250,8 +309,15 @@ bool ComediDevice::write(const AxisArray& voltage) noexcept {
   bool ok = true;
   for (int a = 0; a < kAxisCount; ++a) {
     const lsampl_t raw = ao_[a].fromVolts(scaling_[a].outputVolts(voltage[a]));
-    if (comedi_data_write(device_, ao_subdevice_, config_.ao_channels[a], ao_range_, ao_aref_, raw) < 0) ok = false;
+    if (comedi_data_write(device_, ao_subdevice_, config_.ao_channels[a], ao_range_, ao_aref_, raw) < 0) {
+      write_errno_.store(comedi_errno(), std::memory_order_relaxed);
+      write_error_channel_.store(config_.ao_channels[a] + 1, std::memory_order_relaxed);
+      ok = false;
+    } else if (write_error_channel_.load(std::memory_order_relaxed) == config_.ao_channels[a] + 1) {
+      write_error_channel_.store(0, std::memory_order_relaxed);
+    }
   }
+  heartbeat_.beat();  // the guard's sign of life: one relaxed store per cycle
   return ok;
 }
 
