@@ -28,6 +28,9 @@ realtime:
   lock_memory: true               # mlockall (a warning says so when refused)
   cpu: -1                         # pin the loop thread to this CPU; -1 = no pinning
   spin_margin: 3.0e-5             # s: sleep until this long before each deadline, spin the rest
+  on_missed_deadline: skip        # after a cycle that ended > 1 period late: skip (the index jumps to the wall-clock grid
+                                  # slot of now; the reference advances with it; skipped slots counted and flagged
+                                  # SAMPLES_SKIPPED) | contiguous (index + 1: loop time falls behind wall time)
 
 safety:
   slew_rate: 2.0e+4               # V/s largest command change (1 V per sample); 0 = off

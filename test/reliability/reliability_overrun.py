@@ -34,6 +34,9 @@ class Overrun(unittest.TestCase):
         self.diagnostics = []
         self.flagged = [0]
         self.blocks_lost = [0]
+        self.blocks_skipped = [0]
+        self.unexplained_jumps = [0]   # index jumps between blocks not covered by lost_before + skipped_before
+        self.next_index = [None]
         rospy.Subscriber("/diagnostics", DiagnosticArray, self.diagnostics.append, queue_size=100)
         rospy.Subscriber(st.NS + "/samples", SampleBlock, self.on_block, queue_size=1000)
         rospy.wait_for_service(st.NS + "/driver/inject_fault", timeout=60)
@@ -43,6 +46,13 @@ class Overrun(unittest.TestCase):
     def on_block(self, block):
         self.flagged[0] += sum(1 for f in block.flags if f & FaultFlags.DEADLINE_MISSED)
         self.blocks_lost[0] += block.lost_before
+        self.blocks_skipped[0] += block.skipped_before
+        expected = self.next_index[0]
+        if expected is not None and block.first_index != expected + block.lost_before + block.skipped_before:
+            self.unexplained_jumps[0] += 1
+        if block.skipped_before and block.count and not block.flags[0] & FaultFlags.SAMPLES_SKIPPED:
+            self.unexplained_jumps[0] += 1
+        self.next_index[0] = block.first_index + block.count
 
     def reported_misses(self, start):
         """Largest 'missed deadlines' value the driver's diagnostics reported after index `start`, and whether
@@ -101,6 +111,20 @@ class Overrun(unittest.TestCase):
             agree = False
         tally.case("no sample lost silently (state lost_samples == SampleBlock lost_before)",
                    agree, f"state {lost_in_state()}, blocks {self.blocks_lost[0]}")
+        # With realtime/on_missed_deadline: skip (driver.yaml) each overrun skips >= 1 index to stay on the
+        # wall-clock grid: counted in the state, told by the blocks (skipped_before, SAMPLES_SKIPPED), never a gap.
+        def skipped_in_state():
+            return self.state.latest.skipped_samples - before.skipped_samples
+        try:
+            st.wait_for(lambda: skipped_in_state() <= self.blocks_skipped[0], 10.0, "the skip counts to agree")
+        except st.WaitTimeout:
+            pass
+        tally.case("skipped indices counted and told by the blocks (state skipped_samples, SampleBlock "
+                   "skipped_before), every index jump explained",
+                   skipped_in_state() > 0 and self.blocks_skipped[0] >= skipped_in_state()
+                   and self.unexplained_jumps[0] == 0,
+                   f"state {skipped_in_state()}, blocks {self.blocks_skipped[0]}, "
+                   f"unexplained jumps {self.unexplained_jumps[0]}")
 
         # Given a CPU hog on every core beside the loop, for 3 s
         quiet = self.state.wait_alive(states=5)

@@ -163,7 +163,8 @@ def rss_bytes(pid):
 
 def sample_gaps(bag_path, topic=NS + "/samples"):
     """Read every SampleBlock of a bag; return (samples, gaps, blocks): gaps lists (expected, got) first indices,
-    blocks (first_index, count, lost_before, length of position_x), sorted.
+    blocks (first_index, count, lost_before, length of position_x, skipped_before), sorted. Indices the real-time
+    loop skipped on purpose (skipped_before: the wall-clock grid) are not gaps.
 
     Only each block's header fields are decoded (raw read): a 1 000-goal bag holds ~10^8 samples. A bag cut
     short (recorder killed) must be reindexed first; the blocks up to the cut are checked."""
@@ -175,21 +176,21 @@ def sample_gaps(bag_path, topic=NS + "/samples"):
             data = raw[1]
             frame_length = struct.unpack_from("<I", data, 12)[0]   # Header: seq, stamp (2 x uint32), frame_id
             offset = 16 + frame_length
-            first, _, count, lost = struct.unpack_from("<QdIQ", data, offset)
-            offset += 28
+            first, _, count, lost, skipped = struct.unpack_from("<QdIQQ", data, offset)
+            offset += 36
             for _ in range(2):  # skip reference_x, reference_y (uint32 length + float64s)
                 offset += 4 + 8 * struct.unpack_from("<I", data, offset)[0]
             length = struct.unpack_from("<I", data, offset)[0]     # position_x
-            blocks.append((first, count, lost, length))
+            blocks.append((first, count, lost, length, skipped))
     blocks.sort()
     gaps = []
     samples = 0
-    for (first, count, lost, length), following in zip(blocks, blocks[1:] + [None]):
+    for (first, count, lost, length, _), following in zip(blocks, blocks[1:] + [None]):
         samples += count
         if length != count:
             gaps.append((first, f"block claims {count} samples, holds {length}"))
         if lost:
             gaps.append((first, f"{lost} samples lost before this block"))
-        if following is not None and following[0] != first + count:
+        if following is not None and following[0] != first + count + following[4]:
             gaps.append((first + count, following[0]))
     return samples, gaps, blocks

@@ -1,5 +1,7 @@
 #include "xystage_control/move_monitor.h"
 
+#include <algorithm>
+
 namespace xystage_control {
 
 using xystage_driver::Sample;
@@ -52,10 +54,18 @@ void MoveRecord::consume(const Sample& s, std::uint64_t lost_before) {
       window_first_ = s.index;
     }
     window_last_ = s.index;
+    ++window_seen_;
     for (int a = 0; a < 2; ++a) {
       if (!t.moving[a]) continue;
       tracking_[a].add(s.reference[a] - s.position[a]);
-      if (t.shape == Shape::kStep) step_positions_[a].push_back(s.position[a]);
+      if (t.shape == Shape::kStep) {
+        // Step figures are read off a series at Ts: slots the loop skipped (wall-clock grid) hold the last
+        // measured position (what the controller saw), so that the rise and settling times stay wall times.
+        auto& p = step_positions_[a];
+        const std::uint64_t gap = std::min<std::uint64_t>(s.skipped_before, s.index - window_first_);
+        if (!p.empty()) p.insert(p.end(), gap, p.back());
+        p.push_back(s.position[a]);
+      }
     }
     if (t.shape == Shape::kCircle) {
       contour_.add(contourError(s.position[0], s.position[1], t.centre[0], t.centre[1], t.radius));
@@ -71,7 +81,7 @@ MoveResult MoveRecord::result() const {
   r.trajectory_first_index = start_;
   r.window_first_index = window_first_;
   r.window_last_index = window_last_;
-  r.sample_count = in_window_ ? window_last_ - window_first_ + 1 : 0;
+  r.sample_count = in_window_ ? window_seen_ : 0;
   r.samples_seen = seen_;
   r.lost_samples = lost_;
   if (in_window_) {

@@ -104,7 +104,7 @@ void AxisPid::initialise(double reference, double measured, double feedforward, 
   have_last_ = true;
 }
 
-PidTerms AxisPid::update(double reference, double measured, double feedforward) noexcept {
+PidTerms AxisPid::update(double reference, double measured, double feedforward, std::uint32_t periods) noexcept {
   PidTerms t;
   if (!std::isfinite(reference) || !std::isfinite(measured) || !std::isfinite(feedforward)) {
     // Never propagate NaN into the integral: hold the last safe output.
@@ -118,7 +118,7 @@ PidTerms AxisPid::update(double reference, double measured, double feedforward) 
     have_last_ = true;
   }
   const PidGains& g = p_.gains;
-  const double ts = p_.sample_period;
+  const double ts = p_.sample_period * static_cast<double>(std::max<std::uint32_t>(periods, 1u));  // since the last
   const double error = reference - measured;
   t.proportional = g.kp * error;
   // Backward-Euler filtered derivative of -y: D = (Tf D_prev - Kd (y - y_prev)) / (Tf + Ts). With Tf = 0

@@ -103,15 +103,25 @@ void TrajectoryControlLaw::takeNewMove(const PreparedTrajectory* move, const Mea
 }
 
 void TrajectoryControlLaw::update(const Measurement& m, double period, ControlOutput& out) noexcept {
-  (void)period;  // the PID uses the sample period it was configured with (the loop's nominal one)
+  // The PID uses the sample period it was configured with (the loop's nominal one) times the periods since the
+  // previous sample, 1 + m.skipped (the same as period / Ts, without rounding a double).
+  (void)period;
+  const std::uint32_t periods = 1u + m.skipped;
   bool changed = false;
   if (const PidParameterSet* g = gains_.poll(&changed); g != nullptr && changed) {
     for (int a = 0; a < 2; ++a) pid_[a].setParameters((*g)[a]);
   }
-  if (const PreparedTrajectory* move = moves_.poll(&changed); move != nullptr && changed) takeNewMove(move, m);
+  bool taken = false;
+  if (const PreparedTrajectory* move = moves_.poll(&changed); move != nullptr && changed) {
+    takeNewMove(move, m);
+    taken = true;
+  }
 
   const PreparedTrajectory* t = active_;
   const bool playing = t != nullptr && t->kind == PreparedTrajectory::Kind::kPlay && !finished_;
+  // The reference is a function of the sample index (cursor = index - the move's start index): slots the loop
+  // skipped to stay on the wall-clock grid advance it too, so the move keeps its wall-time schedule.
+  if (playing && !taken) cursor_ += m.skipped;
   if (playing && cursor_ >= t->totalSamples()) {
     // End of the move: hold its last point (static feedforward), bumplessly.
     finished_ = true;
@@ -145,11 +155,11 @@ void TrajectoryControlLaw::update(const Measurement& m, double period, ControlOu
         reference = hold_reference_[a];
         break;
       case ControllerMode::kFeedback:
-        command = pid_[a].update(reference, m.position[a], 0.0).output;
+        command = pid_[a].update(reference, m.position[a], 0.0, periods).output;
         break;
       case ControllerMode::kFeedforwardFeedback:
         ff_out = feedforward;
-        command = pid_[a].update(reference, m.position[a], feedforward).output;
+        command = pid_[a].update(reference, m.position[a], feedforward, periods).output;
         break;
       case ControllerMode::kFeedforward: {
         ff_out = feedforward;

@@ -25,17 +25,40 @@ class LinearLoop {
     law_ = law;
     law_->starting(measure(), command_);
   }
-  /// Run n samples; every sample goes to `monitor` (when set) in blocks, like the driver's drain thread.
+  /// From now on, before every `every`-th sample the loop skips `count` slots, as the real-time loop does on the
+  /// wall-clock grid after a late cycle: the plants keep running with the held command, the index jumps.
+  void skipSlots(std::size_t every, std::uint32_t count) {
+    skip_every_ = every;
+    skip_count_ = count;
+  }
+  /// Run n samples; every sample goes to `monitor` (when set) in blocks, like the driver's drain thread (a block
+  /// ends before a skip, as there).
   void run(std::size_t n, xystage_driver::SampleObserver* monitor = nullptr) {
     std::vector<xystage_driver::Sample> block;
     block.reserve(200);
     for (std::size_t i = 0; i < n; ++i) {
-      const xystage_driver::Measurement m = measure();
+      std::uint32_t skipped = 0;
+      if (skip_every_ > 0 && ++since_skip_ == skip_every_) {
+        since_skip_ = 0;
+        skipped = skip_count_;
+        for (std::uint32_t k = 0; k < skipped; ++k) {
+          for (int a = 0; a < 2; ++a) plant_[a].step(command_[a]);
+        }
+        index_ += skipped;
+        if (monitor != nullptr && !block.empty()) {
+          monitor->onSamples(block.data(), block.size(), 0);
+          block.clear();
+        }
+      }
+      xystage_driver::Measurement m = measure();
+      m.skipped = skipped;
       xystage_driver::ControlOutput out;
-      law_->update(m, ts_, out);
+      law_->update(m, ts_ * (1 + skipped), out);
       xystage_driver::Sample s;
       s.index = m.index;
       s.time = m.time;
+      s.skipped_before = skipped;
+      s.flags = skipped > 0 ? xystage_driver::fault::kSamplesSkipped : 0u;
       s.position = m.position;
       s.reference = out.reference;
       s.feedforward = out.feedforward;
@@ -69,6 +92,8 @@ class LinearLoop {
   TrajectoryControlLaw* law_ = nullptr;
   AxisArray command_{};
   std::uint64_t index_ = 0;
+  std::size_t skip_every_ = 0, since_skip_ = 0;
+  std::uint32_t skip_count_ = 0;
 };
 
 }  // namespace xystage_control::testing

@@ -237,6 +237,81 @@ TEST(TrajectoryControlLaw, PreemptHoldsWhereTheReferenceWasAndMarksTheEnd) {
   EXPECT_NEAR(held.position[0], held.reference[0], 2e-9);
 }
 
+namespace {
+/// The reference of every sample of a move against the prepared one at (index - start): what the law played.
+class ReferenceCheck final : public xystage_driver::SampleObserver {
+ public:
+  explicit ReferenceCheck(std::shared_ptr<const PreparedTrajectory> move) : move_(std::move(move)) {}
+  void onSamples(const xystage_driver::Sample* samples, std::size_t count, std::uint64_t) override {
+    const std::int64_t start = move_->start_index.load();
+    for (std::size_t i = 0; i < count; ++i) {
+      const xystage_driver::Sample& s = samples[i];
+      if (start < 0 || s.index < static_cast<std::uint64_t>(start)) continue;
+      const std::uint64_t k = s.index - static_cast<std::uint64_t>(start);
+      if (k < move_->approach_samples || k >= move_->totalSamples()) continue;
+      ++checked;
+      worst = std::max(worst, std::abs(s.reference[0] - move_->reference[0][k - move_->approach_samples]));
+      skipped += s.skipped_before;
+    }
+  }
+  std::uint64_t checked = 0, skipped = 0;
+  double worst = 0.0;  // m
+
+ private:
+  std::shared_ptr<const PreparedTrajectory> move_;
+};
+
+class Tee final : public xystage_driver::SampleObserver {
+ public:
+  Tee(xystage_driver::SampleObserver& a, xystage_driver::SampleObserver& b) : a_(a), b_(b) {}
+  void onSamples(const xystage_driver::Sample* samples, std::size_t count, std::uint64_t lost) override {
+    a_.onSamples(samples, count, lost);
+    b_.onSamples(samples, count, lost);
+  }
+
+ private:
+  xystage_driver::SampleObserver &a_, &b_;
+};
+}  // namespace
+
+TEST(TrajectoryControlLaw, SkippedSlotsKeepTheMoveOnItsWallClockScheduleWithSaneTracking) {
+  // Given the 10 Hz FF+FB sine on the nominal plant, When the loop skips 3 slots before every 50th sample (6 % of
+  // the slots: far more than the 1-2 % of deadlines a loaded machine misses), Then each sample's reference is the
+  // prepared reference at its index (the move advanced through the skipped slots, so it ends at the same index as
+  // without skips), and the PID, integrating and differentiating over the elapsed 4 Ts, keeps the tracking error
+  // within 3x the error without skips and under 10 nm.
+  std::array<MoveResult, 2> results;
+  for (int run = 0; run < 2; ++run) {
+    LinearLoop loop = nominalLoop();
+    loop.setSteadyState({5.0, 5.0});
+    TrajectoryControlLaw law(defaultGains(), kDcGain);
+    loop.attach(&law);
+    if (run == 1) loop.skipSlots(50, 3);
+    std::string why;
+    auto move = builder().build(sine10Hz(ControllerMode::kFeedforwardFeedback), loop.measure().position, &why);
+    ASSERT_NE(move, nullptr) << why;
+    auto record = std::make_shared<MoveRecord>(move, kTs);
+    MoveMonitor monitor;
+    monitor.arm(record);
+    ReferenceCheck check(move);
+    Tee tee(monitor, check);
+    law.play(move);
+    loop.run(move->totalSamples() + 10, &tee);
+    results[run] = record->result();
+    ASSERT_EQ(results[run].outcome, MoveOutcome::kSucceeded) << "run " << run;
+    // The window ends at the move's last planned index (or up to 3 before it, when that slot was skipped).
+    const std::uint64_t planned_last = results[run].trajectory_first_index + move->totalSamples() - 1;
+    EXPECT_LE(results[run].window_last_index, planned_last) << "run " << run;
+    EXPECT_GE(results[run].window_last_index + 3, planned_last) << "run " << run;
+    EXPECT_GT(check.checked, move->properSamples() / 2) << "run " << run;
+    EXPECT_LT(check.worst, 1e-15) << "run " << run << ": references are the prepared ones at the sample's index";
+    EXPECT_EQ(check.skipped > 0, run == 1) << "run " << run;
+  }
+  EXPECT_LT(results[1].samples_seen, results[0].samples_seen) << "the skipped slots were not run";
+  EXPECT_LT(results[1].rms_tracking_error[0], 3.0 * results[0].rms_tracking_error[0]);
+  EXPECT_LT(results[1].max_tracking_error[0], 10e-9);
+}
+
 TEST(TrajectoryControlLaw, UpdateDoesNotAllocate) {
   LinearLoop loop = nominalLoop();
   loop.setSteadyState({5.0, 5.0});

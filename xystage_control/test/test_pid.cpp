@@ -46,6 +46,51 @@ TEST(AxisPid, ReproducesEquation44WithoutFilterAndLimits) {
   }
 }
 
+TEST(AxisPid, ASampleAfterSkippedPeriodsIntegratesAndDifferentiatesOverTheElapsedTime) {
+  // Given a PID fed a measurement ramp (slope v) at a constant reference, When one sample comes 4 periods after the
+  // previous one (the loop skipped 3 slots), Then with periods = 4 the integral grows by Ki 4 Ts e, as over four
+  // samples of the same error, and the derivative stays -Kd v (no 4x kick from the 4x larger difference).
+  const double kp = 1e6, ki = 2e9, kd = 20.0, v = 1e-3;  // v: m/s
+  AxisPid stepped(PidParameters::make(unlimited(kp, ki, 0.0), kTs));
+  AxisPid skipping(PidParameters::make(unlimited(kp, ki, 0.0), kTs));
+  const double reference = 2e-6, measured = 1e-6;
+  for (int k = 0; k < 10; ++k) {
+    stepped.update(reference, measured, 0.0);
+    skipping.update(reference, measured, 0.0);
+  }
+  for (int k = 0; k < 4; ++k) stepped.update(reference, measured, 0.0);
+  skipping.update(reference, measured, 0.0, 4);
+  EXPECT_NEAR(skipping.integral(), stepped.integral(), kTol);
+  EXPECT_NEAR(skipping.integral() - 10 * ki * kTs * (reference - measured), ki * 4 * kTs * (reference - measured), kTol);
+
+  AxisPid derivative(PidParameters::make(unlimited(0.0, 0.0, kd), kTs));
+  double y = 0.0;
+  for (int k = 0; k < 10; ++k) derivative.update(reference, y += v * kTs, 0.0);
+  EXPECT_NEAR(derivative.update(reference, y += v * kTs, 0.0).derivative, -kd * v, kTol);
+  EXPECT_NEAR(derivative.update(reference, y += 4 * v * kTs, 0.0, 4).derivative, -kd * v, kTol);
+  EXPECT_NEAR(derivative.update(reference, y += v * kTs, 0.0).derivative, -kd * v, kTol) << "back to one period";
+}
+
+TEST(AxisPid, ALongSkipIntoSaturationResetsTheIntegralToTheLimitInsteadOfWindingUp) {
+  // Given back-calculation with Tt = 20 Ts, When a sample comes 1000 periods late with a large error (the output
+  // saturates), Then the tracking gain is capped at one step (1000 Ts / Tt > 1) and the integral lands exactly
+  // where the output sits at the limit: I = u_max - u_ff - Kp e (no derivative: Kd = 0).
+  PidGains g = unlimited(1e6, 2e9, 0.0);
+  g.output_min = 0.0;
+  g.output_max = 10.0;
+  g.tracking_time = 20 * kTs;
+  AxisPid pid(PidParameters::make(g, kTs));
+  pid.initialise(5e-6, 5e-6, 2.0, 5.0);
+  const double reference = 5e-6, measured = 1e-6, feedforward = 2.0;
+  const PidTerms t = pid.update(reference, measured, feedforward, 1000);
+  EXPECT_TRUE(t.saturated);
+  EXPECT_NEAR(t.output, 10.0, kTol);
+  EXPECT_NEAR(pid.integral(), 10.0 - feedforward - g.kp * (reference - measured), kTol);
+  // And the next regular sample starts from there, not from a wound-up integral.
+  EXPECT_NEAR(pid.update(reference, measured, feedforward).output, 10.0, kTol) << "still pushed into the limit";
+  EXPECT_LT(pid.update(reference, reference, feedforward).output, 10.0) << "leaves the limit as soon as e = 0";
+}
+
 TEST(AxisPid, DerivativeFilterIsFirstOrderOnMeasurement) {
   // Given Kd and Tf, When the measurement steps by dy once, Then D(k) = -Kd dy / (Tf + Ts) (Tf/(Tf+Ts))^k, and a
   // reference step produces no derivative kick at all.

@@ -270,6 +270,7 @@ class DriverNodelet : public nodelet::Nodelet {
     status.add("loop time (s)", stats.time);
     status.add("missed deadlines", stats.missed_deadlines);
     status.add("lost samples", stats.lost_samples);
+    status.add("skipped samples", stats.skipped_samples);
     status.add("fault flags", describeFaultFlags(stats.fault_flags));
     status.add("saturated samples x", safety.saturated[kAxisX]);
     status.add("saturated samples y", safety.saturated[kAxisY]);
@@ -287,6 +288,8 @@ class DriverNodelet : public nodelet::Nodelet {
       status.add("wake-up latency p99 (s)", timing.latency_p99);
       status.add("wake-up latency max (s)", timing.latency_max);
       status.add("cycle execution max (s)", timing.execution_max);
+      status.add("on missed deadline", missedDeadlinePolicyName(loop_config_.on_missed_deadline));
+      status.add("drift, wall time - loop time (s)", timing.drift);
       status.add("SCHED_FIFO", timing.sched_fifo);
       status.add("memory locked", timing.memory_locked);
     }

@@ -2,14 +2,17 @@
 //   1. floor:  a bare loop that only waits for the same absolute deadlines, the same way (sleep, then spin)
 //   2. loop:   the SampleLoop in real-time pacing with the simulator (every effect on) and a PID law
 //   3. lockstep: the same plant + law as fast as possible; samples/s and multiple of real time
+//   --drift: instead, loop 2 once per on_missed_deadline policy (skip, contiguous), each for --duration s,
+//      printing loop time (index x Ts) against wall time every --interval s (drift = wall - loop)
 // Usage: loop_bench [--duration S] [--period S] [--spin-margin S] [--lockstep-samples N] [--no-rt]
-//                   [--sleep-only-floor]
+//                   [--sleep-only-floor] [--drift [--interval S]]
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "xystage_driver/loop_timing.h"
 #include "xystage_driver/sample_loop.h"
@@ -63,7 +66,8 @@ class CountingObserver final : public SampleObserver {
 
 struct Row {
   std::string name;
-  std::uint64_t cycles = 0, missed = 0, lost = 0;
+  std::uint64_t cycles = 0, missed = 0, lost = 0, skipped = 0;
+  double drift = 0.0;  // s, wall - loop time at the end (the loop; 0 for the floor)
   double lat50 = 0, lat99 = 0, lat999 = 0, latmax = 0, per50 = 0, per99 = 0, per999 = 0, permax = 0, period_mean = 0;
   bool fifo = false, locked = false;
 };
@@ -71,17 +75,18 @@ struct Row {
 void printRows(const Row* rows, int n) {
   std::printf(
       "\n| loop | cycles | missed deadlines | miss rate | lost samples | latency p50 | p99 | p99.9 | max "
-      "| period error p50 | p99 | p99.9 | max | mean period | SCHED_FIFO | mlockall |\n");
-  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|\n");
+      "| period error p50 | p99 | p99.9 | max | mean period | skipped | drift | SCHED_FIFO | mlockall |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|\n");
   for (int i = 0; i < n; ++i) {
     const Row& r = rows[i];
     std::printf(
         "| %s | %llu | %llu | %.3f %% | %llu | %.1f us | %.1f us | %.1f us | %.1f us | %.1f us | %.1f us | %.1f us "
-        "| %.1f us | %.3f us | %s | %s |\n",
+        "| %.1f us | %.3f us | %llu | %.3f ms | %s | %s |\n",
         r.name.c_str(), static_cast<unsigned long long>(r.cycles), static_cast<unsigned long long>(r.missed),
         r.cycles ? 100.0 * r.missed / r.cycles : 0.0, static_cast<unsigned long long>(r.lost), r.lat50 * 1e6,
         r.lat99 * 1e6, r.lat999 * 1e6, r.latmax * 1e6, r.per50 * 1e6, r.per99 * 1e6, r.per999 * 1e6, r.permax * 1e6,
-        r.period_mean * 1e6, r.fifo ? "yes" : "no", r.locked ? "yes" : "no");
+        r.period_mean * 1e6, static_cast<unsigned long long>(r.skipped), r.drift * 1e3, r.fifo ? "yes" : "no",
+        r.locked ? "yes" : "no");
   }
 }
 
@@ -153,6 +158,93 @@ LoopConfig loopConfigAt(double period, Pacing pacing) {
   return config;
 }
 
+/// Loop time against wall time at one instant of a real-time run.
+struct DriftPoint {
+  double wall = 0.0;         ///< s since the first observation
+  double loop = 0.0;         ///< s, (index - first index) x Ts
+  double pacer_drift = 0.0;  ///< s, the pacer's own wall - loop at its latest cycle
+  std::uint64_t missed = 0, skipped = 0;
+};
+
+/// The loop of runLoop() with `policy`, observed from outside every `interval` s for `duration` s: the index
+/// of the latest sample (a seqlock, current within a cycle) against this thread's monotonic clock.
+std::vector<DriftPoint> runDrift(MissedDeadlinePolicy policy, double period, double spin_margin, double duration,
+                                 double interval, bool rt) {
+  SimulatedStage stage(simulatorAt(period));
+  stage.open(nullptr);
+  LoopConfig config = loopConfigAt(period, Pacing::kRealtime);
+  config.spin_margin = spin_margin;
+  config.realtime_priority = rt;
+  config.lock_memory = rt;
+  config.on_missed_deadline = policy;
+  SampleLoop loop(stage, config);
+  CountingObserver observer;
+  loop.addSampleObserver(&observer);
+  BenchPid law;
+  std::vector<std::string> warnings;
+  std::string why;
+  if (!loop.start(&why, &warnings)) {
+    std::fprintf(stderr, "loop did not start: %s\n", why.c_str());
+    std::exit(1);
+  }
+  for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  if (!loop.attachController(&law, &why)) std::fprintf(stderr, "attach failed: %s\n", why.c_str());
+  std::vector<DriftPoint> points;
+  // The first observation is the origin of both times (clock read, then the latest sample: a tight pair).
+  std::uint64_t index0 = 0, missed0 = 0, skipped0 = 0;
+  std::int64_t wall0 = 0;
+  auto observe = [&] {
+    DriftPoint p;
+    const std::int64_t now = monotonicNanoseconds();
+    const Sample latest = loop.latestSample();
+    const LoopStatistics s = loop.statistics();
+    if (points.empty()) {
+      wall0 = now;
+      index0 = latest.index;
+      missed0 = s.missed_deadlines;
+      skipped0 = s.skipped_samples;
+    }
+    p.wall = (now - wall0) * 1e-9;
+    p.loop = static_cast<double>(latest.index - index0) * period;
+    p.pacer_drift = loop.timing().drift;
+    p.missed = s.missed_deadlines - missed0;
+    p.skipped = s.skipped_samples - skipped0;
+    points.push_back(p);
+  };
+  observe();
+  for (double t = interval; t < duration + 0.5 * interval; t += interval) {
+    const std::int64_t target = wall0 + static_cast<std::int64_t>(std::min(t, duration) * 1e9);
+    DeadlineSleeper(0).sleepUntil(target);
+    observe();
+  }
+  loop.detachController(&law);
+  loop.stop();
+  return points;
+}
+
+void printDrift(const std::vector<DriftPoint>& skip, const std::vector<DriftPoint>& contiguous) {
+  std::printf(
+      "\n| wall time | skip: loop time | drift (wall - loop) | pacer drift | missed | skipped | contiguous: loop "
+      "time | drift (wall - loop) | pacer drift | missed |\n");
+  std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  for (std::size_t i = 0; i < std::min(skip.size(), contiguous.size()); ++i) {
+    const DriftPoint& a = skip[i];
+    const DriftPoint& b = contiguous[i];
+    std::printf("| %.3f s | %.6f s | %.3f ms | %.3f ms | %llu | %llu | %.6f s | %.3f ms | %.3f ms | %llu |\n", a.wall,
+                a.loop, (a.wall - a.loop) * 1e3, a.pacer_drift * 1e3, static_cast<unsigned long long>(a.missed),
+                static_cast<unsigned long long>(a.skipped), b.loop, (b.wall - b.loop) * 1e3, b.pacer_drift * 1e3,
+                static_cast<unsigned long long>(b.missed));
+  }
+  if (skip.empty() || contiguous.empty()) return;
+  const DriftPoint& a = skip.back();
+  const DriftPoint& b = contiguous.back();
+  std::printf(
+      "\ndrift after %.0f s: skip %.3f ms (%llu slots skipped, %llu deadlines missed), contiguous %.3f ms "
+      "(%llu deadlines missed)\n",
+      b.wall, (a.wall - a.loop) * 1e3, static_cast<unsigned long long>(a.skipped),
+      static_cast<unsigned long long>(a.missed), (b.wall - b.loop) * 1e3, static_cast<unsigned long long>(b.missed));
+}
+
 Row runLoop(double period, double spin_margin, double duration, bool rt) {
   SimulatedStage stage(simulatorAt(period));
   stage.open(nullptr);
@@ -187,10 +279,12 @@ Row runLoop(double period, double spin_margin, double duration, bool rt) {
   row.permax = t.period_error_max;
   row.period_mean = t.period_mean;
   row.fifo = t.sched_fifo, row.locked = t.memory_locked;
-  if (observer.count + observer.lost_reported != s.samples) {
-    std::fprintf(stderr, "error: observer saw %llu + %llu lost of %llu samples\n",
-                 static_cast<unsigned long long>(observer.count),
-                 static_cast<unsigned long long>(observer.lost_reported), static_cast<unsigned long long>(s.samples));
+  row.skipped = s.skipped_samples;
+  row.drift = t.drift;
+  if (observer.count + observer.lost_reported + s.skipped_samples != s.samples) {
+    std::fprintf(stderr, "error: observer saw %llu + %llu lost + %llu skipped of %llu samples\n",
+                 static_cast<unsigned long long>(observer.count), static_cast<unsigned long long>(observer.lost_reported),
+                 static_cast<unsigned long long>(s.skipped_samples), static_cast<unsigned long long>(s.samples));
   }
   if (s.fault_flags & fault::kSafeState)
     std::fprintf(stderr, "warning: loop ended in safe state: %s\n", describeFaultFlags(s.fault_flags).c_str());
@@ -240,7 +334,8 @@ void runLockstep(double period, std::uint64_t samples) {
 int main(int argc, char** argv) {
   double duration = 60.0, period = 5e-5, spin_margin = 30e-6;
   std::uint64_t lockstep_samples = 2000000;
-  bool rt = true, sleep_only_floor = false;
+  double interval = 10.0;
+  bool rt = true, sleep_only_floor = false, drift = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&] {
@@ -262,16 +357,28 @@ int main(int argc, char** argv) {
       rt = false;
     else if (a == "--sleep-only-floor")
       sleep_only_floor = true;
+    else if (a == "--drift")
+      drift = true;
+    else if (a == "--interval")
+      interval = std::stod(value());
     else {
       std::fprintf(stderr,
                    "usage: loop_bench [--duration S] [--period S] [--spin-margin S] [--lockstep-samples N] "
-                   "[--no-rt] [--sleep-only-floor]\n");
+                   "[--no-rt] [--sleep-only-floor] [--drift [--interval S]]\n");
       return 2;
     }
   }
-  if (!(duration > 0) || !(period > 0) || spin_margin < 0 || spin_margin >= period) {
-    std::fprintf(stderr, "need duration > 0, period > 0 and 0 <= spin margin < period\n");
+  if (!(duration > 0) || !(period > 0) || spin_margin < 0 || spin_margin >= period || !(interval > 0)) {
+    std::fprintf(stderr, "need duration > 0, period > 0, interval > 0 and 0 <= spin margin < period\n");
     return 2;
+  }
+  if (drift) {
+    std::printf("loop_bench --drift: period %.1f us (%.0f Hz), %.0f s per policy, spin margin %.1f us, every %.1f s\n",
+                period * 1e6, 1.0 / period, duration, spin_margin * 1e6, interval);
+    const auto skip = runDrift(MissedDeadlinePolicy::kSkip, period, spin_margin, duration, interval, rt);
+    const auto contiguous = runDrift(MissedDeadlinePolicy::kContiguous, period, spin_margin, duration, interval, rt);
+    printDrift(skip, contiguous);
+    return 0;
   }
   std::printf("loop_bench: period %.1f us (%.0f Hz), %.0f s per real-time run, spin margin %.1f us\n", period * 1e6,
               1.0 / period, duration, spin_margin * 1e6);

@@ -30,6 +30,22 @@ const char* pacingName(Pacing pacing) {
   return "?";
 }
 
+MissedDeadlinePolicy parseMissedDeadlinePolicy(const std::string& name) {
+  if (name == "skip") return MissedDeadlinePolicy::kSkip;
+  if (name == "contiguous") return MissedDeadlinePolicy::kContiguous;
+  throw std::invalid_argument("on_missed_deadline must be 'skip' or 'contiguous', got '" + name + "'");
+}
+
+const char* missedDeadlinePolicyName(MissedDeadlinePolicy policy) {
+  switch (policy) {
+    case MissedDeadlinePolicy::kSkip:
+      return "skip";
+    case MissedDeadlinePolicy::kContiguous:
+      return "contiguous";
+  }
+  return "?";
+}
+
 // Field names are LoopConfig's own; the loader (ros_params.cpp) maps them to the parameter keys.
 void LoopConfig::validate() const {
   require(std::isfinite(sample_period) && sample_period > 0.0 && sample_period < 1.0, "sample_period",
@@ -41,6 +57,8 @@ void LoopConfig::validate() const {
   // Spinning longer than a period would never sleep: the margin is a part of the period.
   requireRelated(std::isfinite(spin_margin) && spin_margin >= 0.0 && spin_margin < sample_period,
                  {"spin_margin", "sample_period"}, "spin_margin must be in [0, sample_period) s");
+  require(on_missed_deadline == MissedDeadlinePolicy::kSkip || on_missed_deadline == MissedDeadlinePolicy::kContiguous,
+          "on_missed_deadline", "must be skip or contiguous");
   require(priority >= 1 && priority <= 99, "priority", "must be in 1..99");
   require(cpu >= -1, "cpu", "must be a CPU number or -1 (no pinning)");
   nested("safety.", [&] { safety.validate(); });

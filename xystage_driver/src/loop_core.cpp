@@ -1,5 +1,6 @@
 #include "xystage_driver/loop_core.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -24,9 +25,12 @@ void LoopCore::prepareStart() noexcept {
   slot_.clear();
 }
 
-const Sample& LoopCore::cycle(std::uint32_t pacing_flags) noexcept {
-  const std::uint64_t index = index_;
+const Sample& LoopCore::cycle(std::uint32_t pacing_flags, std::uint64_t skipped) noexcept {
+  // More than 2^32 skipped slots (2.5 days at 20 kHz in one stall) are recorded as 2^32 - 1; the index is exact.
+  const auto skipped32 = static_cast<std::uint32_t>(std::min<std::uint64_t>(skipped, 0xffffffffu));
+  const std::uint64_t index = index_ + skipped;
   const double time = index * config_.sample_period;
+  const double elapsed = (1.0 + static_cast<double>(skipped)) * config_.sample_period;  // since the previous sample
 
   DeviceReading reading;
   if (!device_.read(reading)) reading.status |= fault::kDeviceError;
@@ -36,6 +40,7 @@ const Sample& LoopCore::cycle(std::uint32_t pacing_flags) noexcept {
   measurement.index = index;
   measurement.time = time;
   measurement.position = reading.position;
+  measurement.skipped = skipped32;
   slot_.serve([&](const LawSlot::Request& r) { return handle(r, measurement, live); });
   if (live & fault::kFaultMask) enterSafeState(live & fault::kFaultMask, measurement);
   measurement.flags = safety_.flags(live);
@@ -48,7 +53,7 @@ const Sample& LoopCore::cycle(std::uint32_t pacing_flags) noexcept {
     if (law) {
       const bool watch = update_clock_ != nullptr && config_.safety.controller_timeout > 0.0;
       const std::int64_t t0 = watch ? update_clock_() : 0;
-      law->update(measurement, config_.sample_period, output);
+      law->update(measurement, elapsed, output);
       if (watch && (update_clock_() - t0) * 1e-9 > config_.safety.controller_timeout) {
         enterSafeState(fault::kControllerStalled, measurement);
       }
@@ -79,7 +84,8 @@ const Sample& LoopCore::cycle(std::uint32_t pacing_flags) noexcept {
   sample_.command = output.command;
   sample_.feedforward = output.feedforward;
   sample_.mode = output.mode;
-  sample_.flags = safety_.flags(live) | status | pacing_flags;
+  sample_.flags = safety_.flags(live) | status | pacing_flags | (skipped > 0 ? fault::kSamplesSkipped : 0u);
+  sample_.skipped_before = skipped32;
   last_measurement_ = measurement;
   last_live_ = live;
   fault_flags_.store(sample_.flags, std::memory_order_relaxed);

@@ -16,24 +16,28 @@ std::unique_ptr<Pacer> makePacer(const LoopConfig& config) {
 
 // ---- RealtimePacer ----
 
-RealtimePacer::RealtimePacer(const LoopConfig& config)
+RealtimePacer::RealtimePacer(const LoopConfig& config, const PacerClock* clock)
     : config_(config),
       period_ns_(static_cast<std::int64_t>(std::llround(config.sample_period * 1e9))),
-      sleeper_(static_cast<std::int64_t>(config.spin_margin * 1e9)) {}
+      system_clock_(static_cast<std::int64_t>(config.spin_margin * 1e9)),
+      clock_(clock != nullptr ? *clock : system_clock_) {}
 
 std::vector<std::string> RealtimePacer::setUpThread() {
   setup_ = requestRealtime(config_.realtime_priority, config_.priority, config_.lock_memory, config_.cpu);
   return setup_.warnings;
 }
 
-void RealtimePacer::begin(std::uint64_t) noexcept {
-  deadline_ = monotonicNanoseconds() + period_ns_;
+void RealtimePacer::begin(std::uint64_t first_index) noexcept {
+  deadline_ = clock_.now() + period_ns_;
+  first_deadline_ = deadline_;
+  first_index_ = first_index;
   last_wake_ = 0;
   late_ = false;
+  pending_skip_ = 0;
 }
 
-std::uint32_t RealtimePacer::waitForCycle(std::uint64_t) noexcept {
-  wake_ = sleeper_.sleepUntil(deadline_);
+CycleSlot RealtimePacer::waitForCycle(std::uint64_t index) noexcept {
+  wake_ = clock_.sleepUntil(deadline_);
   latency_histogram_.add((wake_ - deadline_) * 1e-9);
   if (last_wake_ != 0) {
     const double period = (wake_ - last_wake_) * 1e-9;
@@ -51,26 +55,40 @@ std::uint32_t RealtimePacer::waitForCycle(std::uint64_t) noexcept {
     }
   }
   last_wake_ = wake_;
-  const std::uint32_t flags = late_ ? fault::kDeadlineMissed : 0u;  // this sample follows a late cycle
+  CycleSlot slot;
+  slot.flags = late_ ? fault::kDeadlineMissed : 0u;  // this sample follows a late cycle
+  slot.skipped = pending_skip_;
   late_ = false;
-  return flags;
+  pending_skip_ = 0;
+  // Loop time of this cycle, (index - first) Ts, against the wall time since the first deadline.
+  const double drift =
+      (wake_ - first_deadline_) * 1e-9 - static_cast<double>(index + slot.skipped - first_index_) * config_.sample_period;
+  drift_.store(drift, std::memory_order_relaxed);
+  if (drift > drift_max_.load(std::memory_order_relaxed)) drift_max_.store(drift, std::memory_order_relaxed);
+  return slot;
 }
 
 void RealtimePacer::cycleDone() noexcept {
-  const std::int64_t done = monotonicNanoseconds();
+  const std::int64_t done = clock_.now();
   const double execution = (done - wake_) * 1e-9;
   if (execution > execution_max_.load(std::memory_order_relaxed)) {
     execution_max_.store(execution, std::memory_order_relaxed);
   }
   deadline_ += period_ns_;
   if (done > deadline_) {
-    // This cycle ended after the next deadline: a miss. Deadlines that passed entirely are skipped (not
-    // run in a burst), each counted as missed; the sample index stays contiguous.
+    // This cycle ended after the next deadline: a miss. Deadlines that passed entirely are not run in a
+    // burst: the next cycle runs for the latest deadline that has passed (at once, late by less than a
+    // period), each deadline in between counted as missed. With the skip policy its index is that
+    // deadline's grid slot (the skipped slots are counted); with contiguous it is index + 1.
     std::uint64_t missed = 1;
     if (done > deadline_ + period_ns_) {
       const std::int64_t skip = (done - deadline_) / period_ns_;
       deadline_ += skip * period_ns_;
       missed += static_cast<std::uint64_t>(skip);
+      if (config_.on_missed_deadline == MissedDeadlinePolicy::kSkip) {
+        pending_skip_ = static_cast<std::uint64_t>(skip);
+        skipped_.fetch_add(pending_skip_, std::memory_order_relaxed);
+      }
     }
     missed_.fetch_add(missed, std::memory_order_relaxed);
     late_ = true;
@@ -92,6 +110,8 @@ TimingStatistics RealtimePacer::timing() const {
   t.period_error_p99 = period_error_histogram_.quantile(0.99);
   t.period_error_p999 = period_error_histogram_.quantile(0.999);
   t.execution_max = execution_max_.load(std::memory_order_relaxed);
+  t.drift = drift_.load(std::memory_order_relaxed);
+  t.drift_max = drift_max_.load(std::memory_order_relaxed);
   t.sched_fifo = setup_.sched_fifo;
   t.memory_locked = setup_.memory_locked;
   return t;
@@ -104,13 +124,13 @@ void LockstepPacer::begin(std::uint64_t first_index) noexcept {
   first_index_ = first_index;
 }
 
-std::uint32_t LockstepPacer::waitForCycle(std::uint64_t index) noexcept {
+CycleSlot LockstepPacer::waitForCycle(std::uint64_t index) noexcept {
   if (config_.lockstep_max_speed > 0.0 && ((index - first_index_) & 63u) == 0) {
     const double sim_elapsed = (index - first_index_) * config_.sample_period;
     const auto target = start_ns_ + static_cast<std::int64_t>(sim_elapsed / config_.lockstep_max_speed * 1e9);
     if (monotonicNanoseconds() < target) DeadlineSleeper(0).sleepUntil(target);
   }
-  return 0;
+  return {};
 }
 
 bool LockstepPacer::waitOnFullRing() noexcept {

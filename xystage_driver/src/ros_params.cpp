@@ -48,6 +48,13 @@ void loadLoop(const Section& driver, LoopConfig& c) {
   rt.get("lock_memory", c.lock_memory);
   rt.get("cpu", c.cpu);
   rt.get("spin_margin", c.spin_margin);
+  std::string on_missed;
+  rt.get("on_missed_deadline", on_missed);
+  try {
+    c.on_missed_deadline = parseMissedDeadlinePolicy(on_missed);
+  } catch (const std::invalid_argument& e) {
+    rt.fail("on_missed_deadline", e.what());
+  }
 
   const Section safety = driver.child("safety", "loop.safety.");
   safety.get("slew_rate", c.safety.slew_rate);

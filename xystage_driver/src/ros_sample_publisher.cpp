@@ -4,6 +4,7 @@
 #include <sensor_msgs/JointState.h>
 #include <xystage_msgs/StageState.h>
 
+#include <algorithm>
 #include <utility>
 
 #include "xystage_driver/sample.h"
@@ -15,6 +16,14 @@ namespace {
 // in roscpp's outgoing queue (the test checks the recorded indices for gaps).
 constexpr std::uint32_t kBlockQueue = 5000;
 constexpr std::uint32_t kStateQueue = 1000;
+
+/// Sample `s` is the first at or after a multiple of `decimation` (also when the loop skipped that multiple).
+bool due(const Sample& s, std::uint32_t decimation) {
+  if (decimation == 0) return false;
+  if (s.index == 0) return true;
+  const std::uint64_t previous = s.index - 1 - std::min<std::uint64_t>(s.skipped_before, s.index - 1);
+  return s.index % decimation == 0 || previous / decimation != s.index / decimation;
+}
 }  // namespace
 
 RosSamplePublisher::RosSamplePublisher(ros::NodeHandle& nh, const PublishConfig& config, const LoopHost& loop,
@@ -33,6 +42,7 @@ void RosSamplePublisher::startBlock(const Sample& first, std::uint64_t lost_befo
   block_->first_index = first.index;
   block_->sample_period = loop_.samplePeriod();
   block_->lost_before = lost_before;
+  block_->skipped_before = first.skipped_before;
   const std::size_t n = config_.samples_per_block;
   for (auto* v : {&block_->reference_x, &block_->reference_y, &block_->position_x, &block_->position_y,
                   &block_->command_x, &block_->command_y, &block_->feedforward_x, &block_->feedforward_y}) {
@@ -70,12 +80,13 @@ void RosSamplePublisher::onSamples(const Sample* samples, std::size_t count, std
   if (lost_before > 0) flush();  // a loss ends the contiguous block; the next one reports it
   for (std::size_t i = 0; i < count; ++i) {
     const Sample& s = samples[i];
+    if (s.skipped_before > 0) flush();  // a skip ends the block too (a block's indices are contiguous)
     if (!block_) startBlock(s, i == 0 ? lost_before : 0);
     append(s);
     if (block_->count >= config_.samples_per_block) flush();
-    if (config_.state_decimation > 0 && s.index % config_.state_decimation == 0) publishState(s);
-    if (config_.joint_decimation > 0 && s.index % config_.joint_decimation == 0) publishJoints(s);
-    if (config_.clock_decimation > 0 && s.index % config_.clock_decimation == 0) publishClock(s);
+    if (due(s, config_.state_decimation)) publishState(s);
+    if (due(s, config_.joint_decimation)) publishJoints(s);
+    if (due(s, config_.clock_decimation)) publishClock(s);
   }
 }
 
@@ -99,6 +110,7 @@ void RosSamplePublisher::publishState(const Sample& s) {
   const LoopStatistics stats = loop_.statistics();
   m->missed_deadlines = stats.missed_deadlines;
   m->lost_samples = stats.lost_samples;
+  m->skipped_samples = stats.skipped_samples;
   if (active_goal_) m->active_goal = active_goal_(s.index);
   state_pub_.publish(m);
 }

@@ -13,7 +13,8 @@ std::string describeFaultFlags(std::uint32_t flags) {
       {fault::kCommandNan, "COMMAND_NAN"},         {fault::kDeviceError, "DEVICE_ERROR"},
       {fault::kOscillation, "OSCILLATION"},        {fault::kSaturatedX, "SATURATED_X"},
       {fault::kSaturatedY, "SATURATED_Y"},         {fault::kSlewLimited, "SLEW_LIMITED"},
-      {fault::kDeadlineMissed, "DEADLINE_MISSED"}, {fault::kSafeState, "SAFE_STATE"}};
+      {fault::kDeadlineMissed, "DEADLINE_MISSED"}, {fault::kSamplesSkipped, "SAMPLES_SKIPPED"},
+      {fault::kSafeState, "SAFE_STATE"}};
   std::string out;
   for (const auto& [bit, name] : kNames) {
     if (flags & bit) out += (out.empty() ? "" : "|") + std::string(name);

@@ -18,13 +18,20 @@ bool SampleDrain::push(const Sample& sample) noexcept {
   Entry entry;
   entry.sample = sample;
   entry.lost_before = pending_lost_;
+  if (pending_skipped_ > 0) {
+    const std::uint64_t skipped = entry.sample.skipped_before + pending_skipped_;
+    entry.sample.skipped_before = static_cast<std::uint32_t>(std::min<std::uint64_t>(skipped, 0xffffffffu));
+    entry.sample.flags |= fault::kSamplesSkipped;
+  }
   if (!ring_.push(entry)) return false;
   pending_lost_ = 0;
+  pending_skipped_ = 0;
   return true;
 }
 
-void SampleDrain::drop() noexcept {
+void SampleDrain::drop(const Sample& sample) noexcept {
   ++pending_lost_;
+  pending_skipped_ += sample.skipped_before;
   lost_.fetch_add(1, std::memory_order_relaxed);
 }
 
@@ -57,9 +64,9 @@ std::size_t SampleDrain::drainOnce() {
   std::size_t begin = 0;
   while (begin < n) {
     // A run starts at `begin` (carrying its lost_before) and ends before the next entry that reports a
-    // loss, so each observer call is a contiguous run of indices.
+    // loss or a skip, so each observer call is a contiguous run of indices.
     std::size_t end = begin + 1;
-    while (end < n && entries_[end].lost_before == 0) ++end;
+    while (end < n && entries_[end].lost_before == 0 && entries_[end].sample.skipped_before == 0) ++end;
     for (std::size_t i = begin; i < end; ++i) samples_[i - begin] = entries_[i].sample;
     for (SampleObserver* observer : observers_) {
       observer->onSamples(samples_.data(), end - begin, entries_[begin].lost_before);

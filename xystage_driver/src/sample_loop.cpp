@@ -78,8 +78,8 @@ void SampleLoop::loopThread() {
       if (!core_.stopRampActive()) core_.beginStopRamp();
       if (core_.stopRampDone()) break;
     }
-    const std::uint32_t pacing_flags = pacer_->waitForCycle(core_.index());
-    handOff(core_.cycle(pacing_flags));
+    const CycleSlot slot = pacer_->waitForCycle(core_.index());
+    handOff(core_.cycle(slot.flags, slot.skipped));
     pacer_->cycleDone();
   }
   core_.releaseLaw();
@@ -90,7 +90,7 @@ void SampleLoop::loopThread() {
 void SampleLoop::handOff(const Sample& sample) noexcept {
   while (!drain_.push(sample)) {
     if (!pacer_->waitOnFullRing()) {
-      drain_.drop();
+      drain_.drop(sample);
       return;
     }
   }
@@ -169,6 +169,7 @@ LoopStatistics SampleLoop::statistics() const {
   LoopStatistics s;
   s.samples = core_.samples();
   s.missed_deadlines = pacer_->missedDeadlines();
+  s.skipped_samples = pacer_->skippedSamples();
   s.lost_samples = drain_.lost();
   s.fault_flags = core_.faultFlags();
   s.sample_period = core_.config().sample_period;

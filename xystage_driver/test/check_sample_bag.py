@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """rostest: waits for the bag written by `rosbag record` of /xystage/samples, then checks with the rosbag
-API that it holds at least `min_duration` s of samples with no gap in the loop indices."""
+API that it holds at least `min_duration` s of samples with no gap in the loop indices (indices the real-time
+loop skipped on purpose, announced by skipped_before and SAMPLES_SKIPPED, are not gaps)."""
 import os
 import sys
 import time
@@ -9,6 +10,7 @@ import unittest
 import rosbag
 import rospy
 import rostest
+from xystage_msgs.msg import FaultFlags
 
 PKG = 'xystage_driver'
 
@@ -36,6 +38,7 @@ class SampleBagTest(unittest.TestCase):
         blocks = 0
         samples = 0
         first_index = None
+        skipped_total = 0
         expected = None
         period = None
         with rosbag.Bag(self.bag_path) as bag:
@@ -44,9 +47,15 @@ class SampleBagTest(unittest.TestCase):
                     first_index = msg.first_index
                     expected = msg.first_index
                     period = msg.sample_period
-                self.assertEqual(msg.first_index, expected,
-                                 'gap before block %d: expected index %d, got %d (%d samples missing)'
-                                 % (blocks, expected, msg.first_index, msg.first_index - expected))
+                # Indices the real-time loop skipped on purpose (wall-clock grid) are announced by the block
+                # after them (skipped_before, SAMPLES_SKIPPED on its first sample) and are not missing.
+                skipped = getattr(msg, 'skipped_before', 0)
+                if skipped:
+                    self.assertTrue(msg.flags[0] & FaultFlags.SAMPLES_SKIPPED,
+                                    'block %d: skipped_before %d without SAMPLES_SKIPPED' % (blocks, skipped))
+                self.assertEqual(msg.first_index, expected + skipped,
+                                 'gap before block %d: expected index %d (+ %d skipped), got %d (%d samples missing)'
+                                 % (blocks, expected, skipped, msg.first_index, msg.first_index - expected - skipped))
                 self.assertEqual(msg.lost_before, 0, 'block %d reports %d lost samples' % (blocks, msg.lost_before))
                 for name in ('reference_x', 'reference_y', 'position_x', 'position_y', 'command_x', 'command_y',
                              'feedforward_x', 'feedforward_y', 'mode_x', 'mode_y', 'flags'):
@@ -56,13 +65,14 @@ class SampleBagTest(unittest.TestCase):
                 self.assertAlmostEqual(msg.header.stamp.to_sec(), msg.first_index * msg.sample_period, delta=1e-6)
                 expected = msg.first_index + msg.count
                 samples += msg.count
+                skipped_total += skipped
                 blocks += 1
         self.assertIsNotNone(first_index, 'the bag holds no /xystage/samples message')
         if self.first_index >= 0:
             self.assertEqual(first_index, self.first_index, 'the bag should start at sample %d' % self.first_index)
-        duration = samples * period
-        rospy.loginfo('bag: %d blocks, %d contiguous samples from index %d (%.3f s of loop time)',
-                      blocks, samples, first_index, duration)
+        duration = (samples + skipped_total) * period
+        rospy.loginfo('bag: %d blocks, %d contiguous samples (%d indices skipped on purpose) from index %d '
+                      '(%.3f s of loop time)', blocks, samples, skipped_total, first_index, duration)
         self.assertGreaterEqual(duration, self.min_duration,
                                 'only %.3f s of samples recorded, wanted %.1f s' % (duration, self.min_duration))
         os.remove(self.bag_path)

@@ -74,7 +74,7 @@ class RecordingLaw : public ControlLaw {
   AxisArray start_command{};
 };
 
-/// Collects every sample; checks contiguity including reported losses.
+/// Collects every sample; checks contiguity including reported losses and skips (an unexplained jump is a gap).
 class CollectingObserver : public SampleObserver {
  public:
   void onSamples(const Sample* samples, std::size_t count, std::uint64_t lost_before) override {
@@ -83,14 +83,15 @@ class CollectingObserver : public SampleObserver {
     ++calls;
     lost += lost_before;
     for (std::size_t i = 0; i < count; ++i) {
-      const std::uint64_t expected = next_index + (i == 0 ? lost_before : 0);
+      skipped += samples[i].skipped_before;
+      const std::uint64_t expected = next_index + (i == 0 ? lost_before : 0) + samples[i].skipped_before;
       if (samples[i].index != expected) ++gaps;
       next_index = samples[i].index + 1;
       received.push_back(samples[i]);
     }
   }
   std::vector<Sample> received;
-  std::uint64_t next_index = 0, lost = 0, gaps = 0;
+  std::uint64_t next_index = 0, lost = 0, gaps = 0, skipped = 0;
   int calls = 0;
   double sleep_first_call_s = 0.0;
 };

@@ -291,6 +291,56 @@ TEST(SteppedLoop, SteppedRunDeliversEverySampleInOrderThroughASmallRing) {
   loop.stop();
 }
 
+namespace {
+/// Remembers what the loop told it at each update.
+class TimingLaw final : public ControlLaw {
+ public:
+  void starting(const Measurement&, const AxisArray&) noexcept override {}
+  void update(const Measurement& m, double period, ControlOutput& out) noexcept override {
+    indices.push_back(m.index);
+    skipped.push_back(m.skipped);
+    periods.push_back(period);
+    out.command = {1.0, 1.0};
+    out.mode = {ControllerMode::kFeedback, ControllerMode::kFeedback};
+  }
+  void stopping(const Measurement&) noexcept override {}
+  std::vector<std::uint64_t> indices;
+  std::vector<std::uint32_t> skipped;
+  std::vector<double> periods;
+};
+}  // namespace
+
+TEST(LoopCore, SkippedSlotsAdvanceTheIndexAndTheLawSeesTheElapsedTime) {
+  // Given a law attached, When the pacer asks the core to skip 3 slots before a cycle (the wall-clock grid after
+  // a late cycle), Then that sample's index and time jump by 4 periods, it carries SAMPLES_SKIPPED and
+  // skipped_before 3 (and the pacer's DEADLINE_MISSED), the law gets period 4 Ts and skipped 3, and the next
+  // cycle is back to one period.
+  SimulatedStage stage(SimulatorConfig{});
+  stage.open(nullptr);
+  LoopCore core(stage, manualConfig());
+  TimingLaw law;
+  LawSlot::Ticket ticket = 0;
+  ASSERT_TRUE(core.slot().post(LawSlot::Kind::kAttach, &law, &ticket));
+  for (int k = 0; k < 5; ++k) core.cycle();
+  const Sample jumped = core.cycle(fault::kDeadlineMissed, 3);
+  EXPECT_EQ(jumped.index, 8u);
+  EXPECT_NEAR(jumped.time, 8 * kTs, 1e-15);
+  EXPECT_EQ(jumped.skipped_before, 3u);
+  EXPECT_TRUE(jumped.flags & fault::kSamplesSkipped);
+  EXPECT_TRUE(jumped.flags & fault::kDeadlineMissed);
+  const Sample next = core.cycle();
+  EXPECT_EQ(next.index, 9u);
+  EXPECT_EQ(next.skipped_before, 0u);
+  EXPECT_FALSE(next.flags & (fault::kSamplesSkipped | fault::kDeadlineMissed));
+  EXPECT_EQ(core.samples(), 10u) << "one past the latest index";
+  ASSERT_EQ(law.indices.size(), 7u);
+  EXPECT_EQ(law.indices[5], 8u);
+  EXPECT_EQ(law.skipped[5], 3u);
+  EXPECT_NEAR(law.periods[5], 4 * kTs, 1e-15);
+  EXPECT_NEAR(law.periods[6], kTs, 1e-15);
+  EXPECT_NEAR(law.periods[4], kTs, 1e-15);
+}
+
 TEST(SteppedLoop, ClosedLoopRunWithTheSameSeedIsSampleExact) {
   // Attachment is sample-exact in a stepped loop (in threaded pacings it depends on when the caller runs).
   auto manual = [](std::uint64_t seed) {
@@ -326,6 +376,8 @@ TEST(SteppedLoop, RealTimePathDoesNotAllocate) {
   g_allocations.store(0);
   g_count_allocations.store(true);
   loop.runSamples(5000);
+  loop.core().cycle(fault::kDeadlineMissed, 3);  // a cycle after skipped slots (wall-clock grid)
+  loop.runSamples(100);
   g_count_allocations.store(false);
   EXPECT_EQ(g_allocations.load(), 0u);
 }

@@ -74,6 +74,7 @@ TEST(RosParams, ShippedConfigurationLoadsToTheDocumentedValues) {
   EXPECT_NEAR(c.loop.safety.position_max[kAxisX], 41e-6 + 2e-6, 1e-15);
   EXPECT_NEAR(c.loop.safety.voltage_max[kAxisY], 10.0, 1e-12);
   EXPECT_NEAR(c.loop.spin_margin, 3e-5, 1e-15);
+  EXPECT_EQ(c.loop.on_missed_deadline, MissedDeadlinePolicy::kSkip);
   EXPECT_NEAR(c.loop.stop_ramp_time, 0.5, 1e-12);
   EXPECT_EQ(c.simulator.seed, 1u);
   EXPECT_NEAR(c.simulator.hysteresis.loop_width, 0.12, 1e-12);
@@ -127,6 +128,13 @@ TEST(RosParams, WrongListLengthIsNamed) {
   const std::string e = loadError();
   EXPECT_NE(e.find("/params_test/stage/travel_max ("), std::string::npos) << e;
   EXPECT_NE(e.find("stage.yaml): must be a list of 2 numbers, got 3"), std::string::npos) << e;
+}
+
+TEST(RosParams, UnknownMissedDeadlinePolicyIsNamedWithTheAllowedValues) {
+  ScopedParam p("driver/realtime/on_missed_deadline", std::string("catch_up"));
+  const std::string e = loadError();
+  EXPECT_NE(e.find("/params_test/driver/realtime/on_missed_deadline ("), std::string::npos) << e;
+  EXPECT_NE(e.find("'skip' or 'contiguous', got 'catch_up'"), std::string::npos) << e;
 }
 
 TEST(RosParams, ChangedSamplePeriodIsNamedWhenItCollidesWithTheSpinMargin) {

@@ -91,8 +91,9 @@ TEST(SampleLoop, RealtimeCountsLostSamplesAndTheObserverSeesTheGap) {
   const LoopStatistics stats = loop.statistics();
   EXPECT_GT(stats.lost_samples, 0u);
   EXPECT_EQ(observer.lost, stats.lost_samples) << "every loss is reported to the observer";
-  EXPECT_EQ(observer.gaps, 0u) << "indices are contiguous apart from the reported losses";
-  EXPECT_EQ(observer.received.size() + stats.lost_samples, stats.samples);
+  EXPECT_EQ(observer.gaps, 0u) << "indices are contiguous apart from the reported losses and skips";
+  EXPECT_EQ(observer.skipped, stats.skipped_samples) << "every skip is reported to the observer";
+  EXPECT_EQ(observer.received.size() + stats.lost_samples + stats.skipped_samples, stats.samples);
   EXPECT_GT(loop.timing().cycles, 0u);
 }
 
@@ -149,29 +150,51 @@ TEST(SampleLoop, InjectedOverrunIsCountedAsMissedDeadlinesAndFlaggedOnTheSamples
   // Given real-time pacing, When every cycle of 100 samples busy-waits 120 us (> 2 periods), Then each of
   // them ends after its next deadline: at least 100 misses, skipped periods not run in a burst, and the
   // samples after a late cycle carry DEADLINE_MISSED. (A logical consequence, not a timing limit.)
-  SimulatedStage simulator(SimulatorConfig{});
-  simulator.open(nullptr);
-  FaultInjectingDevice stage(simulator, kTs);  // as the driver builds the simulator backend
-  LoopConfig config;
-  config.pacing = Pacing::kRealtime;
-  config.realtime_priority = false;
-  config.lock_memory = false;
-  SampleLoop loop(stage, config);
-  CollectingObserver observer;
-  loop.addSampleObserver(&observer);
-  ASSERT_TRUE(loop.start(nullptr));
-  ASSERT_TRUE(loop.waitForSamples(200, 30.0));
-  std::string why;
-  ASSERT_TRUE(stage.injectFault({FaultKind::kLoopOverrun, 0, 120e-6, 100}, &why)) << why;
-  const std::uint64_t injected_at = loop.statistics().samples;
-  ASSERT_TRUE(loop.waitForSamples(injected_at + 400, 30.0));
-  loop.stop();
-  EXPECT_GE(loop.statistics().missed_deadlines, 100u);
-  std::uint64_t flagged = 0;
-  for (const Sample& s : observer.received) flagged += (s.flags & fault::kDeadlineMissed) ? 1 : 0;
-  EXPECT_GE(flagged, 100u);
-  EXPECT_EQ(observer.gaps, 0u) << "skipped deadlines do not skip sample indices";
-  EXPECT_GE(loop.timing().execution_max, 120e-6);
+  // With on_missed_deadline = skip each overrun also skips >= 1 index (the wall-clock grid), reported on the
+  // next sample (SAMPLES_SKIPPED, skipped_before) and not as a loss; with contiguous no index is skipped.
+  for (MissedDeadlinePolicy policy : {MissedDeadlinePolicy::kSkip, MissedDeadlinePolicy::kContiguous}) {
+    SCOPED_TRACE(missedDeadlinePolicyName(policy));
+    SimulatedStage simulator(SimulatorConfig{});
+    simulator.open(nullptr);
+    FaultInjectingDevice stage(simulator, kTs);  // as the driver builds the simulator backend
+    LoopConfig config;
+    config.pacing = Pacing::kRealtime;
+    config.realtime_priority = false;
+    config.lock_memory = false;
+    config.on_missed_deadline = policy;
+    SampleLoop loop(stage, config);
+    CollectingObserver observer;
+    loop.addSampleObserver(&observer);
+    ASSERT_TRUE(loop.start(nullptr));
+    ASSERT_TRUE(loop.waitForSamples(200, 30.0));
+    std::string why;
+    ASSERT_TRUE(stage.injectFault({FaultKind::kLoopOverrun, 0, 120e-6, 100}, &why)) << why;
+    const std::uint64_t injected_at = loop.statistics().samples;
+    ASSERT_TRUE(loop.waitForSamples(injected_at + 400, 30.0));
+    loop.stop();
+    const LoopStatistics stats = loop.statistics();
+    EXPECT_GE(stats.missed_deadlines, 100u);
+    std::uint64_t flagged = 0, skip_flags = 0, skip_flag_mismatch = 0;
+    for (const Sample& s : observer.received) {
+      flagged += (s.flags & fault::kDeadlineMissed) ? 1 : 0;
+      skip_flags += (s.flags & fault::kSamplesSkipped) ? 1 : 0;
+      skip_flag_mismatch += ((s.flags & fault::kSamplesSkipped) != 0) != (s.skipped_before > 0) ? 1 : 0;
+    }
+    EXPECT_GE(flagged, 100u);
+    EXPECT_EQ(observer.gaps, 0u) << "every index jump is a reported skip or loss";
+    EXPECT_EQ(skip_flag_mismatch, 0u) << "SAMPLES_SKIPPED is set exactly on the samples after a skip";
+    EXPECT_EQ(observer.skipped, stats.skipped_samples);
+    if (policy == MissedDeadlinePolicy::kSkip) {
+      EXPECT_GE(stats.skipped_samples, 100u) << "each 120 us cycle lets at least one whole period pass";
+      EXPECT_GE(skip_flags, 100u);
+      EXPECT_LE(stats.skipped_samples, stats.missed_deadlines) << "a skipped slot is a missed deadline";
+    } else {
+      EXPECT_EQ(stats.skipped_samples, 0u);
+      EXPECT_EQ(skip_flags, 0u);
+    }
+    EXPECT_EQ(observer.received.size() + stats.lost_samples + stats.skipped_samples, stats.samples);
+    EXPECT_GE(loop.timing().execution_max, 120e-6);
+  }
 }
 
 TEST(SampleLoop, RejectsBadConfigurationAndClosedDevice) {

@@ -14,5 +14,8 @@ uint32 SLEW_LIMITED=1024       # a command was slew-rate limited this sample (no
 uint32 DEADLINE_MISSED=2048    # this sample's deadline was missed (real-time pacing only; not a fault)
 uint32 CONTROLLER_LOST=4096    # StageState only: the control law that was attached went away (controller unloaded);
                               # the driver holds or ramps to rest (driver ~controller_loss; not a fault)
+uint32 SAMPLES_SKIPPED=8192    # the first sample after the loop index jumped to the wall-clock grid (real-time pacing,
+                              # driver ~realtime/on_missed_deadline: skip): SampleBlock.skipped_before slots were not
+                              # run; an intended gap, not a loss (not a fault)
 uint32 SAFE_STATE=65536        # output held in the safe state until a reset is requested
 uint32 flags

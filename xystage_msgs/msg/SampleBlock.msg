@@ -1,12 +1,15 @@
 # A contiguous run of full-rate loop samples, published so that a rosbag holds every 50 us sample.
 # Sample k of the block has loop index first_index + k and time header.stamp + k * sample_period.
-# Consecutive blocks are contiguous: next.first_index == this.first_index + count, unless samples were
-# lost (then lost_before counts them, and the gap is visible in the indices).
+# Consecutive blocks are contiguous: next.first_index == this.first_index + count + next.lost_before +
+# next.skipped_before. lost_before counts samples dropped on the way (a loss); skipped_before counts grid slots
+# the real-time loop did not run after a late cycle (intended: the index stays on the wall-clock grid; the
+# block's first sample then carries FaultFlags.SAMPLES_SKIPPED).
 std_msgs/Header header        # stamp: loop time of the first sample in the block
 uint64 first_index            # loop index of the first sample
 float64 sample_period         # s
 uint32 count                  # number of samples in every array below
 uint64 lost_before            # samples dropped between the previous block and this one (0 when lossless)
+uint64 skipped_before         # loop indices skipped (not run) right before this block's first sample (0 in lockstep)
 float64[] reference_x         # m
 float64[] reference_y         # m
 float64[] position_x          # m, measured

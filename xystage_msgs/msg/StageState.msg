@@ -13,4 +13,5 @@ bool[2] saturated             # command clamped to the voltage range in this sam
 uint32 fault_flags            # FaultFlags bitmask; SAFE_STATE set while the output is held safe
 uint64 missed_deadlines       # since the loop started
 uint64 lost_samples           # samples that could not be handed to the publisher (real-time pacing) since start
+uint64 skipped_samples        # loop indices skipped to stay on the wall-clock grid after late cycles, since start
 string active_goal            # id of the trajectory goal being executed, empty when idle

@@ -380,6 +380,34 @@ class SyntheticBagTest(unittest.TestCase):
         self.assertIn("outside the travel", rejected["problems"])
         self.assertEqual(len([n for n in os.listdir(directory) if n.endswith(".csv")]), len(self.analyses))   # no file for the rejected goal, plus the summary
 
+    def test_skipped_indices_are_intended_and_lost_ones_are_gaps(self):
+        # Given blocks 0..99, then 103..199 with skipped_before 3 (the real-time loop's wall-clock grid), then
+        # 205..299 with lost_before 2 and skipped_before 3 (a drop hands its skip on), When read as a series,
+        # Then the skips are intended (not gaps), a window across them is complete, and only the 2 lost are a gap.
+        from xystage_msgs.msg import FaultFlags, SampleBlock
+        from xystage_bringup.samples import SampleSeries
+
+        def block(first, last, lost=0, skipped=0):
+            b = SampleBlock(first_index=first, sample_period=syn.TS, count=last - first + 1, lost_before=lost,
+                            skipped_before=skipped)
+            n = b.count
+            for name in ("reference_x", "reference_y", "position_x", "position_y", "command_x", "command_y",
+                         "feedforward_x", "feedforward_y"):
+                setattr(b, name, [0.0] * n)
+            b.mode_x, b.mode_y = bytes(n), bytes(n)
+            b.flags = [FaultFlags.SAMPLES_SKIPPED if skipped and i == 0 else 0 for i in range(n)]
+            return b
+
+        series = SampleSeries.from_blocks([block(0, 99), block(103, 199, skipped=3), block(205, 299, 2, 3)])
+        self.assertEqual([(s.first, s.count) for s in series.skips], [(100, 3), (202, 3)])
+        self.assertEqual(series.skipped, 6)
+        self.assertEqual([(g.first_missing, g.count, g.reported_lost) for g in series.gaps], [(200, 2, 2)])
+        window = series.window(50, 150)
+        self.assertEqual(len(window), 101 - 3)
+        self.assertAlmostEqual(window.t[-1], 100 * syn.TS, delta=1e-12)   # time is the index: wall time
+        with self.assertRaisesRegex(ValueError, "2 missing"):
+            series.window(150, 250)
+
 
 if __name__ == "__main__":
     import rostest

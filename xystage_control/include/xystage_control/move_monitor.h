@@ -26,7 +26,7 @@ struct MoveResult {
   std::uint64_t window_last_index = 0;
   double window_start = 0.0;  ///< s from the start of the trajectory proper
   double window_end = 0.0;    ///< s
-  std::uint64_t sample_count = 0;
+  std::uint64_t sample_count = 0;  ///< samples in the window (indices skipped by the real-time loop not counted)
   std::uint64_t samples_seen = 0;  ///< of the whole move
   std::uint64_t lost_samples = 0;
   AxisArray max_tracking_error{};
@@ -70,6 +70,7 @@ class MoveRecord {
   bool started_ = false;
   bool in_window_ = false;
   std::uint64_t window_first_ = 0, window_last_ = 0;
+  std::uint64_t window_seen_ = 0;  // samples in the window (fewer than its index span when the loop skipped slots)
   std::array<ErrorAccumulator, 2> tracking_{};
   ErrorAccumulator contour_;
   AxisArray latest_error_{};

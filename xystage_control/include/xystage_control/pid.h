@@ -78,7 +78,11 @@ class AxisPid {
 
   /// One sample of Eq. (44): u = u_ff + Kp e + I + D, I += Ki Ts e, D on -measurement, filtered; saturated
   /// to [output_min, output_max] with the configured anti-windup. Non-finite inputs hold the last output.
-  PidTerms update(double reference, double measured, double feedforward) noexcept;
+  /// `periods` > 1: this sample comes that many periods after the previous one (the real-time loop skipped
+  /// slots to stay on the wall-clock grid): the integral, the derivative's difference quotient and the
+  /// anti-windup run over periods * Ts, so that each keeps its time scale in wall time; the notch filters
+  /// take one step (they are sample-time filters; a skip detunes them for that one step). 0 counts as 1.
+  PidTerms update(double reference, double measured, double feedforward, std::uint32_t periods = 1) noexcept;
 
   const PidParameters& parameters() const { return p_; }
   double integral() const { return integral_; }

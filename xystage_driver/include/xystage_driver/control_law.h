@@ -17,15 +17,19 @@ class ControlLaw {
   /// command written, so that the law can start bumplessly from where the stage is.
   virtual void starting(const Measurement& measurement, const AxisArray& last_command) noexcept = 0;
 
-  /// Compute this sample's output. `period` is the loop's nominal sample period in s.
+  /// Compute this sample's output. `period` (s) is the loop time since the previous sample: the nominal
+  /// sample period, or (1 + measurement.skipped) times it after the loop skipped grid slots (real-time
+  /// pacing, on_missed_deadline = skip). A law whose reference is a function of the index advances it by
+  /// the same 1 + skipped samples.
   virtual void update(const Measurement& measurement, double period, ControlOutput& output) noexcept = 0;
 
   /// Called on the loop thread when the loop enters its safe state or the law is detached.
   virtual void stopping(const Measurement& measurement) noexcept = 0;
 };
 
-/// Receives full-rate samples on the non-real-time drain thread, in index order, without gaps
-/// other than the ones reported through `lost_before`.
+/// Receives full-rate samples on the non-real-time drain thread, in index order, in calls of contiguous
+/// indices. Between calls the index jumps by `lost_before` (samples dropped: a loss) plus the first
+/// sample's `skipped_before` (slots the real-time loop skipped to stay on the wall-clock grid: intended).
 class SampleObserver {
  public:
   virtual ~SampleObserver() = default;

@@ -15,6 +15,19 @@ enum class Pacing { kRealtime, kLockstep };
 Pacing parsePacing(const std::string& name);
 const char* pacingName(Pacing pacing);
 
+/// What the real-time loop does with its sample index after a cycle that ended more than a period late.
+enum class MissedDeadlinePolicy {
+  /// Stay on the wall-clock grid: the next cycle runs the grid slot of the time it starts, the slots that
+  /// passed are skipped (counted, and flagged kSamplesSkipped on the next sample). Loop time = wall time.
+  kSkip,
+  /// Keep the index contiguous: the next cycle runs index + 1, so loop time falls behind wall time by one
+  /// period per skipped slot.
+  kContiguous,
+};
+/// "skip", "contiguous"; throws std::invalid_argument naming the bad value otherwise.
+MissedDeadlinePolicy parseMissedDeadlinePolicy(const std::string& name);
+const char* missedDeadlinePolicyName(MissedDeadlinePolicy policy);
+
 /// Most large reversals the oscillation detector can be asked to count (its fixed-size history).
 constexpr std::uint32_t kMaxOscillationReversals = 64;
 
@@ -51,6 +64,7 @@ struct LoopConfig {
   bool lock_memory = true;              ///< mlockall (real-time pacing)
   int cpu = -1;                         ///< pin the loop thread to this CPU (-1 = no pinning)
   double spin_margin = 30.0e-6;         ///< s before each deadline at which sleeping stops and spinning starts
+  MissedDeadlinePolicy on_missed_deadline = MissedDeadlinePolicy::kSkip;  ///< real-time pacing only
   AxisArray initial_voltage{0.0, 0.0};  ///< V, command until someone gives another
   /// s: stop() first ramps the output linearly from the last command to rest_voltage over this time, the
   /// controller detached (a real stage is not left energised at whatever the last goal needed); 0 = stop at

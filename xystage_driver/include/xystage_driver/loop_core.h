@@ -5,7 +5,9 @@
 // A fault latches the safe state: the law is stopped and the output holds its last safe value until a reset
 // succeeds, after which an attached law is restarted (starting()) from where the stage is. The stop ramp
 // (StopRamp) replaces the output while the loop is stopping.
-// The loop's time is index * sample_period. Whoever runs cycle() (SampleLoop's loop thread, or a test's
+// The loop's time is index * sample_period. The index advances by one per cycle, or by 1 + skipped when the
+// pacer keeps the loop on the wall-clock grid after a late cycle (cycle()'s `skipped`): the law then gets
+// period = (1 + skipped) * sample_period and Measurement::skipped, the sample kSamplesSkipped. Whoever runs cycle() (SampleLoop's loop thread, or a test's
 // SteppedLoop on its own thread) is "the loop thread" for the methods marked so.
 #pragma once
 
@@ -32,9 +34,10 @@ class LoopCore {
 
   // ---- real-time safe: the loop thread only ----
 
-  /// Run sample index() and return it (valid until the next cycle). `pacing_flags` are or-ed into the
-  /// sample's flags (kDeadlineMissed when the previous cycle was late).
-  const Sample& cycle(std::uint32_t pacing_flags = 0) noexcept;
+  /// Run sample index() + skipped and return it (valid until the next cycle). `pacing_flags` are or-ed into
+  /// the sample's flags (kDeadlineMissed when the previous cycle was late); `skipped` > 0 (grid slots that
+  /// passed without a cycle) also sets kSamplesSkipped and Sample::skipped_before.
+  const Sample& cycle(std::uint32_t pacing_flags = 0, std::uint64_t skipped = 0) noexcept;
   /// Serve waiting requests against the latest cycle's measurement and live conditions (when no cycle
   /// will come soon: the loop is stepped by its caller, or not running).
   void serveRequests() noexcept;

@@ -19,8 +19,9 @@ namespace xystage_driver {
 
 /// Loop statistics readable from any thread (the implementation keeps them in atomics).
 struct LoopStatistics {
-  std::uint64_t samples = 0;           ///< samples run since start
-  std::uint64_t missed_deadlines = 0;  ///< real-time pacing only
+  std::uint64_t samples = 0;           ///< one past the latest index: samples run + skipped_samples
+  std::uint64_t missed_deadlines = 0;  ///< real-time pacing only: late samples + skipped slots
+  std::uint64_t skipped_samples = 0;   ///< indices skipped to stay on the wall-clock grid (real-time, skip policy)
   std::uint64_t lost_samples = 0;      ///< samples that could not be handed off (real-time pacing only)
   std::uint32_t fault_flags = 0;       ///< current fault:: bits (kSafeState while held safe)
   double sample_period = 0.0;          ///< s, nominal

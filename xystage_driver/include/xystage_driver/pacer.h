@@ -1,7 +1,10 @@
 // When the loop thread runs the next cycle, and what it does when the sample hand-off is full.
 //  * RealtimePacer: absolute deadlines t0 + k Ts (sleep, then spin the last `spin_margin`), asks for
 //    SCHED_FIFO and mlockall (warnings when refused), counts deadline misses (wholly missed periods are
-//    skipped, not run in a burst), measures period and wake-up latency; a full ring drops the sample.
+//    skipped, not run in a burst), measures period, wake-up latency and the drift of loop time from wall
+//    time; a full ring drops the sample. After a cycle that ended more than a period late, on_missed_deadline
+//    decides the next index: skip (the grid slot of the deadline the next cycle runs for: floor((now - t0) /
+//    Ts); the slots in between are skipped and counted) or contiguous (index + 1).
 //  * LockstepPacer: back-to-back, optionally no faster than `lockstep_max_speed` x real time; a full ring
 //    makes the loop wait (no sample is ever lost).
 // The pacers read the clock; the cycle they pace does not.
@@ -17,6 +20,33 @@
 
 namespace xystage_driver {
 
+/// Where the next cycle runs: what the pacer tells the loop before each cycle.
+struct CycleSlot {
+  std::uint32_t flags = 0;    ///< or-ed into the sample's flags (kDeadlineMissed after a late cycle)
+  std::uint64_t skipped = 0;  ///< grid slots to skip before this cycle (its index = the next one + skipped)
+};
+
+/// The clock a RealtimePacer reads and sleeps on; the system clock by default, a fake one in tests.
+class PacerClock {
+ public:
+  virtual ~PacerClock() = default;
+  /// ns, monotonic. Real-time safe.
+  virtual std::int64_t now() const noexcept = 0;
+  /// Returns no earlier than `deadline_ns`, with the wake time (ns). Real-time safe.
+  virtual std::int64_t sleepUntil(std::int64_t deadline_ns) const noexcept = 0;
+};
+
+/// CLOCK_MONOTONIC and a DeadlineSleeper.
+class SystemPacerClock final : public PacerClock {
+ public:
+  explicit SystemPacerClock(std::int64_t spin_margin_ns) : sleeper_(spin_margin_ns) {}
+  std::int64_t now() const noexcept override { return monotonicNanoseconds(); }
+  std::int64_t sleepUntil(std::int64_t deadline_ns) const noexcept override { return sleeper_.sleepUntil(deadline_ns); }
+
+ private:
+  DeadlineSleeper sleeper_;
+};
+
 /// Timing of the real-time pacing (zero in the other pacings).
 struct TimingStatistics {
   std::uint64_t cycles = 0;
@@ -27,6 +57,11 @@ struct TimingStatistics {
   double latency_p50 = 0.0, latency_p99 = 0.0, latency_p999 = 0.0, latency_max = 0.0;  ///< s
   double period_error_p50 = 0.0, period_error_p99 = 0.0, period_error_p999 = 0.0;      ///< s, |period - Ts|
   double execution_max = 0.0;  ///< s, longest read-update-write of one cycle
+  /// s, wall time minus loop time at the latest cycle: (wake - first deadline) - (index - first index) Ts.
+  /// Below one period plus the wake-up latency with on_missed_deadline = skip; grows by Ts per skipped slot
+  /// with contiguous.
+  double drift = 0.0;
+  double drift_max = 0.0;  ///< s, largest drift so far
   bool sched_fifo = false;
   bool memory_locked = false;
 };
@@ -41,14 +76,17 @@ class Pacer {
 
   // ---- real-time safe: the loop thread only ----
   virtual void begin(std::uint64_t first_index) noexcept = 0;
-  /// Wait until cycle `index` may run; returns flags for its sample (kDeadlineMissed after a late cycle).
-  virtual std::uint32_t waitForCycle(std::uint64_t index) noexcept = 0;
+  /// Wait until the next cycle may run; `index` is the loop's next index. Returns the flags for its sample
+  /// and how many indices to skip first (the cycle then runs index + skipped).
+  virtual CycleSlot waitForCycle(std::uint64_t index) noexcept = 0;
   virtual void cycleDone() noexcept {}
   /// The sample ring is full: true after waiting a little (try again), false to drop the sample.
   virtual bool waitOnFullRing() noexcept = 0;
 
   // ---- any thread ----
   virtual std::uint64_t missedDeadlines() const noexcept { return 0; }
+  /// Indices skipped to stay on the wall-clock grid (on_missed_deadline = skip).
+  virtual std::uint64_t skippedSamples() const noexcept { return 0; }
   virtual TimingStatistics timing() const { return {}; }
 };
 
@@ -57,27 +95,34 @@ std::unique_ptr<Pacer> makePacer(const LoopConfig& config);
 
 class RealtimePacer final : public Pacer {
  public:
-  explicit RealtimePacer(const LoopConfig& config);
+  /// `clock`: nullptr = the system clock (with config.spin_margin); else it must outlive the pacer.
+  explicit RealtimePacer(const LoopConfig& config, const PacerClock* clock = nullptr);
   std::vector<std::string> setUpThread() override;
   void begin(std::uint64_t first_index) noexcept override;
-  std::uint32_t waitForCycle(std::uint64_t index) noexcept override;
+  CycleSlot waitForCycle(std::uint64_t index) noexcept override;
   void cycleDone() noexcept override;
   bool waitOnFullRing() noexcept override { return false; }
   std::uint64_t missedDeadlines() const noexcept override { return missed_.load(std::memory_order_relaxed); }
+  std::uint64_t skippedSamples() const noexcept override { return skipped_.load(std::memory_order_relaxed); }
   TimingStatistics timing() const override;
 
  private:
   const LoopConfig config_;
   const std::int64_t period_ns_;
-  const DeadlineSleeper sleeper_;
+  const SystemPacerClock system_clock_;
+  const PacerClock& clock_;
   // loop thread
   std::int64_t deadline_ = 0, wake_ = 0, last_wake_ = 0;
-  bool late_ = false;  // the previous cycle missed its deadline
+  std::int64_t first_deadline_ = 0;
+  std::uint64_t first_index_ = 0;
+  bool late_ = false;               // the previous cycle missed its deadline
+  std::uint64_t pending_skip_ = 0;  // slots the next cycle skips (skip policy)
   double period_sum_ = 0.0, period_sq_sum_ = 0.0;
   std::uint64_t period_count_ = 0;
   // any thread
-  std::atomic<std::uint64_t> missed_{0};
+  std::atomic<std::uint64_t> missed_{0}, skipped_{0};
   std::atomic<double> period_mean_{0.0}, period_jitter_{0.0}, period_error_max_{0.0}, execution_max_{0.0};
+  std::atomic<double> drift_{0.0}, drift_max_{0.0};
   DurationHistogram latency_histogram_;
   DurationHistogram period_error_histogram_;
   RealtimeSetup setup_;  // written before the first cycle, read afterwards
@@ -87,7 +132,7 @@ class LockstepPacer final : public Pacer {
  public:
   explicit LockstepPacer(const LoopConfig& config) : config_(config) {}
   void begin(std::uint64_t first_index) noexcept override;
-  std::uint32_t waitForCycle(std::uint64_t index) noexcept override;
+  CycleSlot waitForCycle(std::uint64_t index) noexcept override;  ///< never skips
   bool waitOnFullRing() noexcept override;
 
  private:

@@ -35,6 +35,9 @@ constexpr std::uint32_t kSaturatedY = 1u << 9;
 constexpr std::uint32_t kSlewLimited = 1u << 10;
 constexpr std::uint32_t kDeadlineMissed = 1u << 11;
 constexpr std::uint32_t kControllerLost = 1u << 12;  // StageState only, set by the driver nodelet (not a fault)
+/// The first sample after a jump of the index to the wall-clock grid: Sample::skipped_before slots before it
+/// passed without a cycle (real-time pacing with on_missed_deadline = skip; intended, not lost; not a fault).
+constexpr std::uint32_t kSamplesSkipped = 1u << 13;
 constexpr std::uint32_t kSafeState = 1u << 16;
 /// Bits that are faults (put the loop into its safe state), as opposed to per-sample status.
 constexpr std::uint32_t kFaultMask =
@@ -47,6 +50,9 @@ struct Measurement {
   double time = 0.0;        ///< s, loop time of this sample (index * period in lockstep)
   AxisArray position{};     ///< m, measured end-effector position
   std::uint32_t flags = 0;  ///< fault bits seen by the safety layer before the law runs
+  /// Grid slots skipped just before this sample (real-time pacing after a late cycle, on_missed_deadline = skip;
+  /// always 0 in lockstep): index - previous index - 1. The time since the previous sample is (1 + skipped) Ts.
+  std::uint32_t skipped = 0;
 };
 
 /// What the control law hands back to the loop each cycle.
@@ -67,6 +73,9 @@ struct Sample {
   AxisArray feedforward{};  ///< V
   std::array<ControllerMode, kAxisCount> mode{ControllerMode::kOff, ControllerMode::kOff};
   std::uint32_t flags = 0;  ///< fault:: bits
+  /// Indices skipped just before this one (the wall-clock grid after a late cycle; kSamplesSkipped is set
+  /// when > 0). Intended gaps: a recording has index - previous index - 1 == skipped_before + lost samples.
+  std::uint32_t skipped_before = 0;
 };
 
 }  // namespace xystage_driver

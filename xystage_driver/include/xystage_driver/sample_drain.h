@@ -1,7 +1,9 @@
 // The hand-off of every Sample from the loop thread to the observers: a bounded lock-free SPSC ring that
 // the loop pushes into and a drain (its own thread, or the caller of drainOnce()) that delivers the
 // samples to the observers in contiguous runs of indices, each run carrying the number of samples lost
-// just before it (`lost_before`; only real-time pacing drops samples, when the ring is full).
+// just before it (`lost_before`; only real-time pacing drops samples, when the ring is full). A run also
+// ends where the loop skipped indices (Sample::skipped_before > 0); a dropped sample's skipped_before is
+// carried to the next sample handed over, so a skip is never hidden by a loss.
 #pragma once
 
 #include <atomic>
@@ -29,8 +31,9 @@ class SampleDrain {
 
   /// Hand `sample` over; false (nothing taken) when the ring is full.
   bool push(const Sample& sample) noexcept;
-  /// The sample that did not fit is dropped: counted, and reported with the next one that does.
-  void drop() noexcept;
+  /// `sample` did not fit and is dropped: counted, and reported with the next one that does (which also
+  /// takes over its skipped_before).
+  void drop(const Sample& sample) noexcept;
 
   // ---- not real-time safe ----
 
@@ -54,7 +57,8 @@ class SampleDrain {
   void drainThread();
 
   SpscRing<Entry> ring_;
-  std::uint64_t pending_lost_ = 0;  // producer only
+  std::uint64_t pending_lost_ = 0;     // producer only
+  std::uint64_t pending_skipped_ = 0;  // producer only: skipped_before of dropped samples
   std::atomic<std::uint64_t> lost_{0};
   std::atomic<bool> producer_finished_{false};
   std::mutex observers_mutex_;

@@ -246,6 +246,9 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
     for gap in samples.gaps:
         out.append(f"  GAP: {gap.count} samples missing from index {gap.first_missing} "
                    f"(driver reported {gap.reported_lost} lost)")
+    if samples.skips:
+        out.append(f"  {samples.skipped} indices skipped on purpose in {len(samples.skips)} places (real-time loop "
+                   f"kept on the wall-clock grid after late cycles; flagged SAMPLES_SKIPPED; not gaps)")
 
     unlabelled = [a for a in analyses if a.guessed and a.record.goal is not None]
     if unlabelled:
@@ -392,7 +395,7 @@ def repeatability_of(analyses: List[GoalAnalysis]) -> Optional[metrics.Repeatabi
 def summary(recording: Recording, analyses: List[GoalAnalysis]) -> dict:
     """Machine-readable numbers (SI) for tests and results/summary.json."""
     out = {"samples": len(recording.samples), "gaps": len(recording.samples.gaps),
-           "duplicates": recording.samples.duplicates, "goals": []}
+           "skipped": recording.samples.skipped, "duplicates": recording.samples.duplicates, "goals": []}
     for a in analyses:
         entry = {"kind": a.kind, "label": a.label, "description": a.description, "guessed": a.guessed,
                  "status": a.record.status_name, "problems": a.problems,

@@ -14,15 +14,27 @@ class Gap:
     first_missing: int
     count: int
     reported_lost: int        # what the block after the gap said in lost_before
+    reported_skipped: int = 0  # what it said in skipped_before (intended: the real-time loop's wall-clock grid)
+
+
+@dataclass
+class Skip:
+    """Indices [first, first + count) that the real-time loop skipped on purpose (on_missed_deadline: skip): the
+    block after them says so in skipped_before and its first sample carries FaultFlags.SAMPLES_SKIPPED."""
+    first: int
+    count: int
 
 
 class SampleSeries:
-    """Every recorded sample as numpy arrays indexed by position; `index` holds the loop index."""
+    """Every recorded sample as numpy arrays indexed by position; `index` holds the loop index. `gaps` are indices
+    missing without being reported as skipped (lost samples, or a broken recording); `skips` the intended ones."""
 
-    def __init__(self, index: np.ndarray, period: float, arrays: dict, gaps: List[Gap], duplicates: int):
+    def __init__(self, index: np.ndarray, period: float, arrays: dict, gaps: List[Gap], duplicates: int,
+                 skips: List[Skip] = None):
         self.index = index
         self.period = period
         self.gaps = gaps
+        self.skips = skips or []
         self.duplicates = duplicates
         for name in FIELDS:
             setattr(self, name, arrays[name])
@@ -33,6 +45,7 @@ class SampleSeries:
         chunks = {name: [] for name in FIELDS}
         indices = []
         gaps = []
+        skips = []
         duplicates = 0
         period = None
         expected = None
@@ -50,8 +63,16 @@ class SampleSeries:
             if expected is not None and first < expected:
                 duplicates += 1
                 continue
+            skipped = int(getattr(block, "skipped_before", 0))   # absent in bags from before the field
             if expected is not None and first > expected:
-                gaps.append(Gap(expected, first - expected, int(block.lost_before)))
+                # The skipped indices are the last ones before the block (a dropped sample hands its skip on).
+                intended = min(skipped, first - expected)
+                if intended:
+                    skips.append(Skip(first - intended, intended))
+                if first - expected > intended:
+                    gaps.append(Gap(expected, first - expected - intended, int(block.lost_before), skipped))
+            elif expected is None and skipped:
+                skips.append(Skip(first - skipped, skipped))
             expected = first + count
             indices.append(np.arange(first, first + count, dtype=np.int64))
             for name in FIELDS:
@@ -61,9 +82,18 @@ class SampleSeries:
                 chunks[name].append(np.asarray(values))
         if not indices:
             return cls(np.zeros(0, dtype=np.int64), period or 0.0,
-                       {name: np.zeros(0) for name in FIELDS}, gaps, duplicates)
+                       {name: np.zeros(0) for name in FIELDS}, gaps, duplicates, skips)
         arrays = {name: np.concatenate(chunks[name]) for name in FIELDS}
-        return cls(np.concatenate(indices), period, arrays, gaps, duplicates)
+        return cls(np.concatenate(indices), period, arrays, gaps, duplicates, skips)
+
+    @property
+    def skipped(self) -> int:
+        """Indices the loop skipped on purpose (wall-clock grid)."""
+        return sum(s.count for s in self.skips)
+
+    def skipped_within(self, first: int, last: int) -> int:
+        """How many of the indices first..last inclusive were skipped on purpose."""
+        return sum(max(0, min(last + 1, s.first + s.count) - max(first, s.first)) for s in self.skips)
 
     def __len__(self) -> int:
         return int(self.index.size)
@@ -77,14 +107,16 @@ class SampleSeries:
         return int(self.index[-1]) if self.index.size else -1
 
     def span(self, first: int, last: int) -> Tuple[int, int]:
-        """Array positions [start, stop) of loop indices first..last inclusive; raises when not recorded."""
+        """Array positions [start, stop) of loop indices first..last inclusive; raises when not recorded. Indices
+        the loop skipped on purpose are not missing (the window's time axis is the index: wall time)."""
         if self.index.size == 0 or first < self.first_index or last > self.last_index or last < first:
             raise ValueError(f"samples {first}..{last} are not in the recording "
                              f"({self.first_index}..{self.last_index})")
         start = int(np.searchsorted(self.index, first))
         stop = int(np.searchsorted(self.index, last, side="right"))
-        if stop - start != last - first + 1:
-            raise ValueError(f"samples {first}..{last} have {last - first + 1 - (stop - start)} missing")
+        missing = last - first + 1 - (stop - start)
+        if missing and missing != self.skipped_within(first, last):
+            raise ValueError(f"samples {first}..{last} have {missing - self.skipped_within(first, last)} missing")
         return start, stop
 
     def window(self, first: int, last: int) -> "SampleWindow":
