@@ -279,7 +279,7 @@ TEST(TrajectoryControlLaw, SkippedSlotsKeepTheMoveOnItsWallClockScheduleWithSane
   // the slots: far more than the 1-2 % of deadlines a loaded machine misses), Then each sample's reference is the
   // prepared reference at its index (the move advanced through the skipped slots, so it ends at the same index as
   // without skips), and the PID, integrating and differentiating over the elapsed 4 Ts, keeps the tracking error
-  // within 3x the error without skips and under 10 nm.
+  // under 1 nm RMS and 10 nm max.
   std::array<MoveResult, 2> results;
   for (int run = 0; run < 2; ++run) {
     LinearLoop loop = nominalLoop();
@@ -308,8 +308,11 @@ TEST(TrajectoryControlLaw, SkippedSlotsKeepTheMoveOnItsWallClockScheduleWithSane
     EXPECT_EQ(check.skipped > 0, run == 1) << "run " << run;
   }
   EXPECT_LT(results[1].samples_seen, results[0].samples_seen) << "the skipped slots were not run";
-  EXPECT_LT(results[1].rms_tracking_error[0], 3.0 * results[0].rms_tracking_error[0]);
-  EXPECT_LT(results[1].max_tracking_error[0], 10e-9);
+  // Without skips the nominal plant is inverted exactly (error ~1e-20 m); each skip leaves a transient of tens of
+  // pm (the output held 4 Ts). A reference that did not advance through the skips would lag by 30 ms: um errors.
+  constexpr double kSaneRms = 1e-9, kSaneMax = 10e-9;  // m
+  EXPECT_LT(results[1].rms_tracking_error[0], kSaneRms);
+  EXPECT_LT(results[1].max_tracking_error[0], kSaneMax);
 }
 
 TEST(TrajectoryControlLaw, UpdateDoesNotAllocate) {

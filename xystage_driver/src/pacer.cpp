@@ -58,6 +58,7 @@ CycleSlot RealtimePacer::waitForCycle(std::uint64_t index) noexcept {
   CycleSlot slot;
   slot.flags = late_ ? fault::kDeadlineMissed : 0u;  // this sample follows a late cycle
   slot.skipped = pending_skip_;
+  if (pending_skip_ > 0) skipped_.fetch_add(pending_skip_, std::memory_order_relaxed);  // counted when run
   late_ = false;
   pending_skip_ = 0;
   // Loop time of this cycle, (index - first) Ts, against the wall time since the first deadline.
@@ -85,10 +86,7 @@ void RealtimePacer::cycleDone() noexcept {
       const std::int64_t skip = (done - deadline_) / period_ns_;
       deadline_ += skip * period_ns_;
       missed += static_cast<std::uint64_t>(skip);
-      if (config_.on_missed_deadline == MissedDeadlinePolicy::kSkip) {
-        pending_skip_ = static_cast<std::uint64_t>(skip);
-        skipped_.fetch_add(pending_skip_, std::memory_order_relaxed);
-      }
+      if (config_.on_missed_deadline == MissedDeadlinePolicy::kSkip) pending_skip_ = static_cast<std::uint64_t>(skip);
     }
     missed_.fetch_add(missed, std::memory_order_relaxed);
     late_ = true;

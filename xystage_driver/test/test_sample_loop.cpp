@@ -1,6 +1,8 @@
 // Tier-1 tests of the threaded SampleLoop: lockstep and real-time pacing, the lossless (lockstep) and
 // lossy-but-reported (real time) sample hand-off, blocking attach/detach, deadline misses, configuration.
+#include <chrono>
 #include <cmath>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -169,8 +171,13 @@ TEST(SampleLoop, InjectedOverrunIsCountedAsMissedDeadlinesAndFlaggedOnTheSamples
     ASSERT_TRUE(loop.waitForSamples(200, 30.0));
     std::string why;
     ASSERT_TRUE(stage.injectFault({FaultKind::kLoopOverrun, 0, 120e-6, 100}, &why)) << why;
-    const std::uint64_t injected_at = loop.statistics().samples;
-    ASSERT_TRUE(loop.waitForSamples(injected_at + 400, 30.0));
+    // Wait for cycles run, not indices (with skip the index runs ahead of the cycles).
+    const std::uint64_t injected_at = loop.timing().cycles;
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (loop.timing().cycles < injected_at + 400 && std::chrono::steady_clock::now() < give_up) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    ASSERT_GE(loop.timing().cycles, injected_at + 400);
     loop.stop();
     const LoopStatistics stats = loop.statistics();
     EXPECT_GE(stats.missed_deadlines, 100u);
