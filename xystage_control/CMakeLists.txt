@@ -84,6 +84,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_trajectory.cpp
     test/test_metrics.cpp
     test/test_control_law.cpp
+    test/test_held_axes.cpp
     test/test_paper_experiments.cpp
     test/test_goal_supervisor.cpp
     test/test_gain_table.cpp

@@ -133,6 +133,16 @@ CONTROLLER_CASES = [
 ]
 
 
+# Start-up gains short of the margins dynamic_reconfigure enforces (30 deg / 6 dB on the nominal plant, issue 11
+# item 2a): (changes to controller.yaml, what they are, refused). Refused naming every changed gain key, the margins
+# and ~allow_unstable_gains; with that parameter true the controller starts (and warns).
+MARGIN_CASES = [
+    ({"x/kp": 1.0e9, "x/ki": 1.0e12}, "X kp 1e9 V/m, ki 1e12 V/(m s): unstable on the nominal plant", True),
+    ({"y/kp": 1.2e7}, "Y kp 13 x the derived one: about 5 dB of gain margin", True),
+    ({"x/kp": 1.0e9, "x/ki": 1.0e12, "allow_unstable_gains": True}, "the unstable X gains with allow_unstable_gains",
+     False),
+]
+
 REFUSAL = ("refusing to start", "Failed to initialize", "FATAL")
 
 
@@ -252,13 +262,16 @@ def nodelets(manager):
         return None
 
 
-def run_controller_case(index, file, path, value):
+def run_controller_case(index, file, path, value, changes=None):
     """The controller nodelet loaded with `nodelet load` into a manager of its own in /param_case_c<index>,
-    as launch/controller.launch does, with one key broken (or none)."""
+    as launch/controller.launch does, with one key broken (or none), or with `changes` ({path: value}) made to
+    controller.yaml."""
     ns = f"/param_case_c{index}"
     files = {name: load(name) for name in ("controller.yaml", "plant.yaml", "stage.yaml")}
     if file is not None:
         files[file] = mutate(files[file], path, value)
+    for change_path, change_value in (changes or {}).items():
+        files["controller.yaml"] = mutate(files["controller.yaml"], change_path, change_value)
     with_sources(ns, [("/nominal_plant", "plant.yaml", files["plant.yaml"]["nominal_plant"]),
                       ("/stage", "stage.yaml", files["stage.yaml"]["stage"]),
                       ("/controller", "controller.yaml", files["controller.yaml"])])
@@ -321,6 +334,20 @@ class Params(unittest.TestCase):
                            outcome.refused and key in outcome.message and source in outcome.message,
                            f"-> exit {outcome.code}, listed {outcome.listed}, manager alive {outcome.manager_alive}: "
                            f"{outcome.message[-220:]!r}")
+        for index, (changes, what, refused) in enumerate(MARGIN_CASES, start=len(CONTROLLER_CASES)):
+            outcome = run_controller_case(index, None, None, None, changes)
+            crashed += outcome.crashed
+            keys = [f"/param_case_c{index}/controller/{path}" for path in changes if path != "allow_unstable_gains"]
+            if refused:
+                ok = outcome.refused and all(key in outcome.message for key in keys) and \
+                    "controller.yaml" in outcome.message and "margin" in outcome.message and \
+                    f"/param_case_c{index}/controller/allow_unstable_gains" in outcome.message
+                label = f"controller start-up gains refused: {what}"
+            else:
+                ok = outcome.running and not outcome.message
+                label = f"controller starts: {what}"
+            tally.case(label, ok, f"-> exit {outcome.code}, listed {outcome.listed}, manager alive "
+                                  f"{outcome.manager_alive}: {outcome.message[-400:]!r}")
         tally.summary(crashed)
         self.assertEqual(crashed, 0)
         self.assertEqual(tally.failures, [], "\n".join(tally.failures))

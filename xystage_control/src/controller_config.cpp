@@ -74,6 +74,32 @@ PidGains loadAxisGains(const Section& ax, PidGains derived, GainSources* sources
   return g;
 }
 
+/// The fields a margin refusal of axis `a` names: those of `g` that shape the linear loop and that controller.yaml
+/// gives (kp, ki, kd; the derivative filter when kd > 0; a notch's keys when it is on), and the gain design's keys
+/// when kp or ki came from the design rule.
+std::vector<std::string> marginFields(int a, const PidGains& g, const GainSources& sources) {
+  std::vector<std::string> fields;
+  bool derived = false;
+  const GainTable& table = gainTable();
+  for (std::size_t i = 0; i < table.size(); ++i) {
+    const std::string key = table[i].key;
+    const bool pi = key == "kp" || key == "ki";
+    const bool shapes = pi || key == "kd" || (key == "derivative_filter_time" && g.kd > 0.0) ||
+                        (key.rfind("notch1/", 0) == 0 && g.notches[0].enabled()) ||
+                        (key.rfind("notch2/", 0) == 0 && g.notches[1].enabled());
+    if (!shapes) continue;
+    std::string field = key;
+    std::replace(field.begin(), field.end(), '/', '.');
+    if (sources[i] == GainSource::kYaml) fields.push_back(std::string(kAxisNames[a]) + "." + field);
+    derived |= pi && sources[i] != GainSource::kYaml;
+  }
+  if (derived) {
+    fields.push_back("gain_design.crossover_frequency");
+    fields.push_back("gain_design.phase_margin");
+  }
+  return fields;
+}
+
 }  // namespace
 
 void ControllerSettings::validate() const {
@@ -123,6 +149,7 @@ ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, con
   t.optional("max_following_error", s.supervisor.max_following_error, "supervisor.max_following_error");
   c.optional("feedback_period", s.supervisor.feedback_period, "supervisor.feedback_period");
   c.optional("loop_timeout", s.loop_timeout);
+  c.optional("allow_unstable_gains", s.allow_unstable_gains);
   s.loop_name = tree.fullKey("driver");
   c.optional("loop", s.loop_name, "loop_name");
   const Section d = c.child("gain_design", "gain_design.");
@@ -153,6 +180,7 @@ ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, con
   config.sample_period = s.sample_period;
   config.loop_name = s.loop_name;
   config.loop_timeout = s.loop_timeout;
+  config.allow_unstable_gains = s.allow_unstable_gains;
   config.supervisor = s.supervisor;
   auto inverseOf = [&](int a) {
     try {
@@ -171,6 +199,18 @@ ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, con
                   m.crossover_frequency, m.phase_margin, m.gain_margin);
     config.notes.push_back(std::string(kAxisNames[a]) + " axis: " + describeGains(s.axes[a], &sources[a]) +
                            "; on the nominal plant: " + margins);
+    // The start-up gains meet the margins the dynamic_reconfigure path enforces (issue 11 item 2a).
+    const std::string shortfall = marginShortfall(m, MarginRequirement{});
+    if (shortfall.empty()) continue;
+    const std::string allow = tree.fullKey(controller + "/allow_unstable_gains");
+    if (s.allow_unstable_gains) {
+      config.notes.push_back(std::string(kAxisNames[a]) + " axis gains accepted although " + shortfall + " (" + allow +
+                             " is true)");
+      continue;
+    }
+    const std::string rule = std::string(kAxisNames[a]) + " axis: " + shortfall + "; set " + allow +
+                             " to true to start with such gains anyway";
+    throw tree.explain(ConfigError(marginFields(a, s.axes[a], sources[a]), rule), b);
   }
   return config;
 }

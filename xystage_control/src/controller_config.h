@@ -32,6 +32,7 @@ struct ControllerSettings {
   std::array<PidGains, 2> axes{};  ///< x, y
   double loop_timeout = 10.0;      ///< s before a missing loop is reported
   std::string loop_name;           ///< the driver's registry name
+  bool allow_unstable_gains = false;  ///< accept gains below MarginRequirement on the nominal plant (warned)
 
   /// Throws xystage_params::ConfigError naming the fields.
   void validate() const;
@@ -41,6 +42,7 @@ struct ControllerConfig {
   double sample_period = 5e-5;  ///< s, nominal_plant/sample_period
   std::string loop_name;        ///< ~loop: the driver's registry name
   double loop_timeout = 10.0;   ///< s before a missing loop is reported
+  bool allow_unstable_gains = false;  ///< ~allow_unstable_gains: gain sets short of the margins are warned, not refused
   SupervisorSettings supervisor;
   PidParameterSet gains;
   std::unique_ptr<TrajectoryBuilder> builder;

@@ -53,9 +53,8 @@ void MoveRecord::consume(const Sample& s, std::uint64_t lost_before) {
     }
     window_last_ = s.index;
     for (int a = 0; a < 2; ++a) {
-      if (!t.moving[a]) continue;
-      tracking_[a].add(s.reference[a] - s.position[a]);
-      if (t.shape == Shape::kStep) step_positions_[a].push_back(s.position[a]);
+      tracking_[a].add(s.reference[a] - s.position[a]);  // a held axis too: its error is the cross-coupling
+      if (t.moving[a] && t.shape == Shape::kStep) step_positions_[a].push_back(s.position[a]);
     }
     if (t.shape == Shape::kCircle) {
       contour_.add(contourError(s.position[0], s.position[1], t.centre[0], t.centre[1], t.radius));

@@ -14,6 +14,11 @@ bool usesFeedback(ControllerMode m) {
 bool usesFeedforward(ControllerMode m) {
   return m == ControllerMode::kFeedforward || m == ControllerMode::kFeedforwardFeedback;
 }
+/// An axis a move does not drive is regulated whatever the move's mode (issue 11 item 8): FEEDFORWARD alone would
+/// leave it open loop on the static inverse, drifting with creep, hysteresis and cross-coupling.
+ControllerMode heldMode(ControllerMode m) {
+  return usesFeedback(m) ? m : ControllerMode::kFeedforwardFeedback;
+}
 }  // namespace
 
 TrajectoryControlLaw::TrajectoryControlLaw(const PidParameterSet& gains, const AxisArray& dc_gain,
@@ -88,11 +93,16 @@ void TrajectoryControlLaw::takeNewMove(const PreparedTrajectory* move, const Mea
   for (int a = 0; a < 2; ++a) {
     // r0: the reference the axis had (or where it is, if no law was controlling it).
     start_reference_[a] = mode_[a] == ControllerMode::kOff ? m.position[a] : reference_[a];
-    const ControllerMode new_mode = move->mode[a];
+    ControllerMode new_mode = move->mode[a];
     if (move->kind == PreparedTrajectory::Kind::kHold) {
+      // A hold does not open a loop that is closed: FEEDFORWARD asked of a regulated axis keeps its feedback.
+      if (new_mode == ControllerMode::kFeedforward && usesFeedback(mode_[a])) {
+        new_mode = ControllerMode::kFeedforwardFeedback;
+      }
       enterHold(a, start_reference_[a], new_mode, m.position[a]);
       continue;
     }
+    if (!move->moving[a]) new_mode = heldMode(new_mode);
     if (new_mode != mode_[a] && usesFeedback(new_mode)) {
       // Bumpless mode switch: the first output equals the last command.
       const double ff = usesFeedforward(new_mode) ? start_reference_[a] / dc_gain_[a] : 0.0;
@@ -138,6 +148,7 @@ void TrajectoryControlLaw::update(const Measurement& m, double period, ControlOu
       }
     }
     const ControllerMode mode = mode_[a];
+    const PidGains& limits = pid_[a].parameters().gains;
     double command = last_command_[a];
     double ff_out = 0.0;
     switch (mode) {
@@ -151,13 +162,15 @@ void TrajectoryControlLaw::update(const Measurement& m, double period, ControlOu
         ff_out = feedforward;
         command = pid_[a].update(reference, m.position[a], feedforward).output;
         break;
-      case ControllerMode::kFeedforward: {
+      case ControllerMode::kFeedforward:
         ff_out = feedforward;
-        const PidGains& g = pid_[a].parameters().gains;
-        command =
-            std::isfinite(feedforward) ? std::min(std::max(feedforward, g.output_min), g.output_max) : last_command_[a];
+        command = std::isfinite(feedforward) ? std::min(std::max(feedforward, limits.output_min), limits.output_max)
+                                             : last_command_[a];
         break;
-      }
+    }
+    // SATURATED_X/Y: the law's own output sits at its limit (the driver's clamp to the same range never sees it).
+    if (mode != ControllerMode::kOff && (command >= limits.output_max || command <= limits.output_min)) {
+      out.flags |= a == 0 ? xystage_driver::fault::kSaturatedX : xystage_driver::fault::kSaturatedY;
     }
     reference_[a] = reference;
     last_command_[a] = command;

@@ -21,6 +21,8 @@ class LinearLoop {
       command_[a] = command[a];
     }
   }
+  /// Static cross-coupling: the Y reading gets `x_to_y` times the X plant's output added (Table V: ~1.5 %).
+  void setCoupling(double x_to_y) { x_to_y_ = x_to_y; }
   void attach(TrajectoryControlLaw* law) {
     law_ = law;
     law_->starting(measure(), command_);
@@ -40,6 +42,7 @@ class LinearLoop {
       s.reference = out.reference;
       s.feedforward = out.feedforward;
       s.mode = out.mode;
+      s.flags = out.flags;
       for (int a = 0; a < 2; ++a) {
         command_[a] = std::clamp(out.command[a], 0.0, 10.0);
         s.command[a] = command_[a];
@@ -58,6 +61,7 @@ class LinearLoop {
     m.index = index_;
     m.time = index_ * ts_;
     for (int a = 0; a < 2; ++a) m.position[a] = plant_[a].output(0.0);  // strictly proper: no feedthrough
+    m.position[1] += x_to_y_ * m.position[0];
     return m;
   }
   const AxisArray& command() const { return command_; }
@@ -69,6 +73,7 @@ class LinearLoop {
   TrajectoryControlLaw* law_ = nullptr;
   AxisArray command_{};
   std::uint64_t index_ = 0;
+  double x_to_y_ = 0.0;
 };
 
 }  // namespace xystage_control::testing

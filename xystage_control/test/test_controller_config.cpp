@@ -178,5 +178,34 @@ TEST(ControllerParameters, RefusalsNameTheFullKeyAndItsFile) {
   EXPECT_NE(why.find("pole at s = 1 "), std::string::npos) << why;
 }
 
+TEST(ControllerParameters, StartupGainsWithoutMarginAreRefusedNamingTheKeysUnlessAllowed) {
+  // Given controller.yaml with X kp 1e9 V/m, ki 1e12 V/(m s) (issue 11 item 2: the loop swings 0 <-> 10 V), When the
+  // controller loads it, Then it refuses naming both keys, the margins and the override; with
+  // allow_unstable_gains true it starts.
+  XmlRpc::XmlRpcValue r = repositoryTree();
+  r["controller"]["x"]["kp"] = 1.0e9;
+  r["controller"]["x"]["ki"] = 1.0e12;
+  std::string why = refusal(r);
+  EXPECT_NE(why.find("/xystage/controller/x/kp (config/controller.yaml) = "), std::string::npos) << why;
+  EXPECT_NE(why.find("/xystage/controller/x/ki (config/controller.yaml) = "), std::string::npos) << why;
+  EXPECT_NE(why.find("unstable"), std::string::npos) << why;
+  EXPECT_NE(why.find("gain margin"), std::string::npos) << why;
+  EXPECT_NE(why.find("/xystage/controller/allow_unstable_gains"), std::string::npos) << why;
+  EXPECT_EQ(why.find("/xystage/controller/y/"), std::string::npos) << "only the axis that fails is named: " << why;
+
+  r["controller"]["allow_unstable_gains"] = true;
+  const xystage_params::ParamTree tree(r, "/xystage");
+  const ControllerConfig c = loadControllerConfig(tree, "controller");
+  EXPECT_TRUE(c.allow_unstable_gains);
+  EXPECT_NEAR(c.gains[0].gains.kp, 1.0e9, kExact);
+
+  // Y kp 13 x the derived 9.14e5 V/m: 22 dB of its 27.3 dB gain margin used up, below the 6 dB floor.
+  r = repositoryTree();
+  r["controller"]["y"]["kp"] = 1.2e7;
+  why = refusal(r);
+  EXPECT_NE(why.find("/xystage/controller/y/kp (config/controller.yaml) = "), std::string::npos) << why;
+  EXPECT_NE(why.find("margin"), std::string::npos) << why;
+}
+
 }  // namespace
 }  // namespace xystage_control

@@ -62,12 +62,16 @@ const Sample& LoopCore::cycle(std::uint32_t pacing_flags) noexcept {
   if (safety_.safe()) {
     output.command = safety_.lastCommand();  // hold the last safe output
     output.mode = {ControllerMode::kOff, ControllerMode::kOff};
+    output.flags = 0;
   }
   if (ramp_.active()) {  // stopping: to rest, also from the safe state (the law is detached; nothing else commands)
     output.command = ramp_.next();
     output.mode = {ControllerMode::kOff, ControllerMode::kOff};
+    output.flags = 0;
   }
-  const std::uint32_t status = safety_.limitOutput(output.command);
+  // The law's own output limit (SATURATED_X/Y) and the driver's clamp to the voltage range both count.
+  const std::uint32_t status = safety_.limitOutput(output.command) |
+                               (output.flags & (fault::kSaturatedX | fault::kSaturatedY));
   if (!device_.write(output.command)) enterSafeState(fault::kDeviceError, measurement);
   const std::uint32_t chatter = safety_.checkOscillation(output.command, index);
   if (chatter) enterSafeState(chatter, measurement);  // from the next sample on the output holds this command

@@ -8,8 +8,9 @@ uint32 CONTROLLER_STALLED=8    # the attached control law returned a non-finite 
 uint32 COMMAND_NAN=16          # a commanded voltage was not finite (replaced by the last safe value)
 uint32 DEVICE_ERROR=32         # the device reported a read or write error
 uint32 OSCILLATION=64          # the command reversed by a large swing too often (an unstable loop's chatter)
-uint32 SATURATED_X=256         # X command clamped to the voltage range this sample (not a fault)
-uint32 SATURATED_Y=512         # Y command clamped to the voltage range this sample (not a fault)
+uint32 SATURATED_X=256         # X command at the controller's output limit, or clamped by the driver to the voltage
+                              # range, this sample (not a fault; also while holding at 0 V)
+uint32 SATURATED_Y=512         # Y command likewise (not a fault)
 uint32 SLEW_LIMITED=1024       # a command was slew-rate limited this sample (not a fault)
 uint32 DEADLINE_MISSED=2048    # this sample's deadline was missed (real-time pacing only; not a fault)
 uint32 CONTROLLER_LOST=4096    # StageState only: the control law that was attached went away (controller unloaded);

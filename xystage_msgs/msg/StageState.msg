@@ -9,7 +9,7 @@ float64[2] error              # m, reference - position
 float64[2] command            # V, total voltage written to the amplifier input (0..10 V)
 float64[2] feedforward        # V, feedforward part of command
 uint8[2] mode                 # ControllerMode constant per axis
-bool[2] saturated             # command clamped to the voltage range in this sample
+bool[2] saturated             # command at the controller's output limit or clamped to the voltage range in this sample
 uint32 fault_flags            # FaultFlags bitmask; SAFE_STATE set while the output is held safe
 uint64 missed_deadlines       # since the loop started
 uint64 lost_samples           # samples that could not be handed to the publisher (real-time pacing) since start

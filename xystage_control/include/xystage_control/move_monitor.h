@@ -29,11 +29,11 @@ struct MoveResult {
   std::uint64_t sample_count = 0;
   std::uint64_t samples_seen = 0;  ///< of the whole move
   std::uint64_t lost_samples = 0;
-  AxisArray max_tracking_error{};
-  AxisArray rms_tracking_error{};
+  AxisArray max_tracking_error{};  ///< m, over the window, every axis: a held axis's is its cross-coupling error
+  AxisArray rms_tracking_error{};  ///< m
   double max_contour_error = 0.0;
   double rms_contour_error = 0.0;
-  std::array<StepFigures, 2> step{};
+  std::array<StepFigures, 2> step{};  ///< STEP, moving axes only (all zero for a held axis)
 };
 
 struct MoveProgress {

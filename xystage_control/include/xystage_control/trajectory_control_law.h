@@ -1,6 +1,9 @@
 // The control law the driver's 20 kHz loop calls: per axis, the prepared reference and feedforward of the
 // current move, plus the PID of Eq. (44), in the mode the move asks for. Moves and gains arrive through
 // RealtimeHandoff objects; update() only indexes arrays and does arithmetic.
+// An axis the move does not drive holds its reference in closed loop whatever the move's mode (FEEDFORWARD becomes
+// FEEDFORWARD_FEEDBACK for it), and a hold never opens a closed loop. update() raises fault::kSaturatedX/Y in the
+// output's flags while an axis's output sits at its limit (output_min / output_max of its gains).
 #pragma once
 
 #include <array>

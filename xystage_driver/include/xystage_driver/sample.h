@@ -55,6 +55,9 @@ struct ControlOutput {
   AxisArray command{};      ///< V, total amplifier input voltage requested (safety layer clamps it)
   AxisArray feedforward{};  ///< V, feedforward part of command (recorded)
   std::array<ControllerMode, kAxisCount> mode{ControllerMode::kOff, ControllerMode::kOff};
+  /// Status bits the law raises this sample: fault::kSaturatedX/Y while its own output sits at its limit (the
+  /// loop ORs them into the sample's flags; any other bit is ignored).
+  std::uint32_t flags = 0;
 };
 
 /// One full-rate record of the loop: what is published in xystage_msgs/SampleBlock.

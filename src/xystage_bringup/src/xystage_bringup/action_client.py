@@ -128,8 +128,9 @@ def step_moved(goal, start_reference, axis: int) -> bool:
 
 def format_result(state: int, result, goal=None, start_reference=None) -> str:
     """Human-readable result; a refusal is one line "REFUSED: <reason>". `goal` and the reference the move
-    started from (m) tell which axes of a STEP moved: the others print "did not move", not figures of a
-    zero-height step."""
+    started from (m) tell which axes of a STEP moved: an axis not in the goal's axes prints its errors as the
+    cross-coupling it saw while held, one asked to step by less than MIN_STEP_HEIGHT "did not move", neither
+    figures of a zero-height step."""
     if is_refusal(state, result):
         return f"REFUSED: {result.error_string if result is not None and result.error_string else 'no reason given'}"
     lines = [f"state {STATE_NAMES.get(state, state)}"]
@@ -145,8 +146,10 @@ def format_result(state: int, result, goal=None, start_reference=None) -> str:
                      f"trajectory), move started at sample {result.trajectory_first_index}; missed deadlines "
                      f"{result.missed_deadlines}, lost samples {result.lost_samples}")
         for axis, name in enumerate("XY"):
+            held = goal is not None and not goal.axes & (1 << axis)
             lines.append(f"{name}: MTE {result.max_tracking_error[axis]*1e9:9.2f} nm   "
-                         f"RMSTE {result.rms_tracking_error[axis]*1e9:9.3f} nm")
+                         f"RMSTE {result.rms_tracking_error[axis]*1e9:9.3f} nm"
+                         + ("   (held: cross-coupling error from the moving axis)" if held else ""))
         if result.max_contour_error or result.rms_contour_error:
             lines.append(f"contour error: max {result.max_contour_error*1e9:.2f} nm, "
                          f"rms {result.rms_contour_error*1e9:.3f} nm")
@@ -160,8 +163,12 @@ def _step_lines(goal, start_reference, result):
     for axis, name in enumerate("XY"):
         figures = [result.time_constant[axis], result.rise_time[axis], result.overshoot[axis],
                    result.settling_time[axis]]
+        if not goal.axes & (1 << axis):
+            lines.append(f"{name} step: held (not stepped); cross-coupling MTE {result.max_tracking_error[axis]*1e9:.2f} "
+                         f"nm, RMSTE {result.rms_tracking_error[axis]*1e9:.3f} nm")
+            continue
         if not step_moved(goal, start_reference, axis):
-            height = "" if start_reference is None or not goal.axes & (1 << axis) else \
+            height = "" if start_reference is None else \
                 f" (step height {abs(goal.target[axis] - start_reference[axis])*1e9:.2f} nm)"
             lines.append(f"{name} step: did not move{height}")
             continue

@@ -135,7 +135,10 @@ def analyse_goal(recording: Recording, record: GoalRecord, kinds: Optional[Dict[
     for axis in (0, 1):
         ours = metrics.tracking_errors(window.reference[axis], window.position[axis])
         analysis.tracking[axis] = ours
-        if axis in analysis.moving:   # the server reports zero for held axes
+        # Held axes too (their error is the cross-coupling); a server from before issue 11 item 8 reported 0 for them.
+        older_server = axis not in analysis.moving and not result.max_tracking_error[axis] and \
+            not result.rms_tracking_error[axis]
+        if not older_server:
             for name, mine, theirs in (("MTE", ours.mte, result.max_tracking_error[axis]),
                                        ("RMSTE", ours.rmste, result.rms_tracking_error[axis])):
                 if not _agrees(mine, theirs):
@@ -254,15 +257,19 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
                    f"{len(unlabelled) - without} with a label config/experiments.yaml does not have) are assigned to "
                    "the paper's tables by their content (thresholds), not by a label: marked '?' below")
 
-    out.append("\nEvery goal (errors recomputed from the recorded samples over the result's window; nm)")
+    out.append("\nEvery goal (errors recomputed from the recorded samples over the result's window; nm). An axis the goal\n"
+               "does not move is held in closed loop: its MTE / RMSTE is the cross-coupling it saw ('held' column)")
     rows = []
     for n, a in enumerate(analyses):
         tx, ty = a.tracking
+        held = [f"{'XY'[axis]} {_nm(a.tracking[axis].mte)} / {_nm(a.tracking[axis].rmste, 2)}"
+                for axis in (0, 1) if a.record.goal is not None and axis not in a.moving and a.tracking[axis]]
         rows.append([str(n), (a.label or "-") + (" ?" if a.guessed else ""), a.description, a.record.status_name,
                      _nm(tx.mte) if tx else "-", _nm(tx.rmste, 2) if tx else "-",
-                     _nm(ty.mte) if ty else "-", _nm(ty.rmste, 2) if ty else "-",
+                     _nm(ty.mte) if ty else "-", _nm(ty.rmste, 2) if ty else "-", ", ".join(held) or "-",
                      "ok" if not a.problems else "; ".join(a.problems)])
-    out.append(_table(["#", "label", "goal", "status", "MTE x", "RMSTE x", "MTE y", "RMSTE y", "check"], rows))
+    out.append(_table(["#", "label", "goal", "status", "MTE x", "RMSTE x", "MTE y", "RMSTE y",
+                       "held: cross-coupling MTE / RMSTE", "check"], rows))
 
     table6 = sine_rows(analyses)
     if table6:
