@@ -344,7 +344,7 @@ class Params(unittest.TestCase):
                     f"/param_case_c{index}/controller/allow_unstable_gains" in outcome.message
                 label = f"controller start-up gains refused: {what}"
             else:
-                ok = outcome.running and not outcome.message
+                ok = outcome.running and outcome.listed is True and not outcome.message
                 label = f"controller starts: {what}"
             tally.case(label, ok, f"-> exit {outcome.code}, listed {outcome.listed}, manager alive "
                                   f"{outcome.manager_alive}: {outcome.message[-400:]!r}")

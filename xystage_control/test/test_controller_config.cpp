@@ -188,7 +188,7 @@ TEST(ControllerParameters, StartupGainsWithoutMarginAreRefusedNamingTheKeysUnles
   std::string why = refusal(r);
   EXPECT_NE(why.find("/xystage/controller/x/kp (config/controller.yaml) = "), std::string::npos) << why;
   EXPECT_NE(why.find("/xystage/controller/x/ki (config/controller.yaml) = "), std::string::npos) << why;
-  EXPECT_NE(why.find("unstable"), std::string::npos) << why;
+  EXPECT_NE(why.find("phase margin 5.9 deg"), std::string::npos) << why;  // 1.2 dB of gain margin: chatter
   EXPECT_NE(why.find("gain margin"), std::string::npos) << why;
   EXPECT_NE(why.find("/xystage/controller/allow_unstable_gains"), std::string::npos) << why;
   EXPECT_EQ(why.find("/xystage/controller/y/"), std::string::npos) << "only the axis that fails is named: " << why;
