@@ -56,9 +56,8 @@ void MoveRecord::consume(const Sample& s, std::uint64_t lost_before) {
     window_last_ = s.index;
     ++window_seen_;
     for (int a = 0; a < 2; ++a) {
-      if (!t.moving[a]) continue;
-      tracking_[a].add(s.reference[a] - s.position[a]);
-      if (t.shape == Shape::kStep) {
+      tracking_[a].add(s.reference[a] - s.position[a]);  // a held axis too: its error is the cross-coupling
+      if (t.moving[a] && t.shape == Shape::kStep) {
         // Step figures are read off a series at Ts: slots the loop skipped (wall-clock grid) hold the last
         // measured position (what the controller saw), so that the rise and settling times stay wall times.
         auto& p = step_positions_[a];

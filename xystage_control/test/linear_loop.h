@@ -21,6 +21,8 @@ class LinearLoop {
       command_[a] = command[a];
     }
   }
+  /// Static cross-coupling: the Y reading gets `x_to_y` times the X plant's output added (Table V: ~1.5 %).
+  void setCoupling(double x_to_y) { x_to_y_ = x_to_y; }
   void attach(TrajectoryControlLaw* law) {
     law_ = law;
     law_->starting(measure(), command_);
@@ -58,11 +60,11 @@ class LinearLoop {
       s.index = m.index;
       s.time = m.time;
       s.skipped_before = skipped;
-      s.flags = skipped > 0 ? xystage_driver::fault::kSamplesSkipped : 0u;
       s.position = m.position;
       s.reference = out.reference;
       s.feedforward = out.feedforward;
       s.mode = out.mode;
+      s.flags = (skipped > 0 ? xystage_driver::fault::kSamplesSkipped : 0u) | out.flags;
       for (int a = 0; a < 2; ++a) {
         command_[a] = std::clamp(out.command[a], 0.0, 10.0);
         s.command[a] = command_[a];
@@ -81,6 +83,7 @@ class LinearLoop {
     m.index = index_;
     m.time = index_ * ts_;
     for (int a = 0; a < 2; ++a) m.position[a] = plant_[a].output(0.0);  // strictly proper: no feedthrough
+    m.position[1] += x_to_y_ * m.position[0];
     return m;
   }
   const AxisArray& command() const { return command_; }
@@ -94,6 +97,7 @@ class LinearLoop {
   std::uint64_t index_ = 0;
   std::size_t skip_every_ = 0, since_skip_ = 0;
   std::uint32_t skip_count_ = 0;
+  double x_to_y_ = 0.0;
 };
 
 }  // namespace xystage_control::testing
