@@ -44,6 +44,9 @@ int main(int argc, char** argv) {
     guard.poll_period = pnh.param("poll_period", guard.poll_period);
     guard.stop_wait = pnh.param("stop_wait", config.loop.stop_ramp_time + 1.5);
     guard.rest_voltage = config.loop.rest_voltage;
+    // Everything it needs is read: leave the ROS graph, so that the guard listens on no port (a ROS node's XML-RPC
+    // slave API would let anyone who reaches it shut the guard down) and a lost master cannot touch it.
+    ros::shutdown();
     xystage_driver::ComediGuard guardian(guard, config.comedi);
     std::string why;
     if (!guardian.open(&why)) {
