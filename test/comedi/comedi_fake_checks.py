@@ -205,7 +205,9 @@ class Guard(unittest.TestCase):
         timeout = rospy.get_param("~guard_timeout")
         client = TrajectoryClient(NS + "/trajectory")
         client.wait_for_server(90.0)
-        wait_for(lambda: NS + "/guard" in rosnode.get_node_names(), 30.0, "the guard node")
+        # The guard says it is armed (~armed), then leaves the ROS graph (it listens on no port).
+        wait_for(lambda: rospy.get_param(NS + "/guard/armed", False), 30.0, "the guard to be armed")
+        self.assertNotIn(NS + "/guard", rosnode.get_node_names(), "the armed guard is not a node any more")
         plan = {e.goal.label: e for e in experiments.suite()}
         state, result = client.run(plan["setup_centre"].goal, 30.0)  # both axes ~5.5 V
         self.assertEqual(result.error_code, TrajectoryResult.SUCCESS, result.error_string)

@@ -44,9 +44,6 @@ int main(int argc, char** argv) {
     guard.poll_period = pnh.param("poll_period", guard.poll_period);
     guard.stop_wait = pnh.param("stop_wait", config.loop.stop_ramp_time + 1.5);
     guard.rest_voltage = config.loop.rest_voltage;
-    // Everything it needs is read: leave the ROS graph, so that the guard listens on no port (a ROS node's XML-RPC
-    // slave API would let anyone who reaches it shut the guard down) and a lost master cannot touch it.
-    ros::shutdown();
     xystage_driver::ComediGuard guardian(guard, config.comedi);
     std::string why;
     if (!guardian.open(&why)) {
@@ -55,6 +52,11 @@ int main(int argc, char** argv) {
     }
     log("guarding " + config.comedi.device_file + " through " + guardian.heartbeatFile() + " (timeout " +
         std::to_string(guard.timeout) + " s)");
+    // Armed. Say so (~armed, for launch checks and tests), then leave the ROS graph: the guard listens on no port
+    // (a ROS node's XML-RPC slave API would let anyone who reaches it shut the guard down), and a lost master
+    // cannot touch it.
+    pnh.setParam("armed", true);
+    ros::shutdown();
     guardian.run(stop_requested, log);
   } catch (const std::exception& e) {
     log(std::string("refusing to start: ") + e.what());
