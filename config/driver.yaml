@@ -17,6 +17,11 @@ fault_injection:
 controller_loss:                  # the control law detached while the driver runs (controller nodelet unloaded)
   action: hold                    # hold (the last command) | ramp (to stop/rest_voltage over stop/ramp_time)
   shutdown_after: 5.0             # s (wall clock) with no law attached again, then the driver shuts its manager (the stack) down; 0 = never
+master_loss:                      # the ROS master killed, restarted (it then no longer lists this node) or unreachable
+  check_period: 0.2               # s (wall) between checks: ros::master::check() and lookupNode of this node (URI compared)
+  check_timeout: 1.0              # s (wall): a check unanswered this long counts as a lost master; >= check_period
+  shutdown_after: 3.0             # s (wall) after the loss: MASTER_LOST holds the loop meanwhile; unless the master lists
+                                  # this node again by then, outputs to rest and the manager exits with status 3
 
 stop:                             # when the driver stops (node shutdown, Ctrl-C of roslaunch)
   ramp_time: 0.5                  # s: ramp both outputs from the last command to rest_voltage, controller detached; 0 = hold the last command

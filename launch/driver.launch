@@ -13,10 +13,18 @@
   <arg name="fault_injection" default="false" doc="true: advertise ~inject_fault (simulator faults, for tests)"/>
   <arg name="controller_loss" default="hold" doc="hold or ramp (to rest) when the controller's law detaches while the driver runs"/>
   <arg name="controller_loss_shutdown_after" default="5.0" doc="s without a law after a controller loss until the driver shuts the stack down (0 = never)"/>
+  <arg name="master_loss_shutdown_after" default="3.0" doc="s (wall) after the ROS master is lost (the loop holds meanwhile) until the driver ends the stack, unless the master lists it again"/>
   <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files"/>
   <arg name="driver_config" default="$(arg config_dir)/driver.yaml"/>
   <arg name="simulator_config" default="$(arg config_dir)/simulator.yaml"/>
 
+  <!-- First, at parse time (roslaunch runs a command parameter while it reads the file, before it writes any
+       parameter or starts any node): refuse to start when a running stack uses this namespace, instead of
+       taking over its node names (the master would shut the running stack down) and overwriting its
+       parameters. Exit 1 with "namespace /<ns> is in use by <node> at <uri>" (scripts/namespace_guard). -->
+  <group if="$(arg start_manager)" ns="$(arg ns)">
+    <param name="namespace_guard" command="$(find xystage_bringup)/scripts/namespace_guard $(arg ns)"/>
+  </group>
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
   <!-- Beside each rosparam load, `config_file` records the file (roslaunch does not), and `config_overrides`
        the launch arguments that replace file values, so that a refused parameter is named with its source
@@ -52,6 +60,7 @@
       <param name="fault_injection/enabled" value="$(arg fault_injection)" type="bool"/>
       <param name="controller_loss/action" value="$(arg controller_loss)" type="str"/>
       <param name="controller_loss/shutdown_after" value="$(arg controller_loss_shutdown_after)" type="double"/>
+      <param name="master_loss/shutdown_after" value="$(arg master_loss_shutdown_after)" type="double"/>
     </node>
   </group>
 </launch>

@@ -19,6 +19,7 @@
   <arg name="fault_injection" default="false" doc="true: the driver advertises ~inject_fault (simulator only; tests)" />
   <arg name="controller_loss" default="hold" doc="hold or ramp (to rest) when the controller's law detaches while the stack runs" />
   <arg name="controller_loss_shutdown_after" default="5.0" doc="s after a controller loss until the driver shuts the stack down (0 = never)" />
+  <arg name="master_loss_shutdown_after" default="3.0" doc="s (wall) after the ROS master is lost (killed, restarted) until the driver ends the stack with exit status 3; the loop holds meanwhile" />
   <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files" />
 
   <!-- driver and controller share one process (the controller's law is called by the 20 kHz loop); under
@@ -34,6 +35,7 @@
     <arg name="fault_injection" value="$(arg fault_injection)" />
     <arg name="controller_loss" value="$(arg controller_loss)" />
     <arg name="controller_loss_shutdown_after" value="$(arg controller_loss_shutdown_after)" />
+    <arg name="master_loss_shutdown_after" value="$(arg master_loss_shutdown_after)" />
     <arg name="config_dir" value="$(arg config_dir)" />
   </include>
   <include file="$(find xystage_bringup)/launch/controller.launch">

@@ -51,6 +51,7 @@ set(CORE_SOURCES
   src/plant_effects.cpp
   src/loop_config.cpp
   src/loop_core.cpp
+  src/master_watch.cpp
   src/pacer.cpp
   src/safety_filter.cpp
   src/sample_drain.cpp
@@ -79,6 +80,7 @@ add_dependencies(xystage_driver_params ${catkin_EXPORTED_TARGETS})
 add_library(xystage_driver_nodelet
   src/driver_nodelet.cpp
   src/ros_sample_publisher.cpp
+  src/ros_master_checker.cpp
 )
 target_include_directories(xystage_driver_nodelet SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(xystage_driver_nodelet xystage_driver_params xystage_driver_core ${catkin_LIBRARIES})
@@ -119,6 +121,8 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_loop_core xystage_driver_core GTest::gtest_main)
   catkin_add_gtest(test_controller_watch test/test_controller_watch.cpp)
   target_link_libraries(test_controller_watch xystage_driver_core GTest::gtest_main)
+  catkin_add_gtest(test_master_watch test/test_master_watch.cpp)
+  target_link_libraries(test_master_watch xystage_driver_core GTest::gtest_main)
   catkin_add_gmock(test_loop_call_order test/test_loop_call_order.cpp)
   target_link_libraries(test_loop_call_order xystage_driver_core GTest::gmock_main)
   # Needs a ROS master: run by the top-level test/driver_params.test (rostest), not by ctest directly.

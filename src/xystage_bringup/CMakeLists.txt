@@ -22,12 +22,15 @@ add_dependencies(lossless_recorder ${catkin_EXPORTED_TARGETS})
 
 install(TARGETS trajectory_client_example lossless_recorder RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY launch config urdf rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+# driver.launch runs it by path, $(find xystage_bringup)/scripts/namespace_guard, while roslaunch parses the file.
+install(PROGRAMS scripts/namespace_guard DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/scripts)
 catkin_install_python(PROGRAMS
   scripts/check_interface.py
   scripts/stage_client
   scripts/stage_report
   scripts/experiment_suite
   scripts/stage_viz
+  scripts/namespace_guard
   examples/trajectory_client_example.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
@@ -43,4 +46,9 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(tests/experiments_table.test)
   add_rostest(tests/viz_markers.test)
   add_rostest(tests/stage_client_args.test)
+  # Tests that kill and restart their own ROS master (on a free port): plain scripts, since rostest owns its
+  # master and ends the test when it dies. The script writes JUnit XML like a rostest.
+  catkin_run_tests_target("reliability" "master_loss" "reliability-master_loss.xml"
+    COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/reliability/reliability_master.py --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/reliability-master_loss.xml"
+    DEPENDENCIES tests)
 endif()

@@ -36,6 +36,7 @@ void DriverConfig::validate() const {
   require(std::isfinite(exposure.controller_loss_shutdown_after) && exposure.controller_loss_shutdown_after >= 0.0,
           "exposure.controller_loss_shutdown_after", "must be >= 0 s (0 = never shut down)");
   nested("loop.", [&] { loop.validate(); });
+  nested("master_loss.", [&] { master_loss.validate(); });
   if (backend == "simulator") nested("simulator.", [&] { simulator.validate(); });
   if (backend == "comedi") {
     nested("comedi.", [&] { comedi.validate(); });

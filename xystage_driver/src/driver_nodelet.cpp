@@ -6,7 +6,11 @@
 // What it exposes is deliberately small (docs/security.md): voltage_command is followed only with
 // ~open_loop/enabled, ~inject_fault is advertised only with ~fault_injection/enabled, and a controller that goes
 // away makes it hold (or ramp to rest) and, after ~controller_loss/shutdown_after s, shut the stack down.
-// (Over 400 lines: one nodelet's ROS wiring; the decisions live in ROS-free classes, ControllerWatch among them.)
+// A lost ROS master (killed, restarted, unreachable) latches MASTER_LOST (the loop holds in its safe state) and,
+// unless the master lists this node again within ~master_loss/shutdown_after s, ends the process with exit
+// status 3 after ramping the outputs to rest (MasterWatch decides, RosMasterChecker checks on its own thread).
+// (Over 400 lines: one nodelet's ROS wiring; the decisions live in ROS-free classes, ControllerWatch and
+// MasterWatch among them.)
 #include <atomic>
 #include <cstdio>
 #include <ctime>
@@ -28,12 +32,18 @@
 #include "xystage_driver/controller_watch.h"
 #include "xystage_driver/device_factory.h"
 #include "xystage_driver/loop_host.h"
+#include "xystage_driver/master_watch.h"
+#include "xystage_driver/ros_master_checker.h"
 #include "xystage_driver/ros_params.h"
 #include "xystage_driver/ros_sample_publisher.h"
 #include "xystage_driver/sample_loop.h"
 #include "xystage_params/ros_param_tree.h"
 
 namespace xystage_driver {
+
+namespace {
+constexpr int kMasterLostExitStatus = 3;  // the manager's exit status after a lost master (docs/reliability.md)
+}  // namespace
 
 class DriverNodelet : public nodelet::Nodelet {
  public:
@@ -107,6 +117,8 @@ class DriverNodelet : public nodelet::Nodelet {
     loop_->addSampleObserver(publisher_.get());
 
     useExposure(config.exposure);
+    master_watch_ = std::make_unique<MasterWatch>(config.master_loss);
+    master_checker_ = std::make_unique<RosMasterChecker>(config.master_loss.check_period);
     // Subscribed either way: refused commands are counted and warned about, not silently dropped.
     command_sub_ = nh.subscribe("voltage_command", 10, &DriverNodelet::onVoltageCommand, this);
     reset_srv_ = pnh.advertiseService("reset_fault", &DriverNodelet::onResetFault, this);
@@ -149,6 +161,7 @@ class DriverNodelet : public nodelet::Nodelet {
 
   // Wall timer (a ROS thread): notices a controller that went away, holds or ramps, shuts the stack down.
   void watch() {
+    watchMaster();
     if (!loop_ || !loop_->running() || !watch_) return;
     const Sample s = loop_->latestSample();
     const double wall = ros::WallTime::now().toSec();
@@ -191,6 +204,51 @@ class DriverNodelet : public nodelet::Nodelet {
       ramp_done_ = watch_->rampDone(s.time);
     }
     if (!watch_->lost()) ramp_done_ = false;
+  }
+
+  // Wall timer: the ROS master lost (killed, restarted, unreachable) -> MASTER_LOST latched, the loop holds;
+  // back with our registration -> the stack stays (reset_fault clears the hold); not back within
+  // ~master_loss/shutdown_after -> outputs to rest, exit status 3 (roscpp cannot re-register: docs/reliability.md).
+  void watchMaster() {
+    if (!master_watch_ || !master_checker_ || master_shutdown_) return;
+    const MasterLossConfig& c = master_watch_->config();
+    const std::string uri = RosMasterChecker::masterUri();
+    const std::string node = RosMasterChecker::nodeName();
+    switch (master_watch_->poll(master_checker_->probe(), ros::WallTime::now().toSec())) {
+      case MasterWatch::Event::kLost: {
+        std::string why = "the loop does not run";
+        const bool held = loop_ && loop_->running() && loop_->latchFault(fault::kMasterLost, &why);
+        const std::string what = held ? "output held (MASTER_LOST, safe state; the goal in flight is aborted)"
+                                      : "the output could not be held: " + why;
+        NODELET_ERROR("%s: lost the ROS master %s: it %s; %s; the stack shuts down in %.1f s unless the master "
+                      "lists %s again",
+                      getName().c_str(), uri.c_str(), describeMasterCheck(master_watch_->cause()), what.c_str(),
+                      c.shutdown_after, node.c_str());
+        break;
+      }
+      case MasterWatch::Event::kReturned:
+        NODELET_WARN("%s: the ROS master %s lists %s again; the loop holds (MASTER_LOST) until %s/reset_fault",
+                     getName().c_str(), uri.c_str(), node.c_str(), getName().c_str());
+        break;
+      case MasterWatch::Event::kShutdown: {
+        master_shutdown_ = true;
+        char message[512];
+        std::snprintf(message, sizeof message,
+                      "%s: the ROS master %s %s for %.1f s (~master_loss/shutdown_after; first it %s). roscpp does "
+                      "not re-register with a restarted master, so no client could find or stop this stack: "
+                      "outputs to rest, shutting the stack down (exit status %d)",
+                      getName().c_str(), uri.c_str(), describeMasterCheck(master_watch_->cause()), c.shutdown_after,
+                      describeMasterCheck(master_watch_->firstCause()), kMasterLostExitStatus);
+        NODELET_FATAL("%s", message);
+        std::fprintf(stderr, "%s\n", message);
+        stopLoop();  // the outputs first, whatever roscpp's shutdown then does with the master
+        exitWithStatusOnShutdown(kMasterLostExitStatus);
+        ros::requestShutdown();  // the manager process ends; stage.launch marks it required
+        break;
+      }
+      case MasterWatch::Event::kNone:
+        break;
+    }
   }
 
   void startLoop() {
@@ -245,6 +303,13 @@ class DriverNodelet : public nodelet::Nodelet {
     }
     reported_safe_state_ = safe;
     const bool lost = watch_ && watch_->lost();
+    if (master_watch_) {
+      status.add("ROS master", RosMasterChecker::masterUri() + (master_watch_->lost()
+                                                                    ? std::string(" lost: it ") +
+                                                                          describeMasterCheck(master_watch_->cause())
+                                                                    : std::string(" lists ") +
+                                                                          RosMasterChecker::nodeName()));
+    }
     if (safe) {
       status.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "safe state: " + describeFaultFlags(stats.fault_flags));
     } else if (lost) {
@@ -328,6 +393,13 @@ class DriverNodelet : public nodelet::Nodelet {
   }
 
   bool onResetFault(xystage_msgs::ResetFault::Request&, xystage_msgs::ResetFault::Response& res) {
+    if (master_watch_ && master_watch_->lost()) {
+      res.success = false;
+      res.message = "fault still present: the ROS master " + RosMasterChecker::masterUri() + " " +
+                    describeMasterCheck(master_watch_->cause()) + " (MASTER_LOST)";
+      NODELET_INFO("%s: reset_fault: %s", getName().c_str(), res.message.c_str());
+      return true;
+    }
     std::string why;
     std::uint32_t cleared = 0;
     res.success = loop_->resetFault(&why, &cleared);
@@ -372,8 +444,19 @@ class DriverNodelet : public nodelet::Nodelet {
     start_timer_.stop();
     diag_timer_.stop();
     watch_timer_.stop();
+    master_checker_.reset();
     if (registered_) LoopRegistry::instance().remove(getName(), loop_.get());
     registered_ = false;
+    stopLoop();
+    if (publisher_) {
+      loop_->removeSampleObserver(publisher_.get());
+      publisher_->flush();
+    }
+    if (device_) device_->close();
+  }
+
+  // Stop the loop (its stop ramp takes the outputs to rest); idempotent.
+  void stopLoop() {
     if (loop_ && loop_->running()) {
       const AxisArray from = loop_->latestSample().command;
       loop_->stop();
@@ -384,11 +467,6 @@ class DriverNodelet : public nodelet::Nodelet {
     } else if (loop_) {
       loop_->stop();
     }
-    if (publisher_) {
-      loop_->removeSampleObserver(publisher_.get());
-      publisher_->flush();
-    }
-    if (device_) device_->close();
   }
 
   std::string backend_;
@@ -406,6 +484,9 @@ class DriverNodelet : public nodelet::Nodelet {
   ros::WallTimer watch_timer_;
   static constexpr double kWatchPeriod = 0.002;  // s: also the step of the rest ramp after a controller loss
   std::unique_ptr<ControllerWatch> watch_;
+  std::unique_ptr<MasterWatch> master_watch_;
+  std::unique_ptr<RosMasterChecker> master_checker_;
+  bool master_shutdown_ = false;
   bool ramp_done_ = false;
   bool open_loop_ = false;
   bool fault_injection_ = false;

@@ -109,6 +109,11 @@ LawSlot::Reply LoopCore::handle(const LawSlot::Request& request, const Measureme
       }
       reply.ok = true;
       break;
+    case LawSlot::Kind::kLatch:  // a fault the driver saw outside the loop (the ROS master lost): hold from here
+      enterSafeState(request.faults & fault::kFaultMask, measurement);
+      reply.ok = true;
+      reply.flags = request.faults & fault::kFaultMask;
+      break;
     case LawSlot::Kind::kReset: {
       const bool was_safe = safety_.safe();
       const SafetyFilter::ResetResult r = safety_.reset(live);

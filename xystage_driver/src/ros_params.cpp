@@ -193,6 +193,10 @@ DriverConfig loadDriverConfig(const xystage_params::ParamTree& tree, const std::
   const Section loss = driver.child("controller_loss", "exposure.");
   loss.optional("action", c.exposure.controller_loss_action, "exposure.controller_loss_action");
   loss.optional("shutdown_after", c.exposure.controller_loss_shutdown_after, "exposure.controller_loss_shutdown_after");
+  const Section master = driver.child("master_loss", "master_loss.");
+  master.optional("check_period", c.master_loss.check_period);
+  master.optional("check_timeout", c.master_loss.check_timeout);
+  master.optional("shutdown_after", c.master_loss.shutdown_after);
 
   // Fields copied by derive(): they report the keys they were copied from.
   c.derive();

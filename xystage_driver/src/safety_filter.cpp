@@ -11,7 +11,8 @@ std::string describeFaultFlags(std::uint32_t flags) {
       {fault::kSensorNan, "SENSOR_NAN"},           {fault::kSensorRange, "SENSOR_RANGE"},
       {fault::kSensorStuck, "SENSOR_STUCK"},       {fault::kControllerStalled, "CONTROLLER_STALLED"},
       {fault::kCommandNan, "COMMAND_NAN"},         {fault::kDeviceError, "DEVICE_ERROR"},
-      {fault::kOscillation, "OSCILLATION"},        {fault::kSaturatedX, "SATURATED_X"},
+      {fault::kOscillation, "OSCILLATION"},        {fault::kMasterLost, "MASTER_LOST"},
+      {fault::kSaturatedX, "SATURATED_X"},
       {fault::kSaturatedY, "SATURATED_Y"},         {fault::kSlewLimited, "SLEW_LIMITED"},
       {fault::kDeadlineMissed, "DEADLINE_MISSED"}, {fault::kSafeState, "SAFE_STATE"}};
   std::string out;

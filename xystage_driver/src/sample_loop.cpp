@@ -96,17 +96,18 @@ void SampleLoop::handOff(const Sample& sample) noexcept {
   }
 }
 
-bool SampleLoop::request(LawSlot::Kind kind, ControlLaw* law, double timeout, LawSlot::Reply* reply) {
+bool SampleLoop::request(LawSlot::Kind kind, ControlLaw* law, double timeout, LawSlot::Reply* reply,
+                         std::uint32_t faults) {
   LawSlot& slot = core_.slot();
   LawSlot::Ticket ticket = 0;
-  if (!slot.post(kind, law, &ticket)) return false;
+  if (!slot.post(kind, law, &ticket, faults)) return false;
   const bool bounded = std::isfinite(timeout);
   const auto deadline =
       std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                              std::chrono::duration<double>(bounded ? timeout : 0.0));
   while (!slot.answered(ticket, reply)) {
     if (!running() || (bounded && std::chrono::steady_clock::now() > deadline)) {
-      if (slot.withdraw(ticket, LawSlot::Request{kind, law})) return false;  // withdrawn unanswered
+      if (slot.withdraw(ticket, LawSlot::Request{kind, law, faults})) return false;  // withdrawn unanswered
     }
     sleepFor(5e-5);
   }
@@ -158,6 +159,20 @@ bool SampleLoop::resetFault(std::string* why_not, std::uint32_t* cleared) {
     return false;
   }
   return LoopCore::resetOutcome(reply, why_not, cleared);
+}
+
+bool SampleLoop::latchFault(std::uint32_t faults, std::string* why_not) {
+  std::lock_guard<std::mutex> lock(control_mutex_);
+  if (!running()) {
+    if (why_not) *why_not = "the sample loop is not running";
+    return false;
+  }
+  LawSlot::Reply reply;
+  if (!request(LawSlot::Kind::kLatch, nullptr, kRequestTimeout, &reply, faults)) {
+    if (why_not) *why_not = "the sample loop did not answer within 2 s";
+    return false;
+  }
+  return true;
 }
 
 bool SampleLoop::setVoltageCommand(const AxisArray& voltage, std::string* why_not) {

@@ -8,6 +8,8 @@ uint32 CONTROLLER_STALLED=8    # the attached control law returned a non-finite 
 uint32 COMMAND_NAN=16          # a commanded voltage was not finite (replaced by the last safe value)
 uint32 DEVICE_ERROR=32         # the device reported a read or write error
 uint32 OSCILLATION=64          # the command reversed by a large swing too often (an unstable loop's chatter)
+uint32 MASTER_LOST=128         # the ROS master stopped answering or no longer knows the driver's node (restarted);
+                              # latched by the driver (~master_loss), which shuts the stack down unless it returns
 uint32 SATURATED_X=256         # X command clamped to the voltage range this sample (not a fault)
 uint32 SATURATED_Y=512         # Y command clamped to the voltage range this sample (not a fault)
 uint32 SLEW_LIMITED=1024       # a command was slew-rate limited this sample (not a fault)

@@ -10,6 +10,7 @@
 #include "xystage_driver/comedi_config.h"
 #include "xystage_driver/device.h"
 #include "xystage_driver/loop_config.h"
+#include "xystage_driver/master_watch.h"
 #include "xystage_driver/simulated_stage.h"
 
 namespace xystage_driver {
@@ -44,6 +45,7 @@ struct DriverConfig {
   PublishRates publish;
   bool lockstep_start_on_subscriber = false;
   ExposureConfig exposure;
+  MasterLossConfig master_loss;  ///< what to do when the ROS master goes away (~master_loss)
 
   /// Copies the shared values into the parts: stage limits and calibration into the loop's safety layer
   /// (position range = travel +- position_margin), the simulator and the comedi backend; the loop's sample

@@ -1,5 +1,5 @@
 // Where the control law sits in the loop, and how non-real-time threads ask the loop to change it.
-// Requests (attach, detach, reset the fault latch) go through one bounded FIFO and are served by the loop
+// Requests (attach, detach, reset the fault latch, latch a fault seen outside the loop) go through one bounded FIFO and are served by the loop
 // thread strictly in the order they were posted, at the start of a cycle: an attach followed by a reset is
 // an attach and then a reset, never a reset that overwrote the attach. Each request gets its own reply.
 //
@@ -17,10 +17,11 @@ namespace xystage_driver {
 
 class LawSlot {
  public:
-  enum class Kind : std::uint8_t { kAttach, kDetach, kReset };
+  enum class Kind : std::uint8_t { kAttach, kDetach, kReset, kLatch };
   struct Request {
     Kind kind = Kind::kReset;
     ControlLaw* law = nullptr;
+    std::uint32_t faults = 0;  ///< kLatch: the fault:: bits to latch
   };
   struct Reply {
     bool ok = false;
@@ -31,8 +32,8 @@ class LawSlot {
   // ---- not real-time safe (callers serialise these among themselves) ----
 
   /// Queue a request; false when the queue is full (the loop has not served the earlier ones).
-  bool post(Kind kind, ControlLaw* law, Ticket* ticket) noexcept {
-    if (!queue_.post(Request{kind, law}, ticket)) return false;
+  bool post(Kind kind, ControlLaw* law, Ticket* ticket, std::uint32_t faults = 0) noexcept {
+    if (!queue_.post(Request{kind, law, faults}, ticket)) return false;
     if (kind == Kind::kAttach) claimed_.store(law, std::memory_order_release);
     return true;
   }

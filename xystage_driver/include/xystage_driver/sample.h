@@ -30,6 +30,7 @@ constexpr std::uint32_t kControllerStalled = 1u << 3;
 constexpr std::uint32_t kCommandNan = 1u << 4;
 constexpr std::uint32_t kDeviceError = 1u << 5;
 constexpr std::uint32_t kOscillation = 1u << 6;  ///< sustained large command reversals (unstable loop), latched only
+constexpr std::uint32_t kMasterLost = 1u << 7;   ///< the ROS master went away or forgot this node; latched by the driver
 constexpr std::uint32_t kSaturatedX = 1u << 8;
 constexpr std::uint32_t kSaturatedY = 1u << 9;
 constexpr std::uint32_t kSlewLimited = 1u << 10;
@@ -38,7 +39,8 @@ constexpr std::uint32_t kControllerLost = 1u << 12;  // StageState only, set by 
 constexpr std::uint32_t kSafeState = 1u << 16;
 /// Bits that are faults (put the loop into its safe state), as opposed to per-sample status.
 constexpr std::uint32_t kFaultMask =
-    kSensorNan | kSensorRange | kSensorStuck | kControllerStalled | kCommandNan | kDeviceError | kOscillation;
+    kSensorNan | kSensorRange | kSensorStuck | kControllerStalled | kCommandNan | kDeviceError | kOscillation |
+    kMasterLost;
 }  // namespace fault
 
 /// What the loop hands to the control law each cycle.

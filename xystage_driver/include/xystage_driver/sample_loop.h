@@ -57,6 +57,10 @@ class SampleLoop final : public LoopHost {
   /// condition persists. On success `cleared` gets the fault bits that were latched.
   bool resetFault(std::string* why_not, std::uint32_t* cleared);
 
+  /// Latch `faults` (fault:: bits, e.g. kMasterLost) as if the loop had seen them: the safe state from the next
+  /// cycle (the law is stopped, the output held) until resetFault(). Refused when the loop does not run.
+  bool latchFault(std::uint32_t faults, std::string* why_not);
+
   TimingStatistics timing() const { return pacer_->timing(); }
   SafetyCounters safetyCounters() const { return core_.safetyCounters(); }
   /// True while a control law is attached (or its attach is being served); any thread.
@@ -76,7 +80,7 @@ class SampleLoop final : public LoopHost {
   void loopThread();
   void handOff(const Sample& sample) noexcept;
   /// Post a request and wait for its reply; false when unanswered within `timeout` s (withdrawn).
-  bool request(LawSlot::Kind kind, ControlLaw* law, double timeout, LawSlot::Reply* reply);
+  bool request(LawSlot::Kind kind, ControlLaw* law, double timeout, LawSlot::Reply* reply, std::uint32_t faults = 0);
 
   LoopCore core_;
   SampleDrain drain_;
