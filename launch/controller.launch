@@ -8,6 +8,7 @@
   <arg name="config" default="$(arg config_dir)/controller.yaml" doc="gains, gain design and goal validation" />
   <arg name="plant" default="$(arg config_dir)/plant.yaml" doc="nominal identified plants (Eqs. 37-38, SI)" />
   <arg name="stage" default="$(arg config_dir)/stage.yaml" doc="travel and voltage limits" />
+  <arg name="required" default="true" doc="false only in tests that must observe the stack losing its controller's loader" />
 
   <group ns="$(arg ns)">
     <rosparam command="load" file="$(arg plant)" />
@@ -16,7 +17,7 @@
     <param name="stage/config_file" value="$(arg stage)" />
     <!-- no bond, for the reason given in driver.launch -->
     <node pkg="nodelet" type="nodelet" name="controller"
-          args="load xystage_control/ControllerNodelet $(arg manager) --no-bond" output="screen" required="true">
+          args="load xystage_control/ControllerNodelet $(arg manager) --no-bond" output="screen" required="$(arg required)">
       <rosparam command="load" file="$(arg config)" />
       <param name="config_file" value="$(arg config)" />
       <param name="loop" value="$(arg loop)" />

@@ -22,11 +22,12 @@ import tempfile
 import time
 import unittest
 
-SHUTDOWN_AFTER = 2.0     # s, master_loss_shutdown_after given to the stack
+SHUTDOWN_AFTER = 5.0     # s, master_loss_shutdown_after: long enough for the new master to be up (slow when loaded)
 HOLD_BOUND = 1.0         # s from the kill to the first state showing MASTER_LOST (check_period 0.2 s + delivery)
 SHUTDOWN_MARGIN = 8.0    # s beyond SHUTDOWN_AFTER for the manager to end (stop ramp 0.5 s, roscpp shutdown)
 RESTART_DELAY = 0.5      # s between killing the master and starting the new one
-HOLD_TOLERANCE = 1e-9    # V and m: a held output and reference do not move at all
+HOLD_TOLERANCE = 1e-9    # V: a held output does not move at all (the position, and the reference that the loop
+                         # reports as the position while safe, still settle under the held voltage)
 EXIT_STATUS = 3          # the manager's exit status after a lost master (driver_nodelet.cpp)
 
 
@@ -119,6 +120,7 @@ class MasterLoss(unittest.TestCase):
         self.master.wait()
         time.sleep(RESTART_DELAY)
         type(self).master = start_master()
+        restarted_after = time.monotonic() - killed_at
 
         # Then the loop holds within HOLD_BOUND s
         st.wait_for(lambda: first_lost, HOLD_BOUND + 5.0, "a state showing MASTER_LOST")
@@ -131,9 +133,8 @@ class MasterLoss(unittest.TestCase):
         st.wait_for(lambda: len(held_states) >= 40, 10.0, "40 held states")
         held = held_states[:40]  # well before shutdown_after, when the stop ramp moves the output to rest
         drift = max(max(abs(a - b) for a, b in zip(s.command, first.command)) for s in held)
-        ref_drift = max(max(abs(a - b) for a, b in zip(s.reference, first.reference)) for s in held)
-        tally.case("output held", drift <= HOLD_TOLERANCE and ref_drift <= HOLD_TOLERANCE,
-                   f"command moved {drift:.3g} V, reference {ref_drift:.3g} m over {len(held)} states; "
+        tally.case("output held", drift <= HOLD_TOLERANCE,
+                   f"command moved {drift:.3g} V over {len(held)} states; "
                    f"command {list(first.command)} V (moving before: {list(moving.command)})")
         st.wait_for(lambda: client.get_state() in st.TERMINAL_STATES, 10.0, "the sine's result")
         result = client.get_result()
@@ -169,11 +170,14 @@ class MasterLoss(unittest.TestCase):
         tally.case("manager exit status 3", status == EXIT_STATUS, f"exit code {status} (roslaunch's report)")
         names_uri = re.search(r"lost the ROS master %s" % re.escape(MASTER_URI), log) is not None
         says_why = "roscpp does not re-register" in log and "shutting the stack down" in log
+        restarted = "no longer lists this node (restarted" in log
         tally.case("ERROR names the master URI and what happened", names_uri and says_why,
-                   f"log {self.log.name}")
+                   f"the final message says the master {'was restarted' if restarted else 'does not answer'} "
+                   f"(new master up {restarted_after:.1f} s after the kill); log {self.log.name}")
         crashed = 1 if status is not None and status < 0 else 0
         tally.summary(crashed, f", hold {hold_latency:.2f} s after the kill, manager ended {ended_after:.2f} s "
-                               f"after it (shutdown_after {SHUTDOWN_AFTER} s), exit status {status}")
+                               f"after it (shutdown_after {SHUTDOWN_AFTER} s), exit status {status}, new master up "
+                               f"{restarted_after:.1f} s after the kill")
         self.assertEqual(tally.failures, [], "\n" + log[-3000:])
 
 

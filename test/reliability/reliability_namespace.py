@@ -53,7 +53,7 @@ class NamespaceGuard(unittest.TestCase):
         tally.case("second launch refused (non-zero exit)", status not in (None, 0),
                    f"exit status {status} after {took:.1f} s")
         tally.case("refusal names the namespace, the node and its URI", expected in out,
-                   f"expected '{expected}' in:\n{out[-1500:]}")
+                   expected if expected in out else f"expected '{expected}' in:\n{out[-1500:]}")
         tally.case("no node of the second launch started", "process[" not in out,
                    "roslaunch started processes" if "process[" in out else "")
         tally.case("the first manager still runs (same pid)", st.node_pid(st.NS + "/manager") == manager_pid,
