@@ -15,10 +15,18 @@
   <arg name="controller_loss_shutdown_after" default="5.0" doc="s without a law after a controller loss until the driver shuts the stack down (0 = never)"/>
   <arg name="guard" default="$(eval backend == 'comedi')" doc="comedi: start the guard process &lt;ns&gt;/guard, which writes the rest voltage when the loop's heartbeat stops (xystage_driver README)"/>
   <arg name="guard_timeout" default="0.1" doc="s of heartbeat silence after which the guard writes stop/rest_voltage"/>
+  <arg name="master_loss_shutdown_after" default="3.0" doc="s (wall) after the ROS master is lost (the loop holds meanwhile) until the driver ends the stack, unless the master lists it again"/>
   <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files"/>
   <arg name="driver_config" default="$(arg config_dir)/driver.yaml"/>
   <arg name="simulator_config" default="$(arg config_dir)/simulator.yaml"/>
 
+  <!-- First, at parse time (roslaunch runs a command parameter while it reads the file, before it writes any
+       parameter or starts any node): refuse to start when a running stack uses this namespace, instead of
+       taking over its node names (the master would shut the running stack down) and overwriting its
+       parameters. Exit 1 with "namespace /<ns> is in use by <node> at <uri>" (scripts/namespace_guard). -->
+  <group if="$(arg start_manager)" ns="$(arg ns)">
+    <param name="namespace_guard" command="$(find xystage_bringup)/scripts/namespace_guard $(arg ns)"/>
+  </group>
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
   <!-- Beside each rosparam load, `config_file` records the file (roslaunch does not), and `config_overrides`
        the launch arguments that replace file values, so that a refused parameter is named with its source
@@ -54,6 +62,7 @@
       <param name="fault_injection/enabled" value="$(arg fault_injection)" type="bool"/>
       <param name="controller_loss/action" value="$(arg controller_loss)" type="str"/>
       <param name="controller_loss/shutdown_after" value="$(arg controller_loss_shutdown_after)" type="double"/>
+      <param name="master_loss/shutdown_after" value="$(arg master_loss_shutdown_after)" type="double"/>
     </node>
     <!-- a separate process: it outlives a killed manager and then writes the rest voltage itself -->
     <node if="$(arg guard)" pkg="xystage_driver" type="comedi_guard" name="guard" output="screen">

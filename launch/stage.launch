@@ -25,6 +25,7 @@
   <arg name="controller_loss_shutdown_after" default="5.0" doc="s after a controller loss until the driver shuts the stack down (0 = never)" />
   <arg name="guard" default="$(eval backend == 'comedi')" doc="comedi: start the guard process (rest voltage when the loop's heartbeat stops; xystage_driver README)" />
   <arg name="guard_timeout" default="0.1" doc="s of heartbeat silence after which the guard writes the rest voltage" />
+  <arg name="master_loss_shutdown_after" default="3.0" doc="s (wall) after the ROS master is lost (killed, restarted) until the driver ends the stack with exit status 3; the loop holds meanwhile" />
   <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files" />
 
   <!-- driver and controller share one process (the controller's law is called by the 20 kHz loop); under
@@ -42,6 +43,7 @@
     <arg name="controller_loss_shutdown_after" value="$(arg controller_loss_shutdown_after)" />
     <arg name="guard" value="$(arg guard)" />
     <arg name="guard_timeout" value="$(arg guard_timeout)" />
+    <arg name="master_loss_shutdown_after" value="$(arg master_loss_shutdown_after)" />
     <arg name="config_dir" value="$(arg config_dir)" />
   </include>
   <include file="$(find xystage_bringup)/launch/controller.launch">

@@ -40,6 +40,7 @@ void DriverConfig::validate() const {
   require(std::isfinite(recorder_gate.stall_timeout) && recorder_gate.stall_timeout > 0.0,
           "recorder_gate.stall_timeout", "must be > 0 s");
   nested("loop.", [&] { loop.validate(); });
+  nested("master_loss.", [&] { master_loss.validate(); });
   if (backend == "simulator") nested("simulator.", [&] { simulator.validate(); });
   if (backend == "comedi") {
     nested("comedi.", [&] { comedi.validate(); });
