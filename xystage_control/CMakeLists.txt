@@ -33,6 +33,7 @@ include_directories(include ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
 add_library(xystage_control_core
   src/active_goal_timeline.cpp
   src/feedforward.cpp
+  src/gain_design.cpp
   src/gain_table.cpp
   src/goal_supervisor.cpp
   src/loop_design.cpp
@@ -41,7 +42,6 @@ add_library(xystage_control_core
   src/move_monitor.cpp
   src/notch_filter.cpp
   src/pid.cpp
-  src/simulated_session.cpp
   src/trajectory.cpp
   src/trajectory_control_law.cpp
 )
@@ -58,8 +58,17 @@ install(TARGETS xystage_control_core xystage_controller_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+# The harnesses' headers (simulated_session.h, paper_experiments.h) stay in the source tree: their libraries are
+# not installed either.
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION}
+  PATTERN "simulated_session.h" EXCLUDE
+  PATTERN "paper_experiments.h" EXCLUDE)
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# Harness (not installed): SimulatedSession, the closed loop on the simulator stepped on the caller's thread, for
+# control_bench and the integration tests.
+add_library(xystage_control_testing STATIC src/simulated_session.cpp)
+target_link_libraries(xystage_control_testing xystage_control_core)
 
 # The paper's experiments as config/experiments.yaml defines them (the table experiment_suite reads too), for
 # control_bench and the integration tests; static and not exported, so that the core needs no YAML. The table's
@@ -71,10 +80,9 @@ target_compile_definitions(xystage_paper_experiments PRIVATE
 
 # Bench: the Table VI comparison and the step/staircase/circle/cross-coupling figures (not run by ctest).
 add_executable(control_bench src/control_bench.cpp)
-target_link_libraries(control_bench xystage_paper_experiments)
+target_link_libraries(control_bench xystage_paper_experiments xystage_control_testing)
 
 install(TARGETS control_bench RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-catkin_install_python(PROGRAMS scripts/trajectory_action_test.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_control_core
@@ -98,11 +106,13 @@ if(CATKIN_ENABLE_TESTING)
   add_dependencies(test_controller_config ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
   # In-process integration: SimulatedStage + SteppedLoop (stepped LoopCore), all effects on, fixed seed.
   catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp)
-  target_link_libraries(test_control_simulator xystage_paper_experiments GTest::gtest_main)
-  # Stand-in driver manager for the controller nodelet's system test (test/control_nodelet.test).
-  add_executable(fake_driver_manager test/fake_driver_manager.cpp)
-  target_link_libraries(fake_driver_manager ${catkin_LIBRARIES})
-  add_dependencies(fake_driver_manager ${catkin_EXPORTED_TARGETS})
-  # Installed so that the installed package can run its system test too.
-  install(TARGETS fake_driver_manager RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  target_link_libraries(test_control_simulator xystage_paper_experiments xystage_control_testing GTest::gtest_main)
+  # Stand-in driver manager for the controller nodelet's rostest (test/control_nodelet.test): a harness, not
+  # installed (the target's name says it is a test's; the executable keeps its name).
+  add_executable(test_fake_driver_manager test/fake_driver_manager.cpp)
+  set_target_properties(test_fake_driver_manager PROPERTIES OUTPUT_NAME fake_driver_manager)
+  target_link_libraries(test_fake_driver_manager ${catkin_LIBRARIES})
+  add_dependencies(test_fake_driver_manager ${catkin_EXPORTED_TARGETS})
+  find_package(rostest REQUIRED)
+  add_rostest(test/control_nodelet.test)
 endif()

@@ -14,7 +14,7 @@
 
 #include "xystage_control/GainsConfig.h"
 #include "xystage_control/goal_supervisor.h"
-#include "xystage_control/simulated_session.h"  // GainDesign
+#include "xystage_control/gain_design.h"
 #include "xystage_control/trajectory.h"
 #include "xystage_control/trajectory_control_law.h"
 #include "xystage_params/param_tree.h"

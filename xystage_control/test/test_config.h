@@ -4,7 +4,7 @@
 
 #include "xystage_control/feedforward.h"
 #include "xystage_control/loop_design.h"
-#include "xystage_control/simulated_session.h"
+#include "xystage_control/gain_design.h"
 #include "xystage_control/trajectory.h"
 
 namespace xystage_control::testing {

@@ -1,13 +1,15 @@
 // In-process closed loop on the driver's simulator: SimulatedStage (in a FaultInjectingDevice) + its LoopCore
 // stepped on the caller's thread (SteppedLoop) + TrajectoryControlLaw + MoveMonitor, the same objects the
 // nodelets wire together, driven synchronously.
-// Used by the integration tests and by control_bench; ROS-free.
+// Used by the integration tests and by control_bench; ROS-free. A harness, not part of the controller: built
+// into the library xystage_control_testing, which is not installed (nor is this header).
 #pragma once
 
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "xystage_control/gain_design.h"
 #include "xystage_control/move_monitor.h"
 #include "xystage_control/trajectory_control_law.h"
 #include "xystage_driver/fault_injecting_device.h"
@@ -15,24 +17,6 @@
 #include "xystage_driver/testing/stepped_loop.h"
 
 namespace xystage_control {
-
-/// How the default gains are derived (config/controller.yaml, README "Gain derivation").
-struct GainDesign {
-  double crossover_frequency = 100.0;  ///< Hz, |L| = 1
-  double phase_margin = 65.0;          ///< deg at the crossover; sets the PI zero
-  AntiWindup anti_windup = AntiWindup::kConditionalIntegration;
-  double output_min = 0.0;   ///< V
-  double output_max = 10.0;  ///< V
-
-  /// Throws xystage_params::ConfigError naming the field: crossover_frequency in (0, 1 / (2 sample_period))
-  /// Hz (below the loop's Nyquist frequency; field "sample_period" named too), phase_margin in (0, 90) deg
-  /// (a PI has less than 90), output_min < output_max.
-  void validate(double sample_period) const;
-};
-
-/// Gains of `design` on the nominal plants.
-PidParameterSet defaultGainSet(const std::array<xystage_driver::TransferFunction, 2>& nominal, double sample_period,
-                               const GainDesign& design = GainDesign{});
 
 class SimulatedSession {
  public:
