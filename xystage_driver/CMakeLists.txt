@@ -99,7 +99,9 @@ install(TARGETS xystage_driver_core xystage_driver_params xystage_driver_nodelet
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
 install(TARGETS driver_node loop_bench
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+# testing/ (SteppedLoop, for tests and harnesses) is not part of the installed interface.
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION}
+  PATTERN "testing" EXCLUDE)
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
@@ -121,14 +123,22 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_controller_watch xystage_driver_core GTest::gtest_main)
   catkin_add_gmock(test_loop_call_order test/test_loop_call_order.cpp)
   target_link_libraries(test_loop_call_order xystage_driver_core GTest::gmock_main)
-  # Needs a ROS master: run by the top-level test/driver_params.test (rostest), not by ctest directly.
-  catkin_add_executable_with_gtest(test_ros_params test/test_ros_params.cpp EXCLUDE_FROM_ALL)
+  # The parameter layer against the shipped config/ (xystage_bringup's, in the source tree) and malformed
+  # entries: the files are read with xystage_params' YAML reader, no master needed.
+  catkin_add_gtest(test_ros_params test/test_ros_params.cpp)
   target_include_directories(test_ros_params SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
-  target_link_libraries(test_ros_params xystage_driver_params ${catkin_LIBRARIES})
+  target_link_libraries(test_ros_params xystage_driver_params ${catkin_LIBRARIES} GTest::gtest_main)
+  target_compile_definitions(test_ros_params PRIVATE XYSTAGE_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../config")
   # Every rule of the config structs refuses naming its field (ROS-free).
   catkin_add_gtest(test_driver_config test/test_driver_config.cpp)
   target_link_libraries(test_driver_config xystage_driver_core GTest::gtest_main)
-  add_dependencies(tests test_ros_params)
+  # rostests of the driver nodelet alone (launch/driver.launch with the stack's config/, both of
+  # xystage_bringup): refused parameters, comedi without a board, open-loop commands and faults, lossless bags.
+  find_package(rostest REQUIRED)
+  add_rostest(test/driver_bad_params.test)
+  add_rostest(test/driver_comedi_missing.test)
+  add_rostest(test/driver_faults.test)
+  add_rostest(test/driver_record.test)
   if(XYSTAGE_HAVE_COMEDI)
     catkin_add_gtest(test_comedi_device test/test_comedi_device.cpp)
     target_include_directories(test_comedi_device PRIVATE ${COMEDI_INCLUDE_DIR})

@@ -24,6 +24,9 @@
   <test_depend>gtest</test_depend>
   <test_depend>rostest</test_depend>
   <test_depend>rosbag</test_depend>
+  <test_depend>rospy</test_depend>
+  <!-- The rostests in test/ start the driver through launch/driver.launch and config/ of xystage_bringup, which
+       is not declared here: it exec_depends on this package, and catkin refuses the cycle. -->
 
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>

@@ -11,3 +11,9 @@ add_action_files(DIRECTORY action)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs actionlib_msgs)
 
 catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs actionlib_msgs)
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  # The generated interface imports and has its documented fields (python, no other node).
+  add_rostest(test/msgs_interface.test)
+endif()

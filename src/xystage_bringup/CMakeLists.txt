@@ -23,7 +23,6 @@ add_dependencies(lossless_recorder ${catkin_EXPORTED_TARGETS})
 install(TARGETS trajectory_client_example lossless_recorder RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY launch config urdf rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 catkin_install_python(PROGRAMS
-  scripts/check_interface.py
   scripts/stage_client
   scripts/stage_report
   scripts/experiment_suite
@@ -33,7 +32,8 @@ catkin_install_python(PROGRAMS
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
-  # System tests of the whole stack live in the top-level test/ folder (linked here).
+  # System tests of the whole stack live in the top-level test/ folder (linked here): the tests that start
+  # several packages' nodes together. A package's own rostests are in its test/ and registered by it.
   file(GLOB XYSTAGE_SYSTEM_TESTS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/test/*.test)
   foreach(system_test ${XYSTAGE_SYSTEM_TESTS})
     add_rostest(${system_test})

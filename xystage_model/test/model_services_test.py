@@ -212,4 +212,4 @@ class ModelServices(unittest.TestCase):
 
 if __name__ == "__main__":
     rospy.init_node("model_services_test", anonymous=True)
-    rostest.rosrun("xystage_bringup", "model_services", ModelServices, sys.argv)
+    rostest.rosrun("xystage_model", "model_services", ModelServices, sys.argv)

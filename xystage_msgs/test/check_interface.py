@@ -26,4 +26,4 @@ class InterfaceTest(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    rostest.rosrun("xystage_bringup", "check_interface", InterfaceTest)
+    rostest.rosrun("xystage_msgs", "check_interface", InterfaceTest)
