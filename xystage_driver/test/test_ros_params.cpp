@@ -1,55 +1,82 @@
-// Tier-2 test of the ROS parameter layer (run by test/driver_params.test, which loads the real
-// config/*.yaml under /params_test with their config_file parameters, as the launch files do): the shipped
-// files load to the documented values, and each kind of malformed entry is refused with a message naming
-// the full parameter and the file it came from.
+// Tier-2 test of the driver's parameter layer, without a master: the real config/*.yaml loaded under
+// /params_test as launch/driver.launch loads them (each file with its config_file, read by
+// xystage_params::YamlParams, which types values as rosparam does): the shipped files load to the documented
+// values, and each kind of malformed entry is refused with a message naming the full parameter and the file
+// it came from. (driver_bad_params.test checks the same path through a master and the nodelet.)
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <ros/ros.h>
 
 #include "xystage_driver/ros_params.h"
-#include "xystage_params/ros_param_tree.h"
+#include "xystage_params/yaml_params.h"
 
 using namespace xystage_driver;
 
 namespace {
 const std::string kNs = "/params_test";
+const std::string kConfig = XYSTAGE_CONFIG_DIR;
 
 std::vector<std::string> defaults_logged;
 
+xystage_params::YamlParams& params() {
+  static xystage_params::YamlParams p = [] {
+    xystage_params::YamlParams y;
+    y.load(kConfig + "/plant.yaml", "", "nominal_plant");
+    y.load(kConfig + "/stage.yaml", "", "stage");
+    y.load(kConfig + "/driver.yaml", "driver");
+    y.load(kConfig + "/simulator.yaml", "driver/simulator");
+    return y;
+  }();
+  return p;
+}
+
 DriverConfig loadAll() {
-  const ros::NodeHandle nh(kNs);
-  XmlRpc::XmlRpcValue root;
-  EXPECT_TRUE(nh.getParam(kNs, root));
-  // Same tree as fetchParamTree(), with the defaults captured instead of logged.
-  const xystage_params::ParamTree tree(root, kNs, [](const std::string& line) { defaults_logged.push_back(line); });
+  // The tree fetchParamTree() would fetch, with the defaults captured instead of logged.
+  const xystage_params::ParamTree tree =
+      params().tree(kNs, [](const std::string& line) { defaults_logged.push_back(line); });
   return loadDriverConfig(tree, "driver");
+}
+
+XmlRpc::XmlRpcValue value(const std::string& v) { return XmlRpc::XmlRpcValue(v); }
+XmlRpc::XmlRpcValue value(double v) { return XmlRpc::XmlRpcValue(v); }
+XmlRpc::XmlRpcValue value(int v) { return XmlRpc::XmlRpcValue(v); }
+template <class T>
+XmlRpc::XmlRpcValue value(const std::vector<T>& items) {
+  XmlRpc::XmlRpcValue v;
+  v.setSize(static_cast<int>(items.size()));
+  for (std::size_t i = 0; i < items.size(); ++i) v[static_cast<int>(i)] = value(items[i]);
+  return v;
 }
 
 /// Sets one parameter to a bad value for the scope of the test, then restores the original.
 class ScopedParam {
  public:
   template <typename T>
-  ScopedParam(const std::string& name, const T& value) : name_(kNs + "/" + name) {
-    had_ = ros::param::get(name_, original_);
-    ros::param::set(name_, value);
+  ScopedParam(const std::string& name, const T& v) : name_(name) {
+    save();
+    params().set(name_, value(v));
   }
   /// Removes the parameter for the scope of the test.
-  explicit ScopedParam(const std::string& name) : name_(kNs + "/" + name) {
-    had_ = ros::param::get(name_, original_);
-    ros::param::del(name_);
+  explicit ScopedParam(const std::string& name) : name_(name) {
+    save();
+    params().erase(name_);
   }
   ScopedParam(const ScopedParam&) = delete;
   ScopedParam& operator=(const ScopedParam&) = delete;
   ~ScopedParam() {
     if (had_)
-      ros::param::set(name_, original_);
+      params().set(name_, original_);
     else
-      ros::param::del(name_);
+      params().erase(name_);
   }
 
  private:
+  void save() {
+    const XmlRpc::XmlRpcValue* v = params().find(name_);
+    had_ = v != nullptr;
+    if (had_) original_ = *v;
+  }
   std::string name_;
   XmlRpc::XmlRpcValue original_;
   bool had_ = false;
@@ -189,11 +216,4 @@ TEST(RosParams, OutOfRangeValuesAreNamedWithTheAllowedRange) {
     EXPECT_NE(e.find("pole at s = 1 "), std::string::npos) << e;
   }
   EXPECT_EQ(loadError(), "") << "every scoped change was restored";
-}
-
-int main(int argc, char** argv) {
-  testing::InitGoogleTest(&argc, argv);
-  ros::init(argc, argv, "test_ros_params");
-  ros::NodeHandle nh;
-  return RUN_ALL_TESTS();
 }

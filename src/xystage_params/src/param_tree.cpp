@@ -143,8 +143,16 @@ std::string ParamTree::fullKey(const std::string& path) const {
 const XmlRpc::XmlRpcValue* ParamTree::find(const std::string& path) const {
   const XmlRpc::XmlRpcValue* node = &root_;
   for (const std::string& part : split(path)) {
-    if (node->getType() != XmlRpc::XmlRpcValue::TypeStruct || !node->hasMember(part)) return nullptr;
-    node = &(*node)[part];
+    // "bodies[2]": the member, then elements of the list it holds (a list of dictionaries in YAML).
+    const std::size_t open = part.find('[');
+    const std::string name = part.substr(0, open);
+    if (node->getType() != XmlRpc::XmlRpcValue::TypeStruct || !node->hasMember(name)) return nullptr;
+    node = &(*node)[name];
+    for (std::size_t i = open; i != std::string::npos; i = part.find('[', i + 1)) {
+      const int index = std::atoi(part.c_str() + i + 1);
+      if (node->getType() != XmlRpc::XmlRpcValue::TypeArray || index < 0 || index >= node->size()) return nullptr;
+      node = &(*node)[index];
+    }
   }
   return node;
 }
@@ -284,6 +292,13 @@ void Section::get(const std::string& key, std::string& out, const std::string& f
   if (v.getType() != XmlRpc::XmlRpcValue::TypeString) fail(key, "must be a string, got " + describeValue(v));
   out = static_cast<std::string>(const_cast<XmlRpc::XmlRpcValue&>(v));
   bind(key, field);
+}
+
+int Section::size(const std::string& key) const {
+  const XmlRpc::XmlRpcValue& v = fetch(key);
+  if (v.getType() != XmlRpc::XmlRpcValue::TypeArray) fail(key, "must be a list, got " + describeValue(v));
+  bind(key, "");
+  return v.size();
 }
 
 void Section::get(const std::string& key, std::vector<double>& out, const std::string& field) const {

@@ -56,7 +56,7 @@ class Bindings {
 
 class ParamTree;
 
-/// One namespace of a ParamTree. Keys are relative ("realtime/spin_margin"). Reads record their field in
+/// One namespace of a ParamTree. Keys are relative ("realtime/spin_margin"; "bodies[2]/name" in a list). Reads record their field in
 /// the Bindings given to ParamTree::section: by default the field is the section's field prefix plus the
 /// key with '/' turned into '.', or the `field` argument when the struct names it differently.
 class Section {
@@ -65,6 +65,9 @@ class Section {
   Section child(const std::string& key) const;
 
   bool has(const std::string& key) const;
+  /// Length of the list at `key` (required; anything else throws ParamError naming the key). Its elements
+  /// are read as keys "key[i]" (xystage_params::element), a dictionary element as child(element(key, i), ...).
+  int size(const std::string& key) const;
   /// "/xystage/driver/realtime/spin_margin"
   std::string fullKey(const std::string& key) const;
   /// Throws ParamError "<full key> (<file>)[ = value]: what".
