@@ -7,7 +7,6 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 find_package(catkin REQUIRED COMPONENTS geometry_msgs roscpp xystage_msgs xystage_params)
 find_package(Eigen3 REQUIRED)
 find_package(NLopt REQUIRED CONFIG PATHS /usr/lib/x86_64-linux-gnu/cmake/nlopt_cxx NO_DEFAULT_PATH)
-find_package(yaml-cpp REQUIRED)
 find_package(benchmark QUIET)
 
 catkin_package(
@@ -23,16 +22,20 @@ include_directories(include ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
 # the benchmark and the tests read them from the source tree unless told otherwise.
 set(XYSTAGE_CONFIG_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../config)
 
-# ROS-free core: hinge compliance, assembly, statics, modes, design checks, optimisation, YAML loading.
+# ROS-free core: hinge compliance, assembly, statics, modes, design checks, optimisation, and the mapping of
+# the configuration onto the stack's parameter loader (xystage_params, which also reads the YAML files).
 add_library(xystage_model_core
   src/config.cpp
   src/design.cpp
+  src/design_config.cpp
   src/design_guards.cpp
+  src/design_optimizer.cpp
   src/elastic.cpp
   src/mechanism.cpp
   src/stage_model.cpp
 )
-target_link_libraries(xystage_model_core NLopt::nlopt_cxx yaml-cpp)
+target_link_libraries(xystage_model_core NLopt::nlopt_cxx ${xystage_params_LIBRARIES})
+add_dependencies(xystage_model_core ${catkin_EXPORTED_TARGETS})
 
 # Model node: thin roscpp wrapper serving the model.
 add_executable(model_node src/model_node.cpp src/ros_conversions.cpp)
@@ -58,13 +61,15 @@ install(TARGETS xystage_model_core
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
 install(TARGETS model_node paper_tables RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
-catkin_install_python(PROGRAMS scripts/generate_stage_geometry.py scripts/model_services_test.py
-  scripts/model_bad_params_test.py
+catkin_install_python(PROGRAMS scripts/generate_stage_geometry.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   # launch/model.launch lives in the top-level launch/ (owned by xystage_bringup, outside any package
   # directory, which roslaunch_add_file_check cannot resolve); test/model_services.test exercises it.
+  find_package(rostest REQUIRED)
+  add_rostest(test/model_services.test)
+  add_rostest(test/model_bad_params.test)
   catkin_add_gtest(test_model_core
     test/test_elastic.cpp
     test/test_closed_form.cpp

@@ -12,7 +12,6 @@
   <build_depend>eigen</build_depend>
   <build_export_depend>eigen</build_export_depend>
   <depend>nlopt</depend>
-  <depend>yaml-cpp</depend>
   <depend>roscpp</depend>
   <depend>xystage_msgs</depend>
   <depend>xystage_params</depend>

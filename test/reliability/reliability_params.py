@@ -104,6 +104,8 @@ MODEL_CASES = [
     ("model.yaml", "optimization/max_evaluations", -10.0, "negative"),
     ("stage_geometry.yaml", "stage_geometry/end_effector", MISSING, "missing"),
     ("stage_geometry.yaml", "stage_geometry/bodies/0/boxes", "big", "wrong type"),
+    ("stage_geometry.yaml", "stage_geometry/hinges/2/root", [0.0, float("nan"), 0.0], "NaN in a list element"),
+    ("model.yaml", "optimization/start_points/3/hinge_thickness", 0.0, "zero in a list element"),
 ]
 
 # The controller nodelet (config/controller.yaml in its private namespace; plant.yaml and stage.yaml in the
@@ -288,10 +290,11 @@ def key_of(name, file, path, ns_index):
         return f"/param_case_{ns_index}{where}{path}"
     if name == "controller":
         return f"/param_case_c{ns_index}/controller/{path}"
-    if name == "model":  # up to the first list position (the model writes those as [i])
-        parts = path.split("/")
-        return f"/param_case_m{ns_index}/model/" + "/".join(parts[:next((i for i, p in enumerate(parts) if p.isdigit()),
-                                                                          len(parts))])
+    if name == "model":  # the full key, list positions written as [i] ("bodies/0/boxes" -> "bodies[0]/boxes")
+        key = ""
+        for part in path.split("/"):
+            key += f"[{part}]" if part.isdigit() else "/" + part
+        return f"/param_case_m{ns_index}/model{key}"
     return path.split("/")[-1]
 
 

@@ -11,14 +11,19 @@
 using namespace xystage_model;
 
 namespace {
+const xystage_params::YamlParams& files() {
+  static const xystage_params::YamlParams f = modelFiles(std::string(XYSTAGE_CONFIG_DIR) + "/stage_geometry.yaml",
+                                                         std::string(XYSTAGE_CONFIG_DIR) + "/model.yaml");
+  return f;
+}
+
 const Mechanism& stage() {
-  static const Mechanism m = loadMechanism(
-      loadYamlFile(std::string(XYSTAGE_CONFIG_DIR) + "/stage_geometry.yaml")["stage_geometry"], "stage_geometry");
+  static const Mechanism m = loadMechanism(files().tree(""), "stage_geometry");
   return m;
 }
 
 const ModelConfig& config() {
-  static const ModelConfig c = loadModelConfig(loadYamlFile(std::string(XYSTAGE_CONFIG_DIR) + "/model.yaml"), "model");
+  static const ModelConfig c = loadModelConfig(files().tree(""), "");
   return c;
 }
 

@@ -8,27 +8,24 @@
 
 namespace xystage_model {
 namespace {
-void requirePositive(double value, const char* name) {
-  if (!std::isfinite(value) || value <= 0.0) {
-    throw std::invalid_argument(std::string(name) + " must be finite and > 0 (got " + std::to_string(value) + ")");
-  }
+void requirePositive(double value, const char* field, const char* unit) {
+  xystage_params::require(std::isfinite(value) && value > 0.0, field,
+                          std::string("must be finite and > 0 ") + unit + " (got " + std::to_string(value) + ")");
 }
 }  // namespace
 
 void Material::validate() const {
-  requirePositive(youngs_modulus, "youngs_modulus");
-  requirePositive(density, "density");
-  requirePositive(yield_strength, "yield_strength");
-  if (!std::isfinite(poisson_ratio) || poisson_ratio <= -1.0 || poisson_ratio >= 0.5) {
-    throw xystage_params::ConfigError("poisson_ratio",
-                                      "must lie in (-1, 0.5) (got " + std::to_string(poisson_ratio) + ")");
-  }
+  requirePositive(youngs_modulus, "youngs_modulus", "Pa");
+  requirePositive(density, "density", "kg/m^3");
+  requirePositive(yield_strength, "yield_strength", "Pa");
+  xystage_params::require(std::isfinite(poisson_ratio) && poisson_ratio > -1.0 && poisson_ratio < 0.5, "poisson_ratio",
+                          "must lie in (-1, 0.5) (got " + std::to_string(poisson_ratio) + ")");
 }
 
 void HingeSection::validate() const {
-  requirePositive(length, "hinge_length");
-  requirePositive(width, "hinge_width");
-  requirePositive(thickness, "hinge_thickness");
+  requirePositive(length, "hinge_length", "m");
+  requirePositive(width, "hinge_width", "m");
+  requirePositive(thickness, "hinge_thickness", "m");
 }
 
 Matrix6d hingeCompliance(const HingeSection& s, const Material& m, ShearTerms shear) {

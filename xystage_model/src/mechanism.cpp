@@ -1,8 +1,10 @@
 #include "xystage_model/mechanism.h"
 
 #include <cmath>
-#include <set>
+#include <map>
 #include <stdexcept>
+
+#include "xystage_params/config_error.h"
 
 namespace xystage_model {
 MassProperties Body::massProperties(double plate_thickness, double density) const {
@@ -38,36 +40,47 @@ MassProperties Body::massProperties(double plate_thickness, double density) cons
   return out;
 }
 
+// The geometry's rules, naming the fields of the data as the loader binds them to keys ("bodies[2].name",
+// "hinges[0].to", "inputs[1].direction"): the loader reports them as the user's keys and file.
 Mechanism::Mechanism(std::vector<Body> bodies, std::vector<Hinge> hinges, int end_effector, std::vector<Input> inputs)
     : bodies_(std::move(bodies)), hinges_(std::move(hinges)), end_effector_(end_effector), inputs_(std::move(inputs)) {
+  using xystage_params::element;
+  using xystage_params::require;
+  using xystage_params::requireRelated;
   const int n = static_cast<int>(bodies_.size());
-  if (n == 0) {
-    throw std::invalid_argument("the mechanism has no bodies");
-  }
-  std::set<std::string> names;
-  for (const Body& b : bodies_) {
-    if (b.name.empty() || b.name == "ground" || !names.insert(b.name).second) {
-      throw std::invalid_argument("body name '" + b.name + "' is empty, reserved or duplicated");
-    }
-    if (b.boxes.empty()) {
-      throw std::invalid_argument("body '" + b.name + "' has no boxes");
-    }
-  }
-  for (const Hinge& h : hinges_) {
-    if (h.to < 0 || h.to >= n || h.from < Hinge::kGround || h.from >= n || h.from == h.to) {
-      throw std::invalid_argument("hinge '" + h.name + "' joins invalid bodies");
-    }
-    if (!h.root.allFinite() || !(h.orientation.transpose() * h.orientation).isIdentity(1e-9)) {
-      throw std::invalid_argument("hinge '" + h.name + "' has a non-finite root or non-orthonormal axes");
+  require(n > 0, "bodies", "the mechanism has no bodies");
+  std::map<std::string, int> names;
+  for (int i = 0; i < n; ++i) {
+    const Body& b = bodies_[i];
+    const std::string field = element("bodies", i);
+    require(!b.name.empty() && b.name != "ground", field + ".name", "'" + b.name + "' is empty or reserved");
+    const auto [it, inserted] = names.emplace(b.name, i);
+    requireRelated(inserted, {field + ".name", element("bodies", it->second) + ".name"},
+                   "body name '" + b.name + "' is used twice");
+    require(!b.boxes.empty(), field + ".boxes", "body '" + b.name + "' needs at least one box");
+    for (std::size_t j = 0; j < b.boxes.size(); ++j) {
+      const Box& box = b.boxes[j];
+      require(box.size.x() > 0.0 && box.size.y() > 0.0 && box.center.allFinite(),
+              element(field + ".boxes", static_cast<int>(j)), "sizes must be > 0 (and the centre finite)");
     }
   }
-  if (end_effector_ < 0 || end_effector_ >= n) {
-    throw std::invalid_argument("end effector index out of range");
+  for (std::size_t i = 0; i < hinges_.size(); ++i) {
+    const Hinge& h = hinges_[i];
+    const std::string field = element("hinges", static_cast<int>(i));
+    require(h.to >= 0 && h.to < n, field + ".to", "body index out of range");
+    require(h.from >= Hinge::kGround && h.from < n, field + ".from", "body index out of range");
+    requireRelated(h.from != h.to, {field + ".from", field + ".to"}, "a hinge cannot join a body to itself");
+    require(h.root.allFinite(), field + ".root", "must be finite");
+    require((h.orientation.transpose() * h.orientation).isIdentity(1e-9), field + ".orientation",
+            "the hinge axes must be orthonormal");
   }
-  for (Input& in : inputs_) {
-    if (in.body < 0 || in.body >= n || !in.direction.allFinite() || in.direction.norm() < 1e-12) {
-      throw std::invalid_argument("input with an invalid body or a zero direction");
-    }
+  require(end_effector_ >= 0 && end_effector_ < n, "end_effector", "body index out of range");
+  for (std::size_t i = 0; i < inputs_.size(); ++i) {
+    Input& in = inputs_[i];
+    const std::string field = element("inputs", static_cast<int>(i));
+    require(in.body >= 0 && in.body < n, field + ".body", "body index out of range");
+    require(in.direction.allFinite() && in.direction.norm() >= 1e-12, field + ".direction",
+            "must be finite and not zero");
     in.direction.normalize();
   }
 }

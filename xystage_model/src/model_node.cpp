@@ -29,28 +29,17 @@ constexpr unsigned kDefaultModeCount = 6;
 bool finite(double v) {
   return std::isfinite(v);
 }
-
-// The part of the private namespace that config/model.yaml fills, as one YAML map.
-YAML::Node modelParameters(const ros::NodeHandle& pnh) {
-  YAML::Node root(YAML::NodeType::Map);
-  for (const char* key : {"material", "design", "shear_terms", "design_checks", "optimization"}) {
-    XmlRpc::XmlRpcValue value;
-    if (pnh.getParam(key, value)) {
-      root[key] = toYaml(value);
-    }
-  }
-  return root;
-}
 }  // namespace
 
 class ModelServer {
  public:
-  /// Throws ConfigError (naming the parameter) when the configuration is missing or malformed.
-  explicit ModelServer(ros::NodeHandle pnh)
+  /// Throws xystage_params::ParamError (naming the full key and its file) when the configuration is missing
+  /// or malformed. `tree`: the private namespace, fetched once.
+  ModelServer(ros::NodeHandle pnh, const xystage_params::ParamTree& tree)
       : pnh_(pnh),
         optimize_nh_(pnh),
-        mechanism_(loadGeometry(pnh)),
-        config_(loadModelConfig(modelParameters(pnh), pnh.getNamespace())),
+        mechanism_(loadMechanism(tree, "stage_geometry")),
+        config_(loadModelConfig(tree, "")),
         model_(mechanism_, config_.parameters) {
     services_.push_back(pnh_.advertiseService("get_compliance", &ModelServer::getCompliance, this));
     services_.push_back(pnh_.advertiseService("get_modes", &ModelServer::getModes, this));
@@ -67,15 +56,6 @@ class ModelServer {
   }
 
  private:
-  static Mechanism loadGeometry(const ros::NodeHandle& pnh) {
-    const std::string key = pnh.getNamespace() + "/stage_geometry";
-    XmlRpc::XmlRpcValue value;
-    if (!pnh.getParam("stage_geometry", value)) {
-      throw ConfigError(key, "missing (load config/stage_geometry.yaml into the node's namespace)");
-    }
-    return loadMechanism(toYaml(value), key);
-  }
-
   int bodyOrEndEffector(const std::string& name, std::string& error) const {
     if (name.empty()) {
       return mechanism_.endEffector();
@@ -239,11 +219,6 @@ class ModelServer {
         return true;
       }
     }
-    if (req.start_points.size() > kMaxStartPoints) {
-      res.message = "start_points: " + std::to_string(req.start_points.size()) + " given, at most " +
-                    std::to_string(kMaxStartPoints);
-      return true;
-    }
     if (!req.start_points.empty()) {
       optimizer.start_points.clear();
       for (std::size_t i = 0; i < req.start_points.size(); ++i) {
@@ -254,7 +229,7 @@ class ModelServer {
         optimizer.start_points.push_back(s);
       }
     }
-    try {
+    try {  // the configs' rules (OptimizerConfig::validate: at most kMaxStartPoints, ...) refuse by throwing
       const OptimizationResult r = xystage_model::optimizeDesign(mechanism_, p, design, optimizer);
       res.algorithm = r.algorithm;
       res.evaluations = static_cast<uint32_t>(r.total_evaluations);
@@ -305,14 +280,13 @@ int main(int argc, char** argv) {
   // Outlives the server: destroying the last NodeHandle shuts roscpp (and its logging) down.
   ros::NodeHandle private_nh("~");
   try {
-    xystage_model::ModelServer server(private_nh);
-    ros::spin();
-  } catch (const xystage_model::ConfigError& e) {
-    // The key with the file it came from (config_file beside each rosparam load, launch/model.launch).
+    // Defaults used (optimization/time_budget) are logged with their value.
     const xystage_params::ParamTree tree = xystage_params::fetchParamTree(private_nh, "model");
-    const std::string source = tree.sourceOf(xystage_params::relativeName(private_nh, e.key()));
-    ROS_FATAL("model: refusing to start: %s%s: %s", e.key().c_str(),
-              source.empty() ? "" : (" (" + source + ")").c_str(), e.problem().c_str());
+    xystage_model::ModelServer server(private_nh, tree);
+    ros::spin();
+  } catch (const xystage_params::ParamError& e) {
+    // The full key with the file it came from (config_file beside each rosparam load, launch/model.launch).
+    ROS_FATAL("model: refusing to start: %s", e.what());
     return 1;
   } catch (const std::exception& e) {
     ROS_FATAL("model: refusing to start: %s", e.what());

@@ -51,8 +51,10 @@ int main(int argc, char** argv) {
     }
   }
   try {
-    const Mechanism mech = loadMechanism(loadYamlFile(geometry_path)["stage_geometry"], "stage_geometry");
-    const ModelConfig config = loadModelConfig(loadYamlFile(model_path), "model");
+    // The node's loader on the files (no master): a refusal names the key and the file.
+    const xystage_params::ParamTree tree = modelFiles(geometry_path, model_path).tree("");
+    const Mechanism mech = loadMechanism(tree, "stage_geometry");
+    const ModelConfig config = loadModelConfig(tree, "");
     const double min_fraction = config.design.limits.min_end_effector_energy_fraction;
     const StageModel model(mech, config.parameters);
     const int ee = mech.endEffector();

@@ -2,56 +2,8 @@
 
 #include <string>
 
-#include "xystage_model/config.h"
-#include "xystage_params/config_error.h"
 
 namespace xystage_model {
-YAML::Node toYaml(const XmlRpc::XmlRpcValue& value) {
-  XmlRpc::XmlRpcValue v = value;  // the accessors are non-const
-  YAML::Node node;
-  switch (v.getType()) {
-    case XmlRpc::XmlRpcValue::TypeBoolean:
-      node = static_cast<bool>(v);
-      break;
-    case XmlRpc::XmlRpcValue::TypeInt:
-      node = static_cast<int>(v);
-      break;
-    case XmlRpc::XmlRpcValue::TypeDouble:
-      node = static_cast<double>(v);
-      break;
-    case XmlRpc::XmlRpcValue::TypeString: {
-      // YAML 1.1 (rosparam) reads 7.17e10 as a string: the loaders' one rule (xystage_params::parseNumber)
-      // takes a string that is a decimal number as that number; any other string stays a string.
-      const std::string text = static_cast<std::string>(v);
-      double number = 0.0;
-      if (xystage_params::parseNumber(text, &number)) {
-        node = number;
-      } else {
-        node = text;
-        node.SetTag(kStringTag);
-      }
-      break;
-    }
-    case XmlRpc::XmlRpcValue::TypeArray:
-      node = YAML::Node(YAML::NodeType::Sequence);
-      for (int i = 0; i < v.size(); ++i) {
-        node.push_back(toYaml(v[i]));
-      }
-      break;
-    case XmlRpc::XmlRpcValue::TypeStruct:
-      node = YAML::Node(YAML::NodeType::Map);
-      for (auto it = v.begin(); it != v.end(); ++it) {
-        node[it->first] = toYaml(it->second);
-      }
-      break;
-    default:
-      node = "unsupported rosparam type";
-      node.SetTag(kStringTag);
-      break;
-  }
-  return node;
-}
-
 bool isZero(const xystage_msgs::Material& m) {
   return m.youngs_modulus == 0.0 && m.poisson_ratio == 0.0 && m.density == 0.0 && m.yield_strength == 0.0;
 }

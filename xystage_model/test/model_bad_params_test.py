@@ -61,7 +61,8 @@ class ModelBadParams(unittest.TestCase):
         params = self.good_params()
         params["design"]["hinge_thickness"] = "0.8 mm"
         code, out = self.run_node("/bad_type", params)
-        self.assertRefused(code, out, "/bad_type/model/design/hinge_thickness (config/model.yaml): expected a number")
+        self.assertRefused(code, out, "/bad_type/model/design/hinge_thickness (config/model.yaml): must be a number, "
+                           "got a string '0.8 mm'")
 
     def test_missingGeometryIsNamed(self):
         params = self.good_params()
@@ -76,6 +77,15 @@ class ModelBadParams(unittest.TestCase):
         self.assertRefused(code, out, "/bad_body/model/stage_geometry/hinges[0]/to (config/stage_geometry.yaml): "
                            "unknown body 'phantom'")
 
+    def test_ruleOnAListElementNamesItsFullKey(self):
+        # A rule of the config struct (not a type error), on a dictionary inside a list: the full key with the
+        # list position, the file and the value the user wrote.
+        params = self.good_params()
+        params["optimization"]["start_points"][1]["hinge_width"] = -0.024
+        code, out = self.run_node("/bad_start", params)
+        self.assertRefused(code, out, "/bad_start/model/optimization/start_points[1]/hinge_width (config/model.yaml) "
+                           "= -0.024: must be finite and > 0 m")
+
     def test_numberWrittenWithoutExponentSignIsANumber(self):
         # YAML 1.1 reads 7.17e10 as a string; the loader's rule takes it as the number (the node starts).
         params = self.good_params()
@@ -87,4 +97,4 @@ class ModelBadParams(unittest.TestCase):
 
 if __name__ == "__main__":
     rospy.init_node("model_bad_params_test", anonymous=True)
-    rostest.rosrun("xystage_bringup", "model_bad_params", ModelBadParams, sys.argv)
+    rostest.rosrun("xystage_model", "model_bad_params", ModelBadParams, sys.argv)

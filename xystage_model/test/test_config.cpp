@@ -1,5 +1,9 @@
-// YAML loading: good files load, missing and wrong-typed entries are named in the error.
+// Loading through the stack's parameter loader (config/*.yaml read without a master, as the node's namespace
+// holds them): good files load; missing, wrong-typed and out-of-range entries are refused with the full key
+// the user wrote and the file it came from; defaults are logged with their value.
 #include <functional>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -8,13 +12,36 @@
 using namespace xystage_model;
 
 namespace {
-std::string errorOf(const std::function<void()>& f) {
+constexpr double kTol = 1e-12;
+const std::string kNs = "/xystage/model";
+
+XmlRpc::XmlRpcValue section(double l, double b, double t) {
+  XmlRpc::XmlRpcValue v;
+  v["hinge_length"] = l;
+  v["hinge_width"] = b;
+  v["hinge_thickness"] = t;
+  return v;
+}
+
+/// The error of loading both files (after `edit`), "" when they load.
+std::string errorOf(const std::function<void(xystage_params::YamlParams&)>& edit) {
+  xystage_params::YamlParams p = test::paperFiles();
+  edit(p);
+  const xystage_params::ParamTree tree = p.tree(kNs);
   try {
-    f();
-  } catch (const ConfigError& e) {
+    loadMechanism(tree, "stage_geometry");
+    loadModelConfig(tree, "");
+  } catch (const xystage_params::ParamError& e) {
     return e.what();
   }
   return "";
+}
+
+std::string model() {
+  return test::configPath("model.yaml");
+}
+std::string geometry() {
+  return test::configPath("stage_geometry.yaml");
 }
 }  // namespace
 
@@ -23,54 +50,112 @@ TEST(Config, repositoryFilesLoad) {
   EXPECT_NEAR(c.parameters.section.length, 0.012, 1e-15);
   EXPECT_NEAR(c.parameters.material.youngs_modulus, 7.17e10, 1.0);
   EXPECT_EQ(c.parameters.shear, ShearTerms::kIncluded);
+  EXPECT_EQ(c.optimizer.max_evaluations, 1500);
+  EXPECT_EQ(c.optimizer.start_points.size(), 4u);
   EXPECT_NO_THROW(test::paperStage());
+  EXPECT_EQ(errorOf([](auto&) {}), "");
 }
 
-TEST(Config, missingMaterialEntryIsNamed) {
-  YAML::Node root = loadYamlFile(test::configPath("model.yaml"));
-  root["material"].remove("youngs_modulus");
-  EXPECT_EQ(errorOf([&] { loadModelConfig(root, "/xystage/model"); }),
-            "/xystage/model/material/youngs_modulus: missing");
+TEST(Config, missingMaterialEntryIsNamedWithItsFullKeyAndFile) {
+  EXPECT_EQ(errorOf([](auto& p) { p.erase("material/youngs_modulus"); }),
+            kNs + "/material/youngs_modulus (" + model() + "): missing (required)");
 }
 
 TEST(Config, wrongTypedEntryIsNamed) {
-  YAML::Node root = loadYamlFile(test::configPath("model.yaml"));
-  root["design"]["hinge_thickness"] = "thin";
-  EXPECT_NE(errorOf([&] { loadModelConfig(root, "m"); }).find("m/design/hinge_thickness: expected"), std::string::npos);
-  YAML::Node quoted = YAML::Load("{a: \"0.5\"}");
-  root = loadYamlFile(test::configPath("model.yaml"));
-  root["material"]["poisson_ratio"] = quoted["a"];
-  EXPECT_NE(errorOf([&] { loadModelConfig(root, "m"); }).find("m/material/poisson_ratio: expected a number"),
-            std::string::npos);
+  EXPECT_EQ(errorOf([](auto& p) { p.set("design/hinge_thickness", XmlRpc::XmlRpcValue("0.8 mm")); }),
+            kNs + "/design/hinge_thickness (" + model() + "): must be a number, got a string '0.8 mm'");
+  EXPECT_EQ(errorOf([](auto& p) { p.set("shear_terms", XmlRpc::XmlRpcValue("maybe")); }),
+            kNs + "/shear_terms (" + model() + "): must be true or false, got a string 'maybe'");
 }
 
-TEST(Config, unknownBodyInAHingeIsNamed) {
-  YAML::Node geometry = loadYamlFile(test::configPath("stage_geometry.yaml"))["stage_geometry"];
-  geometry["hinges"][3]["to"] = "no_such_body";
-  EXPECT_NE(errorOf([&] { loadMechanism(geometry, "g"); }).find("g/hinges[3]/to: unknown body 'no_such_body'"),
-            std::string::npos);
+TEST(Config, numberWrittenAsAYaml11StringIsANumber) {
+  xystage_params::YamlParams p = test::paperFiles();
+  p.set("material/youngs_modulus", XmlRpc::XmlRpcValue("7.17e10"));
+  EXPECT_NEAR(loadModelConfig(p.tree(kNs), "").parameters.material.youngs_modulus, 7.17e10, 1.0);
 }
 
-TEST(Config, nonPositiveThicknessIsRejected) {
-  YAML::Node root = loadYamlFile(test::configPath("model.yaml"));
-  root["design"]["hinge_thickness"] = -0.0008;
-  EXPECT_EQ(errorOf([&] { loadModelConfig(root, "m"); }), "m/design/hinge_thickness: must be > 0");
+TEST(Config, unknownBodyInAHingeIsNamedWithItsListPosition) {
+  EXPECT_EQ(errorOf([](auto& p) { (*p.find("stage_geometry/hinges"))[3]["to"] = std::string("no_such_body"); }),
+            kNs + "/stage_geometry/hinges[3]/to (" + geometry() +
+                "): unknown body 'no_such_body' (one of bodies[]/name)");
 }
 
-TEST(Config, timeBudgetIsReadAndANonPositiveOneIsNamed) {
-  YAML::Node root = loadYamlFile(test::configPath("model.yaml"));
-  EXPECT_NEAR(loadModelConfig(root, "m").optimizer.time_budget, 30.0, 1e-12);  // config/model.yaml
-  root["optimization"]["time_budget"] = 0.0;
-  EXPECT_EQ(errorOf([&] { loadModelConfig(root, "m"); }), "m/optimization/time_budget: must be > 0");
-  root["optimization"].remove("time_budget");
-  EXPECT_NEAR(loadModelConfig(root, "m").optimizer.time_budget, OptimizerConfig().time_budget, 1e-12);
+TEST(Config, geometryRuleNamesTheKeysOfEveryFieldItRelates) {
+  // Two bodies of one name: the Mechanism's rule, reported as both keys.
+  const std::string e = errorOf([](auto& p) {
+    XmlRpc::XmlRpcValue& bodies = *p.find("stage_geometry/bodies");
+    bodies[1]["name"] = static_cast<std::string>(bodies[0]["name"]);
+  });
+  EXPECT_EQ(e.rfind(kNs + "/stage_geometry/bodies[1]/name (" + geometry() + ") = '", 0), 0u) << e;
+  EXPECT_NE(e.find(", " + kNs + "/stage_geometry/bodies[0]/name ("), std::string::npos) << e;
+  EXPECT_NE(e.find("is used twice"), std::string::npos) << e;
 }
 
-TEST(Config, moreThan16StartPointsAreNamed) {
-  YAML::Node root = loadYamlFile(test::configPath("model.yaml"));
-  const YAML::Node first = YAML::Clone(root["optimization"]["start_points"][0]);
-  while (root["optimization"]["start_points"].size() <= kMaxStartPoints) {
-    root["optimization"]["start_points"].push_back(YAML::Clone(first));
-  }
-  EXPECT_EQ(errorOf([&] { loadModelConfig(root, "m"); }), "m/optimization/start_points: at most 16 start points");
+TEST(Config, boxWithoutSizeIsNamedWithItsListPosition) {
+  const std::string e = errorOf([](auto& p) {
+    XmlRpc::XmlRpcValue& box = (*p.find("stage_geometry/bodies"))[0]["boxes"][0];
+    box[2] = 0.0;
+  });
+  EXPECT_EQ(e.rfind(kNs + "/stage_geometry/bodies[0]/boxes[0] (" + geometry() + ") = [", 0), 0u) << e;
+  EXPECT_NE(e.find("sizes must be > 0"), std::string::npos) << e;
+}
+
+TEST(Config, wrongTypedListIsNamed) {
+  const std::string e = errorOf([](auto& p) { (*p.find("stage_geometry/bodies"))[0]["boxes"] = std::string("big"); });
+  EXPECT_EQ(e, kNs + "/stage_geometry/bodies[0]/boxes (" + geometry() + "): must be a list, got a string 'big'");
+}
+
+TEST(Config, missingGeometryIsNamed) {
+  EXPECT_EQ(errorOf([](auto& p) { p.erase("stage_geometry"); }),
+            kNs + "/stage_geometry (" + model() + "): missing (load config/stage_geometry.yaml into the node's namespace)");
+}
+
+TEST(Config, nonPositiveThicknessIsRefusedByTheRuleNamingTheKey) {
+  const std::string e = errorOf([](auto& p) { p.set("design/hinge_thickness", XmlRpc::XmlRpcValue(-8e-4)); });
+  EXPECT_EQ(e.rfind(kNs + "/design/hinge_thickness (" + model() + ") = -0.0008: must be finite and > 0 m", 0), 0u) << e;
+}
+
+TEST(Config, designCheckRulesNameTheirKeys) {
+  std::string e = errorOf([](auto& p) { p.set("design_checks/min_end_effector_energy_fraction", XmlRpc::XmlRpcValue(1.5)); });
+  EXPECT_EQ(e, kNs + "/design_checks/min_end_effector_energy_fraction (" + model() + ") = 1.5: must lie in [0, 1]");
+  e = errorOf([](auto& p) { p.set("design_checks/actuator/preload", XmlRpc::XmlRpcValue(-1.0)); });
+  EXPECT_EQ(e, kNs + "/design_checks/actuator/preload (" + model() + ") = -1: must be finite and >= 0 N");
+  // A cross-constraint names both keys, the one the user changed among them.
+  e = errorOf([](auto& p) { p.set("design_checks/lower_bound/hinge_width", XmlRpc::XmlRpcValue(0.030)); });
+  EXPECT_NE(e.find(kNs + "/design_checks/lower_bound/hinge_width (" + model() + ") = 0.03"), std::string::npos) << e;
+  EXPECT_NE(e.find(kNs + "/design_checks/upper_bound/hinge_width ("), std::string::npos) << e;
+}
+
+TEST(Config, startPointRulesNameTheirKeys) {
+  std::string e = errorOf([](auto& p) { (*p.find("optimization/start_points"))[2]["hinge_width"] = -0.02; });
+  EXPECT_EQ(e.rfind(kNs + "/optimization/start_points[2]/hinge_width (" + model() + ") = -0.02: must be finite", 0), 0u)
+      << e;
+  e = errorOf([](auto& p) {
+    XmlRpc::XmlRpcValue none;
+    none.setSize(0);
+    p.set("optimization/start_points", none);
+  });
+  EXPECT_EQ(e, kNs + "/optimization/start_points (" + model() + ") = []: needs at least one start point");
+  e = errorOf([](auto& p) {
+    XmlRpc::XmlRpcValue many;
+    many.setSize(17);
+    for (int i = 0; i < 17; ++i) many[i] = section(0.012, 0.020, 0.0008);
+    p.set("optimization/start_points", many);
+  });
+  EXPECT_NE(e.find(kNs + "/optimization/start_points (" + model() + ")"), std::string::npos) << e;
+  EXPECT_NE(e.find(": 17 given, at most 16"), std::string::npos) << e;
+}
+
+TEST(Config, timeBudgetIsOptionalAndItsDefaultIsLogged) {
+  xystage_params::YamlParams p = test::paperFiles();
+  EXPECT_NEAR(loadModelConfig(p.tree(kNs), "").optimizer.time_budget, 30.0, kTol);  // config/model.yaml
+  p.set("optimization/time_budget", XmlRpc::XmlRpcValue(0.0));
+  std::string e = errorOf([](auto& q) { q.set("optimization/time_budget", XmlRpc::XmlRpcValue(0.0)); });
+  EXPECT_EQ(e, kNs + "/optimization/time_budget (" + model() + ") = 0: must be finite and > 0 s");
+  p.erase("optimization/time_budget");
+  std::vector<std::string> logged;
+  const ModelConfig c = loadModelConfig(p.tree(kNs, [&](const std::string& l) { logged.push_back(l); }), "");
+  EXPECT_NEAR(c.optimizer.time_budget, OptimizerConfig().time_budget, kTol);
+  ASSERT_EQ(logged.size(), 1u);
+  EXPECT_EQ(logged[0], kNs + "/optimization/time_budget not set in " + model() + ": using the default 30");
 }

@@ -40,12 +40,17 @@ inline std::string configPath(const std::string& file) {
   return std::string(XYSTAGE_CONFIG_DIR) + "/" + file;
 }
 
+/// config/stage_geometry.yaml and config/model.yaml as the node's namespace holds them (no master).
+inline xystage_params::YamlParams paperFiles() {
+  return modelFiles(configPath("stage_geometry.yaml"), configPath("model.yaml"));
+}
+
 inline Mechanism paperStage() {
-  return loadMechanism(loadYamlFile(configPath("stage_geometry.yaml"))["stage_geometry"], "stage_geometry");
+  return loadMechanism(paperFiles().tree(""), "stage_geometry");
 }
 
 inline ModelConfig paperConfig() {
-  return loadModelConfig(loadYamlFile(configPath("model.yaml")), "model");
+  return loadModelConfig(paperFiles().tree(""), "");
 }
 
 }  // namespace test

@@ -17,6 +17,10 @@ struct Actuator {
   double nominal_stroke = 0.0;  ///< Delta L_nom, m
   double preload = 0.0;         ///< F_pre, N (not considered in the paper's design)
   double push_force = 0.0;      ///< N, push force capacity
+
+  /// Throws xystage_params::ConfigError naming the field: stiffness, nominal_stroke, push_force > 0,
+  /// preload >= 0, all finite.
+  void validate() const;
 };
 
 struct DesignLimits {
@@ -31,11 +35,17 @@ struct DesignLimits {
   HingeSection upper_bound{0.020, 0.025, 0.0015};
   /// Modes in which the end-effector carries less kinetic energy than this are local limb modes.
   double min_end_effector_energy_fraction = 0.25;
+
+  /// Throws xystage_params::ConfigError naming the field: every factor and minimum finite and > 0, the
+  /// energy fraction in [0, 1], both bounds valid sections with each lower bound below its upper bound.
+  void validate() const;
 };
 
 struct DesignConfig {
   Actuator actuator;
   DesignLimits limits;
+  /// actuator.validate() and limits.validate(), fields prefixed "actuator." / "limits.".
+  void validate() const;
 };
 
 struct ConstraintResult {
@@ -70,7 +80,7 @@ struct DesignEvaluation {
 };
 
 /// Evaluates every Sec. IV.A check at one design point. 'parameters.section' is the design point.
-/// Throws std::invalid_argument for an invalid section or material.
+/// Throws std::invalid_argument for an invalid section, material or config (config.validate()).
 DesignEvaluation evaluateDesign(const Mechanism& mechanism, const ModelParameters& parameters,
                                 const DesignConfig& config);
 
@@ -86,6 +96,11 @@ struct OptimizerConfig {
   double active_tolerance = 2e-3;      ///< |g| below this at the optimum = an active constraint
   std::vector<HingeSection> start_points;
   double time_budget = 30.0;  ///< s of wall time for the whole call (NLopt's maxtime; later starts are skipped)
+
+  /// Throws xystage_params::ConfigError naming the field: an inequality-constrained algorithm (LN_COBYLA,
+  /// LD_SLSQP, LD_MMA, LD_CCSAQ), tolerances > 0, max_evaluations > 0, time_budget finite and > 0, 1 to
+  /// kMaxStartPoints start points, each a valid section.
+  void validate() const;
 };
 
 /// Plausible hinge sizes for a flexure stage of this kind: l, b and t each within
@@ -130,8 +145,8 @@ struct OptimizationResult {
 };
 
 /// Maximises the translational frequency over (l, b, t) within config.limits' bounds from every start
-/// point, within optimizer.time_budget. Throws std::invalid_argument for an empty start list or more than
-/// kMaxStartPoints, a start outside the bounds, bad bounds or a time budget that is not finite and > 0.
+/// point, within optimizer.time_budget. Throws std::invalid_argument (a ConfigError from the configs'
+/// validate()) for a configuration they refuse, and for a start point outside the bounds.
 OptimizationResult optimizeDesign(const Mechanism& mechanism, const ModelParameters& parameters,
                                   const DesignConfig& config, const OptimizerConfig& optimizer);
 

@@ -58,8 +58,9 @@ struct Input {
 class Mechanism {
  public:
   Mechanism() = default;
-  /// Throws std::invalid_argument when the data is inconsistent (index out of range, duplicate or
-  /// empty names, a hinge joining a body to itself, a zero input direction, no end effector).
+  /// The geometry's rules: throws xystage_params::ConfigError (a std::invalid_argument) naming the field
+  /// ("hinges[0].to") when the data is inconsistent (index out of range, duplicate or empty names, a body
+  /// without boxes or a box without size, a hinge joining a body to itself, a zero input direction).
   Mechanism(std::vector<Body> bodies, std::vector<Hinge> hinges, int end_effector, std::vector<Input> inputs);
 
   const std::vector<Body>& bodies() const { return bodies_; }

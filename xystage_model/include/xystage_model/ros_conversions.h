@@ -1,8 +1,5 @@
-// Conversions between the ROS side (rosparam trees, xystage_msgs) and the ROS-free model core.
+// Conversions between xystage_msgs and the ROS-free model core.
 #pragma once
-
-#include <xmlrpcpp/XmlRpcValue.h>
-#include <yaml-cpp/yaml.h>
 
 #include <xystage_msgs/DesignEvaluation.h>
 #include <xystage_msgs/DesignParameters.h>
@@ -13,9 +10,6 @@
 #include "xystage_model/stage_model.h"
 
 namespace xystage_model {
-/// A rosparam tree as YAML, so the core's loader checks it; strings keep a tag that marks them as strings.
-YAML::Node toYaml(const XmlRpc::XmlRpcValue& value);
-
 /// True when every field is zero (the services' "use the configured material / bounds").
 bool isZero(const xystage_msgs::Material& material);
 bool isZero(const xystage_msgs::DesignParameters& design);
