@@ -1,35 +1,19 @@
 // Tier-1 tests of the control law on linear plants: bumpless attach and mode switches, the hand-offs, the
 // metrics of MoveMonitor against an independent recomputation, and no allocation in update().
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
-#include <new>
 
 #include <gtest/gtest.h>
 
 #include "linear_loop.h"
 #include "test_config.h"
+#include "xystage_driver/testing/counting_allocator.h"  // defines operator new for this binary
 
 using namespace xystage_control;
 using namespace xystage_control::testing;
 using xystage_driver::DiscreteStateSpace;
 
-// Counting allocator: counts every operator new made while g_count_allocations is set (this thread only).
-namespace {
-thread_local bool g_count_allocations = false;
-std::atomic<int> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t size) {
-  if (g_count_allocations) ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
+using xystage_driver::testing::g_allocations;
+using xystage_driver::testing::g_count_allocations;
 
 namespace {
 const AxisArray kDcGain{3.715e-6, 3.664e-6};
@@ -252,11 +236,11 @@ TEST(TrajectoryControlLaw, UpdateDoesNotAllocate) {
   g_count_allocations = true;
   for (int k = 0; k < 30000; ++k) law.update(loop.measure(), kTs, out);
   g_count_allocations = false;
-  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(g_allocations.load(), 0u);
   // The counter works: an allocation under the flag is seen.
   g_count_allocations = true;
   void* p = ::operator new(16);
   g_count_allocations = false;
   ::operator delete(p);
-  EXPECT_EQ(g_allocations.load(), 1);
+  EXPECT_EQ(g_allocations.load(), 1u);
 }

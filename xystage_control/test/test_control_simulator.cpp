@@ -4,6 +4,9 @@
 // paper's numbers, on the experiments of config/experiments.yaml (the table experiment_suite runs through ROS).
 #include <cmath>
 #include <cstdio>
+#include <memory>
+#include <stdexcept>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -39,6 +42,21 @@ SimulatorConfig allEffects() {
 std::unique_ptr<SimulatedSession> session(const SimulatorConfig& sim = allEffects()) {
   return std::make_unique<SimulatedSession>(sim, defaultGainSet(sim.nominal, sim.sample_period), TrajectorySettings{});
 }
+
+/// A session whose loop runs `law`, made to start in FEEDBACK (as the nodelet makes it), instead of its own,
+/// holding for 0.2 s. Members in this order: the session (which detaches the law) goes first.
+struct FeedbackLawSession {
+  explicit FeedbackLawSession(const SimulatorConfig& sim)
+      : law(defaultGainSet(sim.nominal, sim.sample_period), AxisArray{3.715e-6, 3.664e-6}, ControllerMode::kFeedback),
+        session(::session(sim)) {
+    session->loop().detachController(&session->law());
+    std::string why;
+    if (!session->loop().attachController(&law, &why)) throw std::runtime_error("attach: " + why);
+    session->run(0.2);
+  }
+  TrajectoryControlLaw law;
+  std::unique_ptr<SimulatedSession> session;
+};
 
 MoveResult run(const TrajectoryRequest& r) {
   auto s = session();
@@ -228,13 +246,10 @@ TEST(Faults, AfterAResetTheLawHoldsInClosedLoopAndTakesGoalsAgain) {
   // A law made to start in FEEDBACK (as the nodelet makes it) is restarted by the loop after resetFault() and holds
   // where the stage is; the next goal runs normally.
   SimulatorConfig sim = allEffects();
-  TrajectoryControlLaw law(defaultGainSet(sim.nominal, sim.sample_period), AxisArray{3.715e-6, 3.664e-6},
-                           ControllerMode::kFeedback);
-  auto s = session(sim);
-  s->loop().detachController(&s->law());
+  FeedbackLawSession f(sim);
+  TrajectoryControlLaw& law = f.law;
+  SimulatedSession* s = f.session.get();
   std::string why;
-  ASSERT_TRUE(s->loop().attachController(&law, &why)) << why;
-  s->run(0.2);
   xystage_driver::FaultInjection fault;
   fault.kind = xystage_driver::FaultKind::kSensorNan;
   fault.axis = 1;
@@ -316,13 +331,10 @@ TEST(Faults, UnstableGainsAtHoldLatchOscillationAndAResetWithTheGainsStillUnstab
   // the held output), the law restarts, and with the gains unchanged it trips again; with the nominal gains back,
   // a reset holds the stage without tripping.
   SimulatorConfig sim = allEffects();
-  TrajectoryControlLaw law(defaultGainSet(sim.nominal, sim.sample_period), AxisArray{3.715e-6, 3.664e-6},
-                           ControllerMode::kFeedback);
-  auto s = session(sim);
-  s->loop().detachController(&s->law());
+  FeedbackLawSession f(sim);
+  TrajectoryControlLaw& law = f.law;
+  SimulatedSession* s = f.session.get();
   std::string why;
-  ASSERT_TRUE(s->loop().attachController(&law, &why)) << why;
-  s->run(0.2);
   law.setGains(unstableOnX(sim));
   const std::uint64_t first = samplesUntilSafe(*s, 20000);
   std::printf("[ measured ] unstable gains at hold: OSCILLATION after %llu samples = %.2f ms\n",

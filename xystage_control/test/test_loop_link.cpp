@@ -64,6 +64,16 @@ class NullObserver : public xystage_driver::SampleObserver {
   void onSamples(const xystage_driver::Sample*, std::size_t, std::uint64_t) override {}
 };
 
+/// The setup of the LoopLink tests: a driver's loop (FakeHost) registered as /xystage/driver, and a law and an
+/// observer for the controller to attach.
+struct RegisteredLoop {
+  LoopRegistry registry;
+  std::shared_ptr<FakeHost> host = std::make_shared<FakeHost>();
+  NullLaw law;
+  NullObserver observer;
+  RegisteredLoop() { registry.add("/xystage/driver", host); }
+};
+
 TEST(LoopRegistry, HandsOutWeakHandlesThatExpireWithTheirOwner) {
   LoopRegistry registry;
   EXPECT_TRUE(registry.find("/a").expired()) << "nothing registered";
@@ -89,11 +99,8 @@ TEST(LoopRegistry, RemoveOnlyRemovesTheNamedHost) {
 }
 
 TEST(LoopLink, AttachesLawAndObserverThroughTheHandleAndDetachesThem) {
-  LoopRegistry registry;
-  auto host = std::make_shared<FakeHost>();
-  registry.add("/xystage/driver", host);
-  NullLaw law;
-  NullObserver observer;
+  RegisteredLoop loop;
+  auto& [registry, host, law, observer] = loop;
   LoopLink link("/xystage/driver", registry);
   std::string why;
   ASSERT_EQ(link.attach(&law, &observer, kTs, &why), LoopLink::Attach::kAttached) << why;
@@ -131,11 +138,8 @@ TEST(LoopLink, SaysWhyItCannotAttach) {
 }
 
 TEST(LoopLink, DriverUnloadedFirstIsDetectedNotDereferenced) {
-  LoopRegistry registry;
-  auto host = std::make_shared<FakeHost>();
-  registry.add("/xystage/driver", host);
-  NullLaw law;
-  NullObserver observer;
+  RegisteredLoop loop;
+  auto& [registry, host, law, observer] = loop;
   LoopLink link("/xystage/driver", registry);
   ASSERT_EQ(link.attach(&law, &observer, kTs, nullptr), LoopLink::Attach::kAttached);
   host->samples = 7;
@@ -158,11 +162,8 @@ TEST(LoopLink, DriverUnloadedFirstIsDetectedNotDereferenced) {
 }
 
 TEST(LoopLink, ActiveGoalAppliesFromTheNextSampleAndIsLentToTheDriver) {
-  LoopRegistry registry;
-  auto host = std::make_shared<FakeHost>();
-  registry.add("/xystage/driver", host);
-  NullLaw law;
-  NullObserver observer;
+  RegisteredLoop loop;
+  auto& [registry, host, law, observer] = loop;
   auto link = std::make_unique<LoopLink>("/xystage/driver", registry);
   ASSERT_EQ(link->attach(&law, &observer, kTs, nullptr), LoopLink::Attach::kAttached);
   host->samples = 5;  // samples 0..4 ran: no goal

@@ -1,14 +1,18 @@
-// Test doubles shared by the loop tests: a scripted device, a recording PI law, a collecting observer.
+// Test doubles shared by the loop tests: a scripted device, a recording PI law, a collecting observer, a
+// seeded simulator.
 #pragma once
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "xystage_driver/control_law.h"
 #include "xystage_driver/device.h"
+#include "xystage_driver/simulated_stage.h"
 
 namespace loop_test {
 using namespace xystage_driver;
@@ -94,4 +98,13 @@ class CollectingObserver : public SampleObserver {
   int calls = 0;
   double sleep_first_call_s = 0.0;
 };
+/// The simulator (every effect on) with `seed`, opened: the stage of the seeded repeatability tests.
+inline std::unique_ptr<SimulatedStage> seededStage(std::uint64_t seed) {
+  SimulatorConfig sim;
+  sim.seed = seed;
+  auto stage = std::make_unique<SimulatedStage>(sim);
+  stage->open(nullptr);
+  return stage;
+}
+
 }  // namespace loop_test

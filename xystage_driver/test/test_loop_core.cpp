@@ -1,10 +1,7 @@
 // Tier-1 tests of the loop's cycle (LoopCore) stepped on the test's thread (SteppedLoop): safety layer,
 // law hand-off and its request order, the stop ramp, the sample hand-off, determinism, and that the
 // real-time path does not allocate.
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
-#include <new>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -12,27 +9,11 @@
 #include "loop_test_doubles.h"
 #include "xystage_driver/fault_injecting_device.h"
 #include "xystage_driver/simulated_stage.h"
+#include "xystage_driver/testing/counting_allocator.h"  // defines operator new for this binary
 #include "xystage_driver/testing/stepped_loop.h"
 
 using namespace xystage_driver;
 using namespace loop_test;
-
-// ---- allocation counting (for the no-allocation test) ----
-namespace {
-std::atomic<bool> g_count_allocations{false};
-std::atomic<std::uint64_t> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t size) {
-  if (g_count_allocations.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
 
 namespace {
 LoopConfig manualConfig() {
@@ -294,11 +275,8 @@ TEST(SteppedLoop, SteppedRunDeliversEverySampleInOrderThroughASmallRing) {
 TEST(SteppedLoop, ClosedLoopRunWithTheSameSeedIsSampleExact) {
   // Attachment is sample-exact in a stepped loop (in threaded pacings it depends on when the caller runs).
   auto manual = [](std::uint64_t seed) {
-    SimulatorConfig sim;
-    sim.seed = seed;
-    SimulatedStage stage(sim);
-    stage.open(nullptr);
-    SteppedLoop loop(stage, manualConfig());
+    const auto stage = seededStage(seed);
+    SteppedLoop loop(*stage, manualConfig());
     CollectingObserver observer;
     loop.addSampleObserver(&observer);
     RecordingLaw law;
@@ -323,9 +301,11 @@ TEST(SteppedLoop, RealTimePathDoesNotAllocate) {
   RecordingLaw law;
   loop.attachController(&law, nullptr);
   loop.runSamples(100);  // warm-up
+  using xystage_driver::testing::g_allocations;
+  using xystage_driver::testing::g_count_allocations;
   g_allocations.store(0);
-  g_count_allocations.store(true);
+  g_count_allocations = true;
   loop.runSamples(5000);
-  g_count_allocations.store(false);
+  g_count_allocations = false;
   EXPECT_EQ(g_allocations.load(), 0u);
 }

@@ -98,14 +98,11 @@ TEST(SampleLoop, RealtimeCountsLostSamplesAndTheObserverSeesTheGap) {
 
 TEST(SampleLoop, LockstepOpenLoopRunIsSampleExactAcrossRuns) {
   auto run = [](std::uint64_t seed) {
-    SimulatorConfig sim;
-    sim.seed = seed;
-    SimulatedStage stage(sim);
-    stage.open(nullptr);
+    const auto stage = seededStage(seed);
     LoopConfig config;
     config.pacing = Pacing::kLockstep;
     config.initial_voltage = {4.0, 6.0};
-    SampleLoop loop(stage, config);
+    SampleLoop loop(*stage, config);
     CollectingObserver observer;
     loop.addSampleObserver(&observer);
     loop.start(nullptr);
