@@ -245,9 +245,7 @@ TEST(Faults, SensorFaultDuringAMoveEndsItAsFaulted) {
 TEST(Faults, AfterAResetTheLawHoldsInClosedLoopAndTakesGoalsAgain) {
   // A law made to start in FEEDBACK (as the nodelet makes it) is restarted by the loop after resetFault() and holds
   // where the stage is; the next goal runs normally.
-  SimulatorConfig sim = allEffects();
-  FeedbackLawSession f(sim);
-  TrajectoryControlLaw& law = f.law;
+  FeedbackLawSession f(allEffects());
   SimulatedSession* s = f.session.get();
   std::string why;
   xystage_driver::FaultInjection fault;
@@ -256,17 +254,17 @@ TEST(Faults, AfterAResetTheLawHoldsInClosedLoopAndTakesGoalsAgain) {
   fault.duration_samples = 100;
   ASSERT_TRUE(s->loop().injectFault(fault, &why)) << why;
   s->run(0.1);
-  EXPECT_FALSE(law.running());
+  EXPECT_FALSE(f.law.running());
   std::uint32_t cleared = 0;
   ASSERT_TRUE(s->loop().resetFault(&why, &cleared)) << why;
   s->run(0.3);
-  EXPECT_TRUE(law.running());
+  EXPECT_TRUE(f.law.running());
   const xystage_driver::Sample held = s->loop().latestSample();
   EXPECT_EQ(held.mode[0], ControllerMode::kFeedback);
   EXPECT_EQ(held.flags & xystage_driver::fault::kSafeState, 0u);
   EXPECT_NEAR(held.position[0], held.reference[0], 10e-9);
   EXPECT_NEAR(held.position[1], held.reference[1], 10e-9);
-  s->loop().detachController(&law);
+  s->loop().detachController(&f.law);
 }
 
 namespace {

@@ -14,16 +14,6 @@ std::string join(const std::string& a, const std::string& b) {
   return a + "/" + b;
 }
 
-std::vector<std::string> split(const std::string& path) {
-  std::vector<std::string> parts;
-  std::string part;
-  std::istringstream in(path);
-  while (std::getline(in, part, '/')) {
-    if (!part.empty()) parts.push_back(part);
-  }
-  return parts;
-}
-
 std::string fieldOf(const std::string& key) {
   std::string f = key;
   std::replace(f.begin(), f.end(), '/', '.');
@@ -77,6 +67,16 @@ std::string literal(const XmlRpc::XmlRpcValue& v) {
   return s.str();
 }
 }  // namespace
+
+std::vector<std::string> splitKey(const std::string& path) {
+  std::vector<std::string> parts;
+  std::string part;
+  std::istringstream in(path);
+  while (std::getline(in, part, '/')) {
+    if (!part.empty()) parts.push_back(part);
+  }
+  return parts;
+}
 
 std::string describeValue(const XmlRpc::XmlRpcValue& v) {
   switch (v.getType()) {
@@ -142,7 +142,7 @@ std::string ParamTree::fullKey(const std::string& path) const {
 
 const XmlRpc::XmlRpcValue* ParamTree::find(const std::string& path) const {
   const XmlRpc::XmlRpcValue* node = &root_;
-  for (const std::string& part : split(path)) {
+  for (const std::string& part : splitKey(path)) {
     // "bodies[2]": the member, then elements of the list it holds (a list of dictionaries in YAML).
     const std::size_t open = part.find('[');
     const std::string name = part.substr(0, open);
@@ -158,7 +158,7 @@ const XmlRpc::XmlRpcValue* ParamTree::find(const std::string& path) const {
 }
 
 std::string ParamTree::sourceOf(const std::string& path) const {
-  const std::vector<std::string> parts = split(path);
+  const std::vector<std::string> parts = splitKey(path);
   auto prefix = [&](std::size_t n) {
     std::string p;
     for (std::size_t i = 0; i < n; ++i) p = join(p, parts[i]);

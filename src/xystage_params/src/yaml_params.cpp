@@ -1,7 +1,6 @@
 #include "xystage_params/yaml_params.h"
 
 #include <cctype>
-#include <sstream>
 #include <vector>
 
 #include <yaml-cpp/yaml.h>
@@ -9,16 +8,6 @@
 namespace xystage_params {
 
 namespace {
-std::vector<std::string> split(const std::string& path) {
-  std::vector<std::string> parts;
-  std::string part;
-  std::istringstream in(path);
-  while (std::getline(in, part, '/')) {
-    if (!part.empty()) parts.push_back(part);
-  }
-  return parts;
-}
-
 XmlRpc::XmlRpcValue emptyStruct() {
   XmlRpc::XmlRpcValue v;
   v.begin();  // makes it an empty struct
@@ -106,7 +95,7 @@ YamlParams& YamlParams::load(const std::string& path, const std::string& ns, con
 }
 
 YamlParams& YamlParams::set(const std::string& key, const XmlRpc::XmlRpcValue& value) {
-  const std::vector<std::string> parts = split(key);
+  const std::vector<std::string> parts = splitKey(key);
   if (parts.empty()) return *this;
   XmlRpc::XmlRpcValue* node = &root_;
   for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
@@ -126,7 +115,7 @@ YamlParams& YamlParams::set(const std::string& key, const XmlRpc::XmlRpcValue& v
 }
 
 YamlParams& YamlParams::erase(const std::string& key) {
-  const std::vector<std::string> parts = split(key);
+  const std::vector<std::string> parts = splitKey(key);
   if (parts.empty()) return *this;
   std::string parent;
   for (std::size_t i = 0; i + 1 < parts.size(); ++i) parent += (i ? "/" : "") + parts[i];
@@ -144,7 +133,7 @@ YamlParams& YamlParams::erase(const std::string& key) {
 
 XmlRpc::XmlRpcValue* YamlParams::find(const std::string& key) {
   XmlRpc::XmlRpcValue* node = &root_;
-  for (const std::string& part : split(key)) {
+  for (const std::string& part : splitKey(key)) {
     if (node->getType() != XmlRpc::XmlRpcValue::TypeStruct || !node->hasMember(part)) return nullptr;
     node = &(*node)[part];
   }

@@ -180,6 +180,9 @@ void Section::validate(const Config& config) const {
   tree_->validate(config, bindings_ ? *bindings_ : kNone, field_prefix_);
 }
 
+/// "a/b//c" -> {"a", "b", "c"}: the parts of a relative key.
+std::vector<std::string> splitKey(const std::string& path);
+
 /// "a string 'fast'", "an integer 5", "a list of 3", ... for type errors.
 std::string describeValue(const XmlRpc::XmlRpcValue& value);
 
