@@ -39,5 +39,6 @@ install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_
 if(CATKIN_ENABLE_TESTING)
   # No master: the tree is built in the test.
   catkin_add_gtest(test_param_tree test/test_param_tree.cpp test/test_yaml_params.cpp)
+  target_include_directories(test_param_tree SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
   target_link_libraries(test_param_tree xystage_params GTest::gtest_main)
 endif()
