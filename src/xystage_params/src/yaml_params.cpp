@@ -48,8 +48,11 @@ XmlRpc::XmlRpcValue plainScalar(const std::string& s) {
     }
   }
   double d = 0.0;
-  // YAML 1.1 floats have a '.' (1.0e-6, 5.): "3.206e4" stays a string, as rosparam leaves it.
-  if (s.find('.') != std::string::npos && parseNumber(s, &d)) return XmlRpc::XmlRpcValue(d);
+  // YAML 1.1 floats have a '.' and a signed exponent if any (1.0e-6, 5.): "3.206e4" and "1e-9" stay strings,
+  // as rosparam leaves them.
+  const std::size_t e = s.find_first_of("eE");
+  const bool signed_exponent = e == std::string::npos || (e + 1 < s.size() && (s[e + 1] == '+' || s[e + 1] == '-'));
+  if (s.find('.') != std::string::npos && signed_exponent && parseNumber(s, &d)) return XmlRpc::XmlRpcValue(d);
   return XmlRpc::XmlRpcValue(s);
 }
 }  // namespace
