@@ -81,14 +81,14 @@ TEST(Config, unknownBodyInAHingeIsNamedWithItsListPosition) {
 }
 
 TEST(Config, geometryRuleNamesTheKeysOfEveryFieldItRelates) {
-  // Two bodies of one name: the Mechanism's rule, reported as both keys.
+  // A hinge from a body to itself: the Mechanism's rule, reported as both keys with their values.
   const std::string e = errorOf([](auto& p) {
-    XmlRpc::XmlRpcValue& bodies = *p.find("stage_geometry/bodies");
-    bodies[1]["name"] = static_cast<std::string>(bodies[0]["name"]);
+    XmlRpc::XmlRpcValue& hinge = (*p.find("stage_geometry/hinges"))[4];
+    hinge["from"] = static_cast<std::string>(hinge["to"]);
   });
-  EXPECT_EQ(e.rfind(kNs + "/stage_geometry/bodies[1]/name (" + geometry() + ") = '", 0), 0u) << e;
-  EXPECT_NE(e.find(", " + kNs + "/stage_geometry/bodies[0]/name ("), std::string::npos) << e;
-  EXPECT_NE(e.find("is used twice"), std::string::npos) << e;
+  EXPECT_EQ(e.rfind(kNs + "/stage_geometry/hinges[4]/from (" + geometry() + ") = '", 0), 0u) << e;
+  EXPECT_NE(e.find(", " + kNs + "/stage_geometry/hinges[4]/to (" + geometry() + ") = '"), std::string::npos) << e;
+  EXPECT_NE(e.find(": a hinge cannot join a body to itself"), std::string::npos) << e;
 }
 
 TEST(Config, boxWithoutSizeIsNamedWithItsListPosition) {
