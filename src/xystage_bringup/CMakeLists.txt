@@ -25,7 +25,6 @@ install(DIRECTORY launch config urdf rviz web DESTINATION ${CATKIN_PACKAGE_SHARE
 # driver.launch runs it by path, $(find xystage_bringup)/scripts/namespace_guard, while roslaunch parses the file.
 install(PROGRAMS scripts/namespace_guard DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/scripts)
 catkin_install_python(PROGRAMS
-  scripts/check_interface.py
   scripts/stage_client
   scripts/stage_report
   scripts/experiment_suite
@@ -38,7 +37,8 @@ catkin_install_python(PROGRAMS
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
-  # System tests of the whole stack live in the top-level test/ folder (linked here).
+  # System tests of the whole stack live in the top-level test/ folder (linked here): the tests that start
+  # several packages' nodes together. A package's own rostests are in its test/ and registered by it.
   file(GLOB XYSTAGE_SYSTEM_TESTS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/test/*.test)
   foreach(system_test ${XYSTAGE_SYSTEM_TESTS})
     add_rostest(${system_test})
