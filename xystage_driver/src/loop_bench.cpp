@@ -166,29 +166,47 @@ struct DriftPoint {
   std::uint64_t missed = 0, skipped = 0;
 };
 
+/// A simulated stage and its real-time loop with BenchPid attached: what runLoop() and runDrift() measure.
+struct RunningLoop {
+  RunningLoop(double period, double spin_margin, bool rt, MissedDeadlinePolicy policy)
+      : stage(simulatorAt(period)), loop(stage, configFor(period, spin_margin, rt, policy)) {
+    stage.open(nullptr);
+    loop.addSampleObserver(&observer);
+    std::vector<std::string> warnings;
+    std::string why;
+    if (!loop.start(&why, &warnings)) {
+      std::fprintf(stderr, "loop did not start: %s\n", why.c_str());
+      std::exit(1);
+    }
+    for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    if (!loop.attachController(&law, &why)) std::fprintf(stderr, "attach failed: %s\n", why.c_str());
+  }
+  ~RunningLoop() { stop(); }
+  void stop() {
+    loop.detachController(&law);
+    loop.stop();
+  }
+  static LoopConfig configFor(double period, double spin_margin, bool rt, MissedDeadlinePolicy policy) {
+    LoopConfig config = loopConfigAt(period, Pacing::kRealtime);
+    config.spin_margin = spin_margin;
+    config.realtime_priority = rt;
+    config.lock_memory = rt;
+    config.on_missed_deadline = policy;
+    return config;
+  }
+
+  SimulatedStage stage;
+  CountingObserver observer;
+  BenchPid law;
+  SampleLoop loop;  // last: stopped and destroyed before the law, the observer and the stage it uses
+};
+
 /// The loop of runLoop() with `policy`, observed from outside every `interval` s for `duration` s: the index
 /// of the latest sample (a seqlock, current within a cycle) against this thread's monotonic clock.
 std::vector<DriftPoint> runDrift(MissedDeadlinePolicy policy, double period, double spin_margin, double duration,
                                  double interval, bool rt) {
-  SimulatedStage stage(simulatorAt(period));
-  stage.open(nullptr);
-  LoopConfig config = loopConfigAt(period, Pacing::kRealtime);
-  config.spin_margin = spin_margin;
-  config.realtime_priority = rt;
-  config.lock_memory = rt;
-  config.on_missed_deadline = policy;
-  SampleLoop loop(stage, config);
-  CountingObserver observer;
-  loop.addSampleObserver(&observer);
-  BenchPid law;
-  std::vector<std::string> warnings;
-  std::string why;
-  if (!loop.start(&why, &warnings)) {
-    std::fprintf(stderr, "loop did not start: %s\n", why.c_str());
-    std::exit(1);
-  }
-  for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
-  if (!loop.attachController(&law, &why)) std::fprintf(stderr, "attach failed: %s\n", why.c_str());
+  RunningLoop running(period, spin_margin, rt, policy);
+  SampleLoop& loop = running.loop;
   std::vector<DriftPoint> points;
   // The first observation is the origin of both times (clock read, then the latest sample: a tight pair).
   std::uint64_t index0 = 0, missed0 = 0, skipped0 = 0;
@@ -217,8 +235,7 @@ std::vector<DriftPoint> runDrift(MissedDeadlinePolicy policy, double period, dou
     DeadlineSleeper(0).sleepUntil(target);
     observe();
   }
-  loop.detachController(&law);
-  loop.stop();
+  running.stop();
   return points;
 }
 
@@ -246,27 +263,11 @@ void printDrift(const std::vector<DriftPoint>& skip, const std::vector<DriftPoin
 }
 
 Row runLoop(double period, double spin_margin, double duration, bool rt) {
-  SimulatedStage stage(simulatorAt(period));
-  stage.open(nullptr);
-  LoopConfig config = loopConfigAt(period, Pacing::kRealtime);
-  config.spin_margin = spin_margin;
-  config.realtime_priority = rt;
-  config.lock_memory = rt;
-  SampleLoop loop(stage, config);
-  CountingObserver observer;
-  loop.addSampleObserver(&observer);
-  BenchPid law;
-  std::vector<std::string> warnings;
-  std::string why;
-  if (!loop.start(&why, &warnings)) {
-    std::fprintf(stderr, "loop did not start: %s\n", why.c_str());
-    std::exit(1);
-  }
-  for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
-  if (!loop.attachController(&law, &why)) std::fprintf(stderr, "attach failed: %s\n", why.c_str());
+  RunningLoop running(period, spin_margin, rt, LoopConfig{}.on_missed_deadline);
+  SampleLoop& loop = running.loop;
+  const CountingObserver& observer = running.observer;
   std::this_thread::sleep_for(std::chrono::duration<double>(duration));
-  loop.detachController(&law);
-  loop.stop();
+  running.stop();
   const TimingStatistics t = loop.timing();
   const LoopStatistics s = loop.statistics();
   Row row;
