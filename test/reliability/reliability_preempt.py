@@ -10,6 +10,7 @@ shortest publication delay of a block. Run under both pacings (reliability_runti
 reliability_preempt_realtime.test: realtime); the ~pacing parameter only labels the output."""
 import collections
 import random
+import re
 import sys
 import threading
 import time
@@ -28,6 +29,12 @@ TS = 50e-6                 # s, the loop's sample period
 # reach several ms in real time (docs/reliability.md). Before the fix the hold came ~100 ms late.
 LATENCY_LIMIT = 20.0e-3
 TRIALS = 8
+# The server's measure, in its PREEMPTED result: from the loop's next sample when its preempt hook ran to the sample
+# the hold started. In real time the loop stays on the wall-clock grid, so loop time is wall time: the issue's 1 ms.
+# In lockstep loop time is not wall time; there the hold must come within LOCKSTEP_SAMPLES samples.
+SERVER_DELAY = re.compile(r"(\d+) samples after the server received the request \(within ([\d.]+) ms of loop time\)")
+SERVER_LIMIT = 1.0e-3
+LOCKSTEP_SAMPLES = 100
 ATTEMPTS = 5               # tries of the cancel-before-the-end case (a try whose cancel left too late proves nothing)
 
 
@@ -119,6 +126,7 @@ class Preempt(unittest.TestCase):
 
     def test_a_cancel_reaches_the_loop_within_a_millisecond(self):
         latencies = []
+        self.server_samples = []
         for trial in range(TRIALS):
             # 16 s of sine, cancelled after 10 %: the same 1.6 s played as ever, and 14 s of loop time (~3 s of wall
             # at 5x) left for the cancel to arrive on a loaded machine before the move would end by itself.
@@ -140,14 +148,26 @@ class Preempt(unittest.TestCase):
             held = self.recorder.first_held(r.window_first_index, r.window_last_index + 400)
             index_sent, rate = self.recorder.index_at(sent, self.realtime)
             latency = (held - index_sent) / rate if held is not None else float("nan")
-            ok = held is not None and held == r.window_last_index + 1 and latency <= LATENCY_LIMIT
+            # The server's own measure: samples from its receipt of the cancel to the hold (the result says it).
+            server = SERVER_DELAY.search(r.error_string)
+            server_samples = int(server.group(1)) if server else None
+            server_ok = server is not None and (
+                float(server.group(2)) * 1e-3 <= SERVER_LIMIT if self.realtime else server_samples <= LOCKSTEP_SAMPLES)
+            ok = held is not None and held == r.window_last_index + 1 and latency <= LATENCY_LIMIT and server_ok
             latencies.append(latency)
+            if server_samples is not None:
+                self.server_samples.append(server_samples)
             self.tally.case(label, ok, f"first held sample {held}, window ends at {r.window_last_index}, "
-                                       f"cancel-to-hold <= {latency * 1e3:.3f} ms (wall), loop at {rate / 2e4:.2f}x")
+                                       f"cancel-to-hold <= {latency * 1e3:.3f} ms (wall), loop at {rate / 2e4:.2f}x; "
+                                       f"server receipt to hold: {server.group(0) if server else 'not in the result'}")
         if latencies:
             print(f"[reliability] preempt latency {self.pacing}: cancel-to-hold "
                   f"p50 {percentile(latencies, 0.5) * 1e3:.3f} ms, "
                   f"max {max(latencies) * 1e3:.3f} ms over {len(latencies)} cancels (wall, upper bound)", flush=True)
+        if self.server_samples:
+            print(f"[reliability] preempt latency {self.pacing}: server receipt to hold "
+                  f"p50 {percentile(self.server_samples, 0.5)} samples, max {max(self.server_samples)} samples "
+                  f"(within {(max(self.server_samples) + 1) * TS * 1e3:.3f} ms of loop time)", flush=True)
         self.assertEqual(len(latencies), TRIALS, self.tally.failures)
         self.assertLessEqual(max(latencies), LATENCY_LIMIT, self.tally.failures)
         self.assertFalse(self.tally.failures, self.tally.failures)

@@ -6,7 +6,10 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <cstdint>
+#include <cstdio>
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include <dynamic_reconfigure/server.h>
@@ -65,7 +68,7 @@ class ControllerNodelet : public nodelet::Nodelet {
                  pnh.resolveName("loop").c_str());
     server_ = std::make_unique<TrajectoryServer>(
         nh, "trajectory", [this](GoalHandle& goal) { execute(goal); },
-        [this] { law_->hold(hold_mode_.load(std::memory_order_acquire)); });
+        [this] { onPreempt(); });
     reconfigure_ = std::make_unique<dynamic_reconfigure::Server<GainsConfig>>(reconfigure_mutex_, pnh);
     reconfigure_->setCallback([this](GainsConfig& config, uint32_t level) { reconfigure(config, level); });
     attach_timer_ = nh.createWallTimer(ros::WallDuration(0.1), &ControllerNodelet::tryAttach, this);
@@ -157,6 +160,35 @@ class ControllerNodelet : public nodelet::Nodelet {
     endGoal(handle, v, r);
   }
 
+  /// The server's preempt hook (ROS callback thread, the moment a cancel or a newer goal arrives): the law holds
+  /// from its next sample. What the loop's next sample was then, and the hold, tell the result how long the hold
+  /// took to reach the loop (preemptDelay()).
+  void onPreempt() {
+    xystage_driver::LoopStatistics s;
+    const bool alive = link_->statistics(&s);  // before the offer: the hold cannot start before s.samples
+    std::shared_ptr<const PreparedTrajectory> hold = law_->hold(hold_mode_.load(std::memory_order_acquire));
+    std::lock_guard<std::mutex> lock(preempt_mutex_);
+    if (preempt_hold_) return;  // the first hold is the one that stopped the move
+    preempt_hold_ = std::move(hold);
+    preempt_next_index_ = alive ? static_cast<std::int64_t>(s.samples) : -1;
+  }
+
+  /// "; the loop held from sample H, N samples after the server received the request (within T ms of loop time)" when
+  /// the preempt hook's hold was taken; "" otherwise.
+  std::string preemptDelay() {
+    std::lock_guard<std::mutex> lock(preempt_mutex_);
+    if (!preempt_hold_ || preempt_next_index_ < 0) return "";
+    const std::int64_t held = preempt_hold_->start_index.load(std::memory_order_acquire);
+    if (held < preempt_next_index_) return "";
+    const std::int64_t n = held - preempt_next_index_;
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "; the loop held from sample %lld, %lld samples after the server received the request (within "
+                  "%.3f ms of loop time)",
+                  static_cast<long long>(held), static_cast<long long>(n), (n + 1) * config_.sample_period * 1e3);
+    return text;
+  }
+
   void execute(GoalHandle& handle) {
     Readiness ready;
     xystage_driver::LoopStatistics before;
@@ -183,6 +215,10 @@ class ControllerNodelet : public nodelet::Nodelet {
     monitor_.arm(record);
     link_->setActiveGoal(handle.getGoalID().id);  // before the law plays the move: all its samples carry the id
     hold_mode_.store(move->mode[0], std::memory_order_release);
+    {
+      std::lock_guard<std::mutex> lock(preempt_mutex_);
+      preempt_hold_.reset();
+    }
     law_->play(move);
     // The server's preempt hook hands the law a hold the moment a cancel or newer goal arrives; one that came
     // between the check above and play() offered its hold before the move, so hold again.
@@ -211,13 +247,18 @@ class ControllerNodelet : public nodelet::Nodelet {
     const bool alive = link_->statistics(&after);
     Result r;
     fillResult(m, after.missed_deadlines - before.missed_deadlines, &r);
-    end(handle, supervisor.verdict(m.outcome, after.fault_flags, alive, config_.loop_name), r);
+    GoalVerdict verdict = supervisor.verdict(m.outcome, after.fault_flags, alive, config_.loop_name);
+    if (verdict.code == GoalCode::kPreempted) verdict.reason += preemptDelay();
+    end(handle, verdict, r);
   }
 
   ControllerConfig config_;
   double waited_ = 0.0;
   std::unique_ptr<TrajectoryControlLaw> law_;
   std::atomic<ControllerMode> hold_mode_{ControllerMode::kFeedback};  // the executing move's, for the preempt hook
+  std::mutex preempt_mutex_;  // preempt hook (callback thread) -> execute (action thread); never taken by the loop
+  std::shared_ptr<const PreparedTrajectory> preempt_hold_;
+  std::int64_t preempt_next_index_ = -1;  // the loop's next sample when the hook ran
   MoveMonitor monitor_;
   std::unique_ptr<LoopLink> link_;  // after law_ and monitor_: detaches them before they are destroyed
   std::unique_ptr<TrajectoryServer> server_;

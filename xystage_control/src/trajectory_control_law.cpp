@@ -32,8 +32,10 @@ void TrajectoryControlLaw::play(std::shared_ptr<const PreparedTrajectory> move) 
   moves_.offer(std::move(move));
 }
 
-void TrajectoryControlLaw::hold(ControllerMode mode) {
-  moves_.offer(makeHold(mode, dc_gain_));
+std::shared_ptr<const PreparedTrajectory> TrajectoryControlLaw::hold(ControllerMode mode) {
+  std::shared_ptr<const PreparedTrajectory> hold = makeHold(mode, dc_gain_);
+  moves_.offer(hold);
+  return hold;
 }
 
 void TrajectoryControlLaw::setGains(const PidParameterSet& gains) {

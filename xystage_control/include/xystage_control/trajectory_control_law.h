@@ -31,8 +31,9 @@ class TrajectoryControlLaw : public xystage_driver::ControlLaw {
 
   /// Start `move` at the next sample (it replaces whatever is playing; the replaced move's end_index is set).
   void play(std::shared_ptr<const PreparedTrajectory> move);
-  /// Hold the current reference in `mode` (preempt, cancel, end of a goal).
-  void hold(ControllerMode mode);
+  /// Hold the current reference in `mode` (preempt, cancel, end of a goal). Returns the hold, whose start_index
+  /// says at which sample the loop took it.
+  std::shared_ptr<const PreparedTrajectory> hold(ControllerMode mode);
   /// New gains, applied bumplessly at the next sample.
   void setGains(const PidParameterSet& gains);
   const AxisArray& dcGain() const { return dc_gain_; }
