@@ -200,11 +200,7 @@ class Flood(unittest.TestCase):
     def test_every_goal_of_a_flood_gets_one_result_and_memory_returns(self):
         seen = run_flood(rospy.get_param("~clients", 2), rospy.get_param("~rate", 100.0),
                          rospy.get_param("~seconds", 10.0), rospy.get_param("~settle", SETTLE))
-        tally, extra = summarise(seen)
-        crashed = st.dead_nodes((st.NS + "/manager",))
-        tally.summary(len(crashed), extra)
-        self.assertEqual(crashed, [])
-        self.assertEqual(tally.failures, [], "\n".join(tally.failures))
+        st.assert_tally_and_manager(self, *summarise(seen))
 
 
 def main():

@@ -197,11 +197,7 @@ class Load(unittest.TestCase):
         # the recording of a run is ~1 GB: never leave it behind, whatever happens
         self.addCleanup(lambda: [os.remove(f) for f in (bag, bag + ".active") if bag and os.path.exists(f)])
         seen = run_load(rospy.get_param("~clients", 3), rospy.get_param("~goals", 20))
-        tally, extra = summarise(seen)
-        crashed = st.dead_nodes((st.NS + "/manager",))
-        tally.summary(len(crashed), extra)
-        self.assertEqual(crashed, [])
-        self.assertEqual(tally.failures, [], "\n".join(tally.failures))
+        st.assert_tally_and_manager(self, *summarise(seen))
 
 
 def main():

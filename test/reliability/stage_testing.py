@@ -135,6 +135,14 @@ class Tally:
         return line
 
 
+def assert_tally_and_manager(test, tally, extra=""):
+    """Print `tally`'s summary (with `extra`) and fail `test` when the manager crashed or a case failed."""
+    crashed = dead_nodes((NS + "/manager",))
+    tally.summary(len(crashed), extra)
+    test.assertEqual(crashed, [])
+    test.assertEqual(tally.failures, [], "\n".join(tally.failures))
+
+
 def dead_nodes(names=(NS + "/manager", NS + "/model")):
     """Names of the stack's nodes that no longer answer rosnode ping (a crash)."""
     import rosnode

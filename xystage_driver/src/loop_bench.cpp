@@ -6,6 +6,7 @@
 //      printing loop time (index x Ts) against wall time every --interval s (drift = wall - loop)
 // Usage: loop_bench [--duration S] [--period S] [--spin-margin S] [--lockstep-samples N] [--no-rt]
 //                   [--sleep-only-floor] [--drift [--interval S]]
+// (About 400 lines: the bench's three measurements and the drift run with their tables, a program of its own.)
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """stage_report on synthetic bags whose metrics are known in closed form (Given a bag / When it is reported /
 Then the numbers are the analytical ones), with goals labelled as experiment_suite labels them (and a bag
-without labels). Runs under rostest (tests/report_synthetic.test)."""
+without labels). Runs under rostest (tests/report_synthetic.test). Over 400 lines: one test case per table of the
+report, each with its closed form beside it."""
 import json
 import math
 import os
