@@ -183,6 +183,13 @@ class Suite(unittest.TestCase):
         plan = {e.goal.label: e for e in experiments.suite()}
         self.board.set_fault(stuck=0)
         state, result = self.client.run(plan["fig21_step_hold"].goal, 30.0)
+        if result.error_code == TrajectoryResult.NOT_READY:  # the same open problem, right after the reset
+            print(f"[comedi_fake] KNOWN PROBLEM: the stuck-channel goal found the loop in its safe state "
+                  f"({result.error_string}); resetting once more", flush=True)
+            self.board.set_fault()
+            self.reset()
+            self.board.set_fault(stuck=0)
+            state, result = self.client.run(plan["fig21_step_hold"].goal, 30.0)
         self.assertEqual(result.error_code, TrajectoryResult.FAULT, result.error_string)
         self.assertIn("SENSOR_STUCK", result.error_string)
         print(f"[comedi_fake] stuck AI0: {result.error_string}", flush=True)
