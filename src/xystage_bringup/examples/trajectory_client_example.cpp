@@ -11,7 +11,14 @@ int main(int argc, char** argv) {
   ros::init(argc, argv, "trajectory_client_example");
   // true: spin a thread for the client's callbacks
   actionlib::SimpleActionClient<xystage_msgs::TrajectoryAction> client("/xystage/trajectory", true);
-  if (!client.waitForServer(ros::Duration(30.0))) {
+  // Up to 30 s of wall time. actionlib counts its timeout in ROS time, and the simulator in lockstep runs ROS
+  // time many times faster than the wall clock: ros::Duration(30) alone can pass in 2 s.
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(30.0);
+  bool connected = client.waitForServer(ros::Duration(0.1));
+  while (!connected && ros::WallTime::now() < deadline && ros::ok()) {
+    connected = client.waitForServer(ros::Duration(0.1));
+  }
+  if (!connected) {
     ROS_ERROR("no action server /xystage/trajectory (is the stack up?)");
     return 1;
   }

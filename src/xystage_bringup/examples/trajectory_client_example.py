@@ -3,6 +3,7 @@
 and print the contour error. Run with the stack up:  rosrun xystage_bringup trajectory_client_example.py
 Exit status 0 on success, 1 when the goal was refused or failed (the reason is printed)."""
 import sys
+import time
 
 import actionlib
 import rospy
@@ -12,7 +13,13 @@ from xystage_msgs.msg import ControllerMode, TrajectoryAction, TrajectoryGoal
 if __name__ == "__main__":
     rospy.init_node("trajectory_client_example_py")
     client = actionlib.SimpleActionClient("/xystage/trajectory", TrajectoryAction)
-    if not client.wait_for_server(rospy.Duration(30.0)):
+    # Up to 30 s of wall time. actionlib counts its timeout in ROS time, and the simulator in lockstep runs
+    # ROS time many times faster than the wall clock: rospy.Duration(30) alone can pass in 2 s.
+    deadline = time.monotonic() + 30.0
+    connected = client.wait_for_server(rospy.Duration(0.1))
+    while not connected and time.monotonic() < deadline and not rospy.is_shutdown():
+        connected = client.wait_for_server(rospy.Duration(0.1))
+    if not connected:
         rospy.logerr("no action server /xystage/trajectory (is the stack up?)")
         sys.exit(1)
 

@@ -140,18 +140,24 @@ class StageClientTest(unittest.TestCase):
     def test_every_help_and_readme_example_ends_as_its_comment_says(self):
         examples = [([STAGE_CLIENT, *words], code, line) for words, code, line in help_examples()] + readme_examples()
         self.assertGreaterEqual(len(examples), 15, "the examples were not found")
+        # Every example runs and every failure is listed at the end (not subTest: rosunit's XML writer counts a
+        # failed subTest in the suite's failures attribute but drops its message and marks the test passed).
+        failures = []
         for argv, code, line in examples:
-            with self.subTest(example=line):
-                done, wall = run(argv)
-                print(f"\n$ {line}\n-> exit {done.returncode} in {wall:.1f} s\n{done.stdout}{done.stderr[-2000:]}")
-                self.assert_exit(done, code, line)
-                if code == 3:
-                    self.assertTrue(done.stdout.startswith("REFUSED: "), done.stdout)
-                if "trajectory_client_example" in line:   # the C++ and Python examples print the contour error
-                    figures = re.search(r"contour error: max ([\d.]+) nm, rms ([\d.]+) nm", done.stdout + done.stderr)
-                    self.assertIsNotNone(figures, done.stdout + done.stderr)
-                    self.assertGreater(float(figures.group(1)), 0.0)
-                    self.assertLess(float(figures.group(1)), 500.0, "a 10 um circle at 1 Hz is tracked to nm, not um")
+            done, wall = run(argv)
+            print(f"\n$ {line}\n-> exit {done.returncode} in {wall:.1f} s\n{done.stdout}{done.stderr[-2000:]}")
+            output = done.stdout + done.stderr
+            if done.returncode != code:
+                failures.append(f"{line}: exit {done.returncode}, expected {code}\n{output[-1500:]}")
+            elif code == 3 and not done.stdout.startswith("REFUSED: "):
+                failures.append(f"{line}: a refusal that does not start with 'REFUSED: '\n{done.stdout}")
+            elif "trajectory_client_example" in line:   # the C++ and Python examples print the contour error
+                figures = re.search(r"contour error: max ([\d.]+) nm, rms ([\d.]+) nm", output)
+                if figures is None:
+                    failures.append(f"{line}: no contour error printed\n{output[-1500:]}")
+                elif not 0.0 < float(figures.group(1)) < 500.0:   # a 10 um circle at 1 Hz is tracked to nm, not um
+                    failures.append(f"{line}: max contour error {figures.group(1)} nm outside (0, 500) nm")
+        self.assertEqual(failures, [], "\n\n".join(failures))
         self.assertIn("trajectory_client_example", " ".join(line for _, _, line in examples), "C++ example")
         self.assertIn("trajectory_client_example.py", " ".join(line for _, _, line in examples), "Python example")
 
