@@ -67,6 +67,15 @@ class FakeBoard:
         with open(path, "r+b") as f:
             self.map = mmap.mmap(f.fileno(), 176)
 
+    @staticmethod
+    def remove_files():
+        """This run's block and heartbeat files (named per run in the .test files): /dev/shm is not a bin."""
+        for param in ("~shm", "~heartbeat"):
+            try:
+                os.unlink(rospy.get_param(param))
+            except (KeyError, OSError):
+                pass
+
     def ao_volts(self):
         return struct.unpack_from("<2d", self.map, SHM_AO_VOLTS)
 
@@ -77,7 +86,8 @@ class FakeBoard:
         return struct.unpack_from("<Q", self.map, SHM_PLANT_STEPS)[0]
 
     def set_fault(self, read_error=-1, stuck=-1, write_error=-1):
-        struct.pack_into("<3i", self.map, SHM_FAULTS, read_error, stuck, write_error)
+        """Channels, -1 = none; the block holds channel + 1, 0 = none (pack_into zero-fills before it stores)."""
+        struct.pack_into("<3i", self.map, SHM_FAULTS, read_error + 1, stuck + 1, write_error + 1)
 
 
 class Log_:
@@ -100,6 +110,11 @@ class Suite(unittest.TestCase):
         cls.client = TrajectoryClient(NS + "/trajectory")
         cls.client.wait_for_server(90.0)
         cls.board = FakeBoard(rospy.get_param("~shm")) if cls.backend == "comedi" else None
+
+    @classmethod
+    def tearDownClass(cls):
+        if cls.board is not None:
+            FakeBoard.remove_files()
 
     def test_suite_subset_matches_the_simulator_backend_then_faults_are_safe(self):
         plan = {e.goal.label: e for e in experiments.suite()}
@@ -145,7 +160,7 @@ class Suite(unittest.TestCase):
         reset = rospy.ServiceProxy(NS + "/driver/reset_fault", ResetFault)
         wait_for(lambda: reset().success, 5.0, "reset_fault to succeed once the fake's fault is cleared")
         self.wait_flags(FaultFlags.SAFE_STATE, False, 5.0, "the safe state to clear")
-        time.sleep(1.5)  # the driver reports a new safe state from its 1 s diagnostics timer: let it see this one end
+        time.sleep(0.2)  # a few state messages after the reset
 
     def check_runtime_faults(self):
         device = rospy.get_param(NS + "/driver/comedi/device_file")
@@ -168,28 +183,17 @@ class Suite(unittest.TestCase):
             print(f"[comedi_fake] {name}: {messages[-1]}", flush=True)
             self.board.set_fault()
             self.reset()
-        # Open problem (issue 16 note): once in a CI run the loop latched DEVICE_ERROR again ~1.5 s after the
-        # write-error case was cleared and reset, with no fault injected and no comedi call named. Until that is
-        # understood, it is printed and reset once here, so that the stuck-channel case below still runs; a second
-        # re-latch fails the test.
-        try:
-            self.wait_flags(FaultFlags.SAFE_STATE, True, 1.0, "")
-            print(f"[comedi_fake] KNOWN PROBLEM: the loop re-entered its safe state after the reset, flags "
-                  f"{self.state.fault_flags}; resetting once more", flush=True)
-            self.reset()
-        except AssertionError:  # wait_for's timeout: the loop stayed out of its safe state, as it should
-            pass
+        # Nothing latches again once the fault is gone. (A re-latch seen in CI came from this test itself: with the
+        # block's old encoding, channel or -1, pack_into's zero-fill named AI0 and AO0 for a few calls.)
+        calm_until = time.monotonic() + 1.5
+        while time.monotonic() < calm_until:
+            self.assertFalse(self.state.fault_flags & FaultFlags.SAFE_STATE,
+                             f"the loop re-entered its safe state after the reset, flags {self.state.fault_flags}")
+            time.sleep(0.01)
         # A stuck sensor channel: found by the safety layer (SENSOR_STUCK) once the command moves, the goal aborts.
         plan = {e.goal.label: e for e in experiments.suite()}
         self.board.set_fault(stuck=0)
         state, result = self.client.run(plan["fig21_step_hold"].goal, 30.0)
-        if result.error_code == TrajectoryResult.NOT_READY:  # the same open problem, right after the reset
-            print(f"[comedi_fake] KNOWN PROBLEM: the stuck-channel goal found the loop in its safe state "
-                  f"({result.error_string}); resetting once more", flush=True)
-            self.board.set_fault()
-            self.reset()
-            self.board.set_fault(stuck=0)
-            state, result = self.client.run(plan["fig21_step_hold"].goal, 30.0)
         self.assertEqual(result.error_code, TrajectoryResult.FAULT, result.error_string)
         self.assertIn("SENSOR_STUCK", result.error_string)
         print(f"[comedi_fake] stuck AI0: {result.error_string}", flush=True)
@@ -214,6 +218,10 @@ class OpenFault(unittest.TestCase):
 
 
 class Guard(unittest.TestCase):
+    @classmethod
+    def tearDownClass(cls):
+        FakeBoard.remove_files()
+
     def test_killed_manager_leaves_the_dacs_at_rest_within_the_guard_timeout(self):
         rospy.init_node("comedi_fake_guard", anonymous=True)
         import signal

@@ -99,18 +99,28 @@ void ComediDevice::close() noexcept {
   heartbeat_.unmap();
 }
 
+void ComediDevice::IoErrorRecord::record(int channel, int error_number) noexcept {
+  int none = 0;
+  if (channel_plus_one.compare_exchange_strong(none, channel + 1, std::memory_order_relaxed)) {
+    error.store(error_number, std::memory_order_relaxed);
+  }
+  failures.fetch_add(1, std::memory_order_relaxed);
+}
+
 std::string ComediDevice::takeIoErrorDetail() {
   std::string detail;
-  auto add = [&](int channel_plus_one, int error, const char* call, const char* kind, unsigned subdevice) {
+  auto add = [&](IoErrorRecord& r, const char* call, const char* kind, unsigned subdevice) {
+    const int error = r.error.load(std::memory_order_relaxed);
+    const int channel_plus_one = r.channel_plus_one.exchange(0, std::memory_order_relaxed);
+    const std::uint32_t failures = r.failures.exchange(0, std::memory_order_relaxed);
     if (channel_plus_one == 0) return;
     if (!detail.empty()) detail += "; ";
     detail += std::string(call) + " of " + kind + " subdevice " + std::to_string(subdevice) + " channel " +
               std::to_string(channel_plus_one - 1) + " failed (" + comedi_strerror(error) + ")";
+    if (failures > 1) detail += " (" + std::to_string(failures) + " failed calls)";
   };
-  add(read_error_channel_.exchange(0, std::memory_order_relaxed), read_errno_.load(std::memory_order_relaxed),
-      "comedi_data_read", "analog-input", ai_subdevice_);
-  add(write_error_channel_.exchange(0, std::memory_order_relaxed), write_errno_.load(std::memory_order_relaxed),
-      "comedi_data_write", "analog-output", ao_subdevice_);
+  add(read_error_, "comedi_data_read", "analog-input", ai_subdevice_);
+  add(write_error_, "comedi_data_write", "analog-output", ao_subdevice_);
   return detail.empty() ? detail : description() + ": " + detail;
 }
 
@@ -277,7 +287,7 @@ bool ComediDevice::open(std::string* why_not) {
     if (!heartbeat_.map(heartbeatFile(), &why)) return fail(why + "; the comedi guard watches it");
     heartbeat_.markRunning();
   }
-  read_error_channel_.store(0), write_error_channel_.store(0);
+  takeIoErrorDetail();  // nothing from an earlier open is this device's account
   return true;
 }
 
@@ -290,15 +300,11 @@ bool ComediDevice::read(DeviceReading& reading) noexcept {
   for (int a = 0; a < kAxisCount; ++a) {
     lsampl_t raw = 0;
     if (comedi_data_read(device_, ai_subdevice_, config_.ai_channels[a], ai_range_, ai_aref_, &raw) < 0) {
-      read_errno_.store(comedi_errno(), std::memory_order_relaxed);
-      read_error_channel_.store(config_.ai_channels[a] + 1, std::memory_order_relaxed);
+      read_error_.record(static_cast<int>(config_.ai_channels[a]), comedi_errno());
       reading.status = fault::kDeviceError;
       reading.position[a] = std::numeric_limits<double>::quiet_NaN();
       continue;
     }
-    // a channel that reads again is no longer the cause to name (a stale record would blame it for a later fault)
-    if (read_error_channel_.load(std::memory_order_relaxed) == config_.ai_channels[a] + 1)
-      read_error_channel_.store(0, std::memory_order_relaxed);
     reading.position[a] = scaling_[a].position(ai_[a].toVolts(raw));
   }
   return reading.status == fault::kNone;
@@ -310,11 +316,8 @@ bool ComediDevice::write(const AxisArray& voltage) noexcept {
   for (int a = 0; a < kAxisCount; ++a) {
     const lsampl_t raw = ao_[a].fromVolts(scaling_[a].outputVolts(voltage[a]));
     if (comedi_data_write(device_, ao_subdevice_, config_.ao_channels[a], ao_range_, ao_aref_, raw) < 0) {
-      write_errno_.store(comedi_errno(), std::memory_order_relaxed);
-      write_error_channel_.store(config_.ao_channels[a] + 1, std::memory_order_relaxed);
+      write_error_.record(static_cast<int>(config_.ao_channels[a]), comedi_errno());
       ok = false;
-    } else if (write_error_channel_.load(std::memory_order_relaxed) == config_.ao_channels[a] + 1) {
-      write_error_channel_.store(0, std::memory_order_relaxed);
     }
   }
   heartbeat_.beat();  // the guard's sign of life: one relaxed store per cycle

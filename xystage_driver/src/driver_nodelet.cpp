@@ -320,7 +320,9 @@ class DriverNodelet : public nodelet::Nodelet {
     last_diag_lost_ = stats.lost_samples;
 
     const bool safe = (stats.fault_flags & fault::kSafeState) != 0;
-    if (safe && !reported_safe_state_) {
+    // Each entry into the safe state is logged once (the loop counts them): also one that came after a reset
+    // between two of these 1 s ticks, which an edge of the SAFE_STATE flag would not show.
+    if (safe && safety.faults != reported_safe_entries_) {
       // a device error names its channel (the backend's account, e.g. comedi's subdevice and channel)
       const std::string detail = (stats.fault_flags & fault::kDeviceError) && device_ ? device_->takeIoErrorDetail() : "";
       const std::string suffix = detail.empty() ? "" : ": " + detail;
@@ -328,7 +330,7 @@ class DriverNodelet : public nodelet::Nodelet {
                     getName().c_str(), describeFaultFlags(stats.fault_flags).c_str(), suffix.c_str(),
                     getName().c_str());
     }
-    reported_safe_state_ = safe;
+    if (safe) reported_safe_entries_ = safety.faults;
     const bool lost = watch_ && watch_->lost();
     if (master_watch_) {
       status.add("ROS master", RosMasterChecker::masterUri() + (master_watch_->lost()
@@ -433,6 +435,9 @@ class DriverNodelet : public nodelet::Nodelet {
     std::string why;
     std::uint32_t cleared = 0;
     res.success = loop_->resetFault(&why, &cleared);
+    // The device's account of the errors it had while the fault was present ends with it: a later DEVICE_ERROR
+    // names its own call and channel, not one that failed before this reset.
+    if (res.success && device_) device_->takeIoErrorDetail();
     res.cleared_flags = cleared;
     res.message = res.success ? "cleared " + describeFaultFlags(cleared) : why;
     NODELET_INFO("%s: reset_fault: %s", getName().c_str(), res.message.c_str());
@@ -526,7 +531,7 @@ class DriverNodelet : public nodelet::Nodelet {
   std::atomic<std::uint64_t> refused_commands_{0};
   ros::WallTime last_diag_wall_;
   std::uint64_t last_diag_samples_ = 0, last_diag_misses_ = 0, last_diag_lost_ = 0;
-  bool reported_safe_state_ = false;
+  std::uint64_t reported_safe_entries_ = 0;  ///< SafetyCounters::faults when the safe state was last logged
   bool registered_ = false;
 };
 

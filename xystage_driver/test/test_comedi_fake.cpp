@@ -174,7 +174,7 @@ TEST_F(FakeComedi, ReadErrorOfOneChannelIsADeviceErrorAndAnUnreadablePosition) {
   ASSERT_TRUE(device.open(&why)) << why;
   DeviceReading reading;
   ASSERT_TRUE(device.read(reading));
-  block().faults.read_error_channel.store(1);
+  block().faults.read_error_channel_plus_one.store(1 + 1);
   EXPECT_FALSE(device.read(reading));
   EXPECT_TRUE(reading.status & fault::kDeviceError);
   EXPECT_TRUE(std::isfinite(reading.position[0]));
@@ -182,6 +182,24 @@ TEST_F(FakeComedi, ReadErrorOfOneChannelIsADeviceErrorAndAnUnreadablePosition) {
   EXPECT_EQ(device.takeIoErrorDetail(), "comedi " + device_file_ +
                                             ": comedi_data_read of analog-input subdevice 0 channel 1 failed "
                                             "(Input/output error)");
+  EXPECT_EQ(device.takeIoErrorDetail(), "") << "taken once";
+}
+
+TEST_F(FakeComedi, AOneSampleWriteFailureIsStillNamedAfterTheNextGoodWrites) {
+  // Every failed call latches DEVICE_ERROR; the log line that reports it comes up to 1 s later. A good write in
+  // between must not erase which call and channel failed (issue 16: a DEVICE_ERROR that named nothing).
+  ComediDevice device(config());
+  std::string why;
+  ASSERT_TRUE(device.open(&why)) << why;
+  block().faults.write_error_channel_plus_one.store(0 + 1);
+  EXPECT_FALSE(device.write({1.0, 2.0}));
+  EXPECT_FALSE(device.write({1.0, 2.0}));
+  block().faults.write_error_channel_plus_one.store(0);
+  EXPECT_TRUE(device.write({1.0, 2.0}));
+  EXPECT_TRUE(device.write({1.0, 2.0}));
+  EXPECT_EQ(device.takeIoErrorDetail(), "comedi " + device_file_ +
+                                            ": comedi_data_write of analog-output subdevice 1 channel 0 failed "
+                                            "(Input/output error) (2 failed calls)");
   EXPECT_EQ(device.takeIoErrorDetail(), "") << "taken once";
 }
 
@@ -207,7 +225,7 @@ TEST_F(FakeComedi, StuckChannelRepeatsItsLastCodeWhileTheStageMoves) {
   std::string why;
   ASSERT_TRUE(device.open(&why)) << why;
   const DeviceReading before = run(device, {2.0, 2.0}, 0.05);
-  block().faults.stuck_channel.store(0);
+  block().faults.stuck_channel_plus_one.store(0 + 1);
   const DeviceReading after = run(device, {8.0, 8.0}, 0.2);
   EXPECT_NEAR(after.position[0], before.position[0], 1e-15) << "X is stuck";
   EXPECT_GT(after.position[1] - before.position[1], 10e-6) << "Y moves on";

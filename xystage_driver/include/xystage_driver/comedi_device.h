@@ -91,7 +91,8 @@ class ComediDevice final : public Device {
 
   /// What open() chose, for the log: subdevices, ranges, calibration source.
   std::string setupSummary() const { return summary_; }
-  /// "comedi /dev/comedi0: comedi_data_read of analog-input subdevice 0 channel 1 failed (<reason>)".
+  /// "comedi /dev/comedi0: comedi_data_read of analog-input subdevice 0 channel 1 failed (<reason>)", the
+  /// first failure of each kind since the last call, with " (N failed calls)" when there were more.
   std::string takeIoErrorDetail() override;
   /// The heartbeat file this device beats ("" when it does not).
   std::string heartbeatFile() const { return publish_heartbeat_ ? defaultHeartbeatFile(config_.device_file) : ""; }
@@ -108,8 +109,16 @@ class ComediDevice final : public Device {
   std::string summary_;
   bool publish_heartbeat_ = true;
   HeartbeatMapping heartbeat_;
-  // The latest I/O error, recorded by the loop thread (relaxed stores): channel + 1 (0 = none), errno.
-  std::atomic<int> read_error_channel_{0}, write_error_channel_{0}, read_errno_{0}, write_errno_{0};
+  /// The first failure of one kind of call since the detail was last taken, recorded by the loop thread. It
+  /// stays until taken, even when the next call succeeds: every failure latches DEVICE_ERROR, and a one-sample
+  /// failure erased by the next good call left a DEVICE_ERROR that named nothing (issue 16).
+  struct IoErrorRecord {
+    std::atomic<int> channel_plus_one{0};  ///< 0 = none
+    std::atomic<int> error{0};             ///< comedi_errno() of that failure
+    std::atomic<std::uint32_t> failures{0};
+    void record(int channel, int error_number) noexcept;
+  };
+  IoErrorRecord read_error_, write_error_;
 };
 
 }  // namespace xystage_driver

@@ -149,8 +149,8 @@ SharedBlock* mapBlock(const std::string& path) {
     for (int c = 0; c < kAoChannels; ++c) {
       block->ao_code[c].store(32768), block->ao_volts[c].store(0.0);
     }
-    block->faults.read_error_channel.store(-1), block->faults.stuck_channel.store(-1);
-    block->faults.write_error_channel.store(-1);
+    block->faults.read_error_channel_plus_one.store(0), block->faults.stuck_channel_plus_one.store(0);
+    block->faults.write_error_channel_plus_one.store(0);
     block->version = 1;
     block->magic = kMagic;
   }
@@ -179,9 +179,9 @@ comedi_t* comedi_open(const char* fn) {
   // Every open sets the run-time faults from the environment (none unless listed): a block left by an earlier
   // run carries none over.
   int channel = 0;
-  dev->shm->faults.read_error_channel.store(hasFault(faults, "read_error", &channel) ? channel : -1);
-  dev->shm->faults.stuck_channel.store(hasFault(faults, "stuck", &channel) ? channel : -1);
-  dev->shm->faults.write_error_channel.store(hasFault(faults, "write_error", &channel) ? channel : -1);
+  dev->shm->faults.read_error_channel_plus_one.store(hasFault(faults, "read_error", &channel) ? channel + 1 : 0);
+  dev->shm->faults.stuck_channel_plus_one.store(hasFault(faults, "stuck", &channel) ? channel + 1 : 0);
+  dev->shm->faults.write_error_channel_plus_one.store(hasFault(faults, "write_error", &channel) ? channel + 1 : 0);
   return dev.release();
 }
 
@@ -277,9 +277,9 @@ int comedi_data_read(comedi_t* it, unsigned int subd, unsigned int chan, unsigne
   if (subd != kAi || static_cast<int>(chan) >= channelCount(kAi) || aref > AREF_OTHER) return failWith(EINVAL);
   if (range >= rangeTable(kAi, it->wrong_ranges).size()) return failWith(EINVAL);
   SharedBlock& shm = *it->shm;
-  if (shm.faults.read_error_channel.load(std::memory_order_relaxed) == static_cast<int>(chan)) return failWith(EIO);
+  if (shm.faults.read_error_channel_plus_one.load(std::memory_order_relaxed) == static_cast<int>(chan) + 1) return failWith(EIO);
   it->plant->advance(shm, monotonicNs());
-  if (shm.faults.stuck_channel.load(std::memory_order_relaxed) == static_cast<int>(chan)) {
+  if (shm.faults.stuck_channel_plus_one.load(std::memory_order_relaxed) == static_cast<int>(chan) + 1) {
     *data = shm.ai_code[chan].load(std::memory_order_relaxed);
     return 1;
   }
@@ -295,7 +295,7 @@ int comedi_data_write(comedi_t* it, unsigned int subd, unsigned int chan, unsign
   if (subd != kAo || static_cast<int>(chan) >= channelCount(kAo) || aref > AREF_OTHER) return failWith(EINVAL);
   if (range >= rangeTable(kAo, false).size() || data > kMaxdata16) return failWith(EINVAL);
   SharedBlock& shm = *it->shm;
-  if (shm.faults.write_error_channel.load(std::memory_order_relaxed) == static_cast<int>(chan)) return failWith(EIO);
+  if (shm.faults.write_error_channel_plus_one.load(std::memory_order_relaxed) == static_cast<int>(chan) + 1) return failWith(EIO);
   shm.ao_volts[chan].store(aoVolts(data, chan, range), std::memory_order_relaxed);
   shm.ao_code[chan].store(data, std::memory_order_relaxed);
   shm.ao_write_ns[chan].store(monotonicNs(), std::memory_order_relaxed);

@@ -16,11 +16,14 @@ constexpr int kAoChannels = 2;
 
 /// Faults a test can switch on at run time (FAKE_COMEDI_FAULT sets them at comedi_open; tests may store them
 /// later). A channel of -1 means none.
+// Each fault names a channel as channel + 1, 0 = none: a zero-filled block (a new file) has no faults, and so
+// does every moment of a writer that zero-fills before it stores. Python's struct.pack_into does exactly that:
+// with "channel, -1 = none" every test's set_fault() made AI0 unreadable and AO0 unwritable for a few calls.
 struct Faults {
-  std::atomic<std::int32_t> read_error_channel{-1};  ///< comedi_data_read of this AI channel fails (EIO)
-  std::atomic<std::int32_t> stuck_channel{-1};       ///< this AI channel repeats its last code
-  std::atomic<std::int32_t> write_error_channel{-1};  ///< comedi_data_write of this AO channel fails (EIO)
-  std::atomic<std::int32_t> reserved{-1};
+  std::atomic<std::int32_t> read_error_channel_plus_one{0};   ///< comedi_data_read of this AI channel fails (EIO)
+  std::atomic<std::int32_t> stuck_channel_plus_one{0};        ///< this AI channel repeats its last code
+  std::atomic<std::int32_t> write_error_channel_plus_one{0};  ///< comedi_data_write of this AO channel fails (EIO)
+  std::atomic<std::int32_t> reserved{0};
 };
 
 struct SharedBlock {
