@@ -46,6 +46,11 @@ bool FaultInjectingDevice::read(DeviceReading& reading) noexcept {
   return ok;
 }
 
+void FaultInjectingDevice::elapse(std::uint64_t periods) noexcept {
+  inner_->elapse(periods);
+  reads_.fetch_add(periods, std::memory_order_relaxed);
+}
+
 bool FaultInjectingDevice::write(const AxisArray& voltage) noexcept {
   const bool ok = inner_->write(voltage);
   const double overrun = overrun_seconds_.load(std::memory_order_acquire);

@@ -32,6 +32,7 @@ const Sample& LoopCore::cycle(std::uint32_t pacing_flags, std::uint64_t skipped)
   const double time = index * config_.sample_period;
   const double elapsed = (1.0 + static_cast<double>(skipped)) * config_.sample_period;  // since the previous sample
 
+  if (skipped > 0) device_.elapse(skipped);  // the slots it skipped passed for the plant too
   DeviceReading reading;
   if (!device_.read(reading)) reading.status |= fault::kDeviceError;
   const std::uint32_t live = safety_.checkInput(reading);

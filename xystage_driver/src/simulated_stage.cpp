@@ -247,4 +247,19 @@ bool SimulatedStage::write(const AxisArray& voltage) noexcept {
   return true;
 }
 
+void SimulatedStage::elapse(std::uint64_t periods) noexcept {
+  if (!open_) return;
+  periods = std::min(periods, kMaxElapsePeriods);
+  for (std::uint64_t k = 0; k < periods; ++k) {
+    for (int a = 0; a < kAxisCount; ++a) {
+      double v = applied_[a];  // the amplifier holds its input; hysteresis and creep see it held
+      if (config_.hysteresis.enabled) v = hysteresis_[a].apply(v);
+      if (config_.creep.enabled) v = creep_[a].apply(v);
+      plant_input_[a] = v;
+      plant_[a].step(v);
+    }
+  }
+  samples_.fetch_add(periods, std::memory_order_relaxed);
+}
+
 }  // namespace xystage_driver

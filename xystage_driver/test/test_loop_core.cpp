@@ -320,6 +320,7 @@ TEST(LoopCore, SkippedSlotsAdvanceTheIndexAndTheLawSeesTheElapsedTime) {
   EXPECT_NEAR(law.periods[5], 4 * kTs, 1e-15);
   EXPECT_NEAR(law.periods[6], kTs, 1e-15);
   EXPECT_NEAR(law.periods[4], kTs, 1e-15);
+  EXPECT_EQ(stage.sampleCount(), 10u) << "the plant lived through the 3 skipped slots too (Device::elapse)";
 }
 
 TEST(SteppedLoop, ClosedLoopRunWithTheSameSeedIsSampleExact) {

@@ -317,6 +317,29 @@ TEST(SimulatedStage, InjectedSensorFaultsShowInTheReadingAndExpire) {
   EXPECT_FALSE(why.empty());
 }
 
+TEST(SimulatedStage, ElapsedSlotsAdvanceThePlantExactlyAsWritesOfTheHeldVoltage) {
+  // Skipped slots in realtime pacing: the plant holds its input through them, as a real stage does in wall
+  // time. Every effect on (hysteresis, creep, quantisation, mismatch); noise only drawn at reads, one each.
+  SimulatorConfig config;
+  auto skipping = openStage(config);
+  auto writing = openStage(config);
+  const AxisArray u{6.25, 3.5};
+  for (auto* stage : {skipping.get(), writing.get()}) {
+    for (int k = 0; k < 200; ++k) stage->write({5.0, 5.0});
+    stage->write(u);
+  }
+  skipping->elapse(1500);
+  for (int k = 0; k < 1500; ++k) writing->write(u);
+  EXPECT_EQ(skipping->sampleCount(), writing->sampleCount());
+  for (int a = 0; a < 2; ++a) {
+    EXPECT_DOUBLE_EQ(skipping->truePosition()[a], writing->truePosition()[a]) << "axis " << a;
+  }
+  EXPECT_GT(std::abs(skipping->truePosition()[0] - 3.715e-6 * 5.0), 1e-6) << "the plant moved during the slots";
+  const std::uint64_t before = skipping->sampleCount();
+  skipping->elapse(SimulatedStage::kMaxElapsePeriods + 7);
+  EXPECT_EQ(skipping->sampleCount() - before, SimulatedStage::kMaxElapsePeriods) << "a stall over 1 s is capped";
+}
+
 TEST(SimulatedStage, RejectsBadConfigurationsWithTheFieldName) {
   SimulatorConfig config;
   config.hysteresis.loop_width = 0.5;

@@ -94,6 +94,11 @@ class Device {
   /// Write both amplifier input voltages (V, already range-checked by the safety layer). Returns false on
   /// an I/O error. For the simulator a write also advances the plant by one sample period.
   virtual bool write(const AxisArray& voltage) noexcept = 0;
+  /// The loop skipped `periods` sample slots before this cycle (realtime pacing, on_missed_deadline: skip):
+  /// nothing was read or written in them. A real stage lived through them in wall time holding the last
+  /// output; a device whose plant lives in samples (the simulator) advances through them the same way, so that
+  /// the reference, which skips ahead, and the plant stay on one time grid. Hardware: nothing to do.
+  virtual void elapse(std::uint64_t periods) noexcept { (void)periods; }
 };
 
 }  // namespace xystage_driver

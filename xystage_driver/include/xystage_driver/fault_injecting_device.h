@@ -35,6 +35,8 @@ class FaultInjectingDevice final : public Device {
   // ---- real-time safe ----
   bool read(DeviceReading& reading) noexcept override;
   bool write(const AxisArray& voltage) noexcept override;
+  /// Forwards, and counts the skipped slots as readings (fault durations stay in loop samples).
+  void elapse(std::uint64_t periods) noexcept override;
 
  private:
   std::unique_ptr<Device> owned_;

@@ -105,6 +105,11 @@ class SimulatedStage final : public Device {
   // ---- real-time safe ----
   bool read(DeviceReading& reading) noexcept override;
   bool write(const AxisArray& voltage) noexcept override;
+  /// The plant advances `periods` samples holding the amplifier input it has (a zero-order hold, as in wall
+  /// time), at most kMaxElapsePeriods of them: a longer stall (over 1 s) leaves the rest unsimulated rather than
+  /// stall the loop further.
+  void elapse(std::uint64_t periods) noexcept override;
+  static constexpr std::uint64_t kMaxElapsePeriods = 20000;
 
   /// Noise-free, unquantised displacement (m) the sensor sees now; for tests.
   AxisArray truePosition() const noexcept;
