@@ -41,6 +41,7 @@ add_library(xystage_control_core
   src/metrics.cpp
   src/move_monitor.cpp
   src/notch_filter.cpp
+  src/path_inversion.cpp
   src/pid.cpp
   src/trajectory.cpp
   src/trajectory_control_law.cpp
@@ -97,6 +98,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_goal_supervisor.cpp
     test/test_gain_table.cpp
     test/test_loop_link.cpp
+    test/test_path_inversion.cpp
   )
   target_link_libraries(test_control_core xystage_paper_experiments GTest::gtest_main)
   # The ROS side of the gain table: the generated GainsConfig names the same parameters (no ROS master needed).

@@ -7,9 +7,10 @@
 // A / |G(jw)| sin(w t + theta - angle G(jw)), which is bounded whatever the zeros (Eqs. 40, 42; for a circle
 // Eq. 40 on each axis with the 90 deg shift). A constant or a step level a maps to a / G(0). Both are exact
 // in steady state; the transients at the start of a periodic motion and at the edges of a step are left to
-// the feedback and excluded from the metrics by the settling window. Shapes that are neither (arbitrary
-// aperiodic paths) would need a non-causal stable inversion (e.g. DFT-based with preview); the action offers
-// none, and TrajectoryBuilder rejects unknown shapes with a reason.
+// the feedback and excluded from the metrics by the settling window. Shapes that are neither (the PATH and RASTER
+// goals: any known path) use the non-causal inverse of path_inversion.h: the DFT of the whole path, extended into a
+// periodic signal, divided by the same G(e^{j w Ts}) and band-limited at max_harmonic_frequency, with 10 ms of
+// preview and post-view rest; on a periodic path it gives these same voltages (within 1e-3 V, tested).
 //
 // The inverse uses the frequency response of the ZOH-discretised nominal plant, G(e^{j w Ts}), which is what
 // maps the sampled command onto the sampled position exactly (it differs from G(jw) by the half-sample hold
