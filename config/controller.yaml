@@ -42,6 +42,11 @@ trajectory:
   approach_speed: 1.0e-4         # m/s, mean speed of the smooth (quintic) approach to the first point
   min_approach_time: 0.05        # s
   step_pre_hold: 0.01            # s, STEP: hold before the step so that it starts from rest
+  path_preview: 0.01             # s, PATH/RASTER: rest at the first point before the path (the inverse anticipates)
+  path_postview: 0.01            # s, PATH/RASTER: rest at the last point after it (the inverse's tail)
+  path_max_speed: 5.0e-3         # m/s per axis, PATH/RASTER
+  path_max_acceleration: 50.0    # m/s^2 per axis, PATH/RASTER
+  raster_turnaround: 0.1         # RASTER: default fraction of a trace spent in each rounded turnaround (<= 0.1)
   max_following_error: 5.0e-6    # m: |reference - position| beyond this on a moving axis at two action feedbacks in a
                                  # row aborts the goal with FAULT (saturated amplifier, blocked actuator); 0 = off
 

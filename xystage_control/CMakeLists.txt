@@ -42,6 +42,8 @@ add_library(xystage_control_core
   src/move_monitor.cpp
   src/notch_filter.cpp
   src/path_inversion.cpp
+  src/path_trajectory.cpp
+  src/raster_trajectory.cpp
   src/pid.cpp
   src/trajectory.cpp
   src/trajectory_control_law.cpp
@@ -83,7 +85,11 @@ target_compile_definitions(xystage_paper_experiments PRIVATE
 add_executable(control_bench src/control_bench.cpp)
 target_link_libraries(control_bench xystage_paper_experiments xystage_control_testing)
 
-install(TARGETS control_bench RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# Bench: PATH and RASTER (issue 13) on the simulator (not run by ctest).
+add_executable(path_bench src/path_bench.cpp)
+target_link_libraries(path_bench xystage_paper_experiments xystage_control_testing)
+
+install(TARGETS control_bench path_bench RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_control_core
@@ -99,6 +105,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_gain_table.cpp
     test/test_loop_link.cpp
     test/test_path_inversion.cpp
+    test/test_path.cpp
   )
   target_link_libraries(test_control_core xystage_paper_experiments GTest::gtest_main)
   # The ROS side of the gain table: the generated GainsConfig names the same parameters (no ROS master needed).

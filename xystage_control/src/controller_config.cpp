@@ -45,6 +45,11 @@ void loadTrajectory(const Section& t, TrajectorySettings& s) {
   t.optional("approach_speed", s.approach_speed);
   t.optional("min_approach_time", s.min_approach_time);
   t.optional("step_pre_hold", s.step_pre_hold);
+  t.optional("path_preview", s.path_preview);
+  t.optional("path_postview", s.path_postview);
+  t.optional("path_max_speed", s.path_max_speed);
+  t.optional("path_max_acceleration", s.path_max_acceleration);
+  t.optional("raster_turnaround", s.raster_turnaround);
 }
 
 /// One axis's gains through the gain table (the single naming of the gains): each key under the axis's

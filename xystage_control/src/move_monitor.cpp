@@ -1,6 +1,8 @@
 #include "xystage_control/move_monitor.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 namespace xystage_control {
 
@@ -13,6 +15,27 @@ MoveRecord::MoveRecord(std::shared_ptr<const PreparedTrajectory> move, double sa
       if (move_->moving[a]) step_positions_[a].reserve(move_->properSamples());
     }
   }
+  if (move_->fast_axis >= 0) {
+    line_fast_.resize(move_->trace_starts.size());
+    line_slow_min_.assign(move_->trace_starts.size(), std::numeric_limits<double>::infinity());
+    line_slow_max_.assign(move_->trace_starts.size(), -std::numeric_limits<double>::infinity());
+  }
+}
+
+void MoveRecord::consumeLine(std::uint64_t k, const Sample& s) {
+  // k: sample of the trajectory proper. The central line_fraction of trace j: [start + m, start + trace - m).
+  const PreparedTrajectory& t = *move_;
+  const auto& starts = t.trace_starts;
+  const auto it = std::upper_bound(starts.begin(), starts.end(), k);
+  if (it == starts.begin()) return;
+  const std::size_t j = static_cast<std::size_t>(it - starts.begin()) - 1;
+  const std::size_t margin = static_cast<std::size_t>(std::llround(0.5 * (1.0 - t.line_fraction) * t.trace_samples));
+  if (k < starts[j] + margin || k >= starts[j] + t.trace_samples - margin) return;
+  const int f = t.fast_axis;
+  line_fast_[j].add(s.reference[f] - s.position[f]);
+  const double slow_error = s.reference[1 - f] - s.position[1 - f];
+  line_slow_min_[j] = std::min(line_slow_min_[j], slow_error);
+  line_slow_max_[j] = std::max(line_slow_max_[j], slow_error);
 }
 
 void MoveRecord::consume(const Sample& s, std::uint64_t lost_before) {
@@ -48,7 +71,8 @@ void MoveRecord::consume(const Sample& s, std::uint64_t lost_before) {
     step_initial_ = t.approach_samples > 0 ? s.reference : s.position;
   }
   const std::uint64_t window_start = t.approach_samples + t.settling_samples;
-  if (k >= window_start && k < t.totalSamples()) {
+  if (t.fast_axis >= 0 && k >= t.approach_samples) consumeLine(k - t.approach_samples, s);
+  if (k >= window_start && k < t.totalSamples() - t.trailing_samples) {
     if (!in_window_) {
       in_window_ = true;
       window_first_ = s.index;
@@ -97,6 +121,13 @@ MoveResult MoveRecord::result() const {
   }
   r.max_contour_error = contour_.max_abs;
   r.rms_contour_error = contour_.rms();
+  for (std::size_t j = 0; j < line_fast_.size(); ++j) {
+    r.line_first_index.push_back(start_ + t.approach_samples + t.trace_starts[j]);
+    r.retrace_first_index.push_back(start_ + t.approach_samples + t.retrace_starts[j]);
+    r.line_rms_error.push_back(line_fast_[j].rms());
+    r.line_max_error.push_back(line_fast_[j].max_abs);
+    r.line_straightness.push_back(line_fast_[j].count > 0 ? line_slow_max_[j] - line_slow_min_[j] : 0.0);
+  }
   return r;
 }
 

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "xystage_control/path_trajectory.h"
 #include "xystage_params/config_error.h"
 
 namespace xystage_control {
@@ -51,6 +52,10 @@ const char* shapeName(Shape shape) {
       return "TRIANGLE";
     case Shape::kCircle:
       return "CIRCLE";
+    case Shape::kPath:
+      return "PATH";
+    case Shape::kRaster:
+      return "RASTER";
   }
   return "UNKNOWN";
 }
@@ -70,6 +75,12 @@ void TrajectorySettings::validate() const {
   positive(max_duration, "max_duration", "s");
   positive(default_step_duration, "default_step_duration", "s");
   positive(approach_speed, "approach_speed", "m/s");
+  positive(path_max_speed, "path_max_speed", "m/s");
+  positive(path_max_acceleration, "path_max_acceleration", "m/s^2");
+  require(path_preview >= 0.0 && std::isfinite(path_preview), "path_preview", "must be >= 0 s");
+  require(path_postview >= 0.0 && std::isfinite(path_postview), "path_postview", "must be >= 0 s");
+  require(raster_turnaround > 0.0 && raster_turnaround <= 0.1, "raster_turnaround",
+          "must be in (0, 0.1] (fraction of a trace; the central 80 % stays linear)");
   for (const auto& [field, v] : {std::pair<const char*, double>{"min_approach_time", min_approach_time},
                                  std::pair<const char*, double>{"step_pre_hold", step_pre_hold},
                                  std::pair<const char*, double>{"min_settling_time", min_settling_time},
@@ -114,10 +125,10 @@ std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryReq
   const TrajectorySettings& s = settings_;
   const double ts = s.sample_period;
   // ---- fields that every shape shares ----
-  if (r.type < 0 || r.type > static_cast<int>(Shape::kCircle)) {
+  const bool any_path = r.type == static_cast<int>(Shape::kPath) || r.type == static_cast<int>(Shape::kRaster);
+  if (r.type < 0 || (r.type > static_cast<int>(Shape::kCircle) && !any_path)) {
     fail(why_not, "type " + std::to_string(r.type) +
-                      " is not a supported shape (STEP=0, STAIRCASE=1, SINE=2, TRIANGLE=3, CIRCLE=4); arbitrary paths "
-                      "would need a non-causal inversion of the plant's right-half-plane zeros, which is not offered");
+                      " is not a supported shape (STEP=0, STAIRCASE=1, SINE=2, TRIANGLE=3, CIRCLE=4, PATH=6, RASTER=7)");
     return nullptr;
   }
   const Shape shape = static_cast<Shape>(r.type);
@@ -175,6 +186,9 @@ std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryReq
                       std::to_string(r.direction));
     return nullptr;
   }
+
+  if (shape == Shape::kPath) return buildPath(s, inverse_, r, from, why_not);
+  if (shape == Shape::kRaster) return buildRaster(s, inverse_, r, from, why_not);
 
   auto t = std::make_shared<PreparedTrajectory>();
   t->shape = shape;
@@ -308,6 +322,9 @@ std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryReq
       }
       break;
     }
+    case Shape::kPath:
+    case Shape::kRaster:
+      break;  // built by buildPath / buildRaster above
   }
 
   // ---- feedforward: Eqs. (40)/(42) for periodic shapes, a / G(0) for levels ----

@@ -21,6 +21,17 @@ TrajectoryRequest toRequest(const xystage_msgs::TrajectoryGoal& g) {
   r.settling_cycles = g.settling_cycles;
   r.harmonics = g.harmonics;
   r.approach_time = g.approach_time;
+  r.path_time = g.path_time;
+  r.path_x = g.path_x;
+  r.path_y = g.path_y;
+  r.path_settling_time = g.path_settling_time;
+  r.raster_fast_axis = g.raster_fast_axis;
+  r.raster_line_rate = g.raster_line_rate;
+  r.raster_lines = g.raster_lines;
+  r.raster_origin = {g.raster_origin[0], g.raster_origin[1]};
+  r.raster_size = {g.raster_size[0], g.raster_size[1]};
+  r.raster_slow_mode = g.raster_slow_mode;
+  r.raster_turnaround = g.raster_turnaround;
   return r;
 }
 
@@ -57,6 +68,11 @@ void fillResult(const MoveResult& m, std::uint64_t missed, xystage_msgs::Traject
   }
   r->max_contour_error = m.max_contour_error;
   r->rms_contour_error = m.rms_contour_error;
+  r->line_first_index = m.line_first_index;
+  r->retrace_first_index = m.retrace_first_index;
+  r->line_rms_error = m.line_rms_error;
+  r->line_max_error = m.line_max_error;
+  r->line_straightness = m.line_straightness;
 }
 
 void endGoal(actionlib::ServerGoalHandle<xystage_msgs::TrajectoryAction>& handle, const GoalVerdict& v,

@@ -220,7 +220,7 @@ class TrajectoryActionTest(unittest.TestCase):
         state, r = self.send(self.goal(type=TrajectoryGoal.SINE, amplitude=float("nan"), frequency=1.0), timeout=10.0)
         self.assertEqual(r.error_code, TrajectoryResult.INVALID_GOAL)
         self.assertIn("amplitude is not a finite number", r.error_string)
-        state, r = self.send(self.goal(type=7), timeout=10.0)
+        state, r = self.send(self.goal(type=9), timeout=10.0)
         self.assertEqual(r.error_code, TrajectoryResult.INVALID_GOAL)
         self.assertIn("not a supported shape", r.error_string)
 

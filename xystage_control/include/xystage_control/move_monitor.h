@@ -34,6 +34,13 @@ struct MoveResult {
   double max_contour_error = 0.0;
   double rms_contour_error = 0.0;
   std::array<StepFigures, 2> step{};  ///< STEP, moving axes only (all zero for a held axis)
+  // RASTER, one entry per line (empty otherwise): loop indices where its trace and retrace start, and the fast
+  // axis's errors and the slow axis's straightness (max - min of its error) over the central part of the trace.
+  std::vector<std::uint64_t> line_first_index;
+  std::vector<std::uint64_t> retrace_first_index;
+  std::vector<double> line_rms_error;     ///< m
+  std::vector<double> line_max_error;     ///< m
+  std::vector<double> line_straightness;  ///< m
 };
 
 struct MoveProgress {
@@ -76,6 +83,10 @@ class MoveRecord {
   AxisArray latest_error_{};
   AxisArray step_initial_{};
   std::array<std::vector<double>, 2> step_positions_;
+  // RASTER lines (sized by the constructor, so consume() only indexes).
+  std::vector<ErrorAccumulator> line_fast_;
+  std::vector<double> line_slow_min_, line_slow_max_;
+  void consumeLine(std::uint64_t k, const xystage_driver::Sample& s);
 };
 
 /// The observer registered with the loop: keeps the latest sample and feeds the armed MoveRecord.

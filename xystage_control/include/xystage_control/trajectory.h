@@ -19,7 +19,15 @@ using xystage_driver::AxisArray;
 using xystage_driver::ControllerMode;
 
 /// Numerically identical to xystage_msgs/TrajectoryGoal's type constants.
-enum class Shape : std::uint8_t { kStep = 0, kStaircase = 1, kSine = 2, kTriangle = 3, kCircle = 4 };
+enum class Shape : std::uint8_t {
+  kStep = 0,
+  kStaircase = 1,
+  kSine = 2,
+  kTriangle = 3,
+  kCircle = 4,
+  kPath = 6,    ///< user samples (path_trajectory.cpp)
+  kRaster = 7,  ///< raster scan (raster_trajectory.cpp)
+};
 const char* shapeName(Shape shape);
 
 constexpr std::uint8_t kAxisMaskX = 1;
@@ -45,6 +53,18 @@ struct TrajectoryRequest {
   std::int64_t settling_cycles = 0;
   std::int64_t harmonics = 0;
   double approach_time = 0.0;
+  // ---- PATH and RASTER (issue 13; see Trajectory.action) ----
+  std::vector<double> path_time;  ///< s; empty: path_x / path_y are samples at sample_period
+  std::vector<double> path_x;     ///< m
+  std::vector<double> path_y;     ///< m
+  double path_settling_time = 0.0;  ///< s of the path (PATH and RASTER) left out of the metrics
+  int raster_fast_axis = 0;         ///< 0 = X, 1 = Y
+  double raster_line_rate = 0.0;    ///< Hz, lines (trace + retrace) per second
+  std::int64_t raster_lines = 0;
+  AxisArray raster_origin{};        ///< m, corner of the rectangle (x, y)
+  AxisArray raster_size{};          ///< m, extent along x and y
+  int raster_slow_mode = 0;         ///< 0 = staircase (steps during the retrace), 1 = ramp
+  double raster_turnaround = 0.0;   ///< fraction of a trace per rounded turnaround (0 = default, < 0 = sharp)
 };
 
 /// Limits and defaults the builder applies (config/controller.yaml, config/stage.yaml).
@@ -66,6 +86,12 @@ struct TrajectorySettings {
   double approach_speed = 1e-4;        ///< m/s, average speed of the smooth approach
   double min_approach_time = 0.05;     ///< s
   double step_pre_hold = 0.01;         ///< s, hold before a STEP so that it starts from rest
+  // PATH and RASTER (path_trajectory.h).
+  double path_preview = 0.01;           ///< s of rest at the first point before the path (the inverse anticipates)
+  double path_postview = 0.01;          ///< s of rest at the last point after it (the inverse's tail)
+  double path_max_speed = 5e-3;         ///< m/s per axis
+  double path_max_acceleration = 50.0;  ///< m/s^2 per axis
+  double raster_turnaround = 0.1;       ///< default fraction of a trace spent on each rounded turnaround
 
   /// Throws xystage_params::ConfigError (a std::invalid_argument) naming the fields when inconsistent.
   void validate() const;
@@ -94,6 +120,13 @@ struct PreparedTrajectory {
   double radius = 0.0;     ///< m, CIRCLE
   double frequency = 0.0;  ///< Hz, periodic shapes
   std::int64_t settling_cycles = 0;
+  std::size_t trailing_samples = 0;  ///< last samples of the trajectory proper not in the metrics (PATH post-view)
+  // RASTER: per-line metrics over the central `line_fraction` of each trace (MoveRecord).
+  int fast_axis = -1;                       ///< -1: not a raster
+  std::vector<std::size_t> trace_starts;    ///< sample of the trajectory proper where each trace starts
+  std::vector<std::size_t> retrace_starts;  ///< ... and each retrace
+  std::size_t trace_samples = 0;            ///< samples per trace
+  double line_fraction = 0.8;
   std::string description;  ///< for logs
 
   std::size_t properSamples() const { return reference[moving[0] ? 0 : 1].size(); }

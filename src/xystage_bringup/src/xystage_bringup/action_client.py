@@ -167,7 +167,22 @@ def format_result(state: int, result, goal=None, start_reference=None) -> str:
                          f"rms {result.rms_contour_error*1e9:.3f} nm")
         if goal is not None and goal.type == TrajectoryGoal.STEP:
             lines += _step_lines(goal, start_reference, result)
+    if result.line_rms_error:
+        lines += _raster_lines(result)
     return "\n".join(lines)
+
+
+def _raster_lines(result):
+    """Per-line figures of a RASTER (central 80 % of each trace): worst and mean, then one line per scan line."""
+    count = len(result.line_rms_error)
+    lines = [f"raster: {count} lines; trace RMS error mean {1e9*sum(result.line_rms_error)/count:.3f} nm, worst "
+             f"{1e9*max(result.line_rms_error):.3f} nm; max error {1e9*max(result.line_max_error):.3f} nm; slow-axis "
+             f"straightness worst {1e9*max(result.line_straightness):.3f} nm"]
+    for j in range(count):
+        lines.append(f"  line {j:3d}: trace from sample {result.line_first_index[j]}, retrace from "
+                     f"{result.retrace_first_index[j]}; RMS {1e9*result.line_rms_error[j]:8.3f} nm, max "
+                     f"{1e9*result.line_max_error[j]:8.3f} nm, straightness {1e9*result.line_straightness[j]:7.3f} nm")
+    return lines
 
 
 def _step_lines(goal, start_reference, result):

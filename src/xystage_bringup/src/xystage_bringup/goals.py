@@ -10,7 +10,10 @@ MODES = {"fb": ControllerMode.FEEDBACK, "feedback": ControllerMode.FEEDBACK,
          "ff": ControllerMode.FEEDFORWARD, "feedforward": ControllerMode.FEEDFORWARD}
 AXES = {"x": TrajectoryGoal.AXIS_X, "y": TrajectoryGoal.AXIS_Y, "xy": TrajectoryGoal.AXIS_XY}
 TYPES = {"step": TrajectoryGoal.STEP, "staircase": TrajectoryGoal.STAIRCASE, "sine": TrajectoryGoal.SINE,
-         "triangle": TrajectoryGoal.TRIANGLE, "circle": TrajectoryGoal.CIRCLE}
+         "triangle": TrajectoryGoal.TRIANGLE, "circle": TrajectoryGoal.CIRCLE, "path": TrajectoryGoal.PATH,
+         "raster": TrajectoryGoal.RASTER}
+SLOW_MODES = {"staircase": TrajectoryGoal.RASTER_STAIRCASE, "ramp": TrajectoryGoal.RASTER_RAMP}
+SAMPLE_PERIOD = 5e-5   # s, the loop's Ts: a PATH without times is one sample per Ts
 CENTRE = 20.5e-6   # m, middle of the 41 um travel
 
 
@@ -61,6 +64,56 @@ def circle(radius, speed=0.0, frequency=0.0, centre=(CENTRE, CENTRE), direction=
     return goal
 
 
+def path(times, xs, ys, axes="xy", mode="ff+fb", settling_time=0.0, approach_time=0.0) -> TrajectoryGoal:
+    """A PATH goal: positions (m) at `times` (s, strictly increasing), or samples at Ts when `times` is empty.
+    An axis not in `axes` gets no array (the server refuses arrays for held axes)."""
+    goal = _base("path", axes, mode)
+    goal.path_time = list(times)
+    goal.path_x = list(xs) if goal.axes & TrajectoryGoal.AXIS_X else []
+    goal.path_y = list(ys) if goal.axes & TrajectoryGoal.AXIS_Y else []
+    goal.path_settling_time = settling_time
+    goal.approach_time = approach_time
+    return goal
+
+
+def raster(fast_axis, line_rate, lines, origin, size, slow_mode="staircase", turnaround=0.0, mode="ff+fb",
+           settling_time=0.0, approach_time=0.0) -> TrajectoryGoal:
+    """A RASTER goal over the rectangle origin .. origin + size (m, x y), `lines` lines at `line_rate` Hz."""
+    goal = _base("raster", "xy", mode)
+    goal.raster_fast_axis = {"x": 0, "y": 1}[fast_axis.lower()]
+    goal.raster_line_rate = line_rate
+    goal.raster_lines = lines
+    goal.raster_origin = list(origin)
+    goal.raster_size = list(size)
+    goal.raster_slow_mode = SLOW_MODES[slow_mode.lower()]
+    goal.raster_turnaround = turnaround
+    goal.path_settling_time = settling_time
+    goal.approach_time = approach_time
+    return goal
+
+
+def read_path_csv(stream, scale=1.0):
+    """(times s, xs m, ys m) from CSV rows t,x,y (a first row that is not numbers is a header; '#' lines are
+    comments); positions are multiplied by `scale` (1e-6 for um). Raises ValueError naming the line."""
+    import csv
+    times, xs, ys = [], [], []
+    for number, row in enumerate(csv.reader(stream), start=1):
+        if not row or row[0].lstrip().startswith("#"):
+            continue
+        try:
+            t, x, y = (float(v) for v in row[:3])
+        except ValueError:
+            if not times and number == 1:
+                continue   # header
+            raise ValueError(f"line {number}: expected three numbers t,x,y, got {','.join(row)!r}")
+        times.append(t)
+        xs.append(x * scale)
+        ys.append(y * scale)
+    if not times:
+        raise ValueError("no rows t,x,y")
+    return times, xs, ys
+
+
 def copy(goal: TrajectoryGoal) -> TrajectoryGoal:
     """An independent copy (the arrays too), label included."""
     return _copy.deepcopy(goal)
@@ -72,6 +125,12 @@ def nominal_duration(goal: TrajectoryGoal) -> float:
         return goal.duration
     if goal.type == TrajectoryGoal.STAIRCASE:
         return (goal.step_count + 1) * goal.step_dwell
+    if goal.type == TrajectoryGoal.PATH:
+        if goal.path_time:
+            return goal.path_time[-1] - goal.path_time[0]
+        return max(len(goal.path_x), len(goal.path_y)) * SAMPLE_PERIOD
+    if goal.type == TrajectoryGoal.RASTER:
+        return goal.raster_lines / goal.raster_line_rate if goal.raster_line_rate > 0 else 0.0
     frequency = goal.frequency
     if goal.type == TrajectoryGoal.CIRCLE and goal.speed > 0 and goal.amplitude > 0:
         frequency = goal.speed / (2 * math.pi * goal.amplitude)

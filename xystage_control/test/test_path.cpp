@@ -1,0 +1,221 @@
+// Tier-1 tests of the PATH and RASTER shapes (path_trajectory.h): the spline, the sample-exact path, and every
+// refusal naming its field and sample index; the raster's geometry and its feasibility named in line-rate terms.
+#include <algorithm>
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "test_config.h"
+#include "xystage_control/path_trajectory.h"
+
+using namespace xystage_control;
+using namespace xystage_control::testing;
+
+namespace {
+constexpr double kSplineExact = 1e-15;  // m-scale values: a cubic is reproduced to rounding
+const AxisArray kFrom{18e-6, 18e-6};
+
+TrajectoryRequest pathRequest(std::vector<double> t, std::vector<double> x, std::vector<double> y) {
+  TrajectoryRequest r;
+  r.type = static_cast<int>(Shape::kPath);
+  r.axes = kAxisMaskX | kAxisMaskY;
+  r.mode = static_cast<int>(ControllerMode::kFeedforwardFeedback);
+  r.path_time = std::move(t);
+  r.path_x = std::move(x);
+  r.path_y = std::move(y);
+  return r;
+}
+
+TrajectoryRequest rasterRequest(int fast, double rate, double size, std::int64_t lines) {
+  TrajectoryRequest r;
+  r.type = static_cast<int>(Shape::kRaster);
+  r.axes = kAxisMaskX | kAxisMaskY;
+  r.mode = static_cast<int>(ControllerMode::kFeedforwardFeedback);
+  r.raster_fast_axis = fast;
+  r.raster_line_rate = rate;
+  r.raster_lines = lines;
+  r.raster_origin = {8e-6, 8e-6};
+  r.raster_size = {size, size};
+  return r;
+}
+
+bool has(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+}  // namespace
+
+TEST(ClampedCubicSpline, InterpolatesTheKnotsAndStartsAndEndsAtRest) {
+  const ClampedCubicSpline s({0.0, 0.1, 0.25, 0.4}, {1.0, 3.0, 2.0, 5.0});
+  EXPECT_NEAR(s(0.1), 3.0, kSplineExact);
+  EXPECT_NEAR(s(0.25), 2.0, kSplineExact);
+  const double h = 1e-8;
+  EXPECT_NEAR((s(h) - s(0.0)) / h, 0.0, 1e-4);  // zero end slope (the knots' slopes are ~20 per s)
+  EXPECT_NEAR((s(0.4) - s(0.4 - h)) / h, 0.0, 1e-4);
+  // Continuous slope and curvature at an interior knot.
+  const double d = 1e-5;
+  const double left = (s(0.1) - s(0.1 - d)) / d, right = (s(0.1 + d) - s(0.1)) / d;
+  EXPECT_NEAR(left, right, 1e-2);
+}
+
+TEST(PathTrajectory, TwentyKilohertzSamplesArePlayedSampleExactBetweenPreviewAndPostView) {
+  const auto b = builder();
+  std::vector<double> x(2000), y(2000, 18e-6);
+  for (std::size_t k = 0; k < x.size(); ++k) x[k] = 18e-6 + 2.5e-6 * std::sin(2 * M_PI * 10.0 * k * kTs);
+  TrajectoryRequest r = pathRequest({}, x, {});
+  r.axes = kAxisMaskX;
+  std::string why;
+  const auto t = b.build(r, kFrom, &why);
+  ASSERT_TRUE(t) << why;
+  const std::size_t pre = 200, post = 200;  // 10 ms each at 20 kHz
+  ASSERT_EQ(t->properSamples(), pre + x.size() + post);
+  EXPECT_EQ(t->reference[0][pre + 123], x[123]);
+  EXPECT_EQ(t->reference[0][0], x[0]);
+  EXPECT_EQ(t->settling_samples, pre);
+  EXPECT_EQ(t->trailing_samples, post);
+  EXPECT_TRUE(t->reference[1].empty());
+  // The feedforward starts and ends at the static input of the rest points.
+  EXPECT_NEAR(t->feedforward[0].front(), x.front() / b.inverse(0).dcGain(), 1e-3);
+  EXPECT_NEAR(t->feedforward[0].back(), x.back() / b.inverse(0).dcGain(), 1e-3);
+}
+
+TEST(PathTrajectory, TimedSamplesAreInterpolatedOnTheGrid) {
+  const auto b = builder();
+  std::string why;
+  const auto t = b.build(pathRequest({0.0, 0.1, 0.2}, {10e-6, 12e-6, 11e-6}, {10e-6, 10e-6, 14e-6}), kFrom, &why);
+  ASSERT_TRUE(t) << why;
+  EXPECT_EQ(t->properSamples(), 200u + 4001u + 200u);
+  EXPECT_NEAR(t->reference[0][200 + 2000], 12e-6, kSplineExact);
+  EXPECT_NEAR(t->reference[1][200 + 4000], 14e-6, kSplineExact);
+}
+
+TEST(PathTrajectory, RefusesNonMonotonicTimeNamingFieldAndIndex) {
+  std::string why;
+  EXPECT_FALSE(builder().build(pathRequest({0.0, 0.1, 0.1, 0.3}, {1e-5, 1e-5, 1e-5, 1e-5}, {1e-5, 1e-5, 1e-5, 1e-5}),
+                               kFrom, &why));
+  EXPECT_TRUE(has(why, "path_time[2]")) << why;
+  EXPECT_TRUE(has(why, "sample 2")) << why;
+  EXPECT_TRUE(has(why, "strictly increase")) << why;
+}
+
+TEST(PathTrajectory, RefusesNaNNamingFieldAndIndex) {
+  std::string why;
+  EXPECT_FALSE(builder().build(pathRequest({0.0, 0.1, 0.2}, {1e-5, 1e-5, 1e-5}, {1e-5, NAN, 1e-5}), kFrom, &why));
+  EXPECT_TRUE(has(why, "path_y[1] (sample 1) is not a finite number")) << why;
+  EXPECT_FALSE(builder().build(pathRequest({0.0, INFINITY, 0.2}, {1e-5, 1e-5, 1e-5}, {1e-5, 1e-5, 1e-5}), kFrom, &why));
+  EXPECT_TRUE(has(why, "path_time[1] (sample 1) is not a finite number")) << why;
+}
+
+TEST(PathTrajectory, RefusesOutOfTravelNamingFieldAndIndex) {
+  std::vector<double> x(1000, 20e-6);
+  x[777] = 41.5e-6;
+  TrajectoryRequest r = pathRequest({}, x, {});
+  r.axes = kAxisMaskX;
+  std::string why;
+  EXPECT_FALSE(builder().build(r, kFrom, &why));
+  EXPECT_TRUE(has(why, "path_x")) << why;
+  EXPECT_TRUE(has(why, "sample 777")) << why;
+  EXPECT_TRUE(has(why, "travel")) << why;
+}
+
+TEST(PathTrajectory, RefusesAPathTooFastForTheAmplifierNamingTheWorstSampleAndTheSlowdown) {
+  // A 20 um rise in 20 ms on X: through Gxx's 2 Hz pole ~1 mm/s needs ~20 V above the static input.
+  std::vector<double> x(4000, 25e-6);
+  for (std::size_t k = 0; k < 400; ++k) {
+    const double u = k / 400.0;
+    x[k] = 5e-6 + 20e-6 * u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+  }
+  TrajectoryRequest r = pathRequest({}, x, {});
+  r.axes = kAxisMaskX;
+  std::string why;
+  EXPECT_FALSE(builder().build(r, kFrom, &why)) << why;
+  EXPECT_TRUE(has(why, "path_x: the inverse of the nominal model says x needs")) << why;
+  const std::size_t at = std::stoul(why.substr(why.find("near sample ") + 12));
+  EXPECT_LT(at, 400u) << why;  // during the rise
+  EXPECT_TRUE(has(why, "x slower")) << why;
+}
+
+TEST(PathTrajectory, RefusesAboveTheLengthCapNamingTheFirstSampleBeyondAndTheMemory) {
+  TrajectorySettings s;
+  s.max_duration = 0.5;  // 10000 samples
+  const auto b = builder(s);
+  TrajectoryRequest r = pathRequest({}, std::vector<double>(10001, 1e-5), {});
+  r.axes = kAxisMaskX;
+  std::string why;
+  EXPECT_FALSE(b.build(r, kFrom, &why));
+  EXPECT_TRUE(has(why, "sample 10000 is the first beyond the cap of 10000 samples")) << why;
+  EXPECT_TRUE(has(why, "MB")) << why;
+  r = pathRequest({0.0, 0.3, 0.6}, {1e-5, 1e-5, 1e-5}, {});
+  r.axes = kAxisMaskX;
+  EXPECT_FALSE(b.build(r, kFrom, &why));
+  EXPECT_TRUE(has(why, "path_time[2]")) << why;
+  EXPECT_TRUE(has(why, "sample 2")) << why;
+}
+
+TEST(PathTrajectory, RefusesSpeedAndAccelerationAboveTheConfiguredLimits) {
+  TrajectorySettings s;
+  s.path_max_speed = 1e-4;
+  std::vector<double> x(400, 10e-6);
+  for (std::size_t k = 100; k < 400; ++k) x[k] = 10e-6 + (k - 100) * 2e-4 * kTs;  // 200 um/s from sample 100
+  TrajectoryRequest r = pathRequest({}, x, {});
+  r.axes = kAxisMaskX;
+  std::string why;
+  EXPECT_FALSE(builder(s).build(r, kFrom, &why));
+  EXPECT_TRUE(has(why, "path_x: x moves at 0.2 mm/s at sample 100")) << why;
+  s = TrajectorySettings{};
+  s.path_max_acceleration = 1.0;
+  EXPECT_FALSE(builder(s).build(r, kFrom, &why));
+  EXPECT_TRUE(has(why, "accelerates")) << why;
+  EXPECT_TRUE(has(why, "sample 100")) << why;
+}
+
+TEST(PathTrajectory, RefusesAnArrayForAHeldAxisAndMismatchedLengths) {
+  TrajectoryRequest r = pathRequest({}, {1e-5, 1e-5}, {1e-5, 1e-5});
+  r.axes = kAxisMaskX;
+  std::string why;
+  EXPECT_FALSE(builder().build(r, kFrom, &why));
+  EXPECT_TRUE(has(why, "path_y is given but axes")) << why;
+  r = pathRequest({}, {1e-5, 1e-5}, {1e-5});
+  EXPECT_FALSE(builder().build(r, kFrom, &why));
+  EXPECT_TRUE(has(why, "path_y has 1 samples")) << why;
+}
+
+TEST(RasterTrajectory, TracesSpanTheRectangleAndLinesStartWhereStated) {
+  const auto b = builder();
+  TrajectoryRequest r = rasterRequest(1, 10.0, 20e-6, 21);  // 1 um slow steps
+  std::string why;
+  const auto t = b.build(r, kFrom, &why);
+  ASSERT_TRUE(t) << why;
+  ASSERT_EQ(t->trace_starts.size(), 21u);
+  EXPECT_EQ(t->trace_samples, 1000u);
+  EXPECT_EQ(t->trace_starts[1], 200u + 2000u);
+  EXPECT_EQ(t->retrace_starts[1], 200u + 3000u);
+  const auto& fast = t->reference[1];
+  const auto [lo, hi] = std::minmax_element(fast.begin(), fast.end());
+  EXPECT_NEAR(*lo, 8e-6, 1e-12);
+  EXPECT_NEAR(*hi, 28e-6, 1e-12);
+  EXPECT_NEAR(fast[t->retrace_starts[2]], 28e-6, 1e-12);  // the top tip
+  // Slow axis: the staircase level of line j is origin + j size / (lines - 1), flat over the trace.
+  EXPECT_NEAR(t->reference[0][t->trace_starts[2] + 500], 8e-6 + 2.0 * 20e-6 / 20.0, 1e-15);
+  EXPECT_NEAR(t->reference[0][t->trace_starts[20] + 100], 28e-6, 1e-15);
+  // The central 80 % of a trace is linear: constant step per sample.
+  const std::size_t a = t->trace_starts[1] + 100, z = t->trace_starts[1] + 900;
+  const double step = fast[a + 1] - fast[a];
+  EXPECT_NEAR(fast[z] - fast[a], step * (z - a), 1e-15);
+}
+
+TEST(RasterTrajectory, TwentyMicronTenHertzOnXIsRefusedWithTheFastestLineRateAndYIsAccepted) {
+  // The feasibility example: X is an integrator above 2 Hz (~47 um/(V s)), so a 20 um, 10 Hz line needs
+  // about +-8.5 V about the static input: refused; on Y (no integrator) about +-3.5 V: accepted.
+  const auto b = builder();
+  std::string why;
+  EXPECT_FALSE(b.build(rasterRequest(0, 10.0, 20e-6, 21), kFrom, &why));
+  EXPECT_TRUE(has(why, "on x the fastest line rate for a 20 um line from 8 um is")) << why;
+  EXPECT_TRUE(has(why, "the longest line at 10 Hz is")) << why;
+  // The fastest rate it names is feasible, 5 % above it is not.
+  const double rate = std::stod(why.substr(why.find(" um is ") + 7));
+  EXPECT_GT(rate, 2.0);
+  EXPECT_LT(rate, 10.0);
+  EXPECT_TRUE(b.build(rasterRequest(0, 0.97 * rate, 20e-6, 21), kFrom, &why)) << why;
+  EXPECT_FALSE(b.build(rasterRequest(0, 1.05 * rate, 20e-6, 21), kFrom, &why));
+  EXPECT_TRUE(b.build(rasterRequest(1, 10.0, 20e-6, 21), kFrom, &why)) << why;
+}
