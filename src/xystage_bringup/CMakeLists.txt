@@ -4,9 +4,9 @@ project(xystage_bringup)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-find_package(catkin REQUIRED COMPONENTS actionlib rosbag roscpp std_msgs topic_tools xystage_msgs)
+find_package(catkin REQUIRED COMPONENTS actionlib rosbag roscpp std_msgs topic_tools trajectory_msgs xystage_msgs)
 catkin_python_setup()
-catkin_package(CATKIN_DEPENDS actionlib roscpp std_msgs topic_tools xystage_msgs)
+catkin_package(CATKIN_DEPENDS actionlib roscpp std_msgs topic_tools trajectory_msgs xystage_msgs)
 
 # The C++ action client shown in the README, compiled so that the example cannot rot (test/stage_client.test runs it).
 add_executable(trajectory_client_example examples/trajectory_client_example.cpp)
@@ -14,13 +14,19 @@ target_include_directories(trajectory_client_example SYSTEM PRIVATE ${catkin_INC
 target_link_libraries(trajectory_client_example ${catkin_LIBRARIES})
 add_dependencies(trajectory_client_example ${catkin_EXPORTED_TARGETS})
 
+# The PATH example (a trajectory_msgs/JointTrajectory in a PATH goal), likewise compiled and run by the tests.
+add_executable(path_client_example examples/path_client_example.cpp)
+target_include_directories(path_client_example SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(path_client_example ${catkin_LIBRARIES})
+add_dependencies(path_client_example ${catkin_EXPORTED_TARGETS})
+
 # rosbag record without its 100-message subscriber queue: lockstep recordings keep every sample.
 add_executable(lossless_recorder src/lossless_recorder.cpp)
 target_include_directories(lossless_recorder SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(lossless_recorder ${catkin_LIBRARIES})
 add_dependencies(lossless_recorder ${catkin_EXPORTED_TARGETS})
 
-install(TARGETS trajectory_client_example lossless_recorder RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS trajectory_client_example path_client_example lossless_recorder RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY launch config urdf rviz web DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 # driver.launch runs it by path, $(find xystage_bringup)/scripts/namespace_guard, while roslaunch parses the file.
 install(PROGRAMS scripts/namespace_guard DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/scripts)
@@ -33,6 +39,7 @@ catkin_install_python(PROGRAMS
   scripts/live_view_screenshot
   scripts/namespace_guard
   examples/trajectory_client_example.py
+  examples/path_client_example.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)

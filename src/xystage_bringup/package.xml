@@ -14,6 +14,7 @@
   <depend>roscpp</depend>
   <depend>std_msgs</depend>
   <depend>topic_tools</depend>
+  <depend>trajectory_msgs</depend>
   <depend>xystage_msgs</depend>
   <exec_depend>actionlib_msgs</exec_depend>
   <exec_depend>dynamic_reconfigure</exec_depend>

@@ -26,10 +26,17 @@ namespace {
 
 constexpr double kNm = 1e9, kUm = 1e6;
 
-/// The PATH request of `samples` 20 kHz samples of a SINE request's reference (the same axes, mode and window).
-TrajectoryRequest sineAsPath(const TrajectoryBuilder& b, const TrajectoryRequest& sine, std::int64_t settling_cycles) {
+/// The PATH request of the 20 kHz samples of a SINE request's reference (the same axes, mode and window start),
+/// `extra` periods longer: 0.25 ends the path on a crest (zero velocity into the post-view rest).
+TrajectoryRequest sineAsPath(const TrajectoryBuilder& b, TrajectoryRequest sine, std::int64_t settling_cycles,
+                             double extra = 0.25) {
   std::string why;
-  const auto t = b.build(sine, sine.offset, &why);
+  const std::size_t samples = static_cast<std::size_t>(std::llround((sine.cycles + extra) / sine.frequency / 5e-5));
+  sine.cycles += 1;
+  auto t = b.build(sine, sine.offset, &why);
+  for (auto& ref : t->reference) {
+    if (!ref.empty()) ref.resize(samples);
+  }
   TrajectoryRequest p;
   p.type = static_cast<int>(Shape::kPath);
   p.axes = sine.axes;
@@ -128,8 +135,13 @@ int main(int argc, char** argv) {
     }
     {
       SimulatedSession session(ideal, gains, settings);
-      printResult(quantised ? "PATH, 16-bit DAC/ADC" : "PATH, no quantisation",
+      printResult(quantised ? "PATH (15.25 periods), 16-bit DAC/ADC" : "PATH (15.25 periods), no quantisation",
                   session.move(sineAsPath(builder, s, settling)));
+    }
+    {
+      SimulatedSession session(ideal, gains, settings);
+      printResult(quantised ? "PATH (15 periods), 16-bit DAC/ADC" : "PATH (15 periods), no quantisation",
+                  session.move(sineAsPath(builder, s, settling, 0.0)));
     }
   }
 
@@ -139,12 +151,13 @@ int main(int argc, char** argv) {
   {
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> uniform(0.0, 1.0);
-    const std::size_t n = static_cast<std::size_t>(2.0 / ts);  // 2 s
+    const std::size_t n = static_cast<std::size_t>(2.0 / ts);  // 2 s of motion after 1 s of rest
+    const std::size_t rest = static_cast<std::size_t>(1.0 / ts);
     TrajectoryRequest p;
     p.type = static_cast<int>(Shape::kPath);
     p.axes = kAxisMaskX | kAxisMaskY;
     p.mode = static_cast<int>(ControllerMode::kFeedforward);
-    p.path_settling_time = 0.0;
+    p.path_settling_time = 1.0;  // the rest: the FF-only approach's lag through Gxx's 2 Hz pole decays (13 tau)
     for (int a = 0; a < 2; ++a) {
       // Sum of 20 sines at 0.5-50 Hz with random phases and 1/f amplitudes, under a sin^2 window (starts and ends at
       // rest), then scaled and centred so that its inverse spans 1..9 V.
@@ -163,8 +176,8 @@ int main(int argc, char** argv) {
       const double centre_v = 5.0 - scale * (*hi + *lo) / 2.0;
       const double centre = centre_v * builder.inverse(a).dcGain();
       std::vector<double>& path = a == 0 ? p.path_x : p.path_y;
-      path.resize(n);
-      for (std::size_t k = 0; k < n; ++k) path[k] = centre + scale * q[k];
+      path.assign(rest + n, centre);
+      for (std::size_t k = 0; k < n; ++k) path[rest + k] = centre + scale * q[k];
       const auto [plo, phi] = std::minmax_element(path.begin(), path.end());
       std::printf("%s: path %.3f .. %.3f um, input %.3f .. %.3f V\n", a == 0 ? "x" : "y", *plo * kUm, *phi * kUm,
                   centre_v + scale * *lo, centre_v + scale * *hi);
@@ -178,7 +191,8 @@ int main(int argc, char** argv) {
     }
   }
 
-  std::printf("\n== 3. Every effect on (seed %llu), FF+FB: the Table VI 10 Hz sine as SINE and as PATH ==\n",
+  std::printf("\n== 3. Every effect on (seed %llu), FF+FB: the Table VI 10 Hz sine as SINE and as PATH (15.25 periods) "
+              "==\n",
               static_cast<unsigned long long>(seed));
   {
     TrajectoryRequest s = table.at("table6_sine_10hz_ffb").request;

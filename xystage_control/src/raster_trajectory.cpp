@@ -155,8 +155,12 @@ std::shared_ptr<PreparedTrajectory> buildRaster(const TrajectorySettings& s, con
   t = finishSampledPath(s, inverse, r, from, path, std::move(t), &why, &refusal);
   if (!t) {
     if (refusal == PathRefusal::kAmplifier && why.rfind(path.field[sl], 0) == 0) {
-      why += format("; the slow axis's %.4g um step per line", step * 1e6) +
-             " is taken during one retrace: use more lines, RASTER_RAMP or a lower line rate";
+      why += r.raster_slow_mode == 1
+                 ? format("; the slow axis's ramp (%.4g um/s, starting and stopping abruptly) is too fast for it: use a "
+                          "lower line rate or more lines",
+                          r.raster_size[sl] / duration * 1e6)
+                 : format("; the slow axis's %.4g um step per line", step * 1e6) +
+                       " is taken during one retrace: use more lines, RASTER_RAMP or a lower line rate";
     } else if (refusal == PathRefusal::kAmplifier) {
       // Name the limit in the raster's own terms, from the same inverse on one line of the fast axis.
       const double lo = s.voltage_min[f] + s.voltage_headroom, hi = s.voltage_max[f] - s.voltage_headroom;

@@ -125,6 +125,10 @@ std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryReq
   const TrajectorySettings& s = settings_;
   const double ts = s.sample_period;
   // ---- fields that every shape shares ----
+  if (!r.input_error.empty()) {
+    fail(why_not, r.input_error);
+    return nullptr;
+  }
   const bool any_path = r.type == static_cast<int>(Shape::kPath) || r.type == static_cast<int>(Shape::kRaster);
   if (r.type < 0 || (r.type > static_cast<int>(Shape::kCircle) && !any_path)) {
     fail(why_not, "type " + std::to_string(r.type) +

@@ -2,6 +2,56 @@
 
 namespace xystage_control {
 
+namespace {
+
+/// PATH from joint_trajectory (joints xystage_x_joint / xystage_y_joint, m, time_from_start); a mapping it cannot
+/// make goes into r->input_error, which the builder reports as the refusal.
+void fromJointTrajectory(const xystage_msgs::TrajectoryGoal& g, TrajectoryRequest* r) {
+  const trajectory_msgs::JointTrajectory& jt = g.joint_trajectory;
+  if (g.type != xystage_msgs::TrajectoryGoal::PATH) {
+    r->input_error = "joint_trajectory has points but type is not PATH (6): only PATH goals read it";
+    return;
+  }
+  if (!g.path_time.empty() || !g.path_x.empty() || !g.path_y.empty()) {
+    r->input_error = "joint_trajectory and path_time / path_x / path_y are both given: use one of them";
+    return;
+  }
+  int column[2] = {-1, -1};
+  for (std::size_t i = 0; i < jt.joint_names.size(); ++i) {
+    const std::string& name = jt.joint_names[i];
+    const int axis = name == "xystage_x_joint" ? 0 : name == "xystage_y_joint" ? 1 : -1;
+    if (axis < 0 || column[axis] >= 0) {
+      r->input_error = "joint_trajectory.joint_names[" + std::to_string(i) + "] = '" + name + "' is " +
+                       (axis < 0 ? "not xystage_x_joint or xystage_y_joint" : "given twice");
+      return;
+    }
+    column[axis] = static_cast<int>(i);
+  }
+  for (int a = 0; a < 2; ++a) {
+    const bool moving = (g.axes >> a) & 1;
+    if (moving && column[a] < 0) {
+      r->input_error = std::string("joint_trajectory has no ") + (a == 0 ? "xystage_x_joint" : "xystage_y_joint") +
+                       " but axes moves " + (a == 0 ? "X" : "Y");
+      return;
+    }
+  }
+  r->path_time.clear();
+  for (std::size_t k = 0; k < jt.points.size(); ++k) {
+    const auto& p = jt.points[k];
+    if (p.positions.size() != jt.joint_names.size()) {
+      r->input_error = "joint_trajectory.points[" + std::to_string(k) + "] (sample " + std::to_string(k) + ") has " +
+                       std::to_string(p.positions.size()) + " positions for " +
+                       std::to_string(jt.joint_names.size()) + " joint_names";
+      return;
+    }
+    r->path_time.push_back(p.time_from_start.toSec());
+    if (g.axes & 1) r->path_x.push_back(p.positions[column[0]]);
+    if (g.axes & 2) r->path_y.push_back(p.positions[column[1]]);
+  }
+}
+
+}  // namespace
+
 TrajectoryRequest toRequest(const xystage_msgs::TrajectoryGoal& g) {
   TrajectoryRequest r;
   r.type = g.type;
@@ -32,6 +82,7 @@ TrajectoryRequest toRequest(const xystage_msgs::TrajectoryGoal& g) {
   r.raster_size = {g.raster_size[0], g.raster_size[1]};
   r.raster_slow_mode = g.raster_slow_mode;
   r.raster_turnaround = g.raster_turnaround;
+  if (!g.joint_trajectory.points.empty()) fromJointTrajectory(g, &r);
   return r;
 }
 

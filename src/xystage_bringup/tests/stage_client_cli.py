@@ -83,7 +83,7 @@ def document_examples(path):
                 words = shlex.split(line.split("#")[0])
                 if words[2] == "stage_client":
                     found.append(([STAGE_CLIENT, *words[3:]], expected_exit(line), line.strip()))
-                elif words[2].startswith("trajectory_client_example"):
+                elif words[2].startswith(("trajectory_client_example", "path_client_example")):
                     found.append((words, expected_exit(line), line.strip()))
     return found
 
@@ -152,6 +152,10 @@ class StageClientTest(unittest.TestCase):
                     self.assertIsNotNone(figures, done.stdout + done.stderr)
                     self.assertGreater(float(figures.group(1)), 0.0)
                     self.assertLess(float(figures.group(1)), 500.0, "a 10 um circle at 1 Hz is tracked to nm, not um")
+                if "path_client_example" in line:   # the PATH examples print the path's tracking errors
+                    figures = re.search(r"path: MTE x ([\d.]+) nm", done.stdout + done.stderr)
+                    self.assertIsNotNone(figures, done.stdout + done.stderr)
+                    self.assertLess(float(figures.group(1)), 500.0, "a 4 um figure of eight in 1 s is tracked to nm")
         self.assertIn("trajectory_client_example", " ".join(line for _, _, line in examples), "C++ example")
         self.assertIn("trajectory_client_example.py", " ".join(line for _, _, line in examples), "Python example")
 

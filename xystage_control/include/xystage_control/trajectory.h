@@ -65,6 +65,8 @@ struct TrajectoryRequest {
   AxisArray raster_size{};          ///< m, extent along x and y
   int raster_slow_mode = 0;         ///< 0 = staircase (steps during the retrace), 1 = ramp
   double raster_turnaround = 0.0;   ///< fraction of a trace per rounded turnaround (0 = default, < 0 = sharp)
+  /// Set by a message conversion that could not map the request (joint_trajectory): build() refuses with it.
+  std::string input_error;
 };
 
 /// Limits and defaults the builder applies (config/controller.yaml, config/stage.yaml).
