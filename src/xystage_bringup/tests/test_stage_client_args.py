@@ -149,7 +149,34 @@ class ResultTextTest(unittest.TestCase):
             self.assertIn(word, str(raised.exception))
 
 
-class StageClientArgsTest(CommandLineTest, ResultTextTest):
+class PathArgumentsTest(unittest.TestCase):
+    def test_path_csv_is_read_in_si_with_a_header_comments_and_a_unit(self):
+        import io
+        text = "# figure\nt,x,y\n0.0,10,20\n0.5,11,21.5\n"
+        times, xs, ys = goals.read_path_csv(io.StringIO(text), 1e-6)
+        self.assertEqual(times, [0.0, 0.5])
+        self.assertAlmostEqual(xs[1], 11e-6, delta=SI_TOLERANCE)
+        self.assertAlmostEqual(ys[1], 21.5e-6, delta=SI_TOLERANCE)
+        with self.assertRaisesRegex(ValueError, "line 4"):
+            goals.read_path_csv(io.StringIO("t,x,y\n0,1,2\n# ok\n1,a,2\n"))
+
+    def test_path_goal_of_the_shipped_csv_and_a_raster_goal(self):
+        args = parse("path --csv package://xystage_bringup/examples/path_figure8.csv --unit um --axes x")
+        goal = cli.make_goal(args, cli.build_parser())
+        self.assertEqual(goal.type, goal.PATH)
+        self.assertEqual(len(goal.path_time), 201)
+        self.assertEqual(len(goal.path_x), 201)
+        self.assertEqual(goal.path_y, [])   # a held axis gets no array
+        self.assertAlmostEqual(goal.path_x[0], 18.5e-6, delta=SI_TOLERANCE)
+        args = parse("raster --fast x --line-rate 5 --lines 4 --origin-um 13.5 13.3 --size-um 10 8 --slow ramp")
+        goal = cli.make_goal(args, cli.build_parser())
+        self.assertEqual((goal.type, goal.raster_fast_axis, goal.raster_lines), (goal.RASTER, 0, 4))
+        self.assertEqual(goal.raster_slow_mode, goal.RASTER_RAMP)
+        self.assertAlmostEqual(goal.raster_size[1], 8e-6, delta=SI_TOLERANCE)
+        self.assertAlmostEqual(goals.nominal_duration(goal), 0.8)
+
+
+class StageClientArgsTest(CommandLineTest, ResultTextTest, PathArgumentsTest):
     """Both groups in one rostest case."""
 
 

@@ -97,14 +97,16 @@ def read_path_csv(stream, scale=1.0):
     comments); positions are multiplied by `scale` (1e-6 for um). Raises ValueError naming the line."""
     import csv
     times, xs, ys = [], [], []
+    header = False
     for number, row in enumerate(csv.reader(stream), start=1):
         if not row or row[0].lstrip().startswith("#"):
             continue
         try:
             t, x, y = (float(v) for v in row[:3])
         except ValueError:
-            if not times and number == 1:
-                continue   # header
+            if not times and not header:
+                header = True   # one header row before the data
+                continue
             raise ValueError(f"line {number}: expected three numbers t,x,y, got {','.join(row)!r}")
         times.append(t)
         xs.append(x * scale)
