@@ -11,6 +11,8 @@
 
 int main(int argc, char** argv) {
   ros::init(argc, argv, "path_client_example");
+  ros::NodeHandle node;
+  ros::Time::waitForValid();  // under lockstep (/use_sim_time) the clock is 0 until the first /clock
   actionlib::SimpleActionClient<xystage_msgs::TrajectoryAction> client("/xystage/trajectory", true);
   if (!client.waitForServer(ros::Duration(30.0))) return 1;
 

@@ -23,6 +23,10 @@ def run(client, goal):
 
 if __name__ == "__main__":
     rospy.init_node("path_client_example_py")
+    # Under lockstep (/use_sim_time) ROS time is 0 until the first /clock: wait for it, so that the server timeout
+    # below counts from now and not from time 0.
+    while not rospy.is_shutdown() and rospy.get_rostime().is_zero():
+        rospy.rostime.wallsleep(0.01)
     client = actionlib.SimpleActionClient("/xystage/trajectory", TrajectoryAction)
     if not client.wait_for_server(rospy.Duration(30.0)):
         rospy.logerr("no action server /xystage/trajectory (is the stack up?)")
