@@ -117,7 +117,7 @@ if(CATKIN_ENABLE_TESTING)
     XYSTAGE_SOURCE_ROOT="${CMAKE_CURRENT_SOURCE_DIR}/..")
   add_dependencies(test_controller_config ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
   # In-process integration: SimulatedStage + SteppedLoop (stepped LoopCore), all effects on, fixed seed.
-  catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp)
+  catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp test/test_path_simulator.cpp)
   target_link_libraries(test_control_simulator xystage_paper_experiments xystage_control_testing GTest::gtest_main)
   # Stand-in driver manager for the controller nodelet's rostest (test/control_nodelet.test): a harness, not
   # installed (the target's name says it is a test's; the executable keeps its name).
