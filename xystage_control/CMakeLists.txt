@@ -41,6 +41,9 @@ add_library(xystage_control_core
   src/metrics.cpp
   src/move_monitor.cpp
   src/notch_filter.cpp
+  src/path_inversion.cpp
+  src/path_trajectory.cpp
+  src/raster_trajectory.cpp
   src/pid.cpp
   src/trajectory.cpp
   src/trajectory_control_law.cpp
@@ -82,7 +85,11 @@ target_compile_definitions(xystage_paper_experiments PRIVATE
 add_executable(control_bench src/control_bench.cpp)
 target_link_libraries(control_bench xystage_paper_experiments xystage_control_testing)
 
-install(TARGETS control_bench RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# Bench: PATH and RASTER (issue 13) on the simulator (not run by ctest).
+add_executable(path_bench src/path_bench.cpp)
+target_link_libraries(path_bench xystage_paper_experiments xystage_control_testing)
+
+install(TARGETS control_bench path_bench RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_control_core
@@ -97,6 +104,8 @@ if(CATKIN_ENABLE_TESTING)
     test/test_goal_supervisor.cpp
     test/test_gain_table.cpp
     test/test_loop_link.cpp
+    test/test_path_inversion.cpp
+    test/test_path.cpp
   )
   target_link_libraries(test_control_core xystage_paper_experiments GTest::gtest_main)
   # The ROS side of the gain table: the generated GainsConfig names the same parameters (no ROS master needed).
@@ -108,7 +117,7 @@ if(CATKIN_ENABLE_TESTING)
     XYSTAGE_SOURCE_ROOT="${CMAKE_CURRENT_SOURCE_DIR}/..")
   add_dependencies(test_controller_config ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
   # In-process integration: SimulatedStage + SteppedLoop (stepped LoopCore), all effects on, fixed seed.
-  catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp)
+  catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp test/test_path_simulator.cpp)
   target_link_libraries(test_control_simulator xystage_paper_experiments xystage_control_testing GTest::gtest_main)
   # Stand-in driver manager for the controller nodelet's rostest (test/control_nodelet.test): a harness, not
   # installed (the target's name says it is a test's; the executable keeps its name).

@@ -83,7 +83,7 @@ def document_examples(path):
                 words = shlex.split(line.split("#")[0])
                 if words[2] == "stage_client":
                     found.append(([STAGE_CLIENT, *words[3:]], expected_exit(line), line.strip()))
-                elif words[2].startswith("trajectory_client_example"):
+                elif words[2].startswith(("trajectory_client_example", "path_client_example")):
                     found.append((words, expected_exit(line), line.strip()))
     return found
 
@@ -157,6 +157,12 @@ class StageClientTest(unittest.TestCase):
                     failures.append(f"{line}: no contour error printed\n{output[-1500:]}")
                 elif not 0.0 < float(figures.group(1)) < 500.0:   # a 10 um circle at 1 Hz is tracked to nm, not um
                     failures.append(f"{line}: max contour error {figures.group(1)} nm outside (0, 500) nm")
+            elif "path_client_example" in line:   # the PATH examples print the path's tracking errors
+                figures = re.search(r"path: MTE x ([\d.]+) nm", output)
+                if figures is None:
+                    failures.append(f"{line}: no path MTE printed\n{output[-1500:]}")
+                elif not float(figures.group(1)) < 500.0:   # a 4 um figure of eight in 1 s is tracked to nm
+                    failures.append(f"{line}: path MTE x {figures.group(1)} nm, not below 500 nm")
         self.assertEqual(failures, [], "\n\n".join(failures))
         self.assertIn("trajectory_client_example", " ".join(line for _, _, line in examples), "C++ example")
         self.assertIn("trajectory_client_example.py", " ".join(line for _, _, line in examples), "Python example")
