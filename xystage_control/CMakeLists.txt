@@ -52,10 +52,16 @@ add_dependencies(xystage_control_core ${catkin_EXPORTED_TARGETS})
 # Plant identification (issue 12), ROS-free: excitation signals, frequency-response estimation, the
 # Sanathanan-Koerner fit, plant/controller YAML output. Shared: the controller nodelet plays the excitation.
 add_library(xystage_identification
+  src/identification/estimation.cpp
   src/identification/excitation.cpp
+  src/identification/fit.cpp
 )
 target_link_libraries(xystage_identification xystage_control_core)
 add_dependencies(xystage_identification ${catkin_EXPORTED_TARGETS})
+
+# Harness (not installed): an open-loop identification run on the ROS-free simulator, for ident_bench and the gtests.
+add_library(xystage_identification_testing STATIC src/identification/simulated_run.cpp)
+target_link_libraries(xystage_identification_testing xystage_identification)
 
 # The ROS wrapper: controller nodelet (wiring), its parameters and dynamic_reconfigure mapping, message conversion.
 add_library(xystage_controller_nodelet src/controller_nodelet.cpp src/controller_config.cpp src/trajectory_messages.cpp)
@@ -110,8 +116,9 @@ if(CATKIN_ENABLE_TESTING)
   # Identification core: excitation, estimation, fit (fast: short signals).
   catkin_add_gtest(test_identification
     test/test_excitation.cpp
+    test/test_identification_fit.cpp
   )
-  target_link_libraries(test_identification xystage_identification GTest::gtest_main)
+  target_link_libraries(test_identification xystage_identification_testing GTest::gtest_main)
   # The ROS side of the gain table: the generated GainsConfig names the same parameters (no ROS master needed).
   catkin_add_gtest(test_controller_config test/test_controller_config.cpp src/controller_config.cpp)
   target_include_directories(test_controller_config PRIVATE src)

@@ -39,22 +39,6 @@ void normalise(std::vector<double>& x, double amplitude) {
     for (double& v : x) v *= amplitude / p;
 }
 
-/// Log-spaced distinct bins of a period of n samples in [f_min, f_max].
-std::vector<std::size_t> logBins(const ExcitationSpec& s, std::size_t n) {
-  const double df = 1.0 / (static_cast<double>(n) * s.sample_period);
-  const auto kmin = static_cast<std::size_t>(std::ceil(s.f_min / df - 1e-9));
-  const auto kmax = static_cast<std::size_t>(std::floor(s.f_max / df + 1e-9));
-  std::vector<std::size_t> bins;
-  const double ratio = std::pow(10.0, 1.0 / s.lines_per_decade);
-  for (double k = static_cast<double>(kmin); k <= static_cast<double>(kmax) * (1 + 1e-12); k *= ratio) {
-    const auto b = static_cast<std::size_t>(std::llround(k));
-    if (b >= kmin && b <= kmax && (bins.empty() || b > bins.back())) bins.push_back(b);
-    if (bins.size() > 0 && static_cast<double>(bins.back()) > k) k = static_cast<double>(bins.back());
-  }
-  if (bins.empty() || bins.back() != kmax) bins.push_back(kmax);
-  return bins;
-}
-
 /// sum_i cos(2 pi bins_i n / N + phases_i) over one period, from a table of cos(2 pi m / N) (exact bins).
 std::vector<double> synthesise(const std::vector<std::size_t>& bins, const std::vector<double>& phases,
                                const std::vector<double>& cos_table, const std::vector<double>& sin_table) {
@@ -94,7 +78,7 @@ std::vector<double> phasesAt(const std::vector<double>& x, const std::vector<std
 Excitation multisine(const ExcitationSpec& s, std::size_t n) {
   Excitation e;
   e.period_samples = n;
-  e.excited_bins = logBins(s, n);
+  e.excited_bins = logSpacedBins(s.f_min, s.f_max, 1.0 / (static_cast<double>(n) * s.sample_period), s.lines_per_decade);
   const std::size_t k = e.excited_bins.size();
   std::vector<double> cos_table(n), sin_table(n);
   for (std::size_t t = 0; t < n; ++t) {
@@ -202,6 +186,21 @@ bool excitationKindFromName(const std::string& name, ExcitationKind* kind) {
     }
   }
   return false;
+}
+
+std::vector<std::size_t> logSpacedBins(double f_min, double f_max, double df, int lines_per_decade) {
+  std::vector<std::size_t> bins;
+  const auto kmin = static_cast<std::size_t>(std::max(1.0, std::ceil(f_min / df - 1e-9)));
+  const auto kmax = static_cast<std::size_t>(std::floor(f_max / df + 1e-9));
+  if (kmax < kmin || lines_per_decade < 1) return bins;
+  const double ratio = std::pow(10.0, 1.0 / lines_per_decade);
+  for (double k = static_cast<double>(kmin); k <= static_cast<double>(kmax) * (1 + 1e-12); k *= ratio) {
+    const auto b = static_cast<std::size_t>(std::llround(k));
+    if (b >= kmin && b <= kmax && (bins.empty() || b > bins.back())) bins.push_back(b);
+    if (static_cast<double>(bins.back()) > k) k = static_cast<double>(bins.back());
+  }
+  if (bins.back() != kmax) bins.push_back(kmax);
+  return bins;
 }
 
 std::size_t ExcitationSpec::periodSamples() const {

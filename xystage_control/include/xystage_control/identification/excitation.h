@@ -51,6 +51,11 @@ struct Excitation {
   double crest_factor = 0.0;                ///< achieved peak / rms of one period
 };
 
+/// Distinct DFT bins k (frequency k df) in [f_min, f_max], log-spaced at `lines_per_decade` where bins allow
+/// (every bin at the low end, where bins are sparser than the log grid); always ends with the last bin of the band.
+/// Empty when no bin lies in the band.
+std::vector<std::size_t> logSpacedBins(double f_min, double f_max, double df, int lines_per_decade);
+
 /// Validates `spec` (ConfigError) and computes the signal. Deterministic: the same spec gives the same samples.
 /// - square: +amplitude for the first half of the period, -amplitude for the second (odd period_samples: the
 ///   middle sample 0), the paper's identification signal;

@@ -1,0 +1,346 @@
+#include "xystage_control/identification/fit.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include <Eigen/Dense>
+
+#include "xystage_control/loop_design.h"  // discreteFrequencyResponse
+
+namespace xystage_control::identification {
+
+using Complex = std::complex<double>;
+
+namespace {
+
+constexpr double kMaxCoherenceWeight = 1e4;
+// Ridge on the relative coefficient changes of the sampled-domain refinement: a resonance pair at the Nyquist
+// frequency (both plants' 10 kHz pair) and its mirror image about it have the same sampled response, so the
+// refinement has flat directions; the ridge keeps it at the candidate nearest to the SK fit along them.
+constexpr double kRefinePenalty = 1e-4;  // gamma^2 / (1 - gamma^2) capped: noise-free points weigh alike
+
+/// Coefficients in the normalised variable sigma = s / w0: b (b_0 first), a (a_0 first, monic s^n left out).
+struct ScaledModel {
+  Eigen::VectorXd b, a;
+  Complex num(Complex s) const {
+    Complex v(0, 0);
+    for (int j = int(b.size()) - 1; j >= 0; --j) v = v * s + b[j];
+    return v;
+  }
+  Complex den(Complex s) const {
+    Complex v(1, 0);
+    for (int l = int(a.size()) - 1; l >= 0; --l) v = v * s + a[l];
+    return v;
+  }
+};
+
+/// Sanathanan-Koerner iterations from Levy's start on points (s_i, h_i, w_i) in the normalised variable.
+ScaledModel sanathananKoerner(const std::vector<Complex>& s, const std::vector<Complex>& h, const std::vector<double>& w,
+                              int m, int n, int iterations, double tolerance, int* used_iterations) {
+  const int p = static_cast<int>(s.size());
+  const int q = m + 1 + n;
+  ScaledModel model;
+  model.b = Eigen::VectorXd::Zero(m + 1);
+  model.a = Eigen::VectorXd::Zero(n);
+  std::vector<double> d_prev(p, 1.0);  // |D_{k-1}(s_i)|, Levy: 1
+  Eigen::MatrixXd A(2 * p, q);
+  Eigen::VectorXd rhs(2 * p);
+  int it = 0;
+  for (; it < iterations; ++it) {
+    for (int i = 0; i < p; ++i) {
+      const double wi = w[i] / d_prev[i];
+      Complex sp(1, 0);
+      for (int j = 0; j <= m; ++j, sp *= s[i]) {
+        A(2 * i, j) = wi * sp.real();
+        A(2 * i + 1, j) = wi * sp.imag();
+      }
+      sp = Complex(1, 0);
+      for (int l = 0; l < n; ++l, sp *= s[i]) {
+        const Complex c = -h[i] * sp;
+        A(2 * i, m + 1 + l) = wi * c.real();
+        A(2 * i + 1, m + 1 + l) = wi * c.imag();
+      }
+      const Complex r = h[i] * std::pow(s[i], n);
+      rhs(2 * i) = wi * r.real();
+      rhs(2 * i + 1) = wi * r.imag();
+    }
+    // Columns to unit norm: the powers of s span many decades even normalised.
+    Eigen::VectorXd scale = A.colwise().norm().transpose();
+    for (int c = 0; c < q; ++c)
+      if (scale[c] > 0.0) A.col(c) /= scale[c];
+      else scale[c] = 1.0;
+    const Eigen::VectorXd theta = A.colPivHouseholderQr().solve(rhs).cwiseQuotient(scale);
+    const Eigen::VectorXd a_new = theta.tail(n);
+    const double change = (a_new - model.a).norm() / std::max(1e-300, a_new.norm());
+    model.b = theta.head(m + 1);
+    model.a = a_new;
+    for (int i = 0; i < p; ++i) d_prev[i] = std::abs(model.den(s[i]));
+    if (it > 0 && change < tolerance) {
+      ++it;
+      break;
+    }
+  }
+  *used_iterations = it;
+  return model;
+}
+
+double wrapDeg(double deg) {
+  while (deg > 180.0) deg -= 360.0;
+  while (deg <= -180.0) deg += 360.0;
+  return deg;
+}
+
+std::string formatRoot(Complex r) {
+  char text[80];
+  std::snprintf(text, sizeof(text), "%.4g%+.4gj rad/s", r.real(), r.imag());
+  return text;
+}
+
+
+/// Output-error refinement in the sampled domain: Levenberg-Marquardt on the relative coefficient changes p
+/// (c_i = c0_i (1 + p_i), the monic 1 kept) of sum_i w_i^2 |G_d(e^{j w_i Ts}) / H_i - 1|^2, with G_d the exact
+/// ZOH discretisation of the continuous candidate; steps that leave it unstable are refused. This is what pins the
+/// aliasing of the part of G above the band, which the correction iterations alone determine only slowly.
+struct Refinement {
+  std::vector<double> num, den;
+  int iterations = 0;
+  double cost_before = 0.0, cost_after = 0.0;
+};
+
+bool isStable(const std::vector<double>& den) {
+  for (Complex p : polynomialRoots(den))
+    if (!(p.real() < 0.0)) return false;
+  return true;
+}
+
+Refinement refineSampled(const std::vector<double>& f, const std::vector<Complex>& h, const std::vector<double>& w,
+                         std::vector<double> num, std::vector<double> den, double ts, int max_iterations) {
+  const int nn = static_cast<int>(num.size()), nd = static_cast<int>(den.size()) - 1;
+  const int q = nn + nd;
+  const int p = static_cast<int>(f.size());
+  const std::vector<double> num0 = num, den0 = den;
+  auto model = [&](const Eigen::VectorXd& x, std::vector<double>* nu, std::vector<double>* de) {
+    *nu = num0;
+    *de = den0;
+    for (int i = 0; i < nn; ++i) (*nu)[i] = num0[i] * (1.0 + x[i]);
+    for (int l = 0; l < nd; ++l) (*de)[l + 1] = den0[l + 1] * (1.0 + x[nn + l]);
+  };
+  auto residual = [&](const Eigen::VectorXd& x, Eigen::VectorXd* r) {
+    std::vector<double> nu, de;
+    model(x, &nu, &de);
+    if (!isStable(de)) return false;
+    const xystage_driver::DiscreteStateSpace d =
+        xystage_driver::DiscreteStateSpace::zeroOrderHold(xystage_driver::TransferFunction(nu, de), ts);
+    r->resize(2 * p + q);
+    for (int i = 0; i < p; ++i) {
+      const Complex e = discreteFrequencyResponse(d, f[i], ts) / h[i] - 1.0;
+      (*r)(2 * i) = w[i] * e.real();
+      (*r)(2 * i + 1) = w[i] * e.imag();
+    }
+    r->tail(q) = std::sqrt(kRefinePenalty) * x;
+    return r->allFinite();
+  };
+  Refinement out;
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(q), r, r_try;
+  if (!residual(x, &r)) {
+    out.num = num;
+    out.den = den;
+    return out;
+  }
+  out.cost_before = r.squaredNorm();
+  double lambda = 1e-3;
+  constexpr double kStep = 1e-7;
+  Eigen::MatrixXd jac(2 * p + q, q);
+  for (int it = 0; it < max_iterations; ++it) {
+    for (int c = 0; c < q; ++c) {
+      Eigen::VectorXd xp = x;
+      xp[c] += kStep;
+      Eigen::VectorXd rp;
+      if (!residual(xp, &rp)) {
+        xp[c] = x[c] - kStep;
+        residual(xp, &rp);
+        jac.col(c) = (r - rp) / kStep;
+      } else {
+        jac.col(c) = (rp - r) / kStep;
+      }
+    }
+    // The damped step as a least-squares problem [J; sqrt(lambda) D] step = [-r; 0] by QR, not through the normal
+    // equations, whose condition number would be J's squared (J's columns span many decades here).
+    const Eigen::VectorXd dnorm = jac.colwise().norm().transpose().cwiseMax(1e-300);
+    bool improved = false;
+    for (int tries = 0; tries < 12 && !improved; ++tries) {
+      Eigen::MatrixXd a(2 * p + 2 * q, q);
+      a.topRows(2 * p + q) = jac;
+      a.bottomRows(q) = (std::sqrt(lambda) * dnorm).asDiagonal();
+      Eigen::VectorXd b = Eigen::VectorXd::Zero(2 * p + 2 * q);
+      b.head(2 * p + q) = -r;
+      const Eigen::VectorXd step = a.colPivHouseholderQr().solve(b);
+      const Eigen::VectorXd xt = x + step;
+      if (step.allFinite() && residual(xt, &r_try) && r_try.squaredNorm() < r.squaredNorm()) {
+        const double gain = (r.squaredNorm() - r_try.squaredNorm()) / r.squaredNorm();
+        x = xt;
+        r = r_try;
+        lambda = std::max(lambda / 3.0, 1e-12);
+        improved = true;
+        out.iterations = it + 1;
+        if (gain < 1e-10) it = max_iterations;  // converged
+      } else {
+        lambda *= 4.0;
+      }
+    }
+    if (!improved) break;
+  }
+  model(x, &out.num, &out.den);
+  out.cost_after = r.squaredNorm();
+
+  return out;
+}
+
+}  // namespace
+
+std::vector<Complex> polynomialRoots(const std::vector<double>& coefficients) {
+  std::size_t first = 0;
+  while (first < coefficients.size() && coefficients[first] == 0.0) ++first;
+  const int n = static_cast<int>(coefficients.size() - first) - 1;
+  if (n < 1) return {};
+  Eigen::MatrixXd c = Eigen::MatrixXd::Zero(n, n);
+  for (int j = 0; j < n; ++j) c(0, j) = -coefficients[first + 1 + j] / coefficients[first];
+  for (int i = 1; i < n; ++i) c(i, i - 1) = 1.0;
+  const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(c, false).eigenvalues();
+  std::vector<Complex> roots(ev.data(), ev.data() + n);
+  std::sort(roots.begin(), roots.end(), [](Complex x, Complex y) { return std::abs(x) < std::abs(y); });
+  return roots;
+}
+
+double couplingLevelDb(const std::vector<Complex>& cross, const std::vector<Complex>& direct,
+                       const std::vector<double>& coherence, double min_coherence) {
+  std::vector<double> db;
+  for (std::size_t i = 0; i < cross.size() && i < direct.size() && i < coherence.size(); ++i)
+    if (coherence[i] >= min_coherence && std::abs(direct[i]) > 0.0 && std::abs(cross[i]) > 0.0)
+      db.push_back(20.0 * std::log10(std::abs(cross[i] / direct[i])));
+  if (db.empty()) return std::nan("");
+  std::sort(db.begin(), db.end());
+  const std::size_t k = db.size();
+  return k % 2 == 1 ? db[k / 2] : 0.5 * (db[k / 2 - 1] + db[k / 2]);
+}
+
+FitResult fitTransferFunction(const std::vector<double>& frequency, const std::vector<Complex>& response,
+                              const std::vector<double>& coherence, const FitOptions& o) {
+  if (response.size() != frequency.size() || coherence.size() != frequency.size())
+    throw std::invalid_argument("fit: frequency, response and coherence have different lengths");
+  if (o.numerator_order < 0 || o.denominator_order < 1)
+    throw std::invalid_argument("fit: orders must be numerator >= 0, denominator >= 1");
+  if (o.numerator_order > o.denominator_order)
+    throw FitError("fit of order " + std::to_string(o.numerator_order) + "/" + std::to_string(o.denominator_order) +
+                   " would be improper (numerator order above the denominator's): the plant file needs a proper plant");
+  const int m = o.numerator_order, n = o.denominator_order;
+  FitResult r;
+  r.frequency = frequency;
+  r.used.assign(frequency.size(), false);
+  std::vector<std::size_t> idx;
+  double f_top = 0.0;
+  for (std::size_t i = 0; i < frequency.size(); ++i) {
+    if (coherence[i] >= o.min_coherence && std::abs(response[i]) > 0.0 && std::isfinite(std::abs(response[i])) &&
+        frequency[i] > 0.0) {
+      r.used[i] = true;
+      idx.push_back(i);
+      f_top = std::max(f_top, frequency[i]);
+    }
+  }
+  const std::size_t unknowns = static_cast<std::size_t>(m + 1 + n);
+  if (2 * idx.size() < unknowns + 2)
+    throw FitError("fit: only " + std::to_string(idx.size()) + " points with coherence >= " +
+                   std::to_string(o.min_coherence) + ", too few for " + std::to_string(unknowns) + " coefficients");
+  const double w0 = 2 * M_PI * f_top;
+  // Magnitude scale of the data (m/V ~ 1e-6): keep the numbers near 1.
+  std::vector<double> mags;
+  for (std::size_t i : idx) mags.push_back(std::abs(response[i]));
+  std::nth_element(mags.begin(), mags.begin() + mags.size() / 2, mags.end());
+  const double h0 = mags[mags.size() / 2];
+
+  std::vector<Complex> correction(frequency.size());
+  for (std::size_t i = 0; i < frequency.size(); ++i)
+    correction[i] = o.zoh_correction ? std::polar(1.0, M_PI * frequency[i] * o.sample_period) : Complex(1, 0);
+  const int passes = o.zoh_correction ? 1 + std::max(0, o.zoh_iterations) : 1;
+  std::vector<double> num, den;
+  for (int pass = 0; pass < passes; ++pass) {
+    std::vector<Complex> s, h;
+    std::vector<double> w;
+    for (std::size_t i : idx) {
+      const Complex hc = response[i] * correction[i] / h0;
+      s.emplace_back(0.0, 2 * M_PI * frequency[i] / w0);
+      h.push_back(hc);
+      const double g2 = std::min(coherence[i], 1.0);
+      const double cw = g2 >= 1.0 ? kMaxCoherenceWeight : std::min(kMaxCoherenceWeight, g2 / (1.0 - g2));
+      w.push_back(std::sqrt(cw) / std::abs(hc));
+    }
+    const ScaledModel sm = sanathananKoerner(s, h, w, m, n, o.iterations, o.tolerance, &r.sk_iterations);
+    // Back to s: num_j = h0 b_j w0^(n-j), den_l = a_l w0^(n-l), highest power first.
+    num.assign(m + 1, 0.0);
+    den.assign(n + 1, 0.0);
+    den[0] = 1.0;
+    for (int j = 0; j <= m; ++j) num[m - j] = h0 * sm.b[j] * std::pow(w0, n - j);
+    for (int l = 0; l < n; ++l) den[n - l] = sm.a[l] * std::pow(w0, n - l);
+    for (double c : num)
+      if (!std::isfinite(c)) throw FitError("fit: a numerator coefficient is not finite (ill-conditioned data)");
+    for (double c : den)
+      if (!std::isfinite(c)) throw FitError("fit: a denominator coefficient is not finite (ill-conditioned data)");
+    r.poles = polynomialRoots(den);
+    for (Complex p : r.poles)
+      if (!(p.real() < 0.0))
+        throw FitError("fit of order " + std::to_string(m) + "/" + std::to_string(n) + " is unstable: pole at " +
+                       formatRoot(p) + "; try other orders (--order), a narrower band or more periods");
+    r.model = xystage_driver::TransferFunction(num, den);
+    if (!o.zoh_correction) break;
+    if (pass + 1 == passes) {
+      if (o.refine_iterations > 0) {
+        std::vector<double> fi, wi;
+        std::vector<Complex> hi;
+        for (std::size_t k = 0; k < idx.size(); ++k) {
+          fi.push_back(frequency[idx[k]]);
+          hi.push_back(response[idx[k]]);
+          wi.push_back(w[k] * std::abs(h[k]));  // the coherence factor; the relative error is in the residual
+        }
+        const Refinement ref = refineSampled(fi, hi, wi, num, den, o.sample_period, o.refine_iterations);
+        num = ref.num;
+        den = ref.den;
+        r.refine_iterations = ref.iterations;
+        r.poles = polynomialRoots(den);
+        r.model = xystage_driver::TransferFunction(num, den);
+      }
+    }
+    // The exact correction of this model, for the next pass or for the data reported.
+    {
+      const xystage_driver::DiscreteStateSpace d =
+          xystage_driver::DiscreteStateSpace::zeroOrderHold(r.model, o.sample_period);
+      for (std::size_t i = 0; i < frequency.size(); ++i)
+        correction[i] = r.model.frequencyResponse(frequency[i]) / discreteFrequencyResponse(d, frequency[i], o.sample_period);
+    }
+    if (pass + 1 == passes) break;
+  }
+  r.zeros = polynomialRoots(num);
+  r.data.resize(frequency.size());
+  r.magnitude_error.resize(frequency.size());
+  r.phase_error.resize(frequency.size());
+  for (std::size_t i = 0; i < frequency.size(); ++i) {
+    r.data[i] = response[i] * correction[i];
+    const Complex g = r.model.frequencyResponse(frequency[i]);
+    r.magnitude_error[i] = 100.0 * (std::abs(g) / std::abs(r.data[i]) - 1.0);
+    r.phase_error[i] = wrapDeg(std::arg(g / r.data[i]) * 180.0 / M_PI);
+    if (r.used[i] && frequency[i] >= o.report_min && frequency[i] <= o.report_max) {
+      r.max_magnitude_error = std::max(r.max_magnitude_error, std::abs(r.magnitude_error[i]));
+      r.max_phase_error = std::max(r.max_phase_error, std::abs(r.phase_error[i]));
+    }
+  }
+  double slowest = -1e300;
+  for (Complex p : r.poles) slowest = std::max(slowest, p.real());
+  char text[200];
+  std::snprintf(text, sizeof(text), "order %d/%d, %d SK iterations + %d sampled-domain refinement steps, stable "
+                "(slowest pole real part %.4g rad/s), proper, %zu of %zu points fitted", m, n, r.sk_iterations,
+                r.refine_iterations, slowest, idx.size(), frequency.size());
+  r.summary = text;
+  return r;
+}
+
+}  // namespace xystage_control::identification

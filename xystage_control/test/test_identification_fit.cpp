@@ -1,0 +1,240 @@
+// Tier-1 tests of the identification chain (issue 12): periodic/H1 estimation, the Sanathanan-Koerner fit with
+// its ZOH correction, refusals, the 2x2 combination, and the whole chain on the ROS-free simulator against its
+// true (mismatched) plant.
+#include <cmath>
+#include <complex>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "xystage_control/identification/estimation.h"
+#include "xystage_control/identification/fit.h"
+#include "xystage_control/identification/simulated_run.h"
+#include "xystage_control/loop_design.h"
+
+using namespace xystage_control::identification;
+using xystage_driver::DiscreteStateSpace;
+using xystage_driver::TransferFunction;
+
+namespace {
+constexpr double kTs = 5e-5;
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+TransferFunction gxx() {
+  return TransferFunction({8.01e-6, -5.932e-1, 4.794e4, 1.307e9}, {1.0, 3.206e4, 4.279e9, 2.773e13, 3.518e14});
+}
+
+std::vector<double> logGrid(double f0, double f1, int points) {
+  std::vector<double> f(points);
+  for (int i = 0; i < points; ++i) f[i] = f0 * std::pow(f1 / f0, double(i) / (points - 1));
+  return f;
+}
+
+/// Max relative magnitude error (%) and phase error (deg) of `fit` against `truth` on [1, 2000] Hz.
+std::pair<double, double> errorAgainst(const TransferFunction& fit, const TransferFunction& truth) {
+  double mag = 0.0, ph = 0.0;
+  for (double f : logGrid(1.0, 2000.0, 400)) {
+    const std::complex<double> r = fit.frequencyResponse(f) / truth.frequencyResponse(f);
+    mag = std::max(mag, 100.0 * std::abs(std::abs(r) - 1.0));
+    ph = std::max(ph, std::abs(std::arg(r)) * kRadToDeg);
+  }
+  return {mag, ph};
+}
+
+xystage_driver::SimulatorConfig mismatchOnly(std::uint64_t seed) {
+  xystage_driver::SimulatorConfig c = xystage_driver::SimulatorConfig::ideal();
+  c.seed = seed;
+  c.mismatch.enabled = true;
+  c.cross_coupling.enabled = true;
+  return c;
+}
+
+ExcitationSpec shortMultisine(double amplitude) {
+  ExcitationSpec s;
+  s.kind = ExcitationKind::kMultisine;
+  s.amplitude = amplitude;
+  s.f_min = 2.0;
+  s.f_max = 2000.0;
+  s.period = 0.5;
+  s.periods = 4;
+  s.transient_periods = 2;  // 1 s: 13 time constants of Gxx's slowest pole (77 ms)
+  s.lines_per_decade = 20;
+  return s;
+}
+}  // namespace
+
+TEST(SanathananKoernerFit, RecoversTheContinuousPlantFromItsZohSampledResponse) {
+  // Given the exact sampled response G_d(e^{jwTs}) of Eq. (37) at 1 Hz .. 2 kHz, When fitted with the ZOH
+  // correction, Then the continuous model matches Eq. (37) to 0.1 % and 0.1 deg from 1 Hz to 2 kHz (not exactly:
+  // the 10 kHz pair sits at the Nyquist frequency, where a pair and its mirror image sample alike), and its ZOH
+  // discretisation matches the data to 0.001 %.
+  constexpr double kContinuousTolPct = 0.1, kContinuousTolDeg = 0.1, kSampledTolPct = 1e-3;
+  const TransferFunction truth = gxx();
+  const DiscreteStateSpace d = DiscreteStateSpace::zeroOrderHold(truth, kTs);
+  const std::vector<double> f = logGrid(1.0, 2000.0, 80);
+  std::vector<std::complex<double>> h;
+  for (double fi : f) h.push_back(xystage_control::discreteFrequencyResponse(d, fi, kTs));
+  const std::vector<double> coherence(f.size(), 1.0);
+  FitOptions o;
+  const FitResult fit = fitTransferFunction(f, h, coherence, o);
+  const auto [mag, ph] = errorAgainst(fit.model, truth);
+  EXPECT_LT(mag, kContinuousTolPct);
+  EXPECT_LT(ph, kContinuousTolDeg);
+  EXPECT_LT(fit.max_magnitude_error, kSampledTolPct);  // against the corrected data: the sampled-domain residual
+  EXPECT_NEAR(fit.model.dcGain(), truth.dcGain(), 1e-4 * truth.dcGain());
+  // Without the correction the fit absorbs the half-sample hold delay: 18 deg at 2 kHz.
+  o.zoh_correction = false;
+  const auto [mag_raw, ph_raw] = errorAgainst(fitTransferFunction(f, h, coherence, o).model, truth);
+  RecordProperty("uncorrected_phase_error_deg", std::to_string(ph_raw));
+  EXPECT_GT(ph_raw, 5.0);
+  // The half-sample delay alone leaves the ZOH's sinc droop and aliasing (1 % at 2 kHz).
+  o.zoh_correction = true;
+  o.zoh_iterations = 0;
+  o.refine_iterations = 0;
+  const auto [mag_half, ph_half] = errorAgainst(fitTransferFunction(f, h, coherence, o).model, truth);
+  RecordProperty("half_sample_only_magnitude_error_pct", std::to_string(mag_half));
+  EXPECT_GT(mag_half, 0.5);
+  std::printf("ZOH handling, max error 1 Hz-2 kHz: exact %.2g %% %.2g deg | half-sample delay only %.3g %% %.3g deg | "
+              "none %.3g %% %.3g deg\n", mag, ph, mag_half, ph_half, mag_raw, ph_raw);
+}
+
+TEST(SanathananKoernerFit, RefusesAnUnstableOrImproperFit) {
+  // Data of an unstable resonance 1 / (s^2 - 20 s + 1e6): the exact fit has poles at +10 +- 1000j.
+  const TransferFunction unstable({1.0}, {1.0, -20.0, 1e6});
+  const std::vector<double> f = logGrid(1.0, 1000.0, 50);
+  std::vector<std::complex<double>> h;
+  for (double fi : f) h.push_back(unstable.frequencyResponse(fi));
+  FitOptions o;
+  o.numerator_order = 0;
+  o.denominator_order = 2;
+  o.zoh_correction = false;
+  try {
+    fitTransferFunction(f, h, std::vector<double>(f.size(), 1.0), o);
+    ADD_FAILURE() << "an unstable fit was accepted";
+  } catch (const FitError& e) {
+    EXPECT_NE(std::string(e.what()).find("unstable: pole at 10"), std::string::npos) << e.what();
+  }
+  o.numerator_order = 3;
+  try {
+    fitTransferFunction(f, h, std::vector<double>(f.size(), 1.0), o);
+    ADD_FAILURE() << "an improper order was accepted";
+  } catch (const FitError& e) {
+    EXPECT_NE(std::string(e.what()).find("improper"), std::string::npos) << e.what();
+  }
+  // Coherence too low everywhere: nothing to fit.
+  o.numerator_order = 0;
+  EXPECT_THROW(fitTransferFunction(f, h, std::vector<double>(f.size(), 0.1), o), FitError);
+}
+
+TEST(CombineRuns, TwoRunsGiveThe2x2PlantEvenWhenBothInputsMove) {
+  // Closed loop: the other loop reacts, so both inputs move in each run. Y = G U with the runs as columns.
+  const std::complex<double> g[2][2] = {{{2.0, -1.0}, {0.01, 0.02}}, {{-0.003, 0.001}, {1.5, 0.5}}};
+  const std::complex<double> u[2][2] = {{{1.0, 0.0}, {0.2, -0.1}}, {{-0.1, 0.05}, {0.9, 0.3}}};  // u[in][run]
+  std::array<RunResponse, 2> runs;
+  for (int run = 0; run < 2; ++run) {
+    runs[run].excited_axis = run;
+    runs[run].frequency = {10.0};
+    for (int a = 0; a < 2; ++a) {
+      runs[run].to_u[a] = {u[a][run]};
+      runs[run].to_y[a] = {g[a][0] * u[0][run] + g[a][1] * u[1][run]};
+      runs[run].coherence[a] = {1.0};
+      runs[run].relative_std[a] = {0.0};
+    }
+  }
+  const PlantResponse p = combineRuns(runs[0], runs[1]);
+  for (int o = 0; o < 2; ++o)
+    for (int i = 0; i < 2; ++i) EXPECT_NEAR(std::abs(p.g[o][i][0] - g[o][i]), 0.0, 1e-12) << o << i;
+  EXPECT_THROW(combineRuns(runs[1], runs[0]), std::invalid_argument);
+  runs[1].frequency = {11.0};
+  EXPECT_THROW(combineRuns(runs[0], runs[1]), std::invalid_argument);
+}
+
+TEST(CouplingLevel, IsTheMedianRatioInDbOverCoherentPoints) {
+  const std::vector<std::complex<double>> direct{1.0, 1.0, 1.0, 1.0};
+  const std::vector<std::complex<double>> cross{0.01, 0.001, 0.00316227766, 0.5};
+  EXPECT_NEAR(couplingLevelDb(cross, direct, {1.0, 1.0, 1.0, 0.1}, 0.5), -50.0, 1e-6);  // median of -40, -60, -50
+}
+
+TEST(Identification, MultisineRunsOnTheSimulatorMatchItsTruePlantAndCoupling) {
+  // Given the simulator with only seeded mismatch (seed 1) and cross-coupling, When a 0.5 s multisine of 0.5 V
+  // is played open loop on each axis at a 5 V bias (4 periods, 2 transient), Then the fit matches the TRUE
+  // plants within the issue's 1 % and 1 deg from 1 Hz to 2 kHz, and the coupling levels are -50 / -45 dB within
+  // 0.2 dB.
+  constexpr double kMagTolPct = 1.0, kPhaseTolDeg = 1.0, kCouplingTolDb = 0.2;
+  const xystage_driver::SimulatorConfig c = mismatchOnly(1);
+  xystage_driver::SimulatorConfig biased = c;
+  biased.initial_voltage = {5.0, 5.0};
+  xystage_driver::SimulatedStage stage(biased);
+  const ExcitationSpec spec = shortMultisine(0.5);
+  const RunResponse rx = estimateRun(simulateOpenLoopRun(stage, spec, 0, {5.0, 5.0}));
+  const RunResponse ry = estimateRun(simulateOpenLoopRun(stage, spec, 1, {5.0, 5.0}));
+  EXPECT_EQ(rx.averages, 2);
+  const PlantResponse p = combineRuns(rx, ry);
+  for (int a = 0; a < 2; ++a) {
+    const FitResult fit = fitTransferFunction(p.frequency, p.g[a][a], p.coherence[a][a]);
+    const auto [mag, ph] = errorAgainst(fit.model, stage.truePlant(a));
+    EXPECT_LT(mag, kMagTolPct) << "axis " << a;
+    EXPECT_LT(ph, kPhaseTolDeg) << "axis " << a;
+    std::printf("axis %d: max error vs true plant 1 Hz-2 kHz %.3g %% %.3g deg (%s)\n", a, mag, ph, fit.summary.c_str());
+  }
+  const double yx = couplingLevelDb(p.g[1][0], p.g[0][0], p.coherence[1][0], 0.9);
+  const double xy = couplingLevelDb(p.g[0][1], p.g[1][1], p.coherence[0][1], 0.9);
+  EXPECT_NEAR(yx, -50.0, kCouplingTolDb);
+  EXPECT_NEAR(xy, -45.0, kCouplingTolDb);
+}
+
+TEST(Identification, NoiseLowersTheCoherenceOfTheWeakCrossChannelFirst) {
+  // Given 1 nm rms sensor noise, the direct channel (um) keeps gamma^2 near 1 and the -50 dB cross channel
+  // (nm) loses coherence; the estimate's spread across periods is stated (relative_std > 0).
+  xystage_driver::SimulatorConfig c = mismatchOnly(2);
+  c.noise.enabled = true;
+  c.initial_voltage = {5.0, 5.0};
+  xystage_driver::SimulatedStage stage(c);
+  ExcitationSpec spec = shortMultisine(0.5);
+  spec.period = 0.2;
+  spec.f_min = 5.0;
+  spec.periods = 10;
+  spec.transient_periods = 5;
+  const RunResponse rx = estimateRun(simulateOpenLoopRun(stage, spec, 0, {5.0, 5.0}));
+  double direct = 1.0, cross = 1.0, spread = 0.0;
+  for (std::size_t b = 0; b < rx.frequency.size(); ++b) {
+    if (rx.frequency[b] > 200.0) break;
+    direct = std::min(direct, rx.coherence[0][b]);
+    cross = std::min(cross, rx.coherence[1][b]);
+    spread = std::max(spread, rx.relative_std[0][b]);
+  }
+  EXPECT_GT(direct, 0.99);
+  EXPECT_LT(cross, direct - 0.05);
+  EXPECT_GT(spread, 0.0);
+  EXPECT_LT(spread, 0.03);
+}
+
+TEST(Identification, WelchEstimateOfAPrbsRunIsCloseToTheTruePlantBelowTheResonance) {
+  // H1 with Hann windows smooths G over about 3 bins (leakage bias where |G| changes fast across a bin: the
+  // 2 Hz pole at the low end, the resonance above), weighted by the input spectrum, which for a shuffled (not
+  // maximum-length) binary sequence is not flat: from 50 to 300 Hz on 0.5 s segments it is within 6 %, 3 deg
+  // (the periodic estimator of a multisine has no such bias: use that one for the plant file).
+  constexpr double kMagTol = 0.06, kPhaseTolDeg = 3.0;
+  xystage_driver::SimulatorConfig c = mismatchOnly(3);
+  c.initial_voltage = {5.0, 5.0};
+  xystage_driver::SimulatedStage stage(c);
+  ExcitationSpec spec = shortMultisine(0.5);
+  spec.kind = ExcitationKind::kPrbs;
+  spec.f_min = 10.0;
+  spec.period = 0.5;
+  spec.periods = 5;
+  spec.transient_periods = 2;  // 1 s: the slowest pole (77 ms) settled
+  const RunResponse rx = estimateRun(simulateOpenLoopRun(stage, spec, 0, {5.0, 5.0}));
+  EXPECT_NE(rx.method.find("H1 Welch"), std::string::npos);
+  const DiscreteStateSpace d = DiscreteStateSpace::zeroOrderHold(stage.truePlant(0), kTs);
+  const std::vector<std::complex<double>> g = rx.column(0);
+  int checked = 0;
+  for (std::size_t b = 0; b < rx.frequency.size() && rx.frequency[b] <= 300.0; ++b) {
+    if (rx.frequency[b] < 50.0) continue;
+    ++checked;
+    const std::complex<double> r = g[b] / xystage_control::discreteFrequencyResponse(d, rx.frequency[b], kTs);
+    EXPECT_NEAR(std::abs(r), 1.0, kMagTol) << rx.frequency[b] << " Hz";
+    EXPECT_NEAR(std::arg(r) * kRadToDeg, 0.0, kPhaseTolDeg) << rx.frequency[b] << " Hz";
+  }
+  EXPECT_GT(checked, 10);
+}
