@@ -55,8 +55,10 @@ add_library(xystage_identification
   src/identification/estimation.cpp
   src/identification/excitation.cpp
   src/identification/fit.cpp
+  src/identification/plant_report.cpp
+  src/identification/run_files.cpp
 )
-target_link_libraries(xystage_identification xystage_control_core)
+target_link_libraries(xystage_identification xystage_control_core yaml-cpp)
 add_dependencies(xystage_identification ${catkin_EXPORTED_TARGETS})
 
 # Harness (not installed): an open-loop identification run on the ROS-free simulator, for ident_bench and the gtests.
@@ -96,7 +98,15 @@ target_compile_definitions(xystage_paper_experiments PRIVATE
 add_executable(control_bench src/control_bench.cpp)
 target_link_libraries(control_bench xystage_paper_experiments xystage_control_testing)
 
-install(TARGETS control_bench RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# Identification CLIs (ROS-free): run files -> plant.yaml, frf.csv, fit_report.txt.
+add_executable(xystage_identify_fit src/identification/identify_fit_main.cpp)
+target_link_libraries(xystage_identify_fit xystage_identification)
+
+# Bench: identification accuracy against the simulator's true plant, and the gain per amplitude (not run by ctest).
+add_executable(ident_bench src/identification/ident_bench.cpp)
+target_link_libraries(ident_bench xystage_identification_testing)
+
+install(TARGETS control_bench xystage_identify_fit RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_control_core

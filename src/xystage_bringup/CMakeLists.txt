@@ -31,6 +31,7 @@ catkin_install_python(PROGRAMS
   scripts/stage_viz
   scripts/live_view
   scripts/live_view_screenshot
+  scripts/plot_identification
   scripts/namespace_guard
   examples/trajectory_client_example.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

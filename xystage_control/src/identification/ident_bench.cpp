@@ -1,0 +1,156 @@
+// ident_bench: accuracy of the identification chain on the ROS-free simulator (issue 12 "Done when"), without ROS.
+// 1. Effects off except seeded mismatch and cross-coupling, seeds 1-3: a multisine (1 Hz - 2 kHz, 1 s period,
+//    4 periods, 2 transient, 1 V at a 5 V bias) open loop on each axis, the other held at its bias; estimate,
+//    fit, and compare with the simulator's TRUE plant (SimulatedStage::truePlant) from 1 Hz to 2 kHz.
+// 2. Defaults (hysteresis, creep, noise, quantisation on): the gain per excitation amplitude (square wave, the
+//    paper's signal, fundamental at 1 Hz) against the describing function measured with exact single sines.
+// Usage: ident_bench [--write-runs DIR] (also writes seed 1's runs as run files, for xystage_identify_fit).
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "xystage_control/identification/plant_report.h"
+#include "xystage_control/identification/run_files.h"
+#include "xystage_control/identification/simulated_run.h"
+#include "xystage_control/loop_design.h"
+
+using namespace xystage_control::identification;
+using xystage_driver::DiscreteStateSpace;
+using xystage_driver::SimulatedStage;
+using xystage_driver::SimulatorConfig;
+using xystage_driver::TransferFunction;
+
+namespace {
+constexpr double kTs = 5e-5;
+constexpr double kBias = 5.0;
+
+struct Error {
+  double mag = 0.0, phase = 0.0;
+};
+
+Error compare(const TransferFunction& fit, const TransferFunction& truth, bool sampled) {
+  Error e;
+  const DiscreteStateSpace df = DiscreteStateSpace::zeroOrderHold(fit, kTs), dt = DiscreteStateSpace::zeroOrderHold(truth, kTs);
+  for (int i = 0; i < 400; ++i) {
+    const double f = std::pow(2000.0, i / 399.0);
+    const std::complex<double> r =
+        sampled ? xystage_control::discreteFrequencyResponse(df, f, kTs) / xystage_control::discreteFrequencyResponse(dt, f, kTs)
+                : fit.frequencyResponse(f) / truth.frequencyResponse(f);
+    e.mag = std::max(e.mag, 100.0 * std::abs(std::abs(r) - 1.0));
+    e.phase = std::max(e.phase, std::abs(std::arg(r)) * 180.0 / M_PI);
+  }
+  return e;
+}
+
+ExcitationSpec multisine() {
+  ExcitationSpec s;
+  s.kind = ExcitationKind::kMultisine;
+  s.amplitude = 1.0;
+  s.f_min = 1.0;
+  s.f_max = 2000.0;
+  s.period = 1.0;
+  s.periods = 4;
+  s.transient_periods = 2;
+  s.crest_factor = 1.8;
+  return s;
+}
+
+/// |Y/U| at f of a single sine of amplitude a around the bias on axis x, after `settle` periods (describing function).
+double describingFunction(const SimulatorConfig& c, double a, double f, int settle, int periods) {
+  SimulatedStage stage(c);
+  std::string why;
+  stage.open(&why);
+  const std::size_t n = static_cast<std::size_t>(std::llround(1.0 / (f * kTs)));
+  std::complex<double> su(0, 0), sy(0, 0);
+  xystage_driver::DeviceReading r;
+  for (std::size_t k = 0; k < n * static_cast<std::size_t>(settle + periods); ++k) {
+    stage.read(r);
+    const double ph = 2 * M_PI * double(k % n) / double(n);
+    const xystage_driver::AxisArray u{kBias + a * std::sin(ph), kBias};
+    stage.write(u);
+    if (k >= n * static_cast<std::size_t>(settle)) {
+      su += (u[0] - kBias) * std::polar(1.0, -ph);
+      sy += r.position[0] * std::polar(1.0, -ph);
+    }
+  }
+  return std::abs(sy / su);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string write_dir;
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--write-runs" && i + 1 < argc) write_dir = argv[++i];
+    else {
+      std::fprintf(stderr, "usage: ident_bench [--write-runs DIR]\n");
+      return 2;
+    }
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  std::printf("1. linear plant (effects off except seeded mismatch and cross-coupling), multisine 1 Hz-2 kHz, 1 V peak,\n"
+              "   1 s period x 4 (2 transient), bias 5 V; errors of the continuous fit vs SimulatedStage::truePlant and\n"
+              "   of its ZOH discretisation vs the true plant's, max over 1 Hz - 2 kHz\n\n");
+  std::printf("seed | axis | fit vs true G(jw): mag %%  phase deg | sampled G(z): mag %%  phase deg | coupling dB (true)\n");
+  for (std::uint64_t seed : {1, 2, 3}) {
+    SimulatorConfig c = SimulatorConfig::ideal();
+    c.seed = seed;
+    c.mismatch.enabled = true;
+    c.cross_coupling.enabled = true;
+    c.initial_voltage = {kBias, kBias};
+    SimulatedStage stage(c);
+    const RunRecord rx = simulateOpenLoopRun(stage, multisine(), 0, {kBias, kBias});
+    const RunRecord ry = simulateOpenLoopRun(stage, multisine(), 1, {kBias, kBias});
+    if (!write_dir.empty() && seed == 1) {
+      writeRunFiles(rx, write_dir + "/run_x");
+      writeRunFiles(ry, write_dir + "/run_y");
+    }
+    FitOptions o;
+    const IdentifiedPlant p = identifyPlant(estimateRun(rx), estimateRun(ry), o, std::nullopt);
+    const xystage_driver::AxisArray k = stage.crossCouplingGains();  // k[0]: x from y (xy), k[1]: y from x (yx)
+    for (int a = 0; a < 2; ++a) {
+      const Error cont = compare(p.direct[a].model, stage.truePlant(a), false);
+      const Error samp = compare(p.direct[a].model, stage.truePlant(a), true);
+      const double level = a == 0 ? p.yx_db : p.xy_db;
+      const double truth = 20.0 * std::log10(a == 0 ? k[1] : k[0]);
+      std::printf("  %d  |  %s   |            %6.3f      %6.3f |            %7.4f   %7.4f | %s %7.3f (%6.2f)\n",
+                  int(seed), a == 0 ? "x" : "y", cont.mag, cont.phase, samp.mag, samp.phase, a == 0 ? "yx" : "xy",
+                  level, truth);
+    }
+  }
+  const double t1 = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  std::printf("\n2. defaults (hysteresis, creep, noise, quantisation on), seed 1, X axis at a 5 V bias: gain at 1 Hz of\n"
+              "   a square wave (the paper's signal; periodic estimator at its fundamental, 1 s period x 4, 2\n"
+              "   transient) and of a multisine of the same peak (mean of its lowest three lines, 1-3 Hz) vs the\n"
+              "   describing function (exact 1 Hz sine of that amplitude, 2 periods settled, 2 measured)\n\n");
+  SimulatorConfig d;  // defaults
+  d.seed = 1;
+  d.initial_voltage = {kBias, kBias};
+  const double linear = std::abs(SimulatedStage(d).truePlant(0).frequencyResponse(1.0));
+  std::printf("amplitude V | square um/V | sine DF um/V | square vs DF | multisine um/V (f Hz) | square vs linear true |G(1 Hz)| %.4f um/V\n",
+              linear * 1e6);
+  for (double a : {0.5, 1.0, 2.0, 4.0}) {
+    ExcitationSpec sq;
+    sq.kind = ExcitationKind::kSquare;
+    sq.amplitude = a;
+    sq.f_min = 1.0;
+    sq.f_max = 1.5;  // the fundamental only
+    sq.period = 1.0;
+    sq.periods = 4;
+    sq.transient_periods = 2;
+    SimulatedStage s1(d);
+    const AmplitudeGain g_sq = lowFrequencyGain(estimateRun(simulateOpenLoopRun(s1, sq, 0, {kBias, kBias})));
+    ExcitationSpec ms = multisine();
+    ms.amplitude = a;
+    SimulatedStage s2(d);
+    const AmplitudeGain g_ms = lowFrequencyGain(estimateRun(simulateOpenLoopRun(s2, ms, 0, {kBias, kBias})));
+    const double df = describingFunction(d, a, 1.0, 2, 2);
+    std::printf("   %4.1f     |   %7.4f   |   %7.4f    |   %+6.2f %%   |   %7.4f (%4.2f)      |  %+6.2f %%\n", a,
+                g_sq.gain * 1e6, df * 1e6, 100.0 * (g_sq.gain / df - 1.0), g_ms.gain * 1e6, g_ms.frequency,
+                100.0 * (g_sq.gain / linear - 1.0));
+  }
+  const double t2 = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("\nwall time: part 1 %.1f s, total %.1f s\n", t1, t2);
+  return 0;
+}
