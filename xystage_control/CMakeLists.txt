@@ -57,6 +57,7 @@ add_library(xystage_identification
   src/identification/fit.cpp
   src/identification/plant_report.cpp
   src/identification/run_files.cpp
+  src/identification/tuning.cpp
 )
 target_link_libraries(xystage_identification xystage_control_core yaml-cpp)
 add_dependencies(xystage_identification ${catkin_EXPORTED_TARGETS})
@@ -101,12 +102,14 @@ target_link_libraries(control_bench xystage_paper_experiments xystage_control_te
 # Identification CLIs (ROS-free): run files -> plant.yaml, frf.csv, fit_report.txt.
 add_executable(xystage_identify_fit src/identification/identify_fit_main.cpp)
 target_link_libraries(xystage_identify_fit xystage_identification)
+add_executable(xystage_tune src/identification/tune_main.cpp)
+target_link_libraries(xystage_tune xystage_identification)
 
 # Bench: identification accuracy against the simulator's true plant, and the gain per amplitude (not run by ctest).
 add_executable(ident_bench src/identification/ident_bench.cpp)
 target_link_libraries(ident_bench xystage_identification_testing)
 
-install(TARGETS control_bench xystage_identify_fit RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS control_bench xystage_identify_fit xystage_tune RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_control_core
@@ -130,9 +133,11 @@ if(CATKIN_ENABLE_TESTING)
   )
   target_link_libraries(test_identification xystage_identification_testing GTest::gtest_main)
   # The ROS side of the gain table: the generated GainsConfig names the same parameters (no ROS master needed).
-  catkin_add_gtest(test_controller_config test/test_controller_config.cpp src/controller_config.cpp)
+  catkin_add_gtest(test_controller_config test/test_controller_config.cpp test/test_identification_files.cpp
+    src/controller_config.cpp)
   target_include_directories(test_controller_config PRIVATE src)
-  target_link_libraries(test_controller_config xystage_paper_experiments ${catkin_LIBRARIES} yaml-cpp GTest::gtest_main)
+  target_link_libraries(test_controller_config xystage_paper_experiments xystage_identification_testing
+    ${catkin_LIBRARIES} yaml-cpp GTest::gtest_main)
   # The READMEs' numbers are checked against what the controller computes (DocumentedNumbers).
   target_compile_definitions(test_controller_config PRIVATE XYSTAGE_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../config"
     XYSTAGE_SOURCE_ROOT="${CMAKE_CURRENT_SOURCE_DIR}/..")

@@ -43,6 +43,13 @@ NominalPlant readNominalPlant(const std::string& path) {
   }
   const YAML::Node np = root["nominal_plant"];
   if (!np) throw std::invalid_argument(path + ": nominal_plant: missing");
+  try {
+    n.sample_period = np["sample_period"].as<double>();
+  } catch (const std::exception& e) {
+    throw std::invalid_argument(path + ": nominal_plant/sample_period: " + e.what());
+  }
+  if (!(n.sample_period > 0.0) || !std::isfinite(n.sample_period))
+    throw std::invalid_argument(path + ": nominal_plant/sample_period: must be > 0 s");
   for (int a = 0; a < 2; ++a) {
     const std::string key = std::string("nominal_plant/") + kAxis[a];
     try {

@@ -18,6 +18,7 @@ struct NominalPlant {
   std::array<xystage_driver::TransferFunction, 2> plant{xystage_driver::TransferFunction({0.0}, {1.0}),
                                                         xystage_driver::TransferFunction({0.0}, {1.0})};
   double yx_db = -50.0, xy_db = -45.0;
+  double sample_period = 5e-5;  ///< s
 };
 
 /// Reads nominal_plant/{x,y}/{numerator,denominator} and cross_coupling_db/{yx,xy} of a plant.yaml (yaml-cpp, no
