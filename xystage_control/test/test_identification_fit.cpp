@@ -10,6 +10,7 @@
 #include "xystage_control/identification/estimation.h"
 #include "xystage_control/identification/fit.h"
 #include "xystage_control/identification/simulated_run.h"
+#include "xystage_control/identification/tuning.h"
 #include "xystage_control/loop_design.h"
 
 using namespace xystage_control::identification;
@@ -237,4 +238,25 @@ TEST(Identification, WelchEstimateOfAPrbsRunIsCloseToTheTruePlantBelowTheResonan
     EXPECT_NEAR(std::arg(r) * kRadToDeg, 0.0, kPhaseTolDeg) << rx.frequency[b] << " Hz";
   }
   EXPECT_GT(checked, 10);
+}
+
+TEST(Tuning, NotchesGoOnALightlyDampedResonanceAboveTheCrossoverAndRaiseTheGainMargin) {
+  // Given a plant with a 1 kHz, zeta 0.02 resonance (a payload mode) and a 20 Hz pole, When tuned by the default rule
+  // with --notch, Then notch1 sits at the resonance (within 1 %), the crossover and phase margin are the design's,
+  // and the gain margin is higher than without the notch.
+  const double wr = 2 * M_PI * 1000.0, zr = 0.02, wp = 2 * M_PI * 20.0, k = 3.7e-6;
+  const TransferFunction g({k * wp * wr * wr},
+                           {1.0, wp + 2 * zr * wr, wr * wr + 2 * zr * wr * wp, wp * wr * wr});
+  const std::array<TransferFunction, 2> plants{g, g};
+  TuneOptions o;
+  const auto plain = tunePlant(plants, kTs, o);
+  o.notches = true;
+  const auto notched = tunePlant(plants, kTs, o);
+  EXPECT_NEAR(notched[0].gains.notches[0].frequency, 1000.0, 10.0);
+  EXPECT_FALSE(notched[0].gains.notches[1].enabled());
+  EXPECT_NEAR(notched[0].margins.crossover_frequency, 100.0, 1.0);
+  EXPECT_NEAR(notched[0].margins.phase_margin, 65.0, 1.0);
+  EXPECT_GT(notched[0].margins.gain_margin, plain[0].margins.gain_margin + 6.0);
+  std::printf("gain margin without notch %.1f dB, with %.1f dB (%s)\n", plain[0].margins.gain_margin,
+              notched[0].margins.gain_margin, notched[0].notes[0].c_str());
 }

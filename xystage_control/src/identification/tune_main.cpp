@@ -95,6 +95,8 @@ int main(int argc, char** argv) {
       std::printf("%s: kp %.4e V/m, ki %.4e V/(m s); %s\n", a ? "y" : "x", t[a].gains.kp, t[a].gains.ki,
                   xystage_control::describeMargins(t[a].margins).c_str());
       for (const std::string& n : t[a].notes) std::printf("   %s\n", n.c_str());
+      const std::string shortfall = xystage_control::marginShortfall(t[a].margins, xystage_control::MarginRequirement{});
+      if (!shortfall.empty()) std::printf("   WARNING: %s (the controller refuses these gains unless allow_unstable_gains)\n", shortfall.c_str());
     }
     if (!out.empty()) {
       writeText(out, controllerYaml(t, o, base, plant_path));
