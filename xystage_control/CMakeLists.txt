@@ -109,7 +109,7 @@ target_link_libraries(xystage_tune xystage_identification)
 add_executable(ident_bench src/identification/ident_bench.cpp)
 target_link_libraries(ident_bench xystage_identification_testing)
 
-install(TARGETS control_bench xystage_identify_fit xystage_tune RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS control_bench ident_bench xystage_identify_fit xystage_tune RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_control_core
