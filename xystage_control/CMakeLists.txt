@@ -75,11 +75,12 @@ install(TARGETS xystage_control_core xystage_controller_nodelet xystage_identifi
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-# The harnesses' headers (simulated_session.h, paper_experiments.h) stay in the source tree: their libraries are
+# The harnesses' headers (simulated_session.h, paper_experiments.h, identification/simulated_run.h) stay in the source tree: their libraries are
 # not installed either.
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION}
   PATTERN "simulated_session.h" EXCLUDE
-  PATTERN "paper_experiments.h" EXCLUDE)
+  PATTERN "paper_experiments.h" EXCLUDE
+  PATTERN "simulated_run.h" EXCLUDE)
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 # Harness (not installed): SimulatedSession, the closed loop on the simulator stepped on the caller's thread, for
