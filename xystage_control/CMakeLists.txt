@@ -21,7 +21,7 @@ generate_dynamic_reconfigure_options(cfg/Gains.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES xystage_control_core xystage_controller_nodelet
+  LIBRARIES xystage_control_core xystage_controller_nodelet xystage_identification
   CATKIN_DEPENDS actionlib dynamic_reconfigure nodelet pluginlib roscpp xystage_driver xystage_msgs xystage_params
   DEPENDS EIGEN3
 )
@@ -52,20 +52,38 @@ add_library(xystage_control_core
 target_link_libraries(xystage_control_core ${xystage_driver_LIBRARIES})
 add_dependencies(xystage_control_core ${catkin_EXPORTED_TARGETS})
 
+# Plant identification (issue 12), ROS-free: excitation signals, frequency-response estimation, the
+# Sanathanan-Koerner fit, plant/controller YAML output. Shared: the controller nodelet plays the excitation.
+add_library(xystage_identification
+  src/identification/estimation.cpp
+  src/identification/excitation.cpp
+  src/identification/fit.cpp
+  src/identification/plant_report.cpp
+  src/identification/run_files.cpp
+  src/identification/tuning.cpp
+)
+target_link_libraries(xystage_identification xystage_control_core yaml-cpp)
+add_dependencies(xystage_identification ${catkin_EXPORTED_TARGETS})
+
+# Harness (not installed): an open-loop identification run on the ROS-free simulator, for ident_bench and the gtests.
+add_library(xystage_identification_testing STATIC src/identification/simulated_run.cpp)
+target_link_libraries(xystage_identification_testing xystage_identification)
+
 # The ROS wrapper: controller nodelet (wiring), its parameters and dynamic_reconfigure mapping, message conversion.
 add_library(xystage_controller_nodelet src/controller_nodelet.cpp src/controller_config.cpp src/trajectory_messages.cpp)
 target_link_libraries(xystage_controller_nodelet xystage_control_core ${catkin_LIBRARIES})
 add_dependencies(xystage_controller_nodelet ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
 
-install(TARGETS xystage_control_core xystage_controller_nodelet
+install(TARGETS xystage_control_core xystage_controller_nodelet xystage_identification
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-# The harnesses' headers (simulated_session.h, paper_experiments.h) stay in the source tree: their libraries are
+# The harnesses' headers (simulated_session.h, paper_experiments.h, identification/simulated_run.h) stay in the source tree: their libraries are
 # not installed either.
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION}
   PATTERN "simulated_session.h" EXCLUDE
-  PATTERN "paper_experiments.h" EXCLUDE)
+  PATTERN "paper_experiments.h" EXCLUDE
+  PATTERN "simulated_run.h" EXCLUDE)
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 # Harness (not installed): SimulatedSession, the closed loop on the simulator stepped on the caller's thread, for
@@ -89,7 +107,18 @@ target_link_libraries(control_bench xystage_paper_experiments xystage_control_te
 add_executable(path_bench src/path_bench.cpp)
 target_link_libraries(path_bench xystage_paper_experiments xystage_control_testing)
 
-install(TARGETS control_bench path_bench RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+# Identification CLIs (ROS-free): run files -> plant.yaml, frf.csv, fit_report.txt.
+add_executable(xystage_identify_fit src/identification/identify_fit_main.cpp)
+target_link_libraries(xystage_identify_fit xystage_identification)
+add_executable(xystage_tune src/identification/tune_main.cpp)
+target_link_libraries(xystage_tune xystage_identification)
+
+# Bench: identification accuracy against the simulator's true plant, and the gain per amplitude (not run by ctest).
+add_executable(ident_bench src/identification/ident_bench.cpp)
+target_link_libraries(ident_bench xystage_identification_testing)
+
+install(TARGETS control_bench path_bench ident_bench xystage_identify_fit xystage_tune RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_control_core
@@ -108,10 +137,18 @@ if(CATKIN_ENABLE_TESTING)
     test/test_path.cpp
   )
   target_link_libraries(test_control_core xystage_paper_experiments GTest::gtest_main)
+  # Identification core: excitation, estimation, fit (fast: short signals).
+  catkin_add_gtest(test_identification
+    test/test_excitation.cpp
+    test/test_identification_fit.cpp
+  )
+  target_link_libraries(test_identification xystage_identification_testing GTest::gtest_main)
   # The ROS side of the gain table: the generated GainsConfig names the same parameters (no ROS master needed).
-  catkin_add_gtest(test_controller_config test/test_controller_config.cpp src/controller_config.cpp)
+  catkin_add_gtest(test_controller_config test/test_controller_config.cpp test/test_identification_files.cpp
+    src/controller_config.cpp)
   target_include_directories(test_controller_config PRIVATE src)
-  target_link_libraries(test_controller_config xystage_paper_experiments ${catkin_LIBRARIES} yaml-cpp GTest::gtest_main)
+  target_link_libraries(test_controller_config xystage_paper_experiments xystage_identification_testing
+    ${catkin_LIBRARIES} yaml-cpp GTest::gtest_main)
   # The READMEs' numbers are checked against what the controller computes (DocumentedNumbers).
   target_compile_definitions(test_controller_config PRIVATE XYSTAGE_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../config"
     XYSTAGE_SOURCE_ROOT="${CMAKE_CURRENT_SOURCE_DIR}/..")
