@@ -42,6 +42,8 @@ trajectory:
   approach_speed: 1.0e-4         # m/s, mean speed of the smooth (quintic) approach to the first point
   min_approach_time: 0.05        # s
   step_pre_hold: 0.01            # s, STEP: hold before the step so that it starts from rest
+  max_command_step: 1.0          # V, IDENTIFY: largest excitation change per sample; the driver's safety/slew_rate
+                                 # (2e4 V/s) x Ts would slew-limit more, so such an excitation is refused (0 = off)
   max_following_error: 5.0e-6    # m: |reference - position| beyond this on a moving axis at two action feedbacks in a
                                  # row aborts the goal with FAULT (saturated amplifier, blocked actuator); 0 = off
 

@@ -21,7 +21,7 @@ generate_dynamic_reconfigure_options(cfg/Gains.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES xystage_control_core xystage_controller_nodelet xystage_identification
+  LIBRARIES xystage_control_core xystage_controller_nodelet
   CATKIN_DEPENDS actionlib dynamic_reconfigure nodelet pluginlib roscpp xystage_driver xystage_msgs xystage_params
   DEPENDS EIGEN3
 )
@@ -29,13 +29,15 @@ catkin_package(
 include_directories(include ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
 
 # ROS-free core: PID, notch, loop design, feedforward, trajectories, metrics, the control law, the gain table,
-# goal supervision and the weak handle on the driver's loop (LoopLink, with the active-goal timeline).
+# goal supervision, the IDENTIFY builder and the weak handle on the driver's loop (LoopLink, with the active-goal timeline).
 add_library(xystage_control_core
   src/active_goal_timeline.cpp
   src/feedforward.cpp
   src/gain_design.cpp
   src/gain_table.cpp
   src/goal_supervisor.cpp
+  src/identification/excitation.cpp
+  src/identification_trajectory.cpp
   src/loop_design.cpp
   src/loop_link.cpp
   src/metrics.cpp
@@ -49,20 +51,15 @@ add_library(xystage_control_core
 target_link_libraries(xystage_control_core ${xystage_driver_LIBRARIES})
 add_dependencies(xystage_control_core ${catkin_EXPORTED_TARGETS})
 
-# Plant identification (issue 12), ROS-free: excitation signals, frequency-response estimation, the
-# Sanathanan-Koerner fit, plant/controller YAML output. Shared: the controller nodelet plays the excitation.
-add_library(xystage_identification
-  src/identification/excitation.cpp
-)
-target_link_libraries(xystage_identification xystage_control_core)
-add_dependencies(xystage_identification ${catkin_EXPORTED_TARGETS})
+# Plant identification (issue 12): the excitation signals are in the core (src/identification/excitation.cpp
+# above), because TrajectoryBuilder builds the IDENTIFY goal from them; estimation and fit link the core.
 
 # The ROS wrapper: controller nodelet (wiring), its parameters and dynamic_reconfigure mapping, message conversion.
 add_library(xystage_controller_nodelet src/controller_nodelet.cpp src/controller_config.cpp src/trajectory_messages.cpp)
 target_link_libraries(xystage_controller_nodelet xystage_control_core ${catkin_LIBRARIES})
 add_dependencies(xystage_controller_nodelet ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
 
-install(TARGETS xystage_control_core xystage_controller_nodelet xystage_identification
+install(TARGETS xystage_control_core xystage_controller_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
@@ -105,13 +102,14 @@ if(CATKIN_ENABLE_TESTING)
     test/test_goal_supervisor.cpp
     test/test_gain_table.cpp
     test/test_loop_link.cpp
+    test/test_identification_trajectory.cpp
   )
   target_link_libraries(test_control_core xystage_paper_experiments GTest::gtest_main)
   # Identification core: excitation, estimation, fit (fast: short signals).
   catkin_add_gtest(test_identification
     test/test_excitation.cpp
   )
-  target_link_libraries(test_identification xystage_identification GTest::gtest_main)
+  target_link_libraries(test_identification xystage_control_core GTest::gtest_main)
   # The ROS side of the gain table: the generated GainsConfig names the same parameters (no ROS master needed).
   catkin_add_gtest(test_controller_config test/test_controller_config.cpp src/controller_config.cpp)
   target_include_directories(test_controller_config PRIVATE src)

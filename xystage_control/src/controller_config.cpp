@@ -45,6 +45,7 @@ void loadTrajectory(const Section& t, TrajectorySettings& s) {
   t.optional("approach_speed", s.approach_speed);
   t.optional("min_approach_time", s.min_approach_time);
   t.optional("step_pre_hold", s.step_pre_hold);
+  t.optional("max_command_step", s.max_command_step);
 }
 
 /// One axis's gains through the gain table (the single naming of the gains): each key under the axis's

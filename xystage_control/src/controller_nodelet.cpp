@@ -223,7 +223,9 @@ class ControllerNodelet : public nodelet::Nodelet {
     // The server's preempt hook hands the law a hold the moment a cancel or newer goal arrives; one that came
     // between the check above and play() offered its hold before the move, so hold again.
     if (server_->preemptRequested()) law_->hold(move->mode[0]);
-    GoalSupervisor supervisor(config_.supervisor, move->moving, wallSeconds());
+    // An open-loop excitation's position does not follow its static reference: no following-error check on it.
+    const std::array<bool, 2> supervised = move->follows_reference ? move->moving : std::array<bool, 2>{false, false};
+    GoalSupervisor supervisor(config_.supervisor, supervised, wallSeconds());
     const auto period = std::chrono::milliseconds(static_cast<int>(config_.supervisor.feedback_period * 1000));
     while (!monitor_.waitDone(*record, period)) {
       const bool preempt = server_->preemptRequested() || !ros::ok();

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "xystage_control/identification_trajectory.h"
 #include "xystage_params/config_error.h"
 
 namespace xystage_control {
@@ -32,12 +33,11 @@ std::size_t samplesFor(double seconds, double ts) {
   return static_cast<std::size_t>(std::llround(seconds / ts));
 }
 
-/// Quintic smooth step: zero velocity and acceleration at both ends.
+}  // namespace
+
 double smoothStep(double s) {
   return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
 }
-
-}  // namespace
 
 const char* shapeName(Shape shape) {
   switch (shape) {
@@ -51,6 +51,8 @@ const char* shapeName(Shape shape) {
       return "TRIANGLE";
     case Shape::kCircle:
       return "CIRCLE";
+    case Shape::kIdentify:
+      return "IDENTIFY";
   }
   return "UNKNOWN";
 }
@@ -73,9 +75,11 @@ void TrajectorySettings::validate() const {
   for (const auto& [field, v] : {std::pair<const char*, double>{"min_approach_time", min_approach_time},
                                  std::pair<const char*, double>{"step_pre_hold", step_pre_hold},
                                  std::pair<const char*, double>{"min_settling_time", min_settling_time},
-                                 std::pair<const char*, double>{"voltage_headroom", voltage_headroom}}) {
+                                 std::pair<const char*, double>{"voltage_headroom", voltage_headroom},
+                                 std::pair<const char*, double>{"max_command_step", max_command_step}}) {
     require(v >= 0.0 && std::isfinite(v), field,
-            std::string("must be >= 0 ") + (std::string(field) == "voltage_headroom" ? "V" : "s"));
+            std::string("must be >= 0 ") +
+                (std::string(field) == "voltage_headroom" || std::string(field) == "max_command_step" ? "V" : "s"));
   }
   require(default_cycles >= 1, "default_cycles", "must be >= 1");
   require(default_settling_cycles >= 0, "default_settling_cycles", "must be >= 0");
@@ -113,10 +117,12 @@ std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryReq
                                                              std::string* why_not) const {
   const TrajectorySettings& s = settings_;
   const double ts = s.sample_period;
+  if (r.type == static_cast<int>(Shape::kIdentify)) return buildIdentification(r, from, s, inverse_, why_not);
   // ---- fields that every shape shares ----
   if (r.type < 0 || r.type > static_cast<int>(Shape::kCircle)) {
     fail(why_not, "type " + std::to_string(r.type) +
-                      " is not a supported shape (STEP=0, STAIRCASE=1, SINE=2, TRIANGLE=3, CIRCLE=4); arbitrary paths "
+                      " is not a supported shape (STEP=0, STAIRCASE=1, SINE=2, TRIANGLE=3, CIRCLE=4, IDENTIFY=5); "
+                      "arbitrary paths "
                       "would need a non-causal inversion of the plant's right-half-plane zeros, which is not offered");
     return nullptr;
   }
@@ -308,6 +314,8 @@ std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryReq
       }
       break;
     }
+    case Shape::kIdentify:  // built by buildIdentification above
+      return nullptr;
   }
 
   // ---- feedforward: Eqs. (40)/(42) for periodic shapes, a / G(0) for levels ----

@@ -1,6 +1,16 @@
 #include "trajectory_messages.h"
 
+#include "xystage_control/identification/excitation.h"
+
 namespace xystage_control {
+
+using identification::ExcitationKind;
+static_assert(static_cast<int>(Shape::kIdentify) == xystage_msgs::TrajectoryGoal::IDENTIFY &&
+                  static_cast<int>(ExcitationKind::kSquare) == xystage_msgs::TrajectoryGoal::EXCITATION_SQUARE &&
+                  static_cast<int>(ExcitationKind::kSweptSine) == xystage_msgs::TrajectoryGoal::EXCITATION_SWEPT_SINE &&
+                  static_cast<int>(ExcitationKind::kMultisine) == xystage_msgs::TrajectoryGoal::EXCITATION_MULTISINE &&
+                  static_cast<int>(ExcitationKind::kPrbs) == xystage_msgs::TrajectoryGoal::EXCITATION_PRBS,
+              "Shape and ExcitationKind must match Trajectory.action's constants");
 
 TrajectoryRequest toRequest(const xystage_msgs::TrajectoryGoal& g) {
   TrajectoryRequest r;
@@ -21,6 +31,14 @@ TrajectoryRequest toRequest(const xystage_msgs::TrajectoryGoal& g) {
   r.settling_cycles = g.settling_cycles;
   r.harmonics = g.harmonics;
   r.approach_time = g.approach_time;
+  r.excitation = g.excitation;
+  r.excitation_amplitude = g.excitation_amplitude;
+  r.bias = {g.bias[0], g.bias[1]};
+  r.band_min = g.band_min;
+  r.band_max = g.band_max;
+  r.excitation_period = g.excitation_period;
+  r.crest_factor = g.crest_factor;
+  r.seed = g.seed;
   return r;
 }
 

@@ -19,7 +19,7 @@ using xystage_driver::AxisArray;
 using xystage_driver::ControllerMode;
 
 /// Numerically identical to xystage_msgs/TrajectoryGoal's type constants.
-enum class Shape : std::uint8_t { kStep = 0, kStaircase = 1, kSine = 2, kTriangle = 3, kCircle = 4 };
+enum class Shape : std::uint8_t { kStep = 0, kStaircase = 1, kSine = 2, kTriangle = 3, kCircle = 4, kIdentify = 5 };
 const char* shapeName(Shape shape);
 
 constexpr std::uint8_t kAxisMaskX = 1;
@@ -45,6 +45,15 @@ struct TrajectoryRequest {
   std::int64_t settling_cycles = 0;
   std::int64_t harmonics = 0;
   double approach_time = 0.0;
+  // IDENTIFY (identification_trajectory.h).
+  int excitation = 0;               ///< identification::ExcitationKind
+  double excitation_amplitude = 0;  ///< V open loop, m closed loop (peak)
+  AxisArray bias{};                 ///< V, open loop: excited axis's centre, other axis's constant voltage
+  double band_min = 0.0;            ///< Hz
+  double band_max = 0.0;            ///< Hz
+  double excitation_period = 0.0;   ///< s
+  double crest_factor = 0.0;
+  std::int64_t seed = 0;
 };
 
 /// Limits and defaults the builder applies (config/controller.yaml, config/stage.yaml).
@@ -66,6 +75,9 @@ struct TrajectorySettings {
   double approach_speed = 1e-4;        ///< m/s, average speed of the smooth approach
   double min_approach_time = 0.05;     ///< s
   double step_pre_hold = 0.01;         ///< s, hold before a STEP so that it starts from rest
+  /// V, largest change of an IDENTIFY excitation's command between two samples (the driver's safety/slew_rate x
+  /// Ts: a larger one would be slew-limited, no longer the excitation asked for); 0 = not checked.
+  double max_command_step = 0.0;
 
   /// Throws xystage_params::ConfigError (a std::invalid_argument) naming the fields when inconsistent.
   void validate() const;
@@ -94,6 +106,9 @@ struct PreparedTrajectory {
   double radius = 0.0;     ///< m, CIRCLE
   double frequency = 0.0;  ///< Hz, periodic shapes
   std::int64_t settling_cycles = 0;
+  /// False for an open-loop IDENTIFY: its reference is only the static position G(0) u, which the stage does not
+  /// follow above the slowest pole (2 Hz), so the goal's following-error check is off for it.
+  bool follows_reference = true;
   std::string description;  ///< for logs
 
   std::size_t properSamples() const { return reference[moving[0] ? 0 : 1].size(); }
@@ -104,6 +119,9 @@ struct PreparedTrajectory {
   mutable std::atomic<std::int64_t> start_index{-1};
   mutable std::atomic<std::int64_t> end_index{-1};
 };
+
+/// Quintic smooth step 0..1 over s = 0..1, zero velocity and acceleration at both ends: every move's approach.
+double smoothStep(double s);
 
 /// A hold command: the loop keeps the reference it has, in `mode`.
 std::shared_ptr<PreparedTrajectory> makeHold(ControllerMode mode, const AxisArray& dc_gain);

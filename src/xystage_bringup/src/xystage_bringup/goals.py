@@ -10,7 +10,10 @@ MODES = {"fb": ControllerMode.FEEDBACK, "feedback": ControllerMode.FEEDBACK,
          "ff": ControllerMode.FEEDFORWARD, "feedforward": ControllerMode.FEEDFORWARD}
 AXES = {"x": TrajectoryGoal.AXIS_X, "y": TrajectoryGoal.AXIS_Y, "xy": TrajectoryGoal.AXIS_XY}
 TYPES = {"step": TrajectoryGoal.STEP, "staircase": TrajectoryGoal.STAIRCASE, "sine": TrajectoryGoal.SINE,
-         "triangle": TrajectoryGoal.TRIANGLE, "circle": TrajectoryGoal.CIRCLE}
+         "triangle": TrajectoryGoal.TRIANGLE, "circle": TrajectoryGoal.CIRCLE, "identify": TrajectoryGoal.IDENTIFY}
+# IDENTIFY excitations, by the names of the identification run files (identification/excitation.h)
+EXCITATIONS = {"square": TrajectoryGoal.EXCITATION_SQUARE, "swept_sine": TrajectoryGoal.EXCITATION_SWEPT_SINE,
+               "multisine": TrajectoryGoal.EXCITATION_MULTISINE, "prbs": TrajectoryGoal.EXCITATION_PRBS}
 CENTRE = 20.5e-6   # m, middle of the 41 um travel
 
 
@@ -61,6 +64,28 @@ def circle(radius, speed=0.0, frequency=0.0, centre=(CENTRE, CENTRE), direction=
     return goal
 
 
+def identify(axis, excitation="multisine", amplitude=1.0, bias=(5.0, 5.0), band=(1.0, 2000.0), period=1.0,
+             cycles=5, settling_cycles=1, mode="ff", offset=(CENTRE, CENTRE), crest_factor=0.0, seed=1,
+             rest=0.0, approach_time=0.0) -> TrajectoryGoal:
+    """An IDENTIFY goal on one axis ("x" or "y"): open loop (mode "ff": amplitude and bias in V) or closed loop
+    ("fb", "ff+fb": amplitude in m about offset). cycles = periods played, the first settling_cycles of them the
+    transient; rest = s at the working point before the excitation (0 = the server's default)."""
+    goal = _base("identify", axis, mode)
+    goal.excitation = EXCITATIONS[excitation]
+    goal.excitation_amplitude = amplitude
+    goal.bias = list(bias)
+    goal.band_min, goal.band_max = band
+    goal.excitation_period = period
+    goal.cycles = cycles
+    goal.settling_cycles = settling_cycles
+    goal.offset = list(offset)
+    goal.crest_factor = crest_factor
+    goal.seed = seed
+    goal.duration = rest
+    goal.approach_time = approach_time
+    return goal
+
+
 def copy(goal: TrajectoryGoal) -> TrajectoryGoal:
     """An independent copy (the arrays too), label included."""
     return _copy.deepcopy(goal)
@@ -72,6 +97,8 @@ def nominal_duration(goal: TrajectoryGoal) -> float:
         return goal.duration
     if goal.type == TrajectoryGoal.STAIRCASE:
         return (goal.step_count + 1) * goal.step_dwell
+    if goal.type == TrajectoryGoal.IDENTIFY:
+        return goal.duration + (goal.cycles or 5) * goal.excitation_period
     frequency = goal.frequency
     if goal.type == TrajectoryGoal.CIRCLE and goal.speed > 0 and goal.amplitude > 0:
         frequency = goal.speed / (2 * math.pi * goal.amplitude)

@@ -19,8 +19,10 @@ from xystage_bringup.bagfile import GoalRecord, Recording
 from xystage_bringup.limits import CommandLimits, RiseLimit, limit_of_rise, load_limits
 
 # xystage_msgs/Trajectory constants (kept here so that the math runs without generated messages)
-STEP, STAIRCASE, SINE, TRIANGLE, CIRCLE = range(5)
-TYPE_NAMES = {STEP: "step", STAIRCASE: "staircase", SINE: "sine", TRIANGLE: "triangle", CIRCLE: "circle"}
+STEP, STAIRCASE, SINE, TRIANGLE, CIRCLE, IDENTIFY = range(6)
+TYPE_NAMES = {STEP: "step", STAIRCASE: "staircase", SINE: "sine", TRIANGLE: "triangle", CIRCLE: "circle",
+              IDENTIFY: "identify"}
+EXCITATION_NAMES = {0: "square", 1: "swept sine", 2: "multisine", 3: "PRBS"}
 AXIS_X, AXIS_Y = 1, 2
 MODE_NAMES = {0: "OFF", 1: "FB", 2: "FF+FB", 3: "FF"}
 # A recomputed metric differing from the server's by more than this (relative, and 0.5 nm absolute) is flagged.
@@ -78,6 +80,8 @@ def classify(goal) -> str:
         return "step"
     if goal.type == CIRCLE:
         return "circle"
+    if goal.type == IDENTIFY:
+        return "identify"
     if goal.type in (SINE, TRIANGLE):
         if moving_x and not moving_y and 2.0 * goal.amplitude >= 20e-6:
             return "cross_coupling"
@@ -98,6 +102,11 @@ def describe(goal) -> str:
     if goal.type == CIRCLE:
         speed = goal.speed if goal.speed > 0 else 2 * math.pi * goal.amplitude * goal.frequency
         return f"circle r={goal.amplitude*1e6:.2f} um at {speed*1e6:.1f} um/s, {mode}"
+    if goal.type == IDENTIFY:
+        peak = (f"{goal.excitation_amplitude:g} V about ({goal.bias[0]:g}, {goal.bias[1]:g}) V" if goal.mode == 3
+                else f"{goal.excitation_amplitude*1e6:g} um about {goal.offset[0 if goal.axes & AXIS_X else 1]*1e6:g} um")
+        return (f"identify {axes} {EXCITATION_NAMES.get(goal.excitation, goal.excitation)} "
+                f"{goal.band_min:g}-{goal.band_max:g} Hz, {peak}, {mode}")
     return (f"{TYPE_NAMES.get(goal.type, goal.type)} {axes} {2*goal.amplitude*1e6:.2f} um p-p at "
             f"{goal.frequency:g} Hz, {mode}")
 
