@@ -28,6 +28,7 @@ catkin_install_python(PROGRAMS
   scripts/stage_client
   scripts/stage_report
   scripts/experiment_suite
+  scripts/stage_identify
   scripts/stage_viz
   scripts/live_view
   scripts/live_view_screenshot

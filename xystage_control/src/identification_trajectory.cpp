@@ -163,7 +163,8 @@ std::shared_ptr<PreparedTrajectory> buildIdentification(const TrajectoryRequest&
   t->frequency = 1.0 / r.excitation_period;
   t->settling_cycles = spec.transient_periods;
   t->follows_reference = !open_loop;
-  const std::size_t rest = std::max<std::size_t>(1, samplesFor(r.duration > 0.0 ? r.duration : kDefaultIdentifyRest, ts));
+  // The rest lets the stage settle on the working point after the approach (the slowest pole of Gxx is 79 ms).
+  const std::size_t rest = std::max<std::size_t>(1, samplesFor(r.duration > 0.0 ? r.duration : s.min_settling_time, ts));
   const std::size_t proper = rest + x.samples.size();
   t->settling_samples = rest + static_cast<std::size_t>(spec.transient_periods) * x.period_samples;
   const double allowed_lo[2] = {s.voltage_min[0] + s.voltage_headroom, s.voltage_min[1] + s.voltage_headroom};

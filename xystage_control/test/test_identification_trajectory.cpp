@@ -60,7 +60,7 @@ TEST(IdentifyTrajectory, OpenLoopFeedforwardIsBiasPlusTheExcitationSampleForSamp
       const auto t = builder().build(r, kCentre, &why);
       ASSERT_NE(t, nullptr) << why;
       const identification::Excitation x = identification::generateExcitation(excitationSpec(r, builder().settings()));
-      const std::size_t rest = static_cast<std::size_t>(std::llround(kDefaultIdentifyRest / kTs));
+      const std::size_t rest = static_cast<std::size_t>(std::llround(TrajectorySettings{}.min_settling_time / kTs));
       ASSERT_EQ(x.samples.size(), 3u * 2000u);
       ASSERT_EQ(t->properSamples(), rest + x.samples.size());
       EXPECT_EQ(t->settling_samples, rest + 2000u);  // rest + 1 transient period out of the metrics

@@ -24,16 +24,17 @@ TS = 5e-5
 FEEDFORWARD = 3
 EXACT = 0.0            # V: the written command is the prepared double, not an approximation of it
 MEAN_TOLERANCE = 1e-9  # V: the mean of a zero-mean period about the bias, after summing 2000 doubles
+REST = 0.05            # s at the working point before the excitation (the goal's duration)
 OUT_OF_BAND = 1e-12    # fraction of a multisine period's energy allowed outside [band_min, band_max]
 GOALS = [
     # name, goal: a 0.5 V square on X (each edge 1 V, what the driver's slew limit passes), Y held at 4 V
-    ("square_x", goals.identify("x", "square", 0.5, (5.0, 4.0), (50.0, 2000.0), 0.02, cycles=4, settling_cycles=1)),
+    ("square_x", goals.identify("x", "square", 0.5, (5.0, 4.0), (50.0, 2000.0), 0.02, cycles=4, settling_cycles=1, rest=REST)),
     ("multisine_y", goals.identify("y", "multisine", 2.0, (3.0, 5.0), (10.0, 2000.0), 0.1, cycles=3,
-                                   settling_cycles=1)),
+                                   settling_cycles=1, rest=REST)),
     ("prbs_x", goals.identify("x", "prbs", 0.4, (6.0, 5.0), (10.0, 2000.0), 0.05, cycles=3, settling_cycles=1,
-                              seed=3)),
+                              seed=3, rest=REST)),
     ("closed_x", goals.identify("x", "multisine", 0.2e-6, band=(10.0, 500.0), period=0.1, cycles=3,
-                                settling_cycles=1, mode="fb", offset=(18e-6, 18e-6))),
+                                settling_cycles=1, mode="fb", offset=(18e-6, 18e-6), rest=REST)),
 ]
 GOAL_TIMEOUT = 120.0
 
@@ -66,7 +67,7 @@ class IdentifyGoalsTest(unittest.TestCase):
         state, result = self.outcomes[name]
         self.assertEqual(state, GoalStatus.SUCCEEDED, f"{name}: {result.error_string if result else ''}")
         first, last = identify.excitation_span(goal, result, TS)
-        rest = int(round(0.1 / TS))   # the server's default rest (duration 0)
+        rest = int(round(goal.duration / TS))
         return (goal, 0 if goal.axes == 1 else 1, self.recording.samples.window(first, last),
                 self.recording.samples.window(first - rest, first - 1))
 

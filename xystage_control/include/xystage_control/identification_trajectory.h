@@ -18,14 +18,11 @@
 
 namespace xystage_control {
 
-/// s, rest at the working point between the approach and the excitation when the goal's duration is 0.
-constexpr double kDefaultIdentifyRest = 0.1;
-
 /// The excitation an IDENTIFY request asks for (not validated): kind, amplitude, band, period, the played periods
 /// (cycles, default 5) and transient periods (settling_cycles, default 1), crest factor and seed; Ts of `settings`.
 identification::ExcitationSpec excitationSpec(const TrajectoryRequest& request, const TrajectorySettings& settings);
 
-/// Validates an IDENTIFY request (every refusal names the goal's field and the limit) and builds its move from the
+/// Validates an IDENTIFY request (rest before the excitation: the goal's duration, else settings.min_settling_time) (every refusal names the goal's field and the limit) and builds its move from the
 /// stage's position `from` (m): approach, rest, then the excitation's periods. nullptr and *why_not otherwise.
 /// Proper samples: rest, then transient + measured periods; settling_samples = rest + transient periods, so the
 /// metrics window is the measured periods.

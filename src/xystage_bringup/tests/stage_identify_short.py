@@ -1,0 +1,111 @@
+#!/usr/bin/python3
+"""System test of `stage_identify --short` against the simulator (test/stage_identify.test): the command's exit
+status and summary, and every run file it wrote, checked with this file's own arithmetic: the CSV's columns and
+sample count (cycles x period), contiguous loop indices, u on the excited axis = bias + a zero-mean periodic
+excitation bounded by the amplitude (bit-exact repeats), u on the other axis = its bias; the YAML's keys. When the
+fit tool is installed, plant.yaml must exist and load."""
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import numpy as np
+import roslib.packages
+import yaml
+
+from xystage_bringup import identify
+
+STAGE_IDENTIFY = roslib.packages.find_node("xystage_bringup", "stage_identify")[0]
+FIT = roslib.packages.find_node("xystage_control", "xystage_identify_fit")
+TS = 5e-5
+AMPLITUDES = (1.0, 4.0)   # V, --short
+BIAS = 5.0
+MEAN_TOLERANCE = 1e-9     # V over one 2000-sample period
+PEAK_TOLERANCE = 1e-9     # V
+MIN_GAIN_RATIO, MAX_GAIN_RATIO = 1.15, 1.5   # 4 V over 1 V gain: measured 1.31 (X), 1.30 (Y); 1 Hz sines give 1.34
+EXCITATION_KEYS = {"kind", "sample_period", "amplitude", "f_min", "f_max", "period", "periods", "transient_periods",
+                   "crest_factor", "seed"}
+
+
+class StageIdentifyShortTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.out = tempfile.mkdtemp(prefix="stage_identify_")
+        cls.done = subprocess.run([STAGE_IDENTIFY, "--short", "--out", cls.out, "--timeout", "90"],
+                                  capture_output=True, text=True, timeout=140)
+        print(cls.done.stdout, cls.done.stderr)
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.out, ignore_errors=True)
+
+    def test_command_succeeds_or_names_the_missing_step(self):
+        if FIT:
+            self.assertEqual(self.done.returncode, 0, self.done.stdout + self.done.stderr)
+        else:
+            self.assertEqual(self.done.returncode, 7, self.done.stdout + self.done.stderr)
+            self.assertIn("MISSING: xystage_identify_fit", self.done.stdout)
+        self.assertIn("runs done", self.done.stdout)
+
+    def test_every_run_file_holds_bias_plus_the_excitation(self):
+        gain = {}
+        for axis in ("x", "y"):
+            for amplitude in AMPLITUDES:
+                name = f"{axis}_multisine_{amplitude:g}V".replace(".", "p")
+                with open(os.path.join(self.out, name + ".yaml")) as f:
+                    run = yaml.safe_load(f)
+                self.assertEqual(run["excited_axis"], axis, name)
+                self.assertEqual(run["loop"], "open", name)
+                self.assertEqual(run["bias"], [BIAS, BIAS], name)
+                self.assertEqual(run["amplitude"], amplitude, name)
+                self.assertEqual(set(run["excitation"]), EXCITATION_KEYS, name)
+                spec = run["excitation"]
+                self.assertEqual(spec["kind"], "multisine", name)
+                n = int(round(spec["period"] / TS))
+                csv_path = os.path.join(self.out, name + ".csv")
+                with open(csv_path) as f:
+                    self.assertEqual(f.readline().strip(), "index,u_x,u_y,y_x,y_y", name)
+                data = identify.read_run_csv(csv_path)
+                self.assertEqual(len(data["index"]), spec["periods"] * n, name)
+                np.testing.assert_array_equal(np.diff(data["index"]), 1.0, err_msg=name)
+                excited, other = ("u_x", "u_y") if axis == "x" else ("u_y", "u_x")
+                np.testing.assert_array_equal(data[other], BIAS, err_msg=f"{name}: the other axis at its bias")
+                periods = data[excited].reshape(spec["periods"], n)
+                for p in range(1, spec["periods"]):
+                    np.testing.assert_array_equal(periods[p], periods[0], err_msg=f"{name}: period {p}")
+                e = periods[0] - BIAS
+                self.assertLess(abs(e.mean()), MEAN_TOLERANCE, name)
+                self.assertAlmostEqual(np.abs(e).max(), amplitude, delta=PEAK_TOLERANCE, msg=name)
+                # Gain at the excited lines, from the measured periods (transient out, linear drift removed):
+                # sum |Y| / sum |U| over the DFT bins where the excitation has its energy.
+                skip = spec["transient_periods"] * n
+                y = data["y_x" if axis == "x" else "y_y"][skip:]
+                y = y - np.polyval(np.polyfit(np.arange(y.size), y, 1), np.arange(y.size))
+                u = data[excited][skip:] - BIAS
+                U, Y = np.abs(np.fft.rfft(u)), np.abs(np.fft.rfft(y))
+                lines = U > 1e-3 * U.max()
+                gain[axis, amplitude] = Y[lines].sum() / U[lines].sum()
+        # The position answers the excitation, and more per volt at 4 V than at 1 V: the hysteresis model's
+        # small-signal gain is below its large-signal gain (xystage_driver/README.md, 0.737 at 1 V, 0.989 at 4 V).
+        print("gain at the excited lines (m/V):", gain)
+        for axis in ("x", "y"):
+            self.assertGreater(gain[axis, AMPLITUDES[0]], 1e-8, f"{axis}: the stage did not move")
+            ratio = gain[axis, AMPLITUDES[1]] / gain[axis, AMPLITUDES[0]]
+            self.assertGreater(ratio, MIN_GAIN_RATIO, f"{axis}: {gain}")
+            self.assertLess(ratio, MAX_GAIN_RATIO, f"{axis}: {gain}")
+
+    def test_fitted_plant_loads_when_the_fit_tool_exists(self):
+        if not FIT:
+            self.skipTest("xystage_identify_fit is not built on this branch")
+        with open(os.path.join(self.out, "plant.yaml")) as f:
+            plant = yaml.safe_load(f)
+        self.assertIn("nominal_plant", plant)
+        for axis in ("x", "y"):
+            self.assertTrue(plant["nominal_plant"][axis]["denominator"])
+
+
+if __name__ == "__main__":
+    import rostest
+    rostest.rosrun("xystage_bringup", "stage_identify_short", StageIdentifyShortTest, sys.argv)
