@@ -1,5 +1,5 @@
 // Small-signal vs large-signal gain of the simulator's hysteresis model (issue 12 item 6; the table in
-// xystage_driver/README.md, "Hysteresis: gain against amplitude"). Exact sines about 5 V at 1 Hz, hysteresis on
+// xystage_driver/README.md, "Hysteresis: small-signal vs large-signal gain"). Exact sines about 5 V at 1 Hz, hysteresis on
 // and every other effect off; the fundamental of the position (DFT over whole periods after the transient)
 // relative to the fundamental the same sine gives through Eqs. (37)-(38) alone (hysteresis off), per axis.
 #include <cmath>
