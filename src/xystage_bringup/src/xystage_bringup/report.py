@@ -122,6 +122,8 @@ def analyse_goal(recording: Recording, record: GoalRecord, kinds: Optional[Dict[
     analysis = GoalAnalysis(record, kind=kind, description=describe(goal), label=goal_label(goal), guessed=guessed)
     if goal is not None:
         analysis.moving = [axis for axis, bit in ((0, AXIS_X), (1, AXIS_Y)) if goal.axes & bit]
+        if goal.type == IDENTIFY and goal.mode == 3:
+            analysis.moving = [0, 1]   # open loop: the other axis plays its bias voltage, it is not held in closed loop
     if result is None:
         analysis.problems.append("no result recorded")
         return analysis
