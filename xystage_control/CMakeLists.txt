@@ -21,7 +21,7 @@ generate_dynamic_reconfigure_options(cfg/Gains.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES xystage_control_core xystage_controller_nodelet
+  LIBRARIES xystage_control_core xystage_controller_nodelet xystage_identification
   CATKIN_DEPENDS actionlib dynamic_reconfigure nodelet pluginlib roscpp xystage_driver xystage_msgs xystage_params
   DEPENDS EIGEN3
 )
@@ -51,15 +51,26 @@ add_library(xystage_control_core
 target_link_libraries(xystage_control_core ${xystage_driver_LIBRARIES})
 add_dependencies(xystage_control_core ${catkin_EXPORTED_TARGETS})
 
-# Plant identification (issue 12): the excitation signals are in the core (src/identification/excitation.cpp
-# above), because TrajectoryBuilder builds the IDENTIFY goal from them; estimation and fit link the core.
+# Plant identification (issue 12), ROS-free: frequency-response estimation, the Sanathanan-Koerner fit,
+# plant/controller YAML output. The excitation signals (src/identification/excitation.cpp) are in the core above:
+# TrajectoryBuilder builds the IDENTIFY goal from them, and the core cannot link this library (it links the core).
+add_library(xystage_identification
+  src/identification/estimation.cpp
+  src/identification/fit.cpp
+)
+target_link_libraries(xystage_identification xystage_control_core)
+add_dependencies(xystage_identification ${catkin_EXPORTED_TARGETS})
+
+# Harness (not installed): an open-loop identification run on the ROS-free simulator, for ident_bench and the gtests.
+add_library(xystage_identification_testing STATIC src/identification/simulated_run.cpp)
+target_link_libraries(xystage_identification_testing xystage_identification)
 
 # The ROS wrapper: controller nodelet (wiring), its parameters and dynamic_reconfigure mapping, message conversion.
 add_library(xystage_controller_nodelet src/controller_nodelet.cpp src/controller_config.cpp src/trajectory_messages.cpp)
 target_link_libraries(xystage_controller_nodelet xystage_control_core ${catkin_LIBRARIES})
 add_dependencies(xystage_controller_nodelet ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
 
-install(TARGETS xystage_control_core xystage_controller_nodelet
+install(TARGETS xystage_control_core xystage_controller_nodelet xystage_identification
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
@@ -108,8 +119,9 @@ if(CATKIN_ENABLE_TESTING)
   # Identification core: excitation, estimation, fit (fast: short signals).
   catkin_add_gtest(test_identification
     test/test_excitation.cpp
+    test/test_identification_fit.cpp
   )
-  target_link_libraries(test_identification xystage_control_core GTest::gtest_main)
+  target_link_libraries(test_identification xystage_identification_testing GTest::gtest_main)
   # The ROS side of the gain table: the generated GainsConfig names the same parameters (no ROS master needed).
   catkin_add_gtest(test_controller_config test/test_controller_config.cpp src/controller_config.cpp)
   target_include_directories(test_controller_config PRIVATE src)
