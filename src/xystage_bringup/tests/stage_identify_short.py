@@ -19,12 +19,14 @@ from xystage_bringup import identify
 
 STAGE_IDENTIFY = roslib.packages.find_node("xystage_bringup", "stage_identify")[0]
 FIT = roslib.packages.find_node("xystage_control", "xystage_identify_fit")
+LATER_STEPS = {"xystage_identify_fit": FIT, "xystage_tune": roslib.packages.find_node("xystage_control", "xystage_tune"),
+               "plot_identification": roslib.packages.find_node("xystage_bringup", "plot_identification")}
 TS = 5e-5
 AMPLITUDES = (1.0, 4.0)   # V, --short
 BIAS = 5.0
 MEAN_TOLERANCE = 1e-9     # V over one 2000-sample period
 PEAK_TOLERANCE = 1e-9     # V
-MIN_GAIN_RATIO, MAX_GAIN_RATIO = 1.15, 1.5   # 4 V over 1 V gain: measured 1.31 (X), 1.30 (Y); 1 Hz sines give 1.34
+MIN_GAIN_RATIO, MAX_GAIN_RATIO = 1.15, 1.5   # 4 V over 1 V gain: measured 1.35 (X), 1.34 (Y); 1 Hz sines give 1.34
 EXCITATION_KEYS = {"kind", "sample_period", "amplitude", "f_min", "f_max", "period", "periods", "transient_periods",
                    "crest_factor", "seed"}
 
@@ -42,12 +44,12 @@ class StageIdentifyShortTest(unittest.TestCase):
         shutil.rmtree(cls.out, ignore_errors=True)
 
     def test_command_succeeds_or_names_the_missing_step(self):
-        if FIT:
-            self.assertEqual(self.done.returncode, 0, self.done.stdout + self.done.stderr)
-        else:
-            self.assertEqual(self.done.returncode, 7, self.done.stdout + self.done.stderr)
-            self.assertIn("MISSING: xystage_identify_fit", self.done.stdout)
+        missing = [name for name, found in LATER_STEPS.items() if not found]
+        self.assertEqual(self.done.returncode, 7 if missing else 0, self.done.stdout + self.done.stderr)
+        for name in missing:
+            self.assertIn(f"MISSING: {name}", self.done.stdout)
         self.assertIn("runs done", self.done.stdout)
+        self.assertNotIn("FAILED", self.done.stdout)
 
     def test_every_run_file_holds_bias_plus_the_excitation(self):
         gain = {}

@@ -31,8 +31,8 @@ class ExcitationSettings:
 
     @classmethod
     def short(cls) -> "ExcitationSettings":
-        """The CI version: 0.1 s periods from 10 Hz, 3 of them (1 transient)."""
-        return cls(band=(10.0, 2000.0), period=0.1, cycles=3, settling_cycles=1)
+        """The CI version: 0.5 s periods from 2 Hz, 3 of them (1 transient)."""
+        return cls(band=(2.0, 2000.0), period=0.5, cycles=3, settling_cycles=1)
 
 
 @dataclass
