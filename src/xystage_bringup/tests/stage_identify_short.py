@@ -2,8 +2,8 @@
 """System test of `stage_identify --short` against the simulator (test/stage_identify.test): the command's exit
 status and summary, and every run file it wrote, checked with this file's own arithmetic: the CSV's columns and
 sample count (cycles x period), contiguous loop indices, u on the excited axis = bias + a zero-mean periodic
-excitation bounded by the amplitude (bit-exact repeats), u on the other axis = its bias; the YAML's keys. When the
-fit tool is installed, plant.yaml must exist and load."""
+excitation bounded by the amplitude (bit-exact repeats), u on the other axis = its bias; the YAML's keys. For each
+later tool that is installed, its file must exist and load (plant.yaml, controller.yaml, bode.png)."""
 import os
 import shutil
 import subprocess
@@ -98,7 +98,7 @@ class StageIdentifyShortTest(unittest.TestCase):
             self.assertGreater(ratio, MIN_GAIN_RATIO, f"{axis}: {gain}")
             self.assertLess(ratio, MAX_GAIN_RATIO, f"{axis}: {gain}")
 
-    def test_fitted_plant_loads_when_the_fit_tool_exists(self):
+    def test_fitted_plant_tuned_controller_and_plot_exist_when_the_tools_do(self):
         if not FIT:
             self.skipTest("xystage_identify_fit is not built on this branch")
         with open(os.path.join(self.out, "plant.yaml")) as f:
@@ -106,6 +106,13 @@ class StageIdentifyShortTest(unittest.TestCase):
         self.assertIn("nominal_plant", plant)
         for axis in ("x", "y"):
             self.assertTrue(plant["nominal_plant"][axis]["denominator"])
+        if LATER_STEPS["xystage_tune"]:
+            with open(os.path.join(self.out, "controller.yaml")) as f:
+                controller = yaml.safe_load(f)
+            for axis in ("x", "y"):
+                self.assertIn(axis, controller)
+        if LATER_STEPS["plot_identification"]:
+            self.assertGreater(os.path.getsize(os.path.join(self.out, "bode.png")), 1000)
 
 
 if __name__ == "__main__":
