@@ -47,6 +47,8 @@ trajectory:
   path_max_speed: 5.0e-3         # m/s per axis, PATH/RASTER
   path_max_acceleration: 50.0    # m/s^2 per axis, PATH/RASTER
   raster_turnaround: 0.1         # RASTER: default fraction of a trace spent in each rounded turnaround (<= 0.1)
+  max_command_step: 1.0          # V, IDENTIFY: largest excitation change per sample; the driver's safety/slew_rate
+                                 # (2e4 V/s) x Ts would slew-limit more, so such an excitation is refused (0 = off)
   max_following_error: 5.0e-6    # m: |reference - position| beyond this on a moving axis at two action feedbacks in a
                                  # row aborts the goal with FAULT (saturated amplifier, blocked actuator); 0 = off
 

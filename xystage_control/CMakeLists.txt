@@ -29,13 +29,15 @@ catkin_package(
 include_directories(include ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
 
 # ROS-free core: PID, notch, loop design, feedforward, trajectories, metrics, the control law, the gain table,
-# goal supervision and the weak handle on the driver's loop (LoopLink, with the active-goal timeline).
+# goal supervision, the IDENTIFY builder and the weak handle on the driver's loop (LoopLink, with the active-goal timeline).
 add_library(xystage_control_core
   src/active_goal_timeline.cpp
   src/feedforward.cpp
   src/gain_design.cpp
   src/gain_table.cpp
   src/goal_supervisor.cpp
+  src/identification/excitation.cpp
+  src/identification_trajectory.cpp
   src/loop_design.cpp
   src/loop_link.cpp
   src/metrics.cpp
@@ -52,11 +54,11 @@ add_library(xystage_control_core
 target_link_libraries(xystage_control_core ${xystage_driver_LIBRARIES})
 add_dependencies(xystage_control_core ${catkin_EXPORTED_TARGETS})
 
-# Plant identification (issue 12), ROS-free: excitation signals, frequency-response estimation, the
-# Sanathanan-Koerner fit, plant/controller YAML output. Shared: the controller nodelet plays the excitation.
+# Plant identification (issue 12), ROS-free: frequency-response estimation, the Sanathanan-Koerner fit,
+# plant/controller YAML output. The excitation signals (src/identification/excitation.cpp) are in the core above:
+# TrajectoryBuilder builds the IDENTIFY goal from them, and the core cannot link this library (it links the core).
 add_library(xystage_identification
   src/identification/estimation.cpp
-  src/identification/excitation.cpp
   src/identification/fit.cpp
   src/identification/plant_report.cpp
   src/identification/run_files.cpp
@@ -134,6 +136,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_loop_link.cpp
     test/test_path_inversion.cpp
     test/test_path.cpp
+    test/test_identification_trajectory.cpp
   )
   target_link_libraries(test_control_core xystage_paper_experiments GTest::gtest_main)
   # Identification core: excitation, estimation, fit (fast: short signals).

@@ -50,6 +50,7 @@ void loadTrajectory(const Section& t, TrajectorySettings& s) {
   t.optional("path_max_speed", s.path_max_speed);
   t.optional("path_max_acceleration", s.path_max_acceleration);
   t.optional("raster_turnaround", s.raster_turnaround);
+  t.optional("max_command_step", s.max_command_step);
 }
 
 /// One axis's gains through the gain table (the single naming of the gains): each key under the axis's

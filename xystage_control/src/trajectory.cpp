@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "xystage_control/path_trajectory.h"
+#include "xystage_control/identification_trajectory.h"
 #include "xystage_params/config_error.h"
 
 namespace xystage_control {
@@ -33,12 +34,11 @@ std::size_t samplesFor(double seconds, double ts) {
   return static_cast<std::size_t>(std::llround(seconds / ts));
 }
 
-/// Quintic smooth step: zero velocity and acceleration at both ends.
+}  // namespace
+
 double smoothStep(double s) {
   return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
 }
-
-}  // namespace
 
 const char* shapeName(Shape shape) {
   switch (shape) {
@@ -56,6 +56,8 @@ const char* shapeName(Shape shape) {
       return "PATH";
     case Shape::kRaster:
       return "RASTER";
+    case Shape::kIdentify:
+      return "IDENTIFY";
   }
   return "UNKNOWN";
 }
@@ -84,9 +86,11 @@ void TrajectorySettings::validate() const {
   for (const auto& [field, v] : {std::pair<const char*, double>{"min_approach_time", min_approach_time},
                                  std::pair<const char*, double>{"step_pre_hold", step_pre_hold},
                                  std::pair<const char*, double>{"min_settling_time", min_settling_time},
-                                 std::pair<const char*, double>{"voltage_headroom", voltage_headroom}}) {
+                                 std::pair<const char*, double>{"voltage_headroom", voltage_headroom},
+                                 std::pair<const char*, double>{"max_command_step", max_command_step}}) {
     require(v >= 0.0 && std::isfinite(v), field,
-            std::string("must be >= 0 ") + (std::string(field) == "voltage_headroom" ? "V" : "s"));
+            std::string("must be >= 0 ") +
+                (std::string(field) == "voltage_headroom" || std::string(field) == "max_command_step" ? "V" : "s"));
   }
   require(default_cycles >= 1, "default_cycles", "must be >= 1");
   require(default_settling_cycles >= 0, "default_settling_cycles", "must be >= 0");
@@ -124,15 +128,16 @@ std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryReq
                                                              std::string* why_not) const {
   const TrajectorySettings& s = settings_;
   const double ts = s.sample_period;
-  // ---- fields that every shape shares ----
   if (!r.input_error.empty()) {
     fail(why_not, r.input_error);
     return nullptr;
   }
-  const bool any_path = r.type == static_cast<int>(Shape::kPath) || r.type == static_cast<int>(Shape::kRaster);
-  if (r.type < 0 || (r.type > static_cast<int>(Shape::kCircle) && !any_path)) {
+  if (r.type == static_cast<int>(Shape::kIdentify)) return buildIdentification(r, from, s, inverse_, why_not);
+  // ---- fields that every shape shares ----
+  if (r.type < 0 || r.type > static_cast<int>(Shape::kRaster)) {
     fail(why_not, "type " + std::to_string(r.type) +
-                      " is not a supported shape (STEP=0, STAIRCASE=1, SINE=2, TRIANGLE=3, CIRCLE=4, PATH=6, RASTER=7)");
+                      " is not a supported shape (STEP=0, STAIRCASE=1, SINE=2, TRIANGLE=3, CIRCLE=4, IDENTIFY=5, "
+                      "PATH=6, RASTER=7)");
     return nullptr;
   }
   const Shape shape = static_cast<Shape>(r.type);
@@ -329,6 +334,8 @@ std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryReq
     case Shape::kPath:
     case Shape::kRaster:
       break;  // built by buildPath / buildRaster above
+    case Shape::kIdentify:  // built by buildIdentification above
+      return nullptr;
   }
 
   // ---- feedforward: Eqs. (40)/(42) for periodic shapes, a / G(0) for levels ----

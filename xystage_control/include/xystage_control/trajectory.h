@@ -25,8 +25,9 @@ enum class Shape : std::uint8_t {
   kSine = 2,
   kTriangle = 3,
   kCircle = 4,
-  kPath = 6,    ///< user samples (path_trajectory.cpp)
-  kRaster = 7,  ///< raster scan (raster_trajectory.cpp)
+  kIdentify = 5,  ///< identification excitation (identification_trajectory.cpp)
+  kPath = 6,      ///< user samples (path_trajectory.cpp)
+  kRaster = 7,    ///< raster scan (raster_trajectory.cpp)
 };
 const char* shapeName(Shape shape);
 
@@ -67,6 +68,15 @@ struct TrajectoryRequest {
   double raster_turnaround = 0.0;   ///< fraction of a trace per rounded turnaround (0 = default, < 0 = sharp)
   /// Set by a message conversion that could not map the request (joint_trajectory): build() refuses with it.
   std::string input_error;
+  // IDENTIFY (identification_trajectory.h).
+  int excitation = 0;               ///< identification::ExcitationKind
+  double excitation_amplitude = 0;  ///< V open loop, m closed loop (peak)
+  AxisArray bias{};                 ///< V, open loop: excited axis's centre, other axis's constant voltage
+  double band_min = 0.0;            ///< Hz
+  double band_max = 0.0;            ///< Hz
+  double excitation_period = 0.0;   ///< s
+  double crest_factor = 0.0;
+  std::int64_t seed = 0;
 };
 
 /// Limits and defaults the builder applies (config/controller.yaml, config/stage.yaml).
@@ -94,6 +104,9 @@ struct TrajectorySettings {
   double path_max_speed = 5e-3;         ///< m/s per axis
   double path_max_acceleration = 50.0;  ///< m/s^2 per axis
   double raster_turnaround = 0.1;       ///< default fraction of a trace spent on each rounded turnaround
+  /// V, largest change of an IDENTIFY excitation's command between two samples (the driver's safety/slew_rate x
+  /// Ts: a larger one would be slew-limited, no longer the excitation asked for); 0 = not checked.
+  double max_command_step = 0.0;
 
   /// Throws xystage_params::ConfigError (a std::invalid_argument) naming the fields when inconsistent.
   void validate() const;
@@ -129,6 +142,9 @@ struct PreparedTrajectory {
   std::vector<std::size_t> retrace_starts;  ///< ... and each retrace
   std::size_t trace_samples = 0;            ///< samples per trace
   double line_fraction = 0.8;
+  /// False for an open-loop IDENTIFY: its reference is only the static position G(0) u, which the stage does not
+  /// follow above the slowest pole (2 Hz), so the goal's following-error check is off for it.
+  bool follows_reference = true;
   std::string description;  ///< for logs
 
   std::size_t properSamples() const { return reference[moving[0] ? 0 : 1].size(); }
@@ -139,6 +155,9 @@ struct PreparedTrajectory {
   mutable std::atomic<std::int64_t> start_index{-1};
   mutable std::atomic<std::int64_t> end_index{-1};
 };
+
+/// Quintic smooth step 0..1 over s = 0..1, zero velocity and acceleration at both ends: every move's approach.
+double smoothStep(double s);
 
 /// A hold command: the loop keeps the reference it has, in `mode`.
 std::shared_ptr<PreparedTrajectory> makeHold(ControllerMode mode, const AxisArray& dc_gain);

@@ -10,10 +10,13 @@ MODES = {"fb": ControllerMode.FEEDBACK, "feedback": ControllerMode.FEEDBACK,
          "ff": ControllerMode.FEEDFORWARD, "feedforward": ControllerMode.FEEDFORWARD}
 AXES = {"x": TrajectoryGoal.AXIS_X, "y": TrajectoryGoal.AXIS_Y, "xy": TrajectoryGoal.AXIS_XY}
 TYPES = {"step": TrajectoryGoal.STEP, "staircase": TrajectoryGoal.STAIRCASE, "sine": TrajectoryGoal.SINE,
-         "triangle": TrajectoryGoal.TRIANGLE, "circle": TrajectoryGoal.CIRCLE, "path": TrajectoryGoal.PATH,
-         "raster": TrajectoryGoal.RASTER}
+         "triangle": TrajectoryGoal.TRIANGLE, "circle": TrajectoryGoal.CIRCLE, "identify": TrajectoryGoal.IDENTIFY,
+         "path": TrajectoryGoal.PATH, "raster": TrajectoryGoal.RASTER}
 SLOW_MODES = {"staircase": TrajectoryGoal.RASTER_STAIRCASE, "ramp": TrajectoryGoal.RASTER_RAMP}
 SAMPLE_PERIOD = 5e-5   # s, the loop's Ts: a PATH without times is one sample per Ts
+# IDENTIFY excitations, by the names of the identification run files (identification/excitation.h)
+EXCITATIONS = {"square": TrajectoryGoal.EXCITATION_SQUARE, "swept_sine": TrajectoryGoal.EXCITATION_SWEPT_SINE,
+               "multisine": TrajectoryGoal.EXCITATION_MULTISINE, "prbs": TrajectoryGoal.EXCITATION_PRBS}
 CENTRE = 20.5e-6   # m, middle of the 41 um travel
 
 
@@ -76,6 +79,28 @@ def path(times, xs, ys, axes="xy", mode="ff+fb", settling_time=0.0, approach_tim
     return goal
 
 
+def identify(axis, excitation="multisine", amplitude=1.0, bias=(5.0, 5.0), band=(1.0, 2000.0), period=1.0,
+             cycles=5, settling_cycles=1, mode="ff", offset=(CENTRE, CENTRE), crest_factor=0.0, seed=1,
+             rest=0.0, approach_time=0.0) -> TrajectoryGoal:
+    """An IDENTIFY goal on one axis ("x" or "y"): open loop (mode "ff": amplitude and bias in V) or closed loop
+    ("fb", "ff+fb": amplitude in m about offset). cycles = periods played, the first settling_cycles of them the
+    transient; rest = s at the working point before the excitation (0 = the server's default)."""
+    goal = _base("identify", axis, mode)
+    goal.excitation = EXCITATIONS[excitation]
+    goal.excitation_amplitude = amplitude
+    goal.bias = list(bias)
+    goal.band_min, goal.band_max = band
+    goal.excitation_period = period
+    goal.cycles = cycles
+    goal.settling_cycles = settling_cycles
+    goal.offset = list(offset)
+    goal.crest_factor = crest_factor
+    goal.seed = seed
+    goal.duration = rest
+    goal.approach_time = approach_time
+    return goal
+
+
 def raster(fast_axis, line_rate, lines, origin, size, slow_mode="staircase", turnaround=0.0, mode="ff+fb",
            settling_time=0.0, approach_time=0.0) -> TrajectoryGoal:
     """A RASTER goal over the rectangle origin .. origin + size (m, x y), `lines` lines at `line_rate` Hz."""
@@ -133,6 +158,8 @@ def nominal_duration(goal: TrajectoryGoal) -> float:
         return max(len(goal.path_x), len(goal.path_y)) * SAMPLE_PERIOD
     if goal.type == TrajectoryGoal.RASTER:
         return goal.raster_lines / goal.raster_line_rate if goal.raster_line_rate > 0 else 0.0
+    if goal.type == TrajectoryGoal.IDENTIFY:
+        return goal.duration + (goal.cycles or 5) * goal.excitation_period
     frequency = goal.frequency
     if goal.type == TrajectoryGoal.CIRCLE and goal.speed > 0 and goal.amplitude > 0:
         frequency = goal.speed / (2 * math.pi * goal.amplitude)
