@@ -24,10 +24,11 @@ from xystage_msgs.msg import ControllerMode, SampleBlock, TrajectoryResult
 import stage_testing as st
 
 TS = 50e-6                 # s, the loop's sample period
-# s (wall), asserted on the upper bound. The requirement is 1 ms from the server receiving the cancel; the bound also
-# holds the client -> server hop, the callback queue and a block's delivery, which on this loaded 2-core machine
-# reach several ms in real time (docs/reliability.md). Before the fix the hold came ~100 ms late.
-LATENCY_LIMIT = 20.0e-3
+# s (wall), a sanity bound on the client's cancel-to-hold: it also holds the client -> server hop, the callback queue
+# and a block's delivery, which a loaded 2-core machine stretches (81 ms once in CI beside two builds, with the
+# server's own measure at 1 sample). It is printed as measured; the requirement, 1 ms from the server receiving the
+# cancel, is asserted on the server's measure below (in samples of loop time, which scheduling cannot stretch).
+LATENCY_LIMIT = 0.5
 TRIALS = 8
 # The server's measure, in its PREEMPTED result: from the loop's next sample when its preempt hook ran to the sample
 # the hold started. In real time the loop stays on the wall-clock grid, so loop time is wall time: the 1 ms.

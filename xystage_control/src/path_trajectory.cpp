@@ -28,10 +28,6 @@ std::size_t samplesFor(double seconds, double ts) {
   return static_cast<std::size_t>(std::llround(seconds / ts));
 }
 
-double smoothStep(double s) {
-  return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
-}
-
 std::string capText(const TrajectorySettings& s) {
   const std::size_t cap = samplesFor(s.max_duration, s.sample_period);
   return "the cap of " + std::to_string(cap) + " samples (max_duration " + format("%g s", s.max_duration) +

@@ -48,10 +48,6 @@ double unitRaster(double t, double h, double tau) {
   return near_top ? 1.0 - v * (std::abs(dt) - tau / 2.0) : v * (std::abs(dt) - tau / 2.0);
 }
 
-double smoothStep(double s) {
-  return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
-}
-
 /// The fast axis's unit input: the inverse of `lines` unit lines at `rate`, with the preview/post-view rests.
 std::vector<double> unitInput(const InverseModel& model, const TrajectorySettings& s, double rate, double tau_fraction,
                               std::size_t lines) {
