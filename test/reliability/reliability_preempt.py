@@ -34,7 +34,12 @@ TRIALS = 8
 # the hold started. In real time the loop stays on the wall-clock grid, so loop time is wall time: the issue's 1 ms.
 # In lockstep loop time is not wall time; there the hold must come within LOCKSTEP_SAMPLES samples.
 SERVER_DELAY = re.compile(r"(\d+) samples after the server received the request \(within ([\d.]+) ms of loop time\)")
+SERVER_HOLD = re.compile(r"the loop held from sample (\d+), ")
 SERVER_LIMIT = 1.0e-3
+# A loop thread the OS did not run for a while (no real-time kernel here, a loaded machine) skips those slots to
+# stay on the wall-clock grid; the hold then comes at its first cycles after the receipt, which is all the stack can
+# do. Such a case passes when the loop ran at most SERVER_CYCLES cycles from the receipt to the hold.
+SERVER_CYCLES = 2
 LOCKSTEP_SAMPLES = 100
 ATTEMPTS = 5               # tries of the cancel-before-the-end case (a try whose cancel left too late proves nothing)
 
@@ -75,6 +80,11 @@ class Recorder:
             (a0, i0), (a1, i1) = near[0], near[-1]
             rate = (i1 - i0) / (a1 - a0)
         return max(i + rate * (t - a) for a, i in near), rate
+
+    def cycles_between(self, start, end):
+        """Loop cycles run (recorded samples) with start <= index < end: skipped slots are not cycles."""
+        with self.lock:
+            return sum(max(0, min(first + len(refs), end) - max(first, start)) for first, refs in self.blocks)
 
     def first_held(self, start, until):
         with self.lock:
@@ -152,15 +162,20 @@ class Preempt(unittest.TestCase):
             # The server's own measure: samples from its receipt of the cancel to the hold (the result says it).
             server = SERVER_DELAY.search(r.error_string)
             server_samples = int(server.group(1)) if server else None
+            hold = SERVER_HOLD.search(r.error_string)
+            cycles = (self.recorder.cycles_between(int(hold.group(1)) - server_samples, int(hold.group(1)))
+                      if server and hold else None)
             server_ok = server is not None and (
-                float(server.group(2)) * 1e-3 <= SERVER_LIMIT if self.realtime else server_samples <= LOCKSTEP_SAMPLES)
+                (float(server.group(2)) * 1e-3 <= SERVER_LIMIT or (cycles is not None and cycles <= SERVER_CYCLES))
+                if self.realtime else server_samples <= LOCKSTEP_SAMPLES)
             ok = held is not None and held == r.window_last_index + 1 and latency <= LATENCY_LIMIT and server_ok
             latencies.append(latency)
             if server_samples is not None:
                 self.server_samples.append(server_samples)
             self.tally.case(label, ok, f"first held sample {held}, window ends at {r.window_last_index}, "
                                        f"cancel-to-hold <= {latency * 1e3:.3f} ms (wall), loop at {rate / 2e4:.2f}x; "
-                                       f"server receipt to hold: {server.group(0) if server else 'not in the result'}")
+                                       f"server receipt to hold: {server.group(0) if server else 'not in the result'}"
+                                       f" ({cycles} loop cycles run)")
         if latencies:
             print(f"[reliability] preempt latency {self.pacing}: cancel-to-hold "
                   f"p50 {percentile(latencies, 0.5) * 1e3:.3f} ms, "

@@ -189,8 +189,12 @@ TEST(SampleLoop, InjectedOverrunIsCountedAsMissedDeadlinesAndFlaggedOnTheSamples
     EXPECT_EQ(skip_flag_mismatch, 0u) << "SAMPLES_SKIPPED is set exactly on the samples after a skip";
     EXPECT_EQ(observer.skipped, stats.skipped_samples);
     if (policy == MissedDeadlinePolicy::kSkip) {
-      EXPECT_GE(stats.skipped_samples, 100u) << "each 120 us cycle lets at least one whole period pass";
-      EXPECT_GE(skip_flags, 100u);
+      // The overrun lasts 100 loop samples, and skipped slots are loop samples too (Device::elapse): each late
+      // cycle takes its own index and at least one skipped slot, so the 100 indices are covered by the cycles
+      // (one SAMPLES_SKIPPED flag after each) and their skips together, a few either way at the window's ends.
+      EXPECT_GE(skip_flags, 1u);
+      EXPECT_GE(stats.skipped_samples, skip_flags) << "each 120 us cycle lets at least one whole period pass";
+      EXPECT_GE(stats.skipped_samples + skip_flags, 95u);
       EXPECT_LE(stats.skipped_samples, stats.missed_deadlines) << "a skipped slot is a missed deadline";
     } else {
       EXPECT_EQ(stats.skipped_samples, 0u);
