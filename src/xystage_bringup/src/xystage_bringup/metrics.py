@@ -192,3 +192,32 @@ def cross_coupling(moving: np.ndarray, held: np.ndarray, smoothing: int = 1) -> 
     if travel <= 0.0:
         raise ValueError("cross_coupling: the moving axis did not move")
     return float(np.ptp(held)) / travel
+
+
+@dataclass
+class LineErrors:
+    """RASTER, one line over the linear part of its trace: the fast axis's RMS and max |error| and the slow axis's
+    straightness (max - min of its error), m."""
+    rms: float
+    max: float
+    straightness: float
+
+
+def central_part(first: int, retrace_first: int, fraction: float = 0.8):
+    """Loop indices (first, last inclusive) of the central `fraction` of a trace that starts at `first` and ends
+    where its retrace starts: the same margin as the server's (round half the rest of the trace off each end)."""
+    trace = retrace_first - first
+    margin = int(math.floor(0.5 * (1.0 - fraction) * trace + 0.5))
+    if trace - 2 * margin <= 0:
+        raise ValueError(f"central_part: a trace of {trace} samples has no central {fraction:g}")
+    return first + margin, first + trace - margin - 1
+
+
+def line_errors(fast_reference: np.ndarray, fast_position: np.ndarray, slow_reference: np.ndarray,
+                slow_position: np.ndarray) -> LineErrors:
+    """LineErrors over the given samples (the central part of one trace)."""
+    fast = np.asarray(fast_reference, dtype=float) - np.asarray(fast_position, dtype=float)
+    slow = np.asarray(slow_reference, dtype=float) - np.asarray(slow_position, dtype=float)
+    if fast.size == 0:
+        raise ValueError("line_errors: no samples in the line")
+    return LineErrors(float(np.sqrt(np.mean(fast * fast))), float(np.max(np.abs(fast))), float(np.ptp(slow)))

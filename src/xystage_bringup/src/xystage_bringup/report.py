@@ -1,13 +1,15 @@
 """Segment a recorded run per trajectory goal, recompute its metrics from the samples, and print the
-paper-style tables (Table VI, Fig. 27, Figs. 20-21, Fig. 23 / Table V) beside the paper's numbers.
+paper-style tables (Table VI, Fig. 27, Figs. 20-21, Fig. 23 / Table V) beside the paper's numbers, and the
+PATH and RASTER goals of issue 13 (a PATH's MTE / RMSTE over its window; a RASTER's errors per line over the
+central 80 % of each trace, from the result's line_first_index / retrace_first_index).
 
 Which table a goal belongs to comes from its label (TrajectoryGoal.label, set by experiment_suite from
 config/experiments.yaml). Goals without a label (bags recorded before goals carried one, or another client's
 goals) and labels the table does not know are classified from the goal's content instead (classify()), and
 the report says so.
 
-Over 400 lines: the analysis and the printing of each paper table sit together so that a table prints what
-was computed for it; the CSV export is in export.py, the figures in plots.py."""
+Over 400 lines: the analysis and the printing of each paper table (and of the PATH / RASTER sections) sit
+together so that a table prints what was computed for it; the CSV export is in export.py, the figures in plots.py."""
 import math
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Tuple
@@ -19,9 +21,11 @@ from xystage_bringup.bagfile import GoalRecord, Recording
 from xystage_bringup.limits import CommandLimits, RiseLimit, limit_of_rise, load_limits
 
 # xystage_msgs/Trajectory constants (kept here so that the math runs without generated messages)
-STEP, STAIRCASE, SINE, TRIANGLE, CIRCLE, IDENTIFY = range(6)
+STEP, STAIRCASE, SINE, TRIANGLE, CIRCLE, IDENTIFY, PATH, RASTER = range(8)
 TYPE_NAMES = {STEP: "step", STAIRCASE: "staircase", SINE: "sine", TRIANGLE: "triangle", CIRCLE: "circle",
-              IDENTIFY: "identify"}
+              IDENTIFY: "identify", PATH: "path", RASTER: "raster"}
+SLOW_MODE_NAMES = {0: "staircase", 1: "ramp"}
+LINE_FRACTION = 0.8            # RASTER: per-line metrics over this central part of each trace (as the server's)
 EXCITATION_NAMES = {0: "square", 1: "swept sine", 2: "multisine", 3: "PRBS"}
 AXIS_X, AXIS_Y = 1, 2
 MODE_NAMES = {0: "OFF", 1: "FB", 2: "FF+FB", 3: "FF"}
@@ -48,6 +52,7 @@ class GoalAnalysis:
     step_response: Optional[object] = None  # (axis, t, position, reference, command) of the stepped axis
     rise_limit: List[Optional[RiseLimit]] = field(default_factory=lambda: [None, None])   # per stepped axis
     levels: List[metrics.Level] = field(default_factory=list)
+    lines: List[metrics.LineErrors] = field(default_factory=list)   # RASTER, per line (trace j)
     coupling: float = math.nan              # held-axis range / moving-axis range
     problems: List[str] = field(default_factory=list)   # disagreements and missing data
 
@@ -82,6 +87,8 @@ def classify(goal) -> str:
         return "circle"
     if goal.type == IDENTIFY:
         return "identify"
+    if goal.type in (PATH, RASTER):
+        return TYPE_NAMES[goal.type]
     if goal.type in (SINE, TRIANGLE):
         if moving_x and not moving_y and 2.0 * goal.amplitude >= 20e-6:
             return "cross_coupling"
@@ -107,6 +114,17 @@ def describe(goal) -> str:
                 else f"{goal.excitation_amplitude*1e6:g} um about {goal.offset[0 if goal.axes & AXIS_X else 1]*1e6:g} um")
         return (f"identify {axes} {EXCITATION_NAMES.get(goal.excitation, goal.excitation)} "
                 f"{goal.band_min:g}-{goal.band_max:g} Hz, {peak}, {mode}")
+    if goal.type == PATH:
+        points = len(goal.joint_trajectory.points) or max(len(goal.path_x), len(goal.path_y))
+        timed = bool(goal.path_time) or bool(goal.joint_trajectory.points)
+        return (f"path {axes} {points} {'points (spline)' if timed else 'samples at Ts'}"
+                + (f", settling {goal.path_settling_time:g} s" if goal.path_settling_time > 0 else "") + f", {mode}")
+    if goal.type == RASTER:
+        fast = goal.raster_fast_axis
+        return (f"raster {goal.raster_size[0]*1e6:.3g} x {goal.raster_size[1]*1e6:.3g} um from "
+                f"({goal.raster_origin[0]*1e6:.3g}, {goal.raster_origin[1]*1e6:.3g}) um, {'XY'[fast]} fast at "
+                f"{goal.raster_line_rate:g} Hz, {goal.raster_lines} lines, slow "
+                f"{SLOW_MODE_NAMES.get(goal.raster_slow_mode, goal.raster_slow_mode)}, {mode}")
     return (f"{TYPE_NAMES.get(goal.type, goal.type)} {axes} {2*goal.amplitude*1e6:.2f} um p-p at "
             f"{goal.frequency:g} Hz, {mode}")
 
@@ -163,6 +181,8 @@ def analyse_goal(recording: Recording, record: GoalRecord, kinds: Optional[Dict[
                                      f"server {result.max_contour_error*1e9:.2f} nm")
     if goal.type == STEP:
         _analyse_step(analysis, recording.samples.period, limits or CommandLimits())
+    if goal.type == RASTER:
+        _analyse_raster(analysis, samples)
     if goal.type == STAIRCASE and analysis.moving:
         axis = analysis.moving[0]
         # repeatability: one reading per visit, the mean of the level's last REPEATABILITY_READING s (sensor
@@ -204,6 +224,43 @@ def _analyse_step(analysis: GoalAnalysis, period: float, limits: CommandLimits) 
             analysis.step_response = (axis, move.t[edge - before:] - move.t[edge],
                                       move.position[axis][edge - before:], reference[edge - before:],
                                       move.command[axis][edge - before:])
+
+
+def _analyse_raster(analysis: GoalAnalysis, samples) -> None:
+    """Per line j: the central LINE_FRACTION of trace j (line_first_index[j] .. retrace_first_index[j]) from the
+    bag's samples, checked against the server's line_rms_error / line_max_error / line_straightness."""
+    goal, result = analysis.record.goal, analysis.record.result
+    starts, retraces = [int(i) for i in result.line_first_index], [int(i) for i in result.retrace_first_index]
+    if not starts or len(starts) != len(retraces):
+        analysis.problems.append(f"raster result has {len(starts)} line starts and {len(retraces)} retrace starts")
+        return
+    fast = int(goal.raster_fast_axis)
+    for j, (first, retrace) in enumerate(zip(starts, retraces)):
+        try:
+            window = samples.window(*metrics.central_part(first, retrace, LINE_FRACTION))
+        except ValueError as error:
+            analysis.problems.append(f"line {j}: {error}")
+            analysis.lines = []
+            return
+        analysis.lines.append(metrics.line_errors(window.reference[fast], window.position[fast],
+                                                  window.reference[1 - fast], window.position[1 - fast]))
+    for name, attribute, field_name in (("RMS", "rms", "line_rms_error"), ("max", "max", "line_max_error"),
+                                        ("straightness", "straightness", "line_straightness")):
+        theirs = list(getattr(result, field_name))
+        ours = [getattr(line, attribute) for line in analysis.lines]
+        if len(theirs) != len(ours):
+            analysis.problems.append(f"{field_name}: {len(theirs)} entries for {len(ours)} lines")
+            continue
+        bad = [j for j, (mine, server) in enumerate(zip(ours, theirs)) if not _agrees(mine, server)]
+        if bad:
+            j = bad[0]
+            analysis.problems.append(f"line {name} differs on {len(bad)} lines, first line {j}: recomputed "
+                                     f"{ours[j]*1e9:.2f} nm, server {theirs[j]*1e9:.2f} nm")
+
+
+def worst_line(a: GoalAnalysis) -> int:
+    """Index of the raster line with the largest trace RMS error (-1 without lines)."""
+    return int(np.argmax([line.rms for line in a.lines])) if a.lines else -1
 
 
 def analyse(recording: Recording, kinds: Optional[Dict[str, str]] = None,
@@ -363,6 +420,8 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
                    f"{np.max(np.abs(increments - nominal))*1e9:.2f} nm, noise within a level {noise*1e9:.2f} nm rms"
                    f" -> {'resolved' if staircase_resolved(a) else 'NOT resolved'}")
 
+    out.extend(_path_and_raster_sections(analyses, samples.period))
+
     rep = repeatability_of(analyses)
     if rep is not None and rep.points:
         passes = [a for a in analyses if a.kind == "repeatability" and a.levels]
@@ -388,6 +447,41 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
                        f"{_um(np.ptp(x), 2)} um ({REPEATABILITY_READING*1e3:g} ms readings) = {100*a.coupling:.3f} % "
                        f"(paper: about {100*paper.CROSS_COUPLING:.1f} %)")
     return "\n".join(out)
+
+
+def _path_and_raster_sections(analyses: List[GoalAnalysis], period: float) -> List[str]:
+    """Issue 13: PATH goals (errors over the metrics window) and RASTER goals (per line, central part of a trace)."""
+    out = []
+    paths = [(n, a) for n, a in enumerate(analyses) if a.kind == "path" and a.window is not None]
+    if paths:
+        out.append("\nPATH goals: errors recomputed over the metrics window (the path after its settling time; the\n"
+                   "preview/post-view rests excluded), nm")
+        rows = []
+        for n, a in paths:
+            start = a.move.index[0]
+            rows.append([str(n), a.label or "-", a.description,
+                         f"{(a.window.index[0] - start) * period:.3f}-{(a.window.index[-1] - start) * period:.3f}",
+                         str(len(a.window)), _nm(a.tracking[0].mte, 2), _nm(a.tracking[0].rmste, 2),
+                         _nm(a.tracking[1].mte, 2), _nm(a.tracking[1].rmste, 2)])
+        out.append(_table(["#", "label", "goal", "window s from the move's start", "samples", "MTE x", "RMSTE x", "MTE y", "RMSTE y"], rows))
+    rasters = [(n, a) for n, a in enumerate(analyses) if a.kind == "raster" and a.lines]
+    if rasters:
+        out.append(f"\nRASTER goals: per line over the central {100*LINE_FRACTION:.0f} % of each trace (from the result's "
+                   "line_first_index / retrace_first_index):\nthe fast axis's RMS and max error, the slow axis's "
+                   "straightness (max - min of its error); nm, and % of the line length")
+        rows = []
+        for n, a in rasters:
+            goal = a.record.goal
+            length = goal.raster_size[goal.raster_fast_axis]
+            j = worst_line(a)
+            rms = [line.rms for line in a.lines]
+            rows.append([str(n), a.label or "-", a.description, str(len(a.lines)), _nm(float(np.mean(rms)), 2),
+                         _nm(rms[j], 2), f"{100*rms[j]/length:.4f}" if length > 0 else "-", str(j),
+                         _nm(max(line.max for line in a.lines), 2),
+                         _nm(max(line.straightness for line in a.lines), 2)])
+        out.append(_table(["#", "label", "goal", "lines", "RMS mean", "RMS worst", "worst %", "worst line",
+                           "max", "straightness worst"], rows))
+    return out
 
 
 def _circle_frequency(goal) -> float:
@@ -427,6 +521,9 @@ def summary(recording: Recording, analyses: List[GoalAnalysis]) -> dict:
             if s is not None:
                 limit = a.rise_limit[axis]
                 entry.setdefault("step", {})["XY"[axis]] = dict(vars(s), slew_limited=bool(limit and limit.limited))
+        if a.lines:
+            entry["lines"] = {"rms": [line.rms for line in a.lines], "max": [line.max for line in a.lines],
+                              "straightness": [line.straightness for line in a.lines], "worst_line": worst_line(a)}
         if a.levels:
             entry["level_means"] = [level.mean for level in a.levels]
         if math.isfinite(a.coupling):
