@@ -121,6 +121,12 @@ class PathRasterReportTest(unittest.TestCase):
         self.assertEqual(numbers["worst_line"], 1)
         np.testing.assert_allclose(numbers["straightness"], STRAIGHTNESS, rtol=0, atol=1e-15)
 
+    def test_raster_lines_are_plotted(self):
+        from xystage_bringup.plots import write_plots
+        written = write_plots(self.analyses, os.path.join(self.directory, "plots"))
+        self.assertEqual([os.path.basename(p) for p in written], ["raster_xfast_10hz.png"])
+        self.assertGreater(os.path.getsize(written[0]), 5000)
+
     def test_a_server_line_metric_that_disagrees_is_flagged_with_its_line(self):
         path = os.path.join(self.directory, "wrong.bag")
         build_run(wrong_line=2).write(path)

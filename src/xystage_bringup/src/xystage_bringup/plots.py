@@ -8,6 +8,7 @@ from typing import Dict, List
 
 import matplotlib
 matplotlib.use("Agg")   # files only: no display needed
+import matplotlib.ticker  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -82,7 +83,32 @@ def write_plots(analyses: List[GoalAnalysis], directory: str) -> List[str]:
     _sines(out, ok)
     _triangles(out, ok)
     _circles(out, ok, analyses)
+    _rasters(out, ok)
     return out.written
+
+
+def _rasters(out: _Writer, ok: List[GoalAnalysis]) -> None:
+    """RASTER (issue 13): per-line errors over the central 80 % of each trace, against the line number."""
+    for a in (a for a in ok if a.kind == "raster" and a.lines):
+        goal = a.record.goal
+        fast = "XY"[goal.raster_fast_axis]
+        length = goal.raster_size[goal.raster_fast_axis]
+        line = np.arange(len(a.lines))
+        fig, ax = plt.subplots(figsize=(7.0, 4.0))
+        ax.plot(line, [l.rms * 1e9 for l in a.lines], "o-", ms=3, color="tab:blue", label=f"{fast} trace RMS error")
+        ax.plot(line, [l.max * 1e9 for l in a.lines], "s:", ms=3, color="tab:orange", label=f"{fast} trace max |error|")
+        ax.plot(line, [l.straightness * 1e9 for l in a.lines], "^--", ms=3, color="tab:green",
+                label=f"{'XY'[1 - goal.raster_fast_axis]} (slow) straightness")
+        worst = max(l.rms for l in a.lines)
+        ax.set_xlabel("line")
+        ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
+        ax.set_ylabel("error (nm)")
+        ax.set_title(f"Raster {length*1e6:.3g} um lines, {fast} fast at {goal.raster_line_rate:g} Hz, {_mode(a)}: worst "
+                     f"RMS {worst*1e9:.2f} nm = {100*worst/length:.3f} % of the line", fontsize=10)
+        ax.grid(True, alpha=0.3)
+        ax.set_ylim(bottom=0)
+        ax.legend(fontsize=9)
+        out.save(fig, out.name_for(a, f"raster_{fast.lower()}fast_{goal.raster_line_rate:g}hz"))
 
 
 def _staircases(out: _Writer, ok: List[GoalAnalysis]) -> None:
