@@ -39,6 +39,7 @@ catkin_install_python(PROGRAMS
   scripts/live_view
   scripts/live_view_screenshot
   scripts/plot_identification
+  scripts/plot_line_rate
   scripts/namespace_guard
   examples/trajectory_client_example.py
   examples/path_client_example.py

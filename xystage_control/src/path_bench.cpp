@@ -3,14 +3,17 @@
 //  1. effects off, FF only: a PATH of 20 kHz samples of the Table VI 10 Hz sine against the SINE goal;
 //  2. effects off, FF only: a seeded smooth random path band-limited to 50 Hz whose input spans 80 % of 0-10 V;
 //  3. every effect on, FF+FB: PATH and SINE on the same sine;
-//  4. every effect on, FF+FB: rasters (20x20 um Y fast 10 Hz, 10x10 um X fast 5 Hz) and trace RMS against line rate.
+//  4. every effect on, FF+FB: rasters (20x20 um Y fast 10 Hz, 10x10 um X fast 5 Hz) and trace RMS against line rate,
+//     up to the fastest rate the validation accepts (found by bisection on TrajectoryBuilder::build); --sweep-csv
+//     writes that sweep (SI units) for scripts/plot_line_rate (xystage_bringup).
 //
-//   path_bench [--seed N] [--lines N] [--sweep-lines N]
+//   path_bench [--seed N] [--lines N] [--sweep-lines N] [--sweep-csv FILE]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <random>
 #include <string>
 #include <vector>
@@ -90,11 +93,51 @@ void printRaster(const char* label, double size, const SimulatedSession::Outcome
               worst_straight * kNm);
 }
 
+/// Worst trace-line RMS (m) of an accepted raster.
+double worstRms(const MoveResult& m) { return *std::max_element(m.line_rms_error.begin(), m.line_rms_error.end()); }
+
+/// The fastest line rate in [ok, bad) the validation accepts for this raster (`ok` accepted, `bad` refused), to 0.1 %,
+/// and the refusal just above it.
+double fastestAccepted(const TrajectoryBuilder& b, const AxisArray& from, TrajectoryRequest r, double ok, double bad,
+                       std::string* why_above) {
+  while (bad / ok > 1.001) {
+    const double mid = std::sqrt(ok * bad);
+    r.raster_line_rate = mid;
+    std::string why;
+    if (b.build(r, from, &why)) {
+      ok = mid;
+    } else {
+      bad = mid;
+      *why_above = why;
+    }
+  }
+  return ok;
+}
+
+/// One row of the line-rate sweep CSV: `kind` run (a raster played) or limit (the fastest accepted rate).
+void csvRow(std::ofstream& csv, const char* kind, int fast, double size, double rate, std::int64_t lines,
+            const SimulatedSession::Outcome* o, const std::string& reason) {
+  csv << kind << ',' << (fast == 0 ? "x" : "y") << ',' << size << ',' << rate << ',' << lines << ',';
+  if (o != nullptr && o->accepted) {
+    const MoveResult& m = o->result;
+    double mean_rms = 0.0;
+    for (double v : m.line_rms_error) mean_rms += v / m.line_rms_error.size();
+    csv << 1 << ',' << mean_rms << ',' << worstRms(m) << ','
+        << *std::max_element(m.line_max_error.begin(), m.line_max_error.end()) << ','
+        << *std::max_element(m.line_straightness.begin(), m.line_straightness.end()) << ",\n";
+    return;
+  }
+  std::string quoted = reason;
+  for (std::size_t i = 0; (i = quoted.find('"', i)) != std::string::npos; i += 2) quoted.insert(i, 1, '"');
+  csv << (o != nullptr ? "0" : "") << ",,,,,\"" << quoted << "\"\n";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::uint64_t seed = 1;
   std::int64_t lines = 100, sweep_lines = 10;
+  std::string sweep_csv;
   for (int i = 1; i < argc; ++i) {
     const bool has_value = i + 1 < argc;
     if (std::strcmp(argv[i], "--seed") == 0 && has_value)
@@ -103,8 +146,10 @@ int main(int argc, char** argv) {
       lines = std::atoll(argv[++i]);
     else if (std::strcmp(argv[i], "--sweep-lines") == 0 && has_value)
       sweep_lines = std::atoll(argv[++i]);
+    else if (std::strcmp(argv[i], "--sweep-csv") == 0 && has_value)
+      sweep_csv = argv[++i];
     else {
-      std::fprintf(stderr, "usage: path_bench [--seed N] [--lines N] [--sweep-lines N]\n");
+      std::fprintf(stderr, "usage: path_bench [--seed N] [--lines N] [--sweep-lines N] [--sweep-csv FILE]\n");
       return 2;
     }
   }
@@ -228,15 +273,46 @@ int main(int argc, char** argv) {
   std::printf("\ntrace RMS against line rate (%lld lines per raster, slow axis RAMP so that its steps do not limit the "
               "rate):\n",
               static_cast<long long>(sweep_lines));
+  std::ofstream csv;
+  if (!sweep_csv.empty()) {
+    csv.open(sweep_csv);
+    if (!csv) {
+      std::fprintf(stderr, "path_bench: --sweep-csv %s: cannot write\n", sweep_csv.c_str());
+      return 2;
+    }
+    csv.precision(9);
+    csv << "kind,fast_axis,line_length_m,line_rate_hz,lines,accepted,trace_rms_mean_m,trace_rms_worst_m,"
+           "trace_max_worst_m,straightness_worst_m,reason\n";
+  }
   for (const auto& [fast, size] : {std::pair<int, double>{1, 20e-6}, std::pair<int, double>{0, 10e-6}}) {
+    double accepted = 0.0;
     for (double rate : {1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0}) {
       SimulatedSession session(sim, gains, settings);
       char label[64];
       std::snprintf(label, sizeof(label), "%s fast, %.0f um, %5.1f Hz", fast == 0 ? "X" : "Y", size * kUm, rate);
       const auto o = session.move(raster(fast, rate, size, sweep_lines, 1));
       printRaster(label, size, o);
+      if (csv.is_open()) csvRow(csv, "run", fast, size, rate, sweep_lines, &o, o.why_not);
+      if (!o.accepted && accepted > 0.0) {
+        // The axis's limit: the fastest rate the validation accepts (from the session's resting position), run.
+        SimulatedSession limit_session(sim, gains, settings);
+        std::string why_above = o.why_not;
+        const double limit = fastestAccepted(limit_session.builder(), limit_session.latest().position,
+                                             raster(fast, rate, size, sweep_lines, 1), accepted, rate, &why_above);
+        std::printf("%s fast, %.0f um: fastest accepted line rate %.3f Hz; just above: %s\n", fast == 0 ? "X" : "Y",
+                    size * kUm, limit, why_above.c_str());
+        std::snprintf(label, sizeof(label), "%s fast, %.0f um, %5.2f Hz", fast == 0 ? "X" : "Y", size * kUm, limit);
+        const auto at_limit = limit_session.move(raster(fast, limit, size, sweep_lines, 1));
+        printRaster(label, size, at_limit);
+        if (csv.is_open()) {
+          csvRow(csv, "run", fast, size, limit, sweep_lines, &at_limit, at_limit.why_not);
+          csvRow(csv, "limit", fast, size, limit, sweep_lines, nullptr, why_above);
+        }
+      }
       if (!o.accepted) break;
+      accepted = rate;
     }
   }
+  if (csv.is_open()) std::printf("wrote %s\n", sweep_csv.c_str());
   return 0;
 }
