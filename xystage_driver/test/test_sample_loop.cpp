@@ -146,7 +146,7 @@ TEST(SampleLoop, ThreadedAttachReturnsAfterStartingAndDetachAfterTheLastUpdate) 
 }
 
 TEST(SampleLoop, InjectedOverrunIsCountedAsMissedDeadlinesAndFlaggedOnTheSamples) {
-  // Given real-time pacing, When every cycle of 100 samples busy-waits 120 us (> 2 periods), Then each of
+  // Given real-time pacing, When every cycle of 100 loop samples busy-waits 120 us (> 2 periods), Then each of
   // them ends after its next deadline: at least 100 misses, skipped periods not run in a burst, and the
   // samples after a late cycle carry DEADLINE_MISSED. (A logical consequence, not a timing limit.)
   // With on_missed_deadline = skip each overrun also skips >= 1 index (the wall-clock grid), reported on the
@@ -184,7 +184,9 @@ TEST(SampleLoop, InjectedOverrunIsCountedAsMissedDeadlinesAndFlaggedOnTheSamples
       skip_flags += (s.flags & fault::kSamplesSkipped) ? 1 : 0;
       skip_flag_mismatch += ((s.flags & fault::kSamplesSkipped) != 0) != (s.skipped_before > 0) ? 1 : 0;
     }
-    EXPECT_GE(flagged, 100u);
+    // contiguous: each of the 100 overrun cycles is late; skip: the 100 loop samples of the overrun are its late
+    // cycles plus their skipped slots (below)
+    EXPECT_GE(flagged + (policy == MissedDeadlinePolicy::kSkip ? stats.skipped_samples : 0u), 100u);
     EXPECT_EQ(observer.gaps, 0u) << "every index jump is a reported skip or loss";
     EXPECT_EQ(skip_flag_mismatch, 0u) << "SAMPLES_SKIPPED is set exactly on the samples after a skip";
     EXPECT_EQ(observer.skipped, stats.skipped_samples);
@@ -193,6 +195,7 @@ TEST(SampleLoop, InjectedOverrunIsCountedAsMissedDeadlinesAndFlaggedOnTheSamples
       // cycle takes its own index and at least one skipped slot, so the 100 indices are covered by the cycles
       // (one SAMPLES_SKIPPED flag after each) and their skips together, a few either way at the window's ends.
       EXPECT_GE(skip_flags, 1u);
+      EXPECT_GE(flagged, skip_flags) << "a skip follows a late cycle";
       EXPECT_GE(stats.skipped_samples, skip_flags) << "each 120 us cycle lets at least one whole period pass";
       EXPECT_GE(stats.skipped_samples + skip_flags, 95u);
       EXPECT_LE(stats.skipped_samples, stats.missed_deadlines) << "a skipped slot is a missed deadline";
