@@ -184,6 +184,51 @@ TEST(Identification, MultisineRunsOnTheSimulatorMatchItsTruePlantAndCoupling) {
   EXPECT_NEAR(xy, -45.0, kCouplingTolDb);
 }
 
+TEST(Identification, OnTheSimulatorDefaultsASlowPoleIsHeldOffOrRefusedNotWrittenWithAnAbsurdDcGain) {
+  // Given the simulator's DEFAULTS (hysteresis, creep, noise, quantisation; seed 1, rested at 0 V) and
+  // stage_identify's settings (1 s after the step to the 5 V bias, multisine 1 Hz-2 kHz, 4 V, 1 s x 5, 1
+  // transient), When Gxx and Gyy are fitted, Then no fit has a pole below the floor (0.2 x the lowest fitted
+  // angular frequency: the free fit put one at ~1e-8 rad/s and a DC gain of ~1e8 um/V): Gxx's DC gain is held at the
+  // data's low-frequency asymptote, within 10 % of the true linear plant's, every pole in the LHP above the floor;
+  // Gyy (hysteresis lag on flat lowest lines) still wants a pole at the origin and is refused, naming it.
+  constexpr double kDcTolFraction = 0.10;
+  xystage_driver::SimulatorConfig d;
+  d.seed = 1;
+  ExcitationSpec spec;
+  spec.kind = ExcitationKind::kMultisine;
+  spec.amplitude = 4.0;
+  spec.f_min = 1.0;
+  spec.f_max = 2000.0;
+  spec.period = 1.0;
+  spec.periods = 5;
+  spec.transient_periods = 1;
+  xystage_driver::SimulatedStage stage(d);
+  constexpr std::size_t kRestSamples = 20000;  // 1 s at the bias, the IDENTIFY goal's default rest
+  const RunResponse rx = estimateRun(simulateOpenLoopRun(stage, spec, 0, {5.0, 5.0}, kRestSamples));
+  const RunResponse ry = estimateRun(simulateOpenLoopRun(stage, spec, 1, {5.0, 5.0}, kRestSamples));
+  const PlantResponse p = combineRuns(rx, ry);
+  const FitOptions o;
+  const double floor = o.min_pole_fraction * 2 * M_PI * p.frequency.front();
+  const FitResult x = fitTransferFunction(p.frequency, p.g[0][0], p.coherence[0][0], o);
+  EXPECT_GT(x.dc_anchor, 0.0) << "the free fit was expected to need the DC gain held: " << x.summary;
+  EXPECT_NEAR(x.model.dcGain(), x.dc_anchor, 1e-9 * x.dc_anchor);
+  const double true_dc = stage.truePlant(0).dcGain();
+  EXPECT_NEAR(x.model.dcGain(), true_dc, kDcTolFraction * true_dc);
+  for (std::complex<double> pole : x.poles) {
+    EXPECT_LT(pole.real(), 0.0);
+    EXPECT_GE(std::abs(pole), floor);
+  }
+  std::printf("Gxx on defaults: DC %.4f um/V (true linear %.4f), %s\n", x.model.dcGain() * 1e6, true_dc * 1e6,
+              x.summary.c_str());
+  try {
+    const FitResult y = fitTransferFunction(p.frequency, p.g[1][1], p.coherence[1][1], o);
+    ADD_FAILURE() << "Gyy on defaults was expected to be refused, got " << y.summary;
+  } catch (const FitError& e) {
+    EXPECT_NE(std::string(e.what()).find("slowest pole"), std::string::npos) << e.what();
+    std::printf("Gyy on defaults refused: %s\n", e.what());
+  }
+}
+
 TEST(Identification, NoiseLowersTheCoherenceOfTheWeakCrossChannelFirst) {
   // Given 1 nm rms sensor noise, the direct channel (um) keeps gamma^2 near 1 and the -50 dB cross channel
   // (nm) loses coherence; the estimate's spread across periods is stated (relative_std > 0).

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include <Eigen/Dense>
 
@@ -37,7 +38,10 @@ struct ScaledModel {
 
 /// Sanathanan-Koerner iterations from Levy's start on points (s_i, h_i, w_i) in the normalised variable.
 ScaledModel sanathananKoerner(const std::vector<Complex>& s, const std::vector<Complex>& h, const std::vector<double>& w,
-                              int m, int n, int iterations, double tolerance, int* used_iterations) {
+                              int m, int n, int iterations, double tolerance, double dc, int* used_iterations) {
+  // dc > 0: the DC gain b_0 / a_0 held at dc (normalised units) by b_0 = dc a_0, so b_0's column goes and a_0's
+  // becomes dc - h: the same least squares with one unknown fewer.
+  const bool tied = dc > 0.0;
   const int p = static_cast<int>(s.size());
   const int q = m + 1 + n;
   ScaledModel model;
@@ -64,13 +68,20 @@ ScaledModel sanathananKoerner(const std::vector<Complex>& s, const std::vector<C
       const Complex r = h[i] * std::pow(s[i], n);
       rhs(2 * i) = wi * r.real();
       rhs(2 * i + 1) = wi * r.imag();
+      if (tied) {
+        A(2 * i, 0) = 0.0;
+        A(2 * i + 1, 0) = 0.0;
+        A(2 * i, m + 1) = wi * (dc - h[i]).real();
+        A(2 * i + 1, m + 1) = wi * (dc - h[i]).imag();
+      }
     }
     // Columns to unit norm: the powers of s span many decades even normalised.
     Eigen::VectorXd scale = A.colwise().norm().transpose();
     for (int c = 0; c < q; ++c)
       if (scale[c] > 0.0) A.col(c) /= scale[c];
       else scale[c] = 1.0;
-    const Eigen::VectorXd theta = A.colPivHouseholderQr().solve(rhs).cwiseQuotient(scale);
+    Eigen::VectorXd theta = A.colPivHouseholderQr().solve(rhs).cwiseQuotient(scale);
+    if (tied) theta[0] = dc * theta[m + 1];
     const Eigen::VectorXd a_new = theta.tail(n);
     const double change = (a_new - model.a).norm() / std::max(1e-300, a_new.norm());
     model.b = theta.head(m + 1);
@@ -115,7 +126,8 @@ bool isStable(const std::vector<double>& den) {
 }
 
 Refinement refineSampled(const std::vector<double>& f, const std::vector<Complex>& h, const std::vector<double>& w,
-                         std::vector<double> num, std::vector<double> den, double ts, int max_iterations) {
+                         std::vector<double> num, std::vector<double> den, double ts, int max_iterations,
+                         double dc_gain) {
   const int nn = static_cast<int>(num.size()), nd = static_cast<int>(den.size()) - 1;
   const int q = nn + nd;
   const int p = static_cast<int>(f.size());
@@ -125,6 +137,7 @@ Refinement refineSampled(const std::vector<double>& f, const std::vector<Complex
     *de = den0;
     for (int i = 0; i < nn; ++i) (*nu)[i] = num0[i] * (1.0 + x[i]);
     for (int l = 0; l < nd; ++l) (*de)[l + 1] = den0[l + 1] * (1.0 + x[nn + l]);
+    if (dc_gain > 0.0) nu->back() = dc_gain * de->back();  // the DC gain held (its own parameter idle)
   };
   auto residual = [&](const Eigen::VectorXd& x, Eigen::VectorXd* r) {
     std::vector<double> nu, de;
@@ -225,8 +238,11 @@ double couplingLevelDb(const std::vector<Complex>& cross, const std::vector<Comp
   return k % 2 == 1 ? db[k / 2] : 0.5 * (db[k / 2 - 1] + db[k / 2]);
 }
 
-FitResult fitTransferFunction(const std::vector<double>& frequency, const std::vector<Complex>& response,
-                              const std::vector<double>& coherence, const FitOptions& o) {
+namespace {
+
+/// One fit; dc_gain > 0 (m/V) holds its DC gain there.
+FitResult fitOnce(const std::vector<double>& frequency, const std::vector<Complex>& response,
+                  const std::vector<double>& coherence, const FitOptions& o, double dc_gain) {
   if (response.size() != frequency.size() || coherence.size() != frequency.size())
     throw std::invalid_argument("fit: frequency, response and coherence have different lengths");
   if (o.numerator_order < 0 || o.denominator_order < 1)
@@ -275,7 +291,8 @@ FitResult fitTransferFunction(const std::vector<double>& frequency, const std::v
       const double cw = g2 >= 1.0 ? kMaxCoherenceWeight : std::min(kMaxCoherenceWeight, g2 / (1.0 - g2));
       w.push_back(std::sqrt(cw) / std::abs(hc));
     }
-    const ScaledModel sm = sanathananKoerner(s, h, w, m, n, o.iterations, o.tolerance, &r.sk_iterations);
+    const ScaledModel sm = sanathananKoerner(s, h, w, m, n, o.iterations, o.tolerance, dc_gain / h0,
+                                             &r.sk_iterations);
     // Back to s: num_j = h0 b_j w0^(n-j), den_l = a_l w0^(n-l), highest power first.
     num.assign(m + 1, 0.0);
     den.assign(n + 1, 0.0);
@@ -302,7 +319,8 @@ FitResult fitTransferFunction(const std::vector<double>& frequency, const std::v
           hi.push_back(response[idx[k]]);
           wi.push_back(w[k] * std::abs(h[k]));  // the coherence factor; the relative error is in the residual
         }
-        const Refinement ref = refineSampled(fi, hi, wi, num, den, o.sample_period, o.refine_iterations);
+        const Refinement ref = refineSampled(fi, hi, wi, num, den, o.sample_period, o.refine_iterations,
+                                             dc_gain);
         num = ref.num;
         den = ref.den;
         r.refine_iterations = ref.iterations;
@@ -341,6 +359,84 @@ FitResult fitTransferFunction(const std::vector<double>& frequency, const std::v
                 r.refine_iterations, slowest, idx.size(), frequency.size());
   r.summary = text;
   return r;
+}
+
+/// The data's low-frequency asymptote: the DC gain K of a first-order model K / (1 + s tau) fitted (linear least
+/// squares on 1 / H, relative error) to the fitted points of the lowest decade; |H| of the lowest point when that
+/// model is not a low-pass (c0 <= 0) or fewer than 2 points lie there.
+double lowFrequencyAsymptote(const FitResult& r) {
+  double f_low = 0.0;
+  for (std::size_t i = 0; i < r.frequency.size(); ++i)
+    if (r.used[i] && (f_low == 0.0 || r.frequency[i] < f_low)) f_low = r.frequency[i];
+  std::vector<std::size_t> pts;
+  for (std::size_t i = 0; i < r.frequency.size(); ++i)
+    if (r.used[i] && r.frequency[i] <= 10.0 * f_low) pts.push_back(i);
+  double lowest = 0.0;
+  for (std::size_t i : pts)
+    if (r.frequency[i] == f_low) lowest = std::abs(r.data[i]);
+  if (pts.size() < 2) return lowest;
+  // minimise sum |H_i (c0 + c1 j w_i) - 1|^2 over real c0, c1
+  Eigen::MatrixXd a(2 * pts.size(), 2);
+  Eigen::VectorXd b(2 * pts.size());
+  for (std::size_t k = 0; k < pts.size(); ++k) {
+    const Complex h = r.data[pts[k]];
+    const Complex hs = h * Complex(0.0, 2 * M_PI * r.frequency[pts[k]]);
+    a(2 * k, 0) = h.real();
+    a(2 * k + 1, 0) = h.imag();
+    a(2 * k, 1) = hs.real();
+    a(2 * k + 1, 1) = hs.imag();
+    b(2 * k) = 1.0;
+    b(2 * k + 1) = 0.0;
+  }
+  const Eigen::VectorXd c = a.colPivHouseholderQr().solve(b);
+  return c[0] > 0.0 && std::isfinite(c[0]) ? 1.0 / c[0] : lowest;
+}
+
+double slowestPoleMagnitude(const FitResult& r) {
+  double slowest = std::numeric_limits<double>::infinity();
+  for (Complex p : r.poles) slowest = std::min(slowest, std::abs(p));
+  return slowest;
+}
+
+}  // namespace
+
+FitResult fitTransferFunction(const std::vector<double>& frequency, const std::vector<Complex>& response,
+                              const std::vector<double>& coherence, const FitOptions& o) {
+  FitResult r = fitOnce(frequency, response, coherence, o, 0.0);
+  if (!(o.min_pole_fraction > 0.0)) return r;
+  double f_low = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < frequency.size(); ++i)
+    if (r.used[i]) f_low = std::min(f_low, frequency[i]);
+  const double floor = o.min_pole_fraction * 2 * M_PI * f_low;
+  if (slowestPoleMagnitude(r) >= floor) return r;
+  // A pole below the band (hysteresis and creep bend the lowest lines: the free fit puts a pole near the origin
+  // and an absurd DC gain) is not determined by the data: refit with the DC gain held at the data's asymptote.
+  char why[320];
+  std::snprintf(why, sizeof(why), "the free fit's slowest pole (%.3g rad/s, DC gain %.4g um/V) lies below %.3g x the "
+                "lowest fitted frequency (%.3g rad/s), which the data do not determine", slowestPoleMagnitude(r),
+                r.model.dcGain() * 1e6, o.min_pole_fraction, 2 * M_PI * f_low);
+  const double anchor = lowFrequencyAsymptote(r);
+  if (!(anchor > 0.0)) throw FitError(std::string("fit: ") + why + ", and no low-frequency gain to hold it at");
+  FitResult held;
+  try {
+    held = fitOnce(frequency, response, coherence, o, anchor);
+  } catch (const FitError& e) {
+    throw FitError(std::string("fit: ") + why + "; refitted with the DC gain held at the data's low-frequency " +
+                   "asymptote: " + e.what());
+  }
+  if (slowestPoleMagnitude(held) < floor) {
+    char text[200];
+    std::snprintf(text, sizeof(text), "; refitted with the DC gain held at %.4g um/V, the slowest pole is still %.3g "
+                  "rad/s: excite lower (f_min), identify at a larger amplitude or try other orders (--order)",
+                  anchor * 1e6, slowestPoleMagnitude(held));
+    throw FitError(std::string("fit: ") + why + text);
+  }
+  held.dc_anchor = anchor;
+  char text[120];
+  std::snprintf(text, sizeof(text), "; DC gain held at the data's low-frequency asymptote %.4f um/V", anchor * 1e6);
+  held.dc_note = std::string(why) + text;
+  held.summary += text;
+  return held;
 }
 
 }  // namespace xystage_control::identification
