@@ -117,7 +117,7 @@ target_link_libraries(xystage_tune xystage_identification)
 
 # Bench: identification accuracy against the simulator's true plant, and the gain per amplitude (not run by ctest).
 add_executable(ident_bench src/identification/ident_bench.cpp)
-target_link_libraries(ident_bench xystage_identification_testing)
+target_link_libraries(ident_bench xystage_identification_testing xystage_paper_experiments xystage_control_testing)
 
 install(TARGETS control_bench path_bench ident_bench xystage_identify_fit xystage_tune RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 

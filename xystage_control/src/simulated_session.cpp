@@ -6,7 +6,8 @@
 namespace xystage_control {
 
 SimulatedSession::SimulatedSession(const xystage_driver::SimulatorConfig& simulator, const PidParameterSet& gains,
-                                   const TrajectorySettings& settings, double initial_voltage) {
+                                   const TrajectorySettings& settings, double initial_voltage,
+                                   const std::array<xystage_driver::TransferFunction, 2>* feedforward_plants) {
   xystage_driver::SimulatorConfig sim = simulator;
   sim.initial_voltage = {initial_voltage, initial_voltage};
   stage_ = std::make_unique<xystage_driver::SimulatedStage>(sim);
@@ -18,9 +19,10 @@ SimulatedSession::SimulatedSession(const xystage_driver::SimulatorConfig& simula
   device_ = std::make_unique<xystage_driver::FaultInjectingDevice>(*stage_, sim.sample_period);
   loop_ = std::make_unique<xystage_driver::SteppedLoop>(*device_, lc);
   if (!loop_->start(&why)) throw std::runtime_error("sample loop: " + why);
+  const std::array<xystage_driver::TransferFunction, 2>& ff = feedforward_plants ? *feedforward_plants : sim.nominal;
   builder_ = std::make_unique<TrajectoryBuilder>(
-      settings, std::array<InverseModel, 2>{InverseModel(sim.nominal[0], sim.sample_period),
-                                            InverseModel(sim.nominal[1], sim.sample_period)});
+      settings, std::array<InverseModel, 2>{InverseModel(ff[0], sim.sample_period),
+                                            InverseModel(ff[1], sim.sample_period)});
   law_ = std::make_unique<TrajectoryControlLaw>(
       gains, AxisArray{builder_->inverse(0).dcGain(), builder_->inverse(1).dcGain()});
   loop_->addSampleObserver(&monitor_);

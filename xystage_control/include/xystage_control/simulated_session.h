@@ -5,6 +5,7 @@
 // into the library xystage_control_testing, which is not installed (nor is this header).
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -30,8 +31,11 @@ class SimulatedSession {
 
   /// Starts the loop (stepped) with the stage resting at `initial_voltage` on both axes, attaches the law
   /// and holds the current position in FEEDBACK. Throws std::runtime_error when the loop cannot start.
+  /// `feedforward_plants` (m/V): the plants the feedforward inverts; null: the simulator's nominal ones
+  /// (ident_bench gives an identified plant here).
   SimulatedSession(const xystage_driver::SimulatorConfig& simulator, const PidParameterSet& gains,
-                   const TrajectorySettings& settings, double initial_voltage = 5.0);
+                   const TrajectorySettings& settings, double initial_voltage = 5.0,
+                   const std::array<xystage_driver::TransferFunction, 2>* feedforward_plants = nullptr);
   ~SimulatedSession();
 
   /// Run `seconds` of loop time.

@@ -4,6 +4,11 @@
 //    fit, and compare with the simulator's TRUE plant (SimulatedStage::truePlant) from 1 Hz to 2 kHz.
 // 2. Defaults (hysteresis, creep, noise, quantisation on): the gain per excitation amplitude (square wave, the
 //    paper's signal, fundamental at 1 Hz) against the describing function measured with exact single sines.
+// 3. Closing the loop (effects off except seeded mismatch, seeds 1-3): identify (stage_identify's multisine,
+//    1 Hz-2 kHz, 1 V, 1 s x 5, 1 transient) -> fit -> gains (defaultGainSet, default GainDesign) and feedforward
+//    (InverseModel) from the IDENTIFIED plant vs from the nominal one (config/plant.yaml = SimulatorConfig's
+//    nominal); the 10 Hz 5 um p-p FF+FB sine of Table VI (config/experiments.yaml) on SimulatedSession, MTE and
+//    RMSTE side by side; the identify -> fit -> tune wall time.
 // Usage: ident_bench [--write-runs DIR] (also writes seed 1's runs as run files, for xystage_identify_fit).
 #include <chrono>
 #include <cmath>
@@ -13,7 +18,10 @@
 #include "xystage_control/identification/plant_report.h"
 #include "xystage_control/identification/run_files.h"
 #include "xystage_control/identification/simulated_run.h"
+#include "xystage_control/identification/tuning.h"
 #include "xystage_control/loop_design.h"
+#include "xystage_control/paper_experiments.h"
+#include "xystage_control/simulated_session.h"
 
 using namespace xystage_control::identification;
 using xystage_driver::DiscreteStateSpace;
@@ -76,6 +84,79 @@ double describingFunction(const SimulatorConfig& c, double a, double f, int sett
   }
   return std::abs(sy / su);
 }
+/// Part 3: the Table VI 10 Hz FF+FB sine with gains and feedforward from the identified vs the nominal plant.
+void closingTheLoop() {
+  using xystage_control::GainDesign;
+  using xystage_control::PidParameters;
+  using xystage_control::PidParameterSet;
+  using xystage_control::SimulatedSession;
+  const xystage_control::ExperimentTable table =
+      xystage_control::ExperimentTable::load(xystage_control::defaultExperimentsFile());
+  const xystage_control::TrajectoryRequest& sine = table.at("table6_sine_10hz_ffb").request;
+  std::printf("\n3. closing the loop: effects off except seeded mismatch; identify (multisine 1 Hz-2 kHz, 1 V peak,\n"
+              "   1 s x 5, 1 transient, 5 V bias, stage_identify's settings) -> fit 3/4 -> gains (defaultGainSet,\n"
+              "   crossover %.0f Hz, phase margin %.0f deg) and feedforward (InverseModel) from the IDENTIFIED plant vs\n"
+              "   from the nominal (config/plant.yaml); %s: %.0f Hz %.0f um p-p FF+FB on X (Table VI)\n\n",
+              GainDesign{}.crossover_frequency, GainDesign{}.phase_margin, "table6_sine_10hz_ffb", sine.frequency,
+              2 * sine.amplitude * 1e6);
+  std::printf("effects           seed | DC gain X um/V: true  ident  nominal | kp X V/um: ident nominal | MTE nm: ident"
+              "  nominal | RMSTE nm: ident  nominal | identify+fit+tune s\n");
+  const xystage_control::TrajectorySettings settings;
+  for (int effects = 0; effects < 3; ++effects)
+  for (std::uint64_t seed : {1, 2, 3}) {
+    const char* const names[3] = {"mismatch", "+noise,quant.", "defaults"};
+    SimulatorConfig c = SimulatorConfig::ideal();
+    c.seed = seed;
+    c.mismatch.enabled = true;
+    if (effects >= 1) c.noise.enabled = c.quantisation.enabled = true;
+    if (effects == 2) {
+      if (seed > 1) break;
+      c = SimulatorConfig();
+      c.seed = seed;
+    }
+    c.initial_voltage = {kBias, kBias};
+    const auto w0 = std::chrono::steady_clock::now();
+    ExcitationSpec spec = multisine();
+    spec.crest_factor = 0.0;
+    spec.amplitude = 1.0;  // stage_identify's smallest amplitude (4 V with noise: see docs/benchmarks-control.md)
+    spec.periods = 5;
+    spec.transient_periods = 1;
+    SimulatedStage stage(c);
+    const RunRecord rx = simulateOpenLoopRun(stage, spec, 0, {kBias, kBias});
+    const RunRecord ry = simulateOpenLoopRun(stage, spec, 1, {kBias, kBias});
+    NominalPlant nominal;
+    nominal.plant = c.nominal;
+    IdentifiedPlant p;
+    try {
+      p = identifyPlant(estimateRun(rx), estimateRun(ry), FitOptions{}, nominal);
+    } catch (const FitError& e) {
+      std::printf("%-14s     %d  | refused: %.150s...\n", names[effects], int(seed), e.what());
+      continue;
+    }
+    const std::array<TransferFunction, 2> identified{p.direct[0].model, p.direct[1].model};
+    const std::array<AxisTuning, 2> tuned = tunePlant(identified, kTs, TuneOptions{});
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+    const PidParameterSet from_ident{PidParameters::make(tuned[0].gains, kTs), PidParameters::make(tuned[1].gains, kTs)};
+    const PidParameterSet from_nominal = xystage_control::defaultGainSet(c.nominal, kTs, GainDesign{});
+    double mte[2], rms[2];
+    bool accepted[2];
+    for (int which = 0; which < 2; ++which) {
+      SimulatedSession session(c, which == 0 ? from_ident : from_nominal, settings, kBias,
+                               which == 0 ? &identified : nullptr);
+      const auto o = session.move(sine);
+      accepted[which] = o.accepted;
+      if (!o.accepted) std::printf("(%s: move refused: %s)\n", which == 0 ? "identified" : "nominal", o.why_not.c_str());
+      mte[which] = o.result.max_tracking_error[0];
+      rms[which] = o.result.rms_tracking_error[0];
+    }
+    std::printf("%-14s     %d  |              %6.4f %6.4f %6.4f  |        %6.3f %6.3f   |  %9.3g %8.4f  | %9.3g %8.4f   |  %5.2f\n",
+                names[effects], int(seed), stage.truePlant(0).dcGain() * 1e6, identified[0].dcGain() * 1e6,
+                c.nominal[0].dcGain() * 1e6, from_ident[0].gains.kp / 1e6, from_nominal[0].gains.kp / 1e6, mte[0] * 1e9,
+                mte[1] * 1e9, rms[0] * 1e9, rms[1] * 1e9, wall);
+    if (!accepted[0] || !accepted[1]) std::printf("                        (a refused move's figures are 0)\n");
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -151,6 +232,8 @@ int main(int argc, char** argv) {
                 100.0 * (g_sq.gain / linear - 1.0));
   }
   const double t2 = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("\nwall time: part 1 %.1f s, total %.1f s\n", t1, t2);
+  closingTheLoop();
+  const double t3 = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("\nwall time: part 1 %.1f s, part 2 %.1f s, part 3 %.1f s, total %.1f s\n", t1, t2 - t1, t3 - t2, t3);
   return 0;
 }
