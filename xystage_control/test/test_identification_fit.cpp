@@ -184,13 +184,14 @@ TEST(Identification, MultisineRunsOnTheSimulatorMatchItsTruePlantAndCoupling) {
   EXPECT_NEAR(xy, -45.0, kCouplingTolDb);
 }
 
-TEST(Identification, OnTheSimulatorDefaultsASlowPoleIsHeldOffOrRefusedNotWrittenWithAnAbsurdDcGain) {
+TEST(Identification, OnTheSimulatorDefaultsTheDcGainIsHeldAtTheDatasNotAnAbsurdOne) {
   // Given the simulator's DEFAULTS (hysteresis, creep, noise, quantisation; seed 1, rested at 0 V) and
   // stage_identify's settings (1 s after the step to the 5 V bias, multisine 1 Hz-2 kHz, 4 V, 1 s x 5, 1
   // transient), When Gxx and Gyy are fitted, Then no fit has a pole below the floor (0.2 x the lowest fitted
   // angular frequency: the free fit put one at ~1e-8 rad/s and a DC gain of ~1e8 um/V): Gxx's DC gain is held at the
   // data's low-frequency asymptote, within 10 % of the true linear plant's, every pole in the LHP above the floor;
-  // Gyy (hysteresis lag on flat lowest lines) still wants a pole at the origin and is refused, naming it.
+  // Gyy (hysteresis lag on flat lowest lines) still wants a pole at the origin: its DC gain is held too (within
+  // 10 % of the true one), and the fit says so with a warning.
   constexpr double kDcTolFraction = 0.10;
   xystage_driver::SimulatorConfig d;
   d.seed = 1;
@@ -220,13 +221,14 @@ TEST(Identification, OnTheSimulatorDefaultsASlowPoleIsHeldOffOrRefusedNotWritten
   }
   std::printf("Gxx on defaults: DC %.4f um/V (true linear %.4f), %s\n", x.model.dcGain() * 1e6, true_dc * 1e6,
               x.summary.c_str());
-  try {
-    const FitResult y = fitTransferFunction(p.frequency, p.g[1][1], p.coherence[1][1], o);
-    ADD_FAILURE() << "Gyy on defaults was expected to be refused, got " << y.summary;
-  } catch (const FitError& e) {
-    EXPECT_NE(std::string(e.what()).find("slowest pole"), std::string::npos) << e.what();
-    std::printf("Gyy on defaults refused: %s\n", e.what());
-  }
+  const FitResult y = fitTransferFunction(p.frequency, p.g[1][1], p.coherence[1][1], o);
+  const double true_dc_y = stage.truePlant(1).dcGain();
+  EXPECT_NEAR(y.model.dcGain(), true_dc_y, kDcTolFraction * true_dc_y);
+  EXPECT_TRUE(y.slow_pole_warning) << y.summary;
+  EXPECT_NE(y.summary.find("WARNING: the slowest pole"), std::string::npos) << y.summary;
+  for (std::complex<double> pole : y.poles) EXPECT_LT(pole.real(), 0.0);
+  std::printf("Gyy on defaults: DC %.4f um/V (true linear %.4f), %s\n", y.model.dcGain() * 1e6, true_dc_y * 1e6,
+              y.summary.c_str());
 }
 
 TEST(Identification, NoiseLowersTheCoherenceOfTheWeakCrossChannelFirst) {

@@ -425,11 +425,17 @@ FitResult fitTransferFunction(const std::vector<double>& frequency, const std::v
                    "asymptote: " + e.what());
   }
   if (slowestPoleMagnitude(held) < floor) {
-    char text[200];
-    std::snprintf(text, sizeof(text), "; refitted with the DC gain held at %.4g um/V, the slowest pole is still %.3g "
-                  "rad/s: excite lower (f_min), identify at a larger amplitude or try other orders (--order)",
-                  anchor * 1e6, slowestPoleMagnitude(held));
-    throw FitError(std::string("fit: ") + why + text);
+    // Kept, not refused (its DC gain is the data's, not 1e7 um/V), but said loudly: the slow pole sits with a zero
+    // next to it (a near-cancelling pair below the band, how a rational model follows the hysteresis lag).
+    char text[320];
+    std::snprintf(text, sizeof(text), "; DC gain held at the data's low-frequency asymptote %.4f um/V; WARNING: the "
+                  "slowest pole is still %.3g rad/s, below the data: excite lower (f_min), identify at a larger "
+                  "amplitude or try other orders (--order)", anchor * 1e6, slowestPoleMagnitude(held));
+    held.dc_anchor = anchor;
+    held.slow_pole_warning = true;
+    held.dc_note = std::string(why) + text;
+    held.summary += text;
+    return held;
   }
   held.dc_anchor = anchor;
   char text[120];

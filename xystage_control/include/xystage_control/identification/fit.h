@@ -45,7 +45,8 @@ struct FitOptions {
   /// A pole slower than this fraction of the lowest fitted angular frequency is not determined by the data (on the
   /// simulator's defaults the hysteresis and the creep bend the lowest lines and the free fit puts a pole near the
   /// origin, DC gain ~1e7 um/V): the fit is then redone with its DC gain held at the data's low-frequency asymptote
-  /// (the DC gain of a first-order model of the lowest decade), and refused if a pole is still below. 0: no check.
+  /// (the DC gain of a first-order model of the lowest decade); if a pole is still below, that fit is kept with
+  /// FitResult::slow_pole_warning and a WARNING in its summary. 0: no check.
   double min_pole_fraction = 0.2;
 };
 
@@ -63,12 +64,13 @@ struct FitResult {
   int refine_iterations = 0;           ///< sampled-domain refinement steps taken
   double dc_anchor = 0.0;              ///< m/V, the DC gain the fit was held at (0: free fit)
   std::string dc_note;                 ///< why it was held (empty: free fit)
+  bool slow_pole_warning = false;      ///< held, and a pole is still below min_pole_fraction x the lowest frequency
   std::string summary;                 ///< "order 3/4, 12 SK iterations, stable (slowest pole -12.7 rad/s), proper"
 };
 
 /// Fits `response` (m/V at `frequency` Hz, raw from the sampled loop) with `coherence` (0..1, same length).
 /// A pole below min_pole_fraction x the lowest fitted angular frequency: refit with the DC gain held (see
-/// FitOptions::min_pole_fraction), FitError naming the pole when that does not help either.
+/// FitOptions::min_pole_fraction), kept with a warning when that does not help either.
 /// Throws FitError when fewer points than unknowns have enough coherence, or the fit has a pole with Re >= 0
 /// (unstable) or is improper (numerator_order > denominator_order) or not finite; std::invalid_argument for
 /// mismatched lengths or orders < 0.
