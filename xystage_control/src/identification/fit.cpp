@@ -1,3 +1,5 @@
+// Over 400 lines: the SK fit, its sampled-domain refinement and the slow-pole rule share their state and
+// helpers (one fit, three stages); split only if a second fitting method joins.
 #include "xystage_control/identification/fit.h"
 
 #include <algorithm>
