@@ -31,10 +31,6 @@ std::shared_ptr<PreparedTrajectory> refuse(std::string* why_not, const std::stri
   return nullptr;
 }
 
-std::size_t samplesFor(double seconds, double ts) {
-  return static_cast<std::size_t>(std::llround(seconds / ts));
-}
-
 }  // namespace
 
 identification::ExcitationSpec excitationSpec(const TrajectoryRequest& r, const TrajectorySettings& s) {
@@ -229,21 +225,12 @@ std::shared_ptr<PreparedTrajectory> buildIdentification(const TrajectoryRequest&
   }
 
   // ---- the smooth approach from where the stage is, as every shape's ----
-  double distance = 0.0;
-  for (int a = 0; a < 2; ++a) {
-    if (t->moving[a]) distance = std::max(distance, std::abs(t->first_point[a] - from[a]));
-  }
-  const double approach_time =
-      r.approach_time > 0.0 ? r.approach_time : std::max(s.min_approach_time, distance / s.approach_speed);
-  t->approach_samples = samplesFor(approach_time, ts);
-  if ((t->approach_samples + proper) * ts > s.max_duration) {
+  const std::size_t approach = approachSamples(*t, r, s, from);
+  if ((approach + proper) * ts > s.max_duration) {
     return refuse(why_not, format2("approach, rest and excitation would last %g s, above max_duration %g s",
-                                   (t->approach_samples + proper) * ts, s.max_duration));
+                                   (approach + proper) * ts, s.max_duration));
   }
-  t->approach_blend.resize(t->approach_samples);
-  for (std::size_t k = 0; k < t->approach_samples; ++k) {
-    t->approach_blend[k] = smoothStep(static_cast<double>(k + 1) / t->approach_samples);
-  }
+  fillApproach(t.get(), approach);
   t->description = std::string("IDENTIFY ") + identification::excitationKindName(spec.kind) + " axis=" +
                    kAxisName[e] + (open_loop ? " open loop" : " closed loop") +
                    " samples=" + std::to_string(t->totalSamples());

@@ -24,10 +24,6 @@ std::nullptr_t refuse(std::string* why_not, PathRefusal* refusal, PathRefusal ki
   return nullptr;
 }
 
-std::size_t samplesFor(double seconds, double ts) {
-  return static_cast<std::size_t>(std::llround(seconds / ts));
-}
-
 std::string capText(const TrajectorySettings& s) {
   const std::size_t cap = samplesFor(s.max_duration, s.sample_period);
   return "the cap of " + std::to_string(cap) + " samples (max_duration " + format("%g s", s.max_duration) +
@@ -281,21 +277,13 @@ std::shared_ptr<PreparedTrajectory> finishSampledPath(const TrajectorySettings& 
   t->settling_samples = pre + samplesFor(r.path_settling_time, ts);
   t->trailing_samples = post;
   // The smooth approach from where the stage is (as TrajectoryBuilder::build's).
-  double distance = 0.0;
-  for (int a = 0; a < 2; ++a) {
-    if (t->moving[a]) distance = std::max(distance, std::abs(t->first_point[a] - from[a]));
-  }
-  const double approach_time =
-      r.approach_time > 0.0 ? r.approach_time : std::max(s.min_approach_time, distance / s.approach_speed);
-  t->approach_samples = samplesFor(approach_time, ts);
-  if (t->approach_samples + pre + n + post > cap) {
+  const std::size_t approach = approachSamples(*t, r, s, from);
+  if (approach + pre + n + post > cap) {
     return refuse(why_not, refusal, PathRefusal::kLength,
-                  format("approach (%g s) and path together pass ", approach_time) + capText(s) + " at " +
-                      path.where(cap > t->approach_samples + pre + post ? cap - t->approach_samples - pre - post : 0));
+                  format("approach (%g s) and path together pass ", approach * ts) + capText(s) + " at " +
+                      path.where(cap > approach + pre + post ? cap - approach - pre - post : 0));
   }
-  t->approach_blend.resize(t->approach_samples);
-  for (std::size_t k = 0; k < t->approach_samples; ++k)
-    t->approach_blend[k] = smoothStep(static_cast<double>(k + 1) / t->approach_samples);
+  fillApproach(t.get(), approach);
   t->description = std::string(shapeName(t->shape)) + " axes=" + std::to_string(r.axes) +
                    " mode=" + std::to_string(r.mode) + " samples=" + std::to_string(t->totalSamples());
   return t;

@@ -30,14 +30,34 @@ bool fail(std::string* why_not, const std::string& reason) {
   return false;
 }
 
-std::size_t samplesFor(double seconds, double ts) {
-  return static_cast<std::size_t>(std::llround(seconds / ts));
-}
-
 }  // namespace
 
 double smoothStep(double s) {
   return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+}
+
+std::size_t samplesFor(double seconds, double ts) {
+  return static_cast<std::size_t>(std::llround(seconds / ts));
+}
+
+std::size_t approachSamples(const PreparedTrajectory& move, const TrajectoryRequest& request,
+                            const TrajectorySettings& settings, const AxisArray& from) {
+  double distance = 0.0;
+  for (int a = 0; a < 2; ++a) {
+    if (move.moving[a]) distance = std::max(distance, std::abs(move.first_point[a] - from[a]));
+  }
+  const double time = request.approach_time > 0.0
+                          ? request.approach_time
+                          : std::max(settings.min_approach_time, distance / settings.approach_speed);
+  return samplesFor(time, settings.sample_period);
+}
+
+void fillApproach(PreparedTrajectory* move, std::size_t samples, bool hold_in_place) {
+  move->approach_samples = samples;
+  move->approach_blend.resize(samples);
+  for (std::size_t k = 0; k < samples; ++k) {
+    move->approach_blend[k] = hold_in_place ? 0.0 : smoothStep(static_cast<double>(k + 1) / samples);
+  }
 }
 
 const char* shapeName(Shape shape) {
@@ -371,24 +391,16 @@ std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryReq
     }
   }
 
-  // ---- the smooth approach from where the stage is ----
-  double distance = 0.0;
-  for (int a = 0; a < 2; ++a) {
-    if (t->moving[a] && !approach_is_hold) distance = std::max(distance, std::abs(t->first_point[a] - from[a]));
-  }
-  double approach_time =
-      r.approach_time > 0.0 ? r.approach_time : std::max(s.min_approach_time, distance / s.approach_speed);
-  if (approach_is_hold) approach_time = r.approach_time > 0.0 ? r.approach_time : s.step_pre_hold;
-  t->approach_samples = samplesFor(approach_time, ts);
-  if ((t->approach_samples + proper) * ts > s.max_duration) {
-    fail(why_not, format("approach and trajectory would last %g s", (t->approach_samples + proper) * ts) +
+  // ---- the smooth approach from where the stage is (a STEP only holds where it is first) ----
+  const std::size_t approach =
+      approach_is_hold ? samplesFor(r.approach_time > 0.0 ? r.approach_time : s.step_pre_hold, ts)
+                       : approachSamples(*t, r, s, from);
+  if ((approach + proper) * ts > s.max_duration) {
+    fail(why_not, format("approach and trajectory would last %g s", (approach + proper) * ts) +
                       format(", above max_duration %g s", s.max_duration));
     return nullptr;
   }
-  t->approach_blend.resize(t->approach_samples);
-  for (std::size_t k = 0; k < t->approach_samples; ++k) {
-    t->approach_blend[k] = approach_is_hold ? 0.0 : smoothStep(static_cast<double>(k + 1) / t->approach_samples);
-  }
+  fillApproach(t.get(), approach, approach_is_hold);
   t->description = std::string(shapeName(shape)) + " axes=" + std::to_string(r.axes) +
                    " mode=" + std::to_string(r.mode) + " samples=" + std::to_string(t->totalSamples());
   return t;

@@ -159,6 +159,17 @@ struct PreparedTrajectory {
 /// Quintic smooth step 0..1 over s = 0..1, zero velocity and acceleration at both ends: every move's approach.
 double smoothStep(double s);
 
+/// Samples of `seconds` at the sample period `ts`, rounded.
+std::size_t samplesFor(double seconds, double ts);
+
+/// The smooth approach every move starts with, shared by all builders: its length in samples, from
+/// `request.approach_time`, or max(min_approach_time, the largest distance a moving axis has from `from` to
+/// `move.first_point` / approach_speed). A builder checks the total against its cap, then fills the blend.
+std::size_t approachSamples(const PreparedTrajectory& move, const TrajectoryRequest& request,
+                            const TrajectorySettings& settings, const AxisArray& from);
+/// Sets move->approach_samples and the quintic blend over them (all 0 when `hold_in_place`: a STEP's pre-hold).
+void fillApproach(PreparedTrajectory* move, std::size_t samples, bool hold_in_place = false);
+
 /// A hold command: the loop keeps the reference it has, in `mode`.
 std::shared_ptr<PreparedTrajectory> makeHold(ControllerMode mode, const AxisArray& dc_gain);
 
