@@ -83,6 +83,7 @@ TEST(SanathananKoernerFit, RecoversTheContinuousPlantFromItsZohSampledResponse) 
   EXPECT_LT(ph, kContinuousTolDeg);
   EXPECT_LT(fit.max_magnitude_error, kSampledTolPct);  // against the corrected data: the sampled-domain residual
   EXPECT_NEAR(fit.model.dcGain(), truth.dcGain(), 1e-4 * truth.dcGain());
+  EXPECT_FALSE(fit.quality_warning) << fit.summary;
   // Without the correction the fit absorbs the half-sample hold delay: 18 deg at 2 kHz.
   o.zoh_correction = false;
   const auto [mag_raw, ph_raw] = errorAgainst(fitTransferFunction(f, h, coherence, o).model, truth);
@@ -97,6 +98,22 @@ TEST(SanathananKoernerFit, RecoversTheContinuousPlantFromItsZohSampledResponse) 
   EXPECT_GT(mag_half, 0.5);
   std::printf("ZOH handling, max error 1 Hz-2 kHz: exact %.2g %% %.2g deg | half-sample delay only %.3g %% %.3g deg | "
               "none %.3g %% %.3g deg\n", mag, ph, mag_half, ph_half, mag_raw, ph_raw);
+}
+
+TEST(SanathananKoernerFit, AFitThatMissesTheDataIsKeptWithAWarning) {
+  // Given Eq. (37)'s response with a +-30 % ripple over frequency (what no 3/4 model follows: a stand-in for the
+  // hysteresis' distortion of the lines), When fitted, Then the fit is kept but flagged with a WARNING naming its
+  // max error, above the 10 % threshold.
+  const TransferFunction truth = gxx();
+  const std::vector<double> f = logGrid(1.0, 2000.0, 80);
+  std::vector<std::complex<double>> h;
+  for (std::size_t i = 0; i < f.size(); ++i) h.push_back(truth.frequencyResponse(f[i]) * (1.0 + 0.3 * std::sin(0.9 * i)));
+  FitOptions o;
+  o.zoh_correction = false;
+  const FitResult fit = fitTransferFunction(f, h, std::vector<double>(f.size(), 1.0), o);
+  EXPECT_TRUE(fit.quality_warning);
+  EXPECT_GT(fit.max_magnitude_error, o.warn_magnitude_error);
+  EXPECT_NE(fit.summary.find("WARNING: the fit misses the data by up to"), std::string::npos) << fit.summary;
 }
 
 TEST(SanathananKoernerFit, RefusesAnUnstableOrImproperFit) {
@@ -182,6 +199,49 @@ TEST(Identification, MultisineRunsOnTheSimulatorMatchItsTruePlantAndCoupling) {
   const double xy = couplingLevelDb(p.g[0][1], p.g[1][1], p.coherence[0][1], 0.9);
   EXPECT_NEAR(yx, -50.0, kCouplingTolDb);
   EXPECT_NEAR(xy, -45.0, kCouplingTolDb);
+}
+
+TEST(Identification, AnUnstableNearCancellingPairFromNoiseIsReflectedAndTheFitStaysAccurate) {
+  // Given the simulator with seeded mismatch (seed 2), sensor noise and quantisation, When a 4 V multisine
+  // (1 Hz - 2 kHz, 1 s x 5, 1 transient: stage_identify's largest amplitude) is fitted 3/4, Then SK alone puts a
+  // near-cancelling pair in the right half-plane (this case was refused with "unstable: pole at 1.07+3944j rad/s"
+  // before the reflection), and the kept fit is stable with its DC gain within kDcTolPct and its response within
+  // kMagTolPct / kPhaseTolDeg of the TRUE plant up to 1 kHz.
+  constexpr double kDcTolPct = 0.5, kMagTolPct = 2.0, kPhaseTolDeg = 2.0;
+  xystage_driver::SimulatorConfig c = mismatchOnly(2);
+  c.noise.enabled = c.quantisation.enabled = true;
+  c.initial_voltage = {5.0, 5.0};
+  xystage_driver::SimulatedStage stage(c);
+  ExcitationSpec spec;
+  spec.kind = ExcitationKind::kMultisine;
+  spec.amplitude = 4.0;
+  spec.f_min = 1.0;
+  spec.f_max = 2000.0;
+  spec.period = 1.0;
+  spec.periods = 5;
+  spec.transient_periods = 1;
+  const RunResponse rx = estimateRun(simulateOpenLoopRun(stage, spec, 0, {5.0, 5.0}));
+  const RunResponse ry = estimateRun(simulateOpenLoopRun(stage, spec, 1, {5.0, 5.0}));
+  const PlantResponse p = combineRuns(rx, ry);
+  int reflected = 0;
+  for (int a = 0; a < 2; ++a) {
+    const FitResult fit = fitTransferFunction(p.frequency, p.g[a][a], p.coherence[a][a]);
+    reflected += fit.reflected_poles;
+    for (auto pole : fit.poles) EXPECT_LT(pole.real(), 0.0) << "axis " << a;
+    const TransferFunction truth = stage.truePlant(a);
+    EXPECT_NEAR(fit.model.dcGain() / truth.dcGain(), 1.0, kDcTolPct / 100.0) << "axis " << a;
+    double mag = 0.0, ph = 0.0;
+    for (double f : logGrid(1.0, 1000.0, 300)) {
+      const std::complex<double> r = fit.model.frequencyResponse(f) / truth.frequencyResponse(f);
+      mag = std::max(mag, 100.0 * std::abs(std::abs(r) - 1.0));
+      ph = std::max(ph, std::abs(std::arg(r)) * kRadToDeg);
+    }
+    EXPECT_LT(mag, kMagTolPct) << "axis " << a;
+    EXPECT_LT(ph, kPhaseTolDeg) << "axis " << a;
+    std::printf("axis %d: %d pole(s) reflected; vs true plant 1 Hz-1 kHz %.3g %% %.3g deg (%s)\n", a,
+                fit.reflected_poles, mag, ph, fit.summary.c_str());
+  }
+  EXPECT_GE(reflected, 1) << "the case no longer exercises the reflection: pick another seed";
 }
 
 TEST(Identification, OnTheSimulatorDefaultsTheDcGainIsHeldAtTheDatasNotAnAbsurdOne) {

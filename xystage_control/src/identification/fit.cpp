@@ -23,6 +23,14 @@ constexpr double kMaxCoherenceWeight = 1e4;
 // refinement has flat directions; the ridge keeps it at the candidate nearest to the SK fit along them.
 constexpr double kRefinePenalty = 1e-4;  // gamma^2 / (1 - gamma^2) capped: noise-free points weigh alike
 
+// A pole this close to the imaginary axis (damping ratio -Re p / |p| below it) counts as unstable: an undamped
+// resonance is no plant model (seen on the simulator's defaults: a pair at Re -3e-11 rad/s, 67 % error), and a
+// real piezo stage's lightest mode is damped ~1e-2.
+constexpr double kMinDampingRatio = 1e-4;
+
+bool damped(Complex p) { return p.real() < -kMinDampingRatio * std::abs(p); }
+constexpr double kReflectedDampingRatio = 0.05;
+
 /// Coefficients in the normalised variable sigma = s / w0: b (b_0 first), a (a_0 first, monic s^n left out).
 struct ScaledModel {
   Eigen::VectorXd b, a;
@@ -98,6 +106,80 @@ ScaledModel sanathananKoerner(const std::vector<Complex>& s, const std::vector<C
   return model;
 }
 
+/// Moves the SK poles that are unstable or undamped (damping ratio below kMinDampingRatio) into the left half-plane,
+/// mirrored (p -> -conj p) and damped at least kReflectedDampingRatio, and refits the numerator for that
+/// denominator (linear least squares, same weights). Why: with sensor noise and a band that barely sees the 10 kHz
+/// pair, SK sometimes spends that pair on a near-cancelling pole-zero pair inside the band, next to the axis on
+/// either side (seen: 1.07+3944j and -0.27+3907j rad/s); the numerator refit moves its zeros along. Data of a really
+/// unstable plant are not fitted this way: the change is kept only when its weighted squared error is at most
+/// kReflectionCostRatio x the unchanged fit's (for the spurious pair both fit alike; an unstable resonance's mirror
+/// misses its phase by up to 180 deg). Returns the number of poles moved (0: the model is unchanged, including when
+/// the change was not kept).
+int reflectUnstablePoles(ScaledModel* model, const std::vector<Complex>& s, const std::vector<Complex>& h,
+                         const std::vector<double>& w, int m, int n, double dc) {
+  constexpr double kReflectionCostRatio = 4.0;
+  auto cost = [&](const ScaledModel& x) {
+    double c = 0.0;
+    for (std::size_t i = 0; i < s.size(); ++i) c += std::norm(w[i] * (x.num(s[i]) / x.den(s[i]) - h[i]));
+    return c;
+  };
+  const ScaledModel original = *model;
+  std::vector<double> coefficients(n + 1);  // highest power first, monic
+  coefficients[0] = 1.0;
+  for (int l = 0; l < n; ++l) coefficients[n - l] = model->a[l];
+  std::vector<Complex> roots = polynomialRoots(coefficients);
+  int reflected = 0;
+  for (Complex& r : roots)
+    if (!damped(r)) {
+      // Mirrored, and damped at least kReflectedDampingRatio: the spurious pair sits next to the axis (ratio ~1e-4),
+      // where its mirror would still be refused as undamped; the numerator refit moves its zeros along.
+      r = Complex(-std::max(std::abs(r.real()), kReflectedDampingRatio * std::abs(r)), r.imag());
+      ++reflected;
+    }
+  if (reflected == 0) return 0;
+  std::vector<Complex> poly{Complex(1, 0)};  // highest power first
+  for (Complex r : roots) {
+    std::vector<Complex> next(poly.size() + 1, Complex(0, 0));
+    for (std::size_t i = 0; i < poly.size(); ++i) {
+      next[i] += poly[i];
+      next[i + 1] -= poly[i] * r;
+    }
+    poly.swap(next);
+  }
+  for (int l = 0; l < n; ++l) model->a[l] = poly[n - l].real();
+  // Numerator for this denominator: minimise sum w_i^2 |N(s_i) - h_i D(s_i)|^2 / |D(s_i)|^2 (b_0 = dc a_0 when held).
+  const bool tied = dc > 0.0;
+  const int p = static_cast<int>(s.size());
+  const int first = tied ? 1 : 0;
+  Eigen::MatrixXd A(2 * p, m + 1 - first);
+  Eigen::VectorXd rhs(2 * p);
+  for (int i = 0; i < p; ++i) {
+    const Complex d = model->den(s[i]);
+    const double wi = w[i] / std::abs(d);
+    Complex sp(1, 0);
+    for (int j = 0; j <= m; ++j, sp *= s[i])
+      if (j >= first) {
+        A(2 * i, j - first) = wi * sp.real();
+        A(2 * i + 1, j - first) = wi * sp.imag();
+      }
+    const Complex target = wi * (h[i] * d - (tied ? Complex(dc * model->a[0], 0) : Complex(0, 0)));
+    rhs(2 * i) = target.real();
+    rhs(2 * i + 1) = target.imag();
+  }
+  Eigen::VectorXd scale = A.colwise().norm().transpose();
+  for (int c = 0; c < A.cols(); ++c)
+    if (scale[c] > 0.0) A.col(c) /= scale[c];
+    else scale[c] = 1.0;
+  const Eigen::VectorXd theta = A.colPivHouseholderQr().solve(rhs).cwiseQuotient(scale);
+  if (tied) model->b[0] = dc * model->a[0];
+  for (int j = first; j <= m; ++j) model->b[j] = theta[j - first];
+  if (!(cost(*model) <= kReflectionCostRatio * cost(original))) {
+    *model = original;  // the data want the unstable pole: the caller refuses the fit and names it
+    return 0;
+  }
+  return reflected;
+}
+
 double wrapDeg(double deg) {
   while (deg > 180.0) deg -= 360.0;
   while (deg <= -180.0) deg += 360.0;
@@ -123,7 +205,7 @@ struct Refinement {
 
 bool isStable(const std::vector<double>& den) {
   for (Complex p : polynomialRoots(den))
-    if (!(p.real() < 0.0)) return false;
+    if (!damped(p)) return false;
   return true;
 }
 
@@ -293,8 +375,8 @@ FitResult fitOnce(const std::vector<double>& frequency, const std::vector<Comple
       const double cw = g2 >= 1.0 ? kMaxCoherenceWeight : std::min(kMaxCoherenceWeight, g2 / (1.0 - g2));
       w.push_back(std::sqrt(cw) / std::abs(hc));
     }
-    const ScaledModel sm = sanathananKoerner(s, h, w, m, n, o.iterations, o.tolerance, dc_gain / h0,
-                                             &r.sk_iterations);
+    ScaledModel sm = sanathananKoerner(s, h, w, m, n, o.iterations, o.tolerance, dc_gain / h0, &r.sk_iterations);
+    r.reflected_poles += reflectUnstablePoles(&sm, s, h, w, m, n, dc_gain / h0);
     // Back to s: num_j = h0 b_j w0^(n-j), den_l = a_l w0^(n-l), highest power first.
     num.assign(m + 1, 0.0);
     den.assign(n + 1, 0.0);
@@ -307,9 +389,10 @@ FitResult fitOnce(const std::vector<double>& frequency, const std::vector<Comple
       if (!std::isfinite(c)) throw FitError("fit: a denominator coefficient is not finite (ill-conditioned data)");
     r.poles = polynomialRoots(den);
     for (Complex p : r.poles)
-      if (!(p.real() < 0.0))
+      if (!damped(p))
         throw FitError("fit of order " + std::to_string(m) + "/" + std::to_string(n) + " is unstable: pole at " +
-                       formatRoot(p) + "; try other orders (--order), a narrower band or more periods");
+                       formatRoot(p) + (p.real() < 0.0 ? " (damping ratio below 1e-4)" : "") +
+                       "; try other orders (--order), a narrower band or more periods");
     r.model = xystage_driver::TransferFunction(num, den);
     if (!o.zoh_correction) break;
     if (pass + 1 == passes) {
@@ -360,6 +443,8 @@ FitResult fitOnce(const std::vector<double>& frequency, const std::vector<Comple
                 "(slowest pole real part %.4g rad/s), proper, %zu of %zu points fitted", m, n, r.sk_iterations,
                 r.refine_iterations, slowest, idx.size(), frequency.size());
   r.summary = text;
+  if (r.reflected_poles > 0)
+    r.summary += "; " + std::to_string(r.reflected_poles) + " unstable or undamped SK pole(s) moved into the left half-plane";
   return r;
 }
 
@@ -402,7 +487,27 @@ double slowestPoleMagnitude(const FitResult& r) {
 
 }  // namespace
 
+namespace {
+FitResult fitWithSlowPoleRule(const std::vector<double>& frequency, const std::vector<Complex>& response,
+                              const std::vector<double>& coherence, const FitOptions& o);
+}  // namespace
+
 FitResult fitTransferFunction(const std::vector<double>& frequency, const std::vector<Complex>& response,
+                              const std::vector<double>& coherence, const FitOptions& o) {
+  FitResult r = fitWithSlowPoleRule(frequency, response, coherence, o);
+  if (r.max_magnitude_error > o.warn_magnitude_error || r.max_phase_error > o.warn_phase_error) {
+    char text[320];
+    std::snprintf(text, sizeof(text), "; WARNING: the fit misses the data by up to %.3g %% / %.3g deg between %g and "
+                  "%g Hz: the stage is not linear at this amplitude (hysteresis: see the gain per amplitude) or the "
+                  "orders are too low (--order)", r.max_magnitude_error, r.max_phase_error, o.report_min, o.report_max);
+    r.summary += text;
+    r.quality_warning = true;
+  }
+  return r;
+}
+
+namespace {
+FitResult fitWithSlowPoleRule(const std::vector<double>& frequency, const std::vector<Complex>& response,
                               const std::vector<double>& coherence, const FitOptions& o) {
   FitResult r = fitOnce(frequency, response, coherence, o, 0.0);
   if (!(o.min_pole_fraction > 0.0)) return r;
@@ -446,5 +551,6 @@ FitResult fitTransferFunction(const std::vector<double>& frequency, const std::v
   held.summary += text;
   return held;
 }
+}  // namespace
 
 }  // namespace xystage_control::identification

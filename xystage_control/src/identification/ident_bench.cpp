@@ -51,12 +51,12 @@ Error compare(const TransferFunction& fit, const TransferFunction& truth, bool s
   return e;
 }
 
-ExcitationSpec multisine() {
+ExcitationSpec multisine(double f_max = 2000.0) {
   ExcitationSpec s;
   s.kind = ExcitationKind::kMultisine;
   s.amplitude = 1.0;
   s.f_min = 1.0;
-  s.f_max = 2000.0;
+  s.f_max = f_max;
   s.period = 1.0;
   s.periods = 4;
   s.transient_periods = 2;
@@ -93,8 +93,8 @@ void closingTheLoop() {
   const xystage_control::ExperimentTable table =
       xystage_control::ExperimentTable::load(xystage_control::defaultExperimentsFile());
   const xystage_control::TrajectoryRequest& sine = table.at("table6_sine_10hz_ffb").request;
-  std::printf("\n3. closing the loop: effects off except seeded mismatch; identify (multisine 1 Hz-2 kHz, 1 V peak,\n"
-              "   1 s x 5, 1 transient, 5 V bias, stage_identify's settings) -> fit 3/4 -> gains (defaultGainSet,\n"
+  std::printf("\n3. closing the loop: identify (multisine, 1 s x 5, 1 transient, 5 V bias, the amplitude and band of\n"
+              "   each block) -> fit 3/4 -> gains (defaultGainSet,\n"
               "   crossover %.0f Hz, phase margin %.0f deg) and feedforward (InverseModel) from the IDENTIFIED plant vs\n"
               "   from the nominal (config/plant.yaml); %s: %.0f Hz %.0f um p-p FF+FB on X (Table VI)\n\n",
               GainDesign{}.crossover_frequency, GainDesign{}.phase_margin, "table6_sine_10hz_ffb", sine.frequency,
@@ -102,6 +102,21 @@ void closingTheLoop() {
   std::printf("effects           seed | DC gain X um/V: true  ident  nominal | kp X V/um: ident nominal | MTE nm: ident"
               "  nominal | RMSTE nm: ident  nominal | identify+fit+tune s\n");
   const xystage_control::TrajectorySettings settings;
+  struct Setting {
+    double amplitude, f_max;
+  };
+  // stage_identify's defaults (its smallest amplitude), and its largest amplitude over the wide band.
+  for (const Setting setting : {Setting{1.0, 2000.0}, Setting{4.0, 2000.0}, Setting{1.0, 8000.0}}) {
+  {
+    ExcitationSpec spec = multisine(setting.f_max);
+    spec.crest_factor = 0.0;
+    spec.amplitude = setting.amplitude;
+    const Excitation e = generateExcitation(spec);
+    double step = 0.0;
+    for (std::size_t k = 1; k < e.samples.size(); ++k) step = std::max(step, std::abs(e.samples[k] - e.samples[k - 1]));
+    std::printf("-- identification: %.0f V peak, 1 Hz - %.0f Hz (largest step %.3f V/sample; the goal's limit:\n"
+                "   trajectory/max_command_step, 1 V)\n", setting.amplitude, setting.f_max, step);
+  }
   for (int effects = 0; effects < 3; ++effects)
   for (std::uint64_t seed : {1, 2, 3}) {
     const char* const names[3] = {"mismatch", "+noise,quant.", "defaults"};
@@ -116,9 +131,9 @@ void closingTheLoop() {
     }
     c.initial_voltage = {kBias, kBias};
     const auto w0 = std::chrono::steady_clock::now();
-    ExcitationSpec spec = multisine();
+    ExcitationSpec spec = multisine(setting.f_max);
     spec.crest_factor = 0.0;
-    spec.amplitude = 1.0;  // stage_identify's smallest amplitude (4 V with noise: see docs/benchmarks-control.md)
+    spec.amplitude = setting.amplitude;
     spec.periods = 5;
     spec.transient_periods = 1;
     SimulatedStage stage(c);
@@ -155,6 +170,7 @@ void closingTheLoop() {
                 mte[1] * 1e9, rms[0] * 1e9, rms[1] * 1e9, wall);
     if (!accepted[0] || !accepted[1]) std::printf("                        (a refused move's figures are 0)\n");
   }
+  }
 }
 
 }  // namespace
@@ -169,20 +185,27 @@ int main(int argc, char** argv) {
     }
   }
   const auto t0 = std::chrono::steady_clock::now();
-  std::printf("1. linear plant (effects off except seeded mismatch and cross-coupling), multisine 1 Hz-2 kHz, 1 V peak,\n"
-              "   1 s period x 4 (2 transient), bias 5 V; errors of the continuous fit vs SimulatedStage::truePlant and\n"
-              "   of its ZOH discretisation vs the true plant's, max over 1 Hz - 2 kHz\n\n");
-  std::printf("seed | axis | fit vs true G(jw): mag %%  phase deg | sampled G(z): mag %%  phase deg | coupling dB (true)\n");
-  for (std::uint64_t seed : {1, 2, 3}) {
+  std::printf("1. linear plant (effects off except seeded mismatch and cross-coupling), multisine 1 Hz - f_max, 1 V\n"
+              "   peak, 1 s period x 4 (2 transient), bias 5 V; errors of the continuous fit vs SimulatedStage::truePlant\n"
+              "   and of its ZOH discretisation vs the true plant's, max over 1 Hz - 2 kHz. f_max 2 kHz: the band of\n"
+              "   the metric only; f_max 8 kHz: the wide band that places the pair near the Nyquist frequency\n\n");
+  std::printf("f_max Hz | largest step V/sample | seed | axis | fit vs true G(jw): mag %%  phase deg | sampled G(z): mag %%  phase deg | coupling dB (true)\n");
+  for (double f_max : {2000.0, 8000.0}) {
+  double step = 0.0;
+  {
+    const Excitation e = generateExcitation(multisine(f_max));
+    for (std::size_t k = 1; k < e.samples.size(); ++k) step = std::max(step, std::abs(e.samples[k] - e.samples[k - 1]));
+  }
+  for (std::uint64_t seed : {1, 2, 3, 4, 5}) {
     SimulatorConfig c = SimulatorConfig::ideal();
     c.seed = seed;
     c.mismatch.enabled = true;
     c.cross_coupling.enabled = true;
     c.initial_voltage = {kBias, kBias};
     SimulatedStage stage(c);
-    const RunRecord rx = simulateOpenLoopRun(stage, multisine(), 0, {kBias, kBias});
-    const RunRecord ry = simulateOpenLoopRun(stage, multisine(), 1, {kBias, kBias});
-    if (!write_dir.empty() && seed == 1) {
+    const RunRecord rx = simulateOpenLoopRun(stage, multisine(f_max), 0, {kBias, kBias});
+    const RunRecord ry = simulateOpenLoopRun(stage, multisine(f_max), 1, {kBias, kBias});
+    if (!write_dir.empty() && seed == 1 && f_max == 2000.0) {
       writeRunFiles(rx, write_dir + "/run_x");
       writeRunFiles(ry, write_dir + "/run_y");
     }
@@ -194,10 +217,11 @@ int main(int argc, char** argv) {
       const Error samp = compare(p.direct[a].model, stage.truePlant(a), true);
       const double level = a == 0 ? p.yx_db : p.xy_db;
       const double truth = 20.0 * std::log10(a == 0 ? k[1] : k[0]);
-      std::printf("  %d  |  %s   |            %6.3f      %6.3f |            %7.4f   %7.4f | %s %7.3f (%6.2f)\n",
-                  int(seed), a == 0 ? "x" : "y", cont.mag, cont.phase, samp.mag, samp.phase, a == 0 ? "yx" : "xy",
+      std::printf("  %5.0f  |        %6.3f         |  %d   |  %s   |            %6.3f      %6.3f |            %7.4f   %7.4f | %s %7.3f (%6.2f)\n",
+                  f_max, step, int(seed), a == 0 ? "x" : "y", cont.mag, cont.phase, samp.mag, samp.phase, a == 0 ? "yx" : "xy",
                   level, truth);
     }
+  }
   }
   const double t1 = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 

@@ -48,6 +48,10 @@ struct FitOptions {
   /// (the DC gain of a first-order model of the lowest decade); if a pole is still below, that fit is kept with
   /// FitResult::slow_pole_warning and a WARNING in its summary. 0: no check.
   double min_pole_fraction = 0.2;
+  /// Above either max error (in the report band) the fit is kept with FitResult::quality_warning and a WARNING in its
+  /// summary: on the simulator's defaults a 1 V wide-band run fits with 66 % / 63 deg (the hysteresis is not linear).
+  double warn_magnitude_error = 10.0;  ///< %
+  double warn_phase_error = 10.0;      ///< deg
 };
 
 struct FitResult {
@@ -62,8 +66,10 @@ struct FitResult {
   std::vector<std::complex<double>> poles, zeros;  ///< rad/s
   int sk_iterations = 0;               ///< of the last fit
   int refine_iterations = 0;           ///< sampled-domain refinement steps taken
+  int reflected_poles = 0;             ///< SK poles unstable or undamped (< 1e-4), mirrored and damped (numerator refit)
   double dc_anchor = 0.0;              ///< m/V, the DC gain the fit was held at (0: free fit)
   std::string dc_note;                 ///< why it was held (empty: free fit)
+  bool quality_warning = false;        ///< max error above FitOptions::warn_magnitude_error / warn_phase_error
   bool slow_pole_warning = false;      ///< held, and a pole is still below min_pole_fraction x the lowest frequency
   std::string summary;                 ///< "order 3/4, 12 SK iterations, stable (slowest pole -12.7 rad/s), proper"
 };
@@ -71,7 +77,8 @@ struct FitResult {
 /// Fits `response` (m/V at `frequency` Hz, raw from the sampled loop) with `coherence` (0..1, same length).
 /// A pole below min_pole_fraction x the lowest fitted angular frequency: refit with the DC gain held (see
 /// FitOptions::min_pole_fraction), kept with a warning when that does not help either.
-/// Throws FitError when fewer points than unknowns have enough coherence, or the fit has a pole with Re >= 0
+/// SK poles with Re >= 0 are reflected into the left half-plane and the numerator refitted (FitResult::reflected_poles).
+/// Throws FitError when fewer points than unknowns have enough coherence, or the fit still has a pole with Re >= 0
 /// (unstable) or is improper (numerator_order > denominator_order) or not finite; std::invalid_argument for
 /// mismatched lengths or orders < 0.
 FitResult fitTransferFunction(const std::vector<double>& frequency, const std::vector<std::complex<double>>& response,
