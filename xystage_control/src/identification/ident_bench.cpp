@@ -9,7 +9,8 @@
 //    (InverseModel) from the IDENTIFIED plant vs from the nominal one (config/plant.yaml = SimulatorConfig's
 //    nominal); the 10 Hz 5 um p-p FF+FB sine of Table VI (config/experiments.yaml) on SimulatedSession, MTE and
 //    RMSTE side by side; the identify -> fit -> tune wall time.
-// Usage: ident_bench [--write-runs DIR] (also writes seed 1's runs as run files, for xystage_identify_fit).
+// Usage: ident_bench [--write-runs DIR] (also writes seed 1's runs as run files, for xystage_identify_fit);
+//        ident_bench --true-plant SEED (prints the simulator's true plants for that seed, for checks from outside).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -179,8 +180,23 @@ int main(int argc, char** argv) {
   std::string write_dir;
   for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) == "--write-runs" && i + 1 < argc) write_dir = argv[++i];
-    else {
-      std::fprintf(stderr, "usage: ident_bench [--write-runs DIR]\n");
+    else if (std::string(argv[i]) == "--true-plant" && i + 1 < argc) {
+      // For checks from outside (a plant.yaml identified through ROS against the simulator's truth): the true
+      // (mismatched) plants of the simulator's default mismatch bounds for that seed, as YAML flow sequences.
+      SimulatorConfig c;
+      c.seed = std::strtoull(argv[++i], nullptr, 10);
+      SimulatedStage stage(c);
+      for (int a = 0; a < 2; ++a) {
+        const TransferFunction t = stage.truePlant(a);
+        std::printf("%s:\n  numerator: [", a == 0 ? "x" : "y");
+        for (std::size_t k = 0; k < t.numerator().size(); ++k) std::printf("%s%.17g", k ? ", " : "", t.numerator()[k]);
+        std::printf("]\n  denominator: [");
+        for (std::size_t k = 0; k < t.denominator().size(); ++k) std::printf("%s%.17g", k ? ", " : "", t.denominator()[k]);
+        std::printf("]\n");
+      }
+      return 0;
+    } else {
+      std::fprintf(stderr, "usage: ident_bench [--write-runs DIR] | --true-plant SEED\n");
       return 2;
     }
   }
