@@ -29,7 +29,8 @@ catkin_package(
 include_directories(include ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
 
 # ROS-free core: PID, notch, loop design, feedforward, trajectories, metrics, the control law, the gain table,
-# goal supervision, the IDENTIFY builder and the weak handle on the driver's loop (LoopLink, with the active-goal timeline).
+# goal supervision, the IDENTIFY builder, the weak handle on the driver's loop (LoopLink, with the active-goal timeline)
+# and iterative learning control (learning/, issue 14: its LearnedStore files are YAML, hence yaml-cpp here).
 add_library(xystage_control_core
   src/active_goal_timeline.cpp
   src/feedforward.cpp
@@ -38,6 +39,9 @@ add_library(xystage_control_core
   src/goal_supervisor.cpp
   src/identification/excitation.cpp
   src/identification_trajectory.cpp
+  src/learning/learned_store.cpp
+  src/learning/learning_filter.cpp
+  src/learning/learning_run.cpp
   src/loop_design.cpp
   src/loop_link.cpp
   src/metrics.cpp
@@ -51,7 +55,7 @@ add_library(xystage_control_core
   src/trajectory_control_law.cpp
 )
 # Only the driver's ROS-free core: nothing from ros/ in the control math.
-target_link_libraries(xystage_control_core ${xystage_driver_LIBRARIES})
+target_link_libraries(xystage_control_core ${xystage_driver_LIBRARIES} yaml-cpp)
 add_dependencies(xystage_control_core ${catkin_EXPORTED_TARGETS})
 
 # Plant identification (issue 12), ROS-free: frequency-response estimation, the Sanathanan-Koerner fit,

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "xystage_control/gain_design.h"
+#include "xystage_control/learning/learning.h"
 #include "xystage_control/move_monitor.h"
 #include "xystage_control/trajectory_control_law.h"
 #include "xystage_driver/fault_injecting_device.h"
@@ -42,6 +43,34 @@ class SimulatedSession {
   void run(double seconds);
   /// Validate, play and measure one move; runs the loop until the move is over (plus `tail` s of hold).
   Outcome move(const TrajectoryRequest& request, bool keep_samples = false, double tail = 0.0);
+  /// As move(), with `correction` (V per axis over the trajectory proper, empty for none) added to the feedforward
+  /// (learning::addCorrection, within the axes' output range) before the move is handed to the loop; refused (not
+  /// accepted, why_not) when it does not fit.
+  Outcome move(const TrajectoryRequest& request, const std::array<std::vector<double>, 2>& correction,
+               bool keep_samples = true, double tail = 0.0);
+  /// r - y per moving axis over the trajectory proper of a move played with keep_samples (empty for a held axis).
+  static std::array<std::vector<double>, 2> properError(const Outcome& outcome);
+
+  /// What learn() did: one entry per pass played.
+  struct Learning {
+    std::string key;     ///< learning::learningKey of the move
+    std::string status;  ///< LearningRun::status() at the end
+    std::vector<learning::PassRecord> history;
+    std::vector<MoveResult> results;     ///< the move's metrics each pass (MTE, RMSTE, contour)
+    std::vector<std::size_t> clipped;    ///< samples of the correction clipped to the amplifier's range each pass
+    std::vector<double> correction_rms;  ///< V, RMS over both axes of the correction played each pass
+    std::array<std::vector<double>, 2> correction;  ///< the best correction (what LearnedStore saves)
+    std::shared_ptr<PreparedTrajectory> move;        ///< the last pass's move (its correction included)
+  };
+  /// Plays `request` up to `passes` times (options.max_passes is replaced by it), learning between passes
+  /// (learning::LearningRun with the filters of the session's feedforward plants and gains), starting from
+  /// `initial` (null: no correction). Throws learning::LearningRefused for a refused filter, std::runtime_error when
+  /// the move is refused.
+  Learning learn(const TrajectoryRequest& request, learning::LearningOptions options, int passes,
+                 const std::array<std::vector<double>, 2>* initial = nullptr);
+
+  const PidParameterSet& gains() const { return gains_; }
+  const std::array<xystage_driver::TransferFunction, 2>& feedforwardPlants() const { return plants_; }
 
   xystage_driver::SteppedLoop& loop() { return *loop_; }
   xystage_driver::SimulatedStage& stage() { return *stage_; }
@@ -57,6 +86,10 @@ class SimulatedSession {
     }
   };
 
+  Outcome play(Outcome o, bool keep_samples, double tail);
+
+  PidParameterSet gains_;
+  std::array<xystage_driver::TransferFunction, 2> plants_;
   std::unique_ptr<xystage_driver::SimulatedStage> stage_;
   std::unique_ptr<xystage_driver::FaultInjectingDevice> device_;  // stalls and overruns around the stage
   std::unique_ptr<xystage_driver::SteppedLoop> loop_;

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <array>
+#include <complex>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -45,6 +46,10 @@ struct LearningOptions {
   int patience = 2;                ///< consecutive such passes end the run
   double rollback_growth = 0.05;   ///< a pass whose RMS error exceeds the best by this fraction is rolled back
   double max_correction = 3.0;     ///< V, |correction| at most per sample (the amplifier's range is checked too)
+  /// s of rest (zeros) appended to the trajectory proper before the DFT: 0 treats it as one period (whole periods
+  /// of a SINE/TRIANGLE/CIRCLE); a PATH or RASTER needs the extension (restExtension(move) picks it). Added on
+  /// branch ilccore, after the interface was fixed.
+  double rest_extension = 0.0;
 
   /// Throws xystage_params::ConfigError naming the field ("learning/learning_gain").
   void validate() const;
@@ -64,6 +69,21 @@ class AxisLearningFilter {
                              double learning_gain) const;
   /// max over frequency of |Q| (|1 - alpha| + alpha Delta): < 1 for an accepted filter.
   double convergenceBound() const;
+
+  // ---- added on branch ilccore (not part of the fixed interface) ----
+  /// Q(f) and P_hat(e^{j 2 pi f Ts}) (m/V) of this filter, for tests and the bench.
+  double q(double frequency_hz) const;
+  std::complex<double> processSensitivity(double frequency_hz) const;
+
+ private:
+  xystage_driver::DiscreteStateSpace plant_;
+  std::optional<PidParameters> feedback_;
+  double sample_period_;
+  LearningOptions options_;
+  double bound_ = 0.0;
+  // 1 / P_hat on the bins of the last DFT length used (update() is called with one length per run).
+  mutable std::size_t cached_length_ = 0;
+  mutable std::vector<std::complex<double>> inverse_;
 };
 
 struct PassRecord {
@@ -91,7 +111,42 @@ class LearningRun {
   const std::vector<PassRecord>& history() const;
   /// The correction of the best pass so far (what is saved).
   const std::array<std::vector<double>, 2>& bestCorrection() const;
+
+  // ---- added on branch ilccore ----
+  /// Clips nextCorrection() so that `move`'s feedforward + correction stays in [output_min, output_max] on every
+  /// moving axis (the amplifier's range; the 50 Hz triangle comes near it): call before addCorrection. The clipped
+  /// correction is what the next update starts from (projected ILC). Returns the samples clipped.
+  std::size_t limitToRange(const PreparedTrajectory& move, double output_min, double output_max);
+  /// alpha the next correction was computed with (halved by each rollback).
+  double learningGain() const { return alpha_; }
+
+ private:
+  void computeNext(const std::array<std::vector<double>, 2>& correction, const std::array<std::vector<double>, 2>& error);
+
+  std::array<std::optional<AxisLearningFilter>, 2> filters_;
+  std::size_t samples_;
+  LearningOptions options_;
+  double alpha_;
+  double played_alpha_ = 0.0;
+  std::array<std::vector<double>, 2> next_, best_, best_error_;
+  double best_rms_ = 0.0;
+  bool have_best_ = false;
+  int stalls_ = 0, rollbacks_in_row_ = 0;
+  bool finished_ = false;
+  std::string status_ = "not started";
+  std::vector<PassRecord> history_;
 };
+
+/// The filters of `move`'s moving axes (empty for a held one): closed loop with `gains[a]` unless the axis plays
+/// FEEDFORWARD. `plants`: the plants the feedforward inverts (m/V). Throws LearningRefused with "axis X: " before
+/// the filter's reason. Added on branch ilccore.
+std::array<std::optional<AxisLearningFilter>, 2> makeLearningFilters(
+    const PreparedTrajectory& move, const std::array<xystage_driver::TransferFunction, 2>& plants,
+    const std::array<PidParameters, 2>& gains, double sample_period, const LearningOptions& options);
+
+/// LearningOptions::rest_extension for `move`: 0 for whole periods of a SINE/TRIANGLE/CIRCLE, 0.25 s otherwise.
+/// Added on branch ilccore.
+double restExtension(const PreparedTrajectory& move);
 
 /// Adds `correction` (V) to the moving axes' feedforward of a move not yet handed to the loop. Throws
 /// std::invalid_argument when a length does not match or the sum leaves [output_min, output_max].
@@ -124,6 +179,9 @@ class LearnedStore {
   std::optional<LearnedCorrection> load(const std::string& key, double sample_period, std::size_t samples,
                                         std::string* why) const;
   const std::string& directory() const;
+
+ private:
+  std::string directory_;
 };
 
 }  // namespace xystage_control::learning
