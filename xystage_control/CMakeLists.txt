@@ -113,6 +113,10 @@ target_link_libraries(control_bench xystage_paper_experiments xystage_control_te
 add_executable(path_bench src/path_bench.cpp)
 target_link_libraries(path_bench xystage_paper_experiments xystage_control_testing)
 
+# Bench: iterative learning control (issue 14) on the simulator (not run by ctest, not installed).
+add_executable(ilc_bench src/ilc_bench.cpp)
+target_link_libraries(ilc_bench xystage_paper_experiments xystage_control_testing)
+
 # Identification CLIs (ROS-free): run files -> plant.yaml, frf.csv, fit_report.txt.
 add_executable(xystage_identify_fit src/identification/identify_fit_main.cpp)
 target_link_libraries(xystage_identify_fit xystage_identification)

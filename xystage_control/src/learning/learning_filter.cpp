@@ -103,8 +103,10 @@ std::vector<double> AxisLearningFilter::update(const std::vector<double>& correc
   }
   if (n == 0) return {};
   const std::size_t rest = static_cast<std::size_t>(std::llround(options_.rest_extension / sample_period_));
-  // Whole periods: the DFT length is n itself (a periodic move is periodic in it); with a rest, the fast length.
-  const std::size_t m = rest == 0 ? n : fastFftLength(n + rest);
+  // Whole periods: the DFT length is n itself when it is a fast FFT length (a periodic move is periodic in it), else
+  // the next fast one (a circle whose frequency comes from its speed is not a whole number of samples per period:
+  // the few zeros appended fall into the settling window's wrap-around); with a rest, the fast length after it.
+  const std::size_t m = fastFftLength(n + rest);
   if (cached_length_ != m) {
     inverse_.assign(m / 2 + 1, 0.0);
     const double df = 1.0 / (m * sample_period_);
