@@ -60,9 +60,9 @@ SimulatedSession::Outcome SimulatedSession::move(const TrajectoryRequest& reques
   return play(std::move(o), keep_samples, tail);
 }
 
-SimulatedSession::Outcome SimulatedSession::move(const TrajectoryRequest& request,
-                                                 const std::array<std::vector<double>, 2>& correction,
-                                                 bool keep_samples, double tail) {
+SimulatedSession::Outcome SimulatedSession::moveWithCorrection(const TrajectoryRequest& request,
+                                                               const std::array<std::vector<double>, 2>& correction,
+                                                               bool keep_samples, double tail) {
   Outcome o;
   const xystage_driver::Sample now = latest();
   o.move = builder_->build(request, now.position, &o.why_not);

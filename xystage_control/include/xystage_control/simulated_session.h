@@ -43,11 +43,12 @@ class SimulatedSession {
   void run(double seconds);
   /// Validate, play and measure one move; runs the loop until the move is over (plus `tail` s of hold).
   Outcome move(const TrajectoryRequest& request, bool keep_samples = false, double tail = 0.0);
-  /// As move(), with `correction` (V per axis over the trajectory proper, empty for none) added to the feedforward
+  /// As move() (samples kept by default), with `correction` (V per axis over the trajectory proper, empty for none) added to the feedforward
   /// (learning::addCorrection, within the axes' output range) before the move is handed to the loop; refused (not
   /// accepted, why_not) when it does not fit.
-  Outcome move(const TrajectoryRequest& request, const std::array<std::vector<double>, 2>& correction,
-               bool keep_samples = true, double tail = 0.0);
+  /// (Not an overload of move(): `{}` for the correction would pick move(request, keep_samples).)
+  Outcome moveWithCorrection(const TrajectoryRequest& request, const std::array<std::vector<double>, 2>& correction,
+                             bool keep_samples = true, double tail = 0.0);
   /// r - y per moving axis over the trajectory proper of a move played with keep_samples (empty for a held axis).
   static std::array<std::vector<double>, 2> properError(const Outcome& outcome);
 

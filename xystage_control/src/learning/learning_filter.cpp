@@ -147,6 +147,11 @@ std::array<std::optional<AxisLearningFilter>, 2> makeLearningFilters(
   std::array<std::optional<AxisLearningFilter>, 2> filters;
   for (int a = 0; a < 2; ++a) {
     if (!move.moving[a]) continue;
+    if (move.mode[a] == ControllerMode::kFeedback) {
+      throw std::invalid_argument(std::string("axis ") + (a == 0 ? "X" : "Y") +
+                                  " plays FEEDBACK: the law adds no feedforward there, so a correction would not "
+                                  "reach the stage; learn in FEEDFORWARD_FEEDBACK or FEEDFORWARD");
+    }
     const bool closed = move.mode[a] != ControllerMode::kFeedforward;
     try {
       filters[a].emplace(plants[a], closed ? &gains[a] : nullptr, sample_period, options);

@@ -139,7 +139,8 @@ class LearningRun {
 
 /// The filters of `move`'s moving axes (empty for a held one): closed loop with `gains[a]` unless the axis plays
 /// FEEDFORWARD. `plants`: the plants the feedforward inverts (m/V). Throws LearningRefused with "axis X: " before
-/// the filter's reason. Added on branch ilccore.
+/// the filter's reason; std::invalid_argument for a moving axis in FEEDBACK (the law adds no feedforward there).
+/// Added on branch ilccore.
 std::array<std::optional<AxisLearningFilter>, 2> makeLearningFilters(
     const PreparedTrajectory& move, const std::array<xystage_driver::TransferFunction, 2>& plants,
     const std::array<PidParameters, 2>& gains, double sample_period, const LearningOptions& options);
