@@ -102,7 +102,8 @@ std::string verdict(const Case& c, const Best& b) {
   bool ok;
   if (c.circle) {
     ok = b.contour < 2.5e-9 && b.mte[1] <= 1.3 * b.mte[0];
-    std::snprintf(text, sizeof text, "contour RMS %.2f nm, Y/X MTE %.2f", b.contour * kNm, b.mte[1] / b.mte[0]);
+    std::snprintf(text, sizeof text, "contour RMS %.2f nm, Y/X MTE %.2f (%.2f / %.2f nm), Y/X RMSTE %.2f",
+                  b.contour * kNm, b.mte[1] / b.mte[0], b.mte[1] * kNm, b.mte[0] * kNm, b.rms[1] / b.rms[0]);
   } else if (c.range > 0.0) {
     ok = b.rms[0] < (c.name == "tri5" ? 0.001 : 0.01) * c.range;
     std::snprintf(text, sizeof text, "RMSTE %.2f nm = %.3f %% of the range", b.rms[0] * kNm, 100 * b.rms[0] / c.range);
