@@ -156,6 +156,31 @@ int main(int argc, char** argv) {
       const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::printf("seed %d, key %s:\n%s", seed, l.key.c_str(), kHeader);
       for (std::size_t i = 0; i < l.history.size(); ++i) printPass(l, i);
+      if (c.circle) {
+        // Why Y's MTE: one more pass with the best correction, its error split into the part repeated every
+        // period (mean over the measured periods at the same phase) and the rest (noise, creep).
+        const SimulatedSession::Outcome o = session.moveWithCorrection(c.request, l.correction);
+        const auto e = SimulatedSession::properError(o);
+        const std::size_t n = o.move->properSamples(), w0 = o.move->settling_samples;
+        const std::size_t period = static_cast<std::size_t>(std::llround(1.0 / (o.move->frequency * sim.sample_period)));
+        const std::size_t periods = (n - w0) / period;
+        std::printf("  diagnosis (one more pass with the best correction, %zu periods): ", periods);
+        for (int a = 0; a < 2; ++a) {
+          std::vector<double> mean(period, 0.0);
+          for (std::size_t p = 0; p < periods; ++p)
+            for (std::size_t k = 0; k < period; ++k) mean[k] += e[a][w0 + p * period + k] / periods;
+          double rep = 0.0, rest = 0.0, total = 0.0;
+          for (std::size_t p = 0; p < periods; ++p)
+            for (std::size_t k = 0; k < period; ++k) {
+              const double v = e[a][w0 + p * period + k];
+              rep = std::max(rep, std::abs(mean[k]));
+              rest = std::max(rest, std::abs(v - mean[k]));
+              total = std::max(total, std::abs(v));
+            }
+          std::printf("%s max |e| %.2f nm = repeated part max %.2f nm + rest max %.2f nm%s", a == 0 ? "X" : "Y",
+                      total * kNm, rep * kNm, rest * kNm, a == 0 ? "; " : "\n");
+        }
+      }
       const std::string v = verdict(c, best(l));
       std::printf("  -> %s; %s; %.1f s wall\n", l.status.c_str(), v.c_str(), wall);
       summary.push_back(c.name + " seed " + std::to_string(seed) + ": " + v);
