@@ -168,9 +168,6 @@ TEST_F(LearningRules, APassWhoseErrorGrewIsRolledBackWithHalfTheGain) {
   run.addPass(error(10e-9), 0, kN);
   const std::vector<double> after_first = run.nextCorrection()[0];
   run.addPass(error(5e-9), 0, kN);  // better: the best so far
-  const std::vector<double> best = run.nextCorrection()[0];
-  (void)best;
-  const std::array<std::vector<double>, 2> played_best = run.nextCorrection();
   run.addPass(error(8e-9), 0, kN);  // 60 % worse than the best: rolled back
   ASSERT_EQ(run.history().size(), 3u);
   EXPECT_TRUE(run.history()[2].rolled_back);
@@ -182,7 +179,6 @@ TEST_F(LearningRules, APassWhoseErrorGrewIsRolledBackWithHalfTheGain) {
   const std::vector<double> expected = f.update(after_first, error(5e-9)[0], 0.25);
   for (std::size_t k = 0; k < kN; k += 97) EXPECT_NEAR(run.nextCorrection()[0][k], expected[k], 1e-12);
   EXPECT_EQ(run.bestCorrection()[0], after_first);
-  (void)played_best;
 }
 
 TEST_F(LearningRules, StopsWhenTheErrorStopsFalling) {
@@ -339,4 +335,25 @@ TEST(AddCorrection, RefusesAWrongLengthAndAnOutOfRangeSumAndLeavesTheMove) {
   EXPECT_DOUBLE_EQ(move->feedforward[0][n / 2], ff[n / 2] + 0.25);
   c[1].assign(n, 0.0);  // Y is held
   EXPECT_THROW(addCorrection(*move, c, 0.0, 10.0), std::invalid_argument);
+}
+
+// A PATH is not periodic: the update runs on the trajectory proper with 0.25 s of rest appended (restExtension).
+TEST(LearningOnSimulator, APathIsLearnedThroughTheRestExtension) {
+  SimulatorConfig sim;  // every effect on
+  sim.seed = 4;
+  SimulatedSession session(sim, defaultGainSet(sim.nominal, kTs), TrajectorySettings{});
+  TrajectoryRequest r;
+  r.type = static_cast<int>(Shape::kPath);
+  r.axes = kAxisMaskX;
+  r.mode = static_cast<int>(ControllerMode::kFeedforwardFeedback);
+  for (int k = 0; k < 8000; ++k) {  // 0.4 s: two raised-cosine bumps of 3 um
+    r.path_x.push_back(20.5e-6 + 1.5e-6 * (1.0 - std::cos(2 * M_PI * 5.0 * k * kTs)));
+  }
+  const SimulatedSession::Learning l = session.learn(r, LearningOptions{}, 10);
+  ASSERT_GE(l.history.size(), 3u);
+  EXPECT_EQ(learning::restExtension(*l.move), 0.25);
+  double best = HUGE_VAL;
+  for (const PassRecord& p : l.history) best = std::min(best, p.rms_error[0]);
+  EXPECT_LT(best, 0.5 * l.history[0].rms_error[0]) << "pass 1 " << l.history[0].rms_error[0] << " m";
+  EXPECT_LT(best, 2.5e-9);
 }
