@@ -29,7 +29,8 @@ catkin_package(
 include_directories(include ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
 
 # ROS-free core: PID, notch, loop design, feedforward, trajectories, metrics, the control law, the gain table,
-# goal supervision, the IDENTIFY builder and the weak handle on the driver's loop (LoopLink, with the active-goal timeline).
+# goal supervision, the IDENTIFY builder, the weak handle on the driver's loop (LoopLink, with the active-goal timeline)
+# and iterative learning control (learning/, issue 14: its LearnedStore files are YAML, hence yaml-cpp here).
 add_library(xystage_control_core
   src/active_goal_timeline.cpp
   src/feedforward.cpp
@@ -38,6 +39,9 @@ add_library(xystage_control_core
   src/goal_supervisor.cpp
   src/identification/excitation.cpp
   src/identification_trajectory.cpp
+  src/learning/learned_store.cpp
+  src/learning/learning_filter.cpp
+  src/learning/learning_run.cpp
   src/loop_design.cpp
   src/loop_link.cpp
   src/metrics.cpp
@@ -51,7 +55,7 @@ add_library(xystage_control_core
   src/trajectory_control_law.cpp
 )
 # Only the driver's ROS-free core: nothing from ros/ in the control math.
-target_link_libraries(xystage_control_core ${xystage_driver_LIBRARIES})
+target_link_libraries(xystage_control_core ${xystage_driver_LIBRARIES} yaml-cpp)
 add_dependencies(xystage_control_core ${catkin_EXPORTED_TARGETS})
 
 # Plant identification (issue 12), ROS-free: frequency-response estimation, the Sanathanan-Koerner fit,
@@ -109,6 +113,10 @@ target_link_libraries(control_bench xystage_paper_experiments xystage_control_te
 add_executable(path_bench src/path_bench.cpp)
 target_link_libraries(path_bench xystage_paper_experiments xystage_control_testing)
 
+# Bench: iterative learning control (issue 14) on the simulator (not run by ctest, not installed).
+add_executable(ilc_bench src/ilc_bench.cpp)
+target_link_libraries(ilc_bench xystage_paper_experiments xystage_control_testing)
+
 # Identification CLIs (ROS-free): run files -> plant.yaml, frf.csv, fit_report.txt.
 add_executable(xystage_identify_fit src/identification/identify_fit_main.cpp)
 target_link_libraries(xystage_identify_fit xystage_identification)
@@ -158,6 +166,9 @@ if(CATKIN_ENABLE_TESTING)
   # In-process integration: SimulatedStage + SteppedLoop (stepped LoopCore), all effects on, fixed seed.
   catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp test/test_path_simulator.cpp)
   target_link_libraries(test_control_simulator xystage_paper_experiments xystage_control_testing GTest::gtest_main)
+  # Iterative learning control (issue 14): filter, rules, store, and passes on the simulator (short moves, ~10 s).
+  catkin_add_gtest(test_learning test/test_learning.cpp)
+  target_link_libraries(test_learning xystage_control_testing GTest::gtest_main)
   # Stand-in driver manager for the controller nodelet's rostest (test/control_nodelet.test): a harness, not
   # installed (the target's name says it is a test's; the executable keeps its name).
   add_executable(test_fake_driver_manager test/fake_driver_manager.cpp)
