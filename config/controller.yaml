@@ -52,5 +52,10 @@ trajectory:
   max_following_error: 5.0e-6    # m: |reference - position| beyond this on a moving axis at two action feedbacks in a
                                  # row aborts the goal with FAULT (saturated amplifier, blocked actuator); 0 = off
 
+# Hysteresis compensation (xystage_control/README.md, "Hysteresis compensation"): the Prandtl-Ishlinskii inverse in
+# front of the plant, applied to the trajectories' feedforward (FEEDFORWARD and FF+FB; not IDENTIFY).
+feedforward:
+  hysteresis_file: ''            # absolute path of a hysteresis.yaml (xystage_identify_hysteresis); '' = off
+
 feedback_period: 0.1             # s (wall clock), action feedback rate
 loop_timeout: 10.0               # s to wait for the driver's loop before reporting that it is missing

@@ -16,6 +16,8 @@ find_package(catkin REQUIRED COMPONENTS
 )
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
+# The hysteresis fit's non-negative least squares (Debian 12's Eigen 3.4.0 has no unsupported/Eigen/NNLS).
+find_package(NLopt REQUIRED CONFIG PATHS /usr/lib/x86_64-linux-gnu/cmake/nlopt_cxx NO_DEFAULT_PATH)  # as xystage_model
 
 generate_dynamic_reconfigure_options(cfg/Gains.cfg)
 
@@ -29,14 +31,17 @@ catkin_package(
 include_directories(include ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
 
 # ROS-free core: PID, notch, loop design, feedforward, trajectories, metrics, the control law, the gain table,
-# goal supervision, the IDENTIFY builder and the weak handle on the driver's loop (LoopLink, with the active-goal timeline).
+# goal supervision, the IDENTIFY builder and the weak handle on the driver's loop (LoopLink, with the active-goal timeline),
+# the Prandtl-Ishlinskii model and its inverse (the builder's hysteresis compensation; its fit is in the library below).
 add_library(xystage_control_core
   src/active_goal_timeline.cpp
   src/feedforward.cpp
   src/gain_design.cpp
   src/gain_table.cpp
   src/goal_supervisor.cpp
+  src/hysteresis_compensation.cpp
   src/identification/excitation.cpp
+  src/identification/prandtl_ishlinskii.cpp
   src/identification_trajectory.cpp
   src/loop_design.cpp
   src/loop_link.cpp
@@ -60,11 +65,12 @@ add_dependencies(xystage_control_core ${catkin_EXPORTED_TARGETS})
 add_library(xystage_identification
   src/identification/estimation.cpp
   src/identification/fit.cpp
+  src/identification/hysteresis_fit.cpp
   src/identification/plant_report.cpp
   src/identification/run_files.cpp
   src/identification/tuning.cpp
 )
-target_link_libraries(xystage_identification xystage_control_core yaml-cpp)
+target_link_libraries(xystage_identification xystage_control_core yaml-cpp NLopt::nlopt_cxx)
 add_dependencies(xystage_identification ${catkin_EXPORTED_TARGETS})
 
 # Harness (not installed): an open-loop identification run on the ROS-free simulator, for ident_bench and the gtests.
@@ -73,7 +79,8 @@ target_link_libraries(xystage_identification_testing xystage_identification)
 
 # The ROS wrapper: controller nodelet (wiring), its parameters and dynamic_reconfigure mapping, message conversion.
 add_library(xystage_controller_nodelet src/controller_nodelet.cpp src/controller_config.cpp src/trajectory_messages.cpp)
-target_link_libraries(xystage_controller_nodelet xystage_control_core ${catkin_LIBRARIES})
+# xystage_identification: readHysteresisFile (feedforward/hysteresis_file).
+target_link_libraries(xystage_controller_nodelet xystage_control_core xystage_identification ${catkin_LIBRARIES})
 add_dependencies(xystage_controller_nodelet ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
 
 install(TARGETS xystage_control_core xystage_controller_nodelet xystage_identification
@@ -114,12 +121,20 @@ add_executable(xystage_identify_fit src/identification/identify_fit_main.cpp)
 target_link_libraries(xystage_identify_fit xystage_identification)
 add_executable(xystage_tune src/identification/tune_main.cpp)
 target_link_libraries(xystage_tune xystage_identification)
+# Run files of an open-loop triangle -> hysteresis.yaml (Prandtl-Ishlinskii, issue 14).
+add_executable(xystage_identify_hysteresis src/identification/identify_hysteresis_main.cpp)
+target_link_libraries(xystage_identify_hysteresis xystage_identification)
 
 # Bench: identification accuracy against the simulator's true plant, and the gain per amplitude (not run by ctest).
 add_executable(ident_bench src/identification/ident_bench.cpp)
 target_link_libraries(ident_bench xystage_identification_testing xystage_paper_experiments xystage_control_testing)
 
-install(TARGETS control_bench path_bench ident_bench xystage_identify_fit xystage_tune RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# Bench: hysteresis compensation, open-loop loop width before/after and the tracking errors (not run by ctest).
+add_executable(hysteresis_bench src/identification/hysteresis_bench.cpp)
+target_link_libraries(hysteresis_bench xystage_identification_testing xystage_paper_experiments xystage_control_testing)
+
+install(TARGETS control_bench path_bench ident_bench hysteresis_bench xystage_identify_fit xystage_tune
+  xystage_identify_hysteresis RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_control_core
@@ -143,6 +158,7 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_identification
     test/test_excitation.cpp
     test/test_identification_fit.cpp
+    test/test_hysteresis.cpp
   )
   target_link_libraries(test_identification xystage_identification_testing GTest::gtest_main)
   # The ROS side of the gain table: the generated GainsConfig names the same parameters (no ROS master needed).

@@ -18,6 +18,7 @@
   <depend>actionlib</depend>
   <depend>dynamic_reconfigure</depend>
   <depend>yaml-cpp</depend>
+  <depend>nlopt</depend>
   <build_depend>eigen</build_depend>
   <build_export_depend>eigen</build_export_depend>
   <test_depend>gtest</test_depend>

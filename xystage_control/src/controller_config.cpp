@@ -11,6 +11,7 @@
 #include <boost/any.hpp>
 
 #include "xystage_control/gain_table.h"
+#include "xystage_control/identification/hysteresis_fit.h"  // readHysteresisFile
 #include "xystage_control/loop_design.h"
 #include "xystage_driver/ros_params.h"  // loadNominalPlants, loadStageLimits
 #include "xystage_params/ros_param_tree.h"
@@ -197,6 +198,28 @@ ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, con
   };
   std::array<InverseModel, 2> inverse{inverseOf(0), inverseOf(1)};
   config.builder = std::make_unique<TrajectoryBuilder>(s.trajectory, std::move(inverse));
+  // Hysteresis compensation (issue 14): a Prandtl-Ishlinskii model per axis from xystage_identify_hysteresis.
+  const Section ffs = c.child("feedforward", "feedforward.");
+  std::string hysteresis_file;
+  ffs.optional("hysteresis_file", hysteresis_file);
+  if (!hysteresis_file.empty()) {
+    if (hysteresis_file.front() != '/') {
+      ffs.fail("hysteresis_file", "must be an absolute path (in a launch file: $(find xystage_bringup)/config/"
+                                  "hysteresis.yaml), not '" + hysteresis_file + "'");
+    }
+    std::array<std::optional<identification::HysteresisModel>, 2> models;
+    try {
+      models = identification::readHysteresisFile(hysteresis_file);
+    } catch (const std::invalid_argument& e) {
+      ffs.fail("hysteresis_file", e.what());
+    }
+    for (int a = 0; a < 2; ++a) {
+      if (!models[a]) continue;
+      config.builder->setHysteresis(a, *models[a]);
+      config.notes.push_back(std::string(kAxisNames[a]) + " axis: hysteresis compensation on (" +
+                             std::to_string(models[a]->thresholds.size()) + " plays, from " + hysteresis_file + ")");
+    }
+  }
   for (int a = 0; a < 2; ++a) {
     config.gains[a] = PidParameters::make(s.axes[a], s.sample_period);  // validated above
     const LoopMargins m = computeMargins(config.gains[a], config.builder->inverse(a).discretePlant(), s.sample_period);

@@ -95,23 +95,24 @@ std::shared_ptr<PreparedTrajectory> buildIdentification(const TrajectoryRequest&
                                     std::pair<const char*, double>{"crest_factor", r.crest_factor}}) {
     if (value < 0.0) return refuse(why_not, std::string(name) + format(" must not be negative (got %g)", value));
   }
-  if (r.excitation < 0 || r.excitation > static_cast<int>(identification::ExcitationKind::kPrbs)) {
+  if (r.excitation < 0 || r.excitation > static_cast<int>(identification::ExcitationKind::kTriangle)) {
     return refuse(why_not, "excitation " + std::to_string(r.excitation) +
                                " is not a known excitation (EXCITATION_SQUARE=0, EXCITATION_SWEPT_SINE=1, "
-                               "EXCITATION_MULTISINE=2, EXCITATION_PRBS=3)");
+                               "EXCITATION_MULTISINE=2, EXCITATION_PRBS=3, EXCITATION_TRIANGLE=4)");
   }
+  const bool has_band = r.excitation != static_cast<int>(identification::ExcitationKind::kTriangle);
   if (!(r.excitation_amplitude > 0.0)) {
     return refuse(why_not, format(open_loop ? "excitation_amplitude must be > 0 V (got %g)"
                                             : "excitation_amplitude must be > 0 m (got %g)",
                                   r.excitation_amplitude));
   }
   const double nyquist = 0.5 / ts;
-  if (!(r.band_min > 0.0)) return refuse(why_not, format("band_min must be > 0 Hz (got %g)", r.band_min));
-  if (!(r.band_max < nyquist)) {
+  if (has_band && !(r.band_min > 0.0)) return refuse(why_not, format("band_min must be > 0 Hz (got %g)", r.band_min));
+  if (has_band && !(r.band_max < nyquist)) {
     return refuse(why_not, format2("band_max %g Hz must be below the Nyquist frequency %g Hz (1 / (2 Ts))",
                                    r.band_max, nyquist));
   }
-  if (!(r.band_min < r.band_max)) {
+  if (has_band && !(r.band_min < r.band_max)) {
     return refuse(why_not, format2("band_min (%g Hz) must be below band_max (%g Hz)", r.band_min, r.band_max));
   }
   if (!(r.excitation_period > 0.0)) {

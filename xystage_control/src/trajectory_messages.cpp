@@ -58,7 +58,8 @@ static_assert(static_cast<int>(Shape::kIdentify) == xystage_msgs::TrajectoryGoal
                   static_cast<int>(ExcitationKind::kSquare) == xystage_msgs::TrajectoryGoal::EXCITATION_SQUARE &&
                   static_cast<int>(ExcitationKind::kSweptSine) == xystage_msgs::TrajectoryGoal::EXCITATION_SWEPT_SINE &&
                   static_cast<int>(ExcitationKind::kMultisine) == xystage_msgs::TrajectoryGoal::EXCITATION_MULTISINE &&
-                  static_cast<int>(ExcitationKind::kPrbs) == xystage_msgs::TrajectoryGoal::EXCITATION_PRBS,
+                  static_cast<int>(ExcitationKind::kPrbs) == xystage_msgs::TrajectoryGoal::EXCITATION_PRBS &&
+                  static_cast<int>(ExcitationKind::kTriangle) == xystage_msgs::TrajectoryGoal::EXCITATION_TRIANGLE,
               "Shape and ExcitationKind must match Trajectory.action's constants");
 
 TrajectoryRequest toRequest(const xystage_msgs::TrajectoryGoal& g) {

@@ -60,7 +60,8 @@ std::string refusal(const ExcitationSpec& s) {
 
 TEST(Excitation, EveryKindIsZeroMeanBoundedByTheAmplitudeAndPeriodic) {
   for (ExcitationKind k :
-       {ExcitationKind::kSquare, ExcitationKind::kSweptSine, ExcitationKind::kMultisine, ExcitationKind::kPrbs}) {
+       {ExcitationKind::kSquare, ExcitationKind::kSweptSine, ExcitationKind::kMultisine, ExcitationKind::kPrbs,
+        ExcitationKind::kTriangle}) {
     const ExcitationSpec s = spec(k);
     const Excitation e = generateExcitation(s);
     const std::size_t n = e.period_samples;
@@ -73,6 +74,18 @@ TEST(Excitation, EveryKindIsZeroMeanBoundedByTheAmplitudeAndPeriodic) {
       ASSERT_NEAR(e.samples[t + 2 * n], e.samples[t], kExact) << excitationKindName(k) << " sample " << t;
     }
   }
+}
+
+TEST(Excitation, TriangleIsTheClosedFormTriangleStartingAtZeroRising) {
+  const ExcitationSpec s = spec(ExcitationKind::kTriangle);
+  const Excitation e = generateExcitation(s);
+  const std::size_t n = e.period_samples;
+  for (std::size_t t = 0; t < e.samples.size(); ++t) {
+    // (2 / pi) asin(sin(phase)): an independent form of the same triangle.
+    const double expected = s.amplitude * (2.0 / M_PI) * std::asin(std::sin(2.0 * M_PI * double(t % n) / double(n)));
+    ASSERT_NEAR(e.samples[t], expected, 1e-7) << "sample " << t;  // asin loses digits near the peaks
+  }
+  EXPECT_NEAR(e.crest_factor, std::sqrt(3.0), 1e-6);  // peak / rms of a triangle
 }
 
 TEST(Excitation, MultisineExcitesOnlyLogSpacedExactBinsOfTheBand) {
@@ -198,7 +211,8 @@ TEST(ExcitationSpec, BadFieldsAreRefusedNamingTheField) {
 
 TEST(ExcitationKindName, RoundTripsEveryKindAndRefusesUnknownNames) {
   for (ExcitationKind k :
-       {ExcitationKind::kSquare, ExcitationKind::kSweptSine, ExcitationKind::kMultisine, ExcitationKind::kPrbs}) {
+       {ExcitationKind::kSquare, ExcitationKind::kSweptSine, ExcitationKind::kMultisine, ExcitationKind::kPrbs,
+        ExcitationKind::kTriangle}) {
     ExcitationKind back = ExcitationKind::kSquare;
     ASSERT_TRUE(excitationKindFromName(excitationKindName(k), &back));
     EXPECT_EQ(back, k);

@@ -50,9 +50,25 @@ bool contains(const std::string& text, const std::string& part) {
 }
 }  // namespace
 
+TEST(IdentifyTrajectory, ATriangleNeedsNoBandAndStartsAtTheBiasRising) {
+  TrajectoryRequest r = openLoop(ExcitationKind::kTriangle);
+  r.band_min = r.band_max = 0.0;  // a triangle has no band
+  std::string why;
+  const auto t = builder().build(r, kCentre, &why);
+  ASSERT_NE(t, nullptr) << why;
+  const std::size_t rest = static_cast<std::size_t>(std::llround(TrajectorySettings{}.min_settling_time / kTs));
+  const std::size_t n = 2000;  // 0.1 s period
+  // The quasi-static loop: bias, up to bias + A at a quarter period, bias - A at three quarters, back (exact samples).
+  EXPECT_NEAR(t->feedforward[0][rest], 5.0, 1e-15);
+  EXPECT_NEAR(t->feedforward[0][rest + n / 4], 7.0, 1e-12);
+  EXPECT_NEAR(t->feedforward[0][rest + 3 * n / 4], 3.0, 1e-12);
+  EXPECT_NEAR(t->feedforward[0][rest + n / 8], 6.0, 1e-12);
+  EXPECT_NEAR(t->feedforward[0][rest + n + 5 * n / 8], 4.0, 1e-12);
+}
+
 TEST(IdentifyTrajectory, OpenLoopFeedforwardIsBiasPlusTheExcitationSampleForSample) {
   for (ExcitationKind kind : {ExcitationKind::kSquare, ExcitationKind::kSweptSine, ExcitationKind::kMultisine,
-                              ExcitationKind::kPrbs}) {
+                              ExcitationKind::kPrbs, ExcitationKind::kTriangle}) {
     for (int axes : {kAxisMaskX, kAxisMaskY}) {
       const int e = axes == kAxisMaskX ? 0 : 1, o = 1 - e;
       const TrajectoryRequest r = openLoop(kind, axes);

@@ -47,6 +47,10 @@ class SimulatedSession {
   xystage_driver::SimulatedStage& stage() { return *stage_; }
   TrajectoryControlLaw& law() { return *law_; }
   const TrajectoryBuilder& builder() const { return *builder_; }
+  /// Hysteresis compensation of the moves built from now on (TrajectoryBuilder::setHysteresis).
+  void setHysteresis(int axis, std::optional<identification::HysteresisModel> model) {
+    builder_->setHysteresis(axis, std::move(model));
+  }
   xystage_driver::Sample latest() const;
 
  private:

@@ -7,10 +7,12 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "xystage_control/feedforward.h"
+#include "xystage_control/identification/prandtl_ishlinskii.h"
 #include "xystage_driver/sample.h"
 
 namespace xystage_control {
@@ -173,9 +175,20 @@ void fillApproach(PreparedTrajectory* move, std::size_t samples, bool hold_in_pl
 /// A hold command: the loop keeps the reference it has, in `mode`.
 std::shared_ptr<PreparedTrajectory> makeHold(ControllerMode mode, const AxisArray& dc_gain);
 
+/// Hysteresis compensation (issue 14; hysteresis_compensation.cpp): on each axis with a model, moving and using
+/// feedforward (not IDENTIFY, which measures the plant as it is), the feedforward of the trajectory proper (the
+/// linear inverse's output: the EFFECTIVE voltage the linear plant should see) is passed through the model's
+/// inverse. The inverse's state starts centred at the effective voltage of `from` and is run over the approach's
+/// reference (see the .cpp for why). Returns false and sets *why_not when the compensated voltage leaves the range.
+bool compensateHysteresis(PreparedTrajectory* move, const std::array<std::optional<identification::HysteresisModel>, 2>& models,
+                          const AxisArray& from, const TrajectorySettings& settings, std::string* why_not);
+
 class TrajectoryBuilder {
  public:
   TrajectoryBuilder(TrajectorySettings settings, std::array<InverseModel, 2> inverse);
+  /// Turns hysteresis compensation on for `axis` (the model validated: ConfigError), or off with nullopt.
+  void setHysteresis(int axis, std::optional<identification::HysteresisModel> model);
+  const std::optional<identification::HysteresisModel>& hysteresis(int axis) const { return hysteresis_[axis]; }
 
   /// Validate `request` and, when valid, build the whole move from the stage's current position `from` (m).
   /// Returns nullptr and sets *why_not to what was wrong (which field, which value, which limit) otherwise.
@@ -186,8 +199,12 @@ class TrajectoryBuilder {
   const InverseModel& inverse(int axis) const { return inverse_[axis]; }
 
  private:
+  std::shared_ptr<PreparedTrajectory> buildLinear(const TrajectoryRequest& request, const AxisArray& from,
+                                                  std::string* why_not) const;
+
   TrajectorySettings settings_;
   std::array<InverseModel, 2> inverse_;
+  std::array<std::optional<identification::HysteresisModel>, 2> hysteresis_;
 };
 
 }  // namespace xystage_control

@@ -165,6 +165,19 @@ Excitation prbs(const ExcitationSpec& s, std::size_t n) {
   return e;
 }
 
+Excitation triangle(const ExcitationSpec& s, std::size_t n) {
+  Excitation e;
+  e.period_samples = n;
+  e.samples.resize(n);
+  for (std::size_t t = 0; t < n; ++t) {
+    const double p = static_cast<double>(t) / static_cast<double>(n);  // phase in periods, 0..1
+    const double tri = p < 0.25 ? 4.0 * p : (p < 0.75 ? 2.0 - 4.0 * p : 4.0 * p - 4.0);
+    e.samples[t] = s.amplitude * tri;
+  }
+  e.crest_factor = peakOf(e.samples) / rmsOf(e.samples);
+  return e;
+}
+
 }  // namespace
 
 const char* excitationKindName(ExcitationKind kind) {
@@ -173,13 +186,15 @@ const char* excitationKindName(ExcitationKind kind) {
     case ExcitationKind::kSweptSine: return "swept_sine";
     case ExcitationKind::kMultisine: return "multisine";
     case ExcitationKind::kPrbs: return "prbs";
+    case ExcitationKind::kTriangle: return "triangle";
   }
   return "unknown";
 }
 
 bool excitationKindFromName(const std::string& name, ExcitationKind* kind) {
   for (ExcitationKind k :
-       {ExcitationKind::kSquare, ExcitationKind::kSweptSine, ExcitationKind::kMultisine, ExcitationKind::kPrbs}) {
+       {ExcitationKind::kSquare, ExcitationKind::kSweptSine, ExcitationKind::kMultisine, ExcitationKind::kPrbs,
+        ExcitationKind::kTriangle}) {
     if (name == excitationKindName(k)) {
       *kind = k;
       return true;
@@ -211,11 +226,13 @@ std::size_t ExcitationSpec::periodSamples() const {
 void ExcitationSpec::validate() const {
   require(std::isfinite(sample_period) && sample_period > 0.0, "sample_period", "must be > 0 s");
   require(std::isfinite(amplitude) && amplitude > 0.0, "amplitude", "must be > 0");
-  require(std::isfinite(f_min) && f_min > 0.0, "f_min", "must be > 0 Hz");
-  require(std::isfinite(f_max) && f_max > f_min, "f_max", "must be above f_min");
-  const double nyquist = 0.5 / sample_period;
-  requireRelated(f_max < nyquist, {"f_max", "sample_period"},
-                 "f_max " + std::to_string(f_max) + " Hz must be below Nyquist " + std::to_string(nyquist) + " Hz");
+  if (kind != ExcitationKind::kTriangle) {  // a triangle has no band
+    require(std::isfinite(f_min) && f_min > 0.0, "f_min", "must be > 0 Hz");
+    require(std::isfinite(f_max) && f_max > f_min, "f_max", "must be above f_min");
+    const double nyquist = 0.5 / sample_period;
+    requireRelated(f_max < nyquist, {"f_max", "sample_period"},
+                   "f_max " + std::to_string(f_max) + " Hz must be below Nyquist " + std::to_string(nyquist) + " Hz");
+  }
   require(std::isfinite(period) && period > 0.0, "period", "must be > 0 s");
   const double samples = period / sample_period;
   requireRelated(std::abs(samples - std::round(samples)) < 1e-6 * std::max(1.0, samples) && samples >= 8.0,
@@ -248,6 +265,7 @@ Excitation generateExcitation(const ExcitationSpec& spec) {
     case ExcitationKind::kSweptSine: e = sweptSine(spec, n); break;
     case ExcitationKind::kMultisine: e = multisine(spec, n); break;
     case ExcitationKind::kPrbs: e = prbs(spec, n); break;
+    case ExcitationKind::kTriangle: e = triangle(spec, n); break;
   }
   const double df = 1.0 / (static_cast<double>(n) * spec.sample_period);
   for (std::size_t b : e.excited_bins) e.excited_frequencies.push_back(static_cast<double>(b) * df);

@@ -135,7 +135,7 @@ RunRecord readRunFiles(const std::string& yaml_path) {
   ExcitationSpec& s = run.excitation;
   const std::string kind = scalar<std::string>(e, "kind", yaml_path, "excitation/");
   if (!excitationKindFromName(kind, &s.kind))
-    fail(yaml_path, "excitation/kind", "must be square, swept_sine, multisine or prbs, not '" + kind + "'");
+    fail(yaml_path, "excitation/kind", "must be square, swept_sine, multisine, prbs or triangle, not '" + kind + "'");
   s.sample_period = scalar<double>(e, "sample_period", yaml_path, "excitation/");
   s.amplitude = scalar<double>(e, "amplitude", yaml_path, "excitation/");
   s.f_min = scalar<double>(e, "f_min", yaml_path, "excitation/");

@@ -16,7 +16,8 @@ SLOW_MODES = {"staircase": TrajectoryGoal.RASTER_STAIRCASE, "ramp": TrajectoryGo
 SAMPLE_PERIOD = 5e-5   # s, the loop's Ts: a PATH without times is one sample per Ts
 # IDENTIFY excitations, by the names of the identification run files (identification/excitation.h)
 EXCITATIONS = {"square": TrajectoryGoal.EXCITATION_SQUARE, "swept_sine": TrajectoryGoal.EXCITATION_SWEPT_SINE,
-               "multisine": TrajectoryGoal.EXCITATION_MULTISINE, "prbs": TrajectoryGoal.EXCITATION_PRBS}
+               "multisine": TrajectoryGoal.EXCITATION_MULTISINE, "prbs": TrajectoryGoal.EXCITATION_PRBS,
+               "triangle": TrajectoryGoal.EXCITATION_TRIANGLE}
 CENTRE = 20.5e-6   # m, middle of the 41 um travel
 
 

@@ -13,9 +13,9 @@
 
 namespace xystage_control::identification {
 
-enum class ExcitationKind : std::uint8_t { kSquare = 0, kSweptSine = 1, kMultisine = 2, kPrbs = 3 };
+enum class ExcitationKind : std::uint8_t { kSquare = 0, kSweptSine = 1, kMultisine = 2, kPrbs = 3, kTriangle = 4 };
 
-/// "square", "swept_sine", "multisine", "prbs" (the names of the run files and the IDENTIFY goal).
+/// "square", "swept_sine", "multisine", "prbs", "triangle" (the names of the run files and the IDENTIFY goal).
 const char* excitationKindName(ExcitationKind kind);
 /// Inverse of excitationKindName; false for an unknown name.
 bool excitationKindFromName(const std::string& name, ExcitationKind* kind);
@@ -36,7 +36,7 @@ struct ExcitationSpec {
   /// Samples in one period: round(period / sample_period).
   std::size_t periodSamples() const;
   /// Throws xystage_params::ConfigError naming the field: sample_period > 0; amplitude > 0; 0 < f_min < f_max <
-  /// Nyquist; period a whole number (>= 8) of samples, >= 1 / f_min for the multisine (one bin in the band);
+  /// Nyquist (not for a triangle); period a whole number (>= 8) of samples, >= 1 / f_min for the multisine (one bin in the band);
   /// periods >= 1, 0 <= transient_periods < periods; crest_factor 0 or >= 1; lines_per_decade >= 1;
   /// prbs_clock 0 or in (0, 1 / sample_period]; at most 1e7 samples in all.
   void validate() const;
@@ -63,6 +63,9 @@ std::vector<std::size_t> logSpacedBins(double f_min, double f_max, double df, in
 ///   10 % half-cosine ramps at both ends, mean removed and rescaled to the peak; repeated `periods` times;
 /// - multisine: equal-amplitude cosines on log-spaced exact bins of the period in [f_min, f_max], Schroeder
 ///   phases; with crest_factor > 0, up to 60 clip-and-project iterations towards it (the best kept);
+/// - triangle: amplitude tri(k / period_samples), tri rising from 0 to 1 over the first quarter, down to -1 at three
+///   quarters, back to 0 (so it starts at the bias, as the rest before it): the quasi-static hysteresis loop
+///   (issue 14, 0.01 Hz over the full range); the band is not used (f_min / f_max not checked);
 /// - prbs: balanced random +-amplitude chips at the chip rate (as many + as -, shuffled with `seed`), mean
 ///   removed and rescaled to the peak; the same chips every period.
 Excitation generateExcitation(const ExcitationSpec& spec);

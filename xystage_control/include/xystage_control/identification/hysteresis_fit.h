@@ -1,0 +1,73 @@
+// Identifying the Prandtl-Ishlinskii model (prandtl_ishlinskii.h) from a recorded open-loop quasi-static loop, and
+// its file hysteresis.yaml (issue 14 item 2). ROS-free, not real-time.
+//
+// The fit: the effective voltage v = position / G(0) (G(0) of the plant file) against the input u. The play
+// thresholds are a fixed grid r_j = j U / (2 (plays + 1)), j = 1..plays, U = the recorded input range (a play with
+// r >= U / 2 never moves over that range: it would only add to the offset); a0 and the weights are the
+// non-negative least-squares solution (NLopt's bound-constrained L-BFGS on the normal equations of the centred,
+// column-scaled regressors; the offset c follows from the means). Only samples after the input has visited both
+// ends of its range (counted from sample 0, the transient included) are fitted: from there on every play's state is set by the data, not by its unknown start.
+//
+// hysteresis.yaml (beside plant.yaml; SI units):
+//   hysteresis:
+//     x:                      # and/or y: at least one axis
+//       gain: 0.64            # a0, effective V per V, > 0
+//       offset: 0.0           # c, V
+//       input_min: 0.0        # V, the range identified over
+//       input_max: 10.0       # V
+//       thresholds: [...]     # r_i, V, > 0, strictly ascending (at most 64)
+//       weights: [...]        # w_i, effective V per V, >= 0, one per threshold
+//       rms_residual: 0.01    # V, the fit's RMS residual (informational, optional)
+//       source: "..."         # what it was identified from (informational, optional)
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "xystage_control/identification/estimation.h"
+#include "xystage_control/identification/prandtl_ishlinskii.h"
+
+namespace xystage_control::identification {
+
+struct HysteresisFitOptions {
+  int plays = 20;                 ///< thresholds on the grid above (1..PlaySum::kMaxPlays)
+  std::size_t max_rows = 40000;   ///< fitted samples at most (evenly strided; the plays run on every sample)
+  double min_gain = 0.05;         ///< lower bound of a0 (effective V per V): the inverse's 1 / a0 stays bounded
+};
+
+struct HysteresisFit {
+  HysteresisModel model;
+  double rms_residual = 0.0;     ///< V (effective), over the fitted samples
+  double max_residual = 0.0;     ///< V
+  double loop_width_before = 0.0;            ///< of v against u, fraction of v's range (loopWidth)
+  double predicted_loop_width_after = 0.0;   ///< of v against the model's output: what compensation would leave
+  std::size_t first_sample = 0;  ///< first fitted sample
+  std::size_t rows = 0;          ///< samples fitted
+  std::string solver;            ///< NLopt's algorithm and result
+  double kkt_violation = 0.0;    ///< largest violation of the NNLS optimality conditions (scaled gradient)
+};
+
+/// Fits u (V) -> v (effective V) from sample `first` on (and not before the input has swept its range). Throws
+/// std::invalid_argument when the data cannot give a model (too short, no input range, a solver failure).
+HysteresisFit fitHysteresis(const std::vector<double>& u, const std::vector<double>& v, std::size_t first = 0,
+                            const HysteresisFitOptions& options = {});
+
+/// The same on an open-loop run (run_files.h): its excited axis, v = y / dc_gain, y one sample later than u (the
+/// loop reads y[k] before it writes u[k]), the run's transient periods left out. Throws std::invalid_argument for
+/// a closed-loop run.
+HysteresisFit fitHysteresisRun(const RunRecord& run, double dc_gain, const HysteresisFitOptions& options = {});
+
+/// The effective voltages at the turning points of the model's major loop between input_min and input_max (the
+/// range a compensated move can ask for without driving the input outside the identified range).
+std::array<double, 2> majorLoopRange(const HysteresisModel& model);
+
+/// The file's text (schema above); `sources[a]` is written as the axis's source.
+std::string hysteresisYaml(const std::array<std::optional<HysteresisFit>, 2>& fits,
+                           const std::array<std::string, 2>& sources = {});
+/// Reads hysteresis.yaml. Throws std::invalid_argument "<file>: hysteresis/x/weights[3]: must be >= 0 ..." naming
+/// the key that is missing or wrong; a file with neither axis is refused too.
+std::array<std::optional<HysteresisModel>, 2> readHysteresisFile(const std::string& path);
+
+}  // namespace xystage_control::identification

@@ -1,0 +1,277 @@
+#include "xystage_control/identification/hysteresis_fit.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include <nlopt.h>
+#include <yaml-cpp/yaml.h>
+
+#include <Eigen/Dense>
+
+#include "xystage_params/config_error.h"
+
+namespace xystage_control::identification {
+
+namespace {
+
+const char* const kAxisName[2] = {"x", "y"};
+
+/// The NNLS objective on the normal equations: f(x) = x' G x - 2 h' x (the constant b' b left out).
+struct Quadratic {
+  Eigen::MatrixXd g;
+  Eigen::VectorXd h;
+};
+
+double objective(unsigned n, const double* x, double* grad, void* data) {
+  const Quadratic& q = *static_cast<const Quadratic*>(data);
+  const Eigen::Map<const Eigen::VectorXd> xv(x, n);
+  const Eigen::VectorXd gx = q.g * xv;
+  if (grad != nullptr) Eigen::Map<Eigen::VectorXd>(grad, n) = 2.0 * (gx - q.h);
+  return xv.dot(gx) - 2.0 * q.h.dot(xv);
+}
+
+[[noreturn]] void fail(const std::string& file, const std::string& key, const std::string& why) {
+  throw std::invalid_argument(file + ": " + key + ": " + why);
+}
+
+std::vector<double> numbers(const YAML::Node& axis, const std::string& key, const std::string& file,
+                            const std::string& path) {
+  const YAML::Node n = axis[key];
+  if (!n) fail(file, path + key, "missing");
+  if (!n.IsSequence()) fail(file, path + key, "must be a list of numbers");
+  std::vector<double> v;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    try {
+      v.push_back(n[i].as<double>());
+    } catch (const YAML::Exception&) {
+      fail(file, path + key + "[" + std::to_string(i) + "]", "not a number: '" + YAML::Dump(n[i]) + "'");
+    }
+  }
+  return v;
+}
+
+double number(const YAML::Node& axis, const std::string& key, const std::string& file, const std::string& path) {
+  const YAML::Node n = axis[key];
+  if (!n) fail(file, path + key, "missing");
+  try {
+    return n.as<double>();
+  } catch (const YAML::Exception&) {
+    fail(file, path + key, "not a number: '" + YAML::Dump(n) + "'");
+  }
+}
+
+}  // namespace
+
+HysteresisFit fitHysteresis(const std::vector<double>& u, const std::vector<double>& v, std::size_t first,
+                            const HysteresisFitOptions& options) {
+  const std::size_t n = std::min(u.size(), v.size());
+  if (options.plays < 1 || options.plays > PlaySum::kMaxPlays)
+    throw std::invalid_argument("hysteresis fit: plays must be 1.." + std::to_string(PlaySum::kMaxPlays));
+  if (n < first + 100) throw std::invalid_argument("hysteresis fit: fewer than 100 samples after the transient");
+  const auto [lo, hi] = std::minmax_element(u.begin() + first, u.begin() + n);
+  const double range = *hi - *lo;
+  if (!(range > 0.0)) throw std::invalid_argument("hysteresis fit: the input does not move");
+  // From here on the input has been at both ends of its range (the transient included): every play's state is the
+  // data's, not its unknown start.
+  bool seen_lo = false, seen_hi = false;
+  std::size_t start = n;
+  for (std::size_t k = 0; k < n; ++k) {
+    seen_lo |= u[k] <= *lo + 1e-9 * range;
+    seen_hi |= u[k] >= *hi - 1e-9 * range;
+    if (seen_lo && seen_hi) {
+      start = std::max(k, first);
+      break;
+    }
+  }
+  if (n < start + 100)
+    throw std::invalid_argument("hysteresis fit: fewer than 100 samples after the input has swept its range once "
+                                "(record at least 1.5 periods after the transient)");
+
+  HysteresisFit fit;
+  HysteresisModel& m = fit.model;
+  m.input_min = *lo;
+  m.input_max = *hi;
+  for (int j = 1; j <= options.plays; ++j) m.thresholds.push_back(j * range / (2.0 * (options.plays + 1)));
+  m.weights.assign(m.thresholds.size(), 0.0);
+
+  // Regressors [u, F_1[u], ..., F_n[u]] on a stride of the fitted samples, plays run over every sample.
+  const int p = options.plays + 1;
+  const std::size_t stride = std::max<std::size_t>(1, (n - start + options.max_rows - 1) / options.max_rows);
+  std::vector<PlaySum> single;  // one unit-weight play per threshold: its output is the play's state
+  for (int j = 0; j < options.plays; ++j) single.emplace_back(0.0, std::vector<double>{m.thresholds[j]},
+                                                                std::vector<double>{1.0}, 0.0, 0.0);
+  for (PlaySum& s : single) s.settle(u[0]);
+  std::vector<std::size_t> rows;
+  for (std::size_t k = start; k < n; k += stride) rows.push_back(k);
+  Eigen::MatrixXd a(rows.size(), p);
+  Eigen::VectorXd b(rows.size());
+  std::size_t next = 0;
+  for (std::size_t k = 0; k < n && next < rows.size(); ++k) {
+    double f[PlaySum::kMaxPlays];
+    for (int j = 0; j < options.plays; ++j) f[j] = single[j].apply(u[k]);
+    if (k != rows[next]) continue;
+    a(next, 0) = u[k];
+    for (int j = 0; j < options.plays; ++j) a(next, j + 1) = f[j];
+    b(next) = v[k];
+    ++next;
+  }
+  fit.first_sample = start;
+  fit.rows = rows.size();
+
+  // Centre (the offset is free) and scale the columns (the plays are strongly correlated: L-BFGS needs the help).
+  const Eigen::RowVectorXd mean_a = a.colwise().mean();
+  const double mean_b = b.mean();
+  Eigen::MatrixXd ac = a.rowwise() - mean_a;
+  const Eigen::VectorXd bc = b.array() - mean_b;
+  Eigen::VectorXd scale(p);
+  for (int j = 0; j < p; ++j) {
+    const double s = ac.col(j).norm() / std::sqrt(static_cast<double>(rows.size()));
+    scale(j) = s > 0.0 ? s : 1.0;
+    ac.col(j) /= scale(j);
+  }
+  Quadratic q{ac.transpose() * ac / static_cast<double>(rows.size()), ac.transpose() * bc / static_cast<double>(rows.size())};
+
+  // Bounds: a0 >= min_gain, w_j >= 0 (in scaled variables). Start: the unconstrained solution clipped.
+  std::vector<double> lower(p, 0.0), x(p);
+  lower[0] = options.min_gain * scale(0);
+  const Eigen::VectorXd unconstrained = q.g.ldlt().solve(q.h);
+  for (int j = 0; j < p; ++j) x[j] = std::max(lower[j], std::isfinite(unconstrained(j)) ? unconstrained(j) : 0.0);
+  nlopt_opt opt = nlopt_create(NLOPT_LD_LBFGS, p);
+  nlopt_set_min_objective(opt, objective, &q);
+  nlopt_set_lower_bounds(opt, lower.data());
+  nlopt_set_ftol_rel(opt, 1e-15);
+  nlopt_set_xtol_rel(opt, 1e-12);
+  nlopt_set_maxeval(opt, 20000);
+  double value = 0.0;
+  const nlopt_result result = nlopt_optimize(opt, x.data(), &value);
+  nlopt_destroy(opt);
+  if (result < 0) {
+    throw std::invalid_argument(std::string("hysteresis fit: NLopt L-BFGS failed: ") + nlopt_result_to_string(result));
+  }
+  fit.solver = std::string("NLopt LD_LBFGS (bound-constrained NNLS), ") + nlopt_result_to_string(result);
+  // KKT: gradient ~0 where a variable is free, >= 0 where it sits on its bound (relative to the largest |h|).
+  const Eigen::VectorXd xv = Eigen::Map<Eigen::VectorXd>(x.data(), p);
+  const Eigen::VectorXd grad = 2.0 * (q.g * xv - q.h);
+  const double ref = std::max(1e-300, 2.0 * q.h.cwiseAbs().maxCoeff());
+  for (int j = 0; j < p; ++j) {
+    const bool on_bound = x[j] <= lower[j] * (1 + 1e-12) + 1e-14;
+    fit.kkt_violation = std::max(fit.kkt_violation, (on_bound ? std::max(0.0, -grad(j)) : std::abs(grad(j))) / ref);
+  }
+  m.gain = std::max(options.min_gain, x[0] / scale(0));
+  double offset = mean_b - m.gain * mean_a(0);
+  for (int j = 0; j < options.plays; ++j) {
+    m.weights[j] = std::max(0.0, x[j + 1] / scale(j + 1));
+    offset -= m.weights[j] * mean_a(j + 1);
+  }
+  m.offset = offset;
+
+  // Residual, and the loop widths measured and predicted (v against the model's output), on every fitted sample.
+  PlaySum model = forwardOperator(m);
+  model.settle(u[0]);
+  std::vector<double> out(n);
+  for (std::size_t k = 0; k < n; ++k) out[k] = model.apply(u[k]);
+  double sum = 0.0;
+  for (std::size_t k = start; k < n; ++k) {
+    const double e = v[k] - out[k];
+    sum += e * e;
+    fit.max_residual = std::max(fit.max_residual, std::abs(e));
+  }
+  fit.rms_residual = std::sqrt(sum / static_cast<double>(n - start));
+  fit.loop_width_before = loopWidth(u, v, start);
+  fit.predicted_loop_width_after = loopWidth(out, v, start);
+  return fit;
+}
+
+HysteresisFit fitHysteresisRun(const RunRecord& run, double dc_gain, const HysteresisFitOptions& options) {
+  if (run.closed_loop) throw std::invalid_argument(run.name + ": a hysteresis fit needs an OPEN-loop run");
+  if (!(std::abs(dc_gain) > 0.0)) throw std::invalid_argument("hysteresis fit: the plant's DC gain is 0");
+  const int a = run.excited_axis;
+  const std::size_t n = run.u[a].size();
+  if (n < 2) throw std::invalid_argument(run.name + ": too few samples");
+  std::vector<double> u(run.u[a].begin(), run.u[a].end() - 1), v(n - 1);
+  for (std::size_t k = 0; k + 1 < n; ++k) v[k] = run.y[a][k + 1] / dc_gain;
+  const std::size_t first =
+      static_cast<std::size_t>(run.excitation.transient_periods) * run.excitation.periodSamples();
+  return fitHysteresis(u, v, first, options);
+}
+
+std::array<double, 2> majorLoopRange(const HysteresisModel& model) {
+  PlaySum f = forwardOperator(model);
+  f.settle(model.input_min);
+  f.apply(model.input_max);
+  const double lo = f.apply(model.input_min);
+  return {lo, f.apply(model.input_max)};
+}
+
+std::string hysteresisYaml(const std::array<std::optional<HysteresisFit>, 2>& fits,
+                           const std::array<std::string, 2>& sources) {
+  std::string s =
+      "# Prandtl-Ishlinskii hysteresis of the stage (xystage_identify_hysteresis; xystage_control/README.md,\n"
+      "# \"Hysteresis compensation\"): effective voltage v = position / G(0) of plant.yaml against the input u,\n"
+      "#   v = gain u + sum_i weights[i] play_{thresholds[i]}(u) + offset   (V). Enable it with the controller's\n"
+      "# feedforward/hysteresis_file.\n"
+      "hysteresis:\n";
+  char line[256];
+  for (int a = 0; a < 2; ++a) {
+    if (!fits[a]) continue;
+    const HysteresisModel& m = fits[a]->model;
+    s += std::string("  ") + kAxisName[a] + ":\n";
+    std::snprintf(line, sizeof(line),
+                  "    gain: %.12g          # a0, effective V per V\n    offset: %.12g        # V\n"
+                  "    input_min: %.12g     # V\n    input_max: %.12g     # V\n",
+                  m.gain, m.offset, m.input_min, m.input_max);
+    s += line;
+    for (const auto& [key, values] : {std::pair<const char*, const std::vector<double>*>{"thresholds", &m.thresholds},
+                                      std::pair<const char*, const std::vector<double>*>{"weights", &m.weights}}) {
+      s += std::string("    ") + key + ": [";
+      for (std::size_t i = 0; i < values->size(); ++i) {
+        std::snprintf(line, sizeof(line), "%s%.12g", i ? ", " : "", (*values)[i]);
+        s += line;
+      }
+      s += std::string("]") + (std::string(key) == "thresholds" ? "   # V" : "   # effective V per V") + "\n";
+    }
+    std::snprintf(line, sizeof(line), "    rms_residual: %.6g   # V\n", fits[a]->rms_residual);
+    s += line;
+    if (!sources[a].empty()) s += "    source: \"" + sources[a] + "\"\n";
+  }
+  return s;
+}
+
+std::array<std::optional<HysteresisModel>, 2> readHysteresisFile(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument(path + ": cannot be read as YAML: " + e.what());
+  }
+  const YAML::Node h = root.IsMap() ? root["hysteresis"] : YAML::Node();
+  if (!h || !h.IsMap()) fail(path, "hysteresis", "missing or not a map (of x and/or y)");
+  std::array<std::optional<HysteresisModel>, 2> models;
+  for (int a = 0; a < 2; ++a) {
+    const YAML::Node axis = h[kAxisName[a]];
+    if (!axis) continue;
+    const std::string key = std::string("hysteresis/") + kAxisName[a] + "/";
+    if (!axis.IsMap()) fail(path, key.substr(0, key.size() - 1), "must be a map");
+    HysteresisModel m;
+    m.gain = number(axis, "gain", path, key);
+    m.offset = number(axis, "offset", path, key);
+    m.input_min = number(axis, "input_min", path, key);
+    m.input_max = number(axis, "input_max", path, key);
+    m.thresholds = numbers(axis, "thresholds", path, key);
+    m.weights = numbers(axis, "weights", path, key);
+    try {
+      m.validate();
+    } catch (const xystage_params::ConfigError& e) {
+      std::string keys;
+      for (const std::string& f : e.fields()) keys += (keys.empty() ? "" : ", ") + key + f;
+      fail(path, keys, e.rule());
+    }
+    models[a] = std::move(m);
+  }
+  if (!models[0] && !models[1]) fail(path, "hysteresis", "names neither x nor y");
+  return models;
+}
+
+}  // namespace xystage_control::identification

@@ -1,0 +1,272 @@
+// Tier-1 tests of the Prandtl-Ishlinskii hysteresis model (issue 14 item 2): the closed-form inverse, the NNLS fit on
+// data of a known model and on the simulator, hysteresis.yaml, and the builder's compensation of the feedforward.
+// The simulator test uses a faster triangle than the issue's 0.01 Hz (0.05 Hz: 8e5 samples) to stay short.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "xystage_control/identification/hysteresis_fit.h"
+#include "xystage_control/identification/simulated_run.h"
+#include "xystage_control/trajectory.h"
+#include "xystage_params/config_error.h"
+
+using namespace xystage_control::identification;
+
+namespace {
+constexpr double kIdentity = 1e-9;  // V: inverse(model(u)) - u over thousands of samples
+
+/// A model of our own (not the simulator's): uneven thresholds, random weights, an offset.
+HysteresisModel knownModel() {
+  HysteresisModel m;
+  m.gain = 0.55;
+  m.thresholds = {0.2, 0.45, 0.9, 1.3, 2.0, 2.6, 3.5};
+  m.weights = {0.09, 0.05, 0.07, 0.03, 0.04, 0.02, 0.01};
+  m.offset = -0.15;
+  return m;
+}
+
+/// 0..10 V triangle of `n` samples per period, `periods` periods, starting at 5 V rising.
+std::vector<double> triangle(std::size_t n, int periods) {
+  std::vector<double> u;
+  for (std::size_t k = 0; k < n * periods; ++k) {
+    const double p = double(k % n) / double(n);
+    u.push_back(5.0 + 5.0 * (p < 0.25 ? 4 * p : (p < 0.75 ? 2 - 4 * p : 4 * p - 4)));
+  }
+  return u;
+}
+
+/// Random walk with random reversals and minor loops, kept in 0..10 V.
+std::vector<double> randomInput(std::size_t n, unsigned seed) {
+  std::mt19937 random(seed);
+  std::uniform_real_distribution<double> step(0.0, 0.02), turn(0.0, 1.0);
+  std::vector<double> u;
+  double x = 5.0, direction = 1.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (turn(random) < 0.01) direction = -direction;
+    x += direction * step(random);
+    if (x > 10.0 || x < 0.0) {
+      direction = -direction;
+      x = std::min(10.0, std::max(0.0, x));
+    }
+    u.push_back(x);
+  }
+  return u;
+}
+
+std::string writeTemp(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string refusal(const std::string& text) {
+  try {
+    readHysteresisFile(writeTemp("bad_hysteresis.yaml", text));
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(PrandtlIshlinskii, InverseComposedWithTheModelIsTheIdentityOverRandomReversals) {
+  const HysteresisModel m = knownModel();
+  PlaySum forward = forwardOperator(m), inverse = inverseOperator(m);
+  const std::vector<double> u = randomInput(20000, 3);
+  inverse.settle(forward.settle(u[0]));  // consistent states: both centred
+  double worst = 0.0, spread = 0.0;
+  for (double x : u) {
+    const double v = forward.apply(x);
+    worst = std::max(worst, std::abs(inverse.apply(v) - x));
+    spread = std::max(spread, std::abs(v - (m.gain + 0.31) * x - m.offset));  // far from linear: a real test
+  }
+  EXPECT_LT(worst, kIdentity);
+  EXPECT_GT(spread, 0.2) << "the model must be hysteretic enough to test the inverse";
+  // And the other way round: the model undoes the inverse (the compensation's use).
+  PlaySum f2 = forwardOperator(m), i2 = inverseOperator(m);
+  f2.settle(i2.settle(u[0]));
+  worst = 0.0;
+  for (double v : u) worst = std::max(worst, std::abs(f2.apply(i2.apply(v)) - v));
+  EXPECT_LT(worst, kIdentity);
+}
+
+TEST(PrandtlIshlinskii, TheInversesThresholdsAreTheLoadingCurveAndItsWeightsNegative) {
+  const HysteresisModel m = knownModel();
+  const PlaySum inverse = inverseOperator(m);
+  ASSERT_EQ(inverse.plays(), 7);
+  EXPECT_NEAR(inverse.linear(), 1.0 / 0.55, 1e-12);
+  EXPECT_NEAR(inverse.threshold(0), 0.55 * 0.2, 1e-12);
+  EXPECT_NEAR(inverse.threshold(1), 0.55 * 0.45 + 0.09 * (0.45 - 0.2), 1e-12);
+  EXPECT_NEAR(inverse.weight(0), 1.0 / (0.55 + 0.09) - 1.0 / 0.55, 1e-12);
+  for (int j = 0; j < inverse.plays(); ++j) EXPECT_LT(inverse.weight(j), 0.0) << j;
+}
+
+TEST(HysteresisFit, RecoversTheOutputOfAKnownModelOnAnotherGrid) {
+  const HysteresisModel truth = knownModel();
+  PlaySum t = forwardOperator(truth);
+  const std::vector<double> u = triangle(4000, 3);
+  std::vector<double> v;
+  t.settle(u[0]);
+  for (double x : u) v.push_back(t.apply(x));
+  const HysteresisFit fit = fitHysteresis(u, v, 4000);
+  constexpr double kFitResidual = 0.01;  // V: the 20-play grid cannot place the truth's 7 thresholds exactly
+  EXPECT_LT(fit.rms_residual, kFitResidual) << fit.solver;
+  EXPECT_LT(fit.kkt_violation, 1e-4);
+  EXPECT_NEAR(fit.model.input_min, 0.0, 1e-12);
+  EXPECT_NEAR(fit.model.input_max, 10.0, 1e-12);
+  // On an input it was not fitted on (minor loops): the same output within a tolerance.
+  PlaySum a = forwardOperator(truth), b = forwardOperator(fit.model);
+  const std::vector<double> w = randomInput(20000, 11);
+  a.settle(w[0]);
+  b.settle(w[0]);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < w.size(); ++k) {
+    const double ya = a.apply(w[k]), yb = b.apply(w[k]);
+    if (k > 5000) worst = std::max(worst, std::abs(ya - yb));  // after the first full sweep
+  }
+  constexpr double kOtherInput = 0.05;  // V of a 10 V range, 0.5 %
+  EXPECT_LT(worst, kOtherInput);
+  EXPECT_GT(fit.loop_width_before, 0.05);
+  EXPECT_LT(fit.predicted_loop_width_after, 0.005);
+}
+
+TEST(HysteresisFit, OnTheSimulatorWithEveryEffectOnItShrinksTheOpenLoopLoop) {
+  xystage_driver::SimulatorConfig c;  // defaults: hysteresis, creep, noise, quantisation, mismatch
+  c.seed = 4;
+  c.initial_voltage = {5.0, 5.0};
+  ExcitationSpec spec;
+  spec.kind = ExcitationKind::kTriangle;
+  spec.amplitude = 5.0;
+  spec.period = 20.0;  // 0.05 Hz
+  spec.periods = 2;
+  spec.transient_periods = 1;
+  xystage_driver::SimulatedStage stage(c);
+  const RunRecord run = simulateOpenLoopRun(stage, spec, 0, {5.0, 5.0});
+  const double g = c.nominal[0].dcGain();
+  const HysteresisFit fit = fitHysteresisRun(run, g);
+  std::printf("fit: rms %g V, before %g, predicted after %g, a0 %g, rows %zu from %zu, %s\n", fit.rms_residual,
+              fit.loop_width_before, fit.predicted_loop_width_after, fit.model.gain, fit.rows, fit.first_sample,
+              fit.solver.c_str());
+  EXPECT_GT(fit.loop_width_before, 0.10) << "the simulator's loop is ~12 % of the range";
+  EXPECT_LT(fit.predicted_loop_width_after, 0.02);
+  // Measured: the inverse in front, a desired effective-voltage triangle over the same range.
+  PlaySum inverse = inverseOperator(fit.model);
+  const auto [lo, hi] = majorLoopRange(fit.model);
+  inverse.settle(0.5 * (lo + hi));
+  xystage_driver::SimulatedStage stage2(c);
+  std::string why;
+  ASSERT_TRUE(stage2.open(&why)) << why;
+  const Excitation e = generateExcitation(spec);
+  std::vector<double> desired, position;
+  xystage_driver::DeviceReading r;
+  for (std::size_t k = 0; k < e.samples.size(); ++k) {
+    stage2.read(r);
+    if (k > 0) position.push_back(r.position[0]);
+    const double d = 0.5 * (lo + hi) + 0.5 * (hi - lo) * e.samples[k] / 5.0;
+    stage2.write({std::min(10.0, std::max(0.0, inverse.apply(d))), 5.0});
+    if (k + 1 < e.samples.size()) desired.push_back(d);
+  }
+  const double after = loopWidth(desired, position, spec.periodSamples());
+  std::printf("measured loop width after compensation %g (0.05 Hz)\n", after);
+  constexpr double kAfter = 0.02;  // the issue's bar is 1 % at 0.01 Hz; at 0.05 Hz the 2 Hz pole adds its lag
+  EXPECT_LT(after, kAfter);
+  EXPECT_LT(after, fit.loop_width_before / 5.0);
+}
+
+TEST(HysteresisFile, RoundTripsTheFittedModel) {
+  std::array<std::optional<HysteresisFit>, 2> fits;
+  fits[1] = HysteresisFit{};
+  fits[1]->model = knownModel();
+  const std::string path = writeTemp("hysteresis.yaml", hysteresisYaml(fits, {"", "runs/run_y.yaml"}));
+  const auto back = readHysteresisFile(path);
+  EXPECT_FALSE(back[0].has_value());
+  ASSERT_TRUE(back[1].has_value());
+  const HysteresisModel& m = *back[1];
+  EXPECT_NEAR(m.gain, 0.55, 1e-11);
+  EXPECT_NEAR(m.offset, -0.15, 1e-11);
+  ASSERT_EQ(m.thresholds.size(), 7u);
+  for (std::size_t i = 0; i < 7; ++i) {
+    EXPECT_NEAR(m.thresholds[i], knownModel().thresholds[i], 1e-11);
+    EXPECT_NEAR(m.weights[i], knownModel().weights[i], 1e-11);
+  }
+}
+
+TEST(HysteresisFile, RefusesBadContentNamingTheKey) {
+  const std::string good_tail = "    offset: 0.0\n    input_min: 0.0\n    input_max: 10.0\n";
+  std::string why = refusal("hysteresis:\n  x:\n    gain: 0.6\n" + good_tail +
+                            "    thresholds: [0.5, 1.0, 1.5]\n    weights: [0.1, -0.02, 0.1]\n");
+  EXPECT_NE(why.find("hysteresis/x/weights[1]"), std::string::npos) << why;
+  why = refusal("hysteresis:\n  y:\n    gain: 0.6\n" + good_tail + "    thresholds: [0.5, 1.5, 1.0]\n    weights: [0.1, 0.1, 0.1]\n");
+  EXPECT_NE(why.find("hysteresis/y/thresholds[1], hysteresis/y/thresholds[2]"), std::string::npos) << why;
+  EXPECT_NE(why.find("ascending"), std::string::npos) << why;
+  why = refusal("hysteresis:\n  x:\n    gain: 0.6\n" + good_tail + "    thresholds: [0.5]\n");
+  EXPECT_NE(why.find("hysteresis/x/weights: missing"), std::string::npos) << why;
+  why = refusal("hysteresis:\n  x:\n    offset: 0.0\n    thresholds: [0.5]\n    weights: [0.1]\n");
+  EXPECT_NE(why.find("hysteresis/x/gain: missing"), std::string::npos) << why;
+  why = refusal("nominal_plant:\n  x: {}\n");
+  EXPECT_NE(why.find(": hysteresis: missing"), std::string::npos) << why;
+  EXPECT_EQ(refusal("hysteresis:\n  x:\n    gain: 0.6\n" + good_tail + "    thresholds: [0.5]\n    weights: [0.1]\n"), "");
+}
+
+TEST(HysteresisCompensation, TheBuildersFeedforwardIsTheInverseOfTheLinearOnesEffectiveVoltage) {
+  using namespace xystage_control;
+  const xystage_driver::SimulatorConfig sim;
+  TrajectorySettings settings;
+  TrajectoryBuilder plain(settings, {InverseModel(sim.nominal[0], 5e-5), InverseModel(sim.nominal[1], 5e-5)});
+  TrajectoryBuilder compensated(settings, {InverseModel(sim.nominal[0], 5e-5), InverseModel(sim.nominal[1], 5e-5)});
+  compensated.setHysteresis(0, knownModel());
+  TrajectoryRequest r;
+  r.type = static_cast<int>(Shape::kTriangle);
+  r.axes = kAxisMaskX;
+  r.mode = static_cast<int>(ControllerMode::kFeedforwardFeedback);
+  r.offset = {15e-6, 20.5e-6};  // the model's total gain 0.86 asks for more voltage than the linear plant
+  r.amplitude = 2e-6;
+  r.frequency = 5.0;
+  std::string why;
+  const AxisArray from{18e-6, 20e-6};
+  const auto a = plain.build(r, from, &why);
+  ASSERT_NE(a, nullptr) << why;
+  const auto b = compensated.build(r, from, &why);
+  ASSERT_NE(b, nullptr) << why;
+  ASSERT_EQ(a->feedforward[0].size(), b->feedforward[0].size());
+  // The model applied to the compensated voltages gives the linear feedforward back, its state run over the same
+  // approach as the builder's inverse (from the centred state at from / G(0)).
+  PlaySum model = forwardOperator(knownModel()), inverse = inverseOperator(knownModel());
+  const double g = a->dc_gain[0];
+  model.settle(inverse.settle(from[0] / g));
+  for (std::size_t k = 0; k < b->approach_samples; ++k)
+    model.apply(inverse.apply((from[0] + b->approach_blend[k] * (b->first_point[0] - from[0])) / g));
+  double worst = 0.0, change = 0.0;
+  for (std::size_t k = 0; k < a->feedforward[0].size(); ++k) {
+    worst = std::max(worst, std::abs(model.apply(b->feedforward[0][k]) - a->feedforward[0][k]));
+    change = std::max(change, std::abs(b->feedforward[0][k] - a->feedforward[0][k]));
+  }
+  EXPECT_LT(worst, kIdentity);
+  EXPECT_GT(change, 0.1) << "V: the compensation changes the feedforward";
+  EXPECT_NE(b->description.find("hysteresis-compensated"), std::string::npos);
+  // FEEDBACK alone and IDENTIFY are left as they are.
+  r.mode = static_cast<int>(ControllerMode::kFeedback);
+  const auto c = compensated.build(r, from, &why);
+  ASSERT_NE(c, nullptr) << why;
+  EXPECT_EQ(c->feedforward[0], a->feedforward[0]);
+}
+
+TEST(HysteresisModel, RefusesABadModelNamingTheField) {
+  HysteresisModel m = knownModel();
+  m.gain = 0.0;
+  try {
+    m.validate();
+    FAIL() << "accepted";
+  } catch (const xystage_params::ConfigError& e) {
+    EXPECT_EQ(e.fields().at(0), "gain");
+  }
+  xystage_control::TrajectoryBuilder b(xystage_control::TrajectorySettings{},
+                                       {xystage_control::InverseModel(xystage_driver::SimulatorConfig{}.nominal[0], 5e-5),
+                                        xystage_control::InverseModel(xystage_driver::SimulatorConfig{}.nominal[1], 5e-5)});
+  EXPECT_THROW(b.setHysteresis(0, m), xystage_params::ConfigError);
+}
