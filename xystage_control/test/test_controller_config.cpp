@@ -258,4 +258,30 @@ TEST(ControllerParameters, StartupGainsWithoutMarginAreRefusedNamingTheKeysUnles
 }
 
 }  // namespace
+TEST(ControllerParameters, HysteresisFileTurnsCompensationOnOrIsRefusedNamingTheKey) {
+  const std::string good = ::testing::TempDir() + "hysteresis_good.yaml";
+  const std::string bad = ::testing::TempDir() + "hysteresis_bad.yaml";
+  const std::string body = "    offset: 0.0\n    input_min: 0.0\n    input_max: 10.0\n    thresholds: [0.5, 1.5]\n";
+  std::ofstream(good) << "hysteresis:\n  x:\n    gain: 0.6\n" << body << "    weights: [0.1, 0.05]\n";
+  std::ofstream(bad) << "hysteresis:\n  x:\n    gain: 0.6\n" << body << "    weights: [0.1, -0.05]\n";
+
+  XmlRpc::XmlRpcValue r = repositoryTree();
+  EXPECT_FALSE(loadControllerConfig(xystage_params::ParamTree(r, "/xystage"), "controller").builder->hysteresis(0))
+      << "the repository's controller.yaml leaves it off";
+  r["controller"]["feedforward"]["hysteresis_file"] = good;
+  const ControllerConfig c = loadControllerConfig(xystage_params::ParamTree(r, "/xystage"), "controller");
+  ASSERT_TRUE(c.builder->hysteresis(0).has_value());
+  EXPECT_NEAR(c.builder->hysteresis(0)->weights[1], 0.05, kExact);
+  EXPECT_FALSE(c.builder->hysteresis(1).has_value()) << "the file names x only";
+
+  r["controller"]["feedforward"]["hysteresis_file"] = bad;
+  std::string why = refusal(r);
+  EXPECT_NE(why.find("/xystage/controller/feedforward/hysteresis_file (config/controller.yaml)"), std::string::npos)
+      << why;
+  EXPECT_NE(why.find("hysteresis/x/weights[1]"), std::string::npos) << why;
+  r["controller"]["feedforward"]["hysteresis_file"] = "config/hysteresis.yaml";
+  why = refusal(r);
+  EXPECT_NE(why.find("must be an absolute path"), std::string::npos) << why;
+}
+
 }  // namespace xystage_control

@@ -173,7 +173,7 @@ TEST(HysteresisFit, OnTheSimulatorWithEveryEffectOnItShrinksTheOpenLoopLoop) {
   }
   const double after = loopWidth(desired, position, spec.periodSamples());
   std::printf("measured loop width after compensation %g (0.05 Hz)\n", after);
-  constexpr double kAfter = 0.02;  // the bar is 1 % at 0.01 Hz; at 0.05 Hz the 2 Hz pole adds its lag
+  constexpr double kAfter = 0.01;  // measured 0.55 % (0.05 Hz, seed 4); the bar is 1 % at 0.01 Hz
   EXPECT_LT(after, kAfter);
   EXPECT_LT(after, fit.loop_width_before / 5.0);
 }

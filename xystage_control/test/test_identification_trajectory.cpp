@@ -119,7 +119,7 @@ TEST(IdentifyTrajectory, RefusalsNameTheirField) {
   };
   EXPECT_TRUE(contains(with([](TrajectoryRequest& r) { r.axes = 3; }), "axes")) << "one axis only";
   EXPECT_TRUE(contains(with([](TrajectoryRequest& r) { r.mode = 0; }), "mode"));
-  EXPECT_TRUE(contains(with([](TrajectoryRequest& r) { r.excitation = 4; }), "excitation 4"));
+  EXPECT_TRUE(contains(with([](TrajectoryRequest& r) { r.excitation = 5; }), "excitation 5"));
   EXPECT_TRUE(contains(with([](TrajectoryRequest& r) { r.excitation_amplitude = 0.0; }), "excitation_amplitude"));
   EXPECT_TRUE(contains(with([](TrajectoryRequest& r) { r.excitation_amplitude = NAN; }), "excitation_amplitude"));
   EXPECT_TRUE(contains(with([](TrajectoryRequest& r) { r.bias[1] = INFINITY; }), "bias[1]"));
