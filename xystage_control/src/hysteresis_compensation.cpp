@@ -3,6 +3,7 @@
 // loop plays the compensated array as it plays any feedforward (trajectory_control_law.cpp is unchanged).
 #include <algorithm>
 #include <cstdio>
+#include <utility>
 
 #include "xystage_control/trajectory.h"
 
@@ -13,6 +14,18 @@ bool usesFeedforward(ControllerMode m) {
   return m == ControllerMode::kFeedforward || m == ControllerMode::kFeedforwardFeedback;
 }
 }  // namespace
+
+void TrajectoryBuilder::setHysteresis(int axis, std::optional<identification::HysteresisModel> model) {
+  if (model) model->validate();
+  hysteresis_.at(axis) = std::move(model);
+}
+
+std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryRequest& r, const AxisArray& from,
+                                                             std::string* why_not) const {
+  std::shared_ptr<PreparedTrajectory> t = buildLinear(r, from, why_not);
+  if (t == nullptr || !compensateHysteresis(t.get(), hysteresis_, from, settings_, why_not)) return nullptr;
+  return t;
+}
 
 bool compensateHysteresis(PreparedTrajectory* move,
                           const std::array<std::optional<identification::HysteresisModel>, 2>& models,

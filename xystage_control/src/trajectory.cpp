@@ -144,18 +144,6 @@ TrajectoryBuilder::TrajectoryBuilder(TrajectorySettings settings, std::array<Inv
   settings_.validate();
 }
 
-void TrajectoryBuilder::setHysteresis(int axis, std::optional<identification::HysteresisModel> model) {
-  if (model) model->validate();
-  hysteresis_.at(axis) = std::move(model);
-}
-
-std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryRequest& r, const AxisArray& from,
-                                                             std::string* why_not) const {
-  std::shared_ptr<PreparedTrajectory> t = buildLinear(r, from, why_not);
-  if (t == nullptr || !compensateHysteresis(t.get(), hysteresis_, from, settings_, why_not)) return nullptr;
-  return t;
-}
-
 std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::buildLinear(const TrajectoryRequest& r, const AxisArray& from,
                                                                    std::string* why_not) const {
   const TrajectorySettings& s = settings_;

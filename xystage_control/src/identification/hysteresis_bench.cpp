@@ -9,7 +9,9 @@
 //    noise alone), and AFTER on a simulator with creep off (identified there too).
 // 4. Tracking (seed 1, the seed-1 model): 5 Hz 10 um p-p triangle (9 harmonics) and 10 Hz 5 um p-p sine of
 //    Table VI, FEEDFORWARD alone and FF+FB, without and with compensation (SimulatedSession, the action's path).
-// Usage: hysteresis_bench [--quick] (--quick: 0.1 Hz instead of 0.01 Hz; not the measurement).
+// Usage: hysteresis_bench [--quick] [--write-runs DIR] (--quick: 0.1 Hz instead of 0.01 Hz, not the issue's
+// measurement; --write-runs: seed 1's triangle run as run files DIR/x_triangle_5V.{yaml,csv}, for
+// xystage_identify_hysteresis; 0.01 Hz gives a 400 MB CSV, --quick 40 MB).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -18,6 +20,7 @@
 
 #include "xystage_control/gain_design.h"
 #include "xystage_control/identification/hysteresis_fit.h"
+#include "xystage_control/identification/run_files.h"
 #include "xystage_control/identification/simulated_run.h"
 #include "xystage_control/simulated_session.h"
 
@@ -117,11 +120,14 @@ Tracking track(const SimulatorConfig& c, const std::optional<HysteresisModel>& m
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::string write_dir;
   for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) == "--quick") {
       g_frequency = 0.1;
+    } else if (std::string(argv[i]) == "--write-runs" && i + 1 < argc) {
+      write_dir = argv[++i];
     } else {
-      std::fprintf(stderr, "usage: hysteresis_bench [--quick]\n");
+      std::fprintf(stderr, "usage: hysteresis_bench [--quick] [--write-runs DIR]\n");
       return 2;
     }
   }
@@ -138,6 +144,7 @@ int main(int argc, char** argv) {
     const double before = plainLoop(c, &run);
     const HysteresisFit fit = fitHysteresisRun(run, dcGain(c));
     if (seed == 1) seed1 = fit;
+    if (seed == 1 && !write_dir.empty()) writeRunFiles(run, write_dir + "/x_triangle_5V");
     double clamped = 0.0;
     const double after = compensatedLoop(c, fit, &clamped);
     std::printf("  %d  |       %2zu   %.4f  %.4g (%5.1f)          %6.3f %%   |      %6.3f %%     |     %6.3f %%             | "
