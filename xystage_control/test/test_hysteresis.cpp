@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "xystage_control/identification/hysteresis_fit.h"
+#include "xystage_control/identification/run_files.h"
 #include "xystage_control/identification/simulated_run.h"
 #include "xystage_control/trajectory.h"
 #include "xystage_params/config_error.h"
@@ -269,4 +270,29 @@ TEST(HysteresisModel, RefusesABadModelNamingTheField) {
                                        {xystage_control::InverseModel(xystage_driver::SimulatorConfig{}.nominal[0], 5e-5),
                                         xystage_control::InverseModel(xystage_driver::SimulatorConfig{}.nominal[1], 5e-5)});
   EXPECT_THROW(b.setHysteresis(0, m), xystage_params::ConfigError);
+}
+
+TEST(HysteresisFit, ATriangleRunSurvivesTheRunFilesAndFitsTheSame) {
+  xystage_driver::SimulatorConfig c = xystage_driver::SimulatorConfig::ideal();
+  c.hysteresis.enabled = true;
+  c.initial_voltage = {5.0, 5.0};
+  ExcitationSpec spec;
+  spec.kind = ExcitationKind::kTriangle;
+  spec.amplitude = 5.0;
+  spec.period = 1.0;  // fast: the file's round trip, not the quasi-static loop
+  spec.periods = 2;
+  spec.transient_periods = 1;
+  spec.f_min = spec.f_max = 0.0;  // a triangle has no band: the file keeps them, its reader accepts them
+  xystage_driver::SimulatedStage stage(c);
+  const RunRecord run = simulateOpenLoopRun(stage, spec, 1, {5.0, 5.0});
+  const std::string stem = ::testing::TempDir() + "y_triangle";
+  writeRunFiles(run, stem);
+  const RunRecord back = readRunFiles(stem + ".yaml");
+  EXPECT_EQ(back.excitation.kind, ExcitationKind::kTriangle);
+  EXPECT_EQ(back.excited_axis, 1);
+  const double g = c.nominal[1].dcGain();
+  const HysteresisFit a = fitHysteresisRun(run, g), b = fitHysteresisRun(back, g);
+  EXPECT_NEAR(a.rms_residual, b.rms_residual, 1e-9);
+  EXPECT_NEAR(a.model.gain, b.model.gain, 1e-6);
+  EXPECT_THROW(fitHysteresisRun([&] { RunRecord r = run; r.closed_loop = true; return r; }(), g), std::invalid_argument);
 }
