@@ -275,6 +275,8 @@ def controller_yaml(ns: str, config) -> dict:
     for key in ("trajectory", "feedback_period", "loop_timeout"):
         if key in private:
             doc[key] = private[key]
+    if "feedforward" in private:   # feedforward/hysteresis_file (issue 14)
+        doc["feedforward"] = private["feedforward"]
     return doc
 
 
