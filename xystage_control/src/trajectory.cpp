@@ -144,8 +144,8 @@ TrajectoryBuilder::TrajectoryBuilder(TrajectorySettings settings, std::array<Inv
   settings_.validate();
 }
 
-std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryRequest& r, const AxisArray& from,
-                                                             std::string* why_not) const {
+std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::buildLinear(const TrajectoryRequest& r, const AxisArray& from,
+                                                                   std::string* why_not) const {
   const TrajectorySettings& s = settings_;
   const double ts = s.sample_period;
   if (!r.input_error.empty()) {
