@@ -54,3 +54,18 @@ trajectory:
 
 feedback_period: 0.1             # s (wall clock), action feedback rate
 loop_timeout: 10.0               # s to wait for the driver's loop before reporting that it is missing
+
+# Iterative learning control of repeated goals (Trajectory goal learning_passes > 0; xystage_control/README.md,
+# "Learning"): c_{j+1} = Q (c_j + learning_gain / P_hat e_j), applied off-line between passes. A goal may set its
+# own learning_gain; the rest are these.
+learning:
+  learning_gain: 0.5             # alpha in (0, 1]: fraction of the model-inverse step taken per pass
+  q_bandwidth: 1000.0            # Hz, Q-filter: full weight below, rolled off to 0 at 1.25 x this
+  model_uncertainty: 0.3         # relative plant error |Delta| the filter must tolerate (else the goal is refused)
+  max_passes: 20                 # passes at most per goal
+  stop_improvement: 0.02         # a pass improving the RMS error by less than this fraction has stopped falling ...
+  patience: 2                    # ... and this many such passes in a row end the run
+  rollback_growth: 0.05          # a pass whose RMS error exceeds the best by this fraction is rolled back
+  max_correction: 3.0            # V, largest |correction| per sample
+  directory: ""                  # where corrections are saved (<key>.yaml + <key>.bin); "" = $ROS_HOME/xystage/learned
+                                 # (~/.ros/xystage/learned without ROS_HOME)

@@ -72,7 +72,8 @@ add_library(xystage_identification_testing STATIC src/identification/simulated_r
 target_link_libraries(xystage_identification_testing xystage_identification)
 
 # The ROS wrapper: controller nodelet (wiring), its parameters and dynamic_reconfigure mapping, message conversion.
-add_library(xystage_controller_nodelet src/controller_nodelet.cpp src/controller_config.cpp src/trajectory_messages.cpp)
+add_library(xystage_controller_nodelet src/controller_nodelet.cpp src/controller_config.cpp src/trajectory_messages.cpp
+  src/learning_goal.cpp)
 target_link_libraries(xystage_controller_nodelet xystage_control_core ${catkin_LIBRARIES})
 add_dependencies(xystage_controller_nodelet ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <stdexcept>
 #include <utility>
@@ -106,7 +107,44 @@ std::vector<std::string> marginFields(int a, const PidGains& g, const GainSource
   return fields;
 }
 
+void loadLearning(const Section& l, learning::LearningOptions& o, std::string& directory) {
+  l.optional("learning_gain", o.learning_gain);
+  l.optional("q_bandwidth", o.q_bandwidth);
+  l.optional("model_uncertainty", o.model_uncertainty);
+  l.optional("max_passes", o.max_passes);
+  l.optional("stop_improvement", o.stop_improvement);
+  l.optional("patience", o.patience);
+  l.optional("rollback_growth", o.rollback_growth);
+  l.optional("max_correction", o.max_correction);
+  l.optional("directory", directory);
+}
+
+/// LearningOptions::validate() with its fields as this struct's paths ("learning.learning_gain"), whether the core
+/// names them "learning_gain", "learning/learning_gain" or "learning.learning_gain".
+void validateLearning(const learning::LearningOptions& o) {
+  try {
+    o.validate();
+  } catch (const ConfigError& e) {
+    std::vector<std::string> fields;
+    for (std::string f : e.fields()) {
+      for (const char* head : {"learning/", "learning."}) {
+        if (f.rfind(head, 0) == 0) f = f.substr(std::string(head).size());
+      }
+      std::replace(f.begin(), f.end(), '/', '.');
+      fields.push_back("learning." + f);
+    }
+    throw ConfigError(fields, e.rule());
+  }
+}
+
 }  // namespace
+
+std::string defaultLearningDirectory() {
+  const char* ros_home = std::getenv("ROS_HOME");
+  if (ros_home && *ros_home) return std::string(ros_home) + "/xystage/learned";
+  const char* home = std::getenv("HOME");
+  return std::string(home && *home ? home : ".") + "/.ros/xystage/learned";
+}
 
 void ControllerSettings::validate() const {
   xystage_params::require(sample_period > 0.0 && std::isfinite(sample_period), "sample_period", "must be > 0 s");
@@ -116,6 +154,7 @@ void ControllerSettings::validate() const {
   for (int a = 0; a < 2; ++a) nested(std::string(kAxisNames[a]) + ".", [&] { axes[a].validate(sample_period); });
   xystage_params::require(loop_timeout > 0.0 && std::isfinite(loop_timeout), "loop_timeout", "must be > 0 s");
   xystage_params::require(!loop_name.empty(), "loop_name", "must name the driver's sample loop");
+  validateLearning(learning);
 }
 
 ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, const std::string& controller) {
@@ -158,6 +197,9 @@ ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, con
   c.optional("allow_unstable_gains", s.allow_unstable_gains);
   s.loop_name = tree.fullKey("driver");
   c.optional("loop", s.loop_name, "loop_name");
+  s.learning_directory = defaultLearningDirectory();
+  loadLearning(c.child("learning", "learning."), s.learning, s.learning_directory);
+  if (s.learning_directory.empty()) s.learning_directory = defaultLearningDirectory();  // "" in the file: the default
   const Section d = c.child("gain_design", "gain_design.");
   d.optional("crossover_frequency", s.gain_design.crossover_frequency);
   d.optional("phase_margin", s.gain_design.phase_margin);
@@ -188,6 +230,9 @@ ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, con
   config.loop_timeout = s.loop_timeout;
   config.allow_unstable_gains = s.allow_unstable_gains;
   config.supervisor = s.supervisor;
+  config.plants.assign(plants.begin(), plants.end());
+  config.learning = s.learning;
+  config.learning_directory = s.learning_directory;
   auto inverseOf = [&](int a) {
     try {
       return InverseModel(plants[a], s.sample_period);

@@ -15,8 +15,10 @@
 #include "xystage_control/GainsConfig.h"
 #include "xystage_control/goal_supervisor.h"
 #include "xystage_control/gain_design.h"
+#include "xystage_control/learning/learning.h"
 #include "xystage_control/trajectory.h"
 #include "xystage_control/trajectory_control_law.h"
+#include "xystage_driver/linear_plant.h"
 #include "xystage_params/param_tree.h"
 
 namespace xystage_control {
@@ -33,6 +35,8 @@ struct ControllerSettings {
   double loop_timeout = 10.0;      ///< s before a missing loop is reported
   std::string loop_name;           ///< the driver's registry name
   bool allow_unstable_gains = false;  ///< accept gains below MarginRequirement on the nominal plant (warned)
+  learning::LearningOptions learning;  ///< "learning.learning_gain", ...
+  std::string learning_directory;      ///< "learning.directory": where learned corrections are saved
 
   /// Throws xystage_params::ConfigError naming the fields.
   void validate() const;
@@ -46,6 +50,9 @@ struct ControllerConfig {
   SupervisorSettings supervisor;
   PidParameterSet gains;
   std::unique_ptr<TrajectoryBuilder> builder;
+  std::vector<xystage_driver::TransferFunction> plants;  ///< x, y: the nominal plants the feedforward inverts (m/V)
+  learning::LearningOptions learning;  ///< learning/: the defaults of a learning goal
+  std::string learning_directory;      ///< learning/directory, resolved ("" in the file: $ROS_HOME/xystage/learned)
   std::vector<std::string> notes;  ///< what to log: the gains in use and where they came from, margins
 };
 
@@ -54,6 +61,9 @@ struct ControllerConfig {
 ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, const std::string& controller);
 /// The same from the master: the tree under nh's namespace; `name` is the nodelet's full name.
 ControllerConfig loadControllerConfig(const ros::NodeHandle& nh, const std::string& name);
+
+/// learning/directory when the file leaves it empty: $ROS_HOME/xystage/learned, or ~/.ros/xystage/learned.
+std::string defaultLearningDirectory();
 
 /// Seed `pnh`'s dynamic_reconfigure parameters (x_kp, ...) with the gains in use, before its server starts.
 void seedReconfigure(const ros::NodeHandle& pnh, const PidParameterSet& gains);

@@ -3,6 +3,7 @@
 // xystage_driver::LoopRegistry), serves the Trajectory action (/xystage/trajectory) and takes gains from
 // dynamic_reconfigure. Parameters: controller_config.cpp; messages: trajectory_messages.cpp; what to do while a
 // goal runs and how it ends: GoalSupervisor. This file only wires them together.
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -18,6 +19,7 @@
 #include <ros/ros.h>
 
 #include "controller_config.h"
+#include "learning_goal.h"
 #include "single_goal_server.h"
 #include "trajectory_messages.h"
 #include "xystage_control/gain_table.h"
@@ -203,17 +205,91 @@ class ControllerNodelet : public nodelet::Nodelet {
     }
     if (const auto refused = checkReady(ready, config_.loop_name)) return end(handle, *refused);
     std::string why;
-    const std::shared_ptr<PreparedTrajectory> move =
-        config_.builder->build(toRequest(*handle.getGoal()), now.position, &why);
+    const TrajectoryRequest request = toRequest(*handle.getGoal());
+    std::shared_ptr<PreparedTrajectory> move = config_.builder->build(request, now.position, &why);
     if (!move) return end(handle, {GoalVerdict::End::kAborted, GoalCode::kInvalidGoal, why});
+    const LearningRequest learn = toLearningRequest(*handle.getGoal());
+    std::unique_ptr<LearningGoal> learning;
+    if (learn.active()) {
+      learning = LearningGoal::start(learn, *move, learningSetup(), &why);
+      if (!learning || !learning->prepare(*move, &why)) {
+        return end(handle, {GoalVerdict::End::kAborted, GoalCode::kInvalidGoal, why});
+      }
+    }
     if (server_->preemptRequested()) {
       return end(handle, {GoalVerdict::End::kCanceled, GoalCode::kPreempted,
                           "preempted (cancelled or replaced by a newer goal) before it started moving"});
     }
-    NODELET_INFO("controller: executing %s", move->description.c_str());
-    auto record = std::make_shared<MoveRecord>(move, config_.sample_period);
-    monitor_.arm(record);
     link_->setActiveGoal(handle.getGoalID().id);  // before the law plays the move: all its samples carry the id
+    Result r;
+    GoalVerdict verdict;
+    if (!learning) {
+      verdict = play(handle, move, false, &r, [](const MoveProgress& p) { return toFeedback(p); });
+    } else {
+      // Learning (issue 14): the same goal, built again from where the stage is, once per pass with the next
+      // correction added; a pass that does not end by itself ends the goal as any move would.
+      for (;;) {
+        const int pass = learning->passNumber();
+        const bool have_last = !learning->passes().empty();
+        const PassSummary last = have_last ? learning->passes().back() : PassSummary();
+        std::shared_ptr<MoveRecord> record;
+        verdict = play(handle, move, true, &r,
+                       [pass, have_last, last](const MoveProgress& p) {
+                         return toFeedback(p, pass, have_last ? &last : nullptr);
+                       },
+                       &record);
+        if (verdict.code != GoalCode::kSuccess) break;
+        learning->finishPass(*record, monitor_.result(*record));
+        const PassSummary& done = learning->passes().back();
+        NODELET_INFO("controller: learning pass %d: RMS error x %.2f nm, y %.2f nm; max x %.2f nm, y %.2f nm%s", pass,
+                     done.rms_error[0] * 1e9, done.rms_error[1] * 1e9, done.max_error[0] * 1e9,
+                     done.max_error[1] * 1e9, done.rolled_back ? " (rolled back)" : "");
+        handle.publishFeedback(toFeedback(monitor_.progress(*record), pass, &done));
+        if (learning->finished()) break;
+        if (server_->preemptRequested()) {
+          verdict = {GoalVerdict::End::kCanceled, GoalCode::kPreempted,
+                     "preempted (cancelled or replaced by a newer goal) after learning pass " + std::to_string(pass)};
+          break;
+        }
+        monitor_.latest(&now);
+        move = config_.builder->build(request, now.position, &why);
+        if (!move || !learning->prepare(*move, &why)) {  // the passes played stand: the goal still succeeds
+          learning->note("stopped before pass " + std::to_string(pass + 1) + ": " + why);
+          break;
+        }
+      }
+      learning->saveIfAsked();
+      fillLearningResult(*learning, &r);
+      NODELET_INFO("controller: learning %s: %s", learning->key().c_str(), r.learning_status.c_str());
+    }
+    link_->setActiveGoal("");  // before the result goes out: the client may look at the state next
+    end(handle, verdict, r);
+  }
+
+  LearningSetup learningSetup() const {
+    LearningSetup s;
+    s.sample_period = config_.sample_period;
+    s.plants = config_.plants;
+    s.gains = config_.gains;
+    s.options = config_.learning;
+    s.directory = config_.learning_directory;
+    const TrajectorySettings& t = config_.builder->settings();
+    s.output_min = std::max(t.voltage_min[0], t.voltage_min[1]);  // one range for both axes: the narrower
+    s.output_max = std::min(t.voltage_max[0], t.voltage_max[1]);
+    return s;
+  }
+
+  /// Plays `move` to its end as every goal does (MoveMonitor, GoalSupervisor, the preempt hook, feedback through
+  /// `feedback`), fills the metrics of `r` and returns how the move ended. `capture`: record its per-sample error
+  /// (a learning pass); `played` receives the record.
+  template <class Feedback>
+  GoalVerdict play(GoalHandle& handle, const std::shared_ptr<PreparedTrajectory>& move, bool capture, Result* r,
+                   Feedback feedback, std::shared_ptr<MoveRecord>* played = nullptr) {
+    NODELET_INFO("controller: executing %s", move->description.c_str());
+    xystage_driver::LoopStatistics before;
+    link_->statistics(&before);
+    auto record = std::make_shared<MoveRecord>(move, config_.sample_period, capture);
+    monitor_.arm(record);
     hold_mode_.store(move->mode[0], std::memory_order_release);
     {
       std::lock_guard<std::mutex> lock(preempt_mutex_);
@@ -230,7 +306,7 @@ class ControllerNodelet : public nodelet::Nodelet {
     while (!monitor_.waitDone(*record, period)) {
       const bool preempt = server_->preemptRequested() || !ros::ok();
       const MoveProgress p = monitor_.progress(*record);
-      if (!preempt) handle.publishFeedback(toFeedback(p));
+      if (!preempt) handle.publishFeedback(feedback(p));
       const GoalSupervisor::Decision d = supervisor.check(p, wallSeconds(), preempt);
       if (d == GoalSupervisor::Decision::kContinue) continue;
       // Preempt and following error: controlled hold where the reference is; the move's samples stay recorded.
@@ -243,15 +319,14 @@ class ControllerNodelet : public nodelet::Nodelet {
       break;
     }
     monitor_.disarm();
-    link_->setActiveGoal("");  // before the result goes out: the client may look at the state next
     const MoveResult m = monitor_.result(*record);
     xystage_driver::LoopStatistics after = before;
     const bool alive = link_->statistics(&after);
-    Result r;
-    fillResult(m, after.missed_deadlines - before.missed_deadlines, &r);
+    fillResult(m, after.missed_deadlines - before.missed_deadlines, r);
     GoalVerdict verdict = supervisor.verdict(m.outcome, after.fault_flags, alive, config_.loop_name);
     if (verdict.code == GoalCode::kPreempted) verdict.reason += preemptDelay();
-    end(handle, verdict, r);
+    if (played) *played = record;
+    return verdict;
   }
 
   ControllerConfig config_;

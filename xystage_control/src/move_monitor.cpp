@@ -8,8 +8,14 @@ namespace xystage_control {
 
 using xystage_driver::Sample;
 
-MoveRecord::MoveRecord(std::shared_ptr<const PreparedTrajectory> move, double sample_period)
+MoveRecord::MoveRecord(std::shared_ptr<const PreparedTrajectory> move, double sample_period, bool capture_error)
     : move_(std::move(move)), ts_(sample_period) {
+  if (capture_error && move_->kind == PreparedTrajectory::Kind::kPlay) {
+    capture_ = true;
+    for (int a = 0; a < 2; ++a) {
+      if (move_->moving[a]) proper_error_[a].assign(move_->properSamples(), 0.0);
+    }
+  }
   if (move_->shape == Shape::kStep && move_->kind == PreparedTrajectory::Kind::kPlay) {
     for (int a = 0; a < 2; ++a) {
       if (move_->moving[a]) step_positions_[a].reserve(move_->properSamples());
@@ -72,6 +78,12 @@ void MoveRecord::consume(const Sample& s, std::uint64_t lost_before) {
   }
   const std::uint64_t window_start = t.approach_samples + t.settling_samples;
   if (t.fast_axis >= 0 && k >= t.approach_samples) consumeLine(k - t.approach_samples, s);
+  if (capture_ && k >= t.approach_samples && k < t.totalSamples()) {
+    for (int a = 0; a < 2; ++a) {
+      if (t.moving[a]) proper_error_[a][k - t.approach_samples] = s.reference[a] - s.position[a];
+    }
+    ++captured_;
+  }
   if (k >= window_start && k < t.totalSamples() - t.trailing_samples) {
     if (!in_window_) {
       in_window_ = true;
@@ -95,6 +107,10 @@ void MoveRecord::consume(const Sample& s, std::uint64_t lost_before) {
     }
   }
   if (k + 1 >= t.totalSamples()) outcome_ = MoveOutcome::kSucceeded;
+}
+
+std::size_t MoveRecord::missingSamples() const {
+  return capture_ ? move_->properSamples() - std::min(captured_, move_->properSamples()) : 0;
 }
 
 MoveResult MoveRecord::result() const {

@@ -103,6 +103,45 @@ TrajectoryRequest toRequest(const xystage_msgs::TrajectoryGoal& g) {
   return r;
 }
 
+LearningRequest toLearningRequest(const xystage_msgs::TrajectoryGoal& g) {
+  static_assert(static_cast<int>(LearningRequest::kFromZero) == xystage_msgs::TrajectoryGoal::LEARN_FROM_ZERO &&
+                    static_cast<int>(LearningRequest::kContinue) == xystage_msgs::TrajectoryGoal::LEARN_CONTINUE &&
+                    static_cast<int>(LearningRequest::kPlaySaved) == xystage_msgs::TrajectoryGoal::LEARN_PLAY_SAVED,
+                "LearningRequest::Mode must match Trajectory.action's constants");
+  LearningRequest r;
+  r.mode = g.learning_mode;
+  r.passes = g.learning_passes;
+  r.save = g.save_learned;
+  r.learning_gain = g.learning_gain;
+  return r;
+}
+
+xystage_msgs::TrajectoryFeedback toFeedback(const MoveProgress& p, int pass, const PassSummary* last) {
+  xystage_msgs::TrajectoryFeedback f = toFeedback(p);
+  f.learning_pass = static_cast<std::uint32_t>(pass);
+  for (int a = 0; a < 2 && last; ++a) {
+    f.pass_rms_error[a] = last->rms_error[a];
+    f.pass_max_error[a] = last->max_error[a];
+  }
+  return f;
+}
+
+void fillLearningResult(const LearningGoal& learning, xystage_msgs::TrajectoryResult* r) {
+  r->learning_passes_run = static_cast<std::uint32_t>(learning.passes().size());
+  r->learning_best_pass = static_cast<std::uint32_t>(learning.bestPass());
+  for (const PassSummary& p : learning.passes()) {
+    r->pass_rms_error_x.push_back(p.rms_error[0]);
+    r->pass_rms_error_y.push_back(p.rms_error[1]);
+    r->pass_max_error_x.push_back(p.max_error[0]);
+    r->pass_max_error_y.push_back(p.max_error[1]);
+    r->pass_rolled_back.push_back(p.rolled_back);
+    r->pass_learning_gain.push_back(p.learning_gain);
+  }
+  r->learning_status = learning.status();
+  r->learning_key = learning.key();
+  r->learning_file = learning.file();
+}
+
 xystage_msgs::TrajectoryFeedback toFeedback(const MoveProgress& p) {
   xystage_msgs::TrajectoryFeedback f;
   f.progress = p.progress;

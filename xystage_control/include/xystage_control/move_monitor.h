@@ -56,7 +56,9 @@ struct MoveProgress {
 /// thread before it produced those samples) which samples belong to it.
 class MoveRecord {
  public:
-  MoveRecord(std::shared_ptr<const PreparedTrajectory> move, double sample_period);
+  /// `capture_error`: also keep r - y of every sample of the trajectory proper per moving axis (a learning pass,
+  /// learning.h); the arrays are allocated here, so that consume() only writes into them.
+  MoveRecord(std::shared_ptr<const PreparedTrajectory> move, double sample_period, bool capture_error = false);
 
   /// Not real-time safe (the step record may grow).
   void consume(const xystage_driver::Sample& sample, std::uint64_t lost_before);
@@ -64,6 +66,10 @@ class MoveRecord {
   MoveResult result() const;
   MoveProgress progress() const;
   const PreparedTrajectory& move() const { return *move_; }
+  /// With capture_error: r - y (m) per moving axis at each sample k of the trajectory proper (empty for a held axis;
+  /// 0 where no sample came), and how many of its samples never came (the loop skipped or the drain dropped them).
+  const std::array<std::vector<double>, 2>& properError() const { return proper_error_; }
+  std::size_t missingSamples() const;
   /// Mark the move ended by the caller (e.g. the loop stopped) with what was recorded so far.
   void abandon(MoveOutcome outcome) {
     if (outcome_ == MoveOutcome::kRunning) outcome_ = outcome;
@@ -86,6 +92,10 @@ class MoveRecord {
   // RASTER lines (sized by the constructor, so consume() only indexes).
   std::vector<ErrorAccumulator> line_fast_;
   std::vector<double> line_slow_min_, line_slow_max_;
+  // capture_error: per-sample error of the trajectory proper (sized by the constructor) and the samples written.
+  bool capture_ = false;
+  std::array<std::vector<double>, 2> proper_error_;
+  std::size_t captured_ = 0;
   void consumeLine(std::uint64_t k, const xystage_driver::Sample& s);
 };
 
