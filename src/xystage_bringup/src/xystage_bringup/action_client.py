@@ -169,7 +169,30 @@ def format_result(state: int, result, goal=None, start_reference=None) -> str:
             lines += _step_lines(goal, start_reference, result)
     if result.line_rms_error:
         lines += _raster_lines(result)
+    if result.learning_key:
+        lines += learning_lines(result, goal)
     return "\n".join(lines)
+
+
+def learning_lines(result, goal=None):
+    """The error per learning pass (nm), which passes were rolled back, the best one, the status and the key."""
+    axes = [a for a in (0, 1) if goal is None or goal.axes & (1 << a)]
+    names = "XY"
+    head = "pass" + "".join(f"   {names[a]} RMSTE nm   {names[a]} MTE nm" for a in axes) + "   alpha"
+    lines = [f"learning: {result.learning_passes_run} passes, best pass {result.learning_best_pass}, key "
+             f"{result.learning_key}" + (f", file {result.learning_file}" if result.learning_file else ""), head]
+    rms = (result.pass_rms_error_x, result.pass_rms_error_y)
+    mte = (result.pass_max_error_x, result.pass_max_error_y)
+    for j in range(len(result.pass_rms_error_x)):
+        row = f"{j + 1:4d}" + "".join(f"   {rms[a][j]*1e9:11.3f}   {mte[a][j]*1e9:8.3f}" for a in axes)
+        row += f"   {result.pass_learning_gain[j]:5.3f}" if j < len(result.pass_learning_gain) else ""
+        if j < len(result.pass_rolled_back) and result.pass_rolled_back[j]:
+            row += "   rolled back"
+        if j + 1 == result.learning_best_pass:
+            row += "   best"
+        lines.append(row)
+    lines.append(f"learning status: {result.learning_status}")
+    return lines
 
 
 def _raster_lines(result):

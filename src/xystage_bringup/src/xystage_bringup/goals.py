@@ -18,6 +18,9 @@ SAMPLE_PERIOD = 5e-5   # s, the loop's Ts: a PATH without times is one sample pe
 EXCITATIONS = {"square": TrajectoryGoal.EXCITATION_SQUARE, "swept_sine": TrajectoryGoal.EXCITATION_SWEPT_SINE,
                "multisine": TrajectoryGoal.EXCITATION_MULTISINE, "prbs": TrajectoryGoal.EXCITATION_PRBS}
 CENTRE = 20.5e-6   # m, middle of the 41 um travel
+# learning_mode of a learning goal (issue 14)
+LEARNING_MODES = {"zero": TrajectoryGoal.LEARN_FROM_ZERO, "continue": TrajectoryGoal.LEARN_CONTINUE,
+                  "play": TrajectoryGoal.LEARN_PLAY_SAVED}
 
 
 def _base(kind: str, axes: str, mode: str) -> TrajectoryGoal:
@@ -139,6 +142,17 @@ def read_path_csv(stream, scale=1.0):
     if not times:
         raise ValueError("no rows t,x,y")
     return times, xs, ys
+
+
+def learning(goal: TrajectoryGoal, passes: int, mode: str = "zero", save: bool = True,
+             learning_gain: float = 0.0) -> TrajectoryGoal:
+    """`goal` with iterative learning: `passes` passes (ignored by mode "play": the saved correction once), mode
+    "zero" / "continue" / "play" (LEARNING_MODES), save the best correction, alpha (0: the controller's)."""
+    goal.learning_passes = passes
+    goal.learning_mode = LEARNING_MODES[mode]
+    goal.save_learned = save
+    goal.learning_gain = learning_gain
+    return goal
 
 
 def copy(goal: TrajectoryGoal) -> TrajectoryGoal:
