@@ -42,6 +42,7 @@ std::unique_ptr<LearningGoal> LearningGoal::start(const LearningRequest& request
   g->description_ = move.description;
   g->samples_ = move.properSamples();
   if (request.learning_gain != 0.0) g->setup_.options.learning_gain = request.learning_gain;
+  g->setup_.options.rest_extension = learning::restExtension(move);
   try {
     g->setup_.options.validate();
   } catch (const xystage_params::ConfigError& e) {
@@ -88,8 +89,9 @@ std::unique_ptr<LearningGoal> LearningGoal::start(const LearningRequest& request
   return g;
 }
 
-bool LearningGoal::prepare(PreparedTrajectory& move, std::string* why) const {
+bool LearningGoal::prepare(PreparedTrajectory& move, std::string* why) {
   try {
+    if (run_) clipped_ += run_->limitToRange(move, setup_.output_min, setup_.output_max);
     learning::addCorrection(move, run_ ? run_->nextCorrection() : saved_, setup_.output_min, setup_.output_max);
   } catch (const std::invalid_argument& e) {
     *why = "pass " + std::to_string(passNumber()) + "'s correction: " + e.what();
@@ -147,6 +149,7 @@ std::string LearningGoal::status() const {
       s = "learning_passes (" + std::to_string(request_.passes) + ") played; " + s;
     }
   }
+  if (clipped_ > 0) s += "; " + std::to_string(clipped_) + " correction samples clipped to the amplifier's range";
   return s + notes_;
 }
 

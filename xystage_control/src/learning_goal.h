@@ -57,7 +57,9 @@ class LearningGoal {
 
   /// Adds the next pass's correction to `move` (a fresh build of the same goal). False with *why when the sum leaves
   /// the amplifier range.
-  bool prepare(PreparedTrajectory& move, std::string* why) const;
+  /// The correction is first clipped so that feedforward + correction stays in the amplifier's range (the core's
+  /// projected update; status() counts the samples clipped).
+  bool prepare(PreparedTrajectory& move, std::string* why);
   /// The pass just played to its end: its metrics `m` and its record (captured error, missing samples).
   void finishPass(const MoveRecord& record, const MoveResult& m);
   /// No further pass: the request's passes played, the run stopped, or a saved correction played once.
@@ -89,6 +91,7 @@ class LearningGoal {
   std::vector<PassSummary> passes_;
   std::vector<int> learned_pass_;  // pass number of each entry of run_->history()
   std::string notes_;              // missing samples, save failures
+  std::size_t clipped_ = 0;        // correction samples clipped to the amplifier's range
   std::string file_;
 };
 
