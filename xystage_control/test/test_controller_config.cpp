@@ -182,6 +182,44 @@ TEST(ControllerParameters, RefusalsNameTheFullKeyAndItsFile) {
   EXPECT_NE(why.find("pole at s = 1 "), std::string::npos) << why;
 }
 
+TEST(ControllerParameters, LearningSectionIsReadAndItsRefusalsNameTheKey) {
+  XmlRpc::XmlRpcValue r = repositoryTree();
+  {
+    const xystage_params::ParamTree tree(r, "/xystage");
+    ::setenv("ROS_HOME", "/tmp/xystage_test_ros_home", 1);
+    const ControllerConfig c = loadControllerConfig(tree, "controller");
+    EXPECT_NEAR(c.learning.learning_gain, 0.5, kExact);
+    EXPECT_EQ(c.learning.max_passes, 20);
+    EXPECT_EQ(c.learning_directory, "/tmp/xystage_test_ros_home/xystage/learned") << "'' in the file: under ROS_HOME";
+    ASSERT_EQ(c.plants.size(), 2u);
+    EXPECT_NEAR(c.plants[0].dcGain(), c.builder->inverse(0).dcGain(), 1e-6 * c.plants[0].dcGain())
+        << "the plants learning uses are the ones the feedforward inverts";
+  }
+  r["controller"]["learning"]["directory"] = "/data/learned";
+  {
+    const xystage_params::ParamTree tree(r, "/xystage");
+    EXPECT_EQ(loadControllerConfig(tree, "controller").learning_directory, "/data/learned");
+  }
+  for (const double gain : {0.0, 1.5}) {
+    r = repositoryTree();
+    r["controller"]["learning"]["learning_gain"] = gain;
+    const std::string why = refusal(r);
+    EXPECT_NE(why.find("/xystage/controller/learning/learning_gain (config/controller.yaml) = "), std::string::npos)
+        << why;
+    EXPECT_NE(why.find("(0, 1]"), std::string::npos) << why;
+  }
+  r = repositoryTree();
+  r["controller"]["learning"]["max_passes"] = 0;
+  std::string why = refusal(r);
+  EXPECT_NE(why.find("/xystage/controller/learning/max_passes (config/controller.yaml) = 0: must be >= 1"),
+            std::string::npos)
+      << why;
+  r = repositoryTree();
+  r["controller"]["learning"]["q_bandwidth"] = "fast";
+  why = refusal(r);
+  EXPECT_NE(why.find("/xystage/controller/learning/q_bandwidth (config/controller.yaml)"), std::string::npos) << why;
+}
+
 // Numbers the READMEs quote: the controller computes them from the repository's files, so a change of plant,
 // range or experiment that moves them fails here until the text says the new value.
 std::string readFile(const std::string& relative) {
