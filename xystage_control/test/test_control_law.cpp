@@ -1,6 +1,7 @@
 // Tier-1 tests of the control law on linear plants: bumpless attach and mode switches, the hand-offs, the
 // metrics of MoveMonitor against an independent recomputation, and no allocation in update().
 #include <cmath>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -321,4 +322,43 @@ TEST(TrajectoryControlLaw, UpdateDoesNotAllocate) {
   g_count_allocations = false;
   ::operator delete(p);
   EXPECT_EQ(g_allocations.load(), 1u);
+}
+
+TEST(MoveRecord, CapturesTheErrorOfEverySampleOfTheTrajectoryProperAndCountsTheMissingOnes) {
+  // Given a learning pass's record (capture on) of a 10 Hz FF+FB sine, When the samples of its approach and of the
+  // trajectory proper arrive with 3 slots skipped, Then properError() holds r - y at each sample of the trajectory
+  // proper (0 at the 3), missingSamples() is 3, and consume() allocated nothing.
+  constexpr double kRoundOff = 1e-20;  // m: r - (r - e) at r = 20 um is e within a few ulps of 2e-5 m
+  std::string why;
+  auto move = builder().build(sine10Hz(ControllerMode::kFeedforwardFeedback), {20e-6, 20e-6}, &why);
+  ASSERT_NE(move, nullptr) << why;
+  const std::uint64_t start = 1000;
+  move->start_index.store(static_cast<std::int64_t>(start));
+  MoveRecord record(move, kTs, true);
+  ASSERT_EQ(record.properError()[0].size(), move->properSamples());
+  EXPECT_TRUE(record.properError()[1].empty()) << "a held axis has no error to learn from";
+  const std::size_t approach = move->approach_samples;
+  const std::set<std::size_t> skipped{approach + 10, approach + 11, approach + 500};  // samples of the move
+  auto errorAt = [](std::size_t k) { return 1e-9 * std::sin(0.001 * static_cast<double>(k)); };
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (std::size_t k = 0; k < move->totalSamples(); ++k) {
+    if (skipped.count(k)) continue;
+    xystage_driver::Sample s{};
+    s.index = start + k;
+    s.reference = {20e-6, 20e-6};
+    s.position = {20e-6 - errorAt(k), 20e-6};
+    record.consume(s, 0);
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations, 0u);
+  EXPECT_TRUE(record.done());
+  EXPECT_EQ(record.missingSamples(), 3u);
+  for (std::size_t k = approach; k < move->totalSamples(); ++k) {
+    const double expected = skipped.count(k) ? 0.0 : errorAt(k);
+    ASSERT_NEAR(record.properError()[0][k - approach], expected, kRoundOff) << "sample " << k - approach;
+  }
+  MoveRecord plain(move, kTs);
+  EXPECT_TRUE(plain.properError()[0].empty()) << "without capture nothing is allocated";
+  EXPECT_EQ(plain.missingSamples(), 0u);
 }
