@@ -146,7 +146,10 @@ std::string LearningGoal::status() const {
   } else {
     s = run_->status();
     if (!run_->finished() && static_cast<std::int64_t>(passes_.size()) >= request_.passes) {
-      s = "learning_passes (" + std::to_string(request_.passes) + ") played; " + s;
+      // The run would go on: say why it stopped; the core's "pass N played" adds nothing to that.
+      const std::string plain = "pass " + std::to_string(run_->history().size()) + " played";
+      s = "learning_passes (" + std::to_string(request_.passes) + ") played, the error still falling" +
+          (s == plain ? std::string() : "; " + s);
     }
   }
   if (clipped_ > 0) s += "; " + std::to_string(clipped_) + " correction samples clipped to the amplifier's range";
