@@ -2,7 +2,7 @@
 """System test of iterative learning control (test/learning.test), with its own actionlib client: a 10 Hz 5 um p-p
 FF+FB sine learned over 5 passes (the error falls; the result's last pass is recomputed here from the recorded
 samples with numpy), the correction saved in this run's directory and played once at the learned level, a cancel
-during pass 2 (PREEMPTED with the one pass before it), and learning goals the controller refuses before anything
+during pass 2 (PREEMPTED with the one pass before it, its correction still saved), and learning goals the controller refuses before anything
 moves."""
 import math
 import os
@@ -69,7 +69,7 @@ class LearningTest(unittest.TestCase):
                 cls.cancelled = f
                 cls.client.cancel_goal()
         cls.cancelled = None
-        cls.cancel = cls.run_goal(sine(save=False), cancel_in_pass_2)
+        cls.cancel = cls.run_goal(sine(save=True), cancel_in_pass_2)
         cls.refused = {
             "gain": cls.run_goal(sine(gain=1.5)),
             "feedback": cls.run_goal(sine(controller=ControllerMode.FEEDBACK)),
@@ -138,6 +138,7 @@ class LearningTest(unittest.TestCase):
         self.assertEqual(r.error_code, TrajectoryResult.PREEMPTED)
         self.assertEqual(r.learning_passes_run, 1)
         self.assertEqual(len(r.pass_rms_error_x), 1)
+        self.assertIn("saved pass 1's correction", r.learning_status, "the best so far is saved when asked")
         # The same goal from zero: its first pass is near the first pass of the learned run (another start, another
         # hysteresis state).
         self.assertAlmostEqual(r.pass_rms_error_x[0], self.learned[1].pass_rms_error_x[0],
