@@ -176,7 +176,46 @@ class PathArgumentsTest(unittest.TestCase):
         self.assertAlmostEqual(goals.nominal_duration(goal), 0.8)
 
 
-class StageClientArgsTest(CommandLineTest, ResultTextTest, PathArgumentsTest):
+class LearningArgumentsTest(unittest.TestCase):
+    def test_learn_options_fill_the_goal_and_old_goals_leave_them_at_zero(self):
+        plain = cli.make_goal(parse("sine --amplitude-um 2.5 --frequency 10 --mode ff+fb"), cli.build_parser())
+        self.assertEqual((plain.learning_passes, plain.learning_mode, plain.save_learned, plain.learning_gain),
+                         (0, 0, False, 0.0))
+        goal = cli.make_goal(parse("triangle --amplitude-um 5 --frequency 5 --mode ff+fb --learn 7 --learning-gain 0.3"),
+                             cli.build_parser())
+        self.assertEqual((goal.learning_passes, goal.learning_mode, goal.save_learned), (7, goal.LEARN_FROM_ZERO, True))
+        self.assertAlmostEqual(goal.learning_gain, 0.3)
+        goal = cli.make_goal(parse("circle --radius-um 5 --frequency 1 --learn 3 --continue-learned --no-save"),
+                             cli.build_parser())
+        self.assertEqual((goal.learning_passes, goal.learning_mode, goal.save_learned), (3, goal.LEARN_CONTINUE, False))
+        goal = cli.make_goal(parse("raster --fast y --line-rate 10 --lines 4 --origin-um 16 8.3 --size-um 5 20 "
+                                   "--play-learned"), cli.build_parser())
+        self.assertEqual(goal.learning_mode, goal.LEARN_PLAY_SAVED)
+
+    def test_conflicting_learn_options_are_usage_errors(self):
+        for line, text in (("sine --amplitude-um 1 --frequency 5 --continue-learned", "needs --learn N"),
+                           ("sine --amplitude-um 1 --frequency 5 --learn 2 --continue-learned --play-learned",
+                            "exclude each other"),
+                           ("sine --amplitude-um 1 --frequency 5 --learn -1", "--learn must be >= 0")):
+            done = subprocess.run([STAGE_CLIENT, *shlex.split(line)], capture_output=True, text=True)
+            self.assertEqual(done.returncode, 2, line)
+            self.assertIn(text, done.stderr, line)
+
+    def test_the_pass_table_is_in_nm_with_the_best_and_rolled_back_passes(self):
+        goal = goals.periodic("sine", 2.5e-6, 10.0, axes="x", mode="ff+fb")
+        r = result(learning_key="0123456789abcdef", learning_passes_run=3, learning_best_pass=2,
+                   pass_rms_error_x=[8e-9, 2e-9, 3e-9], pass_rms_error_y=[0.0] * 3,
+                   pass_max_error_x=[17e-9, 6e-9, 7e-9], pass_max_error_y=[0.0] * 3,
+                   pass_rolled_back=[False, False, True], pass_learning_gain=[0.0, 0.5, 0.5],
+                   learning_status="converged")
+        lines = format_result(GoalStatus.SUCCEEDED, r, goal).splitlines()
+        self.assertIn("pass   X RMSTE nm   X MTE nm   alpha", lines)
+        self.assertIn("   2         2.000      6.000   0.500   best", lines)
+        self.assertIn("   3         3.000      7.000   0.500   rolled back", lines)
+        self.assertEqual(lines[-1], "learning status: converged")
+
+
+class StageClientArgsTest(CommandLineTest, ResultTextTest, PathArgumentsTest, LearningArgumentsTest):
     """Both groups in one rostest case."""
 
 
