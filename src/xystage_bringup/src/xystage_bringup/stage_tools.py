@@ -272,7 +272,7 @@ def controller_yaml(ns: str, config) -> dict:
         for n in ("1", "2"):
             section["notch" + n] = {key: config[f"{axis}_notch{n}_{key}"] for key in NOTCH_KEYS}
         doc[axis] = section
-    for key in ("trajectory", "feedback_period", "loop_timeout"):
+    for key in ("trajectory", "feedback_period", "loop_timeout", "learning"):
         if key in private:
             doc[key] = private[key]
     return doc
