@@ -46,7 +46,9 @@ std::unique_ptr<LearningGoal> LearningGoal::start(const LearningRequest& request
   try {
     g->setup_.options.validate();
   } catch (const xystage_params::ConfigError& e) {
-    *why = "learning_gain " + std::to_string(request.learning_gain) + " refused (" + e.what() + ")";
+    char gain[32];
+    std::snprintf(gain, sizeof gain, "%g", request.learning_gain);
+    *why = std::string("learning_gain ") + gain + " refused (" + e.what() + ")";
     if (request.learning_gain == 0.0) *why = std::string("config learning/ refused: ") + e.what();
     return nullptr;
   }
