@@ -127,6 +127,7 @@ CONTROLLER_CASES = [
     ("controller.yaml", "feedback_period", 0.0, "zero"),
     ("controller.yaml", "loop_timeout", -1.0, "negative"),
     ("controller.yaml", "trajectory/voltage_headroom", 6.0, "wider than half the 0..10 V range"),
+    ("controller.yaml", "learning/learning_gain", 1.5, "above 1 (iterative learning)"),
     ("plant.yaml", "nominal_plant/x/denominator", UNSTABLE_DENOMINATOR, "unstable (a pole with Re > 0)"),
     ("plant.yaml", "nominal_plant/y/numerator", [1.0e-6] * 6, "improper"),
     ("plant.yaml", "nominal_plant/x/numerator", MISSING, "missing"),
