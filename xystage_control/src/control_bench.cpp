@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
   }
   if (list_experiments) {  // read by the Python test that both sides read the same table
     for (const Experiment& e : table.experiments()) {
-      std::printf("%s %s\n", e.label.c_str(), formatRequest(e.request).c_str());
+      std::printf("%s %s %s\n", e.label.c_str(), formatRequest(e.request).c_str(), formatLearning(e.learning).c_str());
       for (std::size_t k = 0; k < e.fallbacks.size(); ++k)
         std::printf("%s/fallback_%zu %s\n", e.label.c_str(), k + 1, formatRequest(e.fallbacks[k]).c_str());
     }
@@ -180,7 +180,7 @@ int main(int argc, char** argv) {
       "label                 radius [um]  centre [um]   speed [um/s]  freq [Hz]  MTE x/y [nm]        RMSTE x/y [nm]    "
       "  contour max/RMS [nm]\n");
   for (const Experiment& e : table.experiments()) {
-    if (e.report != "circle") continue;
+    if (e.report != "circle" || e.learns()) continue;  // ILC rows: ilc_bench learns them
     std::vector<TrajectoryRequest> tries{e.request};
     tries.insert(tries.end(), e.fallbacks.begin(), e.fallbacks.end());
     for (const TrajectoryRequest& c : tries) {

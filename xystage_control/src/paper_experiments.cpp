@@ -26,7 +26,8 @@ const std::map<std::string, int> kAxes{{"x", kAxisMaskX}, {"y", kAxisMaskY}, {"x
 const std::map<std::string, int> kModes{
     {"fb", 1}, {"feedback", 1}, {"ff+fb", 2}, {"fffb", 2}, {"feedforward_feedback", 2}, {"ff", 3}, {"feedforward", 3}};
 const std::set<std::string> kReports{"setup", "resolution", "step",   "repeatability",
-                                     "sine",  "triangle",   "circle", "cross_coupling"};
+                                     "sine",  "triangle",   "circle", "cross_coupling", "hysteresis"};
+const std::map<std::string, int> kLearningModes{{"zero", 0}, {"continue", 1}, {"play", 2}};
 const std::set<std::string> kEntryKeys{"label", "reproduces", "report", "goal", "fallbacks", "round_trips"};
 
 struct Context {
@@ -67,8 +68,8 @@ int named(const YAML::Node& n, const std::map<std::string, int>& names, const Co
   return it->second;
 }
 
-// Sets every field `goal` names on `r`; unknown fields are refused, naming them.
-void applyGoalFields(const YAML::Node& goal, const Context& c, TrajectoryRequest& r) {
+// Sets every field `goal` names on `r` (the learning fields on `l`); unknown fields are refused, naming them.
+void applyGoalFields(const YAML::Node& goal, const Context& c, TrajectoryRequest& r, LearningFields& l) {
   if (!goal.IsMap()) c.fail("", "must be a mapping of goal fields");
   for (const auto& item : goal) {
     const std::string key = item.first.as<std::string>();
@@ -107,7 +108,18 @@ void applyGoalFields(const YAML::Node& goal, const Context& c, TrajectoryRequest
       r.settling_cycles = integer(v, c, key);
     else if (key == "harmonics")
       r.harmonics = integer(v, c, key);
-    else
+    else if (key == "learning_passes") {
+      l.passes = integer(v, c, key);
+      if (l.passes < 0) c.fail(key, "must be >= 0");
+    } else if (key == "learning_mode")
+      l.mode = named(v, kLearningModes, c, key);
+    else if (key == "learning_gain")
+      l.gain = number(v, c, key);
+    else if (key == "save_learned") {
+      bool flag = false;
+      if (!v.IsScalar() || !YAML::convert<bool>::decode(v, flag)) c.fail(key, "must be true or false");
+      l.save = flag;
+    } else
       c.fail(key, "unknown goal field (see xystage_msgs/action/Trajectory.action)");
   }
 }
@@ -133,12 +145,13 @@ Experiment parseEntry(const YAML::Node& item, std::size_t n, const std::string& 
   for (const char* required : {"type", "axes", "mode"})
     if (!goal || !goal.IsMap() || !goal[required]) c.fail(std::string("goal.") + required, "is missing");
   Context goal_context{path, c.where + ".goal"};
-  applyGoalFields(goal, goal_context, e.request);
+  applyGoalFields(goal, goal_context, e.request, e.learning);
   if (const YAML::Node fallbacks = item["fallbacks"]) {
     if (!fallbacks.IsSequence()) c.fail("fallbacks", "must be a list of goal fields");
     for (std::size_t k = 0; k < fallbacks.size(); ++k) {
       TrajectoryRequest f = e.request;
-      applyGoalFields(fallbacks[k], Context{path, c.where + ".fallbacks[" + std::to_string(k) + "]"}, f);
+      LearningFields unused = e.learning;
+      applyGoalFields(fallbacks[k], Context{path, c.where + ".fallbacks[" + std::to_string(k) + "]"}, f, unused);
       e.fallbacks.push_back(f);
     }
   }
@@ -191,6 +204,13 @@ const Experiment& ExperimentTable::at(const std::string& label) const {
 
 std::string defaultExperimentsFile() {
   return XYSTAGE_EXPERIMENTS_FILE;
+}
+
+std::string formatLearning(const LearningFields& l) {
+  char buffer[256];
+  std::snprintf(buffer, sizeof buffer, "learning_passes=%lld learning_mode=%d save_learned=%d learning_gain=%.17g",
+                static_cast<long long>(l.passes), l.mode, l.save ? 1 : 0, l.gain);
+  return buffer;
 }
 
 std::string formatRequest(const TrajectoryRequest& r) {

@@ -16,7 +16,8 @@ from xystage_msgs.msg import ControllerMode, TrajectoryGoal
 
 CONTROL_BENCH = roslib.packages.find_node("xystage_control", "control_bench")[0]
 FIELDS = ("type", "axes", "mode", "target", "step_height", "step_count", "step_dwell", "duration", "offset",
-          "amplitude", "frequency", "speed", "direction", "cycles", "settling_cycles", "harmonics", "approach_time")
+          "amplitude", "frequency", "speed", "direction", "cycles", "settling_cycles", "harmonics", "approach_time",
+          "learning_passes", "learning_mode", "save_learned", "learning_gain")
 
 
 def cpp_requests(path=None):
@@ -47,9 +48,12 @@ class ExperimentTableTest(unittest.TestCase):
         self.assertEqual(listing.returncode, 0, listing.stderr)
         python = python_requests()
         self.assertEqual(sorted(cpp), sorted(python))
-        self.assertGreaterEqual(len(python), 16 + 10)          # 16 experiments, 10 replacement circles
+        self.assertGreaterEqual(len(python), 16 + 5 + 10)      # 16 experiments, 5 ILC rows, 10 replacement circles
+        self.assertEqual(cpp["ilc_sine_10hz_ffb"]["learning_passes"], 15.0)   # the learning fields reach C++
         for label, goal in python.items():
             for name in FIELDS:
+                if "/fallback_" in label and name.startswith(("learning", "save_learned")):
+                    continue   # control_bench lists the learning fields of the entry's goal only
                 ours = getattr(goal, name)
                 theirs = cpp[label][name]
                 if isinstance(theirs, list):
@@ -59,7 +63,7 @@ class ExperimentTableTest(unittest.TestCase):
 
     def test_table_vi_entries_are_the_papers_sines(self):
         table = {entry.label: entry for entry in experiments.load_table()}
-        sines = [e for e in table.values() if e.report == "sine"]
+        sines = [e for e in table.values() if e.report == "sine" and not experiments.learns(e)]
         self.assertEqual({(e.goal.frequency, {1: "FB", 2: "FF+FB"}[e.goal.mode]) for e in sines}, set(paper.TABLE_VI))
         goal = table["table6_sine_10hz_ffb"].goal
         self.assertEqual(goal.type, TrajectoryGoal.SINE)
@@ -85,7 +89,45 @@ class ExperimentTableTest(unittest.TestCase):
         # the template in the table is left alone by the override
         self.assertEqual(python_requests()["fig23_repeatability"].step_dwell, 0.1)
         self.assertEqual(len(passes), 4)
-        self.assertEqual(len(plan), 16 - 1 + 4)
+        self.assertEqual(len(plan), 16 - 1 + 4)   # the ILC rows are opt-in
+        self.assertFalse([s for s in plan if s.goal.learning_passes])
+
+    def test_the_ilc_rows_carry_their_learning_fields_and_run_only_when_asked(self):
+        table = {entry.label: entry for entry in experiments.load_table()}
+        ilc = table["ilc_sine_10hz_ffb"].goal
+        self.assertEqual(ilc.learning_passes, 15)
+        self.assertEqual(ilc.learning_mode, TrajectoryGoal.LEARN_FROM_ZERO)
+        self.assertFalse(ilc.save_learned)
+        plain = table["table6_sine_10hz_ffb"].goal
+        for name in FIELDS[:-4]:   # the same experiment as the FF+FB row, learned
+            self.assertEqual(getattr(ilc, name), getattr(plain, name), name)
+        learning = {e.label for e in table.values() if experiments.learns(e)}
+        self.assertEqual(learning, {"ilc_sine_10hz_ffb", "ilc_sine_1hz_ffb", "ilc_triangle_5hz_ffb",
+                                    "ilc_circle_62um_s", "ilc_circle_126um_s"})
+        also = experiments.suite(round_trips=1, learning="also")
+        self.assertEqual(len(also), 16 - 1 + 2 + 5)
+        only = [s.goal.label for s in experiments.suite(learning="only")]
+        self.assertEqual(only, ["setup_centre", "fig21_step_hold", "ilc_sine_10hz_ffb", "ilc_sine_1hz_ffb",
+                                "ilc_triangle_5hz_ffb", "ilc_circle_62um_s", "ilc_circle_126um_s"])
+        with self.assertRaises(ValueError):
+            experiments.suite(learning="sometimes")
+
+    def test_a_wrong_learning_field_is_refused_by_both_readers_naming_it(self):
+        directory = tempfile.mkdtemp(prefix="xystage_experiments_test_")
+        path = os.path.join(directory, "bad_learning.yaml")
+        with open(path, "w") as f:
+            f.write("experiments:\n"
+                    "  - {label: ilc_sine, reproduces: a sine, report: sine,\n"
+                    "     goal: {type: sine, axes: x, mode: ff+fb, amplitude: 2.5e-6, frequency: 1.0,\n"
+                    "            learning_passes: 3, learning_mode: sometimes}}\n")
+        with self.assertRaises(ValueError) as python_error:
+            experiments.load_table(path)
+        self.assertIn(f"{path}: experiments[0] (ilc_sine).goal.learning_mode = 'sometimes' must be one of",
+                      str(python_error.exception))
+        listing, requests = cpp_requests(path)
+        self.assertIsNone(requests)
+        self.assertEqual(listing.returncode, 2)
+        self.assertIn(f"{path}: experiments[0] (ilc_sine).goal.learning_mode: 'sometimes' must be one of", listing.stderr)
 
     def test_an_unknown_goal_field_is_refused_by_both_readers_naming_it(self):
         directory = tempfile.mkdtemp(prefix="xystage_experiments_test_")

@@ -14,6 +14,15 @@
 
 namespace xystage_control {
 
+/// The learning fields of an entry's goal (issue 14; TrajectoryGoal.learning_*): an ILC row when passes > 0 or
+/// mode is 2 (play the saved correction). The request plays one pass; ilc_bench learns, control_bench skips ILC rows.
+struct LearningFields {
+  std::int64_t passes = 0;  ///< learning_passes
+  int mode = 0;             ///< learning_mode: 0 zero, 1 continue, 2 play
+  bool save = false;        ///< save_learned
+  double gain = 0.0;        ///< learning_gain (0: the controller's)
+};
+
 /// One entry of config/experiments.yaml (the file's header documents every key).
 struct Experiment {
   std::string label;                         ///< [a-z0-9_]+, what TrajectoryGoal.label carries
@@ -22,6 +31,8 @@ struct Experiment {
   TrajectoryRequest request;                 ///< every goal field (0 where the table says nothing)
   std::vector<TrajectoryRequest> fallbacks;  ///< tried in order when `request` is rejected as infeasible
   std::int64_t round_trips = 0;              ///< repeatability only: forward + backward passes
+  LearningFields learning;                   ///< the goal's learning fields (fallbacks share them)
+  bool learns() const { return learning.passes > 0 || learning.mode == 2; }
 };
 
 /// The table, validated on load.
@@ -50,6 +61,9 @@ std::string defaultExperimentsFile();
 /// `request` as one line "type=sine axes=1 mode=2 target=a,b ..." with every field at full precision (%.17g): what
 /// `control_bench --list-experiments` prints and the Python test compares with its own reading of the table.
 std::string formatRequest(const TrajectoryRequest& request);
+
+/// "learning_passes=.. learning_mode=.. save_learned=0|1 learning_gain=.." (%.17g), for the same check.
+std::string formatLearning(const LearningFields& learning);
 
 /// Peak-to-peak position of each axis over samples[first ..]: Table V's closed-loop cross-coupling is Y's over X's,
 /// from `first` = the end of the approach and settling cycles. Throws std::invalid_argument when nothing is left.

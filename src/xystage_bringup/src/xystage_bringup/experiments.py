@@ -11,13 +11,18 @@ import yaml
 from xystage_bringup import goals
 
 LABEL_PATTERN = re.compile(r"^[a-z0-9_]+$")
-REPORTS = ("setup", "resolution", "step", "repeatability", "sine", "triangle", "circle", "cross_coupling")
+REPORTS = ("setup", "resolution", "step", "repeatability", "sine", "triangle", "circle", "cross_coupling",
+           "hysteresis")
 ENTRY_KEYS = {"label", "reproduces", "report", "goal", "fallbacks", "round_trips"}
 PAIR_FIELDS = ("target", "offset")
 FLOAT_FIELDS = ("step_height", "step_dwell", "duration", "amplitude", "frequency", "speed", "approach_time")
 INT_FIELDS = ("step_count", "direction", "cycles", "settling_cycles", "harmonics")
-ENUM_FIELDS = {"type": goals.TYPES, "axes": goals.AXES, "mode": goals.MODES}
-GOAL_FIELDS = set(PAIR_FIELDS) | set(FLOAT_FIELDS) | set(INT_FIELDS) | set(ENUM_FIELDS)
+ENUM_FIELDS = {"type": goals.TYPES, "axes": goals.AXES, "mode": goals.MODES, "learning_mode": goals.LEARNING_MODES}
+# Learning (issue 14): a goal with learning_passes > 0 is an ILC row; the suite runs it only when asked (--learning)
+FLOAT_FIELDS += ("learning_gain",)
+INT_FIELDS += ("learning_passes",)
+BOOL_FIELDS = ("save_learned",)
+GOAL_FIELDS = set(PAIR_FIELDS) | set(FLOAT_FIELDS) | set(INT_FIELDS) | set(ENUM_FIELDS) | set(BOOL_FIELDS)
 SEPARATOR = "/"   # goal label = "<experiment label>" or "<experiment label>/<pass or fallback>"
 
 
@@ -74,6 +79,12 @@ def _goal_fields(goal, values, where: str, path: str) -> None:
             elif key in INT_FIELDS:
                 if isinstance(value, bool) or not isinstance(value, int):
                     raise ValueError("an integer")
+                if key == "learning_passes" and value < 0:
+                    raise ValueError("an integer >= 0")
+                setattr(goal, key, value)
+            elif key in BOOL_FIELDS:
+                if not isinstance(value, bool):
+                    raise ValueError("true or false")
                 setattr(goal, key, value)
             else:
                 if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -129,21 +140,38 @@ def load_table(path: Optional[str] = None) -> List[TableEntry]:
     return entries
 
 
+def learns(entry: TableEntry) -> bool:
+    """An ILC row: its goal learns over passes (learning_passes > 0 or learning_mode play)."""
+    return entry.goal.learning_passes > 0 or entry.goal.learning_mode == goals.LEARNING_MODES["play"]
+
+
 def report_kinds(entries: List[TableEntry]) -> Dict[str, str]:
     """Table label -> what the report takes from it."""
     return {entry.label: entry.report for entry in entries}
 
 
 def suite(round_trips: Optional[int] = None, repeatability_dwell: Optional[float] = None,
-          path: Optional[str] = None) -> List[Experiment]:
+          path: Optional[str] = None, learning: str = "skip", hysteresis: bool = False) -> List[Experiment]:
     """Every experiment of the table as labelled goals. `round_trips` and `repeatability_dwell` override the
-    table's repeatability test (Fig. 23) to shorten it."""
+    table's repeatability test (Fig. 23) to shorten it. `learning`: "skip" leaves the ILC rows (learns()) out,
+    "also" runs them after the others' places in the table, "only" runs the ILC rows and the set-up moves (report: setup) only. `hysteresis`: also run the open-loop
+    hysteresis rows (report: hysteresis), which the default run leaves out (tens of seconds of slow triangle)."""
+    if learning not in ("skip", "also", "only"):
+        raise ValueError(f"learning must be skip, also or only, got {learning!r}")
     if round_trips is not None and round_trips < 1:
         raise ValueError(f"round_trips must be >= 1, got {round_trips}")
     if repeatability_dwell is not None and not repeatability_dwell > 0:
         raise ValueError(f"repeatability_dwell must be > 0 s, got {repeatability_dwell}")
     out = []
     for entry in load_table(path):
+        if learns(entry):
+            wanted = learning != "skip"
+        elif entry.report == "hysteresis":
+            wanted = hysteresis
+        else:
+            wanted = learning != "only" or entry.report == "setup"
+        if not wanted:
+            continue
         if not entry.round_trips:
             out.append(Experiment(entry.reproduces, entry.goal, entry.fallbacks))
             continue

@@ -221,3 +221,32 @@ def line_errors(fast_reference: np.ndarray, fast_position: np.ndarray, slow_refe
     if fast.size == 0:
         raise ValueError("line_errors: no samples in the line")
     return LineErrors(float(np.sqrt(np.mean(fast * fast))), float(np.max(np.abs(fast))), float(np.ptp(slow)))
+
+
+def loop_width(x: np.ndarray, y: np.ndarray, bins: int = 100) -> float:
+    """Hysteresis loop width of y against x (issue 14 item 2): the largest gap between the ascending (x rising)
+    and descending branches, each averaged in `bins` equal bins of x over [min x, max x] (bins holding both
+    branches only), as a fraction of y's range. The definition of xystage_control's identification::loopWidth
+    (prandtl_ishlinskii.h), which the fit tool prints; 0 when x or y does not move or no bin holds both branches."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    n = min(x.size, y.size)
+    if n < 2 or bins < 1:
+        return 0.0
+    x, y = x[:n], y[:n]
+    span, spread = float(np.ptp(x)), float(np.ptp(y))
+    if not (span > 0.0 and spread > 0.0):
+        return 0.0
+    step = np.diff(x)
+    # direction per sample from the second on: 0 rising, 1 falling; where x holds, the previous direction
+    direction = np.where(step > 0, 0, np.where(step < 0, 1, -1))
+    for k in range(direction.size):   # hold: carry the last direction (the C++ starts at "rising")
+        if direction[k] < 0:
+            direction[k] = direction[k - 1] if k else 0
+    bin_of = np.minimum(bins - 1, ((x[1:] - x.min()) / span * bins).astype(int))
+    widest = 0.0
+    for b in np.unique(bin_of):
+        here = bin_of == b
+        up, down = y[1:][here & (direction == 0)], y[1:][here & (direction == 1)]
+        if up.size and down.size:
+            widest = max(widest, abs(float(up.mean()) - float(down.mean())))
+    return widest / spread

@@ -13,12 +13,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from xystage_bringup import metrics, paper  # noqa: E402
-from xystage_bringup.report import (MODE_NAMES, GoalAnalysis, _circle_frequency, _circle_speed,  # noqa: E402
-                                    repeatability_of, sine_rows)
+from xystage_bringup.report import (GoalAnalysis, _circle_frequency, _circle_speed, controller_of,  # noqa: E402
+                                    learned, pass_errors, repeatability_of, sine_rows)
 
 MAX_POINTS = 20000
-MODE_FILE = {"FB": "fb", "FF+FB": "ffb", "FF": "ff", "OFF": "off"}
-MODE_COLOUR = {"FB": "tab:orange", "FF+FB": "tab:blue", "FF": "tab:green", "OFF": "0.5"}
+MODE_FILE = {"FB": "fb", "FF+FB": "ffb", "FF": "ff", "OFF": "off", "ILC": "ilc"}
+MODE_COLOUR = {"FB": "tab:orange", "FF+FB": "tab:blue", "FF": "tab:green", "OFF": "0.5", "ILC": "tab:purple"}
+CONTROLLER_ORDER = {"FB": 0, "FF": 1, "FF+FB": 2, "ILC": 3}   # plot order within a figure
 FIG26_ERROR_SHARE = 0.15     # Fig. 26: the magnified error takes about this fraction of the radius
 
 
@@ -62,7 +63,8 @@ def _trace(ax, t, reference, position, scale, label_ref="reference", label_pos="
 
 
 def _mode(a: GoalAnalysis) -> str:
-    return MODE_NAMES.get(a.record.goal.mode, "?")
+    """FB, FF+FB, FF, or ILC for a learned goal."""
+    return controller_of(a)
 
 
 def _nice_factor(value: float) -> float:
@@ -84,7 +86,34 @@ def write_plots(analyses: List[GoalAnalysis], directory: str) -> List[str]:
     _triangles(out, ok)
     _circles(out, ok, analyses)
     _rasters(out, ok)
+    _learning(out, ok)
     return out.written
+
+
+def _learning(out: _Writer, ok: List[GoalAnalysis]) -> None:
+    """Issue 14: per learned goal, MTE and RMSTE per pass (log scale), the best pass marked."""
+    for a in (a for a in ok if learned(a)):
+        passes = pass_errors(a.record.result)
+        if not passes:
+            continue
+        k = np.arange(1, len(passes) + 1)
+        e = np.array(passes) * 1e9
+        fig, ax = plt.subplots(figsize=(6.4, 4.0))
+        for axis in a.moving or [0]:
+            colour = ("tab:blue", "tab:orange")[axis]
+            ax.semilogy(k, e[:, 2 * axis], "o-", color=colour, lw=1.2, label=f"{'XY'[axis]} RMSTE")
+            ax.semilogy(k, e[:, 2 * axis + 1], "s--", color=colour, lw=1.0, alpha=0.7, label=f"{'XY'[axis]} MTE")
+        best = int(a.record.result.learning_best_pass)
+        if best:
+            ax.axvline(best, color="0.4", lw=0.8, ls=":", label=f"best pass {best}")
+        ax.set_xlabel("pass")
+        ax.set_ylabel("tracking error per pass (nm)")
+        ax.set_xticks(k if k.size <= 20 else k[::2])
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+        ax.set_title(f"ILC {a.label or a.description}: {a.record.result.learning_status}", fontsize=9)
+        fig.tight_layout()
+        out.save(fig, out.name_for(a, "ilc") + "_passes")
 
 
 def _rasters(out: _Writer, ok: List[GoalAnalysis]) -> None:
@@ -244,12 +273,13 @@ def _sines(out: _Writer, ok: List[GoalAnalysis]) -> None:
                              gridspec_kw={"height_ratios": [3, 2]})
     for column, frequency in enumerate(frequencies):
         runs = [table6[key] for key in sorted(table6) if key[0] == frequency]
-        runs.sort(key=lambda a: a.record.goal.mode)
+        runs.sort(key=lambda a: CONTROLLER_ORDER.get(_mode(a), 9))
         _tracking_pair((axes[0][column], axes[1][column]), runs, 2.0)
         axes[0][column].set_title(f"{frequency:g} Hz, 5 um p-p (first 2 periods of the measured "
                                   f"{runs[0].record.goal.cycles - runs[0].record.goal.settling_cycles})",
                                   fontsize=10)
-    fig.suptitle("Fig. 25 / Table VI: sine tracking, feedback (FB) against feedforward + feedback (FF+FB)")
+    fig.suptitle("Fig. 25 / Table VI: sine tracking, feedback (FB) against feedforward + feedback (FF+FB)"
+                 + (" and FF+FB with learning (ILC, last pass)" if any(k[1] == "ILC" for k in table6) else ""))
     fig.tight_layout()
     out.save(fig, out.unique("fig25_sine_5um_fb_vs_ffb"))
 
@@ -261,7 +291,7 @@ def _triangles(out: _Writer, ok: List[GoalAnalysis]) -> None:
         g = a.record.goal
         groups.setdefault((float(g.frequency), float(g.amplitude), tuple(a.moving)), []).append(a)
     for (frequency, amplitude, _), runs in sorted(groups.items()):
-        runs.sort(key=lambda a: a.record.goal.mode)
+        runs.sort(key=lambda a: CONTROLLER_ORDER.get(_mode(a), 9))
         modes = [_mode(a) for a in runs]
         fig, axes = plt.subplots(2, 1, figsize=(7.0, 6.0), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
         _tracking_pair(axes, runs, 2.0)

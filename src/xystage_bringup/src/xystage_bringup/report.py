@@ -1,7 +1,9 @@
 """Segment a recorded run per trajectory goal, recompute its metrics from the samples, and print the
 paper-style tables (Table VI, Fig. 27, Figs. 20-21, Fig. 23 / Table V) beside the paper's numbers, and the
 PATH and RASTER goals of issue 13 (a PATH's MTE / RMSTE over its window; a RASTER's errors per line over the
-central 80 % of each trace, from the result's line_first_index / retrace_first_index).
+central 80 % of each trace, from the result's line_first_index / retrace_first_index), and the learned goals of
+issue 14 (an "ILC" row beside FB and FF+FB in the sine, triangle and circle tables; the error per pass from the
+result's pass_*_error arrays, the last pass recomputed from the bag: the result's window is the last pass's).
 
 Which table a goal belongs to comes from its label (TrajectoryGoal.label, set by experiment_suite from
 config/experiments.yaml). Goals without a label (bags recorded before goals carried one, or another client's
@@ -54,6 +56,7 @@ class GoalAnalysis:
     levels: List[metrics.Level] = field(default_factory=list)
     lines: List[metrics.LineErrors] = field(default_factory=list)   # RASTER, per line (trace j)
     coupling: float = math.nan              # held-axis range / moving-axis range
+    loop_width: float = math.nan            # hysteresis: loop width of position against reference, / range
     problems: List[str] = field(default_factory=list)   # disagreements and missing data
 
 
@@ -173,6 +176,8 @@ def analyse_goal(recording: Recording, record: GoalRecord, kinds: Optional[Dict[
                 if not _agrees(mine, theirs):
                     analysis.problems.append(f"{'XY'[axis]} {name}: recomputed {mine*1e9:.2f} nm, "
                                              f"server {theirs*1e9:.2f} nm")
+    if learned(analysis):
+        _check_last_pass(analysis)
     if goal.type == CIRCLE:
         analysis.contour = metrics.contour_errors(window.position[0], window.position[1], goal.offset,
                                                   goal.amplitude)
@@ -190,10 +195,47 @@ def analyse_goal(recording: Recording, record: GoalRecord, kinds: Optional[Dict[
         tail = int(round(REPEATABILITY_READING / recording.samples.period)) if analysis.kind == "repeatability" else 0
         analysis.levels = metrics.staircase_levels(window.reference[axis], window.position[axis],
                                                    window.position[1 - axis], tail_samples=tail)
+    if analysis.kind == "hysteresis" and analysis.moving:
+        axis = analysis.moving[0]
+        analysis.loop_width = metrics.loop_width(window.reference[axis], window.position[axis])
     if analysis.kind == "cross_coupling":
         reading = int(round(REPEATABILITY_READING / recording.samples.period))
         analysis.coupling = metrics.cross_coupling(window.position[0], window.position[1], reading)
     return analysis
+
+
+def learned(a: GoalAnalysis) -> bool:
+    """The goal learned over passes (issue 14): its result carries the error per pass."""
+    result = a.record.result
+    return result is not None and bool(getattr(result, "learning_passes_run", 0))
+
+
+def controller_of(a: GoalAnalysis) -> str:
+    """FB, FF+FB, FF, or ILC for a learned goal (FF+FB plus the learned correction)."""
+    return "ILC" if learned(a) else MODE_NAMES.get(a.record.goal.mode, "?")
+
+
+def pass_errors(result) -> List[Tuple[float, float, float, float]]:
+    """(RMSTE x, MTE x, RMSTE y, MTE y) per pass played, from the result's arrays (m)."""
+    return list(zip(result.pass_rms_error_x, result.pass_max_error_x, result.pass_rms_error_y,
+                    result.pass_max_error_y))
+
+
+def _check_last_pass(analysis: GoalAnalysis) -> None:
+    """The window is the last pass's: its recomputed errors must be the last entry of the per-pass arrays."""
+    passes = pass_errors(analysis.record.result)
+    if len(passes) != analysis.record.result.learning_passes_run:
+        analysis.problems.append(f"learning: {len(passes)} pass entries for {analysis.record.result.learning_passes_run}"
+                                 " passes run")
+    if not passes:
+        return
+    last = passes[-1]
+    for axis in (0, 1):
+        for name, mine, theirs in (("RMSTE", analysis.tracking[axis].rmste, last[2 * axis]),
+                                   ("MTE", analysis.tracking[axis].mte, last[2 * axis + 1])):
+            if not _agrees(mine, theirs):
+                analysis.problems.append(f"{'XY'[axis]} last pass {name}: recomputed {mine*1e9:.2f} nm, "
+                                         f"pass_*_error {theirs*1e9:.2f} nm")
 
 
 def _analyse_step(analysis: GoalAnalysis, period: float, limits: CommandLimits) -> None:
@@ -304,7 +346,7 @@ def sine_rows(analyses: List[GoalAnalysis]):
     for a in analyses:
         goal = a.record.goal
         if a.kind == "sine" and a.window is not None and abs(goal.amplitude - paper.SINE_AMPLITUDE) < 1e-9:
-            rows[(float(goal.frequency), MODE_NAMES.get(goal.mode, "?"))] = a
+            rows[(float(goal.frequency), controller_of(a))] = a
     return rows
 
 
@@ -344,7 +386,8 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
 
     table6 = sine_rows(analyses)
     if table6:
-        out.append("\nTable VI: 5 um p-p sine tracking (moving axis; um). paper | this stack")
+        out.append("\nTable VI: 5 um p-p sine tracking (moving axis; um). paper | this stack (ILC: FF+FB with the learned\n"
+                   "correction, its last pass; the paper has no ILC row)")
         rows = []
         for (freq, ctrl), a in sorted(table6.items()):
             axis = a.moving[0] if a.moving else 0
@@ -367,6 +410,11 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
                                   f"{100*(1-p_ff[1]/p_fb[1]):.0f} %)")
                 out.append(f"  {freq:g} Hz: FF+FB cuts MTE by {100*cut_mte:.0f} % and RMSTE by "
                            f"{100*cut_rms:.0f} % against FB{paper_note}")
+            ilc = table6.get((freq, "ILC"))
+            if ff and ilc:
+                axis = ff.moving[0] if ff.moving else 0
+                out.append(f"  {freq:g} Hz: ILC cuts MTE by {100*(1-ilc.tracking[axis].mte/ff.tracking[axis].mte):.0f} % "
+                           f"and RMSTE by {100*(1-ilc.tracking[axis].rmste/ff.tracking[axis].rmste):.0f} % against FF+FB")
 
     circles = [a for a in analyses if a.kind == "circle" and a.window is not None]
     if circles:
@@ -375,7 +423,7 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
         rows = []
         for a in sorted(circles, key=lambda a: _circle_speed(a.record.goal)):
             rows.append([f"{_circle_speed(a.record.goal)*1e6:.1f}", f"{a.record.goal.amplitude*1e6:.1f}",
-                         f"{_circle_frequency(a.record.goal):.2f}", MODE_NAMES.get(a.record.goal.mode, "?"),
+                         f"{_circle_frequency(a.record.goal):.2f}", controller_of(a),
                          _nm(a.tracking[0].mte), _nm(a.tracking[0].rmste), _nm(a.tracking[1].mte),
                          _nm(a.tracking[1].rmste), _nm(a.contour.max), _nm(a.contour.rms)])
         out.append(_table(["um/s", "radius um", "Hz", "ctrl", "MTE x", "RMSTE x", "MTE y", "RMSTE y",
@@ -383,6 +431,8 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
     for a in analyses:
         if a.kind == "circle" and a.window is None and a.record.result is not None:
             out.append(f"  not run: {a.label or a.description}: {a.record.result.error_string}")
+
+    out.extend(_triangle_and_learning_sections(analyses))
 
     steps = [a for a in analyses if a.kind == "step" and any(a.step)]
     if steps:
@@ -447,6 +497,53 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
                        f"{_um(np.ptp(x), 2)} um ({REPEATABILITY_READING*1e3:g} ms readings) = {100*a.coupling:.3f} % "
                        f"(paper: about {100*paper.CROSS_COUPLING:.1f} %)")
     return "\n".join(out)
+
+
+def _triangle_and_learning_sections(analyses: List[GoalAnalysis]) -> List[str]:
+    """Eq. 42 triangles (FB, FF+FB, ILC) and, per learned goal, the error per pass (issue 14)."""
+    out = []
+    loops = [a for a in analyses if a.kind == "hysteresis" and math.isfinite(a.loop_width)]
+    if loops:
+        out.append("\nOpen-loop hysteresis (issue 14): loop width of position against reference (widest gap between the\n"
+                   "rising and falling branches over the position range), measured with the controller as it ran: with\n"
+                   "feedforward/hysteresis_file '' this is the uncompensated loop, with a hysteresis file the compensated one")
+        rows = []
+        for a in loops:
+            goal, axis = a.record.goal, a.moving[0]
+            rows.append([a.label or "-", f"{goal.frequency:g}", _um(2 * goal.amplitude, 1), MODE_NAMES.get(goal.mode, "?"),
+                         "XY"[axis], _um(float(np.ptp(a.window.position[axis])), 2), f"{100*a.loop_width:.2f}"])
+        out.append(_table(["label", "Hz", "p-p um", "mode", "axis", "position range um", "loop width %"], rows))
+    triangles = [a for a in analyses if a.kind == "triangle" and a.window is not None]
+    if triangles:
+        out.append("\nEq. 42: triangle tracking (moving axis; nm, and RMSTE in % of the p-p range; ILC: last pass)")
+        rows = []
+        for a in triangles:
+            goal, axis = a.record.goal, (a.moving[0] if a.moving else 0)
+            span = 2 * goal.amplitude
+            rows.append([a.label or "-", f"{goal.frequency:g}", _um(span, 2), controller_of(a), "XY"[axis],
+                         _nm(a.tracking[axis].mte), _nm(a.tracking[axis].rmste, 2),
+                         f"{100*a.tracking[axis].rmste/span:.3f}" if span > 0 else "-"])
+        out.append(_table(["label", "Hz", "p-p um", "controller", "axis", "MTE", "RMSTE", "RMSTE %"], rows))
+    for n, a in enumerate(analyses):
+        if not learned(a) or a.window is None:
+            continue
+        result = a.record.result
+        out.append(f"\nILC {a.label or a.description}: error per pass (nm; from the result's pass_*_error arrays; "
+                   f"'bag' = the last pass recomputed from the recorded samples)\n  {result.learning_status}; best pass "
+                   f"{result.learning_best_pass} of {result.learning_passes_run}"
+                   + (f"; correction {result.learning_file}" if result.learning_file else ""))
+        rows = []
+        for k, (rms_x, mte_x, rms_y, mte_y) in enumerate(pass_errors(result)):
+            marks = [m for m, on in (("best", k + 1 == result.learning_best_pass),
+                                     ("rolled back", k < len(result.pass_rolled_back) and result.pass_rolled_back[k]))
+                     if on]
+            gain = result.pass_learning_gain[k] if k < len(result.pass_learning_gain) else math.nan
+            rows.append([str(k + 1), _nm(mte_x), _nm(rms_x, 2), _nm(mte_y), _nm(rms_y, 2),
+                         f"{gain:.2f}" if math.isfinite(gain) else "-", ", ".join(marks) or "-"])
+        tx, ty = a.tracking
+        rows.append(["bag", _nm(tx.mte), _nm(tx.rmste, 2), _nm(ty.mte), _nm(ty.rmste, 2), "-", "last pass"])
+        out.append(_table(["pass", "MTE x", "RMSTE x", "MTE y", "RMSTE y", "alpha", "note"], rows))
+    return out
 
 
 def _path_and_raster_sections(analyses: List[GoalAnalysis], period: float) -> List[str]:
@@ -517,6 +614,12 @@ def summary(recording: Recording, analyses: List[GoalAnalysis]) -> dict:
             entry["rmste"] = [t.rmste for t in a.tracking]
         if a.contour is not None:
             entry["contour_max"], entry["contour_rms"] = a.contour.max, a.contour.rms
+        if learned(a):
+            result = a.record.result
+            entry["learning"] = {"passes_run": result.learning_passes_run, "best_pass": result.learning_best_pass,
+                                 "status": result.learning_status,
+                                 "pass_rmste": [list(p) for p in zip(result.pass_rms_error_x, result.pass_rms_error_y)],
+                                 "pass_mte": [list(p) for p in zip(result.pass_max_error_x, result.pass_max_error_y)]}
         for axis, s in enumerate(a.step):
             if s is not None:
                 limit = a.rise_limit[axis]
@@ -528,6 +631,8 @@ def summary(recording: Recording, analyses: List[GoalAnalysis]) -> dict:
             entry["level_means"] = [level.mean for level in a.levels]
         if math.isfinite(a.coupling):
             entry["cross_coupling"] = a.coupling
+        if math.isfinite(a.loop_width):
+            entry["loop_width"] = a.loop_width
         out["goals"].append(entry)
     rep = repeatability_of(analyses)
     if rep is not None:
