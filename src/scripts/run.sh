@@ -3,7 +3,10 @@
 # and run the paper's experiment suite through the trajectory action; the report's tables go to stdout,
 # the bag, report and plots to results/. Exits 0 when every experiment succeeded and the recording is whole.
 # Extra arguments go to the suite, e.g. `bash src/scripts/run.sh --round-trips 5`.
-# Environment: XYSTAGE_RESULTS (default <repo>/results), XYSTAGE_ROS_PORT (ROS master port, default 11311).
+# `--learning` / `--learning-only` add the ILC rows, `--hysteresis` the open-loop loop width (experiments.yaml).
+# Environment: XYSTAGE_RESULTS (default <repo>/results), XYSTAGE_ROS_PORT (ROS master port, default 11311),
+# XYSTAGE_CONFIG_DIR (the stack's YAML folder, stage.launch config_dir; default the package's config/: e.g. a
+# copy whose controller.yaml names a hysteresis file, for the compensated loop width).
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 install_dependencies
 build_workspace
@@ -18,7 +21,9 @@ rm -f "${bag}" "${bag}.active"
 export ROS_MASTER_URI="http://localhost:${port}"
 
 log "starting the stack (lockstep, recording to ${bag}); its log: ${results}/launch.log"
-roslaunch -p "${port}" xystage_bringup stage.launch pacing:=lockstep record:=true bag:="${bag}" \
+config_arg=()
+[ -n "${XYSTAGE_CONFIG_DIR:-}" ] && config_arg=(config_dir:="$(cd "${XYSTAGE_CONFIG_DIR}" && pwd)")
+roslaunch -p "${port}" xystage_bringup stage.launch pacing:=lockstep record:=true bag:="${bag}" "${config_arg[@]}" \
   > "${results}/launch.log" 2>&1 &
 launch_pid=$!
 

@@ -152,3 +152,35 @@ TEST(ExperimentTable, TheRepositorysTableHoldsThePapersTableViSine) {
     EXPECT_NO_THROW(t.at(label)) << label;
   EXPECT_THROW(ExperimentTable::load("/nonexistent/experiments.yaml"), std::invalid_argument);
 }
+
+TEST(ExperimentTable, ReadsTheLearningFieldsOfAnIlcRowAndRefusesWrongOnes) {
+  // Issue 14: an ILC row's goal carries learning_passes / learning_mode / save_learned / learning_gain; the request
+  // (one pass) is that of the plain goal, the fields sit beside it (Experiment::learning).
+  const ExperimentTable t = ExperimentTable::parse(
+      "experiments:\n"
+      "  - {label: plain, reproduces: x, report: sine, goal: {type: sine, axes: x, mode: ff+fb, frequency: 10.0}}\n"
+      "  - {label: ilc, reproduces: x, report: sine, goal: {type: sine, axes: x, mode: ff+fb, frequency: 10.0,\n"
+      "     learning_passes: 15, learning_mode: continue, save_learned: true, learning_gain: 0.25}}\n"
+      "  - {label: loop, reproduces: x, report: hysteresis, goal: {type: triangle, axes: x, mode: ff}}\n",
+      "ilc.yaml");
+  const Experiment& ilc = t.at("ilc");
+  EXPECT_TRUE(ilc.learns());
+  EXPECT_EQ(ilc.learning.passes, 15);
+  EXPECT_EQ(ilc.learning.mode, 1);
+  EXPECT_TRUE(ilc.learning.save);
+  EXPECT_EQ(ilc.learning.gain, 0.25);
+  EXPECT_EQ(formatRequest(ilc.request), formatRequest(t.at("plain").request));
+  EXPECT_FALSE(t.at("plain").learns());
+  EXPECT_EQ(t.at("loop").report, "hysteresis");
+  const std::string head = "experiments:\n  - {label: t, report: sine, goal: {type: sine, axes: x, mode: ff+fb, ";
+  EXPECT_NE(refusal(head + "learning_mode: sometimes}}\n").find("goal.learning_mode: 'sometimes' must be one of"),
+            std::string::npos);
+  EXPECT_NE(refusal(head + "learning_passes: -1}}\n").find("goal.learning_passes: must be >= 0"), std::string::npos);
+  EXPECT_NE(refusal(head + "save_learned: maybe}}\n").find("goal.save_learned: must be true or false"),
+            std::string::npos);
+  // the repository's table: the ILC rows learn, the rows they learn from do not
+  const ExperimentTable repo = ExperimentTable::load(defaultExperimentsFile());
+  EXPECT_TRUE(repo.at("ilc_sine_10hz_ffb").learns());
+  EXPECT_EQ(repo.at("ilc_sine_10hz_ffb").learning.passes, 15);
+  EXPECT_FALSE(repo.at("table6_sine_10hz_ffb").learns());
+}
