@@ -365,10 +365,16 @@ def _circle_errors(out: _Writer, circles: List[GoalAnalysis], not_run: List[Goal
     axes = list(axes.flat)
     if paper_circles:
         ax = axes.pop(0)
-        speeds = [_circle_speed(a.record.goal) * 1e6 for a in paper_circles]
-        values = np.array([_error_values(a) for a in paper_circles]) * 1e9
-        for column, (name, style) in enumerate(zip(ERROR_NAMES, ERROR_STYLES)):
-            ax.plot(speeds, values[:, column], style, label=name)
+        top = 0.0
+        # one curve set per controller (FF+FB; ILC, the learned circles, hollow markers) so speeds do not interleave
+        for controller in sorted({_mode(a) for a in paper_circles}, key=lambda c: CONTROLLER_ORDER.get(c, 9)):
+            runs = [a for a in paper_circles if _mode(a) == controller]
+            speeds = [_circle_speed(a.record.goal) * 1e6 for a in runs]
+            values = np.array([_error_values(a) for a in runs]) * 1e9
+            top = max(top, float(np.max(values)))
+            hollow = {"markerfacecolor": "none", "alpha": 0.8} if controller == "ILC" else {}
+            for column, (name, style) in enumerate(zip(ERROR_NAMES, ERROR_STYLES)):
+                ax.plot(speeds, values[:, column], style, color=f"C{column}", label=f"{name}, {controller}", **hollow)
         skipped = sorted({_circle_speed(a.record.goal) * 1e6 for a in not_run if _is_paper_circle(a)})
         if skipped:
             ax.text(0.02, 0.97, "not run at r = 10 um (outside 0-10 V): "
@@ -376,7 +382,7 @@ def _circle_errors(out: _Writer, circles: List[GoalAnalysis], not_run: List[Goal
                     va="top", fontsize=8)
         ax.set_xlabel("tangential speed (um/s)")
         ax.set_ylabel("error (nm)")
-        ax.set_ylim(bottom=0.0, top=1.25 * float(np.max(values)))
+        ax.set_ylim(bottom=0.0, top=1.25 * top)
         ax.set_title(f"Fig. 27: r = {paper.CIRCLE_RADIUS*1e6:g} um circles against speed", fontsize=10)
         ax.grid(True, alpha=0.3)
         ax.legend(loc="lower right", fontsize=8)
