@@ -181,6 +181,35 @@ int main(int argc, char** argv) {
                       total * kNm, rep * kNm, rest * kNm, a == 0 ? "; " : "\n");
         }
       }
+      if (c.circle) {
+        // Pass to pass: two more passes with the same (best) correction. Their mean is the repeatable error plus
+        // noise / sqrt 2; their half-difference is what does not repeat from pass to pass (what learning cannot
+        // remove), also divided by sqrt 2 to be on the scale of one pass.
+        const SimulatedSession::Outcome o1 = session.moveWithCorrection(c.request, l.correction);
+        const SimulatedSession::Outcome o2 = session.moveWithCorrection(c.request, l.correction);
+        const auto e1 = SimulatedSession::properError(o1), e2 = SimulatedSession::properError(o2);
+        const std::size_t w0 = o1.move->settling_samples, n = o1.move->properSamples();
+        std::printf("  pass to pass (two more passes with the same correction; the mean of the two is what repeats, their\n"
+                    "  half-difference x sqrt 2 what does not, on the scale of one pass):\n");
+        for (int a = 0; a < 2; ++a) {
+          double mmax = 0, mrms = 0, dmax = 0, drms = 0, t1 = 0, t2 = 0;
+          std::size_t kmax = 0;
+          for (std::size_t k = w0; k < n; ++k) {
+            const double m = 0.5 * (e1[a][k] + e2[a][k]), d = (e2[a][k] - e1[a][k]) / std::sqrt(2.0);
+            if (std::abs(m) > mmax) kmax = k;
+            mmax = std::max(mmax, std::abs(m));
+            dmax = std::max(dmax, std::abs(d));
+            mrms += m * m;
+            drms += d * d;
+            t1 = std::max(t1, std::abs(e1[a][k]));
+            t2 = std::max(t2, std::abs(e2[a][k]));
+          }
+          const double cnt = double(n - w0);
+          std::printf("    %s: MTE %.2f / %.2f nm; repeating max %.2f rms %.2f nm (max at sample %zu of %zu..%zu); "
+                      "not repeating max %.2f rms %.2f nm\n", a == 0 ? "X" : "Y", t1 * kNm, t2 * kNm, mmax * kNm,
+                      std::sqrt(mrms / cnt) * kNm, kmax, w0, n, dmax * kNm, std::sqrt(drms / cnt) * kNm);
+        }
+      }
       const std::string v = verdict(c, best(l));
       std::printf("  -> %s; %s; %.1f s wall\n", l.status.c_str(), v.c_str(), wall);
       summary.push_back(c.name + " seed " + std::to_string(seed) + ": " + v);

@@ -260,6 +260,39 @@ TEST(LearningOnSimulator, CorrectionLoadedOnAnotherSeedStillConverges) {
   std::filesystem::remove_all(store.directory());
 }
 
+TEST(LearningOnSimulator, TheLearnedCorrectionLeavesNoDipAtTheEndOfACircle) {
+  // Given a 2 Hz, 10 um circle FF+FB (every effect on, seed 1), which ends with Y at full speed, When it is learned,
+  // Then a pass with the learned correction has no repeatable error at the end of Y: the last kTail samples stay
+  // within kTailLimit (the sensor noise is 1 nm RMS), and Y's MTE is within 30 % of X's (issue 14's circle bar).
+  // Before the correction was bridged across the DFT's padding, its jump to 0 after the move was rounded by Q into
+  // the last samples and learned there: Y's last 6 samples read -5..-7 nm and Y's MTE was 1.3-1.8 x X's.
+  constexpr std::size_t kTail = 20;
+  constexpr double kTailLimit = 4e-9, kYOverX = 1.3;
+  TrajectoryRequest r;
+  r.type = static_cast<int>(Shape::kCircle);
+  r.axes = kAxisMaskX | kAxisMaskY;
+  r.mode = static_cast<int>(ControllerMode::kFeedforwardFeedback);
+  r.offset = {20.5e-6, 20.5e-6};
+  r.amplitude = 10e-6;
+  r.frequency = 2.0;
+  r.cycles = 4;
+  r.settling_cycles = 1;
+  SimulatorConfig sim;
+  sim.seed = 1;
+  SimulatedSession session(sim, defaultGainSet(sim.nominal, kTs), TrajectorySettings{});
+  const SimulatedSession::Learning l = session.learn(r, LearningOptions{}, 10);
+  const SimulatedSession::Outcome o = session.moveWithCorrection(r, l.correction);
+  const auto e = SimulatedSession::properError(o);
+  const std::size_t n = o.move->properSamples();
+  double tail = 0.0;
+  for (std::size_t k = n - kTail; k < n; ++k) tail = std::max(tail, std::abs(e[1][k]));
+  EXPECT_LT(tail, kTailLimit);
+  EXPECT_LT(o.result.max_tracking_error[1], kYOverX * o.result.max_tracking_error[0])
+      << "Y MTE " << o.result.max_tracking_error[1] << " m, X " << o.result.max_tracking_error[0] << " m";
+  std::printf("learned circle: Y's last %zu samples within %.2f nm; MTE X %.2f Y %.2f nm\n", kTail, tail * 1e9,
+              o.result.max_tracking_error[0] * 1e9, o.result.max_tracking_error[1] * 1e9);
+}
+
 TEST(LearningKey, SameRequestSameKeyChangedAmplitudeAnotherKey) {
   const std::string a = learningKey(*build(shortSine()));
   const std::string b = learningKey(*build(shortSine(), {19e-6, 21e-6}));  // another start: another approach only

@@ -106,7 +106,10 @@ std::vector<double> AxisLearningFilter::update(const std::vector<double>& correc
   // Whole periods: the DFT length is n itself when it is a fast FFT length (a periodic move is periodic in it), else
   // the next fast one (a circle whose frequency comes from its speed is not a whole number of samples per period:
   // the few zeros appended fall into the settling window's wrap-around); with a rest, the fast length after it.
-  const std::size_t m = fastFftLength(n + rest);
+  // At least kMinBridge of padding, even for whole periods: the correction's first period (the settling one, after
+  // the approach) differs from its last, so a plain wrap-around would jump too (see the bridge below).
+  constexpr double kMinBridge = 0.01;  // s
+  const std::size_t m = fastFftLength(n + std::max(rest, static_cast<std::size_t>(std::llround(kMinBridge / sample_period_))));
   if (cached_length_ != m) {
     inverse_.assign(m / 2 + 1, 0.0);
     const double df = 1.0 / (m * sample_period_);
@@ -123,6 +126,20 @@ std::vector<double> AxisLearningFilter::update(const std::vector<double>& correc
   std::vector<double> e(m, 0.0), c(m, 0.0);
   std::copy(error.begin(), error.end(), e.begin());
   std::copy(correction.begin(), correction.end(), c.begin());
+  // The correction's samples after the trajectory proper (the rest, and the wrap-around to its first sample) bridge
+  // its last value to its first by a raised cosine instead of jumping to 0. (The error stays 0 there: a bridged error
+  // would be a made-up slow component, which 1 / P_hat, large at low frequencies in closed loop, turns into a large
+  // correction over the whole move: a PATH then learned nothing.) A jump (the correction is 0.3-0.5 V where a circle ends
+  // at full speed on Y) is rounded by Q into the last samples of the move and learned there as a repeatable dip
+  // (ilc_bench circle1, seed 1: Y's last 6 samples -5..-7 nm with the learned correction, none without; it made Y's
+  // MTE 1.3-1.8 x X's on the circles).
+  if (m > n) {
+    const std::size_t gap = m - n;
+    for (std::size_t j = 0; j < gap; ++j) {
+      const double b = 0.5 - 0.5 * std::cos(M_PI * double(j + 1) / double(gap + 1));  // 0 -> 1 across the gap
+      c[n + j] = (1.0 - b) * correction[n - 1] + b * correction[0];
+    }
+  }
   Eigen::FFT<double> fft;
   std::vector<std::complex<double>> se, sc;
   fft.fwd(se, e);
