@@ -67,6 +67,7 @@ add_dependencies(xystage_control_core ${catkin_EXPORTED_TARGETS})
 # plant/controller YAML output. The excitation signals (src/identification/excitation.cpp) are in the core above:
 # TrajectoryBuilder builds the IDENTIFY goal from them, and the core cannot link this library (it links the core).
 add_library(xystage_identification
+  src/identification/command_line.cpp
   src/identification/estimation.cpp
   src/identification/fit.cpp
   src/identification/hysteresis_fit.cpp

@@ -27,6 +27,12 @@ std::unique_ptr<LearningGoal> LearningGoal::start(const LearningRequest& request
     *why = "learning_passes must be > 0 to learn (learning_mode, save_learned or learning_gain are set)";
     return nullptr;
   }
+  if (request.mode != LearningRequest::kPlaySaved && request.passes > setup.options.max_passes) {
+    // Refused, not capped: a lab that asks for N passes should not find fewer in the result without asking why.
+    *why = "learning_passes " + std::to_string(request.passes) + " exceeds learning/max_passes " +
+           std::to_string(setup.options.max_passes) + " (the controller's config, controller.yaml)";
+    return nullptr;
+  }
   if (move.kind != PreparedTrajectory::Kind::kPlay || move.shape == Shape::kIdentify) {
     *why = "learning: an IDENTIFY goal is a measurement, it is not learned";
     return nullptr;

@@ -136,6 +136,55 @@ TEST(HysteresisFit, RecoversTheOutputOfAKnownModelOnAnotherGrid) {
   EXPECT_LT(fit.predicted_loop_width_after, 0.005);
 }
 
+/// Largest |model - truth| over randomInput after its first sweep (static operators, no dynamics).
+double worstAgainst(const HysteresisModel& truth, const HysteresisModel& model) {
+  PlaySum a = forwardOperator(truth), b = forwardOperator(model);
+  const std::vector<double> w = randomInput(20000, 11);
+  a.settle(w[0]);
+  b.settle(w[0]);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < w.size(); ++k) {
+    const double ya = a.apply(w[k]), yb = b.apply(w[k]);
+    if (k > 5000) worst = std::max(worst, std::abs(ya - yb));
+  }
+  return worst;
+}
+
+TEST(HysteresisFit, ThroughThePlantsDynamicsItFitsTheHysteresisAloneAtAnyRate) {
+  // u -> H (the known model) -> a 2 Hz first-order lag (Eq. (37)'s slow pole) at unit DC gain, triangle at 0.1 Hz:
+  // the lag alone opens a loop of 2 tau / (half a period) = 3.2 % of the range, which a static fit takes for
+  // hysteresis.
+  const HysteresisModel truth = knownModel();
+  const xystage_driver::TransferFunction lag({1.0}, {1.0 / (2.0 * M_PI * 2.0), 1.0});
+  constexpr double kTs = 1e-3;
+  xystage_driver::DiscreteStateSpace d = unitDcGainDynamics(lag, kTs);
+  EXPECT_NEAR(d.dcGain(), 1.0, 1e-12);
+  const std::vector<double> u = triangle(10000, 3);  // 10 s a period
+  PlaySum h = forwardOperator(truth);
+  d.setSteadyState(h.settle(u[0]));
+  std::vector<double> v;
+  for (double x : u) v.push_back(d.step(h.apply(x)));
+  const xystage_driver::DiscreteStateSpace dynamics = unitDcGainDynamics(lag, kTs);
+  const HysteresisFit through = fitHysteresis(u, v, 10000, {}, &dynamics);
+  const HysteresisFit plain = fitHysteresis(u, v, 10000);
+  const double worst_through = worstAgainst(truth, through.model), worst_plain = worstAgainst(truth, plain.model);
+  std::printf("through the dynamics: a0 %.4f, rms %.3g V, predicted %.4f, worst %.4f V; static: a0 %.4f, rms %.3g V, "
+              "predicted %.4f, worst %.4f V (truth a0 0.55)\n",
+              through.model.gain, through.rms_residual, through.predicted_loop_width_after, worst_through,
+              plain.model.gain, plain.rms_residual, plain.predicted_loop_width_after, worst_plain);
+  EXPECT_TRUE(through.through_dynamics);
+  EXPECT_FALSE(plain.through_dynamics);
+  constexpr double kFitResidual = 0.01;  // V, as on the static data above: the grid, not the dynamics
+  EXPECT_LT(through.rms_residual, kFitResidual);
+  EXPECT_LT(through.predicted_loop_width_after, 0.005);
+  EXPECT_LT(worst_through, 0.05);             // the hysteresis alone, as well as from static data
+  EXPECT_GT(worst_plain, 3.0 * worst_through);  // the static fit holds the lag
+  // A dynamics whose DC gain is not 1 is refused (the model would be scaled by it).
+  const xystage_driver::DiscreteStateSpace twice =
+      xystage_driver::DiscreteStateSpace::zeroOrderHold(xystage_driver::TransferFunction({2.0}, {0.1, 1.0}), kTs);
+  EXPECT_THROW(fitHysteresis(u, v, 10000, {}, &twice), std::invalid_argument);
+}
+
 TEST(HysteresisFit, OnTheSimulatorWithEveryEffectOnItShrinksTheOpenLoopLoop) {
   xystage_driver::SimulatorConfig c;  // defaults: hysteresis, creep, noise, quantisation, mismatch
   c.seed = 4;

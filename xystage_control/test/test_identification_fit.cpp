@@ -3,10 +3,12 @@
 // true (mismatched) plant.
 #include <cmath>
 #include <complex>
+#include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "xystage_control/identification/command_line.h"
 #include "xystage_control/identification/estimation.h"
 #include "xystage_control/identification/fit.h"
 #include "xystage_control/identification/simulated_run.h"
@@ -366,4 +368,44 @@ TEST(Tuning, NotchesGoOnALightlyDampedResonanceAboveTheCrossoverAndRaiseTheGainM
   EXPECT_GT(notched[0].margins.gain_margin, plain[0].margins.gain_margin + 6.0);
   std::printf("gain margin without notch %.1f dB, with %.1f dB (%s)\n", plain[0].margins.gain_margin,
               notched[0].margins.gain_margin, notched[0].notes[0].c_str());
+}
+
+TEST(CommandLine, ReadsFlagsValuesAndPositionalsAndNamesTheFlagOfABadValue) {
+  const char* argv[] = {"tool", "runs/", "--out", "a.yaml", "--gain", "-2.5e-1", "--plays", "12", "--notch", "--gain"};
+  CommandLine args(10, const_cast<char**>(argv));
+  ASSERT_TRUE(args.next());
+  EXPECT_TRUE(args.isPositional());
+  EXPECT_EQ(args.current(), "runs/");
+  ASSERT_TRUE(args.next());
+  EXPECT_TRUE(args.is("--out"));
+  EXPECT_EQ(args.value(), "a.yaml");
+  ASSERT_TRUE(args.next());
+  EXPECT_DOUBLE_EQ(args.number(), -0.25);  // a value may start with '-'
+  ASSERT_TRUE(args.next());
+  EXPECT_EQ(args.integer(), 12);
+  ASSERT_TRUE(args.next());
+  EXPECT_FALSE(args.isPositional());
+  EXPECT_TRUE(args.is("--notch"));
+  ASSERT_TRUE(args.next());
+  try {
+    args.value();
+    FAIL() << "the last flag has no value";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "--gain needs a value");
+  }
+  EXPECT_FALSE(args.next());
+
+  const char* bad[] = {"tool", "--gain", "1.5x", "--plays", "3.5", "--gain", "nan"};
+  CommandLine b(7, const_cast<char**>(bad));
+  ASSERT_TRUE(b.next());
+  try {
+    b.number();
+    FAIL() << "'1.5x' is not a number";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "--gain needs a number, not '1.5x'");
+  }
+  ASSERT_TRUE(b.next());
+  EXPECT_THROW(b.integer(), std::invalid_argument);
+  ASSERT_TRUE(b.next());
+  EXPECT_THROW(b.number(), std::invalid_argument);  // not finite
 }

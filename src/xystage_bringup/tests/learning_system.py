@@ -55,6 +55,7 @@ class LearningTest(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node("learning_test", anonymous=True)
         cls.directory = rospy.get_param(NS + "/controller/learning/directory")
+        cls.max_passes = rospy.get_param(NS + "/controller/learning/max_passes")
         cls.client = actionlib.SimpleActionClient(NS + "/trajectory", TrajectoryAction)
         if not cls.client.wait_for_server(rospy.Duration(90.0)):
             raise AssertionError("no trajectory action server")
@@ -73,6 +74,7 @@ class LearningTest(unittest.TestCase):
         cls.refused = {
             "gain": cls.run_goal(sine(gain=1.5)),
             "feedback": cls.run_goal(sine(controller=ControllerMode.FEEDBACK)),
+            "too_many": cls.run_goal(sine(passes=cls.max_passes + 1)),
             "nothing_saved": cls.run_goal(sine(mode=TrajectoryGoal.LEARN_PLAY_SAVED, frequency=11.0)),
         }
         close_recording(NS + "/recorder", cls.bag, cls.learned[1].window_last_index + 1, 180.0)
@@ -155,6 +157,8 @@ class LearningTest(unittest.TestCase):
     def test_impossible_learning_goals_are_refused_before_moving(self):
         self.assert_refused("gain", "learning_gain", "must be in (0, 1]")
         self.assert_refused("feedback", "FEEDBACK plays no feedforward")
+        self.assert_refused("too_many", "learning_passes %d exceeds learning/max_passes %d" %
+                            (self.max_passes + 1, self.max_passes))
         self.assert_refused("nothing_saved", "no usable learned correction", "key ", self.directory)
 
 

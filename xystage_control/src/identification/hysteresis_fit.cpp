@@ -64,8 +64,19 @@ double number(const YAML::Node& axis, const std::string& key, const std::string&
 
 }  // namespace
 
+xystage_driver::DiscreteStateSpace unitDcGainDynamics(const xystage_driver::TransferFunction& plant,
+                                                      double sample_period) {
+  const xystage_driver::DiscreteStateSpace d = xystage_driver::DiscreteStateSpace::zeroOrderHold(plant, sample_period);
+  const double g = d.dcGain();
+  if (!(std::isfinite(g) && std::abs(g) > 0.0))
+    throw std::invalid_argument("hysteresis fit: the plant's DC gain is 0 or not finite");
+  return xystage_driver::DiscreteStateSpace(d.a(), d.b(), d.c() / g, d.d() / g);
+}
+
 HysteresisFit fitHysteresis(const std::vector<double>& u, const std::vector<double>& v, std::size_t first,
-                            const HysteresisFitOptions& options) {
+                            const HysteresisFitOptions& options, const xystage_driver::DiscreteStateSpace* dynamics) {
+  if (dynamics != nullptr && !(std::abs(dynamics->dcGain() - 1.0) < 1e-6))
+    throw std::invalid_argument("hysteresis fit: the dynamics must have a DC gain of 1 (unitDcGainDynamics)");
   const std::size_t n = std::min(u.size(), v.size());
   if (options.plays < 1 || options.plays > PlaySum::kMaxPlays)
     throw std::invalid_argument("hysteresis fit: plays must be 1.." + std::to_string(PlaySum::kMaxPlays));
@@ -103,20 +114,31 @@ HysteresisFit fitHysteresis(const std::vector<double>& u, const std::vector<doub
   for (int j = 0; j < options.plays; ++j) single.emplace_back(0.0, std::vector<double>{m.thresholds[j]},
                                                                 std::vector<double>{1.0}, 0.0, 0.0);
   for (PlaySum& s : single) s.settle(u[0]);
+  // With dynamics, one copy of D per regressor, at rest at the regressor's first value (the offset passes D
+  // unchanged: DC gain 1).
+  std::vector<xystage_driver::DiscreteStateSpace> filters;
+  if (dynamics != nullptr) filters.assign(p, *dynamics);
   std::vector<std::size_t> rows;
   for (std::size_t k = start; k < n; k += stride) rows.push_back(k);
   Eigen::MatrixXd a(rows.size(), p);
   Eigen::VectorXd b(rows.size());
   std::size_t next = 0;
   for (std::size_t k = 0; k < n && next < rows.size(); ++k) {
-    double f[PlaySum::kMaxPlays];
-    for (int j = 0; j < options.plays; ++j) f[j] = single[j].apply(u[k]);
+    double f[PlaySum::kMaxPlays + 1];
+    f[0] = u[k];
+    for (int j = 0; j < options.plays; ++j) f[j + 1] = single[j].apply(u[k]);
+    if (dynamics != nullptr) {
+      for (int j = 0; j < p; ++j) {
+        if (k == 0) filters[j].setSteadyState(f[j]);
+        f[j] = filters[j].step(f[j]);
+      }
+    }
     if (k != rows[next]) continue;
-    a(next, 0) = u[k];
-    for (int j = 0; j < options.plays; ++j) a(next, j + 1) = f[j];
+    for (int j = 0; j < p; ++j) a(next, j) = f[j];
     b(next) = v[k];
     ++next;
   }
+  fit.through_dynamics = dynamics != nullptr;
   fit.first_sample = start;
   fit.rows = rows.size();
 
@@ -172,6 +194,11 @@ HysteresisFit fitHysteresis(const std::vector<double>& u, const std::vector<doub
   model.settle(u[0]);
   std::vector<double> out(n);
   for (std::size_t k = 0; k < n; ++k) out[k] = model.apply(u[k]);
+  if (dynamics != nullptr) {
+    xystage_driver::DiscreteStateSpace d = *dynamics;
+    d.setSteadyState(out[0]);
+    for (std::size_t k = 0; k < n; ++k) out[k] = d.step(out[k]);
+  }
   double sum = 0.0;
   for (std::size_t k = start; k < n; ++k) {
     const double e = v[k] - out[k];
@@ -195,6 +222,20 @@ HysteresisFit fitHysteresisRun(const RunRecord& run, double dc_gain, const Hyste
   const std::size_t first =
       static_cast<std::size_t>(run.excitation.transient_periods) * run.excitation.periodSamples();
   return fitHysteresis(u, v, first, options);
+}
+
+HysteresisFit fitHysteresisRun(const RunRecord& run, const xystage_driver::TransferFunction& plant,
+                               double sample_period, const HysteresisFitOptions& options) {
+  if (run.closed_loop) throw std::invalid_argument(run.name + ": a hysteresis fit needs an OPEN-loop run");
+  const xystage_driver::DiscreteStateSpace d = unitDcGainDynamics(plant, sample_period);
+  const double g = plant.dcGain();
+  if (!(std::abs(g) > 0.0)) throw std::invalid_argument("hysteresis fit: the plant's DC gain is 0");
+  const int a = run.excited_axis;
+  std::vector<double> v(run.y[a].size());
+  for (std::size_t k = 0; k < v.size(); ++k) v[k] = run.y[a][k] / g;
+  const std::size_t first =
+      static_cast<std::size_t>(run.excitation.transient_periods) * run.excitation.periodSamples();
+  return fitHysteresis(run.u[a], v, first, options, &d);
 }
 
 std::array<double, 2> majorLoopRange(const HysteresisModel& model) {

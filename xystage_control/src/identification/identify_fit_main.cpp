@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 #include <vector>
 
+#include "xystage_control/identification/command_line.h"
 #include "xystage_control/identification/plant_report.h"
 #include "xystage_control/identification/run_files.h"
 
@@ -59,30 +60,26 @@ int main(int argc, char** argv) {
   std::string run_x, run_y, nominal_path, out;
   std::vector<std::string> amplitude_runs;
   FitOptions fit;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-      return argv[++i];
-    };
-    try {
-      if (a == "--help" || a == "-h") {
+  CommandLine args(argc, argv);
+  try {
+    while (args.next()) {
+      if (args.isHelp()) {
         std::fputs(kUsage, stdout);
         return 0;
-      } else if (a == "--run-x") {
-        run_x = value();
-      } else if (a == "--run-y") {
-        run_y = value();
-      } else if (a == "--nominal") {
-        nominal_path = value();
-      } else if (a == "--out") {
-        out = value();
-      } else if (a == "--amplitude-run") {
-        amplitude_runs.push_back(value());
-      } else if (a == "--min-coherence") {
-        fit.min_coherence = std::stod(value());
-      } else if (a == "--order") {
-        const std::string v = value();
+      } else if (args.is("--run-x")) {
+        run_x = args.value();
+      } else if (args.is("--run-y")) {
+        run_y = args.value();
+      } else if (args.is("--nominal")) {
+        nominal_path = args.value();
+      } else if (args.is("--out")) {
+        out = args.value();
+      } else if (args.is("--amplitude-run")) {
+        amplitude_runs.push_back(args.value());
+      } else if (args.is("--min-coherence")) {
+        fit.min_coherence = args.number();
+      } else if (args.is("--order")) {
+        const std::string v = args.value();
         int m = -1, n = -1;
         char extra = 0;
         if (std::sscanf(v.c_str(), "%d/%d%c", &m, &n, &extra) != 2 || m < 0 || n < 1)
@@ -90,11 +87,11 @@ int main(int argc, char** argv) {
         fit.numerator_order = m;
         fit.denominator_order = n;
       } else {
-        return usage("unknown argument '" + a + "'");
+        return usage("unknown argument '" + args.current() + "'");
       }
-    } catch (const std::exception& e) {
-      return usage(e.what());
     }
+  } catch (const std::invalid_argument& e) {
+    return usage(e.what());
   }
   if (run_x.empty() || run_y.empty() || out.empty()) return usage("--run-x, --run-y and --out are required");
   try {

@@ -13,6 +13,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "xystage_control/identification/command_line.h"
 #include "xystage_control/identification/hysteresis_fit.h"
 #include "xystage_control/identification/plant_report.h"
 #include "xystage_control/identification/run_files.h"
@@ -25,7 +26,8 @@ const char* const kUsage =
     "usage: xystage_identify_hysteresis RUN_DIR|RUN.yaml --plant PLANT.yaml --out FILE [--plays N]\n"
     "  RUN_DIR        a folder of run files: every open-loop run with excitation kind 'triangle' is fitted (one per\n"
     "                 axis; record it with IDENTIFY, excitation TRIANGLE, 0.01 Hz, bias 5 V, amplitude 5 V, 2 cycles)\n"
-    "  --plant FILE   the plant.yaml whose DC gain turns position into effective voltage (the one the controller uses)\n"
+    "  --plant FILE   the plant.yaml the controller uses: its DC gain turns position into effective voltage, and the\n"
+    "                 fit passes the model's output through its dynamics (so any triangle rate is fitted right)\n"
     "  --out FILE     the hysteresis.yaml to write (beside the plant file; feedforward/hysteresis_file)\n"
     "  --plays N      play operators of the model (default 20)\n"
     "example: xystage_identify_hysteresis out/ident --plant config/plant.yaml --out config/hysteresis.yaml\n";
@@ -67,30 +69,26 @@ std::vector<std::string> triangleRuns(const std::string& where) {
 int main(int argc, char** argv) {
   std::string where, plant_path, out;
   HysteresisFitOptions options;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-      return argv[++i];
-    };
-    try {
-      if (a == "--help" || a == "-h") {
+  CommandLine args(argc, argv);
+  try {
+    while (args.next()) {
+      if (args.isHelp()) {
         std::fputs(kUsage, stdout);
         return 0;
-      } else if (a == "--plant") {
-        plant_path = value();
-      } else if (a == "--out") {
-        out = value();
-      } else if (a == "--plays") {
-        options.plays = std::stoi(value());
-      } else if (!a.empty() && a[0] != '-' && where.empty()) {
-        where = a;
+      } else if (args.is("--plant")) {
+        plant_path = args.value();
+      } else if (args.is("--out")) {
+        out = args.value();
+      } else if (args.is("--plays")) {
+        options.plays = args.integer();
+      } else if (args.isPositional() && where.empty()) {
+        where = args.current();
       } else {
-        return usage("unknown argument '" + a + "'");
+        return usage("unknown argument '" + args.current() + "'");
       }
-    } catch (const std::exception& e) {
-      return usage(e.what());
     }
+  } catch (const std::invalid_argument& e) {
+    return usage(e.what());
   }
   if (where.empty() || plant_path.empty() || out.empty()) return usage("RUN_DIR, --plant and --out are required");
   try {
@@ -105,10 +103,11 @@ int main(int argc, char** argv) {
       if (fits[a]) throw std::invalid_argument(path + ": a second triangle run of the " + (a ? "y" : "x") +
                                                " axis (after " + sources[a] + "); keep one per axis");
       const double g = plant.plant[a].dcGain();
-      fits[a] = fitHysteresisRun(run, g, options);
+      fits[a] = fitHysteresisRun(run, plant.plant[a], plant.sample_period, options);
       sources[a] = path;
       const HysteresisFit& f = *fits[a];
-      std::printf("%s axis (%s): %zu samples fitted from sample %zu, %d plays, a0 %.4f, %s\n", a ? "y" : "x",
+      std::printf("%s axis (%s): %zu samples fitted from sample %zu, %d plays, a0 %.4f, output error through the "
+                  "plant's dynamics, %s\n", a ? "y" : "x",
                   path.c_str(), f.rows, f.first_sample, options.plays, f.model.gain, f.solver.c_str());
       std::printf("  fit RMS residual %.4g V effective (%.3g nm), max %.4g V\n", f.rms_residual,
                   f.rms_residual * g * 1e9, f.max_residual);

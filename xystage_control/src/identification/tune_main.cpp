@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "xystage_control/identification/command_line.h"
 #include "xystage_control/identification/fit.h"
 #include "xystage_control/identification/plant_report.h"
 #include "xystage_control/identification/tuning.h"
@@ -32,53 +33,37 @@ int usage(const std::string& why) {
   return 2;
 }
 
-double numberArg(const std::string& flag, const std::string& v) {
-  std::size_t used = 0;
-  double d = 0.0;
-  try {
-    d = std::stod(v, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != v.size() || !std::isfinite(d)) throw std::invalid_argument(flag + " needs a number, not '" + v + "'");
-  return d;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string plant_path, out, base = "config/controller.yaml";
   bool dry_run = false;
   TuneOptions o;
+  CommandLine args(argc, argv);
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "--help" || a == "-h") {
+    while (args.next()) {
+      if (args.isHelp()) {
         std::fputs(kUsage, stdout);
         return 0;
-      } else if (a == "--crossover") {
-        o.design.crossover_frequency = numberArg(a, value());
-      } else if (a == "--phase-margin") {
-        o.design.phase_margin = numberArg(a, value());
-      } else if (a == "--notch") {
+      } else if (args.is("--crossover")) {
+        o.design.crossover_frequency = args.number();
+      } else if (args.is("--phase-margin")) {
+        o.design.phase_margin = args.number();
+      } else if (args.is("--notch")) {
         o.notches = true;
-      } else if (a == "--base") {
-        base = value();
-      } else if (a == "--out") {
-        out = value();
-      } else if (a == "--dry-run") {
+      } else if (args.is("--base")) {
+        base = args.value();
+      } else if (args.is("--out")) {
+        out = args.value();
+      } else if (args.is("--dry-run")) {
         dry_run = true;
-      } else if (!a.empty() && a[0] != '-' && plant_path.empty()) {
-        plant_path = a;
+      } else if (args.isPositional() && plant_path.empty()) {
+        plant_path = args.current();
       } else {
-        return usage("unknown argument '" + a + "'");
+        return usage("unknown argument '" + args.current() + "'");
       }
     }
-  } catch (const std::exception& e) {
+  } catch (const std::invalid_argument& e) {
     return usage(e.what());
   }
   if (plant_path.empty()) return usage("the plant YAML is required");

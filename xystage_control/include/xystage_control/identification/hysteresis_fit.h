@@ -8,6 +8,13 @@
 // column-scaled regressors; the offset c follows from the means). Only samples after the input has visited both
 // ends of its range (counted from sample 0, the transient included) are fitted: from there on every play's state is set by the data, not by its unknown start.
 //
+// Output error through the plant's dynamics (fitHysteresisRun with the plant): the stage is u -> H -> G, and the
+// feedforward that uses the model is u = H^-1(G^-1 r). So each regressor (u, each play's output, the constant) is
+// passed through D = G_d / G(0), the ZOH-discretised plant at unit DC gain, before the least squares, and the model is
+// H alone. Without D (v against u directly) a run fast enough for G's slow pole to lag (Eq. (37)'s 2 Hz pole: 3.2 %
+// of the range at 0.1 Hz) fits that lag into H as extra loop width, and the feedforward then cancels it twice.
+// Nothing is inverted: the data are used as recorded, and D is causal (no periodicity or noise amplification).
+//
 // hysteresis.yaml (beside plant.yaml; SI units):
 //   hysteresis:
 //     x:                      # and/or y: at least one axis
@@ -28,6 +35,7 @@
 
 #include "xystage_control/identification/estimation.h"
 #include "xystage_control/identification/prandtl_ishlinskii.h"
+#include "xystage_driver/linear_plant.h"
 
 namespace xystage_control::identification {
 
@@ -46,18 +54,28 @@ struct HysteresisFit {
   std::size_t first_sample = 0;  ///< first fitted sample
   std::size_t rows = 0;          ///< samples fitted
   std::string solver;            ///< NLopt's algorithm and result
+  bool through_dynamics = false; ///< output error through the plant's dynamics (else static)
   double kkt_violation = 0.0;    ///< largest violation of the NNLS optimality conditions (scaled gradient)
 };
 
-/// Fits u (V) -> v (effective V) from sample `first` on (and not before the input has swept its range). Throws
-/// std::invalid_argument when the data cannot give a model (too short, no input range, a solver failure).
+/// Fits u (V) -> v (effective V) from sample `first` on (and not before the input has swept its range). With
+/// `dynamics` (unit DC gain; see above) v[k] is D[H[u]][k], else H[u][k]. Throws std::invalid_argument when the data
+/// cannot give a model (too short, no input range, a solver failure, a dynamics whose DC gain is not 1).
 HysteresisFit fitHysteresis(const std::vector<double>& u, const std::vector<double>& v, std::size_t first = 0,
-                            const HysteresisFitOptions& options = {});
+                            const HysteresisFitOptions& options = {},
+                            const xystage_driver::DiscreteStateSpace* dynamics = nullptr);
 
-/// The same on an open-loop run (run_files.h): its excited axis, v = y / dc_gain, y one sample later than u (the
-/// loop reads y[k] before it writes u[k]), the run's transient periods left out. Throws std::invalid_argument for
-/// a closed-loop run.
+/// The same on an open-loop run (run_files.h), static: its excited axis, v = y / dc_gain, y one sample later than u
+/// (the loop reads y[k] before it writes u[k]), the run's transient periods left out. Right only for a run slow
+/// enough that the plant's lag is negligible (0.01 Hz). Throws std::invalid_argument for a closed-loop run.
 HysteresisFit fitHysteresisRun(const RunRecord& run, double dc_gain, const HysteresisFitOptions& options = {});
+/// Output error through the plant (what xystage_identify_hysteresis does): the run's axis, v = y / G(0), u and y
+/// as recorded (D's own sample of delay is the loop's), D = ZOH(plant, sample_period) / G(0). Any triangle rate.
+HysteresisFit fitHysteresisRun(const RunRecord& run, const xystage_driver::TransferFunction& plant,
+                               double sample_period, const HysteresisFitOptions& options = {});
+/// D = ZOH(plant, sample_period) scaled to a DC gain of 1.
+xystage_driver::DiscreteStateSpace unitDcGainDynamics(const xystage_driver::TransferFunction& plant,
+                                                      double sample_period);
 
 /// The effective voltages at the turning points of the model's major loop between input_min and input_max (the
 /// range a compensated move can ask for without driving the input outside the identified range).
