@@ -169,10 +169,11 @@ experiments:
            cycles: 7, settling_cycles: 2, learning_passes: 12, learning_mode: zero, save_learned: false}
 
   # Issue 14 item 2, open-loop hysteresis (opt-in: --hysteresis): a slow feedforward-only triangle over most of
-  # the range (about 1-9 V), the loop width of position against reference. The outside check used 0.01 Hz
-  # (100 s a period); 0.1 Hz keeps it to 20 s simulated (the hysteresis is rate-independent; creep is not, and
-  # widens the loop a little). Measured with whatever the controller runs: feedforward/hysteresis_file '' (the
-  # default) is "before"; a stack started on a config_dir whose controller.yaml names a hysteresis.yaml is "after".
+  # the range (about 1-9 V), the loop width of position against reference. The issue's measurement is 0.01 Hz
+  # (100 s a period); 0.1 Hz keeps it to 20 s simulated (the hysteresis is rate-independent, creep is not: checked
+  # through ROS, 15.10 % -> 0.175 % at 0.1 Hz and 14.98 % -> 0.115 % at 0.01 Hz, docs/benchmarks.md). Measured with whatever the controller runs:
+  # feedforward/hysteresis_file '' (the default) is "before"; a stack started on a config_dir whose controller.yaml
+  # names a hysteresis.yaml (identified at 0.1 Hz, README step 4) is "after".
   - label: hyst_open_loop_triangle
     reproduces: "issue 14: open-loop quasi-static hysteresis, X triangle 0.1 Hz over 32 um, FF only"
     report: hysteresis
