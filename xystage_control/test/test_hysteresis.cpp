@@ -1,6 +1,7 @@
 // Tier-1 tests of the Prandtl-Ishlinskii hysteresis model (issue 14 item 2): the closed-form inverse, the NNLS fit on
 // data of a known model and on the simulator, hysteresis.yaml, and the builder's compensation of the feedforward.
 // The simulator test uses a faster triangle than the issue's 0.01 Hz (0.05 Hz: 8e5 samples) to stay short.
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -183,6 +184,37 @@ TEST(HysteresisFit, ThroughThePlantsDynamicsItFitsTheHysteresisAloneAtAnyRate) {
   const xystage_driver::DiscreteStateSpace twice =
       xystage_driver::DiscreteStateSpace::zeroOrderHold(xystage_driver::TransferFunction({2.0}, {0.1, 1.0}), kTs);
   EXPECT_THROW(fitHysteresis(u, v, 10000, {}, &twice), std::invalid_argument);
+}
+
+TEST(HysteresisFit, OnTheSimulatorTheFitThroughThePlantGivesTheSameModelAtTwoRates) {
+  // Every effect on, X, 0.05 and 0.2 Hz triangles over 0-10 V: the fit through the nominal plant (what
+  // xystage_identify_hysteresis does) finds the same a0 at both rates; the static fit's a0 falls with the rate, as
+  // the 2 Hz pole's lag goes into it.
+  xystage_driver::SimulatorConfig c;
+  c.seed = 5;
+  c.initial_voltage = {5.0, 5.0};
+  std::array<double, 2> through{}, plain{};
+  const double periods[2] = {20.0, 5.0};
+  for (int i = 0; i < 2; ++i) {
+    ExcitationSpec spec;
+    spec.kind = ExcitationKind::kTriangle;
+    spec.amplitude = 5.0;
+    spec.period = periods[i];
+    spec.periods = 2;
+    spec.transient_periods = 1;
+    xystage_driver::SimulatedStage stage(c);
+    const RunRecord run = simulateOpenLoopRun(stage, spec, 0, {5.0, 5.0});
+    const HysteresisFit dynamic = fitHysteresisRun(run, c.nominal[0]);
+    EXPECT_TRUE(dynamic.through_dynamics);
+    EXPECT_LT(dynamic.predicted_loop_width_after, 0.01) << periods[i];
+    through[i] = dynamic.model.gain;
+    plain[i] = fitHysteresisRun(run, c.nominal[0].dcGain()).model.gain;
+  }
+  std::printf("a0 at 0.05 / 0.2 Hz: through the plant %.4f / %.4f, static %.4f / %.4f\n", through[0], through[1],
+              plain[0], plain[1]);
+  constexpr double kSameModel = 0.05;  // relative: creep is rate-dependent and the model is not
+  EXPECT_NEAR(through[1] / through[0], 1.0, kSameModel);
+  EXPECT_LT(plain[1], 0.5 * plain[0]) << "the static fit should take the lag for hysteresis (else this test shows nothing)";
 }
 
 TEST(HysteresisFit, OnTheSimulatorWithEveryEffectOnItShrinksTheOpenLoopLoop) {

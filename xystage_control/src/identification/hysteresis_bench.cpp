@@ -62,7 +62,7 @@ double dcGain(const SimulatorConfig& c) { return c.nominal[g_axis].dcGain(); }
 
 /// What xystage_identify_hysteresis fits: output error through the nominal plant.
 HysteresisFit fitDynamic(const RunRecord& run, const SimulatorConfig& c) {
-  return fitHysteresisRun(run, c.nominal[g_axis], kTs);
+  return fitHysteresisRun(run, c.nominal[g_axis]);
 }
 
 /// Loop width of the plain 0-10 V triangle (position vs voltage), second period.

@@ -225,9 +225,12 @@ HysteresisFit fitHysteresisRun(const RunRecord& run, double dc_gain, const Hyste
 }
 
 HysteresisFit fitHysteresisRun(const RunRecord& run, const xystage_driver::TransferFunction& plant,
-                               double sample_period, const HysteresisFitOptions& options) {
+                               const HysteresisFitOptions& options) {
   if (run.closed_loop) throw std::invalid_argument(run.name + ": a hysteresis fit needs an OPEN-loop run");
-  const xystage_driver::DiscreteStateSpace d = unitDcGainDynamics(plant, sample_period);
+  if (!(run.excitation.sample_period > 0.0)) throw std::invalid_argument(run.name + ": no sample period");
+  // D at the run's own sample period: it must step as the recorded samples do (the plant file's period is the
+  // controller's, normally the same).
+  const xystage_driver::DiscreteStateSpace d = unitDcGainDynamics(plant, run.excitation.sample_period);
   const double g = plant.dcGain();
   if (!(std::abs(g) > 0.0)) throw std::invalid_argument("hysteresis fit: the plant's DC gain is 0");
   const int a = run.excited_axis;

@@ -103,7 +103,7 @@ int main(int argc, char** argv) {
       if (fits[a]) throw std::invalid_argument(path + ": a second triangle run of the " + (a ? "y" : "x") +
                                                " axis (after " + sources[a] + "); keep one per axis");
       const double g = plant.plant[a].dcGain();
-      fits[a] = fitHysteresisRun(run, plant.plant[a], plant.sample_period, options);
+      fits[a] = fitHysteresisRun(run, plant.plant[a], options);
       sources[a] = path;
       const HysteresisFit& f = *fits[a];
       std::printf("%s axis (%s): %zu samples fitted from sample %zu, %d plays, a0 %.4f, output error through the "

@@ -70,9 +70,10 @@ HysteresisFit fitHysteresis(const std::vector<double>& u, const std::vector<doub
 /// enough that the plant's lag is negligible (0.01 Hz). Throws std::invalid_argument for a closed-loop run.
 HysteresisFit fitHysteresisRun(const RunRecord& run, double dc_gain, const HysteresisFitOptions& options = {});
 /// Output error through the plant (what xystage_identify_hysteresis does): the run's axis, v = y / G(0), u and y
-/// as recorded (D's own sample of delay is the loop's), D = ZOH(plant, sample_period) / G(0). Any triangle rate.
+/// as recorded (D's own sample of delay is the loop's), D = ZOH(plant, the run's sample period) / G(0). Any triangle
+/// rate.
 HysteresisFit fitHysteresisRun(const RunRecord& run, const xystage_driver::TransferFunction& plant,
-                               double sample_period, const HysteresisFitOptions& options = {});
+                               const HysteresisFitOptions& options = {});
 /// D = ZOH(plant, sample_period) scaled to a DC gain of 1.
 xystage_driver::DiscreteStateSpace unitDcGainDynamics(const xystage_driver::TransferFunction& plant,
                                                       double sample_period);
