@@ -14,13 +14,14 @@
 //    noise alone), and FF+H on a simulator with creep off (identified there too).
 // 4. Tracking (seed 1, the seed-1 model): 5 Hz 10 um p-p triangle (9 harmonics) and 10 Hz 5 um p-p sine of
 //    Table VI, FEEDFORWARD alone and FF+FB, without and with compensation (SimulatedSession, the action's path).
-// Usage: hysteresis_bench [--quick] [--axis x|y] [--write-runs DIR] (--quick: 0.1 Hz instead of 0.01 Hz, the suite's
-// rate; --write-runs: seed 1's triangle run as run files DIR/<axis>_triangle_5V.{yaml,csv}, for
+// Usage: hysteresis_bench [--quick] [--axis x|y] [--plays N] [--write-runs DIR] (--quick: 0.1 Hz instead of 0.01 Hz,
+// the suite's rate; --plays: of the fit (default 20); --write-runs: seed 1's triangle run as run files DIR/<axis>_triangle_5V.{yaml,csv}, for
 // xystage_identify_hysteresis; 0.01 Hz gives a 400 MB CSV, --quick 40 MB).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <string>
 
@@ -40,6 +41,7 @@ constexpr double kBias = 5.0;
 constexpr double kAmplitude = 5.0;  // V: 0-10 V
 double g_frequency = 0.01;          // Hz
 int g_axis = 0;
+HysteresisFitOptions g_fit;  // --plays
 
 ExcitationSpec triangleSpec(double frequency) {
   ExcitationSpec s;
@@ -62,7 +64,7 @@ double dcGain(const SimulatorConfig& c) { return c.nominal[g_axis].dcGain(); }
 
 /// What xystage_identify_hysteresis fits: output error through the nominal plant.
 HysteresisFit fitDynamic(const RunRecord& run, const SimulatorConfig& c) {
-  return fitHysteresisRun(run, c.nominal[g_axis]);
+  return fitHysteresisRun(run, c.nominal[g_axis], g_fit);
 }
 
 /// Loop width of the plain 0-10 V triangle (position vs voltage), second period.
@@ -142,10 +144,16 @@ int main(int argc, char** argv) {
       g_frequency = 0.1;
     } else if (arg == "--axis" && i + 1 < argc && (std::string(argv[i + 1]) == "x" || std::string(argv[i + 1]) == "y")) {
       g_axis = std::string(argv[++i]) == "y" ? 1 : 0;
+    } else if (arg == "--plays" && i + 1 < argc) {
+      g_fit.plays = std::atoi(argv[++i]);
+      if (g_fit.plays < 1 || g_fit.plays > PlaySum::kMaxPlays) {
+        std::fprintf(stderr, "hysteresis_bench: --plays must be 1..%d\n", PlaySum::kMaxPlays);
+        return 2;
+      }
     } else if (arg == "--write-runs" && i + 1 < argc) {
       write_dir = argv[++i];
     } else {
-      std::fprintf(stderr, "usage: hysteresis_bench [--quick] [--axis x|y] [--write-runs DIR]\n");
+      std::fprintf(stderr, "usage: hysteresis_bench [--quick] [--axis x|y] [--plays N] [--write-runs DIR]\n");
       return 2;
     }
   }
