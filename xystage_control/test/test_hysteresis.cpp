@@ -74,6 +74,21 @@ std::string refusal(const std::string& text) {
   }
   return "";
 }
+
+/// Largest |model - truth| over randomInput after its first sweep (static operators, no dynamics).
+double worstAgainst(const HysteresisModel& truth, const HysteresisModel& model) {
+  PlaySum a = forwardOperator(truth), b = forwardOperator(model);
+  const std::vector<double> w = randomInput(20000, 11);
+  a.settle(w[0]);
+  b.settle(w[0]);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < w.size(); ++k) {
+    const double ya = a.apply(w[k]), yb = b.apply(w[k]);
+    if (k > 5000) worst = std::max(worst, std::abs(ya - yb));
+  }
+  return worst;
+}
+
 }  // namespace
 
 TEST(PrandtlIshlinskii, InverseComposedWithTheModelIsTheIdentityOverRandomReversals) {
@@ -122,33 +137,10 @@ TEST(HysteresisFit, RecoversTheOutputOfAKnownModelOnAnotherGrid) {
   EXPECT_NEAR(fit.model.input_min, 0.0, 1e-12);
   EXPECT_NEAR(fit.model.input_max, 10.0, 1e-12);
   // On an input it was not fitted on (minor loops): the same output within a tolerance.
-  PlaySum a = forwardOperator(truth), b = forwardOperator(fit.model);
-  const std::vector<double> w = randomInput(20000, 11);
-  a.settle(w[0]);
-  b.settle(w[0]);
-  double worst = 0.0;
-  for (std::size_t k = 0; k < w.size(); ++k) {
-    const double ya = a.apply(w[k]), yb = b.apply(w[k]);
-    if (k > 5000) worst = std::max(worst, std::abs(ya - yb));  // after the first full sweep
-  }
   constexpr double kOtherInput = 0.05;  // V of a 10 V range, 0.5 %
-  EXPECT_LT(worst, kOtherInput);
+  EXPECT_LT(worstAgainst(truth, fit.model), kOtherInput);
   EXPECT_GT(fit.loop_width_before, 0.05);
   EXPECT_LT(fit.predicted_loop_width_after, 0.005);
-}
-
-/// Largest |model - truth| over randomInput after its first sweep (static operators, no dynamics).
-double worstAgainst(const HysteresisModel& truth, const HysteresisModel& model) {
-  PlaySum a = forwardOperator(truth), b = forwardOperator(model);
-  const std::vector<double> w = randomInput(20000, 11);
-  a.settle(w[0]);
-  b.settle(w[0]);
-  double worst = 0.0;
-  for (std::size_t k = 0; k < w.size(); ++k) {
-    const double ya = a.apply(w[k]), yb = b.apply(w[k]);
-    if (k > 5000) worst = std::max(worst, std::abs(ya - yb));
-  }
-  return worst;
 }
 
 TEST(HysteresisFit, ThroughThePlantsDynamicsItFitsTheHysteresisAloneAtAnyRate) {
