@@ -3,7 +3,10 @@
 status and summary, and every run file it wrote, checked with this file's own arithmetic: the CSV's columns and
 sample count (cycles x period), contiguous loop indices, u on the excited axis = bias + a zero-mean periodic
 excitation bounded by the amplitude (bit-exact repeats), u on the other axis = its bias; the YAML's keys. For each
-later tool that is installed, its file must exist and load (plant.yaml, controller.yaml, bode.png)."""
+later tool that is installed, its file must exist and load (plant.yaml, controller.yaml, bode.png).
+Then the hysteresis identification (issue 14): `--excitation triangle` on X at 0.5 Hz, where Eq. (37)'s 2 Hz pole
+lags by a loop as wide as the hysteresis itself; the model in hysteresis.yaml, run by this file's own play
+operators, must hold the hysteresis alone (the fit goes through the plant's dynamics), not the lag."""
 import os
 import shutil
 import subprocess
@@ -27,8 +30,35 @@ BIAS = 5.0
 MEAN_TOLERANCE = 1e-9     # V over one 2000-sample period
 PEAK_TOLERANCE = 1e-9     # V
 MIN_GAIN_RATIO, MAX_GAIN_RATIO = 1.15, 1.5   # 4 V over 1 V gain: measured 1.35 (X), 1.34 (Y); 1 Hz sines give 1.34
+TRIANGLE_PERIOD = 2.0     # s: 0.5 Hz
+# The simulator's hysteresis is a 12 % loop (config/simulator.yaml); a model holding the lag too would show the
+# recorded loop (~28 % at 0.5 Hz). The model's loop may differ from 12 % by what the 20-play grid and creep's share
+# at this rate make of it.
+MODEL_LOOP = (0.10, 0.16)
+MIN_LAG_LOOP = 0.08       # recorded loop minus the model's: the 2 Hz pole's lag, 2 tau / (T / 2) = 16 % here
 EXCITATION_KEYS = {"kind", "sample_period", "amplitude", "f_min", "f_max", "period", "periods", "transient_periods",
                    "crest_factor", "seed"}
+
+
+def loop_width(x, y, bins=100):
+    """Widest gap between the rising-x and falling-x means of y in `bins` bins of x, over y's range."""
+    rising = np.diff(x) > 0
+    x, y = x[1:], y[1:]
+    which = np.minimum(((x - x.min()) / np.ptp(x) * bins).astype(int), bins - 1)
+    gaps = [abs(y[(which == b) & rising].mean() - y[(which == b) & ~rising].mean()) for b in range(bins)
+            if np.any((which == b) & rising) and np.any((which == b) & ~rising)]
+    return max(gaps) / np.ptp(y)
+
+
+def play_model(model, u):
+    """v = gain u + sum_i w_i F_{r_i}[u] + offset, every play starting centred at u[0]."""
+    state = np.full(len(model["thresholds"]), u[0])
+    r, w = np.asarray(model["thresholds"]), np.asarray(model["weights"])
+    v = np.empty_like(u)
+    for k, x in enumerate(u):
+        state = np.maximum(x - r, np.minimum(x + r, state))
+        v[k] = model["gain"] * x + w @ state + model["offset"]
+    return v
 
 
 class StageIdentifyShortTest(unittest.TestCase):
@@ -38,6 +68,13 @@ class StageIdentifyShortTest(unittest.TestCase):
         cls.done = subprocess.run([STAGE_IDENTIFY, "--short", "--out", cls.out, "--timeout", "90"],
                                   capture_output=True, text=True, timeout=140)
         print(cls.done.stdout, cls.done.stderr)
+
+        cls.hyst_out = os.path.join(cls.out, "hysteresis")
+        cls.hyst = subprocess.run([STAGE_IDENTIFY, "--excitation", "triangle", "--axes", "x", "--amplitudes", "5",
+                                   "--period", str(TRIANGLE_PERIOD), "--cycles", "3", "--settling-cycles", "1",
+                                   "--out", cls.hyst_out, "--timeout", "90"],
+                                  capture_output=True, text=True, timeout=140)
+        print(cls.hyst.stdout, cls.hyst.stderr)
 
     @classmethod
     def tearDownClass(cls):
@@ -113,6 +150,28 @@ class StageIdentifyShortTest(unittest.TestCase):
                 self.assertIn(axis, controller)
         if LATER_STEPS["plot_identification"]:
             self.assertGreater(os.path.getsize(os.path.join(self.out, "bode.png")), 1000)
+
+    def test_the_triangle_run_gives_a_model_of_the_hysteresis_without_the_plants_lag(self):
+        done = self.hyst
+        self.assertEqual(done.returncode, 0, done.stdout + done.stderr)
+        self.assertIn("output error through the plant's dynamics", done.stdout)
+        out = self.hyst_out
+        with open(os.path.join(out, "x_triangle_5V.yaml")) as f:
+            spec = yaml.safe_load(f)["excitation"]
+        self.assertEqual(spec["kind"], "triangle")
+        data = identify.read_run_csv(os.path.join(out, "x_triangle_5V.csv"))
+        n = int(round(spec["period"] / TS))
+        self.assertEqual(len(data["u_x"]), spec["periods"] * n)
+        with open(os.path.join(out, "hysteresis.yaml")) as f:
+            model = yaml.safe_load(f)["hysteresis"]["x"]
+        u = data["u_x"]
+        v = play_model(model, u)
+        last = slice((spec["periods"] - 1) * n, None)   # plays settled: the input has swept its range before
+        recorded, modelled = loop_width(u[last], data["y_x"][last]), loop_width(u[last], v[last])
+        print(f"loop width at 0.5 Hz: recorded {100 * recorded:.2f} %, the model's own {100 * modelled:.2f} %")
+        self.assertGreater(modelled, MODEL_LOOP[0])
+        self.assertLess(modelled, MODEL_LOOP[1])
+        self.assertGreater(recorded - modelled, MIN_LAG_LOOP, "the model holds the plant's lag")
 
 
 if __name__ == "__main__":

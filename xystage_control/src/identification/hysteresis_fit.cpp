@@ -254,8 +254,9 @@ std::string hysteresisYaml(const std::array<std::optional<HysteresisFit>, 2>& fi
   std::string s =
       "# Prandtl-Ishlinskii hysteresis of the stage (xystage_identify_hysteresis; xystage_control/README.md,\n"
       "# \"Hysteresis compensation\"): effective voltage v = position / G(0) of plant.yaml against the input u,\n"
-      "#   v = gain u + sum_i weights[i] play_{thresholds[i]}(u) + offset   (V). Enable it with the controller's\n"
-      "# feedforward/hysteresis_file.\n"
+      "#   v = gain u + sum_i weights[i] play_{thresholds[i]}(u) + offset   (V),\n"
+      "# fitted (unless a source says otherwise) by output error through plant.yaml's dynamics. Enable it with the\n"
+      "# controller's feedforward/hysteresis_file.\n"
       "hysteresis:\n";
   char line[256];
   for (int a = 0; a < 2; ++a) {
