@@ -382,10 +382,12 @@ def _circle_errors(out: _Writer, circles: List[GoalAnalysis], not_run: List[Goal
                     va="top", fontsize=8)
         ax.set_xlabel("tangential speed (um/s)")
         ax.set_ylabel("error (nm)")
-        ax.set_ylim(bottom=0.0, top=1.25 * top)
+        # headroom above the curves for the legend (two columns under the note): inside the data it hid the ILC
+        # curves, which lie along the bottom
+        ax.set_ylim(bottom=0.0, top=1.9 * top)
         ax.set_title(f"Fig. 27: r = {paper.CIRCLE_RADIUS*1e6:g} um circles against speed", fontsize=10)
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="lower right", fontsize=8)
+        ax.legend(loc="upper left", bbox_to_anchor=(0.0, 0.92), ncol=2, fontsize=8)
     if others:
         ax = axes.pop(0)
         values = np.array([_error_values(a) for a in others]) * 1e9
