@@ -185,7 +185,8 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp test/test_path_simulator.cpp)
   target_link_libraries(test_control_simulator xystage_paper_experiments xystage_control_testing GTest::gtest_main)
   # Iterative learning control (issue 14): filter, rules, store, and passes on the simulator (short moves, ~10 s).
-  catkin_add_gtest(test_learning test/test_learning.cpp)
+  catkin_add_gtest(test_learning test/test_learning.cpp test/test_learning_goal.cpp src/learning_goal.cpp)
+  target_include_directories(test_learning PRIVATE src)
   target_link_libraries(test_learning xystage_control_testing GTest::gtest_main)
   # Stand-in driver manager for the controller nodelet's rostest (test/control_nodelet.test): a harness, not
   # installed (the target's name says it is a test's; the executable keeps its name).

@@ -1,0 +1,138 @@
+// Tier-1 tests of LearningGoal (src/learning_goal.h), the learning side of one Trajectory goal, on synthetic pass
+// records (no loop, no ROS): what is refused before anything moves, a pass with missing samples played but not
+// learned from (and said so), the next pass learning again, and what is saved.
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "learning_goal.h"
+#include "test_config.h"
+
+using namespace xystage_control;
+using namespace xystage_control::testing;
+
+namespace {
+
+TrajectoryRequest sine10Hz() {
+  TrajectoryRequest r;
+  r.type = static_cast<int>(Shape::kSine);
+  r.axes = kAxisMaskX;
+  r.mode = static_cast<int>(ControllerMode::kFeedforwardFeedback);
+  r.offset = {20e-6, 20e-6};
+  r.amplitude = 2.5e-6;
+  r.frequency = 10.0;
+  r.cycles = 3;
+  r.settling_cycles = 1;
+  return r;
+}
+
+LearningSetup setup(const std::string& directory) {
+  LearningSetup s;
+  s.sample_period = kTs;
+  s.plants = {gxx(), gyy()};
+  s.gains = defaultGains();
+  s.options.max_passes = 5;
+  s.directory = directory;
+  return s;
+}
+
+std::shared_ptr<PreparedTrajectory> build() {
+  std::string why;
+  auto move = builder().build(sine10Hz(), {20e-6, 20e-6}, &why);
+  EXPECT_NE(move, nullptr) << why;
+  return move;
+}
+
+/// A pass of `move` as the loop would have recorded it: r - y = `error` (m, a 10 Hz sine) on every sample, except the
+/// `skip` samples from the middle of the trajectory proper on, which never came.
+std::unique_ptr<MoveRecord> playedPass(const std::shared_ptr<PreparedTrajectory>& move, double error,
+                                       std::size_t skip = 0) {
+  move->start_index.store(1000);
+  auto record = std::make_unique<MoveRecord>(move, kTs, true);
+  const std::size_t gap = move->approach_samples + move->properSamples() / 2;
+  for (std::size_t k = 0; k < move->totalSamples(); ++k) {
+    if (k >= gap && k < gap + skip) continue;
+    xystage_driver::Sample s{};
+    s.index = 1000 + k;
+    s.reference = {20e-6, 20e-6};
+    s.position = {20e-6 - error * std::sin(2.0 * M_PI * 10.0 * kTs * static_cast<double>(k)), 20e-6};
+    record->consume(s, 0);
+  }
+  EXPECT_TRUE(record->done());
+  return record;
+}
+
+std::string tempDirectory() {
+  char pattern[] = "/tmp/test_learning_goal_XXXXXX";
+  const char* d = ::mkdtemp(pattern);
+  return d ? d : "/tmp";
+}
+
+}  // namespace
+
+TEST(LearningGoal, RefusesBeforeMovingWhatItCannotDo) {
+  const auto move = build();
+  const LearningSetup s = setup(tempDirectory());
+  std::string why;
+  LearningRequest r;
+  r.passes = s.options.max_passes + 1;
+  EXPECT_EQ(LearningGoal::start(r, *move, s, &why), nullptr);
+  EXPECT_EQ(why, "learning_passes 6 exceeds learning/max_passes 5 (the controller's config, controller.yaml)");
+  r.passes = 0;
+  r.save = true;
+  EXPECT_EQ(LearningGoal::start(r, *move, s, &why), nullptr);
+  EXPECT_NE(why.find("learning_passes must be > 0"), std::string::npos) << why;
+  r.passes = 2;
+  r.learning_gain = 1.5;
+  EXPECT_EQ(LearningGoal::start(r, *move, s, &why), nullptr);
+  EXPECT_NE(why.find("learning_gain 1.5 refused"), std::string::npos) << why;
+  // PLAY_SAVED ignores learning_passes (it plays once), so a large count is not what refuses it: the missing file is.
+  LearningRequest play;
+  play.mode = LearningRequest::kPlaySaved;
+  play.passes = 1000;
+  EXPECT_EQ(LearningGoal::start(play, *move, s, &why), nullptr);
+  EXPECT_NE(why.find("no usable learned correction"), std::string::npos) << why;
+}
+
+TEST(LearningGoal, APassWithMissingSamplesIsPlayedButNotLearnedFromAndTheNextOneLearnsAgain) {
+  // Given a 3-pass FF+FB goal, When pass 1 is whole, pass 2 lost 20 samples and pass 3 is whole, Then passes 1 and 3
+  // are learned from and pass 2 is not; the status names pass 2 and its 20 samples; the best pass saved is a
+  // learned one; and the result's pass list holds all three.
+  const std::string dir = tempDirectory();
+  const LearningSetup s = setup(dir);
+  LearningRequest r;
+  r.passes = 3;
+  r.save = true;
+  std::string why;
+  auto first = build();
+  auto goal = LearningGoal::start(r, *first, s, &why);
+  ASSERT_NE(goal, nullptr) << why;
+  const double errors[3] = {4e-9, 1e-9, 2e-9};  // m: pass 2 would look best, but it is not learned from
+  const std::size_t skipped[3] = {0, 20, 0};
+  for (int pass = 0; pass < 3; ++pass) {
+    ASSERT_FALSE(goal->finished()) << pass;
+    auto move = build();
+    ASSERT_TRUE(goal->prepare(*move, &why)) << why;
+    const auto record = playedPass(move, errors[pass], skipped[pass]);
+    EXPECT_EQ(record->missingSamples(), skipped[pass]);
+    goal->finishPass(*record, record->result());
+  }
+  EXPECT_TRUE(goal->finished());
+  ASSERT_EQ(goal->passes().size(), 3u);
+  EXPECT_TRUE(goal->passes()[0].learned);
+  EXPECT_FALSE(goal->passes()[1].learned);
+  EXPECT_TRUE(goal->passes()[2].learned);
+  // The metrics of every pass are its own, the missing one's too.
+  EXPECT_NEAR(goal->passes()[1].rms_error[0], errors[1] / std::sqrt(2.0), 0.02 * errors[1]);
+  const std::string status = goal->status();
+  EXPECT_NE(status.find("pass 2 had 20 missing samples"), std::string::npos) << status;
+  EXPECT_NE(status.find("not learned from"), std::string::npos) << status;
+  EXPECT_EQ(goal->bestPass(), 3) << "pass 2 is not in the learned history, so the best is 3 (2 nm against 4 nm)";
+  goal->saveIfAsked();
+  EXPECT_NE(goal->status().find("saved pass 3's correction"), std::string::npos) << goal->status();
+  EXPECT_EQ(goal->file(), dir + "/" + goal->key() + ".yaml");
+  EXPECT_EQ(::access(goal->file().c_str(), R_OK), 0) << goal->file();
+}
