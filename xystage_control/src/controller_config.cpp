@@ -27,6 +27,7 @@ using xystage_params::Section;
 namespace {
 
 const char* const kAxisNames[2] = {"x", "y"};
+constexpr double kHysteresisPlantTolerance = 0.01;  // relative G(0) difference a hysteresis file may have
 
 void loadTrajectory(const Section& t, TrajectorySettings& s) {
   t.optional("voltage_headroom", s.voltage_headroom);
@@ -260,6 +261,21 @@ ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, con
     }
     for (int a = 0; a < 2; ++a) {
       if (!models[a]) continue;
+      // The model maps volts to effective volts of the plant it was fitted against: against another plant's G(0)
+      // its output would be scaled by the ratio.
+      const double own = std::abs(plants[a].dcGain()), theirs = models[a]->plant_dc_gain;
+      if (theirs > 0.0 && std::abs(theirs / own - 1.0) > kHysteresisPlantTolerance) {
+        char text[320];
+        std::snprintf(text, sizeof text,
+                      "%s: the %s model was fitted against a plant of G(0) %.4g m/V, the controller's plant has "
+                      "%.4g m/V (%.1f %% apart, more than %.0f %%): identify the hysteresis again with this plant.yaml",
+                      hysteresis_file.c_str(), kAxisNames[a], theirs, own, 100.0 * std::abs(theirs / own - 1.0),
+                      100.0 * kHysteresisPlantTolerance);
+        ffs.fail("hysteresis_file", text);
+      }
+      if (theirs == 0.0)
+        config.notes.push_back(std::string(kAxisNames[a]) + " axis: " + hysteresis_file +
+                               " records no plant_dc_gain: not checked against the controller's plant");
       config.builder->setHysteresis(a, *models[a]);
       config.notes.push_back(std::string(kAxisNames[a]) + " axis: hysteresis compensation on (" +
                              std::to_string(models[a]->thresholds.size()) + " plays, from " + hysteresis_file + ")");

@@ -320,6 +320,24 @@ TEST(ControllerParameters, HysteresisFileTurnsCompensationOnOrIsRefusedNamingThe
   r["controller"]["feedforward"]["hysteresis_file"] = "config/hysteresis.yaml";
   why = refusal(r);
   EXPECT_NE(why.find("must be an absolute path"), std::string::npos) << why;
+
+  // The model is in effective volts of the plant it was fitted against: a file fitted against another G(0) is
+  // refused (1 % tolerance), one that records the controller's own G(0) (config/plant.yaml, 3.715e-6 m/V) is taken.
+  const std::string same = ::testing::TempDir() + "hysteresis_same_plant.yaml";
+  const std::string other = ::testing::TempDir() + "hysteresis_other_plant.yaml";
+  std::ofstream(same) << "hysteresis:\n  x:\n    gain: 0.6\n" << body << "    weights: [0.1, 0.05]\n"
+                      << "    plant_dc_gain: 3.7155e-6\n";
+  std::ofstream(other) << "hysteresis:\n  x:\n    gain: 0.6\n" << body << "    weights: [0.1, 0.05]\n"
+                       << "    plant_dc_gain: 3.9e-6\n";
+  r["controller"]["feedforward"]["hysteresis_file"] = same;
+  EXPECT_TRUE(loadControllerConfig(xystage_params::ParamTree(r, "/xystage"), "controller").builder->hysteresis(0));
+  r["controller"]["feedforward"]["hysteresis_file"] = other;
+  why = refusal(r);
+  EXPECT_NE(why.find("fitted against a plant of G(0) 3.9e-06 m/V, the controller's plant has 3.715e-06 m/V (5.0 % "
+                     "apart"),
+            std::string::npos)
+      << why;
+  EXPECT_NE(why.find("identify the hysteresis again"), std::string::npos) << why;
 }
 
 }  // namespace xystage_control

@@ -282,6 +282,9 @@ TEST(HysteresisFile, RefusesBadContentNamingTheKey) {
   EXPECT_NE(why.find("hysteresis/x/weights: missing"), std::string::npos) << why;
   why = refusal("hysteresis:\n  x:\n    offset: 0.0\n    thresholds: [0.5]\n    weights: [0.1]\n");
   EXPECT_NE(why.find("hysteresis/x/gain: missing"), std::string::npos) << why;
+  why = refusal("hysteresis:\n  x:\n    gain: 0.6\n" + good_tail +
+                "    thresholds: [0.5]\n    weights: [0.1]\n    plant_dc_gain: -3.7e-6\n");
+  EXPECT_NE(why.find("hysteresis/x/plant_dc_gain: must be >= 0 m/V"), std::string::npos) << why;
   why = refusal("nominal_plant:\n  x: {}\n");
   EXPECT_NE(why.find(": hysteresis: missing"), std::string::npos) << why;
   EXPECT_EQ(refusal("hysteresis:\n  x:\n    gain: 0.6\n" + good_tail + "    thresholds: [0.5]\n    weights: [0.1]\n"), "");
@@ -367,5 +370,13 @@ TEST(HysteresisFit, ATriangleRunSurvivesTheRunFilesAndFitsTheSame) {
   const HysteresisFit a = fitHysteresisRun(run, g), b = fitHysteresisRun(back, g);
   EXPECT_NEAR(a.rms_residual, b.rms_residual, 1e-9);
   EXPECT_NEAR(a.model.gain, b.model.gain, 1e-6);
+  // The file records the G(0) the fit used, and reads it back.
+  const HysteresisFit through = fitHysteresisRun(run, c.nominal[1]);
+  EXPECT_NEAR(through.model.plant_dc_gain, g, 1e-15);
+  std::array<std::optional<HysteresisFit>, 2> fits;
+  fits[1] = through;
+  const auto read = readHysteresisFile(writeTemp("with_gain.yaml", hysteresisYaml(fits)));
+  ASSERT_TRUE(read[1].has_value());
+  EXPECT_NEAR(read[1]->plant_dc_gain, g, 1e-15);
   EXPECT_THROW(fitHysteresisRun([&] { RunRecord r = run; r.closed_loop = true; return r; }(), g), std::invalid_argument);
 }

@@ -221,7 +221,9 @@ HysteresisFit fitHysteresisRun(const RunRecord& run, double dc_gain, const Hyste
   for (std::size_t k = 0; k + 1 < n; ++k) v[k] = run.y[a][k + 1] / dc_gain;
   const std::size_t first =
       static_cast<std::size_t>(run.excitation.transient_periods) * run.excitation.periodSamples();
-  return fitHysteresis(u, v, first, options);
+  HysteresisFit fit = fitHysteresis(u, v, first, options);
+  fit.model.plant_dc_gain = std::abs(dc_gain);
+  return fit;
 }
 
 HysteresisFit fitHysteresisRun(const RunRecord& run, const xystage_driver::TransferFunction& plant,
@@ -238,7 +240,9 @@ HysteresisFit fitHysteresisRun(const RunRecord& run, const xystage_driver::Trans
   for (std::size_t k = 0; k < v.size(); ++k) v[k] = run.y[a][k] / g;
   const std::size_t first =
       static_cast<std::size_t>(run.excitation.transient_periods) * run.excitation.periodSamples();
-  return fitHysteresis(run.u[a], v, first, options, &d);
+  HysteresisFit fit = fitHysteresis(run.u[a], v, first, options, &d);
+  fit.model.plant_dc_gain = std::abs(g);
+  return fit;
 }
 
 std::array<double, 2> majorLoopRange(const HysteresisModel& model) {
@@ -277,6 +281,12 @@ std::string hysteresisYaml(const std::array<std::optional<HysteresisFit>, 2>& fi
       }
       s += std::string("]") + (std::string(key) == "thresholds" ? "   # V" : "   # effective V per V") + "\n";
     }
+    if (m.plant_dc_gain > 0.0) {
+      std::snprintf(line, sizeof(line),
+                    "    plant_dc_gain: %.12g   # m/V, G(0) of the plant fitted against (the controller checks its own)\n",
+                    m.plant_dc_gain);
+      s += line;
+    }
     std::snprintf(line, sizeof(line), "    rms_residual: %.6g   # V\n", fits[a]->rms_residual);
     s += line;
     if (!sources[a].empty()) s += "    source: \"" + sources[a] + "\"\n";
@@ -306,6 +316,7 @@ std::array<std::optional<HysteresisModel>, 2> readHysteresisFile(const std::stri
     m.input_max = number(axis, "input_max", path, key);
     m.thresholds = numbers(axis, "thresholds", path, key);
     m.weights = numbers(axis, "weights", path, key);
+    if (axis["plant_dc_gain"]) m.plant_dc_gain = number(axis, "plant_dc_gain", path, key);
     try {
       m.validate();
     } catch (const xystage_params::ConfigError& e) {

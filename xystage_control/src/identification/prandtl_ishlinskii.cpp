@@ -34,6 +34,8 @@ void HysteresisModel::validate() const {
   require(std::isfinite(input_min), "input_min", "must be a finite number of V");
   requireRelated(std::isfinite(input_max) && input_max > input_min, {"input_min", "input_max"},
                  "input_min must be < input_max (V)");
+  require(std::isfinite(plant_dc_gain) && plant_dc_gain >= 0.0, "plant_dc_gain",
+          "must be >= 0 m/V (0: not recorded)");
 }
 
 PlaySum::PlaySum(double linear, const std::vector<double>& thresholds, const std::vector<double>& weights,

@@ -24,6 +24,8 @@
 //       input_max: 10.0       # V
 //       thresholds: [...]     # r_i, V, > 0, strictly ascending (at most 64)
 //       weights: [...]        # w_i, effective V per V, >= 0, one per threshold
+//       plant_dc_gain: 3.7e-6 # m/V, G(0) of the plant fitted against (optional; the controller refuses a file
+//                             # whose G(0) is more than 1 % from its own plant's: the model is in that plant's volts)
 //       rms_residual: 0.01    # V, the fit's RMS residual (informational, optional)
 //       source: "..."         # what it was identified from (informational, optional)
 #pragma once

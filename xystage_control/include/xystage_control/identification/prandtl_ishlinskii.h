@@ -25,9 +25,11 @@ struct HysteresisModel {
   double offset = 0.0;              ///< c, V
   double input_min = 0.0;           ///< V, range of u the model was identified over
   double input_max = 10.0;          ///< V
+  /// m/V, G(0) of the plant the model was fitted against (its effective volts are that plant's); 0 = not recorded.
+  double plant_dc_gain = 0.0;
 
   /// Throws xystage_params::ConfigError naming "gain", "thresholds[i]", "weights[i]", "offset", "input_min" or
-  /// "input_max": gain > 0 and finite; 1..PlaySum::kMaxPlays thresholds, > 0, strictly ascending; as many weights,
+  /// "input_max" or "plant_dc_gain": gain > 0 and finite; 1..PlaySum::kMaxPlays thresholds, > 0, strictly ascending; as many weights,
   /// each >= 0; input_min < input_max.
   void validate() const;
 };
