@@ -12,22 +12,13 @@ import actionlib
 import numpy as np
 import rospy
 from xystage_msgs.msg import ControllerMode, SampleBlock, TrajectoryAction, TrajectoryGoal, TrajectoryResult
+from loop_arithmetic import loop_width  # this folder: the tests' own arithmetic
 
 NS = "/xystage"
 FREQUENCY = 0.5           # Hz, the fixture's identification rate
 MAX_LOOP_WIDTH = 0.01     # the issue's bar; measured 0.34 % here, about 15 % without the model
 MIN_RANGE = 30e-6         # m: the 32 um p-p goal moved (a stage that did not move has no loop either)
 GOAL_TIMEOUT = 90.0       # s wall
-
-
-def loop_width(x, y, bins=100):
-    """Widest gap between the rising-x and falling-x means of y in `bins` bins of x, over y's range."""
-    rising = np.diff(x) > 0
-    x, y = x[1:], y[1:]
-    which = np.minimum(((x - x.min()) / np.ptp(x) * bins).astype(int), bins - 1)
-    gaps = [abs(y[(which == b) & rising].mean() - y[(which == b) & ~rising].mean()) for b in range(bins)
-            if np.any((which == b) & rising) and np.any((which == b) & ~rising)]
-    return max(gaps) / np.ptp(y)
 
 
 class HysteresisCompensationTest(unittest.TestCase):

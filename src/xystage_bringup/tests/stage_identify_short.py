@@ -19,6 +19,7 @@ import roslib.packages
 import yaml
 
 from xystage_bringup import identify
+from loop_arithmetic import loop_width  # this folder: the tests' own arithmetic
 
 STAGE_IDENTIFY = roslib.packages.find_node("xystage_bringup", "stage_identify")[0]
 FIT = roslib.packages.find_node("xystage_control", "xystage_identify_fit")
@@ -32,22 +33,12 @@ PEAK_TOLERANCE = 1e-9     # V
 MIN_GAIN_RATIO, MAX_GAIN_RATIO = 1.15, 1.5   # 4 V over 1 V gain: measured 1.35 (X), 1.34 (Y); 1 Hz sines give 1.34
 TRIANGLE_PERIOD = 2.0     # s: 0.5 Hz
 # The simulator's hysteresis is a 12 % loop (config/simulator.yaml); a model holding the lag too would show the
-# recorded loop (~28 % at 0.5 Hz). The model's loop may differ from 12 % by what the 20-play grid and creep's share
+# recorded loop (~32 % at 0.5 Hz). The model's loop may differ from 12 % by what the 20-play grid and creep's share
 # at this rate make of it.
 MODEL_LOOP = (0.10, 0.16)
 MIN_LAG_LOOP = 0.08       # recorded loop minus the model's: the 2 Hz pole's lag, 2 tau / (T / 2) = 16 % here
 EXCITATION_KEYS = {"kind", "sample_period", "amplitude", "f_min", "f_max", "period", "periods", "transient_periods",
                    "crest_factor", "seed"}
-
-
-def loop_width(x, y, bins=100):
-    """Widest gap between the rising-x and falling-x means of y in `bins` bins of x, over y's range."""
-    rising = np.diff(x) > 0
-    x, y = x[1:], y[1:]
-    which = np.minimum(((x - x.min()) / np.ptp(x) * bins).astype(int), bins - 1)
-    gaps = [abs(y[(which == b) & rising].mean() - y[(which == b) & ~rising].mean()) for b in range(bins)
-            if np.any((which == b) & rising) and np.any((which == b) & ~rising)]
-    return max(gaps) / np.ptp(y)
 
 
 def play_model(model, u):
