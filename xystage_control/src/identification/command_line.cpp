@@ -1,6 +1,7 @@
 #include "xystage_control/identification/command_line.h"
 
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 namespace xystage_control::identification {
@@ -20,33 +21,36 @@ std::string CommandLine::value() {
   return args_[++index_];
 }
 
+namespace {
+
+/// `convert` (std::stod / std::stoi) of the whole of `text`, or nothing (a partial, failed or out-of-range parse).
+template <class T, class Convert>
+std::optional<T> parseWhole(const std::string& text, Convert convert) {
+  std::size_t used = 0;
+  try {
+    const T v = convert(text, &used);
+    if (used > 0 && used == text.size()) return v;
+  } catch (const std::exception&) {
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
 double CommandLine::number() {
   const std::string flag = current();
   const std::string text = value();
-  std::size_t used = 0;
-  double d = 0.0;
-  try {
-    d = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size() || !std::isfinite(d))
-    throw std::invalid_argument(flag + " needs a number, not '" + text + "'");
-  return d;
+  const auto d = parseWhole<double>(text, [](const std::string& t, std::size_t* n) { return std::stod(t, n); });
+  if (!d || !std::isfinite(*d)) throw std::invalid_argument(flag + " needs a number, not '" + text + "'");
+  return *d;
 }
 
 int CommandLine::integer() {
   const std::string flag = current();
   const std::string text = value();
-  std::size_t used = 0;
-  int n = 0;
-  try {
-    n = std::stoi(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size()) throw std::invalid_argument(flag + " needs a whole number, not '" + text + "'");
-  return n;
+  const auto n = parseWhole<int>(text, [](const std::string& t, std::size_t* used) { return std::stoi(t, used); });
+  if (!n) throw std::invalid_argument(flag + " needs a whole number, not '" + text + "'");
+  return *n;
 }
 
 }  // namespace xystage_control::identification
