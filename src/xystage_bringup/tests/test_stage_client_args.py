@@ -1,10 +1,7 @@
 #!/usr/bin/python3
 """Unit test of stage_client without a stack (tests/stage_client_args.test): the command line (global options
 anywhere, units, usage errors), the exit codes, and the result text (REFUSED, axes that did not move)."""
-import importlib.machinery
-import importlib.util
 import math
-import os
 import shlex
 import subprocess
 import sys
@@ -14,25 +11,19 @@ import roslib.packages
 from actionlib_msgs.msg import GoalStatus
 from xystage_msgs.msg import TrajectoryResult
 
-from xystage_bringup import goals
+from xystage_bringup import client_args, client_goals, goals
 from xystage_bringup.action_client import (EXIT_ABORTED, EXIT_OK, EXIT_PREEMPTED, EXIT_REFUSED, EXIT_UNREACHABLE,
                                            exit_code, format_result)
 from xystage_bringup.stage_tools import parse_assignments
 
 STAGE_CLIENT = roslib.packages.find_node("xystage_bringup", "stage_client")[0]
-# the script itself (find_node may give catkin's devel wrapper, which only executes it)
-_loader = importlib.machinery.SourceFileLoader(
-    "stage_client", os.path.join(roslib.packages.get_pkg_dir("xystage_bringup"), "scripts", "stage_client"))
-_spec = importlib.util.spec_from_loader("stage_client", _loader)
-cli = importlib.util.module_from_spec(_spec)
-_loader.exec_module(cli)
 SI_TOLERANCE = 1e-18   # m, unit conversion is a multiplication
 
 
 def parse(line):
-    args = cli.build_parser().parse_args(shlex.split(line))
-    if args.kind in cli.GOAL_KINDS:
-        cli.resolve_lengths(args)
+    args = client_args.build_parser().parse_args(shlex.split(line))
+    if args.kind in client_args.GOAL_KINDS:
+        client_args.resolve_lengths(args)
     return args
 
 
@@ -162,14 +153,14 @@ class PathArgumentsTest(unittest.TestCase):
 
     def test_path_goal_of_the_shipped_csv_and_a_raster_goal(self):
         args = parse("path --csv package://xystage_bringup/examples/path_figure8.csv --unit um --axes x")
-        goal = cli.make_goal(args, cli.build_parser())
+        goal = client_goals.make_goal(args, client_args.build_parser())
         self.assertEqual(goal.type, goal.PATH)
         self.assertEqual(len(goal.path_time), 201)
         self.assertEqual(len(goal.path_x), 201)
         self.assertEqual(goal.path_y, [])   # a held axis gets no array
         self.assertAlmostEqual(goal.path_x[0], 18.5e-6, delta=SI_TOLERANCE)
         args = parse("raster --fast x --line-rate 5 --lines 4 --origin-um 13.5 13.3 --size-um 10 8 --slow ramp")
-        goal = cli.make_goal(args, cli.build_parser())
+        goal = client_goals.make_goal(args, client_args.build_parser())
         self.assertEqual((goal.type, goal.raster_fast_axis, goal.raster_lines), (goal.RASTER, 0, 4))
         self.assertEqual(goal.raster_slow_mode, goal.RASTER_RAMP)
         self.assertAlmostEqual(goal.raster_size[1], 8e-6, delta=SI_TOLERANCE)
@@ -178,18 +169,18 @@ class PathArgumentsTest(unittest.TestCase):
 
 class LearningArgumentsTest(unittest.TestCase):
     def test_learn_options_fill_the_goal_and_old_goals_leave_them_at_zero(self):
-        plain = cli.make_goal(parse("sine --amplitude-um 2.5 --frequency 10 --mode ff+fb"), cli.build_parser())
+        plain = client_goals.make_goal(parse("sine --amplitude-um 2.5 --frequency 10 --mode ff+fb"), client_args.build_parser())
         self.assertEqual((plain.learning_passes, plain.learning_mode, plain.save_learned, plain.learning_gain),
                          (0, 0, False, 0.0))
-        goal = cli.make_goal(parse("triangle --amplitude-um 5 --frequency 5 --mode ff+fb --learn 7 --learning-gain 0.3"),
-                             cli.build_parser())
+        goal = client_goals.make_goal(parse("triangle --amplitude-um 5 --frequency 5 --mode ff+fb --learn 7 --learning-gain 0.3"),
+                             client_args.build_parser())
         self.assertEqual((goal.learning_passes, goal.learning_mode, goal.save_learned), (7, goal.LEARN_FROM_ZERO, True))
         self.assertAlmostEqual(goal.learning_gain, 0.3)
-        goal = cli.make_goal(parse("circle --radius-um 5 --frequency 1 --learn 3 --continue-learned --no-save"),
-                             cli.build_parser())
+        goal = client_goals.make_goal(parse("circle --radius-um 5 --frequency 1 --learn 3 --continue-learned --no-save"),
+                             client_args.build_parser())
         self.assertEqual((goal.learning_passes, goal.learning_mode, goal.save_learned), (3, goal.LEARN_CONTINUE, False))
-        goal = cli.make_goal(parse("raster --fast y --line-rate 10 --lines 4 --origin-um 16 8.3 --size-um 5 20 "
-                                   "--play-learned"), cli.build_parser())
+        goal = client_goals.make_goal(parse("raster --fast y --line-rate 10 --lines 4 --origin-um 16 8.3 --size-um 5 20 "
+                                   "--play-learned"), client_args.build_parser())
         self.assertEqual(goal.learning_mode, goal.LEARN_PLAY_SAVED)
 
     def test_conflicting_learn_options_are_usage_errors(self):

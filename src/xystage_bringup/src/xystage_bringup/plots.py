@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from xystage_bringup import metrics, paper  # noqa: E402
-from xystage_bringup.report import (GoalAnalysis, _circle_frequency, _circle_speed, controller_of,  # noqa: E402
+from xystage_bringup.report import (GoalAnalysis, circle_frequency, circle_speed, controller_of,  # noqa: E402
                                     learned, pass_errors, repeatability_of, sine_rows)
 
 MAX_POINTS = 20000
@@ -309,12 +309,12 @@ def _is_paper_circle(a: GoalAnalysis) -> bool:
 
 def _circle_name(a: GoalAnalysis) -> str:
     g = a.record.goal
-    return f"r = {g.amplitude*1e6:g} um, {_circle_frequency(g):.2f} Hz ({_circle_speed(g)*1e6:.1f} um/s)"
+    return f"r = {g.amplitude*1e6:g} um, {circle_frequency(g):.2f} Hz ({circle_speed(g)*1e6:.1f} um/s)"
 
 
 def _circles(out: _Writer, ok: List[GoalAnalysis], analyses: List[GoalAnalysis]) -> None:
     circles = sorted((a for a in ok if a.kind == "circle"),
-                     key=lambda a: (not _is_paper_circle(a), _circle_speed(a.record.goal)))
+                     key=lambda a: (not _is_paper_circle(a), circle_speed(a.record.goal)))
     if not circles:
         return
     # Fig. 26: reference and reference + k x error, k per panel, so that nm errors show on a 10 um circle
@@ -369,13 +369,13 @@ def _circle_errors(out: _Writer, circles: List[GoalAnalysis], not_run: List[Goal
         # one curve set per controller (FF+FB; ILC, the learned circles, hollow markers) so speeds do not interleave
         for controller in sorted({_mode(a) for a in paper_circles}, key=lambda c: CONTROLLER_ORDER.get(c, 9)):
             runs = [a for a in paper_circles if _mode(a) == controller]
-            speeds = [_circle_speed(a.record.goal) * 1e6 for a in runs]
+            speeds = [circle_speed(a.record.goal) * 1e6 for a in runs]
             values = np.array([_error_values(a) for a in runs]) * 1e9
             top = max(top, float(np.max(values)))
             hollow = {"markerfacecolor": "none", "alpha": 0.8} if controller == "ILC" else {}
             for column, (name, style) in enumerate(zip(ERROR_NAMES, ERROR_STYLES)):
                 ax.plot(speeds, values[:, column], style, color=f"C{column}", label=f"{name}, {controller}", **hollow)
-        skipped = sorted({_circle_speed(a.record.goal) * 1e6 for a in not_run if _is_paper_circle(a)})
+        skipped = sorted({circle_speed(a.record.goal) * 1e6 for a in not_run if _is_paper_circle(a)})
         if skipped:
             ax.text(0.02, 0.97, "not run at r = 10 um (outside 0-10 V): "
                     + ", ".join(f"{s:.1f}" for s in skipped) + " um/s", transform=ax.transAxes,
