@@ -5,7 +5,7 @@
   <arg name="pacing" default="lockstep" doc="lockstep (deterministic, publishes /clock) or realtime (wall clock)"/>
   <arg name="backend" default="simulator" doc="simulator or comedi"/>
   <arg name="lockstep_max_speed" default="5.0" doc="multiple of real time lockstep may run at (0 = unbounded)"/>
-  <arg name="seed" default="1" doc="simulator seed"/>
+  <arg name="seed" default="" doc="simulator seed; '' = the seed of simulator_config (config/simulator.yaml)"/>
   <arg name="start_manager" default="true" doc="false when an including launch file starts &lt;ns&gt;/manager"/>
   <arg name="required" default="false" doc="true: roslaunch stops everything when the manager or the driver dies (stage.launch)"/>
   <arg name="use_sim_time" default="$(eval pacing == 'lockstep')" doc="true under lockstep, where the driver owns /clock"/>
@@ -52,11 +52,14 @@
       <param name="backend" value="$(arg backend)"/>
       <param name="pacing" value="$(arg pacing)"/>
       <param name="lockstep_max_speed" value="$(arg lockstep_max_speed)" type="double"/>
-      <param name="simulator/seed" value="$(arg seed)" type="int"/>
+      <!-- the seed stays the file's unless the launch argument names one -->
+      <param if="$(eval seed != '')" name="simulator/seed" value="$(arg seed)" type="int"/>
       <rosparam param="config_overrides" subst_value="true">
         {backend: "$(dirname)/driver.launch arg backend", pacing: "$(dirname)/driver.launch arg pacing",
-         lockstep_max_speed: "$(dirname)/driver.launch arg lockstep_max_speed",
-         simulator: {seed: "$(dirname)/driver.launch arg seed"}}
+         lockstep_max_speed: "$(dirname)/driver.launch arg lockstep_max_speed"}
+      </rosparam>
+      <rosparam if="$(eval seed != '')" param="config_overrides" subst_value="true">
+        {simulator: {seed: "$(dirname)/driver.launch arg seed"}}
       </rosparam>
       <param name="open_loop/enabled" value="$(arg open_loop)" type="bool"/>
       <param name="fault_injection/enabled" value="$(arg fault_injection)" type="bool"/>

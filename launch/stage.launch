@@ -6,7 +6,7 @@
   <arg name="pacing" default="realtime" doc="realtime (wall clock, for rviz and hardware) or lockstep (as fast as allowed, deterministic, publishes /clock; tests and batch runs)" />
   <arg name="backend" default="simulator" doc="simulator (the plant model of config/simulator.yaml) or comedi (NI-6221-class DAQ, config/driver.yaml ~comedi)" />
   <arg name="lockstep_max_speed" default="5.0" doc="lockstep only: at most this multiple of real time (0 = unbounded); bounds ROS and rosbag traffic" />
-  <arg name="seed" default="1" doc="simulator seed: the same seed repeats a run bit for bit" />
+  <arg name="seed" default="" doc="simulator seed (the same seed repeats a lockstep run); '' = the seed in config_dir/simulator.yaml" />
   <arg name="rviz" default="false" doc="start rviz with rviz/xystage.rviz" />
   <arg name="record" default="false" doc="record samples, state, tf and the action into a rosbag (launch/record.launch)" />
   <arg name="bag" default="$(env HOME)/xystage.bag" doc="bag file when record is true (absolute path)" />
