@@ -40,7 +40,7 @@ class CommandLineTest(unittest.TestCase):
 
     def test_defaults_when_no_global_option_is_given(self):
         args = parse("status")
-        self.assertEqual((args.ns, args.timeout, args.goal_timeout, args.quiet), ("xystage", 10.0, 0.0, False))
+        self.assertEqual((args.ns, args.timeout, args.goal_timeout, args.quiet), ("xystage", 30.0, 0.0, False))
 
     def test_lengths_and_speeds_are_converted_to_si(self):
         args = parse("circle --radius-nm 7500 --speed-um 251.2 --centre-um 20 21")
@@ -73,6 +73,16 @@ class CommandLineTest(unittest.TestCase):
         done = subprocess.run([STAGE_CLIENT, "step", "--axes", "x"], capture_output=True, text=True)
         self.assertEqual(done.returncode, 2)
         self.assertIn("--target (or its -um/-nm form) is required", done.stderr)
+
+    def test_without_a_stack_the_wait_ends_within_its_timeout_and_names_what_was_missing(self):
+        # Given a ROS master (rostest's) and no stack on it
+        done = subprocess.run([STAGE_CLIENT, "step", "--target-um", "10", "10", "--timeout", "2", "--ns", "nostage"],
+                              capture_output=True, text=True, timeout=60)
+        # Then: exit 6, and the reason is the missing publisher, not a guess
+        self.assertEqual(done.returncode, EXIT_UNREACHABLE, done.stderr)
+        self.assertIn("action server /nostage/trajectory not ready: the ROS master lists no publisher of "
+                      "/nostage/trajectory/status", done.stderr)
+        self.assertIn("--timeout 2 s", done.stderr)
 
 
 def result(**fields):

@@ -3,7 +3,6 @@ sim time, where /clock may run 100x faster than the wall, or stall), the exit co
 tools, and the formatting of results for humans."""
 import logging
 import math
-import threading
 import time
 
 import actionlib
@@ -74,18 +73,47 @@ class TrajectoryClient:
         self.client = actionlib.SimpleActionClient(action_name, TrajectoryAction)
 
     def wait_for_server(self, timeout: float) -> None:
-        """Raise ServerUnavailable naming the action when it is not there within `timeout` wall s in all
-        (the server, then every goal subscriber)."""
+        """Raise ServerUnavailable naming the action, and what of it was still missing, when it is not ready
+        within `timeout` wall s in all (the server's status, its five topics connected, every goal subscriber)."""
         started = time.monotonic()
-        # actionlib's own timeout runs on ROS time, which stands still until the driver publishes /clock
-        # under lockstep: wait on a helper thread and bound the wait in wall-clock time instead.
-        waiter = threading.Thread(target=self.client.wait_for_server, daemon=True)
-        waiter.start()
-        waiter.join(timeout)
-        if waiter.is_alive():
-            raise ServerUnavailable(f"action server {self.action_name} did not appear in time "
-                                    f"(is the stack up? roslaunch xystage_bringup stage.launch; --ns?)")
+        # actionlib's own wait runs on ROS time, which stands still until the driver publishes /clock under
+        # lockstep: the same readiness checks, bounded in wall-clock time instead.
+        if not wait_wall(lambda: not self.missing(ask_master=False), timeout, 0.01):
+            missing = self.missing(ask_master=True)
+            if missing:
+                raise ServerUnavailable(f"action server {self.action_name} not ready: {'; '.join(missing)} "
+                                        f"(is the stack up? roslaunch xystage_bringup stage.launch; --ns?)")
         self._wait_for_goal_subscribers(max(0.0, min(timeout - (time.monotonic() - started), 10.0)))
+
+    def missing(self, ask_master: bool = True) -> list:
+        """What the action client still lacks to talk to its server, as actionlib checks it ([] when ready):
+        a status message from the server, then its goal and cancel subscriptions and its result and feedback
+        publications connected to this client. `ask_master`: say why no status came (one call to the master)."""
+        client = self.client.action_client
+        status = client.last_status_msg
+        if status is None:
+            return [self._no_status() if ask_master else "no status message"]
+        server = status._connection_header["callerid"]
+        missing = [f"{topic} not connected to {server}" for topic, pub in (("goal", client.pub_goal),
+                                                                           ("cancel", client.pub_cancel))
+                   if not pub.impl.has_connection(server)]
+        missing += [f"{topic} from {server} not connected" for topic, sub in (("result", client.result_sub),
+                                                                              ("feedback", client.feedback_sub))
+                    if not any(c.callerid_pub == server for c in sub.impl.connections)]
+        return missing
+
+    def _no_status(self) -> str:
+        """Why no status message came: nobody publishes it, or it did not arrive (yet)."""
+        import rosgraph
+        topic = rospy.resolve_name(self.action_name + "/status")
+        try:
+            publishers, _, _ = rosgraph.Master(rospy.get_name()).getSystemState()
+        except Exception as error:   # the master went away: say so rather than guess
+            return f"the ROS master did not answer ({error})"
+        nodes = dict(publishers).get(topic, [])
+        if not nodes:
+            return f"the ROS master lists no publisher of {topic}"
+        return f"no {topic} message received yet from {', '.join(nodes)}"
 
     def _wait_for_goal_subscribers(self, timeout: float) -> None:
         """Until every node subscribed to <action>/goal (the server, a recorder) is connected to this client:

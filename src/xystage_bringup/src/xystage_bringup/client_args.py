@@ -43,6 +43,8 @@ UNITS = {"": 1.0, "-um": 1e-6, "-nm": 1e-9}
 GOAL_KINDS = ("step", "staircase", "sine", "triangle", "circle", "path", "raster")
 LEARNING_KINDS = ("sine", "triangle", "circle", "path", "raster")   # the ones with --learn
 CSV_UNITS = {"m": 1.0, "um": 1e-6, "nm": 1e-9}
+# s: a loaded machine (load 20) or a graph of two stages takes seconds to connect an action client's five topics
+DEFAULT_TIMEOUT = 30.0
 # (this module's docstring is stage_client's --help: its description and its Examples)
 
 
@@ -92,9 +94,9 @@ def global_options(parser, suppress):
     g = parser.add_argument_group("global options (anywhere on the line)")
     g.add_argument("--ns", default=default("xystage"),
                    help="stage namespace (action <ns>/trajectory) (default: xystage)")
-    g.add_argument("--timeout", type=float, default=default(10.0),
+    g.add_argument("--timeout", type=float, default=default(DEFAULT_TIMEOUT),
                    help="wall-clock s, from the start of the command, to wait for the stack (action server, state, "
-                        "services); then exit 6 (default: 10)")
+                        f"services); then exit 6 naming what was missing (default: {DEFAULT_TIMEOUT:g})")
     g.add_argument("--goal-timeout", type=float, default=default(0.0),
                    help="wall-clock s to wait for a goal's result, 0: no limit; then cancel and exit 6 (default: 0)")
     g.add_argument("--quiet", action="store_true", default=default(False), help="no progress line")

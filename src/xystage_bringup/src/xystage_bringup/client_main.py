@@ -13,7 +13,8 @@ from xystage_bringup.action_client import (EXIT_PREEMPTED, EXIT_UNREACHABLE, Ser
 from xystage_bringup.client_args import GOAL_KINDS, build_parser, resolve_lengths
 from xystage_bringup.client_goals import make_goal, refusal_hints
 
-SHUTDOWN_BUDGET = 0.3   # s, for leaving the ROS graph after the stack could not be reached
+SHUTDOWN_BUDGET = 0.3     # s, for leaving the ROS graph after the stack could not be reached
+UNREGISTER_BUDGET = 10.0  # s, for leaving it otherwise (the master is there: it answers in ms)
 
 
 class Progress:
@@ -110,13 +111,17 @@ def main(argv, started):
 
 
 def shut_down(code):
-    """Leave the ROS graph and exit. Unregistering from the master takes ~0.6 s (more on a loaded machine): a
-    command that could not reach the stack gives it at most SHUTDOWN_BUDGET s, to fail within --timeout."""
+    """Leave the ROS graph and exit. Unregistering from the master is rospy's pre-shutdown step; what follows it
+    (closing the XML-RPC server, whose loop polls every 0.5 s, and a fixed 0.1 s sleep) is not waited for: the
+    process ends at once after the master forgot it. A command that could not reach the stack gives the
+    unregistering at most SHUTDOWN_BUDGET s, to fail within --timeout."""
     sys.stdout.flush()
     sys.stderr.flush()
-    leaving = threading.Thread(target=rospy.signal_shutdown, args=("done",), daemon=True)
-    leaving.start()
-    leaving.join(SHUTDOWN_BUDGET if code == EXIT_UNREACHABLE else 10.0)
+    threading.Thread(target=rospy.signal_shutdown, args=("done",), daemon=True).start()
+    budget = SHUTDOWN_BUDGET if code == EXIT_UNREACHABLE else UNREGISTER_BUDGET
+    deadline = time.monotonic() + budget
+    while not rospy.core.is_shutdown() and time.monotonic() < deadline:   # set once the master was told
+        time.sleep(0.005)
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(code)
