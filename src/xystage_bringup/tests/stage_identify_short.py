@@ -4,7 +4,7 @@ status and summary, and every run file it wrote, checked with this file's own ar
 sample count (cycles x period), contiguous loop indices, u on the excited axis = bias + a zero-mean periodic
 excitation bounded by the amplitude (bit-exact repeats), u on the other axis = its bias; the YAML's keys. For each
 later tool that is installed, its file must exist and load (plant.yaml, controller.yaml, bode.png).
-Then the hysteresis identification (issue 14): `--excitation triangle` on X at 0.5 Hz, where Eq. (37)'s 2 Hz pole
+Then the hysteresis identification: `--excitation triangle` on X at 0.5 Hz, where Eq. (37)'s 2 Hz pole
 lags by a loop as wide as the hysteresis itself; the model in hysteresis.yaml, run by this file's own play
 operators, must hold the hysteresis alone (the fit goes through the plant's dynamics), not the lag."""
 import os
@@ -52,7 +52,38 @@ def play_model(model, u):
     return v
 
 
-class StageIdentifyShortTest(unittest.TestCase):
+class StageIdentifyRefusals:
+    """What a lab meets when a request cannot work: a clear reason, exit status 1 or 2, nothing left behind."""
+
+    def test_a_band_every_run_refuses_says_so_once_and_leaves_no_folder_or_bag(self):
+        out = os.path.join(tempfile.mkdtemp(prefix="stage_identify_band_"), "new")
+        done = subprocess.run([STAGE_IDENTIFY, "--short", "--band", "1", "12000", "--out", out, "--timeout", "90"],
+                              capture_output=True, text=True, timeout=140)
+        text = done.stdout + done.stderr
+        self.assertEqual(done.returncode, 1, text)
+        self.assertIn("FAILED: every run was refused or failed", text)
+        self.assertIn("band_max", text)   # the server's reason, per run
+        self.assertNotIn("needs a run of each axis", text)
+        self.assertFalse(os.path.exists(out), f"{out} left behind: {os.listdir(out) if os.path.isdir(out) else ''}")
+
+    def test_an_out_folder_under_a_file_is_refused_without_a_traceback(self):
+        with tempfile.NamedTemporaryFile() as plain_file:
+            done = subprocess.run([STAGE_IDENTIFY, "--short", "--out", os.path.join(plain_file.name, "identify")],
+                                  capture_output=True, text=True, timeout=60)
+        self.assertEqual(done.returncode, 2, done.stdout + done.stderr)
+        self.assertIn("cannot create the folder", done.stderr)
+        self.assertNotIn("Traceback", done.stderr)
+
+    def test_without_a_master_it_ends_at_once(self):
+        env = dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:9")   # the discard port: nothing listens
+        done = subprocess.run([STAGE_IDENTIFY, "--short", "--out", tempfile.mkdtemp(prefix="stage_identify_nm_")],
+                              capture_output=True, text=True, timeout=60, env=env)
+        self.assertEqual(done.returncode, 2, done.stdout + done.stderr)
+        self.assertIn("no ROS master at http://127.0.0.1:9", done.stderr)
+
+
+
+class StageIdentifyShortTest(StageIdentifyRefusals, unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.out = tempfile.mkdtemp(prefix="stage_identify_")
@@ -163,6 +194,7 @@ class StageIdentifyShortTest(unittest.TestCase):
         self.assertGreater(modelled, MODEL_LOOP[0])
         self.assertLess(modelled, MODEL_LOOP[1])
         self.assertGreater(recorded - modelled, MIN_LAG_LOOP, "the model holds the plant's lag")
+
 
 
 if __name__ == "__main__":
