@@ -2,9 +2,12 @@
 """Unit test of stage_client without a stack (tests/stage_client_args.test): the command line (global options
 anywhere, units, usage errors), the exit codes, and the result text (REFUSED, axes that did not move)."""
 import math
+import os
 import shlex
+import socket
 import subprocess
 import sys
+import time
 import unittest
 
 import roslib.packages
@@ -83,6 +86,37 @@ class CommandLineTest(unittest.TestCase):
         self.assertIn("action server /nostage/trajectory not ready: the ROS master lists no publisher of "
                       "/nostage/trajectory/status", done.stderr)
         self.assertIn("--timeout 2 s", done.stderr)
+
+    def test_a_master_that_comes_up_within_the_timeout_is_waited_for(self):
+        # Given no master on a free port when the command starts, and one started there 1 s later
+        with socket.socket() as probe:
+            probe.bind(("127.0.0.1", 0))
+            port = probe.getsockname()[1]
+        env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}")
+        client = subprocess.Popen([STAGE_CLIENT, "status", "--timeout", "15"], env=env, stdout=subprocess.PIPE,
+                                  stderr=subprocess.PIPE, text=True)
+        time.sleep(1.0)
+        master = subprocess.Popen(["rosmaster", "--core", "-p", str(port)], stdout=subprocess.DEVNULL,
+                                  stderr=subprocess.DEVNULL)
+        try:
+            _, err = client.communicate(timeout=60)
+        finally:
+            master.terminate()
+            master.wait(10)
+        # Then the command waited for it, and what it then missed is the stack's state, not the master
+        self.assertIn("waiting for the ROS master", err)
+        self.assertNotIn("no ROS master", err)
+        self.assertIn("no /xystage/state message in time", err)
+        self.assertEqual(client.returncode, EXIT_UNREACHABLE)
+
+    def test_no_master_within_the_timeout_exits_6_when_the_timeout_is_up(self):
+        env = dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:9")   # the discard port: nothing listens
+        started = time.monotonic()
+        done = subprocess.run([STAGE_CLIENT, "status", "--timeout", "2"], env=env, capture_output=True, text=True,
+                              timeout=60)
+        self.assertEqual(done.returncode, EXIT_UNREACHABLE)
+        self.assertIn("no ROS master at http://127.0.0.1:9 within --timeout 2 s", done.stderr)
+        self.assertGreaterEqual(time.monotonic() - started, 1.5)   # it waited (a lower bound only: machines are slow)
 
 
 def result(**fields):

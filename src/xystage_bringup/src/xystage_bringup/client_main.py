@@ -63,6 +63,22 @@ def run_goal(args, goal):
     return exit_code(state, result)
 
 
+def wait_for_master(deadline: float) -> bool:
+    """True once the ROS master answers, False at `deadline` (time.monotonic()); rospy.init_node would wait for a
+    master forever. Says once that it waits, so that a command started before its stack is not silent."""
+    import rosgraph
+    said = False
+    while not rosgraph.is_master_online():
+        if time.monotonic() >= deadline:
+            return False
+        if not said:
+            print(f"stage_client: waiting for the ROS master at {rosgraph.get_master_uri()} "
+                  f"({max(0.0, deadline - time.monotonic()):.0f} s left of --timeout)", file=sys.stderr)
+            said = True
+        time.sleep(0.25)
+    return True
+
+
 def main(argv, started):
     """`started`: time.monotonic() at the start of the command (--timeout counts from there)."""
     parser = build_parser()
@@ -74,9 +90,10 @@ def main(argv, started):
     if args.kind in GOAL_KINDS:
         resolve_lengths(args)
         goal = make_goal(args, parser)
-    import rosgraph
-    if not rosgraph.is_master_online():   # rospy.init_node would wait for a master forever
-        print(f"stage_client: no ROS master at {rosgraph.get_master_uri()} (is the stack up?)", file=sys.stderr)
+    if not wait_for_master(started + args.timeout - SHUTDOWN_BUDGET):
+        import rosgraph
+        print(f"stage_client: no ROS master at {rosgraph.get_master_uri()} within --timeout {args.timeout:g} s "
+              "(is the stack up?)", file=sys.stderr)
         return EXIT_UNREACHABLE
     rospy.init_node("stage_client", anonymous=True, disable_signals=True)
     given = args.timeout
