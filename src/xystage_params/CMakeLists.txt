@@ -25,8 +25,8 @@ add_library(xystage_params src/param_tree.cpp src/yaml_params.cpp)
 target_include_directories(xystage_params SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(xystage_params ${xmlrpcpp_LIBRARIES} yaml-cpp)
 
-# The one function that fetches the tree from the master.
-add_library(xystage_params_ros src/ros_param_tree.cpp)
+# ros/: the one function that fetches the tree from the master.
+add_library(xystage_params_ros src/ros/ros_param_tree.cpp)
 target_include_directories(xystage_params_ros SYSTEM PUBLIC ${catkin_INCLUDE_DIRS})
 target_link_libraries(xystage_params_ros xystage_params ${catkin_LIBRARIES})
 
@@ -41,4 +41,18 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_param_tree test/test_param_tree.cpp test/test_yaml_params.cpp)
   target_include_directories(test_param_tree SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
   target_link_libraries(test_param_tree xystage_params GTest::gtest_main)
+
+  # The layer test of the whole tree (docs/architecture.md, "Layers"; src/scripts/check_layers.py): every
+  # #include and add_library of the packages below against the layer table, then the test's own rules on
+  # synthetic trees. Registered here, in the bottom package, since it reads every package. Nothing to build.
+  set(XYSTAGE_LAYERED_PACKAGES xystage_msgs xystage_params xystage_bringup)
+  set(layer_packages "")
+  foreach(package ${XYSTAGE_LAYERED_PACKAGES})
+    set(layer_packages "${layer_packages} --package ${package}")
+  endforeach()
+  set(XYSTAGE_SCRIPTS ${CMAKE_CURRENT_SOURCE_DIR}/../scripts)
+  catkin_run_tests_target("layers" "tree" "layers-tree.xml"
+    COMMAND "/usr/bin/python3 ${XYSTAGE_SCRIPTS}/check_layers.py --root ${CMAKE_CURRENT_SOURCE_DIR}/../..${layer_packages} --junit ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/layers-tree.xml")
+  catkin_run_tests_target("layers" "rules" "layers-rules.xml"
+    COMMAND "/usr/bin/python3 ${XYSTAGE_SCRIPTS}/test_check_layers.py --junit ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/layers-rules.xml")
 endif()

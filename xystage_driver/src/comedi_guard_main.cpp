@@ -12,7 +12,7 @@
 
 #include "xystage_driver/comedi_guard.h"
 #include "xystage_driver/ros_params.h"
-#include "xystage_params/ros_param_tree.h"
+#include "xystage_params/ros/ros_param_tree.h"
 
 namespace {
 std::atomic<bool> stop_requested{false};

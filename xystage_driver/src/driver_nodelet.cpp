@@ -40,7 +40,7 @@
 #include "xystage_driver/ros_params.h"
 #include "xystage_driver/ros_sample_publisher.h"
 #include "xystage_driver/sample_loop.h"
-#include "xystage_params/ros_param_tree.h"
+#include "xystage_params/ros/ros_param_tree.h"
 
 namespace xystage_driver {
 

@@ -20,7 +20,7 @@
 #include "xystage_model/design.h"
 #include "xystage_model/ros_conversions.h"
 #include "xystage_model/stage_model.h"
-#include "xystage_params/ros_param_tree.h"
+#include "xystage_params/ros/ros_param_tree.h"
 
 namespace xystage_model {
 namespace {

@@ -1,4 +1,4 @@
-#include "xystage_params/ros_param_tree.h"
+#include "xystage_params/ros/ros_param_tree.h"
 
 #include <ros/console.h>
 
