@@ -38,6 +38,9 @@ catkin_package(
 
 include_directories(include ${EIGEN3_INCLUDE_DIRS} ${xystage_params_INCLUDE_DIRS})
 
+# The layers (docs/architecture.md, "Layers"): nodes/ and bench/ (programs) over ros/ over the ROS-free core
+# (include/xystage_driver/ and src/) over handoff/; testing/ is header-only.
+
 # ROS-free core: plant models, simulator, device interface and backends, sample loop, loop registry.
 set(CORE_SOURCES
   src/comedi_config.cpp
@@ -71,30 +74,38 @@ if(XYSTAGE_HAVE_COMEDI)
   target_link_libraries(xystage_driver_core ${COMEDI_LIBRARY})
 endif()
 
-# The driver's parameter mapping (ros_params.cpp), also used by the controller for nominal_plant/ and stage/.
-add_library(xystage_driver_params src/ros_params.cpp)
+# ros/: the driver's parameter mapping (ros_params.cpp), also used by the controller for nominal_plant/ and stage/.
+add_library(xystage_driver_params src/ros/ros_params.cpp)
 target_include_directories(xystage_driver_params SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(xystage_driver_params xystage_driver_core ${catkin_LIBRARIES})
 add_dependencies(xystage_driver_params ${catkin_EXPORTED_TARGETS})
 
-# Thin ROS layer: publishers, the nodelet and its stand-alone node.
+# ros/: the nodelet and its parts (publisher and /clock, commands, loss handlers, recorder following,
+# diagnostics, the master probe).
 add_library(xystage_driver_nodelet
-  src/driver_nodelet.cpp
-  src/ros_sample_publisher.cpp
-  src/ros_master_checker.cpp
+  src/ros/controller_loss_handler.cpp
+  src/ros/driver_clock.cpp
+  src/ros/driver_commands.cpp
+  src/ros/driver_diagnostics.cpp
+  src/ros/driver_nodelet.cpp
+  src/ros/master_loss_handler.cpp
+  src/ros/recorder_follower.cpp
+  src/ros/ros_master_checker.cpp
+  src/ros/ros_sample_publisher.cpp
 )
 target_include_directories(xystage_driver_nodelet SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(xystage_driver_nodelet xystage_driver_params xystage_driver_core ${catkin_LIBRARIES})
 add_dependencies(xystage_driver_nodelet ${catkin_EXPORTED_TARGETS})
 
-add_executable(driver_node src/driver_node.cpp)
+# nodes/: the nodelet as a stand-alone node, and the comedi guard process.
+add_executable(driver_node nodes/driver_node.cpp)
 target_include_directories(driver_node SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(driver_node ${catkin_LIBRARIES})
 add_dependencies(driver_node ${catkin_EXPORTED_TARGETS})
 
 # The guard process of the comedi bring-up (outputs to rest when the loop's heartbeat stops): comedi_guard.h.
 if(XYSTAGE_HAVE_COMEDI)
-  add_executable(comedi_guard src/comedi_guard_main.cpp)
+  add_executable(comedi_guard nodes/comedi_guard_main.cpp)
   target_include_directories(comedi_guard SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
   target_include_directories(comedi_guard PRIVATE ${COMEDI_INCLUDE_DIR})
   target_link_libraries(comedi_guard xystage_driver_params xystage_driver_core ${catkin_LIBRARIES})
@@ -102,8 +113,8 @@ if(XYSTAGE_HAVE_COMEDI)
   install(TARGETS comedi_guard RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()
 
-# Loop benchmark (run by hand, not by ctest): see docs/benchmarks-driver.md.
-add_executable(loop_bench src/loop_bench.cpp)
+# bench/: the loop benchmark (run by hand, not by ctest): see docs/benchmarks-driver.md.
+add_executable(loop_bench bench/loop_bench.cpp)
 target_link_libraries(loop_bench xystage_driver_core)
 
 install(TARGETS xystage_driver_core xystage_driver_params xystage_driver_nodelet
@@ -124,7 +135,7 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_plant_effects xystage_driver_core GTest::gtest_main)
   catkin_add_gtest(test_simulated_stage test/test_simulated_stage.cpp)
   target_link_libraries(test_simulated_stage xystage_driver_core GTest::gtest_main)
-  # The README's table of the hysteresis model's gain against amplitude (issue 12 item 6).
+  # The README's table of the hysteresis model's gain against amplitude.
   catkin_add_gtest(test_hysteresis_gain test/test_hysteresis_gain.cpp)
   target_link_libraries(test_hysteresis_gain xystage_driver_core GTest::gtest_main)
   catkin_add_gtest(test_sample_loop test/test_sample_loop.cpp)

@@ -11,7 +11,7 @@ find_package(benchmark QUIET)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES xystage_model_core
+  LIBRARIES xystage_model_core xystage_model_ros
   CATKIN_DEPENDS geometry_msgs roscpp xystage_msgs xystage_params
   DEPENDS EIGEN3
 )
@@ -21,6 +21,9 @@ include_directories(include ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
 # The top-level config/ (owned by xystage_bringup) holds the stage geometry and model YAML; the CLI,
 # the benchmark and the tests read them from the source tree unless told otherwise.
 set(XYSTAGE_CONFIG_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../config)
+
+# The layers (docs/architecture.md, "Layers"): nodes/ over ros/ over the ROS-free core (include/xystage_model/
+# and src/); tools/ and bench/ are programs over the core.
 
 # ROS-free core: hinge compliance, assembly, statics, modes, design checks, optimisation, and the mapping of
 # the configuration onto the stack's parameter loader (xystage_params, which also reads the YAML files).
@@ -34,20 +37,25 @@ add_library(xystage_model_core
   src/mechanism.cpp
   src/stage_model.cpp
 )
-target_link_libraries(xystage_model_core NLopt::nlopt_cxx ${xystage_params_LIBRARIES})
+target_link_libraries(xystage_model_core NLopt::nlopt_cxx xystage_params)
 add_dependencies(xystage_model_core ${catkin_EXPORTED_TARGETS})
 
-# Model node: thin roscpp wrapper serving the model.
-add_executable(model_node src/model_node.cpp src/ros_conversions.cpp)
-target_link_libraries(model_node xystage_model_core ${catkin_LIBRARIES})
+# ros/: the model's values as messages and back.
+add_library(xystage_model_ros src/ros/ros_conversions.cpp)
+target_link_libraries(xystage_model_ros xystage_model_core ${catkin_LIBRARIES})
+add_dependencies(xystage_model_ros ${catkin_EXPORTED_TARGETS})
+
+# nodes/: the model node, a thin roscpp wrapper serving the model.
+add_executable(model_node nodes/model_node.cpp)
+target_link_libraries(model_node xystage_model_ros xystage_model_core ${catkin_LIBRARIES})
 add_dependencies(model_node ${catkin_EXPORTED_TARGETS})
 
-# Paper comparison: Tables II-IV and Eq. (35) beside the model's values.
-add_executable(paper_tables src/paper_tables.cpp)
+# tools/: the paper comparison, Tables II-IV and Eq. (35) beside the model's values.
+add_executable(paper_tables tools/paper_tables.cpp)
 target_link_libraries(paper_tables xystage_model_core)
 target_compile_definitions(paper_tables PRIVATE XYSTAGE_CONFIG_DIR="${XYSTAGE_CONFIG_DIR}")
 
-# Benchmarks (built, never run by ctest): rosrun xystage_model bench_model
+# bench/: benchmarks (built, never run by ctest): rosrun xystage_model bench_model
 if(benchmark_FOUND)
   add_executable(bench_model bench/bench_model.cpp)
   target_link_libraries(bench_model xystage_model_core benchmark::benchmark)
@@ -55,7 +63,7 @@ if(benchmark_FOUND)
   install(TARGETS bench_model RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()
 
-install(TARGETS xystage_model_core
+install(TARGETS xystage_model_core xystage_model_ros
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})

@@ -45,7 +45,7 @@ if(CATKIN_ENABLE_TESTING)
   # The layer test of the whole tree (docs/architecture.md, "Layers"; src/scripts/check_layers.py): every
   # #include and add_library of the packages below against the layer table, then the test's own rules on
   # synthetic trees. Registered here, in the bottom package, since it reads every package. Nothing to build.
-  set(XYSTAGE_LAYERED_PACKAGES xystage_msgs xystage_params xystage_bringup)
+  set(XYSTAGE_LAYERED_PACKAGES xystage_msgs xystage_params xystage_model xystage_driver xystage_bringup)
   set(layer_packages "")
   foreach(package ${XYSTAGE_LAYERED_PACKAGES})
     set(layer_packages "${layer_packages} --package ${package}")

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 
@@ -130,164 +131,198 @@ std::string comediError() {
 }
 }  // namespace
 
+// open() in its steps; each step returns false with `*what` saying why (open() names the device file).
 bool ComediDevice::open(std::string* why_not) {
   close();
-  const std::string file = config_.device_file;
-  std::ostringstream summary;
-  auto fail = [&](const std::string& what) {
-    if (why_not) *why_not = "comedi device " + file + ": " + what;
+  std::string what, calibration_source;
+  const bool ok = openFile(&what) && findSubdevices(&what) && checkChannels(&what) && pickRanges(&what) &&
+                  loadConverters(&calibration_source, &what);
+  if (ok) summary_ = describeSetup(calibration_source);
+  if (!ok || !startHeartbeat(&what)) {
+    if (why_not) *why_not = "comedi device " + config_.device_file + ": " + what;
     close();
     return false;
-  };
+  }
+  takeIoErrorDetail();  // nothing from an earlier open is this device's account
+  return true;
+}
+
+bool ComediDevice::openFile(std::string* what) {
   comedi_loglevel(0);  // errors are reported by this class, once, not printed by the library
   // A reading at the rail is a number (the safety layer's range check catches it), not NaN.
   comedi_set_global_oor_behavior(COMEDI_OOR_NUMBER);
-  device_ = comedi_open(file.c_str());
-  if (device_ == nullptr)
-    return fail("cannot open (" + comediError() + "); is the board present and its driver loaded?");
+  device_ = comedi_open(config_.device_file.c_str());
+  if (device_ != nullptr) return true;
+  *what = "cannot open (" + comediError() + "); is the board present and its driver loaded?";
+  return false;
+}
 
-  auto find_subdevice = [&](int wanted, int type, const char* name, unsigned* out) {
-    if (wanted >= 0) {
-      if (comedi_get_subdevice_type(device_, wanted) != type) {
-        return fail(std::string("subdevice ") + std::to_string(wanted) + " is not an " + name + " subdevice");
-      }
-      *out = static_cast<unsigned>(wanted);
-      return true;
+bool ComediDevice::findSubdevice(int wanted, int type, const char* name, unsigned* out, std::string* what) {
+  if (wanted >= 0) {
+    if (comedi_get_subdevice_type(device_, wanted) != type) {
+      *what = std::string("subdevice ") + std::to_string(wanted) + " is not an " + name + " subdevice";
+      return false;
     }
-    const int found = comedi_find_subdevice_by_type(device_, type, 0);
-    if (found < 0) return fail(std::string("has no ") + name + " subdevice");
-    *out = static_cast<unsigned>(found);
+    *out = static_cast<unsigned>(wanted);
     return true;
-  };
-  if (!find_subdevice(config_.ai_subdevice, COMEDI_SUBD_AI, "analog-input", &ai_subdevice_)) return false;
-  if (!find_subdevice(config_.ao_subdevice, COMEDI_SUBD_AO, "analog-output", &ao_subdevice_)) return false;
+  }
+  const int found = comedi_find_subdevice_by_type(device_, type, 0);
+  if (found < 0) {
+    *what = std::string("has no ") + name + " subdevice";
+    return false;
+  }
+  *out = static_cast<unsigned>(found);
+  return true;
+}
 
-  // Ranges: all channels of an NI board share the range table; pick on the X channel, check both.
-  auto ranges_of = [&](unsigned subdevice, unsigned channel) {
-    std::vector<comedi_range> ranges;
-    const int n = comedi_get_n_ranges(device_, subdevice, channel);
-    for (int i = 0; i < n; ++i) {
-      const comedi_range* r = comedi_get_range(device_, subdevice, channel, i);
-      if (r) ranges.push_back(*r);
-    }
-    return ranges;
-  };
-  auto pick_range = [&](unsigned subdevice, unsigned channel, int wanted, double low, double high, const char* what,
-                        unsigned* out) {
-    const std::vector<comedi_range> ranges = ranges_of(subdevice, channel);
-    int index = wanted;
-    if (index < 0) index = chooseComediRange(ranges, low, high);
-    if (index < 0 || index >= static_cast<int>(ranges.size())) {
-      std::ostringstream m;
-      m << what << " subdevice " << subdevice << " channel " << channel << " has no voltage range covering [" << low
-        << ", " << high << "] V" << (wanted >= 0 ? " (configured range " + std::to_string(wanted) + ")" : "");
-      return fail(m.str());
-    }
-    const comedi_range& r = ranges[index];
-    if (r.min > low || r.max < high) {
-      std::ostringstream m;
-      m << what << " range " << index << " [" << r.min << ", " << r.max << "] V does not cover [" << low << ", " << high
-        << "] V";
-      return fail(m.str());
-    }
-    *out = static_cast<unsigned>(index);
-    return true;
-  };
-  const double vmin = std::min(config_.limits.voltage_min[0], config_.limits.voltage_min[1]);
-  const double vmax = std::max(config_.limits.voltage_max[0], config_.limits.voltage_max[1]);
+bool ComediDevice::findSubdevices(std::string* what) {
+  return findSubdevice(config_.ai_subdevice, COMEDI_SUBD_AI, "analog-input", &ai_subdevice_, what) &&
+         findSubdevice(config_.ao_subdevice, COMEDI_SUBD_AO, "analog-output", &ao_subdevice_, what);
+}
+
+bool ComediDevice::checkChannels(std::string* what) {
   for (int a = 0; a < kAxisCount; ++a) {
     const int ai_channels = comedi_get_n_channels(device_, ai_subdevice_);
     const int ao_channels = comedi_get_n_channels(device_, ao_subdevice_);
     if (config_.ai_channels[a] >= ai_channels) {
-      return fail("analog-input channel " + std::to_string(config_.ai_channels[a]) + " does not exist (" +
-                  std::to_string(ai_channels) + " channels)");
+      *what = "analog-input channel " + std::to_string(config_.ai_channels[a]) + " does not exist (" +
+              std::to_string(ai_channels) + " channels)";
+      return false;
     }
     if (config_.ao_channels[a] >= ao_channels) {
-      return fail("analog-output channel " + std::to_string(config_.ao_channels[a]) + " does not exist (" +
-                  std::to_string(ao_channels) + " channels)");
+      *what = "analog-output channel " + std::to_string(config_.ao_channels[a]) + " does not exist (" +
+              std::to_string(ao_channels) + " channels)";
+      return false;
     }
   }
-  if (!pick_range(ai_subdevice_, config_.ai_channels[0], config_.ai_range, config_.ai_min, config_.ai_max,
-                  "analog-input", &ai_range_))
-    return false;
-  if (!pick_range(ao_subdevice_, config_.ao_channels[0], config_.ao_range, vmin, vmax, "analog-output", &ao_range_))
-    return false;
+  return true;
+}
 
-  // Calibration.
+bool ComediDevice::pickRange(unsigned subdevice, unsigned channel, int wanted, double low, double high,
+                             const char* name, unsigned* out, std::string* what) {
+  std::vector<comedi_range> ranges;
+  const int n = comedi_get_n_ranges(device_, subdevice, channel);
+  for (int i = 0; i < n; ++i) {
+    const comedi_range* r = comedi_get_range(device_, subdevice, channel, i);
+    if (r) ranges.push_back(*r);
+  }
+  const int index = wanted >= 0 ? wanted : chooseComediRange(ranges, low, high);
+  std::ostringstream m;
+  if (index < 0 || index >= static_cast<int>(ranges.size())) {
+    m << name << " subdevice " << subdevice << " channel " << channel << " has no voltage range covering [" << low
+      << ", " << high << "] V" << (wanted >= 0 ? " (configured range " + std::to_string(wanted) + ")" : "");
+    *what = m.str();
+    return false;
+  }
+  const comedi_range& r = ranges[index];
+  if (r.min > low || r.max < high) {
+    m << name << " range " << index << " [" << r.min << ", " << r.max << "] V does not cover [" << low << ", " << high
+      << "] V";
+    *what = m.str();
+    return false;
+  }
+  *out = static_cast<unsigned>(index);
+  return true;
+}
+
+bool ComediDevice::pickRanges(std::string* what) {
+  // All channels of an NI board share the range table: pick on the X channel.
+  const double vmin = std::min(config_.limits.voltage_min[0], config_.limits.voltage_min[1]);
+  const double vmax = std::max(config_.limits.voltage_max[0], config_.limits.voltage_max[1]);
+  return pickRange(ai_subdevice_, config_.ai_channels[0], config_.ai_range, config_.ai_min, config_.ai_max,
+                   "analog-input", &ai_range_, what) &&
+         pickRange(ao_subdevice_, config_.ao_channels[0], config_.ao_range, vmin, vmax, "analog-output", &ao_range_,
+                   what);
+}
+
+bool ComediDevice::loadConverters(std::string* source, std::string* what) {
   const bool soft = (comedi_get_subdevice_flags(device_, ai_subdevice_) & SDF_SOFT_CALIBRATED) != 0;
   std::string mode = config_.calibration;
   if (mode == "auto") mode = soft ? "softcal" : "hardcal";
-  comedi_calibration_t* calibration = nullptr;
-  std::string calibration_source = "nominal range (no calibration)";
+  *source = "nominal range (no calibration)";
+  std::unique_ptr<comedi_calibration_t, void (*)(comedi_calibration_t*)> calibration(nullptr,
+                                                                                    comedi_cleanup_calibration);
   std::string path = config_.calibration_file;
   if (mode == "softcal") {
     if (path.empty()) {
       char* default_path = comedi_get_default_calibration_path(device_);
       if (default_path) path = default_path, std::free(default_path);
     }
-    calibration = path.empty() ? nullptr : comedi_parse_calibration_file(path.c_str());
-    if (calibration == nullptr) {
-      return fail("soft calibration file '" + path +
-                  "' cannot be read; run comedi_soft_calibrate, give ~comedi/calibration_file, "
-                  "or set ~comedi/calibration to 'none'");
+    if (!path.empty()) calibration.reset(comedi_parse_calibration_file(path.c_str()));
+    if (!calibration) {
+      *what = "soft calibration file '" + path +
+              "' cannot be read; run comedi_soft_calibrate, give ~comedi/calibration_file, "
+              "or set ~comedi/calibration to 'none'";
+      return false;
     }
-    calibration_source = "softcal " + path;
+    *source = "softcal " + path;
   }
   for (int a = 0; a < kAxisCount; ++a) {
-    const unsigned ai_ch = config_.ai_channels[a], ao_ch = config_.ao_channels[a];
-    const comedi_range ai_r = *comedi_get_range(device_, ai_subdevice_, ai_ch, ai_range_);
-    const comedi_range ao_r = *comedi_get_range(device_, ao_subdevice_, ao_ch, ao_range_);
-    const lsampl_t ai_max = comedi_get_maxdata(device_, ai_subdevice_, ai_ch);
-    const lsampl_t ao_max = comedi_get_maxdata(device_, ao_subdevice_, ao_ch);
-    if (mode == "none") {
-      ai_[a] = ComediChannelConverter(ai_r, ai_max);
-      ao_[a] = ComediChannelConverter(ao_r, ao_max);
-      continue;
-    }
-    // Only the directions used: codes -> volts on the inputs, volts -> codes on the outputs. A soft-calibration
-    // file has no from-physical polynomial for an M-series input (found by the fake NI-6221: asking for all
-    // four refused every real softcal file).
-    comedi_polynomial_t ai_to{}, ao_from{};
-    auto converter = [&](unsigned subdevice, unsigned channel, unsigned range, comedi_conversion_direction direction,
-                         comedi_polynomial_t* out) {
-      return mode == "softcal"
-                 ? comedi_get_softcal_converter(subdevice, channel, range, direction, calibration, out)
-                 : comedi_get_hardcal_converter(device_, subdevice, channel, range, direction, out);
-    };
-    const char* failed = nullptr;
-    unsigned failed_subdevice = 0, failed_channel = 0, failed_range = 0;
-    if (converter(ai_subdevice_, ai_ch, ai_range_, COMEDI_TO_PHYSICAL, &ai_to) < 0) {
-      failed = "to-physical converter for analog-input", failed_subdevice = ai_subdevice_;
-      failed_channel = ai_ch, failed_range = ai_range_;
-    } else if (converter(ao_subdevice_, ao_ch, ao_range_, COMEDI_FROM_PHYSICAL, &ao_from) < 0) {
-      failed = "from-physical converter for analog-output", failed_subdevice = ao_subdevice_;
-      failed_channel = ao_ch, failed_range = ao_range_;
-    }
-    if (failed != nullptr) {
-      if (calibration) comedi_cleanup_calibration(calibration);
-      return fail("no " + mode + " " + failed + " subdevice " + std::to_string(failed_subdevice) + " channel " +
-                  std::to_string(failed_channel) + " range " + std::to_string(failed_range) +
-                  (mode == "softcal" ? " in " + path
-                                     : std::string(" (") + comediError() + ")") +
-                  "; set ~comedi/calibration to 'none' to use the nominal range");
-    }
-    ai_[a] = ComediChannelConverter::input(ai_r, ai_max, ai_to);
-    ao_[a] = ComediChannelConverter::output(ao_r, ao_max, ao_from);
-    if (mode == "hardcal") calibration_source = "hardcal";
+    if (!loadAxisConverters(a, mode, calibration.get(), path, what)) return false;
+    if (mode == "hardcal") *source = "hardcal";
   }
-  if (calibration) comedi_cleanup_calibration(calibration);
+  return true;
+}
 
+bool ComediDevice::loadAxisConverters(int a, const std::string& mode, comedi_calibration_t* calibration,
+                                      const std::string& path, std::string* what) {
+  const unsigned ai_ch = config_.ai_channels[a], ao_ch = config_.ao_channels[a];
+  const comedi_range ai_r = *comedi_get_range(device_, ai_subdevice_, ai_ch, ai_range_);
+  const comedi_range ao_r = *comedi_get_range(device_, ao_subdevice_, ao_ch, ao_range_);
+  const lsampl_t ai_max = comedi_get_maxdata(device_, ai_subdevice_, ai_ch);
+  const lsampl_t ao_max = comedi_get_maxdata(device_, ao_subdevice_, ao_ch);
+  if (mode == "none") {
+    ai_[a] = ComediChannelConverter(ai_r, ai_max);
+    ao_[a] = ComediChannelConverter(ao_r, ao_max);
+    return true;
+  }
+  // Only the directions used: codes -> volts on the inputs, volts -> codes on the outputs. A soft-calibration
+  // file has no from-physical polynomial for an M-series input (found by the fake NI-6221: asking for all
+  // four refused every real softcal file).
+  comedi_polynomial_t ai_to{}, ao_from{};
+  auto converter = [&](unsigned subdevice, unsigned channel, unsigned range, comedi_conversion_direction direction,
+                       comedi_polynomial_t* out) {
+    return mode == "softcal" ? comedi_get_softcal_converter(subdevice, channel, range, direction, calibration, out)
+                             : comedi_get_hardcal_converter(device_, subdevice, channel, range, direction, out);
+  };
+  const char* failed = nullptr;
+  unsigned failed_subdevice = 0, failed_channel = 0, failed_range = 0;
+  if (converter(ai_subdevice_, ai_ch, ai_range_, COMEDI_TO_PHYSICAL, &ai_to) < 0) {
+    failed = "to-physical converter for analog-input", failed_subdevice = ai_subdevice_;
+    failed_channel = ai_ch, failed_range = ai_range_;
+  } else if (converter(ao_subdevice_, ao_ch, ao_range_, COMEDI_FROM_PHYSICAL, &ao_from) < 0) {
+    failed = "from-physical converter for analog-output", failed_subdevice = ao_subdevice_;
+    failed_channel = ao_ch, failed_range = ao_range_;
+  }
+  if (failed != nullptr) {
+    *what = "no " + mode + " " + failed + " subdevice " + std::to_string(failed_subdevice) + " channel " +
+            std::to_string(failed_channel) + " range " + std::to_string(failed_range) +
+            (mode == "softcal" ? " in " + path : std::string(" (") + comediError() + ")") +
+            "; set ~comedi/calibration to 'none' to use the nominal range";
+    return false;
+  }
+  ai_[a] = ComediChannelConverter::input(ai_r, ai_max, ai_to);
+  ao_[a] = ComediChannelConverter::output(ao_r, ao_max, ao_from);
+  return true;
+}
+
+std::string ComediDevice::describeSetup(const std::string& calibration_source) const {
+  std::ostringstream summary;
   summary << "AI subdevice " << ai_subdevice_ << " channels " << config_.ai_channels[0] << "," << config_.ai_channels[1]
           << " range " << ai_range_ << " [" << ai_[0].range().min << ", " << ai_[0].range().max << "] V; AO subdevice "
           << ao_subdevice_ << " channels " << config_.ao_channels[0] << "," << config_.ao_channels[1] << " range "
           << ao_range_ << " [" << ao_[0].range().min << ", " << ao_[0].range().max << "] V; " << calibration_source;
-  summary_ = summary.str();
-  if (publish_heartbeat_) {
-    std::string why;
-    if (!heartbeat_.map(heartbeatFile(), &why)) return fail(why + "; the comedi guard watches it");
-    heartbeat_.markRunning();
+  return summary.str();
+}
+
+bool ComediDevice::startHeartbeat(std::string* what) {
+  if (!publish_heartbeat_) return true;
+  std::string why;
+  if (!heartbeat_.map(heartbeatFile(), &why)) {
+    *what = why + "; the comedi guard watches it";
+    return false;
   }
-  takeIoErrorDetail();  // nothing from an earlier open is this device's account
+  heartbeat_.markRunning();
   return true;
 }
 

@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "xystage_driver/ros_params.h"
+#include "xystage_driver/ros/ros_params.h"
 #include "xystage_params/yaml_params.h"
 
 using namespace xystage_driver;

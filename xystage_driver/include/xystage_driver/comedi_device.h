@@ -98,6 +98,21 @@ class ComediDevice final : public Device {
   std::string heartbeatFile() const { return publish_heartbeat_ ? defaultHeartbeatFile(config_.device_file) : ""; }
 
  private:
+  // The steps of open(); each returns false with *what saying why.
+  bool openFile(std::string* what);
+  bool findSubdevice(int wanted, int type, const char* name, unsigned* out, std::string* what);
+  bool findSubdevices(std::string* what);
+  bool checkChannels(std::string* what);
+  bool pickRange(unsigned subdevice, unsigned channel, int wanted, double low, double high, const char* name,
+                 unsigned* out, std::string* what);
+  bool pickRanges(std::string* what);
+  /// Calibration (none | softcal | hardcal, auto chosen by the subdevice's flags) and the converters of both axes.
+  bool loadConverters(std::string* source, std::string* what);
+  bool loadAxisConverters(int axis, const std::string& mode, comedi_calibration_t* calibration,
+                          const std::string& path, std::string* what);
+  std::string describeSetup(const std::string& calibration_source) const;
+  bool startHeartbeat(std::string* what);
+
   ComediConfig config_;
   comedi_t* device_ = nullptr;
   unsigned ai_subdevice_ = 0, ao_subdevice_ = 0;
@@ -111,7 +126,7 @@ class ComediDevice final : public Device {
   HeartbeatMapping heartbeat_;
   /// The first failure of one kind of call since the detail was last taken, recorded by the loop thread. It
   /// stays until taken, even when the next call succeeds: every failure latches DEVICE_ERROR, and a one-sample
-  /// failure erased by the next good call left a DEVICE_ERROR that named nothing (issue 16).
+  /// failure erased by the next good call left a DEVICE_ERROR that named nothing.
   struct IoErrorRecord {
     std::atomic<int> channel_plus_one{0};  ///< 0 = none
     std::atomic<int> error{0};             ///< comedi_errno() of that failure

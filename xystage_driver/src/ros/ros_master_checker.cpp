@@ -1,4 +1,4 @@
-#include "xystage_driver/ros_master_checker.h"
+#include "xystage_driver/ros/ros_master_checker.h"
 
 #include <atomic>
 #include <chrono>

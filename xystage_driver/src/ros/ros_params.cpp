@@ -1,4 +1,4 @@
-#include "xystage_driver/ros_params.h"
+#include "xystage_driver/ros/ros_params.h"
 
 #include <vector>
 

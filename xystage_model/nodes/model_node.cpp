@@ -18,7 +18,7 @@
 
 #include "xystage_model/config.h"
 #include "xystage_model/design.h"
-#include "xystage_model/ros_conversions.h"
+#include "xystage_model/ros/ros_conversions.h"
 #include "xystage_model/stage_model.h"
 #include "xystage_params/ros/ros_param_tree.h"
 

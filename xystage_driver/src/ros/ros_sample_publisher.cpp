@@ -1,4 +1,4 @@
-#include "xystage_driver/ros_sample_publisher.h"
+#include "xystage_driver/ros/ros_sample_publisher.h"
 
 #include <rosgraph_msgs/Clock.h>
 #include <sensor_msgs/JointState.h>

@@ -1,4 +1,4 @@
-#include "xystage_model/ros_conversions.h"
+#include "xystage_model/ros/ros_conversions.h"
 
 #include <string>
 

@@ -11,7 +11,7 @@
 #include <ros/ros.h>
 
 #include "xystage_driver/comedi_guard.h"
-#include "xystage_driver/ros_params.h"
+#include "xystage_driver/ros/ros_params.h"
 #include "xystage_params/ros/ros_param_tree.h"
 
 namespace {
