@@ -75,9 +75,10 @@ if(XYSTAGE_HAVE_COMEDI)
 endif()
 
 # ros/: the driver's parameter mapping (ros_params.cpp), also used by the controller for nominal_plant/ and stage/.
+# It maps a ParamTree (xystage_params, no roscpp); the nodelet and the guard fetch the tree from the master.
 add_library(xystage_driver_params src/ros/ros_params.cpp)
 target_include_directories(xystage_driver_params SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
-target_link_libraries(xystage_driver_params xystage_driver_core ${catkin_LIBRARIES})
+target_link_libraries(xystage_driver_params xystage_driver_core xystage_params)
 add_dependencies(xystage_driver_params ${catkin_EXPORTED_TARGETS})
 
 # ros/: the nodelet and its parts (publisher and /clock, commands, loss handlers, recorder following,
