@@ -12,8 +12,7 @@ package it may include. It fails on:
   2. a ROS header (ros/, nodelet/, actionlib/, *_msgs/, <pkg>/<Name>Config.h, ...) outside a ros layer, a
      program layer, a node entry point (*_node.cpp, *_main.cpp) or a test folder;
   3. a library source (listed in an add_library of the package's CMakeLists.txt) outside a library layer, or one
-     library's sources spread over two layers; a C++ file of src/ or include/ (or any layer folder) that lies
-     in no layer;
+     library's sources spread over two layers; a C++ file outside the tests that lies in no layer;
   4. `int main(` in a library layer (ros, testing, library) other than a node entry point.
 Files under a test/ or tests/ folder are exempt. Each violation prints as `file:line: what (rule N)`; the
 exit status is 1 when there is any. Usage:
@@ -121,7 +120,7 @@ def parse_table(doc_text):
             elif target not in below:
                 table.errors.append((layer.line, f"layer {layer.package}/{layer.name} may include "
                                                  f"'{name}', which is not below it"))
-            elif not kind_may_include(layer.kind, target.kind, same_package=True):
+            elif not kind_may_include(layer.kind, target.kind):
                 table.errors.append((layer.line, f"layer {layer.package}/{layer.name} ({layer.kind}) may not "
                                                  f"include {target.kind} layer '{name}'"))
             else:
@@ -129,7 +128,7 @@ def parse_table(doc_text):
     return table
 
 
-def kind_may_include(source, target, same_package):
+def kind_may_include(source, target):
     if target == "program":
         return False
     if source == "program":
@@ -282,19 +281,13 @@ class Checker:
                 continue
             layer = self.layer_of(package, relative)
             if layer is None:
-                if relative.startswith(("src/", "include/")) or self.in_layer_tree(package, relative):
-                    self.report(3, path, 1, f"{package}: {relative} lies in no layer of {self.doc.name}'s table")
+                self.report(3, path, 1, f"{package}: {relative} lies in no layer of {self.doc.name}'s table")
                 continue
             placed.add(relative)
             self.check_file(package, layer, path, relative)
         cmake = directory / "CMakeLists.txt"
         if cmake.exists():
             self.check_libraries(package, cmake)
-
-    def in_layer_tree(self, package, relative):
-        """Whether the file sits under a folder some layer of its package names (an unlisted subfolder)."""
-        return any(relative.startswith(folder) for layer in self.table.layers[package] for folder in layer.folders
-                   if folder not in ("", "./"))
 
     def check_file(self, package, layer, path, relative):
         entry_point = bool(ENTRY_POINT.fullmatch(path.name))
@@ -334,7 +327,7 @@ class Checker:
                 self.report(1, path, number, f"{where} includes {header} of {what}: {direction}")
         elif self.table.rank(target_package) > self.table.rank(package):
             self.report(1, path, number, f"{where} includes {header} of {what}: up the package order")
-        elif not kind_may_include(layer.kind, target_layer.kind, same_package=False):
+        elif not kind_may_include(layer.kind, target_layer.kind):
             self.report(1, path, number, f"{where} includes {header} of a lower package's {target_layer.kind} "
                                          f"layer {what}")
 
