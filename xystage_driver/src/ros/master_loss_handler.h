@@ -9,7 +9,7 @@
 #include <memory>
 #include <string>
 
-#include <diagnostic_updater/diagnostic_status_wrapper.h>
+#include <diagnostic_updater/DiagnosticStatusWrapper.h>
 
 #include "xystage_driver/master_watch.h"
 #include "xystage_driver/ros/ros_master_checker.h"
