@@ -53,6 +53,7 @@ set(CORE_SOURCES
   src/loop_config.cpp
   src/loop_core.cpp
   src/master_watch.cpp
+  src/network_exposure.cpp
   src/pacer.cpp
   src/safety_filter.cpp
   src/sample_drain.cpp
@@ -143,6 +144,9 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_controller_watch xystage_driver_core GTest::gtest_main)
   catkin_add_gtest(test_master_watch test/test_master_watch.cpp)
   target_link_libraries(test_master_watch xystage_driver_core GTest::gtest_main)
+  # Who can reach the process's ports (/proc, getifaddrs, the nf_tables query; the query's case needs root).
+  catkin_add_gtest(test_network_exposure test/test_network_exposure.cpp)
+  target_link_libraries(test_network_exposure xystage_driver_core GTest::gtest_main)
   catkin_add_gmock(test_loop_call_order test/test_loop_call_order.cpp)
   target_link_libraries(test_loop_call_order xystage_driver_core GTest::gmock_main)
   # The parameter layer against the shipped config/ (xystage_bringup's, in the source tree) and malformed

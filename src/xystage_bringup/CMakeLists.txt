@@ -32,6 +32,7 @@ install(DIRECTORY launch config urdf rviz web DESTINATION ${CATKIN_PACKAGE_SHARE
 install(PROGRAMS scripts/namespace_guard DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/scripts)
 catkin_install_python(PROGRAMS
   scripts/stage_client
+  scripts/stage_firewall
   scripts/stage_report
   scripts/experiment_suite
   scripts/stage_identify
@@ -65,5 +66,10 @@ if(CATKIN_ENABLE_TESTING)
   # master and ends the test when it dies. The script writes JUnit XML like a rostest.
   catkin_run_tests_target("reliability" "master_loss" "reliability-master_loss.xml"
     COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/reliability/reliability_master.py --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/reliability-master_loss.xml"
+    DEPENDENCIES tests)
+  # Two machines on one link (network namespaces, veth, TEST-NET-1), with and without stage_firewall: a plain
+  # script too (it runs its own stack in the stage namespace). Needs root, ip and nft; skips without them.
+  catkin_run_tests_target("security" "firewall_two_hosts" "security-firewall_two_hosts.xml"
+    COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/security/firewall_two_hosts.py --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/security-firewall_two_hosts.xml"
     DEPENDENCIES tests)
 endif()

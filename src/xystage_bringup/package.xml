@@ -17,6 +17,7 @@
   <depend>trajectory_msgs</depend>
   <depend>xystage_msgs</depend>
   <exec_depend>actionlib_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>dynamic_reconfigure</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nodelet</exec_depend>

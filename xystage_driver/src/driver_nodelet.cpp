@@ -24,7 +24,9 @@
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
+#include <ros/connection_manager.h>
 #include <ros/ros.h>
+#include <ros/xmlrpc_manager.h>
 #include <std_msgs/UInt64.h>
 
 #include <xystage_msgs/InjectFault.h>
@@ -36,6 +38,7 @@
 #include "xystage_driver/loop_host.h"
 #include "xystage_driver/loop_timing.h"
 #include "xystage_driver/master_watch.h"
+#include "xystage_driver/network_exposure.h"
 #include "xystage_driver/ros_master_checker.h"
 #include "xystage_driver/ros_params.h"
 #include "xystage_driver/ros_sample_publisher.h"
@@ -289,6 +292,10 @@ class DriverNodelet : public nodelet::Nodelet {
     updater_ = std::make_unique<diagnostic_updater::Updater>(getNodeHandle(), getPrivateNodeHandle(), getName());
     updater_->setHardwareID(hardware_id);
     updater_->add("sample loop", this, &DriverNodelet::diagnose);
+    exposure_ = std::make_unique<NetworkExposureCheck>(ros::this_node::getName(),
+                                                       ros::XMLRPCManager::instance()->getServerPort(),
+                                                       ros::ConnectionManager::instance()->getTCPPort());
+    if (const NetworkExposure found = exposure_->check(); found.exposed) NODELET_WARN("%s", found.line.c_str());
     last_diag_wall_ = ros::WallTime::now();
     diag_timer_ = getNodeHandle().createWallTimer(ros::WallDuration(diagnostic_period_),
                                                   [this](const ros::WallTimerEvent&) { updateDiagnostics(); });
@@ -297,6 +304,7 @@ class DriverNodelet : public nodelet::Nodelet {
   void updateDiagnostics() { updater_->force_update(); }
 
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
+    if (exposure_) status.add("network exposure", exposure_->check().line);  // re-read: stage_firewall may have run
     if (!loop_ || !startup_error_.empty()) {
       status.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "not started: " + startup_error_);
       return;
@@ -512,6 +520,7 @@ class DriverNodelet : public nodelet::Nodelet {
   std::shared_ptr<SampleLoop> loop_;  // owned here; the registry and the controller hold weak_ptrs
   std::unique_ptr<RosSamplePublisher> publisher_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;
+  std::unique_ptr<NetworkExposureCheck> exposure_;
   ros::Subscriber command_sub_;
   std::shared_ptr<RecordingGate> recording_gate_;  // lockstep: the recorder's progress, read by the pacer
   ros::Subscriber recorder_sub_;

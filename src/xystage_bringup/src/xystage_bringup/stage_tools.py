@@ -11,6 +11,7 @@ import yaml
 from actionlib_msgs.msg import GoalID, GoalStatus, GoalStatusArray
 from xystage_msgs.msg import ControllerMode, FaultFlags, StageState
 
+from xystage_bringup import exposure
 from xystage_bringup.action_client import (EXIT_OK, EXIT_REFUSED, EXIT_UNREACHABLE, STATE_NAMES, TERMINAL,
                                            wait_wall)
 
@@ -86,6 +87,7 @@ def status(ns: str, timeout: float) -> int:
     print("faults: " + (", ".join(faults) + "  (clear the cause, then: stage_client reset-fault)" if faults else "none"))
     print(f"active goal: {state.active_goal or 'none'}")
     print(f"missed deadlines {state.missed_deadlines}, lost samples {state.lost_samples}")
+    print(exposure.driver_line(ns, max(timeout, 3.0)))  # the driver's diagnostics: who can reach the stack
     return EXIT_OK
 
 
