@@ -14,8 +14,10 @@ ROS_IP on the veth; the lab side has two hosts on one veth, an allowed workstati
      stranger fails to reach the master, the manager's XML-RPC (getPid, shutdown) and the TCPROS port, but
      reaches the kept ssh port; the goal completes, the manager is alive with the same pid, and the
      diagnostics and `stage_firewall status` say the door is closed;
-  3. `stage_firewall remove` leaves the ruleset as before apply, and the stranger reaches the master again;
-  4. every namespace (with its veth and rules) is gone, and this machine's own ruleset is unchanged.
+  3. one machine: `stage_firewall apply` with no host allowed: the workstation is out too, `stage_client
+     status` on the stage computer itself still answers;
+  4. `stage_firewall remove` leaves the ruleset as before apply, and the stranger reaches the master again;
+  5. every namespace (with its veth and rules) is gone, and this machine's own ruleset is unchanged.
 Needs root, ip and nft (Debian: iproute2, nftables). Registered with ctest by xystage_bringup's CMakeLists
 (catkin_run_tests_target); by hand, after a build:
 
@@ -223,6 +225,10 @@ class TwoHosts:
         return ["ip", "netns", "exec", self.lab] + cmd
 
 
+def say(text):
+    print(text, file=sys.stderr, flush=True)
+
+
 def _zombie(pid):
     try:
         with open(f"/proc/{pid}/stat") as f:
@@ -306,10 +312,15 @@ class FirewallTwoHosts(unittest.TestCase):
         return run(cls.hosts.in_stage(cmd), check=check, env=ros_env(STAGE_ADDRESS, cls.home))
 
     def firewall(self, *args, check=True):
-        return self.stage_run(["rosrun", "xystage_bringup", "stage_firewall"] + list(args), check=check)
+        done = self.stage_run(["rosrun", "xystage_bringup", "stage_firewall"] + list(args), check=check)
+        say(f"stage_firewall {' '.join(args)}:\n  " + done.stdout.strip().replace("\n", "\n  "))
+        return done
 
     def stranger(self, **targets):
-        return self.lab_python(dict(source=STRANGER_ADDRESS, **targets))
+        found = self.lab_python(dict(source=STRANGER_ADDRESS, **targets))
+        for name, (verdict, detail) in sorted(found.items()):
+            say(f"stranger {STRANGER_ADDRESS}, {name}: {verdict} ({str(detail)[:120]})")
+        return found
 
     def manager_pid(self):
         verdict, reply = self.lab_python({"source": ALLOWED_ADDRESS,
@@ -320,6 +331,7 @@ class FirewallTwoHosts(unittest.TestCase):
         out = self.client(["status", "--timeout", "5"]).stdout
         lines = [line for line in out.splitlines() if line.startswith("network: ")]
         self.assertEqual(len(lines), 1, out)
+        say("stage_client status (workstation): " + lines[0])
         return lines[0]
 
     def test_1_without_the_firewall_every_door_is_open(self):
@@ -362,6 +374,7 @@ class FirewallTwoHosts(unittest.TestCase):
                                                     f"s.bind(('0.0.0.0', {SSH_PORT})); s.listen(5); time.sleep(120)"]))
         try:
             before = run(self.hosts.in_stage(["nft", "list", "ruleset"])).stdout
+            type(self).before_apply = before
             self.firewall("apply", "--allow", ALLOWED_ADDRESS)
             first = run(self.hosts.in_stage(["nft", "list", "table", "inet", "xystage"])).stdout
             self.firewall("apply", "--allow", ALLOWED_ADDRESS)
@@ -402,15 +415,26 @@ class FirewallTwoHosts(unittest.TestCase):
         finally:
             ssh.kill()
             ssh.wait()
-        type(self).before_apply = before
 
-    def test_3_remove_restores_the_previous_rules(self):
+    def test_3_one_machine_no_host_allowed(self):
+        self.firewall("apply")
+        # the workstation is out as well now; the stage computer itself still reaches its stack (loopback)
+        found = self.lab_python({"source": ALLOWED_ADDRESS})["master getPid"]
+        say(f"workstation {ALLOWED_ADDRESS}, master getPid: {found}")
+        self.assertEqual(found[0], "failed", found)
+        local = self.stage_run(["rosrun", "xystage_bringup", "stage_client", "status", "--timeout", "5"], check=False)
+        self.assertEqual(local.returncode, 0, local.stdout + local.stderr)
+        self.assertIn("xystage firewall table in force", local.stdout)
+        self.assertIn("this machine only (the xystage firewall table allows no other host)",
+                      self.firewall("status").stdout)
+
+    def test_4_remove_restores_the_previous_rules(self):
         self.assertIn("removed table inet xystage", self.firewall("remove").stdout)
         self.assertEqual(run(self.hosts.in_stage(["nft", "list", "ruleset"])).stdout, self.before_apply)
         self.assertIn("nothing to remove", self.firewall("remove").stdout)
         self.assertEqual(self.stranger()["master getPid"][0], "reached")
 
-    def test_4_nothing_is_left_behind(self):
+    def test_5_nothing_is_left_behind(self):
         type(self).cleanup()
         self.assertEqual(self.hosts.names_left(), [], "network namespaces left")
         self.assertEqual(run(["nft", "list", "ruleset"]).stdout, self.host_ruleset, "this machine's rules changed")

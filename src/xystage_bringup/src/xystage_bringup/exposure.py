@@ -154,7 +154,8 @@ def status_lines(sockets, interfaces, rules, processes):
     lines.append("listening sockets of the ROS stack (master at %s):" % processes.master_uri)
     if processes.error:
         lines.append("  " + processes.error)
-    for label, sock in sorted(stack, key=lambda p: (p[0], p[1].port)):
+    # by node, its XML-RPC first ("TCPROS of /n" < "XML-RPC of /n" otherwise)
+    for label, sock in sorted(stack, key=lambda p: (p[0].partition(" of ")[2], not p[0].startswith("XML"), p[1].port)):
         owner = ", ".join(f"{n} pid {p}" for n, p in sock.processes)
         lines.append(f"  {label} ({owner}) on {sock.bound_text}: {who_can_reach(sock, interfaces, rules)}")
     if not stack:

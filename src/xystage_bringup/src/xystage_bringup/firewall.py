@@ -34,8 +34,8 @@ def nft_path():
 
 def require_root(action):
     if os.geteuid() != 0:
-        raise FirewallError(f"{action} changes the kernel's firewall and needs root: "
-                            f"sudo -E $(which stage_firewall) {action} ...")
+        raise FirewallError(f"{action} changes the kernel's firewall and needs root: run it from a root shell "
+                            f"with the workspace sourced (sudo -i; source <workspace>/devel/setup.bash)")
 
 
 def _nft(args, script=None):
@@ -149,7 +149,7 @@ def _set_elements(entry):
 def rules_in_force():
     """Rules of table inet xystage, or None when it is absent. Raises FirewallError when it cannot be read."""
     if os.geteuid() != 0:
-        raise FirewallError("reading the firewall's rules needs root (sudo -E $(which stage_firewall) status)")
+        raise FirewallError("reading the firewall's rules needs root (run status from a root shell)")
     tables = json.loads(_nft(["-j", "list", "tables"]))["nftables"]
     if not any(t.get("table", {}).get("family") == FAMILY and t["table"].get("name") == TABLE for t in tables):
         return None
