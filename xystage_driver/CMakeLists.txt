@@ -125,7 +125,7 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_plant_effects xystage_driver_core GTest::gtest_main)
   catkin_add_gtest(test_simulated_stage test/test_simulated_stage.cpp)
   target_link_libraries(test_simulated_stage xystage_driver_core GTest::gtest_main)
-  # The README's table of the hysteresis model's gain against amplitude (issue 12 item 6).
+  # The README's table of the hysteresis model's gain against amplitude.
   catkin_add_gtest(test_hysteresis_gain test/test_hysteresis_gain.cpp)
   target_link_libraries(test_hysteresis_gain xystage_driver_core GTest::gtest_main)
   catkin_add_gtest(test_sample_loop test/test_sample_loop.cpp)

@@ -252,6 +252,9 @@ class FirewallTwoHosts(unittest.TestCase):
         cls.host_ruleset = run(["nft", "list", "ruleset"]).stdout   # this machine's: must be the same at the end
         cls.hosts = TwoHosts()
         cls.launch = None
+        # ctest's timeout or a Ctrl-C elsewhere: the namespaces go with the test (a SIGKILL leaves them to the
+        # next run's remove_stale)
+        signal.signal(signal.SIGTERM, lambda *_: (cls.cleanup(), os._exit(1)))
         try:
             cls.hosts.create()
             cls.log_path = os.path.join(cls.home, "roslaunch.log")

@@ -1,4 +1,4 @@
-// NetworkExposureCheck's readers (/proc, getifaddrs, nf_tables netlink) and its decision (network_exposure.h).
+// NetworkExposureCheck's readers (sock_diag and nf_tables netlink, /proc/self/fd, getifaddrs) and its decision (network_exposure.h).
 #include "xystage_driver/network_exposure.h"
 
 #include <arpa/inet.h>
@@ -7,7 +7,9 @@
 #include <linux/netfilter.h>
 #include <linux/netfilter/nf_tables.h>
 #include <linux/netfilter/nfnetlink.h>
+#include <linux/inet_diag.h>
 #include <linux/netlink.h>
+#include <linux/sock_diag.h>
 #include <net/if.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -20,50 +22,14 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
-#include <exception>
-#include <fstream>
-#include <sstream>
 
 namespace xystage_driver {
 
 namespace {
 
-constexpr const char* kTcpListen = "0A";  // TCP_LISTEN in /proc/net/tcp's st column
+constexpr int kTcpListen = 10;  // TCP_LISTEN (include/net/tcp_states.h)
 constexpr const char* kFirewallTable = "xystage";
 constexpr const char* kFirewallChain = "input";
-
-std::string readFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-// /proc/net/tcp prints each 32-bit word of the address as the host-order value of its network-order bytes.
-bool parseAddress(const std::string& hex, bool ipv6, ListeningSocket* socket) {
-  const std::size_t words = ipv6 ? 4 : 1;
-  if (hex.size() != 8 * words) return false;
-  std::array<std::uint32_t, 4> raw{};
-  for (std::size_t i = 0; i < words; ++i) raw[i] = static_cast<std::uint32_t>(std::stoul(hex.substr(8 * i, 8), nullptr, 16));
-  char text[INET6_ADDRSTRLEN] = {};
-  if (ipv6) {
-    in6_addr a{};
-    std::memcpy(&a, raw.data(), sizeof a);
-    inet_ntop(AF_INET6, &a, text, sizeof text);
-    socket->loopback = IN6_IS_ADDR_LOOPBACK(&a) ||
-                       (IN6_IS_ADDR_V4MAPPED(&a) && a.s6_addr[12] == 127);
-    socket->unspecified = IN6_IS_ADDR_UNSPECIFIED(&a);
-  } else {
-    in_addr a{};
-    a.s_addr = raw[0];
-    inet_ntop(AF_INET, &a, text, sizeof text);
-    socket->loopback = (ntohl(a.s_addr) >> 24) == 127;
-    socket->unspecified = a.s_addr == 0;
-  }
-  socket->address = text;
-  socket->ipv6 = ipv6;
-  return true;
-}
 
 std::string endpoint(const ListeningSocket& s) {
   return (s.ipv6 ? "[" + s.address + "]" : s.address) + ":" + std::to_string(s.port);
@@ -94,7 +60,7 @@ void appendAttribute(std::vector<char>* message, std::uint16_t type, const std::
 
 class NetlinkSocket {
  public:
-  NetlinkSocket() : fd_(socket(AF_NETLINK, SOCK_RAW | SOCK_CLOEXEC, NETLINK_NETFILTER)) {}
+  explicit NetlinkSocket(int protocol) : fd_(socket(AF_NETLINK, SOCK_RAW | SOCK_CLOEXEC, protocol)) {}
   ~NetlinkSocket() {
     if (fd_ >= 0) close(fd_);
   }
@@ -108,30 +74,77 @@ class NetlinkSocket {
 
 }  // namespace
 
-std::vector<ListeningSocket> parseProcNetTcp(const std::string& text, bool ipv6) {
-  std::vector<ListeningSocket> sockets;
-  std::istringstream lines(text);
-  std::string line;
-  std::getline(lines, line);  // the header
-  while (std::getline(lines, line)) {
-    std::istringstream fields(line);
-    std::string slot, local, remote, state, queues, timer, retransmits, uid, timeout;
-    unsigned long inode = 0;
-    if (!(fields >> slot >> local >> remote >> state >> queues >> timer >> retransmits >> uid >> timeout >> inode)) continue;
-    if (state != kTcpListen) continue;
-    const std::size_t colon = local.find(':');
-    if (colon == std::string::npos) continue;
-    ListeningSocket s;
-    try {
-      if (!parseAddress(local.substr(0, colon), ipv6, &s)) continue;
-      s.port = static_cast<int>(std::stoul(local.substr(colon + 1), nullptr, 16));
-    } catch (const std::exception&) {
-      continue;  // a line the kernel would not write
-    }
-    s.inode = inode;
-    sockets.push_back(s);
+ListeningSocket boundSocket(bool ipv6, const void* address, int port, unsigned long inode) {
+  ListeningSocket s;
+  char text[INET6_ADDRSTRLEN] = {};
+  if (ipv6) {
+    in6_addr a{};
+    std::memcpy(&a, address, sizeof a);
+    inet_ntop(AF_INET6, &a, text, sizeof text);
+    s.loopback = IN6_IS_ADDR_LOOPBACK(&a) || (IN6_IS_ADDR_V4MAPPED(&a) && a.s6_addr[12] == 127);
+    s.unspecified = IN6_IS_ADDR_UNSPECIFIED(&a);
+  } else {
+    in_addr a{};
+    std::memcpy(&a, address, sizeof a);
+    inet_ntop(AF_INET, &a, text, sizeof text);
+    s.loopback = (ntohl(a.s_addr) >> 24) == 127;
+    s.unspecified = a.s_addr == 0;
   }
-  return sockets;
+  s.address = text;
+  s.port = port;
+  s.inode = inode;
+  s.ipv6 = ipv6;
+  return s;
+}
+
+std::vector<ListeningSocket> listeningTcpSockets(std::string* why) {
+  std::vector<ListeningSocket> found;
+  NetlinkSocket netlink(NETLINK_SOCK_DIAG);
+  if (netlink.fd() < 0) {
+    *why = std::string("no sock_diag netlink socket: ") + std::strerror(errno);
+    return found;
+  }
+  const timeval timeout{1, 0};
+  setsockopt(netlink.fd(), SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  for (const int family : {AF_INET, AF_INET6}) {
+    struct {
+      nlmsghdr header;
+      inet_diag_req_v2 request;
+    } message{};
+    message.header.nlmsg_len = sizeof message;
+    message.header.nlmsg_type = SOCK_DIAG_BY_FAMILY;
+    message.header.nlmsg_flags = NLM_F_REQUEST | NLM_F_DUMP;
+    message.header.nlmsg_seq = static_cast<std::uint32_t>(family);
+    message.request.sdiag_family = static_cast<std::uint8_t>(family);
+    message.request.sdiag_protocol = IPPROTO_TCP;
+    message.request.idiag_states = 1u << kTcpListen;  // the kernel walks only the listening sockets
+    sockaddr_nl kernel{};
+    kernel.nl_family = AF_NETLINK;
+    if (sendto(netlink.fd(), &message, sizeof message, 0, reinterpret_cast<sockaddr*>(&kernel), sizeof kernel) < 0) {
+      *why = std::string("sock_diag query not sent: ") + std::strerror(errno);
+      return found;
+    }
+    std::vector<char> buffer(32768);
+    for (bool done = false; !done;) {
+      const ssize_t n = recv(netlink.fd(), buffer.data(), buffer.size(), 0);
+      if (n <= 0) {
+        *why = std::string("no answer from sock_diag: ") + std::strerror(errno);
+        return found;
+      }
+      int left = static_cast<int>(n);
+      for (auto* h = reinterpret_cast<nlmsghdr*>(buffer.data()); NLMSG_OK(h, left); h = NLMSG_NEXT(h, left)) {
+        if (h->nlmsg_type == NLMSG_DONE || h->nlmsg_type == NLMSG_ERROR) {
+          done = true;
+          break;
+        }
+        if (h->nlmsg_type != SOCK_DIAG_BY_FAMILY) continue;
+        const auto* diag = reinterpret_cast<const inet_diag_msg*>(NLMSG_DATA(h));
+        found.push_back(boundSocket(diag->idiag_family == AF_INET6, diag->id.idiag_src, ntohs(diag->id.idiag_sport),
+                                    diag->idiag_inode));
+      }
+    }
+  }
+  return found;
 }
 
 std::set<unsigned long> socketInodesOfThisProcess() {
@@ -149,13 +162,11 @@ std::set<unsigned long> socketInodesOfThisProcess() {
   return inodes;
 }
 
-std::vector<ListeningSocket> listeningSocketsOfThisProcess() {
+std::vector<ListeningSocket> listeningSocketsOfThisProcess(std::string* why) {
   const std::set<unsigned long> mine = socketInodesOfThisProcess();
   std::vector<ListeningSocket> found;
-  for (const bool ipv6 : {false, true}) {
-    for (const ListeningSocket& s : parseProcNetTcp(readFile(ipv6 ? "/proc/net/tcp6" : "/proc/net/tcp"), ipv6)) {
-      if (mine.count(s.inode) != 0) found.push_back(s);
-    }
+  for (const ListeningSocket& s : listeningTcpSockets(why)) {
+    if (mine.count(s.inode) != 0) found.push_back(s);
   }
   return found;
 }
@@ -188,7 +199,7 @@ std::vector<InterfaceAddress> nonLoopbackAddresses() {
 
 FirewallState xystageFirewallTable() {
   FirewallState state;
-  NetlinkSocket netlink;
+  NetlinkSocket netlink(NETLINK_NETFILTER);
   if (netlink.fd() < 0) {
     state.why_unknown = std::string("no nf_tables netlink socket: ") + std::strerror(errno);
     return state;
@@ -316,6 +327,14 @@ NetworkExposure describeExposure(const std::string& process, int xmlrpc_port, in
       break;
   }
   return result;
+}
+
+NetworkExposure NetworkExposureCheck::check() const {
+  std::string why;
+  const std::vector<ListeningSocket> sockets = listeningSocketsOfThisProcess(&why);
+  if (!why.empty()) return {true, process_ + ": its listening sockets are unknown (" + why + "); see docs/security.md"};
+  return describeExposure(process_, xmlrpc_port_, tcpros_port_, sockets, nonLoopbackAddresses(),
+                          xystageFirewallTable());
 }
 
 }  // namespace xystage_driver

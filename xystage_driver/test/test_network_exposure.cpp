@@ -1,4 +1,4 @@
-// NetworkExposureCheck: the /proc/net/tcp parser on known lines, this process's own listening sockets, the
+// NetworkExposureCheck: bound addresses classified, this process's own listening sockets (sock_diag), the
 // decision and its line, and (as root, in a private network namespace) the nf_tables query against a table
 // made and deleted with nft.
 #include "xystage_driver/network_exposure.h"
@@ -12,26 +12,12 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <string>
 
 #include <gtest/gtest.h>
 
 namespace xystage_driver {
 namespace {
-
-// Lines as the kernel writes them: 0.0.0.0:11311 and 127.0.0.1:8090 listening, one established connection.
-const char* kProcNetTcp =
-    "  sl  local_address rem_address   st tx_queue rx_queue tr tm->when retrnsmt   uid  timeout inode\n"
-    "   0: 00000000:2C2F 00000000:0000 0A 00000000:00000000 00:00000000 00000000     0        0 4242 1 0 100 0\n"
-    "   1: 0100007F:1F9A 00000000:0000 0A 00000000:00000000 00:00000000 00000000  1000        0 4343 1 0 100 0\n"
-    "   2: 0100007F:2C2F 0100007F:A1B2 01 00000000:00000000 00:00000000 00000000  1000        0 4444 1 0 20 4\n";
-// [::]:22 and [::1]:631 listening.
-const char* kProcNetTcp6 =
-    "  sl  local_address                         remote_address                        st tx_queue rx_queue tr "
-    "tm->when retrnsmt   uid  timeout inode\n"
-    "   0: 00000000000000000000000000000000:0016 00000000000000000000000000000000:0000 0A 00000000:00000000 "
-    "00:00000000 00000000     0        0 5151 1 0 100 0\n"
-    "   1: 00000000000000000000000001000000:0277 00000000000000000000000000000000:0000 0A 00000000:00000000 "
-    "00:00000000 00000000     0        0 5252 1 0 100 0\n";
 
 ListeningSocket bound(const std::string& address, int port, bool unspecified, bool loopback = false) {
   ListeningSocket s;
@@ -45,48 +31,58 @@ ListeningSocket bound(const std::string& address, int port, bool unspecified, bo
 const std::vector<InterfaceAddress> kEth0{{"eth0", "10.1.2.3", 24, false}, {"eth0", "fe80::1", 64, true}};
 const FirewallState kAbsent{FirewallTable::kAbsent, ""};
 
-TEST(ProcNetTcp, listeningLinesAreParsedWithAddressPortAndInode) {
-  const std::vector<ListeningSocket> v4 = parseProcNetTcp(kProcNetTcp, false);
-  ASSERT_EQ(v4.size(), 2u);  // the established line is not a listener
-  EXPECT_EQ(v4[0].address, "0.0.0.0");
-  EXPECT_EQ(v4[0].port, 11311);
-  EXPECT_EQ(v4[0].inode, 4242u);
-  EXPECT_TRUE(v4[0].unspecified);
-  EXPECT_EQ(v4[1].address, "127.0.0.1");
-  EXPECT_EQ(v4[1].port, 8090);
-  EXPECT_TRUE(v4[1].loopback);
-
-  const std::vector<ListeningSocket> v6 = parseProcNetTcp(kProcNetTcp6, true);
-  ASSERT_EQ(v6.size(), 2u);
-  EXPECT_EQ(v6[0].address, "::");
-  EXPECT_EQ(v6[0].port, 22);
-  EXPECT_TRUE(v6[0].unspecified);
-  EXPECT_EQ(v6[1].address, "::1");
-  EXPECT_EQ(v6[1].port, 631);
-  EXPECT_TRUE(v6[1].loopback);
-}
-
-TEST(ProcNetTcp, malformedLinesAreSkipped) {
-  EXPECT_TRUE(parseProcNetTcp("header\n   0: zz:yy 0:0 0A\n   1: 0100007F:XYZ 0:0 0A 0 0 0 0 0 1\n", false).empty());
+TEST(BoundSocket, addressesAreClassifiedAsLoopbackUnspecifiedOrOther) {
+  const unsigned char any4[4] = {0, 0, 0, 0}, local4[4] = {127, 0, 0, 1}, lab4[4] = {192, 0, 2, 1};
+  unsigned char any6[16] = {}, local6[16] = {}, mapped6[16] = {};
+  local6[15] = 1;
+  mapped6[10] = mapped6[11] = 0xff;
+  mapped6[12] = 127;
+  mapped6[15] = 1;
+  const ListeningSocket a = boundSocket(false, any4, 11311, 42);
+  EXPECT_EQ(a.address, "0.0.0.0");
+  EXPECT_EQ(a.port, 11311);
+  EXPECT_EQ(a.inode, 42u);
+  EXPECT_TRUE(a.unspecified);
+  EXPECT_FALSE(a.loopback);
+  EXPECT_TRUE(boundSocket(false, local4, 1, 0).loopback);
+  const ListeningSocket lab = boundSocket(false, lab4, 1, 0);
+  EXPECT_EQ(lab.address, "192.0.2.1");
+  EXPECT_FALSE(lab.loopback || lab.unspecified);
+  EXPECT_EQ(boundSocket(true, any6, 22, 0).address, "::");
+  EXPECT_TRUE(boundSocket(true, any6, 22, 0).unspecified);
+  EXPECT_TRUE(boundSocket(true, local6, 631, 0).loopback);
+  EXPECT_TRUE(boundSocket(true, mapped6, 631, 0).loopback);
 }
 
 class ListeningSocketHere {
  public:
-  explicit ListeningSocketHere(const char* address) : fd_(socket(AF_INET, SOCK_STREAM, 0)) {
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    inet_pton(AF_INET, address, &a.sin_addr);
-    bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  explicit ListeningSocketHere(const char* address) {
+    if (std::string(address).find(':') != std::string::npos) {
+      fd_ = socket(AF_INET6, SOCK_STREAM, 0);
+      sockaddr_in6 a{};
+      a.sin6_family = AF_INET6;
+      inet_pton(AF_INET6, address, &a.sin6_addr);
+      bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a);
+      socklen_t length = sizeof a;
+      getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &length);
+      port_ = ntohs(a.sin6_port);
+    } else {
+      fd_ = socket(AF_INET, SOCK_STREAM, 0);
+      sockaddr_in a{};
+      a.sin_family = AF_INET;
+      inet_pton(AF_INET, address, &a.sin_addr);
+      bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a);
+      socklen_t length = sizeof a;
+      getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &length);
+      port_ = ntohs(a.sin_port);
+    }
     listen(fd_, 1);
-    socklen_t length = sizeof a;
-    getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &length);
-    port_ = ntohs(a.sin_port);
   }
   ~ListeningSocketHere() { close(fd_); }
   int port() const { return port_; }
 
  private:
-  int fd_;
+  int fd_ = -1;
   int port_ = 0;
 };
 
@@ -96,11 +92,15 @@ TEST(ListeningSockets, thisProcessesOwnListenersAreFoundAndClosedOnesAreNot) {
     ListeningSocketHere gone("0.0.0.0");
     closed_port = gone.port();
   }
-  // Given a listener on every address and one on loopback
+  // Given listeners on every address and on loopback, IPv4 and IPv6
   ListeningSocketHere everywhere("0.0.0.0");
   ListeningSocketHere local("127.0.0.1");
+  ListeningSocketHere everywhere6("::");
+  ListeningSocketHere local6("::1");
   // When this process's sockets are listed
-  const std::vector<ListeningSocket> found = listeningSocketsOfThisProcess();
+  std::string why;
+  const std::vector<ListeningSocket> found = listeningSocketsOfThisProcess(&why);
+  EXPECT_EQ(why, "");
   auto find = [&](int port) {
     return std::find_if(found.begin(), found.end(), [&](const ListeningSocket& s) { return s.port == port; });
   };
@@ -109,6 +109,10 @@ TEST(ListeningSockets, thisProcessesOwnListenersAreFoundAndClosedOnesAreNot) {
   EXPECT_TRUE(find(everywhere.port())->unspecified);
   ASSERT_NE(find(local.port()), found.end());
   EXPECT_TRUE(find(local.port())->loopback);
+  ASSERT_NE(find(everywhere6.port()), found.end());
+  EXPECT_TRUE(find(everywhere6.port())->ipv6 && find(everywhere6.port())->unspecified);
+  ASSERT_NE(find(local6.port()), found.end());
+  EXPECT_TRUE(find(local6.port())->ipv6 && find(local6.port())->loopback);
   EXPECT_EQ(find(closed_port), found.end());
 }
 

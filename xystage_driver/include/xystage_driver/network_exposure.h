@@ -1,12 +1,13 @@
 // NetworkExposureCheck: can a host on the network reach this process's ports? It lists the process's
-// listening TCP sockets (/proc/net/tcp and tcp6, matched to /proc/self/fd by socket inode), the addresses of
+// listening TCP sockets (a sock_diag netlink dump of the listening sockets, as `ss -lt` makes, matched to
+// /proc/self/fd by socket inode; /proc/net/tcp would walk every connection's hash bucket), the addresses of
 // the up, non-loopback interfaces (getifaddrs), and whether the chain `inet xystage input` that
 // stage_firewall installs is present in this network namespace (one nf_tables netlink query, no subprocess).
 // The result is one line for a log WARN and the driver's diagnostics, e.g.
 //   "XML-RPC of /xystage/manager on 0.0.0.0:41234, no xystage firewall table: any host on eth0
 //    (10.1.2.3/24) can stop the stage; see docs/security.md".
 // ROS-free: the caller names the process and its XML-RPC and TCPROS ports. Not real-time safe (reads /proc,
-// allocates): run it at start-up and from the diagnostics timer, never from the loop.
+// allocates; about 0.3 ms): run it at start-up and from the diagnostics timer, never from the loop.
 #ifndef XYSTAGE_DRIVER_NETWORK_EXPOSURE_H
 #define XYSTAGE_DRIVER_NETWORK_EXPOSURE_H
 
@@ -47,14 +48,17 @@ struct NetworkExposure {
   std::string line;      ///< the account, one line
 };
 
-/// The listening sockets in the text of /proc/net/tcp (ipv6 = false) or /proc/net/tcp6 (ipv6 = true).
-std::vector<ListeningSocket> parseProcNetTcp(const std::string& text, bool ipv6);
+/// A socket bound to `address` (4 bytes of an in_addr, or 16 of an in6_addr when ipv6), network byte order.
+ListeningSocket boundSocket(bool ipv6, const void* address, int port, unsigned long inode);
+
+/// Every listening TCP socket of this network namespace (IPv4 and IPv6); `why` says what failed, if anything.
+std::vector<ListeningSocket> listeningTcpSockets(std::string* why);
 
 /// The socket inodes open in /proc/self/fd.
 std::set<unsigned long> socketInodesOfThisProcess();
 
-/// The listening TCP sockets of this process.
-std::vector<ListeningSocket> listeningSocketsOfThisProcess();
+/// The listening TCP sockets of this process; `why` says what failed, if anything.
+std::vector<ListeningSocket> listeningSocketsOfThisProcess(std::string* why);
 
 /// The addresses of this network namespace's up, non-loopback interfaces.
 std::vector<InterfaceAddress> nonLoopbackAddresses();
@@ -75,10 +79,7 @@ class NetworkExposureCheck {
       : process_(std::move(process)), xmlrpc_port_(xmlrpc_port), tcpros_port_(tcpros_port) {}
 
   // not real-time safe
-  NetworkExposure check() const {
-    return describeExposure(process_, xmlrpc_port_, tcpros_port_, listeningSocketsOfThisProcess(),
-                            nonLoopbackAddresses(), xystageFirewallTable());
-  }
+  NetworkExposure check() const;
 
  private:
   std::string process_;

@@ -277,7 +277,7 @@ def controller_yaml(ns: str, config) -> dict:
     for key in ("trajectory", "feedback_period", "loop_timeout", "learning"):
         if key in private:
             doc[key] = private[key]
-    if "feedforward" in private:   # feedforward/hysteresis_file (issue 14)
+    if "feedforward" in private:   # feedforward/hysteresis_file
         doc["feedforward"] = private["feedforward"]
     return doc
 
