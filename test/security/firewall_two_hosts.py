@@ -15,7 +15,8 @@ ROS_IP on the veth; the lab side has two hosts on one veth, an allowed workstati
      reaches the kept ssh port; the goal completes, the manager is alive with the same pid, and the
      diagnostics and `stage_firewall status` say the door is closed;
   3. one machine: `stage_firewall apply` with no host allowed: the workstation is out too, `stage_client
-     status` on the stage computer itself still answers;
+     status` on the stage computer itself still answers, and a driver started now logs no WARN (its
+     start-up line says the table is in force);
   4. `stage_firewall remove` leaves the ruleset as before apply, and the stranger reaches the master again;
   5. every namespace (with its veth and rules) is gone, and this machine's own ruleset is unchanged.
 Needs root, ip and nft (Debian: iproute2, nftables). Registered with ctest by xystage_bringup's CMakeLists
@@ -47,6 +48,8 @@ NS_PATTERN = re.compile(r"^xyfw(\d+)(stage|lab)$")
 PROBE_TIMEOUT = 2.0      # s for one connection attempt of the stranger (a dropped SYN is never answered)
 STACK_TIMEOUT = 90.0     # s for the stack to come up on a loaded 2-core machine
 SSH_PORT = 22            # the kept port the stranger must still reach
+SECOND_MASTER_PORT = 11312  # a driver started after apply, under a master of its own
+LINE_BUFFERED = ["stdbuf", "-oL"]  # the nodes inherit it: their log lines reach the pipe as they are written
 
 
 def run(cmd, timeout=30.0, check=True, **kw):
@@ -260,7 +263,7 @@ class FirewallTwoHosts(unittest.TestCase):
             cls.log_path = os.path.join(cls.home, "roslaunch.log")
             cls.log = open(cls.log_path, "w")
             cls.launch = subprocess.Popen(
-                cls.hosts.in_stage(["roslaunch", "xystage_bringup", "stage.launch", "pacing:=lockstep"]),
+                cls.hosts.in_stage(LINE_BUFFERED + ["roslaunch", "xystage_bringup", "stage.launch", "pacing:=lockstep"]),
                 stdout=cls.log, stderr=subprocess.STDOUT, env=ros_env(STAGE_ADDRESS, cls.home),
                 start_new_session=True)
             deadline = time.monotonic() + STACK_TIMEOUT
@@ -291,10 +294,11 @@ class FirewallTwoHosts(unittest.TestCase):
                 os.killpg(cls.launch.pid, signal.SIGKILL)
                 cls.launch.wait()
         cls.hosts.destroy()
+        if getattr(cls, "log", None) is not None:
+            cls.log.close()
 
     @classmethod
     def roslaunch_log(cls):
-        cls.log.flush()
         with open(cls.log_path) as f:
             return f.read()
 
@@ -430,6 +434,30 @@ class FirewallTwoHosts(unittest.TestCase):
         self.assertIn("xystage firewall table in force", local.stdout)
         self.assertIn("this machine only (the xystage firewall table allows no other host)",
                       self.firewall("status").stdout)
+        # a driver started now (its own master, so the running stack is not touched) does not warn
+        second = subprocess.Popen(self.hosts.in_stage(LINE_BUFFERED + ["roslaunch", "-p", str(SECOND_MASTER_PORT),
+                                                                       "xystage_bringup", "driver.launch", "ns:=second"]),
+                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True,
+                                  env=dict(ros_env(STAGE_ADDRESS, self.home),
+                                           ROS_MASTER_URI=f"http://{STAGE_ADDRESS}:{SECOND_MASTER_PORT}"))
+        lines = []
+        reader = threading.Thread(target=lambda: lines.extend(second.stdout), daemon=True)
+        reader.start()
+        deadline = time.monotonic() + STACK_TIMEOUT
+        try:
+            while not any("xystage firewall table in force" in line for line in lines):
+                self.assertLess(time.monotonic(), deadline, "no start-up line from the second driver:\n" +
+                                "".join(lines)[-3000:])
+                self.assertIsNone(second.poll(), "".join(lines)[-3000:])
+                time.sleep(0.1)
+        finally:
+            os.killpg(second.pid, signal.SIGINT)
+            second.wait(20.0)
+        start_up = [line for line in lines if "XML-RPC of /second/manager" in line]
+        say("second driver at start-up: " + "".join(start_up).strip())
+        self.assertRegex(start_up[0], r"INFO.*XML-RPC of /second/manager on 0\.0\.0\.0:\d+.*xystage firewall table "
+                                      r"in force")
+        self.assertFalse(any("can stop the stage" in line for line in lines), "".join(start_up))
 
     def test_4_remove_restores_the_previous_rules(self):
         self.assertIn("removed table inet xystage", self.firewall("remove").stdout)

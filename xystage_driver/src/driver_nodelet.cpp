@@ -295,7 +295,12 @@ class DriverNodelet : public nodelet::Nodelet {
     exposure_ = std::make_unique<NetworkExposureCheck>(ros::this_node::getName(),
                                                        ros::XMLRPCManager::instance()->getServerPort(),
                                                        ros::ConnectionManager::instance()->getTCPPort());
-    if (const NetworkExposure found = exposure_->check(); found.exposed) NODELET_WARN("%s", found.line.c_str());
+    const NetworkExposure found = exposure_->check();
+    if (found.exposed) {
+      NODELET_WARN("%s", found.line.c_str());  // another host can reach this process: docs/security.md
+    } else {
+      NODELET_INFO("%s", found.line.c_str());
+    }
     last_diag_wall_ = ros::WallTime::now();
     diag_timer_ = getNodeHandle().createWallTimer(ros::WallDuration(diagnostic_period_),
                                                   [this](const ros::WallTimerEvent&) { updateDiagnostics(); });
