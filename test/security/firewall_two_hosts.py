@@ -263,7 +263,8 @@ class FirewallTwoHosts(unittest.TestCase):
             cls.log_path = os.path.join(cls.home, "roslaunch.log")
             cls.log = open(cls.log_path, "w")
             cls.launch = subprocess.Popen(
-                cls.hosts.in_stage(LINE_BUFFERED + ["roslaunch", "xystage_bringup", "stage.launch", "pacing:=lockstep"]),
+                cls.hosts.in_stage(LINE_BUFFERED + ["roslaunch", "xystage_bringup", "stage.launch",
+                                                    "pacing:=lockstep"]),
                 stdout=cls.log, stderr=subprocess.STDOUT, env=ros_env(STAGE_ADDRESS, cls.home),
                 start_new_session=True)
             deadline = time.monotonic() + STACK_TIMEOUT
@@ -435,8 +436,9 @@ class FirewallTwoHosts(unittest.TestCase):
         self.assertIn("this machine only (the xystage firewall table allows no other host)",
                       self.firewall("status").stdout)
         # a driver started now (its own master, so the running stack is not touched) does not warn
-        second = subprocess.Popen(self.hosts.in_stage(LINE_BUFFERED + ["roslaunch", "-p", str(SECOND_MASTER_PORT),
-                                                                       "xystage_bringup", "driver.launch", "ns:=second"]),
+        second_launch = LINE_BUFFERED + ["roslaunch", "-p", str(SECOND_MASTER_PORT), "xystage_bringup",
+                                         "driver.launch", "ns:=second"]
+        second = subprocess.Popen(self.hosts.in_stage(second_launch),
                                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True,
                                   env=dict(ros_env(STAGE_ADDRESS, self.home),
                                            ROS_MASTER_URI=f"http://{STAGE_ADDRESS}:{SECOND_MASTER_PORT}"))

@@ -1,4 +1,5 @@
-// NetworkExposureCheck's readers (sock_diag and nf_tables netlink, /proc/self/fd, getifaddrs) and its decision (network_exposure.h).
+// NetworkExposureCheck: its readers (sock_diag and nf_tables netlink, /proc/self/fd, getifaddrs) and its
+// decision (network_exposure.h).
 #include "xystage_driver/network_exposure.h"
 
 #include <arpa/inet.h>
@@ -183,7 +184,8 @@ std::vector<InterfaceAddress> nonLoopbackAddresses() {
     int prefix = 0;
     if (family == AF_INET) {
       inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(i->ifa_addr)->sin_addr, text, sizeof text);
-      if (i->ifa_netmask) prefix = __builtin_popcount(reinterpret_cast<const sockaddr_in*>(i->ifa_netmask)->sin_addr.s_addr);
+      if (i->ifa_netmask)
+        prefix = __builtin_popcount(reinterpret_cast<const sockaddr_in*>(i->ifa_netmask)->sin_addr.s_addr);
     } else {
       inet_ntop(AF_INET6, &reinterpret_cast<const sockaddr_in6*>(i->ifa_addr)->sin6_addr, text, sizeof text);
       if (i->ifa_netmask) {
@@ -222,7 +224,8 @@ FirewallState xystageFirewallTable() {
   std::memcpy(message.data() + NLMSG_HDRLEN, &family, sizeof family);
   sockaddr_nl kernel{};
   kernel.nl_family = AF_NETLINK;
-  if (sendto(netlink.fd(), message.data(), message.size(), 0, reinterpret_cast<sockaddr*>(&kernel), sizeof kernel) < 0) {
+  if (sendto(netlink.fd(), message.data(), message.size(), 0, reinterpret_cast<sockaddr*>(&kernel), sizeof kernel) <
+      0) {
     state.why_unknown = std::string("nf_tables query not sent: ") + std::strerror(errno);
     return state;
   }
@@ -311,8 +314,9 @@ NetworkExposure describeExposure(const std::string& process, int xmlrpc_port, in
   const std::string sockets_text = join(open);
   switch (firewall.table) {
     case FirewallTable::kPresent:
-      result.line = sockets_text + ", xystage firewall table in force: only loopback, the hosts it allows and its "
-                                   "kept ports reach this machine (stage_firewall status lists them)";
+      result.line = sockets_text +
+                    ", xystage firewall table in force: only loopback, the hosts it allows and its "
+                    "kept ports reach this machine (stage_firewall status lists them)";
       break;
     case FirewallTable::kAbsent:
       result.exposed = true;
@@ -322,8 +326,9 @@ NetworkExposure describeExposure(const std::string& process, int xmlrpc_port, in
     case FirewallTable::kUnknown:
       result.exposed = true;
       result.line = sockets_text + ", xystage firewall table unknown (" + firewall.why_unknown + "): any host on " +
-                    join(where) + " may be able to stop the stage; check with `sudo stage_firewall status`, see "
-                                  "docs/security.md";
+                    join(where) +
+                    " may be able to stop the stage; check with `sudo stage_firewall status`, see "
+                    "docs/security.md";
       break;
   }
   return result;

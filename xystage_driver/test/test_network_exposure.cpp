@@ -117,9 +117,9 @@ TEST(ListeningSockets, thisProcessesOwnListenersAreFoundAndClosedOnesAreNot) {
 }
 
 TEST(Describe, xmlrpcOnEveryAddressWithoutTableIsExposedNamingTheInterface) {
-  const NetworkExposure e = describeExposure(
-      "/xystage/manager", 41234, 41235, {bound("127.0.0.1", 41235, false, true), bound("0.0.0.0", 41234, true)},
-      kEth0, kAbsent);
+  const NetworkExposure e =
+      describeExposure("/xystage/manager", 41234, 41235,
+                       {bound("127.0.0.1", 41235, false, true), bound("0.0.0.0", 41234, true)}, kEth0, kAbsent);
   EXPECT_TRUE(e.exposed);
   EXPECT_EQ(e.line,
             "XML-RPC of /xystage/manager on 0.0.0.0:41234, no xystage firewall table: any host on eth0 "
@@ -127,25 +127,24 @@ TEST(Describe, xmlrpcOnEveryAddressWithoutTableIsExposedNamingTheInterface) {
 }
 
 TEST(Describe, tcprosOnEveryAddressIsNamedAfterXmlrpc) {
-  const NetworkExposure e = describeExposure("/xystage/manager", 41234, 41235,
-                                             {bound("0.0.0.0", 41235, true), bound("0.0.0.0", 41234, true)}, kEth0,
-                                             kAbsent);
+  const NetworkExposure e = describeExposure(
+      "/xystage/manager", 41234, 41235, {bound("0.0.0.0", 41235, true), bound("0.0.0.0", 41234, true)}, kEth0, kAbsent);
   EXPECT_TRUE(e.exposed);
   EXPECT_EQ(e.line.rfind("XML-RPC of /xystage/manager on 0.0.0.0:41234, TCPROS on 0.0.0.0:41235, no xystage", 0), 0u)
       << e.line;
 }
 
 TEST(Describe, theFirewallTableClosesTheDoor) {
-  const NetworkExposure e = describeExposure("/xystage/manager", 41234, 41235, {bound("0.0.0.0", 41234, true)},
-                                             kEth0, {FirewallTable::kPresent, ""});
+  const NetworkExposure e = describeExposure("/xystage/manager", 41234, 41235, {bound("0.0.0.0", 41234, true)}, kEth0,
+                                             {FirewallTable::kPresent, ""});
   EXPECT_FALSE(e.exposed);
   EXPECT_NE(e.line.find("xystage firewall table in force"), std::string::npos) << e.line;
   EXPECT_EQ(e.line.find("can stop the stage"), std::string::npos) << e.line;
 }
 
 TEST(Describe, loopbackOnlyOrNoInterfaceIsNotExposed) {
-  const NetworkExposure local = describeExposure("/n", 1000, 1001, {bound("127.0.0.1", 1000, false, true)}, kEth0,
-                                                 kAbsent);
+  const NetworkExposure local =
+      describeExposure("/n", 1000, 1001, {bound("127.0.0.1", 1000, false, true)}, kEth0, kAbsent);
   EXPECT_FALSE(local.exposed);
   EXPECT_EQ(local.line, "/n: XML-RPC on 127.0.0.1:1000: bound to loopback, no other host reaches them");
   const NetworkExposure alone = describeExposure("/n", 1000, 1001, {bound("0.0.0.0", 1000, true)}, {}, kAbsent);
@@ -169,8 +168,15 @@ TEST(Describe, anUnreadableFirewallIsReportedAsPossiblyOpenWithTheReason) {
 }
 
 // Exit codes of the child below: which step went wrong.
-enum ChildResult { kOk = 0, kNoNamespace = 10, kNotAbsentFirst, kNftAddFailed, kNotPresent, kNotAbsentAfter,
-                   kNotUnknownUnprivileged };
+enum ChildResult {
+  kOk = 0,
+  kNoNamespace = 10,
+  kNotAbsentFirst,
+  kNftAddFailed,
+  kNotPresent,
+  kNotAbsentAfter,
+  kNotUnknownUnprivileged
+};
 
 TEST(FirewallTableQuery, followsTheTableInThisNetworkNamespace) {
   if (geteuid() != 0 || std::system("nft --version > /dev/null 2>&1") != 0) {
