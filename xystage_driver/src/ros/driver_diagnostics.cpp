@@ -3,18 +3,47 @@
 #include <ctime>
 #include <utility>
 
+#include <ros/connection_manager.h>
 #include <ros/console.h>
+#include <ros/this_node.h>
+#include <ros/xmlrpc_manager.h>
+#include <std_msgs/String.h>
 
 namespace xystage_driver {
 
 DriverDiagnostics::DriverDiagnostics(ros::NodeHandle& nh, ros::NodeHandle& pnh, const std::string& who,
                                      const std::string& hardware_id, double period, DiagnosedParts parts)
-    : who_(who), parts_(std::move(parts)) {
+    : who_(who),
+      parts_(std::move(parts)),
+      exposure_(ros::this_node::getName(), ros::XMLRPCManager::instance()->getServerPort(),
+                ros::ConnectionManager::instance()->getTCPPort()) {
   updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, who_);
   updater_->setHardwareID(hardware_id);
   updater_->add("sample loop", this, &DriverDiagnostics::diagnose);
+  exposure_pub_ = pnh.advertise<std_msgs::String>("network_exposure", 1, /*latch=*/true);
+  const NetworkExposure found = exposure_.check();
+  exposure_line_ = found.line;
+  std_msgs::String line;
+  line.data = found.line;
+  exposure_pub_.publish(line);
+  if (found.exposed) {
+    ROS_WARN("%s", found.line.c_str());  // another host can reach this process: docs/security.md
+  } else {
+    ROS_INFO("%s", found.line.c_str());
+  }
   last_wall_ = ros::WallTime::now();
   timer_ = nh.createWallTimer(ros::WallDuration(period), [this](const ros::WallTimerEvent&) { updater_->force_update(); });
+}
+
+const std::string& DriverDiagnostics::updateExposure() {
+  const std::string line = exposure_.check().line;
+  if (line != exposure_line_) {
+    exposure_line_ = line;
+    std_msgs::String message;
+    message.data = line;
+    exposure_pub_.publish(message);
+  }
+  return exposure_line_;
 }
 
 void DriverDiagnostics::notStarted(const std::string& why) {
@@ -23,6 +52,7 @@ void DriverDiagnostics::notStarted(const std::string& why) {
 }
 
 void DriverDiagnostics::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
+  status.add("network exposure", updateExposure());  // re-read: stage_firewall may have run since
   std::string startup_error;
   {
     const std::lock_guard<std::mutex> lock(error_mutex_);

@@ -1,5 +1,6 @@
 // The driver's /diagnostics: one "sample loop" status every publish/diagnostic_period s (wall clock), with the
-// loop's rate, statistics, safety counters and timing, the exposure, and what the loss handlers report. It
+// loop's rate, statistics, safety counters and timing, the exposure, the network exposure of this process's
+// ports (one WARN at start-up when another host can reach them), and what the loss handlers report. It
 // also logs each entry into the safe state once, naming the device's account of a DEVICE_ERROR.
 #pragma once
 
@@ -10,6 +11,7 @@
 
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <ros/node_handle.h>
+#include <ros/publisher.h>
 #include <ros/wall_timer.h>
 
 #include "controller_loss_handler.h"
@@ -17,6 +19,7 @@
 #include "master_loss_handler.h"
 #include "xystage_driver/device.h"
 #include "xystage_driver/loop_config.h"
+#include "xystage_driver/network_exposure.h"
 #include "xystage_driver/sample_loop.h"
 
 namespace xystage_driver {
@@ -49,10 +52,17 @@ class DriverDiagnostics {
                  std::uint64_t new_lost, std::uint64_t new_misses) const;
   void addTiming(diagnostic_updater::DiagnosticStatusWrapper& status) const;
   void logSafeStateEntry(const LoopStatistics& stats, const SafetyCounters& safety);
+  /// Re-checks the exposure, publishes the line when it changed; returns it.
+  const std::string& updateExposure();
 
   std::string who_;
   DiagnosedParts parts_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;
+  NetworkExposureCheck exposure_;  ///< who can reach this process's ports: logged at start, re-read per status
+  /// ~network_exposure (std_msgs/String, latched): the exposure line whenever it changes, so that a client
+  /// (stage_client status) reads it on connecting instead of waiting for the next /diagnostics
+  ros::Publisher exposure_pub_;
+  std::string exposure_line_;
   ros::WallTimer timer_;
   mutable std::mutex error_mutex_;
   std::string startup_error_;  ///< guarded by error_mutex_
