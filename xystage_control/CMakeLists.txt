@@ -21,53 +21,92 @@ find_package(NLopt REQUIRED CONFIG PATHS /usr/lib/x86_64-linux-gnu/cmake/nlopt_c
 
 generate_dynamic_reconfigure_options(cfg/Gains.cfg)
 
+# The installed libraries, top layer first (the folders of src/ and include/xystage_control/, README "Layers").
+set(XYSTAGE_CONTROL_LIBRARIES
+  xystage_controller_nodelet
+  xystage_control_identification
+  xystage_control_learning
+  xystage_control_supervision
+  xystage_control_law
+  xystage_control_trajectory
+  xystage_control_hysteresis
+  xystage_control_core
+)
+
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES xystage_control_core xystage_controller_nodelet xystage_identification
+  LIBRARIES ${XYSTAGE_CONTROL_LIBRARIES}
   CATKIN_DEPENDS actionlib dynamic_reconfigure nodelet pluginlib roscpp xystage_driver xystage_msgs xystage_params
   DEPENDS EIGEN3
 )
 
 include_directories(include ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
 
-# ROS-free core: PID, notch, loop design, feedforward, trajectories, metrics, the control law, the gain table,
-# goal supervision, the IDENTIFY builder, the weak handle on the driver's loop (LoopLink, with the active-goal timeline),
-# the Prandtl-Ishlinskii model and its inverse (the builder's hysteresis compensation; its fit is in the library below)
-# and iterative learning control (learning/, issue 14: its LearnedStore files are YAML, hence yaml-cpp here).
+# Of the driver the libraries below ros/ link only its ROS-free core (xystage_driver_LIBRARIES would bring roscpp and
+# xystage_driver_params): the target in one catkin_make workspace, else the core's exported library file.
+if(TARGET xystage_driver_core)
+  set(XYSTAGE_DRIVER_CORE xystage_driver_core)
+else()
+  set(XYSTAGE_DRIVER_CORE ${xystage_driver_LIBRARIES})
+  list(FILTER XYSTAGE_DRIVER_CORE INCLUDE REGEX "xystage_driver_core")
+endif()
+
+# ---- Library layers, bottom to top: each links only the layers below it. ----
+
+# control/: PID, notch filter, loop and gain design, gain table, feedforward, path inversion.
 add_library(xystage_control_core
-  src/active_goal_timeline.cpp
-  src/feedforward.cpp
-  src/gain_design.cpp
-  src/gain_table.cpp
-  src/goal_supervisor.cpp
-  src/hysteresis_compensation.cpp
-  src/identification/excitation.cpp
-  src/identification/prandtl_ishlinskii.cpp
-  src/identification_trajectory.cpp
+  src/control/feedforward.cpp
+  src/control/gain_design.cpp
+  src/control/gain_table.cpp
+  src/control/loop_design.cpp
+  src/control/notch_filter.cpp
+  src/control/path_inversion.cpp
+  src/control/pid.cpp
+)
+target_link_libraries(xystage_control_core ${XYSTAGE_DRIVER_CORE})
+
+# hysteresis/: the Prandtl-Ishlinskii model and its inverse (run time; the fit is in identification/).
+add_library(xystage_control_hysteresis src/hysteresis/prandtl_ishlinskii.cpp)
+
+# trajectory/: request, settings and prepared move; the builder and its shapes (the IDENTIFY shape with the
+# excitation signals it plays); hysteresis compensation of a move.
+add_library(xystage_control_trajectory
+  src/trajectory/excitation.cpp
+  src/trajectory/hysteresis_compensation.cpp
+  src/trajectory/identification_trajectory.cpp
+  src/trajectory/path_trajectory.cpp
+  src/trajectory/raster_trajectory.cpp
+  src/trajectory/trajectory.cpp
+)
+target_link_libraries(xystage_control_trajectory xystage_control_hysteresis xystage_control_core)
+
+# law/: the control law the driver's 20 kHz loop calls, and its real-time hand-off.
+add_library(xystage_control_law src/law/trajectory_control_law.cpp)
+target_link_libraries(xystage_control_law xystage_control_trajectory xystage_control_core ${XYSTAGE_DRIVER_CORE})
+
+# supervision/: move monitor, metrics, goal supervisor, the weak handle on the driver's loop, active-goal timeline.
+add_library(xystage_control_supervision
+  src/supervision/active_goal_timeline.cpp
+  src/supervision/goal_supervisor.cpp
+  src/supervision/loop_link.cpp
+  src/supervision/metrics.cpp
+  src/supervision/move_monitor.cpp
+)
+target_link_libraries(xystage_control_supervision xystage_control_trajectory ${XYSTAGE_DRIVER_CORE})
+
+# learning/: iterative learning control (filter, run, store of YAML files) and the learning goal's pass loop.
+add_library(xystage_control_learning
   src/learning/learned_store.cpp
   src/learning/learning_filter.cpp
+  src/learning/learning_goal.cpp
   src/learning/learning_run.cpp
-  src/loop_design.cpp
-  src/loop_link.cpp
-  src/metrics.cpp
-  src/move_monitor.cpp
-  src/notch_filter.cpp
-  src/path_inversion.cpp
-  src/path_trajectory.cpp
-  src/raster_trajectory.cpp
-  src/pid.cpp
-  src/trajectory.cpp
-  src/trajectory_control_law.cpp
 )
-# Only the driver's ROS-free core: nothing from ros/ in the control math.
-target_link_libraries(xystage_control_core ${xystage_driver_LIBRARIES} yaml-cpp)
-add_dependencies(xystage_control_core ${catkin_EXPORTED_TARGETS})
+target_link_libraries(xystage_control_learning xystage_control_supervision xystage_control_trajectory
+  xystage_control_core yaml-cpp)
 
-# Plant identification (issue 12), ROS-free: frequency-response estimation, the Sanathanan-Koerner fit,
-# plant/controller YAML output. The excitation signals (src/identification/excitation.cpp) are in the core above:
-# TrajectoryBuilder builds the IDENTIFY goal from them, and the core cannot link this library (it links the core).
-add_library(xystage_identification
-  src/identification/command_line.cpp
+# identification/: frequency-response estimation, the Sanathanan-Koerner fit, the hysteresis fit, plant/controller
+# YAML output, run files, tuning.
+add_library(xystage_control_identification
   src/identification/estimation.cpp
   src/identification/fit.cpp
   src/identification/hysteresis_fit.cpp
@@ -75,73 +114,69 @@ add_library(xystage_identification
   src/identification/run_files.cpp
   src/identification/tuning.cpp
 )
-target_link_libraries(xystage_identification xystage_control_core yaml-cpp NLopt::nlopt_cxx)
-add_dependencies(xystage_identification ${catkin_EXPORTED_TARGETS})
+target_link_libraries(xystage_control_identification xystage_control_trajectory xystage_control_hysteresis
+  xystage_control_core yaml-cpp NLopt::nlopt_cxx)
 
-# Harness (not installed): an open-loop identification run on the ROS-free simulator, for ident_bench and the gtests.
-add_library(xystage_identification_testing STATIC src/identification/simulated_run.cpp)
-target_link_libraries(xystage_identification_testing xystage_identification)
-
-# The ROS wrapper: controller nodelet (wiring), its parameters and dynamic_reconfigure mapping, message conversion.
-add_library(xystage_controller_nodelet src/controller_nodelet.cpp src/controller_config.cpp src/trajectory_messages.cpp
-  src/learning_goal.cpp)
-# xystage_identification: readHysteresisFile (feedforward/hysteresis_file).
-target_link_libraries(xystage_controller_nodelet xystage_control_core xystage_identification ${catkin_LIBRARIES})
+# ros/ (top): the controller nodelet, its parameters and dynamic_reconfigure mapping, message conversion, the action
+# servers. Its headers are private (src/ros/).
+add_library(xystage_controller_nodelet
+  src/ros/controller_config.cpp
+  src/ros/controller_nodelet.cpp
+  src/ros/trajectory_messages.cpp
+)
+target_link_libraries(xystage_controller_nodelet xystage_control_learning xystage_control_identification
+  xystage_control_supervision xystage_control_law ${catkin_LIBRARIES})
 add_dependencies(xystage_controller_nodelet ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
 
-install(TARGETS xystage_control_core xystage_controller_nodelet xystage_identification
+install(TARGETS ${XYSTAGE_CONTROL_LIBRARIES}
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-# The harnesses' headers (simulated_session.h, paper_experiments.h, identification/simulated_run.h) stay in the source tree: their libraries are
-# not installed either.
-install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION}
-  PATTERN "simulated_session.h" EXCLUDE
-  PATTERN "paper_experiments.h" EXCLUDE
-  PATTERN "simulated_run.h" EXCLUDE)
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
-# Harness (not installed): SimulatedSession, the closed loop on the simulator stepped on the caller's thread, for
-# control_bench and the integration tests.
-add_library(xystage_control_testing STATIC src/simulated_session.cpp)
-target_link_libraries(xystage_control_testing xystage_control_core)
-
-# The paper's experiments as config/experiments.yaml defines them (the table experiment_suite reads too), for
-# control_bench and the integration tests; static and not exported, so that the core needs no YAML. The table's
-# path is fixed at build time: it lives in the source tree (xystage_bringup's config/).
-add_library(xystage_paper_experiments STATIC src/paper_experiments.cpp)
-target_link_libraries(xystage_paper_experiments xystage_control_core yaml-cpp)
-target_compile_definitions(xystage_paper_experiments PRIVATE
+# ---- testing/: the harnesses, one static library, never installed (headers in testing/include, not include/). ----
+# SimulatedSession (the closed loop on the simulator stepped on the caller's thread), the paper's experiments as
+# config/experiments.yaml defines them (its path fixed at build time: xystage_bringup's config/, in the source tree)
+# and an open-loop identification run on the simulator.
+add_library(xystage_control_testing STATIC
+  src/testing/paper_experiments.cpp
+  src/testing/simulated_run.cpp
+  src/testing/simulated_session.cpp
+)
+target_include_directories(xystage_control_testing PUBLIC testing/include)
+target_link_libraries(xystage_control_testing xystage_control_identification xystage_control_learning
+  xystage_control_supervision xystage_control_law yaml-cpp)
+target_compile_definitions(xystage_control_testing PRIVATE
   XYSTAGE_EXPERIMENTS_FILE="${CMAKE_CURRENT_SOURCE_DIR}/../config/experiments.yaml")
 
-# Bench: the Table VI comparison and the step/staircase/circle/cross-coupling figures (not run by ctest).
-add_executable(control_bench src/control_bench.cpp)
-target_link_libraries(control_bench xystage_paper_experiments xystage_control_testing)
+# ---- tools/: the command-line programs (ROS-free) and their argument reader. ----
+add_library(xystage_control_command_line STATIC src/tools/command_line.cpp)
+target_include_directories(xystage_control_command_line PUBLIC src/tools)
+target_link_libraries(xystage_control_command_line xystage_control_identification)
+# Run files -> plant.yaml, frf.csv, fit_report.txt.
+add_executable(xystage_identify_fit src/tools/identify_fit_main.cpp)
+target_link_libraries(xystage_identify_fit xystage_control_command_line)
+add_executable(xystage_tune src/tools/tune_main.cpp)
+target_link_libraries(xystage_tune xystage_control_command_line)
+# Run files of an open-loop triangle -> hysteresis.yaml (Prandtl-Ishlinskii).
+add_executable(xystage_identify_hysteresis src/tools/identify_hysteresis_main.cpp)
+target_link_libraries(xystage_identify_hysteresis xystage_control_command_line)
 
-# Bench: PATH and RASTER (issue 13) on the simulator (not run by ctest).
-add_executable(path_bench src/path_bench.cpp)
-target_link_libraries(path_bench xystage_paper_experiments xystage_control_testing)
-
-# Bench: iterative learning control (issue 14) on the simulator (not run by ctest, not installed).
-add_executable(ilc_bench src/ilc_bench.cpp)
-target_link_libraries(ilc_bench xystage_paper_experiments xystage_control_testing)
-
-# Identification CLIs (ROS-free): run files -> plant.yaml, frf.csv, fit_report.txt.
-add_executable(xystage_identify_fit src/identification/identify_fit_main.cpp)
-target_link_libraries(xystage_identify_fit xystage_identification)
-add_executable(xystage_tune src/identification/tune_main.cpp)
-target_link_libraries(xystage_tune xystage_identification)
-# Run files of an open-loop triangle -> hysteresis.yaml (Prandtl-Ishlinskii, issue 14).
-add_executable(xystage_identify_hysteresis src/identification/identify_hysteresis_main.cpp)
-target_link_libraries(xystage_identify_hysteresis xystage_identification)
-
-# Bench: identification accuracy against the simulator's true plant, and the gain per amplitude (not run by ctest).
-add_executable(ident_bench src/identification/ident_bench.cpp)
-target_link_libraries(ident_bench xystage_identification_testing xystage_paper_experiments xystage_control_testing)
-
-# Bench: hysteresis compensation, open-loop loop width before/after and the tracking errors (not run by ctest).
-add_executable(hysteresis_bench src/identification/hysteresis_bench.cpp)
-target_link_libraries(hysteresis_bench xystage_identification_testing xystage_paper_experiments xystage_control_testing)
+# ---- bench/: the benches on the simulator (not run by ctest). ----
+# The Table VI comparison and the step/staircase/circle/cross-coupling figures.
+add_executable(control_bench src/bench/control_bench.cpp)
+# PATH and RASTER.
+add_executable(path_bench src/bench/path_bench.cpp)
+# Iterative learning control (not installed).
+add_executable(ilc_bench src/bench/ilc_bench.cpp)
+# Identification accuracy against the simulator's true plant, and the gain per amplitude.
+add_executable(ident_bench src/bench/ident_bench.cpp)
+# Hysteresis compensation: open-loop loop width before/after and the tracking errors.
+add_executable(hysteresis_bench src/bench/hysteresis_bench.cpp)
+foreach(bench control_bench path_bench ilc_bench ident_bench hysteresis_bench)
+  target_link_libraries(${bench} xystage_control_testing)
+endforeach()
 
 install(TARGETS control_bench path_bench ident_bench hysteresis_bench xystage_identify_fit xystage_tune
   xystage_identify_hysteresis RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -163,30 +198,28 @@ if(CATKIN_ENABLE_TESTING)
     test/test_path.cpp
     test/test_identification_trajectory.cpp
   )
-  target_link_libraries(test_control_core xystage_paper_experiments GTest::gtest_main)
+  target_link_libraries(test_control_core xystage_control_testing GTest::gtest_main)
   # Identification core: excitation, estimation, fit (fast: short signals).
   catkin_add_gtest(test_identification
     test/test_excitation.cpp
     test/test_identification_fit.cpp
     test/test_hysteresis.cpp
   )
-  target_link_libraries(test_identification xystage_identification_testing GTest::gtest_main)
+  target_link_libraries(test_identification xystage_control_testing xystage_control_command_line GTest::gtest_main)
   # The ROS side of the gain table: the generated GainsConfig names the same parameters (no ROS master needed).
   catkin_add_gtest(test_controller_config test/test_controller_config.cpp test/test_identification_files.cpp
-    src/controller_config.cpp)
-  target_include_directories(test_controller_config PRIVATE src)
-  target_link_libraries(test_controller_config xystage_paper_experiments xystage_identification_testing
-    ${catkin_LIBRARIES} yaml-cpp GTest::gtest_main)
+    src/ros/controller_config.cpp)
+  target_include_directories(test_controller_config PRIVATE src/ros)
+  target_link_libraries(test_controller_config xystage_control_testing ${catkin_LIBRARIES} yaml-cpp GTest::gtest_main)
   # The READMEs' numbers are checked against what the controller computes (DocumentedNumbers).
   target_compile_definitions(test_controller_config PRIVATE XYSTAGE_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../config"
     XYSTAGE_SOURCE_ROOT="${CMAKE_CURRENT_SOURCE_DIR}/..")
   add_dependencies(test_controller_config ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
   # In-process integration: SimulatedStage + SteppedLoop (stepped LoopCore), all effects on, fixed seed.
   catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp test/test_path_simulator.cpp)
-  target_link_libraries(test_control_simulator xystage_paper_experiments xystage_control_testing GTest::gtest_main)
-  # Iterative learning control (issue 14): filter, rules, store, and passes on the simulator (short moves, ~10 s).
-  catkin_add_gtest(test_learning test/test_learning.cpp test/test_learning_goal.cpp src/learning_goal.cpp)
-  target_include_directories(test_learning PRIVATE src)
+  target_link_libraries(test_control_simulator xystage_control_testing GTest::gtest_main)
+  # Iterative learning control: filter, rules, store, and passes on the simulator (short moves, ~10 s).
+  catkin_add_gtest(test_learning test/test_learning.cpp test/test_learning_goal.cpp)
   target_link_libraries(test_learning xystage_control_testing GTest::gtest_main)
   # Stand-in driver manager for the controller nodelet's rostest (test/control_nodelet.test): a harness, not
   # installed (the target's name says it is a test's; the executable keeps its name).

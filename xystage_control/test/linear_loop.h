@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <vector>
 
-#include "xystage_control/move_monitor.h"
-#include "xystage_control/trajectory_control_law.h"
+#include "xystage_control/supervision/move_monitor.h"
+#include "xystage_control/law/trajectory_control_law.h"
 
 namespace xystage_control::testing {
 

@@ -2,10 +2,10 @@
 // config/controller.yaml), in SI units.
 #pragma once
 
-#include "xystage_control/feedforward.h"
-#include "xystage_control/loop_design.h"
-#include "xystage_control/gain_design.h"
-#include "xystage_control/trajectory.h"
+#include "xystage_control/control/feedforward.h"
+#include "xystage_control/control/loop_design.h"
+#include "xystage_control/control/gain_design.h"
+#include "xystage_control/trajectory/trajectory.h"
 
 namespace xystage_control::testing {
 

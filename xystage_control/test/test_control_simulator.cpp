@@ -10,8 +10,8 @@
 
 #include <gtest/gtest.h>
 
-#include "xystage_control/paper_experiments.h"
-#include "xystage_control/simulated_session.h"
+#include "xystage_control/testing/paper_experiments.h"
+#include "xystage_control/testing/simulated_session.h"
 
 using namespace xystage_control;
 using xystage_driver::SimulatorConfig;

@@ -14,8 +14,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include "controller_config.h"
-#include "xystage_control/gain_table.h"
-#include "xystage_control/paper_experiments.h"
+#include "xystage_control/control/gain_table.h"
+#include "xystage_control/testing/paper_experiments.h"
 
 namespace xystage_control {
 namespace {

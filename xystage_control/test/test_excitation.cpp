@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "xystage_control/identification/excitation.h"
+#include "xystage_control/trajectory/excitation.h"
 #include "xystage_params/config_error.h"
 
 using namespace xystage_control::identification;

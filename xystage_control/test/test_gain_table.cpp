@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "xystage_control/gain_table.h"
+#include "xystage_control/control/gain_table.h"
 
 namespace xystage_control {
 namespace {

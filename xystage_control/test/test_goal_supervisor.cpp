@@ -1,7 +1,7 @@
 // GoalSupervisor (tier 1): each supervision rule and the outcome mapping, with explicit times and errors.
 #include <gtest/gtest.h>
 
-#include "xystage_control/goal_supervisor.h"
+#include "xystage_control/supervision/goal_supervisor.h"
 #include "xystage_driver/sample.h"
 
 namespace xystage_control {

@@ -13,10 +13,11 @@
 
 #include "xystage_control/identification/hysteresis_fit.h"
 #include "xystage_control/identification/run_files.h"
-#include "xystage_control/identification/simulated_run.h"
-#include "xystage_control/trajectory.h"
+#include "xystage_control/testing/simulated_run.h"
+#include "xystage_control/trajectory/trajectory.h"
 #include "xystage_params/config_error.h"
 
+using namespace xystage_control::hysteresis;
 using namespace xystage_control::identification;
 
 namespace {

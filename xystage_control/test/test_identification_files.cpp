@@ -12,7 +12,7 @@
 #include "controller_config.h"
 #include "xystage_control/identification/plant_report.h"
 #include "xystage_control/identification/run_files.h"
-#include "xystage_control/identification/simulated_run.h"
+#include "xystage_control/testing/simulated_run.h"
 #include "xystage_control/identification/tuning.h"
 #include "xystage_driver/ros_params.h"
 #include "xystage_params/yaml_params.h"

@@ -8,12 +8,12 @@
 
 #include <gtest/gtest.h>
 
-#include "xystage_control/identification/command_line.h"
+#include "command_line.h"
 #include "xystage_control/identification/estimation.h"
 #include "xystage_control/identification/fit.h"
-#include "xystage_control/identification/simulated_run.h"
+#include "xystage_control/testing/simulated_run.h"
 #include "xystage_control/identification/tuning.h"
-#include "xystage_control/loop_design.h"
+#include "xystage_control/control/loop_design.h"
 
 using namespace xystage_control::identification;
 using xystage_driver::DiscreteStateSpace;

@@ -9,9 +9,9 @@
 
 #include "linear_loop.h"
 #include "test_config.h"
-#include "xystage_control/identification_trajectory.h"
-#include "xystage_control/move_monitor.h"
-#include "xystage_control/trajectory_control_law.h"
+#include "xystage_control/trajectory/identification_trajectory.h"
+#include "xystage_control/supervision/move_monitor.h"
+#include "xystage_control/law/trajectory_control_law.h"
 
 using namespace xystage_control;
 using namespace xystage_control::testing;

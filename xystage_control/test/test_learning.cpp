@@ -11,7 +11,7 @@
 #include <unistd.h>
 
 #include "xystage_control/learning/learning.h"
-#include "xystage_control/simulated_session.h"
+#include "xystage_control/testing/simulated_session.h"
 #include "xystage_params/config_error.h"
 
 using namespace xystage_control;

@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "learning_goal.h"
+#include "xystage_control/learning/learning_goal.h"
 #include "test_config.h"
 
 using namespace xystage_control;

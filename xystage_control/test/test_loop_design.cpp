@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "xystage_control/loop_design.h"
+#include "xystage_control/control/loop_design.h"
 
 using namespace xystage_control;
 using xystage_driver::DiscreteStateSpace;

@@ -8,8 +8,8 @@
 
 #include <gtest/gtest.h>
 
-#include "xystage_control/active_goal_timeline.h"
-#include "xystage_control/loop_link.h"
+#include "xystage_control/supervision/active_goal_timeline.h"
+#include "xystage_control/supervision/loop_link.h"
 
 namespace xystage_control {
 namespace {

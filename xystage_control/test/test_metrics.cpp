@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "xystage_control/metrics.h"
+#include "xystage_control/supervision/metrics.h"
 
 using namespace xystage_control;
 

@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "xystage_control/paper_experiments.h"
+#include "xystage_control/testing/paper_experiments.h"
 
 using namespace xystage_control;
 

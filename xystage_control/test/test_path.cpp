@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "test_config.h"
-#include "xystage_control/path_trajectory.h"
+#include "xystage_control/trajectory/path_trajectory.h"
 
 using namespace xystage_control;
 using namespace xystage_control::testing;

@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "test_config.h"
-#include "xystage_control/path_inversion.h"
+#include "xystage_control/control/path_inversion.h"
 
 using namespace xystage_control;
 using namespace xystage_control::testing;

@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "xystage_control/simulated_session.h"
+#include "xystage_control/testing/simulated_session.h"
 
 using namespace xystage_control;
 using xystage_driver::SimulatorConfig;

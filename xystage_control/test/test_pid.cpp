@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "xystage_control/pid.h"
+#include "xystage_control/control/pid.h"
 
 using namespace xystage_control;
 

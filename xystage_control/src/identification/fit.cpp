@@ -9,7 +9,7 @@
 
 #include <Eigen/Dense>
 
-#include "xystage_control/loop_design.h"  // discreteFrequencyResponse
+#include "xystage_control/control/loop_design.h"  // discreteFrequencyResponse
 
 namespace xystage_control::identification {
 

@@ -14,6 +14,11 @@
 
 namespace xystage_control::identification {
 
+using hysteresis::forwardOperator;
+using hysteresis::HysteresisModel;
+using hysteresis::loopWidth;
+using hysteresis::PlaySum;
+
 namespace {
 
 const char* const kAxisName[2] = {"x", "y"};

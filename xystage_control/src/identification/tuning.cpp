@@ -7,7 +7,7 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "xystage_control/gain_table.h"
+#include "xystage_control/control/gain_table.h"
 #include "xystage_control/identification/fit.h"  // polynomialRoots
 
 namespace xystage_control::identification {

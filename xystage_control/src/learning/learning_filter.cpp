@@ -8,8 +8,8 @@
 #include <unsupported/Eigen/FFT>
 
 #include "xystage_control/learning/learning.h"
-#include "xystage_control/loop_design.h"
-#include "xystage_control/path_inversion.h"
+#include "xystage_control/control/loop_design.h"
+#include "xystage_control/control/path_inversion.h"
 #include "xystage_params/config_error.h"
 
 namespace xystage_control::learning {

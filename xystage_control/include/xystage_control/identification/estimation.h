@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "xystage_control/identification/excitation.h"
+#include "xystage_control/trajectory/excitation.h"
 
 namespace xystage_control::identification {
 

@@ -36,7 +36,7 @@
 #include <vector>
 
 #include "xystage_control/identification/estimation.h"
-#include "xystage_control/identification/prandtl_ishlinskii.h"
+#include "xystage_control/hysteresis/prandtl_ishlinskii.h"
 #include "xystage_driver/linear_plant.h"
 
 namespace xystage_control::identification {
@@ -48,7 +48,7 @@ struct HysteresisFitOptions {
 };
 
 struct HysteresisFit {
-  HysteresisModel model;
+  hysteresis::HysteresisModel model;
   double rms_residual = 0.0;     ///< V (effective), over the fitted samples
   double max_residual = 0.0;     ///< V
   double loop_width_before = 0.0;            ///< of v against u, fraction of v's range (loopWidth)
@@ -82,13 +82,13 @@ xystage_driver::DiscreteStateSpace unitDcGainDynamics(const xystage_driver::Tran
 
 /// The effective voltages at the turning points of the model's major loop between input_min and input_max (the
 /// range a compensated move can ask for without driving the input outside the identified range).
-std::array<double, 2> majorLoopRange(const HysteresisModel& model);
+std::array<double, 2> majorLoopRange(const hysteresis::HysteresisModel& model);
 
 /// The file's text (schema above); `sources[a]` is written as the axis's source.
 std::string hysteresisYaml(const std::array<std::optional<HysteresisFit>, 2>& fits,
                            const std::array<std::string, 2>& sources = {});
 /// Reads hysteresis.yaml. Throws std::invalid_argument "<file>: hysteresis/x/weights[3]: must be >= 0 ..." naming
 /// the key that is missing or wrong; a file with neither axis is refused too.
-std::array<std::optional<HysteresisModel>, 2> readHysteresisFile(const std::string& path);
+std::array<std::optional<hysteresis::HysteresisModel>, 2> readHysteresisFile(const std::string& path);
 
 }  // namespace xystage_control::identification

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "xystage_control/gain_design.h"
-#include "xystage_control/loop_design.h"
+#include "xystage_control/control/gain_design.h"
+#include "xystage_control/control/loop_design.h"
 
 namespace xystage_control::identification {
 

@@ -24,8 +24,8 @@
 #include <string>
 #include <vector>
 
-#include "xystage_control/pid.h"
-#include "xystage_control/trajectory.h"
+#include "xystage_control/control/pid.h"
+#include "xystage_control/trajectory/trajectory.h"
 #include "xystage_driver/linear_plant.h"
 
 namespace xystage_control::learning {

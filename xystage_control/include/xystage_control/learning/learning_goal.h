@@ -1,0 +1,97 @@
+// The learning side of one Trajectory goal (issue 14): which correction each pass plays, what it learned, what is
+// saved. ROS-free; the action server (controller_nodelet.cpp) builds and plays the passes, this decides the rest
+// through the core's LearningRun / LearnedStore (learning/learning.h). Not real-time: runs between passes.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "xystage_control/control/pid.h"
+#include "xystage_control/learning/learning.h"
+#include "xystage_control/supervision/move_monitor.h"
+#include "xystage_control/trajectory/trajectory.h"
+
+namespace xystage_control {
+
+/// The goal's learning fields (Trajectory.action), SI.
+struct LearningRequest {
+  enum Mode : int { kFromZero = 0, kContinue = 1, kPlaySaved = 2 };
+  int mode = kFromZero;
+  std::int64_t passes = 0;   ///< learning_passes
+  bool save = false;         ///< save_learned
+  double learning_gain = 0;  ///< 0: the config's
+  /// False for a goal that leaves every learning field at 0: it plays once, as without learning.
+  bool active() const { return passes > 0 || mode != kFromZero || save || learning_gain != 0.0; }
+};
+
+/// What the controller's config gives every learning goal.
+struct LearningSetup {
+  double sample_period = 5e-5;                                     ///< s
+  std::vector<xystage_driver::TransferFunction> plants;            ///< x, y: the nominal plants the feedforward inverts
+  PidParameterSet gains;                                           ///< in use when the goal starts
+  learning::LearningOptions options;                               ///< config learning/
+  std::string directory;                                           ///< config learning/directory
+  double output_min = 0.0, output_max = 10.0;                      ///< V, amplifier range the corrected feedforward keeps
+};
+
+/// One pass as the result reports it.
+struct PassSummary {
+  AxisArray rms_error{}, max_error{};  ///< m, over the metrics window (MoveResult's)
+  bool learned = false;                ///< its error went into the next correction (no missing samples)
+  bool rolled_back = false;
+  double learning_gain = 0.0;          ///< alpha of the correction it played
+};
+
+class LearningGoal {
+ public:
+  /// The learning of `request` for `move` (the first pass, built, not yet corrected): checks the request (mode,
+  /// learning_gain, the goal's mode and shape), designs the filters (LearningRefused), loads the saved correction
+  /// for kContinue / kPlaySaved. nullptr with *why naming what was refused.
+  static std::unique_ptr<LearningGoal> start(const LearningRequest& request, const PreparedTrajectory& move,
+                                             const LearningSetup& setup, std::string* why);
+
+  /// Adds the next pass's correction to `move` (a fresh build of the same goal). False with *why when the sum leaves
+  /// the amplifier range.
+  /// The correction is first clipped so that feedforward + correction stays in the amplifier's range (the core's
+  /// projected update; status() counts the samples clipped).
+  bool prepare(PreparedTrajectory& move, std::string* why);
+  /// The pass just played to its end: its metrics `m` and its record (captured error, missing samples).
+  void finishPass(const MoveRecord& record, const MoveResult& m);
+  /// No further pass: the request's passes played, the run stopped, or a saved correction played once.
+  bool finished() const;
+  /// Appended to status() ("; " first).
+  void note(const std::string& text) { notes_ += "; " + text; }
+  /// Saves the best correction when the request asks and a pass was learned from; a failure goes into status().
+  void saveIfAsked();
+
+  const std::vector<PassSummary>& passes() const { return passes_; }
+  int passNumber() const { return static_cast<int>(passes_.size()) + 1; }  ///< 1-based, of the next pass
+  int bestPass() const;                                                   ///< 1-based, 0 = none
+  std::string status() const;
+  const std::string& key() const { return key_; }
+  const std::string& file() const { return file_; }
+
+ private:
+  LearningGoal(const LearningRequest& request, const LearningSetup& setup, std::string key)
+      : request_(request), setup_(setup), key_(std::move(key)), store_(setup.directory) {}
+
+  LearningRequest request_;
+  LearningSetup setup_;
+  std::string key_;
+  learning::LearnedStore store_;
+  std::string description_;
+  std::size_t samples_ = 0;
+  std::unique_ptr<learning::LearningRun> run_;  // null for kPlaySaved
+  std::array<std::vector<double>, 2> saved_;    // kPlaySaved: the correction played
+  std::vector<PassSummary> passes_;
+  std::vector<int> learned_pass_;  // pass number of each entry of run_->history()
+  std::string notes_;              // missing samples, save failures
+  std::size_t clipped_ = 0;        // correction samples clipped to the amplifier's range
+  std::string file_;
+};
+
+}  // namespace xystage_control

@@ -1,0 +1,197 @@
+#include "xystage_control/law/trajectory_control_law.h"
+
+#include <cmath>
+
+namespace xystage_control {
+
+using xystage_driver::ControlOutput;
+using xystage_driver::Measurement;
+
+namespace {
+bool usesFeedback(ControllerMode m) {
+  return m == ControllerMode::kFeedback || m == ControllerMode::kFeedforwardFeedback;
+}
+bool usesFeedforward(ControllerMode m) {
+  return m == ControllerMode::kFeedforward || m == ControllerMode::kFeedforwardFeedback;
+}
+/// An axis a move does not drive is regulated whatever the move's mode (issue 11 item 8): FEEDFORWARD alone would
+/// leave it open loop on the static inverse, drifting with creep, hysteresis and cross-coupling.
+ControllerMode heldMode(ControllerMode m) {
+  return usesFeedback(m) ? m : ControllerMode::kFeedforwardFeedback;
+}
+}  // namespace
+
+TrajectoryControlLaw::TrajectoryControlLaw(const PidParameterSet& gains, const AxisArray& dc_gain,
+                                           ControllerMode start_mode)
+    : dc_gain_(dc_gain), start_mode_(start_mode), pid_{AxisPid(gains[0]), AxisPid(gains[1])} {
+  // The gain set is taken by the loop at its first poll, so that every later change is a swap.
+  gains_.offer(std::make_shared<PidParameterSet>(gains));
+}
+
+void TrajectoryControlLaw::play(std::shared_ptr<const PreparedTrajectory> move) {
+  moves_.offer(std::move(move));
+}
+
+std::shared_ptr<const PreparedTrajectory> TrajectoryControlLaw::hold(ControllerMode mode) {
+  std::shared_ptr<const PreparedTrajectory> hold = makeHold(mode, dc_gain_);
+  moves_.offer(hold);
+  return hold;
+}
+
+void TrajectoryControlLaw::setGains(const PidParameterSet& gains) {
+  gains_.offer(std::make_shared<PidParameterSet>(gains));
+}
+
+void TrajectoryControlLaw::starting(const Measurement& m, const AxisArray& last_command) noexcept {
+  // Attach bumplessly: keep the voltage the loop was writing, reference = where the stage is, then the start mode
+  // (OFF, or a closed-loop hold from that voltage) until a move or hold asks for something else. A move that was
+  // playing before a stop is not resumed.
+  active_ = nullptr;
+  finished_ = false;
+  cursor_ = 0;
+  for (int a = 0; a < 2; ++a) {
+    last_command_[a] = last_command[a];
+    reference_[a] = std::isfinite(m.position[a]) ? m.position[a] : 0.0;
+    hold_reference_[a] = reference_[a];
+    mode_[a] = ControllerMode::kOff;
+  }
+  bool changed = false;
+  if (const PidParameterSet* g = gains_.poll(&changed); g != nullptr && changed) {
+    for (int a = 0; a < 2; ++a) pid_[a].setParameters((*g)[a]);
+  }
+  if (start_mode_ != ControllerMode::kOff) {
+    for (int a = 0; a < 2; ++a) {
+      if (std::isfinite(m.position[a])) enterHold(a, reference_[a], start_mode_, m.position[a]);
+    }
+  }
+  running_.store(true, std::memory_order_release);
+}
+
+void TrajectoryControlLaw::stopping(const Measurement& m) noexcept {
+  (void)m;
+  if (active_ != nullptr) active_->end_index.store(static_cast<std::int64_t>(m.index), std::memory_order_release);
+  active_ = nullptr;
+  for (int a = 0; a < 2; ++a) mode_[a] = ControllerMode::kOff;
+  running_.store(false, std::memory_order_release);
+}
+
+void TrajectoryControlLaw::enterHold(int a, double reference, ControllerMode mode, double measured) noexcept {
+  // Switch to a hold without a jump in the output: the PID's integral takes up the difference between the
+  // voltage written last and the static feedforward of the held point.
+  hold_reference_[a] = reference;
+  const double ff = usesFeedforward(mode) ? reference / dc_gain_[a] : 0.0;
+  if (usesFeedback(mode)) pid_[a].initialise(reference, measured, ff, last_command_[a]);
+  mode_[a] = mode;
+}
+
+void TrajectoryControlLaw::takeNewMove(const PreparedTrajectory* move, const Measurement& m) noexcept {
+  if (active_ != nullptr && active_ != move) {
+    active_->end_index.store(static_cast<std::int64_t>(m.index), std::memory_order_release);
+  }
+  active_ = move;
+  cursor_ = 0;
+  finished_ = false;
+  move->start_index.store(static_cast<std::int64_t>(m.index), std::memory_order_release);
+  for (int a = 0; a < 2; ++a) {
+    // r0: the reference the axis had (or where it is, if no law was controlling it).
+    start_reference_[a] = mode_[a] == ControllerMode::kOff ? m.position[a] : reference_[a];
+    ControllerMode new_mode = move->mode[a];
+    if (move->kind == PreparedTrajectory::Kind::kHold) {
+      // A hold does not open a loop that is closed: FEEDFORWARD asked of a regulated axis keeps its feedback.
+      if (new_mode == ControllerMode::kFeedforward && usesFeedback(mode_[a])) {
+        new_mode = ControllerMode::kFeedforwardFeedback;
+      }
+      enterHold(a, start_reference_[a], new_mode, m.position[a]);
+      continue;
+    }
+    if (!move->moving[a]) new_mode = heldMode(new_mode);
+    if (new_mode != mode_[a] && usesFeedback(new_mode)) {
+      // Bumpless mode switch: the first output equals the last command.
+      const double ff = usesFeedforward(new_mode) ? start_reference_[a] / dc_gain_[a] : 0.0;
+      pid_[a].initialise(start_reference_[a], m.position[a], ff, last_command_[a]);
+    }
+    mode_[a] = new_mode;
+  }
+}
+
+void TrajectoryControlLaw::update(const Measurement& m, double period, ControlOutput& out) noexcept {
+  // The PID uses the sample period it was configured with (the loop's nominal one) times the periods since the
+  // previous sample, 1 + m.skipped (the same as period / Ts, without rounding a double).
+  (void)period;
+  const std::uint32_t periods = 1u + m.skipped;
+  bool changed = false;
+  if (const PidParameterSet* g = gains_.poll(&changed); g != nullptr && changed) {
+    for (int a = 0; a < 2; ++a) pid_[a].setParameters((*g)[a]);
+  }
+  bool taken = false;
+  if (const PreparedTrajectory* move = moves_.poll(&changed); move != nullptr && changed) {
+    takeNewMove(move, m);
+    taken = true;
+  }
+
+  const PreparedTrajectory* t = active_;
+  const bool playing = t != nullptr && t->kind == PreparedTrajectory::Kind::kPlay && !finished_;
+  // The reference is a function of the sample index (cursor = index - the move's start index): slots the loop
+  // skipped to stay on the wall-clock grid advance it too, so the move keeps its wall-time schedule.
+  if (playing && !taken) cursor_ += m.skipped;
+  if (playing && cursor_ >= t->totalSamples()) {
+    // End of the move: hold its last point (static feedforward), bumplessly.
+    finished_ = true;
+    for (int a = 0; a < 2; ++a) {
+      const double last = t->moving[a] ? t->reference[a].back() : start_reference_[a];
+      enterHold(a, last, mode_[a], m.position[a]);
+    }
+  }
+  const bool still_playing = playing && !finished_;
+  for (int a = 0; a < 2; ++a) {
+    double reference = hold_reference_[a];
+    double feedforward = reference / dc_gain_[a];
+    if (still_playing) {
+      if (!t->moving[a]) {
+        reference = start_reference_[a];
+        feedforward = reference / dc_gain_[a];
+      } else if (cursor_ < t->approach_samples) {
+        reference = start_reference_[a] + t->approach_blend[cursor_] * (t->first_point[a] - start_reference_[a]);
+        feedforward = reference / dc_gain_[a];
+      } else {
+        const std::size_t k = cursor_ - t->approach_samples;
+        reference = t->reference[a][k];
+        feedforward = t->feedforward[a][k];
+      }
+    }
+    const ControllerMode mode = mode_[a];
+    const PidGains& limits = pid_[a].parameters().gains;
+    double command = last_command_[a];
+    double ff_out = 0.0;
+    switch (mode) {
+      case ControllerMode::kOff:
+        reference = hold_reference_[a];
+        break;
+      case ControllerMode::kFeedback:
+        command = pid_[a].update(reference, m.position[a], 0.0, periods).output;
+        break;
+      case ControllerMode::kFeedforwardFeedback:
+        ff_out = feedforward;
+        command = pid_[a].update(reference, m.position[a], feedforward, periods).output;
+        break;
+      case ControllerMode::kFeedforward:
+        ff_out = feedforward;
+        command = std::isfinite(feedforward) ? std::min(std::max(feedforward, limits.output_min), limits.output_max)
+                                             : last_command_[a];
+        break;
+    }
+    // SATURATED_X/Y: the law's own output sits at its limit (the driver's clamp to the same range never sees it).
+    if (mode != ControllerMode::kOff && (command >= limits.output_max || command <= limits.output_min)) {
+      out.flags |= a == 0 ? xystage_driver::fault::kSaturatedX : xystage_driver::fault::kSaturatedY;
+    }
+    reference_[a] = reference;
+    last_command_[a] = command;
+    out.reference[a] = reference;
+    out.command[a] = command;
+    out.feedforward[a] = ff_out;
+    out.mode[a] = mode;
+  }
+  if (still_playing) ++cursor_;
+}
+
+}  // namespace xystage_control

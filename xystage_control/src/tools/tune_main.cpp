@@ -1,0 +1,97 @@
+// xystage_tune: a plant YAML (config/plant.yaml's schema, e.g. xystage_identify_fit's) -> PI gains by the
+// controller's rule, optional notches, achieved margins, and a controller YAML (config/controller.yaml's schema).
+// ROS-free. Exit codes: 0 done, 2 usage, 3 bad plant file or no gains.
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+#include "command_line.h"
+#include "xystage_control/identification/fit.h"
+#include "xystage_control/identification/plant_report.h"
+#include "xystage_control/identification/tuning.h"
+#include "xystage_params/config_error.h"
+
+using namespace xystage_control::identification;
+
+namespace {
+
+const char* const kUsage =
+    "usage: xystage_tune PLANT.yaml [--crossover HZ] [--phase-margin DEG] [--notch] [--base CONTROLLER.yaml]\n"
+    "                    (--out FILE | --dry-run)\n"
+    "  PLANT.yaml          config/plant.yaml's schema (xystage_identify_fit writes DIR/plant.yaml)\n"
+    "  --crossover HZ      open-loop 0 dB crossover (default 100, as config/controller.yaml)\n"
+    "  --phase-margin DEG  phase margin at the crossover (default 65)\n"
+    "  --notch             notches on lightly damped pole pairs (zeta < 0.3) above the crossover, below Nyquist\n"
+    "  --base FILE         controller.yaml whose other sections (trajectory, ...) are copied (default\n"
+    "                      config/controller.yaml, relative to the current folder)\n"
+    "  --out FILE          write the controller YAML; --dry-run: print gains and margins only\n"
+    "example: xystage_tune out/plant.yaml --out out/controller.yaml\n";
+
+int usage(const std::string& why) {
+  std::fprintf(stderr, "xystage_tune: %s\n%s", why.c_str(), kUsage);
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string plant_path, out, base = "config/controller.yaml";
+  bool dry_run = false;
+  TuneOptions o;
+  CommandLine args(argc, argv);
+  try {
+    while (args.next()) {
+      if (args.isHelp()) {
+        std::fputs(kUsage, stdout);
+        return 0;
+      } else if (args.is("--crossover")) {
+        o.design.crossover_frequency = args.number();
+      } else if (args.is("--phase-margin")) {
+        o.design.phase_margin = args.number();
+      } else if (args.is("--notch")) {
+        o.notches = true;
+      } else if (args.is("--base")) {
+        base = args.value();
+      } else if (args.is("--out")) {
+        out = args.value();
+      } else if (args.is("--dry-run")) {
+        dry_run = true;
+      } else if (args.isPositional() && plant_path.empty()) {
+        plant_path = args.current();
+      } else {
+        return usage("unknown argument '" + args.current() + "'");
+      }
+    }
+  } catch (const std::invalid_argument& e) {
+    return usage(e.what());
+  }
+  if (plant_path.empty()) return usage("the plant YAML is required");
+  if (dry_run == !out.empty()) return usage("give exactly one of --out FILE and --dry-run");
+  try {
+    const NominalPlant plant = readNominalPlant(plant_path);
+    for (int a = 0; a < 2; ++a)
+      for (std::complex<double> p : polynomialRoots(plant.plant[a].denominator()))
+        if (!(p.real() < 0.0))
+          throw std::invalid_argument(plant_path + ": nominal_plant/" + (a ? "y" : "x") +
+                                      "/denominator: unstable (a pole with Re >= 0)");
+    const std::array<AxisTuning, 2> t = tunePlant(plant.plant, plant.sample_period, o);
+    for (int a = 0; a < 2; ++a) {
+      std::printf("%s: kp %.4e V/m, ki %.4e V/(m s); %s\n", a ? "y" : "x", t[a].gains.kp, t[a].gains.ki,
+                  xystage_control::describeMargins(t[a].margins).c_str());
+      for (const std::string& n : t[a].notes) std::printf("   %s\n", n.c_str());
+      const std::string shortfall = xystage_control::marginShortfall(t[a].margins, xystage_control::MarginRequirement{});
+      if (!shortfall.empty()) std::printf("   WARNING: %s (the controller refuses these gains unless allow_unstable_gains)\n", shortfall.c_str());
+    }
+    if (!out.empty()) {
+      writeText(out, controllerYaml(t, o, base, plant_path));
+      std::printf("wrote %s\n", out.c_str());
+    } else {
+      std::printf("dry run: nothing written\n");
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "xystage_tune: %s\n", e.what());
+    return 3;
+  }
+  return 0;
+}

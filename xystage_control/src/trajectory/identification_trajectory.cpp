@@ -1,0 +1,241 @@
+#include "xystage_control/trajectory/identification_trajectory.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <utility>
+
+#include "xystage_params/config_error.h"
+
+namespace xystage_control {
+namespace {
+
+const char* kAxisName[2] = {"x", "y"};
+constexpr std::int64_t kDefaultPeriods = 5;           // played, the transient ones included
+constexpr std::int64_t kDefaultTransientPeriods = 1;  // leading periods out of the metrics (and the estimation)
+
+std::string format(const char* fmt, double a) {
+  char buffer[256];
+  std::snprintf(buffer, sizeof(buffer), fmt, a);
+  return buffer;
+}
+
+std::string format2(const char* fmt, double a, double b) {
+  char buffer[256];
+  std::snprintf(buffer, sizeof(buffer), fmt, a, b);
+  return buffer;
+}
+
+std::shared_ptr<PreparedTrajectory> refuse(std::string* why_not, const std::string& reason) {
+  if (why_not != nullptr) *why_not = reason;
+  return nullptr;
+}
+
+}  // namespace
+
+identification::ExcitationSpec excitationSpec(const TrajectoryRequest& r, const TrajectorySettings& s) {
+  identification::ExcitationSpec spec;
+  spec.kind = static_cast<identification::ExcitationKind>(r.excitation);
+  spec.sample_period = s.sample_period;
+  spec.amplitude = r.excitation_amplitude;
+  spec.f_min = r.band_min;
+  spec.f_max = r.band_max;
+  spec.period = r.excitation_period;
+  spec.periods = static_cast<int>(r.cycles > 0 ? r.cycles : kDefaultPeriods);
+  spec.transient_periods = static_cast<int>(r.settling_cycles > 0 ? r.settling_cycles : kDefaultTransientPeriods);
+  spec.crest_factor = r.crest_factor;
+  spec.seed = static_cast<std::uint32_t>(r.seed);
+  return spec;
+}
+
+std::shared_ptr<PreparedTrajectory> buildIdentification(const TrajectoryRequest& r, const AxisArray& from,
+                                                        const TrajectorySettings& s,
+                                                        const std::array<InverseModel, 2>& inverse,
+                                                        std::string* why_not) {
+  const double ts = s.sample_period;
+  // ---- the goal's own fields, each refusal naming the field ----
+  const bool open_loop = r.mode == static_cast<int>(ControllerMode::kFeedforward);
+  if (!open_loop && r.mode != static_cast<int>(ControllerMode::kFeedback) &&
+      r.mode != static_cast<int>(ControllerMode::kFeedforwardFeedback)) {
+    return refuse(why_not, "mode " + std::to_string(r.mode) +
+                               " cannot play an IDENTIFY excitation: use FEEDFORWARD=3 (open loop, V), FEEDBACK=1 or "
+                               "FEEDFORWARD_FEEDBACK=2 (closed loop, m)");
+  }
+  if (r.axes != kAxisMaskX && r.axes != kAxisMaskY) {
+    return refuse(why_not, "axes " + std::to_string(r.axes) +
+                               ": IDENTIFY excites exactly one axis, AXIS_X=1 or AXIS_Y=2 (the other is held)");
+  }
+  const int e = r.axes == kAxisMaskX ? 0 : 1;  // excited axis
+  const int o = 1 - e;                         // the other one
+  const std::pair<const char*, double> scalars[] = {
+      {"excitation_amplitude", r.excitation_amplitude},
+      {"bias[0]", r.bias[0]},
+      {"bias[1]", r.bias[1]},
+      {"band_min", r.band_min},
+      {"band_max", r.band_max},
+      {"excitation_period", r.excitation_period},
+      {"crest_factor", r.crest_factor},
+      {"offset[0]", r.offset[0]},
+      {"offset[1]", r.offset[1]},
+      {"duration", r.duration},
+      {"approach_time", r.approach_time}};
+  for (const auto& [name, value] : scalars) {
+    if (!std::isfinite(value)) return refuse(why_not, std::string(name) + " is not a finite number");
+  }
+  if (!std::isfinite(from[0]) || !std::isfinite(from[1])) {
+    return refuse(why_not, "the stage's current position is unknown (no valid sample yet)");
+  }
+  for (const auto& [name, value] : {std::pair<const char*, std::int64_t>{"cycles", r.cycles},
+                                    std::pair<const char*, std::int64_t>{"settling_cycles", r.settling_cycles},
+                                    std::pair<const char*, std::int64_t>{"seed", r.seed}}) {
+    if (value < 0) return refuse(why_not, std::string(name) + " must not be negative (got " + std::to_string(value) + ")");
+  }
+  for (const auto& [name, value] : {std::pair<const char*, double>{"duration", r.duration},
+                                    std::pair<const char*, double>{"approach_time", r.approach_time},
+                                    std::pair<const char*, double>{"crest_factor", r.crest_factor}}) {
+    if (value < 0.0) return refuse(why_not, std::string(name) + format(" must not be negative (got %g)", value));
+  }
+  if (r.excitation < 0 || r.excitation > static_cast<int>(identification::ExcitationKind::kTriangle)) {
+    return refuse(why_not, "excitation " + std::to_string(r.excitation) +
+                               " is not a known excitation (EXCITATION_SQUARE=0, EXCITATION_SWEPT_SINE=1, "
+                               "EXCITATION_MULTISINE=2, EXCITATION_PRBS=3, EXCITATION_TRIANGLE=4)");
+  }
+  const bool has_band = r.excitation != static_cast<int>(identification::ExcitationKind::kTriangle);
+  if (!(r.excitation_amplitude > 0.0)) {
+    return refuse(why_not, format(open_loop ? "excitation_amplitude must be > 0 V (got %g)"
+                                            : "excitation_amplitude must be > 0 m (got %g)",
+                                  r.excitation_amplitude));
+  }
+  const double nyquist = 0.5 / ts;
+  if (has_band && !(r.band_min > 0.0)) return refuse(why_not, format("band_min must be > 0 Hz (got %g)", r.band_min));
+  if (has_band && !(r.band_max < nyquist)) {
+    return refuse(why_not, format2("band_max %g Hz must be below the Nyquist frequency %g Hz (1 / (2 Ts))",
+                                   r.band_max, nyquist));
+  }
+  if (has_band && !(r.band_min < r.band_max)) {
+    return refuse(why_not, format2("band_min (%g Hz) must be below band_max (%g Hz)", r.band_min, r.band_max));
+  }
+  if (!(r.excitation_period > 0.0)) {
+    return refuse(why_not, format("excitation_period must be > 0 s (got %g)", r.excitation_period));
+  }
+  const identification::ExcitationSpec spec = excitationSpec(r, s);
+  if (spec.transient_periods >= spec.periods) {
+    return refuse(why_not, "settling_cycles (" + std::to_string(spec.transient_periods) + ") must be below cycles (" +
+                               std::to_string(spec.periods) + "), or no period is left to measure");
+  }
+  const double excitation_time = spec.periods * r.excitation_period;
+  if (excitation_time > s.max_duration) {
+    return refuse(why_not, format2("excitation_period x cycles = %g s is above max_duration %g s", excitation_time,
+                                   s.max_duration));
+  }
+  // What the generator itself refuses (a period of too few samples, a band without a line, ...), named by its
+  // fields; the goal's names for them are the same as the Trajectory.action comments say.
+  try {
+    spec.validate();
+  } catch (const xystage_params::ConfigError& error) {
+    return refuse(why_not, std::string("excitation (amplitude = excitation_amplitude, f_min/f_max = band_min/band_max, "
+                                       "period = excitation_period, periods = cycles, transient_periods = "
+                                       "settling_cycles): ") +
+                               error.what());
+  }
+  const identification::Excitation x = identification::generateExcitation(spec);
+  const auto [x_lo, x_hi] = std::minmax_element(x.samples.begin(), x.samples.end());
+  if (s.max_command_step > 0.0 && open_loop) {
+    // Every change of the command, the one from the rest into the first sample and across periods included.
+    double largest = std::abs(x.samples.front());
+    for (std::size_t k = 1; k < x.samples.size(); ++k) largest = std::max(largest, std::abs(x.samples[k] - x.samples[k - 1]));
+    if (largest > s.max_command_step) {
+      return refuse(why_not, format2("excitation_amplitude: the excitation changes by up to %.4g V per sample, above the "
+                                     "%.4g V the driver's slew limit passes unchanged (max_command_step); lower "
+                                     "excitation_amplitude or band_max",
+                                     largest, s.max_command_step));
+    }
+  }
+
+  auto t = std::make_shared<PreparedTrajectory>();
+  t->shape = Shape::kIdentify;
+  const ControllerMode mode = static_cast<ControllerMode>(r.mode);
+  t->mode = {mode, mode};
+  t->dc_gain = {inverse[0].dcGain(), inverse[1].dcGain()};
+  t->frequency = 1.0 / r.excitation_period;
+  t->settling_cycles = spec.transient_periods;
+  t->follows_reference = !open_loop;
+  // The rest lets the stage settle on the working point after the approach (the slowest pole of Gxx is 79 ms).
+  const std::size_t rest = std::max<std::size_t>(1, samplesFor(r.duration > 0.0 ? r.duration : s.min_settling_time, ts));
+  const std::size_t proper = rest + x.samples.size();
+  t->settling_samples = rest + static_cast<std::size_t>(spec.transient_periods) * x.period_samples;
+  const double allowed_lo[2] = {s.voltage_min[0] + s.voltage_headroom, s.voltage_min[1] + s.voltage_headroom};
+  const double allowed_hi[2] = {s.voltage_max[0] - s.voltage_headroom, s.voltage_max[1] - s.voltage_headroom};
+  auto voltageRange = [&](int a, double lo, double hi, const char* field) -> std::string {
+    if (lo >= allowed_lo[a] && hi <= allowed_hi[a]) return "";
+    return std::string(field) + " (" + kAxisName[a] + " axis) needs " + format2("%.4g .. %.4g V", lo, hi) + " at the amplifier input, outside " +
+           format2("%.4g .. %.4g V", allowed_lo[a], allowed_hi[a]) + " (voltage_min/max and voltage_headroom)";
+  };
+  auto travelRange = [&](int a, double lo, double hi, const char* what) -> std::string {
+    if (lo >= s.travel_min[a] && hi <= s.travel_max[a]) return "";
+    return std::string(what) + " (" + kAxisName[a] + " axis) spans " + format2("%.4g .. %.4g um", lo * 1e6, hi * 1e6) +
+           ", outside the travel " + format2("%.4g .. %.4g um", s.travel_min[a] * 1e6, s.travel_max[a] * 1e6);
+  };
+
+  if (open_loop) {
+    // ---- open loop: u = bias + e on the excited axis, u = bias on the other, both in FEEDFORWARD ----
+    std::string why = voltageRange(o, r.bias[o], r.bias[o], o == 0 ? "bias[0]" : "bias[1]");
+    if (why.empty()) why = voltageRange(e, r.bias[e], r.bias[e], e == 0 ? "bias[0]" : "bias[1]");
+    if (why.empty()) {
+      why = voltageRange(e, r.bias[e] + *x_lo, r.bias[e] + *x_hi,
+                         e == 0 ? "bias[0] +- excitation_amplitude" : "bias[1] +- excitation_amplitude");
+    }
+    if (!why.empty()) return refuse(why_not, why);
+    // The position range the voltages give in steady state (DC gain x V) must be within the travel.
+    for (int a = 0; a < 2; ++a) {
+      const double lo = a == e ? r.bias[a] + *x_lo : r.bias[a], hi = a == e ? r.bias[a] + *x_hi : r.bias[a];
+      const double p0 = t->dc_gain[a] * lo, p1 = t->dc_gain[a] * hi;
+      why = travelRange(a, std::min(p0, p1), std::max(p0, p1),
+                        a == e ? "the expected position G(0) (bias +- excitation_amplitude)" : "the expected position G(0) bias");
+      if (!why.empty()) return refuse(why_not, why);
+    }
+    t->moving = {true, true};
+    for (int a = 0; a < 2; ++a) {
+      std::vector<double>& ff = t->feedforward[a];
+      ff.assign(proper, r.bias[a]);
+      if (a == e) {
+        for (std::size_t k = 0; k < x.samples.size(); ++k) ff[rest + k] = r.bias[a] + x.samples[k];
+      }
+      t->reference[a].resize(proper);
+      for (std::size_t k = 0; k < proper; ++k) t->reference[a][k] = t->dc_gain[a] * ff[k];
+      t->first_point[a] = t->reference[a][0];
+    }
+  } else {
+    // ---- closed loop: r = offset + e on the excited axis; the other axis holds its reference (feedback) ----
+    const std::string why = travelRange(e, r.offset[e] + *x_lo, r.offset[e] + *x_hi,
+                                        e == 0 ? "offset[0] +- excitation_amplitude" : "offset[1] +- excitation_amplitude");
+    if (!why.empty()) return refuse(why_not, why);
+    t->moving[e] = true;
+    std::vector<double>& ref = t->reference[e];
+    ref.assign(proper, r.offset[e]);
+    for (std::size_t k = 0; k < x.samples.size(); ++k) ref[rest + k] = r.offset[e] + x.samples[k];
+    // FEEDFORWARD_FEEDBACK: the static inverse r / G(0) (an excitation is no harmonic series Eq. (40) inverts).
+    std::vector<double>& ff = t->feedforward[e];
+    ff.resize(proper);
+    for (std::size_t k = 0; k < proper; ++k) ff[k] = inverse[e].staticInput(ref[k]);
+    const auto [vlo, vhi] = std::minmax_element(ff.begin(), ff.end());
+    const std::string volts = voltageRange(e, *vlo, *vhi, e == 0 ? "offset[0] +- excitation_amplitude"
+                                                                 : "offset[1] +- excitation_amplitude");
+    if (!volts.empty()) return refuse(why_not, volts + " (static inverse r / G(0))");
+    t->first_point[e] = ref[0];
+  }
+
+  // ---- the smooth approach from where the stage is, as every shape's ----
+  const std::size_t approach = approachSamples(*t, r, s, from);
+  if ((approach + proper) * ts > s.max_duration) {
+    return refuse(why_not, format2("approach, rest and excitation would last %g s, above max_duration %g s",
+                                   (approach + proper) * ts, s.max_duration));
+  }
+  fillApproach(t.get(), approach);
+  t->description = std::string("IDENTIFY ") + identification::excitationKindName(spec.kind) + " axis=" +
+                   kAxisName[e] + (open_loop ? " open loop" : " closed loop") +
+                   " samples=" + std::to_string(t->totalSamples());
+  return t;
+}
+
+}  // namespace xystage_control
