@@ -71,12 +71,19 @@ add_library(xystage_control_hysteresis src/hysteresis/prandtl_ishlinskii.cpp)
 # trajectory/: request, settings and prepared move; the builder and its shapes (the IDENTIFY shape with the
 # excitation signals it plays); hysteresis compensation of a move.
 add_library(xystage_control_trajectory
+  src/trajectory/circle_trajectory.cpp
   src/trajectory/excitation.cpp
   src/trajectory/hysteresis_compensation.cpp
   src/trajectory/identification_trajectory.cpp
+  src/trajectory/linear_shapes.cpp
   src/trajectory/path_trajectory.cpp
   src/trajectory/raster_trajectory.cpp
+  src/trajectory/sine_trajectory.cpp
+  src/trajectory/staircase_trajectory.cpp
+  src/trajectory/step_trajectory.cpp
   src/trajectory/trajectory.cpp
+  src/trajectory/trajectory_builder.cpp
+  src/trajectory/triangle_trajectory.cpp
 )
 target_link_libraries(xystage_control_trajectory xystage_control_hysteresis xystage_control_core)
 

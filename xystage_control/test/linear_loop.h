@@ -5,8 +5,9 @@
 #include <algorithm>
 #include <vector>
 
-#include "xystage_control/supervision/move_monitor.h"
 #include "xystage_control/law/trajectory_control_law.h"
+#include "xystage_control/supervision/move_monitor.h"
+#include "xystage_driver/linear_plant.h"
 
 namespace xystage_control::testing {
 

@@ -6,6 +6,7 @@
 #include "xystage_control/control/loop_design.h"
 #include "xystage_control/control/gain_design.h"
 #include "xystage_control/trajectory/trajectory.h"
+#include "xystage_control/trajectory/trajectory_builder.h"
 
 namespace xystage_control::testing {
 

@@ -15,6 +15,7 @@
 #include "xystage_control/identification/run_files.h"
 #include "xystage_control/testing/simulated_run.h"
 #include "xystage_control/trajectory/trajectory.h"
+#include "xystage_control/trajectory/trajectory_builder.h"
 #include "xystage_params/config_error.h"
 
 using namespace xystage_control::hysteresis;

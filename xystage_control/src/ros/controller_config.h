@@ -17,6 +17,7 @@
 #include "xystage_control/control/gain_design.h"
 #include "xystage_control/learning/learning.h"
 #include "xystage_control/trajectory/trajectory.h"
+#include "xystage_control/trajectory/trajectory_builder.h"
 #include "xystage_control/law/trajectory_control_law.h"
 #include "xystage_driver/linear_plant.h"
 #include "xystage_params/param_tree.h"

@@ -1,11 +1,11 @@
-// TrajectoryBuilder's hysteresis compensation (trajectory.h, compensateHysteresis): the Prandtl-Ishlinskii inverse
-// in front of the plant, in the feedforward path (issue 14 item 2). Off-line, like the rest of the builder: the
-// loop plays the compensated array as it plays any feedforward (trajectory_control_law.cpp is unchanged).
+// The builder's hysteresis compensation (hysteresis_compensation.h): the Prandtl-Ishlinskii inverse in front of the
+// plant, in the feedforward path. Off-line, like the rest of the builder: the loop plays the compensated array as it
+// plays any feedforward.
 #include <algorithm>
 #include <cstdio>
 #include <utility>
 
-#include "xystage_control/trajectory/trajectory.h"
+#include "xystage_control/trajectory/hysteresis_compensation.h"
 
 namespace xystage_control {
 
@@ -14,18 +14,6 @@ bool usesFeedforward(ControllerMode m) {
   return m == ControllerMode::kFeedforward || m == ControllerMode::kFeedforwardFeedback;
 }
 }  // namespace
-
-void TrajectoryBuilder::setHysteresis(int axis, std::optional<hysteresis::HysteresisModel> model) {
-  if (model) model->validate();
-  hysteresis_.at(axis) = std::move(model);
-}
-
-std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryRequest& r, const AxisArray& from,
-                                                             std::string* why_not) const {
-  std::shared_ptr<PreparedTrajectory> t = buildLinear(r, from, why_not);
-  if (t == nullptr || !compensateHysteresis(t.get(), hysteresis_, from, settings_, why_not)) return nullptr;
-  return t;
-}
 
 bool compensateHysteresis(PreparedTrajectory* move,
                           const std::array<std::optional<hysteresis::HysteresisModel>, 2>& models,

@@ -1,4 +1,4 @@
-// RASTER goals (issue 13): built as a sampled path and run through finishSampledPath, the same checks and the same
+// RASTER goals (raster_trajectory.h): built as a sampled path and run through finishSampledPath, the same checks and the same
 // inversion as PATH. Geometry (fast axis f, slow axis s, rectangle origin o and size L):
 //  - fast axis: a triangle between o_f and o_f + L_f, one line (trace o_f -> o_f + L_f, retrace back) per
 //    1 / raster_line_rate s; each turnaround is rounded by a parabola over +-tau about the tip (tau = turnaround x
@@ -10,6 +10,8 @@
 //  - per-line metrics over the central 80 % of each trace (move_monitor.cpp): trace_starts / retrace_starts.
 // A refusal for the amplifier range names the fastest line rate for this length on this axis and the largest
 // length at this rate (both from the same inverse, by bisection and by linearity).
+#include "xystage_control/trajectory/raster_trajectory.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

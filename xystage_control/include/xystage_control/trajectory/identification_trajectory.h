@@ -13,6 +13,7 @@
 #include <memory>
 #include <string>
 
+#include "xystage_control/control/feedforward.h"
 #include "xystage_control/trajectory/excitation.h"
 #include "xystage_control/trajectory/trajectory.h"
 

@@ -1,6 +1,6 @@
-// PATH and RASTER shapes of the Trajectory action (issue 13): any known path, sampled at Ts, with the non-causal
-// feedforward of path_inversion.h, validated sample by sample before anything moves. TrajectoryBuilder::build
-// checks the fields every shape shares and dispatches here.
+// The PATH shape of the Trajectory action, and the sampled-path tail RASTER shares (raster_trajectory.h): any
+// known path, sampled at Ts, with the non-causal feedforward of path_inversion.h, validated sample by sample before
+// anything moves. TrajectoryBuilder::build checks the fields every shape shares and dispatches here.
 //
 // PATH: path_x / path_y (m) at the times path_time (s, strictly increasing; the path starts at path_time[0]),
 // interpolated to the Ts grid by a clamped cubic spline with zero end slopes (C2 between the first and last
@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "xystage_control/control/feedforward.h"
 #include "xystage_control/trajectory/trajectory.h"
 
 namespace xystage_control {
@@ -46,11 +47,6 @@ enum class PathRefusal { kNone, kTravel, kSpeed, kAcceleration, kAmplifier, kLen
 std::shared_ptr<PreparedTrajectory> buildPath(const TrajectorySettings& settings,
                                               const std::array<InverseModel, 2>& inverse, const TrajectoryRequest& r,
                                               const AxisArray& from, std::string* why_not);
-std::shared_ptr<PreparedTrajectory> buildRaster(const TrajectorySettings& settings,
-                                                const std::array<InverseModel, 2>& inverse,
-                                                const TrajectoryRequest& r, const AxisArray& from,
-                                                std::string* why_not);
-
 /// The tail both share: length cap, travel, speed, acceleration, preview / post-view rest, the inverse and its
 /// amplifier range, the approach. `t` has shape, mode and moving set; the rest is filled in here.
 std::shared_ptr<PreparedTrajectory> finishSampledPath(const TrajectorySettings& settings,

@@ -1,4 +1,5 @@
-// Trajectories of the Trajectory action, built and checked off-line: the whole reference and feedforward
+// The types of a move of the Trajectory action: the request, the builder's settings and the prepared move the loop
+// plays (the builder: trajectory_builder.h). Moves are built and checked off-line: the whole reference and feedforward
 // are sampled at Ts before anything moves (the paper computes u_ff off-line too), validated against the
 // travel, the amplifier range and the model's frequency range, and handed to the loop as one object.
 #pragma once
@@ -7,12 +8,9 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
-#include <optional>
 #include <string>
 #include <vector>
 
-#include "xystage_control/control/feedforward.h"
-#include "xystage_control/hysteresis/prandtl_ishlinskii.h"
 #include "xystage_driver/sample.h"
 
 namespace xystage_control {
@@ -27,9 +25,9 @@ enum class Shape : std::uint8_t {
   kSine = 2,
   kTriangle = 3,
   kCircle = 4,
-  kIdentify = 5,  ///< identification excitation (identification_trajectory.cpp)
-  kPath = 6,      ///< user samples (path_trajectory.cpp)
-  kRaster = 7,    ///< raster scan (raster_trajectory.cpp)
+  kIdentify = 5,  ///< identification excitation (identification_trajectory.h)
+  kPath = 6,      ///< user samples (path_trajectory.h)
+  kRaster = 7,    ///< raster scan (raster_trajectory.h)
 };
 const char* shapeName(Shape shape);
 
@@ -56,7 +54,7 @@ struct TrajectoryRequest {
   std::int64_t settling_cycles = 0;
   std::int64_t harmonics = 0;
   double approach_time = 0.0;
-  // ---- PATH and RASTER (issue 13; see Trajectory.action) ----
+  // ---- PATH and RASTER (see Trajectory.action) ----
   std::vector<double> path_time;  ///< s; empty: path_x / path_y are samples at sample_period
   std::vector<double> path_x;     ///< m
   std::vector<double> path_y;     ///< m
@@ -174,37 +172,5 @@ void fillApproach(PreparedTrajectory* move, std::size_t samples, bool hold_in_pl
 
 /// A hold command: the loop keeps the reference it has, in `mode`.
 std::shared_ptr<PreparedTrajectory> makeHold(ControllerMode mode, const AxisArray& dc_gain);
-
-/// Hysteresis compensation (issue 14; hysteresis_compensation.cpp): on each axis with a model, moving and using
-/// feedforward (not IDENTIFY, which measures the plant as it is), the feedforward of the trajectory proper (the
-/// linear inverse's output: the EFFECTIVE voltage the linear plant should see) is passed through the model's
-/// inverse. The inverse's state starts centred at the effective voltage of `from` and is run over the approach's
-/// reference (see the .cpp for why). Returns false and sets *why_not when the compensated voltage leaves the range.
-bool compensateHysteresis(PreparedTrajectory* move, const std::array<std::optional<hysteresis::HysteresisModel>, 2>& models,
-                          const AxisArray& from, const TrajectorySettings& settings, std::string* why_not);
-
-class TrajectoryBuilder {
- public:
-  TrajectoryBuilder(TrajectorySettings settings, std::array<InverseModel, 2> inverse);
-  /// Turns hysteresis compensation on for `axis` (the model validated: ConfigError), or off with nullopt.
-  void setHysteresis(int axis, std::optional<hysteresis::HysteresisModel> model);
-  const std::optional<hysteresis::HysteresisModel>& hysteresis(int axis) const { return hysteresis_[axis]; }
-
-  /// Validate `request` and, when valid, build the whole move from the stage's current position `from` (m).
-  /// Returns nullptr and sets *why_not to what was wrong (which field, which value, which limit) otherwise.
-  std::shared_ptr<PreparedTrajectory> build(const TrajectoryRequest& request, const AxisArray& from,
-                                            std::string* why_not) const;
-
-  const TrajectorySettings& settings() const { return settings_; }
-  const InverseModel& inverse(int axis) const { return inverse_[axis]; }
-
- private:
-  std::shared_ptr<PreparedTrajectory> buildLinear(const TrajectoryRequest& request, const AxisArray& from,
-                                                  std::string* why_not) const;
-
-  TrajectorySettings settings_;
-  std::array<InverseModel, 2> inverse_;
-  std::array<std::optional<hysteresis::HysteresisModel>, 2> hysteresis_;
-};
 
 }  // namespace xystage_control

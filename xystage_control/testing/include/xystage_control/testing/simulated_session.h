@@ -14,6 +14,7 @@
 #include "xystage_control/learning/learning.h"
 #include "xystage_control/supervision/move_monitor.h"
 #include "xystage_control/law/trajectory_control_law.h"
+#include "xystage_control/trajectory/trajectory_builder.h"
 #include "xystage_driver/fault_injecting_device.h"
 #include "xystage_driver/simulated_stage.h"
 #include "xystage_driver/testing/stepped_loop.h"
