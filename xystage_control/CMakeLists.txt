@@ -56,6 +56,7 @@ endif()
 # control/: PID, notch filter, loop and gain design, gain table, feedforward, path inversion.
 add_library(xystage_control_core
   src/control/feedforward.cpp
+  src/control/gain_acceptance.cpp
   src/control/gain_design.cpp
   src/control/gain_table.cpp
   src/control/loop_design.cpp
@@ -116,6 +117,7 @@ target_link_libraries(xystage_control_learning xystage_control_supervision xysta
 add_library(xystage_control_identification
   src/identification/estimation.cpp
   src/identification/fit.cpp
+  src/identification/fit_steps.cpp
   src/identification/hysteresis_fit.cpp
   src/identification/plant_report.cpp
   src/identification/run_files.cpp

@@ -1,10 +1,12 @@
-// Tier-1 tests of LearningGoal (src/learning_goal.h), the learning side of one Trajectory goal, on synthetic pass
+// Tier-1 tests of LearningGoal (learning/learning_goal.h), the learning side of one Trajectory goal, on synthetic pass
 // records (no loop, no ROS): what is refused before anything moves, a pass with missing samples played but not
 // learned from (and said so), the next pass learning again, and what is saved.
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <unistd.h>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -135,4 +137,123 @@ TEST(LearningGoal, APassWithMissingSamplesIsPlayedButNotLearnedFromAndTheNextOne
   EXPECT_NE(goal->status().find("saved pass 3's correction"), std::string::npos) << goal->status();
   EXPECT_EQ(goal->file(), dir + "/" + goal->key() + ".yaml");
   EXPECT_EQ(::access(goal->file().c_str(), R_OK), 0) << goal->file();
+}
+
+namespace {
+
+/// A player whose passes play `move` as the loop would have recorded it with an error of `error` m, whose pass
+/// `aborted_pass` (1-based, 0 = none) ends by a fault, and whose rebuilds fail from pass `failed_rebuild` on.
+struct FakePlayer {
+  double error = 2e-9;
+  int aborted_pass = 0;
+  int failed_rebuild = 0;
+  int preempt_after = 0;  ///< a preempt arrives after this pass (0 = none)
+  int plays = 0, finished = 0, rebuilds = 0;
+  std::vector<bool> had_last;
+
+  PassPlayer player() {
+    PassPlayer p;
+    p.play = [this](const std::shared_ptr<PreparedTrajectory>& move, int pass, const PassSummary* last) {
+      ++plays;
+      EXPECT_EQ(pass, plays);
+      had_last.push_back(last != nullptr);
+      PlayedPass played;
+      played.record = playedPass(move, error);
+      if (pass == aborted_pass) {
+        played.verdict = {GoalVerdict::End::kAborted, GoalCode::kFault, "FAULT: sensor"};
+      } else {
+        played.result = played.record->result();
+      }
+      return played;
+    };
+    p.finished = [this](int pass, const PassSummary&, const MoveRecord&) { EXPECT_EQ(pass, ++finished); };
+    p.preempt_requested = [this] { return preempt_after > 0 && finished >= preempt_after; };
+    p.rebuild = [this](std::string* why) -> std::shared_ptr<PreparedTrajectory> {
+      ++rebuilds;
+      if (failed_rebuild > 0 && rebuilds >= failed_rebuild) {
+        *why = "x axis: outside the travel";
+        return nullptr;
+      }
+      return build();
+    };
+    return p;
+  }
+};
+
+std::unique_ptr<LearningGoal> startGoal(const std::string& dir, std::int64_t passes, bool save,
+                                        std::shared_ptr<PreparedTrajectory>* first) {
+  LearningRequest r;
+  r.passes = passes;
+  r.save = save;
+  std::string why;
+  *first = build();
+  auto goal = LearningGoal::start(r, **first, setup(dir), &why);
+  EXPECT_NE(goal, nullptr) << why;
+  if (goal) EXPECT_TRUE(goal->prepare(**first, &why)) << why;
+  return goal;
+}
+
+}  // namespace
+
+TEST(LearningGoal, PlayPassesPlaysTheRequestedPassesRebuildingBetweenThemAndSaves) {
+  // Given a 3-pass goal asked to save, When every pass plays to its end, Then three passes are played (the first
+  // without a summary before it, the others with one), the goal is rebuilt twice, every pass is reported and
+  // learned from, the goal succeeds and the best correction is saved.
+  const std::string dir = tempDirectory();
+  std::shared_ptr<PreparedTrajectory> first;
+  auto goal = startGoal(dir, 3, true, &first);
+  ASSERT_NE(goal, nullptr);
+  FakePlayer fake;
+  const GoalVerdict v = goal->playPasses(first, fake.player());
+  EXPECT_EQ(v.code, GoalCode::kSuccess) << v.reason;
+  EXPECT_EQ(fake.plays, 3);
+  EXPECT_EQ(fake.finished, 3);
+  EXPECT_EQ(fake.rebuilds, 2);
+  EXPECT_EQ(fake.had_last, (std::vector<bool>{false, true, true}));
+  ASSERT_EQ(goal->passes().size(), 3u);
+  for (const PassSummary& p : goal->passes()) EXPECT_TRUE(p.learned);
+  EXPECT_NE(goal->status().find("saved pass"), std::string::npos) << goal->status();
+  EXPECT_EQ(::access(goal->file().c_str(), R_OK), 0) << goal->file();
+}
+
+TEST(LearningGoal, PlayPassesEndsOnAFaultAPreemptOrAGoalThatCannotBeBuiltAgain) {
+  const std::string dir = tempDirectory();
+  std::shared_ptr<PreparedTrajectory> first;
+  {
+    // A pass that does not end by itself ends the goal with its verdict; nothing more is played.
+    auto goal = startGoal(dir, 3, false, &first);
+    ASSERT_NE(goal, nullptr);
+    FakePlayer fake;
+    fake.aborted_pass = 2;
+    const GoalVerdict v = goal->playPasses(first, fake.player());
+    EXPECT_EQ(v.code, GoalCode::kFault);
+    EXPECT_EQ(v.reason, "FAULT: sensor");
+    EXPECT_EQ(fake.plays, 2);
+    EXPECT_EQ(goal->passes().size(), 1u);
+  }
+  {
+    // A preempt after pass 1 cancels the goal before pass 2 is built.
+    auto goal = startGoal(dir, 3, false, &first);
+    ASSERT_NE(goal, nullptr);
+    FakePlayer fake;
+    fake.preempt_after = 1;
+    const GoalVerdict v = goal->playPasses(first, fake.player());
+    EXPECT_EQ(v.end, GoalVerdict::End::kCanceled);
+    EXPECT_EQ(v.code, GoalCode::kPreempted);
+    EXPECT_EQ(v.reason, "preempted (cancelled or replaced by a newer goal) after learning pass 1");
+    EXPECT_EQ(fake.plays, 1);
+    EXPECT_EQ(fake.rebuilds, 0);
+  }
+  {
+    // A goal that cannot be built again stops the passes; the ones played stand and the goal succeeds.
+    auto goal = startGoal(dir, 3, false, &first);
+    ASSERT_NE(goal, nullptr);
+    FakePlayer fake;
+    fake.failed_rebuild = 2;
+    const GoalVerdict v = goal->playPasses(first, fake.player());
+    EXPECT_EQ(v.code, GoalCode::kSuccess) << v.reason;
+    EXPECT_EQ(fake.plays, 2);
+    EXPECT_NE(goal->status().find("stopped before pass 3: x axis: outside the travel"), std::string::npos)
+        << goal->status();
+  }
 }

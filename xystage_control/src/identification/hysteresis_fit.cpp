@@ -78,6 +78,90 @@ xystage_driver::DiscreteStateSpace unitDcGainDynamics(const xystage_driver::Tran
   return xystage_driver::DiscreteStateSpace(d.a(), d.b(), d.c() / g, d.d() / g);
 }
 
+/// The non-negative least squares of the model's gain and weights on the regressors `a` (a column per operator:
+/// u, then each play) against `b`, the offset free: fills fit->model's gain, weights and offset, the solver and its
+/// KKT violation.
+void solveWeights(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, const HysteresisFitOptions& options,
+                  HysteresisFit* out) {
+  HysteresisFit& fit = *out;
+  HysteresisModel& m = fit.model;
+  const int p = options.plays + 1;
+  const double rows = static_cast<double>(a.rows());
+  // Centre (the offset is free) and scale the columns (the plays are strongly correlated: L-BFGS needs the help).
+  const Eigen::RowVectorXd mean_a = a.colwise().mean();
+  const double mean_b = b.mean();
+  Eigen::MatrixXd ac = a.rowwise() - mean_a;
+  const Eigen::VectorXd bc = b.array() - mean_b;
+  Eigen::VectorXd scale(p);
+  for (int j = 0; j < p; ++j) {
+    const double s = ac.col(j).norm() / std::sqrt(rows);
+    scale(j) = s > 0.0 ? s : 1.0;
+    ac.col(j) /= scale(j);
+  }
+  Quadratic q{ac.transpose() * ac / rows, ac.transpose() * bc / rows};
+
+  // Bounds: a0 >= min_gain, w_j >= 0 (in scaled variables). Start: the unconstrained solution clipped.
+  std::vector<double> lower(p, 0.0), x(p);
+  lower[0] = options.min_gain * scale(0);
+  const Eigen::VectorXd unconstrained = q.g.ldlt().solve(q.h);
+  for (int j = 0; j < p; ++j) x[j] = std::max(lower[j], std::isfinite(unconstrained(j)) ? unconstrained(j) : 0.0);
+  nlopt_opt opt = nlopt_create(NLOPT_LD_LBFGS, p);
+  nlopt_set_min_objective(opt, objective, &q);
+  nlopt_set_lower_bounds(opt, lower.data());
+  nlopt_set_ftol_rel(opt, 1e-15);
+  nlopt_set_xtol_rel(opt, 1e-12);
+  nlopt_set_maxeval(opt, 20000);
+  double value = 0.0;
+  const nlopt_result result = nlopt_optimize(opt, x.data(), &value);
+  nlopt_destroy(opt);
+  if (result < 0) {
+    throw std::invalid_argument(std::string("hysteresis fit: NLopt L-BFGS failed: ") + nlopt_result_to_string(result));
+  }
+  fit.solver = std::string("NLopt LD_LBFGS (bound-constrained NNLS), ") + nlopt_result_to_string(result);
+  // KKT: gradient ~0 where a variable is free, >= 0 where it sits on its bound (relative to the largest |h|).
+  const Eigen::VectorXd xv = Eigen::Map<Eigen::VectorXd>(x.data(), p);
+  const Eigen::VectorXd grad = 2.0 * (q.g * xv - q.h);
+  const double ref = std::max(1e-300, 2.0 * q.h.cwiseAbs().maxCoeff());
+  for (int j = 0; j < p; ++j) {
+    const bool on_bound = x[j] <= lower[j] * (1 + 1e-12) + 1e-14;
+    fit.kkt_violation = std::max(fit.kkt_violation, (on_bound ? std::max(0.0, -grad(j)) : std::abs(grad(j))) / ref);
+  }
+  m.gain = std::max(options.min_gain, x[0] / scale(0));
+  double offset = mean_b - m.gain * mean_a(0);
+  for (int j = 0; j < options.plays; ++j) {
+    m.weights[j] = std::max(0.0, x[j + 1] / scale(j + 1));
+    offset -= m.weights[j] * mean_a(j + 1);
+  }
+  m.offset = offset;
+
+}
+
+/// The fit's residual against v and the loop widths measured and predicted (v against the model's output, through
+/// `dynamics` when given), on every fitted sample from `start`.
+void measureFit(const std::vector<double>& u, const std::vector<double>& v, std::size_t n, std::size_t start,
+                const xystage_driver::DiscreteStateSpace* dynamics, HysteresisFit* result) {
+  HysteresisFit& fit = *result;
+  const HysteresisModel& m = fit.model;
+  PlaySum model = forwardOperator(m);
+  model.settle(u[0]);
+  std::vector<double> out(n);
+  for (std::size_t k = 0; k < n; ++k) out[k] = model.apply(u[k]);
+  if (dynamics != nullptr) {
+    xystage_driver::DiscreteStateSpace d = *dynamics;
+    d.setSteadyState(out[0]);
+    for (std::size_t k = 0; k < n; ++k) out[k] = d.step(out[k]);
+  }
+  double sum = 0.0;
+  for (std::size_t k = start; k < n; ++k) {
+    const double e = v[k] - out[k];
+    sum += e * e;
+    fit.max_residual = std::max(fit.max_residual, std::abs(e));
+  }
+  fit.rms_residual = std::sqrt(sum / static_cast<double>(n - start));
+  fit.loop_width_before = loopWidth(u, v, start);
+  fit.predicted_loop_width_after = loopWidth(out, v, start);
+}
+
 HysteresisFit fitHysteresis(const std::vector<double>& u, const std::vector<double>& v, std::size_t first,
                             const HysteresisFitOptions& options, const xystage_driver::DiscreteStateSpace* dynamics) {
   if (dynamics != nullptr && !(std::abs(dynamics->dcGain() - 1.0) < 1e-6))
@@ -147,72 +231,8 @@ HysteresisFit fitHysteresis(const std::vector<double>& u, const std::vector<doub
   fit.first_sample = start;
   fit.rows = rows.size();
 
-  // Centre (the offset is free) and scale the columns (the plays are strongly correlated: L-BFGS needs the help).
-  const Eigen::RowVectorXd mean_a = a.colwise().mean();
-  const double mean_b = b.mean();
-  Eigen::MatrixXd ac = a.rowwise() - mean_a;
-  const Eigen::VectorXd bc = b.array() - mean_b;
-  Eigen::VectorXd scale(p);
-  for (int j = 0; j < p; ++j) {
-    const double s = ac.col(j).norm() / std::sqrt(static_cast<double>(rows.size()));
-    scale(j) = s > 0.0 ? s : 1.0;
-    ac.col(j) /= scale(j);
-  }
-  Quadratic q{ac.transpose() * ac / static_cast<double>(rows.size()), ac.transpose() * bc / static_cast<double>(rows.size())};
-
-  // Bounds: a0 >= min_gain, w_j >= 0 (in scaled variables). Start: the unconstrained solution clipped.
-  std::vector<double> lower(p, 0.0), x(p);
-  lower[0] = options.min_gain * scale(0);
-  const Eigen::VectorXd unconstrained = q.g.ldlt().solve(q.h);
-  for (int j = 0; j < p; ++j) x[j] = std::max(lower[j], std::isfinite(unconstrained(j)) ? unconstrained(j) : 0.0);
-  nlopt_opt opt = nlopt_create(NLOPT_LD_LBFGS, p);
-  nlopt_set_min_objective(opt, objective, &q);
-  nlopt_set_lower_bounds(opt, lower.data());
-  nlopt_set_ftol_rel(opt, 1e-15);
-  nlopt_set_xtol_rel(opt, 1e-12);
-  nlopt_set_maxeval(opt, 20000);
-  double value = 0.0;
-  const nlopt_result result = nlopt_optimize(opt, x.data(), &value);
-  nlopt_destroy(opt);
-  if (result < 0) {
-    throw std::invalid_argument(std::string("hysteresis fit: NLopt L-BFGS failed: ") + nlopt_result_to_string(result));
-  }
-  fit.solver = std::string("NLopt LD_LBFGS (bound-constrained NNLS), ") + nlopt_result_to_string(result);
-  // KKT: gradient ~0 where a variable is free, >= 0 where it sits on its bound (relative to the largest |h|).
-  const Eigen::VectorXd xv = Eigen::Map<Eigen::VectorXd>(x.data(), p);
-  const Eigen::VectorXd grad = 2.0 * (q.g * xv - q.h);
-  const double ref = std::max(1e-300, 2.0 * q.h.cwiseAbs().maxCoeff());
-  for (int j = 0; j < p; ++j) {
-    const bool on_bound = x[j] <= lower[j] * (1 + 1e-12) + 1e-14;
-    fit.kkt_violation = std::max(fit.kkt_violation, (on_bound ? std::max(0.0, -grad(j)) : std::abs(grad(j))) / ref);
-  }
-  m.gain = std::max(options.min_gain, x[0] / scale(0));
-  double offset = mean_b - m.gain * mean_a(0);
-  for (int j = 0; j < options.plays; ++j) {
-    m.weights[j] = std::max(0.0, x[j + 1] / scale(j + 1));
-    offset -= m.weights[j] * mean_a(j + 1);
-  }
-  m.offset = offset;
-
-  // Residual, and the loop widths measured and predicted (v against the model's output), on every fitted sample.
-  PlaySum model = forwardOperator(m);
-  model.settle(u[0]);
-  std::vector<double> out(n);
-  for (std::size_t k = 0; k < n; ++k) out[k] = model.apply(u[k]);
-  if (dynamics != nullptr) {
-    xystage_driver::DiscreteStateSpace d = *dynamics;
-    d.setSteadyState(out[0]);
-    for (std::size_t k = 0; k < n; ++k) out[k] = d.step(out[k]);
-  }
-  double sum = 0.0;
-  for (std::size_t k = start; k < n; ++k) {
-    const double e = v[k] - out[k];
-    sum += e * e;
-    fit.max_residual = std::max(fit.max_residual, std::abs(e));
-  }
-  fit.rms_residual = std::sqrt(sum / static_cast<double>(n - start));
-  fit.loop_width_before = loopWidth(u, v, start);
-  fit.predicted_loop_width_after = loopWidth(out, v, start);
+  solveWeights(a, b, options, &fit);
+  measureFit(u, v, n, start, dynamics, &fit);
   return fit;
 }
 

@@ -1,3 +1,4 @@
+// LearningGoal (learning_goal.h): the checks of a learning request, the corrections, the pass loop, the saving.
 #include "xystage_control/learning/learning_goal.h"
 
 #include <cmath>
@@ -128,6 +129,32 @@ void LearningGoal::finishPass(const MoveRecord& record, const MoveResult& m) {
     p.learning_gain = h.learning_gain;
   }
   passes_.push_back(p);
+}
+
+GoalVerdict LearningGoal::playPasses(std::shared_ptr<PreparedTrajectory> move, const PassPlayer& player) {
+  GoalVerdict verdict;
+  for (;;) {
+    const int pass = passNumber();
+    const PlayedPass played = player.play(move, pass, passes_.empty() ? nullptr : &passes_.back());
+    verdict = played.verdict;
+    if (verdict.code != GoalCode::kSuccess) break;
+    finishPass(*played.record, played.result);
+    player.finished(pass, passes_.back(), *played.record);
+    if (finished()) break;
+    if (player.preempt_requested()) {
+      verdict = {GoalVerdict::End::kCanceled, GoalCode::kPreempted,
+                 "preempted (cancelled or replaced by a newer goal) after learning pass " + std::to_string(pass)};
+      break;
+    }
+    std::string why;
+    move = player.rebuild(&why);
+    if (!move || !prepare(*move, &why)) {  // the passes played stand: the goal still succeeds
+      note("stopped before pass " + std::to_string(pass + 1) + ": " + why);
+      break;
+    }
+  }
+  saveIfAsked();
+  return verdict;
 }
 
 bool LearningGoal::finished() const {

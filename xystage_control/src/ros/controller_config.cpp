@@ -11,6 +11,7 @@
 
 #include <boost/any.hpp>
 
+#include "xystage_control/control/gain_acceptance.h"
 #include "xystage_control/control/gain_table.h"
 #include "xystage_control/identification/hysteresis_fit.h"  // readHysteresisFile
 #include "xystage_control/control/loop_design.h"
@@ -139,7 +140,63 @@ void validateLearning(const learning::LearningOptions& o) {
   }
 }
 
+/// feedforward/hysteresis_file: a Prandtl-Ishlinskii model per axis (xystage_identify_hysteresis's file), checked
+/// against the controller's nominal plants and handed to the builder; what it did goes into the notes.
+void loadHysteresis(const Section& c, const std::array<xystage_driver::TransferFunction, 2>& plants,
+                    ControllerConfig* out) {
+  ControllerConfig& config = *out;
+  const Section ffs = c.child("feedforward", "feedforward.");
+  std::string hysteresis_file;
+  ffs.optional("hysteresis_file", hysteresis_file);
+  if (!hysteresis_file.empty()) {
+    if (hysteresis_file.front() != '/') {
+      ffs.fail("hysteresis_file", "must be an absolute path (in a launch file: $(find xystage_bringup)/config/"
+                                  "hysteresis.yaml), not '" + hysteresis_file + "'");
+    }
+    std::array<std::optional<hysteresis::HysteresisModel>, 2> models;
+    try {
+      models = identification::readHysteresisFile(hysteresis_file);
+    } catch (const std::invalid_argument& e) {
+      ffs.fail("hysteresis_file", e.what());
+    }
+    for (int a = 0; a < 2; ++a) {
+      if (!models[a]) continue;
+      // The model maps volts to effective volts of the plant it was fitted against: against another plant's G(0)
+      // its output would be scaled by the ratio.
+      const double own = std::abs(plants[a].dcGain()), theirs = models[a]->plant_dc_gain;
+      if (theirs > 0.0 && std::abs(theirs / own - 1.0) > kHysteresisPlantTolerance) {
+        char text[320];
+        std::snprintf(text, sizeof text,
+                      "%s: the %s model was fitted against a plant of G(0) %.4g m/V, the controller's plant has "
+                      "%.4g m/V (%.1f %% apart, more than %.0f %%): identify the hysteresis again with this plant.yaml",
+                      hysteresis_file.c_str(), kAxisNames[a], theirs, own, 100.0 * std::abs(theirs / own - 1.0),
+                      100.0 * kHysteresisPlantTolerance);
+        ffs.fail("hysteresis_file", text);
+      }
+      if (theirs == 0.0)
+        config.notes.push_back(std::string(kAxisNames[a]) + " axis: " + hysteresis_file +
+                               " records no plant_dc_gain: not checked against the controller's plant");
+      config.builder->setHysteresis(a, *models[a]);
+      config.notes.push_back(std::string(kAxisNames[a]) + " axis: hysteresis compensation on (" +
+                             std::to_string(models[a]->thresholds.size()) + " plays, from " + hysteresis_file + ")");
+    }
+  }
+}
+
 }  // namespace
+
+LearningSetup learningSetup(const ControllerConfig& config) {
+  LearningSetup s;
+  s.sample_period = config.sample_period;
+  s.plants = config.plants;
+  s.gains = config.gains;
+  s.options = config.learning;
+  s.directory = config.learning_directory;
+  const TrajectorySettings& t = config.builder->settings();
+  s.output_min = std::max(t.voltage_min[0], t.voltage_min[1]);  // one range for both axes: the narrower
+  s.output_max = std::min(t.voltage_max[0], t.voltage_max[1]);
+  return s;
+}
 
 std::string defaultLearningDirectory() {
   const char* ros_home = std::getenv("ROS_HOME");
@@ -244,61 +301,26 @@ ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, con
   };
   std::array<InverseModel, 2> inverse{inverseOf(0), inverseOf(1)};
   config.builder = std::make_unique<TrajectoryBuilder>(s.trajectory, std::move(inverse));
-  // Hysteresis compensation (issue 14): a Prandtl-Ishlinskii model per axis from xystage_identify_hysteresis.
-  const Section ffs = c.child("feedforward", "feedforward.");
-  std::string hysteresis_file;
-  ffs.optional("hysteresis_file", hysteresis_file);
-  if (!hysteresis_file.empty()) {
-    if (hysteresis_file.front() != '/') {
-      ffs.fail("hysteresis_file", "must be an absolute path (in a launch file: $(find xystage_bringup)/config/"
-                                  "hysteresis.yaml), not '" + hysteresis_file + "'");
-    }
-    std::array<std::optional<hysteresis::HysteresisModel>, 2> models;
-    try {
-      models = identification::readHysteresisFile(hysteresis_file);
-    } catch (const std::invalid_argument& e) {
-      ffs.fail("hysteresis_file", e.what());
-    }
-    for (int a = 0; a < 2; ++a) {
-      if (!models[a]) continue;
-      // The model maps volts to effective volts of the plant it was fitted against: against another plant's G(0)
-      // its output would be scaled by the ratio.
-      const double own = std::abs(plants[a].dcGain()), theirs = models[a]->plant_dc_gain;
-      if (theirs > 0.0 && std::abs(theirs / own - 1.0) > kHysteresisPlantTolerance) {
-        char text[320];
-        std::snprintf(text, sizeof text,
-                      "%s: the %s model was fitted against a plant of G(0) %.4g m/V, the controller's plant has "
-                      "%.4g m/V (%.1f %% apart, more than %.0f %%): identify the hysteresis again with this plant.yaml",
-                      hysteresis_file.c_str(), kAxisNames[a], theirs, own, 100.0 * std::abs(theirs / own - 1.0),
-                      100.0 * kHysteresisPlantTolerance);
-        ffs.fail("hysteresis_file", text);
-      }
-      if (theirs == 0.0)
-        config.notes.push_back(std::string(kAxisNames[a]) + " axis: " + hysteresis_file +
-                               " records no plant_dc_gain: not checked against the controller's plant");
-      config.builder->setHysteresis(a, *models[a]);
-      config.notes.push_back(std::string(kAxisNames[a]) + " axis: hysteresis compensation on (" +
-                             std::to_string(models[a]->thresholds.size()) + " plays, from " + hysteresis_file + ")");
-    }
-  }
+  loadHysteresis(c, plants, &config);
   for (int a = 0; a < 2; ++a) {
-    config.gains[a] = PidParameters::make(s.axes[a], s.sample_period);  // validated above
-    const LoopMargins m = computeMargins(config.gains[a], config.builder->inverse(a).discretePlant(), s.sample_period);
+    // The start-up gains meet the margins a dynamic_reconfigure set must meet: the same rule (acceptGains).
+    const GainAcceptance check = acceptGains(s.axes[a], config.builder->inverse(a).discretePlant(), s.sample_period,
+                                             s.allow_unstable_gains);
+    config.gains[a] = check.parameters;  // validated above
+    const LoopMargins& m = check.margins;
     char margins[160];
     std::snprintf(margins, sizeof(margins), "crossover %.1f Hz, phase margin %.1f deg, gain margin %.1f dB",
                   m.crossover_frequency, m.phase_margin, m.gain_margin);
     config.notes.push_back(std::string(kAxisNames[a]) + " axis: " + describeGains(s.axes[a], &sources[a]) +
                            "; on the nominal plant: " + margins);
-    // The start-up gains meet the margins the dynamic_reconfigure path enforces (issue 11 item 2a).
-    const std::string shortfall = marginShortfall(m, MarginRequirement{});
-    if (shortfall.empty()) continue;
+    if (check.shortfall.empty()) continue;
     const std::string allow = tree.fullKey(controller + "/allow_unstable_gains");
-    if (s.allow_unstable_gains) {
-      config.notes.push_back(std::string(kAxisNames[a]) + " axis gains accepted although " + shortfall + " (" + allow +
-                             " is true)");
+    if (check.accepted) {
+      config.notes.push_back(std::string(kAxisNames[a]) + " axis gains accepted although " + check.shortfall + " (" +
+                             allow + " is true)");
       continue;
     }
-    const std::string rule = std::string(kAxisNames[a]) + " axis: " + shortfall + "; set " + allow +
+    const std::string rule = std::string(kAxisNames[a]) + " axis: " + check.shortfall + "; set " + allow +
                              " to true to start with such gains anyway";
     throw tree.explain(ConfigError(marginFields(a, s.axes[a], sources[a]), rule), b);
   }

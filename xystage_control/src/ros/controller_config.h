@@ -16,6 +16,7 @@
 #include "xystage_control/supervision/goal_supervisor.h"
 #include "xystage_control/control/gain_design.h"
 #include "xystage_control/learning/learning.h"
+#include "xystage_control/learning/learning_goal.h"
 #include "xystage_control/trajectory/trajectory.h"
 #include "xystage_control/trajectory/trajectory_builder.h"
 #include "xystage_control/law/trajectory_control_law.h"
@@ -62,6 +63,10 @@ struct ControllerConfig {
 ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, const std::string& controller);
 /// The same from the master: the tree under nh's namespace; `name` is the nodelet's full name.
 ControllerConfig loadControllerConfig(const ros::NodeHandle& nh, const std::string& name);
+
+/// What every learning goal gets from the controller's config: sample period, plants, the gains in use, learning/
+/// and its directory, the amplifier range (the narrower of the two axes').
+LearningSetup learningSetup(const ControllerConfig& config);
 
 /// learning/directory when the file leaves it empty: $ROS_HOME/xystage/learned, or ~/.ros/xystage/learned.
 std::string defaultLearningDirectory();

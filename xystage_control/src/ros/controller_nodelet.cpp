@@ -22,6 +22,7 @@
 #include "xystage_control/learning/learning_goal.h"
 #include "single_goal_server.h"
 #include "trajectory_messages.h"
+#include "xystage_control/control/gain_acceptance.h"
 #include "xystage_control/control/gain_table.h"
 #include "xystage_control/supervision/goal_supervisor.h"
 #include "xystage_control/control/loop_design.h"
@@ -59,7 +60,6 @@ class ControllerNodelet : public nodelet::Nodelet {
     }
     for (const std::string& note : config_.notes) NODELET_INFO("controller %s", note.c_str());
     seedReconfigure(pnh, config_.gains);
-    allow_unstable_gains_ = pnh.param("allow_unstable_gains", false);
     // FEEDBACK start mode: after attaching, and after every fault reset, the stage is held in closed loop where it is.
     const TrajectoryBuilder& b = *config_.builder;
     law_ =
@@ -127,15 +127,16 @@ class ControllerNodelet : public nodelet::Nodelet {
         const PidGains g = gainsFromReconfigure(c, a, config_.gains[a].gains);
         why = checkGainValues(g, kAxes[a], prefix);
         if (!why.empty()) break;
-        next[a] = PidParameters::make(g, config_.sample_period);
-        margins[a] = computeMargins(next[a], config_.builder->inverse(a).discretePlant(), config_.sample_period);
-        const std::string shortfall = marginShortfall(margins[a], MarginRequirement{});
-        if (shortfall.empty()) continue;
-        if (allow_unstable_gains_) {
+        const GainAcceptance check = acceptGains(g, config_.builder->inverse(a).discretePlant(), config_.sample_period,
+                                                 config_.allow_unstable_gains);
+        next[a] = check.parameters;
+        margins[a] = check.margins;
+        if (check.shortfall.empty()) continue;
+        if (check.accepted) {
           NODELET_WARN("controller: %s axis gains accepted although %s (%sallow_unstable_gains is true)", kAxes[a],
-                       shortfall.c_str(), prefix.c_str());
+                       check.shortfall.c_str(), prefix.c_str());
         } else {
-          why = std::string(kAxes[a]) + " axis: " + shortfall + "; set " + prefix +
+          why = std::string(kAxes[a]) + " axis: " + check.shortfall + "; set " + prefix +
                 "allow_unstable_gains to true to apply such gains anyway";
         }
       }
@@ -211,7 +212,7 @@ class ControllerNodelet : public nodelet::Nodelet {
     const LearningRequest learn = toLearningRequest(*handle.getGoal());
     std::unique_ptr<LearningGoal> learning;
     if (learn.active()) {
-      learning = LearningGoal::start(learn, *move, learningSetup(), &why);
+      learning = LearningGoal::start(learn, *move, learningSetup(config_), &why);
       if (!learning || !learning->prepare(*move, &why)) {
         return end(handle, {GoalVerdict::End::kAborted, GoalCode::kInvalidGoal, why});
       }
@@ -226,57 +227,37 @@ class ControllerNodelet : public nodelet::Nodelet {
     if (!learning) {
       verdict = play(handle, move, false, &r, [](const MoveProgress& p) { return toFeedback(p); });
     } else {
-      // Learning (issue 14): the same goal, built again from where the stage is, once per pass with the next
-      // correction added; a pass that does not end by itself ends the goal as any move would.
-      for (;;) {
-        const int pass = learning->passNumber();
-        const bool have_last = !learning->passes().empty();
-        const PassSummary last = have_last ? learning->passes().back() : PassSummary();
-        std::shared_ptr<MoveRecord> record;
-        verdict = play(handle, move, true, &r,
-                       [pass, have_last, last](const MoveProgress& p) {
-                         return toFeedback(p, pass, have_last ? &last : nullptr);
-                       },
-                       &record);
-        if (verdict.code != GoalCode::kSuccess) break;
-        learning->finishPass(*record, monitor_.result(*record));
-        const PassSummary& done = learning->passes().back();
+      // Learning: the same goal, built again from where the stage is, once per pass with the next correction added.
+      PassPlayer player;
+      player.play = [&](const std::shared_ptr<PreparedTrajectory>& pass_move, int pass, const PassSummary* last) {
+        const bool have_last = last != nullptr;
+        const PassSummary previous = have_last ? *last : PassSummary();
+        PlayedPass played;
+        played.verdict = play(handle, pass_move, true, &r,
+                              [pass, have_last, previous](const MoveProgress& p) {
+                                return toFeedback(p, pass, have_last ? &previous : nullptr);
+                              },
+                              &played.record);
+        if (played.verdict.code == GoalCode::kSuccess) played.result = monitor_.result(*played.record);
+        return played;
+      };
+      player.finished = [&](int pass, const PassSummary& done, const MoveRecord& record) {
         NODELET_INFO("controller: learning pass %d: RMS error x %.2f nm, y %.2f nm; max x %.2f nm, y %.2f nm%s", pass,
                      done.rms_error[0] * 1e9, done.rms_error[1] * 1e9, done.max_error[0] * 1e9,
                      done.max_error[1] * 1e9, done.rolled_back ? " (rolled back)" : "");
-        handle.publishFeedback(toFeedback(monitor_.progress(*record), pass, &done));
-        if (learning->finished()) break;
-        if (server_->preemptRequested()) {
-          verdict = {GoalVerdict::End::kCanceled, GoalCode::kPreempted,
-                     "preempted (cancelled or replaced by a newer goal) after learning pass " + std::to_string(pass)};
-          break;
-        }
+        handle.publishFeedback(toFeedback(monitor_.progress(record), pass, &done));
+      };
+      player.preempt_requested = [this] { return server_->preemptRequested(); };
+      player.rebuild = [&](std::string* why_not) {
         monitor_.latest(&now);
-        move = config_.builder->build(request, now.position, &why);
-        if (!move || !learning->prepare(*move, &why)) {  // the passes played stand: the goal still succeeds
-          learning->note("stopped before pass " + std::to_string(pass + 1) + ": " + why);
-          break;
-        }
-      }
-      learning->saveIfAsked();
+        return config_.builder->build(request, now.position, why_not);
+      };
+      verdict = learning->playPasses(move, player);
       fillLearningResult(*learning, &r);
       NODELET_INFO("controller: learning %s: %s", learning->key().c_str(), r.learning_status.c_str());
     }
     link_->setActiveGoal("");  // before the result goes out: the client may look at the state next
     end(handle, verdict, r);
-  }
-
-  LearningSetup learningSetup() const {
-    LearningSetup s;
-    s.sample_period = config_.sample_period;
-    s.plants = config_.plants;
-    s.gains = config_.gains;
-    s.options = config_.learning;
-    s.directory = config_.learning_directory;
-    const TrajectorySettings& t = config_.builder->settings();
-    s.output_min = std::max(t.voltage_min[0], t.voltage_min[1]);  // one range for both axes: the narrower
-    s.output_max = std::min(t.voltage_max[0], t.voltage_max[1]);
-    return s;
   }
 
   /// Plays `move` to its end as every goal does (MoveMonitor, GoalSupervisor, the preempt hook, feedback through
@@ -339,7 +320,6 @@ class ControllerNodelet : public nodelet::Nodelet {
   MoveMonitor monitor_;
   std::unique_ptr<LoopLink> link_;  // after law_ and monitor_: detaches them before they are destroyed
   std::unique_ptr<TrajectoryServer> server_;
-  bool allow_unstable_gains_ = false;  // ~allow_unstable_gains
   bool have_accepted_ = false;
   GainsConfig accepted_;  // the dynamic_reconfigure config of the gains in force
   boost::recursive_mutex reconfigure_mutex_;

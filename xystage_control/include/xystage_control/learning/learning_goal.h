@@ -1,10 +1,11 @@
-// The learning side of one Trajectory goal (issue 14): which correction each pass plays, what it learned, what is
-// saved. ROS-free; the action server (controller_nodelet.cpp) builds and plays the passes, this decides the rest
-// through the core's LearningRun / LearnedStore (learning/learning.h). Not real-time: runs between passes.
+// The learning side of one Trajectory goal: which correction each pass plays, what it learned, what is saved, and
+// the pass loop itself behind a "play one pass" callback (PassPlayer: the action server plays the moves). ROS-free,
+// through LearningRun / LearnedStore (learning/learning.h). Not real-time: runs between passes.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -12,6 +13,7 @@
 
 #include "xystage_control/control/pid.h"
 #include "xystage_control/learning/learning.h"
+#include "xystage_control/supervision/goal_supervisor.h"
 #include "xystage_control/supervision/move_monitor.h"
 #include "xystage_control/trajectory/trajectory.h"
 
@@ -46,6 +48,26 @@ struct PassSummary {
   double learning_gain = 0.0;          ///< alpha of the correction it played
 };
 
+/// One pass as the player played it.
+struct PlayedPass {
+  GoalVerdict verdict;                  ///< how the move ended: kSuccess when it played to its end by itself
+  std::shared_ptr<MoveRecord> record;   ///< its samples (the per-sample error captured)
+  MoveResult result;                    ///< its metrics (on kSuccess)
+};
+
+/// Whoever plays the passes' moves for LearningGoal::playPasses (the action server; a test).
+struct PassPlayer {
+  /// Play `move` as pass `pass` (1-based; `last`: the summary of the pass before, nullptr for the first) to its end,
+  /// as any goal's move is played.
+  std::function<PlayedPass(const std::shared_ptr<PreparedTrajectory>& move, int pass, const PassSummary* last)> play;
+  /// Pass `pass` was played and its summary `done` recorded (log it, publish it).
+  std::function<void(int pass, const PassSummary& done, const MoveRecord& record)> finished;
+  /// True when a cancel or a newer goal has arrived.
+  std::function<bool()> preempt_requested;
+  /// The same goal built again from where the stage is now; nullptr with *why when it cannot be.
+  std::function<std::shared_ptr<PreparedTrajectory>(std::string* why)> rebuild;
+};
+
 class LearningGoal {
  public:
   /// The learning of `request` for `move` (the first pass, built, not yet corrected): checks the request (mode,
@@ -61,6 +83,11 @@ class LearningGoal {
   bool prepare(PreparedTrajectory& move, std::string* why);
   /// The pass just played to its end: its metrics `m` and its record (captured error, missing samples).
   void finishPass(const MoveRecord& record, const MoveResult& m);
+  /// The pass loop: plays `move` (the first pass, prepared), then, until finished(), the goal built again from where
+  /// the stage is with the next correction. A pass that does not end by itself ends the goal with its verdict; a
+  /// preempt between passes cancels it; a pass that cannot be built or prepared stops the loop (the passes played
+  /// stand: the goal still succeeds, status() says why it stopped). Saves when asked. Returns the goal's verdict.
+  GoalVerdict playPasses(std::shared_ptr<PreparedTrajectory> move, const PassPlayer& player);
   /// No further pass: the request's passes played, the run stopped, or a saved correction played once.
   bool finished() const;
   /// Appended to status() ("; " first).
