@@ -92,15 +92,18 @@ target_link_libraries(xystage_control_trajectory xystage_control_hysteresis xyst
 add_library(xystage_control_law src/law/trajectory_control_law.cpp)
 target_link_libraries(xystage_control_law xystage_control_trajectory xystage_control_core ${XYSTAGE_DRIVER_CORE})
 
-# supervision/: move monitor, metrics, goal supervisor, the weak handle on the driver's loop, active-goal timeline.
+# supervision/: move monitor, metrics, goal supervisor, the weak handle on the driver's loop, active-goal timeline,
+# the preempt hold, and the player of one move of a goal.
 add_library(xystage_control_supervision
   src/supervision/active_goal_timeline.cpp
+  src/supervision/goal_player.cpp
   src/supervision/goal_supervisor.cpp
   src/supervision/loop_link.cpp
   src/supervision/metrics.cpp
   src/supervision/move_monitor.cpp
+  src/supervision/preempt_hold.cpp
 )
-target_link_libraries(xystage_control_supervision xystage_control_trajectory ${XYSTAGE_DRIVER_CORE})
+target_link_libraries(xystage_control_supervision xystage_control_law xystage_control_trajectory ${XYSTAGE_DRIVER_CORE})
 
 # learning/: iterative learning control (filter, run, store of YAML files) and the learning goal's pass loop.
 add_library(xystage_control_learning

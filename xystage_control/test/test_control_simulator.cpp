@@ -1,6 +1,6 @@
 // Tier-2 (in-process integration) tests: the controller closed around the driver's SimulatedStage through its
 // loop stepped on the test thread (SteppedLoop), every effect on (mismatch, cross-coupling, hysteresis, creep,
-// 1 nm noise, 16-bit DAC/ADC, saturation), fixed seed. The acceptance figures of issue 5, compared with the
+// 1 nm noise, 16-bit DAC/ADC, saturation), fixed seed. The acceptance figures, compared with the
 // paper's numbers, on the experiments of config/experiments.yaml (the table experiment_suite runs through ROS).
 #include <cmath>
 #include <cstdio>

@@ -267,7 +267,7 @@ TEST(DocumentedNumbers, RefusedCirclesQuoteTheVoltagesTheControllerNames) {
 }
 
 TEST(ControllerParameters, StartupGainsWithoutMarginAreRefusedNamingTheKeysUnlessAllowed) {
-  // Given controller.yaml with X kp 1e9 V/m, ki 1e12 V/(m s) (issue 11 item 2: the loop swings 0 <-> 10 V), When the
+  // Given controller.yaml with X kp 1e9 V/m, ki 1e12 V/(m s) (the loop swings 0 <-> 10 V), When the
   // controller loads it, Then it refuses naming both keys, the margins and the override; with
   // allow_unstable_gains true it starts.
   XmlRpc::XmlRpcValue r = repositoryTree();

@@ -1,4 +1,4 @@
-// Tier-1 tests of the identification excitation signals (issue 12): band, period, peak, crest factor, zero
+// Tier-1 tests of the identification excitation signals: band, period, peak, crest factor, zero
 // mean and determinism, each asserted as a number.
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-// Tier-1 tests of the axes a move does not drive (issue 11 item 8): they stay regulated in closed loop whatever the
+// Tier-1 tests of the axes a move does not drive: they stay regulated in closed loop whatever the
 // move's mode, their tracking errors are measured over the same window as the moving axes' (cross-coupling
 // becomes visible), and SATURATED_X/Y follow the law's own output limit. Linear plants (LinearLoop), the default
 // gains, and a recomputation of every metric from the recorded samples.

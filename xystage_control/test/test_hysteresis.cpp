@@ -1,4 +1,4 @@
-// Tier-1 tests of the Prandtl-Ishlinskii hysteresis model (issue 14 item 2): the closed-form inverse, the NNLS fit on
+// Tier-1 tests of the Prandtl-Ishlinskii hysteresis model: the closed-form inverse, the NNLS fit on
 // data of a known model and on the simulator, hysteresis.yaml, and the builder's compensation of the feedforward.
 // The simulator test uses a faster triangle than the issue's 0.01 Hz (0.05 Hz: 8e5 samples) to stay short.
 #include <array>

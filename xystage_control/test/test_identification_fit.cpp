@@ -1,4 +1,4 @@
-// Tier-1 tests of the identification chain (issue 12): periodic/H1 estimation, the Sanathanan-Koerner fit with
+// Tier-1 tests of the identification chain: periodic/H1 estimation, the Sanathanan-Koerner fit with
 // its ZOH correction, refusals, the 2x2 combination, and the whole chain on the ROS-free simulator against its
 // true (mismatched) plant.
 #include <cmath>

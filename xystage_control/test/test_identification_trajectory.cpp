@@ -1,4 +1,4 @@
-// Tier-1 tests of the IDENTIFY goal (issue 12 item 1): the prepared move is bias + generateExcitation(spec)
+// Tier-1 tests of the IDENTIFY goal: the prepared move is bias + generateExcitation(spec)
 // sample for sample, the other axis's voltage stays constant, and every refusal names the goal's field. The last
 // test plays an open-loop move through TrajectoryControlLaw on linear plants and reads the written commands back.
 #include <cmath>

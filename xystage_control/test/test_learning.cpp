@@ -1,4 +1,4 @@
-// Iterative learning control (issue 14 item 1): the filter's refusal, one update on an exact linear plant, the
+// Iterative learning control: the filter's refusal, one update on an exact linear plant, the
 // rollback and stop rules on synthetic errors, boundedness over 100 passes and a correction handed over between
 // seeds on the simulator (every effect on), learningKey, LearnedStore and addCorrection.
 #include <cmath>
@@ -263,7 +263,7 @@ TEST(LearningOnSimulator, CorrectionLoadedOnAnotherSeedStillConverges) {
 TEST(LearningOnSimulator, TheLearnedCorrectionLeavesNoDipAtTheEndOfACircle) {
   // Given a 2 Hz, 10 um circle FF+FB (every effect on, seed 1), which ends with Y at full speed, When it is learned,
   // Then a pass with the learned correction has no repeatable error at the end of Y: the last kTail samples stay
-  // within kTailLimit (the sensor noise is 1 nm RMS), and Y's MTE is within 30 % of X's (issue 14's circle bar).
+  // within kTailLimit (the sensor noise is 1 nm RMS), and Y's MTE is within 30 % of X's (the circle's acceptance bar).
   // Before the correction was bridged across the DFT's padding, its jump to 0 after the move was rounded by Q into
   // the last samples and learned there: Y's last 6 samples read -5..-7 nm and Y's MTE was 1.3-1.8 x X's.
   constexpr std::size_t kTail = 20;

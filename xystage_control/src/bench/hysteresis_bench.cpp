@@ -1,4 +1,4 @@
-// hysteresis_bench: Prandtl-Ishlinskii hysteresis compensation on the ROS-free simulator (issue 14 item 2), one axis.
+// hysteresis_bench: Prandtl-Ishlinskii hysteresis compensation on the ROS-free simulator, one axis.
 // 1. Simulator defaults (every effect on), seeds 1-3: identify from a 0.01 Hz 0-10 V open-loop triangle (bias 5 V,
 //    amplitude 5 V, 2 periods, the first a transient; recorded as the IDENTIFY goal records it), fit (hysteresis_fit.h,
 //    output error through the nominal plant = config/plant.yaml, as xystage_identify_hysteresis does), then the

@@ -1,4 +1,4 @@
-// ident_bench: accuracy of the identification chain on the ROS-free simulator (issue 12 "Done when"), without ROS.
+// ident_bench: accuracy of the identification chain on the ROS-free simulator, without ROS.
 // 1. Effects off except seeded mismatch and cross-coupling, seeds 1-3: a multisine (1 Hz - 2 kHz, 1 s period,
 //    4 periods, 2 transient, 1 V at a 5 V bias) open loop on each axis, the other held at its bias; estimate,
 //    fit, and compare with the simulator's TRUE plant (SimulatedStage::truePlant) from 1 Hz to 2 kHz.

@@ -1,5 +1,5 @@
-// ilc_bench: iterative learning control (issue 14 item 1) on the ROS-free simulator, every effect on (mismatch,
-// cross-coupling, hysteresis, creep, 1 nm RMS noise, quantisation, saturation), against the issue's "Done when":
+// ilc_bench: iterative learning control on the ROS-free simulator, every effect on (mismatch,
+// cross-coupling, hysteresis, creep, 1 nm RMS noise, quantisation, saturation), against the acceptance bars:
 //   1. per pass MTE / RMSTE of the Table VI 10 Hz 5 um p-p FF+FB sine (config/experiments.yaml), the 5 Hz 10 um p-p
 //      and 50 Hz 1 um p-p FF+FB triangles, and the 10 um circles at 1 and 2 Hz (contour RMS, Y's MTE over X's),
 //      seeds 1-3, default LearningOptions;

@@ -1,4 +1,4 @@
-// path_bench: the PATH and RASTER shapes (issue 13) on the simulator, ROS-free, like control_bench (manual pacing,
+// path_bench: the PATH and RASTER shapes on the simulator, ROS-free, like control_bench (manual pacing,
 // fixed seed). Not run by ctest. Sections:
 //  1. effects off, FF only: a PATH of 20 kHz samples of the Table VI 10 Hz sine against the SINE goal;
 //  2. effects off, FF only: a seeded smooth random path band-limited to 50 Hz whose input spans 80 % of 0-10 V;

@@ -14,7 +14,7 @@ bool usesFeedback(ControllerMode m) {
 bool usesFeedforward(ControllerMode m) {
   return m == ControllerMode::kFeedforward || m == ControllerMode::kFeedforwardFeedback;
 }
-/// An axis a move does not drive is regulated whatever the move's mode (issue 11 item 8): FEEDFORWARD alone would
+/// An axis a move does not drive is regulated whatever the move's mode: FEEDFORWARD alone would
 /// leave it open loop on the static inverse, drifting with creep, hysteresis and cross-coupling.
 ControllerMode heldMode(ControllerMode m) {
   return usesFeedback(m) ? m : ControllerMode::kFeedforwardFeedback;

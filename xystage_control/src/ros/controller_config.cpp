@@ -349,6 +349,34 @@ void seedReconfigure(const ros::NodeHandle& pnh, const PidParameterSet& gains) {
   }
 }
 
+std::string acceptReconfigure(const GainsConfig& c, const ControllerConfig& config, const std::string& prefix,
+                              PidParameterSet* next, std::array<LoopMargins, 2>* margins,
+                              std::vector<std::string>* warnings) {
+  std::string why;
+  try {
+    for (int a = 0; a < 2 && why.empty(); ++a) {
+      const PidGains g = gainsFromReconfigure(c, a, config.gains[a].gains);
+      why = checkGainValues(g, kAxisNames[a], prefix);
+      if (!why.empty()) break;
+      const GainAcceptance check = acceptGains(g, config.builder->inverse(a).discretePlant(), config.sample_period,
+                                               config.allow_unstable_gains);
+      (*next)[a] = check.parameters;
+      (*margins)[a] = check.margins;
+      if (check.shortfall.empty()) continue;
+      if (check.accepted) {
+        warnings->push_back(std::string(kAxisNames[a]) + " axis gains accepted although " + check.shortfall + " (" +
+                            prefix + "allow_unstable_gains is true)");
+      } else {
+        why = std::string(kAxisNames[a]) + " axis: " + check.shortfall + "; set " + prefix +
+              "allow_unstable_gains to true to apply such gains anyway";
+      }
+    }
+  } catch (const std::invalid_argument& e) {
+    why = e.what();
+  }
+  return why;
+}
+
 PidGains gainsFromReconfigure(const GainsConfig& config, int axis, PidGains base) {
   // The generated config's own description of its parameters: name -> value.
   std::map<std::string, double> values;

@@ -15,6 +15,7 @@
 #include "xystage_control/GainsConfig.h"
 #include "xystage_control/supervision/goal_supervisor.h"
 #include "xystage_control/control/gain_design.h"
+#include "xystage_control/control/loop_design.h"
 #include "xystage_control/learning/learning.h"
 #include "xystage_control/learning/learning_goal.h"
 #include "xystage_control/trajectory/trajectory.h"
@@ -73,6 +74,14 @@ std::string defaultLearningDirectory();
 
 /// Seed `pnh`'s dynamic_reconfigure parameters (x_kp, ...) with the gains in use, before its server starts.
 void seedReconfigure(const ros::NodeHandle& pnh, const PidParameterSet& gains);
+
+/// A gain set from dynamic_reconfigure, checked as the start-up set is: each axis's values finite and in their
+/// gain-table range (checkGainValues, named as `prefix` + the parameter), then acceptGains on the nominal plant with
+/// config.allow_unstable_gains. "" when accepted, with *next and *margins filled and each allowed shortfall worded in
+/// *warnings; otherwise what refused it (the first axis that failed).
+std::string acceptReconfigure(const GainsConfig& c, const ControllerConfig& config, const std::string& prefix,
+                              PidParameterSet* next, std::array<LoopMargins, 2>* margins,
+                              std::vector<std::string>* warnings);
 
 /// Axis `axis` (0 = x, 1 = y) of a GainsConfig as PidGains, on top of `base` (limits and anything not in the
 /// table kept). Throws std::invalid_argument when the config lacks a name of the table.

@@ -2,19 +2,19 @@
 //
 // Why our own ActionServerBase (the four transport methods written here: the same topics, parameters and latching
 // as actionlib::ActionServer, so clients see no difference), and what it changes:
-// - Cancels stamped in the future are dropped (issue 11 item 6): ActionServerBase::cancelCallback remembers the
+// - Cancels stamped in the future are dropped: ActionServerBase::cancelCallback remembers the
 //   newest cancel stamp and RECALLs every goal stamped before it, so one "cancel all" stamped a day ahead blocks
 //   every goal for a day. ActionServer keeps its cancel subscriber private; here the subscription looks at the stamp
 //   first. Dropping, not clamping: a cancel-all clamped to now + tolerance would still cancel every goal a client
 //   sends within the tolerance; the warning names the stamp and the limit.
-// - A flood loses no result (issue 11 item 7). ActionServer publishes the whole status list (every goal of the last
+// - A flood loses no result. ActionServer publishes the whole status list (every goal of the last
 //   status_list_timeout) with every result and cancel, O(goals^2) bytes in a flood, into queues of 50 shared with
 //   nothing else; a client busy decoding them let its 50-deep result queue on the server overflow (roscpp drops
 //   the oldest silently). Here a status change is published at once when the last status went out more than
 //   `status_min_interval` ago, else once at the end of that interval (results carry their own status, so
 //   clients lose nothing); results have their own deep queue (`result_queue_size`); goals and cancels wait in
 //   deep subscriber queues instead of being dropped while the spinner is busy.
-// - Retention is bounded (issue 11 item 7): ActionServerBase never forgets a goal whose forget time is zero (a
+// - Retention is bounded: ActionServerBase never forgets a goal whose forget time is zero (a
 //   goal or a cancel by id with a zero stamp that ended without a handle); here every ended goal is forgotten
 //   status_list_timeout after its last handle went away, and at most `status_list_max_ended` ended goals are kept
 //   (the oldest forgotten first). Once a flood of ended goals (kTrimAfter or more listed at once) has all been

@@ -33,10 +33,9 @@ bool setUpPeriodic(double frequency, std::int64_t harmonics_needed, const Trajec
                            s.max_harmonic_frequency));
   }
   t.frequency = frequency;
-  t.settling_cycles = r.settling_cycles > 0
-                          ? r.settling_cycles
-                          : std::max<std::int64_t>(s.default_settling_cycles,
-                                                   static_cast<std::int64_t>(std::ceil(s.min_settling_time * frequency)));
+  const auto enough = static_cast<std::int64_t>(std::ceil(s.min_settling_time * frequency));
+  t.settling_cycles =
+      r.settling_cycles > 0 ? r.settling_cycles : std::max<std::int64_t>(s.default_settling_cycles, enough);
   const std::int64_t cycles = r.cycles > 0 ? r.cycles : t.settling_cycles + s.default_cycles;
   if (cycles <= t.settling_cycles) {
     return fail(why_not, "cycles (" + std::to_string(cycles) + ") must exceed settling_cycles (" +

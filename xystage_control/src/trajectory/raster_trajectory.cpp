@@ -1,5 +1,5 @@
-// RASTER goals (raster_trajectory.h): built as a sampled path and run through finishSampledPath, the same checks and the same
-// inversion as PATH. Geometry (fast axis f, slow axis s, rectangle origin o and size L):
+// RASTER goals (raster_trajectory.h): built as a sampled path and run through finishSampledPath, the same checks
+// and the same inversion as PATH. Geometry (fast axis f, slow axis s, rectangle origin o and size L):
 //  - fast axis: a triangle between o_f and o_f + L_f, one line (trace o_f -> o_f + L_f, retrace back) per
 //    1 / raster_line_rate s; each turnaround is rounded by a parabola over +-tau about the tip (tau = turnaround x
 //    the trace time; constant acceleration, so velocity is continuous), with the linear speed raised to

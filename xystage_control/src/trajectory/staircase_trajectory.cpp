@@ -16,8 +16,8 @@ bool buildStaircase(const TrajectoryRequest& r, const TrajectorySettings& s, Lin
   if (dwell < 2) return fail(why_not, format("step_dwell %g s", r.step_dwell) + " is shorter than two samples");
   const double duration = (r.step_count + 1) * r.step_dwell;
   if (duration > s.max_duration) {
-    return fail(why_not,
-                format("the staircase would last %g s", duration) + format(", above max_duration %g s", s.max_duration));
+    return fail(why_not, format("the staircase would last %g s", duration) +
+                             format(", above max_duration %g s", s.max_duration));
   }
   PreparedTrajectory& t = *shape->move;
   const std::size_t proper = dwell * static_cast<std::size_t>(r.step_count + 1);

@@ -28,7 +28,7 @@ struct LoopMargins {
 LoopMargins computeMargins(const PidParameters& controller, const xystage_driver::DiscreteStateSpace& plant,
                            double sample_period);
 
-/// The least a gain set offered at run time must keep (dynamic_reconfigure, issue 11 item 2a): 30 deg and 6 dB,
+/// The least a gain set offered at run time must keep (dynamic_reconfigure): 30 deg and 6 dB,
 /// the usual textbook floor; the default design keeps 65 deg and 27-40 dB.
 struct MarginRequirement {
   double min_phase_margin = 30.0;  ///< deg

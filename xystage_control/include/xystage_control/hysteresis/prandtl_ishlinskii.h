@@ -1,4 +1,4 @@
-// Prandtl-Ishlinskii (PI) hysteresis model of a piezo axis and its analytic inverse (issue 14 item 2). ROS-free.
+// Prandtl-Ishlinskii (PI) hysteresis model of a piezo axis and its analytic inverse. ROS-free.
 // The model maps the amplifier input u (V) to the "effective" voltage v (V): the voltage the LINEAR plant of
 // plant.yaml would need for the same position, v = position / G(0):
 //   v = a0 u + sum_i w_i F_{r_i}[u] + c,   F_r[u](k) = max(u(k) - r, min(u(k) + r, F_r[u](k - 1)))  (play operator)

@@ -1,4 +1,4 @@
-// Frequency-response estimation from the recorded samples of identification runs (issue 12 item 2). ROS-free.
+// Frequency-response estimation from the recorded samples of identification runs. ROS-free.
 //
 // One run excites one axis (open loop: its voltage; closed loop: its reference) and records u_x, u_y (V) and
 // y_x, y_y (m) at Ts. Every signal s is referred to the run's REFERENCE signal r (open loop: the excited input

@@ -1,4 +1,4 @@
-// Parametric continuous-time fit of a measured frequency response (issue 12 item 2). ROS-free.
+// Parametric continuous-time fit of a measured frequency response. ROS-free.
 //
 // Model: G(s) = (b_m s^m + ... + b_0) / (s^n + a_{n-1} s^{n-1} + ... + a_0), monic denominator, the orders of
 // config/plant.yaml by default (m = 3, n = 4). Method: Sanathanan-Koerner iterations on Eigen least squares,

@@ -1,5 +1,5 @@
 // Identifying the Prandtl-Ishlinskii model (prandtl_ishlinskii.h) from a recorded open-loop quasi-static loop, and
-// its file hysteresis.yaml (issue 14 item 2). ROS-free, not real-time.
+// its file hysteresis.yaml. ROS-free, not real-time.
 //
 // The fit: the effective voltage v = position / G(0) (G(0) of the plant file) against the input u. The play
 // thresholds are a fixed grid r_j = j U / (2 (plays + 1)), j = 1..plays, U = the recorded input range (a play with

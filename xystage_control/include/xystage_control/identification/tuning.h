@@ -1,4 +1,4 @@
-// Gains from an identified plant (issue 12 item 4, xystage_tune): the controller's own rule (gain_design.h:
+// Gains from an identified plant (xystage_tune): the controller's own rule (gain_design.h:
 // crossover, phase margin), optional notches on the plant's lightly damped poles above the crossover, the achieved
 // margins of the sampled loop (loop_design.h), and a controller YAML in the schema of config/controller.yaml.
 // Not real-time, ROS-free.

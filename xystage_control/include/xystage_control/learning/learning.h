@@ -1,4 +1,4 @@
-// Iterative learning control for repeated goals (issue 14 item 1). ROS-free; nothing here runs in the 20 kHz loop.
+// Iterative learning control for repeated goals. ROS-free; nothing here runs in the 20 kHz loop.
 //
 // A pass plays a PreparedTrajectory whose feedforward has the learned correction c_j added (addCorrection); the
 // recorded error of that pass e_j = r - y over the trajectory proper gives the next correction

@@ -1,4 +1,4 @@
-// Excitation signals for identifying the stage's plant (issue 12): the paper's square wave (Sec. V), a
+// Excitation signals for identifying the stage's plant: the paper's square wave (Sec. V), a
 // logarithmic swept sine, a multisine on exact DFT bins of one period, and a PRBS. ROS-free, not real-time: the
 // whole signal is computed before the move (the loop only indexes `samples`).
 //
@@ -65,7 +65,7 @@ std::vector<std::size_t> logSpacedBins(double f_min, double f_max, double df, in
 ///   phases; with crest_factor > 0, up to 60 clip-and-project iterations towards it (the best kept);
 /// - triangle: amplitude tri(k / period_samples), tri rising from 0 to 1 over the first quarter, down to -1 at three
 ///   quarters, back to 0 (so it starts at the bias, as the rest before it): the quasi-static hysteresis loop
-///   (issue 14, 0.01 Hz over the full range); the band is not used (f_min / f_max not checked);
+///   (0.01 Hz over the full range); the band is not used (f_min / f_max not checked);
 /// - prbs: balanced random +-amplitude chips at the chip rate (as many + as -, shuffled with `seed`), mean
 ///   removed and rescaled to the peak; the same chips every period.
 Excitation generateExcitation(const ExcitationSpec& spec);

@@ -1,4 +1,4 @@
-// The IDENTIFY goal of the Trajectory action (issue 12): an excitation of identification::generateExcitation
+// The IDENTIFY goal of the Trajectory action: an excitation of identification::generateExcitation
 // played sample-exact by the 20 kHz loop on one axis, open loop (u = bias + e, V) or closed loop (r = offset + e,
 // m). Built and checked off-line like every other shape; TrajectoryBuilder::build dispatches here.
 //
@@ -23,8 +23,9 @@ namespace xystage_control {
 /// (cycles, default 5) and transient periods (settling_cycles, default 1), crest factor and seed; Ts of `settings`.
 identification::ExcitationSpec excitationSpec(const TrajectoryRequest& request, const TrajectorySettings& settings);
 
-/// Validates an IDENTIFY request (rest before the excitation: the goal's duration, else settings.min_settling_time) (every refusal names the goal's field and the limit) and builds its move from the
-/// stage's position `from` (m): approach, rest, then the excitation's periods. nullptr and *why_not otherwise.
+/// Validates an IDENTIFY request (every refusal names the goal's field and the limit) and builds its move from the
+/// stage's position `from` (m): approach, rest (the goal's duration, else settings.min_settling_time), then the
+/// excitation's periods. nullptr and *why_not otherwise.
 /// Proper samples: rest, then transient + measured periods; settling_samples = rest + transient periods, so the
 /// metrics window is the measured periods.
 std::shared_ptr<PreparedTrajectory> buildIdentification(const TrajectoryRequest& request, const AxisArray& from,

@@ -14,7 +14,7 @@
 
 namespace xystage_control {
 
-/// The learning fields of an entry's goal (issue 14; TrajectoryGoal.learning_*): an ILC row when passes > 0 or
+/// The learning fields of an entry's goal (TrajectoryGoal.learning_*): an ILC row when passes > 0 or
 /// mode is 2 (play the saved correction). The request plays one pass; ilc_bench learns, control_bench skips ILC rows.
 struct LearningFields {
   std::int64_t passes = 0;  ///< learning_passes
