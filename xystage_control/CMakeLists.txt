@@ -180,7 +180,7 @@ target_link_libraries(xystage_identify_hysteresis xystage_control_command_line)
 add_executable(control_bench src/bench/control_bench.cpp)
 # PATH and RASTER.
 add_executable(path_bench src/bench/path_bench.cpp)
-# Iterative learning control (not installed).
+# Iterative learning control.
 add_executable(ilc_bench src/bench/ilc_bench.cpp)
 # Identification accuracy against the simulator's true plant, and the gain per amplitude.
 add_executable(ident_bench src/bench/ident_bench.cpp)
@@ -190,7 +190,7 @@ foreach(bench control_bench path_bench ilc_bench ident_bench hysteresis_bench)
   target_link_libraries(${bench} xystage_control_testing)
 endforeach()
 
-install(TARGETS control_bench path_bench ident_bench hysteresis_bench xystage_identify_fit xystage_tune
+install(TARGETS control_bench path_bench ilc_bench ident_bench hysteresis_bench xystage_identify_fit xystage_tune
   xystage_identify_hysteresis RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)

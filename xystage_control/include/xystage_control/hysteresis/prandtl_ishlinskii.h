@@ -8,8 +8,8 @@
 // (s_j is the model's initial loading curve at r_j, and the inverse's loading curve has slope 1 / W_j between
 // s_j and s_{j+1}). Both directions are PlaySum objects: fixed-capacity arrays, apply() allocates nothing.
 //
-// This file is in the control core (not xystage_identification) because TrajectoryBuilder applies the inverse;
-// the fit and the YAML file are in hysteresis_fit.h (the identification library, which links yaml-cpp).
+// Its own layer, below trajectory/, because TrajectoryBuilder applies the inverse; the fit and the YAML file are in
+// identification/hysteresis_fit.h (the identification library, which links yaml-cpp).
 #pragma once
 
 #include <array>
