@@ -2,8 +2,8 @@
 
 namespace xystage_control {
 
-GainAcceptance acceptGains(const PidGains& gains, const xystage_driver::DiscreteStateSpace& plant,
-                           double sample_period, bool allow_unstable) {
+GainAcceptance acceptGains(const PidGains& gains, const xystage_driver::DiscreteStateSpace& plant, double sample_period,
+                           bool allow_unstable) {
   GainAcceptance a;
   a.parameters = PidParameters::make(gains, sample_period);
   a.margins = computeMargins(a.parameters, plant, sample_period);

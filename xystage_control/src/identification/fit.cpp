@@ -16,9 +16,9 @@ namespace xystage_control::identification {
 
 using Complex = std::complex<double>;
 using fit_steps::damped;
-using fit_steps::reflectUnstablePoles;
 using fit_steps::Refinement;
 using fit_steps::refineSampled;
+using fit_steps::reflectUnstablePoles;
 using fit_steps::sanathananKoerner;
 using fit_steps::ScaledModel;
 
@@ -168,8 +168,7 @@ FitResult fitOnce(const std::vector<double>& frequency, const std::vector<Comple
           hi.push_back(response[idx[k]]);
           wi.push_back(w[k] * std::abs(h[k]));  // the coherence factor; the relative error is in the residual
         }
-        const Refinement ref = refineSampled(fi, hi, wi, num, den, o.sample_period, o.refine_iterations,
-                                             dc_gain);
+        const Refinement ref = refineSampled(fi, hi, wi, num, den, o.sample_period, o.refine_iterations, dc_gain);
         num = ref.num;
         den = ref.den;
         r.refine_iterations = ref.iterations;
@@ -182,7 +181,8 @@ FitResult fitOnce(const std::vector<double>& frequency, const std::vector<Comple
       const xystage_driver::DiscreteStateSpace d =
           xystage_driver::DiscreteStateSpace::zeroOrderHold(r.model, o.sample_period);
       for (std::size_t i = 0; i < frequency.size(); ++i)
-        correction[i] = r.model.frequencyResponse(frequency[i]) / discreteFrequencyResponse(d, frequency[i], o.sample_period);
+        correction[i] =
+            r.model.frequencyResponse(frequency[i]) / discreteFrequencyResponse(d, frequency[i], o.sample_period);
     }
     if (pass + 1 == passes) break;
   }
@@ -191,12 +191,14 @@ FitResult fitOnce(const std::vector<double>& frequency, const std::vector<Comple
   double slowest = -1e300;
   for (Complex p : r.poles) slowest = std::max(slowest, p.real());
   char text[200];
-  std::snprintf(text, sizeof(text), "order %d/%d, %d SK iterations + %d sampled-domain refinement steps, stable "
-                "(slowest pole real part %.4g rad/s), proper, %zu of %zu points fitted", m, n, r.sk_iterations,
-                r.refine_iterations, slowest, idx.size(), frequency.size());
+  std::snprintf(text, sizeof(text),
+                "order %d/%d, %d SK iterations + %d sampled-domain refinement steps, stable "
+                "(slowest pole real part %.4g rad/s), proper, %zu of %zu points fitted",
+                m, n, r.sk_iterations, r.refine_iterations, slowest, idx.size(), frequency.size());
   r.summary = text;
   if (r.reflected_poles > 0)
-    r.summary += "; " + std::to_string(r.reflected_poles) + " unstable or undamped SK pole(s) moved into the left half-plane";
+    r.summary +=
+        "; " + std::to_string(r.reflected_poles) + " unstable or undamped SK pole(s) moved into the left half-plane";
   return r;
 }
 
@@ -249,9 +251,11 @@ FitResult fitTransferFunction(const std::vector<double>& frequency, const std::v
   FitResult r = fitWithSlowPoleRule(frequency, response, coherence, o);
   if (r.max_magnitude_error > o.warn_magnitude_error || r.max_phase_error > o.warn_phase_error) {
     char text[320];
-    std::snprintf(text, sizeof(text), "; WARNING: the fit misses the data by up to %.3g %% / %.3g deg between %g and "
+    std::snprintf(text, sizeof(text),
+                  "; WARNING: the fit misses the data by up to %.3g %% / %.3g deg between %g and "
                   "%g Hz: the stage is not linear at this amplitude (hysteresis: see the gain per amplitude) or the "
-                  "orders are too low (--order)", r.max_magnitude_error, r.max_phase_error, o.report_min, o.report_max);
+                  "orders are too low (--order)",
+                  r.max_magnitude_error, r.max_phase_error, o.report_min, o.report_max);
     r.summary += text;
     r.quality_warning = true;
   }
@@ -271,9 +275,10 @@ FitResult fitWithSlowPoleRule(const std::vector<double>& frequency, const std::v
   // A pole below the band (hysteresis and creep bend the lowest lines: the free fit puts a pole near the origin
   // and an absurd DC gain) is not determined by the data: refit with the DC gain held at the data's asymptote.
   char why[320];
-  std::snprintf(why, sizeof(why), "the free fit's slowest pole (%.3g rad/s, DC gain %.4g um/V) lies below %.3g x the "
-                "lowest fitted frequency (%.3g rad/s), which the data do not determine", slowestPoleMagnitude(r),
-                r.model.dcGain() * 1e6, o.min_pole_fraction, 2 * M_PI * f_low);
+  std::snprintf(why, sizeof(why),
+                "the free fit's slowest pole (%.3g rad/s, DC gain %.4g um/V) lies below %.3g x the "
+                "lowest fitted frequency (%.3g rad/s), which the data do not determine",
+                slowestPoleMagnitude(r), r.model.dcGain() * 1e6, o.min_pole_fraction, 2 * M_PI * f_low);
   const double anchor = lowFrequencyAsymptote(r);
   if (!(anchor > 0.0)) throw FitError(std::string("fit: ") + why + ", and no low-frequency gain to hold it at");
   FitResult held;
@@ -287,9 +292,11 @@ FitResult fitWithSlowPoleRule(const std::vector<double>& frequency, const std::v
     // Kept, not refused (its DC gain is the data's, not 1e7 um/V), but said loudly: the slow pole sits with a zero
     // next to it (a near-cancelling pair below the band, how a rational model follows the hysteresis lag).
     char text[320];
-    std::snprintf(text, sizeof(text), "; DC gain held at the data's low-frequency asymptote %.4f um/V; WARNING: the "
+    std::snprintf(text, sizeof(text),
+                  "; DC gain held at the data's low-frequency asymptote %.4f um/V; WARNING: the "
                   "slowest pole is still %.3g rad/s, below the data: excite lower (f_min), identify at a larger "
-                  "amplitude or try other orders (--order)", anchor * 1e6, slowestPoleMagnitude(held));
+                  "amplitude or try other orders (--order)",
+                  anchor * 1e6, slowestPoleMagnitude(held));
     held.dc_anchor = anchor;
     held.slow_pole_warning = true;
     held.dc_note = std::string(why) + text;

@@ -21,12 +21,15 @@ constexpr double kRefinePenalty = 1e-4;  // gamma^2 / (1 - gamma^2) capped: nois
 // real piezo stage's lightest mode is damped ~1e-2.
 constexpr double kMinDampingRatio = 1e-4;
 
-bool damped(Complex p) { return p.real() < -kMinDampingRatio * std::abs(p); }
+bool damped(Complex p) {
+  return p.real() < -kMinDampingRatio * std::abs(p);
+}
 constexpr double kReflectedDampingRatio = 0.05;
 
 /// Sanathanan-Koerner iterations from Levy's start on points (s_i, h_i, w_i) in the normalised variable.
-ScaledModel sanathananKoerner(const std::vector<Complex>& s, const std::vector<Complex>& h, const std::vector<double>& w,
-                              int m, int n, int iterations, double tolerance, double dc, int* used_iterations) {
+ScaledModel sanathananKoerner(const std::vector<Complex>& s, const std::vector<Complex>& h,
+                              const std::vector<double>& w, int m, int n, int iterations, double tolerance, double dc,
+                              int* used_iterations) {
   // dc > 0: the DC gain b_0 / a_0 held at dc (normalised units) by b_0 = dc a_0, so b_0's column goes and a_0's
   // becomes dc - h: the same least squares with one unknown fewer.
   const bool tied = dc > 0.0;
@@ -66,8 +69,10 @@ ScaledModel sanathananKoerner(const std::vector<Complex>& s, const std::vector<C
     // Columns to unit norm: the powers of s span many decades even normalised.
     Eigen::VectorXd scale = A.colwise().norm().transpose();
     for (int c = 0; c < q; ++c)
-      if (scale[c] > 0.0) A.col(c) /= scale[c];
-      else scale[c] = 1.0;
+      if (scale[c] > 0.0)
+        A.col(c) /= scale[c];
+      else
+        scale[c] = 1.0;
     Eigen::VectorXd theta = A.colPivHouseholderQr().solve(rhs).cwiseQuotient(scale);
     if (tied) theta[0] = dc * theta[m + 1];
     const Eigen::VectorXd a_new = theta.tail(n);
@@ -146,8 +151,10 @@ int reflectUnstablePoles(ScaledModel* model, const std::vector<Complex>& s, cons
   }
   Eigen::VectorXd scale = A.colwise().norm().transpose();
   for (int c = 0; c < A.cols(); ++c)
-    if (scale[c] > 0.0) A.col(c) /= scale[c];
-    else scale[c] = 1.0;
+    if (scale[c] > 0.0)
+      A.col(c) /= scale[c];
+    else
+      scale[c] = 1.0;
   const Eigen::VectorXd theta = A.colPivHouseholderQr().solve(rhs).cwiseQuotient(scale);
   if (tied) model->b[0] = dc * model->a[0];
   for (int j = first; j <= m; ++j) model->b[j] = theta[j - first];

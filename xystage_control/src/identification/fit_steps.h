@@ -33,8 +33,9 @@ struct ScaledModel {
 
 /// Sanathanan-Koerner iterations from Levy's start on points (s_i, h_i, w_i) in the normalised variable: numerator
 /// order m, denominator order n; dc > 0 holds the DC gain there. *used_iterations: how many ran.
-ScaledModel sanathananKoerner(const std::vector<Complex>& s, const std::vector<Complex>& h, const std::vector<double>& w,
-                              int m, int n, int iterations, double tolerance, double dc, int* used_iterations);
+ScaledModel sanathananKoerner(const std::vector<Complex>& s, const std::vector<Complex>& h,
+                              const std::vector<double>& w, int m, int n, int iterations, double tolerance, double dc,
+                              int* used_iterations);
 
 /// Moves the poles of *model that are unstable or undamped into the left half-plane (mirrored and damped) and refits
 /// the numerator, when that fits the points about as well (fit_steps.cpp says why and when). Returns the number of

@@ -133,7 +133,6 @@ void solveWeights(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, const Hyst
     offset -= m.weights[j] * mean_a(j + 1);
   }
   m.offset = offset;
-
 }
 
 /// The fit's residual against v and the loop widths measured and predicted (v against the model's output, through
@@ -186,8 +185,9 @@ HysteresisFit fitHysteresis(const std::vector<double>& u, const std::vector<doub
     }
   }
   if (n < start + 100)
-    throw std::invalid_argument("hysteresis fit: fewer than 100 samples after the input has swept its range once "
-                                "(record at least 1.5 periods after the transient)");
+    throw std::invalid_argument(
+        "hysteresis fit: fewer than 100 samples after the input has swept its range once "
+        "(record at least 1.5 periods after the transient)");
 
   HysteresisFit fit;
   HysteresisModel& m = fit.model;
@@ -200,8 +200,8 @@ HysteresisFit fitHysteresis(const std::vector<double>& u, const std::vector<doub
   const int p = options.plays + 1;
   const std::size_t stride = std::max<std::size_t>(1, (n - start + options.max_rows - 1) / options.max_rows);
   std::vector<PlaySum> single;  // one unit-weight play per threshold: its output is the play's state
-  for (int j = 0; j < options.plays; ++j) single.emplace_back(0.0, std::vector<double>{m.thresholds[j]},
-                                                                std::vector<double>{1.0}, 0.0, 0.0);
+  for (int j = 0; j < options.plays; ++j)
+    single.emplace_back(0.0, std::vector<double>{m.thresholds[j]}, std::vector<double>{1.0}, 0.0, 0.0);
   for (PlaySum& s : single) s.settle(u[0]);
   // With dynamics, one copy of D per regressor, at rest at the regressor's first value (the offset passes D
   // unchanged: DC gain 1).
@@ -244,8 +244,7 @@ HysteresisFit fitHysteresisRun(const RunRecord& run, double dc_gain, const Hyste
   if (n < 2) throw std::invalid_argument(run.name + ": too few samples");
   std::vector<double> u(run.u[a].begin(), run.u[a].end() - 1), v(n - 1);
   for (std::size_t k = 0; k + 1 < n; ++k) v[k] = run.y[a][k + 1] / dc_gain;
-  const std::size_t first =
-      static_cast<std::size_t>(run.excitation.transient_periods) * run.excitation.periodSamples();
+  const std::size_t first = static_cast<std::size_t>(run.excitation.transient_periods) * run.excitation.periodSamples();
   HysteresisFit fit = fitHysteresis(u, v, first, options);
   fit.model.plant_dc_gain = std::abs(dc_gain);
   return fit;
@@ -263,8 +262,7 @@ HysteresisFit fitHysteresisRun(const RunRecord& run, const xystage_driver::Trans
   const int a = run.excited_axis;
   std::vector<double> v(run.y[a].size());
   for (std::size_t k = 0; k < v.size(); ++k) v[k] = run.y[a][k] / g;
-  const std::size_t first =
-      static_cast<std::size_t>(run.excitation.transient_periods) * run.excitation.periodSamples();
+  const std::size_t first = static_cast<std::size_t>(run.excitation.transient_periods) * run.excitation.periodSamples();
   HysteresisFit fit = fitHysteresis(run.u[a], v, first, options, &d);
   fit.model.plant_dc_gain = std::abs(g);
   return fit;
@@ -307,9 +305,10 @@ std::string hysteresisYaml(const std::array<std::optional<HysteresisFit>, 2>& fi
       s += std::string("]") + (std::string(key) == "thresholds" ? "   # V" : "   # effective V per V") + "\n";
     }
     if (m.plant_dc_gain > 0.0) {
-      std::snprintf(line, sizeof(line),
-                    "    plant_dc_gain: %.12g   # m/V, G(0) of the plant fitted against (the controller checks its own)\n",
-                    m.plant_dc_gain);
+      std::snprintf(
+          line, sizeof(line),
+          "    plant_dc_gain: %.12g   # m/V, G(0) of the plant fitted against (the controller checks its own)\n",
+          m.plant_dc_gain);
       s += line;
     }
     std::snprintf(line, sizeof(line), "    rms_residual: %.6g   # V\n", fits[a]->rms_residual);

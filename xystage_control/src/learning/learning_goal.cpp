@@ -13,7 +13,9 @@ namespace {
 
 const char* const kAxisNames[2] = {"x", "y"};
 
-double norm(const AxisArray& v) { return std::hypot(v[0], v[1]); }
+double norm(const AxisArray& v) {
+  return std::hypot(v[0], v[1]);
+}
 
 }  // namespace
 
@@ -40,8 +42,9 @@ std::unique_ptr<LearningGoal> LearningGoal::start(const LearningRequest& request
   }
   for (int a = 0; a < 2; ++a) {
     if (move.moving[a] && move.mode[a] == ControllerMode::kFeedback) {
-      *why = "learning: mode FEEDBACK plays no feedforward, where the correction is added; use FEEDFORWARD_FEEDBACK "
-             "or FEEDFORWARD";
+      *why =
+          "learning: mode FEEDBACK plays no feedforward, where the correction is added; use FEEDFORWARD_FEEDBACK "
+          "or FEEDFORWARD";
       return nullptr;
     }
   }
@@ -64,8 +67,8 @@ std::unique_ptr<LearningGoal> LearningGoal::start(const LearningRequest& request
     std::string not_loaded;
     saved = g->store_.load(g->key_, setup.sample_period, g->samples_, &not_loaded);
     if (!saved) {
-      *why = "no usable learned correction for this goal (key " + g->key_ + ") in " + setup.directory + ": " +
-             not_loaded;
+      *why =
+          "no usable learned correction for this goal (key " + g->key_ + ") in " + setup.directory + ": " + not_loaded;
       return nullptr;
     }
     g->file_ = setup.directory + "/" + g->key_ + ".yaml";

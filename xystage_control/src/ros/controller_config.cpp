@@ -150,8 +150,10 @@ void loadHysteresis(const Section& c, const std::array<xystage_driver::TransferF
   ffs.optional("hysteresis_file", hysteresis_file);
   if (!hysteresis_file.empty()) {
     if (hysteresis_file.front() != '/') {
-      ffs.fail("hysteresis_file", "must be an absolute path (in a launch file: $(find xystage_bringup)/config/"
-                                  "hysteresis.yaml), not '" + hysteresis_file + "'");
+      ffs.fail("hysteresis_file",
+               "must be an absolute path (in a launch file: $(find xystage_bringup)/config/"
+               "hysteresis.yaml), not '" +
+                   hysteresis_file + "'");
     }
     std::array<std::optional<hysteresis::HysteresisModel>, 2> models;
     try {
@@ -304,8 +306,8 @@ ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, con
   loadHysteresis(c, plants, &config);
   for (int a = 0; a < 2; ++a) {
     // The start-up gains meet the margins a dynamic_reconfigure set must meet: the same rule (acceptGains).
-    const GainAcceptance check = acceptGains(s.axes[a], config.builder->inverse(a).discretePlant(), s.sample_period,
-                                             s.allow_unstable_gains);
+    const GainAcceptance check =
+        acceptGains(s.axes[a], config.builder->inverse(a).discretePlant(), s.sample_period, s.allow_unstable_gains);
     config.gains[a] = check.parameters;  // validated above
     const LoopMargins& m = check.margins;
     char margins[160];
@@ -358,8 +360,8 @@ std::string acceptReconfigure(const GainsConfig& c, const ControllerConfig& conf
       const PidGains g = gainsFromReconfigure(c, a, config.gains[a].gains);
       why = checkGainValues(g, kAxisNames[a], prefix);
       if (!why.empty()) break;
-      const GainAcceptance check = acceptGains(g, config.builder->inverse(a).discretePlant(), config.sample_period,
-                                               config.allow_unstable_gains);
+      const GainAcceptance check =
+          acceptGains(g, config.builder->inverse(a).discretePlant(), config.sample_period, config.allow_unstable_gains);
       (*next)[a] = check.parameters;
       (*margins)[a] = check.margins;
       if (check.shortfall.empty()) continue;

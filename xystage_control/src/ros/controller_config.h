@@ -34,10 +34,10 @@ struct ControllerSettings {
   TrajectorySettings trajectory;
   SupervisorSettings supervisor;
   GainDesign gain_design;
-  std::array<PidGains, 2> axes{};  ///< x, y
-  double loop_timeout = 10.0;      ///< s before a missing loop is reported
-  std::string loop_name;           ///< the driver's registry name
-  bool allow_unstable_gains = false;  ///< accept gains below MarginRequirement on the nominal plant (warned)
+  std::array<PidGains, 2> axes{};      ///< x, y
+  double loop_timeout = 10.0;          ///< s before a missing loop is reported
+  std::string loop_name;               ///< the driver's registry name
+  bool allow_unstable_gains = false;   ///< accept gains below MarginRequirement on the nominal plant (warned)
   learning::LearningOptions learning;  ///< "learning.learning_gain", ...
   std::string learning_directory;      ///< "learning.directory": where learned corrections are saved
 
@@ -46,16 +46,16 @@ struct ControllerSettings {
 };
 
 struct ControllerConfig {
-  double sample_period = 5e-5;  ///< s, nominal_plant/sample_period
-  std::string loop_name;        ///< ~loop: the driver's registry name
-  double loop_timeout = 10.0;   ///< s before a missing loop is reported
+  double sample_period = 5e-5;        ///< s, nominal_plant/sample_period
+  std::string loop_name;              ///< ~loop: the driver's registry name
+  double loop_timeout = 10.0;         ///< s before a missing loop is reported
   bool allow_unstable_gains = false;  ///< ~allow_unstable_gains: gain sets short of the margins are warned, not refused
   SupervisorSettings supervisor;
   PidParameterSet gains;
   std::unique_ptr<TrajectoryBuilder> builder;
   std::vector<xystage_driver::TransferFunction> plants;  ///< x, y: the nominal plants the feedforward inverts (m/V)
-  learning::LearningOptions learning;  ///< learning/: the defaults of a learning goal
-  std::string learning_directory;      ///< learning/directory, resolved ("" in the file: $ROS_HOME/xystage/learned)
+  learning::LearningOptions learning;                    ///< learning/: the defaults of a learning goal
+  std::string learning_directory;  ///< learning/directory, resolved ("" in the file: $ROS_HOME/xystage/learned)
   std::vector<std::string> notes;  ///< what to log: the gains in use and where they came from, margins
 };
 

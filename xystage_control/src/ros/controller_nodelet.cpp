@@ -70,8 +70,7 @@ class ControllerNodelet : public nodelet::Nodelet {
     NODELET_INFO("controller: looking for the sample loop '%s' (param %s)", config_.loop_name.c_str(),
                  pnh.resolveName("loop").c_str());
     server_ = std::make_unique<TrajectoryServer>(
-        nh, "trajectory", [this](GoalHandle& goal) { execute(goal); },
-        [this] { preempt_->onPreempt(); });
+        nh, "trajectory", [this](GoalHandle& goal) { execute(goal); }, [this] { preempt_->onPreempt(); });
     reconfigure_ = std::make_unique<dynamic_reconfigure::Server<GainsConfig>>(reconfigure_mutex_, pnh);
     reconfigure_->setCallback([this](GainsConfig& config, uint32_t level) { reconfigure(config, level); });
     attach_timer_ = nh.createWallTimer(ros::WallDuration(0.1), &ControllerNodelet::tryAttach, this);
@@ -121,8 +120,8 @@ class ControllerNodelet : public nodelet::Nodelet {
     PidParameterSet next;
     std::array<LoopMargins, 2> margins{};
     std::vector<std::string> warnings;
-    const std::string why = acceptReconfigure(c, config_, getPrivateNodeHandle().getNamespace() + "/", &next,
-                                              &margins, &warnings);
+    const std::string why =
+        acceptReconfigure(c, config_, getPrivateNodeHandle().getNamespace() + "/", &next, &margins, &warnings);
     for (const std::string& w : warnings) NODELET_WARN("controller: %s", w.c_str());
     if (!why.empty()) {
       NODELET_ERROR("controller: gains refused, keeping the ones in force: %s", why.c_str());
@@ -192,8 +191,8 @@ class ControllerNodelet : public nodelet::Nodelet {
       };
       player.finished = [&](int pass, const PassSummary& done, const MoveRecord& record) {
         NODELET_INFO("controller: learning pass %d: RMS error x %.2f nm, y %.2f nm; max x %.2f nm, y %.2f nm%s", pass,
-                     done.rms_error[0] * 1e9, done.rms_error[1] * 1e9, done.max_error[0] * 1e9,
-                     done.max_error[1] * 1e9, done.rolled_back ? " (rolled back)" : "");
+                     done.rms_error[0] * 1e9, done.rms_error[1] * 1e9, done.max_error[0] * 1e9, done.max_error[1] * 1e9,
+                     done.rolled_back ? " (rolled back)" : "");
         handle.publishFeedback(toFeedback(monitor_.progress(record), pass, &done));
       };
       player.preempt_requested = [this] { return server_->preemptRequested(); };
@@ -212,8 +211,8 @@ class ControllerNodelet : public nodelet::Nodelet {
   /// Plays `move` to its end as every goal does (GoalPlayer: monitor, supervisor, the preempt hook), feedback
   /// through `feedback`; fills the metrics of `r`. `capture`: record its per-sample error (a learning pass).
   template <class Feedback>
-  GoalPlayer::Played play(GoalHandle& handle, const std::shared_ptr<PreparedTrajectory>& move, bool capture,
-                          Result* r, Feedback feedback) {
+  GoalPlayer::Played play(GoalHandle& handle, const std::shared_ptr<PreparedTrajectory>& move, bool capture, Result* r,
+                          Feedback feedback) {
     NODELET_INFO("controller: executing %s", move->description.c_str());
     GoalPlayer::Hooks hooks;
     hooks.preempt_requested = [this] { return server_->preemptRequested(); };
@@ -228,7 +227,7 @@ class ControllerNodelet : public nodelet::Nodelet {
   double waited_ = 0.0;
   std::unique_ptr<TrajectoryControlLaw> law_;
   MoveMonitor monitor_;
-  std::unique_ptr<LoopLink> link_;  // after law_ and monitor_: detaches them before they are destroyed
+  std::unique_ptr<LoopLink> link_;        // after law_ and monitor_: detaches them before they are destroyed
   std::unique_ptr<PreemptHold> preempt_;  // the server's preempt hook
   std::unique_ptr<GoalPlayer> player_;
   std::unique_ptr<TrajectoryServer> server_;

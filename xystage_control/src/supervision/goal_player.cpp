@@ -12,8 +12,7 @@ double wallSeconds() {
 
 }  // namespace
 
-GoalPlayer::Played GoalPlayer::play(const std::shared_ptr<PreparedTrajectory>& move, bool capture,
-                                    const Hooks& hooks) {
+GoalPlayer::Played GoalPlayer::play(const std::shared_ptr<PreparedTrajectory>& move, bool capture, const Hooks& hooks) {
   xystage_driver::LoopStatistics before;
   link_->statistics(&before);
   auto record = std::make_shared<MoveRecord>(move, sample_period_, capture);

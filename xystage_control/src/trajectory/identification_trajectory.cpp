@@ -47,25 +47,24 @@ bool checkIdentifyFields(const TrajectoryRequest& r, const AxisArray& from, cons
   if (!open_loop && r.mode != static_cast<int>(ControllerMode::kFeedback) &&
       r.mode != static_cast<int>(ControllerMode::kFeedforwardFeedback)) {
     return fail(why_not, "mode " + std::to_string(r.mode) +
-                               " cannot play an IDENTIFY excitation: use FEEDFORWARD=3 (open loop, V), FEEDBACK=1 or "
-                               "FEEDFORWARD_FEEDBACK=2 (closed loop, m)");
+                             " cannot play an IDENTIFY excitation: use FEEDFORWARD=3 (open loop, V), FEEDBACK=1 or "
+                             "FEEDFORWARD_FEEDBACK=2 (closed loop, m)");
   }
   if (r.axes != kAxisMaskX && r.axes != kAxisMaskY) {
     return fail(why_not, "axes " + std::to_string(r.axes) +
-                               ": IDENTIFY excites exactly one axis, AXIS_X=1 or AXIS_Y=2 (the other is held)");
+                             ": IDENTIFY excites exactly one axis, AXIS_X=1 or AXIS_Y=2 (the other is held)");
   }
-  const std::pair<const char*, double> scalars[] = {
-      {"excitation_amplitude", r.excitation_amplitude},
-      {"bias[0]", r.bias[0]},
-      {"bias[1]", r.bias[1]},
-      {"band_min", r.band_min},
-      {"band_max", r.band_max},
-      {"excitation_period", r.excitation_period},
-      {"crest_factor", r.crest_factor},
-      {"offset[0]", r.offset[0]},
-      {"offset[1]", r.offset[1]},
-      {"duration", r.duration},
-      {"approach_time", r.approach_time}};
+  const std::pair<const char*, double> scalars[] = {{"excitation_amplitude", r.excitation_amplitude},
+                                                    {"bias[0]", r.bias[0]},
+                                                    {"bias[1]", r.bias[1]},
+                                                    {"band_min", r.band_min},
+                                                    {"band_max", r.band_max},
+                                                    {"excitation_period", r.excitation_period},
+                                                    {"crest_factor", r.crest_factor},
+                                                    {"offset[0]", r.offset[0]},
+                                                    {"offset[1]", r.offset[1]},
+                                                    {"duration", r.duration},
+                                                    {"approach_time", r.approach_time}};
   for (const auto& [name, value] : scalars) {
     if (!std::isfinite(value)) return fail(why_not, std::string(name) + " is not a finite number");
   }
@@ -75,7 +74,8 @@ bool checkIdentifyFields(const TrajectoryRequest& r, const AxisArray& from, cons
   for (const auto& [name, value] : {std::pair<const char*, std::int64_t>{"cycles", r.cycles},
                                     std::pair<const char*, std::int64_t>{"settling_cycles", r.settling_cycles},
                                     std::pair<const char*, std::int64_t>{"seed", r.seed}}) {
-    if (value < 0) return fail(why_not, std::string(name) + " must not be negative (got " + std::to_string(value) + ")");
+    if (value < 0)
+      return fail(why_not, std::string(name) + " must not be negative (got " + std::to_string(value) + ")");
   }
   for (const auto& [name, value] : {std::pair<const char*, double>{"duration", r.duration},
                                     std::pair<const char*, double>{"approach_time", r.approach_time},
@@ -84,20 +84,20 @@ bool checkIdentifyFields(const TrajectoryRequest& r, const AxisArray& from, cons
   }
   if (r.excitation < 0 || r.excitation > static_cast<int>(identification::ExcitationKind::kTriangle)) {
     return fail(why_not, "excitation " + std::to_string(r.excitation) +
-                               " is not a known excitation (EXCITATION_SQUARE=0, EXCITATION_SWEPT_SINE=1, "
-                               "EXCITATION_MULTISINE=2, EXCITATION_PRBS=3, EXCITATION_TRIANGLE=4)");
+                             " is not a known excitation (EXCITATION_SQUARE=0, EXCITATION_SWEPT_SINE=1, "
+                             "EXCITATION_MULTISINE=2, EXCITATION_PRBS=3, EXCITATION_TRIANGLE=4)");
   }
   const bool has_band = r.excitation != static_cast<int>(identification::ExcitationKind::kTriangle);
   if (!(r.excitation_amplitude > 0.0)) {
     return fail(why_not, format(open_loop ? "excitation_amplitude must be > 0 V (got %g)"
-                                            : "excitation_amplitude must be > 0 m (got %g)",
-                                  r.excitation_amplitude));
+                                          : "excitation_amplitude must be > 0 m (got %g)",
+                                r.excitation_amplitude));
   }
   const double nyquist = 0.5 / ts;
   if (has_band && !(r.band_min > 0.0)) return fail(why_not, format("band_min must be > 0 Hz (got %g)", r.band_min));
   if (has_band && !(r.band_max < nyquist)) {
-    return fail(why_not, format2("band_max %g Hz must be below the Nyquist frequency %g Hz (1 / (2 Ts))",
-                                   r.band_max, nyquist));
+    return fail(why_not,
+                format2("band_max %g Hz must be below the Nyquist frequency %g Hz (1 / (2 Ts))", r.band_max, nyquist));
   }
   if (has_band && !(r.band_min < r.band_max)) {
     return fail(why_not, format2("band_min (%g Hz) must be below band_max (%g Hz)", r.band_min, r.band_max));
@@ -110,16 +110,16 @@ bool checkIdentifyFields(const TrajectoryRequest& r, const AxisArray& from, cons
 
 /// The excitation `spec` asks for, checked as a whole (periods, duration, the generator's own rules, the driver's
 /// slew limit in open loop) and generated into *x.
-bool makeExcitation(const identification::ExcitationSpec& spec, const TrajectoryRequest& r,
-                    const TrajectorySettings& s, bool open_loop, identification::Excitation* x, std::string* why_not) {
+bool makeExcitation(const identification::ExcitationSpec& spec, const TrajectoryRequest& r, const TrajectorySettings& s,
+                    bool open_loop, identification::Excitation* x, std::string* why_not) {
   if (spec.transient_periods >= spec.periods) {
     return fail(why_not, "settling_cycles (" + std::to_string(spec.transient_periods) + ") must be below cycles (" +
-                               std::to_string(spec.periods) + "), or no period is left to measure");
+                             std::to_string(spec.periods) + "), or no period is left to measure");
   }
   const double excitation_time = spec.periods * r.excitation_period;
   if (excitation_time > s.max_duration) {
     return fail(why_not, format2("excitation_period x cycles = %g s is above max_duration %g s", excitation_time,
-                                   s.max_duration));
+                                 s.max_duration));
   }
   // What the generator itself refuses (a period of too few samples, a band without a line, ...), named by its
   // fields; the goal's names for them are the same as the Trajectory.action comments say.
@@ -127,20 +127,21 @@ bool makeExcitation(const identification::ExcitationSpec& spec, const Trajectory
     spec.validate();
   } catch (const xystage_params::ConfigError& error) {
     return fail(why_not, std::string("excitation (amplitude = excitation_amplitude, f_min/f_max = band_min/band_max, "
-                                       "period = excitation_period, periods = cycles, transient_periods = "
-                                       "settling_cycles): ") +
-                               error.what());
+                                     "period = excitation_period, periods = cycles, transient_periods = "
+                                     "settling_cycles): ") +
+                             error.what());
   }
   *x = identification::generateExcitation(spec);
   if (s.max_command_step > 0.0 && open_loop) {
     // Every change of the command, the one from the rest into the first sample and across periods included.
     double largest = std::abs(x->samples.front());
-    for (std::size_t k = 1; k < x->samples.size(); ++k) largest = std::max(largest, std::abs(x->samples[k] - x->samples[k - 1]));
+    for (std::size_t k = 1; k < x->samples.size(); ++k)
+      largest = std::max(largest, std::abs(x->samples[k] - x->samples[k - 1]));
     if (largest > s.max_command_step) {
       return fail(why_not, format2("excitation_amplitude: the excitation changes by up to %.4g V per sample, above the "
-                                     "%.4g V the driver's slew limit passes unchanged (max_command_step); lower "
-                                     "excitation_amplitude or band_max",
-                                     largest, s.max_command_step));
+                                   "%.4g V the driver's slew limit passes unchanged (max_command_step); lower "
+                                   "excitation_amplitude or band_max",
+                                   largest, s.max_command_step));
     }
   }
 
@@ -187,8 +188,9 @@ bool fillOpenLoop(const IdentifyMove& m, const TrajectoryRequest& r, const Traje
   for (int a = 0; a < 2; ++a) {
     const double lo = a == m.e ? r.bias[a] + m.x_lo : r.bias[a], hi = a == m.e ? r.bias[a] + m.x_hi : r.bias[a];
     const double p0 = t.dc_gain[a] * lo, p1 = t.dc_gain[a] * hi;
-    why = travelRange(s, a, std::min(p0, p1), std::max(p0, p1),
-                      a == m.e ? "the expected position G(0) (bias +- excitation_amplitude)" : "the expected position G(0) bias");
+    why = travelRange(
+        s, a, std::min(p0, p1), std::max(p0, p1),
+        a == m.e ? "the expected position G(0) (bias +- excitation_amplitude)" : "the expected position G(0) bias");
     if (!why.empty()) return fail(why_not, why);
   }
   t.moving = {true, true};
@@ -209,8 +211,9 @@ bool fillClosedLoop(const IdentifyMove& m, const TrajectoryRequest& r, const Tra
                     const std::array<InverseModel, 2>& inverse, std::string* why_not) {
   PreparedTrajectory& t = m.t;
   // ---- closed loop: r = offset + e on the excited axis; the other axis holds its reference (feedback) ----
-  const std::string why = travelRange(s, m.e, r.offset[m.e] + m.x_lo, r.offset[m.e] + m.x_hi,
-                                      m.e == 0 ? "offset[0] +- excitation_amplitude" : "offset[1] +- excitation_amplitude");
+  const std::string why =
+      travelRange(s, m.e, r.offset[m.e] + m.x_lo, r.offset[m.e] + m.x_hi,
+                  m.e == 0 ? "offset[0] +- excitation_amplitude" : "offset[1] +- excitation_amplitude");
   if (!why.empty()) return fail(why_not, why);
   t.moving[m.e] = true;
   std::vector<double>& ref = t.reference[m.e];
@@ -221,8 +224,8 @@ bool fillClosedLoop(const IdentifyMove& m, const TrajectoryRequest& r, const Tra
   ff.resize(m.proper);
   for (std::size_t k = 0; k < m.proper; ++k) ff[k] = inverse[m.e].staticInput(ref[k]);
   const auto [vlo, vhi] = std::minmax_element(ff.begin(), ff.end());
-  const std::string volts = voltageRange(s, m.e, *vlo, *vhi, m.e == 0 ? "offset[0] +- excitation_amplitude"
-                                                               : "offset[1] +- excitation_amplitude");
+  const std::string volts = voltageRange(
+      s, m.e, *vlo, *vhi, m.e == 0 ? "offset[0] +- excitation_amplitude" : "offset[1] +- excitation_amplitude");
   if (!volts.empty()) return fail(why_not, volts + " (static inverse r / G(0))");
   t.first_point[m.e] = ref[0];
   return true;
@@ -267,7 +270,8 @@ std::shared_ptr<PreparedTrajectory> buildIdentification(const TrajectoryRequest&
   t->settling_cycles = spec.transient_periods;
   t->follows_reference = !open_loop;
   // The rest lets the stage settle on the working point after the approach (the slowest pole of Gxx is 79 ms).
-  const std::size_t rest = std::max<std::size_t>(1, samplesFor(r.duration > 0.0 ? r.duration : s.min_settling_time, ts));
+  const std::size_t rest =
+      std::max<std::size_t>(1, samplesFor(r.duration > 0.0 ? r.duration : s.min_settling_time, ts));
   const std::size_t proper = rest + x.samples.size();
   t->settling_samples = rest + static_cast<std::size_t>(spec.transient_periods) * x.period_samples;
   const IdentifyMove m{*t, e, 1 - e, rest, proper, x, *x_lo, *x_hi};
@@ -280,9 +284,8 @@ std::shared_ptr<PreparedTrajectory> buildIdentification(const TrajectoryRequest&
                                    (approach + proper) * ts, s.max_duration));
   }
   fillApproach(t.get(), approach);
-  t->description = std::string("IDENTIFY ") + identification::excitationKindName(spec.kind) + " axis=" +
-                   kAxisName[e] + (open_loop ? " open loop" : " closed loop") +
-                   " samples=" + std::to_string(t->totalSamples());
+  t->description = std::string("IDENTIFY ") + identification::excitationKindName(spec.kind) + " axis=" + kAxisName[e] +
+                   (open_loop ? " open loop" : " closed loop") + " samples=" + std::to_string(t->totalSamples());
   return t;
 }
 

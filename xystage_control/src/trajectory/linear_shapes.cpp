@@ -94,16 +94,16 @@ bool withinTravelAndRange(const PreparedTrajectory& t, const TrajectorySettings&
 
 std::shared_ptr<PreparedTrajectory> finishLinearShape(const LinearShape& shape, const TrajectoryRequest& r,
                                                       const TrajectorySettings& s,
-                                                      const std::array<InverseModel, 2>& inverse,
-                                                      const AxisArray& from, std::string* why_not) {
+                                                      const std::array<InverseModel, 2>& inverse, const AxisArray& from,
+                                                      std::string* why_not) {
   const double ts = s.sample_period;
   const std::shared_ptr<PreparedTrajectory>& t = shape.move;
   fillFeedforward(shape, inverse, ts);
   if (!withinTravelAndRange(*t, s, why_not)) return nullptr;
   // The smooth approach from where the stage is (a STEP only holds where it is first).
-  const std::size_t approach =
-      shape.approach_is_hold ? samplesFor(r.approach_time > 0.0 ? r.approach_time : s.step_pre_hold, ts)
-                             : approachSamples(*t, r, s, from);
+  const std::size_t approach = shape.approach_is_hold
+                                   ? samplesFor(r.approach_time > 0.0 ? r.approach_time : s.step_pre_hold, ts)
+                                   : approachSamples(*t, r, s, from);
   if ((approach + shape.proper) * ts > s.max_duration) {
     fail(why_not, format("approach and trajectory would last %g s", (approach + shape.proper) * ts) +
                       format(", above max_duration %g s", s.max_duration));

@@ -87,8 +87,8 @@ std::shared_ptr<PreparedTrajectory> buildRaster(const TrajectorySettings& s, con
     return refuse(why_not, "raster_fast_axis must be 0 (X) or 1 (Y), got " + std::to_string(r.raster_fast_axis));
   }
   if (r.raster_slow_mode != 0 && r.raster_slow_mode != 1) {
-    return refuse(why_not, "raster_slow_mode must be 0 (STAIRCASE) or 1 (RAMP), got " +
-                               std::to_string(r.raster_slow_mode));
+    return refuse(why_not,
+                  "raster_slow_mode must be 0 (STAIRCASE) or 1 (RAMP), got " + std::to_string(r.raster_slow_mode));
   }
   const std::pair<const char*, double> scalars[] = {
       {"raster_line_rate", r.raster_line_rate}, {"raster_origin[0]", r.raster_origin[0]},
@@ -110,7 +110,7 @@ std::shared_ptr<PreparedTrajectory> buildRaster(const TrajectorySettings& s, con
                                "] (the fast axis's line length) must be > 0 m and raster_size[" + std::to_string(sl) +
                                "] >= 0 m");
   }
-  const double tau_fraction = r.raster_turnaround == 0.0 ? s.raster_turnaround
+  const double tau_fraction = r.raster_turnaround == 0.0  ? s.raster_turnaround
                               : r.raster_turnaround < 0.0 ? 0.0
                                                           : r.raster_turnaround;
   if (tau_fraction > 0.1) {
@@ -154,9 +154,10 @@ std::shared_ptr<PreparedTrajectory> buildRaster(const TrajectorySettings& s, con
   if (!t) {
     if (refusal == PathRefusal::kAmplifier && why.rfind(path.field[sl], 0) == 0) {
       why += r.raster_slow_mode == 1
-                 ? format("; the slow axis's ramp (%.4g um/s, starting and stopping abruptly) is too fast for it: use a "
-                          "lower line rate or more lines",
-                          r.raster_size[sl] / duration * 1e6)
+                 ? format(
+                       "; the slow axis's ramp (%.4g um/s, starting and stopping abruptly) is too fast for it: use a "
+                       "lower line rate or more lines",
+                       r.raster_size[sl] / duration * 1e6)
                  : format("; the slow axis's %.4g um step per line", step * 1e6) +
                        " is taken during one retrace: use more lines, RASTER_RAMP or a lower line rate";
     } else if (refusal == PathRefusal::kAmplifier) {
@@ -177,7 +178,8 @@ std::shared_ptr<PreparedTrajectory> buildRaster(const TrajectorySettings& s, con
           (fits(mid) ? rate_ok : rate_bad) = mid;
         }
       }
-      why += std::string("; on ") + kAxisName[f] + format(" the fastest line rate for a %.4g um line", r.raster_size[f] * 1e6) +
+      why += std::string("; on ") + kAxisName[f] +
+             format(" the fastest line rate for a %.4g um line", r.raster_size[f] * 1e6) +
              format(" from %.4g um", r.raster_origin[f] * 1e6) + format(" is %.3g Hz", rate_ok) +
              format(", and the longest line at %g Hz", r.raster_line_rate) + format(" is %.4g um", longest * 1e6);
     }

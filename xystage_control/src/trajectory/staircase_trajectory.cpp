@@ -7,8 +7,7 @@ namespace xystage_control {
 using refusal_text::fail;
 using refusal_text::format;
 
-bool buildStaircase(const TrajectoryRequest& r, const TrajectorySettings& s, LinearShape* shape,
-                    std::string* why_not) {
+bool buildStaircase(const TrajectoryRequest& r, const TrajectorySettings& s, LinearShape* shape, std::string* why_not) {
   if (r.step_count < 1) {
     return fail(why_not, "STAIRCASE needs step_count >= 1 (got " + std::to_string(r.step_count) + ")");
   }

@@ -23,16 +23,17 @@ using refusal_text::format;
 /// direction; and that the stage's position is known.
 bool checkSharedFields(const TrajectoryRequest& r, const AxisArray& from, std::string* why_not) {
   if (r.type < 0 || r.type > static_cast<int>(Shape::kRaster)) {
-    return fail(why_not, "type " + std::to_string(r.type) +
-                      " is not a supported shape (STEP=0, STAIRCASE=1, SINE=2, TRIANGLE=3, CIRCLE=4, IDENTIFY=5, "
-                      "PATH=6, RASTER=7)");
+    return fail(why_not,
+                "type " + std::to_string(r.type) +
+                    " is not a supported shape (STEP=0, STAIRCASE=1, SINE=2, TRIANGLE=3, CIRCLE=4, IDENTIFY=5, "
+                    "PATH=6, RASTER=7)");
   }
   const Shape shape = static_cast<Shape>(r.type);
   if (r.mode != static_cast<int>(ControllerMode::kFeedback) &&
       r.mode != static_cast<int>(ControllerMode::kFeedforwardFeedback) &&
       r.mode != static_cast<int>(ControllerMode::kFeedforward)) {
     return fail(why_not, "mode " + std::to_string(r.mode) +
-                      " cannot track a trajectory: use FEEDBACK=1, FEEDFORWARD_FEEDBACK=2 or FEEDFORWARD=3");
+                             " cannot track a trajectory: use FEEDBACK=1, FEEDFORWARD_FEEDBACK=2 or FEEDFORWARD=3");
   }
   if (r.axes < 1 || r.axes > 3) {
     return fail(why_not, "axes " + std::to_string(r.axes) + " is not a valid mask (AXIS_X=1, AXIS_Y=2, AXIS_XY=3)");
@@ -72,7 +73,7 @@ bool checkSharedFields(const TrajectoryRequest& r, const AxisArray& from, std::s
   }
   if (r.direction < -1 || r.direction > 1) {
     return fail(why_not, "direction must be +1 (counter-clockwise), -1 (clockwise) or 0 (default +1), got " +
-                      std::to_string(r.direction));
+                             std::to_string(r.direction));
   }
   return true;
 }

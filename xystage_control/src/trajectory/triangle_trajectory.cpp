@@ -10,8 +10,7 @@ namespace xystage_control {
 
 using refusal_text::fail;
 
-bool buildTriangle(const TrajectoryRequest& r, const TrajectorySettings& s, LinearShape* shape,
-                   std::string* why_not) {
+bool buildTriangle(const TrajectoryRequest& r, const TrajectorySettings& s, LinearShape* shape, std::string* why_not) {
   if (!(r.amplitude > 0.0)) return fail(why_not, "TRIANGLE needs amplitude > 0 m");
   const std::int64_t harmonics = r.harmonics > 0 ? r.harmonics : s.default_harmonics;
   if (!setUpPeriodic(r.frequency, harmonics, r, s, shape, why_not)) return false;

@@ -22,7 +22,7 @@ struct GainAcceptance {
 /// One axis's gains: made into parameters at `sample_period` (throws std::invalid_argument naming the field when a
 /// gain is invalid), their loop on `plant` (the nominal discrete plant) checked against MarginRequirement{}. The
 /// caller words the warning of an allowed shortfall, or the refusal (which parameter to set, where).
-GainAcceptance acceptGains(const PidGains& gains, const xystage_driver::DiscreteStateSpace& plant,
-                           double sample_period, bool allow_unstable);
+GainAcceptance acceptGains(const PidGains& gains, const xystage_driver::DiscreteStateSpace& plant, double sample_period,
+                           bool allow_unstable);
 
 }  // namespace xystage_control

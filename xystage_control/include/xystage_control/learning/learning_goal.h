@@ -32,12 +32,12 @@ struct LearningRequest {
 
 /// What the controller's config gives every learning goal.
 struct LearningSetup {
-  double sample_period = 5e-5;                                     ///< s
-  std::vector<xystage_driver::TransferFunction> plants;            ///< x, y: the nominal plants the feedforward inverts
-  PidParameterSet gains;                                           ///< in use when the goal starts
-  learning::LearningOptions options;                               ///< config learning/
-  std::string directory;                                           ///< config learning/directory
-  double output_min = 0.0, output_max = 10.0;                      ///< V, amplifier range the corrected feedforward keeps
+  double sample_period = 5e-5;                           ///< s
+  std::vector<xystage_driver::TransferFunction> plants;  ///< x, y: the nominal plants the feedforward inverts
+  PidParameterSet gains;                                 ///< in use when the goal starts
+  learning::LearningOptions options;                     ///< config learning/
+  std::string directory;                                 ///< config learning/directory
+  double output_min = 0.0, output_max = 10.0;            ///< V, amplifier range the corrected feedforward keeps
 };
 
 /// One pass as the result reports it.
@@ -45,14 +45,14 @@ struct PassSummary {
   AxisArray rms_error{}, max_error{};  ///< m, over the metrics window (MoveResult's)
   bool learned = false;                ///< its error went into the next correction (no missing samples)
   bool rolled_back = false;
-  double learning_gain = 0.0;          ///< alpha of the correction it played
+  double learning_gain = 0.0;  ///< alpha of the correction it played
 };
 
 /// One pass as the player played it.
 struct PlayedPass {
-  GoalVerdict verdict;                  ///< how the move ended: kSuccess when it played to its end by itself
-  std::shared_ptr<MoveRecord> record;   ///< its samples (the per-sample error captured)
-  MoveResult result;                    ///< its metrics (on kSuccess)
+  GoalVerdict verdict;                 ///< how the move ended: kSuccess when it played to its end by itself
+  std::shared_ptr<MoveRecord> record;  ///< its samples (the per-sample error captured)
+  MoveResult result;                   ///< its metrics (on kSuccess)
 };
 
 /// Whoever plays the passes' moves for LearningGoal::playPasses (the action server; a test).
@@ -97,7 +97,7 @@ class LearningGoal {
 
   const std::vector<PassSummary>& passes() const { return passes_; }
   int passNumber() const { return static_cast<int>(passes_.size()) + 1; }  ///< 1-based, of the next pass
-  int bestPass() const;                                                   ///< 1-based, 0 = none
+  int bestPass() const;                                                    ///< 1-based, 0 = none
   std::string status() const;
   const std::string& key() const { return key_; }
   const std::string& file() const { return file_; }

@@ -34,8 +34,13 @@ class GoalPlayer {
   /// Every pointer outlives this object.
   GoalPlayer(TrajectoryControlLaw* law, MoveMonitor* monitor, LoopLink* link, PreemptHold* preempt,
              SupervisorSettings settings, std::string loop_name, double sample_period)
-      : law_(law), monitor_(monitor), link_(link), preempt_(preempt), settings_(settings),
-        loop_name_(std::move(loop_name)), sample_period_(sample_period) {}
+      : law_(law),
+        monitor_(monitor),
+        link_(link),
+        preempt_(preempt),
+        settings_(settings),
+        loop_name_(std::move(loop_name)),
+        sample_period_(sample_period) {}
 
   /// Plays `move` to its end, or until the supervisor ends it. `capture`: record its per-sample error (a learning
   /// pass).

@@ -28,11 +28,9 @@ struct LinearShape {
 
 /// Each builder checks its own fields and fills `shape`; false with *why_not (field, value, limit) otherwise.
 bool buildStep(const TrajectoryRequest& r, const TrajectorySettings& s, LinearShape* shape, std::string* why_not);
-bool buildStaircase(const TrajectoryRequest& r, const TrajectorySettings& s, LinearShape* shape,
-                    std::string* why_not);
+bool buildStaircase(const TrajectoryRequest& r, const TrajectorySettings& s, LinearShape* shape, std::string* why_not);
 bool buildSine(const TrajectoryRequest& r, const TrajectorySettings& s, LinearShape* shape, std::string* why_not);
-bool buildTriangle(const TrajectoryRequest& r, const TrajectorySettings& s, LinearShape* shape,
-                   std::string* why_not);
+bool buildTriangle(const TrajectoryRequest& r, const TrajectorySettings& s, LinearShape* shape, std::string* why_not);
 bool buildCircle(const TrajectoryRequest& r, const TrajectorySettings& s, LinearShape* shape, std::string* why_not);
 
 /// The timing every periodic shape shares: frequency within max_frequency, its highest inverted harmonic
@@ -46,7 +44,7 @@ bool setUpPeriodic(double frequency, std::int64_t harmonics, const TrajectoryReq
 /// smooth approach from `from` (a STEP's pre-hold instead) within max_duration. nullptr with *why_not otherwise.
 std::shared_ptr<PreparedTrajectory> finishLinearShape(const LinearShape& shape, const TrajectoryRequest& r,
                                                       const TrajectorySettings& s,
-                                                      const std::array<InverseModel, 2>& inverse,
-                                                      const AxisArray& from, std::string* why_not);
+                                                      const std::array<InverseModel, 2>& inverse, const AxisArray& from,
+                                                      std::string* why_not);
 
 }  // namespace xystage_control

@@ -15,8 +15,7 @@ namespace xystage_control {
 /// Validates a RASTER request (every refusal names the field and the limit; an amplifier-range refusal names the
 /// fastest line rate and the longest line the axis allows) and builds its move from the stage's position `from`.
 std::shared_ptr<PreparedTrajectory> buildRaster(const TrajectorySettings& settings,
-                                                const std::array<InverseModel, 2>& inverse,
-                                                const TrajectoryRequest& r, const AxisArray& from,
-                                                std::string* why_not);
+                                                const std::array<InverseModel, 2>& inverse, const TrajectoryRequest& r,
+                                                const AxisArray& from, std::string* why_not);
 
 }  // namespace xystage_control

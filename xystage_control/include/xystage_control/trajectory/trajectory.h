@@ -55,17 +55,17 @@ struct TrajectoryRequest {
   std::int64_t harmonics = 0;
   double approach_time = 0.0;
   // ---- PATH and RASTER (see Trajectory.action) ----
-  std::vector<double> path_time;  ///< s; empty: path_x / path_y are samples at sample_period
-  std::vector<double> path_x;     ///< m
-  std::vector<double> path_y;     ///< m
+  std::vector<double> path_time;    ///< s; empty: path_x / path_y are samples at sample_period
+  std::vector<double> path_x;       ///< m
+  std::vector<double> path_y;       ///< m
   double path_settling_time = 0.0;  ///< s of the path (PATH and RASTER) left out of the metrics
   int raster_fast_axis = 0;         ///< 0 = X, 1 = Y
   double raster_line_rate = 0.0;    ///< Hz, lines (trace + retrace) per second
   std::int64_t raster_lines = 0;
-  AxisArray raster_origin{};        ///< m, corner of the rectangle (x, y)
-  AxisArray raster_size{};          ///< m, extent along x and y
-  int raster_slow_mode = 0;         ///< 0 = staircase (steps during the retrace), 1 = ramp
-  double raster_turnaround = 0.0;   ///< fraction of a trace per rounded turnaround (0 = default, < 0 = sharp)
+  AxisArray raster_origin{};       ///< m, corner of the rectangle (x, y)
+  AxisArray raster_size{};         ///< m, extent along x and y
+  int raster_slow_mode = 0;        ///< 0 = staircase (steps during the retrace), 1 = ramp
+  double raster_turnaround = 0.0;  ///< fraction of a trace per rounded turnaround (0 = default, < 0 = sharp)
   /// Set by a message conversion that could not map the request (joint_trajectory): build() refuses with it.
   std::string input_error;
   // IDENTIFY (identification_trajectory.h).
