@@ -1,5 +1,5 @@
 # The paper's experiments (Lai, Gu & Zhu 2012, Sec. V-VI): the ONE table that experiment_suite (Python,
-# behind `bash src/scripts/run.sh`), control_bench and the tests (C++: xystage_control/paper_experiments.h)
+# behind `bash src/scripts/run.sh`), control_bench and the tests (C++: xystage_control/testing/paper_experiments.h)
 # read. Not a rosparam file: nothing loads it into the parameter server. SI units (m, s, Hz, m/s).
 #
 # One entry per experiment, in the order the suite runs them:

@@ -1,6 +1,6 @@
 // Tier-2 (in-process integration) tests: the controller closed around the driver's SimulatedStage through its
 // loop stepped on the test thread (SteppedLoop), every effect on (mismatch, cross-coupling, hysteresis, creep,
-// 1 nm noise, 16-bit DAC/ADC, saturation), fixed seed. The acceptance figures of issue 5, compared with the
+// 1 nm noise, 16-bit DAC/ADC, saturation), fixed seed. The acceptance figures, compared with the
 // paper's numbers, on the experiments of config/experiments.yaml (the table experiment_suite runs through ROS).
 #include <cmath>
 #include <cstdio>
@@ -10,8 +10,8 @@
 
 #include <gtest/gtest.h>
 
-#include "xystage_control/paper_experiments.h"
-#include "xystage_control/simulated_session.h"
+#include "xystage_control/testing/paper_experiments.h"
+#include "xystage_control/testing/simulated_session.h"
 
 using namespace xystage_control;
 using xystage_driver::SimulatorConfig;

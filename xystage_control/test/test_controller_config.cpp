@@ -14,8 +14,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include "controller_config.h"
-#include "xystage_control/gain_table.h"
-#include "xystage_control/paper_experiments.h"
+#include "xystage_control/control/gain_table.h"
+#include "xystage_control/testing/paper_experiments.h"
 
 namespace xystage_control {
 namespace {
@@ -267,7 +267,7 @@ TEST(DocumentedNumbers, RefusedCirclesQuoteTheVoltagesTheControllerNames) {
 }
 
 TEST(ControllerParameters, StartupGainsWithoutMarginAreRefusedNamingTheKeysUnlessAllowed) {
-  // Given controller.yaml with X kp 1e9 V/m, ki 1e12 V/(m s) (issue 11 item 2: the loop swings 0 <-> 10 V), When the
+  // Given controller.yaml with X kp 1e9 V/m, ki 1e12 V/(m s) (the loop swings 0 <-> 10 V), When the
   // controller loads it, Then it refuses naming both keys, the margins and the override; with
   // allow_unstable_gains true it starts.
   XmlRpc::XmlRpcValue r = repositoryTree();

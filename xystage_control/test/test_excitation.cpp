@@ -1,4 +1,4 @@
-// Tier-1 tests of the identification excitation signals (issue 12): band, period, peak, crest factor, zero
+// Tier-1 tests of the identification excitation signals: band, period, peak, crest factor, zero
 // mean and determinism, each asserted as a number.
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "xystage_control/identification/excitation.h"
+#include "xystage_control/trajectory/excitation.h"
 #include "xystage_params/config_error.h"
 
 using namespace xystage_control::identification;

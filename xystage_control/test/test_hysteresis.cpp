@@ -1,4 +1,4 @@
-// Tier-1 tests of the Prandtl-Ishlinskii hysteresis model (issue 14 item 2): the closed-form inverse, the NNLS fit on
+// Tier-1 tests of the Prandtl-Ishlinskii hysteresis model: the closed-form inverse, the NNLS fit on
 // data of a known model and on the simulator, hysteresis.yaml, and the builder's compensation of the feedforward.
 // The simulator test uses a faster triangle than the issue's 0.01 Hz (0.05 Hz: 8e5 samples) to stay short.
 #include <array>
@@ -13,10 +13,12 @@
 
 #include "xystage_control/identification/hysteresis_fit.h"
 #include "xystage_control/identification/run_files.h"
-#include "xystage_control/identification/simulated_run.h"
-#include "xystage_control/trajectory.h"
+#include "xystage_control/testing/simulated_run.h"
+#include "xystage_control/trajectory/trajectory.h"
+#include "xystage_control/trajectory/trajectory_builder.h"
 #include "xystage_params/config_error.h"
 
+using namespace xystage_control::hysteresis;
 using namespace xystage_control::identification;
 
 namespace {

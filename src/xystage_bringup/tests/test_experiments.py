@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """config/experiments.yaml, the one table of the paper's experiments: the Python suite and the C++ side
-(control_bench, the gtests: xystage_control/paper_experiments.h) read the same goals from it, every goal the
+(control_bench, the gtests: xystage_control/testing/paper_experiments.h) read the same goals from it, every goal the
 suite sends is labelled, and a wrong entry is refused by both with the key named. Runs under rostest
 (tests/experiments_table.test)."""
 import os

@@ -14,6 +14,11 @@
 
 namespace xystage_control::identification {
 
+using hysteresis::forwardOperator;
+using hysteresis::HysteresisModel;
+using hysteresis::loopWidth;
+using hysteresis::PlaySum;
+
 namespace {
 
 const char* const kAxisName[2] = {"x", "y"};
@@ -73,75 +78,15 @@ xystage_driver::DiscreteStateSpace unitDcGainDynamics(const xystage_driver::Tran
   return xystage_driver::DiscreteStateSpace(d.a(), d.b(), d.c() / g, d.d() / g);
 }
 
-HysteresisFit fitHysteresis(const std::vector<double>& u, const std::vector<double>& v, std::size_t first,
-                            const HysteresisFitOptions& options, const xystage_driver::DiscreteStateSpace* dynamics) {
-  if (dynamics != nullptr && !(std::abs(dynamics->dcGain() - 1.0) < 1e-6))
-    throw std::invalid_argument("hysteresis fit: the dynamics must have a DC gain of 1 (unitDcGainDynamics)");
-  const std::size_t n = std::min(u.size(), v.size());
-  if (options.plays < 1 || options.plays > PlaySum::kMaxPlays)
-    throw std::invalid_argument("hysteresis fit: plays must be 1.." + std::to_string(PlaySum::kMaxPlays));
-  if (n < first + 100) throw std::invalid_argument("hysteresis fit: fewer than 100 samples after the transient");
-  const auto [lo, hi] = std::minmax_element(u.begin() + first, u.begin() + n);
-  const double range = *hi - *lo;
-  if (!(range > 0.0)) throw std::invalid_argument("hysteresis fit: the input does not move");
-  // From here on the input has been at both ends of its range (the transient included): every play's state is the
-  // data's, not its unknown start.
-  bool seen_lo = false, seen_hi = false;
-  std::size_t start = n;
-  for (std::size_t k = 0; k < n; ++k) {
-    seen_lo |= u[k] <= *lo + 1e-9 * range;
-    seen_hi |= u[k] >= *hi - 1e-9 * range;
-    if (seen_lo && seen_hi) {
-      start = std::max(k, first);
-      break;
-    }
-  }
-  if (n < start + 100)
-    throw std::invalid_argument("hysteresis fit: fewer than 100 samples after the input has swept its range once "
-                                "(record at least 1.5 periods after the transient)");
-
-  HysteresisFit fit;
+/// The non-negative least squares of the model's gain and weights on the regressors `a` (a column per operator:
+/// u, then each play) against `b`, the offset free: fills fit->model's gain, weights and offset, the solver and its
+/// KKT violation.
+void solveWeights(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, const HysteresisFitOptions& options,
+                  HysteresisFit* out) {
+  HysteresisFit& fit = *out;
   HysteresisModel& m = fit.model;
-  m.input_min = *lo;
-  m.input_max = *hi;
-  for (int j = 1; j <= options.plays; ++j) m.thresholds.push_back(j * range / (2.0 * (options.plays + 1)));
-  m.weights.assign(m.thresholds.size(), 0.0);
-
-  // Regressors [u, F_1[u], ..., F_n[u]] on a stride of the fitted samples, plays run over every sample.
   const int p = options.plays + 1;
-  const std::size_t stride = std::max<std::size_t>(1, (n - start + options.max_rows - 1) / options.max_rows);
-  std::vector<PlaySum> single;  // one unit-weight play per threshold: its output is the play's state
-  for (int j = 0; j < options.plays; ++j) single.emplace_back(0.0, std::vector<double>{m.thresholds[j]},
-                                                                std::vector<double>{1.0}, 0.0, 0.0);
-  for (PlaySum& s : single) s.settle(u[0]);
-  // With dynamics, one copy of D per regressor, at rest at the regressor's first value (the offset passes D
-  // unchanged: DC gain 1).
-  std::vector<xystage_driver::DiscreteStateSpace> filters;
-  if (dynamics != nullptr) filters.assign(p, *dynamics);
-  std::vector<std::size_t> rows;
-  for (std::size_t k = start; k < n; k += stride) rows.push_back(k);
-  Eigen::MatrixXd a(rows.size(), p);
-  Eigen::VectorXd b(rows.size());
-  std::size_t next = 0;
-  for (std::size_t k = 0; k < n && next < rows.size(); ++k) {
-    double f[PlaySum::kMaxPlays + 1];
-    f[0] = u[k];
-    for (int j = 0; j < options.plays; ++j) f[j + 1] = single[j].apply(u[k]);
-    if (dynamics != nullptr) {
-      for (int j = 0; j < p; ++j) {
-        if (k == 0) filters[j].setSteadyState(f[j]);
-        f[j] = filters[j].step(f[j]);
-      }
-    }
-    if (k != rows[next]) continue;
-    for (int j = 0; j < p; ++j) a(next, j) = f[j];
-    b(next) = v[k];
-    ++next;
-  }
-  fit.through_dynamics = dynamics != nullptr;
-  fit.first_sample = start;
-  fit.rows = rows.size();
-
+  const double rows = static_cast<double>(a.rows());
   // Centre (the offset is free) and scale the columns (the plays are strongly correlated: L-BFGS needs the help).
   const Eigen::RowVectorXd mean_a = a.colwise().mean();
   const double mean_b = b.mean();
@@ -149,11 +94,11 @@ HysteresisFit fitHysteresis(const std::vector<double>& u, const std::vector<doub
   const Eigen::VectorXd bc = b.array() - mean_b;
   Eigen::VectorXd scale(p);
   for (int j = 0; j < p; ++j) {
-    const double s = ac.col(j).norm() / std::sqrt(static_cast<double>(rows.size()));
+    const double s = ac.col(j).norm() / std::sqrt(rows);
     scale(j) = s > 0.0 ? s : 1.0;
     ac.col(j) /= scale(j);
   }
-  Quadratic q{ac.transpose() * ac / static_cast<double>(rows.size()), ac.transpose() * bc / static_cast<double>(rows.size())};
+  Quadratic q{ac.transpose() * ac / rows, ac.transpose() * bc / rows};
 
   // Bounds: a0 >= min_gain, w_j >= 0 (in scaled variables). Start: the unconstrained solution clipped.
   std::vector<double> lower(p, 0.0), x(p);
@@ -188,8 +133,14 @@ HysteresisFit fitHysteresis(const std::vector<double>& u, const std::vector<doub
     offset -= m.weights[j] * mean_a(j + 1);
   }
   m.offset = offset;
+}
 
-  // Residual, and the loop widths measured and predicted (v against the model's output), on every fitted sample.
+/// The fit's residual against v and the loop widths measured and predicted (v against the model's output, through
+/// `dynamics` when given), on every fitted sample from `start`.
+void measureFit(const std::vector<double>& u, const std::vector<double>& v, std::size_t n, std::size_t start,
+                const xystage_driver::DiscreteStateSpace* dynamics, HysteresisFit* result) {
+  HysteresisFit& fit = *result;
+  const HysteresisModel& m = fit.model;
   PlaySum model = forwardOperator(m);
   model.settle(u[0]);
   std::vector<double> out(n);
@@ -208,6 +159,80 @@ HysteresisFit fitHysteresis(const std::vector<double>& u, const std::vector<doub
   fit.rms_residual = std::sqrt(sum / static_cast<double>(n - start));
   fit.loop_width_before = loopWidth(u, v, start);
   fit.predicted_loop_width_after = loopWidth(out, v, start);
+}
+
+HysteresisFit fitHysteresis(const std::vector<double>& u, const std::vector<double>& v, std::size_t first,
+                            const HysteresisFitOptions& options, const xystage_driver::DiscreteStateSpace* dynamics) {
+  if (dynamics != nullptr && !(std::abs(dynamics->dcGain() - 1.0) < 1e-6))
+    throw std::invalid_argument("hysteresis fit: the dynamics must have a DC gain of 1 (unitDcGainDynamics)");
+  const std::size_t n = std::min(u.size(), v.size());
+  if (options.plays < 1 || options.plays > PlaySum::kMaxPlays)
+    throw std::invalid_argument("hysteresis fit: plays must be 1.." + std::to_string(PlaySum::kMaxPlays));
+  if (n < first + 100) throw std::invalid_argument("hysteresis fit: fewer than 100 samples after the transient");
+  const auto [lo, hi] = std::minmax_element(u.begin() + first, u.begin() + n);
+  const double range = *hi - *lo;
+  if (!(range > 0.0)) throw std::invalid_argument("hysteresis fit: the input does not move");
+  // From here on the input has been at both ends of its range (the transient included): every play's state is the
+  // data's, not its unknown start.
+  bool seen_lo = false, seen_hi = false;
+  std::size_t start = n;
+  for (std::size_t k = 0; k < n; ++k) {
+    seen_lo |= u[k] <= *lo + 1e-9 * range;
+    seen_hi |= u[k] >= *hi - 1e-9 * range;
+    if (seen_lo && seen_hi) {
+      start = std::max(k, first);
+      break;
+    }
+  }
+  if (n < start + 100)
+    throw std::invalid_argument(
+        "hysteresis fit: fewer than 100 samples after the input has swept its range once "
+        "(record at least 1.5 periods after the transient)");
+
+  HysteresisFit fit;
+  HysteresisModel& m = fit.model;
+  m.input_min = *lo;
+  m.input_max = *hi;
+  for (int j = 1; j <= options.plays; ++j) m.thresholds.push_back(j * range / (2.0 * (options.plays + 1)));
+  m.weights.assign(m.thresholds.size(), 0.0);
+
+  // Regressors [u, F_1[u], ..., F_n[u]] on a stride of the fitted samples, plays run over every sample.
+  const int p = options.plays + 1;
+  const std::size_t stride = std::max<std::size_t>(1, (n - start + options.max_rows - 1) / options.max_rows);
+  std::vector<PlaySum> single;  // one unit-weight play per threshold: its output is the play's state
+  for (int j = 0; j < options.plays; ++j)
+    single.emplace_back(0.0, std::vector<double>{m.thresholds[j]}, std::vector<double>{1.0}, 0.0, 0.0);
+  for (PlaySum& s : single) s.settle(u[0]);
+  // With dynamics, one copy of D per regressor, at rest at the regressor's first value (the offset passes D
+  // unchanged: DC gain 1).
+  std::vector<xystage_driver::DiscreteStateSpace> filters;
+  if (dynamics != nullptr) filters.assign(p, *dynamics);
+  std::vector<std::size_t> rows;
+  for (std::size_t k = start; k < n; k += stride) rows.push_back(k);
+  Eigen::MatrixXd a(rows.size(), p);
+  Eigen::VectorXd b(rows.size());
+  std::size_t next = 0;
+  for (std::size_t k = 0; k < n && next < rows.size(); ++k) {
+    double f[PlaySum::kMaxPlays + 1];
+    f[0] = u[k];
+    for (int j = 0; j < options.plays; ++j) f[j + 1] = single[j].apply(u[k]);
+    if (dynamics != nullptr) {
+      for (int j = 0; j < p; ++j) {
+        if (k == 0) filters[j].setSteadyState(f[j]);
+        f[j] = filters[j].step(f[j]);
+      }
+    }
+    if (k != rows[next]) continue;
+    for (int j = 0; j < p; ++j) a(next, j) = f[j];
+    b(next) = v[k];
+    ++next;
+  }
+  fit.through_dynamics = dynamics != nullptr;
+  fit.first_sample = start;
+  fit.rows = rows.size();
+
+  solveWeights(a, b, options, &fit);
+  measureFit(u, v, n, start, dynamics, &fit);
   return fit;
 }
 
@@ -219,8 +244,7 @@ HysteresisFit fitHysteresisRun(const RunRecord& run, double dc_gain, const Hyste
   if (n < 2) throw std::invalid_argument(run.name + ": too few samples");
   std::vector<double> u(run.u[a].begin(), run.u[a].end() - 1), v(n - 1);
   for (std::size_t k = 0; k + 1 < n; ++k) v[k] = run.y[a][k + 1] / dc_gain;
-  const std::size_t first =
-      static_cast<std::size_t>(run.excitation.transient_periods) * run.excitation.periodSamples();
+  const std::size_t first = static_cast<std::size_t>(run.excitation.transient_periods) * run.excitation.periodSamples();
   HysteresisFit fit = fitHysteresis(u, v, first, options);
   fit.model.plant_dc_gain = std::abs(dc_gain);
   return fit;
@@ -238,8 +262,7 @@ HysteresisFit fitHysteresisRun(const RunRecord& run, const xystage_driver::Trans
   const int a = run.excited_axis;
   std::vector<double> v(run.y[a].size());
   for (std::size_t k = 0; k < v.size(); ++k) v[k] = run.y[a][k] / g;
-  const std::size_t first =
-      static_cast<std::size_t>(run.excitation.transient_periods) * run.excitation.periodSamples();
+  const std::size_t first = static_cast<std::size_t>(run.excitation.transient_periods) * run.excitation.periodSamples();
   HysteresisFit fit = fitHysteresis(run.u[a], v, first, options, &d);
   fit.model.plant_dc_gain = std::abs(g);
   return fit;
@@ -282,9 +305,10 @@ std::string hysteresisYaml(const std::array<std::optional<HysteresisFit>, 2>& fi
       s += std::string("]") + (std::string(key) == "thresholds" ? "   # V" : "   # effective V per V") + "\n";
     }
     if (m.plant_dc_gain > 0.0) {
-      std::snprintf(line, sizeof(line),
-                    "    plant_dc_gain: %.12g   # m/V, G(0) of the plant fitted against (the controller checks its own)\n",
-                    m.plant_dc_gain);
+      std::snprintf(
+          line, sizeof(line),
+          "    plant_dc_gain: %.12g   # m/V, G(0) of the plant fitted against (the controller checks its own)\n",
+          m.plant_dc_gain);
       s += line;
     }
     std::snprintf(line, sizeof(line), "    rms_residual: %.6g   # V\n", fits[a]->rms_residual);

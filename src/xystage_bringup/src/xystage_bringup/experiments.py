@@ -1,5 +1,5 @@
 """The paper's experiments (Sec. V-VI) from the one table config/experiments.yaml, which control_bench and the
-C++ tests read too (xystage_control/paper_experiments.h); as labelled trajectory goals (SI units), in the order
+C++ tests read too (xystage_control/testing/paper_experiments.h); as labelled trajectory goals (SI units), in the order
 the suite runs them."""
 import os
 import re

@@ -1,4 +1,4 @@
-// Frequency-response estimation from the recorded samples of identification runs (issue 12 item 2). ROS-free.
+// Frequency-response estimation from the recorded samples of identification runs. ROS-free.
 //
 // One run excites one axis (open loop: its voltage; closed loop: its reference) and records u_x, u_y (V) and
 // y_x, y_y (m) at Ts. Every signal s is referred to the run's REFERENCE signal r (open loop: the excited input
@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "xystage_control/identification/excitation.h"
+#include "xystage_control/trajectory/excitation.h"
 
 namespace xystage_control::identification {
 
