@@ -71,6 +71,10 @@ if(CATKIN_ENABLE_TESTING)
     DEPENDENCIES tests)
   # Two machines on one link (network namespaces, veth, TEST-NET-1), with and without stage_firewall: a plain
   # script too (it runs its own stack in the stage namespace). Needs root, ip and nft; skips without them.
+  # A device the driver cannot open ends the whole stack (roslaunch on its own master port, twice).
+  catkin_run_tests_target("comedi" "refused_ends_stack" "comedi-refused_ends_stack.xml"
+    COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/comedi/comedi_refused_ends_stack.py --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/comedi-refused_ends_stack.xml"
+    DEPENDENCIES tests)
   catkin_run_tests_target("security" "firewall_two_hosts" "security-firewall_two_hosts.xml"
     COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/security/firewall_two_hosts.py --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/security-firewall_two_hosts.xml"
     DEPENDENCIES tests)

@@ -21,7 +21,6 @@ import unittest
 
 import rospy
 import rostest
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rosgraph_msgs.msg import Log
 from xystage_bringup import experiments
 from xystage_bringup.action_client import TrajectoryClient
@@ -202,17 +201,17 @@ class Suite(unittest.TestCase):
 
 
 class OpenFault(unittest.TestCase):
-    def test_refused_device_is_one_message_and_nothing_runs(self):
+    def test_a_refused_device_unloads_the_driver_and_nothing_runs(self):
+        # driver.launch on its own (not required): the manager stays, the refused driver is not loaded, nothing
+        # publishes samples. With stage.launch the stack ends instead, and the message is checked there
+        # (comedi_refused_ends_stack.py).
         rospy.init_node("comedi_fake_open_fault", anonymous=True)
-        expect = rospy.get_param("~expect")
-        errors = []
-        rospy.Subscriber("/diagnostics", DiagnosticArray, lambda m: errors.extend(
-            s.message for s in m.status if "driver" in s.name and s.level == DiagnosticStatus.ERROR))
-        wait_for(lambda: len(errors) >= 2, 60.0, "two ERROR statuses of the driver on /diagnostics")
-        print(f"[comedi_fake] refused: {errors[0]}", flush=True)
-        self.assertIn(expect, errors[0])
-        self.assertEqual(errors[0].count("comedi device "), 1, errors[0])
+        from nodelet.srv import NodeletList
+        rospy.wait_for_service(NS + "/manager/list", timeout=60.0)
+        listing = rospy.ServiceProxy(NS + "/manager/list", NodeletList)
         import rosnode
+        wait_for(lambda: NS + "/driver" not in rosnode.get_node_names(), 60.0, "the driver's loader to exit")
+        self.assertNotIn(NS + "/driver", listing().nodelets)
         self.assertIn(NS + "/manager", rosnode.get_node_names())
         self.assertNotIn(NS + "/samples", [topic for topic, _ in rospy.get_published_topics()])
 

@@ -73,14 +73,33 @@ class BadParameters(unittest.TestCase):
 
 
 class MissingDevice(unittest.TestCase):
-    def test_missing_comedi_device_is_named_once_and_the_manager_survives(self):
+    """driver.launch with the comedi backend and no board: the driver refuses to start like a bad parameter (it
+    unloads, its `nodelet load` exits non-zero, so required="true" stops the stack) with one message naming the
+    device file, and the manager survives."""
+
+    def test_missing_comedi_device_unloads_the_driver_naming_the_device_once(self):
+        import subprocess
+        from nodelet.srv import NodeletList
+        from rosgraph_msgs.msg import Log
         rospy.init_node('check_missing_device', anonymous=True)
-        errors = collect_driver_errors()
-        wait_for(lambda: len(errors) >= 2, 60.0, 'two ERROR statuses of the driver on /diagnostics')
-        self.assertIn('/dev/comedi_absent_for_test', errors[0])
-        self.assertIn('cannot open', errors[0])
-        self.assertEqual(errors[0].count('/dev/comedi_absent_for_test'), 1, errors[0])
-        # The nodelet manager process is still alive (its diagnostics keep coming) and nothing is published.
+        log = []
+        rospy.Subscriber('/rosout', Log, lambda m: log.append(m.msg))
+        rospy.wait_for_service('/xystage/manager/list', 60.0)
+        listed = rospy.ServiceProxy('/xystage/manager/list', NodeletList)
+        wait_for(lambda: rospy.has_param('/xystage/driver/comedi/device_file'), 30.0, 'the driver parameters')
+        rospy.set_param('/xystage/driver_again', rospy.get_param('/xystage/driver'))
+        time.sleep(1.0)  # the /rosout subscription is connected
+        loader = subprocess.run(['rosrun', 'nodelet', 'nodelet', 'load', 'xystage_driver/DriverNodelet',
+                                 '/xystage/manager', '--no-bond', '__name:=driver_again', '__ns:=/xystage'],
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=60)
+        self.assertNotEqual(loader.returncode, 0, 'nodelet load must fail:\n' + loader.stdout)
+        message = wait_for(lambda: next((m for m in log if 'driver_again: refusing to start' in m), None), 10.0,
+                           'the refusal on /rosout')
+        self.assertIn('cannot open', message)
+        self.assertEqual(message.count('/dev/comedi_absent_for_test'), 1, message)
+        nodelets = listed().nodelets
+        self.assertNotIn('/xystage/driver_again', nodelets)
+        self.assertNotIn('/xystage/driver', nodelets, 'the launch file\'s driver must have unloaded as well')
         self.assertIn('/xystage/manager', rosnode.get_node_names())
         self.assertNotIn('/xystage/samples', [topic for topic, _ in rospy.get_published_topics()])
 

@@ -45,12 +45,10 @@ class DriverNodelet : public nodelet::Nodelet {
       NODELET_FATAL("%s: refusing to start: %s", getName().c_str(), e.what());
       throw;
     } catch (const std::exception& e) {
-      // The device cannot be opened or started: the reason is logged and reported on /diagnostics.
+      // The device cannot be opened or started: refused like a bad parameter, so that `nodelet load` exits
+      // non-zero and required="true" ends the stack (a half-started stack would wait for a loop that never runs).
       NODELET_FATAL("%s: refusing to start: %s", getName().c_str(), e.what());
-      diagnostics_.reset();
-      diagnostics_ = std::make_unique<DriverDiagnostics>(getNodeHandle(), getPrivateNodeHandle(), getName(),
-                                                         "unconfigured", diagnostic_period_, DiagnosedParts{});
-      diagnostics_->notStarted(e.what());
+      throw;
     }
   }
 
@@ -97,8 +95,10 @@ class DriverNodelet : public nodelet::Nodelet {
         try {
           startLoop(backend);
         } catch (const std::exception& e) {
+          // Too late to refuse the load: end the manager's process instead (stage.launch marks it required).
           diagnostics_->notStarted(e.what());
-          NODELET_FATAL("%s: %s", getName().c_str(), e.what());
+          NODELET_FATAL("%s: refusing to start: %s", getName().c_str(), e.what());
+          ros::requestShutdown();
         }
       });
       return;
