@@ -41,6 +41,12 @@ build_workspace() {
   mkdir -p "${XYSTAGE_BUILD}" "${XYSTAGE_DEVEL}/lib/python3/dist-packages"
   # The build and devel spaces live inside the source space: keep catkin from searching them.
   touch "${XYSTAGE_BUILD}/CATKIN_IGNORE" "${XYSTAGE_DEVEL}/CATKIN_IGNORE"
+  # With ccache installed, compile through it, paths rewritten relative to the tree: a second build of the
+  # same sources in another folder (the install-space test's clean clone) reuses these objects.
+  if command -v ccache > /dev/null && [ -z "${CMAKE_CXX_COMPILER_LAUNCHER:-}" ]; then
+    export CMAKE_C_COMPILER_LAUNCHER=ccache CMAKE_CXX_COMPILER_LAUNCHER=ccache
+    export CCACHE_BASEDIR="${CCACHE_BASEDIR:-${XYSTAGE_ROOT}}" CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-1}"
+  fi
   local jobs
   jobs=$(nproc)
   log "building in ${XYSTAGE_BUILD} (${jobs} jobs)"

@@ -27,11 +27,29 @@ target_link_libraries(lossless_recorder ${catkin_LIBRARIES})
 add_dependencies(lossless_recorder ${catkin_EXPORTED_TARGETS})
 
 install(TARGETS trajectory_client_example path_client_example lossless_recorder RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(DIRECTORY launch config urdf rviz web DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# launch/ and config/ are links to the repository's top-level folders (so that $(find xystage_bringup) resolves
+# them in the devel space): install the folders they point at, as real files, not the links.
+foreach(linked_folder launch config)
+  get_filename_component(linked_folder_real "${CMAKE_CURRENT_SOURCE_DIR}/${linked_folder}" REALPATH)
+  #catkin_lint: ignore_once external_directory (the folder this package owns through its link)
+  install(DIRECTORY ${linked_folder_real}/ DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/${linked_folder})
+endforeach()
+# stage_client reads package://xystage_bringup/examples/path_figure8.csv; the example sources go along.
+install(DIRECTORY urdf rviz web examples DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# The boot unit (README, "Deploying to the stage computer") runs the install space's env.sh: the prefix is
+# written into the installed copy.
+configure_file(systemd/xystage.service.in ${CMAKE_CURRENT_BINARY_DIR}/systemd/xystage.service @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/systemd/xystage.service
+  DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/systemd)
+
 # driver.launch runs it by path, $(find xystage_bringup)/scripts/namespace_guard, while roslaunch parses the file.
 install(PROGRAMS scripts/namespace_guard DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/scripts)
+# Every user program (rosrun xystage_bringup <name>), one per line.
 catkin_install_python(PROGRAMS
   scripts/stage_client
+  scripts/stage_config
   scripts/stage_report
   scripts/experiment_suite
   scripts/stage_identify
@@ -65,5 +83,11 @@ if(CATKIN_ENABLE_TESTING)
   # master and ends the test when it dies. The script writes JUnit XML like a rostest.
   catkin_run_tests_target("reliability" "master_loss" "reliability-master_loss.xml"
     COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/reliability/reliability_master.py --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/reliability-master_loss.xml"
+    DEPENDENCIES tests)
+  # The install space from a clean clone of HEAD, run with only its setup.bash (builds the whole stack once
+  # more: about 1 min with a warm ccache, 4 min without). Starts its own master on a free port.
+  get_filename_component(XYSTAGE_SOURCE_ROOT "${CMAKE_CURRENT_SOURCE_DIR}/../.." REALPATH)
+  catkin_run_tests_target("install_space" "deploy" "install_space-deploy.xml"
+    COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/install_space/install_space_test.py --source ${XYSTAGE_SOURCE_ROOT} --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/install_space-deploy.xml"
     DEPENDENCIES tests)
 endif()

@@ -4,7 +4,8 @@
   <version>0.1.0</version>
   <description>Stack-level package of xystage: owns the repository's top-level launch/, config/ and test/
     folders (through relative links) so that roslaunch, $(find) and rostest can resolve them; the stage's
-    URDF and rviz config; the user tools (stage_client, stage_report, experiment_suite, stage_viz).</description>
+    URDF, rviz config, web page and boot unit; the user tools (stage_client, stage_config, stage_report,
+    experiment_suite, stage_viz, live_view).</description>
   <maintainer email="xystage@example.org">xystage developers</maintainer>
   <license>BSD-3-Clause</license>
 

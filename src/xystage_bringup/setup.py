@@ -1,5 +1,5 @@
-# Installs the xystage_bringup Python package (catkin_python_setup); do not run directly.
-from setuptools import setup
+# Installs the xystage_bringup Python package and its subpackages (catkin_python_setup); do not run directly.
+from setuptools import find_packages, setup
 from catkin_pkg.python_setup import generate_distutils_setup
 
-setup(**generate_distutils_setup(packages=["xystage_bringup"], package_dir={"": "src"}))
+setup(**generate_distutils_setup(packages=find_packages("src"), package_dir={"": "src"}))
