@@ -323,7 +323,7 @@ class InstallSpace(unittest.TestCase):
         self.assertIn("SUCCEEDED", step)
         self.assertIn("SUCCEEDED", sine)
         self.assertRegex(modes, r"frequenc")
-        self.assertRegex(status, r"(?i)state")
+        self.assertIn("faults: none", status)
         bag = os.path.join(self.home, "deploy.bag")
         self.assertTrue(os.path.isfile(bag), f"no bag {bag}:\n{self.tail()}")
         report = self.run_command("rosrun xystage_bringup stage_report ~/deploy.bag --strict")
