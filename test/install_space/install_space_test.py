@@ -327,8 +327,7 @@ class InstallSpace(unittest.TestCase):
         bag = os.path.join(self.home, "deploy.bag")
         self.assertTrue(os.path.isfile(bag), f"no bag {bag}:\n{self.tail()}")
         report = self.run_command("rosrun xystage_bringup stage_report ~/deploy.bag --strict")
-        self.assertRegex(report, r"(?i)step")
-        self.assertRegex(report, r"(?i)sine")
+        self.assertRegex(report, r"\b0 gaps, 0 duplicate blocks, 2 goals")
 
     def test_6_boot_unit_verifies_and_starts_the_stack(self):
         unit = os.path.join(self.prefix, UNIT)
