@@ -8,7 +8,7 @@ find_package(catkin REQUIRED COMPONENTS actionlib rosbag roscpp std_msgs topic_t
 catkin_python_setup()
 catkin_package(CATKIN_DEPENDS actionlib roscpp std_msgs topic_tools trajectory_msgs xystage_msgs)
 
-# The C++ action client shown in the README, compiled so that the example cannot rot (test/stage_client.test runs it).
+# The C++ action client shown in the README, compiled so that the example cannot rot (test/system/stage_client.test runs it).
 add_executable(trajectory_client_example examples/trajectory_client_example.cpp)
 target_include_directories(trajectory_client_example SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(trajectory_client_example ${catkin_LIBRARIES})
@@ -33,7 +33,8 @@ install(TARGETS trajectory_client_example path_client_example lossless_recorder 
 foreach(linked_folder launch config)
   get_filename_component(linked_folder_real "${CMAKE_CURRENT_SOURCE_DIR}/${linked_folder}" REALPATH)
   #catkin_lint: ignore_once external_directory (the folder this package owns through its link)
-  install(DIRECTORY ${linked_folder_real}/ DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/${linked_folder})
+  install(DIRECTORY ${linked_folder_real}/ DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/${linked_folder}
+    PATTERN ".gitkeep" EXCLUDE)
 endforeach()
 # stage_client reads package://xystage_bringup/examples/path_figure8.csv; the example sources go along.
 install(DIRECTORY urdf rviz web examples DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
@@ -65,9 +66,11 @@ catkin_install_python(PROGRAMS
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
-  # System tests of the whole stack live in the top-level test/ folder (linked here): the tests that start
-  # several packages' nodes together. A package's own rostests are in its test/ and registered by it.
-  file(GLOB XYSTAGE_SYSTEM_TESTS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/test/*.test)
+  # System tests of the whole stack live in the top-level test/ folder (linked here), one folder per family
+  # with each .test file beside its script: system/, reliability/, comedi/ (the tests that start several
+  # packages' nodes together). A package's own rostests are in its test/ and registered by it.
+  file(GLOB_RECURSE XYSTAGE_SYSTEM_TESTS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} FOLLOW_SYMLINKS
+    ${CMAKE_CURRENT_SOURCE_DIR}/test/*.test)
   foreach(system_test ${XYSTAGE_SYSTEM_TESTS})
     add_rostest(${system_test})
   endforeach()
@@ -86,7 +89,7 @@ if(CATKIN_ENABLE_TESTING)
     COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/reliability/reliability_master.py --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/reliability-master_loss.xml"
     DEPENDENCIES tests)
   # The install space from a clean clone of HEAD, run with only its setup.bash (builds the whole stack once
-  # more: about 1 min with a warm ccache, 4 min without). Starts its own master on a free port.
+  # more: 1-2 min with a warm ccache, about 4 min without; 3 min in all). Starts its own master on a free port.
   get_filename_component(XYSTAGE_SOURCE_ROOT "${CMAKE_CURRENT_SOURCE_DIR}/../.." REALPATH)
   catkin_run_tests_target("install_space" "deploy" "install_space-deploy.xml"
     COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/install_space/install_space_test.py --source ${XYSTAGE_SOURCE_ROOT} --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/install_space-deploy.xml"

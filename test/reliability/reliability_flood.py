@@ -1,12 +1,12 @@
 #!/usr/bin/python3
-"""rostest and bench: a goal flood (issue 11 item 7). Two client processes each send goals to the trajectory
+"""rostest and bench: a goal flood. Two client processes each send goals to the trajectory
 action at a fixed rate, straight on its raw topics (no actionlib client, which hides a missing result), and
 cancel one goal in ten by id right after sending it. Each counts the result messages per goal id on
 `<action>/result` and reads `<action>/status` as an actionlib client does (every status array decoded).
 Every goal the server accepted must get exactly one result, none may stay pending, and the manager's RSS,
 some seconds after the flood, must be back within a stated bound of its value before it.
 
-    rostest: test/reliability_flood.test (shortened: ~rate goals/s per client for ~seconds s, RSS ~settle s after)
+    rostest: test/reliability/reliability_flood.test (shortened: ~rate goals/s per client for ~seconds s, RSS ~settle s after)
     bench, against a stack started as the rostest does (the issue's 2 x 100 goals/s for 20 s):
       roslaunch xystage_bringup stage.launch pacing:=lockstep viz:=false model:=false
       rosrun xystage_bringup reliability_flood.py --clients 2 --rate 100 --seconds 20"""

@@ -4,7 +4,7 @@ cancels mixed in. Every goal must end in a defined state, the manager's memory m
 must lose no sample, and the bag the stack's own recorder (launch/record.launch, lossless_recorder) writes
 must hold every sample of the run.
 
-    rostest: test/reliability_load.test (shortened: ~clients x ~goals from the private parameters)
+    rostest: test/reliability/reliability_load.test (shortened: ~clients x ~goals from the private parameters)
     bench, against a stack started with recording on (1 000 goals):
       roslaunch xystage_bringup stage.launch pacing:=lockstep viz:=false record:=true bag:=/tmp/xystage_load.bag
       rosrun xystage_bringup reliability_load.py --clients 4 --goals 250"""

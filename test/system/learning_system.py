@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""System test of iterative learning control (test/learning.test), with its own actionlib client: a 10 Hz 5 um p-p
+"""System test of iterative learning control (test/system/learning.test), with its own actionlib client: a 10 Hz 5 um p-p
 FF+FB sine learned over 5 passes (the error falls; the result's last pass is recomputed here from the recorded
 samples with numpy), the correction saved in this run's directory and played once at the learned level, a cancel
 during pass 2 (PREEMPTED with the one pass before it, its correction still saved), and learning goals the controller refuses before anything

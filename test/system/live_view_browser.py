@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""System test of the live view (test/live_view.test: the lockstep stack with live_view:=true): a headless
+"""System test of the live view (test/system/live_view.test: the lockstep stack with live_view:=true): a headless
 Chromium loads the page through the DevTools protocol; the plots grow while a circle runs and hold that circle;
 a gain typed into the page and applied reaches the controller (dynamic_reconfigure and its parameter); a gain
 the controller refuses shows the controller's reason and changes nothing; a malformed gain is refused in the
@@ -24,7 +24,7 @@ from xystage_bringup import goals
 from xystage_bringup.devtools import HeadlessChromium
 
 HERE = os.path.dirname(os.path.realpath(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(HERE, "..", "test", "reliability"))
+sys.path.insert(0, os.path.join(HERE, "..", "reliability"))
 import reliability_exposure as exposure  # noqa: E402  (the docs/security.md table parser and ss reader)
 import stage_testing as st  # noqa: E402
 

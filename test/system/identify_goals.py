@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""System test of the IDENTIFY goal (issue 12 item 1; test/identify_goals.test brings up stage.launch in lockstep,
+"""System test of the IDENTIFY goal (test/system/identify_goals.test brings up stage.launch in lockstep,
 recording): open-loop excitations on X and Y and one closed-loop one go through the action, then the bag is read
 back and checked with this file's own arithmetic, not the server's code: the voltages written to the amplifier
 are bias + the excitation sample-exact (the square wave by its formula; the multisine and PRBS by what they must

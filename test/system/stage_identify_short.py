@@ -1,10 +1,10 @@
 #!/usr/bin/python3
-"""System test of `stage_identify --short` against the simulator (test/stage_identify.test): the command's exit
+"""System test of `stage_identify --short` against the simulator (test/system/stage_identify.test): the command's exit
 status and summary, and every run file it wrote, checked with this file's own arithmetic: the CSV's columns and
 sample count (cycles x period), contiguous loop indices, u on the excited axis = bias + a zero-mean periodic
 excitation bounded by the amplitude (bit-exact repeats), u on the other axis = its bias; the YAML's keys. For each
 later tool that is installed, its file must exist and load (plant.yaml, controller.yaml, bode.png).
-Then the hysteresis identification (issue 14): `--excitation triangle` on X at 0.5 Hz, where Eq. (37)'s 2 Hz pole
+Then the hysteresis identification: `--excitation triangle` on X at 0.5 Hz, where Eq. (37)'s 2 Hz pole
 lags by a loop as wide as the hysteresis itself; the model in hysteresis.yaml, run by this file's own play
 operators, must hold the hysteresis alone (the fit goes through the plant's dynamics), not the lag."""
 import os

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""System test of the whole stack as a user drives it (test/system_goals.test brings up stage.launch with
+"""System test of the whole stack as a user drives it (test/system/system_goals.test brings up stage.launch with
 recording): every goal type from this separate client process and from the stage_client command, then the
 recorder is stopped and the bag is checked: no sample gaps, and every result's metrics recomputed from
 the recorded samples."""

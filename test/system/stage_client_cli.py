@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""System test of the command-line client against a lockstep stack (test/stage_client.test): every example of
+"""System test of the command-line client against a lockstep stack (test/system/stage_client.test): every example of
 `stage_client --help` and every stage_client / example line of the README runs and ends with the exit code
 its comment states (0 when none); global options anywhere; usage errors and refusals have distinct codes;
 a missing server fails within --timeout; step axes that did not move say so; status, cancel, reset-fault and

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""System test of the PATH and RASTER goals (test/any_path.test): sent through the action from this process, then
+"""System test of the PATH and RASTER goals (test/system/any_path.test): sent through the action from this process, then
 the recorder is stopped and the bag read back. The results' errors are recomputed here from the recorded samples
 (own arithmetic, numpy), the played reference is checked against the user's samples and the raster's rectangle,
 and refusals name the field and the sample index."""

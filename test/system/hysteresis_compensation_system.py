@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""System test of hysteresis compensation through ROS (test/hysteresis_compensation.test): the controller was
+"""System test of hysteresis compensation through ROS (test/system/hysteresis_compensation.test): the controller was
 started with stage.launch's hysteresis_file argument; an open-loop FEEDFORWARD triangle on X at 0.5 Hz over 32 um
 (the experiment suite's hyst_open_loop_triangle goal at the rate the fixture was identified at) must leave a loop of
 position against reference below 1 % of the range. The samples of the result's metrics window are taken from the
@@ -58,7 +58,7 @@ class HysteresisCompensationTest(unittest.TestCase):
 
     def test_the_controller_took_the_file_from_the_launch_argument(self):
         path = rospy.get_param(NS + "/controller/feedforward/hysteresis_file")
-        self.assertTrue(path.endswith("test/fixtures/hysteresis_x_0p5hz.yaml"), path)
+        self.assertTrue(path.endswith("test/system/fixtures/hysteresis_x_0p5hz.yaml"), path)
 
     def test_the_compensated_open_loop_triangle_leaves_a_loop_below_one_percent(self):
         r = self.result
