@@ -68,6 +68,10 @@ def clean_clone(source, clone):
     for command in (["git", "init", "-q", clone], ["git", "-C", clone, "fetch", "-q", source, "HEAD"],
                     ["git", "-C", clone, "checkout", "-q", "FETCH_HEAD"]):
         subprocess.run(command, check=True, capture_output=True)
+    dirty = subprocess.run(["git", "-C", source, "status", "--porcelain", "--untracked-files=no"],
+                           capture_output=True, text=True).stdout
+    if dirty:
+        print(f"note: {source} has uncommitted changes; the test builds its HEAD without them", flush=True)
     cloned = subprocess.run(["git", "-C", clone, "rev-parse", "HEAD"], capture_output=True, text=True, check=True)
     if cloned.stdout.strip() != head.stdout.strip():
         raise RuntimeError(f"cloned {cloned.stdout.strip()}, expected {source}'s HEAD {head.stdout.strip()}")
