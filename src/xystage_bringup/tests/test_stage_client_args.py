@@ -1,38 +1,32 @@
 #!/usr/bin/python3
 """Unit test of stage_client without a stack (tests/stage_client_args.test): the command line (global options
 anywhere, units, usage errors), the exit codes, and the result text (REFUSED, axes that did not move)."""
-import importlib.machinery
-import importlib.util
 import math
 import os
 import shlex
+import socket
 import subprocess
 import sys
+import time
 import unittest
 
 import roslib.packages
 from actionlib_msgs.msg import GoalStatus
 from xystage_msgs.msg import TrajectoryResult
 
-from xystage_bringup import goals
+from xystage_bringup import client_args, client_goals, goals
 from xystage_bringup.action_client import (EXIT_ABORTED, EXIT_OK, EXIT_PREEMPTED, EXIT_REFUSED, EXIT_UNREACHABLE,
                                            exit_code, format_result)
 from xystage_bringup.stage_tools import parse_assignments
 
 STAGE_CLIENT = roslib.packages.find_node("xystage_bringup", "stage_client")[0]
-# the script itself (find_node may give catkin's devel wrapper, which only executes it)
-_loader = importlib.machinery.SourceFileLoader(
-    "stage_client", os.path.join(roslib.packages.get_pkg_dir("xystage_bringup"), "scripts", "stage_client"))
-_spec = importlib.util.spec_from_loader("stage_client", _loader)
-cli = importlib.util.module_from_spec(_spec)
-_loader.exec_module(cli)
 SI_TOLERANCE = 1e-18   # m, unit conversion is a multiplication
 
 
 def parse(line):
-    args = cli.build_parser().parse_args(shlex.split(line))
-    if args.kind in cli.GOAL_KINDS:
-        cli.resolve_lengths(args)
+    args = client_args.build_parser().parse_args(shlex.split(line))
+    if args.kind in client_args.GOAL_KINDS:
+        client_args.resolve_lengths(args)
     return args
 
 
@@ -49,7 +43,7 @@ class CommandLineTest(unittest.TestCase):
 
     def test_defaults_when_no_global_option_is_given(self):
         args = parse("status")
-        self.assertEqual((args.ns, args.timeout, args.goal_timeout, args.quiet), ("xystage", 10.0, 0.0, False))
+        self.assertEqual((args.ns, args.timeout, args.goal_timeout, args.quiet), ("xystage", 30.0, 0.0, False))
 
     def test_lengths_and_speeds_are_converted_to_si(self):
         args = parse("circle --radius-nm 7500 --speed-um 251.2 --centre-um 20 21")
@@ -82,6 +76,47 @@ class CommandLineTest(unittest.TestCase):
         done = subprocess.run([STAGE_CLIENT, "step", "--axes", "x"], capture_output=True, text=True)
         self.assertEqual(done.returncode, 2)
         self.assertIn("--target (or its -um/-nm form) is required", done.stderr)
+
+    def test_without_a_stack_the_wait_ends_within_its_timeout_and_names_what_was_missing(self):
+        # Given a ROS master (rostest's) and no stack on it
+        done = subprocess.run([STAGE_CLIENT, "step", "--target-um", "10", "10", "--timeout", "2", "--ns", "nostage"],
+                              capture_output=True, text=True, timeout=60)
+        # Then: exit 6, and the reason is the missing publisher, not a guess
+        self.assertEqual(done.returncode, EXIT_UNREACHABLE, done.stderr)
+        self.assertIn("action server /nostage/trajectory not ready: the ROS master lists no publisher of "
+                      "/nostage/trajectory/status", done.stderr)
+        self.assertIn("--timeout 2 s", done.stderr)
+
+    def test_a_master_that_comes_up_within_the_timeout_is_waited_for(self):
+        # Given no master on a free port when the command starts, and one started there 1 s later
+        with socket.socket() as probe:
+            probe.bind(("127.0.0.1", 0))
+            port = probe.getsockname()[1]
+        env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}")
+        client = subprocess.Popen([STAGE_CLIENT, "status", "--timeout", "15"], env=env, stdout=subprocess.PIPE,
+                                  stderr=subprocess.PIPE, text=True)
+        time.sleep(1.0)
+        master = subprocess.Popen(["rosmaster", "--core", "-p", str(port)], stdout=subprocess.DEVNULL,
+                                  stderr=subprocess.DEVNULL)
+        try:
+            _, err = client.communicate(timeout=60)
+        finally:
+            master.terminate()
+            master.wait(10)
+        # Then the command waited for it, and what it then missed is the stack's state, not the master
+        self.assertIn("waiting for the ROS master", err)
+        self.assertNotIn("no ROS master", err)
+        self.assertIn("no /xystage/state message in time", err)
+        self.assertEqual(client.returncode, EXIT_UNREACHABLE)
+
+    def test_no_master_within_the_timeout_exits_6_when_the_timeout_is_up(self):
+        env = dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:9")   # the discard port: nothing listens
+        started = time.monotonic()
+        done = subprocess.run([STAGE_CLIENT, "status", "--timeout", "2"], env=env, capture_output=True, text=True,
+                              timeout=60)
+        self.assertEqual(done.returncode, EXIT_UNREACHABLE)
+        self.assertIn("no ROS master at http://127.0.0.1:9 within --timeout 2 s", done.stderr)
+        self.assertGreaterEqual(time.monotonic() - started, 1.5)   # it waited (a lower bound only: machines are slow)
 
 
 def result(**fields):
@@ -162,14 +197,14 @@ class PathArgumentsTest(unittest.TestCase):
 
     def test_path_goal_of_the_shipped_csv_and_a_raster_goal(self):
         args = parse("path --csv package://xystage_bringup/examples/path_figure8.csv --unit um --axes x")
-        goal = cli.make_goal(args, cli.build_parser())
+        goal = client_goals.make_goal(args, client_args.build_parser())
         self.assertEqual(goal.type, goal.PATH)
         self.assertEqual(len(goal.path_time), 201)
         self.assertEqual(len(goal.path_x), 201)
         self.assertEqual(goal.path_y, [])   # a held axis gets no array
         self.assertAlmostEqual(goal.path_x[0], 18.5e-6, delta=SI_TOLERANCE)
         args = parse("raster --fast x --line-rate 5 --lines 4 --origin-um 13.5 13.3 --size-um 10 8 --slow ramp")
-        goal = cli.make_goal(args, cli.build_parser())
+        goal = client_goals.make_goal(args, client_args.build_parser())
         self.assertEqual((goal.type, goal.raster_fast_axis, goal.raster_lines), (goal.RASTER, 0, 4))
         self.assertEqual(goal.raster_slow_mode, goal.RASTER_RAMP)
         self.assertAlmostEqual(goal.raster_size[1], 8e-6, delta=SI_TOLERANCE)
@@ -178,18 +213,18 @@ class PathArgumentsTest(unittest.TestCase):
 
 class LearningArgumentsTest(unittest.TestCase):
     def test_learn_options_fill_the_goal_and_old_goals_leave_them_at_zero(self):
-        plain = cli.make_goal(parse("sine --amplitude-um 2.5 --frequency 10 --mode ff+fb"), cli.build_parser())
+        plain = client_goals.make_goal(parse("sine --amplitude-um 2.5 --frequency 10 --mode ff+fb"), client_args.build_parser())
         self.assertEqual((plain.learning_passes, plain.learning_mode, plain.save_learned, plain.learning_gain),
                          (0, 0, False, 0.0))
-        goal = cli.make_goal(parse("triangle --amplitude-um 5 --frequency 5 --mode ff+fb --learn 7 --learning-gain 0.3"),
-                             cli.build_parser())
+        goal = client_goals.make_goal(parse("triangle --amplitude-um 5 --frequency 5 --mode ff+fb --learn 7 --learning-gain 0.3"),
+                             client_args.build_parser())
         self.assertEqual((goal.learning_passes, goal.learning_mode, goal.save_learned), (7, goal.LEARN_FROM_ZERO, True))
         self.assertAlmostEqual(goal.learning_gain, 0.3)
-        goal = cli.make_goal(parse("circle --radius-um 5 --frequency 1 --learn 3 --continue-learned --no-save"),
-                             cli.build_parser())
+        goal = client_goals.make_goal(parse("circle --radius-um 5 --frequency 1 --learn 3 --continue-learned --no-save"),
+                             client_args.build_parser())
         self.assertEqual((goal.learning_passes, goal.learning_mode, goal.save_learned), (3, goal.LEARN_CONTINUE, False))
-        goal = cli.make_goal(parse("raster --fast y --line-rate 10 --lines 4 --origin-um 16 8.3 --size-um 5 20 "
-                                   "--play-learned"), cli.build_parser())
+        goal = client_goals.make_goal(parse("raster --fast y --line-rate 10 --lines 4 --origin-um 16 8.3 --size-um 5 20 "
+                                   "--play-learned"), client_args.build_parser())
         self.assertEqual(goal.learning_mode, goal.LEARN_PLAY_SAVED)
 
     def test_conflicting_learn_options_are_usage_errors(self):
