@@ -51,6 +51,7 @@ install(PROGRAMS scripts/namespace_guard DESTINATION ${CATKIN_PACKAGE_SHARE_DEST
 catkin_install_python(PROGRAMS
   scripts/stage_client
   scripts/stage_config
+  scripts/stage_firewall
   scripts/stage_report
   scripts/experiment_suite
   scripts/stage_identify
@@ -84,10 +85,16 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(tests/identify_files.test)
   add_rostest(tests/config_dir.test)
   add_rostest(tests/launch_params.test)
+  add_rostest(tests/firewall.test)
   # Tests that kill and restart their own ROS master (on a free port): plain scripts, since rostest owns its
   # master and ends the test when it dies. The script writes JUnit XML like a rostest.
   catkin_run_tests_target("reliability" "master_loss" "reliability-master_loss.xml"
     COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/reliability/reliability_master.py --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/reliability-master_loss.xml"
+    DEPENDENCIES tests)
+  # Two machines on one link (network namespaces, veth, TEST-NET-1), with and without stage_firewall: a plain
+  # script too (it runs its own stack in the stage namespace). Needs root, ip and nft; skips without them.
+  catkin_run_tests_target("security" "firewall_two_hosts" "security-firewall_two_hosts.xml"
+    COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/security/firewall_two_hosts.py --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/security-firewall_two_hosts.xml"
     DEPENDENCIES tests)
   # The install space from a clean clone of HEAD, run with only its setup.bash (builds the whole stack once
   # more: 1-2 min with a warm ccache, about 4 min without; 3 min in all). Starts its own master on a free port.
