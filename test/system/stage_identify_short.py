@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""System test of `stage_identify --short` against the simulator (test/stage_identify.test): the command's exit
+"""System test of `stage_identify --short` against the simulator (test/system/stage_identify.test): the command's exit
 status and summary, and every run file it wrote, checked with this file's own arithmetic: the CSV's columns and
 sample count (cycles x period), contiguous loop indices, u on the excited axis = bias + a zero-mean periodic
 excitation bounded by the amplitude (bit-exact repeats), u on the other axis = its bias; the YAML's keys. For each
