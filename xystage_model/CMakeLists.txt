@@ -4,7 +4,7 @@ project(xystage_model)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-find_package(catkin REQUIRED COMPONENTS geometry_msgs roscpp xystage_msgs xystage_params)
+find_package(catkin REQUIRED COMPONENTS geometry_msgs roscpp roslib xystage_msgs xystage_params)
 find_package(Eigen3 REQUIRED)
 find_package(NLopt REQUIRED CONFIG PATHS /usr/lib/x86_64-linux-gnu/cmake/nlopt_cxx NO_DEFAULT_PATH)
 find_package(benchmark QUIET)
@@ -52,8 +52,10 @@ add_dependencies(model_node ${catkin_EXPORTED_TARGETS})
 
 # tools/: the paper comparison, Tables II-IV and Eq. (35) beside the model's values.
 add_executable(paper_tables tools/paper_tables.cpp)
-target_link_libraries(paper_tables xystage_model_core)
-target_compile_definitions(paper_tables PRIVATE XYSTAGE_CONFIG_DIR="${XYSTAGE_CONFIG_DIR}")
+# It finds config/ through ROS (ros::package::getPath("xystage_bringup")), so the installed program reads the
+# installed files, or $XYSTAGE_CONFIG_DIR.
+target_include_directories(paper_tables SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(paper_tables xystage_model_core ${catkin_LIBRARIES})
 
 # bench/: benchmarks (built, never run by ctest): rosrun xystage_model bench_model
 if(benchmark_FOUND)

@@ -13,6 +13,7 @@
   <build_export_depend>eigen</build_export_depend>
   <depend>nlopt</depend>
   <depend>roscpp</depend>
+  <depend>roslib</depend>
   <depend>xystage_msgs</depend>
   <depend>xystage_params</depend>
   <depend>geometry_msgs</depend>

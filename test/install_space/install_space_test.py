@@ -43,8 +43,6 @@ README_PREFIX = "/opt/xystage"
 # Installed binaries known to carry a source path among their strings, with the change that removes it. Any
 # other binary with one fails the test.
 KNOWN_SOURCE_PATHS = {
-    "paper_tables": "xystage_model: XYSTAGE_CONFIG_DIR is the source tree's config/ (look the package up at "
-                    "run time instead)",
     "bench_model": "xystage_model: XYSTAGE_CONFIG_DIR is the source tree's config/",
     "control_bench": "xystage_control: XYSTAGE_EXPERIMENTS_FILE is the source tree's config/experiments.yaml",
     "path_bench": "xystage_control: XYSTAGE_EXPERIMENTS_FILE is the source tree's config/experiments.yaml",
@@ -332,6 +330,9 @@ class InstallSpace(unittest.TestCase):
         self.assertTrue(os.path.isfile(bag), f"no bag {bag}:\n{self.tail()}")
         report = self.run_command("rosrun xystage_bringup stage_report ~/deploy.bag --strict")
         self.assertRegex(report, r"\b0 gaps, 0 duplicate blocks, 2 goals")
+        # And the paper comparison reads the installed config/ (found through ROS, not the source tree)
+        tables = self.run_command("rosrun xystage_model paper_tables")
+        self.assertIn("Table II: output stiffness", tables)
 
     def test_6_boot_unit_verifies_and_starts_the_stack(self):
         unit = os.path.join(self.prefix, UNIT)

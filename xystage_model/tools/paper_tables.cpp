@@ -3,9 +3,12 @@
 // Usage: rosrun xystage_model paper_tables [--geometry stage_geometry.yaml] [--model model.yaml] [--optimize]
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <iostream>
 #include <string>
+
+#include <ros/package.h>
 
 #include "xystage_model/config.h"
 #include "xystage_model/design.h"
@@ -27,11 +30,20 @@ double modeFrequency(const std::vector<Mode>& modes, Motion motion, double min_f
   const Mode* m = lowestMode(modes, {motion}, min_fraction);
   return m ? m->frequency : std::nan("");
 }
+
+// The stack's config folder: $XYSTAGE_CONFIG_DIR, else xystage_bringup's config/ as ROS finds it (devel or
+// install space alike); "" when neither is there.
+std::string configDir() {
+  if (const char* dir = std::getenv("XYSTAGE_CONFIG_DIR")) return dir;
+  const std::string bringup = ros::package::getPath("xystage_bringup");
+  return bringup.empty() ? "" : bringup + "/config";
+}
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string geometry_path = std::string(XYSTAGE_CONFIG_DIR) + "/stage_geometry.yaml";
-  std::string model_path = std::string(XYSTAGE_CONFIG_DIR) + "/model.yaml";
+  const std::string config_dir = configDir();
+  std::string geometry_path = config_dir + "/stage_geometry.yaml";
+  std::string model_path = config_dir + "/model.yaml";
   bool optimize = false, all_modes = false, bodies = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--geometry") && i + 1 < argc)
@@ -49,6 +61,11 @@ int main(int argc, char** argv) {
                    argv[0]);
       return 2;
     }
+  }
+  if (config_dir.empty() && (geometry_path == "/stage_geometry.yaml" || model_path == "/model.yaml")) {
+    std::fprintf(stderr, "paper_tables: no config folder: set XYSTAGE_CONFIG_DIR, source a workspace that has "
+                         "xystage_bringup, or give --geometry FILE and --model FILE\n");
+    return 2;
   }
   try {
     // The node's loader on the files (no master): a refusal names the key and the file.
