@@ -1,6 +1,7 @@
 // Tier-1 tests of the IDENTIFY goal: the prepared move is bias + generateExcitation(spec)
 // sample for sample, the other axis's voltage stays constant, and every refusal names the goal's field. The last
 // test plays an open-loop move through TrajectoryControlLaw on linear plants and reads the written commands back.
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -83,7 +84,8 @@ TEST(IdentifyTrajectory, OpenLoopFeedforwardIsBiasPlusTheExcitationSampleForSamp
       EXPECT_TRUE(t->moving[0] && t->moving[1]) << "open loop: both axes play their feedforward";
       EXPECT_EQ(t->mode[o], ControllerMode::kFeedforward);
       EXPECT_FALSE(t->follows_reference);
-      for (std::size_t k = 0; k < rest; ++k) ASSERT_NEAR(t->feedforward[e][k], r.bias[e], kExact) << "rest, sample " << k;
+      for (std::size_t k = 0; k < rest; ++k)
+        ASSERT_NEAR(t->feedforward[e][k], r.bias[e], kExact) << "rest, sample " << k;
       for (std::size_t k = 0; k < x.samples.size(); ++k) {
         ASSERT_NEAR(t->feedforward[e][rest + k], r.bias[e] + x.samples[k], kExact) << "sample " << k;
       }
@@ -125,7 +127,10 @@ TEST(IdentifyTrajectory, RefusalsNameTheirField) {
   EXPECT_TRUE(contains(with([](TrajectoryRequest& r) { r.bias[1] = INFINITY; }), "bias[1]"));
   EXPECT_TRUE(contains(with([](TrajectoryRequest& r) { r.band_min = 0.0; }), "band_min"));
   EXPECT_TRUE(contains(with([](TrajectoryRequest& r) { r.band_max = 10000.0; }), "Nyquist"));
-  EXPECT_TRUE(contains(with([](TrajectoryRequest& r) { r.band_min = 3000.0; r.band_max = 2000.0; }),
+  EXPECT_TRUE(contains(with([](TrajectoryRequest& r) {
+                         r.band_min = 3000.0;
+                         r.band_max = 2000.0;
+                       }),
                        "band_min (3000 Hz) must be below band_max"));
   EXPECT_TRUE(contains(with([](TrajectoryRequest& r) { r.excitation_period = 0.0; }), "excitation_period"));
   EXPECT_TRUE(contains(with([](TrajectoryRequest& r) { r.settling_cycles = 3; }), "settling_cycles"));
@@ -143,7 +148,10 @@ TEST(IdentifyTrajectory, RefusalsNameTheirField) {
   EXPECT_TRUE(contains(why, "expected position")) << why;
   EXPECT_TRUE(contains(why, "travel")) << why;
   // What only the generator knows (a period of too few samples) comes back through the goal's names.
-  EXPECT_TRUE(contains(with([](TrajectoryRequest& r) { r.excitation_period = 2e-4; r.band_min = 100; }),
+  EXPECT_TRUE(contains(with([](TrajectoryRequest& r) {
+                         r.excitation_period = 2e-4;
+                         r.band_min = 100;
+                       }),
                        "period = excitation_period"));
   // The driver's slew limit: a 2 V square jumps 4 V in one sample, more than a 1 V max_command_step passes.
   TrajectorySettings slew;
@@ -159,6 +167,53 @@ TEST(IdentifyTrajectory, RefusalsNameTheirField) {
   closed.excitation_amplitude = 5e-6;
   closed.offset = {2e-6, 20e-6};
   EXPECT_TRUE(contains(rejection(closed), "offset[0] +- excitation_amplitude"));
+}
+
+TEST(IdentifyTrajectory, ASlewRefusalSaysWhetherTheJumpFromRestOrASampleStepExceedsTheLimit) {
+  // Given a narrow-band multisine with its crest factor lowered: it changes little from sample to sample but starts
+  // away from zero (the first of these that does)
+  TrajectoryRequest r = openLoop(ExcitationKind::kMultisine);
+  TrajectorySettings slew;
+  double jump = 0.0, step = 0.0;
+  for (double crest : {1.5, 1.7, 2.0, 1.3}) {
+    for (double band_max : {100.0, 200.0, 50.0}) {
+      r.crest_factor = crest;
+      r.band_max = band_max;
+      const identification::Excitation x = identification::generateExcitation(excitationSpec(r, slew));
+      step = 0.0;
+      for (std::size_t k = 1; k < x.samples.size(); ++k)
+        step = std::max(step, std::abs(x.samples[k] - x.samples[k - 1]));
+      jump = std::abs(x.samples.front());
+      if (jump > 2.0 * step) break;
+    }
+    if (jump > 2.0 * step) break;
+  }
+  ASSERT_GT(jump, 2.0 * step) << "the case needs a first sample larger than every step";
+  // When max_command_step lies between the two
+  slew.max_command_step = 0.5 * (jump + step);
+  std::string why;
+  EXPECT_EQ(builder(slew).build(r, kCentre, &why), nullptr);
+  // Then the refusal names the jump from rest and the amplitude that passes, and not band_max (which the jump
+  // does not depend on)
+  EXPECT_TRUE(contains(why, "the jump from rest into its first sample")) << why;
+  EXPECT_TRUE(contains(why, "max_command_step")) << why;
+  EXPECT_FALSE(contains(why, "band_max")) << why;
+  const std::string lower = "Lower excitation_amplitude to at most ";
+  ASSERT_TRUE(contains(why, lower)) << why;
+  TrajectoryRequest passes = r;
+  passes.excitation_amplitude = std::stod(why.substr(why.find(lower) + lower.size()));
+  EXPECT_LT(passes.excitation_amplitude, r.excitation_amplitude);
+  EXPECT_NE(builder(slew).build(passes, kCentre, &why), nullptr) << why;
+  // And when a sample step exceeds it (a wider band), the refusal names the step, band_max and the amplitude.
+  r.band_max = 2000.0;
+  slew.max_command_step = 0.1;
+  EXPECT_EQ(builder(slew).build(r, kCentre, &why), nullptr);
+  EXPECT_TRUE(contains(why, "changes by up to")) << why;
+  EXPECT_TRUE(contains(why, "lower band_max")) << why;
+  ASSERT_TRUE(contains(why, lower)) << why;
+  passes = r;
+  passes.excitation_amplitude = std::stod(why.substr(why.find(lower) + lower.size()));
+  EXPECT_NE(builder(slew).build(passes, kCentre, &why), nullptr) << why;
 }
 
 TEST(IdentifyTrajectory, OpenLoopMoveWritesBiasPlusExcitationAndHoldsTheOtherAxisConstant) {

@@ -204,18 +204,165 @@ TEST(RasterTrajectory, TracesSpanTheRectangleAndLinesStartWhereStated) {
 }
 
 TEST(RasterTrajectory, TwentyMicronTenHertzOnXIsRefusedWithTheFastestLineRateAndYIsAccepted) {
-  // The feasibility example: X is an integrator above 2 Hz (~47 um/(V s)), so a 20 um, 10 Hz line needs
+  // The README's feasibility example: X is an integrator above 2 Hz (~47 um/(V s)), so a 20 um, 10 Hz line needs
   // about +-8.5 V about the static input: refused; on Y (no integrator) about +-3.5 V: accepted.
   const auto b = builder();
   std::string why;
   EXPECT_FALSE(b.build(rasterRequest(0, 10.0, 20e-6, 21), kFrom, &why));
-  EXPECT_TRUE(has(why, "on x the fastest line rate for a 20 um line from 8 um is")) << why;
-  EXPECT_TRUE(has(why, "the longest line at 10 Hz is")) << why;
-  // The fastest rate it names is feasible, 5 % above it is not.
-  const double rate = std::stod(why.substr(why.find(" um is ") + 7));
+  EXPECT_TRUE(has(why, "on x the fastest line rate for a 20 um line from 8 um (")) << why;
+  EXPECT_TRUE(has(why, "the longest line at 10 Hz from there is")) << why;
+  // The fastest rate it names is accepted, 5 % above it is not.
+  const double rate = std::stod(why.substr(why.find(" V at rest) is ") + 15));
   EXPECT_GT(rate, 2.0);
   EXPECT_LT(rate, 10.0);
-  EXPECT_TRUE(b.build(rasterRequest(0, 0.97 * rate, 20e-6, 21), kFrom, &why)) << why;
+  EXPECT_TRUE(b.build(rasterRequest(0, rate, 20e-6, 21), kFrom, &why)) << why;
   EXPECT_FALSE(b.build(rasterRequest(0, 1.05 * rate, 20e-6, 21), kFrom, &why));
   EXPECT_TRUE(b.build(rasterRequest(1, 10.0, 20e-6, 21), kFrom, &why)) << why;
+}
+
+namespace {
+/// The number after `marker` in `text` (NaN when the marker is missing).
+double numberAfter(const std::string& text, const std::string& marker) {
+  const std::size_t at = text.find(marker);
+  return at == std::string::npos ? NAN : std::stod(text.substr(at + marker.size()));
+}
+
+TrajectoryRequest rasterFrom(int fast, double rate, double size, std::int64_t lines, double origin_fast,
+                             double origin_slow) {
+  TrajectoryRequest r = rasterRequest(fast, rate, size, lines);
+  r.raster_origin[fast] = origin_fast;
+  r.raster_origin[1 - fast] = origin_slow;
+  return r;
+}
+}  // namespace
+
+TEST(RasterTrajectory, TheSlowdownARefusalNamesIsAccepted) {
+  // Given rasters too fast for the amplifier on their fast axis (X: an integrator above 2 Hz; Y at 50 Hz)
+  const std::vector<TrajectoryRequest> too_fast = {
+      rasterFrom(0, 10.0, 20e-6, 4, 8.5e-6, 8.3e-6),    rasterFrom(0, 10.0, 20e-6, 21, 8e-6, 8e-6),
+      rasterFrom(0, 10.0, 10e-6, 10, 13.5e-6, 13.5e-6), rasterFrom(0, 7.0, 20e-6, 4, 10e-6, 8.3e-6),
+      rasterFrom(1, 50.0, 20e-6, 41, 8.3e-6, 8.3e-6),   rasterFrom(1, 40.0, 20e-6, 61, 8.3e-6, 10e-6)};
+  const auto b = builder();
+  int slow_axis_refusals = 0;
+  for (const TrajectoryRequest& r : too_fast) {
+    std::string why;
+    ASSERT_FALSE(b.build(r, kFrom, &why)) << r.raster_line_rate;
+    // When the line rate is divided by the factor the refusal names, and set to the fastest rate it names,
+    const double factor = numberAfter(why, "it fits run ");
+    ASSERT_TRUE(std::isfinite(factor)) << why;
+    EXPECT_GT(factor, 1.0) << why;
+    EXPECT_TRUE(has(why, "(raster_line_rate / ")) << why;
+    TrajectoryRequest slower = r;
+    slower.raster_line_rate = r.raster_line_rate / factor;
+    std::string again;
+    // Then both are accepted.
+    EXPECT_TRUE(b.build(slower, kFrom, &again)) << why << "\n -> " << again;
+    if (!has(why, "the fastest line rate for")) {
+      ++slow_axis_refusals;  // refused on the slow axis's step, which names no line rate
+      continue;
+    }
+    slower.raster_line_rate = numberAfter(why, " V at rest) is ");
+    EXPECT_TRUE(b.build(slower, kFrom, &again)) << why << "\n -> " << again;
+  }
+  EXPECT_LE(slow_axis_refusals, 1);
+}
+
+TEST(PathTrajectory, TheSlowdownARefusalNamesIsAcceptedWithTheTimesScaled) {
+  // Given a 20 um rise in 20 ms on X (sample-exact) and the same path as timed knots, both too fast
+  std::vector<double> x(4000, 25e-6), time(4000);
+  for (std::size_t k = 0; k < 4000; ++k) {
+    const double u = std::min(k / 400.0, 1.0);
+    x[k] = 5e-6 + 20e-6 * u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+    time[k] = k * kTs;
+  }
+  for (bool timed : {false, true}) {
+    TrajectoryRequest r = pathRequest(timed ? time : std::vector<double>{}, x, {});
+    r.axes = kAxisMaskX;
+    std::string why;
+    ASSERT_FALSE(builder().build(r, kFrom, &why));
+    const double factor = numberAfter(why, "it fits run ");
+    ASSERT_TRUE(std::isfinite(factor)) << why;
+    EXPECT_TRUE(has(why, timed ? "(path_time x " : "(path_time[i] = i x Ts x ")) << why;
+    // When the times are scaled by the factor named, Then the path is accepted.
+    for (std::size_t k = 0; k < time.size(); ++k) time[k] = k * kTs * factor;
+    r.path_time = time;
+    std::string again;
+    EXPECT_TRUE(builder().build(r, kFrom, &again)) << why << "\n -> " << again;
+    for (std::size_t k = 0; k < time.size(); ++k) time[k] = k * kTs;
+  }
+}
+
+TEST(RasterTrajectory, ABoundJustOutsideTheRangeDoesNotPrintAsInside) {
+  // Given a raster refused by a hair: the line rate bisected to within 1e-5 of the fastest accepted one
+  const auto b = builder();
+  for (const TrajectoryRequest& shape :
+       {rasterFrom(0, 10.0, 20e-6, 4, 8.5e-6, 8.3e-6), rasterFrom(1, 50.0, 20e-6, 4, 8.3e-6, 8.3e-6)}) {
+    double ok = 0.5, bad = shape.raster_line_rate;
+    TrajectoryRequest r = shape;
+    std::string why;
+    for (int i = 0; i < 40 && bad - ok > 1e-5 * bad; ++i) {
+      r.raster_line_rate = 0.5 * (ok + bad);
+      (b.build(r, kFrom, &why) ? ok : bad) = r.raster_line_rate;
+    }
+    r.raster_line_rate = bad;
+    ASSERT_FALSE(b.build(r, kFrom, &why));
+    // Then the bounds it prints lie outside 0 .. 10 V as the true ones do, and so does the worst sample's value.
+    const double lo = numberAfter(why, " needs "), hi = numberAfter(why, " V .. ");
+    ASSERT_TRUE(std::isfinite(lo) && std::isfinite(hi)) << why;
+    EXPECT_TRUE(lo < 0.0 || hi > 10.0) << why;
+    const double worst = numberAfter(why, "(worst ");
+    EXPECT_TRUE(worst < 0.0 || worst > 10.0) << why;
+  }
+}
+
+TEST(RasterTrajectory, AnOriginOnTheRailIsNamedWithTheOriginsThatFit) {
+  // Given the Y line from 0 um: its input at rest is 0 V, on the rail, and the nonminimum-phase inverse dips below
+  const auto b = builder();
+  TrajectoryRequest r = rasterFrom(1, 10.0, 20e-6, 4, 0.0, 16e-6);
+  r.raster_size = {5e-6, 20e-6};
+  std::string why;
+  ASSERT_FALSE(b.build(r, kFrom, &why));
+  // Then no slowdown is offered, the rest voltage is named, and no negative or zero length or rate is printed
+  EXPECT_TRUE(has(why, "no slower run within max_duration fits")) << why;
+  EXPECT_TRUE(has(why, "on y no line rate fits a 20 um line from 0 um (0 V at rest)")) << why;
+  EXPECT_FALSE(has(why, "-0 um")) << why;
+  EXPECT_FALSE(has(why, " is 0 Hz")) << why;
+  // And an origin from the range it names is accepted at the same rate.
+  const std::string origins = "fits from an origin on y in ";
+  ASSERT_TRUE(has(why, origins)) << why;
+  const std::string range = why.substr(why.find(origins) + origins.size());
+  const double from = std::stod(range), upper = numberAfter(range, " .. ");
+  EXPECT_LT(from, upper) << why;
+  r.raster_origin[1] = 0.5 * (from + upper) * 1e-6;
+  std::string again;
+  EXPECT_TRUE(b.build(r, kFrom, &again)) << why << "\n -> " << again;
+}
+
+TEST(PathTrajectory, ATravelRefusalNamesTheFurthestExcursionAndItsSample) {
+  // Given a path on X that leaves the 41 um travel by 0.05 um at sample 500 and reaches 44 um at sample 700
+  std::vector<double> x(1000, 20e-6);
+  for (std::size_t k = 500; k < 800; ++k) x[k] = 41.05e-6;
+  x[700] = 44e-6;
+  TrajectoryRequest r = pathRequest({}, x, {});
+  r.axes = kAxisMaskX;
+  std::string why;
+  ASSERT_FALSE(builder().build(r, kFrom, &why));
+  // Then the refusal names the worst value and its sample, and says from where the path is outside.
+  EXPECT_TRUE(
+      has(why, "path_x: x reaches 44 um at sample 700 (t = 0.035 s), its furthest outside the travel 0 .. 41 um"))
+      << why;
+  EXPECT_TRUE(has(why, "(outside from sample 500")) << why;
+  // And a timed path names the user's sample: y leaves at 41.05 um between samples 59 and 60, peaks at sample 60.
+  std::vector<double> t(80), y(80, 20e-6);
+  for (std::size_t i = 0; i < 80; ++i) t[i] = 0.01 * i;
+  y[59] = 38e-6;
+  y[60] = 44e-6;
+  r = pathRequest(t, {}, y);
+  r.axes = kAxisMaskY;
+  ASSERT_FALSE(builder().build(r, kFrom, &why));
+  EXPECT_TRUE(has(why, "path_y: y reaches")) << why;
+  EXPECT_TRUE(has(why, "its furthest outside the travel")) << why;
+  EXPECT_TRUE(has(why, "between samples 59 and 60)")) << why;
+  const double worst = numberAfter(why, "y reaches ");
+  EXPECT_GE(worst, 44.0) << why;
 }

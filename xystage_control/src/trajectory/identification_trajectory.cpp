@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <utility>
 
+#include "refusal_text.h"
 #include "xystage_params/config_error.h"
 
 namespace xystage_control {
@@ -27,6 +28,8 @@ std::string format2(const char* fmt, double a, double b) {
   std::snprintf(buffer, sizeof(buffer), fmt, a, b);
   return buffer;
 }
+
+constexpr const char* kAmplitudeHint = "Lower excitation_amplitude to at most %.3g V";
 
 std::shared_ptr<PreparedTrajectory> refuse(std::string* why_not, const std::string& reason) {
   if (why_not != nullptr) *why_not = reason;
@@ -108,6 +111,46 @@ bool checkIdentifyFields(const TrajectoryRequest& r, const AxisArray& from, cons
   return true;
 }
 
+/// The driver's slew limit (max_command_step) on every change of the open-loop command: the jump from the rest at
+/// the bias into the first sample, and each change from sample to sample (across periods included). The refusal
+/// says which exceeds it and the amplitude that would pass: every sample scales with excitation_amplitude.
+bool withinSlewLimit(const identification::Excitation& x, const TrajectoryRequest& r, const TrajectorySettings& s,
+                     std::string* why_not) {
+  const double limit = s.max_command_step;
+  const double jump = std::abs(x.samples.front());
+  double step = 0.0;
+  std::size_t step_at = 0;
+  for (std::size_t k = 1; k < x.samples.size(); ++k) {
+    const double change = std::abs(x.samples[k] - x.samples[k - 1]);
+    if (change > step) {
+      step = change;
+      step_at = k;
+    }
+  }
+  if (jump <= limit && step <= limit) return true;
+  const std::string passes =
+      format(", above the %.4g V the driver's slew limit passes unchanged (max_command_step)", limit);
+  const double worst = std::max(jump, step);
+  const std::string amplitude =
+      format(kAmplitudeHint, refusal_text::roundDown3(r.excitation_amplitude * limit / worst));
+  if (step <= limit) {
+    return fail(why_not, format("excitation_amplitude: the excitation starts %.4g V from the bias", jump) +
+                             " (the jump from rest into its first sample)" + passes +
+                             format("; its changes from sample to sample (up to %.4g V) pass. ", step) + amplitude +
+                             ", or change the band or crest_factor, which set the first sample's share of it");
+  }
+  const auto kind = static_cast<identification::ExcitationKind>(r.excitation);
+  const char* other =
+      kind == identification::ExcitationKind::kTriangle ? ", or lengthen excitation_period"
+      : kind == identification::ExcitationKind::kSweptSine || kind == identification::ExcitationKind::kMultisine
+          ? ", or lower band_max"
+          : " (a square or PRBS changes by twice its amplitude in one sample, at any band)";
+  return fail(why_not, format("excitation_amplitude: the excitation changes by up to %.4g V per sample", step) +
+                           " (into sample " + std::to_string(step_at) + " of the excitation)" + passes +
+                           (jump > limit ? format("; its jump from rest into the first sample is %.4g V", jump) : "") +
+                           ". " + amplitude + other);
+}
+
 /// The excitation `spec` asks for, checked as a whole (periods, duration, the generator's own rules, the driver's
 /// slew limit in open loop) and generated into *x.
 bool makeExcitation(const identification::ExcitationSpec& spec, const TrajectoryRequest& r, const TrajectorySettings& s,
@@ -132,19 +175,7 @@ bool makeExcitation(const identification::ExcitationSpec& spec, const Trajectory
                              error.what());
   }
   *x = identification::generateExcitation(spec);
-  if (s.max_command_step > 0.0 && open_loop) {
-    // Every change of the command, the one from the rest into the first sample and across periods included.
-    double largest = std::abs(x->samples.front());
-    for (std::size_t k = 1; k < x->samples.size(); ++k)
-      largest = std::max(largest, std::abs(x->samples[k] - x->samples[k - 1]));
-    if (largest > s.max_command_step) {
-      return fail(why_not, format2("excitation_amplitude: the excitation changes by up to %.4g V per sample, above the "
-                                   "%.4g V the driver's slew limit passes unchanged (max_command_step); lower "
-                                   "excitation_amplitude or band_max",
-                                   largest, s.max_command_step));
-    }
-  }
-
+  if (s.max_command_step > 0.0 && open_loop) return withinSlewLimit(*x, r, s, why_not);
   return true;
 }
 
@@ -161,16 +192,18 @@ struct IdentifyMove {
 std::string voltageRange(const TrajectorySettings& s, int a, double lo, double hi, const char* field) {
   const double allowed_lo = s.voltage_min[a] + s.voltage_headroom, allowed_hi = s.voltage_max[a] - s.voltage_headroom;
   if (lo >= allowed_lo && hi <= allowed_hi) return "";
-  return std::string(field) + " (" + kAxisName[a] + " axis) needs " + format2("%.4g .. %.4g V", lo, hi) +
-         " at the amplifier input, outside " + format2("%.4g .. %.4g V", allowed_lo, allowed_hi) +
-         " (voltage_min/max and voltage_headroom)";
+  return std::string(field) + " (" + kAxisName[a] + " axis) needs " + refusal_text::sided(lo, allowed_lo, allowed_hi) +
+         " .. " + refusal_text::sided(hi, allowed_lo, allowed_hi) + " V" + " at the amplifier input, outside " +
+         format2("%.4g .. %.4g V", allowed_lo, allowed_hi) + " (voltage_min/max and voltage_headroom)";
 }
 
 /// "" when lo .. hi (m) is inside axis a's travel; else the refusal naming `what`.
 std::string travelRange(const TrajectorySettings& s, int a, double lo, double hi, const char* what) {
   if (lo >= s.travel_min[a] && hi <= s.travel_max[a]) return "";
-  return std::string(what) + " (" + kAxisName[a] + " axis) spans " + format2("%.4g .. %.4g um", lo * 1e6, hi * 1e6) +
-         ", outside the travel " + format2("%.4g .. %.4g um", s.travel_min[a] * 1e6, s.travel_max[a] * 1e6);
+  const double min_um = s.travel_min[a] * 1e6, max_um = s.travel_max[a] * 1e6;
+  return std::string(what) + " (" + kAxisName[a] + " axis) spans " + refusal_text::sided(lo * 1e6, min_um, max_um) +
+         " .. " + refusal_text::sided(hi * 1e6, min_um, max_um) + " um" + ", outside the travel " +
+         format2("%.4g .. %.4g um", s.travel_min[a] * 1e6, s.travel_max[a] * 1e6);
 }
 
 bool fillOpenLoop(const IdentifyMove& m, const TrajectoryRequest& r, const TrajectorySettings& s,

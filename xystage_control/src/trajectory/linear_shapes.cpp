@@ -82,7 +82,8 @@ bool withinTravelAndRange(const PreparedTrajectory& t, const TrajectorySettings&
     if (*vlo < allowed_lo || *vhi > allowed_hi) {
       return fail(why_not,
                   std::string(kAxisName[a]) + " axis: the inverse of the nominal model says this path needs " +
-                      format("%.3g V", *vlo) + " .. " + format("%.3g V", *vhi) + " at the amplifier input, outside " +
+                      refusal_text::sided(*vlo, allowed_lo, allowed_hi) + " V .. " +
+                      refusal_text::sided(*vhi, allowed_lo, allowed_hi) + " V at the amplifier input, outside " +
                       format("%.3g", allowed_lo) + format(" .. %.3g V", allowed_hi) +
                       "; no controller can follow it. Lower the amplitude, frequency or speed, or move the centre");
     }

@@ -4,19 +4,17 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
+#include "refusal_text.h"
 #include "xystage_control/control/path_inversion.h"
 
 namespace xystage_control {
 namespace {
 
-const char* kAxisName[2] = {"x", "y"};
-
-std::string format(const char* fmt, double a) {
-  char buffer[256];
-  std::snprintf(buffer, sizeof(buffer), fmt, a);
-  return buffer;
-}
+using refusal_text::format;
+using refusal_text::kAxisName;
+using refusal_text::sided;
 
 std::nullptr_t refuse(std::string* why_not, PathRefusal* refusal, PathRefusal kind, const std::string& reason) {
   if (why_not != nullptr) *why_not = reason;
@@ -31,7 +29,121 @@ std::string capText(const TrajectorySettings& s) {
          format("%.0f MB)", moveBytes(cap) / 1e6);
 }
 
+/// The clamped cubic spline through (time_i, values_i) sampled on the Ts grid from time_0 to the last time.
+std::vector<double> splineOnGrid(const std::vector<double>& time, const std::vector<double>& values, double ts) {
+  const double duration = time.back() - time.front();
+  const std::size_t grid = static_cast<std::size_t>(std::ceil(duration / ts - 1e-9)) + 1;
+  const ClampedCubicSpline spline(time, values);
+  std::vector<double> p(grid);
+  for (std::size_t k = 0; k < grid; ++k) p[k] = spline(std::min(time.front() + k * ts, time.back()));
+  return p;
+}
+
+/// The grid path `p` run `stretch` times slower, linearly interpolated (for a path that says no better way).
+std::vector<double> linearlyStretched(const std::vector<double>& p, double stretch) {
+  if (p.empty()) return p;
+  const std::size_t n = static_cast<std::size_t>(std::ceil((p.size() - 1) * stretch - 1e-9)) + 1;
+  std::vector<double> q(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double at = std::min(k / stretch, static_cast<double>(p.size() - 1));
+    const std::size_t i = std::min(static_cast<std::size_t>(at), p.size() - 1);
+    q[k] = i + 1 < p.size() ? p[i] + (at - i) * (p[i + 1] - p[i]) : p[i];
+  }
+  return q;
+}
+
+/// The trajectory proper's feedforward: the non-causal inverse of p with `pre` and `post` samples of rest.
+std::vector<double> restedInverse(const InverseModel& model, const std::vector<double>& p, std::size_t pre,
+                                  std::size_t post, const TrajectorySettings& s, std::vector<double>* rested) {
+  rested->assign(pre, p.front());
+  rested->insert(rested->end(), p.begin(), p.end());
+  rested->insert(rested->end(), post, p.back());
+  PathInversionSettings inversion;
+  inversion.max_harmonic_frequency = s.max_harmonic_frequency;
+  return invertPath(model, *rested, s.sample_period, inversion);
+}
+
+/// How much slower a path must run, to first order, for its input u (of reference ref) to fit lo .. hi: the
+/// dynamic part beyond r / G(0) falls about in proportion to a time stretch. 1 when it fits; infinity when the
+/// static part alone leaves no room where the input is outside.
+double firstOrderStretch(const InverseModel& model, const std::vector<double>& ref, const std::vector<double>& u,
+                         double lo, double hi) {
+  double stretch = 1.0;
+  for (std::size_t k = 0; k < ref.size(); ++k) {
+    const double stat = model.staticInput(ref[k]), dynamic = u[k] - stat;
+    if (u[k] >= lo && u[k] <= hi) continue;
+    const double room = dynamic > 0.0 ? hi - stat : lo - stat;
+    if (!(dynamic / room > 0.0)) return std::numeric_limits<double>::infinity();
+    stretch = std::max(stretch, dynamic / room);
+  }
+  return stretch;
+}
+
+/// The path run `factor` times slower (as path.stretched builds it), or empty when that passes the length cap.
+std::array<std::vector<double>, 2> slowerPath(const TrajectorySettings& s, const std::array<bool, 2>& moving,
+                                              const SampledPath& path, double factor, std::size_t rests) {
+  std::array<std::vector<double>, 2> slower;
+  if (path.stretched) {
+    slower = path.stretched(factor);
+  } else {
+    for (int a = 0; a < 2; ++a) slower[a] = linearlyStretched(path.reference[a], factor);
+  }
+  const std::size_t cap = samplesFor(s.max_duration, s.sample_period);
+  for (int a = 0; a < 2; ++a) {
+    if (moving[a] && (slower[a].empty() || slower[a].size() + rests > cap)) return {};
+  }
+  return slower;
+}
+
+/// A factor of 3 significant digits by which the path run slower fits the amplifier range on every moving axis,
+/// checked on that slower path: from the first-order `estimate` up until one fits, then bisected down towards the
+/// last that did not. 0 when none does whose move stays within max_duration.
+double checkedStretch(const TrajectorySettings& s, const std::array<InverseModel, 2>& inverse,
+                      const std::array<bool, 2>& moving, const SampledPath& path, double estimate, std::size_t rests) {
+  if (!std::isfinite(estimate)) return 0.0;
+  const auto fits = [&](double factor, double* needed) {
+    const auto slower = slowerPath(s, moving, path, factor, rests);
+    if (slower[moving[0] ? 0 : 1].empty()) {
+      *needed = std::numeric_limits<double>::infinity();
+      return false;
+    }
+    return fitsAmplifier(s, inverse, moving, slower, needed);
+  };
+  double refused = 1.0, factor = refusal_text::roundUp3(std::max(estimate, 1.01)), needed = 1.0;
+  for (int attempt = 0; !fits(factor, &needed); ++attempt) {
+    if (attempt == 16 || !std::isfinite(needed)) return 0.0;
+    refused = factor;
+    factor = refusal_text::roundUp3(factor * needed);
+    needed = 1.0;
+  }
+  for (int i = 0; i < 5; ++i) {
+    const double mid = refusal_text::roundUp3(std::sqrt(refused * factor));
+    if (mid <= refused || mid >= factor) break;
+    (fits(mid, &needed) ? factor : refused) = mid;
+  }
+  return factor;
+}
+
 }  // namespace
+
+bool fitsAmplifier(const TrajectorySettings& s, const std::array<InverseModel, 2>& inverse,
+                   const std::array<bool, 2>& moving, const std::array<std::vector<double>, 2>& path, double* stretch) {
+  const std::size_t pre = samplesFor(s.path_preview, s.sample_period);
+  const std::size_t post = samplesFor(s.path_postview, s.sample_period);
+  bool fits = true;
+  for (int a = 0; a < 2; ++a) {
+    if (!moving[a] || path[a].empty()) continue;
+    std::vector<double> ref;
+    const std::vector<double> u = restedInverse(inverse[a], path[a], pre, post, s, &ref);
+    const double lo = s.voltage_min[a] + s.voltage_headroom, hi = s.voltage_max[a] - s.voltage_headroom;
+    const auto [vlo, vhi] = std::minmax_element(u.begin(), u.end());
+    if (*vlo >= lo && *vhi <= hi) continue;
+    fits = false;
+    if (stretch == nullptr) break;
+    *stretch = std::max({*stretch, 1.02, firstOrderStretch(inverse[a], ref, u, lo, hi)});
+  }
+  return fits;
+}
 
 ClampedCubicSpline::ClampedCubicSpline(std::vector<double> t, std::vector<double> v)
     : t_(std::move(t)), v_(std::move(v)), m_(t_.size(), 0.0) {
@@ -84,7 +196,8 @@ std::string SampledPath::where(std::size_t k) const {
   const double absolute = user_time.front() + t;
   const auto it = std::upper_bound(user_time.begin(), user_time.end(), absolute);
   const std::size_t i = it == user_time.begin() ? 0 : static_cast<std::size_t>(it - user_time.begin()) - 1;
-  if (i + 1 >= user_time.size() || user_time[i] == absolute) return "sample " + std::to_string(i) + format(" (t = %g s)", absolute);
+  if (i + 1 >= user_time.size() || user_time[i] == absolute)
+    return "sample " + std::to_string(i) + format(" (t = %g s)", absolute);
   return format("t = %g s, between samples ", absolute) + std::to_string(i) + " and " + std::to_string(i + 1);
 }
 
@@ -112,8 +225,8 @@ std::shared_ptr<PreparedTrajectory> buildPath(const TrajectorySettings& s, const
   for (int a = 0; a < 2; ++a) {
     if (moving[a] && values[a]->size() != n) {
       return refuse(why_not, nullptr, PathRefusal::kNone,
-                    std::string(names[a]) + " has " + std::to_string(values[a]->size()) + " samples, " +
-                        names[1 - a] + " has " + std::to_string(n) + ": one value per sample on each moving axis");
+                    std::string(names[a]) + " has " + std::to_string(values[a]->size()) + " samples, " + names[1 - a] +
+                        " has " + std::to_string(n) + ": one value per sample on each moving axis");
     }
   }
   if (timed && r.path_time.size() != n) {
@@ -159,22 +272,27 @@ std::shared_ptr<PreparedTrajectory> buildPath(const TrajectorySettings& s, const
       }
       if (time[i] - time[0] > s.max_duration - s.path_preview - s.path_postview) {
         return refuse(why_not, nullptr, PathRefusal::kLength,
-                      "path_time[" + std::to_string(i) + format("] = %g s", time[i]) + " (sample " +
-                          std::to_string(i) + format(") puts the path at %g s", time[i] - time[0]) +
-                          ", beyond " + capText(s) + " less the preview and post-view");
+                      "path_time[" + std::to_string(i) + format("] = %g s", time[i]) + " (sample " + std::to_string(i) +
+                          format(") puts the path at %g s", time[i] - time[0]) + ", beyond " + capText(s) +
+                          " less the preview and post-view");
       }
     }
-    const double duration = time.back() - time.front();
-    const std::size_t grid = static_cast<std::size_t>(std::ceil(duration / ts - 1e-9)) + 1;
     path.user_time = time;
     for (int a = 0; a < 2; ++a) {
-      if (!moving[a]) continue;
-      const ClampedCubicSpline spline(time, *values[a]);
-      path.reference[a].resize(grid);
-      for (std::size_t k = 0; k < grid; ++k)
-        path.reference[a][k] = spline(std::min(time.front() + k * ts, time.back()));
+      if (moving[a]) path.reference[a] = splineOnGrid(time, *values[a], ts);
     }
   }
+  // Slower, as the user would send it: the times scaled (sample-exact paths given times i Ts first).
+  path.stretch_hint = timed ? "path_time x %g" : "path_time[i] = i x Ts x %g";
+  path.stretched = [&r, &values, moving, n, ts, timed](double stretch) {
+    std::vector<double> time(n);
+    for (std::size_t i = 0; i < n; ++i) time[i] = (timed ? r.path_time[i] : static_cast<double>(i) * ts) * stretch;
+    std::array<std::vector<double>, 2> slower;
+    for (int a = 0; a < 2; ++a) {
+      if (moving[a]) slower[a] = splineOnGrid(time, *values[a], ts);
+    }
+    return slower;
+  };
   auto t = std::make_shared<PreparedTrajectory>();
   t->shape = Shape::kPath;
   return finishSampledPath(s, inverse, r, from, path, std::move(t), why_not);
@@ -210,13 +328,25 @@ std::shared_ptr<PreparedTrajectory> finishSampledPath(const TrajectorySettings& 
     if (!t->moving[a]) continue;
     const std::vector<double>& p = path.reference[a];
     const char* field = path.field[a];
+    // The furthest excursion outside the travel is what the user must shrink; the first crossing says from when.
+    std::size_t first = n, worst = n;
+    double furthest = 0.0;
     for (std::size_t k = 0; k < n; ++k) {
-      if (p[k] < s.travel_min[a] || p[k] > s.travel_max[a]) {
-        return refuse(why_not, refusal, PathRefusal::kTravel,
-                      std::string(field) + ": " + kAxisName[a] + format(" reaches %.4g um", p[k] * 1e6) + " at " +
-                          path.where(k) + format(", outside the travel %.4g", s.travel_min[a] * 1e6) +
-                          format(" .. %.4g um", s.travel_max[a] * 1e6));
+      const double outside = std::max(s.travel_min[a] - p[k], p[k] - s.travel_max[a]);
+      if (outside <= 0.0) continue;
+      if (first == n) first = k;
+      if (outside > furthest) {
+        furthest = outside;
+        worst = k;
       }
+    }
+    if (worst < n) {
+      const double lo_um = s.travel_min[a] * 1e6, hi_um = s.travel_max[a] * 1e6;
+      return refuse(why_not, refusal, PathRefusal::kTravel,
+                    std::string(field) + ": " + kAxisName[a] + " reaches " + sided(p[worst] * 1e6, lo_um, hi_um) +
+                        " um at " + path.where(worst) + format(", its furthest outside the travel %.4g", lo_um) +
+                        format(" .. %.4g um", hi_um) +
+                        (first < worst ? " (outside from " + path.where(first) + ")" : std::string()));
     }
     for (std::size_t k = 0; k + 1 < n; ++k) {
       const double v = (p[k + 1] - p[k]) / ts;
@@ -236,43 +366,47 @@ std::shared_ptr<PreparedTrajectory> finishSampledPath(const TrajectorySettings& 
     }
   }
   // The trajectory proper: preview rest, path, post-view rest; then its non-causal inverse.
-  PathInversionSettings inversion;
-  inversion.max_harmonic_frequency = s.max_harmonic_frequency;
   for (int a = 0; a < 2; ++a) {
     if (!t->moving[a]) continue;
-    const std::vector<double>& p = path.reference[a];
     std::vector<double>& ref = t->reference[a];
-    ref.reserve(pre + n + post);
-    ref.assign(pre, p.front());
-    ref.insert(ref.end(), p.begin(), p.end());
-    ref.insert(ref.end(), post, p.back());
-    t->feedforward[a] = invertPath(inverse[a], ref, ts, inversion);
+    t->feedforward[a] = restedInverse(inverse[a], path.reference[a], pre, post, s, &ref);
     t->first_point[a] = ref.front();
+  }
+  for (int a = 0; a < 2; ++a) {
+    if (!t->moving[a]) continue;
+    const std::vector<double>& ref = t->reference[a];
+    const std::vector<double>& u = t->feedforward[a];
     const double lo = s.voltage_min[a] + s.voltage_headroom, hi = s.voltage_max[a] - s.voltage_headroom;
-    const auto [vlo, vhi] = std::minmax_element(t->feedforward[a].begin(), t->feedforward[a].end());
-    if (*vlo < lo || *vhi > hi) {
-      // Worst sample, and how much slower the path must run: the input's dynamic part (beyond a / G(0)) falls at
-      // least in proportion to a time stretch, so stretching by max(dynamic / room) is enough.
-      std::size_t worst = 0;
-      double excess = 0.0, stretch = 1.0;
-      for (std::size_t k = 0; k < ref.size(); ++k) {
-        const double u = t->feedforward[a][k], stat = inverse[a].staticInput(ref[k]), dynamic = u - stat;
-        const double over = std::max(u - hi, lo - u);
-        if (over > excess) {
-          excess = over;
-          worst = k;
-        }
-        const double room = dynamic > 0.0 ? hi - stat : lo - stat;
-        if (over > 0.0 && dynamic / room > 0.0) stretch = std::max(stretch, dynamic / room);
+    const auto [vlo, vhi] = std::minmax_element(u.begin(), u.end());
+    if (*vlo >= lo && *vhi <= hi) continue;
+    std::size_t worst = 0;
+    double excess = 0.0;
+    for (std::size_t k = 0; k < ref.size(); ++k) {
+      const double over = std::max(u[k] - hi, lo - u[k]);
+      if (over > excess) {
+        excess = over;
+        worst = k;
       }
-      const std::size_t at = worst < pre ? 0 : std::min(worst - pre, n - 1);
-      return refuse(why_not, refusal, PathRefusal::kAmplifier,
-                    std::string(path.field[a]) + ": the inverse of the nominal model says " + kAxisName[a] +
-                        format(" needs %.3g V", *vlo) + format(" .. %.3g V", *vhi) + " at the amplifier input (worst " +
-                        format("%.3g V", t->feedforward[a][worst]) + " near " + path.where(at) + "), outside " +
-                        format("%.3g", lo) + format(" .. %.3g V", hi) +
-                        format("; run it at least %.3g x slower (stretch the time) or shrink it", stretch));
     }
+    const std::size_t at = worst < pre ? 0 : std::min(worst - pre, n - 1);
+    std::string why = std::string(path.field[a]) + ": the inverse of the nominal model says " + kAxisName[a] +
+                      " needs " + sided(*vlo, lo, hi) + " V .. " + sided(*vhi, lo, hi) +
+                      " V at the amplifier input (worst " + sided(u[worst], lo, hi) + " V near " + path.where(at) +
+                      "), outside " + format("%.3g", lo) + format(" .. %.3g V", hi);
+    const double stretch =
+        checkedStretch(s, inverse, t->moving, path, firstOrderStretch(inverse[a], ref, u, lo, hi), pre + post);
+    if (stretch > 0.0) {
+      why += format("; it fits run %g x slower (", stretch) + format(path.stretch_hint, stretch) +
+             "; checked on the slower path) or shrunk";
+    } else {
+      // No slowdown helps: the positions themselves leave the dynamic part no room (or it would pass the cap).
+      const double dc = inverse[a].dcGain();
+      why += "; no slower run within max_duration fits: near there the position alone needs " +
+             format("%.3g V (r / G(0)); ", inverse[a].staticInput(ref[worst])) + "keep the path further inside " +
+             format("%.4g", std::min(lo * dc, hi * dc) * 1e6) +
+             format(" .. %.4g um", std::max(lo * dc, hi * dc) * 1e6) + ", the positions the range holds at rest";
+    }
+    return refuse(why_not, refusal, PathRefusal::kAmplifier, why);
   }
   t->settling_samples = pre + samplesFor(r.path_settling_time, ts);
   t->trailing_samples = post;

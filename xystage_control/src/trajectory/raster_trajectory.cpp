@@ -8,27 +8,26 @@
 //  - slow axis, STAIRCASE: line j at o_s + j L_s / (lines - 1), the step to the next level taken during the
 //    retrace by a quintic smooth step over the whole retrace; RAMP: o_s + L_s t / (lines / line_rate), linear.
 //  - per-line metrics over the central 80 % of each trace (move_monitor.cpp): trace_starts / retrace_starts.
-// A refusal for the amplifier range names the fastest line rate for this length on this axis and the largest
-// length at this rate (both from the same inverse, by bisection and by linearity).
+// A refusal for the amplifier range names a slowdown checked on the slower raster (finishSampledPath), the
+// fastest line rate for this length on this axis (bisected on one line's inverse, rounded down and checked on the
+// whole raster), the largest length at this rate and, when the origin is what is wrong, the origins that fit.
 #include "xystage_control/trajectory/raster_trajectory.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
+#include "refusal_text.h"
 #include "xystage_control/control/path_inversion.h"
 #include "xystage_control/trajectory/path_trajectory.h"
 
 namespace xystage_control {
 namespace {
 
-const char* kAxisName[2] = {"x", "y"};
-
-std::string format(const char* fmt, double a) {
-  char buffer[256];
-  std::snprintf(buffer, sizeof(buffer), fmt, a);
-  return buffer;
-}
+using refusal_text::format;
+using refusal_text::kAxisName;
 
 std::nullptr_t refuse(std::string* why_not, const std::string& reason) {
   if (why_not != nullptr) *why_not = reason;
@@ -64,6 +63,37 @@ std::vector<double> unitInput(const InverseModel& model, const TrajectorySetting
   return invertPath(model, p, ts, inversion);
 }
 
+/// The raster of request r at line rate `rate` (Hz) on the Ts grid: the path proper, both axes.
+SampledPath rasterPath(const TrajectoryRequest& r, double rate, double tau_fraction, double ts) {
+  const int f = r.raster_fast_axis, sl = 1 - f;
+  const double duration = r.raster_lines / rate;
+  const double h = 0.5 / rate, tau = tau_fraction * h;
+  const std::size_t n = static_cast<std::size_t>(std::llround(duration / ts)) + 1;
+  const std::size_t lines = static_cast<std::size_t>(r.raster_lines);
+  SampledPath path;
+  path.sample_period = ts;
+  path.field = {"raster (x)", "raster (y)"};
+  path.reference[f].resize(n);
+  path.reference[sl].resize(n);
+  const double step = lines > 1 ? r.raster_size[sl] / (lines - 1) : 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = k * ts;
+    path.reference[f][k] = r.raster_origin[f] + r.raster_size[f] * unitRaster(t, h, tau);
+    double slow;
+    if (r.raster_slow_mode == 1) {
+      slow = r.raster_origin[sl] + r.raster_size[sl] * std::min(1.0, t / duration);
+    } else {
+      const double line = std::floor(t / (2.0 * h));
+      const double in_line = t - line * 2.0 * h;
+      double level = std::min(line, static_cast<double>(lines - 1));
+      if (in_line > h && line + 1 < lines) level += smoothStep((in_line - h) / h);
+      slow = r.raster_origin[sl] + step * level;
+    }
+    path.reference[sl][k] = slow;
+  }
+  return path;
+}
+
 /// Largest length L with o / G(0) + L w[k] inside [lo, hi] for every k (the input is linear in L at fixed o).
 double largestLength(const std::vector<double>& w, double static_origin, double lo, double hi) {
   double best = std::numeric_limits<double>::infinity();
@@ -72,6 +102,65 @@ double largestLength(const std::vector<double>& w, double static_origin, double 
     if (wk < 0.0) best = std::min(best, (lo - static_origin) / wk);
   }
   return std::max(best, 0.0);
+}
+
+/// The fast axis's limit in the raster's own terms, for a refusal: the fastest line rate for this line from this
+/// origin (by bisection on one line's inverse, then rounded down and checked on the whole raster), the longest line
+/// at this rate from this origin, and the origins from which this line fits at this rate (the input is
+/// o / G(0) + L w[k], w one unit line's inverse).
+std::string fastAxisLimits(const TrajectorySettings& s, const std::array<InverseModel, 2>& inverse,
+                           const TrajectoryRequest& r, double tau_fraction) {
+  const int f = r.raster_fast_axis;
+  const double length = r.raster_size[f], origin = r.raster_origin[f], rate = r.raster_line_rate;
+  const double lo = s.voltage_min[f] + s.voltage_headroom, hi = s.voltage_max[f] - s.voltage_headroom;
+  const double static_origin = inverse[f].staticInput(origin);
+  const auto fits = [&](double trial) {
+    return largestLength(unitInput(inverse[f], s, trial, tau_fraction, 1), static_origin, lo, hi) >= length;
+  };
+  double rate_ok = 0.0, rate_bad = rate;
+  if (fits(0.05)) {
+    rate_ok = 0.05;
+    for (int i = 0; i < 24; ++i) {
+      const double mid = std::sqrt(rate_ok * rate_bad);
+      (fits(mid) ? rate_ok : rate_bad) = mid;
+    }
+  }
+  const std::array<bool, 2> both{true, true};
+  const auto accepted = [&](double trial) {
+    return fitsAmplifier(s, inverse, both, rasterPath(r, trial, tau_fraction, s.sample_period).reference);
+  };
+  double named = rate_ok > 0.0 ? refusal_text::roundDown3(rate_ok) : 0.0;
+  for (int i = 0; i < 8 && named > 0.0 && !accepted(named); ++i) named = refusal_text::roundDown3(0.98 * named);
+  if (named > 0.0 && !accepted(named)) named = 0.0;
+
+  const std::string line = format("a %.4g um line", length * 1e6) + format(" from %.4g um", origin * 1e6) + " (" +
+                           refusal_text::sided(static_origin, lo, hi) + " V at rest)";
+  std::string text =
+      std::string("; on ") + kAxisName[f] +
+      (named > 0.0 ? " the fastest line rate for " + line + format(" is %g Hz", named) : " no line rate fits " + line);
+  const std::vector<double> w = unitInput(inverse[f], s, rate, tau_fraction, 1);
+  const double longest = largestLength(w, static_origin, lo, hi);
+  text += longest > 0.0
+              ? format(", and the longest line at %g Hz", rate) + format(" from there is %.4g um", longest * 1e6)
+              : format(", and at %g Hz none fits from there", rate);
+  // The origins from which this line fits at this rate, rounded inward to 10 nm; named when this one is not among
+  // them and the whole raster from both ends and the middle is accepted.
+  const auto [w_lo, w_hi] = std::minmax_element(w.begin(), w.end());
+  const double dc = inverse[f].dcGain();
+  const double from = std::ceil(std::max(dc * (lo - length * *w_lo), s.travel_min[f]) * 1e8) / 1e8;
+  const double to = std::floor(std::min(dc * (hi - length * *w_hi), s.travel_max[f] - length) * 1e8) / 1e8;
+  const auto fitsFrom = [&](double trial_origin) {
+    TrajectoryRequest moved = r;
+    moved.raster_origin[f] = trial_origin;
+    return fitsAmplifier(s, inverse, both, rasterPath(moved, rate, tau_fraction, s.sample_period).reference);
+  };
+  if (from <= to && (origin < from || origin > to) && fitsFrom(from) && fitsFrom(to) && fitsFrom(0.5 * (from + to))) {
+    text += format("; at %g Hz ", rate) + format("a %.4g um line fits from an origin on ", length * 1e6) +
+            kAxisName[f] + format(" in %.2f", from * 1e6) + format(" .. %.2f um", to * 1e6);
+  } else if (from > to) {
+    text += format("; at %g Hz no origin on ", rate) + kAxisName[f] + format(" holds a %.4g um line", length * 1e6);
+  }
+  return text;
 }
 
 }  // namespace
@@ -122,36 +211,20 @@ std::shared_ptr<PreparedTrajectory> buildRaster(const TrajectorySettings& s, con
     return refuse(why_not, format("raster_lines / raster_line_rate = %g s", duration) +
                                format(" with preview and post-view is above max_duration %g s", s.max_duration));
   }
-  const double h = 0.5 / r.raster_line_rate, tau = tau_fraction * h;
-  const std::size_t n = static_cast<std::size_t>(std::llround(duration / ts)) + 1;
+  const double h = 0.5 / r.raster_line_rate;
   const std::size_t lines = static_cast<std::size_t>(r.raster_lines);
-  SampledPath path;
-  path.sample_period = ts;
-  path.field = {"raster (x)", "raster (y)"};
-  path.reference[f].resize(n);
-  path.reference[sl].resize(n);
-  const double step = lines > 1 ? r.raster_size[sl] / (lines - 1) : 0.0;
-  for (std::size_t k = 0; k < n; ++k) {
-    const double t = k * ts;
-    path.reference[f][k] = r.raster_origin[f] + r.raster_size[f] * unitRaster(t, h, tau);
-    double slow;
-    if (r.raster_slow_mode == 1) {
-      slow = r.raster_origin[sl] + r.raster_size[sl] * std::min(1.0, t / duration);
-    } else {
-      const double line = std::floor(t / (2.0 * h));
-      const double in_line = t - line * 2.0 * h;
-      double level = std::min(line, static_cast<double>(lines - 1));
-      if (in_line > h && line + 1 < lines) level += smoothStep((in_line - h) / h);
-      slow = r.raster_origin[sl] + step * level;
-    }
-    path.reference[sl][k] = slow;
-  }
+  SampledPath path = rasterPath(r, r.raster_line_rate, tau_fraction, ts);
+  path.stretch_hint = "raster_line_rate / %g";
+  path.stretched = [&r, tau_fraction, ts](double stretch) {
+    return rasterPath(r, r.raster_line_rate / stretch, tau_fraction, ts).reference;
+  };
   auto t = std::make_shared<PreparedTrajectory>();
   t->shape = Shape::kRaster;
   PathRefusal refusal = PathRefusal::kNone;
   std::string why;
   t = finishSampledPath(s, inverse, r, from, path, std::move(t), &why, &refusal);
   if (!t) {
+    const double step = lines > 1 ? r.raster_size[sl] / (lines - 1) : 0.0;
     if (refusal == PathRefusal::kAmplifier && why.rfind(path.field[sl], 0) == 0) {
       why += r.raster_slow_mode == 1
                  ? format(
@@ -161,27 +234,7 @@ std::shared_ptr<PreparedTrajectory> buildRaster(const TrajectorySettings& s, con
                  : format("; the slow axis's %.4g um step per line", step * 1e6) +
                        " is taken during one retrace: use more lines, RASTER_RAMP or a lower line rate";
     } else if (refusal == PathRefusal::kAmplifier) {
-      // Name the limit in the raster's own terms, from the same inverse on one line of the fast axis.
-      const double lo = s.voltage_min[f] + s.voltage_headroom, hi = s.voltage_max[f] - s.voltage_headroom;
-      const double static_origin = inverse[f].staticInput(r.raster_origin[f]);
-      const double longest =
-          largestLength(unitInput(inverse[f], s, r.raster_line_rate, tau_fraction, 1), static_origin, lo, hi);
-      double rate_ok = 0.0, rate_bad = r.raster_line_rate;
-      const auto fits = [&](double rate) {
-        return largestLength(unitInput(inverse[f], s, rate, tau_fraction, 1), static_origin, lo, hi) >=
-               r.raster_size[f];
-      };
-      if (fits(0.05)) {
-        rate_ok = 0.05;
-        for (int i = 0; i < 24; ++i) {
-          const double mid = std::sqrt(rate_ok * rate_bad);
-          (fits(mid) ? rate_ok : rate_bad) = mid;
-        }
-      }
-      why += std::string("; on ") + kAxisName[f] +
-             format(" the fastest line rate for a %.4g um line", r.raster_size[f] * 1e6) +
-             format(" from %.4g um", r.raster_origin[f] * 1e6) + format(" is %.3g Hz", rate_ok) +
-             format(", and the longest line at %g Hz", r.raster_line_rate) + format(" is %.4g um", longest * 1e6);
+      why += fastAxisLimits(s, inverse, r, tau_fraction);
     }
     return refuse(why_not, why);
   }

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -37,6 +38,11 @@ struct SampledPath {
   std::array<const char*, 2> field{"path_x", "path_y"};
   std::vector<double> user_time;  ///< the request's path_time (empty: the grid samples are the user's samples)
   double sample_period = 5e-5;
+  /// The same path run `stretch` times slower, on the Ts grid, built as the user would ask for it (stretch_hint
+  /// says how, with %g for the factor); empty: the grid path resampled linearly. An amplifier refusal checks the
+  /// factor it names on this path.
+  std::function<std::array<std::vector<double>, 2>(double stretch)> stretched;
+  const char* stretch_hint = "stretch the time %g x";
   /// "sample 12 (t = 0.0006 s)" or "t = 0.21 s, between samples 3 and 4".
   std::string where(std::size_t grid_index) const;
 };
@@ -54,6 +60,13 @@ std::shared_ptr<PreparedTrajectory> finishSampledPath(const TrajectorySettings& 
                                                       const TrajectoryRequest& r, const AxisArray& from,
                                                       const SampledPath& path, std::shared_ptr<PreparedTrajectory> t,
                                                       std::string* why_not, PathRefusal* refusal = nullptr);
+
+/// Whether the feedforward of `path` (the path proper of each axis, on the Ts grid) with the preview and post-view
+/// rests fits the amplifier range on every axis in `moving`: finishSampledPath's range check alone. When it does
+/// not and `stretch` is given, *stretch is raised to a first-order estimate of how much slower it must run.
+bool fitsAmplifier(const TrajectorySettings& settings, const std::array<InverseModel, 2>& inverse,
+                   const std::array<bool, 2>& moving, const std::array<std::vector<double>, 2>& path,
+                   double* stretch = nullptr);
 
 /// Bytes the loop's copy of a move of `samples` samples costs (reference and feedforward of both axes).
 inline double moveBytes(std::size_t samples) {
