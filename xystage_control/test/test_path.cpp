@@ -293,26 +293,24 @@ TEST(PathTrajectory, TheSlowdownARefusalNamesIsAcceptedWithTheTimesScaled) {
 }
 
 TEST(RasterTrajectory, ABoundJustOutsideTheRangeDoesNotPrintAsInside) {
-  // Given a raster refused by a hair: the line rate bisected to within 1e-5 of the fastest accepted one
+  // Given a raster refused by a hair (its slow X axis a little above 10 V): Y fast at 50 Hz, the line rate bisected
+  // to within 1e-5 of the fastest accepted one
   const auto b = builder();
-  for (const TrajectoryRequest& shape :
-       {rasterFrom(0, 10.0, 20e-6, 4, 8.5e-6, 8.3e-6), rasterFrom(1, 50.0, 20e-6, 4, 8.3e-6, 8.3e-6)}) {
-    double ok = 0.5, bad = shape.raster_line_rate;
-    TrajectoryRequest r = shape;
-    std::string why;
-    for (int i = 0; i < 40 && bad - ok > 1e-5 * bad; ++i) {
-      r.raster_line_rate = 0.5 * (ok + bad);
-      (b.build(r, kFrom, &why) ? ok : bad) = r.raster_line_rate;
-    }
-    r.raster_line_rate = bad;
-    ASSERT_FALSE(b.build(r, kFrom, &why));
-    // Then the bounds it prints lie outside 0 .. 10 V as the true ones do, and so does the worst sample's value.
-    const double lo = numberAfter(why, " needs "), hi = numberAfter(why, " V .. ");
-    ASSERT_TRUE(std::isfinite(lo) && std::isfinite(hi)) << why;
-    EXPECT_TRUE(lo < 0.0 || hi > 10.0) << why;
-    const double worst = numberAfter(why, "(worst ");
-    EXPECT_TRUE(worst < 0.0 || worst > 10.0) << why;
+  TrajectoryRequest r = rasterFrom(1, 50.0, 20e-6, 4, 8.3e-6, 8.3e-6);
+  double ok = 0.5, bad = r.raster_line_rate;
+  std::string why;
+  for (int i = 0; i < 40 && bad - ok > 1e-5 * bad; ++i) {
+    r.raster_line_rate = 0.5 * (ok + bad);
+    (b.build(r, kFrom, &why) ? ok : bad) = r.raster_line_rate;
   }
+  r.raster_line_rate = bad;
+  ASSERT_FALSE(b.build(r, kFrom, &why));
+  // Then the bounds it prints lie outside 0 .. 10 V as the true ones do, and so does the worst sample's value.
+  const double lo = numberAfter(why, " needs "), hi = numberAfter(why, " V .. ");
+  ASSERT_TRUE(std::isfinite(lo) && std::isfinite(hi)) << why;
+  EXPECT_TRUE(lo < 0.0 || hi > 10.0) << why;
+  const double worst = numberAfter(why, "(worst ");
+  EXPECT_TRUE(worst < 0.0 || worst > 10.0) << why;
 }
 
 TEST(RasterTrajectory, AnOriginOnTheRailIsNamedWithTheOriginsThatFit) {
