@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""rostest (issue 11 item 2b): gains inside dynamic_reconfigure's ranges that make the X loop unstable (kp 1e9 V/m,
+"""rostest: gains inside dynamic_reconfigure's ranges that make the X loop unstable (kp 1e9 V/m,
 ki 1e12 V/(m s)), set while a goal runs, make the command chatter between the rails; the safety layer latches
 OSCILLATION, the goal aborts with FAULT naming it, the state and diagnostics show it, and with the nominal gains
 back a reset brings the stage back."""
@@ -17,9 +17,10 @@ from xystage_msgs.srv import ResetFault
 import stage_testing as st
 
 UNSTABLE = {"x_kp": 1.0e9, "x_ki": 1.0e12}  # V/m, V/(m s): the top of Gains.cfg's ranges
-# s of loop time from the last state before the gains were sent to the first state showing OSCILLATION: an upper
-# bound of the detection time (it includes the dynamic_reconfigure round trip at lockstep speed and the 5 ms
-# between states); the sample-exact figure is xystage_control's test_control_simulator (under 50 ms).
+# s of loop time from the first state after dynamic_reconfigure answered (the gains are in force by then) to the first
+# state showing OSCILLATION. Measured from the request instead, the bound would hold the service round trip at
+# lockstep speed (5x the wall: 0.375 s of wall on a loaded machine read 1.9 s); the sample-exact detection time
+# is xystage_control's test_control_simulator (under 50 ms).
 DETECTION_BOUND = 0.5
 
 
@@ -52,6 +53,7 @@ class Oscillation(unittest.TestCase):
         # When the unstable gains are set through dynamic_reconfigure
         before = self.state.latest.header.stamp
         applied = self.gains.update_configuration(UNSTABLE)
+        answered = self.state.wait_alive(states=1).header.stamp
         tally.case("unstable gains accepted by dynamic_reconfigure (inside its ranges)",
                    all(applied[k] == v for k, v in UNSTABLE.items()), str({k: applied[k] for k in UNSTABLE}))
         # Then the goal aborts with FAULT naming OSCILLATION, well before its 20 s
@@ -64,11 +66,12 @@ class Oscillation(unittest.TestCase):
                    and "OSCILLATION" in result.error_string,
                    f"{end}: {result.error_string if result is not None else 'no result'}")
         shown = self.wait_oscillation()
-        detection = (shown - before).to_sec() if shown is not None else float("inf")
-        print(f"[reliability] oscillation: measured gains-sent-to-OSCILLATION-in-the-state {detection * 1e3:.1f} ms "
-              f"of loop time (upper bound)", flush=True)
-        tally.case(f"OSCILLATION in the state within {DETECTION_BOUND} s of loop time", detection < DETECTION_BOUND,
-                   f"{detection:.3f} s")
+        detection = (shown - answered).to_sec() if shown is not None else float("inf")
+        since_request = (shown - before).to_sec() if shown is not None else float("inf")
+        print(f"[reliability] oscillation: OSCILLATION in the state {detection * 1e3:.1f} ms of loop time after the "
+              f"gains were in force ({since_request * 1e3:.1f} ms after they were requested)", flush=True)
+        tally.case(f"OSCILLATION in the state within {DETECTION_BOUND} s of loop time of the gains in force",
+                   detection < DETECTION_BOUND, f"{detection:.3f} s")
         safe = self.state_shows(lambda f: f & FaultFlags.SAFE_STATE and f & FaultFlags.OSCILLATION)
         held = self.state.wait_alive(states=5).command
         later = self.state.wait_alive(states=20).command
