@@ -47,6 +47,7 @@ KNOWN_SOURCE_PATHS = {
     "control_bench": "xystage_control: XYSTAGE_EXPERIMENTS_FILE is the source tree's config/experiments.yaml",
     "path_bench": "xystage_control: XYSTAGE_EXPERIMENTS_FILE is the source tree's config/experiments.yaml",
     "ident_bench": "xystage_control: XYSTAGE_EXPERIMENTS_FILE is the source tree's config/experiments.yaml",
+    "ilc_bench": "xystage_control: XYSTAGE_EXPERIMENTS_FILE is the source tree's config/experiments.yaml",
 }
 UNIT = "share/xystage_bringup/systemd/xystage.service"
 
