@@ -14,8 +14,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <optional>
 #include <string>
+#include <vector>
 
+#include "xystage_control/identification/hysteresis_fit.h"
 #include "xystage_control/identification/plant_report.h"
 #include "xystage_control/identification/run_files.h"
 #include "xystage_control/testing/simulated_run.h"
@@ -174,12 +178,117 @@ void closingTheLoop() {
   }
 }
 
+/// Part 4: a hysteretic stage (every simulator effect on), stage_identify's default sequence against the plain one.
+/// Hammerstein: a 0.1 Hz 0-10 V triangle per axis -> Prandtl-Ishlinskii model H (output error through the nominal
+/// plant, as xystage_identify_hysteresis) -> the multisine runs with u replaced by H(u) -> fit -> tune; the
+/// feedforward inverts the fitted G, then H. Plain: the multisine runs fitted as recorded, no hysteresis model.
+/// Shipped: config/plant.yaml's gains and feedforward, no compensation. Table VI's 10 Hz 5 um p-p FF+FB sine on X.
+void hystereticStage(const std::vector<std::uint64_t>& seeds) {
+  using xystage_control::GainDesign;
+  using xystage_control::PidParameters;
+  using xystage_control::PidParameterSet;
+  using xystage_control::SimulatedSession;
+  const xystage_control::ExperimentTable table =
+      xystage_control::ExperimentTable::load(xystage_control::defaultExperimentsFile());
+  const xystage_control::TrajectoryRequest& sine = table.at("table6_sine_10hz_ffb").request;
+  const xystage_control::TrajectorySettings settings;
+  std::printf("\n4. hysteretic stage (simulator defaults: hysteresis, creep, mismatch, noise, quantisation), 10 Hz 5 um\n"
+              "   p-p FF+FB sine on X (table6_sine_10hz_ffb). hammerstein: 0.1 Hz 0-10 V triangle -> hysteresis model\n"
+              "   H, multisine fitted from H(u) (stage_identify's default); plain: multisine fitted from u; shipped:\n"
+              "   config/plant.yaml's controller. Fit errors: continuous fit vs SimulatedStage::truePlant, 1 Hz - 2 kHz\n\n");
+  std::printf("shipped+H: the shipped controller with the triangle's hysteresis model (no new plant fit)\n\n");
+  std::printf("seed | multisine    | fit Gxx vs true: plain  hammerstein | MTE X nm: shipped shipped+H plain hammerstein"
+              " | RMSTE X nm: shipped shipped+H plain hammerstein | DC/nominal: true X, fit x, y\n");
+  struct Setting {
+    double amplitude, f_max;
+  };
+  for (const std::uint64_t seed : seeds) {
+    SimulatorConfig c;
+    c.seed = seed;
+    c.initial_voltage = {kBias, kBias};
+    ExcitationSpec triangle;
+    triangle.kind = ExcitationKind::kTriangle;
+    triangle.amplitude = 5.0;
+    triangle.period = 10.0;
+    triangle.periods = 2;
+    triangle.transient_periods = 1;
+    std::array<std::optional<xystage_control::hysteresis::HysteresisModel>, 2> models;
+    SimulatedStage stage(c);
+    for (int a = 0; a < 2; ++a)
+      models[a] = fitHysteresisRun(simulateOpenLoopRun(stage, triangle, a, {kBias, kBias}), c.nominal[a]).model;
+    const PidParameterSet shipped_gains = xystage_control::defaultGainSet(c.nominal, kTs, GainDesign{});
+    SimulatedSession shipped(c, shipped_gains, settings, kBias);
+    const auto o_shipped = shipped.move(sine);
+    SimulatedSession shipped_h(c, shipped_gains, settings, kBias);  // the shipped plant with the hysteresis inverse
+    for (int a = 0; a < 2; ++a) shipped_h.setHysteresis(a, models[a]);
+    const auto o_shipped_h = shipped_h.move(sine);
+    if (!o_shipped_h.accepted) std::printf("  (shipped+H: move refused: %s)\n", o_shipped_h.why_not.c_str());
+    for (const Setting setting : {Setting{1.0, 8000.0}, Setting{4.0, 2000.0}}) {
+      ExcitationSpec spec = multisine(setting.f_max);
+      spec.crest_factor = 0.0;
+      spec.amplitude = setting.amplitude;
+      spec.periods = 5;
+      spec.transient_periods = 1;
+      const RunRecord rx = simulateOpenLoopRun(stage, spec, 0, {kBias, kBias});
+      const RunRecord ry = simulateOpenLoopRun(stage, spec, 1, {kBias, kBias});
+      NominalPlant nominal;
+      nominal.plant = c.nominal;
+      double mte[2] = {0, 0}, rms[2] = {0, 0};
+      Error err[2];
+      std::array<double, 2> dc_ratio{0.0, 0.0};  // hammerstein fit's G(0) / nominal G(0), per axis
+      for (int which = 0; which < 2; ++which) {
+        const bool hammerstein = which == 1;
+        IdentifiedPlant p;
+        try {
+          p = hammerstein ? identifyPlant(estimateRun(throughHysteresis(rx, models)),
+                                          estimateRun(throughHysteresis(ry, models)), FitOptions{}, nominal)
+                          : identifyPlant(estimateRun(rx), estimateRun(ry), FitOptions{}, nominal);
+        } catch (const FitError& e) {
+          std::printf("  %s fit refused: %.150s\n", hammerstein ? "hammerstein" : "plain", e.what());
+          continue;
+        }
+        const std::array<TransferFunction, 2> identified{p.direct[0].model, p.direct[1].model};
+        err[which] = compare(identified[0], stage.truePlant(0), false);
+        if (hammerstein)
+          for (int a = 0; a < 2; ++a) dc_ratio[a] = identified[a].dcGain() / c.nominal[a].dcGain();
+        const std::array<AxisTuning, 2> tuned = tunePlant(identified, kTs, TuneOptions{});
+        const PidParameterSet gains{PidParameters::make(tuned[0].gains, kTs), PidParameters::make(tuned[1].gains, kTs)};
+        SimulatedSession session(c, gains, settings, kBias, &identified);
+        if (hammerstein)
+          for (int a = 0; a < 2; ++a) session.setHysteresis(a, models[a]);
+        const auto o = session.move(sine);
+        if (!o.accepted) std::printf("  (%s: move refused: %s)\n", hammerstein ? "hammerstein" : "plain", o.why_not.c_str());
+        mte[which] = o.result.max_tracking_error[0];
+        rms[which] = o.result.rms_tracking_error[0];
+      }
+      std::printf(" %3d | %.0f V, %4.0f Hz | %6.2f %% %5.2f deg  %6.2f %% %5.2f deg |   %6.2f  %6.2f  %6.2f  %6.2f   |"
+                  "     %6.2f  %6.2f  %6.2f  %6.2f   | %.4f %.4f %.4f\n",
+                  int(seed), setting.amplitude, setting.f_max, err[0].mag, err[0].phase, err[1].mag, err[1].phase,
+                  o_shipped.result.max_tracking_error[0] * 1e9, o_shipped_h.result.max_tracking_error[0] * 1e9,
+                  mte[0] * 1e9, mte[1] * 1e9, o_shipped.result.rms_tracking_error[0] * 1e9,
+                  o_shipped_h.result.rms_tracking_error[0] * 1e9, rms[0] * 1e9, rms[1] * 1e9,
+                  stage.truePlant(0).dcGain() / c.nominal[0].dcGain(), dc_ratio[0], dc_ratio[1]);
+    }
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string write_dir;
   for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) == "--write-runs" && i + 1 < argc) write_dir = argv[++i];
+    else if (std::string(argv[i]) == "--hysteretic" && i + 1 < argc) {
+      // Part 4 alone, on the given seeds (comma-separated).
+      std::vector<std::uint64_t> seeds;
+      for (std::string list = argv[++i]; !list.empty();) {
+        const std::size_t comma = list.find(',');
+        seeds.push_back(std::strtoull(list.substr(0, comma).c_str(), nullptr, 10));
+        list = comma == std::string::npos ? "" : list.substr(comma + 1);
+      }
+      hystereticStage(seeds);
+      return 0;
+    }
     else if (std::string(argv[i]) == "--true-plant" && i + 1 < argc) {
       // For checks from outside (a plant.yaml identified through ROS against the simulator's truth): the true
       // (mismatched) plants of the simulator's default mismatch bounds for that seed, as YAML flow sequences.
@@ -196,7 +305,7 @@ int main(int argc, char** argv) {
       }
       return 0;
     } else {
-      std::fprintf(stderr, "usage: ident_bench [--write-runs DIR] | --true-plant SEED\n");
+      std::fprintf(stderr, "usage: ident_bench [--write-runs DIR] | --true-plant SEED | --hysteretic SEED,SEED,...\n");
       return 2;
     }
   }
@@ -273,6 +382,7 @@ int main(int argc, char** argv) {
   }
   const double t2 = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   closingTheLoop();
+  hystereticStage({11, 17, 23});
   const double t3 = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("\nwall time: part 1 %.1f s, part 2 %.1f s, part 3 %.1f s, total %.1f s\n", t1, t2 - t1, t3 - t2, t3);
   return 0;

@@ -132,9 +132,14 @@ PidGains designPiForPhaseMargin(const DiscreteStateSpace& plant, double crossove
 }
 
 std::string describeMargins(const LoopMargins& m) {
-  char text[200];
-  std::snprintf(text, sizeof text, "phase margin %.1f deg at %.1f Hz, gain margin %.1f dB at %.0f Hz, max |S| %.2f",
-                m.phase_margin, m.crossover_frequency, m.gain_margin, m.phase_crossover_frequency, m.peak_sensitivity);
+  char text[240];
+  if (std::isfinite(m.gain_margin))
+    std::snprintf(text, sizeof text, "phase margin %.1f deg at %.1f Hz, gain margin %.1f dB at %.0f Hz, max |S| %.2f",
+                  m.phase_margin, m.crossover_frequency, m.gain_margin, m.phase_crossover_frequency, m.peak_sensitivity);
+  else  // the loop's phase never reaches -180 deg on the grid: no gain makes it unstable there
+    std::snprintf(text, sizeof text,
+                  "phase margin %.1f deg at %.1f Hz, no phase crossover below Nyquist: gain margin unbounded, max |S| "
+                  "%.2f", m.phase_margin, m.crossover_frequency, m.peak_sensitivity);
   return text;
 }
 

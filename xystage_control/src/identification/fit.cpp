@@ -88,6 +88,23 @@ void reportErrors(const std::vector<double>& frequency, const std::vector<Comple
   }
 }
 
+/// The model's ZOH discretisation against the raw (sampled-loop) estimate: see FitResult::measured_weighted_error.
+void measuredErrors(const std::vector<double>& frequency, const std::vector<Complex>& response,
+                    const std::vector<double>& coherence, const FitOptions& o, FitResult* out) {
+  FitResult& r = *out;
+  const xystage_driver::DiscreteStateSpace d = xystage_driver::DiscreteStateSpace::zeroOrderHold(r.model, o.sample_period);
+  double sum = 0.0, weight = 0.0;
+  for (std::size_t i = 0; i < frequency.size(); ++i) {
+    if (!r.used[i] || frequency[i] < o.report_min || frequency[i] > o.report_max) continue;
+    const Complex ratio = discreteFrequencyResponse(d, frequency[i], o.sample_period) / response[i];
+    sum += coherence[i] * std::norm(ratio - 1.0);
+    weight += coherence[i];
+    r.measured_max_magnitude_error = std::max(r.measured_max_magnitude_error, 100.0 * std::abs(std::abs(ratio) - 1.0));
+    r.measured_max_phase_error = std::max(r.measured_max_phase_error, std::abs(std::arg(ratio)) * 180.0 / M_PI);
+  }
+  r.measured_weighted_error = weight > 0.0 ? 100.0 * std::sqrt(sum / weight) : 0.0;
+}
+
 /// One fit; dc_gain > 0 (m/V) holds its DC gain there.
 FitResult fitOnce(const std::vector<double>& frequency, const std::vector<Complex>& response,
                   const std::vector<double>& coherence, const FitOptions& o, double dc_gain) {
@@ -249,13 +266,16 @@ FitResult fitWithSlowPoleRule(const std::vector<double>& frequency, const std::v
 FitResult fitTransferFunction(const std::vector<double>& frequency, const std::vector<Complex>& response,
                               const std::vector<double>& coherence, const FitOptions& o) {
   FitResult r = fitWithSlowPoleRule(frequency, response, coherence, o);
-  if (r.max_magnitude_error > o.warn_magnitude_error || r.max_phase_error > o.warn_phase_error) {
+  measuredErrors(frequency, response, coherence, o, &r);
+  const double magnitude = std::max(r.max_magnitude_error, r.measured_max_magnitude_error);
+  const double phase = std::max(r.max_phase_error, r.measured_max_phase_error);
+  if (magnitude > o.warn_magnitude_error || phase > o.warn_phase_error) {
     char text[320];
     std::snprintf(text, sizeof(text),
                   "; WARNING: the fit misses the data by up to %.3g %% / %.3g deg between %g and "
                   "%g Hz: the stage is not linear at this amplitude (hysteresis: see the gain per amplitude) or the "
                   "orders are too low (--order)",
-                  r.max_magnitude_error, r.max_phase_error, o.report_min, o.report_max);
+                  magnitude, phase, o.report_min, o.report_max);
     r.summary += text;
     r.quality_warning = true;
   }

@@ -268,6 +268,19 @@ HysteresisFit fitHysteresisRun(const RunRecord& run, const xystage_driver::Trans
   return fit;
 }
 
+RunRecord throughHysteresis(const RunRecord& run, const std::array<std::optional<HysteresisModel>, 2>& models) {
+  RunRecord out = run;
+  for (int a = 0; a < 2; ++a) {
+    if (!models[a] || run.u[a].empty()) continue;
+    PlaySum h = forwardOperator(*models[a]);
+    std::vector<double>& u = out.u[a];
+    h.settle(u.front());
+    for (double& sample : u) sample = h.apply(sample);
+  }
+  // Open loop the reference of the estimate is the excited input itself: it is now v, not u.
+  return out;
+}
+
 std::array<double, 2> majorLoopRange(const HysteresisModel& model) {
   PlaySum f = forwardOperator(model);
   f.settle(model.input_min);
@@ -311,8 +324,10 @@ std::string hysteresisYaml(const std::array<std::optional<HysteresisFit>, 2>& fi
           m.plant_dc_gain);
       s += line;
     }
-    std::snprintf(line, sizeof(line), "    rms_residual: %.6g   # V\n", fits[a]->rms_residual);
-    s += line;
+    if (fits[a]->rows > 0) {  // a model re-written without its fit (a Hammerstein pairing) has no residual
+      std::snprintf(line, sizeof(line), "    rms_residual: %.6g   # V\n", fits[a]->rms_residual);
+      s += line;
+    }
     if (!sources[a].empty()) s += "    source: \"" + sources[a] + "\"\n";
   }
   return s;

@@ -121,8 +121,10 @@ std::string plantYaml(const IdentifiedPlant& p) {
     // TransferFunction pads the numerator to the denominator's length; plant.yaml lists the fitted order.
     while (num.size() > 1 && num.front() == 0.0) num.erase(num.begin());
     s << "  " << kAxis[a] << ":                             # G" << kAxis[a] << kAxis[a] << "(s); DC gain "
-      << format("%.4e", g.dcGain()) << " m/V; max fit error 1 Hz-2 kHz " << format("%.2f", p.direct[a].max_magnitude_error)
-      << " %, " << format("%.2f", p.direct[a].max_phase_error) << " deg\n";
+      << format("%.4e", g.dcGain()) << " m/V; against the measured response 1 Hz-2 kHz: coherence-weighted RMS "
+      << format("%.2f", p.direct[a].measured_weighted_error) << " %, max "
+      << format("%.2f", p.direct[a].measured_max_magnitude_error) << " %, "
+      << format("%.2f", p.direct[a].measured_max_phase_error) << " deg\n";
     s << "    numerator: " << coefficients(num) << "\n";
     s << "    denominator: " << coefficients(g.denominator()) << "\n";
   }
@@ -182,8 +184,13 @@ std::string fitReport(const IdentifiedPlant& p) {
     s << "  DC gain " << format("%.6e", r.model.dcGain()) << " m/V";
     if (p.nominal) s << " (nominal " << format("%.6e", p.nominal->plant[a].dcGain()) << " m/V, "
                      << format("%+.2f", 100.0 * (r.model.dcGain() / p.nominal->plant[a].dcGain() - 1.0)) << " %)";
-    s << "\n  max error 1 Hz - 2 kHz: " << format("%.3f", r.max_magnitude_error) << " % magnitude, "
+    s << "\n  against the measured response (model's ZOH discretisation / raw estimate), 1 Hz - 2 kHz: "
+         "coherence-weighted RMS error "
+      << format("%.3f", r.measured_weighted_error) << " %, max " << format("%.3f", r.measured_max_magnitude_error)
+      << " % magnitude, " << format("%.3f", r.measured_max_phase_error) << " deg phase\n";
+    s << "  against the ZOH-corrected data: max " << format("%.3f", r.max_magnitude_error) << " % magnitude, "
       << format("%.3f", r.max_phase_error) << " deg phase\n";
+    s << "  not checked against a known plant (on the simulator, ident_bench compares with its true plant)\n";
     s << "  stable: every pole in the left half-plane; proper: numerator order <= denominator order\n";
     s << "  poles (rad/s):";
     for (Complex z : r.poles) s << " " << format("%.5g", z.real()) << format("%+.5gj", z.imag());

@@ -63,13 +63,15 @@ std::array<AxisTuning, 2> tunePlant(const std::array<xystage_driver::TransferFun
 }
 
 std::string controllerYaml(const std::array<AxisTuning, 2>& tuning, const TuneOptions& options,
-                           const std::string& base_yaml, const std::string& plant_source) {
+                           const std::string& base_yaml, const std::string& plant_source,
+                           const std::string& hysteresis_file) {
   YAML::Node base;
   try {
     base = YAML::LoadFile(base_yaml);
   } catch (const YAML::Exception& e) {
     throw std::invalid_argument(base_yaml + ": cannot be read as YAML: " + e.what());
   }
+  if (!hysteresis_file.empty()) base["feedforward"]["hysteresis_file"] = hysteresis_file;
   std::ostringstream s;
   s << "# Controller gains computed by xystage_tune from " << plant_source << " (schema of config/controller.yaml):\n"
        "# the default rule (a PI crossing 0 dB at gain_design/crossover_frequency with gain_design/phase_margin), kp\n"

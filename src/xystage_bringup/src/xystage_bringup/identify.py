@@ -1,4 +1,4 @@
-"""stage_identify's core (issue 12 item 5): the plan of open-loop IDENTIFY runs, their goals, and the run files
+"""stage_identify's core: the plan of open-loop IDENTIFY runs, their goals, and the run files
 the fit reads, written from a recording: <out>/<name>.csv (index,u_x,u_y,y_x,y_y[,r_x,r_y]: loop index, V, V, m, m,
 m, m) and <out>/<name>.yaml (excited_axis, loop, amplitude, bias, excitation). The CSV holds the excitation the
 loop played, every period of it (the transient ones too: the YAML's transient_periods says how many lead), and
@@ -141,10 +141,30 @@ def read_run_csv(path: str) -> dict:
     return {name: data[:, k] for k, name in enumerate(header)}
 
 
-def pick_for_fit(runs: Sequence[Run], axis: str) -> Optional[Run]:
-    """The run of `axis` the plant is fitted from: the largest amplitude (the large-signal gain, nearest to how
-    the paper identified with square waves); None when the axis has no successful run."""
-    done = [r for r in runs if r.axis == axis and r.files]
+def triangle_amplitude(bias: float) -> float:
+    """V peak of the hysteresis triangle about `bias`: as far as the 0-10 V input range allows."""
+    amplitude = min(bias, 10.0 - bias)
+    if not amplitude > 0:
+        raise ValueError(f"bias {bias:g} V leaves no room for the hysteresis triangle inside 0 .. 10 V")
+    return amplitude
+
+
+def hysteresis_settings(bias: float, short: bool = False) -> ExcitationSettings:
+    """The triangle runs that come first on a hysteretic stage: 0.1 Hz (short: 0.5 Hz), one transient period then
+    one measured."""
+    return ExcitationSettings(kind="triangle", period=2.0 if short else 10.0, cycles=2, settling_cycles=1,
+                              bias=(bias, bias))
+
+
+def kind_of(run: Run) -> str:
+    return KIND_NAMES[run.goal.excitation]
+
+
+def pick_for_fit(runs: Sequence[Run], axis: str, kind: Optional[str] = None) -> Optional[Run]:
+    """The run of `axis` (and of excitation `kind`, if given) the plant is fitted from: the largest amplitude (the
+    large-signal gain, nearest to how the paper identified with square waves); None when the axis has no
+    successful run."""
+    done = [r for r in runs if r.axis == axis and r.files and (kind is None or kind_of(r) == kind)]
     return max(done, key=lambda r: r.amplitude) if done else None
 
 

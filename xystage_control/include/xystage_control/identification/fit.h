@@ -63,6 +63,13 @@ struct FitResult {
   std::vector<double> phase_error;     ///< deg, angle G(jw) - angle data, wrapped to (-180, 180]
   double max_magnitude_error = 0.0;    ///< %, max |.| over used points in [report_min, report_max]
   double max_phase_error = 0.0;        ///< deg, the same
+  /// Against the MEASURED response as estimated (the sampled loop's, not the ZOH-corrected data above): the ZOH
+  /// discretisation of the model over the raw estimate, G_d(e^{j w Ts}) / H - 1, over the used points in
+  /// [report_min, report_max]: its RMS weighted by the coherence gamma^2 (%), and the largest magnitude (%) and
+  /// phase (deg) errors. This is what says whether the model explains the data.
+  double measured_weighted_error = 0.0;      ///< %, sqrt(sum g2 |.|^2 / sum g2)
+  double measured_max_magnitude_error = 0.0; ///< %
+  double measured_max_phase_error = 0.0;     ///< deg
   std::vector<std::complex<double>> poles, zeros;  ///< rad/s
   int sk_iterations = 0;               ///< of the last fit
   int refine_iterations = 0;           ///< sampled-domain refinement steps taken

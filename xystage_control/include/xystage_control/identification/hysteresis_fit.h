@@ -76,6 +76,13 @@ HysteresisFit fitHysteresisRun(const RunRecord& run, double dc_gain, const Hyste
 /// rate.
 HysteresisFit fitHysteresisRun(const RunRecord& run, const xystage_driver::TransferFunction& plant,
                                const HysteresisFitOptions& options = {});
+/// The Hammerstein pre-transform (the stage is u -> H -> G): the run with each axis's recorded input u replaced by
+/// the model's effective voltage v = H(u) (plays settled at the run's first input; an axis without a model keeps u).
+/// Estimating the result divides by V instead of U, so its response is Y / V = G, the linear plant behind the
+/// hysteresis, which the feedforward inverts before the hysteresis inverse (u = H^-1(G^-1 r)). Throws
+/// xystage_params::ConfigError for an invalid model.
+RunRecord throughHysteresis(const RunRecord& run,
+                            const std::array<std::optional<hysteresis::HysteresisModel>, 2>& models);
 /// D = ZOH(plant, sample_period) scaled to a DC gain of 1.
 xystage_driver::DiscreteStateSpace unitDcGainDynamics(const xystage_driver::TransferFunction& plant,
                                                       double sample_period);

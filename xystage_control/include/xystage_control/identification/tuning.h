@@ -32,8 +32,11 @@ std::array<AxisTuning, 2> tunePlant(const std::array<xystage_driver::TransferFun
 
 /// A controller YAML (config/controller.yaml's schema): gain_design as used, x/y with every key of the gain table
 /// (kp, ki explicit: they replace the derived ones), and every other section copied from `base_yaml` (the
-/// repository's config/controller.yaml). Throws std::invalid_argument when `base_yaml` cannot be read.
+/// repository's config/controller.yaml). A non-empty `hysteresis_file` (absolute path) is written as
+/// feedforward/hysteresis_file, so that the feedforward inverts the hysteresis model as well as the plant. Throws
+/// std::invalid_argument when `base_yaml` cannot be read.
 std::string controllerYaml(const std::array<AxisTuning, 2>& tuning, const TuneOptions& options,
-                           const std::string& base_yaml, const std::string& plant_source);
+                           const std::string& base_yaml, const std::string& plant_source,
+                           const std::string& hysteresis_file = "");
 
 }  // namespace xystage_control::identification
