@@ -213,6 +213,7 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_identification
     test/test_excitation.cpp
     test/test_identification_fit.cpp
+    test/test_identification_hammerstein.cpp
     test/test_hysteresis.cpp
     src/tools/command_line.cpp
   )

@@ -9,7 +9,13 @@
 //    (InverseModel) from the IDENTIFIED plant vs from the nominal one (config/plant.yaml = SimulatorConfig's
 //    nominal); the 10 Hz 5 um p-p FF+FB sine of Table VI (config/experiments.yaml) on SimulatedSession, MTE and
 //    RMSTE side by side; the identify -> fit -> tune wall time.
+// 4. A hysteretic stage (every effect on), seeds 11, 17, 23: stage_identify's default sequence (triangle -> hysteresis
+//    model -> multisine fitted through it -> tune, compensation on) vs the plain fit vs the shipped controller, on the
+//    10 Hz FF+FB sine.
 // Usage: ident_bench [--write-runs DIR] (also writes seed 1's runs as run files, for xystage_identify_fit);
+//        ident_bench [--write-runs DIR] --hysteretic SEED,SEED,... (part 4 alone on those seeds; --write-runs before
+//        it writes the first seed's triangle and 4 V multisine runs, for xystage_identify_hysteresis and
+//        xystage_identify_fit --hysteresis);
 //        ident_bench --true-plant SEED (prints the simulator's true plants for that seed, for checks from outside).
 #include <chrono>
 #include <cmath>
@@ -183,7 +189,7 @@ void closingTheLoop() {
 /// plant, as xystage_identify_hysteresis) -> the multisine runs with u replaced by H(u) -> fit -> tune; the
 /// feedforward inverts the fitted G, then H. Plain: the multisine runs fitted as recorded, no hysteresis model.
 /// Shipped: config/plant.yaml's gains and feedforward, no compensation. Table VI's 10 Hz 5 um p-p FF+FB sine on X.
-void hystereticStage(const std::vector<std::uint64_t>& seeds) {
+void hystereticStage(const std::vector<std::uint64_t>& seeds, const std::string& write_dir = "") {
   using xystage_control::GainDesign;
   using xystage_control::PidParameters;
   using xystage_control::PidParameterSet;
@@ -214,8 +220,11 @@ void hystereticStage(const std::vector<std::uint64_t>& seeds) {
     triangle.transient_periods = 1;
     std::array<std::optional<xystage_control::hysteresis::HysteresisModel>, 2> models;
     SimulatedStage stage(c);
-    for (int a = 0; a < 2; ++a)
-      models[a] = fitHysteresisRun(simulateOpenLoopRun(stage, triangle, a, {kBias, kBias}), c.nominal[a]).model;
+    for (int a = 0; a < 2; ++a) {
+      const RunRecord run = simulateOpenLoopRun(stage, triangle, a, {kBias, kBias});
+      if (!write_dir.empty() && seed == seeds.front()) writeRunFiles(run, write_dir + (a ? "/y" : "/x") + "_triangle_5V");
+      models[a] = fitHysteresisRun(run, c.nominal[a]).model;
+    }
     const PidParameterSet shipped_gains = xystage_control::defaultGainSet(c.nominal, kTs, GainDesign{});
     SimulatedSession shipped(c, shipped_gains, settings, kBias);
     const auto o_shipped = shipped.move(sine);
@@ -231,6 +240,10 @@ void hystereticStage(const std::vector<std::uint64_t>& seeds) {
       spec.transient_periods = 1;
       const RunRecord rx = simulateOpenLoopRun(stage, spec, 0, {kBias, kBias});
       const RunRecord ry = simulateOpenLoopRun(stage, spec, 1, {kBias, kBias});
+      if (!write_dir.empty() && seed == seeds.front() && setting.amplitude == 4.0) {
+        writeRunFiles(rx, write_dir + "/x_multisine_4V");
+        writeRunFiles(ry, write_dir + "/y_multisine_4V");
+      }
       NominalPlant nominal;
       nominal.plant = c.nominal;
       double mte[2] = {0, 0}, rms[2] = {0, 0};
@@ -286,7 +299,7 @@ int main(int argc, char** argv) {
         seeds.push_back(std::strtoull(list.substr(0, comma).c_str(), nullptr, 10));
         list = comma == std::string::npos ? "" : list.substr(comma + 1);
       }
-      hystereticStage(seeds);
+      hystereticStage(seeds, write_dir);
       return 0;
     }
     else if (std::string(argv[i]) == "--true-plant" && i + 1 < argc) {
