@@ -3,7 +3,8 @@
 status and summary, and every run file it wrote, checked with this file's own arithmetic: the CSV's columns and
 sample count (cycles x period), contiguous loop indices, u on the excited axis = bias + a zero-mean periodic
 excitation bounded by the amplitude (bit-exact repeats), u on the other axis = its bias; the YAML's keys. For each
-later tool that is installed, its file must exist and load (plant.yaml, controller.yaml, bode.png).
+later tool that is installed, its file must exist and load (plant.yaml, controller.yaml, bode.png); by default the
+triangles come first and the plant is fitted through their hysteresis model, which controller.yaml names.
 Then the hysteresis identification: `--excitation triangle` on X at 0.5 Hz, where Eq. (37)'s 2 Hz pole
 lags by a loop as wide as the hysteresis itself; the model in hysteresis.yaml, run by this file's own play
 operators, must hold the hysteresis alone (the fit goes through the plant's dynamics), not the lag."""
@@ -172,6 +173,32 @@ class StageIdentifyShortTest(StageIdentifyRefusals, unittest.TestCase):
                 self.assertIn(axis, controller)
         if LATER_STEPS["plot_identification"]:
             self.assertGreater(os.path.getsize(os.path.join(self.out, "bode.png")), 1000)
+
+    def test_by_default_the_hysteresis_comes_first_and_the_plant_is_fitted_through_it(self):
+        """One command on a hysteretic stage: triangles, the model, the multisine runs fitted through it (Hammerstein),
+        the tuned controller naming the model, whose recorded G(0) is the fitted plant's."""
+        out = self.done.stdout
+        self.assertIn("the triangle runs first", out)
+        for axis in ("x", "y"):
+            with open(os.path.join(self.out, f"{axis}_triangle_5V.yaml")) as f:
+                self.assertEqual(yaml.safe_load(f)["excitation"]["kind"], "triangle")
+        if not FIT:
+            self.skipTest("xystage_identify_fit is not built on this branch")
+        self.assertIn("Hammerstein fit", out)
+        self.assertIn("not checked against a known plant", out)
+        self.assertNotIn("max error 1 Hz-2 kHz 0.000 %", out)
+        with open(os.path.join(self.out, "plant.yaml")) as f:
+            plant = yaml.safe_load(f)["nominal_plant"]
+        with open(os.path.join(self.out, "hysteresis.yaml")) as f:
+            model = yaml.safe_load(f)["hysteresis"]
+        for axis in ("x", "y"):
+            dc = plant[axis]["numerator"][-1] / plant[axis]["denominator"][-1]
+            self.assertAlmostEqual(model[axis]["plant_dc_gain"] / dc, 1.0, delta=1e-6, msg=axis)
+        if LATER_STEPS["xystage_tune"]:
+            with open(os.path.join(self.out, "controller.yaml")) as f:
+                controller = yaml.safe_load(f)
+            self.assertEqual(controller["feedforward"]["hysteresis_file"],
+                             os.path.realpath(os.path.join(self.out, "hysteresis.yaml")))
 
     def test_the_triangle_run_gives_a_model_of_the_hysteresis_without_the_plants_lag(self):
         done = self.hyst
