@@ -2,6 +2,7 @@
 // (a Hammerstein model, u -> H -> G) recover the simulator's true linear plant; fitted as recorded they do not.
 // Also the controller YAML naming the model, and a loop without a phase crossover described as such.
 #include <cmath>
+#include <algorithm>
 #include <complex>
 #include <string>
 
@@ -127,4 +128,30 @@ TEST(LoopMargins, ALoopWithoutAPhaseCrossoverSaysSoInsteadOfAnInfiniteMarginAtZe
   const std::string text = xystage_control::describeMargins(m);
   EXPECT_NE(text.find("no phase crossover below Nyquist: gain margin unbounded"), std::string::npos) << text;
   EXPECT_EQ(text.find("inf"), std::string::npos) << text;
+}
+
+TEST(HysteresisFits, AFitThatFailsOnOneAxisKeepsTheOtherAxissModelAndSaysWhy) {
+  SimulatorConfig c;
+  c.seed = 1;
+  c.initial_voltage = {kBias, kBias};
+  SimulatedStage stage(c);
+  ExcitationSpec fast = triangle();
+  fast.period = 2.0;
+  RunRecord x = simulateOpenLoopRun(stage, fast, 0, {kBias, kBias});
+  x.name = "x_triangle";
+  RunRecord y = simulateOpenLoopRun(stage, fast, 1, {kBias, kBias});
+  y.name = "y_triangle";
+  std::fill(y.u[1].begin(), y.u[1].end(), kBias);  // the injected failure: this run cannot give a model
+  const HysteresisFits f = fitHysteresisRuns({x, y}, c.nominal);
+  ASSERT_TRUE(f.fits[0].has_value()) << f.failures[0];
+  EXPECT_TRUE(f.failures[0].empty());
+  EXPECT_GT(f.fits[0]->model.gain, 0.0);
+  EXPECT_FALSE(f.fits[1].has_value());
+  EXPECT_NE(f.failures[1].find("does not move"), std::string::npos) << f.failures[1];
+  EXPECT_EQ(f.sources[1], "y_triangle");
+  // The file then holds the x model alone, which the controller reads.
+  const std::string text = hysteresisYaml(f.fits, f.sources);
+  EXPECT_NE(text.find("  x:\n"), std::string::npos);
+  EXPECT_EQ(text.find("  y:\n"), std::string::npos);
+  EXPECT_THROW(fitHysteresisRuns({x, x}, c.nominal), std::invalid_argument);
 }

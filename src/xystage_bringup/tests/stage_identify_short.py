@@ -3,8 +3,8 @@
 status and summary, and every run file it wrote, checked with this file's own arithmetic: the CSV's columns and
 sample count (cycles x period), contiguous loop indices, u on the excited axis = bias + a zero-mean periodic
 excitation bounded by the amplitude (bit-exact repeats), u on the other axis = its bias; the YAML's keys. For each
-later tool that is installed, its file must exist and load (plant.yaml, controller.yaml, bode.png); by default the
-triangles come first and the plant is fitted through their hysteresis model, which controller.yaml names.
+later tool that is installed, its file must exist and load (plant.yaml, controller.yaml, bode.png); by default a
+triangle per axis is played too and the plant is fitted through its hysteresis model, which controller.yaml names.
 Then the hysteresis identification: `--excitation triangle` on X at 0.5 Hz, where Eq. (37)'s 2 Hz pole
 lags by a loop as wide as the hysteresis itself; the model in hysteresis.yaml, run by this file's own play
 operators, must hold the hysteresis alone (the fit goes through the plant's dynamics), not the lag."""
@@ -174,11 +174,11 @@ class StageIdentifyShortTest(StageIdentifyRefusals, unittest.TestCase):
         if LATER_STEPS["plot_identification"]:
             self.assertGreater(os.path.getsize(os.path.join(self.out, "bode.png")), 1000)
 
-    def test_by_default_the_hysteresis_comes_first_and_the_plant_is_fitted_through_it(self):
-        """One command on a hysteretic stage: triangles, the model, the multisine runs fitted through it (Hammerstein),
+    def test_by_default_the_hysteresis_is_identified_and_the_plant_fitted_through_it(self):
+        """One command on a hysteretic stage: the triangles' model, the multisine runs fitted through it (Hammerstein),
         the tuned controller naming the model, whose recorded G(0) is the fitted plant's."""
         out = self.done.stdout
-        self.assertIn("the triangle runs first", out)
+        self.assertIn("then a triangle per axis for the hysteresis model, which is fitted first", out)
         for axis in ("x", "y"):
             with open(os.path.join(self.out, f"{axis}_triangle_5V.yaml")) as f:
                 self.assertEqual(yaml.safe_load(f)["excitation"]["kind"], "triangle")

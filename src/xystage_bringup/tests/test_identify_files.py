@@ -116,6 +116,21 @@ class IdentifyFilesTest(unittest.TestCase):
         self.assertEqual(identify.pick_for_fit(runs, "x").amplitude, 2.0)
         self.assertEqual(identify.pick_for_fit(runs, "y").amplitude, 4.0)
 
+    def test_the_hysteresis_triangles_are_never_the_plant_fits_run(self):
+        amplitude = identify.triangle_amplitude(5.0)
+        self.assertEqual(amplitude, 5.0)   # 0 .. 10 V
+        self.assertEqual(identify.triangle_amplitude(7.0), 3.0)
+        with self.assertRaisesRegex(ValueError, "no room"):
+            identify.triangle_amplitude(10.0)
+        runs = (identify.plan(["x"], [1.0, 2.0], identify.ExcitationSettings()) +
+                identify.plan(["x"], [amplitude], identify.hysteresis_settings(5.0)))
+        for run in runs:
+            run.files = ["a.csv", "a.yaml"]
+        self.assertEqual(runs[-1].name, "x_triangle_5V")
+        self.assertEqual(runs[-1].goal.excitation_period, 10.0)
+        self.assertEqual(identify.pick_for_fit(runs, "x", "multisine").amplitude, 2.0)
+        self.assertEqual(identify.pick_for_fit(runs, "x").name, "x_triangle_5V")   # any kind: the largest
+
 
 if __name__ == "__main__":
     import rosunit

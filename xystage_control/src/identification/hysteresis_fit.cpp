@@ -268,6 +268,28 @@ HysteresisFit fitHysteresisRun(const RunRecord& run, const xystage_driver::Trans
   return fit;
 }
 
+HysteresisFits fitHysteresisRuns(const std::vector<RunRecord>& runs,
+                                 const std::array<xystage_driver::TransferFunction, 2>& plants,
+                                 const HysteresisFitOptions& options) {
+  HysteresisFits out;
+  std::array<bool, 2> seen{false, false};
+  for (const RunRecord& run : runs) {
+    const int a = run.excited_axis;
+    if (a != 0 && a != 1) throw std::invalid_argument(run.name + ": excited_axis must be x or y");
+    if (seen[a])
+      throw std::invalid_argument(run.name + ": a second triangle run of the " + kAxisName[a] + " axis (after " +
+                                  out.sources[a] + "); keep one per axis");
+    seen[a] = true;
+    out.sources[a] = run.name;
+    try {
+      out.fits[a] = fitHysteresisRun(run, plants[a], options);
+    } catch (const std::exception& e) {  // NLopt's failure, or a run that cannot give a model: this axis only
+      out.failures[a] = e.what();
+    }
+  }
+  return out;
+}
+
 RunRecord throughHysteresis(const RunRecord& run, const std::array<std::optional<HysteresisModel>, 2>& models) {
   RunRecord out = run;
   for (int a = 0; a < 2; ++a) {

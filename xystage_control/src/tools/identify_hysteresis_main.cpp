@@ -1,7 +1,9 @@
 // xystage_identify_hysteresis: the open-loop triangle runs of a run folder (IDENTIFY with EXCITATION_TRIANGLE,
 // written by stage_identify; run_files.h) -> a Prandtl-Ishlinskii model per axis -> hysteresis.yaml (hysteresis_fit.h).
 // Prints, per axis, the recorded loop width and the width the fit predicts after compensation. ROS-free.
-// Exit codes: 0 written, 2 usage, 3 bad run or plant file, no triangle run, or a fit refused (the reason printed).
+// A fit that fails on one axis (the optimiser, or a run that cannot give a model) keeps the other axis's model.
+// Exit codes: 0 written, 2 usage, 3 bad run or plant file, no triangle run, or no axis fitted (the reason printed),
+// 4 written with one axis's model only (the other's failure printed).
 #include <dirent.h>
 #include <sys/stat.h>
 
@@ -95,26 +97,34 @@ int main(int argc, char** argv) {
     const NominalPlant plant = readNominalPlant(plant_path);
     const std::vector<std::string> runs = triangleRuns(where);
     if (runs.empty()) throw std::invalid_argument(where + ": no open-loop run with excitation kind 'triangle'");
-    std::array<std::optional<HysteresisFit>, 2> fits;
-    std::array<std::string, 2> sources;
-    for (const std::string& path : runs) {
-      const RunRecord run = readRunFiles(path);
-      const int a = run.excited_axis;
-      if (fits[a]) throw std::invalid_argument(path + ": a second triangle run of the " + (a ? "y" : "x") +
-                                               " axis (after " + sources[a] + "); keep one per axis");
+    std::vector<RunRecord> records;
+    for (const std::string& path : runs) records.push_back(readRunFiles(path));
+    const HysteresisFits result = fitHysteresisRuns(records, plant.plant, options);
+    for (int a = 0; a < 2; ++a) {
+      if (!result.failures[a].empty()) {
+        std::printf("%s axis (%s): FAILED: %s\n", a ? "y" : "x", result.sources[a].c_str(), result.failures[a].c_str());
+        continue;
+      }
+      if (!result.fits[a]) continue;
+      const HysteresisFit& f = *result.fits[a];
       const double g = plant.plant[a].dcGain();
-      fits[a] = fitHysteresisRun(run, plant.plant[a], options);
-      sources[a] = path;
-      const HysteresisFit& f = *fits[a];
       std::printf("%s axis (%s): %zu samples fitted from sample %zu, %d plays, a0 %.4f, output error through the "
                   "plant's dynamics, %s\n", a ? "y" : "x",
-                  path.c_str(), f.rows, f.first_sample, options.plays, f.model.gain, f.solver.c_str());
+                  result.sources[a].c_str(), f.rows, f.first_sample, options.plays, f.model.gain, f.solver.c_str());
       std::printf("  fit RMS residual %.4g V effective (%.3g nm), max %.4g V\n", f.rms_residual,
                   f.rms_residual * g * 1e9, f.max_residual);
       std::printf("  loop width: recorded %.3f %% of the range; predicted after compensation %.3f %%\n",
                   100.0 * f.loop_width_before, 100.0 * f.predicted_loop_width_after);
     }
-    writeText(out, hysteresisYaml(fits, sources));
+    if (!result.fits[0] && !result.fits[1]) throw std::invalid_argument("no axis could be fitted (above); nothing written");
+    writeText(out, hysteresisYaml(result.fits, result.sources));
+    for (int a = 0; a < 2; ++a)
+      if (!result.failures[a].empty()) {
+        std::printf("wrote %s with the %s axis's model only: the %s axis's fit failed (above), so it has no "
+                    "compensation; record its triangle again or refit with another --plays\n",
+                    out.c_str(), a ? "x" : "y", a ? "y" : "x");
+        return 4;
+      }
     std::printf("wrote %s\n", out.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "xystage_identify_hysteresis: %s\n", e.what());

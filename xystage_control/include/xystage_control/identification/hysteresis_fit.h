@@ -83,6 +83,19 @@ HysteresisFit fitHysteresisRun(const RunRecord& run, const xystage_driver::Trans
 /// xystage_params::ConfigError for an invalid model.
 RunRecord throughHysteresis(const RunRecord& run,
                             const std::array<std::optional<hysteresis::HysteresisModel>, 2>& models);
+/// The models of several triangle runs, one per axis (what xystage_identify_hysteresis writes): a fit that fails on one
+/// axis (an optimiser failure, a run that cannot give a model) does not lose the other axis's model; `failures` says
+/// which axis failed and why.
+struct HysteresisFits {
+  std::array<std::optional<HysteresisFit>, 2> fits;
+  std::array<std::string, 2> sources;  ///< the run each model comes from
+  std::array<std::string, 2> failures; ///< why an axis has no model (empty: fitted, or no run of it)
+};
+/// Fits each run (fitHysteresisRun through plants[its axis]). Throws std::invalid_argument for two runs of one axis
+/// (both are named); a run's fit failure is recorded in `failures`, not thrown.
+HysteresisFits fitHysteresisRuns(const std::vector<RunRecord>& runs,
+                                 const std::array<xystage_driver::TransferFunction, 2>& plants,
+                                 const HysteresisFitOptions& options = {});
 /// D = ZOH(plant, sample_period) scaled to a DC gain of 1.
 xystage_driver::DiscreteStateSpace unitDcGainDynamics(const xystage_driver::TransferFunction& plant,
                                                       double sample_period);
