@@ -8,7 +8,7 @@ Lengths are SI (m) unless given with a unit suffix option: --amplitude 2.5e-6 ==
 Periodic shapes leave their first settling_cycles periods out of the metrics: by default max(2, ceil(1 s x f))
 (10 at 10 Hz), and --cycles counts them too (default: settling + 5).
 
-Examples (each is run by tests/stage_client_cli.py):
+Examples (each is run by test/system/stage_client_cli.py):
   stage_client status
   stage_client step --axes xy --target-um 20.5 20.5
   stage_client step --target-um 10 20.5
