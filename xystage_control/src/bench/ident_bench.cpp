@@ -395,8 +395,10 @@ int main(int argc, char** argv) {
   }
   const double t2 = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   closingTheLoop();
-  hystereticStage({11, 17, 23});
   const double t3 = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("\nwall time: part 1 %.1f s, part 2 %.1f s, part 3 %.1f s, total %.1f s\n", t1, t2 - t1, t3 - t2, t3);
+  hystereticStage({11, 17, 23});
+  const double t4 = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("\nwall time: part 1 %.1f s, part 2 %.1f s, part 3 %.1f s, part 4 %.1f s, total %.1f s\n", t1, t2 - t1,
+              t3 - t2, t4 - t3, t4);
   return 0;
 }
