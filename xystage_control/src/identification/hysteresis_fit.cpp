@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 
 #include <nlopt.h>
@@ -105,19 +106,45 @@ void solveWeights(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, const Hyst
   lower[0] = options.min_gain * scale(0);
   const Eigen::VectorXd unconstrained = q.g.ldlt().solve(q.h);
   for (int j = 0; j < p; ++j) x[j] = std::max(lower[j], std::isfinite(unconstrained(j)) ? unconstrained(j) : 0.0);
-  nlopt_opt opt = nlopt_create(NLOPT_LD_LBFGS, p);
-  nlopt_set_min_objective(opt, objective, &q);
-  nlopt_set_lower_bounds(opt, lower.data());
-  nlopt_set_ftol_rel(opt, 1e-15);
-  nlopt_set_xtol_rel(opt, 1e-12);
-  nlopt_set_maxeval(opt, 20000);
-  double value = 0.0;
-  const nlopt_result result = nlopt_optimize(opt, x.data(), &value);
-  nlopt_destroy(opt);
-  if (result < 0) {
-    throw std::invalid_argument(std::string("hysteresis fit: NLopt L-BFGS failed: ") + nlopt_result_to_string(result));
-  }
+  const auto minimise = [&](nlopt_algorithm algorithm, std::vector<double>& at) {
+    nlopt_opt opt = nlopt_create(algorithm, p);
+    nlopt_set_min_objective(opt, objective, &q);
+    nlopt_set_lower_bounds(opt, lower.data());
+    nlopt_set_ftol_rel(opt, 1e-15);
+    nlopt_set_xtol_rel(opt, 1e-12);
+    nlopt_set_maxeval(opt, 20000);
+    double value = 0.0;
+    const nlopt_result result = nlopt_optimize(opt, at.data(), &value);
+    nlopt_destroy(opt);
+    return result;
+  };
+  const std::vector<double> start = x;
+  const nlopt_result result = minimise(NLOPT_LD_LBFGS, x);
   fit.solver = std::string("NLopt LD_LBFGS (bound-constrained NNLS), ") + nlopt_result_to_string(result);
+  if (result < 0) {
+    // L-BFGS's line search gives up on some noisy runs (the objective is flat to rounding near its minimum): retry
+    // with MMA from the same start, and failing that keep the better of L-BFGS's last point and the start (the
+    // clipped least-squares solution; both feasible). The solver string says which.
+    std::vector<double> retry = start;
+    const nlopt_result second = minimise(NLOPT_LD_MMA, retry);
+    const auto f = [&](const std::vector<double>& at) {
+      bool finite = true;
+      for (double v : at) finite = finite && std::isfinite(v);
+      return finite ? objective(p, at.data(), nullptr, &q) : std::numeric_limits<double>::infinity();
+    };
+    if (second >= 0 && f(retry) <= std::min(f(x), f(start))) {
+      x = retry;
+      fit.solver = std::string("NLopt LD_LBFGS failed (") + nlopt_result_to_string(result) +
+                   "); retried with LD_MMA from the same start: " + nlopt_result_to_string(second);
+    } else if (f(x) <= f(start)) {
+      fit.solver = std::string("NLopt LD_LBFGS failed (") + nlopt_result_to_string(result) + "), LD_MMA " +
+                   nlopt_result_to_string(second) + ": kept L-BFGS's last point, below the start";
+    } else {
+      x = start;
+      fit.solver = std::string("NLopt LD_LBFGS failed (") + nlopt_result_to_string(result) + "), LD_MMA " +
+                   nlopt_result_to_string(second) + ": kept the start, the least-squares solution clipped to the bounds";
+    }
+  }
   // KKT: gradient ~0 where a variable is free, >= 0 where it sits on its bound (relative to the largest |h|).
   const Eigen::VectorXd xv = Eigen::Map<Eigen::VectorXd>(x.data(), p);
   const Eigen::VectorXd grad = 2.0 * (q.g * xv - q.h);

@@ -62,7 +62,8 @@ struct HysteresisFit {
 
 /// Fits u (V) -> v (effective V) from sample `first` on (and not before the input has swept its range). With
 /// `dynamics` (unit DC gain; see above) v[k] is D[H[u]][k], else H[u][k]. Throws std::invalid_argument when the data
-/// cannot give a model (too short, no input range, a solver failure, a dynamics whose DC gain is not 1).
+/// cannot give a model (too short, no input range, a dynamics whose DC gain is not 1); when L-BFGS fails it retries
+/// with MMA, else keeps the better feasible point of its last and its start (HysteresisFit::solver says which).
 HysteresisFit fitHysteresis(const std::vector<double>& u, const std::vector<double>& v, std::size_t first = 0,
                             const HysteresisFitOptions& options = {},
                             const xystage_driver::DiscreteStateSpace* dynamics = nullptr);
