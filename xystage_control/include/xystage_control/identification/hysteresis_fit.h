@@ -62,7 +62,8 @@ struct HysteresisFit {
 
 /// Fits u (V) -> v (effective V) from sample `first` on (and not before the input has swept its range). With
 /// `dynamics` (unit DC gain; see above) v[k] is D[H[u]][k], else H[u][k]. Throws std::invalid_argument when the data
-/// cannot give a model (too short, no input range, a solver failure, a dynamics whose DC gain is not 1).
+/// cannot give a model (too short, no input range, a dynamics whose DC gain is not 1); when L-BFGS fails it retries
+/// with MMA, else keeps the better feasible point of its last and its start (HysteresisFit::solver says which).
 HysteresisFit fitHysteresis(const std::vector<double>& u, const std::vector<double>& v, std::size_t first = 0,
                             const HysteresisFitOptions& options = {},
                             const xystage_driver::DiscreteStateSpace* dynamics = nullptr);
@@ -76,6 +77,26 @@ HysteresisFit fitHysteresisRun(const RunRecord& run, double dc_gain, const Hyste
 /// rate.
 HysteresisFit fitHysteresisRun(const RunRecord& run, const xystage_driver::TransferFunction& plant,
                                const HysteresisFitOptions& options = {});
+/// The Hammerstein pre-transform (the stage is u -> H -> G): the run with each axis's recorded input u replaced by
+/// the model's effective voltage v = H(u) (plays settled at the run's first input; an axis without a model keeps u).
+/// Estimating the result divides by V instead of U, so its response is Y / V = G, the linear plant behind the
+/// hysteresis, which the feedforward inverts before the hysteresis inverse (u = H^-1(G^-1 r)). Throws
+/// xystage_params::ConfigError for an invalid model.
+RunRecord throughHysteresis(const RunRecord& run,
+                            const std::array<std::optional<hysteresis::HysteresisModel>, 2>& models);
+/// The models of several triangle runs, one per axis (what xystage_identify_hysteresis writes): a fit that fails on one
+/// axis (an optimiser failure, a run that cannot give a model) does not lose the other axis's model; `failures` says
+/// which axis failed and why.
+struct HysteresisFits {
+  std::array<std::optional<HysteresisFit>, 2> fits;
+  std::array<std::string, 2> sources;  ///< the run each model comes from
+  std::array<std::string, 2> failures; ///< why an axis has no model (empty: fitted, or no run of it)
+};
+/// Fits each run (fitHysteresisRun through plants[its axis]). Throws std::invalid_argument for two runs of one axis
+/// (both are named); a run's fit failure is recorded in `failures`, not thrown.
+HysteresisFits fitHysteresisRuns(const std::vector<RunRecord>& runs,
+                                 const std::array<xystage_driver::TransferFunction, 2>& plants,
+                                 const HysteresisFitOptions& options = {});
 /// D = ZOH(plant, sample_period) scaled to a DC gain of 1.
 xystage_driver::DiscreteStateSpace unitDcGainDynamics(const xystage_driver::TransferFunction& plant,
                                                       double sample_period);
