@@ -23,6 +23,8 @@ FAULT_NAMES = [(getattr(FaultFlags, n), n) for n in ("SAFE_STATE", "SENSOR_NAN",
 
 # s: once the stack answered (the --timeout budget is for that), later waits on it get at least this long
 AFTER_CONTACT = 10.0
+# s: the driver's network_exposure topic is latched, so it arrives at once or not at all (a driver without it)
+EXPOSURE_WAIT = 2.0
 
 
 class Unreachable(RuntimeError):
@@ -87,7 +89,7 @@ def status(ns: str, timeout: float) -> int:
     print("faults: " + (", ".join(faults) + "  (clear the cause, then: stage_client reset-fault)" if faults else "none"))
     print(f"active goal: {state.active_goal or 'none'}")
     print(f"missed deadlines {state.missed_deadlines}, lost samples {state.lost_samples}")
-    print(exposure.driver_line(ns, max(timeout, 3.0)))  # the driver's diagnostics: who can reach the stack
+    print(exposure.driver_line(ns, min(timeout, EXPOSURE_WAIT)))  # the driver: who can reach the stack
     return EXIT_OK
 
 
