@@ -188,3 +188,93 @@ TEST(HeldAxes, SaturationFlagIsSetExactlyWhileTheLawsOutputSitsAtItsLimit) {
   EXPECT_GT(at_limit, 10u) << "the step must drive the PI into its limit for the test to mean anything";
   EXPECT_EQ(flagged, at_limit);
 }
+
+TEST(HeldAxes, AHeldAxisOnItsRailIsReportedNotRegulated) {
+  // Given Y resting at 0 V (the stage's state at bring-up: reference 0, output on the 0 V rail), When X steps, Then
+  // the result and the feedback say "Y held at the 0 V rail: not regulated" and give Y no cross-coupling figure
+  // (NaN), instead of an error that reads as a tracking figure; X keeps its figures.
+  LinearLoop loop = nominalLoop();
+  loop.setCoupling(kCoupling);
+  TrajectoryControlLaw law(defaultGains(), kDcGain, ControllerMode::kFeedback);
+  loop.setSteadyState({5.0, 0.0});
+  loop.attach(&law);
+  loop.run(4000);
+  std::string why;
+  auto move = builder().build(xStep(28e-6, ControllerMode::kFeedback), loop.measure().position, &why);
+  ASSERT_NE(move, nullptr) << why;
+  auto record = std::make_shared<MoveRecord>(move, kTs);
+  Tee tee;
+  tee.monitor.arm(record);
+  law.play(move);
+  loop.run(10, &tee);
+  const MoveProgress early = record->progress();
+  EXPECT_EQ(early.axis_note[1].rfind("Y held at the 0 V rail: not regulated", 0), 0u)
+      << "the feedback says so from the first samples: " << early.axis_note[1];
+  EXPECT_TRUE(std::isnan(early.max_tracking_error[1]));
+  loop.run(move->totalSamples(), &tee);
+  const MoveResult m = record->result();
+  ASSERT_EQ(m.outcome, MoveOutcome::kSucceeded);
+  EXPECT_EQ(m.axis_note[1], "Y held at the 0 V rail: not regulated (at the rail in 100.0 % of the window)");
+  EXPECT_TRUE(std::isnan(m.max_tracking_error[1]));
+  EXPECT_TRUE(std::isnan(m.rms_tracking_error[1]));
+  EXPECT_DOUBLE_EQ(m.saturated_fraction[1], 1.0);
+  EXPECT_EQ(m.axis_note[0], "") << "X is moving: its saturation during the step is no hold on a rail";
+  EXPECT_TRUE(std::isfinite(m.max_tracking_error[0]));
+  EXPECT_GT(m.saturated_fraction[0], 0.0) << "the step drives X's PI into its limit for a while";
+  EXPECT_EQ(m.no_figure_reason, "");
+  const MoveProgress p = record->progress();
+  EXPECT_TRUE(std::isnan(p.max_tracking_error[1]));
+  EXPECT_EQ(p.axis_note[1], m.axis_note[1]);
+}
+
+TEST(HeldAxes, ARegulatedHeldAxisHasNoNote) {
+  LinearLoop loop = nominalLoop();
+  TrajectoryControlLaw law(defaultGains(), kDcGain, ControllerMode::kFeedback);
+  Tee tee;
+  const Recorded run = play(loop, law, xStep(28e-6, ControllerMode::kFeedback), tee, 100);
+  ASSERT_NE(run.move, nullptr);
+  const MoveResult m = run.record->result();
+  EXPECT_EQ(m.axis_note[1], "");
+  EXPECT_DOUBLE_EQ(m.saturated_fraction[1], 0.0);
+  EXPECT_TRUE(std::isfinite(m.max_tracking_error[1]));
+}
+
+TEST(MoveRecord, AMoveStoppedBeforeItsWindowHasNoFigureAndSaysWhy) {
+  // Given a sine whose approach and settling come first, When it is held (cancel) during the approach, Then the result
+  // has no window: sample_count 0, every figure NaN (never a zero error) and the reason.
+  LinearLoop loop = nominalLoop();
+  TrajectoryControlLaw law(defaultGains(), kDcGain, ControllerMode::kFeedback);
+  loop.setSteadyState({5.0, 5.0});
+  loop.attach(&law);
+  loop.run(4000);
+  TrajectoryRequest r;
+  r.type = static_cast<int>(Shape::kSine);
+  r.axes = kAxisMaskX;
+  r.mode = static_cast<int>(ControllerMode::kFeedback);
+  r.offset = {20e-6, 0.0};
+  r.amplitude = 2.5e-6;
+  r.frequency = 10.0;
+  std::string why;
+  auto move = builder().build(r, loop.measure().position, &why);
+  ASSERT_NE(move, nullptr) << why;
+  ASSERT_GT(move->approach_samples, 100u);
+  auto record = std::make_shared<MoveRecord>(move, kTs);
+  Tee tee;
+  tee.monitor.arm(record);
+  law.play(move);
+  loop.run(100, &tee);
+  law.hold(ControllerMode::kFeedback);
+  loop.run(10, &tee);
+  const MoveResult m = record->result();
+  EXPECT_EQ(m.outcome, MoveOutcome::kInterrupted);
+  EXPECT_EQ(m.sample_count, 0u);
+  for (int a = 0; a < 2; ++a) {
+    EXPECT_TRUE(std::isnan(m.max_tracking_error[a])) << "axis " << a;
+    EXPECT_TRUE(std::isnan(m.rms_tracking_error[a])) << "axis " << a;
+    EXPECT_TRUE(std::isnan(m.saturated_fraction[a])) << "axis " << a;
+  }
+  EXPECT_TRUE(std::isnan(m.max_contour_error));
+  EXPECT_TRUE(std::isnan(m.window_start));
+  EXPECT_EQ(m.no_figure_reason.rfind("the move was stopped after 100 samples, before its metrics window opened", 0), 0u)
+      << m.no_figure_reason;
+}

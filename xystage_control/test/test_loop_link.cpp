@@ -10,6 +10,8 @@
 
 #include "xystage_control/supervision/active_goal_timeline.h"
 #include "xystage_control/supervision/loop_link.h"
+#include "test_config.h"
+#include "xystage_control/supervision/preempt_hold.h"
 
 namespace xystage_control {
 namespace {
@@ -204,4 +206,76 @@ TEST(ActiveGoalTimeline, NewestChangeAtAnEarlierIndexWinsAndOldEntriesAreForgott
 }
 
 }  // namespace
+}  // namespace xystage_control
+
+namespace xystage_control {
+namespace {
+
+/// A TrajectoryControlLaw attached through a LoopLink to a FakeHost; step() is one loop cycle at `index`.
+struct PreemptSetup {
+  RegisteredLoop loop;
+  TrajectoryControlLaw law{xystage_control::testing::defaultGains(), {3.7e-6, 3.7e-6}, xystage_driver::ControllerMode::kFeedback};
+  LoopLink link{"/xystage/driver", loop.registry};
+  PreemptHold preempt{&law, &link, kTs};
+  PreemptSetup() {
+    std::string why;
+    EXPECT_EQ(link.attach(&law, &loop.observer, kTs, &why), LoopLink::Attach::kAttached) << why;
+    xystage_driver::Measurement m;
+    m.position = {10e-6, 10e-6};
+    law.starting(m, {5.0, 5.0});
+  }
+  void step(std::uint64_t index) {
+    xystage_driver::Measurement m;
+    m.index = index;
+    m.position = {10e-6, 10e-6};
+    xystage_driver::ControlOutput out;
+    law.update(m, kTs, out);
+    loop.host->samples = index + 1;
+  }
+};
+
+}  // namespace
+
+TEST(PreemptHold, ASecondPreemptKeepsTheFirstHoldAndItsFigure) {
+  // Given a preempt received when the loop's next sample was 100, When the goal thread asks for the hold again before
+  // the loop took the first (a loaded machine), Then the loop takes the first hold and the text counts 0 samples from
+  // the receipt; a second offer would have replaced it and lost the figure.
+  PreemptSetup s;
+  s.loop.host->samples = 100;
+  s.preempt.arm(xystage_driver::ControllerMode::kFeedback);
+  s.preempt.onPreempt();
+  s.loop.host->samples = 100;
+  s.preempt.onPreempt();
+  s.step(100);
+  EXPECT_EQ(s.preempt.delay(),
+            "; the loop held from sample 100, 0 samples after the server received the request (within 0.050 ms of "
+            "loop time)");
+}
+
+TEST(PreemptHold, AMissingFigureSaysWhy) {
+  PreemptSetup s;
+  s.loop.host->samples = 40;
+  s.preempt.arm(xystage_driver::ControllerMode::kFeedback);
+  EXPECT_EQ(s.preempt.delay(), "; no receipt-to-hold figure: no hold was offered for this move");
+  s.preempt.onPreempt();
+  EXPECT_EQ(s.preempt.delay(), "; no receipt-to-hold figure: the loop had not taken the hold when the result was made");
+  s.step(41);
+  EXPECT_EQ(s.preempt.delay(),
+            "; the loop held from sample 41, 1 samples after the server received the request (within 0.100 ms of "
+            "loop time)");
+}
+
+TEST(PreemptHold, ARequestThatCameBeforeThePlayCountsFromThePlay) {
+  // The request arrived while the move was prepared (before arm()): the hold offered right after play() is the
+  // figure, counted from the hand-over, and the text says so.
+  PreemptSetup s;
+  s.loop.host->samples = 7;
+  s.preempt.arm(xystage_driver::ControllerMode::kFeedback);
+  s.preempt.holdBeforePlay();
+  s.step(7);
+  EXPECT_EQ(s.preempt.delay(),
+            "; the loop held from sample 7, 0 samples after the move was handed to the loop (the request arrived "
+            "while it was being prepared) (within 0.050 ms of loop time)");
+}
+
 }  // namespace xystage_control

@@ -21,7 +21,7 @@ from xystage_bringup import experiments, goals  # noqa: E402
 from xystage_bringup.bagfile import read_recording  # noqa: E402
 from xystage_bringup.export import SUMMARY_NAME, read_goal_samples, write_csv  # noqa: E402
 from xystage_bringup.limits import CommandLimits  # noqa: E402
-from xystage_bringup.report import analyse, classify, format_report, repeatability_of, staircase_resolved  # noqa: E402
+from xystage_bringup.report import analyse, classify, format_report, repeatability_of, staircase_resolved, summary  # noqa: E402
 
 NM = 1e-9
 STAGE_REPORT = roslib.packages.find_node("xystage_bringup", "stage_report")[0]   # the installed command
@@ -380,6 +380,44 @@ class SyntheticBagTest(unittest.TestCase):
         self.assertEqual((rejected["status"], rejected["file"]), ("REJECTED", ""))
         self.assertIn("outside the travel", rejected["problems"])
         self.assertEqual(len([n for n in os.listdir(directory) if n.endswith(".csv")]), len(self.analyses))   # no file for the rejected goal, plus the summary
+
+    def test_a_held_axis_on_its_rail_and_a_goal_without_window_give_no_figure(self):
+        # Given an X step whose held Y sat on the 0 V rail (the server's note, NaN figures) and a sine cancelled before
+        # its window (sample_count 0, NaN, the reason), When reported, Then Y has no figure but "not regulated" (no
+        # disagreement flagged), and the cancelled goal counts as no figure, never as a zero error.
+        nan = float("nan")
+        run = syn.SyntheticRun()
+        hold(run, X0, 0.0, 0.01)
+        ref, pos = syn.first_order_step(X0, 5 * UM, TAU, 0.1)
+        first = run.add((ref, np.zeros(ref.size)), (pos, np.full(ref.size, 20 * NM)),
+                        (np.full(ref.size, STEP_COMMAND), np.zeros(ref.size)))
+        note = "Y held at the 0 V rail: not regulated (at the rail in 100.0 % of the window)"
+        run.add_goal(goals.step([X0 + 5 * UM, 0.0], "x"), first, first, first + ref.size - 1,
+                     max_tracking_error=[5 * UM, nan], rms_tracking_error=[float(np.sqrt(np.mean((ref - pos) ** 2))), nan],
+                     axis_note=["", note], saturated_fraction=[0.0, 1.0])
+        first = hold(run, X0 + 5 * UM, 0.0, 0.01)
+        why = "the move was stopped after 200 samples, before its metrics window opened"
+        run.add_goal(goals.periodic("sine", 2.5 * UM, 10.0, [X0 + 5 * UM, 0.0], "x", "fb", cycles=2), first, 0, 0,
+                     status=GoalStatus.PREEMPTED, error_code=2, error_string="preempted", sample_count=0,
+                     max_tracking_error=[nan, nan], rms_tracking_error=[nan, nan], no_figure_reason=why)
+        hold(run, X0 + 5 * UM, 0.0, 0.01)
+        path = os.path.join(self.directory, "rail.bag")
+        run.write(path)
+        recording = read_recording(path)
+        step, sine = analyse(recording, KINDS, LIMITS)
+        self.assertEqual(step.problems, [])
+        self.assertIsNone(step.tracking[1])
+        self.assertEqual(step.not_regulated[1], note)
+        self.assertAlmostEqual(step.tracking[0].mte, 5 * UM, delta=1 * NM)
+        self.assertIsNone(sine.tracking[0])
+        self.assertIsNone(sine.tracking[1])
+        self.assertIn("PREEMPTED", sine.problems[0])
+        text = format_report(recording, [step, sine])
+        self.assertIn("Y not regulated (on its rail)", text)
+        entries = summary(recording, [step, sine])["goals"]
+        self.assertIsNone(entries[0]["rmste"][1])
+        self.assertEqual(entries[0]["not_regulated"], ["", note])
+        self.assertNotIn("mte", entries[1], "a goal without window has no figure in the summary")
 
     def test_skipped_indices_are_intended_and_lost_ones_are_gaps(self):
         # Given blocks 0..99, then 103..199 with skipped_before 3 (the real-time loop's wall-clock grid), then

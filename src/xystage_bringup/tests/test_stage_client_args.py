@@ -12,11 +12,11 @@ import unittest
 
 import roslib.packages
 from actionlib_msgs.msg import GoalStatus
-from xystage_msgs.msg import TrajectoryResult
+from xystage_msgs.msg import TrajectoryFeedback, TrajectoryResult
 
 from xystage_bringup import client_args, client_goals, goals
 from xystage_bringup.action_client import (EXIT_ABORTED, EXIT_OK, EXIT_PREEMPTED, EXIT_REFUSED, EXIT_UNREACHABLE,
-                                           exit_code, format_result)
+                                           exit_code, format_feedback, format_result)
 from xystage_bringup.stage_tools import parse_assignments
 
 STAGE_CLIENT = roslib.packages.find_node("xystage_bringup", "stage_client")[0]
@@ -167,6 +167,38 @@ class ResultTextTest(unittest.TestCase):
         self.assertRegex(text, r"Y: MTE +66.40 nm +RMSTE +8.250 nm +\(held: cross-coupling")
         self.assertNotIn("did not move", text)
         self.assertIn("X step: time constant 10.000 ms", text)
+
+    def test_a_goal_cancelled_before_its_window_has_no_figure(self):
+        # Given a cancel during the approach: no window, NaN figures and the server's reason
+        nan = float("nan")
+        why = "the move was stopped after 1200 samples, before its metrics window opened"
+        r = result(error_code=TrajectoryResult.PREEMPTED, error_string="preempted", sample_count=0,
+                   max_tracking_error=[nan, nan], rms_tracking_error=[nan, nan], no_figure_reason=why)
+        text = format_result(GoalStatus.PREEMPTED, r, goals.step([10e-6, 20.5e-6], "x"), [20.5e-6, 20.5e-6])
+        self.assertIn(f"no figure: {why}", text)
+        self.assertNotIn("0.000", text)
+        self.assertNotIn("MTE", text)
+        # An older server sent zeros and no reason: still no figure.
+        text = format_result(GoalStatus.PREEMPTED, result(error_code=TrajectoryResult.PREEMPTED, sample_count=0))
+        self.assertIn("no figure: the metrics window holds no sample", text)
+
+    def test_a_held_axis_on_its_rail_is_not_regulated(self):
+        # Given an X step with Y held on the 0 V rail: the server's note instead of a cross-coupling figure
+        nan = float("nan")
+        note = "Y held at the 0 V rail: not regulated (at the rail in 100.0 % of the window)"
+        r = result(sample_count=100, time_constant=[0.01, 0.0], rise_time=[0.008, 0.0], settling_time=[0.02, 0.0],
+                   max_tracking_error=[5.1e-6, nan], rms_tracking_error=[1.2e-6, nan], axis_note=["", note])
+        text = format_result(GoalStatus.SUCCEEDED, r, goals.step([10e-6, 0.0], "x"), [20.5e-6, 0.0])
+        self.assertIn(f"Y: no figure: {note}", text)
+        self.assertIn(f"Y step: held (not stepped); {note}", text)
+        self.assertNotIn("cross-coupling", text)
+        self.assertNotIn("nan", text.lower())
+        feedback = TrajectoryFeedback(progress=0.5, elapsed=0.1, error=[1e-9, nan], max_tracking_error=[2e-9, nan],
+                                      axis_note=["", "Y held at the 0 V rail: not regulated"])
+        line = format_feedback(feedback)
+        self.assertIn("Y held at the 0 V rail: not regulated", line)
+        self.assertIn("x: error      1.0 nm", line)
+        self.assertNotIn("nan", line.lower())
 
     def test_a_step_that_never_settled_says_not_reached(self):
         nan = float("nan")

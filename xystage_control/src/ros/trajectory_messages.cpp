@@ -152,6 +152,7 @@ xystage_msgs::TrajectoryFeedback toFeedback(const MoveProgress& p) {
     f.error[a] = p.error[a];
     f.max_tracking_error[a] = p.max_tracking_error[a];
     f.rms_tracking_error[a] = p.rms_tracking_error[a];
+    f.axis_note[a] = p.axis_note[a];
   }
   return f;
 }
@@ -173,7 +174,10 @@ void fillResult(const MoveResult& m, std::uint64_t missed, xystage_msgs::Traject
     r->settling_time[a] = m.step[a].settling_time;
     r->steady_state_error[a] = m.step[a].steady_state_error;
     r->time_constant[a] = m.step[a].time_constant;
+    r->saturated_fraction[a] = m.saturated_fraction[a];
+    r->axis_note[a] = m.axis_note[a];
   }
+  r->no_figure_reason = m.no_figure_reason;
   r->max_contour_error = m.max_contour_error;
   r->rms_contour_error = m.rms_contour_error;
   r->line_first_index = m.line_first_index;

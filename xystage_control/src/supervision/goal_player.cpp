@@ -21,7 +21,7 @@ GoalPlayer::Played GoalPlayer::play(const std::shared_ptr<PreparedTrajectory>& m
   law_->play(move);
   // The server's preempt hook hands the law a hold the moment a cancel or newer goal arrives; one that came
   // between the check before this move and play() offered its hold before the move, so hold again.
-  if (hooks.preempt_requested()) law_->hold(move->mode[0]);
+  if (hooks.preempt_requested()) preempt_->holdBeforePlay();
   // An open-loop excitation's position does not follow its static reference: no following-error check on it.
   const std::array<bool, 2> supervised = move->follows_reference ? move->moving : std::array<bool, 2>{false, false};
   GoalSupervisor supervisor(settings_, supervised, wallSeconds());
@@ -32,8 +32,14 @@ GoalPlayer::Played GoalPlayer::play(const std::shared_ptr<PreparedTrajectory>& m
     if (!preempt) hooks.feedback(p);
     const GoalSupervisor::Decision d = supervisor.check(p, wallSeconds(), preempt);
     if (d == GoalSupervisor::Decision::kContinue) continue;
-    // Preempt and following error: controlled hold where the reference is; the move's samples stay recorded.
-    if (d != GoalSupervisor::Decision::kNoProgress) law_->hold(move->mode[0]);
+    // Preempt and following error: controlled hold where the reference is; the move's samples stay recorded. A
+    // preempt's hold was offered by the server's hook already (PreemptHold offers once: a second offer would replace
+    // the first before the loop took it, and lose the receipt-to-hold figure).
+    if (d == GoalSupervisor::Decision::kPreempt) {
+      preempt_->onPreempt();
+    } else if (d == GoalSupervisor::Decision::kFollowingError) {
+      law_->hold(move->mode[0]);
+    }
     if (d == GoalSupervisor::Decision::kPreempt) {
       monitor_->waitDone(*record, std::chrono::seconds(2));
     } else {

@@ -2,11 +2,28 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 namespace xystage_control {
 
 using xystage_driver::Sample;
+
+namespace {
+constexpr double kNoFigure = std::numeric_limits<double>::quiet_NaN();
+constexpr std::uint32_t kSaturatedBit[2] = {xystage_driver::fault::kSaturatedX, xystage_driver::fault::kSaturatedY};
+}  // namespace
+
+std::string heldOnRailNote(int axis, double rail, double window_fraction) {
+  char text[160];
+  if (std::isfinite(window_fraction)) {
+    std::snprintf(text, sizeof text, "%s held at the %.3g V rail: not regulated (at the rail in %.1f %% of the window)",
+                  axis == 0 ? "X" : "Y", rail, window_fraction * 100.0);
+  } else {
+    std::snprintf(text, sizeof text, "%s held at the %.3g V rail: not regulated", axis == 0 ? "X" : "Y", rail);
+  }
+  return text;
+}
 
 MoveRecord::MoveRecord(std::shared_ptr<const PreparedTrajectory> move, double sample_period, bool capture_error)
     : move_(std::move(move)), ts_(sample_period) {
@@ -70,7 +87,11 @@ void MoveRecord::consume(const Sample& s, std::uint64_t lost_before) {
   const std::uint64_t k = s.index - start_;
   ++seen_;
   last_index_ = s.index;
-  for (int a = 0; a < 2; ++a) latest_error_[a] = s.reference[a] - s.position[a];
+  for (int a = 0; a < 2; ++a) {
+    latest_error_[a] = s.reference[a] - s.position[a];
+    latest_saturated_[a] = (s.flags & kSaturatedBit[a]) != 0;
+    if (latest_saturated_[a]) rail_[a] = s.command[a];
+  }
   if (t.kind == PreparedTrajectory::Kind::kHold) return;
   // The step starts from the reference held during the pre-step hold (or, without one, from where it was).
   if (t.approach_samples > 0 ? k + 1 == t.approach_samples : k == 0) {
@@ -93,6 +114,7 @@ void MoveRecord::consume(const Sample& s, std::uint64_t lost_before) {
     ++window_seen_;
     for (int a = 0; a < 2; ++a) {
       tracking_[a].add(s.reference[a] - s.position[a]);  // a held axis too: its error is the cross-coupling
+      window_saturated_[a] += latest_saturated_[a];
       if (t.moving[a] && t.shape == Shape::kStep) {
         // Step figures are read off a series at Ts: slots the loop skipped (wall-clock grid) hold the last
         // measured position (what the controller saw), so that the rise and settling times stay wall times.
@@ -109,6 +131,26 @@ void MoveRecord::consume(const Sample& s, std::uint64_t lost_before) {
   if (k + 1 >= t.totalSamples()) outcome_ = MoveOutcome::kSucceeded;
 }
 
+bool MoveRecord::heldInClosedLoop(int axis) const {
+  // An open-loop excitation plays its other axis's bias voltage: that axis is not regulated by design.
+  return !move_->moving[axis] && move_->follows_reference;
+}
+
+std::string MoveRecord::noFigureReason() const {
+  const PreparedTrajectory& t = *move_;
+  if (t.kind == PreparedTrajectory::Kind::kHold) return "a hold has no metrics window";
+  if (!started_) return "the loop never played the move (it was replaced before its first sample)";
+  if (outcome_ == MoveOutcome::kSucceeded) return "the move's metrics window holds no sample (settling covers it)";
+  const char* how = outcome_ == MoveOutcome::kFaulted ? "faulted" : "was stopped";
+  char text[240];
+  std::snprintf(text, sizeof text,
+                "the move %s after %llu samples, before its metrics window opened (at sample %zu of the move: "
+                "%.3f s of approach and %.3f s of settling)",
+                how, static_cast<unsigned long long>(seen_), t.approach_samples + t.settling_samples,
+                t.approach_samples * ts_, t.settling_samples * ts_);
+  return text;
+}
+
 std::size_t MoveRecord::missingSamples() const {
   return capture_ ? move_->properSamples() - std::min(captured_, move_->properSamples()) : 0;
 }
@@ -123,20 +165,37 @@ MoveResult MoveRecord::result() const {
   r.sample_count = in_window_ ? window_seen_ : 0;
   r.samples_seen = seen_;
   r.lost_samples = lost_;
-  if (in_window_) {
+  if (!in_window_) {
+    // No window is no figure, never a zero error.
+    r.no_figure_reason = noFigureReason();
+    r.window_start = r.window_end = kNoFigure;
+    r.max_contour_error = r.rms_contour_error = kNoFigure;
+    for (int a = 0; a < 2; ++a) {
+      r.max_tracking_error[a] = r.rms_tracking_error[a] = r.saturated_fraction[a] = kNoFigure;
+      if (t.shape == Shape::kStep && t.moving[a]) {
+        r.step[a] = StepFigures{kNoFigure, kNoFigure, kNoFigure, kNoFigure, kNoFigure};
+      }
+    }
+  } else {
     r.window_start = static_cast<double>(window_first_ - start_ - t.approach_samples) * ts_;
     r.window_end = static_cast<double>(window_last_ - start_ - t.approach_samples) * ts_;
-  }
-  for (int a = 0; a < 2; ++a) {
-    r.max_tracking_error[a] = tracking_[a].max_abs;
-    r.rms_tracking_error[a] = tracking_[a].rms();
-    if (t.shape == Shape::kStep && t.moving[a] && !step_positions_[a].empty()) {
-      r.step[a] = computeStepFigures(step_positions_[a].data(), step_positions_[a].size(), step_initial_[a],
-                                     t.reference[a].front(), ts_);
+    r.max_contour_error = contour_.max_abs;
+    r.rms_contour_error = contour_.rms();
+    for (int a = 0; a < 2; ++a) {
+      r.max_tracking_error[a] = tracking_[a].max_abs;
+      r.rms_tracking_error[a] = tracking_[a].rms();
+      r.saturated_fraction[a] = static_cast<double>(window_saturated_[a]) / static_cast<double>(window_seen_);
+      if (t.shape == Shape::kStep && t.moving[a] && !step_positions_[a].empty()) {
+        r.step[a] = computeStepFigures(step_positions_[a].data(), step_positions_[a].size(), step_initial_[a],
+                                       t.reference[a].front(), ts_);
+      }
+      // A held axis on a rail is not regulated: its error is no cross-coupling figure.
+      if (heldInClosedLoop(a) && window_saturated_[a] > 0) {
+        r.axis_note[a] = heldOnRailNote(a, rail_[a], r.saturated_fraction[a]);
+        r.max_tracking_error[a] = r.rms_tracking_error[a] = kNoFigure;
+      }
     }
   }
-  r.max_contour_error = contour_.max_abs;
-  r.rms_contour_error = contour_.rms();
   for (std::size_t j = 0; j < line_fast_.size(); ++j) {
     r.line_first_index.push_back(start_ + t.approach_samples + t.trace_starts[j]);
     r.retrace_first_index.push_back(start_ + t.approach_samples + t.retrace_starts[j]);
@@ -156,6 +215,11 @@ MoveProgress MoveRecord::progress() const {
   for (int a = 0; a < 2; ++a) {
     p.max_tracking_error[a] = tracking_[a].max_abs;
     p.rms_tracking_error[a] = tracking_[a].rms();
+    if (heldInClosedLoop(a) && (latest_saturated_[a] || window_saturated_[a] > 0)) {
+      p.axis_note[a] = heldOnRailNote(
+          a, rail_[a], window_seen_ > 0 ? static_cast<double>(window_saturated_[a]) / window_seen_ : kNoFigure);
+      p.max_tracking_error[a] = p.rms_tracking_error[a] = kNoFigure;
+    }
   }
   p.sample_index = last_index_;
   return p;

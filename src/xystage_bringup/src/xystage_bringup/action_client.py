@@ -180,13 +180,20 @@ def format_result(state: int, result, goal=None, start_reference=None) -> str:
     lines[0] += f", error_code {RESULT_NAMES.get(result.error_code, result.error_code)}"
     if result.error_string:
         lines.append(f"reason: {result.error_string}")
-    if result.sample_count:
+    if not result.sample_count:
+        # No window is no figure (the server sends NaN and the reason), never a zero error.
+        lines.append(f"no figure: {no_figure_reason(result)}")
+    else:
         lines.append(f"window: samples {result.window_first_index}..{result.window_last_index} "
                      f"({result.sample_count} samples, {result.window_start:.4f}..{result.window_end:.4f} s of the "
                      f"trajectory), move started at sample {result.trajectory_first_index}; missed deadlines "
                      f"{result.missed_deadlines}, lost samples {result.lost_samples}")
         for axis, name in enumerate("XY"):
             held = goal is not None and not goal.axes & (1 << axis)
+            note = axis_note(result, axis)
+            if note:
+                lines.append(f"{name}: no figure: {note}")
+                continue
             lines.append(f"{name}: MTE {result.max_tracking_error[axis]*1e9:9.2f} nm   "
                          f"RMSTE {result.rms_tracking_error[axis]*1e9:9.3f} nm"
                          + ("   (held: cross-coupling error from the moving axis)" if held else ""))
@@ -200,6 +207,31 @@ def format_result(state: int, result, goal=None, start_reference=None) -> str:
     if result.learning_key:
         lines += learning_lines(result, goal)
     return "\n".join(lines)
+
+
+def no_figure_reason(result) -> str:
+    """Why a result has no metrics window (a server that sent no reason: the window holds no sample)."""
+    return getattr(result, "no_figure_reason", "") or "the metrics window holds no sample"
+
+
+def axis_note(result, axis: int) -> str:
+    """"" or why the axis has no tracking figure ("Y held at the 0 V rail: not regulated ...")."""
+    notes = getattr(result, "axis_note", None)
+    return notes[axis] if notes else ""
+
+
+def format_feedback(feedback) -> str:
+    """One line of progress: errors in nm, and an axis that is not regulated named as such instead of a figure."""
+    learning = f"pass {feedback.learning_pass}  " if feedback.learning_pass else ""
+    text = f"{learning}{100*feedback.progress:5.1f} %  t={feedback.elapsed:7.3f} s"
+    for axis, name in enumerate("xy"):
+        note = axis_note(feedback, axis)
+        if note:
+            text += f"  {note}"
+        else:
+            text += (f"  {name}: error {feedback.error[axis]*1e9:8.1f} nm, running MTE "
+                     f"{feedback.max_tracking_error[axis]*1e9:7.1f} nm")
+    return text
 
 
 def learning_lines(result, goal=None):
@@ -242,8 +274,10 @@ def _step_lines(goal, start_reference, result):
         figures = [result.time_constant[axis], result.rise_time[axis], result.overshoot[axis],
                    result.settling_time[axis]]
         if not goal.axes & (1 << axis):
-            lines.append(f"{name} step: held (not stepped); cross-coupling MTE {result.max_tracking_error[axis]*1e9:.2f} "
-                         f"nm, RMSTE {result.rms_tracking_error[axis]*1e9:.3f} nm")
+            note = axis_note(result, axis)
+            lines.append(f"{name} step: held (not stepped); " + (note if note else
+                         f"cross-coupling MTE {result.max_tracking_error[axis]*1e9:.2f} "
+                         f"nm, RMSTE {result.rms_tracking_error[axis]*1e9:.3f} nm"))
             continue
         if not step_moved(goal, start_reference, axis):
             height = "" if start_reference is None else \

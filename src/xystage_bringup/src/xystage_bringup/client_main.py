@@ -8,7 +8,7 @@ import time
 import rospy
 
 from xystage_bringup import stage_tools
-from xystage_bringup.action_client import (EXIT_PREEMPTED, EXIT_UNREACHABLE, ServerUnavailable,
+from xystage_bringup.action_client import (EXIT_PREEMPTED, EXIT_UNREACHABLE, ServerUnavailable, format_feedback,
                                            TrajectoryClient, exit_code, format_result, is_refusal)
 from xystage_bringup.client_args import GOAL_KINDS, build_parser, resolve_lengths
 from xystage_bringup.client_goals import make_goal, refusal_hints
@@ -26,12 +26,9 @@ class Progress:
     def __call__(self, feedback):
         if self.quiet:
             return
-        learning = f"pass {feedback.learning_pass}  " if feedback.learning_pass else ""
         if feedback.learning_pass != getattr(self, "pass_shown", 0):   # every pass's progress from its start
             self.pass_shown, self.last_decile = feedback.learning_pass, -1
-        text = (f"{learning}{100*feedback.progress:5.1f} %  t={feedback.elapsed:7.3f} s  error x {feedback.error[0]*1e9:8.1f} "
-                f"y {feedback.error[1]*1e9:8.1f} nm  running MTE x {feedback.max_tracking_error[0]*1e9:7.1f} "
-                f"y {feedback.max_tracking_error[1]*1e9:7.1f} nm")
+        text = format_feedback(feedback)
         if self.tty:
             sys.stderr.write("\r" + text)
         elif int(feedback.progress * 10) != self.last_decile:

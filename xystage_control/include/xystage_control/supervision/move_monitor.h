@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <vector>
 
 #include "xystage_control/supervision/metrics.h"
@@ -30,10 +31,16 @@ struct MoveResult {
   std::uint64_t samples_seen = 0;  ///< of the whole move
   std::uint64_t lost_samples = 0;
   AxisArray max_tracking_error{};  ///< m, over the window, every axis: a held axis's is its cross-coupling error
-  AxisArray rms_tracking_error{};  ///< m
+  AxisArray rms_tracking_error{};  ///< m; NaN with no window, or for a held axis that was not regulated (axis_note)
   double max_contour_error = 0.0;
   double rms_contour_error = 0.0;
   std::array<StepFigures, 2> step{};  ///< STEP, moving axes only (all zero for a held axis)
+  /// Why there is no figure at all ("" when the window holds samples): every error figure is then NaN.
+  std::string no_figure_reason;
+  /// Fraction (0..1) of the window's samples in which the axis's output sat at an amplifier limit (NaN: no window).
+  AxisArray saturated_fraction{};
+  /// "" or why the axis has no tracking figure: "Y held at the 0 V rail: not regulated ..." (its MTE/RMSTE are NaN).
+  std::array<std::string, 2> axis_note;
   // RASTER, one entry per line (empty otherwise): loop indices where its trace and retrace start, and the fast
   // axis's errors and the slow axis's straightness (max - min of its error) over the central part of the trace.
   std::vector<std::uint64_t> line_first_index;
@@ -50,7 +57,14 @@ struct MoveProgress {
   AxisArray max_tracking_error{};
   AxisArray rms_tracking_error{};
   std::uint64_t sample_index = 0;
+  /// As in MoveResult: a held axis whose output sits at a rail (now, or in the window so far) is not regulated; its
+  /// running MTE/RMSTE are then NaN.
+  std::array<std::string, 2> axis_note;
 };
+
+/// The note of a held axis that is not regulated: "Y held at the 0 V rail: not regulated" plus, when given, how much
+/// of the window it spent there. `rail`: V, the output it sat at.
+std::string heldOnRailNote(int axis, double rail, double window_fraction);
 
 /// Metrics of one move. Fed in index order; decides from the move's start_index/end_index (set by the loop
 /// thread before it produced those samples) which samples belong to it.
@@ -87,6 +101,12 @@ class MoveRecord {
   std::array<ErrorAccumulator, 2> tracking_{};
   ErrorAccumulator contour_;
   AxisArray latest_error_{};
+  // Saturation of each axis's output: in the window (count) and in the latest sample, and the rail it sat at (V).
+  std::array<std::uint64_t, 2> window_saturated_{};
+  std::array<bool, 2> latest_saturated_{};
+  AxisArray rail_{};
+  bool heldInClosedLoop(int axis) const;
+  std::string noFigureReason() const;
   AxisArray step_initial_{};
   std::array<std::vector<double>, 2> step_positions_;
   // RASTER lines (sized by the constructor, so consume() only indexes).

@@ -21,11 +21,15 @@ class PreemptHold {
 
   /// A move is about to play in `mode`: a preempt from now on holds in that mode; the last move's hold is forgotten.
   void arm(ControllerMode mode);
-  /// The preempt hook (any thread but the loop's): the law holds from its next sample. The first hold after arm()
-  /// is the one that stopped the move; the loop's next sample at that moment is kept for delay().
+  /// The preempt hook (any thread but the loop's): the law holds from its next sample. Only the first call after
+  /// arm() offers a hold (a second would replace it before the loop took it); the loop's next sample at that moment is
+  /// kept for delay().
   void onPreempt();
+  /// The same for a request that arrived before arm() (while the move was prepared): called right after the move was
+  /// handed to the law, so that the hold replaces it; delay() then counts from that moment.
+  void holdBeforePlay();
   /// "; the loop held from sample H, N samples after the server received the request (within T ms of loop time)"
-  /// once the loop has taken the hook's hold; "" otherwise.
+  /// once the loop has taken the hold; otherwise "; no receipt-to-hold figure: <why>".
   std::string delay() const;
 
  private:
@@ -36,6 +40,8 @@ class PreemptHold {
   mutable std::mutex mutex_;  // hook (callback thread) -> goal thread; never taken by the loop
   std::shared_ptr<const PreparedTrajectory> hold_;
   std::int64_t next_index_ = -1;  // the loop's next sample when the hook ran
+  bool before_play_ = false;      // the hold came from holdBeforePlay()
+  void offerHold(bool before_play);
 };
 
 }  // namespace xystage_control

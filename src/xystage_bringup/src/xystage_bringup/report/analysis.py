@@ -41,7 +41,13 @@ def analyse_goal(recording: Recording, record: GoalRecord, kinds: Optional[Dict[
     window = analysis.window
     if len(window) != result.sample_count:
         analysis.problems.append(f"window holds {len(window)} samples, result says {result.sample_count}")
+    notes = getattr(result, "axis_note", None) or ["", ""]
     for axis in (0, 1):
+        if notes[axis]:
+            # A held axis on an amplifier rail is not regulated: its error is no cross-coupling figure (the server
+            # sends NaN and says so); the report gives none either.
+            analysis.not_regulated[axis] = notes[axis]
+            continue
         ours = metrics.tracking_errors(window.reference[axis], window.position[axis])
         analysis.tracking[axis] = ours
         # Held axes too (their error is the cross-coupling); an older server reported 0 for them.

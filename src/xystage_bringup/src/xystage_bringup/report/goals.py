@@ -36,6 +36,8 @@ class GoalAnalysis:
     window: Optional[object] = None         # SampleWindow of the metrics window
     move: Optional[object] = None           # SampleWindow of the whole move (approach + trajectory)
     tracking: List[Optional[metrics.TrackingErrors]] = field(default_factory=lambda: [None, None])
+    # per axis, "" or the server's note on a held axis that was not regulated (its tracking is then None)
+    not_regulated: List[str] = field(default_factory=lambda: ["", ""])
     contour: Optional[metrics.ContourErrors] = None
     step: List[Optional[metrics.StepFigures]] = field(default_factory=lambda: [None, None])
     step_response: Optional[object] = None  # (axis, t, position, reference, command) of the stepped axis

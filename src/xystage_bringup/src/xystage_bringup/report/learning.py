@@ -34,6 +34,8 @@ def check_last_pass(analysis: GoalAnalysis) -> None:
         return
     last = passes[-1]
     for axis in (0, 1):
+        if analysis.tracking[axis] is None:
+            continue  # not regulated (held on a rail): no figure to check
         for name, mine, theirs in (("RMSTE", analysis.tracking[axis].rmste, last[2 * axis]),
                                    ("MTE", analysis.tracking[axis].mte, last[2 * axis + 1])):
             if not agrees(mine, theirs):

@@ -18,8 +18,11 @@ def summary(recording: Recording, analyses: List[GoalAnalysis]) -> dict:
                  "status": a.record.status_name, "problems": a.problems,
                  "invalid_goal": a.record.result is not None and a.record.result.error_code == 1}
         if a.window is not None:
-            entry["mte"] = [t.mte for t in a.tracking]
-            entry["rmste"] = [t.rmste for t in a.tracking]
+            # None: no figure (a held axis on its rail, not regulated: entry["not_regulated"] says why)
+            entry["mte"] = [t.mte if t else None for t in a.tracking]
+            entry["rmste"] = [t.rmste if t else None for t in a.tracking]
+            if any(a.not_regulated):
+                entry["not_regulated"] = list(a.not_regulated)
         if a.contour is not None:
             entry["contour_max"], entry["contour_rms"] = a.contour.max, a.contour.rms
         if learned(a):

@@ -39,7 +39,9 @@ def format_report(recording: Recording, analyses: List[GoalAnalysis]) -> str:
     for n, a in enumerate(analyses):
         tx, ty = a.tracking
         held = [f"{'XY'[axis]} {_nm(a.tracking[axis].mte)} / {_nm(a.tracking[axis].rmste, 2)}"
-                for axis in (0, 1) if a.record.goal is not None and axis not in a.moving and a.tracking[axis]]
+                if a.tracking[axis] else f"{'XY'[axis]} not regulated (on its rail)"
+                for axis in (0, 1) if a.record.goal is not None and axis not in a.moving and
+                (a.tracking[axis] or a.not_regulated[axis])]
         rows.append([str(n), (a.label or "-") + (" ?" if a.guessed else ""), a.description, a.record.status_name,
                      _nm(tx.mte) if tx else "-", _nm(tx.rmste, 2) if tx else "-",
                      _nm(ty.mte) if ty else "-", _nm(ty.rmste, 2) if ty else "-", ", ".join(held) or "-",
