@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""rostest (issue 11 item 8): the axis a goal does not move (not in `axes`) is held in closed loop whatever the
+"""rostest: the axis a goal does not move (not in `axes`) is held in closed loop whatever the
 goal's mode, and its error is measured and reported: the result's max/rms_tracking_error of the held axis are
 its reference - position over the result's window (recomputed here from the recorded SampleBlocks), the
 feedback carries its running figures, its step figures stay zero. SATURATED_X is raised in the samples where
@@ -7,7 +7,9 @@ the controller's own output sits at its 0 / 10 V limit (the edge of a 20 um step
 
 Cases, on a stack brought up by stage.launch (lockstep, simulator with its cross coupling, hysteresis, creep and
 sensor noise): a 20 um X step from (10, 20) um in FEEDBACK (the Y cross-coupling error), then a FEEDFORWARD 10 Hz
-X sine (Y must stay within HELD_BOUND of its reference; it drifted 460 nm open loop before the fix)."""
+X sine (Y must stay within HELD_BOUND of its reference; it drifted 460 nm open loop before the fix). And a held axis
+whose command sits on a rail (Y at 0 um: 0 V) is not regulated: the result and the feedback say so instead of giving
+a cross-coupling figure."""
 import collections
 import math
 import sys
@@ -102,6 +104,33 @@ class HeldAxes(unittest.TestCase):
                             f"server {r.max_tracking_error[axis] * 1e9:.3f} / {r.rms_tracking_error[axis] * 1e9:.3f} nm, "
                             f"recomputed {mte * 1e9:.3f} / {rmste * 1e9:.3f} nm")
         return figures
+
+    def test_a_held_axis_on_its_rail_is_reported_not_regulated(self):
+        # Given Y at 0 um, where its command sits on the 0 V rail (the state a stage brought up at (0, 0) is in)
+        state, _ = st.run_goal(self.client, st.step_goal(10e-6, 0.0, duration=0.05))
+        self.tally.case("move to (10, 0) um", state == "SUCCEEDED", state)
+        # When X steps, Y held
+        state, r, feedback = self.run_recorded(st.step_goal(15e-6, 0.0, duration=0.5, axes=TrajectoryGoal.AXIS_X))
+        self.tally.case("X step with Y on its rail succeeds", state == "SUCCEEDED", f"{state}: {r.error_string}")
+        rail = "Y held at the 0 V rail: not regulated"
+        if state == "SUCCEEDED":
+            # Then the result and the feedback say so, and give Y no cross-coupling figure (NaN)
+            self.tally.case("result: Y is not regulated, no figure",
+                            r.axis_note[1].startswith(rail) and math.isnan(r.max_tracking_error[1])
+                            and math.isnan(r.rms_tracking_error[1]) and r.saturated_fraction[1] > 0.0,
+                            f"note {r.axis_note[1]!r}, Y MTE {r.max_tracking_error[1]}, saturated "
+                            f"{r.saturated_fraction[1]:.3f} of the window")
+            self.tally.case("result: X keeps its figures", r.axis_note[0] == "" and
+                            math.isfinite(r.max_tracking_error[0]), f"note {r.axis_note[0]!r}")
+            notes = [f.axis_note[1] for f in feedback]
+            self.tally.case("feedback: Y is not regulated", bool(notes) and notes[-1].startswith(rail),
+                            f"{len(notes)} feedbacks, notes {sorted(set(notes))}")
+            from xystage_bringup.action_client import format_result
+            text = format_result(self.client.get_state(), r, st.step_goal(15e-6, 0.0, axes=TrajectoryGoal.AXIS_X))
+            self.tally.case("stage_client prints it", f"Y: no figure: {rail}" in text and "nan" not in text.lower(),
+                            text.replace("\n", " | "))
+            print(f"[reliability] held axes: Y on its rail during an X step: {r.axis_note[1]!r}", flush=True)
+        self.assertEqual(self.tally.failures, [], "\n".join(self.tally.failures))
 
     def test_held_axis_is_regulated_and_its_error_reported(self):
         # Given the stage at (10, 20) um

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""rostest (issue 11 item 1): a cancel or a newer goal stops the executing move at once.
+"""rostest: a cancel or a newer goal stops the executing move at once.
 
 Measured from outside, from the recorded samples: the first held sample is the first whose reference equals the
 one before it (a sine's reference changes every sample). Its wall time is estimated from when the SampleBlocks
@@ -31,7 +31,7 @@ TS = 50e-6                 # s, the loop's sample period
 LATENCY_LIMIT = 0.5
 TRIALS = 8
 # The server's measure, in its PREEMPTED result: from the loop's next sample when its preempt hook ran to the sample
-# the hold started. In real time the loop stays on the wall-clock grid, so loop time is wall time: the issue's 1 ms.
+# the hold started. In real time the loop stays on the wall-clock grid, so loop time is wall time: the required 1 ms.
 # In lockstep loop time is not wall time; there the hold must come within LOCKSTEP_SAMPLES samples.
 SERVER_DELAY = re.compile(r"(\d+) samples after the server received the request \(within ([\d.]+) ms of loop time\)")
 SERVER_HOLD = re.compile(r"the loop held from sample (\d+), ")
@@ -41,6 +41,7 @@ SERVER_LIMIT = 1.0e-3
 # do. Such a case passes when the loop ran at most SERVER_CYCLES cycles from the receipt to the hold.
 SERVER_CYCLES = 2
 LOCKSTEP_SAMPLES = 100
+NEWER_TRIALS = 4           # preempts by a newer goal (a 160-cycle sine, whose build takes a while)
 ATTEMPTS = 5               # tries of the cancel-before-the-end case (a try whose cancel left too late proves nothing)
 
 
@@ -189,7 +190,7 @@ class Preempt(unittest.TestCase):
         self.assertFalse(self.tally.failures, self.tally.failures)
 
     def test_b_cancel_just_before_the_end_preempts(self):
-        # The issue's case: a cancel 0.2 s of loop time before the end came back SUCCEEDED. 0.2 s of loop time is
+        # A cancel 0.2 s of loop time before the end must preempt, not end SUCCEEDED. 0.2 s of loop time is
         # 40 ms of wall time at 5x: on a loaded machine this client may send its cancel only after the move has
         # ended (the samples then say the loop had passed the end when it was sent). Such a try proves nothing
         # and is repeated; a cancel sent before the end must preempt.
@@ -235,8 +236,56 @@ class Preempt(unittest.TestCase):
         self.tally.case("burst of three goals 2 ms apart", ok, f"{states}, reasons {reasons[:2]}")
         self.assertTrue(ok, f"{states}, reasons {reasons}")
 
+    def test_e_a_newer_goal_holds_before_it_is_built(self):
+        # A newer goal preempts as a cancel does: the server's hook holds the old move at the loop's next sample, and
+        # only then is the newer goal built (a long sine: its feedforward takes a while). Measured by the server in
+        # the old goal's PREEMPTED text; the same bounds as a cancel's.
+        newer = st.trajectory_client()
+        held_after = []
+        for trial in range(NEWER_TRIALS):
+            self.run_until(self.sine(160), 0.1)
+            time.sleep(random.uniform(0.0, 0.03))
+            newer.send_goal(self.sine(160))
+            st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 30.0, "the preempted goal's result")
+            try:
+                st.wait_for(lambda: self.client.get_result() is not None, 5.0, "the result message")
+            except st.WaitTimeout:
+                pass
+            state, r = st.TERMINAL_STATES[self.client.get_state()], self.client.get_result()
+            text = r.error_string if r is not None else "no result"
+            server = SERVER_DELAY.search(text)
+            ok = state == "PREEMPTED" and server is not None
+            if server:
+                samples = int(server.group(1))
+                held_after.append(samples)
+                if self.realtime:
+                    hold = SERVER_HOLD.search(text)
+                    cycles = self.recorder.cycles_between(int(hold.group(1)) - samples, int(hold.group(1)))
+                    ok = ok and (float(server.group(2)) * 1e-3 <= SERVER_LIMIT or cycles <= SERVER_CYCLES)
+                else:
+                    ok = ok and samples <= LOCKSTEP_SAMPLES
+            newer.cancel_goal()
+            st.wait_for(lambda: newer.get_state() in st.TERMINAL_STATES, 30.0, "the newer goal's end")
+            try:
+                st.wait_for(lambda: newer.get_result() is not None, 5.0, "the newer goal's result")
+            except st.WaitTimeout:
+                pass
+            # The hold comes first, the newer goal's move after it: its first sample is after the hold's.
+            hold = SERVER_HOLD.search(text)
+            later = newer.get_result()
+            started = later.trajectory_first_index if later is not None else 0
+            ok = ok and hold is not None and (started == 0 or started > int(hold.group(1)))
+            self.tally.case(f"newer goal {trial + 1}", ok, f"ended {state}: {text!r}; the newer goal's move started "
+                                                          f"at sample {started}")
+        if held_after:
+            print(f"[reliability] preempt by a newer goal {self.pacing}: server receipt to hold p50 "
+                  f"{percentile(held_after, 0.5)} samples, max {max(held_after)} samples over {len(held_after)}",
+                  flush=True)
+        self.assertEqual(len(held_after), NEWER_TRIALS, self.tally.failures)
+        self.assertFalse([f for f in self.tally.failures if f.startswith("newer goal")], self.tally.failures)
+
     def test_d_a_cancel_stamped_in_the_future_blocks_nothing(self):
-        # actionlib would recall every goal stamped before the newest cancel's stamp (issue 11 item 6).
+        # actionlib would recall every goal stamped before the newest cancel's stamp.
         tally = st.Tally("future cancel")
         pub = rospy.Publisher(st.NS + "/trajectory/cancel", GoalID, queue_size=1, latch=True)
         st.wait_for(lambda: pub.get_num_connections() > 0, 30.0, "the action server to subscribe to cancel")

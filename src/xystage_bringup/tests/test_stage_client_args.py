@@ -159,7 +159,7 @@ class ResultTextTest(unittest.TestCase):
         self.assertIn("X step: time constant 10.000 ms", text)
 
     def test_an_axis_outside_the_mask_prints_its_cross_coupling(self):
-        # Given an X step with Y held, whose result reports Y's error over the window (issue 11 item 8)
+        # Given an X step with Y held, whose result reports Y's error over the window
         r = result(sample_count=100, time_constant=[0.01, 0.0], rise_time=[0.008, 0.0], settling_time=[0.02, 0.0],
                    max_tracking_error=[5.1e-6, 66.4e-9], rms_tracking_error=[1.2e-6, 8.25e-9])
         text = format_result(GoalStatus.SUCCEEDED, r, goals.step([10e-6, 20.5e-6], "x"), [20.5e-6, 20.5e-6])
