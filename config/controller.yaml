@@ -57,6 +57,14 @@ trajectory:
 feedforward:
   hysteresis_file: ''            # absolute path of a hysteresis.yaml (xystage_identify_hysteresis); '' = off
 
+# Home: once attached, the controller takes the stage smoothly (a STEP of both axes in FEEDBACK, the default
+# approach) from where the loop starts (0 V on both axes: their rails, where an axis is not regulated) to this
+# position. It must be reachable without a rail: strictly inside DC gain x 0 .. 10 V (~37.1 um X, ~36.6 um Y).
+# at_start false (launch arg home:=false) leaves the stage where the loop starts.
+home:
+  position: [18.0e-6, 18.0e-6]   # m, x y
+  at_start: true
+
 feedback_period: 0.1             # s (wall clock), action feedback rate
 loop_timeout: 10.0               # s to wait for the driver's loop before reporting that it is missing
 

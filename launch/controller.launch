@@ -9,6 +9,7 @@
   <arg name="plant" default="$(arg config_dir)/plant.yaml" doc="nominal identified plants (Eqs. 37-38, SI)" />
   <arg name="stage" default="$(arg config_dir)/stage.yaml" doc="travel and voltage limits" />
   <arg name="required" default="true" doc="false only in tests that must observe the stack losing its controller's loader" />
+  <arg name="home" default="" doc="true: after attaching, go smoothly to home/position of the config; false: stay where the loop starts (on the 0 V rails); '' = home/at_start of the config (true as shipped)" />
   <arg name="hysteresis_file" default="" doc="absolute path of a hysteresis.yaml (xystage_identify_hysteresis) whose inverse the feedforward applies; '' = what controller.yaml says (off by default)" />
 
   <group ns="$(arg ns)">
@@ -22,6 +23,8 @@
       <rosparam command="load" file="$(arg config)" />
       <param name="config_file" value="$(arg config)" />
       <param name="loop" value="$(arg loop)" />
+      <param if="$(eval home != '')" name="home/at_start" value="$(arg home)" />
+      <param if="$(eval home != '')" name="config_overrides/home/at_start" value="$(dirname)/controller.launch arg home" />
       <rosparam param="config_overrides" subst_value="true">{loop: "$(dirname)/controller.launch arg loop"}</rosparam>
       <param if="$(eval hysteresis_file != '')" name="feedforward/hysteresis_file" value="$(arg hysteresis_file)" />
       <param if="$(eval hysteresis_file != '')" name="config_overrides/feedforward/hysteresis_file"

@@ -27,6 +27,7 @@
   <arg name="guard_timeout" default="0.1" doc="s of heartbeat silence after which the guard writes the rest voltage" />
   <arg name="master_loss_shutdown_after" default="3.0" doc="s (wall) after the ROS master is lost (killed, restarted) until the driver ends the stack with exit status 3; the loop holds meanwhile" />
   <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files" />
+  <arg name="home" default="" doc="true / false: the controller goes to home/position of controller.yaml after attaching, or stays where the loop starts (on the 0 V rails); '' = home/at_start of the config (true as shipped)" />
   <arg name="hysteresis_file" default="" doc="absolute path of a hysteresis.yaml (stage_identify --excitation triangle) whose inverse the feedforward applies; '' = what controller.yaml says (off by default)" />
 
   <!-- driver and controller share one process (the controller's law is called by the 20 kHz loop); under
@@ -51,6 +52,7 @@
     <arg name="ns" value="$(arg ns)" />
     <arg name="config_dir" value="$(arg config_dir)" />
     <arg name="hysteresis_file" value="$(arg hysteresis_file)" />
+    <arg name="home" value="$(arg home)" />
   </include>
   <include if="$(arg model)" file="$(find xystage_bringup)/launch/model.launch">
     <arg name="ns" value="$(arg ns)" />

@@ -9,7 +9,7 @@ Cases, on a stack brought up by stage.launch (lockstep, simulator with its cross
 sensor noise): a 20 um X step from (10, 20) um in FEEDBACK (the Y cross-coupling error), then a FEEDFORWARD 10 Hz
 X sine (Y must stay within HELD_BOUND of its reference; it drifted 460 nm open loop before the fix). And a held axis
 whose command sits on a rail (Y at 0 um: 0 V) is not regulated: the result and the feedback say so instead of giving
-a cross-coupling figure."""
+a cross-coupling figure. First of all: after bring-up the controller has taken the stage to its home, off the rails."""
 import collections
 import math
 import sys
@@ -18,7 +18,7 @@ import unittest
 
 import rospy
 import rostest
-from xystage_msgs.msg import ControllerMode, FaultFlags, SampleBlock, TrajectoryGoal
+from xystage_msgs.msg import ControllerMode, FaultFlags, SampleBlock, StageState, TrajectoryGoal
 
 import stage_testing as st
 
@@ -31,6 +31,7 @@ METRIC_TOLERANCE = 1e-13
 # m: a held axis's MTE is nonzero (cross-coupling and noise); a result that reports zero for it fails here.
 MIN_HELD_ERROR = 1e-9
 STEP_FROM, STEP_TO = (10e-6, 20e-6), 30e-6   # m: a 20 um X step, Y held at 20 um
+HOME_TOLERANCE = 50e-9     # m: held at home in FEEDBACK, within the sensor noise's peaks
 
 
 class Recorder:
@@ -104,6 +105,30 @@ class HeldAxes(unittest.TestCase):
                             f"server {r.max_tracking_error[axis] * 1e9:.3f} / {r.rms_tracking_error[axis] * 1e9:.3f} nm, "
                             f"recomputed {mte * 1e9:.3f} / {rmste * 1e9:.3f} nm")
         return figures
+
+    def test_0_after_bring_up_the_stage_is_at_home_not_on_a_rail(self):
+        # Given the stack just brought up (the loop starts with 0 V on both axes), Then the controller has taken the
+        # stage smoothly to home/position of controller.yaml: idle there, in FEEDBACK, neither axis saturated
+        home = rospy.get_param(st.NS + "/controller/home/position")
+        states = []
+        sub = rospy.Subscriber(st.NS + "/state", StageState, states.append, queue_size=50)
+
+        def at_home():
+            s = states[-1] if states else None
+            return s is not None and not s.active_goal and not any(s.saturated) and all(
+                abs(s.position[a] - home[a]) < HOME_TOLERANCE for a in (0, 1))
+        try:
+            st.wait_for(at_home, 30.0, "the stage at home after bring-up")
+            ok = True
+        except st.WaitTimeout:
+            ok = False
+        sub.unregister()
+        last = states[-1] if states else None
+        self.tally.case("after bring-up: at home, not saturated", ok,
+                        f"home {[h * 1e6 for h in home]} um, state position "
+                        f"{[round(p * 1e6, 4) for p in last.position] if last else None} um, saturated "
+                        f"{list(last.saturated) if last else None}, modes {list(last.mode) if last else None}")
+        self.assertEqual(self.tally.failures, [], "\n".join(self.tally.failures))
 
     def test_a_held_axis_on_its_rail_is_reported_not_regulated(self):
         # Given Y at 0 um, where its command sits on the 0 V rail (the state a stage brought up at (0, 0) is in)

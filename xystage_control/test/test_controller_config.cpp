@@ -340,4 +340,32 @@ TEST(ControllerParameters, HysteresisFileTurnsCompensationOnOrIsRefusedNamingThe
   EXPECT_NE(why.find("identify the hysteresis again"), std::string::npos) << why;
 }
 
+
+TEST(ControllerParameters, HomeIsReadAndMustBeReachableWithoutARail) {
+  // Given the shipped controller.yaml, Then home is (18, 18) um and approached at start-up; When it sits on a rail or
+  // beyond the reachable range, Then the refusal names the key, its file and the range.
+  XmlRpc::XmlRpcValue r = repositoryTree();
+  {
+    const ControllerConfig c = loadControllerConfig(xystage_params::ParamTree(r, "/xystage"), "controller");
+    EXPECT_NEAR(c.home.position[0], 18e-6, kExact);
+    EXPECT_NEAR(c.home.position[1], 18e-6, kExact);
+    EXPECT_TRUE(c.home.at_start);
+    const TrajectoryRequest h = homeRequest(c.home);
+    EXPECT_EQ(h.type, static_cast<int>(Shape::kStep));
+    EXPECT_EQ(h.axes, kAxisMaskX | kAxisMaskY);
+    std::string why;
+    EXPECT_NE(c.builder->build(h, {0.0, 0.0}, &why), nullptr) << "home is reachable from the 0 V start: " << why;
+  }
+  for (const double bad : {0.0, 36.7e-6, -1e-6}) {
+    XmlRpc::XmlRpcValue b = repositoryTree();
+    b["controller"]["home"]["position"][1] = bad;
+    const std::string why = refusal(b);
+    EXPECT_NE(why.find("/xystage/controller/home/position (config/controller.yaml)"), std::string::npos) << why;
+    EXPECT_NE(why.find("y = "), std::string::npos) << why;
+    EXPECT_NE(why.find("outside the reachable range 0 .. 36.64 um"), std::string::npos) << why;
+  }
+  r["controller"]["home"]["at_start"] = false;
+  EXPECT_FALSE(loadControllerConfig(xystage_params::ParamTree(r, "/xystage"), "controller").home.at_start);
+}
+
 }  // namespace xystage_control

@@ -218,6 +218,33 @@ void ControllerSettings::validate() const {
   validateLearning(learning);
 }
 
+namespace {
+
+/// home/: the position must be one the amplifier reaches without sitting on a rail (DC gain x the voltage range,
+/// ends excluded) and inside the travel.
+void loadHome(const Section& c, const TrajectorySettings& t, const TrajectoryBuilder& builder, HomeSettings* home) {
+  const Section h = c.child("home", "home.");
+  if (h.has("position")) h.get("position", home->position);
+  h.optional("at_start", home->at_start);
+  for (int a = 0; a < 2; ++a) {
+    const double gain = builder.inverse(a).dcGain();
+    const double low = std::max(std::min(gain * t.voltage_min[a], gain * t.voltage_max[a]), t.travel_min[a]);
+    const double high = std::min(std::max(gain * t.voltage_min[a], gain * t.voltage_max[a]), t.travel_max[a]);
+    const double p = home->position[a];
+    if (!(std::isfinite(p) && p > low && p < high)) {
+      char text[300];
+      std::snprintf(text, sizeof text,
+                    "%s = %.4g um is outside the reachable range %.4g .. %.4g um (DC gain %.4g um/V x %.4g .. "
+                    "%.4g V, within the travel %.4g .. %.4g um; the ends are the rails)",
+                    a == 0 ? "x" : "y", p * 1e6, low * 1e6, high * 1e6, gain * 1e6, t.voltage_min[a],
+                    t.voltage_max[a], t.travel_min[a] * 1e6, t.travel_max[a] * 1e6);
+      h.fail("position", text);
+    }
+  }
+}
+
+}  // namespace
+
 ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, const std::string& controller) {
   Bindings b;
   ControllerSettings s;
@@ -304,6 +331,7 @@ ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, con
   std::array<InverseModel, 2> inverse{inverseOf(0), inverseOf(1)};
   config.builder = std::make_unique<TrajectoryBuilder>(s.trajectory, std::move(inverse));
   loadHysteresis(c, plants, &config);
+  loadHome(c, s.trajectory, *config.builder, &config.home);
   for (int a = 0; a < 2; ++a) {
     // The start-up gains meet the margins a dynamic_reconfigure set must meet: the same rule (acceptGains).
     const GainAcceptance check =
@@ -327,6 +355,15 @@ ControllerConfig loadControllerConfig(const xystage_params::ParamTree& tree, con
     throw tree.explain(ConfigError(marginFields(a, s.axes[a], sources[a]), rule), b);
   }
   return config;
+}
+
+TrajectoryRequest homeRequest(const HomeSettings& home) {
+  TrajectoryRequest r;
+  r.type = static_cast<int>(Shape::kStep);
+  r.axes = kAxisMaskX | kAxisMaskY;
+  r.mode = static_cast<int>(ControllerMode::kFeedback);
+  r.target = {home.position[0], home.position[1]};
+  return r;
 }
 
 ControllerConfig loadControllerConfig(const ros::NodeHandle& nh, const std::string& name) {

@@ -45,8 +45,15 @@ struct ControllerSettings {
   void validate() const;
 };
 
+/// home/: where the controller takes the stage once it has attached (instead of leaving it on its 0 V rails).
+struct HomeSettings {
+  std::array<double, 2> position{18.0e-6, 18.0e-6};  ///< m, strictly inside DC gain x (voltage_min .. voltage_max)
+  bool at_start = true;                               ///< approach it smoothly after attaching (launch arg home)
+};
+
 struct ControllerConfig {
   double sample_period = 5e-5;        ///< s, nominal_plant/sample_period
+  HomeSettings home;                  ///< home/position, home/at_start
   std::string loop_name;              ///< ~loop: the driver's registry name
   double loop_timeout = 10.0;         ///< s before a missing loop is reported
   bool allow_unstable_gains = false;  ///< ~allow_unstable_gains: gain sets short of the margins are warned, not refused
@@ -58,6 +65,9 @@ struct ControllerConfig {
   std::string learning_directory;  ///< learning/directory, resolved ("" in the file: $ROS_HOME/xystage/learned)
   std::vector<std::string> notes;  ///< what to log: the gains in use and where they came from, margins
 };
+
+/// The STEP of both axes to `home` in FEEDBACK, with the builder's default approach and hold.
+TrajectoryRequest homeRequest(const HomeSettings& home);
 
 /// Reads nominal_plant/*, stage/* and the controller's namespace `controller` ("controller", relative to the
 /// tree's root /xystage). Throws xystage_params::ParamError naming the full key and its file.

@@ -84,6 +84,9 @@ class ControllerNodelet : public nodelet::Nodelet {
         server_->start();
         NODELET_INFO("controller: attached to '%s', holding position in FEEDBACK; action server %s ready",
                      config_.loop_name.c_str(), getNodeHandle().resolveName("trajectory").c_str());
+        if (config_.home.at_start) {
+          home_timer_ = getNodeHandle().createWallTimer(ros::WallDuration(0.05), &ControllerNodelet::goHome, this);
+        }
         return;
       case LoopLink::Attach::kNoLoop:
         waited_ += 0.1;
@@ -101,6 +104,27 @@ class ControllerNodelet : public nodelet::Nodelet {
         NODELET_ERROR_THROTTLE(5.0, "controller: %s", why.c_str());
         return;
     }
+  }
+
+  // Start-up: from where the loop left the stage (at bring-up both commands sit on their 0 V rail, where an axis is
+  // not regulated) smoothly to home/position, unless a goal came first.
+  void goHome(const ros::WallTimerEvent&) {
+    xystage_driver::Sample now{};
+    if (!monitor_.latest(&now)) return;  // no sample yet
+    home_timer_.stop();
+    if (goal_seen_.load()) return;
+    std::string why;
+    const std::shared_ptr<PreparedTrajectory> move = config_.builder->build(homeRequest(config_.home), now.position, &why);
+    if (!move) {
+      NODELET_ERROR("controller: not going home: %s", why.c_str());
+      return;
+    }
+    law_->play(move);
+    NODELET_INFO("controller: going home to (%.3f, %.3f) um from (%.3f, %.3f) um in %.3f s (param %s; launch arg "
+                 "home:=false stays where the loop starts)",
+                 config_.home.position[0] * 1e6, config_.home.position[1] * 1e6, now.position[0] * 1e6,
+                 now.position[1] * 1e6, move->totalSamples() * config_.sample_period,
+                 getPrivateNodeHandle().resolveName("home/position").c_str());
   }
 
   void shutdown() {
@@ -144,6 +168,7 @@ class ControllerNodelet : public nodelet::Nodelet {
   }
 
   void execute(GoalHandle& handle) {
+    goal_seen_.store(true);
     Readiness ready;
     xystage_driver::LoopStatistics before;
     xystage_driver::Sample now{};
@@ -236,6 +261,8 @@ class ControllerNodelet : public nodelet::Nodelet {
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<GainsConfig>> reconfigure_;
   ros::WallTimer attach_timer_;
+  ros::WallTimer home_timer_;
+  std::atomic<bool> goal_seen_{false};  // a goal ran: start-up homing is not wanted any more
 };
 
 }  // namespace xystage_control

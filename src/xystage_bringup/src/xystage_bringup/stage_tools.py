@@ -274,7 +274,7 @@ def controller_yaml(ns: str, config) -> dict:
         for n in ("1", "2"):
             section["notch" + n] = {key: config[f"{axis}_notch{n}_{key}"] for key in NOTCH_KEYS}
         doc[axis] = section
-    for key in ("trajectory", "feedback_period", "loop_timeout", "learning"):
+    for key in ("trajectory", "home", "feedback_period", "loop_timeout", "learning"):
         if key in private:
             doc[key] = private[key]
     if "feedforward" in private:   # feedforward/hysteresis_file
