@@ -9,6 +9,7 @@ lockstep). The latency printed is therefore an upper bound: it includes the clie
 shortest publication delay of a block. Run under both pacings (reliability_runtime.test: lockstep,
 reliability_preempt_realtime.test: realtime); the ~pacing parameter only labels the output."""
 import collections
+import math
 import random
 import re
 import sys
@@ -283,6 +284,30 @@ class Preempt(unittest.TestCase):
                   flush=True)
         self.assertEqual(len(held_after), NEWER_TRIALS, self.tally.failures)
         self.assertFalse([f for f in self.tally.failures if f.startswith("newer goal")], self.tally.failures)
+
+    def test_f_a_cancel_before_the_window_gives_no_figure(self):
+        # A sine whose approach alone takes 3 s of loop time, cancelled at its first feedback: no metrics window, so the
+        # result has NaN figures and the reason (never MTE / RMSTE 0.000), and stage_client prints "no figure: ...".
+        goal = self.sine(20)
+        goal.approach_time = 3.0
+        seen = []
+        self.client.send_goal(goal, feedback_cb=seen.append)
+        st.wait_for(lambda: seen or self.client.get_state() in st.TERMINAL_STATES, 60.0, "the goal's first feedback")
+        self.client.cancel_goal()
+        st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 30.0, "the cancelled goal's result")
+        try:
+            st.wait_for(lambda: self.client.get_result() is not None, 5.0, "the result message")
+        except st.WaitTimeout:
+            pass
+        state, r = st.TERMINAL_STATES[self.client.get_state()], self.client.get_result()
+        from xystage_bringup.action_client import format_result
+        text = format_result(self.client.get_state(), r, goal) if r is not None else "no result"
+        ok = (state == "PREEMPTED" and r is not None and r.sample_count == 0
+              and all(math.isnan(v) for v in list(r.max_tracking_error) + list(r.rms_tracking_error))
+              and r.no_figure_reason.startswith("the move was stopped after ")
+              and f"no figure: {r.no_figure_reason}" in text and "MTE" not in text)
+        self.tally.case("cancel during the approach: no figure", ok, text.replace("\n", " | "))
+        self.assertTrue(ok, text)
 
     def test_d_a_cancel_stamped_in_the_future_blocks_nothing(self):
         # actionlib would recall every goal stamped before the newest cancel's stamp.
