@@ -92,6 +92,10 @@ def run_goal(client, goal, timeout=120.0):
     """Send goal, wait (wall clock) for a terminal state; return (state name, result)."""
     client.send_goal(goal)
     wait_for(lambda: client.get_state() in TERMINAL_STATES, timeout, "the goal to reach a terminal state")
+    try:  # status and result are two topics: the status can announce the end before the result message arrives
+        wait_for(lambda: client.get_result() is not None, 5.0, "the result message")
+    except WaitTimeout:
+        pass
     return TERMINAL_STATES[client.get_state()], client.get_result()
 
 

@@ -214,7 +214,8 @@ namespace {
 /// A TrajectoryControlLaw attached through a LoopLink to a FakeHost; step() is one loop cycle at `index`.
 struct PreemptSetup {
   RegisteredLoop loop;
-  TrajectoryControlLaw law{xystage_control::testing::defaultGains(), {3.7e-6, 3.7e-6}, xystage_driver::ControllerMode::kFeedback};
+  TrajectoryControlLaw law{
+      xystage_control::testing::defaultGains(), {3.7e-6, 3.7e-6}, xystage_driver::ControllerMode::kFeedback};
   LoopLink link{"/xystage/driver", loop.registry};
   PreemptHold preempt{&law, &link, kTs};
   PreemptSetup() {

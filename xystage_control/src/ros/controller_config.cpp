@@ -236,8 +236,8 @@ void loadHome(const Section& c, const TrajectorySettings& t, const TrajectoryBui
       std::snprintf(text, sizeof text,
                     "%s = %.4g um is outside the reachable range %.4g .. %.4g um (DC gain %.4g um/V x %.4g .. "
                     "%.4g V, within the travel %.4g .. %.4g um; the ends are the rails)",
-                    a == 0 ? "x" : "y", p * 1e6, low * 1e6, high * 1e6, gain * 1e6, t.voltage_min[a],
-                    t.voltage_max[a], t.travel_min[a] * 1e6, t.travel_max[a] * 1e6);
+                    a == 0 ? "x" : "y", p * 1e6, low * 1e6, high * 1e6, gain * 1e6, t.voltage_min[a], t.voltage_max[a],
+                    t.travel_min[a] * 1e6, t.travel_max[a] * 1e6);
       h.fail("position", text);
     }
   }

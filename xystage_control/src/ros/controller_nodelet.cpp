@@ -114,17 +114,18 @@ class ControllerNodelet : public nodelet::Nodelet {
     home_timer_.stop();
     if (goal_seen_.load()) return;
     std::string why;
-    const std::shared_ptr<PreparedTrajectory> move = config_.builder->build(homeRequest(config_.home), now.position, &why);
+    const std::shared_ptr<PreparedTrajectory> move =
+        config_.builder->build(homeRequest(config_.home), now.position, &why);
     if (!move) {
       NODELET_ERROR("controller: not going home: %s", why.c_str());
       return;
     }
     law_->play(move);
-    NODELET_INFO("controller: going home to (%.3f, %.3f) um from (%.3f, %.3f) um in %.3f s (param %s; launch arg "
-                 "home:=false stays where the loop starts)",
-                 config_.home.position[0] * 1e6, config_.home.position[1] * 1e6, now.position[0] * 1e6,
-                 now.position[1] * 1e6, move->totalSamples() * config_.sample_period,
-                 getPrivateNodeHandle().resolveName("home/position").c_str());
+    NODELET_INFO(
+        "controller: going home to (%.3f, %.3f) um from (%.3f, %.3f) um in %.3f s (param %s; launch arg "
+        "home:=false stays where the loop starts)",
+        config_.home.position[0] * 1e6, config_.home.position[1] * 1e6, now.position[0] * 1e6, now.position[1] * 1e6,
+        move->totalSamples() * config_.sample_period, getPrivateNodeHandle().resolveName("home/position").c_str());
   }
 
   void shutdown() {

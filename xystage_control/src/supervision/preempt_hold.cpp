@@ -13,9 +13,13 @@ void PreemptHold::arm(ControllerMode mode) {
   before_play_ = false;
 }
 
-void PreemptHold::onPreempt() { offerHold(false); }
+void PreemptHold::onPreempt() {
+  offerHold(false);
+}
 
-void PreemptHold::holdBeforePlay() { offerHold(true); }
+void PreemptHold::holdBeforePlay() {
+  offerHold(true);
+}
 
 void PreemptHold::offerHold(bool before_play) {
   std::lock_guard<std::mutex> lock(mutex_);
@@ -43,7 +47,8 @@ std::string PreemptHold::delay() const {
   const char* after = before_play_ ? "the move was handed to the loop (the request arrived while it was being prepared)"
                                    : "the server received the request";
   char text[260];
-  std::snprintf(text, sizeof text, "; the loop held from sample %lld, %lld samples after %s (within %.3f ms of loop time)",
+  std::snprintf(text, sizeof text,
+                "; the loop held from sample %lld, %lld samples after %s (within %.3f ms of loop time)",
                 static_cast<long long>(held), static_cast<long long>(n), after, (n + 1) * sample_period_ * 1e3);
   return text;
 }
