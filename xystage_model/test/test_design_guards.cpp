@@ -89,7 +89,8 @@ TEST_F(OptimizerGuards, aNonPositiveTimeBudgetIsRefused) {
 TEST_F(OptimizerGuards, aSpentTimeBudgetStopsTheRunsAndSaysSo) {
   OptimizerConfig o = config_.optimizer;
   o.start_points.assign(kMaxStartPoints, o.start_points.front());
-  o.time_budget = 0.05;  // s, far less than one start point needs
+  // s: below one model evaluation, so the first start point always runs out (50 ms let a fast machine converge)
+  o.time_budget = 1e-4;
   const auto start = std::chrono::steady_clock::now();
   const OptimizationResult r = optimizeDesign(mechanism_, config_.parameters, config_.design, o);
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
