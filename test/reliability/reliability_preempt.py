@@ -34,7 +34,8 @@ TRIALS = 8
 # The server's measure, in its PREEMPTED result: from the loop's next sample when its preempt hook ran to the sample
 # the hold started. In real time the loop stays on the wall-clock grid, so loop time is wall time: the required 1 ms.
 # In lockstep loop time is not wall time; there the hold must come within LOCKSTEP_SAMPLES samples.
-SERVER_DELAY = re.compile(r"(\d+) samples after the server received the request \(within ([\d.]+) ms of loop time\)")
+SERVER_DELAY = re.compile(r"(\d+) samples after the server received the request \(within ([\d.]+) ms of loop time"
+                          r"(?:; the hold was offered at sample (\d+))?\)")
 SERVER_HOLD = re.compile(r"the loop held from sample (\d+), ")
 SERVER_LIMIT = 1.0e-3
 # A loop thread the OS did not run for a while (no real-time kernel here, a loaded machine) skips those slots to
@@ -167,9 +168,13 @@ class Preempt(unittest.TestCase):
             hold = SERVER_HOLD.search(r.error_string)
             cycles = (self.recorder.cycles_between(int(hold.group(1)) - server_samples, int(hold.group(1)))
                       if server and hold else None)
+            # In lockstep the loop runs on while the server's callback thread waits for a core (no real-time priority
+            # for it): the server then says at which sample it offered the hold, and the loop must take it at once.
+            offered = int(server.group(3)) if server and server.group(3) else None
+            taken_at_once = offered is not None and hold is not None and int(hold.group(1)) - offered <= SERVER_CYCLES
             server_ok = server is not None and (
                 (float(server.group(2)) * 1e-3 <= SERVER_LIMIT or (cycles is not None and cycles <= SERVER_CYCLES))
-                if self.realtime else server_samples <= LOCKSTEP_SAMPLES)
+                if self.realtime else (server_samples <= LOCKSTEP_SAMPLES or taken_at_once))
             ok = held is not None and held == r.window_last_index + 1 and latency <= LATENCY_LIMIT and server_ok
             latencies.append(latency)
             if server_samples is not None:

@@ -43,6 +43,7 @@ class FakeHost : public xystage_driver::LoopHost {
   xystage_driver::LoopStatistics statistics() const override {
     xystage_driver::LoopStatistics s;
     s.samples = samples;
+    samples += samples_per_read;  // a loop that runs on while its caller's thread is descheduled
     return s;
   }
 
@@ -51,7 +52,8 @@ class FakeHost : public xystage_driver::LoopHost {
   int detaches = 0;
   bool refuse = false;
   double period = kTs;
-  std::uint64_t samples = 0;
+  mutable std::uint64_t samples = 0;
+  std::uint64_t samples_per_read = 0;
 };
 
 class NullLaw : public xystage_driver::ControlLaw {
@@ -251,6 +253,22 @@ TEST(PreemptHold, ASecondPreemptKeepsTheFirstHoldAndItsFigure) {
   EXPECT_EQ(s.preempt.delay(),
             "; the loop held from sample 100, 0 samples after the server received the request (within 0.050 ms of "
             "loop time)");
+}
+
+TEST(PreemptHold, AHookDescheduledBeforeItsOfferSaysWhereTheOfferCame) {
+  // Given a preempt received at sample 100 whose thread then was not run for 128 samples of lockstep loop time before
+  // it offered the hold, Then the figure counts from the receipt and names the offer's sample, so that the gap reads
+  // as the hook's thread, not the loop.
+  PreemptSetup s;
+  s.loop.host->samples = 100;
+  s.preempt.arm(xystage_driver::ControllerMode::kFeedback);
+  s.loop.host->samples_per_read = 128;
+  s.preempt.onPreempt();
+  s.loop.host->samples_per_read = 0;
+  s.step(228);
+  EXPECT_EQ(s.preempt.delay(),
+            "; the loop held from sample 228, 128 samples after the server received the request (within 6.450 ms of "
+            "loop time; the hold was offered at sample 228)");
 }
 
 TEST(PreemptHold, AMissingFigureSaysWhy) {

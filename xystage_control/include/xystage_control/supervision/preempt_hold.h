@@ -40,6 +40,8 @@ class PreemptHold {
   mutable std::mutex mutex_;  // hook (callback thread) -> goal thread; never taken by the loop
   std::shared_ptr<const PreparedTrajectory> hold_;
   std::int64_t next_index_ = -1;  // the loop's next sample when the hook ran
+  std::int64_t offered_index_ = -1;  // the loop's next sample once the hold was offered (the hook's thread may be
+                                     // descheduled in between on a loaded machine: lockstep runs on meanwhile)
   bool before_play_ = false;      // the hold came from holdBeforePlay()
   void offerHold(bool before_play);
 };
