@@ -16,12 +16,12 @@
 #                 triangle        Eq. 42: tracking only (every-goal table, plot)
 #                 circle          Figs. 26-27: tracking and contour error against speed
 #                 cross_coupling  Table V: held axis range over moving axis range, 1 ms readings
-#                 hysteresis      issue 14: open-loop (ff) loop width of position against reference, % of the
+#                 hysteresis      open-loop (ff) loop width of position against reference, % of the
 #                                 range (metrics.loop_width); opt-in: experiment_suite --hysteresis
 #   goal        every TrajectoryGoal field that is not 0 (xystage_msgs/action/Trajectory.action): type
 #               (step|staircase|sine|triangle|circle), axes (x|y|xy), mode (fb|ff+fb|ff), target [x, y],
 #               step_height, step_count, step_dwell, duration, offset [x, y], amplitude, frequency, speed,
-#               direction, cycles, settling_cycles, harmonics, approach_time; learning (issue 14): learning_passes,
+#               direction, cycles, settling_cycles, harmonics, approach_time; learning: learning_passes,
 #               learning_mode (zero|continue|play), save_learned (true|false), learning_gain
 #               A goal with learning_passes > 0 (or learning_mode play) is an ILC row: the server plays it up to
 #               learning_passes times, learning between passes; the result's metrics are the last pass's, and
@@ -137,7 +137,7 @@ experiments:
       - {amplitude: 3.0e-6, speed: 0.0, frequency: 8.0}
       - {amplitude: 2.0e-6, speed: 0.0, frequency: 8.0}
 
-  # Issue 14 item 3, ILC rows (opt-in, see the header): the FF+FB goals above learned over passes, from a zero
+  # ILC rows (opt-in, see the header): the FF+FB goals above learned over passes, from a zero
   # correction, not saved (a suite run must not leave learned files behind). Each pass is the whole goal (its
   # settling periods too); the report reads the per-pass errors (pass_*_error) and recomputes the last pass from
   # the bag. Simulated time: 15 x 1.5 + 10 x 7 + 15 x 2 + 12 x 7 + 12 x 3.5 s = 249 s.
@@ -168,14 +168,14 @@ experiments:
     goal: {type: circle, axes: xy, mode: ff+fb, offset: [18.6e-6, 18.3e-6], amplitude: 10.0e-6, speed: 125.6e-6,
            cycles: 7, settling_cycles: 2, learning_passes: 12, learning_mode: zero, save_learned: false}
 
-  # Issue 14 item 2, open-loop hysteresis (opt-in: --hysteresis): a slow feedforward-only triangle over most of
+  # Open-loop hysteresis (opt-in: --hysteresis): a slow feedforward-only triangle over most of
   # the range (about 1-9 V), the loop width of position against reference. The issue's measurement is 0.01 Hz
   # (100 s a period); 0.1 Hz keeps it to 20 s simulated (the hysteresis is rate-independent, creep is not: checked
   # through ROS, 15.10 % -> 0.175 % at 0.1 Hz and 14.98 % -> 0.115 % at 0.01 Hz, docs/benchmarks.md). Measured with whatever the controller runs:
   # feedforward/hysteresis_file '' (the default) is "before"; a stack started on a config_dir whose controller.yaml
   # names a hysteresis.yaml (identified at 0.1 Hz, README step 4) is "after".
   - label: hyst_open_loop_triangle
-    reproduces: "issue 14: open-loop quasi-static hysteresis, X triangle 0.1 Hz over 32 um, FF only"
+    reproduces: "open-loop quasi-static hysteresis, X triangle 0.1 Hz over 32 um, FF only"
     report: hysteresis
     goal: {type: triangle, axes: x, mode: ff, offset: [18.6e-6, 18.3e-6], amplitude: 16.0e-6, frequency: 0.1,
            cycles: 2, settling_cycles: 1, harmonics: 9}

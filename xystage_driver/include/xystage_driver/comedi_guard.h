@@ -1,4 +1,4 @@
-// The comedi guard (issue 11 item 5, issue 16 item 4): a separate small process beside the nodelet manager that
+// The comedi guard: a separate small process beside the nodelet manager that
 // watches the sample loop's heartbeat (heartbeat.h) and, when it stops for `timeout`, opens the DAQ itself and
 // writes the rest voltage to the amplifier outputs. A kill -9 of the manager, a crashed or deadlocked loop
 // thread: without it the NI-6221 holds its last output, the piezo stays loaded. It cannot help when the

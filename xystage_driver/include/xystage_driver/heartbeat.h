@@ -1,4 +1,4 @@
-// The sample loop's heartbeat for the comedi guard (issue 11 item 5): a counter in a small shared-memory file
+// The sample loop's heartbeat for the comedi guard: a counter in a small shared-memory file
 // that ComediDevice::write() bumps every cycle (one relaxed atomic store: no syscall, no lock) and a separate
 // guard process watches; when it stops for the guard's timeout, the guard writes the rest voltage itself.
 // A clean close marks the block closed, so that a driver that stopped (and ramped to rest) is left alone.

@@ -18,7 +18,7 @@ PAIR_FIELDS = ("target", "offset")
 FLOAT_FIELDS = ("step_height", "step_dwell", "duration", "amplitude", "frequency", "speed", "approach_time")
 INT_FIELDS = ("step_count", "direction", "cycles", "settling_cycles", "harmonics")
 ENUM_FIELDS = {"type": goals.TYPES, "axes": goals.AXES, "mode": goals.MODES, "learning_mode": goals.LEARNING_MODES}
-# Learning (issue 14): a goal with learning_passes > 0 is an ILC row; the suite runs it only when asked (--learning)
+# Learning: a goal with learning_passes > 0 is an ILC row; the suite runs it only when asked (--learning)
 FLOAT_FIELDS += ("learning_gain",)
 INT_FIELDS += ("learning_passes",)
 BOOL_FIELDS = ("save_learned",)

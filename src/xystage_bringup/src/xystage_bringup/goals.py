@@ -19,7 +19,7 @@ EXCITATIONS = {"square": TrajectoryGoal.EXCITATION_SQUARE, "swept_sine": Traject
                "multisine": TrajectoryGoal.EXCITATION_MULTISINE, "prbs": TrajectoryGoal.EXCITATION_PRBS,
                "triangle": TrajectoryGoal.EXCITATION_TRIANGLE}
 CENTRE = 20.5e-6   # m, middle of the 41 um travel
-# learning_mode of a learning goal (issue 14)
+# learning_mode of a learning goal
 LEARNING_MODES = {"zero": TrajectoryGoal.LEARN_FROM_ZERO, "continue": TrajectoryGoal.LEARN_CONTINUE,
                   "play": TrajectoryGoal.LEARN_PLAY_SAVED}
 

@@ -224,7 +224,7 @@ def line_errors(fast_reference: np.ndarray, fast_position: np.ndarray, slow_refe
 
 
 def loop_width(x: np.ndarray, y: np.ndarray, bins: int = 100) -> float:
-    """Hysteresis loop width of y against x (issue 14 item 2): the largest gap between the ascending (x rising)
+    """Hysteresis loop width of y against x: the largest gap between the ascending (x rising)
     and descending branches, each averaged in `bins` equal bins of x over [min x, max x] (bins holding both
     branches only), as a fraction of y's range. The definition of xystage_control's identification::loopWidth
     (prandtl_ishlinskii.h), which the fit tool prints; 0 when x or y does not move or no bin holds both branches."""

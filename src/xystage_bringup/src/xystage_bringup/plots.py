@@ -91,7 +91,7 @@ def write_plots(analyses: List[GoalAnalysis], directory: str) -> List[str]:
 
 
 def _learning(out: _Writer, ok: List[GoalAnalysis]) -> None:
-    """Issue 14: per learned goal, MTE and RMSTE per pass (log scale), the best pass marked."""
+    """Per learned goal, MTE and RMSTE per pass (log scale), the best pass marked."""
     for a in (a for a in ok if learned(a)):
         passes = pass_errors(a.record.result)
         if not passes:
@@ -117,7 +117,7 @@ def _learning(out: _Writer, ok: List[GoalAnalysis]) -> None:
 
 
 def _rasters(out: _Writer, ok: List[GoalAnalysis]) -> None:
-    """RASTER (issue 13): per-line errors over the central 80 % of each trace, against the line number."""
+    """RASTER: per-line errors over the central 80 % of each trace, against the line number."""
     for a in (a for a in ok if a.kind == "raster" and a.lines):
         goal = a.record.goal
         fast = "XY"[goal.raster_fast_axis]
