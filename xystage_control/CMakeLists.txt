@@ -77,6 +77,7 @@ add_library(xystage_control_trajectory
   src/trajectory/hysteresis_compensation.cpp
   src/trajectory/identification_trajectory.cpp
   src/trajectory/linear_shapes.cpp
+  src/trajectory/clamped_cubic_spline.cpp
   src/trajectory/path_trajectory.cpp
   src/trajectory/raster_trajectory.cpp
   src/trajectory/sine_trajectory.cpp
@@ -133,6 +134,8 @@ target_link_libraries(xystage_control_identification xystage_control_trajectory 
 # servers. Its headers are private (src/ros/).
 add_library(xystage_controller_nodelet
   src/ros/controller_config.cpp
+  src/ros/reconfigure_mapping.cpp
+  src/ros/startup_home.cpp
   src/ros/controller_nodelet.cpp
   src/ros/trajectory_messages.cpp
 )
@@ -221,7 +224,7 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_identification xystage_control_testing GTest::gtest_main)
   # The ROS side of the gain table: the generated GainsConfig names the same parameters (no ROS master needed).
   catkin_add_gtest(test_controller_config test/test_controller_config.cpp test/test_identification_files.cpp
-    src/ros/controller_config.cpp)
+    src/ros/controller_config.cpp src/ros/reconfigure_mapping.cpp)
   target_include_directories(test_controller_config PRIVATE src/ros)
   target_link_libraries(test_controller_config xystage_control_testing ${catkin_LIBRARIES} yaml-cpp GTest::gtest_main)
   # The READMEs' numbers are checked against what the controller computes (DocumentedNumbers).

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,7 @@
 
 #include "controller_config.h"
 #include "single_goal_server.h"
+#include "startup_home.h"
 #include "trajectory_messages.h"
 #include "xystage_control/control/gain_table.h"
 #include "xystage_control/control/loop_design.h"
@@ -67,6 +69,7 @@ class ControllerNodelet : public nodelet::Nodelet {
     preempt_ = std::make_unique<PreemptHold>(law_.get(), link_.get(), config_.sample_period);
     player_ = std::make_unique<GoalPlayer>(law_.get(), &monitor_, link_.get(), preempt_.get(), config_.supervisor,
                                            config_.loop_name, config_.sample_period);
+    home_ = std::make_unique<StartupHome>(config_, law_.get(), &monitor_, pnh.resolveName("home/position"));
     NODELET_INFO("controller: looking for the sample loop '%s' (param %s)", config_.loop_name.c_str(),
                  pnh.resolveName("loop").c_str());
     server_ = std::make_unique<TrajectoryServer>(
@@ -84,9 +87,7 @@ class ControllerNodelet : public nodelet::Nodelet {
         server_->start();
         NODELET_INFO("controller: attached to '%s', holding position in FEEDBACK; action server %s ready",
                      config_.loop_name.c_str(), getNodeHandle().resolveName("trajectory").c_str());
-        if (config_.home.at_start) {
-          home_timer_ = getNodeHandle().createWallTimer(ros::WallDuration(0.05), &ControllerNodelet::goHome, this);
-        }
+        home_->start(getNodeHandle());
         return;
       case LoopLink::Attach::kNoLoop:
         waited_ += 0.1;
@@ -106,29 +107,8 @@ class ControllerNodelet : public nodelet::Nodelet {
     }
   }
 
-  // Start-up: from where the loop left the stage (at bring-up both commands sit on their 0 V rail, where an axis is
-  // not regulated) smoothly to home/position, unless a goal came first.
-  void goHome(const ros::WallTimerEvent&) {
-    xystage_driver::Sample now{};
-    if (!monitor_.latest(&now)) return;  // no sample yet
-    home_timer_.stop();
-    if (goal_seen_.load()) return;
-    std::string why;
-    const std::shared_ptr<PreparedTrajectory> move =
-        config_.builder->build(homeRequest(config_.home), now.position, &why);
-    if (!move) {
-      NODELET_ERROR("controller: not going home: %s", why.c_str());
-      return;
-    }
-    law_->play(move);
-    NODELET_INFO(
-        "controller: going home to (%.3f, %.3f) um from (%.3f, %.3f) um in %.3f s (param %s; launch arg "
-        "home:=false stays where the loop starts)",
-        config_.home.position[0] * 1e6, config_.home.position[1] * 1e6, now.position[0] * 1e6, now.position[1] * 1e6,
-        move->totalSamples() * config_.sample_period, getPrivateNodeHandle().resolveName("home/position").c_str());
-  }
-
   void shutdown() {
+    if (home_) home_->stop();
     if (server_) server_->shutdown();
     if (link_) link_->detach();  // a no-op when the driver went away first
   }
@@ -138,10 +118,7 @@ class ControllerNodelet : public nodelet::Nodelet {
   // changes nothing, and `c` (the config the server echoes and `dynparam get` shows) is put back to the set in force.
   void reconfigure(GainsConfig& c, uint32_t) {
     if (!law_) return;
-    if (!have_accepted_) {  // the first call carries the seeded gains, which are in force already
-      accepted_ = c;
-      have_accepted_ = true;
-    }
+    if (!accepted_) accepted_ = c;  // the first call carries the seeded gains, which are in force already
     PidParameterSet next;
     std::array<LoopMargins, 2> margins{};
     std::vector<std::string> warnings;
@@ -150,7 +127,7 @@ class ControllerNodelet : public nodelet::Nodelet {
     for (const std::string& w : warnings) NODELET_WARN("controller: %s", w.c_str());
     if (!why.empty()) {
       NODELET_ERROR("controller: gains refused, keeping the ones in force: %s", why.c_str());
-      c = accepted_;
+      c = *accepted_;
       return;
     }
     accepted_ = c;
@@ -169,7 +146,7 @@ class ControllerNodelet : public nodelet::Nodelet {
   }
 
   void execute(GoalHandle& handle) {
-    goal_seen_.store(true);
+    home_->goalArrived();
     Readiness ready;
     xystage_driver::LoopStatistics before;
     xystage_driver::Sample now{};
@@ -257,13 +234,11 @@ class ControllerNodelet : public nodelet::Nodelet {
   std::unique_ptr<PreemptHold> preempt_;  // the server's preempt hook
   std::unique_ptr<GoalPlayer> player_;
   std::unique_ptr<TrajectoryServer> server_;
-  bool have_accepted_ = false;
-  GainsConfig accepted_;  // the dynamic_reconfigure config of the gains in force
+  std::optional<GainsConfig> accepted_;  // the dynamic_reconfigure config of the gains in force
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<GainsConfig>> reconfigure_;
   ros::WallTimer attach_timer_;
-  ros::WallTimer home_timer_;
-  std::atomic<bool> goal_seen_{false};  // a goal ran: start-up homing is not wanted any more
+  std::unique_ptr<StartupHome> home_;
 };
 
 }  // namespace xystage_control
