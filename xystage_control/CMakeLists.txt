@@ -122,6 +122,7 @@ add_library(xystage_control_identification
   src/identification/estimation.cpp
   src/identification/fit.cpp
   src/identification/fit_steps.cpp
+  src/identification/hysteresis_file.cpp
   src/identification/hysteresis_fit.cpp
   src/identification/plant_report.cpp
   src/identification/run_files.cpp
