@@ -80,5 +80,7 @@ learning:
   patience: 2                    # ... and this many such passes in a row end the run
   rollback_growth: 0.05          # a pass whose RMS error exceeds the best by this fraction is rolled back
   max_correction: 3.0            # V, largest |correction| per sample
+  pass_pause: 1.0                # s of loop time from a pass's last sample to the next pass's first: lockstep waits
+                                 # there for the update (repeatable); realtime starts late if the update takes longer
   directory: ""                  # where corrections are saved (<key>.yaml + <key>.bin); "" = $ROS_HOME/xystage/learned
                                  # (~/.ros/xystage/learned without ROS_HOME)

@@ -6,6 +6,12 @@ backend: simulator                # simulator | comedi (NI-6221-class DAQ, see ~
 pacing: lockstep                  # realtime (wall clock, SCHED_FIFO when permitted) | lockstep (as fast as allowed, publishes /clock)
 sample_period: 5.0e-5             # s, 20 kHz like the paper's xPC loop
 lockstep_max_speed: 5.0           # multiple of real time the lockstep loop may run at (0 = unbounded); bounds ROS traffic
+lockstep_idle: pause              # lockstep while nothing asks for loop time: pause (the loop and /clock stop, so a run
+                                  #   is a function of seed, configuration and goals; docs/workflow.md) | run (runs on:
+                                  #   a goal's start then depends on how long the client took). Realtime always runs.
+                                  #   Asking for time: a move playing or waiting, a request to the loop (attach, reset),
+                                  #   a new open-loop command, an injected fault, ~advance (std_msgs/Float64, s)
+lockstep_idle_tail: 0             # samples the pausing loop runs after the last busy one (0: goals start where it paused)
 ring_capacity: 65536              # samples buffered between the loop and the publishing thread
 lockstep_start_on_subscriber: false  # lockstep: stay at sample 0 until ~/../samples has a subscriber (a recorder gets every sample)
 lockstep_recorder:                # lockstep: back-pressure from the recorder (~/../recorder/written_end), so that a slow

@@ -6,6 +6,7 @@
   <arg name="backend" default="simulator" doc="simulator or comedi"/>
   <arg name="lockstep_max_speed" default="5.0" doc="multiple of real time lockstep may run at (0 = unbounded)"/>
   <arg name="seed" default="" doc="simulator seed; '' = the seed of simulator_config (config/simulator.yaml)"/>
+  <arg name="lockstep_idle" default="" doc="lockstep: pause or run while nothing asks for loop time; '' = lockstep_idle of driver_config (pause as shipped)"/>
   <arg name="start_manager" default="true" doc="false when an including launch file starts &lt;ns&gt;/manager"/>
   <arg name="required" default="false" doc="true: roslaunch stops everything when the manager or the driver dies (stage.launch)"/>
   <arg name="use_sim_time" default="$(eval pacing == 'lockstep')" doc="true under lockstep, where the driver owns /clock"/>
@@ -54,12 +55,16 @@
       <param name="lockstep_max_speed" value="$(arg lockstep_max_speed)" type="double"/>
       <!-- the seed stays the file's unless the launch argument names one -->
       <param if="$(eval seed != '')" name="simulator/seed" value="$(arg seed)" type="int"/>
+      <param if="$(eval lockstep_idle != '')" name="lockstep_idle" value="$(arg lockstep_idle)" type="str"/>
       <rosparam param="config_overrides" subst_value="true">
         {backend: "$(dirname)/driver.launch arg backend", pacing: "$(dirname)/driver.launch arg pacing",
          lockstep_max_speed: "$(dirname)/driver.launch arg lockstep_max_speed"}
       </rosparam>
       <rosparam if="$(eval seed != '')" param="config_overrides" subst_value="true">
         {simulator: {seed: "$(dirname)/driver.launch arg seed"}}
+      </rosparam>
+      <rosparam if="$(eval lockstep_idle != '')" param="config_overrides" subst_value="true">
+        {lockstep_idle: "$(dirname)/driver.launch arg lockstep_idle"}
       </rosparam>
       <param name="open_loop/enabled" value="$(arg open_loop)" type="bool"/>
       <param name="fault_injection/enabled" value="$(arg fault_injection)" type="bool"/>

@@ -7,6 +7,7 @@
   <arg name="backend" default="simulator" doc="simulator (the plant model of config/simulator.yaml) or comedi (NI-6221-class DAQ, config/driver.yaml ~comedi)" />
   <arg name="lockstep_max_speed" default="5.0" doc="lockstep only: at most this multiple of real time (0 = unbounded); bounds ROS and rosbag traffic" />
   <arg name="seed" default="" doc="simulator seed (the same seed repeats a lockstep run); '' = the seed in config_dir/simulator.yaml" />
+  <arg name="lockstep_idle" default="" doc="lockstep only: pause (the loop stops while nothing asks for loop time, so the same seed and goals give the same samples) or run (the loop runs on between goals); '' = driver.yaml's (pause)" />
   <arg name="rviz" default="false" doc="start rviz with rviz/xystage.rviz" />
   <arg name="record" default="false" doc="record samples, state, tf and the action into a rosbag (launch/record.launch)" />
   <arg name="bag" default="$(env HOME)/xystage.bag" doc="bag file when record is true (absolute path)" />
@@ -38,6 +39,7 @@
     <arg name="backend" value="$(arg backend)" />
     <arg name="lockstep_max_speed" value="$(arg lockstep_max_speed)" />
     <arg name="seed" value="$(arg seed)" />
+    <arg name="lockstep_idle" value="$(arg lockstep_idle)" />
     <arg name="required" value="true" />
     <arg name="open_loop" value="$(arg open_loop)" />
     <arg name="fault_injection" value="$(arg fault_injection)" />

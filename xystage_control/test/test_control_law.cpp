@@ -300,6 +300,91 @@ TEST(TrajectoryControlLaw, SkippedSlotsKeepTheMoveOnItsWallClockScheduleWithSane
   EXPECT_LT(results[1].max_tracking_error[0], kSaneMax);
 }
 
+TEST(TrajectoryControlLaw, TellsThePausingLoopWhenItNeedsTimeAndStartsAMoveAtTheIndexItNames) {
+  // Given a law holding after attach, Then it is idle; When a move is offered, Then it is busy (the move waits in
+  // the hand-off) and stays busy while the move plays, and idle again the sample after its last one.
+  using xystage_driver::TimeDemand;
+  LinearLoop loop = nominalLoop();
+  loop.setSteadyState({5.0, 5.0});
+  TrajectoryControlLaw law(defaultGains(), kDcGain, ControllerMode::kFeedback);
+  loop.attach(&law);
+  loop.run(10);
+  EXPECT_EQ(law.demand(10), TimeDemand::kIdle);
+  std::string why;
+  TrajectoryRequest step;
+  step.type = static_cast<int>(Shape::kStep);
+  step.axes = kAxisMaskX;
+  step.mode = static_cast<int>(ControllerMode::kFeedback);
+  step.target = {20e-6, 20e-6};
+  step.duration = 0.01;
+  auto move = builder().build(step, loop.measure().position, &why);
+  ASSERT_NE(move, nullptr) << why;
+  law.play(move);
+  EXPECT_EQ(law.demand(10), TimeDemand::kBusy) << "a move waits in the hand-off";
+  loop.run(1);
+  EXPECT_EQ(move->start_index.load(), 10);
+  const std::uint64_t last = 10 + move->totalSamples() - 1;
+  loop.run(move->totalSamples() - 1);  // up to and with its last sample
+  EXPECT_EQ(law.demand(last + 1), TimeDemand::kBusy) << "the sample that ends the move still runs";
+  loop.run(1);
+  EXPECT_EQ(law.demand(last + 2), TimeDemand::kIdle);
+
+  // When the next move is reserved for index S = last + 1000, Then the law is busy before S and waits for the
+  // hand-off at S (a lockstep loop does not run S); When the move comes with start_at = S early (at S - 500), Then
+  // the law holds until S and the move's first sample is exactly S.
+  const std::int64_t S = static_cast<std::int64_t>(last) + 1000;
+  law.reserveStart(S);
+  EXPECT_EQ(law.demand(last + 2), TimeDemand::kBusy);
+  loop.run(static_cast<std::size_t>(S - 500 - static_cast<std::int64_t>(last + 2)));
+  auto next = builder().build(step, loop.measure().position, &why);
+  ASSERT_NE(next, nullptr) << why;
+  next->start_at = S;
+  law.play(next);
+  loop.run(1);  // polled at S - 500: deferred
+  EXPECT_EQ(next->start_index.load(), -1);
+  EXPECT_EQ(law.demand(static_cast<std::uint64_t>(S - 499)), TimeDemand::kBusy) << "a deferred move needs time";
+  loop.run(499);
+  EXPECT_EQ(next->start_index.load(), -1) << "not before S";
+  loop.run(1);
+  EXPECT_EQ(next->start_index.load(), S);
+  EXPECT_EQ(law.demand(static_cast<std::uint64_t>(S + 1)), TimeDemand::kBusy);
+  loop.run(next->totalSamples() + 1);
+  EXPECT_EQ(law.demand(loop.measure().index), TimeDemand::kIdle) << "the reservation was served by the move";
+
+  // A reservation nobody serves: busy up to it, a wait for the hand-off at it; a hold (a cancel) ends it.
+  const std::uint64_t now = loop.measure().index;
+  law.reserveStart(static_cast<std::int64_t>(now) + 3);
+  EXPECT_EQ(law.demand(now + 2), TimeDemand::kBusy);
+  EXPECT_EQ(law.demand(now + 3), TimeDemand::kWaitForHandoff);
+  law.hold(ControllerMode::kFeedback);
+  loop.run(1);
+  EXPECT_EQ(law.demand(now + 3), TimeDemand::kIdle);
+}
+
+TEST(TrajectoryControlLaw, AMoveOfferedAfterItsStartIndexStartsAtOnceAndItsDelayIsTheDifference) {
+  // Real-time pacing: the loop ran past the reserved index before the update ended; the move starts when it comes.
+  LinearLoop loop = nominalLoop();
+  loop.setSteadyState({5.0, 5.0});
+  TrajectoryControlLaw law(defaultGains(), kDcGain, ControllerMode::kFeedback);
+  loop.attach(&law);
+  law.reserveStart(100);
+  loop.run(350);
+  std::string why;
+  TrajectoryRequest step;
+  step.type = static_cast<int>(Shape::kStep);
+  step.axes = kAxisMaskX;
+  step.mode = static_cast<int>(ControllerMode::kFeedback);
+  step.target = {20e-6, 20e-6};
+  step.duration = 0.01;
+  auto move = builder().build(step, loop.measure().position, &why);
+  ASSERT_NE(move, nullptr) << why;
+  move->start_at = 100;
+  law.play(move);
+  loop.run(1);
+  EXPECT_EQ(move->start_index.load(), 350);
+  EXPECT_EQ(move->start_index.load() - move->start_at, 250);
+}
+
 TEST(TrajectoryControlLaw, UpdateDoesNotAllocate) {
   LinearLoop loop = nominalLoop();
   loop.setSteadyState({5.0, 5.0});

@@ -51,14 +51,14 @@ std::shared_ptr<PreparedTrajectory> build() {
 /// A pass of `move` as the loop would have recorded it: r - y = `error` (m, a 10 Hz sine) on every sample, except the
 /// `skip` samples from the middle of the trajectory proper on, which never came.
 std::unique_ptr<MoveRecord> playedPass(const std::shared_ptr<PreparedTrajectory>& move, double error,
-                                       std::size_t skip = 0) {
-  move->start_index.store(1000);
+                                       std::size_t skip = 0, std::int64_t start = 1000) {
+  move->start_index.store(start);
   auto record = std::make_unique<MoveRecord>(move, kTs, true);
   const std::size_t gap = move->approach_samples + move->properSamples() / 2;
   for (std::size_t k = 0; k < move->totalSamples(); ++k) {
     if (k >= gap && k < gap + skip) continue;
     xystage_driver::Sample s{};
-    s.index = 1000 + k;
+    s.index = static_cast<std::uint64_t>(start) + k;
     s.reference = {20e-6, 20e-6};
     s.position = {20e-6 - error * std::sin(2.0 * M_PI * 10.0 * kTs * static_cast<double>(k)), 20e-6};
     record->consume(s, 0);
@@ -256,4 +256,65 @@ TEST(LearningGoal, PlayPassesEndsOnAFaultAPreemptOrAGoalThatCannotBeBuiltAgain) 
     EXPECT_NE(goal->status().find("stopped before pass 3: x axis: outside the travel"), std::string::npos)
         << goal->status();
   }
+}
+
+TEST(LearningGoal, EachPassStartsAtTheLoopIndexTheGoalFixesAndALateStartIsReported) {
+  // Given a 3-pass goal with learning/pass_pause 0.25 s (5000 samples) whose first pass starts at loop index 1000,
+  // When the passes play, Then before each rebuild the goal reserves the next start, last sample + 1 + 5000, and
+  // the rebuilt move names it (start_at); When pass 3 starts 321 samples late (a real-time loop ran on while the
+  // update was computed), Then its summary and the status say so, and the reservations end with the last pass.
+  const std::string dir = tempDirectory();
+  LearningRequest r;
+  r.passes = 3;
+  LearningSetup s = setup(dir);
+  s.options.pass_pause = 0.25;
+  std::string why;
+  std::shared_ptr<PreparedTrajectory> first = build();
+  auto goal = LearningGoal::start(r, *first, s, &why);
+  ASSERT_NE(goal, nullptr) << why;
+  ASSERT_TRUE(goal->prepare(*first, &why)) << why;
+  const std::int64_t total = static_cast<std::int64_t>(first->totalSamples());
+  std::vector<std::int64_t> reserved, start_at, started;
+  PassPlayer p;
+  p.play = [&](const std::shared_ptr<PreparedTrajectory>& move, int pass, const PassSummary*) {
+    start_at.push_back(move->start_at);
+    const std::int64_t start = move->start_at < 0 ? 1000 : move->start_at + (pass == 3 ? 321 : 0);
+    started.push_back(start);
+    PlayedPass played;
+    played.record = playedPass(move, 2e-9, 0, start);
+    played.result = played.record->result();
+    return played;
+  };
+  p.finished = [](int, const PassSummary&, const MoveRecord&) {};
+  p.preempt_requested = [] { return false; };
+  p.rebuild = [](std::string*) { return build(); };
+  p.reserve = [&](std::int64_t index) { reserved.push_back(index); };
+  const GoalVerdict v = goal->playPasses(first, p);
+  EXPECT_EQ(v.code, GoalCode::kSuccess) << v.reason;
+  const std::int64_t second = 1000 + total + 5000;
+  const std::int64_t third = second + total + 5000;  // from where pass 2 really started
+  EXPECT_EQ(reserved, (std::vector<std::int64_t>{second, third}));
+  EXPECT_EQ(start_at, (std::vector<std::int64_t>{-1, second, third}));
+  EXPECT_EQ(started, (std::vector<std::int64_t>{1000, second, third + 321}));
+  ASSERT_EQ(goal->passes().size(), 3u);
+  EXPECT_EQ(goal->passes()[1].start_delay, 0);
+  EXPECT_EQ(goal->passes()[2].start_delay, 321);
+  EXPECT_NE(goal->status().find("pass 3 started 321 samples (0.016 s) late"), std::string::npos) << goal->status();
+}
+
+TEST(LearningGoal, APassThatCannotBeBuiltAgainEndsItsReservation) {
+  // Otherwise a lockstep loop would wait at the reserved index for a pass that never comes.
+  const std::string dir = tempDirectory();
+  std::shared_ptr<PreparedTrajectory> first;
+  auto goal = startGoal(dir, 3, false, &first);
+  ASSERT_NE(goal, nullptr);
+  FakePlayer fake;
+  fake.failed_rebuild = 1;
+  PassPlayer p = fake.player();
+  std::vector<std::int64_t> reserved;
+  p.reserve = [&](std::int64_t index) { reserved.push_back(index); };
+  goal->playPasses(first, p);
+  ASSERT_EQ(reserved.size(), 2u);
+  EXPECT_GT(reserved[0], 1000);
+  EXPECT_EQ(reserved[1], -1);
 }

@@ -30,6 +30,22 @@ const char* pacingName(Pacing pacing) {
   return "?";
 }
 
+LockstepIdle parseLockstepIdle(const std::string& name) {
+  if (name == "pause") return LockstepIdle::kPause;
+  if (name == "run") return LockstepIdle::kRun;
+  throw std::invalid_argument("lockstep_idle must be 'pause' or 'run', got '" + name + "'");
+}
+
+const char* lockstepIdleName(LockstepIdle idle) {
+  switch (idle) {
+    case LockstepIdle::kPause:
+      return "pause";
+    case LockstepIdle::kRun:
+      return "run";
+  }
+  return "?";
+}
+
 MissedDeadlinePolicy parseMissedDeadlinePolicy(const std::string& name) {
   if (name == "skip") return MissedDeadlinePolicy::kSkip;
   if (name == "contiguous") return MissedDeadlinePolicy::kContiguous;
@@ -52,6 +68,10 @@ void LoopConfig::validate() const {
           "must be in (0, 1) s");
   require(std::isfinite(lockstep_max_speed) && lockstep_max_speed >= 0.0, "lockstep_max_speed",
           "must be >= 0 (0 = unbounded)");
+  require(lockstep_idle == LockstepIdle::kPause || lockstep_idle == LockstepIdle::kRun, "lockstep_idle",
+          "must be pause or run");
+  // Longer than 10 s of loop time at 20 kHz would be "run" in all but name.
+  require(lockstep_idle_tail <= 200000, "lockstep_idle_tail", "must be in 0..200000 samples");
   require(ring_capacity >= 2, "ring_capacity", "must be >= 2 samples");
   require(drain_block >= 1, "drain_block", "must be >= 1");
   // Spinning longer than a period would never sleep: the margin is a part of the period.

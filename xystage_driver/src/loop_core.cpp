@@ -164,8 +164,16 @@ void LoopCore::releaseLaw() noexcept {
   slot_.release();
 }
 
+TimeDemand LoopCore::demand(std::uint64_t next_index) const noexcept {
+  if (ramp_.active() || slot_.waiting() > 0) return TimeDemand::kBusy;
+  if (safety_.safe()) return TimeDemand::kIdle;
+  if (const ControlLaw* law = slot_.law()) return law->demand(next_index);
+  return openloop_.version() != openloop_read_ ? TimeDemand::kBusy : TimeDemand::kIdle;
+}
+
 bool LoopCore::readOpenLoop(AxisArray* command) noexcept {
-  if (openloop_.version() == openloop_seen_) return false;
+  openloop_read_ = openloop_.version();
+  if (openloop_read_ == openloop_seen_) return false;
   return openloop_.tryRead(command, 16);  // writer busy for 16 attempts: keep the previous command this sample
 }
 

@@ -120,9 +120,37 @@ TimingStatistics RealtimePacer::timing() const {
 void LockstepPacer::begin(std::uint64_t first_index) noexcept {
   start_ns_ = monotonicNanoseconds() + static_cast<std::int64_t>(std::llround(config_.sample_period * 1e9));
   first_index_ = first_index;
+  idle_samples_ = 0;
+}
+
+void LockstepPacer::waitForDemand(std::uint64_t index) noexcept {
+  std::int64_t paused_from = 0;
+  for (;;) {
+    const TimeDemand d = demand_->demand(index);
+    if (d == TimeDemand::kBusy) {
+      idle_samples_ = 0;
+      break;
+    }
+    if (d == TimeDemand::kIdle && idle_samples_ < config_.lockstep_idle_tail) {
+      ++idle_samples_;
+      break;
+    }
+    if (paused_from == 0) {
+      paused_from = monotonicNanoseconds();
+      paused_.store(true, std::memory_order_release);
+      pauses_.fetch_add(1, std::memory_order_relaxed);
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  if (paused_from != 0) {
+    paused_.store(false, std::memory_order_release);
+    // The speed cap measures from a start that moves with the pause: no burst to make up for it afterwards.
+    start_ns_ += monotonicNanoseconds() - paused_from;
+  }
 }
 
 CycleSlot LockstepPacer::waitForCycle(std::uint64_t index) noexcept {
+  if (demand_ != nullptr && config_.lockstep_idle == LockstepIdle::kPause) waitForDemand(index);
   if (gate_ && !gate_->withinLead(index) && !gate_->mayRun(index, monotonicNanoseconds())) {
     recorder_waits_.fetch_add(1, std::memory_order_relaxed);
     const std::int64_t waited_from = monotonicNanoseconds();

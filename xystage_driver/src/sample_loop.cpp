@@ -17,6 +17,20 @@ void sleepFor(double seconds) {
 SampleLoop::SampleLoop(Device& device, const LoopConfig& config)
     : core_(device, config), drain_(config.ring_capacity, config.drain_block), pacer_(makePacer(config)) {
   if (config.pacing == Pacing::kRealtime) core_.watchUpdates(&monotonicNanoseconds);
+  pacer_->followDemand(this);
+}
+
+TimeDemand SampleLoop::demand(std::uint64_t next_index) noexcept {
+  if (stop_requested_.load(std::memory_order_acquire)) return TimeDemand::kBusy;  // run to the end (stop ramp)
+  if (next_index < run_until_.load(std::memory_order_acquire)) return TimeDemand::kBusy;
+  return core_.demand(next_index);
+}
+
+void SampleLoop::requestSamples(std::uint64_t samples) {
+  const std::uint64_t target = core_.samples() + samples;
+  std::uint64_t current = run_until_.load(std::memory_order_acquire);
+  while (current < target && !run_until_.compare_exchange_weak(current, target, std::memory_order_acq_rel)) {
+  }
 }
 
 SampleLoop::~SampleLoop() {

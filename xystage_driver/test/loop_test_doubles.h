@@ -69,12 +69,15 @@ class RecordingLaw : public ControlLaw {
       out.mode[a] = ControllerMode::kFeedback;
     }
   }
-  void stopping(const Measurement&) noexcept override { ++stops; }
+  void stopping(const Measurement& m) noexcept override {
+    ++stops;
+    stop_index = m.index;
+  }
   AxisArray reference{10e-6, 20e-6};
   AxisArray integral{};
   bool output_nan = false;
   int starts = 0, updates = 0, stops = 0;
-  std::uint64_t start_index = 0;
+  std::uint64_t start_index = 0, stop_index = 0;
   AxisArray start_command{};
 };
 

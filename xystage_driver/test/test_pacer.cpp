@@ -1,8 +1,13 @@
 // Tier-1 tests of the pacers on a fake clock: what a late cycle does to the next index (on_missed_deadline skip
 // vs contiguous), the miss and skip counts, the flags of the next sample, the drift of loop time from wall
 // time; and the sample hand-off's treatment of skipped indices (runs split, a dropped sample's skip kept).
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -212,4 +217,133 @@ TEST(SampleDrain, ADroppedSampleHandsItsSkipToTheNextSample) {
   EXPECT_EQ(observer.skipped, 1u);
   EXPECT_EQ(observer.gaps, 0u);
   EXPECT_EQ(drain.lost(), 1u);
+}
+
+namespace {
+/// A demand a test sets; the pacer asks it before every cycle and counts the questions.
+class ScriptedDemand final : public TimeDemandSource {
+ public:
+  TimeDemand demand(std::uint64_t next_index) noexcept override {
+    last_index.store(next_index);
+    return value.load();
+  }
+  std::atomic<TimeDemand> value{TimeDemand::kBusy};
+  std::atomic<std::uint64_t> last_index{0};
+};
+
+LoopConfig pausingConfig(std::uint32_t tail) {
+  LoopConfig c;
+  c.pacing = Pacing::kLockstep;
+  c.sample_period = kPeriod;
+  c.lockstep_idle = LockstepIdle::kPause;
+  c.lockstep_idle_tail = tail;
+  return c;
+}
+
+/// Runs cycles on a thread of its own until `stop`; `ran` counts the cycles the pacer let through.
+struct PacedThread {
+  explicit PacedThread(LockstepPacer& p) : pacer(p) {
+    pacer.begin(0);
+    thread = std::thread([this] {
+      while (!stop.load()) {
+        pacer.waitForCycle(ran.load());
+        ran.fetch_add(1);
+        pacer.cycleDone();
+      }
+    });
+  }
+  ~PacedThread() {
+    stop.store(true);
+    thread.join();
+  }
+  /// Wait (wall) until the count stops changing for 50 ms; returns it.
+  std::uint64_t settled() {
+    std::uint64_t before = ran.load();
+    for (;;) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      const std::uint64_t now = ran.load();
+      if (now == before) return now;
+      before = now;
+    }
+  }
+  LockstepPacer& pacer;
+  std::atomic<bool> stop{false};
+  std::atomic<std::uint64_t> ran{0};
+  std::thread thread;
+};
+}  // namespace
+
+TEST(LockstepPacer, PauseRunsExactlyTheIdleTailAfterTheLastBusySampleThenWaits) {
+  // Given lockstep_idle pause with a tail of 7 and a source that is busy for the first 100 cycles, When it turns
+  // idle, Then exactly 7 more cycles run and the pacer pauses (paused() true, no cycle for 50 ms); When the source
+  // is busy again, Then cycles run from exactly where it paused.
+  ScriptedDemand demand;
+  LockstepPacer pacer(pausingConfig(7));
+  pacer.followDemand(&demand);
+  std::atomic<std::uint64_t> busy_until{100};
+  class Counting final : public TimeDemandSource {
+   public:
+    Counting(ScriptedDemand& d, std::atomic<std::uint64_t>& until) : d_(d), until_(until) {}
+    TimeDemand demand(std::uint64_t next) noexcept override {
+      return next < until_.load() ? TimeDemand::kBusy : d_.demand(next);
+    }
+    ScriptedDemand& d_;
+    std::atomic<std::uint64_t>& until_;
+  } counting(demand, busy_until);
+  pacer.followDemand(&counting);
+  demand.value.store(TimeDemand::kIdle);
+  {
+    PacedThread run(pacer);
+    EXPECT_EQ(run.settled(), 107u);
+    EXPECT_TRUE(pacer.paused());
+    EXPECT_EQ(pacer.pauses(), 1u);
+    EXPECT_EQ(demand.last_index.load(), 107u) << "it waits before sample 107, asking again";
+    busy_until.store(150);  // an explicit request for 43 more samples
+    EXPECT_EQ(run.settled(), 157u) << "the 43 asked for, then the tail of 7 again";
+    EXPECT_EQ(pacer.pauses(), 2u);
+    busy_until.store(1000000);  // let the thread end
+  }
+}
+
+TEST(LockstepPacer, AWaitForAHandoffPausesAtOnceAndTheRunPolicyIgnoresTheDemand) {
+  // Given a tail of 1000 idle samples, When the source waits for a hand-off, Then not one cycle runs (the tail is for
+  // idleness, not for a sample that must not run yet).
+  ScriptedDemand demand;
+  demand.value.store(TimeDemand::kWaitForHandoff);
+  LockstepPacer waiting(pausingConfig(1000));
+  waiting.followDemand(&demand);
+  {
+    PacedThread run(waiting);
+    EXPECT_EQ(run.settled(), 0u);
+    EXPECT_TRUE(waiting.paused());
+    demand.value.store(TimeDemand::kBusy);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    EXPECT_GT(run.ran.load(), 0u);
+    EXPECT_FALSE(waiting.paused());
+  }
+  // lockstep_idle run: today's free-running loop, whatever the source says.
+  LoopConfig run_config = pausingConfig(0);
+  run_config.lockstep_idle = LockstepIdle::kRun;
+  LockstepPacer running(run_config);
+  demand.value.store(TimeDemand::kWaitForHandoff);
+  running.followDemand(&demand);
+  running.begin(0);
+  for (std::uint64_t k = 0; k < 500; ++k) running.waitForCycle(k);
+  EXPECT_FALSE(running.paused());
+  EXPECT_EQ(running.pauses(), 0u);
+}
+
+TEST(LockstepIdle, NamesParseAndABadOneIsRefusedByName) {
+  EXPECT_EQ(parseLockstepIdle("pause"), LockstepIdle::kPause);
+  EXPECT_EQ(parseLockstepIdle("run"), LockstepIdle::kRun);
+  EXPECT_STREQ(lockstepIdleName(LockstepIdle::kRun), "run");
+  try {
+    parseLockstepIdle("sleep");
+    FAIL() << "'sleep' was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'sleep'"), std::string::npos) << e.what();
+  }
+  LoopConfig c;
+  c.lockstep_idle_tail = 200001;
+  EXPECT_THROW(c.validate(), std::invalid_argument);
 }

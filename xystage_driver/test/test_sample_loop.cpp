@@ -25,6 +25,7 @@ TEST(SampleLoop, StopRampAlsoLeavesTheSafeStateOutputAtRestInLockstep) {
   device.frozen = true;
   device.position[0] = NAN;  // set before the loop thread starts: the safe state from sample 0 holds 4 V / 6 V ...
   SampleLoop loop(device, config);
+  loop.requestSamples(2000);  // nothing else asks for loop time (lockstep_idle pause)
   ASSERT_TRUE(loop.start(nullptr));
   ASSERT_TRUE(loop.waitForSamples(2000, 30.0));
   EXPECT_TRUE(loop.statistics().fault_flags & fault::kSafeState);
@@ -66,6 +67,7 @@ TEST(SampleLoop, LockstepWaitsForASlowObserverInsteadOfDroppingSamples) {
   CollectingObserver observer;
   observer.sleep_first_call_s = 0.05;
   loop.addSampleObserver(&observer);
+  loop.requestSamples(50000);
   ASSERT_TRUE(loop.start(nullptr));
   ASSERT_TRUE(loop.waitForSamples(50000, 30.0));
   loop.stop();
@@ -108,6 +110,7 @@ TEST(SampleLoop, LockstepOpenLoopRunIsSampleExactAcrossRuns) {
     SampleLoop loop(*stage, config);
     CollectingObserver observer;
     loop.addSampleObserver(&observer);
+    loop.requestSamples(30000);
     loop.start(nullptr);
     loop.waitForSamples(30000, 30.0);
     loop.stop();
@@ -138,6 +141,7 @@ TEST(SampleLoop, ThreadedAttachReturnsAfterStartingAndDetachAfterTheLastUpdate) 
   const int updates = law.updates;
   EXPECT_GT(updates, 1000);
   const std::uint64_t now = loop.statistics().samples;
+  loop.requestSamples(1000);  // no law asks for time any more
   ASSERT_TRUE(loop.waitForSamples(now + 1000, 30.0));
   EXPECT_EQ(law.updates, updates) << "no update after detach returned";
   loop.stop();
@@ -219,4 +223,43 @@ TEST(SampleLoop, RejectsBadConfigurationAndClosedDevice) {
   EXPECT_NE(why.find("not open"), std::string::npos) << why;
   RecordingLaw law;
   EXPECT_FALSE(loop.attachController(&law, &why));
+}
+
+TEST(SampleLoop, APausingLockstepLoopRunsOnlyTheSamplesSomethingAsksFor) {
+  // Given lockstep_idle pause with a tail of 10 and no law, When the loop starts, Then it runs the 10 idle samples
+  // and pauses; When 500 samples are asked for, Then exactly 500 + the tail run; When an open-loop command arrives,
+  // Then the sample that follows it + the tail run; When a law that is always busy attaches, Then it runs on until
+  // detached, and then the tail only.
+  SimulatedStage stage(SimulatorConfig{});
+  stage.open(nullptr);
+  LoopConfig config;
+  config.pacing = Pacing::kLockstep;
+  config.lockstep_idle = LockstepIdle::kPause;
+  config.lockstep_idle_tail = 10;
+  SampleLoop loop(stage, config);
+  const auto settled = [&loop] {
+    std::uint64_t before = loop.statistics().samples;
+    for (;;) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      const std::uint64_t now = loop.statistics().samples;
+      if (now == before && loop.paused()) return now;
+      before = now;
+    }
+  };
+  ASSERT_TRUE(loop.start(nullptr));
+  EXPECT_EQ(settled(), 10u);
+  loop.requestSamples(500);
+  EXPECT_EQ(settled(), 520u);
+  ASSERT_TRUE(loop.setVoltageCommand({1.0, 2.0}));
+  EXPECT_EQ(settled(), 531u);
+  EXPECT_NEAR(loop.latestSample().command[1], 2.0, 1e-12);
+  RecordingLaw law;  // says nothing about demand: busy
+  std::string why;
+  ASSERT_TRUE(loop.attachController(&law, &why)) << why;
+  ASSERT_TRUE(loop.waitForSamples(5000, 30.0));
+  EXPECT_FALSE(loop.paused());
+  loop.detachController(&law);
+  const std::uint64_t detached = law.stop_index + 1;  // the sample that served the detach ran
+  EXPECT_EQ(settled(), detached + 10);
+  loop.stop();
 }

@@ -33,6 +33,7 @@ void TrajectoryControlLaw::play(std::shared_ptr<const PreparedTrajectory> move) 
 }
 
 std::shared_ptr<const PreparedTrajectory> TrajectoryControlLaw::hold(ControllerMode mode) {
+  reserved_start_.store(-1, std::memory_order_release);  // a hold ends whatever the goal meant to play next
   std::shared_ptr<const PreparedTrajectory> hold = makeHold(mode, dc_gain_);
   moves_.offer(hold);
   return hold;
@@ -47,6 +48,7 @@ void TrajectoryControlLaw::starting(const Measurement& m, const AxisArray& last_
   // (OFF, or a closed-loop hold from that voltage) until a move or hold asks for something else. A move that was
   // playing before a stop is not resumed.
   active_ = nullptr;
+  deferred_ = nullptr;
   finished_ = false;
   cursor_ = 0;
   for (int a = 0; a < 2; ++a) {
@@ -71,6 +73,7 @@ void TrajectoryControlLaw::stopping(const Measurement& m) noexcept {
   (void)m;
   if (active_ != nullptr) active_->end_index.store(static_cast<std::int64_t>(m.index), std::memory_order_release);
   active_ = nullptr;
+  deferred_ = nullptr;
   for (int a = 0; a < 2; ++a) mode_[a] = ControllerMode::kOff;
   running_.store(false, std::memory_order_release);
 }
@@ -84,9 +87,35 @@ void TrajectoryControlLaw::enterHold(int a, double reference, ControllerMode mod
   mode_[a] = mode;
 }
 
+xystage_driver::TimeDemand TrajectoryControlLaw::demand(std::uint64_t next_index) const noexcept {
+  using xystage_driver::TimeDemand;
+  if (moves_.pending() || gains_.pending() || deferred_ != nullptr) return TimeDemand::kBusy;
+  if (active_ != nullptr && active_->kind == PreparedTrajectory::Kind::kPlay && !finished_) return TimeDemand::kBusy;
+  const std::int64_t reserved = reserved_start_.load(std::memory_order_acquire);
+  if (reserved < 0) return TimeDemand::kIdle;
+  return static_cast<std::int64_t>(next_index) < reserved ? TimeDemand::kBusy : TimeDemand::kWaitForHandoff;
+}
+
+void TrajectoryControlLaw::deferMove(const PreparedTrajectory* move, const Measurement& m) noexcept {
+  if (active_ != nullptr) {
+    active_->end_index.store(static_cast<std::int64_t>(m.index), std::memory_order_release);
+    if (!finished_) {
+      for (int a = 0; a < 2; ++a) enterHold(a, reference_[a], mode_[a], m.position[a]);
+    }
+  }
+  active_ = nullptr;
+  finished_ = false;
+  deferred_ = move;
+}
+
 void TrajectoryControlLaw::takeNewMove(const PreparedTrajectory* move, const Measurement& m) noexcept {
   if (active_ != nullptr && active_ != move) {
     active_->end_index.store(static_cast<std::int64_t>(m.index), std::memory_order_release);
+  }
+  deferred_ = nullptr;
+  if (move->start_at >= 0) {
+    std::int64_t expected = move->start_at;  // the reservation this move was made for is served
+    reserved_start_.compare_exchange_strong(expected, -1, std::memory_order_acq_rel);
   }
   active_ = move;
   cursor_ = 0;
@@ -125,7 +154,15 @@ void TrajectoryControlLaw::update(const Measurement& m, double period, ControlOu
   }
   bool taken = false;
   if (const PreparedTrajectory* move = moves_.poll(&changed); move != nullptr && changed) {
-    takeNewMove(move, m);
+    if (move->kind == PreparedTrajectory::Kind::kPlay && move->start_at > static_cast<std::int64_t>(m.index)) {
+      deferMove(move, m);
+    } else {
+      takeNewMove(move, m);
+      taken = true;
+    }
+  }
+  if (deferred_ != nullptr && static_cast<std::int64_t>(m.index) >= deferred_->start_at) {
+    takeNewMove(deferred_, m);
     taken = true;
   }
 

@@ -29,6 +29,8 @@ void LearningOptions::validate() const {
   require(std::isfinite(rollback_growth) && rollback_growth >= 0.0, "learning/rollback_growth", "must be >= 0");
   require(std::isfinite(max_correction) && max_correction > 0.0, "learning/max_correction", "must be > 0 V");
   require(std::isfinite(rest_extension) && rest_extension >= 0.0, "learning/rest_extension", "must be >= 0 s");
+  require(std::isfinite(pass_pause) && pass_pause >= 0.0 && pass_pause <= 60.0, "learning/pass_pause",
+          "must be in [0, 60] s");
 }
 
 namespace {

@@ -19,6 +19,12 @@ double norm(const AxisArray& v) {
 
 }  // namespace
 
+std::int64_t nextPassStart(const PreparedTrajectory& played, double pass_pause, double sample_period) {
+  const std::int64_t last = played.start_index.load(std::memory_order_acquire) +
+                            static_cast<std::int64_t>(played.totalSamples()) - 1;
+  return last + 1 + static_cast<std::int64_t>(std::llround(pass_pause / sample_period));
+}
+
 std::unique_ptr<LearningGoal> LearningGoal::start(const LearningRequest& request, const PreparedTrajectory& move,
                                                   const LearningSetup& setup, std::string* why) {
   if (request.mode < LearningRequest::kFromZero || request.mode > LearningRequest::kPlaySaved) {
@@ -136,23 +142,46 @@ void LearningGoal::finishPass(const MoveRecord& record, const MoveResult& m) {
 
 GoalVerdict LearningGoal::playPasses(std::shared_ptr<PreparedTrajectory> move, const PassPlayer& player) {
   GoalVerdict verdict;
+  const auto reserve = [&](std::int64_t index) {
+    if (player.reserve) player.reserve(index);
+  };
   for (;;) {
     const int pass = passNumber();
     const PlayedPass played = player.play(move, pass, passes_.empty() ? nullptr : &passes_.back());
     verdict = played.verdict;
     if (verdict.code != GoalCode::kSuccess) break;
     finishPass(*played.record, played.result);
-    player.finished(pass, passes_.back(), *played.record);
+    PassSummary& done = passes_.back();
+    if (move->start_at >= 0) done.start_delay = move->start_index.load(std::memory_order_acquire) - move->start_at;
+    if (done.start_delay > 0) {
+      char line[160];
+      std::snprintf(line, sizeof line,
+                    "pass %d started %lld samples (%.3f s) late: its update took longer than learning/pass_pause", pass,
+                    static_cast<long long>(done.start_delay), done.start_delay * setup_.sample_period);
+      note(line);
+    }
+    player.finished(pass, done, *played.record);
     if (finished()) break;
     if (player.preempt_requested()) {
       verdict = {GoalVerdict::End::kCanceled, GoalCode::kPreempted,
                  "preempted (cancelled or replaced by a newer goal) after learning pass " + std::to_string(pass)};
       break;
     }
+    // The next pass starts at an index this goal fixes, whatever the update below takes (lockstep waits for it).
+    const std::int64_t next_start = nextPassStart(*move, setup_.options.pass_pause, setup_.sample_period);
+    reserve(next_start);
     std::string why;
     move = player.rebuild(&why);
     if (!move || !prepare(*move, &why)) {  // the passes played stand: the goal still succeeds
+      reserve(-1);
       note("stopped before pass " + std::to_string(pass + 1) + ": " + why);
+      break;
+    }
+    move->start_at = next_start;
+    if (player.preempt_requested()) {  // a cancel during the update: its hold ended the reservation
+      reserve(-1);
+      verdict = {GoalVerdict::End::kCanceled, GoalCode::kPreempted,
+                 "preempted (cancelled or replaced by a newer goal) after learning pass " + std::to_string(pass)};
       break;
     }
   }

@@ -117,6 +117,7 @@ void loadLearning(const Section& l, learning::LearningOptions& o, std::string& d
   l.optional("patience", o.patience);
   l.optional("rollback_growth", o.rollback_growth);
   l.optional("max_correction", o.max_correction);
+  l.optional("pass_pause", o.pass_pause);
   l.optional("directory", directory);
 }
 

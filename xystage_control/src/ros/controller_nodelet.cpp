@@ -183,6 +183,7 @@ class ControllerNodelet : public nodelet::Nodelet {
     } else {
       // Learning: the same goal, built again from where the stage is, once per pass with the next correction added.
       PassPlayer player;
+      std::shared_ptr<const MoveRecord> last_pass;
       player.play = [&](const std::shared_ptr<PreparedTrajectory>& pass_move, int pass, const PassSummary* last) {
         const bool have_last = last != nullptr;
         const PassSummary previous = have_last ? *last : PassSummary();
@@ -190,6 +191,7 @@ class ControllerNodelet : public nodelet::Nodelet {
           return toFeedback(m, pass, have_last ? &previous : nullptr);
         };
         const GoalPlayer::Played p = play(handle, pass_move, true, &r, feedback);
+        last_pass = p.record;
         return PlayedPass{p.verdict, p.record, p.result};
       };
       player.finished = [&](int pass, const PassSummary& done, const MoveRecord& record) {
@@ -199,10 +201,11 @@ class ControllerNodelet : public nodelet::Nodelet {
         handle.publishFeedback(toFeedback(monitor_.progress(record), pass, &done));
       };
       player.preempt_requested = [this] { return server_->preemptRequested(); };
+      // From where the last pass left the stage (its last sample): the same point whenever the update ends.
       player.rebuild = [&](std::string* why_not) {
-        monitor_.latest(&now);
-        return config_.builder->build(request, now.position, why_not);
+        return config_.builder->build(request, last_pass->lastPosition(), why_not);
       };
+      player.reserve = [this](std::int64_t index) { law_->reserveStart(index); };
       verdict = learning->playPasses(move, player);
       fillLearningResult(*learning, &r);
       NODELET_INFO("controller: learning %s: %s", learning->key().c_str(), r.learning_status.c_str());

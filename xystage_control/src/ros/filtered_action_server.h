@@ -81,7 +81,9 @@ class FilteredActionServer : public actionlib::ActionServerBase<ActionSpec> {
     max_ended_ = static_cast<std::size_t>(std::max(1, node_.param("status_list_max_ended", 1000)));
     min_interval_ = ros::WallDuration(std::max(0.0, node_.param("status_min_interval", 0.02)));
     if (frequency > 0) {
-      status_timer_ = node_.createTimer(ros::Duration(1.0 / frequency), [this](const ros::TimerEvent&) {
+      // On the wall clock: a lockstep loop that pauses while idle stops ROS time, and a client's wait_for_server
+      // needs a status message.
+      status_timer_ = node_.createWallTimer(ros::WallDuration(1.0 / frequency), [this](const ros::WallTimerEvent&) {
         boost::recursive_mutex::scoped_lock lock(this->lock_);
         if (this->started_) sendStatus();
       });
@@ -199,7 +201,7 @@ class FilteredActionServer : public actionlib::ActionServerBase<ActionSpec> {
   bool status_pending_ = false;  // with lock_ held
   ros::Publisher result_pub_, feedback_pub_, status_pub_;
   ros::Subscriber goal_sub_, cancel_sub_;
-  ros::Timer status_timer_;
+  ros::WallTimer status_timer_;
   ros::WallTimer pending_timer_;
 };
 

@@ -87,6 +87,7 @@ void MoveRecord::consume(const Sample& s, std::uint64_t lost_before) {
   const std::uint64_t k = s.index - start_;
   ++seen_;
   last_index_ = s.index;
+  last_position_ = s.position;
   for (int a = 0; a < 2; ++a) {
     latest_error_[a] = s.reference[a] - s.position[a];
     latest_saturated_[a] = (s.flags & kSaturatedBit[a]) != 0;

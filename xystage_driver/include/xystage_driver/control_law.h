@@ -7,6 +7,14 @@
 
 namespace xystage_driver {
 
+/// Whether a part of the loop needs loop time to pass (lockstep_idle: pause stops a lockstep loop while nothing
+/// does; real-time pacing runs on regardless).
+enum class TimeDemand : std::uint8_t {
+  kIdle,            ///< nothing to do: holding, no move playing or waiting
+  kBusy,            ///< the next sample must run (a move plays, a prepared move or new gains wait to be taken)
+  kWaitForHandoff,  ///< the next sample must not run before the non-real-time side hands something over (lockstep)
+};
+
 class ControlLaw {
  public:
   virtual ~ControlLaw() = default;
@@ -25,6 +33,13 @@ class ControlLaw {
 
   /// Called on the loop thread when the loop enters its safe state or the law is detached.
   virtual void stopping(const Measurement& measurement) noexcept = 0;
+
+  /// Asked on the loop thread before the cycle that would run sample `next_index` (lockstep with
+  /// lockstep_idle: pause): does this law need it? A law that does not say is always busy (the loop runs on).
+  virtual TimeDemand demand(std::uint64_t next_index) const noexcept {
+    (void)next_index;
+    return TimeDemand::kBusy;
+  }
 };
 
 /// Receives full-rate samples on the non-real-time drain thread, in index order, in calls of contiguous

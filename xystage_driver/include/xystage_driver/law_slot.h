@@ -55,6 +55,8 @@ class LawSlot {
   // ---- real-time safe: the thread running cycles only ----
 
   ControlLaw* law() const noexcept { return law_; }
+  /// Requests posted and not yet served (approximate while a poster races the loop).
+  std::size_t waiting() const noexcept { return queue_.size(); }
   void install(ControlLaw* law) noexcept { law_ = law; }
   /// Let go of the current law (the caller has called stopping() when due).
   void release() noexcept {

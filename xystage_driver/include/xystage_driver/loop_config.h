@@ -15,6 +15,15 @@ enum class Pacing { kRealtime, kLockstep };
 Pacing parsePacing(const std::string& name);
 const char* pacingName(Pacing pacing);
 
+/// What a lockstep loop does while nothing asks for loop time (no move playing or waiting, no request, no new
+/// open-loop command, no ~advance): pause = stop advancing after `lockstep_idle_tail` idle samples, so that a run is
+/// a function of the seed, the configuration and the sequence of goals; run = run on at lockstep_max_speed (the
+/// stage's state at a goal's start then depends on how long the client took). Real-time pacing always runs.
+enum class LockstepIdle { kPause, kRun };
+/// "pause", "run"; throws std::invalid_argument naming the bad value otherwise.
+LockstepIdle parseLockstepIdle(const std::string& name);
+const char* lockstepIdleName(LockstepIdle idle);
+
 /// What the real-time loop does with its sample index after a cycle that ended more than a period late.
 enum class MissedDeadlinePolicy {
   /// Stay on the wall-clock grid: the next cycle runs the grid slot of the time it starts, the slots that
@@ -57,6 +66,11 @@ struct LoopConfig {
   double sample_period = 5.0e-5;  ///< s (20 kHz)
   Pacing pacing = Pacing::kLockstep;
   double lockstep_max_speed = 0.0;      ///< multiple of real time, 0 = as fast as possible
+  LockstepIdle lockstep_idle = LockstepIdle::kPause;  ///< lockstep: pause or run while nothing asks for time
+  /// Idle samples a pausing lockstep loop runs after the last busy one before it pauses. A goal that arrives within
+  /// the tail starts at an index that depends on when it arrived; 0 = pause at once (every goal then starts where
+  /// the loop paused).
+  std::uint32_t lockstep_idle_tail = 0;
   std::size_t ring_capacity = 1 << 16;  ///< samples buffered between loop and drain (rounded up to 2^k)
   std::size_t drain_block = 200;        ///< largest batch handed to an observer in one call
   bool realtime_priority = true;        ///< ask for SCHED_FIFO (real-time pacing)

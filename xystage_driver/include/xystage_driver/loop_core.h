@@ -54,6 +54,9 @@ class LoopCore {
   /// safety.controller_timeout (real-time pacing only: elsewhere it would make runs timing-dependent).
   void watchUpdates(std::int64_t (*clock)() noexcept) noexcept { update_clock_ = clock; }
   std::uint64_t index() const noexcept { return index_; }
+  /// Does the loop need sample `next_index` (lockstep_idle = pause)? Busy while a request waits, the stop ramp runs
+  /// or a new open-loop command waits to be followed; with a law attached (and no fault latched), what the law says.
+  TimeDemand demand(std::uint64_t next_index) const noexcept;
 
   // ---- any thread ----
 
@@ -94,6 +97,7 @@ class LoopCore {
   // loop thread
   std::uint64_t index_ = 0;
   std::uint64_t openloop_seen_ = 0;  // open-loop command version already superseded (detach holds)
+  std::uint64_t openloop_read_ = 0;  // open-loop command version the loop looked at last
   Measurement last_measurement_{};
   std::uint32_t last_live_ = 0;
   Sample sample_{};

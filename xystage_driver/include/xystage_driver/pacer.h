@@ -7,7 +7,9 @@
 //    Ts); the slots in between are skipped and counted) or contiguous (index + 1).
 //  * LockstepPacer: back-to-back, optionally no faster than `lockstep_max_speed` x real time and no further
 //    ahead of the recorder than its RecordingGate allows; a full ring makes the loop wait (no sample is ever
-//    lost).
+//    lost). With lockstep_idle = pause it asks its TimeDemandSource before each cycle and stops advancing
+//    while nothing needs loop time (after lockstep_idle_tail idle samples), or at once while the source waits
+//    for a hand-off.
 // The pacers read the clock; the cycle they pace does not.
 #pragma once
 
@@ -16,6 +18,7 @@
 #include <memory>
 #include <vector>
 
+#include "xystage_driver/control_law.h"
 #include "xystage_driver/loop_config.h"
 #include "xystage_driver/loop_timing.h"
 #include "xystage_driver/recording_gate.h"
@@ -26,6 +29,15 @@ namespace xystage_driver {
 struct CycleSlot {
   std::uint32_t flags = 0;    ///< or-ed into the sample's flags (kDeadlineMissed after a late cycle)
   std::uint64_t skipped = 0;  ///< grid slots to skip before this cycle (its index = the next one + skipped)
+};
+
+/// Whether the loop needs its next sample (the loop's law, its requests, ~advance): what a pausing lockstep
+/// pacer asks before each cycle.
+class TimeDemandSource {
+ public:
+  virtual ~TimeDemandSource() = default;
+  /// The loop thread only; real-time safe.
+  virtual TimeDemand demand(std::uint64_t next_index) noexcept = 0;
 };
 
 /// The clock a RealtimePacer reads and sleeps on; the system clock by default, a fake one in tests.
@@ -77,6 +89,9 @@ class Pacer {
   virtual std::vector<std::string> setUpThread() { return {}; }
   /// Before the loop starts: a recorder the pacing must not outrun (lockstep only; the others ignore it).
   virtual void followRecording(std::shared_ptr<const RecordingGate> /*gate*/) {}
+  /// Before the loop starts: who says whether the loop needs time (lockstep with lockstep_idle = pause only; the
+  /// others ignore it). Must outlive the loop thread.
+  virtual void followDemand(TimeDemandSource* /*source*/) {}
 
   // ---- real-time safe: the loop thread only ----
   virtual void begin(std::uint64_t first_index) noexcept = 0;
@@ -92,6 +107,8 @@ class Pacer {
   /// Indices skipped to stay on the wall-clock grid (on_missed_deadline = skip).
   virtual std::uint64_t skippedSamples() const noexcept { return 0; }
   virtual TimingStatistics timing() const { return {}; }
+  /// True while the loop does not advance because nothing needs loop time (lockstep_idle = pause).
+  virtual bool paused() const noexcept { return false; }
 };
 
 /// The pacer for `config.pacing`.
@@ -136,18 +153,28 @@ class LockstepPacer final : public Pacer {
  public:
   explicit LockstepPacer(const LoopConfig& config) : config_(config) {}
   void followRecording(std::shared_ptr<const RecordingGate> gate) override { gate_ = std::move(gate); }
+  void followDemand(TimeDemandSource* source) override { demand_ = source; }
   void begin(std::uint64_t first_index) noexcept override;
   CycleSlot waitForCycle(std::uint64_t index) noexcept override;  ///< never skips
   bool waitOnFullRing() noexcept override;
+  bool paused() const noexcept override { return paused_.load(std::memory_order_acquire); }
   /// Cycles that waited for the recorder (any thread).
   std::uint64_t recorderWaits() const noexcept { return recorder_waits_.load(std::memory_order_relaxed); }
+  /// Times the loop paused for want of demand (any thread).
+  std::uint64_t pauses() const noexcept { return pauses_.load(std::memory_order_relaxed); }
 
  private:
+  /// lockstep_idle = pause: returns once sample `index` is needed (busy, or still within the idle tail).
+  void waitForDemand(std::uint64_t index) noexcept;
+
   const LoopConfig config_;
   std::shared_ptr<const RecordingGate> gate_;
+  TimeDemandSource* demand_ = nullptr;
   std::int64_t start_ns_ = 0;
   std::uint64_t first_index_ = 0;
-  std::atomic<std::uint64_t> recorder_waits_{0};
+  std::uint32_t idle_samples_ = 0;  // idle samples run since the last busy one (loop thread)
+  std::atomic<bool> paused_{false};
+  std::atomic<std::uint64_t> recorder_waits_{0}, pauses_{0};
 };
 
 }  // namespace xystage_driver

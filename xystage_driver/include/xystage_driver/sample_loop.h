@@ -25,7 +25,7 @@
 
 namespace xystage_driver {
 
-class SampleLoop final : public LoopHost {
+class SampleLoop final : public LoopHost, private TimeDemandSource {
  public:
   /// The device must outlive the loop and be open before start(). Throws std::invalid_argument for a
   /// bad configuration.
@@ -48,6 +48,12 @@ class SampleLoop final : public LoopHost {
   const LoopConfig& config() const { return core_.config(); }
   /// Before start(): in lockstep the loop runs no further ahead of the recorder than `gate` allows.
   void followRecording(std::shared_ptr<const RecordingGate> gate) { pacer_->followRecording(std::move(gate)); }
+
+  /// Ask for loop time: the loop runs at least `samples` more samples from the next one, also while nothing else
+  /// needs them (lockstep_idle = pause: ~advance, an injected fault). Any thread.
+  void requestSamples(std::uint64_t samples);
+  /// True while a lockstep loop does not advance because nothing needs loop time (lockstep_idle = pause).
+  bool paused() const { return pacer_->paused(); }
 
   /// Wait until at least `count` samples have been run (or the timeout, s, passes).
   bool waitForSamples(std::uint64_t count, double timeout) const;
@@ -80,6 +86,7 @@ class SampleLoop final : public LoopHost {
 
  private:
   void loopThread();
+  TimeDemand demand(std::uint64_t next_index) noexcept override;
   void handOff(const Sample& sample) noexcept;
   /// Post a request and wait for its reply; false when unanswered within `timeout` s (withdrawn).
   bool request(LawSlot::Kind kind, ControlLaw* law, double timeout, LawSlot::Reply* reply, std::uint32_t faults = 0);
@@ -89,6 +96,7 @@ class SampleLoop final : public LoopHost {
   std::unique_ptr<Pacer> pacer_;
   std::atomic<bool> running_{false};
   std::atomic<bool> stop_requested_{false};
+  std::atomic<std::uint64_t> run_until_{0};  // requestSamples(): the loop runs every index below this
   std::mutex control_mutex_;  // serialises non-RT requests
   std::vector<std::string> setup_warnings_;
 

@@ -22,6 +22,7 @@ DriverCommands::DriverCommands(ros::NodeHandle& nh, ros::NodeHandle& pnh, const 
   // Subscribed either way: refused commands are counted and warned about, not silently dropped.
   command_sub_ = nh.subscribe("voltage_command", 10, &DriverCommands::onVoltageCommand, this);
   reset_srv_ = pnh.advertiseService("reset_fault", &DriverCommands::onResetFault, this);
+  advance_sub_ = pnh.subscribe("advance", 10, &DriverCommands::onAdvance, this);
   if (fault_injection_) inject_srv_ = pnh.advertiseService("inject_fault", &DriverCommands::onInjectFault, this);
   ROS_INFO_NAMED(who_, "%s: open-loop voltage_command %s; inject_fault %s", who_.c_str(),
                  open_loop_ ? "ENABLED (~open_loop/enabled)" : "refused", fault_injection_ ? "advertised" : "off");
@@ -61,6 +62,15 @@ void DriverCommands::onVoltageCommand(const xystage_msgs::VoltageCommand::ConstP
     ROS_WARN_THROTTLE_NAMED(1.0, who_, "%s: voltage_command stored, but the loop holds its safe state until reset_fault",
                             who_.c_str());
   }
+}
+
+void DriverCommands::onAdvance(const std_msgs::Float64::ConstPtr& msg) {
+  const double seconds = msg->data;
+  if (!std::isfinite(seconds) || seconds <= 0.0 || seconds > 3600.0) {
+    ROS_WARN_NAMED(who_, "%s: advance refused: %g s is not in (0, 3600] s of loop time", who_.c_str(), seconds);
+    return;
+  }
+  loop_.requestSamples(static_cast<std::uint64_t>(std::ceil(seconds / loop_config_.sample_period)));
 }
 
 bool DriverCommands::onResetFault(xystage_msgs::ResetFault::Request&, xystage_msgs::ResetFault::Response& res) {
@@ -105,6 +115,8 @@ bool DriverCommands::onInjectFault(xystage_msgs::InjectFault::Request& req, xyst
   if (req.duration > 0.0 && f.duration_samples == 0) f.duration_samples = 1;
   std::string why;
   res.success = device_.injectFault(f, &why);  // the simulator is wrapped in a FaultInjectingDevice
+  // A paused lockstep loop runs the fault's samples and long enough to detect a stuck sensor.
+  if (res.success) loop_.requestSamples(f.duration_samples + loop_config_.safety.stuck_samples + 1);
   res.message = res.success ? "injected" : why;
   ROS_INFO_NAMED(who_, "%s: inject_fault %d on axis %d: %s", who_.c_str(), req.fault, req.axis, res.message.c_str());
   return true;

@@ -11,6 +11,7 @@
 #include <ros/node_handle.h>
 #include <ros/service_server.h>
 #include <ros/subscriber.h>
+#include <std_msgs/Float64.h>
 
 #include <xystage_msgs/InjectFault.h>
 #include <xystage_msgs/ResetFault.h>
@@ -38,6 +39,7 @@ class DriverCommands {
 
  private:
   void onVoltageCommand(const xystage_msgs::VoltageCommand::ConstPtr& msg);
+  void onAdvance(const std_msgs::Float64::ConstPtr& msg);
   bool onResetFault(xystage_msgs::ResetFault::Request&, xystage_msgs::ResetFault::Response& res);
   bool onInjectFault(xystage_msgs::InjectFault::Request& req, xystage_msgs::InjectFault::Response& res);
   /// Why a fault injection request is refused ("" when it is not).
@@ -54,7 +56,7 @@ class DriverCommands {
   bool open_loop_ = false;
   bool fault_injection_ = false;
   std::atomic<std::uint64_t> refused_{0};
-  ros::Subscriber command_sub_;
+  ros::Subscriber command_sub_, advance_sub_;
   ros::ServiceServer reset_srv_, inject_srv_;
 };
 

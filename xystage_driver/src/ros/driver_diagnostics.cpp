@@ -82,8 +82,15 @@ void DriverDiagnostics::diagnose(diagnostic_updater::DiagnosticStatusWrapper& st
   logSafeStateEntry(stats, safety);
   if (parts_.master) parts_.master->addStatus(status);
   summarize(status, stats, new_lost, new_misses);
+  if (status.level == diagnostic_msgs::DiagnosticStatus::OK && loop->paused()) {
+    status.summary(diagnostic_msgs::DiagnosticStatus::OK, "paused: nothing asks for loop time (lockstep_idle pause)");
+  }
   status.add("backend", parts_.backend);
   status.add("pacing", pacingName(parts_.loop_config.pacing));
+  if (parts_.loop_config.pacing == Pacing::kLockstep) {
+    status.add("lockstep idle", lockstepIdleName(parts_.loop_config.lockstep_idle));
+    status.add("paused (nothing asks for loop time)", loop->paused());
+  }
   status.add("sample rate (Hz, measured, wall clock)", rate);
   status.add("sample period (s, nominal)", stats.sample_period);
   status.add("samples", stats.samples);

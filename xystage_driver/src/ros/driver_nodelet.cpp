@@ -83,6 +83,15 @@ class DriverNodelet : public nodelet::Nodelet {
       master_loss_->poll(loop_.get());
       controller_loss_->poll(*loop_, *publisher_);
     });
+    if (loop_config_.pacing == Pacing::kLockstep && loop_config_.lockstep_idle == LockstepIdle::kPause) {
+      // A paused loop publishes nothing by itself (its state and blocks come from samples): on the wall clock.
+      paused_timer_ = nh.createWallTimer(ros::WallDuration(kPausedStatePeriod), [this](const ros::WallTimerEvent&) {
+        if (loop_->paused()) publisher_->publishWhilePaused();
+      });
+      NODELET_INFO("%s: lockstep_idle pause: the loop and /clock stop while nothing asks for loop time "
+                   "(%s, std_msgs/Float64 in s, asks for some)",
+                   getName().c_str(), getPrivateNodeHandle().resolveName("advance").c_str());
+    }
 
     // Optional: in lockstep, hold the loop at sample 0 until someone subscribes to `samples` (a recorder
     // then gets every sample from index 0).
@@ -150,6 +159,7 @@ class DriverNodelet : public nodelet::Nodelet {
     start_timer_.stop();
     if (diagnostics_) diagnostics_->stop();
     watch_timer_.stop();
+    paused_timer_.stop();
     if (master_loss_) master_loss_->stop();
     if (registered_) LoopRegistry::instance().remove(getName(), loop_.get());
     registered_ = false;
@@ -187,6 +197,8 @@ class DriverNodelet : public nodelet::Nodelet {
   std::unique_ptr<DriverDiagnostics> diagnostics_;
   ros::WallTimer start_timer_;
   ros::WallTimer watch_timer_;  // both loss handlers, every ControllerLossHandler::kPeriod s
+  ros::WallTimer paused_timer_;  // the latest state and the last block while the lockstep loop pauses
+  static constexpr double kPausedStatePeriod = 0.05;  // s (wall): 20 StageState a second while paused
   bool registered_ = false;
 };
 

@@ -37,6 +37,14 @@ void loadLoop(const Section& driver, LoopConfig& c) {
     driver.fail("pacing", e.what());
   }
   driver.get("lockstep_max_speed", c.lockstep_max_speed);
+  std::string idle = lockstepIdleName(c.lockstep_idle);
+  driver.optional("lockstep_idle", idle, "loop.lockstep_idle");
+  try {
+    c.lockstep_idle = parseLockstepIdle(idle);
+  } catch (const std::invalid_argument& e) {
+    driver.fail("lockstep_idle", e.what());
+  }
+  driver.optional("lockstep_idle_tail", c.lockstep_idle_tail);
   std::uint32_t ring = 0;
   driver.get("ring_capacity", ring);
   c.ring_capacity = ring;

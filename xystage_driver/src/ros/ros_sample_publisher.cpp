@@ -69,6 +69,19 @@ void RosSamplePublisher::append(const Sample& s) {
 }
 
 void RosSamplePublisher::flush() {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  flushBlock();
+}
+
+void RosSamplePublisher::publishWhilePaused() {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  flushBlock();
+  if (!have_latest_) return;
+  // The sample-driven state stopped with the loop: the latest sample's state again (a message per tick).
+  publishState(latest_);
+}
+
+void RosSamplePublisher::flushBlock() {
   if (block_ && block_->count > 0) {
     samples_pub_.publish(block_);
     ++blocks_;
@@ -77,16 +90,21 @@ void RosSamplePublisher::flush() {
 }
 
 void RosSamplePublisher::onSamples(const Sample* samples, std::size_t count, std::uint64_t lost_before) {
-  if (lost_before > 0) flush();  // a loss ends the contiguous block; the next one reports it
+  const std::lock_guard<std::mutex> lock(mutex_);
+  if (lost_before > 0) flushBlock();  // a loss ends the contiguous block; the next one reports it
   for (std::size_t i = 0; i < count; ++i) {
     const Sample& s = samples[i];
-    if (s.skipped_before > 0) flush();  // a skip ends the block too (a block's indices are contiguous)
+    if (s.skipped_before > 0) flushBlock();  // a skip ends the block too (a block's indices are contiguous)
     if (!block_) startBlock(s, i == 0 ? lost_before : 0);
     append(s);
-    if (block_->count >= config_.samples_per_block) flush();
+    if (block_->count >= config_.samples_per_block) flushBlock();
     if (due(s, config_.state_decimation)) publishState(s);
     if (due(s, config_.joint_decimation)) publishJoints(s);
     if (due(s, config_.clock_decimation)) publishClock(s);
+  }
+  if (count > 0) {
+    latest_ = samples[count - 1];
+    have_latest_ = true;
   }
 }
 

@@ -51,6 +51,8 @@ class RealtimeHandoff {
     }
     return current_ != nullptr ? current_->object.get() : nullptr;
   }
+  /// True when an object waits to be taken by the next poll().
+  bool pending() const noexcept { return pending_.load(std::memory_order_acquire) != nullptr; }
   /// The object poll() returned last, without looking for a newer one.
   const T* current() const noexcept { return current_ != nullptr ? current_->object.get() : nullptr; }
 

@@ -4,6 +4,10 @@
 // An axis the move does not drive holds its reference in closed loop whatever the move's mode (FEEDFORWARD becomes
 // FEEDFORWARD_FEEDBACK for it), and a hold never opens a closed loop. update() raises fault::kSaturatedX/Y in the
 // output's flags while an axis's output sits at its limit (output_min / output_max of its gains).
+// A move with start_at later than the sample that polls it waits, the current reference held, until that index.
+// demand() tells a pausing lockstep loop whether it needs time: busy while a move plays or waits to start (or a move
+// or gains wait in their hand-off), waiting for a hand-off at a reserved start index that no move has been offered
+// for yet (reserveStart), idle while holding.
 #pragma once
 
 #include <array>
@@ -32,6 +36,10 @@ class TrajectoryControlLaw : public xystage_driver::ControlLaw {
   /// Hold the current reference in `mode` (preempt, cancel, end of a goal). Returns the hold, whose start_index
   /// says at which sample the loop took it.
   std::shared_ptr<const PreparedTrajectory> hold(ControllerMode mode);
+  /// A move will be offered to start at loop index `index` (its start_at): until one is, a lockstep loop that
+  /// pauses while idle does not run that sample (demand() = kWaitForHandoff); a real-time loop runs on and the move
+  /// starts late. hold() and a move taken for that index end the reservation; -1 ends it too.
+  void reserveStart(std::int64_t index) { reserved_start_.store(index, std::memory_order_release); }
   /// New gains, applied bumplessly at the next sample.
   void setGains(const PidParameterSet& gains);
   const AxisArray& dcGain() const { return dc_gain_; }
@@ -47,8 +55,11 @@ class TrajectoryControlLaw : public xystage_driver::ControlLaw {
   void update(const xystage_driver::Measurement& measurement, double period,
               xystage_driver::ControlOutput& output) noexcept override;
   void stopping(const xystage_driver::Measurement& measurement) noexcept override;
+  xystage_driver::TimeDemand demand(std::uint64_t next_index) const noexcept override;
 
  private:
+  /// `move` starts later (start_at): end the active move here, hold where the reference is until then.
+  void deferMove(const PreparedTrajectory* move, const xystage_driver::Measurement& m) noexcept;
   void takeNewMove(const PreparedTrajectory* move, const xystage_driver::Measurement& m) noexcept;
   void enterHold(int axis, double reference, ControllerMode mode, double measured) noexcept;
 
@@ -57,10 +68,12 @@ class TrajectoryControlLaw : public xystage_driver::ControlLaw {
   RealtimeHandoff<PreparedTrajectory> moves_;
   RealtimeHandoff<PidParameterSet> gains_;
   std::atomic<bool> running_{false};
+  std::atomic<std::int64_t> reserved_start_{-1};  // reserveStart(); -1 = none
 
   // Loop-thread state.
   std::array<AxisPid, 2> pid_;
   const PreparedTrajectory* active_ = nullptr;
+  const PreparedTrajectory* deferred_ = nullptr;  // taken from the hand-off, waits for its start_at
   std::size_t cursor_ = 0;       // sample of the active move about to be played
   bool finished_ = false;        // active move played to its end, now holding its last point
   AxisArray start_reference_{};  // r0: where the approach starts

@@ -50,6 +50,10 @@ struct LearningOptions {
   /// of a SINE/TRIANGLE/CIRCLE); a PATH or RASTER needs the extension (restExtension(move) picks it). Added on
   /// branch ilccore, after the interface was fixed.
   double rest_extension = 0.0;
+  /// s of loop time from the last sample of a pass to the first of the next: the next pass starts at that loop
+  /// index. Lockstep: exactly (the loop waits there for the pass's update); real-time: later when the update takes
+  /// longer (the status says by how many samples).
+  double pass_pause = 1.0;
 
   /// Throws xystage_params::ConfigError naming the field ("learning/learning_gain").
   void validate() const;

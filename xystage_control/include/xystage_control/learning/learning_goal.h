@@ -46,6 +46,8 @@ struct PassSummary {
   bool learned = false;                ///< its error went into the next correction (no missing samples)
   bool rolled_back = false;
   double learning_gain = 0.0;  ///< alpha of the correction it played
+  /// Samples it started after the loop index the goal fixed for it (0 in lockstep, and for the first pass).
+  std::int64_t start_delay = 0;
 };
 
 /// One pass as the player played it.
@@ -66,7 +68,14 @@ struct PassPlayer {
   std::function<bool()> preempt_requested;
   /// The same goal built again from where the stage is now; nullptr with *why when it cannot be.
   std::function<std::shared_ptr<PreparedTrajectory>(std::string* why)> rebuild;
+  /// The next pass will start at loop index `index` (its move's start_at; -1: it will not come): the law holds the
+  /// loop there until it is offered (TrajectoryControlLaw::reserveStart). Optional.
+  std::function<void(std::int64_t index)> reserve;
 };
+
+/// Loop index of the first sample of the pass after `played` (a pass that started and played to its end):
+/// its last sample + 1 + pass_pause in samples.
+std::int64_t nextPassStart(const PreparedTrajectory& played, double pass_pause, double sample_period);
 
 class LearningGoal {
  public:

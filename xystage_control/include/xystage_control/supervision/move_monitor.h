@@ -84,6 +84,9 @@ class MoveRecord {
   /// 0 where no sample came), and how many of its samples never came (the loop skipped or the drain dropped them).
   const std::array<std::vector<double>, 2>& properError() const { return proper_error_; }
   std::size_t missingSamples() const;
+  /// m, the position of the latest sample of the move recorded (its last one once done()); a fixed point in the
+  /// run to build a following move from, where "the latest sample now" depends on when one asks.
+  const AxisArray& lastPosition() const { return last_position_; }
   /// Mark the move ended by the caller (e.g. the loop stopped) with what was recorded so far.
   void abandon(MoveOutcome outcome) {
     if (outcome_ == MoveOutcome::kRunning) outcome_ = outcome;
@@ -101,6 +104,7 @@ class MoveRecord {
   std::array<ErrorAccumulator, 2> tracking_{};
   ErrorAccumulator contour_;
   AxisArray latest_error_{};
+  AxisArray last_position_{};
   // Saturation of each axis's output: in the window (count) and in the latest sample, and the rail it sat at (V).
   std::array<std::uint64_t, 2> window_saturated_{};
   std::array<bool, 2> latest_saturated_{};

@@ -146,6 +146,9 @@ struct PreparedTrajectory {
   /// follow above the slowest pole (2 Hz), so the goal's following-error check is off for it.
   bool follows_reference = true;
   std::string description;  ///< for logs
+  /// Loop index before which the loop does not take this move (a learning pass starts where its goal fixed it);
+  /// -1 = the next sample. A move offered after this index starts at once, late (start_index - start_at).
+  std::int64_t start_at = -1;
 
   std::size_t properSamples() const { return reference[moving[0] ? 0 : 1].size(); }
   std::size_t totalSamples() const { return approach_samples + properSamples(); }

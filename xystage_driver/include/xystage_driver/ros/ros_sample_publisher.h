@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <mutex>
 #include <string>
 
 #include <ros/node_handle.h>
@@ -40,6 +41,10 @@ class RosSamplePublisher final : public SampleObserver {
   void onSamples(const Sample* samples, std::size_t count, std::uint64_t lost_before) override;
   /// Publish a partially filled block (on shutdown).
   void flush();
+  /// While the lockstep loop pauses (nothing asks for loop time): publish the block filled so far, so that a
+  /// recorder has every sample run, and the latest StageState again (its stamp and index unchanged), so that
+  /// state subscribers (the live view, stage_client) see the stage. A wall timer calls it; any thread.
+  void publishWhilePaused();
 
   std::uint64_t blocksPublished() const { return blocks_; }
   std::uint32_t samplesSubscribers() const { return samples_pub_.getNumSubscribers(); }
@@ -47,6 +52,7 @@ class RosSamplePublisher final : public SampleObserver {
   void setStateFlags(std::uint32_t flags) { state_flags_.store(flags, std::memory_order_relaxed); }
 
  private:
+  void flushBlock();  // mutex_ held
   void startBlock(const Sample& first, std::uint64_t lost_before);
   void append(const Sample& s);
   void publishState(const Sample& s);
@@ -57,6 +63,9 @@ class RosSamplePublisher final : public SampleObserver {
   const LoopHost& loop_;
   ActiveGoalLookup active_goal_;
   ros::Publisher samples_pub_, state_pub_, joints_pub_, clock_pub_;
+  std::mutex mutex_;  // the drain thread's onSamples() and publishWhilePaused()'s timer thread
+  Sample latest_{};
+  bool have_latest_ = false;
   xystage_msgs::SampleBlockPtr block_;
   std::uint64_t blocks_ = 0;
   std::atomic<std::uint32_t> state_flags_{0};
