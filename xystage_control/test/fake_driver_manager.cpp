@@ -94,6 +94,9 @@ int main(int argc, char** argv) {
   xystage_driver::LoopConfig lc;
   lc.pacing = xystage_driver::Pacing::kLockstep;
   lc.lockstep_max_speed = pnh.param("lockstep_max_speed", 2.0);
+  // This stand-in publishes only what samples give (no republishing while paused, no ~advance): it runs on while
+  // idle, as the driver does with lockstep_idle: run, and the test reads states and samples after each result.
+  lc.lockstep_idle = xystage_driver::LockstepIdle::kRun;
   lc.initial_voltage = sim.initial_voltage;
   // Owned here; the controller holds a weak handle (as with the driver nodelet).
   const auto loop = std::make_shared<xystage_driver::SampleLoop>(stage, lc);

@@ -16,6 +16,7 @@ import numpy as np
 import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
+from std_msgs.msg import Float64
 from xystage_msgs.msg import SampleBlock, StageState, TrajectoryAction, TrajectoryGoal, TrajectoryResult, ControllerMode
 
 PKG = "xystage_control"
@@ -110,6 +111,15 @@ class TrajectoryActionTest(unittest.TestCase):
                                  "into /xystage/manager and attached to the driver's loop?" % SERVER_TIMEOUT)
         if not cls.recorder.wait_for(0, SERVER_TIMEOUT):
             raise AssertionError("no SampleBlock on /xystage/samples after %.0f s" % SERVER_TIMEOUT)
+        # A lockstep driver that pauses while idle runs loop time only when asked (the stand-in manager runs on).
+        cls.advance = rospy.Publisher("/xystage/driver/advance", Float64, queue_size=10)
+        deadline = time.time() + 5.0
+        while cls.advance.get_num_connections() == 0 and time.time() < deadline:
+            time.sleep(0.05)
+
+    def ask_for_loop_time(self, seconds):
+        """The idle stage runs `seconds` of loop time (the tests below look at what follows a result)."""
+        self.advance.publish(Float64(seconds))
 
     # ---- helpers ----
     def send(self, goal, timeout=MOVE_TIMEOUT, feedback=None):
@@ -242,6 +252,7 @@ class TrajectoryActionTest(unittest.TestCase):
         first = max(r.trajectory_first_index, r.window_last_index)  # the window may not have opened yet
         self.assertGreater(r.trajectory_first_index, 0, "the cancelled move has no first sample")
         last = max(first, self.recorder.max_index) + 20000
+        self.ask_for_loop_time(1.5)
         self.assertTrue(self.recorder.wait_for(last), "samples missing after the cancel")
         ref, pos = self.recorder.arrays(first, last)
         self.assertIsNotNone(ref)
@@ -306,6 +317,7 @@ class TrajectoryActionTest(unittest.TestCase):
     def assert_goal_cleared_after_result(self, goal_id):
         seen = self.states.max_index
         first, last = seen + self.CLEAR_MARGIN, seen + self.CLEAR_MARGIN + 4000
+        self.ask_for_loop_time(1.5)
         self.assertTrue(self.states.wait_for(last), "no /xystage/state up to sample %d" % last)
         after = self.states.between(first, last)
         self.assertGreaterEqual(len(after), 30, "states missing after the result")

@@ -77,8 +77,11 @@ void RosSamplePublisher::publishWhilePaused() {
   const std::lock_guard<std::mutex> lock(mutex_);
   flushBlock();
   if (!have_latest_) return;
-  // The sample-driven state stopped with the loop: the latest sample's state again (a message per tick).
-  publishState(latest_);
+  // The sample-driven state stopped with the loop: the latest sample's state again (a message per tick), and its
+  // time on /clock, so that a node started while the loop pauses has a ROS time (0 until its first /clock).
+  // The goal is the one that owns the next sample: a goal that ended with the latest sample is no longer active.
+  publishState(latest_, latest_.index + 1);
+  if (config_.clock_decimation > 0) publishClock(latest_);
 }
 
 void RosSamplePublisher::flushBlock() {
@@ -98,7 +101,7 @@ void RosSamplePublisher::onSamples(const Sample* samples, std::size_t count, std
     if (!block_) startBlock(s, i == 0 ? lost_before : 0);
     append(s);
     if (block_->count >= config_.samples_per_block) flushBlock();
-    if (due(s, config_.state_decimation)) publishState(s);
+    if (due(s, config_.state_decimation)) publishState(s, s.index);
     if (due(s, config_.joint_decimation)) publishJoints(s);
     if (due(s, config_.clock_decimation)) publishClock(s);
   }
@@ -108,7 +111,7 @@ void RosSamplePublisher::onSamples(const Sample* samples, std::size_t count, std
   }
 }
 
-void RosSamplePublisher::publishState(const Sample& s) {
+void RosSamplePublisher::publishState(const Sample& s, std::uint64_t goal_index) {
   xystage_msgs::StageStatePtr m(new xystage_msgs::StageState);
   m->header.stamp = config_.time_origin + ros::Duration(s.time);
   m->header.frame_id = config_.frame_id;
@@ -129,7 +132,7 @@ void RosSamplePublisher::publishState(const Sample& s) {
   m->missed_deadlines = stats.missed_deadlines;
   m->lost_samples = stats.lost_samples;
   m->skipped_samples = stats.skipped_samples;
-  if (active_goal_) m->active_goal = active_goal_(s.index);
+  if (active_goal_) m->active_goal = active_goal_(goal_index);
   state_pub_.publish(m);
 }
 

@@ -42,8 +42,8 @@ class RosSamplePublisher final : public SampleObserver {
   /// Publish a partially filled block (on shutdown).
   void flush();
   /// While the lockstep loop pauses (nothing asks for loop time): publish the block filled so far, so that a
-  /// recorder has every sample run, and the latest StageState again (its stamp and index unchanged), so that
-  /// state subscribers (the live view, stage_client) see the stage. A wall timer calls it; any thread.
+  /// recorder has every sample run, the latest StageState again (its stamp and index unchanged), so that
+  /// state subscribers (the live view, stage_client) see the stage, and its time on /clock (the same time). A wall timer calls it; any thread.
   void publishWhilePaused();
 
   std::uint64_t blocksPublished() const { return blocks_; }
@@ -55,7 +55,8 @@ class RosSamplePublisher final : public SampleObserver {
   void flushBlock();  // mutex_ held
   void startBlock(const Sample& first, std::uint64_t lost_before);
   void append(const Sample& s);
-  void publishState(const Sample& s);
+  /// `goal_index`: the sample whose goal StageState.active_goal names.
+  void publishState(const Sample& s, std::uint64_t goal_index);
   void publishJoints(const Sample& s);
   void publishClock(const Sample& s);
 
