@@ -106,7 +106,9 @@ class BadGoals(unittest.TestCase):
         for label, bad, word in BAD_GOALS:
             self.state.max_hold_deviation = 0.0
             state, result = st.run_goal(self.client, bad, timeout=30.0)
-            # states up to 20 ms of loop time past the refusal (the client's clock lags the loop's, never leads)
+            # states up to 20 ms of loop time past the refusal (the client's clock lags the loop's, never leads); the
+            # idle stage runs that long when asked
+            st.advance(0.05)
             self.state.wait_past(rospy.Time.now() + rospy.Duration(0.02))
             moved = self.state.max_hold_deviation
             reason = result.error_string if result is not None else "no result"

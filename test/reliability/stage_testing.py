@@ -8,6 +8,7 @@ import time
 import actionlib
 import rospy
 from actionlib_msgs.msg import GoalStatus
+from std_msgs.msg import Float64
 from xystage_msgs.msg import ControllerMode, StageState, TrajectoryAction, TrajectoryGoal, TrajectoryResult
 
 NS = "/xystage"
@@ -30,6 +31,18 @@ def wait_for(predicate, timeout, why):
             return
         time.sleep(0.01)
     raise WaitTimeout(f"timed out after {timeout:.0f} s waiting for {why}")
+
+
+_advance = []
+
+
+def advance(seconds, timeout=10.0):
+    """Ask the driver for `seconds` of loop time: a lockstep loop that pauses while idle (lockstep_idle pause) runs
+    only when something asks (a goal, a request, this). Waits (wall) for the connection the first time."""
+    if not _advance:
+        _advance.append(rospy.Publisher(NS + "/driver/advance", Float64, queue_size=10))
+        wait_for(lambda: _advance[0].get_num_connections() > 0, timeout, f"a subscriber of {NS}/driver/advance")
+    _advance[0].publish(Float64(seconds))
 
 
 class StateWatcher:

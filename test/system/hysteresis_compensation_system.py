@@ -6,6 +6,7 @@ position against reference below 1 % of the range. The samples of the result's m
 published sample blocks (contiguous: a gap fails the test), the loop width with this file's own arithmetic."""
 import sys
 import threading
+import time
 import unittest
 
 import actionlib
@@ -46,10 +47,11 @@ class HysteresisCompensationTest(unittest.TestCase):
         if not client.wait_for_result(rospy.Duration(GOAL_TIMEOUT)):
             raise AssertionError("no result within %.0f s" % GOAL_TIMEOUT)
         cls.result = client.get_result()
-        # the window's last block may still be on its way
-        deadline = rospy.Time.now() + rospy.Duration(10.0)
-        while rospy.Time.now() < deadline and not cls.covered():
-            rospy.sleep(0.1)
+        # the window's last block may still be on its way (wall time: a lockstep loop that pauses while idle stops
+        # ROS time, and the driver publishes the last block when it pauses)
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and not cls.covered():
+            time.sleep(0.1)
 
     @classmethod
     def covered(cls):

@@ -109,13 +109,16 @@ class TrajectoryActionTest(unittest.TestCase):
         if not cls.client.wait_for_server(rospy.Duration(SERVER_TIMEOUT)):
             raise AssertionError("no action server /xystage/trajectory after %.0f s: is the controller nodelet loaded "
                                  "into /xystage/manager and attached to the driver's loop?" % SERVER_TIMEOUT)
-        if not cls.recorder.wait_for(0, SERVER_TIMEOUT):
-            raise AssertionError("no SampleBlock on /xystage/samples after %.0f s" % SERVER_TIMEOUT)
-        # A lockstep driver that pauses while idle runs loop time only when asked (the stand-in manager runs on).
+        # A lockstep driver that pauses while idle runs loop time only when asked (the stand-in manager runs on), and
+        # publishes no block while paused: ask for some if none comes.
         cls.advance = rospy.Publisher("/xystage/driver/advance", Float64, queue_size=10)
         deadline = time.time() + 5.0
         while cls.advance.get_num_connections() == 0 and time.time() < deadline:
             time.sleep(0.05)
+        if not cls.recorder.wait_for(0, 2.0):
+            cls.advance.publish(Float64(0.05))
+        if not cls.recorder.wait_for(0, SERVER_TIMEOUT):
+            raise AssertionError("no SampleBlock on /xystage/samples after %.0f s" % SERVER_TIMEOUT)
 
     def ask_for_loop_time(self, seconds):
         """The idle stage runs `seconds` of loop time (the tests below look at what follows a result)."""
