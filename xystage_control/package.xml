@@ -25,6 +25,7 @@
   <test_depend>rostest</test_depend>
   <test_depend>rospy</test_depend>
   <test_depend>actionlib</test_depend>
+  <test_depend>std_msgs</test_depend>
   <!-- test/control_nodelet.test starts the controller through launch/controller.launch and config/ of
        xystage_bringup, which is not declared here: bringup test_depends on this package for the system tests,
        and catkin refuses the cycle. -->

@@ -1,5 +1,6 @@
 #include "controller_loss_handler.h"
 
+#include <cmath>
 #include <cstdio>
 
 #include <ros/console.h>
@@ -33,6 +34,8 @@ void ControllerLossHandler::poll(SampleLoop& loop, RosSamplePublisher& publisher
     case ControllerWatch::Event::kLost:
       publisher.setStateFlags(fault::kControllerLost);
       logLost(s);
+      // The ramp is a function of loop time: a lockstep loop that pauses while idle runs it.
+      if (c.ramp_to_rest) loop.requestSamples(static_cast<std::uint64_t>(std::ceil(c.ramp_time / loop.samplePeriod())) + 1);
       break;
     case ControllerWatch::Event::kReturned:
       publisher.setStateFlags(0);
