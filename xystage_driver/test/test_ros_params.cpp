@@ -102,6 +102,8 @@ TEST(RosParams, ShippedConfigurationLoadsToTheDocumentedValues) {
   EXPECT_NEAR(c.loop.safety.voltage_max[kAxisY], 10.0, 1e-12);
   EXPECT_NEAR(c.loop.spin_margin, 3e-5, 1e-15);
   EXPECT_EQ(c.loop.on_missed_deadline, MissedDeadlinePolicy::kSkip);
+  EXPECT_EQ(c.loop.lockstep_idle, LockstepIdle::kPause);
+  EXPECT_EQ(c.loop.lockstep_idle_tail, 0u);
   EXPECT_NEAR(c.loop.stop_ramp_time, 0.5, 1e-12);
   EXPECT_EQ(c.simulator.seed, 1u);
   EXPECT_NEAR(c.simulator.hysteresis.loop_width, 0.12, 1e-12);
@@ -162,6 +164,15 @@ TEST(RosParams, UnknownMissedDeadlinePolicyIsNamedWithTheAllowedValues) {
   const std::string e = loadError();
   EXPECT_NE(e.find("/params_test/driver/realtime/on_missed_deadline ("), std::string::npos) << e;
   EXPECT_NE(e.find("'skip' or 'contiguous', got 'catch_up'"), std::string::npos) << e;
+}
+
+TEST(RosParams, UnknownLockstepIdlePolicyIsNamedWithTheAllowedValues) {
+  ScopedParam p("driver/lockstep_idle", std::string("sleep"));
+  const std::string e = loadError();
+  EXPECT_NE(e.find("/params_test/driver/lockstep_idle ("), std::string::npos) << e;
+  EXPECT_NE(e.find("'pause' or 'run', got 'sleep'"), std::string::npos) << e;
+  ScopedParam run("driver/lockstep_idle", std::string("run"));
+  EXPECT_EQ(loadAll().loop.lockstep_idle, LockstepIdle::kRun);
 }
 
 TEST(RosParams, ChangedSamplePeriodIsNamedWhenItCollidesWithTheSpinMargin) {
