@@ -75,6 +75,8 @@ class HeldAxes(unittest.TestCase):
     def setUp(self):
         self.recorder = Recorder()
         self.client = st.trajectory_client()
+        # A lockstep loop paused while idle publishes no block: ask it for a little loop time.
+        st.advance(0.05)
         st.wait_for(lambda: self.recorder.last_index() > 0, 30.0, "samples on " + st.NS + "/samples")
         self.tally = st.Tally("held axes")
 
@@ -86,6 +88,7 @@ class HeldAxes(unittest.TestCase):
                     120.0, "the goal to end and its result to arrive")   # status and result: two topics
         state, r = st.TERMINAL_STATES[self.client.get_state()], self.client.get_result()
         if state == "SUCCEEDED":
+            st.advance(0.02)  # the 100 samples after the window: loop time of an idle stage
             st.wait_for(lambda: self.recorder.last_index() > r.window_last_index + 100, 30.0, "the goal's samples")
         return state, r, feedback
 

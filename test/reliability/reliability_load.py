@@ -142,7 +142,9 @@ def run_load(clients, goals):
     # the stack's recorder: wait until it has written everything up to now, stop it, read the bag back
     close_recording(RECORDER, bag, last.sample_index, 300.0)
     samples, gaps, blocks = st.sample_gaps(bag)
-    covered = bool(blocks) and blocks[0][0] <= first.sample_index and blocks[-1][0] + blocks[-1][1] >= last.sample_index
+    # The run is what follows the first state seen (a lockstep loop paused while idle ran that sample before the
+    # recorder subscribed, and runs the next one with the first goal).
+    covered = bool(blocks) and blocks[0][0] <= first.sample_index + 1 and blocks[-1][0] + blocks[-1][1] >= last.sample_index
     return dict(lines=lines, expected=clients * goals, rss=rss, rate=rate, first=first, last=last, samples=samples,
                 gaps=gaps, covered=covered, bag=bag, wall=wall, exit_codes=[p.returncode for p in procs],
                 span=(blocks[0][0], blocks[-1][0] + blocks[-1][1]) if blocks else (0, 0))

@@ -111,6 +111,7 @@ class Preempt(unittest.TestCase):
         cls.realtime = cls.pacing == "realtime"
         cls.recorder = Recorder()
         cls.client = st.trajectory_client()
+        st.advance(0.05)  # a lockstep loop paused while idle publishes no block until asked for loop time
         st.wait_for(lambda: cls.recorder.last_index() > 0, 30.0, "samples on " + st.NS + "/samples")
         cls.tally = st.Tally(f"preempt latency {cls.pacing}")
         random.seed(11)
