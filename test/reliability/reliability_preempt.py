@@ -159,6 +159,7 @@ class Preempt(unittest.TestCase):
             if state != "PREEMPTED" or r is None or r.error_code != TrajectoryResult.PREEMPTED or not r.error_string:
                 self.tally.case(label, False, f"ended {state}, {r.error_string if r else 'no result'!r}")
                 continue
+            st.advance(0.05)  # the idle stage's loop time after the hold
             st.wait_for(lambda: self.recorder.last_index() > r.window_last_index + 400, 30.0, "samples after the hold")
             held = self.recorder.first_held(r.window_first_index, r.window_last_index + 400)
             index_sent, rate = self.recorder.index_at(sent, self.realtime)
@@ -212,6 +213,7 @@ class Preempt(unittest.TestCase):
                 pass
             state, r = st.TERMINAL_STATES[self.client.get_state()], self.client.get_result()
             if state == "SUCCEEDED" and r is not None:
+                st.advance(0.05)
                 st.wait_for(lambda: self.recorder.last_index() > r.window_last_index, 30.0, "samples after the end")
                 index_sent = self.recorder.produced_by(sent)
                 if index_sent > r.window_last_index:
