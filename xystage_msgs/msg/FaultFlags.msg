@@ -20,5 +20,9 @@ uint32 CONTROLLER_LOST=4096    # StageState only: the control law that was attac
 uint32 SAMPLES_SKIPPED=8192    # the first sample after the loop index jumped to the wall-clock grid (real-time pacing,
                               # driver ~realtime/on_missed_deadline: skip): SampleBlock.skipped_before slots were not
                               # run; an intended gap, not a loss (not a fault)
+uint32 ESTOP=16384             # the e-stop input is asserted (driver ~estop); latched; reset refused while asserted
+uint32 SCAN_BACKLOG=32768      # hardware-timed sampling: this sample came from a backlog of board scans after a late
+                              # cycle (not a fault; SampleBlock.skipped_before counts scans not run)
 uint32 SAFE_STATE=65536        # output held in the safe state until a reset is requested
+uint32 ACQUISITION_OVERRUN=131072  # hardware-timed sampling: the board's acquisition buffer overflowed (scans lost)
 uint32 flags

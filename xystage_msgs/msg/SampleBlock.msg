@@ -21,3 +21,7 @@ float64[] feedforward_y       # V
 uint8[] mode_x                # ControllerMode per sample
 uint8[] mode_y                # ControllerMode per sample
 uint32[] flags                # FaultFlags bitmask per sample
+string[] aux_names            # auxiliary analog inputs (driver ~aux_inputs), in the order of aux
+string[] aux_units            # unit of each auxiliary input
+float64[] aux                 # aux[k * len(aux_names) + j]: input j at sample k, in its unit
+uint32[] triggers             # Triggers bitmask written per sample

@@ -15,3 +15,6 @@ uint64 missed_deadlines       # since the loop started
 uint64 lost_samples           # samples that could not be handed to the publisher (real-time pacing) since start
 uint64 skipped_samples        # loop indices skipped to stay on the wall-clock grid after late cycles, since start
 string active_goal            # id of the trajectory goal being executed, empty when idle
+string[] aux_names            # auxiliary analog inputs, in the order of aux
+float64[] aux                 # latest value of each auxiliary input, in its unit (SampleBlock.aux_units)
+uint32 triggers               # Triggers bitmask written in this sample

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "xystage_driver/sample.h"
 
@@ -31,10 +32,22 @@ struct DeviceLimits {
   void validate() const;
 };
 
+/// One auxiliary analog input (driver ~aux_inputs): value = scale * volts + offset, in `unit`.
+struct AuxInputConfig {
+  std::string name;         ///< e.g. "detector"; unique
+  int channel = -1;         ///< board AI channel (hardware backends)
+  int range = 0;            ///< board range index (hardware backends)
+  double scale = 1.0;       ///< unit per V
+  double offset = 0.0;      ///< unit at 0 V
+  std::string unit = "V";
+};
+
 /// What the device reports each cycle.
 struct DeviceReading {
   AxisArray position{};                 ///< m, calibrated
   std::uint32_t status = fault::kNone;  ///< fault:: bits the device itself detected (e.g. kDeviceError)
+  AuxArray aux{};                       ///< auxiliary inputs in their units (the first auxInputCount() are used)
+  bool estop = false;                   ///< the e-stop input is asserted this sample
 };
 
 /// Kinds of injectable faults; numerically identical to xystage_msgs/InjectFault.
@@ -47,6 +60,7 @@ enum class FaultKind : std::uint8_t {
   kAmplifierSaturation = 5,
   kControllerStall = 6,
   kLoopOverrun = 7,
+  kEStop = 8,  ///< assert the e-stop input
 };
 
 /// A fault to inject: `value` as documented in InjectFault.srv, `duration_samples` 0 = until cleared.
@@ -73,6 +87,8 @@ class Device {
   virtual std::string description() const = 0;
   virtual const DeviceLimits& limits() const noexcept = 0;
   virtual const AxisCalibration& calibration(int axis) const noexcept = 0;
+  /// The auxiliary inputs this device samples (at most kAuxInputCount), in the order of DeviceReading::aux.
+  virtual std::vector<AuxInputConfig> auxInputs() const { return {}; }
 
   /// Fault injection for reliability tests (sensor and amplifier faults). Thread-safe: may be called
   /// while the loop runs. Backends that cannot fake faults (hardware) refuse with a reason.
@@ -91,6 +107,9 @@ class Device {
   /// Read both calibrated positions. Returns false (and sets fault::kDeviceError in reading.status) on
   /// an I/O error.
   virtual bool read(DeviceReading& reading) noexcept = 0;
+  /// The trigger:: lines the next write() puts on the device's digital outputs, in the same I/O transaction where
+  /// the board allows. Devices without digital outputs record or ignore them.
+  virtual void setTriggerOutputs(std::uint32_t lines) noexcept { (void)lines; }
   /// Write both amplifier input voltages (V, already range-checked by the safety layer). Returns false on
   /// an I/O error. For the simulator a write also advances the plant by one sample period.
   virtual bool write(const AxisArray& voltage) noexcept = 0;

@@ -12,6 +12,24 @@ enum Axis : int { kAxisX = 0, kAxisY = 1 };
 
 using AxisArray = std::array<double, kAxisCount>;
 
+/// Auxiliary analog inputs (a detector, a photodiode, a lock-in output), sampled with the sensors; driver
+/// ~aux_inputs names them. Values are in each input's unit (scale * volts + offset); unused entries are 0.
+constexpr int kAuxInputCount = 4;
+using AuxArray = std::array<double, kAuxInputCount>;
+
+/// Trigger output lines the loop writes in the sample where the event happens; numerically identical to
+/// xystage_msgs/Triggers. Logical lines: the device maps them onto its digital outputs.
+namespace trigger {
+constexpr std::uint32_t kNone = 0;
+constexpr std::uint32_t kGoalActive = 1u << 0;  ///< high while a trajectory goal plays
+constexpr std::uint32_t kInPosition = 1u << 1;  ///< high while the error is within the goal's tolerance after a move
+constexpr std::uint32_t kLineStart = 1u << 2;   ///< high in the first sample of each RASTER line (and PATH line)
+constexpr std::uint32_t kFrameStart = 1u << 3;  ///< high in the first sample of a RASTER frame
+constexpr std::uint32_t kPixelClock = 1u << 4;  ///< toggles once per pixel (one edge per pixel)
+constexpr int kLineCount = 5;
+constexpr std::uint32_t kAll = (1u << kLineCount) - 1u;
+}  // namespace trigger
+
 /// Controller modes; numerically identical to xystage_msgs/ControllerMode.
 enum class ControllerMode : std::uint8_t {
   kOff = 0,
@@ -39,11 +57,19 @@ constexpr std::uint32_t kControllerLost = 1u << 12;  // StageState only, set by 
 /// The first sample after a jump of the index to the wall-clock grid: Sample::skipped_before slots before it
 /// passed without a cycle (real-time pacing with on_missed_deadline = skip; intended, not lost; not a fault).
 constexpr std::uint32_t kSamplesSkipped = 1u << 13;
+/// The e-stop input is asserted (a digital line or an analog threshold read every sample); latched, and a reset
+/// is refused while the input stays asserted.
+constexpr std::uint32_t kEStop = 1u << 14;
+/// Hardware-timed sampling: this sample was taken from a backlog of board scans (the previous cycle was late;
+/// Sample::skipped_before scans before it were not run). Not a fault.
+constexpr std::uint32_t kScanBacklog = 1u << 15;
+/// Hardware-timed sampling: the board's acquisition buffer overflowed (scans were lost).
+constexpr std::uint32_t kAcquisitionOverrun = 1u << 17;
 constexpr std::uint32_t kSafeState = 1u << 16;
 /// Bits that are faults (put the loop into its safe state), as opposed to per-sample status.
 constexpr std::uint32_t kFaultMask =
     kSensorNan | kSensorRange | kSensorStuck | kControllerStalled | kCommandNan | kDeviceError | kOscillation |
-    kMasterLost;
+    kMasterLost | kEStop | kAcquisitionOverrun;
 }  // namespace fault
 
 /// What the loop hands to the control law each cycle.
@@ -55,6 +81,7 @@ struct Measurement {
   /// Grid slots skipped just before this sample (real-time pacing after a late cycle, on_missed_deadline = skip;
   /// always 0 in lockstep): index - previous index - 1. The time since the previous sample is (1 + skipped) Ts.
   std::uint32_t skipped = 0;
+  AuxArray aux{};  ///< auxiliary inputs of this sample, in their units
 };
 
 /// What the control law hands back to the loop each cycle.
@@ -66,6 +93,8 @@ struct ControlOutput {
   /// Status bits the law raises this sample: fault::kSaturatedX/Y while its own output sits at its limit (the
   /// loop ORs them into the sample's flags; any other bit is ignored).
   std::uint32_t flags = 0;
+  /// trigger:: lines to write this sample (the loop writes them with the command; cleared in the safe state).
+  std::uint32_t triggers = 0;
 };
 
 /// One full-rate record of the loop: what is published in xystage_msgs/SampleBlock.
@@ -81,6 +110,8 @@ struct Sample {
   /// Indices skipped just before this one (the wall-clock grid after a late cycle; kSamplesSkipped is set
   /// when > 0). Intended gaps: a recording has index - previous index - 1 == skipped_before + lost samples.
   std::uint32_t skipped_before = 0;
+  AuxArray aux{};             ///< auxiliary inputs, in their units
+  std::uint32_t triggers = 0;  ///< trigger:: lines written in this sample
 };
 
 }  // namespace xystage_driver
