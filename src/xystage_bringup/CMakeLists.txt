@@ -86,6 +86,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(tests/config_dir.test)
   add_rostest(tests/launch_params.test)
   add_rostest(tests/firewall.test)
+  add_rostest(tests/imaging_core.test)
   # Tests that kill and restart their own ROS master (on a free port): plain scripts, since rostest owns its
   # master and ends the test when it dies. The script writes JUnit XML like a rostest.
   catkin_run_tests_target("reliability" "master_loss" "reliability-master_loss.xml"
