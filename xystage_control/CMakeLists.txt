@@ -31,6 +31,7 @@ set(XYSTAGE_CONTROL_LIBRARIES
   xystage_control_trajectory
   xystage_control_hysteresis
   xystage_control_core
+  xystage_control_imaging
 )
 
 catkin_package(
@@ -65,6 +66,9 @@ add_library(xystage_control_core
   src/control/pid.cpp
 )
 target_link_libraries(xystage_control_core ${XYSTAGE_DRIVER_CORE})
+
+# imaging/: images from scans (detector samples binned by measured or reference position), trace-retrace shift.
+add_library(xystage_control_imaging src/imaging/scan_image.cpp src/imaging/scan_imager.cpp)
 
 # hysteresis/: the Prandtl-Ishlinskii model and its inverse (run time; the fit is in identification/).
 add_library(xystage_control_hysteresis src/hysteresis/prandtl_ishlinskii.cpp)
@@ -196,6 +200,8 @@ install(TARGETS control_bench path_bench ilc_bench ident_bench hysteresis_bench 
   xystage_identify_hysteresis RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
+  catkin_add_gtest(test_imaging test/test_scan_image.cpp)
+  target_link_libraries(test_imaging xystage_control_imaging GTest::gtest_main)
   catkin_add_gtest(test_control_core
     test/test_pid.cpp
     test/test_loop_design.cpp
