@@ -1,5 +1,6 @@
 # The plant simulator behind the driver's default backend (~simulator of /xystage/driver). SI units.
-# The "true" plant is config/plant.yaml's nominal Eqs. (37)-(38) perturbed by `mismatch`, followed by the
+# The "true" plant is the shipped plant.yaml's nominal Eqs. (37)-(38) (driver.launch arg simulator_plant; not
+# config_dir's plant.yaml, the controller's model, which identification replaces) perturbed by `mismatch`, followed by the
 # non-ideal effects below. Every effect can be switched off; with all off the simulator is Eqs. (37)-(38).
 seed: 1                           # same seed => bit-identical run (mismatch draw and sensor noise)
 initial_voltage: [0.0, 0.0]       # V the stage has rested at before the start

@@ -19,6 +19,7 @@
   <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files"/>
   <arg name="driver_config" default="$(arg config_dir)/driver.yaml"/>
   <arg name="simulator_config" default="$(arg config_dir)/simulator.yaml"/>
+  <arg name="simulator_plant" default="$(find xystage_bringup)/config/plant.yaml" doc="the simulated stage's plant before simulator_config's mismatch: the shipped paper plant, not config_dir's plant.yaml (which identification replaces); name your plant.yaml here to rehearse your own stage"/>
 
   <!-- First, at parse time (roslaunch runs a command parameter while it reads the file, before it writes any
        parameter or starts any node): refuse to start when a running stack uses this namespace, instead of
@@ -49,6 +50,8 @@
       <param name="config_file" value="$(arg driver_config)"/>
       <rosparam file="$(arg simulator_config)" command="load" ns="simulator"/>
       <param name="simulator/config_file" value="$(arg simulator_config)"/>
+      <rosparam file="$(arg simulator_plant)" command="load" ns="simulator/plant"/>
+      <param name="simulator/plant/nominal_plant/config_file" value="$(arg simulator_plant)"/>
       <param name="backend" value="$(arg backend)"/>
       <param name="pacing" value="$(arg pacing)"/>
       <param name="lockstep_max_speed" value="$(arg lockstep_max_speed)" type="double"/>

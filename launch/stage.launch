@@ -7,6 +7,7 @@
   <arg name="backend" default="simulator" doc="simulator (the plant model of config/simulator.yaml) or comedi (NI-6221-class DAQ, config/driver.yaml ~comedi)" />
   <arg name="lockstep_max_speed" default="5.0" doc="lockstep only: at most this multiple of real time (0 = unbounded); bounds ROS and rosbag traffic" />
   <arg name="seed" default="" doc="simulator seed (the same seed repeats a lockstep run); '' = the seed in config_dir/simulator.yaml" />
+  <arg name="simulator_plant" default="$(find xystage_bringup)/config/plant.yaml" doc="the simulated stage's plant before the mismatch of simulator.yaml: the shipped paper plant unless named (config_dir's plant.yaml is the controller's model, which identification replaces)"/>
   <arg name="rviz" default="false" doc="start rviz with rviz/xystage.rviz" />
   <arg name="record" default="false" doc="record samples, state, tf and the action into a rosbag (launch/record.launch)" />
   <arg name="bag" default="$(env HOME)/xystage.bag" doc="bag file when record is true (absolute path)" />
@@ -38,6 +39,7 @@
     <arg name="backend" value="$(arg backend)" />
     <arg name="lockstep_max_speed" value="$(arg lockstep_max_speed)" />
     <arg name="seed" value="$(arg seed)" />
+    <arg name="simulator_plant" value="$(arg simulator_plant)" />
     <arg name="required" value="true" />
     <arg name="open_loop" value="$(arg open_loop)" />
     <arg name="fault_injection" value="$(arg fault_injection)" />

@@ -225,3 +225,24 @@ TEST(RosParams, OutOfRangeValuesAreNamedWithTheAllowedRange) {
   }
   EXPECT_EQ(loadError(), "") << "every scoped change was restored";
 }
+
+// driver.launch loads the simulated stage's own plant under ~simulator/plant (the shipped plant.yaml by default):
+// it, not the controller's nominal_plant (which a lab's identification replaces), is what the simulator perturbs.
+TEST(RosParams, TheSimulatorsPlantIsItsOwnWhenGivenAndTheNominalOtherwise) {
+  const double shipped_dc = loadAll().simulator.nominal[kAxisX].frequencyResponse(0.0).real();
+  ScopedParam num("driver/simulator/plant/nominal_plant/x/numerator", std::vector<double>{2.0e-6});
+  ScopedParam den("driver/simulator/plant/nominal_plant/x/denominator", std::vector<double>{1.0, 1.0e3});
+  ScopedParam ynum("driver/simulator/plant/nominal_plant/y/numerator", std::vector<double>{3.0e-6});
+  ScopedParam yden("driver/simulator/plant/nominal_plant/y/denominator", std::vector<double>{1.0, 1.0e3});
+  ScopedParam yx("driver/simulator/plant/nominal_plant/cross_coupling_db/yx", -60.0);
+  ScopedParam xy("driver/simulator/plant/nominal_plant/cross_coupling_db/xy", -55.0);
+  {
+    ScopedParam changed("nominal_plant/x/numerator", std::vector<double>{8.0e-6, 0.0, 0.0, 2.0e9});
+    const DriverConfig c = loadAll();
+    EXPECT_NEAR(c.simulator.nominal[kAxisX].frequencyResponse(0.0).real(), 2.0e-9, 1e-15)
+        << "the simulator's own plant (2e-6 / 1e3 m/V), not the changed nominal_plant";
+    EXPECT_NEAR(c.simulator.nominal[kAxisY].frequencyResponse(0.0).real(), 3.0e-9, 1e-15);
+    EXPECT_DOUBLE_EQ(c.simulator.cross_coupling.yx_db, -60.0);
+  }
+  EXPECT_NEAR(shipped_dc, 3.715e-6, 0.001e-6) << "without ~simulator/plant: nominal_plant, the paper's Gxx";
+}

@@ -178,8 +178,12 @@ DriverConfig loadDriverConfig(const xystage_params::ParamTree& tree, const std::
 
   if (c.backend == "simulator") {
     loadSimulator(driver.child("simulator"), c.simulator);
-    c.simulator.nominal = loadNominalPlants(tree.section("nominal_plant", &b, "simulator.nominal."));
-    const Section cross = tree.section("nominal_plant/cross_coupling_db", &b, "simulator.cross_coupling.");
+    // The simulated stage's own plant (~simulator/plant, loaded by driver.launch from the shipped plant.yaml), not the
+    // controller's nominal_plant: identifying the simulator must not change the stage it then controls.
+    const std::string plant =
+        driver.child("simulator").has("plant/nominal_plant") ? driver_path + "/simulator/plant/nominal_plant" : "nominal_plant";
+    c.simulator.nominal = loadNominalPlants(tree.section(plant, &b, "simulator.nominal."));
+    const Section cross = tree.section(plant + "/cross_coupling_db", &b, "simulator.cross_coupling.");
     cross.get("yx", c.simulator.cross_coupling.yx_db, "simulator.cross_coupling.yx_db");
     cross.get("xy", c.simulator.cross_coupling.xy_db, "simulator.cross_coupling.xy_db");
   } else if (c.backend == "comedi") {
