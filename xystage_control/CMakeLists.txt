@@ -10,6 +10,7 @@ find_package(catkin REQUIRED COMPONENTS
   nodelet
   pluginlib
   roscpp
+  sensor_msgs
   xystage_driver
   xystage_msgs
   xystage_params
@@ -37,7 +38,7 @@ set(XYSTAGE_CONTROL_LIBRARIES
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES ${XYSTAGE_CONTROL_LIBRARIES}
-  CATKIN_DEPENDS actionlib dynamic_reconfigure nodelet pluginlib roscpp xystage_driver xystage_msgs xystage_params
+  CATKIN_DEPENDS actionlib dynamic_reconfigure nodelet pluginlib roscpp sensor_msgs xystage_driver xystage_msgs xystage_params
   DEPENDS EIGEN3
 )
 
@@ -143,9 +144,10 @@ add_library(xystage_controller_nodelet
   src/ros/startup_home.cpp
   src/ros/controller_nodelet.cpp
   src/ros/trajectory_messages.cpp
+  src/ros/scan_image_messages.cpp
 )
 target_link_libraries(xystage_controller_nodelet xystage_control_learning xystage_control_identification
-  xystage_control_supervision xystage_control_law ${catkin_LIBRARIES})
+  xystage_control_supervision xystage_control_law xystage_control_imaging ${catkin_LIBRARIES})
 add_dependencies(xystage_controller_nodelet ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
 
 install(TARGETS ${XYSTAGE_CONTROL_LIBRARIES}

@@ -13,6 +13,7 @@
   <depend>xystage_params</depend>
   <depend>xystage_msgs</depend>
   <depend>roscpp</depend>
+  <depend>sensor_msgs</depend>
   <depend>nodelet</depend>
   <depend>pluginlib</depend>
   <depend>actionlib</depend>

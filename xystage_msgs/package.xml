@@ -13,6 +13,7 @@
   <depend>geometry_msgs</depend>
   <depend>actionlib_msgs</depend>
   <depend>trajectory_msgs</depend>
+  <depend>sensor_msgs</depend>
   <exec_depend>message_runtime</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>rospy</test_depend>
