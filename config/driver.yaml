@@ -74,3 +74,4 @@ comedi:                           # only read when backend is comedi
   ao_aref: ground
   calibration: auto               # auto (softcal if the board is soft-calibrated, else hardcal) | softcal | hardcal | none
   calibration_file: ""            # softcal file; "" = comedilib's default path (written by comedi_soft_calibrate)
+  io: insn_list                   # insn_list (a cycle's reads in one comedi_do_insnlist, its writes in another) | per_channel (one call per channel)

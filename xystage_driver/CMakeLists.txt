@@ -64,7 +64,7 @@ set(CORE_SOURCES
   src/simulated_stage.cpp
 )
 if(XYSTAGE_HAVE_COMEDI)
-  list(APPEND CORE_SOURCES src/comedi_device.cpp src/comedi_guard.cpp)
+  list(APPEND CORE_SOURCES src/comedi_cycle_io.cpp src/comedi_device.cpp src/comedi_guard.cpp)
 endif()
 add_library(xystage_driver_core ${CORE_SOURCES})
 # Of xystage_params the core uses only the header-only, ROS-free config_error.h.
@@ -116,8 +116,12 @@ if(XYSTAGE_HAVE_COMEDI)
 endif()
 
 # bench/: the loop benchmark (run by hand, not by ctest): see docs/benchmarks-driver.md.
-add_executable(loop_bench bench/loop_bench.cpp)
-target_link_libraries(loop_bench xystage_driver_core)
+add_executable(loop_bench bench/loop_bench.cpp bench/comedi_budget.cpp)
+target_link_libraries(loop_bench xystage_driver_core ${CMAKE_DL_LIBS})
+if(XYSTAGE_HAVE_COMEDI)
+  target_compile_definitions(loop_bench PRIVATE XYSTAGE_HAVE_COMEDI)
+  target_include_directories(loop_bench PRIVATE ${COMEDI_INCLUDE_DIR})
+endif()
 
 install(TARGETS xystage_driver_core xystage_driver_params xystage_driver_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -184,7 +188,7 @@ if(CATKIN_ENABLE_TESTING)
     # The fake NI-6221 (test/fake_comedi/README.md): a shared library that shadows libcomedi's functions when
     # it comes first (LD_PRELOAD for the launch-level tests, link order for the gtest). Never installed.
     add_library(xystage_fake_comedi SHARED EXCLUDE_FROM_ALL test/fake_comedi/fake_board.cpp
-                test/fake_comedi/fake_comedi.cpp)
+                test/fake_comedi/fake_comedi.cpp test/fake_comedi/fake_comedi_io.cpp)
     target_include_directories(xystage_fake_comedi PRIVATE ${COMEDI_INCLUDE_DIR})
     target_link_libraries(xystage_fake_comedi xystage_driver_core)
     add_dependencies(tests xystage_fake_comedi)
@@ -192,6 +196,11 @@ if(CATKIN_ENABLE_TESTING)
     target_include_directories(test_comedi_fake PRIVATE ${COMEDI_INCLUDE_DIR} test)
     # the fake first: its comedi_* definitions win over libcomedi's (which xystage_driver_core needs)
     target_link_libraries(test_comedi_fake -Wl,--no-as-needed xystage_fake_comedi
+                          xystage_driver_core GTest::gtest_main)
+    # The per-cycle I/O (insn lists against per-channel calls) and the fake's instruction lists.
+    catkin_add_gtest(test_comedi_cycle_io test/test_comedi_cycle_io.cpp)
+    target_include_directories(test_comedi_cycle_io PRIVATE ${COMEDI_INCLUDE_DIR} test)
+    target_link_libraries(test_comedi_cycle_io -Wl,--no-as-needed xystage_fake_comedi
                           xystage_driver_core GTest::gtest_main)
     catkin_add_gtest(test_comedi_guard test/test_comedi_guard.cpp)
     target_include_directories(test_comedi_guard PRIVATE ${COMEDI_INCLUDE_DIR} test)

@@ -4,8 +4,10 @@
 //   3. lockstep: the same plant + law as fast as possible; samples/s and multiple of real time
 //   --drift: instead, loop 2 once per on_missed_deadline policy (skip, contiguous), each for --duration s,
 //      printing loop time (index x Ts) against wall time every --interval s (drift = wall - loop)
+//   --backend comedi: instead, the comedi backend's cycle budget for both I/O styles (comedi_budget.h), --duration
+//      s each (default 10), on --device (default /dev/comedi0; the fake NI-6221 with LD_PRELOAD)
 // Usage: loop_bench [--duration S] [--period S] [--spin-margin S] [--lockstep-samples N] [--no-rt]
-//                   [--sleep-only-floor] [--drift [--interval S]]
+//                   [--sleep-only-floor] [--drift [--interval S]] [--backend simulator|comedi [--device FILE]]
 // (About 400 lines: the bench's three measurements and the drift run with their tables, a program of its own.)
 #include <cmath>
 #include <cstdio>
@@ -19,41 +21,12 @@
 #include "xystage_driver/sample_loop.h"
 #include "xystage_driver/simulated_stage.h"
 #include "xystage_driver/testing/stepped_loop.h"
+#include "bench_pid.h"
+#include "comedi_budget.h"
 
 using namespace xystage_driver;
 
 namespace {
-
-/// PID per axis with a filtered derivative, tracking a 10 Hz circle of 10 um radius around 20 um: the
-/// per-sample work of the controller package's law (feedback part).
-class BenchPid final : public ControlLaw {
- public:
-  void starting(const Measurement& m, const AxisArray& last) noexcept override {
-    integral_ = last;
-    previous_error_ = {0.0, 0.0};
-    derivative_ = {0.0, 0.0};
-    t0_ = m.time;
-  }
-  void update(const Measurement& m, double period, ControlOutput& out) noexcept override {
-    const double t = m.time - t0_;
-    const AxisArray reference{20e-6 + 10e-6 * std::cos(2 * M_PI * 10 * t), 20e-6 + 10e-6 * std::sin(2 * M_PI * 10 * t)};
-    for (int a = 0; a < kAxisCount; ++a) {
-      const double e = (reference[a] - m.position[a]) / 3.7e-6;  // in volts of plant input
-      integral_[a] += ki_ * period * e;
-      const double raw_derivative = (e - previous_error_[a]) / period;
-      derivative_[a] += 0.1 * (raw_derivative - derivative_[a]);
-      previous_error_[a] = e;
-      out.reference[a] = reference[a];
-      out.command[a] = std::clamp(kp_ * e + integral_[a] + kd_ * derivative_[a], 0.0, 10.0);
-      out.mode[a] = ControllerMode::kFeedback;
-    }
-  }
-  void stopping(const Measurement&) noexcept override {}
-
- private:
-  double kp_ = 0.2, ki_ = 400.0, kd_ = 1e-5, t0_ = 0.0;
-  AxisArray integral_{}, previous_error_{}, derivative_{};
-};
 
 class CountingObserver final : public SampleObserver {
  public:
@@ -337,7 +310,8 @@ int main(int argc, char** argv) {
   double duration = 60.0, period = 5e-5, spin_margin = 30e-6;
   std::uint64_t lockstep_samples = 2000000;
   double interval = 10.0;
-  bool rt = true, sleep_only_floor = false, drift = false;
+  bool rt = true, sleep_only_floor = false, drift = false, duration_given = false;
+  std::string backend = "simulator", device_file = "/dev/comedi0";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&] {
@@ -348,7 +322,11 @@ int main(int argc, char** argv) {
       return std::string(argv[++i]);
     };
     if (a == "--duration")
-      duration = std::stod(value());
+      duration = std::stod(value()), duration_given = true;
+    else if (a == "--backend")
+      backend = value();
+    else if (a == "--device")
+      device_file = value();
     else if (a == "--period")
       period = std::stod(value());
     else if (a == "--spin-margin")
@@ -366,13 +344,27 @@ int main(int argc, char** argv) {
     else {
       std::fprintf(stderr,
                    "usage: loop_bench [--duration S] [--period S] [--spin-margin S] [--lockstep-samples N] "
-                   "[--no-rt] [--sleep-only-floor] [--drift [--interval S]]\n");
+                   "[--no-rt] [--sleep-only-floor] [--drift [--interval S]] [--backend simulator|comedi "
+                   "[--device FILE]]\n");
       return 2;
     }
   }
   if (!(duration > 0) || !(period > 0) || spin_margin < 0 || spin_margin >= period || !(interval > 0)) {
     std::fprintf(stderr, "need duration > 0, period > 0, interval > 0 and 0 <= spin margin < period\n");
     return 2;
+  }
+  if (backend != "simulator" && backend != "comedi") {
+    std::fprintf(stderr, "--backend must be 'simulator' or 'comedi', got '%s'\n", backend.c_str());
+    return 2;
+  }
+  if (backend == "comedi") {
+    ComediBudgetOptions options;
+    options.device_file = device_file;
+    options.period = period;
+    options.spin_margin = spin_margin;
+    options.duration = duration_given ? duration : 10.0;
+    options.realtime = rt;
+    return runComediBudget(options);
   }
   if (drift) {
     std::printf("loop_bench --drift: period %.1f us (%.0f Hz), %.0f s per policy, spin margin %.1f us, every %.1f s\n",

@@ -39,6 +39,7 @@ void ComediConfig::validate() const {
   requireRelated(ai_max > ai_min, {"ai_max", "ai_min"}, "ai_max must exceed ai_min (V)");
   require(calibration == "auto" || calibration == "softcal" || calibration == "hardcal" || calibration == "none",
           "calibration", "must be 'auto', 'softcal', 'hardcal' or 'none', got '" + calibration + "'");
+  require(io == "insn_list" || io == "per_channel", "io", "must be 'insn_list' or 'per_channel', got '" + io + "'");
   for (const auto& [field, name] : {std::pair<const char*, std::string>{"ai_aref", ai_aref},
                                     std::pair<const char*, std::string>{"ao_aref", ao_aref}}) {
     try {

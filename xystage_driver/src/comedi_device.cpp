@@ -82,6 +82,7 @@ double ComediAxisScaling::outputVolts(double command) const noexcept {
 ComediDevice::ComediDevice(const ComediConfig& config, bool publish_heartbeat)
     : config_(config), publish_heartbeat_(publish_heartbeat) {
   config_.validate();
+  io_style_ = parseComediIoStyle(config_.io);
   ai_aref_ = parseAnalogReference(config_.ai_aref);
   ao_aref_ = parseAnalogReference(config_.ao_aref);
   for (int a = 0; a < kAxisCount; ++a) {
@@ -100,28 +101,35 @@ void ComediDevice::close() noexcept {
   heartbeat_.unmap();
 }
 
-void ComediDevice::IoErrorRecord::record(int channel, int error_number) noexcept {
+void ComediDevice::IoErrorRecord::record(int bit, int error_number) noexcept {
   int none = 0;
-  if (channel_plus_one.compare_exchange_strong(none, channel + 1, std::memory_order_relaxed)) {
+  if (bit_plus_one.compare_exchange_strong(none, bit + 1, std::memory_order_relaxed)) {
     error.store(error_number, std::memory_order_relaxed);
   }
   failures.fetch_add(1, std::memory_order_relaxed);
 }
 
+void ComediDevice::IoErrorRecord::recordMask(std::uint32_t mask, ComediIoStyle style, int error_number) noexcept {
+  if (style == ComediIoStyle::kInsnList) return record(0, error_number);  // one call failed: the whole list
+  for (int bit = 0; bit < 32; ++bit) {
+    if (mask & (1u << bit)) record(bit, error_number);
+  }
+}
+
 std::string ComediDevice::takeIoErrorDetail() {
   std::string detail;
-  auto add = [&](IoErrorRecord& r, const char* call, const char* kind, unsigned subdevice) {
+  auto add = [&](IoErrorRecord& r, bool write) {
     const int error = r.error.load(std::memory_order_relaxed);
-    const int channel_plus_one = r.channel_plus_one.exchange(0, std::memory_order_relaxed);
+    const int bit_plus_one = r.bit_plus_one.exchange(0, std::memory_order_relaxed);
     const std::uint32_t failures = r.failures.exchange(0, std::memory_order_relaxed);
-    if (channel_plus_one == 0) return;
+    if (bit_plus_one == 0) return;
     if (!detail.empty()) detail += "; ";
-    detail += std::string(call) + " of " + kind + " subdevice " + std::to_string(subdevice) + " channel " +
-              std::to_string(channel_plus_one - 1) + " failed (" + comedi_strerror(error) + ")";
+    detail += (write ? io_.describeWriteFailure(bit_plus_one - 1) : io_.describeReadFailure(bit_plus_one - 1)) +
+              " failed (" + comedi_strerror(error) + ")";
     if (failures > 1) detail += " (" + std::to_string(failures) + " failed calls)";
   };
-  add(read_error_, "comedi_data_read", "analog-input", ai_subdevice_);
-  add(write_error_, "comedi_data_write", "analog-output", ao_subdevice_);
+  add(read_error_, false);
+  add(write_error_, true);
   return detail.empty() ? detail : description() + ": " + detail;
 }
 
@@ -137,7 +145,10 @@ bool ComediDevice::open(std::string* why_not) {
   std::string what, calibration_source;
   const bool ok = openFile(&what) && findSubdevices(&what) && checkChannels(&what) && pickRanges(&what) &&
                   loadConverters(&calibration_source, &what);
-  if (ok) summary_ = describeSetup(calibration_source);
+  if (ok) {
+    summary_ = describeSetup(calibration_source);
+    configureCycleIo();
+  }
   if (!ok || !startHeartbeat(&what)) {
     if (why_not) *why_not = "comedi device " + config_.device_file + ": " + what;
     close();
@@ -315,6 +326,17 @@ std::string ComediDevice::describeSetup(const std::string& calibration_source) c
   return summary.str();
 }
 
+void ComediDevice::configureCycleIo() {
+  std::array<ComediChannel, ComediCycleIo::kMaxInputs> inputs{};
+  std::array<ComediChannel, ComediCycleIo::kMaxOutputs> outputs{};
+  for (int a = 0; a < kAxisCount; ++a) {
+    inputs[a] = {ai_subdevice_, static_cast<unsigned>(config_.ai_channels[a]), ai_range_, static_cast<unsigned>(ai_aref_)};
+    outputs[a] = {ao_subdevice_, static_cast<unsigned>(config_.ao_channels[a]), ao_range_,
+                  static_cast<unsigned>(ao_aref_)};
+  }
+  io_.configure(device_, io_style_, inputs.data(), kAxisCount, outputs.data(), kAxisCount);
+}
+
 bool ComediDevice::startHeartbeat(std::string* what) {
   if (!publish_heartbeat_) return true;
   std::string why;
@@ -332,31 +354,25 @@ bool ComediDevice::read(DeviceReading& reading) noexcept {
     reading.status = fault::kDeviceError;
     return false;
   }
+  const std::uint32_t failed = io_.read(input_codes_.data(), nullptr);
+  if (failed != 0) {
+    read_error_.recordMask(failed, io_style_, comedi_errno());
+    reading.status = fault::kDeviceError;
+  }
   for (int a = 0; a < kAxisCount; ++a) {
-    lsampl_t raw = 0;
-    if (comedi_data_read(device_, ai_subdevice_, config_.ai_channels[a], ai_range_, ai_aref_, &raw) < 0) {
-      read_error_.record(static_cast<int>(config_.ai_channels[a]), comedi_errno());
-      reading.status = fault::kDeviceError;
-      reading.position[a] = std::numeric_limits<double>::quiet_NaN();
-      continue;
-    }
-    reading.position[a] = scaling_[a].position(ai_[a].toVolts(raw));
+    reading.position[a] = (failed & (1u << a)) ? std::numeric_limits<double>::quiet_NaN()
+                                               : scaling_[a].position(ai_[a].toVolts(input_codes_[a]));
   }
   return reading.status == fault::kNone;
 }
 
 bool ComediDevice::write(const AxisArray& voltage) noexcept {
   if (device_ == nullptr) return false;
-  bool ok = true;
-  for (int a = 0; a < kAxisCount; ++a) {
-    const lsampl_t raw = ao_[a].fromVolts(scaling_[a].outputVolts(voltage[a]));
-    if (comedi_data_write(device_, ao_subdevice_, config_.ao_channels[a], ao_range_, ao_aref_, raw) < 0) {
-      write_error_.record(static_cast<int>(config_.ao_channels[a]), comedi_errno());
-      ok = false;
-    }
-  }
+  for (int a = 0; a < kAxisCount; ++a) output_codes_[a] = ao_[a].fromVolts(scaling_[a].outputVolts(voltage[a]));
+  const std::uint32_t failed = io_.write(output_codes_.data(), 0u);
+  if (failed != 0) write_error_.recordMask(failed, io_style_, comedi_errno());
   heartbeat_.beat();  // the guard's sign of life: one relaxed store per cycle
-  return ok;
+  return failed == 0;
 }
 
 }  // namespace xystage_driver

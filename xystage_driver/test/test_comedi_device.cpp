@@ -104,6 +104,10 @@ TEST(ComediConfig, RejectsBadParametersNamingThem) {
   bad.calibration = "magic";
   EXPECT_NE(message(bad).find("calibration"), std::string::npos);
   bad = c;
+  bad.io = "batched";
+  EXPECT_NE(message(bad).find("io: must be 'insn_list' or 'per_channel', got 'batched'"), std::string::npos)
+      << message(bad);
+  bad = c;
   bad.device_file = "";
   EXPECT_NE(message(bad).find("device_file"), std::string::npos);
   // Our numeric analog references are comedilib's.

@@ -14,74 +14,12 @@
 
 #include <gtest/gtest.h>
 
-#include "fake_comedi/fake_comedi_shared.h"
-#include "xystage_driver/comedi_device.h"
+#include "fake_comedi_fixture.h"
 
 using namespace xystage_driver;
 
-namespace {
-constexpr double kAoLsb = 20.0 / 65535.0;  // V per code of the 6221's +-10 V output range
-constexpr double kAiLsbPosition = 20.0 / 65535.0 * 5.0e-6;  // m per AI code (+-10 V range, 5 um/V)
-// Calibrated output error: half a code plus the 1e-5 relative error of a 16-bit polynomial round trip.
-constexpr double kCalibratedOutputTol = 0.5 * kAoLsb + 1e-5;
-// The fake's uncorrected AO0 error at 5 V: -2.1 mV offset, -0.09 % gain (fake_board.cpp).
-constexpr double kUncalibratedOutputError = 2.1e-3 + 0.0009 * 5.0;
-
-// One fake device per test: its own device file name and shared block, no faults unless asked for.
-class FakeComedi : public ::testing::Test {
- protected:
-  void SetUp() override {
-    name_ = "comedi_fake_gtest_" + std::to_string(::getpid());
-    device_file_ = "/dev/" + name_;
-    shm_file_ = "/dev/shm/fake_comedi_" + name_;
-    ::unlink(shm_file_.c_str());
-    ::setenv("FAKE_COMEDI_DEVICE", device_file_.c_str(), 1);
-    ::unsetenv("FAKE_COMEDI_SHM");
-    ::unsetenv("FAKE_COMEDI_FAULT");
-  }
-  void TearDown() override {
-    if (block_) ::munmap(block_, sizeof(fake_comedi::SharedBlock));
-    ::unlink(shm_file_.c_str());
-  }
-  ComediConfig config() const {
-    ComediConfig c;
-    c.device_file = device_file_;
-    return c;
-  }
-  // The fake's block as another process sees it (mapped after the device created it).
-  fake_comedi::SharedBlock& block() {
-    if (!block_) {
-      const int fd = ::open(shm_file_.c_str(), O_RDWR);
-      EXPECT_GE(fd, 0) << shm_file_ << " missing: is the fake libcomedi ahead of the real one?";
-      void* p = ::mmap(nullptr, sizeof(fake_comedi::SharedBlock), PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
-      ::close(fd);
-      block_ = static_cast<fake_comedi::SharedBlock*>(p);
-    }
-    return *block_;
-  }
-  // Runs the device like the loop: write then read every 50 us of wall time for `seconds`.
-  DeviceReading run(ComediDevice& device, const AxisArray& volts, double seconds) {
-    DeviceReading reading;
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-    while (std::chrono::steady_clock::now() < end) {
-      EXPECT_TRUE(device.write(volts));
-      EXPECT_TRUE(device.read(reading));
-      std::this_thread::sleep_for(std::chrono::microseconds(50));
-    }
-    return reading;
-  }
-  std::string openError(const ComediConfig& c) {
-    ComediDevice device(c);
-    std::string why;
-    EXPECT_FALSE(device.open(&why));
-    EXPECT_FALSE(device.isOpen());
-    return why;
-  }
-
-  std::string name_, device_file_, shm_file_;
-  fake_comedi::SharedBlock* block_ = nullptr;
-};
-}  // namespace
+using fake_comedi_test::FakeComedi;
+using namespace fake_comedi_test;
 
 TEST_F(FakeComedi, OpensTheNi6221WithItsAnalogSubdevicesTenVoltRangesAndSoftCalibration) {
   ComediDevice device(config());
@@ -168,8 +106,8 @@ TEST_F(FakeComedi, ChannelBeyondTheBoardIsRefusedNamingIt) {
   EXPECT_NE(why.find("analog-output channel 2 does not exist (2 channels)"), std::string::npos) << why;
 }
 
-TEST_F(FakeComedi, ReadErrorOfOneChannelIsADeviceErrorAndAnUnreadablePosition) {
-  ComediDevice device(config());
+TEST_F(FakeComedi, PerChannelReadErrorOfOneChannelIsADeviceErrorAndAnUnreadablePosition) {
+  ComediDevice device(config("per_channel"));
   std::string why;
   ASSERT_TRUE(device.open(&why)) << why;
   DeviceReading reading;
@@ -185,10 +123,10 @@ TEST_F(FakeComedi, ReadErrorOfOneChannelIsADeviceErrorAndAnUnreadablePosition) {
   EXPECT_EQ(device.takeIoErrorDetail(), "") << "taken once";
 }
 
-TEST_F(FakeComedi, AOneSampleWriteFailureIsStillNamedAfterTheNextGoodWrites) {
+TEST_F(FakeComedi, PerChannelOneSampleWriteFailureIsStillNamedAfterTheNextGoodWrites) {
   // Every failed call latches DEVICE_ERROR; the log line that reports it comes up to 1 s later. A good write in
-  // between must not erase which call and channel failed (issue 16: a DEVICE_ERROR that named nothing).
-  ComediDevice device(config());
+  // between must not erase which call and channel failed (a DEVICE_ERROR that named nothing).
+  ComediDevice device(config("per_channel"));
   std::string why;
   ASSERT_TRUE(device.open(&why)) << why;
   block().faults.write_error_channel_plus_one.store(0 + 1);

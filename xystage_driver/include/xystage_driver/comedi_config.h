@@ -23,6 +23,9 @@ struct ComediConfig {
   std::string ao_aref = "ground";
   std::string calibration = "auto";  ///< auto | softcal | hardcal | none
   std::string calibration_file;      ///< softcal file; empty: comedilib's default path for the device
+  /// How a cycle talks to the board: "insn_list" (the reads in one comedi_do_insnlist, the writes in another: two
+  /// ioctls per cycle, whatever the channel count) or "per_channel" (one comedi_data_read/write per channel).
+  std::string io = "insn_list";
   DeviceLimits limits;
   std::array<AxisCalibration, kAxisCount> axes{};
 

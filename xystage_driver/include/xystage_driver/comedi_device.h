@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "xystage_driver/comedi_config.h"
+#include "xystage_driver/comedi_cycle_io.h"
 #include "xystage_driver/device.h"
 #include "xystage_driver/heartbeat.h"
 
@@ -91,9 +92,14 @@ class ComediDevice final : public Device {
 
   /// What open() chose, for the log: subdevices, ranges, calibration source.
   std::string setupSummary() const { return summary_; }
-  /// "comedi /dev/comedi0: comedi_data_read of analog-input subdevice 0 channel 1 failed (<reason>)", the
-  /// first failure of each kind since the last call, with " (N failed calls)" when there were more.
+  /// "comedi /dev/comedi0: comedi_data_read of analog-input subdevice 0 channel 1 failed (<reason>)" (per_channel)
+  /// or "comedi /dev/comedi0: comedi_do_insnlist of the cycle's reads (analog-input subdevice 0 channels 0,1)
+  /// failed (<reason>)" (insn_list), the first failure of each kind since the last call, with " (N failed calls)"
+  /// when there were more.
   std::string takeIoErrorDetail() override;
+  /// Library calls (ioctls on a board) of one read() and one write(): 1 and 1 with io insn_list.
+  int callsPerRead() const { return io_.callsPerRead(); }
+  int callsPerWrite() const { return io_.callsPerWrite(); }
   /// The heartbeat file this device beats ("" when it does not).
   std::string heartbeatFile() const { return publish_heartbeat_ ? defaultHeartbeatFile(config_.device_file) : ""; }
 
@@ -112,6 +118,7 @@ class ComediDevice final : public Device {
                           const std::string& path, std::string* what);
   std::string describeSetup(const std::string& calibration_source) const;
   bool startHeartbeat(std::string* what);
+  void configureCycleIo();
 
   ComediConfig config_;
   comedi_t* device_ = nullptr;
@@ -121,6 +128,10 @@ class ComediDevice final : public Device {
   std::array<ComediChannelConverter, kAxisCount> ai_{};
   std::array<ComediChannelConverter, kAxisCount> ao_{};
   std::array<ComediAxisScaling, kAxisCount> scaling_{};
+  ComediIoStyle io_style_ = ComediIoStyle::kInsnList;
+  ComediCycleIo io_;
+  std::array<lsampl_t, ComediCycleIo::kMaxInputs> input_codes_{};
+  std::array<lsampl_t, ComediCycleIo::kMaxOutputs> output_codes_{};
   std::string summary_;
   bool publish_heartbeat_ = true;
   HeartbeatMapping heartbeat_;
@@ -128,10 +139,12 @@ class ComediDevice final : public Device {
   /// stays until taken, even when the next call succeeds: every failure latches DEVICE_ERROR, and a one-sample
   /// failure erased by the next good call left a DEVICE_ERROR that named nothing.
   struct IoErrorRecord {
-    std::atomic<int> channel_plus_one{0};  ///< 0 = none
-    std::atomic<int> error{0};             ///< comedi_errno() of that failure
+    std::atomic<int> bit_plus_one{0};  ///< the failure-mask bit (ComediCycleIo) + 1 of that failure; 0 = none
+    std::atomic<int> error{0};         ///< comedi_errno() of that failure
     std::atomic<std::uint32_t> failures{0};
-    void record(int channel, int error_number) noexcept;
+    void record(int bit, int error_number) noexcept;
+    /// Records every failed call of a read()/write() failure mask.
+    void recordMask(std::uint32_t mask, ComediIoStyle style, int error_number) noexcept;
   };
   IoErrorRecord read_error_, write_error_;
 };

@@ -124,6 +124,7 @@ void loadComedi(const Section& comedi, ComediConfig& c) {
   comedi.get("ao_aref", c.ao_aref);
   comedi.get("calibration", c.calibration);
   comedi.get("calibration_file", c.calibration_file);
+  comedi.get("io", c.io);
 }
 }  // namespace
 

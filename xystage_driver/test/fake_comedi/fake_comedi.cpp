@@ -15,12 +15,16 @@
 //                       {+-1, +-0.2} V), no_calibration (no soft-calibration file), read_error:<ai channel>,
 //                       stuck:<ai channel>, write_error:<ao channel>
 //   FAKE_COMEDI_SEED    simulator seed (default 1)
+//   FAKE_COMEDI_CALL_LATENCY, FAKE_COMEDI_CONVERSION_LATENCY  s each I/O call (an ioctl on a board) and each
+//                       analog-input conversion keeps the caller busy (default 0)
+// The per-cycle I/O (data_read/write, insn lists, digital I/O) is in fake_comedi_io.cpp.
 #include <comedilib.h>
 #include <fcntl.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -31,14 +35,16 @@
 #include <string>
 
 #include "fake_board.h"
-#include "fake_comedi_shared.h"
-#include "xystage_driver/simulated_stage.h"
+#include "fake_device.h"
 
 using namespace fake_comedi;
 
-namespace {
 
+namespace fake_comedi {
+
+namespace {
 thread_local int last_error = 0;
+}  // namespace
 
 int failWith(int error) {
   last_error = error;
@@ -57,7 +63,7 @@ std::string env(const char* name, const std::string& fallback) {
   return (v && *v) ? std::string(v) : fallback;
 }
 
-bool hasFault(const std::string& faults, const std::string& name, int* channel = nullptr) {
+bool hasFault(const std::string& faults, const std::string& name, int* channel) {
   std::size_t pos = 0;
   while (pos <= faults.size()) {
     const std::size_t end = std::min(faults.find(',', pos), faults.size());
@@ -72,64 +78,22 @@ bool hasFault(const std::string& faults, const std::string& name, int* channel =
   return false;
 }
 
-// Wall-time plant behind the converters (the process that reads the AI owns one).
-class WallTimePlant {
- public:
-  explicit WallTimePlant(std::uint64_t seed) {
-    xystage_driver::SimulatorConfig c;  // every effect of config/simulator.yaml's defaults
-    c.seed = seed;
-    c.quantisation.enabled = false;  // the fake's own 16-bit converters over +-10 V quantise
-    period_ns_ = static_cast<std::int64_t>(std::llround(c.sample_period * 1e9));
-    stage_ = std::make_unique<xystage_driver::SimulatedStage>(c);
-    stage_->open(nullptr);
+void spin(std::int64_t ns) {
+  if (ns <= 0) return;
+  const std::int64_t until = monotonicNs() + ns;
+  while (monotonicNs() < until) {
   }
-  // Advance to `now` with the block's DAC voltages as the amplifier inputs; sensor volts of X and Y.
-  void advance(SharedBlock& shm, std::int64_t now) {
-    if (start_ns_ == 0) start_ns_ = now;
-    const std::uint64_t due = static_cast<std::uint64_t>((now - start_ns_) / period_ns_);
-    std::uint64_t pending = due - steps_;
-    constexpr std::uint64_t kMaxCatchUp = 2000;  // 0.1 s: after a longer stall, resynchronise
-    if (pending > kMaxCatchUp) {
-      shm.dropped_steps.fetch_add(pending - kMaxCatchUp, std::memory_order_relaxed);
-      steps_ += pending - kMaxCatchUp;
-      pending = kMaxCatchUp;
-    }
-    const xystage_driver::AxisArray u{shm.ao_volts[0].load(std::memory_order_relaxed),
-                                      shm.ao_volts[1].load(std::memory_order_relaxed)};
-    for (std::uint64_t i = 0; i < pending; ++i) stage_->write(u);
-    steps_ += pending;
-    if (pending > 0) {
-      xystage_driver::DeviceReading reading;
-      stage_->read(reading);
-      const xystage_driver::AxisArray truth = stage_->truePosition();
-      for (int a = 0; a < 2; ++a) {
-        const xystage_driver::AxisCalibration& cal = stage_->calibration(a);
-        sensor_volts_[a] = (reading.position[a] - cal.sensor_offset) / cal.sensor_gain;
-        shm.true_position[a].store(truth[a], std::memory_order_relaxed);
-      }
-      shm.plant_steps.store(steps_, std::memory_order_relaxed);
-    }
-  }
-  double sensorVolts(int axis) const { return sensor_volts_[axis]; }
+}
 
- private:
-  std::unique_ptr<xystage_driver::SimulatedStage> stage_;
-  std::int64_t period_ns_ = 50000, start_ns_ = 0;
-  std::uint64_t steps_ = 0;
-  double sensor_volts_[2] = {1.0, 1.0};  // 0 m reads 1 V
-};
+int lastError() { return last_error; }
 
+namespace {
+std::atomic<const SharedBlock*> last_opened{nullptr};
 }  // namespace
 
-struct comedi_t_struct {
-  std::string file;
-  std::string calibration_path;
-  SharedBlock* shm = nullptr;
-  bool wrong_ranges = false;
-  bool no_calibration = false;
-  std::uint64_t seed = 1;
-  std::unique_ptr<WallTimePlant> plant;
-};
+const SharedBlock* lastOpenedBlock() { return last_opened.load(); }
+
+}  // namespace fake_comedi
 
 namespace {
 SharedBlock* mapBlock(const std::string& path) {
@@ -176,25 +140,31 @@ comedi_t* comedi_open(const char* fn) {
   dev->seed = std::strtoull(env("FAKE_COMEDI_SEED", "1").c_str(), nullptr, 10);
   dev->calibration_path = "/var/lib/comedi/calibrations/ni_pcimio_pci-6221_" + base;
   dev->plant = std::make_unique<WallTimePlant>(dev->seed);  // here: data_read must not allocate
+  dev->call_latency_ns = std::llround(1e9 * std::strtod(env("FAKE_COMEDI_CALL_LATENCY", "0").c_str(), nullptr));
+  dev->conversion_latency_ns =
+      std::llround(1e9 * std::strtod(env("FAKE_COMEDI_CONVERSION_LATENCY", "0").c_str(), nullptr));
   // Every open sets the run-time faults from the environment (none unless listed): a block left by an earlier
   // run carries none over.
   int channel = 0;
   dev->shm->faults.read_error_channel_plus_one.store(hasFault(faults, "read_error", &channel) ? channel + 1 : 0);
   dev->shm->faults.stuck_channel_plus_one.store(hasFault(faults, "stuck", &channel) ? channel + 1 : 0);
   dev->shm->faults.write_error_channel_plus_one.store(hasFault(faults, "write_error", &channel) ? channel + 1 : 0);
+  last_opened.store(dev->shm);
   return dev.release();
 }
 
 int comedi_close(comedi_t* it) {
   if (it == nullptr) return failWith(EINVAL);
+  const SharedBlock* closing = it->shm;
+  last_opened.compare_exchange_strong(closing, nullptr);
   if (it->shm) munmap(it->shm, sizeof(SharedBlock));
   delete it;
   return 0;
 }
 
-int comedi_errno(void) { return last_error; }
+int comedi_errno(void) { return lastError(); }
 const char* comedi_strerror(int errnum) { return std::strerror(errnum); }
-void comedi_perror(const char* s) { std::fprintf(stderr, "%s: %s\n", s ? s : "comedi", std::strerror(last_error)); }
+void comedi_perror(const char* s) { std::fprintf(stderr, "%s: %s\n", s ? s : "comedi", std::strerror(lastError())); }
 
 int comedi_get_n_subdevices(comedi_t* it) { return it ? static_cast<int>(kSubdeviceCount) : failWith(EINVAL); }
 const char* comedi_get_driver_name(comedi_t* it) { return it ? "ni_pcimio" : nullptr; }
@@ -269,38 +239,6 @@ int comedi_get_hardcal_converter(comedi_t* it, unsigned, unsigned, unsigned, enu
                                  comedi_polynomial_t*) {
   // M-series boards are soft-calibrated: there is no hardware-calibrated converter.
   return failWith(it ? EINVAL : ENODEV);
-}
-
-int comedi_data_read(comedi_t* it, unsigned int subd, unsigned int chan, unsigned int range, unsigned int aref,
-                     lsampl_t* data) {
-  if (it == nullptr || data == nullptr) return failWith(EINVAL);
-  if (subd != kAi || static_cast<int>(chan) >= channelCount(kAi) || aref > AREF_OTHER) return failWith(EINVAL);
-  if (range >= rangeTable(kAi, it->wrong_ranges).size()) return failWith(EINVAL);
-  SharedBlock& shm = *it->shm;
-  if (shm.faults.read_error_channel_plus_one.load(std::memory_order_relaxed) == static_cast<int>(chan) + 1) return failWith(EIO);
-  it->plant->advance(shm, monotonicNs());
-  if (shm.faults.stuck_channel_plus_one.load(std::memory_order_relaxed) == static_cast<int>(chan) + 1) {
-    *data = shm.ai_code[chan].load(std::memory_order_relaxed);
-    return 1;
-  }
-  const double volts = chan < 2 ? it->plant->sensorVolts(static_cast<int>(chan)) : 0.0;
-  *data = aiCode(volts, range, it->wrong_ranges);
-  shm.ai_code[chan].store(*data, std::memory_order_relaxed);
-  return 1;
-}
-
-int comedi_data_write(comedi_t* it, unsigned int subd, unsigned int chan, unsigned int range, unsigned int aref,
-                      lsampl_t data) {
-  if (it == nullptr) return failWith(EINVAL);
-  if (subd != kAo || static_cast<int>(chan) >= channelCount(kAo) || aref > AREF_OTHER) return failWith(EINVAL);
-  if (range >= rangeTable(kAo, false).size() || data > kMaxdata16) return failWith(EINVAL);
-  SharedBlock& shm = *it->shm;
-  if (shm.faults.write_error_channel_plus_one.load(std::memory_order_relaxed) == static_cast<int>(chan) + 1) return failWith(EIO);
-  shm.ao_volts[chan].store(aoVolts(data, chan, range), std::memory_order_relaxed);
-  shm.ao_code[chan].store(data, std::memory_order_relaxed);
-  shm.ao_write_ns[chan].store(monotonicNs(), std::memory_order_relaxed);
-  shm.ao_writes[chan].fetch_add(1, std::memory_order_relaxed);
-  return 1;
 }
 
 }  // extern "C"

@@ -38,12 +38,19 @@ struct SharedBlock {
   std::atomic<double> true_position[2];                // 128, 136: m, noise-free plant output X, Y
   std::atomic<double> ao_volts[kAoChannels];           // 144, 152: V the fake DAC actually outputs
   Faults faults;                                       // 160..175
+  std::atomic<std::uint64_t> io_calls;                 // 176: the I/O calls that are one ioctl each on a board
+  std::atomic<std::uint64_t> plant_ns;                 // 184: ns spent advancing the plant inside those calls
+  std::atomic<std::uint64_t> ai_conversions;           // 192: analog-input samples converted
+  std::atomic<std::uint32_t> dio_state;                // 200: the DIO subdevice's 24 lines (1 = high)
+  std::atomic<std::uint32_t> dio_outputs;              // 204: the lines configured as outputs
 };
 static_assert(offsetof(SharedBlock, ao_code) == 8, "layout");
 static_assert(offsetof(SharedBlock, ai_code) == 48, "layout");
 static_assert(offsetof(SharedBlock, plant_steps) == 112, "layout");
 static_assert(offsetof(SharedBlock, ao_volts) == 144, "layout");
 static_assert(offsetof(SharedBlock, faults) == 160, "layout");
+static_assert(offsetof(SharedBlock, io_calls) == 176, "layout");
+static_assert(offsetof(SharedBlock, dio_state) == 200, "layout");
 static_assert(std::atomic<std::uint64_t>::is_always_lock_free && std::atomic<double>::is_always_lock_free,
               "the block is shared between processes: its atomics must be lock-free");
 
