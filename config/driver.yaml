@@ -50,6 +50,15 @@ safety:
   oscillation_reversals: 10       # large reversals on one axis ...
   oscillation_window: 0.05        # ... within this many s = OSCILLATION fault (1 kHz 0-10 V chatter: 5 ms)
 
+# Auxiliary analog inputs (a detector, a photodiode, a lock-in output) sampled in every cycle with the sensors,
+# recorded at full rate in ~/../samples (SampleBlock.aux) and at state rate in ~/../state. At most 4 entries:
+#   - {name: detector, channel: 2, range: 0, scale: 1.0, offset: 0.0, unit: V, source: detector}
+# name (unique) and channel (board AI channel, not a sensor's) are required; range (comedi range index, default 0),
+# scale (unit per V, default 1), offset (unit at 0 V, default 0) and unit (default V) are optional: value = scale *
+# volts + offset. source is read by the simulator only: detector (its detector model, ~simulator/detector, which
+# must then be enabled) or ground (0 V). config/detector_grating.yaml is an example.
+aux_inputs: []
+
 calibration:                      # position = sensor_gain * sensor_voltage + sensor_offset; dac = output_gain * command + output_offset
   x: {sensor_gain: 5.0e-6, sensor_offset: -5.0e-6, output_gain: 1.0, output_offset: 0.0}   # m/V, m, V/V, V
   y: {sensor_gain: 5.0e-6, sensor_offset: -5.0e-6, output_gain: 1.0, output_offset: 0.0}

@@ -39,3 +39,25 @@ quantisation:                     # NI-6221 16-bit converters over 0..10 V
 saturation:
   voltage: true                   # amplifier input clamped to stage/voltage_min..max
   travel: true                    # displacement clamped to stage/travel_min..max (41 um)
+
+detector:                         # a specimen under the stage's true position and a detector looking at it; the driver's
+  enabled: false                  #   aux_inputs with source 'detector' read it (config/detector_grating.yaml turns it on)
+  gain: 1.0                       # V per unit of the specimen's field (dark (1-contrast)/2 .. bright (1+contrast)/2)
+  offset: 0.0                     # V added to the output
+  noise_rms: 1.0e-3               # V, white Gaussian noise (seeded with seed: lockstep runs repeat)
+  bandwidth: 2.0e+3               # Hz, first-order low-pass, exact at the sample period (0 = unlimited)
+  output_range: [-10.0, 10.0]     # V the output is clamped to
+  specimen:
+    kind: grating                 # grating | checkerboard | emitters (only the chosen kind's section is read)
+    origin: [0.0, 0.0]            # m, the pattern's origin in stage coordinates
+    contrast: 0.8                 # Michelson contrast between the bright and the dark level
+    grating:
+      pitch: 1.0e-6               # m, period across the lines
+      duty: 0.5                   # bright fraction of a period
+      angle: 0.0                  # rad, grating vector from the x axis (0: lines parallel to y, the field varies along x)
+    checkerboard:
+      square: 2.0e-6              # m, side of one square (the square at the origin is bright)
+      angle: 0.0                  # rad
+    emitters:
+      positions: [1.0e-5, 1.0e-5, 2.0e-5, 1.5e-5]  # m, x0, y0, x1, y1, ... (at most 64 emitters), from the origin
+      sigma: 2.0e-7               # m, Gaussian spot standard deviation (FWHM 2.355 sigma); peak = contrast

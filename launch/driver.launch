@@ -19,6 +19,7 @@
   <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files"/>
   <arg name="driver_config" default="$(arg config_dir)/driver.yaml"/>
   <arg name="simulator_config" default="$(arg config_dir)/simulator.yaml"/>
+  <arg name="aux_config" default="" doc="YAML loaded into the driver's namespace after the others: its aux_inputs and simulator/detector (config/detector_grating.yaml); '' = none"/>
 
   <!-- First, at parse time (roslaunch runs a command parameter while it reads the file, before it writes any
        parameter or starts any node): refuse to start when a running stack uses this namespace, instead of
@@ -49,6 +50,7 @@
       <param name="config_file" value="$(arg driver_config)"/>
       <rosparam file="$(arg simulator_config)" command="load" ns="simulator"/>
       <param name="simulator/config_file" value="$(arg simulator_config)"/>
+      <rosparam if="$(eval aux_config != '')" file="$(arg aux_config)" command="load"/>
       <param name="backend" value="$(arg backend)"/>
       <param name="pacing" value="$(arg pacing)"/>
       <param name="lockstep_max_speed" value="$(arg lockstep_max_speed)" type="double"/>

@@ -27,6 +27,7 @@
   <arg name="guard_timeout" default="0.1" doc="s of heartbeat silence after which the guard writes the rest voltage" />
   <arg name="master_loss_shutdown_after" default="3.0" doc="s (wall) after the ROS master is lost (killed, restarted) until the driver ends the stack with exit status 3; the loop holds meanwhile" />
   <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files" />
+  <arg name="aux_config" default="" doc="YAML with the driver's aux_inputs and the simulator's detector, loaded after the others (config/detector_grating.yaml: a detector over a 1 um grating); '' = none" />
   <arg name="home" default="" doc="true / false: the controller goes to home/position of controller.yaml after attaching, or stays where the loop starts (on the 0 V rails); '' = home/at_start of the config (true as shipped)" />
   <arg name="hysteresis_file" default="" doc="absolute path of a hysteresis.yaml (stage_identify --excitation triangle) whose inverse the feedforward applies; '' = what controller.yaml says (off by default)" />
 
@@ -47,6 +48,7 @@
     <arg name="guard_timeout" value="$(arg guard_timeout)" />
     <arg name="master_loss_shutdown_after" value="$(arg master_loss_shutdown_after)" />
     <arg name="config_dir" value="$(arg config_dir)" />
+    <arg name="aux_config" value="$(arg aux_config)" />
   </include>
   <include file="$(find xystage_bringup)/launch/controller.launch">
     <arg name="ns" value="$(arg ns)" />

@@ -43,7 +43,9 @@ include_directories(include ${EIGEN3_INCLUDE_DIRS} ${xystage_params_INCLUDE_DIRS
 
 # ROS-free core: plant models, simulator, device interface and backends, sample loop, loop registry.
 set(CORE_SOURCES
+  src/aux_inputs.cpp
   src/comedi_config.cpp
+  src/detector.cpp
   src/device_factory.cpp
   src/device_limits.cpp
   src/driver_config.cpp
@@ -62,6 +64,7 @@ set(CORE_SOURCES
   src/sample_drain.cpp
   src/sample_loop.cpp
   src/simulated_stage.cpp
+  src/specimen.cpp
 )
 if(XYSTAGE_HAVE_COMEDI)
   list(APPEND CORE_SOURCES src/comedi_device.cpp src/comedi_guard.cpp)
@@ -137,6 +140,11 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_plant_effects xystage_driver_core GTest::gtest_main)
   catkin_add_gtest(test_simulated_stage test/test_simulated_stage.cpp)
   target_link_libraries(test_simulated_stage xystage_driver_core GTest::gtest_main)
+  # The simulator's specimen and detector, the aux input rules; the aux inputs through the stage and the loop.
+  catkin_add_gtest(test_detector test/test_detector.cpp)
+  target_link_libraries(test_detector xystage_driver_core GTest::gtest_main)
+  catkin_add_gtest(test_aux_inputs test/test_aux_inputs.cpp)
+  target_link_libraries(test_aux_inputs xystage_driver_core GTest::gtest_main)
   # The README's table of the hysteresis model's gain against amplitude.
   catkin_add_gtest(test_hysteresis_gain test/test_hysteresis_gain.cpp)
   target_link_libraries(test_hysteresis_gain xystage_driver_core GTest::gtest_main)

@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "xystage_driver/aux_inputs.h"
 #include "xystage_params/config_error.h"
 
 namespace xystage_driver {
@@ -46,6 +47,11 @@ void ComediConfig::validate() const {
     } catch (const std::invalid_argument& e) {
       throw xystage_params::ConfigError(field, e.what());
     }
+  }
+  validateAuxInputs(aux_inputs);
+  for (int i = 0; i < static_cast<int>(aux_inputs.size()); ++i) {
+    requireRelated(aux_inputs[i].channel != ai_channels[0] && aux_inputs[i].channel != ai_channels[1],
+                   {element("aux_inputs", i) + ".channel", "ai_channels"}, "must not be a sensor channel");
   }
 }
 

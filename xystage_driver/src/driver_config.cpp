@@ -24,6 +24,8 @@ void DriverConfig::derive() {
   simulator.calibration = calibration;
   comedi.limits = stage;
   comedi.axes = calibration;
+  simulator.aux_inputs = aux_inputs;
+  comedi.aux_inputs = auxInputConfigs(aux_inputs);
 }
 
 void DriverConfig::validate() const {
@@ -39,6 +41,19 @@ void DriverConfig::validate() const {
           "must be >= 0 s of loop time (0 = do not follow the recorder)");
   require(std::isfinite(recorder_gate.stall_timeout) && recorder_gate.stall_timeout > 0.0,
           "recorder_gate.stall_timeout", "must be > 0 s");
+  // The aux inputs first, under the driver's own field names (the backends repeat these rules).
+  if (backend == "simulator") {
+    validateSimulatedAuxInputs(aux_inputs, simulator.detector.enabled, "simulator.detector.enabled");
+  }
+  if (backend == "comedi") {
+    validateAuxInputs(auxInputConfigs(aux_inputs));
+    for (int i = 0; i < static_cast<int>(aux_inputs.size()); ++i) {
+      const int channel = aux_inputs[i].input.channel;
+      requireRelated(channel != comedi.ai_channels[0] && channel != comedi.ai_channels[1],
+                     {element("aux_inputs", i) + ".channel", "comedi.ai_channels"},
+                     "an auxiliary input must not use a sensor channel (" + std::to_string(channel) + ")");
+    }
+  }
   nested("loop.", [&] { loop.validate(); });
   nested("master_loss.", [&] { master_loss.validate(); });
   if (backend == "simulator") nested("simulator.", [&] { simulator.validate(); });

@@ -42,6 +42,7 @@ const Sample& LoopCore::cycle(std::uint32_t pacing_flags, std::uint64_t skipped)
   measurement.time = time;
   measurement.position = reading.position;
   measurement.skipped = skipped32;
+  measurement.aux = reading.aux;
   slot_.serve([&](const LawSlot::Request& r) { return handle(r, measurement, live); });
   if (live & fault::kFaultMask) enterSafeState(live & fault::kFaultMask, measurement);
   measurement.flags = safety_.flags(live);
@@ -91,6 +92,7 @@ const Sample& LoopCore::cycle(std::uint32_t pacing_flags, std::uint64_t skipped)
   sample_.mode = output.mode;
   sample_.flags = safety_.flags(live) | status | pacing_flags | (skipped > 0 ? fault::kSamplesSkipped : 0u);
   sample_.skipped_before = skipped32;
+  sample_.aux = reading.aux;
   last_measurement_ = measurement;
   last_live_ = live;
   fault_flags_.store(sample_.flags, std::memory_order_relaxed);

@@ -57,6 +57,8 @@ void SimulatorConfig::validate() const {
     nested(element("calibration", a) + ".", [&] { calibration[a].validate(); });
     require(std::isfinite(initial_voltage[a]), element("initial_voltage", a), "must be finite (V)");
   }
+  nested("detector.", [&] { detector.validate(); });
+  validateSimulatedAuxInputs(aux_inputs, detector.enabled);
 }
 
 SimulatorConfig SimulatorConfig::ideal() {
@@ -73,7 +75,10 @@ SimulatorConfig SimulatorConfig::ideal() {
 }
 
 SimulatedStage::SimulatedStage(const SimulatorConfig& config)
-    : config_(config), true_plant_(config.nominal), noise_random_(config.seed ^ 0x9e3779b97f4a7c15ull) {
+    : config_(config),
+      true_plant_(config.nominal),
+      noise_random_(config.seed ^ 0x9e3779b97f4a7c15ull),
+      aux_(config.aux_inputs, config.detector, config.sample_period, config.seed ^ 0xd1b54a32d192ed03ull) {
   config_.validate();
   std::mt19937_64 mismatch_random(config_.seed);
   for (int a = 0; a < kAxisCount; ++a) {
@@ -116,6 +121,7 @@ void SimulatedStage::resetPlant() {
     plant_[a].setSteadyState(v);
     sensor_state_[a] = SensorFaultState{};
   }
+  aux_.reset(truePosition());
 }
 
 bool SimulatedStage::open(std::string* /*why_not*/) {
@@ -222,6 +228,7 @@ bool SimulatedStage::read(DeviceReading& reading) noexcept {
     if (kind == FaultKind::kSensorNan) position = std::numeric_limits<double>::quiet_NaN();
     reading.position[a] = position;
   }
+  if (aux_.active()) aux_.read(true_position, reading.aux);  // the detector sees the true position
   return true;
 }
 
@@ -251,6 +258,7 @@ void SimulatedStage::elapse(std::uint64_t periods) noexcept {
   if (!open_) return;
   periods = std::min(periods, kMaxElapsePeriods);
   for (std::uint64_t k = 0; k < periods; ++k) {
+    if (aux_.active()) aux_.advance(truePosition());  // the skipped sample's position, before the plant moves on
     for (int a = 0; a < kAxisCount; ++a) {
       double v = applied_[a];  // the amplifier holds its input; hysteresis and creep see it held
       if (config_.hysteresis.enabled) v = hysteresis_[a].apply(v);

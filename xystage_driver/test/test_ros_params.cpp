@@ -41,6 +41,8 @@ DriverConfig loadAll() {
 XmlRpc::XmlRpcValue value(const std::string& v) { return XmlRpc::XmlRpcValue(v); }
 XmlRpc::XmlRpcValue value(double v) { return XmlRpc::XmlRpcValue(v); }
 XmlRpc::XmlRpcValue value(int v) { return XmlRpc::XmlRpcValue(v); }
+XmlRpc::XmlRpcValue value(bool v) { return XmlRpc::XmlRpcValue(v); }
+XmlRpc::XmlRpcValue value(const XmlRpc::XmlRpcValue& v) { return v; }
 template <class T>
 XmlRpc::XmlRpcValue value(const std::vector<T>& items) {
   XmlRpc::XmlRpcValue v;
@@ -224,4 +226,107 @@ TEST(RosParams, OutOfRangeValuesAreNamedWithTheAllowedRange) {
     EXPECT_NE(e.find("pole at s = 1 "), std::string::npos) << e;
   }
   EXPECT_EQ(loadError(), "") << "every scoped change was restored";
+}
+
+namespace {
+/// One ~aux_inputs entry as rosparam loads it.
+XmlRpc::XmlRpcValue auxEntry(const std::string& name, int channel, double scale = 1.0,
+                             const std::string& source = "detector") {
+  XmlRpc::XmlRpcValue e;
+  e["name"] = name;
+  e["channel"] = channel;
+  e["scale"] = scale;
+  e["unit"] = std::string("V");
+  e["source"] = source;
+  return e;
+}
+XmlRpc::XmlRpcValue auxList(const std::vector<XmlRpc::XmlRpcValue>& entries) {
+  XmlRpc::XmlRpcValue v;
+  v.setSize(static_cast<int>(entries.size()));
+  for (std::size_t i = 0; i < entries.size(); ++i) v[static_cast<int>(i)] = entries[i];
+  return v;
+}
+}  // namespace
+
+TEST(RosParams, ShippedConfigurationHasNoAuxInputsAndTheDetectorOff) {
+  const DriverConfig c = loadAll();
+  EXPECT_TRUE(c.aux_inputs.empty());
+  EXPECT_TRUE(c.comedi.aux_inputs.empty());
+  EXPECT_FALSE(c.simulator.detector.enabled);
+  EXPECT_EQ(c.simulator.detector.specimen.kind, "grating");
+  EXPECT_NEAR(c.simulator.detector.specimen.grating.pitch, 1.0e-6, 1e-18);
+  EXPECT_NEAR(c.simulator.detector.bandwidth, 2.0e3, 1e-9);
+}
+
+TEST(RosParams, DetectorExampleLoadsOneDetectorInput) {
+  xystage_params::YamlParams y;
+  y.load(kConfig + "/plant.yaml", "", "nominal_plant");
+  y.load(kConfig + "/stage.yaml", "", "stage");
+  y.load(kConfig + "/driver.yaml", "driver");
+  y.load(kConfig + "/simulator.yaml", "driver/simulator");
+  y.load(kConfig + "/detector_grating.yaml", "driver");
+  const DriverConfig c = loadDriverConfig(y.tree(kNs, nullptr), "driver");
+  ASSERT_EQ(c.aux_inputs.size(), 1u);
+  EXPECT_EQ(c.aux_inputs[0].input.name, "detector");
+  EXPECT_EQ(c.aux_inputs[0].input.channel, 2);
+  EXPECT_EQ(c.aux_inputs[0].source, "detector");
+  EXPECT_TRUE(c.simulator.detector.enabled);
+  EXPECT_NEAR(c.simulator.detector.noise_rms, 1e-3, 1e-15);  // simulator.yaml's values stay
+  ASSERT_EQ(c.simulator.aux_inputs.size(), 1u);                // copied to the simulator
+}
+
+TEST(RosParams, AuxInputRefusalsNameTheEntrysKey) {
+  ScopedParam detector("driver/simulator/detector/enabled", true);
+  {
+    ScopedParam p("driver/aux_inputs", auxList({auxEntry("pd", 2), auxEntry("pd", 3)}));
+    const std::string e = loadError();
+    EXPECT_NE(e.find("/params_test/driver/aux_inputs[0]/name"), std::string::npos) << e;
+    EXPECT_NE(e.find("/params_test/driver/aux_inputs[1]/name"), std::string::npos) << e;
+    EXPECT_NE(e.find("'pd' is used twice"), std::string::npos) << e;
+  }
+  {
+    ScopedParam p("driver/aux_inputs", auxList({auxEntry("a", 2), auxEntry("b", 3), auxEntry("c", 4),
+                                                auxEntry("d", 5), auxEntry("e", 6)}));
+    const std::string e = loadError();
+    EXPECT_NE(e.find("/params_test/driver/aux_inputs"), std::string::npos) << e;
+    EXPECT_NE(e.find("at most 4 inputs, got 5"), std::string::npos) << e;
+  }
+  {
+    ScopedParam p("driver/aux_inputs", auxList({auxEntry("pd", 2, std::nan(""))}));
+    const std::string e = loadError();
+    EXPECT_NE(e.find("/params_test/driver/aux_inputs[0]/scale"), std::string::npos) << e;
+  }
+  {
+    ScopedParam p("driver/aux_inputs", auxList({auxEntry("pd", -3)}));
+    const std::string e = loadError();
+    EXPECT_NE(e.find("/params_test/driver/aux_inputs[0]/channel"), std::string::npos) << e;
+    EXPECT_NE(e.find("channel >= 0"), std::string::npos) << e;
+  }
+  {
+    XmlRpc::XmlRpcValue entry = auxEntry("pd", 2);
+    entry["channel"] = std::string("two");
+    ScopedParam p("driver/aux_inputs", auxList({entry}));
+    const std::string e = loadError();
+    EXPECT_NE(e.find("/params_test/driver/aux_inputs[0]/channel"), std::string::npos) << e;
+  }
+  {
+    ScopedParam p("driver/aux_inputs", auxList({auxEntry("pd", 2, 1.0, "laser")}));
+    const std::string e = loadError();
+    EXPECT_NE(e.find("/params_test/driver/aux_inputs[0]/source"), std::string::npos) << e;
+    EXPECT_NE(e.find("'detector' or 'ground', got 'laser'"), std::string::npos) << e;
+  }
+}
+
+TEST(RosParams, DetectorSourceWithTheDetectorOffNamesBothKeys) {
+  ScopedParam p("driver/aux_inputs", auxList({auxEntry("pd", 2)}));
+  const std::string e = loadError();
+  EXPECT_NE(e.find("/params_test/driver/aux_inputs[0]/source"), std::string::npos) << e;
+  EXPECT_NE(e.find("/params_test/driver/simulator/detector/enabled"), std::string::npos) << e;
+}
+
+TEST(RosParams, DetectorRefusalsNameTheKey) {
+  ScopedParam p("driver/simulator/detector/specimen/grating/pitch", -1.0e-6);
+  const std::string e = loadError();
+  EXPECT_NE(e.find("/params_test/driver/simulator/detector/specimen/grating/pitch ("), std::string::npos) << e;
+  EXPECT_NE(e.find("must be > 0 m"), std::string::npos) << e;
 }

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <string>
+#include <vector>
 
 #include "xystage_driver/device.h"
 
@@ -25,6 +26,8 @@ struct ComediConfig {
   std::string calibration_file;      ///< softcal file; empty: comedilib's default path for the device
   DeviceLimits limits;
   std::array<AxisCalibration, kAxisCount> axes{};
+  /// Auxiliary analog inputs sampled with the sensors (driver ~aux_inputs, copied by DriverConfig::derive()).
+  std::vector<AuxInputConfig> aux_inputs;
 
   /// Every rule on these values. Throws xystage_params::ConfigError (a std::invalid_argument) naming the
   /// offending field(s) ("ai_aref", "axes[1].sensor_gain").

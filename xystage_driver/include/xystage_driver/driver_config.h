@@ -6,7 +6,9 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <vector>
 
+#include "xystage_driver/aux_inputs.h"
 #include "xystage_driver/comedi_config.h"
 #include "xystage_driver/device.h"
 #include "xystage_driver/loop_config.h"
@@ -53,10 +55,11 @@ struct DriverConfig {
   RecorderFollowing recorder_gate;
   ExposureConfig exposure;
   MasterLossConfig master_loss;  ///< what to do when the ROS master goes away (~master_loss)
+  std::vector<AuxInputParams> aux_inputs;  ///< auxiliary analog inputs (~aux_inputs); none by default
 
   /// Copies the shared values into the parts: stage limits and calibration into the loop's safety layer
   /// (position range = travel +- position_margin), the simulator and the comedi backend; the loop's sample
-  /// period into the simulator.
+  /// period into the simulator; the aux inputs into both backends.
   void derive();
   /// Throws xystage_params::ConfigError naming the field(s), prefixed by the part ("loop.spin_margin").
   void validate() const;

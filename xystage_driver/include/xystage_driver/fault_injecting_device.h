@@ -29,6 +29,7 @@ class FaultInjectingDevice final : public Device {
   std::string description() const override { return inner_->description(); }
   const DeviceLimits& limits() const noexcept override { return inner_->limits(); }
   const AxisCalibration& calibration(int axis) const noexcept override { return inner_->calibration(axis); }
+  std::vector<AuxInputConfig> auxInputs() const override { return inner_->auxInputs(); }
   /// Thread-safe: may be called while the loop runs. Durations count readings from now.
   bool injectFault(const FaultInjection& fault, std::string* why_not) override;
 

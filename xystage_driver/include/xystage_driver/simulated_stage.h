@@ -12,6 +12,7 @@
 #include <random>
 #include <string>
 
+#include "xystage_driver/aux_inputs.h"
 #include "xystage_driver/device.h"
 #include "xystage_driver/linear_plant.h"
 #include "xystage_driver/plant_effects.h"
@@ -73,6 +74,11 @@ struct SimulatorConfig {
   std::array<AxisCalibration, kAxisCount> calibration{};
   AxisArray initial_voltage{0.0, 0.0};  ///< V the stage has rested at before the start
 
+  /// A specimen under the stage and a detector reading it (off by default); the aux inputs read it.
+  DetectorConfig detector;
+  /// Auxiliary inputs (driver ~aux_inputs, copied by DriverConfig::derive()); none by default.
+  std::vector<AuxInputParams> aux_inputs;
+
   /// Every rule on these values. Throws xystage_params::ConfigError (a std::invalid_argument) naming the
   /// offending field(s) as paths in this struct ("hysteresis.loop_width", "limits.voltage_max[1]").
   void validate() const;
@@ -92,6 +98,9 @@ class SimulatedStage final : public Device {
   std::string description() const override;
   const DeviceLimits& limits() const noexcept override { return config_.limits; }
   const AxisCalibration& calibration(int axis) const noexcept override { return config_.calibration[axis]; }
+  std::vector<AuxInputConfig> auxInputs() const override { return aux_.configs(); }
+  /// The detector model the aux inputs read, nullptr when off; for tests.
+  const Detector* detector() const { return aux_.detector(); }
   /// Sensor faults (NaN, stuck, jump, dropout) and the amplifier limit; controller stall and loop
   /// overrun are FaultInjectingDevice's, which wraps this stage. kNone clears every injected fault of this device.
   bool injectFault(const FaultInjection& fault, std::string* why_not) override;
@@ -148,6 +157,7 @@ class SimulatedStage final : public Device {
   std::array<InjectedFault, kAxisCount> sensor_fault_;
   std::array<InjectedFault, kAxisCount> amplifier_fault_;
   std::array<SensorFaultState, kAxisCount> sensor_state_{};
+  SimulatedAuxInputs aux_;
 };
 
 }  // namespace xystage_driver

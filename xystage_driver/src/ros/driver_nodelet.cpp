@@ -128,6 +128,10 @@ class DriverNodelet : public nodelet::Nodelet {
     publish.clock_decimation = clock.decimation();
     publish.frame_id = config.frame_id;
     publish.time_origin = clock.origin();
+    for (const AuxInputConfig& aux : device_->auxInputs()) {
+      publish.aux_names.push_back(aux.name);
+      publish.aux_units.push_back(aux.unit);
+    }
     // StageState.active_goal: asked of the controller attached to this loop (it owns that state).
     publisher_ = std::make_unique<RosSamplePublisher>(getNodeHandle(), publish, *loop_, [name = getName()](std::uint64_t index) {
       return LoopRegistry::instance().activeGoal(name, index);

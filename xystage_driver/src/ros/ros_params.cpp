@@ -70,9 +70,12 @@ void loadLoop(const Section& driver, LoopConfig& c) {
   stop.get("rest_voltage", c.rest_voltage);
 }
 
+void loadDetector(const Section& sim, DetectorConfig& c);
+
 void loadSimulator(const Section& sim, SimulatorConfig& c) {
   sim.get("seed", c.seed);
   sim.get("initial_voltage", c.initial_voltage);
+  loadDetector(sim, c.detector);
   const Section mismatch = sim.child("mismatch");
   mismatch.get("enabled", c.mismatch.enabled);
   mismatch.get("dc_gain", c.mismatch.dc_gain);
@@ -106,6 +109,66 @@ void loadSimulator(const Section& sim, SimulatorConfig& c) {
   const Section saturation = sim.child("saturation");
   saturation.get("voltage", c.saturation.voltage);
   saturation.get("travel", c.saturation.travel);
+}
+
+// simulator/detector: optional as a whole (absent = off, logged); when present every key but the unused
+// shapes' is required.
+void loadDetector(const Section& sim, DetectorConfig& c) {
+  if (!sim.has("detector")) {
+    sim.optional("detector", c.enabled, "simulator.detector.enabled");
+    return;
+  }
+  const Section d = sim.child("detector");
+  d.get("enabled", c.enabled);
+  d.get("gain", c.gain);
+  d.get("offset", c.offset);
+  d.get("noise_rms", c.noise_rms);
+  d.get("bandwidth", c.bandwidth);
+  AxisArray range{};
+  d.get("output_range", range, "simulator.detector.output_min");
+  d.bind("output_range", "simulator.detector.output_max");
+  c.output_min = range[0], c.output_max = range[1];
+  const Section s = d.child("specimen");
+  s.get("kind", c.specimen.kind);
+  s.get("origin", c.specimen.origin);
+  s.get("contrast", c.specimen.contrast);
+  if (c.specimen.kind == "grating") {
+    const Section g = s.child("grating");
+    g.get("pitch", c.specimen.grating.pitch);
+    g.get("duty", c.specimen.grating.duty);
+    g.get("angle", c.specimen.grating.angle);
+  } else if (c.specimen.kind == "checkerboard") {
+    const Section b = s.child("checkerboard");
+    b.get("square", c.specimen.checkerboard.square);
+    b.get("angle", c.specimen.checkerboard.angle);
+  } else if (c.specimen.kind == "emitters") {
+    const Section e = s.child("emitters");
+    e.get("positions", c.specimen.emitters.positions);
+    e.get("sigma", c.specimen.emitters.sigma);
+  }
+}
+
+// ~aux_inputs: a list of {name, channel, range, scale, offset, unit, source}; name and channel required.
+void loadAuxInputs(const Section& driver, std::vector<AuxInputParams>& inputs) {
+  if (!driver.has("aux_inputs")) {
+    std::string none = "none";
+    driver.optional("aux_inputs", none);  // logged: no auxiliary inputs
+    return;
+  }
+  const int n = driver.size("aux_inputs");
+  for (int i = 0; i < n; ++i) {
+    const std::string name = element("aux_inputs", i);
+    const Section s = driver.child(name, name + ".");
+    AuxInputParams p;
+    s.get("name", p.input.name);
+    s.get("channel", p.input.channel);
+    s.optional("range", p.input.range);
+    s.optional("scale", p.input.scale);
+    s.optional("offset", p.input.offset);
+    s.optional("unit", p.input.unit);
+    s.optional("source", p.source);
+    inputs.push_back(p);
+  }
 }
 
 void loadComedi(const Section& comedi, ComediConfig& c) {
@@ -185,6 +248,8 @@ DriverConfig loadDriverConfig(const xystage_params::ParamTree& tree, const std::
   } else if (c.backend == "comedi") {
     loadComedi(driver.child("comedi"), c.comedi);
   }
+
+  loadAuxInputs(driver, c.aux_inputs);
 
   const Section publish = driver.child("publish");
   publish.get("state_rate", c.publish.state_rate);

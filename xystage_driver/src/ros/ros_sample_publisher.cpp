@@ -29,6 +29,9 @@ bool due(const Sample& s, std::uint32_t decimation) {
 RosSamplePublisher::RosSamplePublisher(ros::NodeHandle& nh, const PublishConfig& config, const LoopHost& loop,
                                        ActiveGoalLookup active_goal)
     : config_(config), loop_(loop), active_goal_(std::move(active_goal)) {
+  // At most kAuxInputCount names (the device's list is validated); units pad to the names.
+  if (config_.aux_names.size() > static_cast<std::size_t>(kAuxInputCount)) config_.aux_names.resize(kAuxInputCount);
+  config_.aux_units.resize(config_.aux_names.size());
   samples_pub_ = nh.advertise<xystage_msgs::SampleBlock>("samples", kBlockQueue);
   state_pub_ = nh.advertise<xystage_msgs::StageState>("state", kStateQueue);
   joints_pub_ = nh.advertise<sensor_msgs::JointState>("joint_states", kStateQueue);
@@ -51,6 +54,10 @@ void RosSamplePublisher::startBlock(const Sample& first, std::uint64_t lost_befo
   block_->mode_x.reserve(n);
   block_->mode_y.reserve(n);
   block_->flags.reserve(n);
+  block_->aux_names = config_.aux_names;
+  block_->aux_units = config_.aux_units;
+  block_->aux.reserve(n * config_.aux_names.size());
+  block_->triggers.reserve(n);
 }
 
 void RosSamplePublisher::append(const Sample& s) {
@@ -65,6 +72,8 @@ void RosSamplePublisher::append(const Sample& s) {
   block_->mode_x.push_back(static_cast<std::uint8_t>(s.mode[kAxisX]));
   block_->mode_y.push_back(static_cast<std::uint8_t>(s.mode[kAxisY]));
   block_->flags.push_back(s.flags);
+  for (std::size_t j = 0; j < config_.aux_names.size(); ++j) block_->aux.push_back(s.aux[j]);  // sample-major
+  block_->triggers.push_back(s.triggers);
   block_->count = static_cast<std::uint32_t>(block_->flags.size());
 }
 
@@ -112,6 +121,9 @@ void RosSamplePublisher::publishState(const Sample& s) {
   m->lost_samples = stats.lost_samples;
   m->skipped_samples = stats.skipped_samples;
   if (active_goal_) m->active_goal = active_goal_(s.index);
+  m->aux_names = config_.aux_names;
+  m->aux.assign(s.aux.begin(), s.aux.begin() + static_cast<std::ptrdiff_t>(config_.aux_names.size()));
+  m->triggers = s.triggers;
   state_pub_.publish(m);
 }
 

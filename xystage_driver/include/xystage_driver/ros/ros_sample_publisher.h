@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <ros/node_handle.h>
 #include <ros/publisher.h>
@@ -25,6 +26,8 @@ struct PublishConfig {
   std::uint32_t clock_decimation = 20;    ///< every n-th sample advances /clock (1 ms); 0 = no /clock
   std::string frame_id = "xystage_base";
   ros::Time time_origin;  ///< ROS time of loop time 0 (0 in lockstep: stamps = sim time)
+  std::vector<std::string> aux_names;  ///< the device's auxiliary inputs (Device::auxInputs()), in Sample::aux order
+  std::vector<std::string> aux_units;
 };
 
 class RosSamplePublisher final : public SampleObserver {

@@ -1,0 +1,87 @@
+// A specimen under the stage, for the simulator's detector: a field f(x, y) in stage coordinates (m),
+// dimensionless, between a dark level (1 - contrast)/2 and a bright level (1 + contrast)/2 (so that `contrast` is
+// the Michelson contrast). One class per shape; evaluation is real-time safe (no allocation, no throw). ROS-free.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace xystage_driver {
+
+/// Parallel lines: bright for the first `duty` of each period along the grating vector (at `angle` from x).
+struct LineGratingConfig {
+  double pitch = 1.0e-6;  ///< m, period across the lines
+  double duty = 0.5;      ///< bright fraction of a period, (0, 1)
+  double angle = 0.0;     ///< rad, direction of the grating vector from the x axis (0: lines parallel to y)
+};
+
+/// Squares of side `square`, alternately bright and dark, the bright one at the origin; rotated by `angle`.
+struct CheckerboardConfig {
+  double square = 2.0e-6;  ///< m
+  double angle = 0.0;      ///< rad
+};
+
+/// Point emitters imaged as Gaussian spots on the dark level; overlapping spots add.
+struct PointEmittersConfig {
+  std::vector<double> positions;  ///< m, x0, y0, x1, y1, ... relative to the specimen's origin
+  double sigma = 2.0e-7;          ///< m, standard deviation of a spot (FWHM = 2.355 sigma)
+};
+
+struct SpecimenConfig {
+  static constexpr int kMaxEmitters = 64;  ///< bounds the cost of one evaluation
+  std::string kind = "grating";            ///< grating | checkerboard | emitters
+  std::array<double, 2> origin{0.0, 0.0};  ///< m, the pattern's origin in stage coordinates
+  double contrast = 1.0;                   ///< [0, 1]: levels (1 -+ contrast)/2
+  LineGratingConfig grating;
+  CheckerboardConfig checkerboard;
+  PointEmittersConfig emitters;
+
+  /// Throws xystage_params::ConfigError naming the field ("grating.pitch"); only the chosen kind's part is checked.
+  void validate() const;
+};
+
+class Specimen {
+ public:
+  virtual ~Specimen() = default;
+  /// The field at stage position (x, y) in m. Real-time safe.
+  virtual double at(double x, double y) const noexcept = 0;
+};
+
+class LineGrating final : public Specimen {
+ public:
+  LineGrating(const LineGratingConfig& config, const std::array<double, 2>& origin, double contrast);
+  double at(double x, double y) const noexcept override;
+
+ private:
+  LineGratingConfig config_;
+  std::array<double, 2> origin_;
+  double bright_, dark_, cos_, sin_;
+};
+
+class Checkerboard final : public Specimen {
+ public:
+  Checkerboard(const CheckerboardConfig& config, const std::array<double, 2>& origin, double contrast);
+  double at(double x, double y) const noexcept override;
+
+ private:
+  CheckerboardConfig config_;
+  std::array<double, 2> origin_;
+  double bright_, dark_, cos_, sin_;
+};
+
+class PointEmitters final : public Specimen {
+ public:
+  PointEmitters(const PointEmittersConfig& config, const std::array<double, 2>& origin, double contrast);
+  double at(double x, double y) const noexcept override;
+
+ private:
+  std::vector<std::array<double, 2>> centres_;  // m, stage coordinates
+  double dark_, peak_, inv_two_sigma2_, cutoff2_;
+};
+
+/// The shape `config.kind` names, validated (throws xystage_params::ConfigError).
+std::unique_ptr<Specimen> makeSpecimen(const SpecimenConfig& config);
+
+}  // namespace xystage_driver

@@ -1,0 +1,99 @@
+#include "xystage_driver/specimen.h"
+
+#include <cmath>
+
+#include "xystage_params/config_error.h"
+
+namespace xystage_driver {
+
+using xystage_params::element;
+using xystage_params::require;
+
+namespace {
+bool finite(double v) {
+  return std::isfinite(v);
+}
+}  // namespace
+
+void SpecimenConfig::validate() const {
+  require(kind == "grating" || kind == "checkerboard" || kind == "emitters", "kind",
+          "must be 'grating', 'checkerboard' or 'emitters', got '" + kind + "'");
+  require(finite(origin[0]) && finite(origin[1]), "origin", "must be finite (m)");
+  require(contrast >= 0.0 && contrast <= 1.0, "contrast", "must be in [0, 1] (Michelson contrast)");
+  if (kind == "grating") {
+    require(finite(grating.pitch) && grating.pitch > 0.0, "grating.pitch", "must be > 0 m");
+    require(grating.duty > 0.0 && grating.duty < 1.0, "grating.duty", "must be in (0, 1)");
+    require(finite(grating.angle), "grating.angle", "must be finite (rad)");
+  } else if (kind == "checkerboard") {
+    require(finite(checkerboard.square) && checkerboard.square > 0.0, "checkerboard.square", "must be > 0 m");
+    require(finite(checkerboard.angle), "checkerboard.angle", "must be finite (rad)");
+  } else {
+    const std::size_t n = emitters.positions.size();
+    require(n >= 2 && n % 2 == 0, "emitters.positions", "must list x, y pairs (m), at least one");
+    require(n / 2 <= static_cast<std::size_t>(kMaxEmitters), "emitters.positions",
+            "must list at most " + std::to_string(kMaxEmitters) + " emitters, got " + std::to_string(n / 2));
+    for (std::size_t i = 0; i < n; ++i) {
+      require(finite(emitters.positions[i]), element("emitters.positions", static_cast<int>(i)), "must be finite (m)");
+    }
+    require(finite(emitters.sigma) && emitters.sigma > 0.0, "emitters.sigma", "must be > 0 m");
+  }
+}
+
+LineGrating::LineGrating(const LineGratingConfig& config, const std::array<double, 2>& origin, double contrast)
+    : config_(config),
+      origin_(origin),
+      bright_(0.5 * (1.0 + contrast)),
+      dark_(0.5 * (1.0 - contrast)),
+      cos_(std::cos(config.angle)),
+      sin_(std::sin(config.angle)) {}
+
+double LineGrating::at(double x, double y) const noexcept {
+  const double u = ((x - origin_[0]) * cos_ + (y - origin_[1]) * sin_) / config_.pitch;
+  const double phase = u - std::floor(u);  // [0, 1) within a period
+  return phase < config_.duty ? bright_ : dark_;
+}
+
+Checkerboard::Checkerboard(const CheckerboardConfig& config, const std::array<double, 2>& origin, double contrast)
+    : config_(config),
+      origin_(origin),
+      bright_(0.5 * (1.0 + contrast)),
+      dark_(0.5 * (1.0 - contrast)),
+      cos_(std::cos(config.angle)),
+      sin_(std::sin(config.angle)) {}
+
+double Checkerboard::at(double x, double y) const noexcept {
+  const double dx = x - origin_[0], dy = y - origin_[1];
+  const double u = std::floor((dx * cos_ + dy * sin_) / config_.square);
+  const double v = std::floor((-dx * sin_ + dy * cos_) / config_.square);
+  return std::fmod(std::fabs(u + v), 2.0) < 0.5 ? bright_ : dark_;
+}
+
+PointEmitters::PointEmitters(const PointEmittersConfig& config, const std::array<double, 2>& origin, double contrast)
+    : dark_(0.5 * (1.0 - contrast)),
+      peak_(contrast),
+      inv_two_sigma2_(1.0 / (2.0 * config.sigma * config.sigma)),
+      cutoff2_(64.0 * config.sigma * config.sigma) {  // beyond 8 sigma a spot adds < 1.3e-14
+  for (std::size_t i = 0; i + 1 < config.positions.size(); i += 2) {
+    centres_.push_back({origin[0] + config.positions[i], origin[1] + config.positions[i + 1]});
+  }
+}
+
+double PointEmitters::at(double x, double y) const noexcept {
+  double f = dark_;
+  for (const auto& c : centres_) {
+    const double r2 = (x - c[0]) * (x - c[0]) + (y - c[1]) * (y - c[1]);
+    if (r2 < cutoff2_) f += peak_ * std::exp(-r2 * inv_two_sigma2_);
+  }
+  return f;
+}
+
+std::unique_ptr<Specimen> makeSpecimen(const SpecimenConfig& config) {
+  config.validate();
+  if (config.kind == "grating") return std::make_unique<LineGrating>(config.grating, config.origin, config.contrast);
+  if (config.kind == "checkerboard") {
+    return std::make_unique<Checkerboard>(config.checkerboard, config.origin, config.contrast);
+  }
+  return std::make_unique<PointEmitters>(config.emitters, config.origin, config.contrast);
+}
+
+}  // namespace xystage_driver
