@@ -21,6 +21,7 @@
   <arg name="driver_config" default="$(arg config_dir)/driver.yaml"/>
   <arg name="simulator_config" default="$(arg config_dir)/simulator.yaml"/>
   <arg name="simulator_plant" default="$(find xystage_bringup)/config/plant.yaml" doc="the simulated stage's plant before simulator_config's mismatch: the shipped paper plant, not config_dir's plant.yaml (which identification replaces); name your plant.yaml here to rehearse your own stage"/>
+  <arg name="aux_config" default="" doc="YAML loaded into the driver's namespace after the others: its aux_inputs and simulator/detector (config/detector_grating.yaml); '' = none"/>
 
   <!-- First, at parse time (roslaunch runs a command parameter while it reads the file, before it writes any
        parameter or starts any node): refuse to start when a running stack uses this namespace, instead of
@@ -53,6 +54,7 @@
       <param name="simulator/config_file" value="$(arg simulator_config)"/>
       <rosparam file="$(arg simulator_plant)" command="load" ns="simulator/plant"/>
       <param name="simulator/plant/nominal_plant/config_file" value="$(arg simulator_plant)"/>
+      <rosparam if="$(eval aux_config != '')" file="$(arg aux_config)" command="load"/>
       <param name="backend" value="$(arg backend)"/>
       <param name="pacing" value="$(arg pacing)"/>
       <param name="lockstep_max_speed" value="$(arg lockstep_max_speed)" type="double"/>

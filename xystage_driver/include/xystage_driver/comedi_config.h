@@ -4,6 +4,7 @@
 
 #include <array>
 #include <string>
+#include <vector>
 
 #include "xystage_driver/device.h"
 
@@ -28,6 +29,8 @@ struct ComediConfig {
   std::string io = "insn_list";
   DeviceLimits limits;
   std::array<AxisCalibration, kAxisCount> axes{};
+  /// Auxiliary analog inputs sampled with the sensors (driver ~aux_inputs, copied by DriverConfig::derive()).
+  std::vector<AuxInputConfig> aux_inputs;
 
   /// Every rule on these values. Throws xystage_params::ConfigError (a std::invalid_argument) naming the
   /// offending field(s) ("ai_aref", "axes[1].sensor_gain").
