@@ -187,7 +187,8 @@ add_executable(ilc_bench src/bench/ilc_bench.cpp)
 # Identification accuracy against the simulator's true plant, and the gain per amplitude.
 add_executable(ident_bench src/bench/ident_bench.cpp)
 # Hysteresis compensation: open-loop loop width before/after and the tracking errors.
-add_executable(hysteresis_bench src/bench/hysteresis_bench.cpp)
+add_executable(hysteresis_bench src/bench/hysteresis_bench.cpp src/bench/hysteresis_table.cpp
+  src/bench/hysteresis_robustness.cpp)
 foreach(bench control_bench path_bench ilc_bench ident_bench hysteresis_bench)
   target_link_libraries(${bench} xystage_control_testing)
 endforeach()

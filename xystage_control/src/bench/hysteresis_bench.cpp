@@ -17,6 +17,12 @@
 // Usage: hysteresis_bench [--quick] [--axis x|y] [--plays N] [--write-runs DIR] (--quick: 0.1 Hz instead of 0.01 Hz,
 // the suite's rate; --plays: of the fit (default 20); --write-runs: seed 1's triangle run as run files DIR/<axis>_triangle_5V.{yaml,csv}, for
 // xystage_identify_hysteresis; 0.01 Hz gives a 400 MB CSV, --quick 40 MB).
+// Or one of two other parts alone (hysteresis_bench_setup.h):
+//   hysteresis_bench --table [SEEDS] [--triangles-only] [--rate F] [--without creep|hysteresis|mismatch|noise]...:
+//     the compensation table over 0.01-10 Hz, FF and FF+FB, X and Y, each seed with its own identified model
+//     (default seeds 1,2; --rate: that rate only; --without: that simulator effect off; hysteresis_table.cpp);
+//   hysteresis_bench --robustness SEEDS: stage_identify --excitation triangle replayed on each seed and the < 1 %
+//     bar checked per axis (hysteresis_robustness.cpp); exit 1 when an axis fails.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -30,6 +36,7 @@
 #include "xystage_control/identification/run_files.h"
 #include "xystage_control/testing/simulated_run.h"
 #include "xystage_control/testing/simulated_session.h"
+#include "hysteresis_bench_setup.h"
 
 using namespace xystage_control::hysteresis;
 using namespace xystage_control::identification;
@@ -135,12 +142,60 @@ Tracking track(const SimulatorConfig& c, const std::optional<HysteresisModel>& m
   return t;
 }
 
+/// "31-40" or "1,2,5" -> seeds; empty when malformed.
+std::vector<std::uint64_t> parseSeeds(const std::string& text) {
+  std::vector<std::uint64_t> seeds;
+  const std::size_t dash = text.find('-');
+  char* end = nullptr;
+  if (dash != std::string::npos) {
+    const unsigned long long lo = std::strtoull(text.c_str(), &end, 10);
+    const unsigned long long hi = std::strtoull(text.c_str() + dash + 1, &end, 10);
+    if (*end != '\0' || lo > hi || hi - lo > 1000) return {};
+    for (unsigned long long s = lo; s <= hi; ++s) seeds.push_back(s);
+    return seeds;
+  }
+  std::size_t at = 0;
+  while (at < text.size()) {
+    const unsigned long long s = std::strtoull(text.c_str() + at, &end, 10);
+    if (end == text.c_str() + at) return {};
+    seeds.push_back(s);
+    at = static_cast<std::size_t>(end - text.c_str());
+    if (at < text.size() && text[at++] != ',') return {};
+  }
+  return seeds;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string write_dir;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
+    if (arg == "--table" || arg == "--robustness") {
+      const bool has_seeds = i + 1 < argc && argv[i + 1][0] != '-';
+      const std::vector<std::uint64_t> seeds =
+          has_seeds ? parseSeeds(argv[i + 1]) : std::vector<std::uint64_t>{1, 2};
+      hysteresis_bench::TableOptions table;
+      for (int j = i + (has_seeds ? 2 : 1); j < argc; ++j) {
+        const std::string option = argv[j];
+        if (option == "--triangles-only") {
+          table.sines = false;
+        } else if (option == "--rate" && j + 1 < argc) {
+          table.rate = std::atof(argv[++j]);
+        } else if (option == "--without" && j + 1 < argc &&
+                   std::string("creep hysteresis mismatch noise").find(argv[j + 1]) != std::string::npos) {
+          table.without.push_back(argv[++j]);
+        } else {
+          std::fprintf(stderr, "hysteresis_bench: unknown argument '%s' after %s\n", option.c_str(), arg.c_str());
+          return 2;
+        }
+      }
+      if (seeds.empty() || (arg == "--robustness" && !has_seeds)) {
+        std::fprintf(stderr, "hysteresis_bench: %s needs seeds as FIRST-LAST or A,B,C\n", arg.c_str());
+        return 2;
+      }
+      return arg == "--table" ? hysteresis_bench::compensationTable(seeds, table) : hysteresis_bench::robustness(seeds);
+    }
     if (arg == "--quick") {
       g_frequency = 0.1;
     } else if (arg == "--axis" && i + 1 < argc && (std::string(argv[i + 1]) == "x" || std::string(argv[i + 1]) == "y")) {
@@ -154,7 +209,8 @@ int main(int argc, char** argv) {
     } else if (arg == "--write-runs" && i + 1 < argc) {
       write_dir = argv[++i];
     } else {
-      std::fprintf(stderr, "usage: hysteresis_bench [--quick] [--axis x|y] [--plays N] [--write-runs DIR]\n");
+      std::fprintf(stderr, "usage: hysteresis_bench [--quick] [--axis x|y] [--plays N] [--write-runs DIR] | --table "
+                           "[SEEDS] [--triangles-only] [--rate F] [--without EFFECT] | --robustness SEEDS\n");
       return 2;
     }
   }
