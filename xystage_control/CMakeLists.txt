@@ -220,6 +220,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_identification_fit.cpp
     test/test_identification_hammerstein.cpp
     test/test_hysteresis.cpp
+    test/test_hysteresis_command.cpp
     src/tools/command_line.cpp
   )
   target_include_directories(test_identification PRIVATE src/tools)

@@ -1,6 +1,6 @@
 // Tier-1 tests of the Prandtl-Ishlinskii hysteresis model: the closed-form inverse, the NNLS fit on
-// data of a known model and on the simulator, hysteresis.yaml, and the builder's compensation of the feedforward.
-// The simulator test uses a faster triangle than the 0.01 Hz (0.05 Hz: 8e5 samples) to stay short.
+// data of a known model and on the simulator, hysteresis.yaml, and the builder's compensation of a move.
+// The simulator test uses a faster triangle than the quasi-static 0.01 Hz (0.05 Hz: 8e5 samples) to stay short.
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -249,7 +249,7 @@ TEST(HysteresisFit, OnTheSimulatorWithEveryEffectOnItShrinksTheOpenLoopLoop) {
   }
   const double after = loopWidth(desired, position, spec.periodSamples());
   std::printf("measured loop width after compensation %g (0.05 Hz)\n", after);
-  constexpr double kAfter = 0.01;  // measured 0.55 % (0.05 Hz, seed 4); the bar is 1 % at 0.01 Hz
+  constexpr double kAfter = 0.01;  // measured 0.55 % (0.05 Hz, seed 4); the bar is 1 % at 0.01 Hz
   EXPECT_LT(after, kAfter);
   EXPECT_LT(after, fit.loop_width_before / 5.0);
 }
@@ -312,27 +312,26 @@ TEST(HysteresisCompensation, TheBuildersFeedforwardIsTheInverseOfTheLinearOnesEf
   ASSERT_NE(a, nullptr) << why;
   const auto b = compensated.build(r, from, &why);
   ASSERT_NE(b, nullptr) << why;
-  ASSERT_EQ(a->feedforward[0].size(), b->feedforward[0].size());
-  // The model applied to the compensated voltages gives the linear feedforward back, its state run over the same
-  // approach as the builder's inverse (from the centred state at from / G(0)).
-  PlaySum model = forwardOperator(knownModel()), inverse = inverseOperator(knownModel());
-  const double g = a->dc_gain[0];
-  model.settle(inverse.settle(from[0] / g));
-  for (std::size_t k = 0; k < b->approach_samples; ++k)
-    model.apply(inverse.apply((from[0] + b->approach_blend[k] * (b->first_point[0] - from[0])) / g));
-  double worst = 0.0, change = 0.0;
-  for (std::size_t k = 0; k < a->feedforward[0].size(); ++k) {
-    worst = std::max(worst, std::abs(model.apply(b->feedforward[0][k]) - a->feedforward[0][k]));
-    change = std::max(change, std::abs(b->feedforward[0][k] - a->feedforward[0][k]));
+  // The feedforward stays the linear inverse's effective voltage; the move carries the model's operators, which the
+  // law runs on the whole command (test_hysteresis_command.cpp).
+  EXPECT_EQ(b->feedforward[0], a->feedforward[0]);
+  ASSERT_TRUE(b->command_compensation[0].has_value());
+  EXPECT_FALSE(b->command_compensation[1].has_value()) << "Y does not move and has no model";
+  PlaySum model = b->command_compensation[0]->forward, inverse = b->command_compensation[0]->inverse;
+  model.settle(inverse.settle(3.0));
+  double worst = 0.0;
+  for (int k = 0; k < 2000; ++k) {
+    const double v = 3.0 + 2.0 * std::sin(0.01 * k) * std::cos(0.0031 * k);
+    worst = std::max(worst, std::abs(model.apply(inverse.apply(v)) - v));
   }
-  EXPECT_LT(worst, kIdentity);
-  EXPECT_GT(change, 0.1) << "V: the compensation changes the feedforward";
+  EXPECT_LT(worst, kIdentity) << "the move's inverse inverts the model";
   EXPECT_NE(b->description.find("hysteresis-compensated"), std::string::npos);
   // FEEDBACK alone and IDENTIFY are left as they are.
   r.mode = static_cast<int>(ControllerMode::kFeedback);
   const auto c = compensated.build(r, from, &why);
   ASSERT_NE(c, nullptr) << why;
   EXPECT_EQ(c->feedforward[0], a->feedforward[0]);
+  EXPECT_FALSE(c->command_compensation[0].has_value());
 }
 
 TEST(HysteresisModel, RefusesABadModelNamingTheField) {

@@ -51,6 +51,7 @@ void TrajectoryControlLaw::starting(const Measurement& m, const AxisArray& last_
   cursor_ = 0;
   for (int a = 0; a < 2; ++a) {
     last_command_[a] = last_command[a];
+    compensating_[a] = false;
     reference_[a] = std::isfinite(m.position[a]) ? m.position[a] : 0.0;
     hold_reference_[a] = reference_[a];
     mode_[a] = ControllerMode::kOff;
@@ -71,13 +72,17 @@ void TrajectoryControlLaw::stopping(const Measurement& m) noexcept {
   (void)m;
   if (active_ != nullptr) active_->end_index.store(static_cast<std::int64_t>(m.index), std::memory_order_release);
   active_ = nullptr;
-  for (int a = 0; a < 2; ++a) mode_[a] = ControllerMode::kOff;
+  for (int a = 0; a < 2; ++a) {
+    mode_[a] = ControllerMode::kOff;
+    compensating_[a] = false;
+  }
   running_.store(false, std::memory_order_release);
 }
 
 void TrajectoryControlLaw::enterHold(int a, double reference, ControllerMode mode, double measured) noexcept {
   // Switch to a hold without a jump in the output: the PID's integral takes up the difference between the
-  // voltage written last and the static feedforward of the held point.
+  // voltage written last and the static feedforward of the held point. A hold is not compensated.
+  compensating_[a] = false;
   hold_reference_[a] = reference;
   const double ff = usesFeedforward(mode) ? reference / dc_gain_[a] : 0.0;
   if (usesFeedback(mode)) pid_[a].initialise(reference, measured, ff, last_command_[a]);
@@ -105,10 +110,27 @@ void TrajectoryControlLaw::takeNewMove(const PreparedTrajectory* move, const Mea
       continue;
     }
     if (!move->moving[a]) new_mode = heldMode(new_mode);
-    if (new_mode != mode_[a] && usesFeedback(new_mode)) {
+    const bool was_compensating = compensating_[a];
+    compensating_[a] = move->moving[a] && usesFeedforward(new_mode) && move->command_compensation[a].has_value();
+    double first_output = last_command_[a];
+    if (compensating_[a]) {
+      inverse_[a] = move->command_compensation[a]->inverse;
+      if (usesFeedback(new_mode)) {
+        // Closed loop: the inverse starts where it writes the last command again (centred at the model's effective
+        // voltage of that command), and the PID's first output (before the inverse, effective volts) is that voltage.
+        hysteresis::PlaySum forward = move->command_compensation[a]->forward;
+        first_output = forward.settle(last_command_[a]);
+        inverse_[a].settle(first_output);
+      } else {
+        // Open loop nothing corrects an offset: the inverse starts centred at the effective voltage of where the stage
+        // is, the choice with the smallest worst-case error when the path that brought it there is unknown.
+        inverse_[a].settle(start_reference_[a] / dc_gain_[a]);
+      }
+    }
+    if ((new_mode != mode_[a] || compensating_[a] || was_compensating) && usesFeedback(new_mode)) {
       // Bumpless mode switch: the first output equals the last command.
       const double ff = usesFeedforward(new_mode) ? start_reference_[a] / dc_gain_[a] : 0.0;
-      pid_[a].initialise(start_reference_[a], m.position[a], ff, last_command_[a]);
+      pid_[a].initialise(start_reference_[a], m.position[a], ff, first_output);
     }
     mode_[a] = new_mode;
   }
@@ -173,13 +195,19 @@ void TrajectoryControlLaw::update(const Measurement& m, double period, ControlOu
       case ControllerMode::kFeedforwardFeedback:
         ff_out = feedforward;
         command = pid_[a].update(reference, m.position[a], feedforward, periods).output;
+        if (compensating_[a] && std::isfinite(command)) command = inverse_[a].apply(command);
         break;
       case ControllerMode::kFeedforward:
         ff_out = feedforward;
-        command = std::isfinite(feedforward) ? std::min(std::max(feedforward, limits.output_min), limits.output_max)
-                                             : last_command_[a];
+        if (compensating_[a] && std::isfinite(feedforward)) {
+          command = inverse_[a].apply(feedforward);
+        } else {
+          command = std::isfinite(feedforward) ? feedforward : last_command_[a];
+        }
         break;
     }
+    if (compensating_[a] || mode == ControllerMode::kFeedforward)
+      command = std::min(std::max(command, limits.output_min), limits.output_max);
     // SATURATED_X/Y: the law's own output sits at its limit (the driver's clamp to the same range never sees it).
     if (mode != ControllerMode::kOff && (command >= limits.output_max || command <= limits.output_min)) {
       out.flags |= a == 0 ? xystage_driver::fault::kSaturatedX : xystage_driver::fault::kSaturatedY;

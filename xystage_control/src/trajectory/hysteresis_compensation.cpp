@@ -1,6 +1,6 @@
 // The builder's hysteresis compensation (hysteresis_compensation.h): the Prandtl-Ishlinskii inverse in front of the
-// plant, in the feedforward path. Off-line, like the rest of the builder: the loop plays the compensated array as it
-// plays any feedforward.
+// plant. The builder hands the model's operators to the loop with the move and checks, off-line, that the
+// compensated feedforward stays in the amplifier's range; the law runs the inverse on every command.
 #include <algorithm>
 #include <cstdio>
 #include <utility>
@@ -22,21 +22,23 @@ bool compensateHysteresis(PreparedTrajectory* move,
   bool any = false;
   for (int a = 0; a < 2; ++a) {
     if (!models[a] || !move->moving[a] || !usesFeedforward(move->mode[a])) continue;
+    // The law passes the whole command through the inverse (feedforward + the PID's output): the PID then acts on the
+    // linear plant it was tuned for. With the inverse on the feedforward alone, every correction of the PID would pass
+    // through the stage's hysteresis (its slope just after each reversal is a0, about 0.65 of the linear plant's, and
+    // its minor loops): at 5 Hz a triangle's corner errors then recover more slowly than on a stage without hysteresis.
     hysteresis::PlaySum inverse = hysteresis::inverseOperator(*models[a]);
-    // The inverse's state. The builder knows where the stage is, not the path that brought it there (the state of
-    // its plays). Every state consistent with resting at v0 = from / G(0) lies within each play's band
-    // [v0 - s_j, v0 + s_j]; the centre of the band is the choice with the smallest worst-case error (half the
-    // band) and needs no guess of the side the stage came from. The inverse is then run over the approach's
-    // reference: in FEEDBACK and FF+FB the position follows it, so the stage's own hysteresis sees these effective
-    // voltages and both end the approach on the same branch; a play forgets its start once the input has moved by
-    // twice its threshold in one direction, which the approach and the first period (settling cycles, >= 1 s)
-    // do for every play that the motion reaches.
+    move->command_compensation[a] = hysteresis::CommandCompensation{hysteresis::forwardOperator(*models[a]), inverse};
+    // The range check: the inverse's voltages for the feedforward alone. The loop starts the inverse from the command
+    // it wrote last; here, knowing where the stage is but not the path that brought it there (the state of its
+    // plays), the inverse starts centred at v0 = from / G(0): every state consistent with resting at v0 lies within
+    // each play's band [v0 - s_j, v0 + s_j], and the centre has the smallest worst-case error. It is then run over
+    // the approach's reference, which the loop compensates too.
     const double g = move->dc_gain[a];
     inverse.settle(from[a] / g);
     for (std::size_t k = 0; k < move->approach_samples; ++k) {
       inverse.apply((from[a] + move->approach_blend[k] * (move->first_point[a] - from[a])) / g);
     }
-    std::vector<double>& ff = move->feedforward[a];
+    std::vector<double> ff = move->feedforward[a];
     for (double& v : ff) v = inverse.apply(v);
     const auto [lo, hi] = std::minmax_element(ff.begin(), ff.end());
     const double allowed_lo = settings.voltage_min[a] + settings.voltage_headroom;

@@ -68,6 +68,14 @@ class PlaySum {
   std::array<double, kMaxPlays> state_{};
 };
 
+/// A model's two directions, as a move hands them to the control law (trajectory.h): the law settles the forward at
+/// the command it wrote last to find the effective voltage the inverse starts from (so the first compensated
+/// command equals that last command), then runs the inverse on every command.
+struct CommandCompensation {
+  PlaySum forward;  ///< u -> v
+  PlaySum inverse;  ///< v -> u
+};
+
 /// u -> v of `model` (validated: ConfigError).
 PlaySum forwardOperator(const HysteresisModel& model);
 /// v -> u, the closed-form inverse above (validated: ConfigError). With both settled consistently (forward

@@ -68,6 +68,10 @@ class TrajectoryControlLaw : public xystage_driver::ControlLaw {
   AxisArray hold_reference_{};   // m, reference while holding
   AxisArray last_command_{};     // V
   std::array<ControllerMode, 2> mode_{ControllerMode::kOff, ControllerMode::kOff};
+  // Hysteresis compensation of the active move's command (PreparedTrajectory::command_compensation): the inverse's
+  // own state, running while compensating_.
+  std::array<hysteresis::PlaySum, 2> inverse_{};
+  std::array<bool, 2> compensating_{false, false};
 };
 
 }  // namespace xystage_control

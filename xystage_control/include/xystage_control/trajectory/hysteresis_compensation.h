@@ -1,5 +1,5 @@
-// Hysteresis compensation of a built move: the Prandtl-Ishlinskii inverse in front of the plant, in the feedforward
-// path. Off-line like the rest of the builder: the loop plays the compensated array as it plays any feedforward.
+// Hysteresis compensation of a built move: the Prandtl-Ishlinskii inverse in front of the plant, on the whole command
+// (feedforward + feedback). The builder attaches the model's operators to the move; the law runs the inverse.
 #pragma once
 
 #include <array>
@@ -11,11 +11,12 @@
 
 namespace xystage_control {
 
-/// On each axis with a model, moving and using feedforward (not IDENTIFY, which measures the plant as it is), the
-/// feedforward of the trajectory proper (the linear inverse's output: the EFFECTIVE voltage the linear plant should
-/// see) is passed through the model's inverse. The inverse's state starts centred at the effective voltage of
-/// `from` and is run over the approach's reference (see the .cpp for why). Returns false and sets *why_not when the
-/// compensated voltage leaves the range.
+/// On each axis with a model, moving and using feedforward (FEEDFORWARD or FF+FB; not IDENTIFY, which measures the
+/// plant as it is, nor FEEDBACK alone), sets move->command_compensation: the loop then passes every command of the
+/// move, approach included, through the model's inverse (the feedforward, the linear inverse's output, and the PID's
+/// output are then the EFFECTIVE voltage the linear plant should see). The feedforward array is left as it is.
+/// Returns false and sets *why_not when the compensated feedforward (the inverse started centred at the effective
+/// voltage of `from` and run over the approach's reference) leaves the range.
 bool compensateHysteresis(PreparedTrajectory* move,
                           const std::array<std::optional<hysteresis::HysteresisModel>, 2>& models,
                           const AxisArray& from, const TrajectorySettings& settings, std::string* why_not);

@@ -8,9 +8,11 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "xystage_control/hysteresis/prandtl_ishlinskii.h"
 #include "xystage_driver/sample.h"
 
 namespace xystage_control {
@@ -146,6 +148,10 @@ struct PreparedTrajectory {
   /// follow above the slowest pole (2 Hz), so the goal's following-error check is off for it.
   bool follows_reference = true;
   std::string description;  ///< for logs
+  /// Hysteresis compensation of the whole command (hysteresis_compensation.h), per axis: the model's forward and
+  /// inverse operators. The law passes every command of the move (feedforward + the PID's output, both in the linear
+  /// plant's effective volts) through the inverse, from the approach to the end. Unset: no compensation.
+  std::array<std::optional<hysteresis::CommandCompensation>, 2> command_compensation;
 
   std::size_t properSamples() const { return reference[moving[0] ? 0 : 1].size(); }
   std::size_t totalSamples() const { return approach_samples + properSamples(); }
