@@ -193,7 +193,8 @@ add_executable(ilc_bench src/bench/ilc_bench.cpp)
 # Identification accuracy against the simulator's true plant, and the gain per amplitude.
 add_executable(ident_bench src/bench/ident_bench.cpp)
 # Hysteresis compensation: open-loop loop width before/after and the tracking errors.
-add_executable(hysteresis_bench src/bench/hysteresis_bench.cpp)
+add_executable(hysteresis_bench src/bench/hysteresis_bench.cpp src/bench/hysteresis_table.cpp
+  src/bench/hysteresis_robustness.cpp)
 foreach(bench control_bench path_bench ilc_bench ident_bench hysteresis_bench)
   target_link_libraries(${bench} xystage_control_testing)
 endforeach()
@@ -227,6 +228,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_identification_fit.cpp
     test/test_identification_hammerstein.cpp
     test/test_hysteresis.cpp
+    test/test_hysteresis_command.cpp
     src/tools/command_line.cpp
   )
   target_include_directories(test_identification PRIVATE src/tools)
