@@ -232,12 +232,14 @@ TEST(RosParams, OutOfRangeValuesAreNamedWithTheAllowedRange) {
 // it, not the controller's nominal_plant (which a lab's identification replaces), is what the simulator perturbs.
 TEST(RosParams, TheSimulatorsPlantIsItsOwnWhenGivenAndTheNominalOtherwise) {
   const double shipped_dc = loadAll().simulator.nominal[kAxisX].frequencyResponse(0.0).real();
-  ScopedParam num("driver/simulator/plant/nominal_plant/x/numerator", std::vector<double>{2.0e-6});
-  ScopedParam den("driver/simulator/plant/nominal_plant/x/denominator", std::vector<double>{1.0, 1.0e3});
-  ScopedParam ynum("driver/simulator/plant/nominal_plant/y/numerator", std::vector<double>{3.0e-6});
-  ScopedParam yden("driver/simulator/plant/nominal_plant/y/denominator", std::vector<double>{1.0, 1.0e3});
-  ScopedParam yx("driver/simulator/plant/nominal_plant/cross_coupling_db/yx", -60.0);
-  ScopedParam xy("driver/simulator/plant/nominal_plant/cross_coupling_db/xy", -55.0);
+  XmlRpc::XmlRpcValue plant;  // the whole subtree, so that the scope's end removes it entirely
+  plant["nominal_plant"]["x"]["numerator"] = value(std::vector<double>{2.0e-6});
+  plant["nominal_plant"]["x"]["denominator"] = value(std::vector<double>{1.0, 1.0e3});
+  plant["nominal_plant"]["y"]["numerator"] = value(std::vector<double>{3.0e-6});
+  plant["nominal_plant"]["y"]["denominator"] = value(std::vector<double>{1.0, 1.0e3});
+  plant["nominal_plant"]["cross_coupling_db"]["yx"] = -60.0;
+  plant["nominal_plant"]["cross_coupling_db"]["xy"] = -55.0;
+  ScopedParam simulator_plant("driver/simulator/plant", plant);
   {
     ScopedParam changed("nominal_plant/x/numerator", std::vector<double>{8.0e-6, 0.0, 0.0, 2.0e9});
     const DriverConfig c = loadAll();
