@@ -7,3 +7,5 @@ aux_inputs:
 simulator:
   detector:
     enabled: true
+    specimen:
+      origin: [2.5e-7, 0.0]       # m: the lines 0.25 um off the whole micrometres (home, 18 um, mid-gap)

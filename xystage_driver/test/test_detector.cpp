@@ -10,6 +10,7 @@
 #include "xystage_driver/aux_inputs.h"
 #include "xystage_driver/comedi_config.h"
 #include "xystage_driver/detector.h"
+#include "xystage_driver/driver_config.h"
 #include "xystage_driver/specimen.h"
 #include "xystage_params/config_error.h"
 
@@ -248,4 +249,26 @@ TEST(AuxInputs, ComediRefusesASensorChannel) {
   c.aux_inputs[1].channel = 1;  // the Y sensor's
   EXPECT_EQ(refusedFields([&] { c.validate(); }),
             (std::vector<std::string>{"aux_inputs[1].channel", "ai_channels"}));
+}
+
+TEST(AuxInputs, DriverConfigCopiesThemToBothBackendsAndNamesItsOwnKeys) {
+  DriverConfig c;
+  c.aux_inputs.resize(1);
+  c.aux_inputs[0].input.name = "pd", c.aux_inputs[0].input.channel = 2;
+  c.derive();
+  ASSERT_EQ(c.simulator.aux_inputs.size(), 1u);
+  ASSERT_EQ(c.comedi.aux_inputs.size(), 1u);
+  EXPECT_EQ(c.comedi.aux_inputs[0].name, "pd");
+  // The simulator without its detector: the driver-level names of both fields.
+  EXPECT_EQ(refusedFields([&] { c.validate(); }),
+            (std::vector<std::string>{"aux_inputs[0].source", "simulator.detector.enabled"}));
+  c.simulator.detector.enabled = true;
+  EXPECT_TRUE(refusedFields([&] { c.validate(); }).empty());
+  // On the board, a sensor's channel is refused naming both keys.
+  c.backend = "comedi";
+  c.loop.pacing = Pacing::kRealtime;
+  c.aux_inputs[0].input.channel = 0;
+  c.derive();
+  EXPECT_EQ(refusedFields([&] { c.validate(); }),
+            (std::vector<std::string>{"aux_inputs[0].channel", "comedi.ai_channels"}));
 }

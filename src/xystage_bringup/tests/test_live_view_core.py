@@ -24,6 +24,28 @@ def circle_block(first, n, seed=1):
 
 
 class EnvelopeDecimatorTest(unittest.TestCase):
+    def test_aux_inputs_get_their_own_mean_and_envelope_per_bucket_across_split_blocks(self):
+        # Given two auxiliary inputs over three buckets, delivered in blocks that split the buckets
+        n = 3 * BUCKET
+        aux = np.vstack([np.sin(np.arange(n) * 0.01), np.arange(n) * 1e-3])
+        reference, position = circle_block(0, n)
+        decimator = EnvelopeDecimator(BUCKET)
+        parts = [decimator.add(a, PERIOD, reference[:, a:b], position[:, a:b], aux[:, a:b])
+                 for a, b in ((0, 150), (150, 470), (470, n))]
+        # Then each bucket's columns are the mean, min and max of its own samples, for each input
+        for j in (0, 1):
+            means = sum((p[f"aux_{j}"] for p in parts), [])
+            lows = sum((p[f"aux_min_{j}"] for p in parts), [])
+            highs = sum((p[f"aux_max_{j}"] for p in parts), [])
+            self.assertEqual(len(means), 3)
+            for k in range(3):
+                values = aux[j, k * BUCKET:(k + 1) * BUCKET]
+                self.assertAlmostEqual(means[k], float(np.mean(values)), delta=1e-12)
+                self.assertEqual(lows[k], float(np.min(values)))
+                self.assertEqual(highs[k], float(np.max(values)))
+        # and without inputs there are no aux columns
+        self.assertFalse([c for c in EnvelopeDecimator(BUCKET).add(0, PERIOD, reference, position) if "aux" in c])
+
     def test_one_sample_spike_sets_the_bucket_envelope_not_its_mean(self):
         # Given a constant reference and a position that is exact but for one sample SPIKE below it
         reference = np.full((2, 2 * BUCKET), 20e-6)

@@ -347,7 +347,7 @@ class SyntheticBagTest(unittest.TestCase):
         step = read_goal_samples(os.path.join(directory, "00_fig21_step_5um.csv"))
         self.assertEqual(list(step), ["index", "t [s]", "reference_x [m]", "reference_y [m]", "position_x [m]",
                                       "position_y [m]", "command_x [V]", "command_y [V]", "error_x [m]",
-                                      "error_y [m]"])
+                                      "error_y [m]", "triggers"])   # no aux inputs in this bag: none named
         result = self.analyses[0].record.result
         start, stop = samples.span(result.trajectory_first_index, result.window_last_index)
         np.testing.assert_array_equal(step["index"], samples.index[start:stop])

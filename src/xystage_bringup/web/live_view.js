@@ -212,11 +212,49 @@ function showTopics(topics) {
       `${s.missed_deadlines}, lost samples ${s.lost_samples}`;
     lv.state = s;
   }
+  if (topics.aux) showAux(topics.aux);
+  if (s && lv.aux) {
+    lv.aux.names.forEach((name, j) => {
+      const k = (s.aux_names || []).indexOf(name);
+      $("aux-value-" + j).textContent = k < 0 ? "—" : auxText(s.aux[k]);
+    });
+  }
   if (topics.goal) lv.goal = topics.goal;
   if (topics.status) lv.status = topics.status;
   if (topics.feedback) lv.feedback = topics.feedback;
   if (topics.result) lv.result = topics.result;
   showGoal();
+}
+
+// The auxiliary inputs (names and units from the sample blocks): a plot and a read-out row each.
+const AUX_COLOURS = ["#2a7d3b", "#7b3fb3", "#b36b00", "#1f7f8c"];
+const auxText = (v) => (v === null || v === undefined ? "—" : Number(v).toPrecision(6));
+
+function showAux(aux) {
+  if (lv.aux && JSON.stringify(lv.aux) === JSON.stringify(aux)) return;
+  for (let i = PLOTS.length - 1; i >= 0; i--) if (PLOTS[i].aux !== undefined) PLOTS.splice(i, 1);
+  document.querySelectorAll("canvas.aux").forEach((c) => c.remove());
+  const table = $("aux");
+  table.textContent = "";
+  aux.names.forEach((name, j) => {
+    const unit = aux.units[j] || "1", colour = AUX_COLOURS[j % AUX_COLOURS.length];
+    const canvas = document.createElement("canvas");
+    canvas.id = "plot-aux-" + j;
+    canvas.className = "aux";
+    document.querySelector(".plots").appendChild(canvas);
+    PLOTS.push({id: canvas.id, aux: j, title: `${name} (${unit})`, scale: 1, minSpan: 1e-9,
+                band: [`aux_min_${j}`, `aux_max_${j}`, colour + "40"], lines: [[`aux_${j}`, colour, name]]});
+    const row = table.insertRow();
+    row.insertCell().textContent = name;
+    const value = row.insertCell();
+    value.className = "num";
+    value.id = "aux-value-" + j;
+    value.textContent = "—";
+    row.insertCell().textContent = unit;
+  });
+  $("aux-section").hidden = aux.names.length === 0;
+  lv.aux = aux;
+  redraw = true;
 }
 
 function describeGoal(g) {

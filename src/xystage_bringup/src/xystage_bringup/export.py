@@ -31,18 +31,25 @@ def _number(value: float) -> str:
     return "" if value is None or not math.isfinite(value) else repr(float(value))
 
 
+def sample_columns(move) -> List[str]:
+    """SAMPLE_COLUMNS, then one column per auxiliary input ("detector [V]": its name and unit) and "triggers" (the
+    Triggers bitmask written in the sample)."""
+    aux = [f"{name} [{unit or '1'}]" for name, unit in zip(move.aux_names, move.aux_units)]
+    return SAMPLE_COLUMNS + aux + ["triggers"]
+
+
 def write_goal_samples(path: str, analysis: GoalAnalysis) -> int:
     """The goal's samples from its trajectory's first sample to the end of its metrics window; t from the
     first of them. Returns the number of rows."""
     move = analysis.move
     error = move.reference - move.position
     columns = [move.index, move.t, move.reference[0], move.reference[1], move.position[0], move.position[1],
-               move.command[0], move.command[1], error[0], error[1]]
+               move.command[0], move.command[1], error[0], error[1], *move.aux]
     with open(path, "w", newline="") as f:
         writer = csv.writer(f)
-        writer.writerow(SAMPLE_COLUMNS)
-        for row in zip(*columns):
-            writer.writerow([str(int(row[0]))] + [repr(float(v)) for v in row[1:]])
+        writer.writerow(sample_columns(move))
+        for row, triggers in zip(zip(*columns), move.triggers):
+            writer.writerow([str(int(row[0]))] + [repr(float(v)) for v in row[1:]] + [str(int(triggers))])
     return len(move)
 
 

@@ -9,6 +9,9 @@ import numpy as np
 # Per bucket and axis: mean reference and position, the envelope (min, max) of position and of the tracking
 # error (reference - position) over every full-rate sample of the bucket, and the mean error.
 SERIES = ("ref", "pos", "pos_min", "pos_max", "err", "err_min", "err_max")
+# Per bucket and auxiliary input j: its mean and full-rate envelope, as 'aux_<j>', 'aux_min_<j>', 'aux_max_<j>'
+# (in the input's own unit).
+AUX_SERIES = ("aux", "aux_min", "aux_max")
 
 
 class EnvelopeDecimator:
@@ -21,28 +24,37 @@ class EnvelopeDecimator:
         if bucket_samples < 1:
             raise ValueError(f"bucket_samples must be >= 1, got {bucket_samples}")
         self.bucket_samples = int(bucket_samples)
-        self._pending = None      # (first_index, reference (2, k), position (2, k)) with k < bucket_samples
+        self._pending = None      # (first_index, reference (2, k), position (2, k), aux (m, k)), k < bucket_samples
         self.gaps = 0             # discontinuities seen (each drops an unfinished bucket)
 
-    def add(self, first_index: int, period: float, reference, position) -> Dict[str, list]:
-        """reference, position: (2, n) arrays in m (row 0 = X) of samples first_index .. first_index + n - 1.
+    def add(self, first_index: int, period: float, reference, position, aux=None) -> Dict[str, list]:
+        """reference, position: (2, n) arrays in m (row 0 = X) of samples first_index .. first_index + n - 1;
+        aux: (m, n), the auxiliary inputs (none when omitted).
         Returns the finished buckets as columns: t (s, loop time of each bucket's first sample), n (samples),
-        and for axis a in x, y the SERIES as '<series>_<a>' (m)."""
+        for axis a in x, y the SERIES as '<series>_<a>' (m), and for input j the AUX_SERIES as '<series>_<j>'."""
         reference = np.asarray(reference, dtype=float).reshape(2, -1)
         position = np.asarray(position, dtype=float).reshape(2, -1)
+        aux = np.zeros((0, reference.shape[1])) if aux is None else np.asarray(aux, dtype=float)
+        aux = aux.reshape(-1, reference.shape[1])
         if self._pending is not None:
-            start, ref_p, pos_p = self._pending
-            if start + ref_p.shape[1] == first_index:
+            start, ref_p, pos_p, aux_p = self._pending
+            if start + ref_p.shape[1] == first_index and aux_p.shape[0] == aux.shape[0]:
                 reference = np.hstack([ref_p, reference])
                 position = np.hstack([pos_p, position])
+                aux = np.hstack([aux_p, aux])
                 first_index = start
             else:
                 self.gaps += 1
         whole = reference.shape[1] // self.bucket_samples
         used = whole * self.bucket_samples
         rest = reference.shape[1] - used
-        self._pending = (first_index + used, reference[:, used:], position[:, used:]) if rest else None
-        return self._buckets(first_index, period, reference[:, :used], position[:, :used], whole)
+        self._pending = (first_index + used, reference[:, used:], position[:, used:], aux[:, used:]) if rest else None
+        out = self._buckets(first_index, period, reference[:, :used], position[:, :used], whole)
+        for j in range(aux.shape[0]):
+            values = aux[j, :used].reshape(whole, self.bucket_samples)
+            for name, column in zip(AUX_SERIES, (values.mean(axis=1), values.min(axis=1), values.max(axis=1))):
+                out[f"{name}_{j}"] = [finite_or_none(v) for v in column]
+        return out
 
     def _buckets(self, first_index, period, reference, position, whole) -> Dict[str, list]:
         out = {"t": [(first_index + k * self.bucket_samples) * period for k in range(whole)],

@@ -7,6 +7,7 @@ import io
 import threading
 import time
 
+import numpy as np
 import rospy
 from actionlib_msgs.msg import GoalID, GoalStatusArray
 from rosgraph_msgs.msg import Log
@@ -70,8 +71,12 @@ class StageWatch:
         if self.decimator is None:
             self.decimator = EnvelopeDecimator(max(1, round(self.bucket / block.sample_period)))
             self.keep = max(1, int(self.history / (self.decimator.bucket_samples * block.sample_period)))
+        inputs = len(block.aux_names)
+        aux = np.reshape(block.aux, (block.count, inputs)).T if len(block.aux) == block.count * inputs else None
+        if aux is not None and self.snapshot.get("aux", {}).get("names") != list(block.aux_names):
+            self._put("aux", {"names": list(block.aux_names), "units": list(block.aux_units)})
         out = self.decimator.add(block.first_index, block.sample_period, [block.reference_x, block.reference_y],
-                                 [block.position_x, block.position_y])
+                                 [block.position_x, block.position_y], aux)
         columns = list(out)
         rows = list(zip(*(out[c] for c in columns)))
         with self.lock:
@@ -87,7 +92,8 @@ class StageWatch:
             "position": s.position, "error": s.error, "command": s.command, "saturated": list(s.saturated),
             "mode": [MODE_NAMES.get(m, str(m)) for m in bytearray(s.mode)], "faults": fault_names(s.fault_flags),
             "fault_flags": s.fault_flags, "missed_deadlines": s.missed_deadlines, "lost_samples": s.lost_samples,
-            "active_goal": s.active_goal})
+            "active_goal": s.active_goal, "aux_names": list(s.aux_names), "aux": list(s.aux),
+            "triggers": s.triggers})
 
     def on_goal(self, m):
         g = m.goal

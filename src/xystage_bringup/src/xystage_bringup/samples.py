@@ -25,12 +25,45 @@ class Skip:
     count: int
 
 
+class AuxColumns:
+    """The auxiliary inputs of SampleBlocks (aux_names, aux_units, aux sample-major) and the trigger lines, collected
+    block by block; bags from before these fields read as no inputs and no triggers."""
+
+    def __init__(self):
+        self.names, self.units = None, []
+        self.values, self.triggers = [], []
+
+    def add(self, block, count: int):
+        names = list(getattr(block, "aux_names", []) or [])
+        if self.names is None:
+            self.names, self.units = names, list(getattr(block, "aux_units", []) or [])
+        elif names != self.names:
+            raise ValueError(f"SampleBlock at index {block.first_index}: auxiliary inputs {names} differ from the "
+                             f"earlier blocks' {self.names}")
+        aux = np.asarray(getattr(block, "aux", []) or [], dtype=float)
+        if aux.size != count * len(names):
+            raise ValueError(f"SampleBlock at index {block.first_index}: aux has {aux.size} values, "
+                             f"{count} samples x {len(names)} inputs expected")
+        self.values.append(aux.reshape(count, len(names)))
+        triggers = np.asarray(getattr(block, "triggers", []) or [], dtype=np.uint32)
+        self.triggers.append(triggers if triggers.size == count else np.zeros(count, dtype=np.uint32))
+
+    def arrays(self):
+        """(names, units, aux as an (inputs, samples) array, triggers per sample)."""
+        names = self.names or []
+        units = (self.units + [""] * len(names))[:len(names)]
+        if not self.values:
+            return names, units, np.zeros((len(names), 0)), np.zeros(0, dtype=np.uint32)
+        return names, units, np.concatenate(self.values).T.copy(), np.concatenate(self.triggers)
+
+
 class SampleSeries:
     """Every recorded sample as numpy arrays indexed by position; `index` holds the loop index. `gaps` are indices
-    missing without being reported as skipped (lost samples, or a broken recording); `skips` the intended ones."""
+    missing without being reported as skipped (lost samples, or a broken recording); `skips` the intended ones.
+    `aux[j]` holds auxiliary input j (named aux_names[j], in aux_units[j]); `triggers` the trigger lines."""
 
     def __init__(self, index: np.ndarray, period: float, arrays: dict, gaps: List[Gap], duplicates: int,
-                 skips: List[Skip] = None):
+                 skips: List[Skip] = None, aux: AuxColumns = None):
         self.index = index
         self.period = period
         self.gaps = gaps
@@ -38,11 +71,15 @@ class SampleSeries:
         self.duplicates = duplicates
         for name in FIELDS:
             setattr(self, name, arrays[name])
+        self.aux_names, self.aux_units, self.aux, self.triggers = (aux or AuxColumns()).arrays()
+        if self.triggers.size != index.size:
+            self.triggers = np.zeros(index.size, dtype=np.uint32)
 
     @classmethod
     def from_blocks(cls, blocks: Iterable) -> "SampleSeries":
         """Blocks in recording order. Overlapping or repeated blocks are counted in `duplicates` and dropped."""
         chunks = {name: [] for name in FIELDS}
+        aux = AuxColumns()
         indices = []
         gaps = []
         skips = []
@@ -74,6 +111,7 @@ class SampleSeries:
             elif expected is None and skipped:
                 skips.append(Skip(first - skipped, skipped))
             expected = first + count
+            aux.add(block, count)
             indices.append(np.arange(first, first + count, dtype=np.int64))
             for name in FIELDS:
                 values = getattr(block, name)
@@ -82,9 +120,9 @@ class SampleSeries:
                 chunks[name].append(np.asarray(values))
         if not indices:
             return cls(np.zeros(0, dtype=np.int64), period or 0.0,
-                       {name: np.zeros(0) for name in FIELDS}, gaps, duplicates, skips)
+                       {name: np.zeros(0) for name in FIELDS}, gaps, duplicates, skips, aux)
         arrays = {name: np.concatenate(chunks[name]) for name in FIELDS}
-        return cls(np.concatenate(indices), period, arrays, gaps, duplicates, skips)
+        return cls(np.concatenate(indices), period, arrays, gaps, duplicates, skips, aux)
 
     @property
     def skipped(self) -> int:
@@ -135,6 +173,9 @@ class SampleWindow:
         self.command = np.vstack([series.command_x[start:stop], series.command_y[start:stop]])
         self.feedforward = np.vstack([series.feedforward_x[start:stop], series.feedforward_y[start:stop]])
         self.flags = series.flags[start:stop]
+        self.aux_names, self.aux_units = series.aux_names, series.aux_units
+        self.aux = series.aux[:, start:stop]
+        self.triggers = series.triggers[start:stop]
 
     def __len__(self) -> int:
         return int(self.index.size)

@@ -7,7 +7,8 @@ their content, which the report notes.
 
   stage_report results/suite.bag --plots results/plots --summary results/summary.json --csv results/csv
 --csv DIR writes one CSV per goal (index, t, reference, position, command, error per axis, SI units named in
-the header; file names from the goal's label) and DIR/summary.csv with the metrics of every goal.
+the header; then one column per auxiliary input, "<name> [<unit>]", and the trigger bits; file names from the
+goal's label) and DIR/summary.csv with the metrics of every goal.
 Exit status 0; with --strict, 1 when the bag has sample gaps, a goal failed, or a recomputed metric
 disagrees with the server's result."""
 import argparse
