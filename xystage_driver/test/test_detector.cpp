@@ -71,10 +71,10 @@ TEST(Specimen, GratingAngleAndOriginMoveThePattern) {
   c.grating.angle = M_PI / 2.0;  // the grating vector along y: the field varies along y only
   c.origin = {0.0, 0.5e-6};
   const auto s = makeSpecimen(c);
-  EXPECT_NEAR(s->at(0.0, 0.6e-6), 1.0, kLevelTol);   // 0.05 of a period past the origin: bright
+  EXPECT_NEAR(s->at(0.0, 0.6e-6), 1.0, kLevelTol);    // 0.05 of a period past the origin: bright
   EXPECT_NEAR(s->at(33e-6, 0.6e-6), 1.0, kLevelTol);  // x does not matter
-  EXPECT_NEAR(s->at(0.0, 0.4e-6), 0.0, kLevelTol);   // just before the origin: the previous period's gap
-  EXPECT_NEAR(s->at(0.0, 1.6e-6), 0.0, kLevelTol);   // 0.55 of a period: gap
+  EXPECT_NEAR(s->at(0.0, 0.4e-6), 0.0, kLevelTol);    // just before the origin: the previous period's gap
+  EXPECT_NEAR(s->at(0.0, 1.6e-6), 0.0, kLevelTol);    // 0.55 of a period: gap
 }
 
 TEST(Specimen, CheckerboardAlternatesAlongBothAxes) {
@@ -98,9 +98,9 @@ TEST(Specimen, EmittersAreGaussianSpotsOnTheDarkLevel) {
   c.emitters.positions = {10e-6, 10e-6, 20e-6, 10e-6};
   c.emitters.sigma = 0.2e-6;
   const auto s = makeSpecimen(c);
-  EXPECT_NEAR(s->at(11e-6, 10e-6), 0.1 + 0.8, 1e-12);                      // a centre: dark + contrast
+  EXPECT_NEAR(s->at(11e-6, 10e-6), 0.1 + 0.8, 1e-12);                            // a centre: dark + contrast
   EXPECT_NEAR(s->at(11e-6 + 0.2e-6, 10e-6), 0.1 + 0.8 * std::exp(-0.5), 1e-12);  // one sigma away
-  EXPECT_NEAR(s->at(16e-6, 10e-6), 0.1, 1e-12);                             // between them: dark
+  EXPECT_NEAR(s->at(16e-6, 10e-6), 0.1, 1e-12);                                  // between them: dark
 }
 
 TEST(Detector, StepOfTheFieldFollowsTheFirstOrderResponseExactlyAtTheSamplePeriod) {
@@ -141,7 +141,7 @@ TEST(Detector, NoiseHasTheConfiguredStandardDeviationAndRepeatsWithTheSeed) {
   }
   const double mean = sum / n, std = std::sqrt(sum2 / n - mean * mean);
   EXPECT_NEAR(mean, 0.0, 4.0 * 1e-3 / std::sqrt(n));  // the noise is added after the filter: white, unbiased
-  EXPECT_NEAR(std, 1e-3, 0.02e-3);                     // 40000 draws: the estimate's std is 0.35 %
+  EXPECT_NEAR(std, 1e-3, 0.02e-3);                    // 40000 draws: the estimate's std is 0.35 %
   EXPECT_TRUE(differs);
   // A reset repeats the sequence.
   Detector c2(c, kTs, 42);
@@ -247,8 +247,7 @@ TEST(AuxInputs, ComediRefusesASensorChannel) {
   c.aux_inputs = twoInputs();
   EXPECT_TRUE(refusedFields([&] { c.validate(); }).empty());
   c.aux_inputs[1].channel = 1;  // the Y sensor's
-  EXPECT_EQ(refusedFields([&] { c.validate(); }),
-            (std::vector<std::string>{"aux_inputs[1].channel", "ai_channels"}));
+  EXPECT_EQ(refusedFields([&] { c.validate(); }), (std::vector<std::string>{"aux_inputs[1].channel", "ai_channels"}));
 }
 
 TEST(AuxInputs, DriverConfigCopiesThemToBothBackendsAndNamesItsOwnKeys) {

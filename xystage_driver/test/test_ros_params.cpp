@@ -41,8 +41,12 @@ DriverConfig loadAll() {
 XmlRpc::XmlRpcValue value(const std::string& v) { return XmlRpc::XmlRpcValue(v); }
 XmlRpc::XmlRpcValue value(double v) { return XmlRpc::XmlRpcValue(v); }
 XmlRpc::XmlRpcValue value(int v) { return XmlRpc::XmlRpcValue(v); }
-XmlRpc::XmlRpcValue value(bool v) { return XmlRpc::XmlRpcValue(v); }
-XmlRpc::XmlRpcValue value(const XmlRpc::XmlRpcValue& v) { return v; }
+XmlRpc::XmlRpcValue value(bool v) {
+  return XmlRpc::XmlRpcValue(v);
+}
+XmlRpc::XmlRpcValue value(const XmlRpc::XmlRpcValue& v) {
+  return v;
+}
 template <class T>
 XmlRpc::XmlRpcValue value(const std::vector<T>& items) {
   XmlRpc::XmlRpcValue v;
@@ -272,7 +276,7 @@ TEST(RosParams, DetectorExampleLoadsOneDetectorInput) {
   EXPECT_EQ(c.aux_inputs[0].source, "detector");
   EXPECT_TRUE(c.simulator.detector.enabled);
   EXPECT_NEAR(c.simulator.detector.noise_rms, 1e-3, 1e-15);  // simulator.yaml's values stay
-  ASSERT_EQ(c.simulator.aux_inputs.size(), 1u);                // copied to the simulator
+  ASSERT_EQ(c.simulator.aux_inputs.size(), 1u);              // copied to the simulator
 }
 
 TEST(RosParams, AuxInputRefusalsNameTheEntrysKey) {
@@ -285,8 +289,8 @@ TEST(RosParams, AuxInputRefusalsNameTheEntrysKey) {
     EXPECT_NE(e.find("'pd' is used twice"), std::string::npos) << e;
   }
   {
-    ScopedParam p("driver/aux_inputs", auxList({auxEntry("a", 2), auxEntry("b", 3), auxEntry("c", 4),
-                                                auxEntry("d", 5), auxEntry("e", 6)}));
+    ScopedParam p("driver/aux_inputs",
+                  auxList({auxEntry("a", 2), auxEntry("b", 3), auxEntry("c", 4), auxEntry("d", 5), auxEntry("e", 6)}));
     const std::string e = loadError();
     EXPECT_NE(e.find("/params_test/driver/aux_inputs"), std::string::npos) << e;
     EXPECT_NE(e.find("at most 4 inputs, got 5"), std::string::npos) << e;

@@ -21,10 +21,10 @@ namespace xystage_driver {
 
 struct DetectorConfig {
   bool enabled = false;
-  double gain = 1.0;        ///< V per unit of the specimen's field
-  double offset = 0.0;      ///< V at field 0
-  double noise_rms = 0.0;   ///< V, white Gaussian noise on the output
-  double bandwidth = 0.0;   ///< Hz, -3 dB frequency of the first-order response; 0 = unlimited (no filter)
+  double gain = 1.0;          ///< V per unit of the specimen's field
+  double offset = 0.0;        ///< V at field 0
+  double noise_rms = 0.0;     ///< V, white Gaussian noise on the output
+  double bandwidth = 0.0;     ///< Hz, -3 dB frequency of the first-order response; 0 = unlimited (no filter)
   double output_min = -10.0;  ///< V, the output is clamped to [output_min, output_max]
   double output_max = 10.0;   ///< V
   SpecimenConfig specimen;
