@@ -183,3 +183,31 @@ TEST(SteppedLoop, RealTimePathDoesNotAllocateWithTheDetectorOn) {
   g_count_allocations = false;
   EXPECT_EQ(g_allocations.load(), 0u);
 }
+
+TEST(SimulatedAuxInputs, SkippedSlotsAdvanceTheDetectorAsIfTheyHadBeenRead) {
+  // Given two stages with a slow (10 Hz: a memory of ~300 samples) noise-free detector, settled in a gap,
+  SimulatorConfig c = detectorStage();
+  c.detector.bandwidth = 10.0;
+  SimulatedStage read_every(c), skipped(c);
+  read_every.open(nullptr), skipped.open(nullptr);
+  DeviceReading r;
+  for (int k = 0; k < 20000; ++k) {  // to 8.9 um, read as the loop does
+    read_every.read(r), skipped.read(r);
+    read_every.write({2.4, 0.0}), skipped.write({2.4, 0.0});
+  }
+  read_every.read(r);
+  skipped.read(r);
+  const double gap = r.aux[0];
+  // When both step to 4 V (the fast modes cross onto the line at 9.25 um within a few samples) and one is read
+  // every sample while the other lets the 100 slots elapse unread (the loop skipped them),
+  read_every.write({4.0, 0.0}), skipped.write({4.0, 0.0});
+  for (int k = 0; k < 100; ++k) read_every.read(r), read_every.write({4.0, 0.0});
+  skipped.elapse(100);
+  // Then the next readings agree: the filter advanced through the skipped slots at their positions.
+  DeviceReading a, b;
+  read_every.read(a), skipped.read(b);
+  EXPECT_NEAR(a.position[kAxisX], b.position[kAxisX], 1e-15);
+  EXPECT_LT(gap, 1000.0);             // mV: it started in a gap
+  EXPECT_GT(a.aux[0] - gap, 100.0);  // mV: the line was reached and the slow filter is on its way up
+  EXPECT_NEAR(a.aux[0], b.aux[0], 1e-9);
+}
