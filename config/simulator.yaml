@@ -48,7 +48,7 @@ detector:                         # a specimen under the stage's true position a
   bandwidth: 2.0e+3               # Hz, first-order low-pass, exact at the sample period (0 = unlimited)
   output_range: [-10.0, 10.0]     # V the output is clamped to
   specimen:
-    kind: grating                 # grating | checkerboard | emitters (only the chosen kind's section is read)
+    kind: grating                 # grating | checkerboard | emitters | image (only the chosen kind's section is read)
     origin: [0.0, 0.0]            # m, the pattern's origin in stage coordinates
     contrast: 0.8                 # Michelson contrast between the bright and the dark level
     grating:
@@ -61,3 +61,6 @@ detector:                         # a specimen under the stage's true position a
     emitters:
       positions: [1.0e-5, 1.0e-5, 2.0e-5, 1.5e-5]  # m, x0, y0, x1, y1, ... (at most 64 emitters), from the origin
       sigma: 2.0e-7               # m, Gaussian spot standard deviation (FWHM 2.355 sigma); peak = contrast
+    image:                        # a grey-scale PNG (8 or 16 bit), upright (row 0 at the highest y), its bottom-left
+      file: ""                    #   corner at origin; grey 0..1 -> dark..bright; outside it dark. Absolute path
+      pixel_size: 1.0e-7          # m, side of one pixel on the specimen

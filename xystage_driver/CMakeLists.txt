@@ -17,6 +17,8 @@ find_package(catkin REQUIRED COMPONENTS
 )
 find_package(Eigen3 REQUIRED)
 find_package(Threads REQUIRED)
+# libpng: the simulator's image specimen (a grey-scale PNG under the stage).
+find_package(PNG REQUIRED)
 
 # comedilib (libcomedi-dev) is optional: without it the comedi backend is left out of the build.
 find_path(COMEDI_INCLUDE_DIR comedilib.h)
@@ -33,7 +35,7 @@ catkin_package(
   INCLUDE_DIRS include
   LIBRARIES xystage_driver_core xystage_driver_params
   CATKIN_DEPENDS diagnostic_updater nodelet rosgraph_msgs roscpp sensor_msgs std_msgs xystage_msgs xystage_params
-  DEPENDS EIGEN3
+  DEPENDS EIGEN3 PNG
 )
 
 include_directories(include ${EIGEN3_INCLUDE_DIRS} ${xystage_params_INCLUDE_DIRS})
@@ -60,6 +62,7 @@ set(CORE_SOURCES
   src/master_watch.cpp
   src/network_exposure.cpp
   src/pacer.cpp
+  src/png_image.cpp
   src/safety_filter.cpp
   src/sample_drain.cpp
   src/sample_loop.cpp
@@ -71,7 +74,7 @@ if(XYSTAGE_HAVE_COMEDI)
 endif()
 add_library(xystage_driver_core ${CORE_SOURCES})
 # Of xystage_params the core uses only the header-only, ROS-free config_error.h.
-target_link_libraries(xystage_driver_core Threads::Threads)
+target_link_libraries(xystage_driver_core Threads::Threads PNG::PNG)
 if(XYSTAGE_HAVE_COMEDI)
   target_compile_definitions(xystage_driver_core PRIVATE XYSTAGE_HAVE_COMEDI)
   target_include_directories(xystage_driver_core PRIVATE ${COMEDI_INCLUDE_DIR})
@@ -142,7 +145,7 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_simulated_stage xystage_driver_core GTest::gtest_main)
   # The simulator's specimen and detector, the aux input rules; the aux inputs through the stage and the loop.
   catkin_add_gtest(test_detector test/test_detector.cpp)
-  target_link_libraries(test_detector xystage_driver_core GTest::gtest_main)
+  target_link_libraries(test_detector xystage_driver_core PNG::PNG GTest::gtest_main)
   catkin_add_gtest(test_aux_inputs test/test_aux_inputs.cpp)
   target_link_libraries(test_aux_inputs xystage_driver_core GTest::gtest_main)
   # The README's table of the hysteresis model's gain against amplitude.

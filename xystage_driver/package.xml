@@ -11,6 +11,7 @@
   <build_depend>eigen</build_depend>
   <build_export_depend>eigen</build_export_depend>
   <build_depend>libcomedi-dev</build_depend>
+  <depend>libpng-dev</depend>
   <exec_depend>libcomedi0</exec_depend>
   <depend>diagnostic_updater</depend>
   <depend>nodelet</depend>

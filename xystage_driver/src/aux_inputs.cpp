@@ -58,7 +58,9 @@ SimulatedAuxInputs::SimulatedAuxInputs(const std::vector<AuxInputParams>& inputs
                                        double sample_period, std::uint64_t seed)
     : configs_(auxInputConfigs(inputs)), count_(static_cast<int>(inputs.size())) {
   validateSimulatedAuxInputs(inputs, detector.enabled);
-  if (detector.enabled) detector_ = std::make_unique<Detector>(detector, sample_period, seed);
+  if (detector.enabled) {
+    xystage_params::nested("detector.", [&] { detector_ = std::make_unique<Detector>(detector, sample_period, seed); });
+  }
   for (int i = 0; i < count_; ++i) sources_[i] = inputs[i].source == "detector" ? Source::kDetector : Source::kGround;
 }
 

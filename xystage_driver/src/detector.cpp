@@ -25,7 +25,7 @@ Detector::Detector(const DetectorConfig& config, double sample_period, std::uint
     : config_(config), seed_(seed), random_(seed) {
   config_.validate();
   require(std::isfinite(sample_period) && sample_period > 0.0, "sample_period", "must be > 0 s");
-  specimen_ = makeSpecimen(config_.specimen);
+  nested("specimen.", [&] { specimen_ = makeSpecimen(config_.specimen); });  // an image file is read here
   pole_ = config_.bandwidth > 0.0 ? std::exp(-2.0 * M_PI * config_.bandwidth * sample_period) : 0.0;
   reset({0.0, 0.0});
 }

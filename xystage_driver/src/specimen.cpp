@@ -16,8 +16,8 @@ bool finite(double v) {
 }  // namespace
 
 void SpecimenConfig::validate() const {
-  require(kind == "grating" || kind == "checkerboard" || kind == "emitters", "kind",
-          "must be 'grating', 'checkerboard' or 'emitters', got '" + kind + "'");
+  require(kind == "grating" || kind == "checkerboard" || kind == "emitters" || kind == "image", "kind",
+          "must be 'grating', 'checkerboard', 'emitters' or 'image', got '" + kind + "'");
   require(finite(origin[0]) && finite(origin[1]), "origin", "must be finite (m)");
   require(contrast >= 0.0 && contrast <= 1.0, "contrast", "must be in [0, 1] (Michelson contrast)");
   if (kind == "grating") {
@@ -27,6 +27,9 @@ void SpecimenConfig::validate() const {
   } else if (kind == "checkerboard") {
     require(finite(checkerboard.square) && checkerboard.square > 0.0, "checkerboard.square", "must be > 0 m");
     require(finite(checkerboard.angle), "checkerboard.angle", "must be finite (rad)");
+  } else if (kind == "image") {
+    require(!image.file.empty(), "image.file", "must name a PNG file");
+    require(finite(image.pixel_size) && image.pixel_size > 0.0, "image.pixel_size", "must be > 0 m");
   } else {
     const std::size_t n = emitters.positions.size();
     require(n >= 2 && n % 2 == 0, "emitters.positions", "must list x, y pairs (m), at least one");
@@ -87,8 +90,26 @@ double PointEmitters::at(double x, double y) const noexcept {
   return f;
 }
 
+ImageSpecimen::ImageSpecimen(const ImageSpecimenConfig& config, const std::array<double, 2>& origin, double contrast)
+    : origin_(origin), inv_pixel_(1.0 / config.pixel_size), dark_(0.5 * (1.0 - contrast)), contrast_(contrast) {
+  try {
+    grey_ = readGreyPng(config.file, &width_, &height_);
+  } catch (const std::exception& e) {
+    throw xystage_params::ConfigError("image.file", e.what());
+  }
+}
+
+double ImageSpecimen::at(double x, double y) const noexcept {
+  const double column = std::floor((x - origin_[0]) * inv_pixel_);
+  const double from_bottom = std::floor((y - origin_[1]) * inv_pixel_);
+  if (!(column >= 0.0 && column < width_ && from_bottom >= 0.0 && from_bottom < height_)) return dark_;
+  const int row = height_ - 1 - static_cast<int>(from_bottom);
+  return dark_ + contrast_ * grey_[static_cast<std::size_t>(row) * width_ + static_cast<int>(column)];
+}
+
 std::unique_ptr<Specimen> makeSpecimen(const SpecimenConfig& config) {
   config.validate();
+  if (config.kind == "image") return std::make_unique<ImageSpecimen>(config.image, config.origin, config.contrast);
   if (config.kind == "grating") return std::make_unique<LineGrating>(config.grating, config.origin, config.contrast);
   if (config.kind == "checkerboard") {
     return std::make_unique<Checkerboard>(config.checkerboard, config.origin, config.contrast);

@@ -129,6 +129,19 @@ TEST(SimulatedAuxInputs, DetectorOnWithoutADetectorSourceIsRefusedNamingBothFiel
   }
 }
 
+TEST(SimulatedAuxInputs, UnreadableImageSpecimenRefusesTheStageNamingTheFile) {
+  SimulatorConfig c = detectorStage();
+  c.detector.specimen.kind = "image";
+  c.detector.specimen.image.file = "/nonexistent/specimen.png";
+  try {
+    SimulatedStage stage(c);
+    FAIL() << "accepted a missing PNG";
+  } catch (const xystage_params::ConfigError& e) {
+    EXPECT_EQ(e.fields(), std::vector<std::string>{"detector.specimen.image.file"});
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/specimen.png"), std::string::npos) << e.what();
+  }
+}
+
 TEST(SteppedLoop, AuxInputsReachTheLawAndTheSampleInTheSameCycle) {
   FaultInjectingDevice device(std::make_unique<SimulatedStage>(detectorStage()), kTs);
   ASSERT_TRUE(device.open(nullptr));

@@ -2,10 +2,13 @@
 // detector's gain/offset, its first-order response against the closed form 1 - exp(-2 pi f t), its noise, its
 // seeded repeatability, and every refusal naming its field.
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <png.h>
+#include <unistd.h>
 
 #include "xystage_driver/aux_inputs.h"
 #include "xystage_driver/comedi_config.h"
@@ -101,6 +104,63 @@ TEST(Specimen, EmittersAreGaussianSpotsOnTheDarkLevel) {
   EXPECT_NEAR(s->at(11e-6, 10e-6), 0.1 + 0.8, 1e-12);                            // a centre: dark + contrast
   EXPECT_NEAR(s->at(11e-6 + 0.2e-6, 10e-6), 0.1 + 0.8 * std::exp(-0.5), 1e-12);  // one sigma away
   EXPECT_NEAR(s->at(16e-6, 10e-6), 0.1, 1e-12);                                  // between them: dark
+}
+
+namespace {
+/// A 16-bit grey PNG written with libpng's simplified API; returns its path.
+std::string writePng(const std::vector<png_uint_16>& values, int width, int height) {
+  const std::string path = "/tmp/xystage_test_specimen_" + std::to_string(::getpid()) + ".png";
+  png_image image{};
+  image.version = PNG_IMAGE_VERSION;
+  image.width = width, image.height = height;
+  image.format = PNG_FORMAT_LINEAR_Y;
+  EXPECT_TRUE(png_image_write_to_file(&image, path.c_str(), 0, values.data(), 0, nullptr)) << image.message;
+  return path;
+}
+}  // namespace
+
+TEST(Specimen, ImageIsUprightWithItsPixelSizeAndDarkOutside) {
+  // Given a 3 x 2 image (row 0 on top) of 100 nm pixels placed at (10 um, 20 um), contrast 0.5,
+  const std::vector<png_uint_16> values{0, 32768, 65535, 65535, 0, 16384};
+  SpecimenConfig c;
+  c.kind = "image";
+  c.contrast = 0.5;
+  c.origin = {10e-6, 20e-6};
+  c.image.file = writePng(values, 3, 2);
+  c.image.pixel_size = 100e-9;
+  const auto s = makeSpecimen(c);
+  const double dark = 0.25;
+  // Then the top row is at the higher y, columns run along x, values pass through unchanged (16 bit),
+  EXPECT_NEAR(s->at(10.05e-6, 20.15e-6), dark, 1e-6);                            // top left: 0
+  EXPECT_NEAR(s->at(10.15e-6, 20.15e-6), dark + 0.5 * 32768.0 / 65535.0, 1e-6);  // top middle
+  EXPECT_NEAR(s->at(10.25e-6, 20.15e-6), dark + 0.5, 1e-6);                      // top right: 1
+  EXPECT_NEAR(s->at(10.05e-6, 20.05e-6), dark + 0.5, 1e-6);                      // bottom left: 1
+  EXPECT_NEAR(s->at(10.25e-6, 20.05e-6), dark + 0.5 * 16384.0 / 65535.0, 1e-6);  // bottom right
+  // and outside it the dark level.
+  EXPECT_NEAR(s->at(10.35e-6, 20.05e-6), dark, 1e-12);
+  EXPECT_NEAR(s->at(9.99e-6, 20.05e-6), dark, 1e-12);
+  EXPECT_NEAR(s->at(10.05e-6, 20.21e-6), dark, 1e-12);
+  std::remove(c.image.file.c_str());
+  // A file that is not there is refused naming the field.
+  EXPECT_EQ(refusedFields([&] { makeSpecimen(c); }), std::vector<std::string>{"image.file"});
+  c.image.pixel_size = 0.0;
+  EXPECT_EQ(refusedFields([&] { c.validate(); }), std::vector<std::string>{"image.pixel_size"});
+}
+
+TEST(Specimen, EightBitImageValuesPassThroughWithoutGammaConversion) {
+  const std::string path = "/tmp/xystage_test_specimen8_" + std::to_string(::getpid()) + ".png";
+  const std::vector<png_byte> values{0, 64, 128, 255};
+  png_image image{};
+  image.version = PNG_IMAGE_VERSION;
+  image.width = 4, image.height = 1;
+  image.format = PNG_FORMAT_GRAY;
+  ASSERT_TRUE(png_image_write_to_file(&image, path.c_str(), 0, values.data(), 0, nullptr)) << image.message;
+  int width = 0, height = 0;
+  const std::vector<float> grey = readGreyPng(path, &width, &height);
+  std::remove(path.c_str());
+  ASSERT_EQ(width, 4);
+  ASSERT_EQ(height, 1);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(grey[i], values[i] / 255.0, 1e-7) << i;
 }
 
 TEST(Detector, StepOfTheFieldFollowsTheFirstOrderResponseExactlyAtTheSamplePeriod) {

@@ -334,3 +334,20 @@ TEST(RosParams, DetectorRefusalsNameTheKey) {
   EXPECT_NE(e.find("/params_test/driver/simulator/detector/specimen/grating/pitch ("), std::string::npos) << e;
   EXPECT_NE(e.find("must be > 0 m"), std::string::npos) << e;
 }
+
+TEST(RosParams, ImageSpecimenThatCannotBeReadIsNamedWithItsKey) {
+  ScopedParam kind("driver/simulator/detector/specimen/kind", std::string("image"));
+  ScopedParam on("driver/simulator/detector/enabled", true);
+  ScopedParam file("driver/simulator/detector/specimen/image/file", std::string("/nonexistent/specimen.png"));
+  // The file is read when the stage is built; the parameters themselves are valid.
+  const DriverConfig c = loadAll();
+  EXPECT_EQ(c.simulator.detector.specimen.image.file, "/nonexistent/specimen.png");
+  EXPECT_NEAR(c.simulator.detector.specimen.image.pixel_size, 1e-7, 1e-19);
+  try {
+    makeSpecimen(c.simulator.detector.specimen);
+    FAIL() << "a missing PNG was accepted";
+  } catch (const xystage_params::ConfigError& e) {
+    EXPECT_EQ(e.fields(), std::vector<std::string>{"image.file"});
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/specimen.png"), std::string::npos) << e.what();
+  }
+}

@@ -29,14 +29,23 @@ struct PointEmittersConfig {
   double sigma = 2.0e-7;          ///< m, standard deviation of a spot (FWHM = 2.355 sigma)
 };
 
+/// A grey-scale PNG (8 or 16 bit; a colour file is read as its luminance), upright with y up: column i covers
+/// x in origin + [i, i + 1) pixel_size, row 0 (the top) the highest y. Grey g in [0, 1] gives the field
+/// (1 - contrast)/2 + contrast g; outside the image the dark level.
+struct ImageSpecimenConfig {
+  std::string file;            ///< absolute path (or relative to the driver's working directory)
+  double pixel_size = 1.0e-7;  ///< m, side of one pixel on the specimen
+};
+
 struct SpecimenConfig {
   static constexpr int kMaxEmitters = 64;  ///< bounds the cost of one evaluation
-  std::string kind = "grating";            ///< grating | checkerboard | emitters
+  std::string kind = "grating";            ///< grating | checkerboard | emitters | image
   std::array<double, 2> origin{0.0, 0.0};  ///< m, the pattern's origin in stage coordinates
   double contrast = 1.0;                   ///< [0, 1]: levels (1 -+ contrast)/2
   LineGratingConfig grating;
   CheckerboardConfig checkerboard;
   PointEmittersConfig emitters;
+  ImageSpecimenConfig image;
 
   /// Throws xystage_params::ConfigError naming the field ("grating.pitch"); only the chosen kind's part is checked.
   void validate() const;
@@ -80,6 +89,25 @@ class PointEmitters final : public Specimen {
   std::vector<std::array<double, 2>> centres_;  // m, stage coordinates
   double dark_, peak_, inv_two_sigma2_, cutoff2_;
 };
+
+class ImageSpecimen final : public Specimen {
+ public:
+  /// Reads the PNG; throws xystage_params::ConfigError naming "image.file" when it cannot.
+  ImageSpecimen(const ImageSpecimenConfig& config, const std::array<double, 2>& origin, double contrast);
+  double at(double x, double y) const noexcept override;
+  int width() const { return width_; }
+  int height() const { return height_; }
+
+ private:
+  std::vector<float> grey_;  // row-major, row 0 = top, in [0, 1]
+  int width_ = 0, height_ = 0;
+  std::array<double, 2> origin_;
+  double inv_pixel_, dark_, contrast_;
+};
+
+/// A grey-scale image read from a PNG file: values in [0, 1], row-major with row 0 the top row. Throws
+/// std::runtime_error with libpng's reason.
+std::vector<float> readGreyPng(const std::string& file, int* width, int* height);
 
 /// The shape `config.kind` names, validated (throws xystage_params::ConfigError).
 std::unique_ptr<Specimen> makeSpecimen(const SpecimenConfig& config);

@@ -145,6 +145,10 @@ void loadDetector(const Section& sim, DetectorConfig& c) {
     const Section e = s.child("emitters");
     e.get("positions", c.specimen.emitters.positions);
     e.get("sigma", c.specimen.emitters.sigma);
+  } else if (c.specimen.kind == "image") {
+    const Section i = s.child("image");
+    i.get("file", c.specimen.image.file);
+    i.get("pixel_size", c.specimen.image.pixel_size);
   }
 }
 
