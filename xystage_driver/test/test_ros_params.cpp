@@ -41,8 +41,12 @@ DriverConfig loadAll() {
 XmlRpc::XmlRpcValue value(const std::string& v) { return XmlRpc::XmlRpcValue(v); }
 XmlRpc::XmlRpcValue value(double v) { return XmlRpc::XmlRpcValue(v); }
 XmlRpc::XmlRpcValue value(int v) { return XmlRpc::XmlRpcValue(v); }
-XmlRpc::XmlRpcValue value(bool v) { return XmlRpc::XmlRpcValue(v); }
-XmlRpc::XmlRpcValue value(const XmlRpc::XmlRpcValue& v) { return v; }
+XmlRpc::XmlRpcValue value(bool v) {
+  return XmlRpc::XmlRpcValue(v);
+}
+XmlRpc::XmlRpcValue value(const XmlRpc::XmlRpcValue& v) {
+  return v;
+}
 template <class T>
 XmlRpc::XmlRpcValue value(const std::vector<T>& items) {
   XmlRpc::XmlRpcValue v;
@@ -295,7 +299,7 @@ TEST(RosParams, DetectorExampleLoadsOneDetectorInput) {
   EXPECT_EQ(c.aux_inputs[0].source, "detector");
   EXPECT_TRUE(c.simulator.detector.enabled);
   EXPECT_NEAR(c.simulator.detector.noise_rms, 1e-3, 1e-15);  // simulator.yaml's values stay
-  ASSERT_EQ(c.simulator.aux_inputs.size(), 1u);                // copied to the simulator
+  ASSERT_EQ(c.simulator.aux_inputs.size(), 1u);              // copied to the simulator
 }
 
 TEST(RosParams, AuxInputRefusalsNameTheEntrysKey) {
@@ -308,8 +312,8 @@ TEST(RosParams, AuxInputRefusalsNameTheEntrysKey) {
     EXPECT_NE(e.find("'pd' is used twice"), std::string::npos) << e;
   }
   {
-    ScopedParam p("driver/aux_inputs", auxList({auxEntry("a", 2), auxEntry("b", 3), auxEntry("c", 4),
-                                                auxEntry("d", 5), auxEntry("e", 6)}));
+    ScopedParam p("driver/aux_inputs",
+                  auxList({auxEntry("a", 2), auxEntry("b", 3), auxEntry("c", 4), auxEntry("d", 5), auxEntry("e", 6)}));
     const std::string e = loadError();
     EXPECT_NE(e.find("/params_test/driver/aux_inputs"), std::string::npos) << e;
     EXPECT_NE(e.find("at most 4 inputs, got 5"), std::string::npos) << e;
@@ -352,4 +356,21 @@ TEST(RosParams, DetectorRefusalsNameTheKey) {
   const std::string e = loadError();
   EXPECT_NE(e.find("/params_test/driver/simulator/detector/specimen/grating/pitch ("), std::string::npos) << e;
   EXPECT_NE(e.find("must be > 0 m"), std::string::npos) << e;
+}
+
+TEST(RosParams, ImageSpecimenThatCannotBeReadIsNamedWithItsKey) {
+  ScopedParam kind("driver/simulator/detector/specimen/kind", std::string("image"));
+  ScopedParam on("driver/simulator/detector/enabled", true);
+  ScopedParam file("driver/simulator/detector/specimen/image/file", std::string("/nonexistent/specimen.png"));
+  // The file is read when the stage is built; the parameters themselves are valid.
+  const DriverConfig c = loadAll();
+  EXPECT_EQ(c.simulator.detector.specimen.image.file, "/nonexistent/specimen.png");
+  EXPECT_NEAR(c.simulator.detector.specimen.image.pixel_size, 1e-7, 1e-19);
+  try {
+    makeSpecimen(c.simulator.detector.specimen);
+    FAIL() << "a missing PNG was accepted";
+  } catch (const xystage_params::ConfigError& e) {
+    EXPECT_EQ(e.fields(), std::vector<std::string>{"image.file"});
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/specimen.png"), std::string::npos) << e.what();
+  }
 }
