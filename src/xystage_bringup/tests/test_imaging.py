@@ -35,7 +35,7 @@ def y_fast_raster(lines=128, rate=20.0, size=10e-6, origin=(13e-6, 13e-6), lag=3
     samples = SimpleNamespace(index=np.arange(t.size) + 1000, reference_x=ref_x, reference_y=ref_y,
                               position_x=true_x + rng.normal(0, 1e-9, t.size),
                               position_y=true_y + rng.normal(0, 1e-9, t.size))
-    specimen = Specimen("grating", pitch=1e-6, duty=0.5, angle=np.pi / 2)
+    specimen = Specimen("grating", pitch=1e-6, duty=0.5, angle=np.pi / 2, contrast=1.0)
     values = specimen.value(true_x, true_y) + rng.normal(0, 0.02, t.size)
     firsts = [1000 + k * per_line for k in range(lines)]
     retraces = [f + per_line // 2 for f in firsts]
@@ -78,7 +78,7 @@ class QualityTest(unittest.TestCase):
         self.assertAlmostEqual(pitch / 1e-6, 1.0, delta=1e-3)
 
     def test_a_rendered_grating_shifted_by_a_known_amount_registers_at_that_shift(self):
-        shifted = Specimen("grating", pitch=1e-6, angle=np.pi / 2)
+        shifted = Specimen("grating", pitch=1e-6, angle=np.pi / 2, contrast=1.0)
         grid = PixelGrid((13e-6 + 0.0, 13e-6 - 17e-9), self.grid.size, self.grid.pixels)  # content moves +17 nm
         dx, dy = registration_shift(shifted.render(grid), self.truth, self.grid.pixel_size)
         self.assertTrue(np.isnan(dx), "no registration along the grating's lines")

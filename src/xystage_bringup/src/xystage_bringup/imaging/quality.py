@@ -65,9 +65,24 @@ def grating_pitch(image: np.ndarray, pixel_size: float, axis: str = "x") -> floa
     return pixel_size / (0.5 * (lo + hi))
 
 
+def _nearest_strong_peak(correlation: np.ndarray, pixel_size) -> np.ndarray:
+    """The signed (row, column) shift of the local maximum of the correlation nearest to zero shift among those within
+    80 % of the highest: a periodic specimen correlates almost as well one period away (and, where the scan's error
+    varies along a line, sometimes better), and the displacement a scan can cause is the smallest one."""
+    shape = np.array(correlation.shape)
+    neighbours = [np.roll(correlation, (dr, dc), axis=(0, 1)) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
+    local = np.all([correlation >= n for n in neighbours], axis=0) & (correlation >= 0.8 * correlation.max())
+    rows, cols = np.nonzero(local)
+    rows = np.where(rows > shape[0] // 2, rows - shape[0], rows)
+    cols = np.where(cols > shape[1] // 2, cols - shape[1], cols)
+    distance = np.hypot(rows * pixel_size[1], cols * pixel_size[0])
+    k = int(np.argmin(distance))
+    return np.array([rows[k], cols[k]], dtype=float)
+
+
 def registration_shift(image: np.ndarray, reference: np.ndarray, pixel_size: Tuple[float, float]) -> Tuple[float, float]:
-    """(dx, dy) m by which `image` is displaced from `reference` (same grid): the peak of their cross-correlation,
-    refined to 1/50 pixel on the upsampled transform around the integer peak. Empty pixels count as the mean.
+    """(dx, dy) m by which `image` is displaced from `reference` (same grid): the cross-correlation's peak nearest to
+    zero shift among the strong ones, refined to 1/50 pixel on the upsampled transform around it. Empty pixels count as the mean.
     Along a direction in which both images are uniform (the lines of a grating) the figure means nothing."""
     a, r = _filled(image), _filled(reference)
     if a.shape != r.shape:
@@ -77,9 +92,8 @@ def registration_shift(image: np.ndarray, reference: np.ndarray, pixel_size: Tup
     padded = (2 * a.shape[0], 2 * a.shape[1])
     cross = np.fft.fft2(a, padded) * np.conj(np.fft.fft2(r, padded))
     correlation = np.fft.ifft2(cross).real
-    peak = np.array(np.unravel_index(int(np.argmax(correlation)), correlation.shape), dtype=float)
     shape = np.array(correlation.shape)
-    peak = np.where(peak > shape // 2, peak - shape, peak)  # signed integer shift (rows, columns)
+    peak = _nearest_strong_peak(correlation, pixel_size)  # signed integer shift (rows, columns)
     # Correlation on a fine grid of +-1.5 pixels about the integer peak, by explicit DFTs of `cross`.
     offsets = np.arange(-1.5 * _UPSAMPLE, 1.5 * _UPSAMPLE + 1) / _UPSAMPLE
     rows = peak[0] + offsets

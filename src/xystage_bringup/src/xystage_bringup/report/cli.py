@@ -34,6 +34,14 @@ def main(argv):
     parser.add_argument("--text", help="also write the printed report to this file")
     parser.add_argument("--experiments", help="table of the experiments the goals' labels name (default: "
                         "$XYSTAGE_EXPERIMENTS or config/experiments.yaml of xystage_bringup)")
+    parser.add_argument("--images", metavar="DIR", help="images of the RASTER and PATH goals (an auxiliary input binned "
+                        "by measured position and by reference; 16-bit PNG and Gwyddion .gsf) into DIR")
+    parser.add_argument("--image-input", help="the auxiliary input to image (default: the bag's first)")
+    parser.add_argument("--image-pixels", type=int, nargs=2, metavar=("NX", "NY"),
+                        help="pixels along x and y (default: RASTER 256 along the fast axis x the lines; PATH 256 256)")
+    parser.add_argument("--specimen", action="append", metavar="YAML", help="the simulator's detector section "
+                        "(config/simulator.yaml, then an aux_config such as config/detector_grating.yaml: later files "
+                        "override): the images' pitch and registration are measured against it")
     parser.add_argument("--strict", action="store_true", help="exit 1 on gaps, failed goals or disagreements")
     args = parser.parse_args(argv[1:])
     if not os.path.exists(args.bag):
@@ -65,6 +73,11 @@ def main(argv):
         from xystage_bringup.export import write_csv
         for path in write_csv(analyses, args.csv):
             print(f"wrote {path}")
+    if args.images:
+        from xystage_bringup.report.image_cli import report_images   # numpy imaging only when asked
+        status = report_images(recording, analyses, args)
+        if status:
+            return status
     numbers = summary(recording, analyses)
     if args.summary:
         with open(args.summary, "w") as f:
