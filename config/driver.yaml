@@ -74,4 +74,5 @@ comedi:                           # only read when backend is comedi
   ao_aref: ground
   calibration: auto               # auto (softcal if the board is soft-calibrated, else hardcal) | softcal | hardcal | none
   calibration_file: ""            # softcal file; "" = comedilib's default path (written by comedi_soft_calibrate)
+  timing: software                # software (each cycle samples when it reads) | hardware (the board's scan clock samples at sample_period and paces the loop)
   io: insn_list                   # insn_list (a cycle's reads in one comedi_do_insnlist, its writes in another) | per_channel (one call per channel)

@@ -61,10 +61,12 @@ set(CORE_SOURCES
   src/safety_filter.cpp
   src/sample_drain.cpp
   src/sample_loop.cpp
+  src/scan_pacer.cpp
   src/simulated_stage.cpp
 )
 if(XYSTAGE_HAVE_COMEDI)
-  list(APPEND CORE_SOURCES src/comedi_cycle_io.cpp src/comedi_device.cpp src/comedi_guard.cpp)
+  list(APPEND CORE_SOURCES src/comedi_cycle_io.cpp src/comedi_device.cpp src/comedi_guard.cpp
+       src/comedi_scan_reader.cpp)
 endif()
 add_library(xystage_driver_core ${CORE_SOURCES})
 # Of xystage_params the core uses only the header-only, ROS-free config_error.h.
@@ -152,6 +154,8 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_handoff xystage_driver_core GTest::gtest_main)
   catkin_add_gtest(test_pacer test/test_pacer.cpp)
   target_link_libraries(test_pacer xystage_driver_core GTest::gtest_main)
+  catkin_add_gtest(test_scan_pacer test/test_scan_pacer.cpp)
+  target_link_libraries(test_scan_pacer xystage_driver_core GTest::gtest_main)
   catkin_add_gtest(test_loop_core test/test_loop_core.cpp)
   target_link_libraries(test_loop_core xystage_driver_core GTest::gtest_main)
   catkin_add_gtest(test_recording_gate test/test_recording_gate.cpp)
@@ -188,7 +192,8 @@ if(CATKIN_ENABLE_TESTING)
     # The fake NI-6221 (test/fake_comedi/README.md): a shared library that shadows libcomedi's functions when
     # it comes first (LD_PRELOAD for the launch-level tests, link order for the gtest). Never installed.
     add_library(xystage_fake_comedi SHARED EXCLUDE_FROM_ALL test/fake_comedi/fake_board.cpp
-                test/fake_comedi/fake_comedi.cpp test/fake_comedi/fake_comedi_io.cpp)
+                test/fake_comedi/fake_comedi.cpp test/fake_comedi/fake_comedi_io.cpp
+                test/fake_comedi/fake_comedi_command.cpp)
     target_include_directories(xystage_fake_comedi PRIVATE ${COMEDI_INCLUDE_DIR})
     target_link_libraries(xystage_fake_comedi xystage_driver_core)
     add_dependencies(tests xystage_fake_comedi)
@@ -201,6 +206,11 @@ if(CATKIN_ENABLE_TESTING)
     catkin_add_gtest(test_comedi_cycle_io test/test_comedi_cycle_io.cpp)
     target_include_directories(test_comedi_cycle_io PRIVATE ${COMEDI_INCLUDE_DIR} test)
     target_link_libraries(test_comedi_cycle_io -Wl,--no-as-needed xystage_fake_comedi
+                          xystage_driver_core GTest::gtest_main)
+    # Hardware-timed sampling on the fake's scan clock: exact scans, backlog accounting, overflow, a CPU hog.
+    catkin_add_gtest(test_comedi_hardware_timing test/test_comedi_hardware_timing.cpp)
+    target_include_directories(test_comedi_hardware_timing PRIVATE ${COMEDI_INCLUDE_DIR} test)
+    target_link_libraries(test_comedi_hardware_timing -Wl,--no-as-needed xystage_fake_comedi
                           xystage_driver_core GTest::gtest_main)
     catkin_add_gtest(test_comedi_guard test/test_comedi_guard.cpp)
     target_include_directories(test_comedi_guard PRIVATE ${COMEDI_INCLUDE_DIR} test)

@@ -163,10 +163,12 @@ class Suite(unittest.TestCase):
 
     def check_runtime_faults(self):
         device = rospy.get_param(NS + "/driver/comedi/device_file")
+        # comedi/io insn_list (the default): a failed list is named as a whole (the kernel does not say which
+        # instruction failed).
         cases = [("read error on AI1", dict(read_error=1), FaultFlags.DEVICE_ERROR,
-                  "comedi_data_read of analog-input subdevice 0 channel 1"),
+                  "comedi_do_insnlist of the cycle's reads (analog-input subdevice 0 channels 0,1)"),
                  ("write error on AO0", dict(write_error=0), FaultFlags.DEVICE_ERROR,
-                  "comedi_data_write of analog-output subdevice 1 channel 0")]
+                  "comedi_do_insnlist of the cycle's writes (analog-output subdevice 1 channels 0,1)")]
         for name, fault, flag, named in cases:
             before = self.board.ao_volts()
             self.log.lines.clear()

@@ -40,6 +40,9 @@ void ComediConfig::validate() const {
   require(calibration == "auto" || calibration == "softcal" || calibration == "hardcal" || calibration == "none",
           "calibration", "must be 'auto', 'softcal', 'hardcal' or 'none', got '" + calibration + "'");
   require(io == "insn_list" || io == "per_channel", "io", "must be 'insn_list' or 'per_channel', got '" + io + "'");
+  require(timing == "software" || timing == "hardware", "timing",
+          "must be 'software' or 'hardware', got '" + timing + "'");
+  require(std::isfinite(sample_period) && sample_period > 0.0, "sample_period", "must be > 0 (s)");
   for (const auto& [field, name] : {std::pair<const char*, std::string>{"ai_aref", ai_aref},
                                     std::pair<const char*, std::string>{"ao_aref", ao_aref}}) {
     try {

@@ -83,6 +83,7 @@ ComediDevice::ComediDevice(const ComediConfig& config, bool publish_heartbeat)
     : config_(config), publish_heartbeat_(publish_heartbeat) {
   config_.validate();
   io_style_ = parseComediIoStyle(config_.io);
+  hardware_timed_ = config_.timing == "hardware";
   ai_aref_ = parseAnalogReference(config_.ai_aref);
   ao_aref_ = parseAnalogReference(config_.ao_aref);
   for (int a = 0; a < kAxisCount; ++a) {
@@ -95,6 +96,7 @@ std::string ComediDevice::description() const {
 }
 
 void ComediDevice::close() noexcept {
+  scans_.cancel();
   if (device_ != nullptr) comedi_close(device_);
   device_ = nullptr;
   heartbeat_.markClosed();  // a clean stop: the guard leaves the outputs to the stop ramp
@@ -130,6 +132,10 @@ std::string ComediDevice::takeIoErrorDetail() {
   };
   add(read_error_, false);
   add(write_error_, true);
+  if (hardware_timed_ && scans_.failure() != ComediScanReader::Failure::kNone &&
+      !scan_failure_reported_.exchange(true)) {
+    detail += (detail.empty() ? "" : "; ") + scans_.describeFailure();
+  }
   return detail.empty() ? detail : description() + ": " + detail;
 }
 
@@ -143,11 +149,12 @@ std::string comediError() {
 bool ComediDevice::open(std::string* why_not) {
   close();
   std::string what, calibration_source;
-  const bool ok = openFile(&what) && findSubdevices(&what) && checkChannels(&what) && pickRanges(&what) &&
+  bool ok = openFile(&what) && findSubdevices(&what) && checkChannels(&what) && pickRanges(&what) &&
                   loadConverters(&calibration_source, &what);
   if (ok) {
-    summary_ = describeSetup(calibration_source);
     configureCycleIo();
+    ok = !hardware_timed_ || configureScans(&what);
+    summary_ = describeSetup(calibration_source);
   }
   if (!ok || !startHeartbeat(&what)) {
     if (why_not) *why_not = "comedi device " + config_.device_file + ": " + what;
@@ -155,6 +162,7 @@ bool ComediDevice::open(std::string* why_not) {
     return false;
   }
   takeIoErrorDetail();  // nothing from an earlier open is this device's account
+  scan_failure_reported_.store(false);
   return true;
 }
 
@@ -322,7 +330,9 @@ std::string ComediDevice::describeSetup(const std::string& calibration_source) c
   summary << "AI subdevice " << ai_subdevice_ << " channels " << config_.ai_channels[0] << "," << config_.ai_channels[1]
           << " range " << ai_range_ << " [" << ai_[0].range().min << ", " << ai_[0].range().max << "] V; AO subdevice "
           << ao_subdevice_ << " channels " << config_.ao_channels[0] << "," << config_.ao_channels[1] << " range "
-          << ao_range_ << " [" << ao_[0].range().min << ", " << ao_[0].range().max << "] V; " << calibration_source;
+          << ao_range_ << " [" << ao_[0].range().min << ", " << ao_[0].range().max << "] V; " << calibration_source
+          << "; io " << config_.io << "; "
+          << (hardware_timed_ ? scans_.describeCommand() : std::string("software-timed"));
   return summary.str();
 }
 
@@ -335,6 +345,14 @@ void ComediDevice::configureCycleIo() {
                   static_cast<unsigned>(ao_aref_)};
   }
   io_.configure(device_, io_style_, inputs.data(), kAxisCount, outputs.data(), kAxisCount);
+}
+
+bool ComediDevice::configureScans(std::string* what) {
+  std::array<ComediChannel, ComediCycleIo::kMaxInputs> inputs{};
+  for (int a = 0; a < kAxisCount; ++a) {
+    inputs[a] = {ai_subdevice_, static_cast<unsigned>(config_.ai_channels[a]), ai_range_, static_cast<unsigned>(ai_aref_)};
+  }
+  return scans_.configure(device_, ai_subdevice_, inputs.data(), kAxisCount, config_.sample_period, what);
 }
 
 bool ComediDevice::startHeartbeat(std::string* what) {
@@ -354,6 +372,7 @@ bool ComediDevice::read(DeviceReading& reading) noexcept {
     reading.status = fault::kDeviceError;
     return false;
   }
+  if (hardware_timed_) return readScan(reading);
   const std::uint32_t failed = io_.read(input_codes_.data(), nullptr);
   if (failed != 0) {
     read_error_.recordMask(failed, io_style_, comedi_errno());
@@ -364,6 +383,17 @@ bool ComediDevice::read(DeviceReading& reading) noexcept {
                                                : scaling_[a].position(ai_[a].toVolts(input_codes_[a]));
   }
   return reading.status == fault::kNone;
+}
+
+bool ComediDevice::readScan(DeviceReading& reading) noexcept {
+  if (!scans_.takeNewest(input_codes_.data())) {
+    const bool overrun = scans_.failure() == ComediScanReader::Failure::kOverflow;
+    reading.status = fault::kDeviceError | (overrun ? fault::kAcquisitionOverrun : 0u);
+    reading.position = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
+    return false;
+  }
+  for (int a = 0; a < kAxisCount; ++a) reading.position[a] = scaling_[a].position(ai_[a].toVolts(input_codes_[a]));
+  return true;
 }
 
 bool ComediDevice::write(const AxisArray& voltage) noexcept {

@@ -24,6 +24,7 @@ void DriverConfig::derive() {
   simulator.calibration = calibration;
   comedi.limits = stage;
   comedi.axes = calibration;
+  comedi.sample_period = loop.sample_period;
 }
 
 void DriverConfig::validate() const {
@@ -44,6 +45,13 @@ void DriverConfig::validate() const {
   if (backend == "simulator") nested("simulator.", [&] { simulator.validate(); });
   if (backend == "comedi") {
     nested("comedi.", [&] { comedi.validate(); });
+    requireRelated(comedi.timing != "hardware" || loop.pacing != Pacing::kLockstep, {"comedi.timing", "loop.pacing"},
+                   "hardware timing paces the loop by the board's scan clock: it needs 'realtime' pacing (lockstep "
+                   "is the simulator's)");
+    requireRelated(comedi.timing != "hardware" || loop.on_missed_deadline == MissedDeadlinePolicy::kSkip,
+                   {"comedi.timing", "loop.on_missed_deadline"},
+                   "hardware timing keeps every sample on the board's scan grid (a backlog is skipped): "
+                   "on_missed_deadline must be 'skip'");
     requireRelated(loop.pacing != Pacing::kLockstep, {"loop.pacing", "backend"},
                    "'lockstep' is only for the simulator; hardware runs in 'realtime'");
   }

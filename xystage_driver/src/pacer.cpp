@@ -6,10 +6,14 @@
 #include <thread>
 
 #include "xystage_driver/sample.h"
+#include "xystage_driver/scan_pacer.h"
 
 namespace xystage_driver {
 
-std::unique_ptr<Pacer> makePacer(const LoopConfig& config) {
+std::unique_ptr<Pacer> makePacer(const LoopConfig& config, ScanSource* scan_source) {
+  if (config.pacing == Pacing::kRealtime && scan_source != nullptr) {
+    return std::make_unique<ScanPacer>(config, *scan_source);
+  }
   if (config.pacing == Pacing::kRealtime) return std::make_unique<RealtimePacer>(config);
   return std::make_unique<LockstepPacer>(config);
 }

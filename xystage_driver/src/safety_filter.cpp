@@ -15,6 +15,7 @@ std::string describeFaultFlags(std::uint32_t flags) {
       {fault::kSaturatedX, "SATURATED_X"},
       {fault::kSaturatedY, "SATURATED_Y"},         {fault::kSlewLimited, "SLEW_LIMITED"},
       {fault::kDeadlineMissed, "DEADLINE_MISSED"}, {fault::kSamplesSkipped, "SAMPLES_SKIPPED"},
+      {fault::kScanBacklog, "SCAN_BACKLOG"},       {fault::kAcquisitionOverrun, "ACQUISITION_OVERRUN"},
       {fault::kSafeState, "SAFE_STATE"}};
   std::string out;
   for (const auto& [bit, name] : kNames) {

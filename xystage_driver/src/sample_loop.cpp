@@ -15,7 +15,9 @@ void sleepFor(double seconds) {
 }  // namespace
 
 SampleLoop::SampleLoop(Device& device, const LoopConfig& config)
-    : core_(device, config), drain_(config.ring_capacity, config.drain_block), pacer_(makePacer(config)) {
+    : core_(device, config),
+      drain_(config.ring_capacity, config.drain_block),
+      pacer_(makePacer(config, device.scanSource())) {
   if (config.pacing == Pacing::kRealtime) core_.watchUpdates(&monotonicNanoseconds);
 }
 

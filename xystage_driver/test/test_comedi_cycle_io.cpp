@@ -2,6 +2,8 @@
 // against one call per channel (per_channel), the same codes either way, errors that name the list, and the
 // fake's instruction lists executed as comedi.h defines them (INSN_READ / INSN_WRITE / INSN_BITS, in order, the
 // first failure ending the list).
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <string>
 
@@ -161,9 +163,13 @@ TEST_F(FakeComedi, TheFakesLatenciesKeepEachCallAndConversionBusy) {
   auto read_time = [](ComediDevice& d) {
     DeviceReading reading;
     d.read(reading);  // the plant's first step outside the measurement
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int i = 0; i < 20; ++i) d.read(reading);
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / 20;
+    double fastest = 1.0;  // the least disturbed of 50 reads (the machine is shared)
+    for (int i = 0; i < 50; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      d.read(reading);
+      fastest = std::min(fastest, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+    return fastest;
   };
   // One list: 1 call + 2 conversions = 80 us; per channel: 2 calls + 2 conversions = 100 us (at least).
   const double list = read_time(list_device), channel = read_time(channel_device);

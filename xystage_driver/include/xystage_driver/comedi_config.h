@@ -26,6 +26,10 @@ struct ComediConfig {
   /// How a cycle talks to the board: "insn_list" (the reads in one comedi_do_insnlist, the writes in another: two
   /// ioctls per cycle, whatever the channel count) or "per_channel" (one comedi_data_read/write per channel).
   std::string io = "insn_list";
+  /// When the inputs are sampled: "software" (each cycle's read, the loop paced by the OS clock) or "hardware" (an
+  /// analog-input command: the board's scan clock at the loop rate samples them and paces the loop).
+  std::string timing = "software";
+  double sample_period = 5e-5;  ///< s, the loop's (driver ~sample_period): the scan clock of hardware timing
   DeviceLimits limits;
   std::array<AxisCalibration, kAxisCount> axes{};
 

@@ -15,6 +15,8 @@
 
 #include "xystage_driver/comedi_config.h"
 #include "xystage_driver/comedi_cycle_io.h"
+#include "xystage_driver/comedi_scan_reader.h"
+#include "xystage_driver/scan_pacer.h"
 #include "xystage_driver/device.h"
 #include "xystage_driver/heartbeat.h"
 
@@ -71,7 +73,8 @@ class ComediAxisScaling {
   double voltage_min_ = 0.0, voltage_max_ = 10.0;
 };
 
-class ComediDevice final : public Device {
+/// With timing "hardware" the device is also the loop's ScanSource: its analog-input command paces the loop.
+class ComediDevice final : public Device, public ScanSource {
  public:
   /// Throws std::invalid_argument for an invalid configuration (no hardware access). `publish_heartbeat`: every
   /// write() beats defaultHeartbeatFile(device_file) for the guard (heartbeat.h); the guard's own device does not.
@@ -89,6 +92,11 @@ class ComediDevice final : public Device {
 
   bool read(DeviceReading& reading) noexcept override;
   bool write(const AxisArray& voltage) noexcept override;
+
+  /// This device with timing "hardware", else nullptr.
+  ScanSource* scanSource() noexcept override { return hardware_timed_ ? this : nullptr; }
+  bool startScans(std::string* why_not) override { return scans_.start(why_not); }
+  std::uint64_t waitForScans() noexcept override { return scans_.waitForScans(); }
 
   /// What open() chose, for the log: subdevices, ranges, calibration source.
   std::string setupSummary() const { return summary_; }
@@ -119,6 +127,8 @@ class ComediDevice final : public Device {
   std::string describeSetup(const std::string& calibration_source) const;
   bool startHeartbeat(std::string* what);
   void configureCycleIo();
+  bool configureScans(std::string* what);
+  bool readScan(DeviceReading& reading) noexcept;
 
   ComediConfig config_;
   comedi_t* device_ = nullptr;
@@ -130,6 +140,9 @@ class ComediDevice final : public Device {
   std::array<ComediAxisScaling, kAxisCount> scaling_{};
   ComediIoStyle io_style_ = ComediIoStyle::kInsnList;
   ComediCycleIo io_;
+  bool hardware_timed_ = false;
+  ComediScanReader scans_;
+  std::atomic<bool> scan_failure_reported_{false};
   std::array<lsampl_t, ComediCycleIo::kMaxInputs> input_codes_{};
   std::array<lsampl_t, ComediCycleIo::kMaxOutputs> output_codes_{};
   std::string summary_;

@@ -10,6 +10,8 @@
 
 namespace xystage_driver {
 
+class ScanSource;
+
 /// Linear calibration of one axis: position = sensor_gain * sensor_voltage + sensor_offset, and
 /// output_voltage = output_gain * command + output_offset (the DAC voltage for a commanded amplifier
 /// input voltage; identity by default).
@@ -89,6 +91,9 @@ class Device {
   virtual const AxisCalibration& calibration(int axis) const noexcept = 0;
   /// The auxiliary inputs this device samples (at most kAuxInputCount), in the order of DeviceReading::aux.
   virtual std::vector<AuxInputConfig> auxInputs() const { return {}; }
+
+  /// The device's hardware scan clock when it paces the loop itself (comedi/timing: hardware), else nullptr.
+  virtual ScanSource* scanSource() noexcept { return nullptr; }
 
   /// Fault injection for reliability tests (sensor and amplifier faults). Thread-safe: may be called
   /// while the loop runs. Backends that cannot fake faults (hardware) refuse with a reason.

@@ -66,6 +66,12 @@ struct TimingStatistics {
   double drift_max = 0.0;  ///< s, largest drift so far
   bool sched_fifo = false;
   bool memory_locked = false;
+  // Hardware-timed pacing (ScanPacer) only:
+  bool hardware_timed = false;
+  std::uint64_t scans_behind = 0;      ///< scans the latest cycle found waiting besides the one it took
+  std::uint64_t scans_behind_max = 0;  ///< largest such backlog so far
+  std::uint64_t backlog_events = 0;    ///< cycles that found a backlog (each late cycle)
+  bool acquisition_failed = false;     ///< the board's acquisition stopped (overflow): paced by the wall clock since
 };
 
 class Pacer {
@@ -94,8 +100,9 @@ class Pacer {
   virtual TimingStatistics timing() const { return {}; }
 };
 
-/// The pacer for `config.pacing`.
-std::unique_ptr<Pacer> makePacer(const LoopConfig& config);
+class ScanSource;
+/// The pacer for `config.pacing`; realtime pacing with a `scan_source` (a hardware-timed device) is paced by it.
+std::unique_ptr<Pacer> makePacer(const LoopConfig& config, ScanSource* scan_source = nullptr);
 
 class RealtimePacer final : public Pacer {
  public:

@@ -153,6 +153,13 @@ void DriverDiagnostics::addTiming(diagnostic_updater::DiagnosticStatusWrapper& s
   status.add("drift, wall time - loop time (s)", timing.drift);
   status.add("SCHED_FIFO", timing.sched_fifo);
   status.add("memory locked", timing.memory_locked);
+  status.add("sampling", timing.hardware_timed ? "hardware (the board's scan clock)" : "software (the OS clock)");
+  if (timing.hardware_timed) {
+    status.add("scans behind at the latest cycle", timing.scans_behind);
+    status.add("scans behind max", timing.scans_behind_max);
+    status.add("backlog events (late cycles)", timing.backlog_events);
+    status.add("acquisition failed", timing.acquisition_failed);
+  }
 }
 
 }  // namespace xystage_driver

@@ -125,6 +125,7 @@ void loadComedi(const Section& comedi, ComediConfig& c) {
   comedi.get("calibration", c.calibration);
   comedi.get("calibration_file", c.calibration_file);
   comedi.get("io", c.io);
+  comedi.get("timing", c.timing);
 }
 }  // namespace
 

@@ -63,7 +63,7 @@ int subdeviceType(unsigned s) {
 
 int subdeviceFlags(unsigned s) {
   switch (s) {
-    case kAi: return SDF_READABLE | SDF_DIFF | SDF_GROUND | SDF_COMMON | SDF_OTHER | SDF_SOFT_CALIBRATED | SDF_CMD;
+    case kAi: return SDF_READABLE | SDF_DIFF | SDF_GROUND | SDF_COMMON | SDF_OTHER | SDF_SOFT_CALIBRATED | SDF_CMD | SDF_CMD_READ;
     case kAo: return SDF_WRITABLE | SDF_GROUND | SDF_SOFT_CALIBRATED | SDF_CMD;
     case kDio:
     case kPfi: return SDF_READABLE | SDF_WRITABLE;

@@ -89,9 +89,11 @@ int lastError() { return last_error; }
 
 namespace {
 std::atomic<const SharedBlock*> last_opened{nullptr};
+std::atomic<comedi_t*> last_opened_device{nullptr};
 }  // namespace
 
 const SharedBlock* lastOpenedBlock() { return last_opened.load(); }
+comedi_t* lastOpenedDevice() { return last_opened_device.load(); }
 
 }  // namespace fake_comedi
 
@@ -141,6 +143,7 @@ comedi_t* comedi_open(const char* fn) {
   dev->calibration_path = "/var/lib/comedi/calibrations/ni_pcimio_pci-6221_" + base;
   dev->plant = std::make_unique<WallTimePlant>(dev->seed);  // here: data_read must not allocate
   dev->call_latency_ns = std::llround(1e9 * std::strtod(env("FAKE_COMEDI_CALL_LATENCY", "0").c_str(), nullptr));
+  dev->buffer_bytes = std::strtoull(env("FAKE_COMEDI_BUFFER_SIZE", "65536").c_str(), nullptr, 10);
   dev->conversion_latency_ns =
       std::llround(1e9 * std::strtod(env("FAKE_COMEDI_CONVERSION_LATENCY", "0").c_str(), nullptr));
   // Every open sets the run-time faults from the environment (none unless listed): a block left by an earlier
@@ -150,13 +153,17 @@ comedi_t* comedi_open(const char* fn) {
   dev->shm->faults.stuck_channel_plus_one.store(hasFault(faults, "stuck", &channel) ? channel + 1 : 0);
   dev->shm->faults.write_error_channel_plus_one.store(hasFault(faults, "write_error", &channel) ? channel + 1 : 0);
   last_opened.store(dev->shm);
+  last_opened_device.store(dev.get());
   return dev.release();
 }
 
 int comedi_close(comedi_t* it) {
   if (it == nullptr) return failWith(EINVAL);
+  endAcquisition(it);
   const SharedBlock* closing = it->shm;
   last_opened.compare_exchange_strong(closing, nullptr);
+  comedi_t* closing_device = it;
+  last_opened_device.compare_exchange_strong(closing_device, nullptr);
   if (it->shm) munmap(it->shm, sizeof(SharedBlock));
   delete it;
   return 0;
@@ -185,7 +192,7 @@ int comedi_find_subdevice_by_type(comedi_t* it, int type, unsigned int start) {
 
 int comedi_get_subdevice_flags(comedi_t* it, unsigned int subdevice) {
   if (it == nullptr || subdevice >= kSubdeviceCount) return failWith(EINVAL);
-  return subdeviceFlags(subdevice);
+  return subdeviceFlags(subdevice) | (subdevice == kAi && acquiring(it) ? SDF_RUNNING : 0);
 }
 
 int comedi_get_n_channels(comedi_t* it, unsigned int subdevice) {

@@ -21,6 +21,7 @@ void enterCall(comedi_t* it) {
 }
 
 int readAi(comedi_t* it, unsigned chan, unsigned range, unsigned aref, lsampl_t* data) {
+  if (acquiring(it)) return failWith(EBUSY);  // the subdevice runs a command
   if (static_cast<int>(chan) >= channelCount(kAi) || aref > AREF_OTHER) return failWith(EINVAL);
   if (range >= rangeTable(kAi, it->wrong_ranges).size()) return failWith(EINVAL);
   SharedBlock& shm = *it->shm;
@@ -34,7 +35,8 @@ int readAi(comedi_t* it, unsigned chan, unsigned range, unsigned aref, lsampl_t*
     *data = shm.ai_code[chan].load(std::memory_order_relaxed);
     return 1;
   }
-  const double volts = chan < 2 ? it->plant->sensorVolts(static_cast<int>(chan)) : 0.0;
+  const double volts =
+      chan < 2 ? it->plant->sensorVolts(static_cast<int>(chan)) : shm.ai_volts[chan].load(std::memory_order_relaxed);
   *data = aiCode(volts, range, it->wrong_ranges);
   shm.ai_code[chan].store(*data, std::memory_order_relaxed);
   return 1;

@@ -43,6 +43,7 @@ struct SharedBlock {
   std::atomic<std::uint64_t> ai_conversions;           // 192: analog-input samples converted
   std::atomic<std::uint32_t> dio_state;                // 200: the DIO subdevice's 24 lines (1 = high)
   std::atomic<std::uint32_t> dio_outputs;              // 204: the lines configured as outputs
+  std::atomic<double> ai_volts[kAiChannels];           // 208..335: V a test applies to AI2..AI15 (aux inputs)
 };
 static_assert(offsetof(SharedBlock, ao_code) == 8, "layout");
 static_assert(offsetof(SharedBlock, ai_code) == 48, "layout");
@@ -51,6 +52,7 @@ static_assert(offsetof(SharedBlock, ao_volts) == 144, "layout");
 static_assert(offsetof(SharedBlock, faults) == 160, "layout");
 static_assert(offsetof(SharedBlock, io_calls) == 176, "layout");
 static_assert(offsetof(SharedBlock, dio_state) == 200, "layout");
+static_assert(offsetof(SharedBlock, ai_volts) == 208, "layout");
 static_assert(std::atomic<std::uint64_t>::is_always_lock_free && std::atomic<double>::is_always_lock_free,
               "the block is shared between processes: its atomics must be lock-free");
 

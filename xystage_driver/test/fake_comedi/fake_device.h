@@ -25,6 +25,13 @@ bool hasFault(const std::string& faults, const std::string& name, int* channel =
 int lastError();
 /// The block of the device opened last (nullptr when none is open), for fake_comedi_counters().
 const SharedBlock* lastOpenedBlock();
+/// The device opened last (nullptr when it was closed), for fake_comedi_scan().
+comedi_t* lastOpenedDevice();
+class ScanAcquisition;
+/// Stops and frees a device's acquisition (fake_comedi_command.cpp); nothing when none runs.
+void endAcquisition(comedi_t* it);
+/// True while an analog-input command runs (instructions on the AI subdevice then fail with EBUSY).
+bool acquiring(const comedi_t* it);
 /// Busy-waits `ns` (the time a board's ioctl or conversion keeps the caller).
 void spin(std::int64_t ns);
 
@@ -41,7 +48,6 @@ class WallTimePlant {
   }
   /// Advance to `now` with the block's DAC voltages as the amplifier inputs; sensor volts of X and Y.
   void advance(SharedBlock& shm, std::int64_t now) {
-    const std::int64_t entered = monotonicNs();
     if (start_ns_ == 0) start_ns_ = now;
     const std::uint64_t due = static_cast<std::uint64_t>((now - start_ns_) / period_ns_);
     std::uint64_t pending = due - steps_;
@@ -51,23 +57,27 @@ class WallTimePlant {
       steps_ += pending - kMaxCatchUp;
       pending = kMaxCatchUp;
     }
+    advanceTo(shm, steps_ + pending);
+  }
+  /// Advance to plant sample `steps` exactly (the scan clock's: scan k is one step after scan k - 1).
+  void advanceTo(SharedBlock& shm, std::uint64_t steps) {
+    if (steps <= steps_) return;
+    const std::int64_t entered = monotonicNs();
     const xystage_driver::AxisArray u{shm.ao_volts[0].load(std::memory_order_relaxed),
                                       shm.ao_volts[1].load(std::memory_order_relaxed)};
-    for (std::uint64_t i = 0; i < pending; ++i) stage_->write(u);
-    steps_ += pending;
-    if (pending > 0) {
-      xystage_driver::DeviceReading reading;
-      stage_->read(reading);
-      const xystage_driver::AxisArray truth = stage_->truePosition();
-      for (int a = 0; a < 2; ++a) {
-        const xystage_driver::AxisCalibration& cal = stage_->calibration(a);
-        sensor_volts_[a] = (reading.position[a] - cal.sensor_offset) / cal.sensor_gain;
-        shm.true_position[a].store(truth[a], std::memory_order_relaxed);
-      }
-      shm.plant_steps.store(steps_, std::memory_order_relaxed);
+    for (; steps_ < steps; ++steps_) stage_->write(u);
+    xystage_driver::DeviceReading reading;
+    stage_->read(reading);
+    const xystage_driver::AxisArray truth = stage_->truePosition();
+    for (int a = 0; a < 2; ++a) {
+      const xystage_driver::AxisCalibration& cal = stage_->calibration(a);
+      sensor_volts_[a] = (reading.position[a] - cal.sensor_offset) / cal.sensor_gain;
+      shm.true_position[a].store(truth[a], std::memory_order_relaxed);
     }
+    shm.plant_steps.store(steps_, std::memory_order_relaxed);
     shm.plant_ns.fetch_add(static_cast<std::uint64_t>(monotonicNs() - entered), std::memory_order_relaxed);
   }
+  std::uint64_t steps() const { return steps_; }
   double sensorVolts(int axis) const { return sensor_volts_[axis]; }
 
  private:
@@ -89,4 +99,6 @@ struct comedi_t_struct {
   std::unique_ptr<fake_comedi::WallTimePlant> plant;
   std::int64_t call_latency_ns = 0;        ///< FAKE_COMEDI_CALL_LATENCY: each I/O call (one ioctl on a board)
   std::int64_t conversion_latency_ns = 0;  ///< FAKE_COMEDI_CONVERSION_LATENCY: each analog-input conversion
+  std::size_t buffer_bytes = 65536;        ///< FAKE_COMEDI_BUFFER_SIZE: the AI command's buffer (comedi's default)
+  fake_comedi::ScanAcquisition* acquisition = nullptr;  ///< the running AI command, if any
 };
