@@ -130,6 +130,23 @@ TEST(DriverConfig, EachComediRuleNamesItsField) {
   EXPECT_EQ(comedi([](ComediConfig& c) { c.ai_max = -1.0; }), (Fields{"comedi.ai_max", "comedi.ai_min"}));
   EXPECT_EQ(comedi([](ComediConfig& c) { c.ai_aref = "sideways"; }), Fields{"comedi.ai_aref"});
   EXPECT_EQ(comedi([](ComediConfig& c) { c.calibration = "sometimes"; }), Fields{"comedi.calibration"});
+  EXPECT_EQ(comedi([](ComediConfig& c) { c.io = "batched"; }), Fields{"comedi.io"});
+  EXPECT_EQ(comedi([](ComediConfig& c) { c.timing = "sometimes"; }), Fields{"comedi.timing"});
+  EXPECT_EQ(comedi([](ComediConfig& c) { c.timing = "hardware"; }), Fields{}) << "hardware timing in realtime";
+  // Hardware timing keeps the board's scan grid: a contiguous index, or lockstep, is refused naming both fields.
+  EXPECT_EQ(refusal([](DriverConfig& c) {
+              c.backend = "comedi";
+              c.comedi.timing = "hardware";
+              c.loop.pacing = Pacing::kRealtime;
+              c.loop.on_missed_deadline = MissedDeadlinePolicy::kContiguous;
+            }),
+            (Fields{"comedi.timing", "loop.on_missed_deadline"}));
+  EXPECT_EQ(refusal([](DriverConfig& c) {
+              c.backend = "comedi";
+              c.comedi.timing = "hardware";
+              c.loop.pacing = Pacing::kLockstep;
+            }),
+            (Fields{"comedi.timing", "loop.pacing"}));
 }
 
 TEST(DriverConfig, DeriveCopiesTheStageIntoTheSafetyLayerWithTheMargin) {
