@@ -75,4 +75,10 @@ comedi:                           # only read when backend is comedi
   calibration: auto               # auto (softcal if the board is soft-calibrated, else hardcal) | softcal | hardcal | none
   calibration_file: ""            # softcal file; "" = comedilib's default path (written by comedi_soft_calibrate)
   timing: software                # software (each cycle samples when it reads) | hardware (the board's scan clock samples at sample_period and paces the loop)
+  # trigger:: lines on DIO lines (written with the outputs, in the same list); -1 = not wired. E.g. {subdevice: -1,
+  # goal_active: 0, in_position: 1, line_start: 2, frame_start: 3, pixel_clock: 4}
+  triggers: {subdevice: -1, goal_active: -1, in_position: -1, line_start: -1, frame_start: -1, pixel_clock: -1}
+  # e-stop input read every cycle: none | digital (DIO line `channel`, active_low: asserted at 0 V) | analog (AI
+  # `channel` >= threshold V, or <= with active_low)
+  estop: {source: none, subdevice: -1, channel: 0, active_low: true, threshold: 2.5}
   io: insn_list                   # insn_list (a cycle's reads in one comedi_do_insnlist, its writes in another) | per_channel (one call per channel)

@@ -65,8 +65,8 @@ set(CORE_SOURCES
   src/simulated_stage.cpp
 )
 if(XYSTAGE_HAVE_COMEDI)
-  list(APPEND CORE_SOURCES src/comedi_cycle_io.cpp src/comedi_device.cpp src/comedi_guard.cpp
-       src/comedi_scan_reader.cpp)
+  list(APPEND CORE_SOURCES src/comedi_conversion.cpp src/comedi_cycle_io.cpp src/comedi_device.cpp
+       src/comedi_guard.cpp src/comedi_scan_reader.cpp src/comedi_signals.cpp)
 endif()
 add_library(xystage_driver_core ${CORE_SOURCES})
 # Of xystage_params the core uses only the header-only, ROS-free config_error.h.
@@ -211,6 +211,11 @@ if(CATKIN_ENABLE_TESTING)
     catkin_add_gtest(test_comedi_hardware_timing test/test_comedi_hardware_timing.cpp)
     target_include_directories(test_comedi_hardware_timing PRIVATE ${COMEDI_INCLUDE_DIR} test)
     target_link_libraries(test_comedi_hardware_timing -Wl,--no-as-needed xystage_fake_comedi
+                          xystage_driver_core GTest::gtest_main)
+    # Aux inputs, trigger lines (every edge at its sample) and the e-stop on the fake board.
+    catkin_add_gtest(test_comedi_signals test/test_comedi_signals.cpp)
+    target_include_directories(test_comedi_signals PRIVATE ${COMEDI_INCLUDE_DIR} test)
+    target_link_libraries(test_comedi_signals -Wl,--no-as-needed xystage_fake_comedi
                           xystage_driver_core GTest::gtest_main)
     catkin_add_gtest(test_comedi_guard test/test_comedi_guard.cpp)
     target_include_directories(test_comedi_guard PRIVATE ${COMEDI_INCLUDE_DIR} test)

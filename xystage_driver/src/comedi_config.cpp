@@ -40,6 +40,37 @@ void ComediConfig::validate() const {
   require(calibration == "auto" || calibration == "softcal" || calibration == "hardcal" || calibration == "none",
           "calibration", "must be 'auto', 'softcal', 'hardcal' or 'none', got '" + calibration + "'");
   require(io == "insn_list" || io == "per_channel", "io", "must be 'insn_list' or 'per_channel', got '" + io + "'");
+  require(aux_inputs.size() <= static_cast<std::size_t>(kAuxInputCount), "aux_inputs",
+          "at most " + std::to_string(kAuxInputCount) + " auxiliary inputs");
+  for (std::size_t i = 0; i < aux_inputs.size(); ++i) {
+    const AuxInputConfig& aux = aux_inputs[i];
+    const std::string field = element("aux_inputs", static_cast<int>(i));
+    require(aux.channel >= 0, field + ".channel", "must be >= 0 (an analog-input channel of the board)");
+    require(aux.channel != ai_channels[0] && aux.channel != ai_channels[1], field + ".channel",
+            "must differ from the sensor channels (ai_channels)");
+    require(aux.range >= 0, field + ".range", "must be >= 0 (a comedi range index)");
+    require(std::isfinite(aux.scale) && aux.scale != 0.0 && std::isfinite(aux.offset), field + ".scale",
+            "scale must be finite and non-zero, offset finite");
+  }
+  require(triggers.subdevice >= -1, "triggers.subdevice", "must be >= 0 or -1 (the first digital-I/O subdevice)");
+  for (int l = 0; l < trigger::kLineCount; ++l) {
+    const int line = triggers.lines[l];
+    require(line >= -1 && line < 32, element("triggers.lines", l), "must be a DIO line 0..31, or -1 (not wired)");
+    for (int m = 0; m < l; ++m) {
+      require(line < 0 || triggers.lines[m] != line, "triggers.lines",
+              "two trigger lines on DIO line " + std::to_string(line));
+    }
+  }
+  require(estop.source == "none" || estop.source == "digital" || estop.source == "analog", "estop.source",
+          "must be 'none', 'digital' or 'analog', got '" + estop.source + "'");
+  require(estop.subdevice >= -1, "estop.subdevice", "must be >= 0 or -1 (auto)");
+  require(estop.channel >= 0 && (estop.source != "digital" || estop.channel < 32), "estop.channel",
+          "must be a DIO line 0..31 (digital) or an AI channel >= 0 (analog)");
+  require(std::isfinite(estop.threshold), "estop.threshold", "must be finite (V)");
+  for (int l = 0; l < trigger::kLineCount; ++l) {
+    require(estop.source != "digital" || estop.subdevice != triggers.subdevice || triggers.lines[l] != estop.channel,
+            "estop.channel", "is also a trigger output line");
+  }
   require(timing == "software" || timing == "hardware", "timing",
           "must be 'software' or 'hardware', got '" + timing + "'");
   require(std::isfinite(sample_period) && sample_period > 0.0, "sample_period", "must be > 0 (s)");

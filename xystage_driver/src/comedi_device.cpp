@@ -10,75 +10,6 @@
 
 namespace xystage_driver {
 
-int chooseComediRange(const std::vector<comedi_range>& ranges, double low, double high) {
-  int best = -1;
-  for (std::size_t i = 0; i < ranges.size(); ++i) {
-    const comedi_range& r = ranges[i];
-    if (r.unit != UNIT_volt || r.min > low || r.max < high) continue;
-    if (best < 0 || (r.max - r.min) < (ranges[best].max - ranges[best].min)) best = static_cast<int>(i);
-  }
-  return best;
-}
-
-ComediChannelConverter::ComediChannelConverter(const comedi_range& range, lsampl_t maxdata)
-    : range_(range), maxdata_(maxdata) {}
-
-ComediChannelConverter::ComediChannelConverter(const comedi_range& range, lsampl_t maxdata,
-                                               const comedi_polynomial_t& to_physical,
-                                               const comedi_polynomial_t& from_physical)
-    : range_(range),
-      maxdata_(maxdata),
-      calibrated_to_(true),
-      calibrated_from_(true),
-      to_physical_(to_physical),
-      from_physical_(from_physical) {}
-
-ComediChannelConverter ComediChannelConverter::input(const comedi_range& range, lsampl_t maxdata,
-                                                     const comedi_polynomial_t& to) {
-  ComediChannelConverter c(range, maxdata);
-  c.calibrated_to_ = true;
-  c.to_physical_ = to;
-  return c;
-}
-
-ComediChannelConverter ComediChannelConverter::output(const comedi_range& range, lsampl_t maxdata,
-                                                      const comedi_polynomial_t& from) {
-  ComediChannelConverter c(range, maxdata);
-  c.calibrated_from_ = true;
-  c.from_physical_ = from;
-  return c;
-}
-
-double ComediChannelConverter::toVolts(lsampl_t raw) const noexcept {
-  if (calibrated_to_) return comedi_to_physical(raw, &to_physical_);
-  comedi_range range = range_;  // comedi_to_phys takes a non-const pointer
-  return comedi_to_phys(raw, &range, maxdata_);
-}
-
-lsampl_t ComediChannelConverter::fromVolts(double volts) const noexcept {
-  if (!std::isfinite(volts)) volts = range_.min;
-  volts = std::clamp(volts, range_.min, range_.max);
-  if (calibrated_from_) {
-    // The calibration polynomial may map the range edges slightly beyond the codes: clamp the code.
-    const double code = std::round([&] {
-      double x = volts - from_physical_.expansion_origin, term = 1.0, sum = 0.0;
-      for (unsigned i = 0; i <= from_physical_.order; ++i) sum += from_physical_.coefficients[i] * term, term *= x;
-      return sum;
-    }());
-    if (code <= 0.0) return 0;
-    if (code >= static_cast<double>(maxdata_)) return maxdata_;
-    return std::min(comedi_from_physical(volts, &from_physical_), maxdata_);
-  }
-  comedi_range range = range_;
-  return comedi_from_phys(volts, &range, maxdata_);
-}
-
-double ComediAxisScaling::outputVolts(double command) const noexcept {
-  const double v = calibration_.output_gain * command + calibration_.output_offset;
-  if (!std::isfinite(v)) return voltage_min_;
-  return std::clamp(v, voltage_min_, voltage_max_);
-}
-
 ComediDevice::ComediDevice(const ComediConfig& config, bool publish_heartbeat)
     : config_(config), publish_heartbeat_(publish_heartbeat) {
   config_.validate();
@@ -152,8 +83,9 @@ bool ComediDevice::open(std::string* why_not) {
   bool ok = openFile(&what) && findSubdevices(&what) && checkChannels(&what) && pickRanges(&what) &&
                   loadConverters(&calibration_source, &what);
   if (ok) {
-    configureCycleIo();
-    ok = !hardware_timed_ || configureScans(&what);
+    ok = configureSignals(&what);
+    if (ok) configureCycleIo();
+    ok = ok && (!hardware_timed_ || configureScans(&what));
     summary_ = describeSetup(calibration_source);
   }
   if (!ok || !startHeartbeat(&what)) {
@@ -336,25 +268,6 @@ std::string ComediDevice::describeSetup(const std::string& calibration_source) c
   return summary.str();
 }
 
-void ComediDevice::configureCycleIo() {
-  std::array<ComediChannel, ComediCycleIo::kMaxInputs> inputs{};
-  std::array<ComediChannel, ComediCycleIo::kMaxOutputs> outputs{};
-  for (int a = 0; a < kAxisCount; ++a) {
-    inputs[a] = {ai_subdevice_, static_cast<unsigned>(config_.ai_channels[a]), ai_range_, static_cast<unsigned>(ai_aref_)};
-    outputs[a] = {ao_subdevice_, static_cast<unsigned>(config_.ao_channels[a]), ao_range_,
-                  static_cast<unsigned>(ao_aref_)};
-  }
-  io_.configure(device_, io_style_, inputs.data(), kAxisCount, outputs.data(), kAxisCount);
-}
-
-bool ComediDevice::configureScans(std::string* what) {
-  std::array<ComediChannel, ComediCycleIo::kMaxInputs> inputs{};
-  for (int a = 0; a < kAxisCount; ++a) {
-    inputs[a] = {ai_subdevice_, static_cast<unsigned>(config_.ai_channels[a]), ai_range_, static_cast<unsigned>(ai_aref_)};
-  }
-  return scans_.configure(device_, ai_subdevice_, inputs.data(), kAxisCount, config_.sample_period, what);
-}
-
 bool ComediDevice::startHeartbeat(std::string* what) {
   if (!publish_heartbeat_) return true;
   std::string why;
@@ -373,7 +286,8 @@ bool ComediDevice::read(DeviceReading& reading) noexcept {
     return false;
   }
   if (hardware_timed_) return readScan(reading);
-  const std::uint32_t failed = io_.read(input_codes_.data(), nullptr);
+  unsigned digital = 0;
+  const std::uint32_t failed = io_.read(input_codes_.data(), &digital);
   if (failed != 0) {
     read_error_.recordMask(failed, io_style_, comedi_errno());
     reading.status = fault::kDeviceError;
@@ -382,6 +296,7 @@ bool ComediDevice::read(DeviceReading& reading) noexcept {
     reading.position[a] = (failed & (1u << a)) ? std::numeric_limits<double>::quiet_NaN()
                                                : scaling_[a].position(ai_[a].toVolts(input_codes_[a]));
   }
+  fillSignals(reading, failed, digital);
   return reading.status == fault::kNone;
 }
 
@@ -393,13 +308,20 @@ bool ComediDevice::readScan(DeviceReading& reading) noexcept {
     return false;
   }
   for (int a = 0; a < kAxisCount; ++a) reading.position[a] = scaling_[a].position(ai_[a].toVolts(input_codes_[a]));
-  return true;
+  unsigned digital = 0;
+  const std::uint32_t failed = io_.read(nullptr, &digital);  // the digital e-stop line, when wired: one INSN_BITS
+  if (failed != 0) {
+    read_error_.recordMask(failed, io_style_, comedi_errno());
+    reading.status = fault::kDeviceError;
+  }
+  fillSignals(reading, failed, digital);
+  return failed == 0;
 }
 
 bool ComediDevice::write(const AxisArray& voltage) noexcept {
   if (device_ == nullptr) return false;
   for (int a = 0; a < kAxisCount; ++a) output_codes_[a] = ao_[a].fromVolts(scaling_[a].outputVolts(voltage[a]));
-  const std::uint32_t failed = io_.write(output_codes_.data(), 0u);
+  const std::uint32_t failed = io_.write(output_codes_.data(), dioBits());
   if (failed != 0) write_error_.recordMask(failed, io_style_, comedi_errno());
   heartbeat_.beat();  // the guard's sign of life: one relaxed store per cycle
   return failed == 0;

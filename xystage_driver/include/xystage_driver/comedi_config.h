@@ -4,10 +4,34 @@
 
 #include <array>
 #include <string>
+#include <vector>
 
 #include "xystage_driver/device.h"
 
 namespace xystage_driver {
+
+/// The trigger:: lines on the board's digital outputs (comedi/triggers): the DIO line of each logical line, -1 = not
+/// wired. The wired lines are configured as outputs at open and written in the cycle's write list (INSN_BITS).
+struct ComediTriggerConfig {
+  int subdevice = -1;                                    ///< -1: the first digital-I/O subdevice
+  std::array<int, trigger::kLineCount> lines{-1, -1, -1, -1, -1};  ///< goal_active, in_position, line_start,
+                                                                   ///< frame_start, pixel_clock
+  bool any() const {
+    for (int l : lines) {
+      if (l >= 0) return true;
+    }
+    return false;
+  }
+};
+
+/// The e-stop input (comedi/estop), read every cycle into DeviceReading::estop.
+struct ComediEStopConfig {
+  std::string source = "none";  ///< none | digital (a DIO line) | analog (an AI channel against a threshold)
+  int subdevice = -1;           ///< -1: the first digital-I/O (digital) or the analog-input subdevice (analog)
+  int channel = 0;              ///< DIO line or AI channel
+  bool active_low = true;       ///< digital: asserted at 0 (a broken wire stops); analog: asserted below threshold
+  double threshold = 2.5;       ///< V, analog: asserted at or above it (at or below with active_low)
+};
 
 struct ComediConfig {
   std::string device_file = "/dev/comedi0";
@@ -30,6 +54,11 @@ struct ComediConfig {
   /// analog-input command: the board's scan clock at the loop rate samples them and paces the loop).
   std::string timing = "software";
   double sample_period = 5e-5;  ///< s, the loop's (driver ~sample_period): the scan clock of hardware timing
+  /// Auxiliary analog inputs (driver ~aux_inputs), sampled in the same list or scan as the sensors, on the AI
+  /// subdevice with ai_aref; at most kAuxInputCount.
+  std::vector<AuxInputConfig> aux_inputs;
+  ComediTriggerConfig triggers;
+  ComediEStopConfig estop;
   DeviceLimits limits;
   std::array<AxisCalibration, kAxisCount> axes{};
 

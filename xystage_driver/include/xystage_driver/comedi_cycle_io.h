@@ -33,7 +33,7 @@ struct ComediDigitalLines {
 
 class ComediCycleIo {
  public:
-  static constexpr int kMaxInputs = kAxisCount + kAuxInputCount;
+  static constexpr int kMaxInputs = kAxisCount + kAuxInputCount + 1;  // sensors, aux inputs, an analog e-stop
   static constexpr int kMaxOutputs = kAxisCount;
   /// Failure mask bit of the digital instruction (the analog ones are bits 0 .. n-1).
   static constexpr std::uint32_t kDigitalFailed = 1u << 31;

@@ -90,7 +90,11 @@ class ComediDevice final : public Device, public ScanSource {
   const DeviceLimits& limits() const noexcept override { return config_.limits; }
   const AxisCalibration& calibration(int axis) const noexcept override { return config_.axes[axis]; }
 
+  std::vector<AuxInputConfig> auxInputs() const override { return config_.aux_inputs; }
+
   bool read(DeviceReading& reading) noexcept override;
+  /// Stored for the next write(), which puts them on the mapped DIO lines (comedi/triggers) in its list.
+  void setTriggerOutputs(std::uint32_t lines) noexcept override { trigger_lines_ = lines; }
   bool write(const AxisArray& voltage) noexcept override;
 
   /// This device with timing "hardware", else nullptr.
@@ -126,7 +130,14 @@ class ComediDevice final : public Device, public ScanSource {
                           const std::string& path, std::string* what);
   std::string describeSetup(const std::string& calibration_source) const;
   bool startHeartbeat(std::string* what);
+  // comedi_signals.cpp: the auxiliary inputs, the e-stop and the trigger lines, and the cycle's lists.
+  bool configureSignals(std::string* what);
+  bool configureDigitalLines(std::string* what);
   void configureCycleIo();
+  /// Aux values and the e-stop of `reading` from the latest codes and digital word.
+  void fillSignals(DeviceReading& reading, std::uint32_t failed, unsigned digital) const noexcept;
+  /// The DIO word of the stored trigger lines.
+  unsigned dioBits() const noexcept;
   bool configureScans(std::string* what);
   bool readScan(DeviceReading& reading) noexcept;
 
@@ -140,6 +151,14 @@ class ComediDevice final : public Device, public ScanSource {
   std::array<ComediAxisScaling, kAxisCount> scaling_{};
   ComediIoStyle io_style_ = ComediIoStyle::kInsnList;
   ComediCycleIo io_;
+  std::array<ComediChannel, ComediCycleIo::kMaxInputs> scan_inputs_{};  // the analog inputs, in list/scan order
+  int scan_input_count_ = kAxisCount;
+  int estop_input_ = -1;  ///< index of the analog e-stop among the inputs, -1 = none
+  std::array<ComediChannelConverter, kAuxInputCount> aux_{};
+  ComediChannelConverter estop_converter_;
+  int dio_subdevice_ = -1;
+  ComediDigitalLines digital_in_, digital_out_;
+  std::uint32_t trigger_lines_ = 0;  // loop thread
   bool hardware_timed_ = false;
   ComediScanReader scans_;
   std::atomic<bool> scan_failure_reported_{false};

@@ -126,6 +126,23 @@ void loadComedi(const Section& comedi, ComediConfig& c) {
   comedi.get("calibration_file", c.calibration_file);
   comedi.get("io", c.io);
   comedi.get("timing", c.timing);
+  if (comedi.has("triggers")) {
+    const Section triggers = comedi.child("triggers");
+    triggers.optional("subdevice", c.triggers.subdevice);
+    static const char* const kLines[trigger::kLineCount] = {"goal_active", "in_position", "line_start", "frame_start",
+                                                            "pixel_clock"};
+    for (int l = 0; l < trigger::kLineCount; ++l) {
+      triggers.optional(kLines[l], c.triggers.lines[l], element("comedi.triggers.lines", l));
+    }
+  }
+  if (comedi.has("estop")) {
+    const Section estop = comedi.child("estop");
+    estop.optional("source", c.estop.source);
+    estop.optional("subdevice", c.estop.subdevice);
+    estop.optional("channel", c.estop.channel);
+    estop.optional("active_low", c.estop.active_low);
+    estop.optional("threshold", c.estop.threshold);
+  }
 }
 }  // namespace
 

@@ -20,6 +20,7 @@
 #include <cerrno>
 #include <climits>
 #include <cstdint>
+#include <mutex>
 #include <thread>
 #include <vector>
 
@@ -61,6 +62,12 @@ class ScanAcquisition {
     }
   }
   int fd() const { return pipe_[0]; }
+  /// The newest scan the reader has read, -1 before the first.
+  std::int64_t newestTaken() const {
+    std::lock_guard<std::mutex> lock(count_mutex_);
+    const int bytes = buffered();
+    return static_cast<std::int64_t>(produced_.load()) - (bytes > 0 ? bytes / static_cast<int>(scan_bytes_) : 0) - 1;
+  }
   bool overflowed() const { return overflow_.load(); }
   /// Bytes of complete and partial scans in the pipe.
   int buffered() const {
@@ -108,6 +115,7 @@ class ScanAcquisition {
         overflow_.store(true);  // the reader fell more than a buffer behind: the board stops
         return;
       }
+      std::lock_guard<std::mutex> lock(count_mutex_);  // the pipe's content and the count change together
       if (::write(pipe_[1], samples.data(), scan_bytes_) != static_cast<ssize_t>(scan_bytes_)) {
         overflow_.store(true);
         return;
@@ -127,6 +135,7 @@ class ScanAcquisition {
   int pipe_[2] = {-1, -1};
   std::thread thread_;
   std::atomic<bool> stop_{false}, overflow_{false};
+  mutable std::mutex count_mutex_;
   std::atomic<std::uint64_t> produced_{0};
   std::vector<std::uint64_t> ring_steps_;
   std::vector<lsampl_t> ring_codes_;
@@ -135,6 +144,10 @@ class ScanAcquisition {
 void endAcquisition(comedi_t* it) {
   delete it->acquisition;
   it->acquisition = nullptr;
+}
+
+std::int64_t newestTakenScan(const comedi_t* it) {
+  return it->acquisition == nullptr ? -1 : it->acquisition->newestTaken();
 }
 
 bool acquiring(const comedi_t* it) { return it->acquisition != nullptr && !it->acquisition->overflowed(); }

@@ -64,8 +64,19 @@ int dioBits(comedi_t* it, unsigned subd, unsigned base, unsigned mask, unsigned*
   const unsigned outputs = shm.dio_outputs.load(std::memory_order_relaxed);
   const unsigned written = mask & outputs & 0xffffffu;
   unsigned state = shm.dio_state.load(std::memory_order_relaxed);
+  const unsigned before = state;
   state = (state & ~written) | (*bits & written);
   shm.dio_state.store(state, std::memory_order_relaxed);
+  for (unsigned changed = (before ^ state) & outputs, line = 0; changed != 0; changed >>= 1, ++line) {
+    if (!(changed & 1u)) continue;
+    const std::uint64_t n = shm.edge_count.load(std::memory_order_relaxed);
+    if (n < static_cast<std::uint64_t>(kEdges)) {
+      const std::uint64_t writes = shm.ao_writes[0].load(std::memory_order_relaxed);
+      shm.edges[n] = DioEdge{line, (state >> line) & 1u, writes > 0 ? writes - 1 : 0, newestTakenScan(it),
+                             shm.plant_steps.load(std::memory_order_relaxed)};
+    }
+    shm.edge_count.store(n + 1, std::memory_order_release);
+  }
   *bits = state;
   return 1;
 }

@@ -26,6 +26,16 @@ struct Faults {
   std::atomic<std::int32_t> reserved{0};
 };
 
+/// One edge of a DIO output line, as the fake saw it written.
+struct DioEdge {
+  std::uint32_t line;        ///< DIO line
+  std::uint32_t level;       ///< 1 rising, 0 falling
+  std::uint64_t cycle;       ///< 0-based count of the cycles that wrote AO0 before it (this cycle's write list)
+  std::int64_t scan;         ///< hardware timing: the newest scan the reader had taken (the loop's sample index); -1
+  std::uint64_t plant_step;  ///< the plant's sample at the write
+};
+constexpr int kEdges = 1024;  ///< edges kept (the first kEdges; edge_count goes on counting)
+
 struct SharedBlock {
   std::uint32_t magic;                                 // offset 0
   std::uint32_t version;                               // 4
@@ -44,6 +54,8 @@ struct SharedBlock {
   std::atomic<std::uint32_t> dio_state;                // 200: the DIO subdevice's 24 lines (1 = high)
   std::atomic<std::uint32_t> dio_outputs;              // 204: the lines configured as outputs
   std::atomic<double> ai_volts[kAiChannels];           // 208..335: V a test applies to AI2..AI15 (aux inputs)
+  std::atomic<std::uint64_t> edge_count;               // 336: DIO output edges seen
+  DioEdge edges[kEdges];                               // 344: the first kEdges of them
 };
 static_assert(offsetof(SharedBlock, ao_code) == 8, "layout");
 static_assert(offsetof(SharedBlock, ai_code) == 48, "layout");
@@ -53,6 +65,7 @@ static_assert(offsetof(SharedBlock, faults) == 160, "layout");
 static_assert(offsetof(SharedBlock, io_calls) == 176, "layout");
 static_assert(offsetof(SharedBlock, dio_state) == 200, "layout");
 static_assert(offsetof(SharedBlock, ai_volts) == 208, "layout");
+static_assert(offsetof(SharedBlock, edges) == 344 && sizeof(DioEdge) == 32, "layout");
 static_assert(std::atomic<std::uint64_t>::is_always_lock_free && std::atomic<double>::is_always_lock_free,
               "the block is shared between processes: its atomics must be lock-free");
 

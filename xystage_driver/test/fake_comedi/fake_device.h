@@ -30,6 +30,8 @@ comedi_t* lastOpenedDevice();
 class ScanAcquisition;
 /// Stops and frees a device's acquisition (fake_comedi_command.cpp); nothing when none runs.
 void endAcquisition(comedi_t* it);
+/// The newest scan the reader has taken (read) of the running acquisition, -1 when none.
+std::int64_t newestTakenScan(const comedi_t* it);
 /// True while an analog-input command runs (instructions on the AI subdevice then fail with EBUSY).
 bool acquiring(const comedi_t* it);
 /// Busy-waits `ns` (the time a board's ioctl or conversion keeps the caller).
