@@ -61,6 +61,7 @@ catkin_install_python(PROGRAMS
   scripts/plot_identification
   scripts/plot_line_rate
   scripts/namespace_guard
+  scripts/stage_rt_check
   examples/trajectory_client_example.py
   examples/path_client_example.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

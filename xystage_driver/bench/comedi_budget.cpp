@@ -71,6 +71,7 @@ class TimedDevice final : public Device {
     return ok;
   }
   void elapse(std::uint64_t periods) noexcept override { device_.elapse(periods); }
+  ScanSource* scanSource() noexcept override { return device_.scanSource(); }  // hardware timing paces through it
 
  private:
   Device& device_;
@@ -128,7 +129,63 @@ void printBudget(const StyleRow* rows, int n, bool fake) {
 
 }  // namespace
 
+void printCheckLine(const char* backend, std::uint64_t cycles, std::uint64_t missed, double latency_p50,
+                    double latency_p999, double latency_max, double execution_p999, double execution_max,
+                    bool sched_fifo, bool memory_locked, bool hardware_timed) {
+  std::printf(
+      "check: backend=%s cycles=%llu missed=%llu latency_p50=%.9f latency_p999=%.9f latency_max=%.9f "
+      "execution_p999=%.9f execution_max=%.9f sched_fifo=%d memory_locked=%d hardware_timed=%d\n",
+      backend, static_cast<unsigned long long>(cycles), static_cast<unsigned long long>(missed), latency_p50,
+      latency_p999, latency_max, execution_p999, execution_max, sched_fifo ? 1 : 0, memory_locked ? 1 : 0,
+      hardware_timed ? 1 : 0);
+}
+
 #ifdef XYSTAGE_HAVE_COMEDI
+int runComediCheck(const ComediBudgetOptions& o, const std::string& io, const std::string& timing) {
+  ComediConfig config;
+  config.device_file = o.device_file;
+  config.io = io;
+  config.timing = timing;
+  config.sample_period = o.period;
+  ComediDevice device(config, /*publish_heartbeat=*/false);
+  std::string why;
+  if (!device.open(&why)) {
+    std::fprintf(stderr, "%s\n", why.c_str());
+    return 1;
+  }
+  static CycleBudget budget;
+  TimedDevice timed(device, budget);
+  LoopConfig loop_config;
+  loop_config.sample_period = o.period;
+  loop_config.pacing = Pacing::kRealtime;
+  loop_config.spin_margin = o.spin_margin;
+  loop_config.realtime_priority = o.realtime;
+  loop_config.lock_memory = o.realtime;
+  loop_config.safety.stuck_samples = 0;
+  TimedLaw law(budget);
+  SampleLoop loop(timed, loop_config);
+  std::vector<std::string> warnings;
+  if (!loop.start(&why, &warnings)) {
+    std::fprintf(stderr, "loop did not start: %s\n", why.c_str());
+    return 1;
+  }
+  for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  loop.attachController(&law, &why);
+  std::this_thread::sleep_for(std::chrono::duration<double>(o.duration));
+  loop.detachController(&law);
+  loop.stop();
+  const TimingStatistics t = loop.timing();
+  const LoopStatistics s = loop.statistics();
+  if (s.fault_flags & fault::kSafeState) {
+    std::fprintf(stderr, "warning: the loop ended in safe state: %s (%s)\n", describeFaultFlags(s.fault_flags).c_str(),
+                 device.takeIoErrorDetail().c_str());
+  }
+  printCheckLine(("comedi/" + io + "/" + timing).c_str(), s.samples - s.skipped_samples, s.missed_deadlines,
+                 t.latency_p50, t.latency_p999, t.latency_max, budget.cycle.quantile(0.999), budget.cycle.max(),
+                 t.sched_fifo, t.memory_locked, t.hardware_timed);
+  return 0;
+}
+
 int runComediBudget(const ComediBudgetOptions& o) {
   std::printf("loop_bench --backend comedi: %s, period %.1f us (%.0f Hz), %.0f s per I/O style, spin margin %.1f us\n",
               o.device_file.c_str(), o.period * 1e6, 1.0 / o.period, o.duration, o.spin_margin * 1e6);
@@ -194,6 +251,11 @@ int runComediBudget(const ComediBudgetOptions& o) {
   return 0;
 }
 #else
+int runComediCheck(const ComediBudgetOptions&, const std::string&, const std::string&) {
+  std::fprintf(stderr, "loop_bench was built without comedilib (libcomedi-dev): no comedi backend\n");
+  return 1;
+}
+
 int runComediBudget(const ComediBudgetOptions&) {
   std::fprintf(stderr, "loop_bench was built without comedilib (libcomedi-dev): no comedi backend\n");
   return 1;

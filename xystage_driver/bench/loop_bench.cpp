@@ -4,6 +4,8 @@
 //   3. lockstep: the same plant + law as fast as possible; samples/s and multiple of real time
 //   --drift: instead, loop 2 once per on_missed_deadline policy (skip, contiguous), each for --duration s,
 //      printing loop time (index x Ts) against wall time every --interval s (drift = wall - loop)
+//   --check: one real-time run of the loop for --duration s (simulator, or --backend comedi with --io/--timing),
+//      printed as one "check:" line (stage_rt_check reads it)
 //   --backend comedi: instead, the comedi backend's cycle budget for both I/O styles (comedi_budget.h), --duration
 //      s each (default 10), on --device (default /dev/comedi0; the fake NI-6221 with LD_PRELOAD)
 // Usage: loop_bench [--duration S] [--period S] [--spin-margin S] [--lockstep-samples N] [--no-rt]
@@ -43,6 +45,7 @@ struct Row {
   std::uint64_t cycles = 0, missed = 0, lost = 0, skipped = 0;
   double drift = 0.0;  // s, wall - loop time at the end (the loop; 0 for the floor)
   double lat50 = 0, lat99 = 0, lat999 = 0, latmax = 0, per50 = 0, per99 = 0, per999 = 0, permax = 0, period_mean = 0;
+  double exec999 = 0, exec_max = 0;  // s, read-update-write of one cycle (the loop; exec999 is its max here too)
   bool fifo = false, locked = false;
 };
 
@@ -256,6 +259,7 @@ Row runLoop(double period, double spin_margin, double duration, bool rt) {
   row.fifo = t.sched_fifo, row.locked = t.memory_locked;
   row.skipped = s.skipped_samples;
   row.drift = t.drift;
+  row.exec999 = row.exec_max = t.execution_max;
   if (observer.count + observer.lost_reported + s.skipped_samples != s.samples) {
     std::fprintf(stderr, "error: observer saw %llu + %llu lost + %llu skipped of %llu samples\n",
                  static_cast<unsigned long long>(observer.count), static_cast<unsigned long long>(observer.lost_reported),
@@ -311,7 +315,8 @@ int main(int argc, char** argv) {
   std::uint64_t lockstep_samples = 2000000;
   double interval = 10.0;
   bool rt = true, sleep_only_floor = false, drift = false, duration_given = false;
-  std::string backend = "simulator", device_file = "/dev/comedi0";
+  std::string backend = "simulator", device_file = "/dev/comedi0", io = "insn_list", timing = "software";
+  bool check = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&] {
@@ -327,6 +332,12 @@ int main(int argc, char** argv) {
       backend = value();
     else if (a == "--device")
       device_file = value();
+    else if (a == "--check")
+      check = true;
+    else if (a == "--io")
+      io = value();
+    else if (a == "--timing")
+      timing = value();
     else if (a == "--period")
       period = std::stod(value());
     else if (a == "--spin-margin")
@@ -345,7 +356,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr,
                    "usage: loop_bench [--duration S] [--period S] [--spin-margin S] [--lockstep-samples N] "
                    "[--no-rt] [--sleep-only-floor] [--drift [--interval S]] [--backend simulator|comedi "
-                   "[--device FILE]]\n");
+                   "[--device FILE]] [--check [--io insn_list|per_channel] [--timing software|hardware]]\n");
       return 2;
     }
   }
@@ -357,6 +368,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "--backend must be 'simulator' or 'comedi', got '%s'\n", backend.c_str());
     return 2;
   }
+  if (check && backend == "simulator") {
+    const Row row = runLoop(period, spin_margin, duration, rt);
+    printCheckLine("simulator", row.cycles - row.skipped, row.missed, row.lat50, row.lat999, row.latmax,
+                   row.exec999, row.exec_max, row.fifo, row.locked, false);
+    return 0;
+  }
   if (backend == "comedi") {
     ComediBudgetOptions options;
     options.device_file = device_file;
@@ -364,6 +381,7 @@ int main(int argc, char** argv) {
     options.spin_margin = spin_margin;
     options.duration = duration_given ? duration : 10.0;
     options.realtime = rt;
+    if (check) return runComediCheck(options, io, timing);
     return runComediBudget(options);
   }
   if (drift) {
