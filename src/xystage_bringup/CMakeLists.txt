@@ -98,6 +98,10 @@ if(CATKIN_ENABLE_TESTING)
   catkin_run_tests_target("comedi" "refused_ends_stack" "comedi-refused_ends_stack.xml"
     COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/comedi/comedi_refused_ends_stack.py --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/comedi-refused_ends_stack.xml"
     DEPENDENCIES tests)
+  # The readiness check: 1 s runs of the loop (simulator, and the fake board-timed), about 8 s.
+  catkin_run_tests_target("comedi" "stage_rt_check" "comedi-stage_rt_check.xml"
+    COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/comedi/stage_rt_check_runs.py --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/comedi-stage_rt_check.xml"
+    DEPENDENCIES tests)
   catkin_run_tests_target("security" "firewall_two_hosts" "security-firewall_two_hosts.xml"
     COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/security/firewall_two_hosts.py --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/security-firewall_two_hosts.xml"
     DEPENDENCIES tests)

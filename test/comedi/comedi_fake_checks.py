@@ -37,7 +37,7 @@ SUBSET = ["setup_centre", "fig21_step_hold", "fig21_step_5um", "table6_sine_10hz
 # That shows in the sine's MTE (a maximum: one late burst) and not in the RMS, hence its wide margin. And skipped
 # periods do not advance the loop's sample index while the fake's plant moves on: in loop time the plant looks
 # faster by the skipped fraction (a 5 um step with ~100 skipped periods rose in 11.3 ms instead of 12.4 ms),
-# hence the step times' margins (about 15 %), until realtime pacing keeps the wall-clock grid (issue 16 item 3).
+# hence the step times' margins (about 15 %).
 REFERENCE = {
     "fig21_step_5um": {"rise_time": 12.4e-3, "overshoot": 0.0185, "settling_time": 15.8e-3, "steady_state_error": 0.0},
     "table6_sine_10hz_fb": {"mte": 75e-9, "rmste": 51e-9},
