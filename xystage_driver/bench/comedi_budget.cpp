@@ -111,8 +111,13 @@ void printBudget(const StyleRow* rows, int n, bool fake) {
     const CycleBudget& b = *r.budget;
     char fake_calls[32] = "n/a (no fake)";
     if (fake) std::snprintf(fake_calls, sizeof fake_calls, "%.2f", r.fake_ioctls_per_cycle);
-    std::printf("| %s | %d + %d | %s | %llu | %llu |", r.style.c_str(), r.calls_per_read, r.calls_per_write,
-                fake_calls, static_cast<unsigned long long>(r.cycles), static_cast<unsigned long long>(r.missed));
+    char calls[32];
+    if (r.style.find("hardware") != std::string::npos) {
+      std::snprintf(calls, sizeof calls, "scan + %d", r.calls_per_write);
+    } else {
+      std::snprintf(calls, sizeof calls, "%d + %d", r.calls_per_read, r.calls_per_write);
+    }
+    std::printf("| %s | %s | %s | %llu | %llu |", r.style.c_str(), calls, fake_calls, static_cast<unsigned long long>(r.cycles), static_cast<unsigned long long>(r.missed));
     for (const DurationHistogram* h : {&b.io, &b.law, &b.rest, &b.cycle}) {
       std::printf(" %.1f / %.1f / %.1f us |", us(*h, 0.5), us(*h, 0.999), us(*h, 1.0));
     }
@@ -189,14 +194,18 @@ int runComediCheck(const ComediBudgetOptions& o, const std::string& io, const st
 int runComediBudget(const ComediBudgetOptions& o) {
   std::printf("loop_bench --backend comedi: %s, period %.1f us (%.0f Hz), %.0f s per I/O style, spin margin %.1f us\n",
               o.device_file.c_str(), o.period * 1e6, 1.0 / o.period, o.duration, o.spin_margin * 1e6);
-  static CycleBudget budgets[2];  // large (histograms): not on the stack
-  StyleRow rows[2];
-  const char* styles[2] = {"per_channel", "insn_list"};
+  constexpr int kRuns = 3;
+  static CycleBudget budgets[kRuns];  // large (histograms): not on the stack
+  StyleRow rows[kRuns];
+  const char* styles[kRuns] = {"per_channel", "insn_list", "insn_list"};
+  const char* timings[kRuns] = {"software", "software", "hardware"};
   bool fake = false;
-  for (int i = 0; i < 2; ++i) {
+  for (int i = 0; i < kRuns; ++i) {
     ComediConfig config;
     config.device_file = o.device_file;
     config.io = styles[i];
+    config.timing = timings[i];
+    config.sample_period = o.period;
     ComediDevice device(config, /*publish_heartbeat=*/false);
     std::string why;
     if (!device.open(&why)) {
@@ -234,7 +243,7 @@ int runComediBudget(const ComediBudgetOptions& o) {
       std::fprintf(stderr, "warning: %s ended in safe state: %s\n", styles[i], describeFaultFlags(s1.fault_flags).c_str());
     }
     StyleRow& r = rows[i];
-    r.style = styles[i];
+    r.style = std::string(styles[i]) + (std::string(timings[i]) == "hardware" ? ", hardware timing" : "");
     r.calls_per_read = device.callsPerRead();
     r.calls_per_write = device.callsPerWrite();
     r.cycles = s1.samples - s0.samples - (s1.skipped_samples - s0.skipped_samples);
@@ -247,7 +256,11 @@ int runComediBudget(const ComediBudgetOptions& o) {
       r.fake_conversions_per_cycle = double(after.conversions - before.conversions) / r.cycles;
     }
   }
-  printBudget(rows, 2, fake);
+  printBudget(rows, kRuns, fake);
+  std::printf(
+      "(hardware timing: the read is the scan the board took, \"missed deadlines\" the cycles that found a backlog; "
+      "its calls per cycle: the buffer query (counted by the fake), poll and read on the device file (not counted), "
+      "and the write list)\n");
   return 0;
 }
 #else

@@ -1,6 +1,6 @@
 // loop_bench --backend comedi: the cycle budget of the comedi backend (time in I/O, in the law, in the safety
-// layer and the loop's own work; per cycle p50 / p99.9 / max) for both I/O styles (insn_list, per_channel) in one
-// run, with the library calls per cycle. Against the fake NI-6221 (LD_PRELOAD) it also prints the ioctls the fake
+// layer and the loop's own work; per cycle p50 / p99.9 / max) for both I/O styles (insn_list, per_channel) and for
+// the insn list with hardware timing, in one run, with the library calls per cycle. Against the fake NI-6221 (LD_PRELOAD) it also prints the ioctls the fake
 // counted per cycle and the time its simulated plant took inside them.
 #pragma once
 
