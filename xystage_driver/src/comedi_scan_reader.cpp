@@ -92,7 +92,14 @@ void ComediScanReader::fail(Failure failure, int error) noexcept {
 
 std::uint64_t ComediScanReader::waitForScans() noexcept {
   if (failure() != Failure::kNone || !running_) return 0;
+  // poll first: a scan that is already there costs no wait, and the buffer query runs once per cycle.
   for (;;) {
+    pollfd p{comedi_fileno(device_), POLLIN, 0};
+    const int ready = ::poll(&p, 1, poll_timeout_ms_);
+    if (ready < 0 && errno != EINTR) {
+      fail(Failure::kIo, errno);
+      return 0;
+    }
     const int bytes = comedi_get_buffer_contents(device_, subdevice_);
     if (bytes < 0) {
       const int error = comedi_errno();
@@ -105,14 +112,8 @@ std::uint64_t ComediScanReader::waitForScans() noexcept {
       behind_at_failure_.store(scans, std::memory_order_relaxed);
       return scans;
     }
-    pollfd p{comedi_fileno(device_), POLLIN, 0};
-    const int ready = ::poll(&p, 1, poll_timeout_ms_);
     if (ready == 0) {
       fail(Failure::kStopped, ETIMEDOUT);  // no scan for 100 periods: the board's clock stopped
-      return 0;
-    }
-    if (ready < 0 && errno != EINTR) {
-      fail(Failure::kIo, errno);
       return 0;
     }
   }

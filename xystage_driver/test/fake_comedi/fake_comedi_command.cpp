@@ -113,15 +113,22 @@ class ScanAcquisition {
       const int waiting = buffered();
       if (waiting < 0 || static_cast<std::size_t>(waiting) + scan_bytes_ > it_->buffer_bytes) {
         overflow_.store(true);  // the reader fell more than a buffer behind: the board stops
+        hangUp();
         return;
       }
       std::lock_guard<std::mutex> lock(count_mutex_);  // the pipe's content and the count change together
       if (::write(pipe_[1], samples.data(), scan_bytes_) != static_cast<ssize_t>(scan_bytes_)) {
         overflow_.store(true);
+        hangUp();
         return;
       }
       produced_.store(k + 1);
     }
+  }
+  // A stopped acquisition wakes a reader blocked in poll() (POLLHUP), as the kernel's does (not running).
+  void hangUp() {
+    ::close(pipe_[1]);
+    pipe_[1] = -1;
   }
   static double auxVolts(const SharedBlock& shm, unsigned chan) {
     return chan < static_cast<unsigned>(kAiChannels) ? shm.ai_volts[chan].load(std::memory_order_relaxed) : 0.0;
