@@ -21,7 +21,11 @@ namespace {
 struct CycleBudget {
   DurationHistogram io, law, rest, cycle;
   std::int64_t cycle_start = 0, read_ns = 0, law_ns = 0;
+  std::uint64_t cycles = 0;
 };
+/// Cycles not counted at the start: the loop thread's real-time setup (mlockall) takes tens of ms, which the fake's
+/// wall-time plant catches up with inside the first read.
+constexpr std::uint64_t kWarmUpCycles = 2000;
 
 /// The bench's law, timed.
 class TimedLaw final : public ControlLaw {
@@ -64,6 +68,7 @@ class TimedDevice final : public Device {
     const bool ok = device_.write(voltage);
     const std::int64_t t1 = monotonicNanoseconds();
     const std::int64_t io = budget_.read_ns + (t1 - t0), cycle = t1 - budget_.cycle_start;
+    if (++budget_.cycles <= kWarmUpCycles) return ok;
     budget_.io.add(io * 1e-9);
     budget_.law.add(budget_.law_ns * 1e-9);
     budget_.rest.add((cycle - io - budget_.law_ns) * 1e-9);
