@@ -38,6 +38,7 @@ class ScanPacer final : public Pacer {
   CycleSlot waitForCycle(std::uint64_t index) noexcept override;
   void cycleDone() noexcept override;
   bool waitOnFullRing() noexcept override { return false; }
+  /// The late cycles: those that found more than one scan waiting (the skipped scans are skippedSamples()).
   std::uint64_t missedDeadlines() const noexcept override { return backlog_events_.load(std::memory_order_relaxed); }
   std::uint64_t skippedSamples() const noexcept override { return skipped_.load(std::memory_order_relaxed); }
   TimingStatistics timing() const override;
