@@ -21,7 +21,11 @@ namespace {
 struct CycleBudget {
   DurationHistogram io, law, rest, cycle;
   std::int64_t cycle_start = 0, read_ns = 0, law_ns = 0;
+  std::uint64_t cycles = 0;
 };
+/// Cycles not counted at the start: the loop thread's real-time setup (mlockall) takes tens of ms, which the fake's
+/// wall-time plant catches up with inside the first read.
+constexpr std::uint64_t kWarmUpCycles = 2000;
 
 /// The bench's law, timed.
 class TimedLaw final : public ControlLaw {
@@ -64,6 +68,7 @@ class TimedDevice final : public Device {
     const bool ok = device_.write(voltage);
     const std::int64_t t1 = monotonicNanoseconds();
     const std::int64_t io = budget_.read_ns + (t1 - t0), cycle = t1 - budget_.cycle_start;
+    if (++budget_.cycles <= kWarmUpCycles) return ok;
     budget_.io.add(io * 1e-9);
     budget_.law.add(budget_.law_ns * 1e-9);
     budget_.rest.add((cycle - io - budget_.law_ns) * 1e-9);
@@ -71,6 +76,7 @@ class TimedDevice final : public Device {
     return ok;
   }
   void elapse(std::uint64_t periods) noexcept override { device_.elapse(periods); }
+  ScanSource* scanSource() noexcept override { return device_.scanSource(); }  // hardware timing paces through it
 
  private:
   Device& device_;
@@ -110,8 +116,13 @@ void printBudget(const StyleRow* rows, int n, bool fake) {
     const CycleBudget& b = *r.budget;
     char fake_calls[32] = "n/a (no fake)";
     if (fake) std::snprintf(fake_calls, sizeof fake_calls, "%.2f", r.fake_ioctls_per_cycle);
-    std::printf("| %s | %d + %d | %s | %llu | %llu |", r.style.c_str(), r.calls_per_read, r.calls_per_write,
-                fake_calls, static_cast<unsigned long long>(r.cycles), static_cast<unsigned long long>(r.missed));
+    char calls[32];
+    if (r.style.find("hardware") != std::string::npos) {
+      std::snprintf(calls, sizeof calls, "scan + %d", r.calls_per_write);
+    } else {
+      std::snprintf(calls, sizeof calls, "%d + %d", r.calls_per_read, r.calls_per_write);
+    }
+    std::printf("| %s | %s | %s | %llu | %llu |", r.style.c_str(), calls, fake_calls, static_cast<unsigned long long>(r.cycles), static_cast<unsigned long long>(r.missed));
     for (const DurationHistogram* h : {&b.io, &b.law, &b.rest, &b.cycle}) {
       std::printf(" %.1f / %.1f / %.1f us |", us(*h, 0.5), us(*h, 0.999), us(*h, 1.0));
     }
@@ -128,18 +139,78 @@ void printBudget(const StyleRow* rows, int n, bool fake) {
 
 }  // namespace
 
+void printCheckLine(const char* backend, std::uint64_t cycles, std::uint64_t missed, double latency_p50,
+                    double latency_p999, double latency_max, double execution_p999, double execution_max,
+                    bool sched_fifo, bool memory_locked, bool hardware_timed) {
+  std::printf(
+      "check: backend=%s cycles=%llu missed=%llu latency_p50=%.9f latency_p999=%.9f latency_max=%.9f "
+      "execution_p999=%.9f execution_max=%.9f sched_fifo=%d memory_locked=%d hardware_timed=%d\n",
+      backend, static_cast<unsigned long long>(cycles), static_cast<unsigned long long>(missed), latency_p50,
+      latency_p999, latency_max, execution_p999, execution_max, sched_fifo ? 1 : 0, memory_locked ? 1 : 0,
+      hardware_timed ? 1 : 0);
+}
+
 #ifdef XYSTAGE_HAVE_COMEDI
+int runComediCheck(const ComediBudgetOptions& o, const std::string& io, const std::string& timing) {
+  ComediConfig config;
+  config.device_file = o.device_file;
+  config.io = io;
+  config.timing = timing;
+  config.sample_period = o.period;
+  ComediDevice device(config, /*publish_heartbeat=*/false);
+  std::string why;
+  if (!device.open(&why)) {
+    std::fprintf(stderr, "%s\n", why.c_str());
+    return 1;
+  }
+  static CycleBudget budget;
+  TimedDevice timed(device, budget);
+  LoopConfig loop_config;
+  loop_config.sample_period = o.period;
+  loop_config.pacing = Pacing::kRealtime;
+  loop_config.spin_margin = o.spin_margin;
+  loop_config.realtime_priority = o.realtime;
+  loop_config.lock_memory = o.realtime;
+  loop_config.safety.stuck_samples = 0;
+  TimedLaw law(budget);
+  SampleLoop loop(timed, loop_config);
+  std::vector<std::string> warnings;
+  if (!loop.start(&why, &warnings)) {
+    std::fprintf(stderr, "loop did not start: %s\n", why.c_str());
+    return 1;
+  }
+  for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  loop.attachController(&law, &why);
+  std::this_thread::sleep_for(std::chrono::duration<double>(o.duration));
+  loop.detachController(&law);
+  loop.stop();
+  const TimingStatistics t = loop.timing();
+  const LoopStatistics s = loop.statistics();
+  if (s.fault_flags & fault::kSafeState) {
+    std::fprintf(stderr, "warning: the loop ended in safe state: %s (%s)\n", describeFaultFlags(s.fault_flags).c_str(),
+                 device.takeIoErrorDetail().c_str());
+  }
+  printCheckLine(("comedi/" + io + "/" + timing).c_str(), s.samples - s.skipped_samples, s.missed_deadlines,
+                 t.latency_p50, t.latency_p999, t.latency_max, budget.cycle.quantile(0.999), budget.cycle.max(),
+                 t.sched_fifo, t.memory_locked, t.hardware_timed);
+  return 0;
+}
+
 int runComediBudget(const ComediBudgetOptions& o) {
   std::printf("loop_bench --backend comedi: %s, period %.1f us (%.0f Hz), %.0f s per I/O style, spin margin %.1f us\n",
               o.device_file.c_str(), o.period * 1e6, 1.0 / o.period, o.duration, o.spin_margin * 1e6);
-  static CycleBudget budgets[2];  // large (histograms): not on the stack
-  StyleRow rows[2];
-  const char* styles[2] = {"per_channel", "insn_list"};
+  constexpr int kRuns = 3;
+  static CycleBudget budgets[kRuns];  // large (histograms): not on the stack
+  StyleRow rows[kRuns];
+  const char* styles[kRuns] = {"per_channel", "insn_list", "insn_list"};
+  const char* timings[kRuns] = {"software", "software", "hardware"};
   bool fake = false;
-  for (int i = 0; i < 2; ++i) {
+  for (int i = 0; i < kRuns; ++i) {
     ComediConfig config;
     config.device_file = o.device_file;
     config.io = styles[i];
+    config.timing = timings[i];
+    config.sample_period = o.period;
     ComediDevice device(config, /*publish_heartbeat=*/false);
     std::string why;
     if (!device.open(&why)) {
@@ -177,7 +248,7 @@ int runComediBudget(const ComediBudgetOptions& o) {
       std::fprintf(stderr, "warning: %s ended in safe state: %s\n", styles[i], describeFaultFlags(s1.fault_flags).c_str());
     }
     StyleRow& r = rows[i];
-    r.style = styles[i];
+    r.style = std::string(styles[i]) + (std::string(timings[i]) == "hardware" ? ", hardware timing" : "");
     r.calls_per_read = device.callsPerRead();
     r.calls_per_write = device.callsPerWrite();
     r.cycles = s1.samples - s0.samples - (s1.skipped_samples - s0.skipped_samples);
@@ -190,10 +261,19 @@ int runComediBudget(const ComediBudgetOptions& o) {
       r.fake_conversions_per_cycle = double(after.conversions - before.conversions) / r.cycles;
     }
   }
-  printBudget(rows, 2, fake);
+  printBudget(rows, kRuns, fake);
+  std::printf(
+      "(hardware timing: the read is the scan the board took, \"missed deadlines\" the cycles that found a backlog; "
+      "its calls per cycle: the buffer query (counted by the fake), poll and read on the device file (not counted), "
+      "and the write list)\n");
   return 0;
 }
 #else
+int runComediCheck(const ComediBudgetOptions&, const std::string&, const std::string&) {
+  std::fprintf(stderr, "loop_bench was built without comedilib (libcomedi-dev): no comedi backend\n");
+  return 1;
+}
+
 int runComediBudget(const ComediBudgetOptions&) {
   std::fprintf(stderr, "loop_bench was built without comedilib (libcomedi-dev): no comedi backend\n");
   return 1;
