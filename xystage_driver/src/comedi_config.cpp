@@ -41,18 +41,6 @@ void ComediConfig::validate() const {
   require(calibration == "auto" || calibration == "softcal" || calibration == "hardcal" || calibration == "none",
           "calibration", "must be 'auto', 'softcal', 'hardcal' or 'none', got '" + calibration + "'");
   require(io == "insn_list" || io == "per_channel", "io", "must be 'insn_list' or 'per_channel', got '" + io + "'");
-  require(aux_inputs.size() <= static_cast<std::size_t>(kAuxInputCount), "aux_inputs",
-          "at most " + std::to_string(kAuxInputCount) + " auxiliary inputs");
-  for (std::size_t i = 0; i < aux_inputs.size(); ++i) {
-    const AuxInputConfig& aux = aux_inputs[i];
-    const std::string field = element("aux_inputs", static_cast<int>(i));
-    require(aux.channel >= 0, field + ".channel", "must be >= 0 (an analog-input channel of the board)");
-    require(aux.channel != ai_channels[0] && aux.channel != ai_channels[1], field + ".channel",
-            "must differ from the sensor channels (ai_channels)");
-    require(aux.range >= 0, field + ".range", "must be >= 0 (a comedi range index)");
-    require(std::isfinite(aux.scale) && aux.scale != 0.0 && std::isfinite(aux.offset), field + ".scale",
-            "scale must be finite and non-zero, offset finite");
-  }
   require(triggers.subdevice >= -1, "triggers.subdevice", "must be >= 0 or -1 (the first digital-I/O subdevice)");
   for (int l = 0; l < trigger::kLineCount; ++l) {
     const int line = triggers.lines[l];
