@@ -10,6 +10,7 @@ find_package(catkin REQUIRED COMPONENTS
   nodelet
   pluginlib
   roscpp
+  sensor_msgs
   xystage_driver
   xystage_msgs
   xystage_params
@@ -31,12 +32,13 @@ set(XYSTAGE_CONTROL_LIBRARIES
   xystage_control_trajectory
   xystage_control_hysteresis
   xystage_control_core
+  xystage_control_imaging
 )
 
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES ${XYSTAGE_CONTROL_LIBRARIES}
-  CATKIN_DEPENDS actionlib dynamic_reconfigure nodelet pluginlib roscpp xystage_driver xystage_msgs xystage_params
+  CATKIN_DEPENDS actionlib dynamic_reconfigure nodelet pluginlib roscpp sensor_msgs xystage_driver xystage_msgs xystage_params
   DEPENDS EIGEN3
 )
 
@@ -65,6 +67,9 @@ add_library(xystage_control_core
   src/control/pid.cpp
 )
 target_link_libraries(xystage_control_core ${XYSTAGE_DRIVER_CORE})
+
+# imaging/: images from scans (detector samples binned by measured or reference position), trace-retrace shift.
+add_library(xystage_control_imaging src/imaging/scan_image.cpp src/imaging/scan_imager.cpp)
 
 # hysteresis/: the Prandtl-Ishlinskii model and its inverse (run time; the fit is in identification/).
 add_library(xystage_control_hysteresis src/hysteresis/prandtl_ishlinskii.cpp)
@@ -139,9 +144,10 @@ add_library(xystage_controller_nodelet
   src/ros/startup_home.cpp
   src/ros/controller_nodelet.cpp
   src/ros/trajectory_messages.cpp
+  src/ros/scan_image_messages.cpp
 )
 target_link_libraries(xystage_controller_nodelet xystage_control_learning xystage_control_identification
-  xystage_control_supervision xystage_control_law ${catkin_LIBRARIES})
+  xystage_control_supervision xystage_control_law xystage_control_imaging ${catkin_LIBRARIES})
 add_dependencies(xystage_controller_nodelet ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
 
 install(TARGETS ${XYSTAGE_CONTROL_LIBRARIES}
@@ -187,7 +193,8 @@ add_executable(ilc_bench src/bench/ilc_bench.cpp)
 # Identification accuracy against the simulator's true plant, and the gain per amplitude.
 add_executable(ident_bench src/bench/ident_bench.cpp)
 # Hysteresis compensation: open-loop loop width before/after and the tracking errors.
-add_executable(hysteresis_bench src/bench/hysteresis_bench.cpp)
+add_executable(hysteresis_bench src/bench/hysteresis_bench.cpp src/bench/hysteresis_table.cpp
+  src/bench/hysteresis_robustness.cpp)
 foreach(bench control_bench path_bench ilc_bench ident_bench hysteresis_bench)
   target_link_libraries(${bench} xystage_control_testing)
 endforeach()
@@ -196,6 +203,8 @@ install(TARGETS control_bench path_bench ilc_bench ident_bench hysteresis_bench 
   xystage_identify_hysteresis RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
+  catkin_add_gtest(test_imaging test/test_scan_image.cpp)
+  target_link_libraries(test_imaging xystage_control_imaging GTest::gtest_main)
   catkin_add_gtest(test_control_core
     test/test_pid.cpp
     test/test_loop_design.cpp
@@ -219,6 +228,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_identification_fit.cpp
     test/test_identification_hammerstein.cpp
     test/test_hysteresis.cpp
+    test/test_hysteresis_command.cpp
     src/tools/command_line.cpp
   )
   target_include_directories(test_identification PRIVATE src/tools)

@@ -17,6 +17,8 @@ find_package(catkin REQUIRED COMPONENTS
 )
 find_package(Eigen3 REQUIRED)
 find_package(Threads REQUIRED)
+# libpng: the simulator's image specimen (a grey-scale PNG under the stage).
+find_package(PNG REQUIRED)
 
 # comedilib (libcomedi-dev) is optional: without it the comedi backend is left out of the build.
 find_path(COMEDI_INCLUDE_DIR comedilib.h)
@@ -33,7 +35,7 @@ catkin_package(
   INCLUDE_DIRS include
   LIBRARIES xystage_driver_core xystage_driver_params
   CATKIN_DEPENDS diagnostic_updater nodelet rosgraph_msgs roscpp sensor_msgs std_msgs xystage_msgs xystage_params
-  DEPENDS EIGEN3
+  DEPENDS EIGEN3 PNG
 )
 
 include_directories(include ${EIGEN3_INCLUDE_DIRS} ${xystage_params_INCLUDE_DIRS})
@@ -43,7 +45,9 @@ include_directories(include ${EIGEN3_INCLUDE_DIRS} ${xystage_params_INCLUDE_DIRS
 
 # ROS-free core: plant models, simulator, device interface and backends, sample loop, loop registry.
 set(CORE_SOURCES
+  src/aux_inputs.cpp
   src/comedi_config.cpp
+  src/detector.cpp
   src/device_factory.cpp
   src/device_limits.cpp
   src/driver_config.cpp
@@ -58,17 +62,21 @@ set(CORE_SOURCES
   src/master_watch.cpp
   src/network_exposure.cpp
   src/pacer.cpp
+  src/png_image.cpp
   src/safety_filter.cpp
   src/sample_drain.cpp
   src/sample_loop.cpp
+  src/scan_pacer.cpp
   src/simulated_stage.cpp
+  src/specimen.cpp
 )
 if(XYSTAGE_HAVE_COMEDI)
-  list(APPEND CORE_SOURCES src/comedi_device.cpp src/comedi_guard.cpp)
+  list(APPEND CORE_SOURCES src/comedi_conversion.cpp src/comedi_cycle_io.cpp src/comedi_device.cpp
+       src/comedi_guard.cpp src/comedi_scan_reader.cpp src/comedi_signals.cpp)
 endif()
 add_library(xystage_driver_core ${CORE_SOURCES})
 # Of xystage_params the core uses only the header-only, ROS-free config_error.h.
-target_link_libraries(xystage_driver_core Threads::Threads)
+target_link_libraries(xystage_driver_core Threads::Threads PNG::PNG)
 if(XYSTAGE_HAVE_COMEDI)
   target_compile_definitions(xystage_driver_core PRIVATE XYSTAGE_HAVE_COMEDI)
   target_include_directories(xystage_driver_core PRIVATE ${COMEDI_INCLUDE_DIR})
@@ -116,8 +124,12 @@ if(XYSTAGE_HAVE_COMEDI)
 endif()
 
 # bench/: the loop benchmark (run by hand, not by ctest): see docs/benchmarks-driver.md.
-add_executable(loop_bench bench/loop_bench.cpp)
-target_link_libraries(loop_bench xystage_driver_core)
+add_executable(loop_bench bench/loop_bench.cpp bench/comedi_budget.cpp)
+target_link_libraries(loop_bench xystage_driver_core ${CMAKE_DL_LIBS})
+if(XYSTAGE_HAVE_COMEDI)
+  target_compile_definitions(loop_bench PRIVATE XYSTAGE_HAVE_COMEDI)
+  target_include_directories(loop_bench PRIVATE ${COMEDI_INCLUDE_DIR})
+endif()
 
 install(TARGETS xystage_driver_core xystage_driver_params xystage_driver_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -137,6 +149,11 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_plant_effects xystage_driver_core GTest::gtest_main)
   catkin_add_gtest(test_simulated_stage test/test_simulated_stage.cpp)
   target_link_libraries(test_simulated_stage xystage_driver_core GTest::gtest_main)
+  # The simulator's specimen and detector, the aux input rules; the aux inputs through the stage and the loop.
+  catkin_add_gtest(test_detector test/test_detector.cpp)
+  target_link_libraries(test_detector xystage_driver_core PNG::PNG GTest::gtest_main)
+  catkin_add_gtest(test_aux_inputs test/test_aux_inputs.cpp)
+  target_link_libraries(test_aux_inputs xystage_driver_core GTest::gtest_main)
   # The README's table of the hysteresis model's gain against amplitude.
   catkin_add_gtest(test_hysteresis_gain test/test_hysteresis_gain.cpp)
   target_link_libraries(test_hysteresis_gain xystage_driver_core GTest::gtest_main)
@@ -148,6 +165,8 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_handoff xystage_driver_core GTest::gtest_main)
   catkin_add_gtest(test_pacer test/test_pacer.cpp)
   target_link_libraries(test_pacer xystage_driver_core GTest::gtest_main)
+  catkin_add_gtest(test_scan_pacer test/test_scan_pacer.cpp)
+  target_link_libraries(test_scan_pacer xystage_driver_core GTest::gtest_main)
   catkin_add_gtest(test_loop_core test/test_loop_core.cpp)
   target_link_libraries(test_loop_core xystage_driver_core GTest::gtest_main)
   catkin_add_gtest(test_recording_gate test/test_recording_gate.cpp)
@@ -184,7 +203,8 @@ if(CATKIN_ENABLE_TESTING)
     # The fake NI-6221 (test/fake_comedi/README.md): a shared library that shadows libcomedi's functions when
     # it comes first (LD_PRELOAD for the launch-level tests, link order for the gtest). Never installed.
     add_library(xystage_fake_comedi SHARED EXCLUDE_FROM_ALL test/fake_comedi/fake_board.cpp
-                test/fake_comedi/fake_comedi.cpp)
+                test/fake_comedi/fake_comedi.cpp test/fake_comedi/fake_comedi_io.cpp
+                test/fake_comedi/fake_comedi_command.cpp)
     target_include_directories(xystage_fake_comedi PRIVATE ${COMEDI_INCLUDE_DIR})
     target_link_libraries(xystage_fake_comedi xystage_driver_core)
     add_dependencies(tests xystage_fake_comedi)
@@ -192,6 +212,21 @@ if(CATKIN_ENABLE_TESTING)
     target_include_directories(test_comedi_fake PRIVATE ${COMEDI_INCLUDE_DIR} test)
     # the fake first: its comedi_* definitions win over libcomedi's (which xystage_driver_core needs)
     target_link_libraries(test_comedi_fake -Wl,--no-as-needed xystage_fake_comedi
+                          xystage_driver_core GTest::gtest_main)
+    # The per-cycle I/O (insn lists against per-channel calls) and the fake's instruction lists.
+    catkin_add_gtest(test_comedi_cycle_io test/test_comedi_cycle_io.cpp)
+    target_include_directories(test_comedi_cycle_io PRIVATE ${COMEDI_INCLUDE_DIR} test)
+    target_link_libraries(test_comedi_cycle_io -Wl,--no-as-needed xystage_fake_comedi
+                          xystage_driver_core GTest::gtest_main)
+    # Hardware-timed sampling on the fake's scan clock: exact scans, backlog accounting, overflow, a CPU hog.
+    catkin_add_gtest(test_comedi_hardware_timing test/test_comedi_hardware_timing.cpp)
+    target_include_directories(test_comedi_hardware_timing PRIVATE ${COMEDI_INCLUDE_DIR} test)
+    target_link_libraries(test_comedi_hardware_timing -Wl,--no-as-needed xystage_fake_comedi
+                          xystage_driver_core GTest::gtest_main)
+    # Aux inputs, trigger lines (every edge at its sample) and the e-stop on the fake board.
+    catkin_add_gtest(test_comedi_signals test/test_comedi_signals.cpp)
+    target_include_directories(test_comedi_signals PRIVATE ${COMEDI_INCLUDE_DIR} test)
+    target_link_libraries(test_comedi_signals -Wl,--no-as-needed xystage_fake_comedi
                           xystage_driver_core GTest::gtest_main)
     catkin_add_gtest(test_comedi_guard test/test_comedi_guard.cpp)
     target_include_directories(test_comedi_guard PRIVATE ${COMEDI_INCLUDE_DIR} test)

@@ -61,6 +61,7 @@ catkin_install_python(PROGRAMS
   scripts/plot_identification
   scripts/plot_line_rate
   scripts/namespace_guard
+  scripts/stage_rt_check
   examples/trajectory_client_example.py
   examples/path_client_example.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -86,6 +87,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(tests/config_dir.test)
   add_rostest(tests/launch_params.test)
   add_rostest(tests/firewall.test)
+  add_rostest(tests/imaging_core.test)
   # Tests that kill and restart their own ROS master (on a free port): plain scripts, since rostest owns its
   # master and ends the test when it dies. The script writes JUnit XML like a rostest.
   catkin_run_tests_target("reliability" "master_loss" "reliability-master_loss.xml"
@@ -96,6 +98,10 @@ if(CATKIN_ENABLE_TESTING)
   # A device the driver cannot open ends the whole stack (roslaunch on its own master port, twice).
   catkin_run_tests_target("comedi" "refused_ends_stack" "comedi-refused_ends_stack.xml"
     COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/comedi/comedi_refused_ends_stack.py --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/comedi-refused_ends_stack.xml"
+    DEPENDENCIES tests)
+  # The readiness check: 1 s runs of the loop (simulator, and the fake board-timed), about 8 s.
+  catkin_run_tests_target("comedi" "stage_rt_check" "comedi-stage_rt_check.xml"
+    COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/comedi/stage_rt_check_runs.py --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/comedi-stage_rt_check.xml"
     DEPENDENCIES tests)
   catkin_run_tests_target("security" "firewall_two_hosts" "security-firewall_two_hosts.xml"
     COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/security/firewall_two_hosts.py --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/security-firewall_two_hosts.xml"

@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "xystage_driver/aux_inputs.h"
 #include "xystage_params/config_error.h"
 
 namespace xystage_driver {
@@ -39,6 +40,29 @@ void ComediConfig::validate() const {
   requireRelated(ai_max > ai_min, {"ai_max", "ai_min"}, "ai_max must exceed ai_min (V)");
   require(calibration == "auto" || calibration == "softcal" || calibration == "hardcal" || calibration == "none",
           "calibration", "must be 'auto', 'softcal', 'hardcal' or 'none', got '" + calibration + "'");
+  require(io == "insn_list" || io == "per_channel", "io", "must be 'insn_list' or 'per_channel', got '" + io + "'");
+  require(triggers.subdevice >= -1, "triggers.subdevice", "must be >= 0 or -1 (the first digital-I/O subdevice)");
+  for (int l = 0; l < trigger::kLineCount; ++l) {
+    const int line = triggers.lines[l];
+    require(line >= -1 && line < 32, element("triggers.lines", l), "must be a DIO line 0..31, or -1 (not wired)");
+    for (int m = 0; m < l; ++m) {
+      require(line < 0 || triggers.lines[m] != line, "triggers.lines",
+              "two trigger lines on DIO line " + std::to_string(line));
+    }
+  }
+  require(estop.source == "none" || estop.source == "digital" || estop.source == "analog", "estop.source",
+          "must be 'none', 'digital' or 'analog', got '" + estop.source + "'");
+  require(estop.subdevice >= -1, "estop.subdevice", "must be >= 0 or -1 (auto)");
+  require(estop.channel >= 0 && (estop.source != "digital" || estop.channel < 32), "estop.channel",
+          "must be a DIO line 0..31 (digital) or an AI channel >= 0 (analog)");
+  require(std::isfinite(estop.threshold), "estop.threshold", "must be finite (V)");
+  for (int l = 0; l < trigger::kLineCount; ++l) {
+    require(estop.source != "digital" || estop.subdevice != triggers.subdevice || triggers.lines[l] != estop.channel,
+            "estop.channel", "is also a trigger output line");
+  }
+  require(timing == "software" || timing == "hardware", "timing",
+          "must be 'software' or 'hardware', got '" + timing + "'");
+  require(std::isfinite(sample_period) && sample_period > 0.0, "sample_period", "must be > 0 (s)");
   for (const auto& [field, name] : {std::pair<const char*, std::string>{"ai_aref", ai_aref},
                                     std::pair<const char*, std::string>{"ao_aref", ao_aref}}) {
     try {
@@ -46,6 +70,11 @@ void ComediConfig::validate() const {
     } catch (const std::invalid_argument& e) {
       throw xystage_params::ConfigError(field, e.what());
     }
+  }
+  validateAuxInputs(aux_inputs);
+  for (int i = 0; i < static_cast<int>(aux_inputs.size()); ++i) {
+    requireRelated(aux_inputs[i].channel != ai_channels[0] && aux_inputs[i].channel != ai_channels[1],
+                   {element("aux_inputs", i) + ".channel", "ai_channels"}, "must not be a sensor channel");
   }
 }
 

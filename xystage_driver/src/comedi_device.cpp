@@ -10,78 +10,11 @@
 
 namespace xystage_driver {
 
-int chooseComediRange(const std::vector<comedi_range>& ranges, double low, double high) {
-  int best = -1;
-  for (std::size_t i = 0; i < ranges.size(); ++i) {
-    const comedi_range& r = ranges[i];
-    if (r.unit != UNIT_volt || r.min > low || r.max < high) continue;
-    if (best < 0 || (r.max - r.min) < (ranges[best].max - ranges[best].min)) best = static_cast<int>(i);
-  }
-  return best;
-}
-
-ComediChannelConverter::ComediChannelConverter(const comedi_range& range, lsampl_t maxdata)
-    : range_(range), maxdata_(maxdata) {}
-
-ComediChannelConverter::ComediChannelConverter(const comedi_range& range, lsampl_t maxdata,
-                                               const comedi_polynomial_t& to_physical,
-                                               const comedi_polynomial_t& from_physical)
-    : range_(range),
-      maxdata_(maxdata),
-      calibrated_to_(true),
-      calibrated_from_(true),
-      to_physical_(to_physical),
-      from_physical_(from_physical) {}
-
-ComediChannelConverter ComediChannelConverter::input(const comedi_range& range, lsampl_t maxdata,
-                                                     const comedi_polynomial_t& to) {
-  ComediChannelConverter c(range, maxdata);
-  c.calibrated_to_ = true;
-  c.to_physical_ = to;
-  return c;
-}
-
-ComediChannelConverter ComediChannelConverter::output(const comedi_range& range, lsampl_t maxdata,
-                                                      const comedi_polynomial_t& from) {
-  ComediChannelConverter c(range, maxdata);
-  c.calibrated_from_ = true;
-  c.from_physical_ = from;
-  return c;
-}
-
-double ComediChannelConverter::toVolts(lsampl_t raw) const noexcept {
-  if (calibrated_to_) return comedi_to_physical(raw, &to_physical_);
-  comedi_range range = range_;  // comedi_to_phys takes a non-const pointer
-  return comedi_to_phys(raw, &range, maxdata_);
-}
-
-lsampl_t ComediChannelConverter::fromVolts(double volts) const noexcept {
-  if (!std::isfinite(volts)) volts = range_.min;
-  volts = std::clamp(volts, range_.min, range_.max);
-  if (calibrated_from_) {
-    // The calibration polynomial may map the range edges slightly beyond the codes: clamp the code.
-    const double code = std::round([&] {
-      double x = volts - from_physical_.expansion_origin, term = 1.0, sum = 0.0;
-      for (unsigned i = 0; i <= from_physical_.order; ++i) sum += from_physical_.coefficients[i] * term, term *= x;
-      return sum;
-    }());
-    if (code <= 0.0) return 0;
-    if (code >= static_cast<double>(maxdata_)) return maxdata_;
-    return std::min(comedi_from_physical(volts, &from_physical_), maxdata_);
-  }
-  comedi_range range = range_;
-  return comedi_from_phys(volts, &range, maxdata_);
-}
-
-double ComediAxisScaling::outputVolts(double command) const noexcept {
-  const double v = calibration_.output_gain * command + calibration_.output_offset;
-  if (!std::isfinite(v)) return voltage_min_;
-  return std::clamp(v, voltage_min_, voltage_max_);
-}
-
 ComediDevice::ComediDevice(const ComediConfig& config, bool publish_heartbeat)
     : config_(config), publish_heartbeat_(publish_heartbeat) {
   config_.validate();
+  io_style_ = parseComediIoStyle(config_.io);
+  hardware_timed_ = config_.timing == "hardware";
   ai_aref_ = parseAnalogReference(config_.ai_aref);
   ao_aref_ = parseAnalogReference(config_.ao_aref);
   for (int a = 0; a < kAxisCount; ++a) {
@@ -94,34 +27,46 @@ std::string ComediDevice::description() const {
 }
 
 void ComediDevice::close() noexcept {
+  scans_.cancel();
   if (device_ != nullptr) comedi_close(device_);
   device_ = nullptr;
   heartbeat_.markClosed();  // a clean stop: the guard leaves the outputs to the stop ramp
   heartbeat_.unmap();
 }
 
-void ComediDevice::IoErrorRecord::record(int channel, int error_number) noexcept {
+void ComediDevice::IoErrorRecord::record(int bit, int error_number) noexcept {
   int none = 0;
-  if (channel_plus_one.compare_exchange_strong(none, channel + 1, std::memory_order_relaxed)) {
+  if (bit_plus_one.compare_exchange_strong(none, bit + 1, std::memory_order_relaxed)) {
     error.store(error_number, std::memory_order_relaxed);
   }
   failures.fetch_add(1, std::memory_order_relaxed);
 }
 
+void ComediDevice::IoErrorRecord::recordMask(std::uint32_t mask, ComediIoStyle style, int error_number) noexcept {
+  if (style == ComediIoStyle::kInsnList) return record(0, error_number);  // one call failed: the whole list
+  for (int bit = 0; bit < 32; ++bit) {
+    if (mask & (1u << bit)) record(bit, error_number);
+  }
+}
+
 std::string ComediDevice::takeIoErrorDetail() {
   std::string detail;
-  auto add = [&](IoErrorRecord& r, const char* call, const char* kind, unsigned subdevice) {
+  auto add = [&](IoErrorRecord& r, bool write) {
     const int error = r.error.load(std::memory_order_relaxed);
-    const int channel_plus_one = r.channel_plus_one.exchange(0, std::memory_order_relaxed);
+    const int bit_plus_one = r.bit_plus_one.exchange(0, std::memory_order_relaxed);
     const std::uint32_t failures = r.failures.exchange(0, std::memory_order_relaxed);
-    if (channel_plus_one == 0) return;
+    if (bit_plus_one == 0) return;
     if (!detail.empty()) detail += "; ";
-    detail += std::string(call) + " of " + kind + " subdevice " + std::to_string(subdevice) + " channel " +
-              std::to_string(channel_plus_one - 1) + " failed (" + comedi_strerror(error) + ")";
+    detail += (write ? io_.describeWriteFailure(bit_plus_one - 1) : io_.describeReadFailure(bit_plus_one - 1)) +
+              " failed (" + comedi_strerror(error) + ")";
     if (failures > 1) detail += " (" + std::to_string(failures) + " failed calls)";
   };
-  add(read_error_, "comedi_data_read", "analog-input", ai_subdevice_);
-  add(write_error_, "comedi_data_write", "analog-output", ao_subdevice_);
+  add(read_error_, false);
+  add(write_error_, true);
+  if (hardware_timed_ && scans_.failure() != ComediScanReader::Failure::kNone &&
+      !scan_failure_reported_.exchange(true)) {
+    detail += (detail.empty() ? "" : "; ") + scans_.describeFailure();
+  }
   return detail.empty() ? detail : description() + ": " + detail;
 }
 
@@ -135,15 +80,21 @@ std::string comediError() {
 bool ComediDevice::open(std::string* why_not) {
   close();
   std::string what, calibration_source;
-  const bool ok = openFile(&what) && findSubdevices(&what) && checkChannels(&what) && pickRanges(&what) &&
+  bool ok = openFile(&what) && findSubdevices(&what) && checkChannels(&what) && pickRanges(&what) &&
                   loadConverters(&calibration_source, &what);
-  if (ok) summary_ = describeSetup(calibration_source);
+  if (ok) {
+    ok = configureSignals(&what);
+    if (ok) configureCycleIo();
+    ok = ok && (!hardware_timed_ || configureScans(&what));
+    summary_ = describeSetup(calibration_source);
+  }
   if (!ok || !startHeartbeat(&what)) {
     if (why_not) *why_not = "comedi device " + config_.device_file + ": " + what;
     close();
     return false;
   }
   takeIoErrorDetail();  // nothing from an earlier open is this device's account
+  scan_failure_reported_.store(false);
   return true;
 }
 
@@ -311,7 +262,9 @@ std::string ComediDevice::describeSetup(const std::string& calibration_source) c
   summary << "AI subdevice " << ai_subdevice_ << " channels " << config_.ai_channels[0] << "," << config_.ai_channels[1]
           << " range " << ai_range_ << " [" << ai_[0].range().min << ", " << ai_[0].range().max << "] V; AO subdevice "
           << ao_subdevice_ << " channels " << config_.ao_channels[0] << "," << config_.ao_channels[1] << " range "
-          << ao_range_ << " [" << ao_[0].range().min << ", " << ao_[0].range().max << "] V; " << calibration_source;
+          << ao_range_ << " [" << ao_[0].range().min << ", " << ao_[0].range().max << "] V; " << calibration_source
+          << "; io " << config_.io << "; "
+          << (hardware_timed_ ? scans_.describeCommand() : std::string("software-timed"));
   return summary.str();
 }
 
@@ -332,31 +285,46 @@ bool ComediDevice::read(DeviceReading& reading) noexcept {
     reading.status = fault::kDeviceError;
     return false;
   }
-  for (int a = 0; a < kAxisCount; ++a) {
-    lsampl_t raw = 0;
-    if (comedi_data_read(device_, ai_subdevice_, config_.ai_channels[a], ai_range_, ai_aref_, &raw) < 0) {
-      read_error_.record(static_cast<int>(config_.ai_channels[a]), comedi_errno());
-      reading.status = fault::kDeviceError;
-      reading.position[a] = std::numeric_limits<double>::quiet_NaN();
-      continue;
-    }
-    reading.position[a] = scaling_[a].position(ai_[a].toVolts(raw));
+  if (hardware_timed_) return readScan(reading);
+  unsigned digital = 0;
+  const std::uint32_t failed = io_.read(input_codes_.data(), &digital);
+  if (failed != 0) {
+    read_error_.recordMask(failed, io_style_, comedi_errno());
+    reading.status = fault::kDeviceError;
   }
+  for (int a = 0; a < kAxisCount; ++a) {
+    reading.position[a] = (failed & (1u << a)) ? std::numeric_limits<double>::quiet_NaN()
+                                               : scaling_[a].position(ai_[a].toVolts(input_codes_[a]));
+  }
+  fillSignals(reading, failed, digital);
   return reading.status == fault::kNone;
+}
+
+bool ComediDevice::readScan(DeviceReading& reading) noexcept {
+  if (!scans_.takeNewest(input_codes_.data())) {
+    const bool overrun = scans_.failure() == ComediScanReader::Failure::kOverflow;
+    reading.status = fault::kDeviceError | (overrun ? fault::kAcquisitionOverrun : 0u);
+    reading.position = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
+    return false;
+  }
+  for (int a = 0; a < kAxisCount; ++a) reading.position[a] = scaling_[a].position(ai_[a].toVolts(input_codes_[a]));
+  unsigned digital = 0;
+  const std::uint32_t failed = io_.read(nullptr, &digital);  // the digital e-stop line, when wired: one INSN_BITS
+  if (failed != 0) {
+    read_error_.recordMask(failed, io_style_, comedi_errno());
+    reading.status = fault::kDeviceError;
+  }
+  fillSignals(reading, failed, digital);
+  return failed == 0;
 }
 
 bool ComediDevice::write(const AxisArray& voltage) noexcept {
   if (device_ == nullptr) return false;
-  bool ok = true;
-  for (int a = 0; a < kAxisCount; ++a) {
-    const lsampl_t raw = ao_[a].fromVolts(scaling_[a].outputVolts(voltage[a]));
-    if (comedi_data_write(device_, ao_subdevice_, config_.ao_channels[a], ao_range_, ao_aref_, raw) < 0) {
-      write_error_.record(static_cast<int>(config_.ao_channels[a]), comedi_errno());
-      ok = false;
-    }
-  }
+  for (int a = 0; a < kAxisCount; ++a) output_codes_[a] = ao_[a].fromVolts(scaling_[a].outputVolts(voltage[a]));
+  const std::uint32_t failed = io_.write(output_codes_.data(), dioBits());
+  if (failed != 0) write_error_.recordMask(failed, io_style_, comedi_errno());
   heartbeat_.beat();  // the guard's sign of life: one relaxed store per cycle
-  return ok;
+  return failed == 0;
 }
 
 }  // namespace xystage_driver

@@ -24,6 +24,9 @@ void DriverConfig::derive() {
   simulator.calibration = calibration;
   comedi.limits = stage;
   comedi.axes = calibration;
+  simulator.aux_inputs = aux_inputs;
+  comedi.aux_inputs = auxInputConfigs(aux_inputs);
+  comedi.sample_period = loop.sample_period;
 }
 
 void DriverConfig::validate() const {
@@ -39,11 +42,31 @@ void DriverConfig::validate() const {
           "must be >= 0 s of loop time (0 = do not follow the recorder)");
   require(std::isfinite(recorder_gate.stall_timeout) && recorder_gate.stall_timeout > 0.0,
           "recorder_gate.stall_timeout", "must be > 0 s");
+  // The aux inputs first, under the driver's own field names (the backends repeat these rules).
+  if (backend == "simulator") {
+    validateSimulatedAuxInputs(aux_inputs, simulator.detector.enabled, "simulator.detector.enabled");
+  }
+  if (backend == "comedi") {
+    validateAuxInputs(auxInputConfigs(aux_inputs));
+    for (int i = 0; i < static_cast<int>(aux_inputs.size()); ++i) {
+      const int channel = aux_inputs[i].input.channel;
+      requireRelated(channel != comedi.ai_channels[0] && channel != comedi.ai_channels[1],
+                     {element("aux_inputs", i) + ".channel", "comedi.ai_channels"},
+                     "an auxiliary input must not use a sensor channel (" + std::to_string(channel) + ")");
+    }
+  }
   nested("loop.", [&] { loop.validate(); });
   nested("master_loss.", [&] { master_loss.validate(); });
   if (backend == "simulator") nested("simulator.", [&] { simulator.validate(); });
   if (backend == "comedi") {
     nested("comedi.", [&] { comedi.validate(); });
+    requireRelated(comedi.timing != "hardware" || loop.pacing != Pacing::kLockstep, {"comedi.timing", "loop.pacing"},
+                   "hardware timing paces the loop by the board's scan clock: it needs 'realtime' pacing (lockstep "
+                   "is the simulator's)");
+    requireRelated(comedi.timing != "hardware" || loop.on_missed_deadline == MissedDeadlinePolicy::kSkip,
+                   {"comedi.timing", "loop.on_missed_deadline"},
+                   "hardware timing keeps every sample on the board's scan grid (a backlog is skipped): "
+                   "on_missed_deadline must be 'skip'");
     requireRelated(loop.pacing != Pacing::kLockstep, {"loop.pacing", "backend"},
                    "'lockstep' is only for the simulator; hardware runs in 'realtime'");
   }

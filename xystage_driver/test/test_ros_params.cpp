@@ -41,6 +41,12 @@ DriverConfig loadAll() {
 XmlRpc::XmlRpcValue value(const std::string& v) { return XmlRpc::XmlRpcValue(v); }
 XmlRpc::XmlRpcValue value(double v) { return XmlRpc::XmlRpcValue(v); }
 XmlRpc::XmlRpcValue value(int v) { return XmlRpc::XmlRpcValue(v); }
+XmlRpc::XmlRpcValue value(bool v) {
+  return XmlRpc::XmlRpcValue(v);
+}
+XmlRpc::XmlRpcValue value(const XmlRpc::XmlRpcValue& v) {
+  return v;
+}
 template <class T>
 XmlRpc::XmlRpcValue value(const std::vector<T>& items) {
   XmlRpc::XmlRpcValue v;
@@ -235,4 +241,147 @@ TEST(RosParams, OutOfRangeValuesAreNamedWithTheAllowedRange) {
     EXPECT_NE(e.find("pole at s = 1 "), std::string::npos) << e;
   }
   EXPECT_EQ(loadError(), "") << "every scoped change was restored";
+}
+
+// driver.launch loads the simulated stage's own plant under ~simulator/plant (the shipped plant.yaml by default):
+// it, not the controller's nominal_plant (which a lab's identification replaces), is what the simulator perturbs.
+TEST(RosParams, TheSimulatorsPlantIsItsOwnWhenGivenAndTheNominalOtherwise) {
+  const double shipped_dc = loadAll().simulator.nominal[kAxisX].frequencyResponse(0.0).real();
+  XmlRpc::XmlRpcValue plant;  // the whole subtree, so that the scope's end removes it entirely
+  plant["nominal_plant"]["x"]["numerator"] = value(std::vector<double>{2.0e-6});
+  plant["nominal_plant"]["x"]["denominator"] = value(std::vector<double>{1.0, 1.0e3});
+  plant["nominal_plant"]["y"]["numerator"] = value(std::vector<double>{3.0e-6});
+  plant["nominal_plant"]["y"]["denominator"] = value(std::vector<double>{1.0, 1.0e3});
+  plant["nominal_plant"]["cross_coupling_db"]["yx"] = -60.0;
+  plant["nominal_plant"]["cross_coupling_db"]["xy"] = -55.0;
+  ScopedParam simulator_plant("driver/simulator/plant", plant);
+  {
+    ScopedParam changed("nominal_plant/x/numerator", std::vector<double>{8.0e-6, 0.0, 0.0, 2.0e9});
+    const DriverConfig c = loadAll();
+    EXPECT_NEAR(c.simulator.nominal[kAxisX].frequencyResponse(0.0).real(), 2.0e-9, 1e-15)
+        << "the simulator's own plant (2e-6 / 1e3 m/V), not the changed nominal_plant";
+    EXPECT_NEAR(c.simulator.nominal[kAxisY].frequencyResponse(0.0).real(), 3.0e-9, 1e-15);
+    EXPECT_DOUBLE_EQ(c.simulator.cross_coupling.yx_db, -60.0);
+  }
+  EXPECT_NEAR(shipped_dc, 3.715e-6, 0.001e-6) << "without ~simulator/plant: nominal_plant, the paper's Gxx";
+}
+
+namespace {
+/// One ~aux_inputs entry as rosparam loads it.
+XmlRpc::XmlRpcValue auxEntry(const std::string& name, int channel, double scale = 1.0,
+                             const std::string& source = "detector") {
+  XmlRpc::XmlRpcValue e;
+  e["name"] = name;
+  e["channel"] = channel;
+  e["scale"] = scale;
+  e["unit"] = std::string("V");
+  e["source"] = source;
+  return e;
+}
+XmlRpc::XmlRpcValue auxList(const std::vector<XmlRpc::XmlRpcValue>& entries) {
+  XmlRpc::XmlRpcValue v;
+  v.setSize(static_cast<int>(entries.size()));
+  for (std::size_t i = 0; i < entries.size(); ++i) v[static_cast<int>(i)] = entries[i];
+  return v;
+}
+}  // namespace
+
+TEST(RosParams, ShippedConfigurationHasNoAuxInputsAndTheDetectorOff) {
+  const DriverConfig c = loadAll();
+  EXPECT_TRUE(c.aux_inputs.empty());
+  EXPECT_TRUE(c.comedi.aux_inputs.empty());
+  EXPECT_FALSE(c.simulator.detector.enabled);
+  EXPECT_EQ(c.simulator.detector.specimen.kind, "grating");
+  EXPECT_NEAR(c.simulator.detector.specimen.grating.pitch, 1.0e-6, 1e-18);
+  EXPECT_NEAR(c.simulator.detector.bandwidth, 2.0e3, 1e-9);
+}
+
+TEST(RosParams, DetectorExampleLoadsOneDetectorInput) {
+  xystage_params::YamlParams y;
+  y.load(kConfig + "/plant.yaml", "", "nominal_plant");
+  y.load(kConfig + "/stage.yaml", "", "stage");
+  y.load(kConfig + "/driver.yaml", "driver");
+  y.load(kConfig + "/simulator.yaml", "driver/simulator");
+  y.load(kConfig + "/detector_grating.yaml", "driver");
+  const DriverConfig c = loadDriverConfig(y.tree(kNs, nullptr), "driver");
+  ASSERT_EQ(c.aux_inputs.size(), 1u);
+  EXPECT_EQ(c.aux_inputs[0].input.name, "detector");
+  EXPECT_EQ(c.aux_inputs[0].input.channel, 2);
+  EXPECT_EQ(c.aux_inputs[0].source, "detector");
+  EXPECT_TRUE(c.simulator.detector.enabled);
+  EXPECT_NEAR(c.simulator.detector.noise_rms, 1e-3, 1e-15);  // simulator.yaml's values stay
+  ASSERT_EQ(c.simulator.aux_inputs.size(), 1u);              // copied to the simulator
+}
+
+TEST(RosParams, AuxInputRefusalsNameTheEntrysKey) {
+  ScopedParam detector("driver/simulator/detector/enabled", true);
+  {
+    ScopedParam p("driver/aux_inputs", auxList({auxEntry("pd", 2), auxEntry("pd", 3)}));
+    const std::string e = loadError();
+    EXPECT_NE(e.find("/params_test/driver/aux_inputs[0]/name"), std::string::npos) << e;
+    EXPECT_NE(e.find("/params_test/driver/aux_inputs[1]/name"), std::string::npos) << e;
+    EXPECT_NE(e.find("'pd' is used twice"), std::string::npos) << e;
+  }
+  {
+    ScopedParam p("driver/aux_inputs",
+                  auxList({auxEntry("a", 2), auxEntry("b", 3), auxEntry("c", 4), auxEntry("d", 5), auxEntry("e", 6)}));
+    const std::string e = loadError();
+    EXPECT_NE(e.find("/params_test/driver/aux_inputs"), std::string::npos) << e;
+    EXPECT_NE(e.find("at most 4 inputs, got 5"), std::string::npos) << e;
+  }
+  {
+    ScopedParam p("driver/aux_inputs", auxList({auxEntry("pd", 2, std::nan(""))}));
+    const std::string e = loadError();
+    EXPECT_NE(e.find("/params_test/driver/aux_inputs[0]/scale"), std::string::npos) << e;
+  }
+  {
+    ScopedParam p("driver/aux_inputs", auxList({auxEntry("pd", -3)}));
+    const std::string e = loadError();
+    EXPECT_NE(e.find("/params_test/driver/aux_inputs[0]/channel"), std::string::npos) << e;
+    EXPECT_NE(e.find("channel >= 0"), std::string::npos) << e;
+  }
+  {
+    XmlRpc::XmlRpcValue entry = auxEntry("pd", 2);
+    entry["channel"] = std::string("two");
+    ScopedParam p("driver/aux_inputs", auxList({entry}));
+    const std::string e = loadError();
+    EXPECT_NE(e.find("/params_test/driver/aux_inputs[0]/channel"), std::string::npos) << e;
+  }
+  {
+    ScopedParam p("driver/aux_inputs", auxList({auxEntry("pd", 2, 1.0, "laser")}));
+    const std::string e = loadError();
+    EXPECT_NE(e.find("/params_test/driver/aux_inputs[0]/source"), std::string::npos) << e;
+    EXPECT_NE(e.find("'detector' or 'ground', got 'laser'"), std::string::npos) << e;
+  }
+}
+
+TEST(RosParams, DetectorSourceWithTheDetectorOffNamesBothKeys) {
+  ScopedParam p("driver/aux_inputs", auxList({auxEntry("pd", 2)}));
+  const std::string e = loadError();
+  EXPECT_NE(e.find("/params_test/driver/aux_inputs[0]/source"), std::string::npos) << e;
+  EXPECT_NE(e.find("/params_test/driver/simulator/detector/enabled"), std::string::npos) << e;
+}
+
+TEST(RosParams, DetectorRefusalsNameTheKey) {
+  ScopedParam p("driver/simulator/detector/specimen/grating/pitch", -1.0e-6);
+  const std::string e = loadError();
+  EXPECT_NE(e.find("/params_test/driver/simulator/detector/specimen/grating/pitch ("), std::string::npos) << e;
+  EXPECT_NE(e.find("must be > 0 m"), std::string::npos) << e;
+}
+
+TEST(RosParams, ImageSpecimenThatCannotBeReadIsNamedWithItsKey) {
+  ScopedParam kind("driver/simulator/detector/specimen/kind", std::string("image"));
+  ScopedParam on("driver/simulator/detector/enabled", true);
+  ScopedParam file("driver/simulator/detector/specimen/image/file", std::string("/nonexistent/specimen.png"));
+  // The file is read when the stage is built; the parameters themselves are valid.
+  const DriverConfig c = loadAll();
+  EXPECT_EQ(c.simulator.detector.specimen.image.file, "/nonexistent/specimen.png");
+  EXPECT_NEAR(c.simulator.detector.specimen.image.pixel_size, 1e-7, 1e-19);
+  try {
+    makeSpecimen(c.simulator.detector.specimen);
+    FAIL() << "a missing PNG was accepted";
+  } catch (const xystage_params::ConfigError& e) {
+    EXPECT_EQ(e.fields(), std::vector<std::string>{"image.file"});
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/specimen.png"), std::string::npos) << e.what();
+  }
 }

@@ -14,6 +14,9 @@
 #include <vector>
 
 #include "xystage_driver/comedi_config.h"
+#include "xystage_driver/comedi_cycle_io.h"
+#include "xystage_driver/comedi_scan_reader.h"
+#include "xystage_driver/scan_pacer.h"
 #include "xystage_driver/device.h"
 #include "xystage_driver/heartbeat.h"
 
@@ -70,7 +73,8 @@ class ComediAxisScaling {
   double voltage_min_ = 0.0, voltage_max_ = 10.0;
 };
 
-class ComediDevice final : public Device {
+/// With timing "hardware" the device is also the loop's ScanSource: its analog-input command paces the loop.
+class ComediDevice final : public Device, public ScanSource {
  public:
   /// Throws std::invalid_argument for an invalid configuration (no hardware access). `publish_heartbeat`: every
   /// write() beats defaultHeartbeatFile(device_file) for the guard (heartbeat.h); the guard's own device does not.
@@ -86,14 +90,28 @@ class ComediDevice final : public Device {
   const DeviceLimits& limits() const noexcept override { return config_.limits; }
   const AxisCalibration& calibration(int axis) const noexcept override { return config_.axes[axis]; }
 
+  std::vector<AuxInputConfig> auxInputs() const override { return config_.aux_inputs; }
+
   bool read(DeviceReading& reading) noexcept override;
+  /// Stored for the next write(), which puts them on the mapped DIO lines (comedi/triggers) in its list.
+  void setTriggerOutputs(std::uint32_t lines) noexcept override { trigger_lines_ = lines; }
   bool write(const AxisArray& voltage) noexcept override;
+
+  /// This device with timing "hardware", else nullptr.
+  ScanSource* scanSource() noexcept override { return hardware_timed_ ? this : nullptr; }
+  bool startScans(std::string* why_not) override { return scans_.start(why_not); }
+  std::uint64_t waitForScans() noexcept override { return scans_.waitForScans(); }
 
   /// What open() chose, for the log: subdevices, ranges, calibration source.
   std::string setupSummary() const { return summary_; }
-  /// "comedi /dev/comedi0: comedi_data_read of analog-input subdevice 0 channel 1 failed (<reason>)", the
-  /// first failure of each kind since the last call, with " (N failed calls)" when there were more.
+  /// "comedi /dev/comedi0: comedi_data_read of analog-input subdevice 0 channel 1 failed (<reason>)" (per_channel)
+  /// or "comedi /dev/comedi0: comedi_do_insnlist of the cycle's reads (analog-input subdevice 0 channels 0,1)
+  /// failed (<reason>)" (insn_list), the first failure of each kind since the last call, with " (N failed calls)"
+  /// when there were more.
   std::string takeIoErrorDetail() override;
+  /// Library calls (ioctls on a board) of one read() and one write(): 1 and 1 with io insn_list.
+  int callsPerRead() const { return io_.callsPerRead(); }
+  int callsPerWrite() const { return io_.callsPerWrite(); }
   /// The heartbeat file this device beats ("" when it does not).
   std::string heartbeatFile() const { return publish_heartbeat_ ? defaultHeartbeatFile(config_.device_file) : ""; }
 
@@ -112,6 +130,16 @@ class ComediDevice final : public Device {
                           const std::string& path, std::string* what);
   std::string describeSetup(const std::string& calibration_source) const;
   bool startHeartbeat(std::string* what);
+  // comedi_signals.cpp: the auxiliary inputs, the e-stop and the trigger lines, and the cycle's lists.
+  bool configureSignals(std::string* what);
+  bool configureDigitalLines(std::string* what);
+  void configureCycleIo();
+  /// Aux values and the e-stop of `reading` from the latest codes and digital word.
+  void fillSignals(DeviceReading& reading, std::uint32_t failed, unsigned digital) const noexcept;
+  /// The DIO word of the stored trigger lines.
+  unsigned dioBits() const noexcept;
+  bool configureScans(std::string* what);
+  bool readScan(DeviceReading& reading) noexcept;
 
   ComediConfig config_;
   comedi_t* device_ = nullptr;
@@ -121,6 +149,21 @@ class ComediDevice final : public Device {
   std::array<ComediChannelConverter, kAxisCount> ai_{};
   std::array<ComediChannelConverter, kAxisCount> ao_{};
   std::array<ComediAxisScaling, kAxisCount> scaling_{};
+  ComediIoStyle io_style_ = ComediIoStyle::kInsnList;
+  ComediCycleIo io_;
+  std::array<ComediChannel, ComediCycleIo::kMaxInputs> scan_inputs_{};  // the analog inputs, in list/scan order
+  int scan_input_count_ = kAxisCount;
+  int estop_input_ = -1;  ///< index of the analog e-stop among the inputs, -1 = none
+  std::array<ComediChannelConverter, kAuxInputCount> aux_{};
+  ComediChannelConverter estop_converter_;
+  int dio_subdevice_ = -1;
+  ComediDigitalLines digital_in_, digital_out_;
+  std::uint32_t trigger_lines_ = 0;  // loop thread
+  bool hardware_timed_ = false;
+  ComediScanReader scans_;
+  std::atomic<bool> scan_failure_reported_{false};
+  std::array<lsampl_t, ComediCycleIo::kMaxInputs> input_codes_{};
+  std::array<lsampl_t, ComediCycleIo::kMaxOutputs> output_codes_{};
   std::string summary_;
   bool publish_heartbeat_ = true;
   HeartbeatMapping heartbeat_;
@@ -128,10 +171,12 @@ class ComediDevice final : public Device {
   /// stays until taken, even when the next call succeeds: every failure latches DEVICE_ERROR, and a one-sample
   /// failure erased by the next good call left a DEVICE_ERROR that named nothing.
   struct IoErrorRecord {
-    std::atomic<int> channel_plus_one{0};  ///< 0 = none
-    std::atomic<int> error{0};             ///< comedi_errno() of that failure
+    std::atomic<int> bit_plus_one{0};  ///< the failure-mask bit (ComediCycleIo) + 1 of that failure; 0 = none
+    std::atomic<int> error{0};         ///< comedi_errno() of that failure
     std::atomic<std::uint32_t> failures{0};
-    void record(int channel, int error_number) noexcept;
+    void record(int bit, int error_number) noexcept;
+    /// Records every failed call of a read()/write() failure mask.
+    void recordMask(std::uint32_t mask, ComediIoStyle style, int error_number) noexcept;
   };
   IoErrorRecord read_error_, write_error_;
 };

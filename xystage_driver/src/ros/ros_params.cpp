@@ -78,9 +78,12 @@ void loadLoop(const Section& driver, LoopConfig& c) {
   stop.get("rest_voltage", c.rest_voltage);
 }
 
+void loadDetector(const Section& sim, DetectorConfig& c);
+
 void loadSimulator(const Section& sim, SimulatorConfig& c) {
   sim.get("seed", c.seed);
   sim.get("initial_voltage", c.initial_voltage);
+  loadDetector(sim, c.detector);
   const Section mismatch = sim.child("mismatch");
   mismatch.get("enabled", c.mismatch.enabled);
   mismatch.get("dc_gain", c.mismatch.dc_gain);
@@ -116,6 +119,70 @@ void loadSimulator(const Section& sim, SimulatorConfig& c) {
   saturation.get("travel", c.saturation.travel);
 }
 
+// simulator/detector: optional as a whole (absent = off, logged); when present every key but the unused
+// shapes' is required.
+void loadDetector(const Section& sim, DetectorConfig& c) {
+  if (!sim.has("detector")) {
+    sim.optional("detector", c.enabled, "simulator.detector.enabled");
+    return;
+  }
+  const Section d = sim.child("detector");
+  d.get("enabled", c.enabled);
+  d.get("gain", c.gain);
+  d.get("offset", c.offset);
+  d.get("noise_rms", c.noise_rms);
+  d.get("bandwidth", c.bandwidth);
+  AxisArray range{};
+  d.get("output_range", range, "simulator.detector.output_min");
+  d.bind("output_range", "simulator.detector.output_max");
+  c.output_min = range[0], c.output_max = range[1];
+  const Section s = d.child("specimen");
+  s.get("kind", c.specimen.kind);
+  s.get("origin", c.specimen.origin);
+  s.get("contrast", c.specimen.contrast);
+  if (c.specimen.kind == "grating") {
+    const Section g = s.child("grating");
+    g.get("pitch", c.specimen.grating.pitch);
+    g.get("duty", c.specimen.grating.duty);
+    g.get("angle", c.specimen.grating.angle);
+  } else if (c.specimen.kind == "checkerboard") {
+    const Section b = s.child("checkerboard");
+    b.get("square", c.specimen.checkerboard.square);
+    b.get("angle", c.specimen.checkerboard.angle);
+  } else if (c.specimen.kind == "emitters") {
+    const Section e = s.child("emitters");
+    e.get("positions", c.specimen.emitters.positions);
+    e.get("sigma", c.specimen.emitters.sigma);
+  } else if (c.specimen.kind == "image") {
+    const Section i = s.child("image");
+    i.get("file", c.specimen.image.file);
+    i.get("pixel_size", c.specimen.image.pixel_size);
+  }
+}
+
+// ~aux_inputs: a list of {name, channel, range, scale, offset, unit, source}; name and channel required.
+void loadAuxInputs(const Section& driver, std::vector<AuxInputParams>& inputs) {
+  if (!driver.has("aux_inputs")) {
+    std::string none = "none";
+    driver.optional("aux_inputs", none);  // logged: no auxiliary inputs
+    return;
+  }
+  const int n = driver.size("aux_inputs");
+  for (int i = 0; i < n; ++i) {
+    const std::string name = element("aux_inputs", i);
+    const Section s = driver.child(name, name + ".");
+    AuxInputParams p;
+    s.get("name", p.input.name);
+    s.get("channel", p.input.channel);
+    s.optional("range", p.input.range);
+    s.optional("scale", p.input.scale);
+    s.optional("offset", p.input.offset);
+    s.optional("unit", p.input.unit);
+    s.optional("source", p.source);
+    inputs.push_back(p);
+  }
+}
+
 void loadComedi(const Section& comedi, ComediConfig& c) {
   comedi.get("device_file", c.device_file);
   comedi.get("ai_subdevice", c.ai_subdevice);
@@ -132,6 +199,25 @@ void loadComedi(const Section& comedi, ComediConfig& c) {
   comedi.get("ao_aref", c.ao_aref);
   comedi.get("calibration", c.calibration);
   comedi.get("calibration_file", c.calibration_file);
+  comedi.get("io", c.io);
+  comedi.get("timing", c.timing);
+  if (comedi.has("triggers")) {
+    const Section triggers = comedi.child("triggers");
+    triggers.optional("subdevice", c.triggers.subdevice);
+    static const char* const kLines[trigger::kLineCount] = {"goal_active", "in_position", "line_start", "frame_start",
+                                                            "pixel_clock"};
+    for (int l = 0; l < trigger::kLineCount; ++l) {
+      triggers.optional(kLines[l], c.triggers.lines[l], element("comedi.triggers.lines", l));
+    }
+  }
+  if (comedi.has("estop")) {
+    const Section estop = comedi.child("estop");
+    estop.optional("source", c.estop.source);
+    estop.optional("subdevice", c.estop.subdevice);
+    estop.optional("channel", c.estop.channel);
+    estop.optional("active_low", c.estop.active_low);
+    estop.optional("threshold", c.estop.threshold);
+  }
 }
 }  // namespace
 
@@ -186,13 +272,19 @@ DriverConfig loadDriverConfig(const xystage_params::ParamTree& tree, const std::
 
   if (c.backend == "simulator") {
     loadSimulator(driver.child("simulator"), c.simulator);
-    c.simulator.nominal = loadNominalPlants(tree.section("nominal_plant", &b, "simulator.nominal."));
-    const Section cross = tree.section("nominal_plant/cross_coupling_db", &b, "simulator.cross_coupling.");
+    // The simulated stage's own plant (~simulator/plant, loaded by driver.launch from the shipped plant.yaml), not the
+    // controller's nominal_plant: identifying the simulator must not change the stage it then controls.
+    const std::string plant =
+        driver.child("simulator").has("plant/nominal_plant") ? driver_path + "/simulator/plant/nominal_plant" : "nominal_plant";
+    c.simulator.nominal = loadNominalPlants(tree.section(plant, &b, "simulator.nominal."));
+    const Section cross = tree.section(plant + "/cross_coupling_db", &b, "simulator.cross_coupling.");
     cross.get("yx", c.simulator.cross_coupling.yx_db, "simulator.cross_coupling.yx_db");
     cross.get("xy", c.simulator.cross_coupling.xy_db, "simulator.cross_coupling.xy_db");
   } else if (c.backend == "comedi") {
     loadComedi(driver.child("comedi"), c.comedi);
   }
+
+  loadAuxInputs(driver, c.aux_inputs);
 
   const Section publish = driver.child("publish");
   publish.get("state_rate", c.publish.state_rate);
