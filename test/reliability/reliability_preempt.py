@@ -330,11 +330,16 @@ class Preempt(unittest.TestCase):
             tally.case(label, ok, f"the next goal ended {state}: {r.error_string if r else 'no result'!r}")
         # A cancel-all stamped now still cancels the running goal, with a reason.
         self.run_until(self.sine(160), 0.075)
-        pub.publish(GoalID(stamp=rospy.Time.now(), id=""))
+        stamp = rospy.Time.now()
+        pub.publish(GoalID(stamp=stamp, id=""))
         st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 30.0, "the cancelled goal's result")
         state, r = st.TERMINAL_STATES[self.client.get_state()], self.client.get_result()
         ok = state == "PREEMPTED" and bool(r.error_string)
         tally.case("cancel-all stamped now", ok, f"ended {state}: {r.error_string if r else 'no result'!r}")
+        # actionlib recalls every later goal stamped at or before that cancel: a lockstep stage paused while idle
+        # stops ROS time, so let loop time pass the stamp before the next test's goals.
+        st.advance(0.1)
+        st.wait_for(lambda: rospy.Time.now() > stamp, 30.0, "ROS time past the cancel's stamp")
         tally.summary(0)
         self.assertFalse(tally.failures, tally.failures)
 
