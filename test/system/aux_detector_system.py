@@ -21,6 +21,7 @@ import numpy as np
 import rosbag
 import rospy
 from actionlib_msgs.msg import GoalStatus
+from std_msgs.msg import Float64
 
 from xystage_bringup import goals
 from xystage_bringup.action_client import TrajectoryClient
@@ -70,6 +71,9 @@ class AuxDetectorTest(unittest.TestCase):
         wait_for_recorder(NS + "/recorder", NS + "/samples", 60.0)
         cls.state, cls.result = cls.client.run(goals.raster(**RASTER, mode="ff+fb"), GOAL_TIMEOUT)
         end = cls.result.window_last_index + 1000 if cls.result else 1
+        # The 1000 samples after the window: a lockstep stage paused while idle runs them when asked.
+        advance = rospy.Publisher(NS + "/driver/advance", Float64, queue_size=1, latch=True)
+        advance.publish(Float64(0.1))
         close_recording(NS + "/recorder", cls.bag, end, 180.0)
         cls.blocks, cls.states = read_bag(cls.bag)
         cls.detector, cls.input = detector_config()
