@@ -38,6 +38,9 @@ class LiveViewAuxTest(unittest.TestCase):
         cls.detector = rospy.get_param(NS + "/driver/simulator/detector")
         cls.input = rospy.get_param(NS + "/driver/aux_inputs")[0]
         cls.browser = HeadlessChromium(rospy.get_param(NS + "/live_view/url"))
+        # The page learns the inputs from the sample blocks, which a lockstep stage paused while idle publishes when
+        # it runs: ask it for a little loop time.
+        st.advance(0.05)
         cls.browser.wait_for("liveView.connected && liveView.aux", PAGE_TIMEOUT, "the page to show the aux inputs")
 
     @classmethod
