@@ -1,6 +1,7 @@
-// Tier-1 tests of hysteresis compensation in the loop: the law passes the whole command of a compensated move
-// (feedforward + the PID's output) through the model's inverse, bumplessly, and a compensated FF+FB triangle then
-// tracks as a stage without hysteresis does (SimulatedSession, the action's path; every simulator effect on).
+// Tier-1 tests of hysteresis compensation in the loop: the law passes the feedforward of a compensated move (approach
+// included), or its whole command (feedforward + the PID's output), through the model's inverse, bumplessly; on the
+// whole command a compensated FF+FB triangle tracks as a stage without hysteresis does (SimulatedSession, the
+// action's path; every simulator effect on).
 #include <algorithm>
 #include <cmath>
 #include <optional>
@@ -45,9 +46,11 @@ xystage_driver::SimulatorConfig seed1() {
 
 /// The move's outcome (its samples kept) and `before`, the hold's last sample before it.
 SimulatedSession::Outcome play(const xystage_driver::SimulatorConfig& c, const std::optional<HysteresisModel>& model,
-                               const TrajectoryRequest& r, xystage_driver::Sample* before = nullptr) {
+                               const TrajectoryRequest& r, xystage_driver::Sample* before = nullptr,
+                               HysteresisPath path = HysteresisPath::kFeedforward) {
   SimulatedSession s(c, defaultGainSet(c.nominal, kTs, GainDesign{}), TrajectorySettings{}, 5.0);
   s.setHysteresis(0, model);
+  s.setHysteresisPath(path);
   if (before != nullptr) *before = s.latest();
   return s.move(r, true);
 }
@@ -103,12 +106,14 @@ TEST(HysteresisCommand, FeedforwardAloneWritesTheInverseOfTheFeedforwardFromTheA
   EXPECT_GT(change, 0.1) << "V: the compensation changes the command";
 }
 
-TEST(HysteresisCommand, ClosedLoopEntersACompensatedMoveWithoutAJump) {
+class HysteresisCommandPath : public ::testing::TestWithParam<HysteresisPath> {};
+
+TEST_P(HysteresisCommandPath, ClosedLoopEntersACompensatedMoveWithoutAJump) {
   // Given the stage held in FEEDBACK, when a compensated FF+FB move starts, then its first command is the last one
   // of the hold (the PID restarts where the inverse gives that command back), not a jump by the hysteresis offset.
   const auto c = seed1();
   xystage_driver::Sample before;
-  const auto o = play(c, identifiedX(c), triangle5Hz(ControllerMode::kFeedforwardFeedback), &before);
+  const auto o = play(c, identifiedX(c), triangle5Hz(ControllerMode::kFeedforwardFeedback), &before, GetParam());
   ASSERT_TRUE(o.accepted) << o.why_not;
   const std::uint64_t start = static_cast<std::uint64_t>(o.move->start_index.load());
   double jump = -1.0;
@@ -122,14 +127,59 @@ TEST(HysteresisCommand, ClosedLoopEntersACompensatedMoveWithoutAJump) {
   EXPECT_LT(jump, 1e-3) << "V at the move's first sample";
 }
 
-TEST(HysteresisCommand, ACompensatedFeedbackTriangleTracksAsAStageWithoutHysteresis) {
+TEST_P(HysteresisCommandPath, AQuasiStaticFeedbackTriangleHasNoBumpWhereItsApproachEnds) {
+  // Given a quasi-static start (0.05 Hz, no settling cycle) of a compensated FF+FB triangle on Y (seed 1), when the trajectory
+  // proper begins, then its error stays within the uncompensated move's: the approach's feedforward is compensated
+  // too, so the PID's integral does not hold the hysteresis offset there. (With the approach uncompensated, as
+  // before, the first 10 ms read 64.6 against 10.3 nm.)
+  auto c = seed1();
+  TrajectorySettings settings;
+  settings.min_settling_time = 0.0;
+  settings.default_settling_cycles = 0;
+  TrajectoryRequest r = triangle5Hz(ControllerMode::kFeedforwardFeedback);
+  r.axes = kAxisMaskY;
+  r.frequency = 0.05;
+  r.amplitude = 12e-6;
+  r.offset = {17e-6, 17e-6};
+  r.cycles = 1;
+  r.settling_cycles = 0;
+  identification::ExcitationSpec spec;
+  spec.kind = identification::ExcitationKind::kTriangle;
+  spec.amplitude = 5.0;
+  spec.period = 10.0;
+  spec.periods = 2;
+  spec.transient_periods = 1;
+  xystage_driver::SimulatedStage stage(c);
+  const auto run = identification::simulateOpenLoopRun(stage, spec, 1, {5.0, 5.0});
+  const HysteresisModel model = identification::fitHysteresisRun(run, c.nominal[1]).model;
+  const auto startError = [&](const std::optional<HysteresisModel>& m) {
+    SimulatedSession s(c, defaultGainSet(c.nominal, kTs, GainDesign{}), settings, 5.0);
+    s.setHysteresis(1, m);
+    s.setHysteresisPath(GetParam());
+    const auto o = s.move(r, true);
+    EXPECT_TRUE(o.accepted) << o.why_not;
+    const std::uint64_t first = static_cast<std::uint64_t>(o.move->start_index.load()) + o.move->approach_samples;
+    double worst = 0.0;
+    for (const xystage_driver::Sample& x : o.samples)
+      if (x.index >= first && x.index < first + 200) worst = std::max(worst, std::abs(x.reference[1] - x.position[1]));
+    return worst;
+  };
+  const double compensated = startError(model), plain = startError(std::nullopt);
+  EXPECT_LT(compensated, 1.2 * plain) << compensated * 1e9 << " nm against " << plain * 1e9 << " nm";
+}
+
+INSTANTIATE_TEST_SUITE_P(BothPaths, HysteresisCommandPath,
+                         ::testing::Values(HysteresisPath::kFeedforward, HysteresisPath::kWholeCommand));
+
+TEST(HysteresisCommand, OnTheWholeCommandAFeedbackTriangleTracksAsAStageWithoutHysteresis) {
   // Given seed 1, every effect on, its own identified model, when the 5 Hz 10 um p-p FF+FB triangle plays
-  // compensated, then its MTE is within 2 % of the same triangle on the stage with its hysteresis off (measured
+  // compensated on the whole command, then its MTE is within 2 % of the same triangle on the stage with its hysteresis off (measured
   // 97.4 against 97.4 nm; the inverse on the feedforward alone gave 107.3 nm, the PID's corrections passing
   // through the hysteresis), and its RMSTE is below the uncompensated one (15.1 against 17.2 nm).
   const auto c = seed1();
   const auto r = triangle5Hz(ControllerMode::kFeedforwardFeedback);
-  const auto compensated = play(c, identifiedX(c), r), plain = play(c, std::nullopt, r);
+  const auto compensated = play(c, identifiedX(c), r, nullptr, HysteresisPath::kWholeCommand);
+  const auto plain = play(c, std::nullopt, r);
   auto linear = c;
   linear.hysteresis.enabled = false;
   const auto without = play(linear, std::nullopt, r);

@@ -20,7 +20,8 @@
 // Or one of two other parts alone (hysteresis_bench_setup.h):
 //   hysteresis_bench --table [SEEDS] [--triangles-only] [--rate F] [--without creep|hysteresis|mismatch|noise]...:
 //     the compensation table over 0.01-10 Hz, FF and FF+FB, X and Y, each seed with its own identified model
-//     (default seeds 1,2; --rate: that rate only; --without: that simulator effect off; hysteresis_table.cpp);
+//     (default seeds 1,2; --rate: that rate only; --without: that simulator effect off; --whole-command: the
+//     inverse on feedforward + the PID's output, not on the feedforward alone; hysteresis_table.cpp);
 //   hysteresis_bench --robustness SEEDS: stage_identify --excitation triangle replayed on each seed and the < 1 %
 //     bar checked per axis (hysteresis_robustness.cpp); exit 1 when an axis fails.
 #include <algorithm>
@@ -180,6 +181,8 @@ int main(int argc, char** argv) {
         const std::string option = argv[j];
         if (option == "--triangles-only") {
           table.sines = false;
+        } else if (option == "--whole-command") {
+          table.whole_command = true;
         } else if (option == "--rate" && j + 1 < argc) {
           table.rate = std::atof(argv[++j]);
         } else if (option == "--without" && j + 1 < argc &&
@@ -210,7 +213,7 @@ int main(int argc, char** argv) {
       write_dir = argv[++i];
     } else {
       std::fprintf(stderr, "usage: hysteresis_bench [--quick] [--axis x|y] [--plays N] [--write-runs DIR] | --table "
-                           "[SEEDS] [--triangles-only] [--rate F] [--without EFFECT] | --robustness SEEDS\n");
+                           "[SEEDS] [--triangles-only] [--rate F] [--without EFFECT] [--whole-command] | --robustness SEEDS\n");
       return 2;
     }
   }

@@ -66,14 +66,15 @@ inline Models modelsOf(const xystage_control::identification::HysteresisFits& fi
   return m;
 }
 
-/// A stepped closed loop on `c` with the default gains, the builder compensating with `models`.
+/// A stepped closed loop on `c` with the default gains, the builder compensating with `models` on `path`.
 inline std::unique_ptr<xystage_control::SimulatedSession> compensatedSession(
-    const xystage_driver::SimulatorConfig& c, const Models& models,
-    const xystage_control::TrajectorySettings& settings) {
+    const xystage_driver::SimulatorConfig& c, const Models& models, const xystage_control::TrajectorySettings& settings,
+    xystage_control::HysteresisPath path = xystage_control::HysteresisPath::kFeedforward) {
   const xystage_control::PidParameterSet gains =
       xystage_control::defaultGainSet(c.nominal, kTs, xystage_control::GainDesign{});
   auto s = std::make_unique<xystage_control::SimulatedSession>(c, gains, settings, kBias);
   for (int a = 0; a < 2; ++a) s->setHysteresis(a, models[a]);
+  s->setHysteresisPath(path);
   return s;
 }
 
@@ -81,6 +82,8 @@ struct TableOptions {
   bool sines = true;                 ///< sines as well as triangles
   double rate = 0.0;                 ///< Hz, that rate only (0: every rate)
   std::vector<std::string> without;  ///< simulator effects switched off: creep, hysteresis, mismatch, noise
+  /// The inverse on the whole command (feedforward + the PID's output), not on the feedforward alone.
+  bool whole_command = false;
 };
 /// Part "table": the compensation table (hysteresis_table.cpp). Returns the process exit code.
 int compensationTable(const std::vector<std::uint64_t>& seeds, const TableOptions& options);

@@ -52,12 +52,13 @@ TrajectoryRequest request(int axis, Shape shape, const Rate& rate, ControllerMod
   return r;
 }
 
-Figures play(const xystage_driver::SimulatorConfig& c, const Models& models, int axis, const TrajectoryRequest& r) {
+Figures play(const xystage_driver::SimulatorConfig& c, const Models& models, int axis, const TrajectoryRequest& r,
+             xystage_control::HysteresisPath path) {
   xystage_control::TrajectorySettings settings;
   settings.max_duration = 400.0;  // s: the 0.01 Hz cycle and its approach
   settings.min_settling_time = 0.0;
   settings.default_settling_cycles = 0;  // the 0.01 Hz move: no settling cycle
-  const auto o = compensatedSession(c, models, settings)->move(r, true);
+  const auto o = compensatedSession(c, models, settings, path)->move(r, true);
   Figures f;
   if (!o.accepted) {
     f.why_not = o.why_not;
@@ -141,6 +142,10 @@ int compensationTable(const std::vector<std::uint64_t>& seeds, const TableOption
   const double t_ident = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("\n| axis | shape | rate Hz | p-p um | mode | MTE nm | RMSTE nm | away max nm | away RMS nm |\n"
               "|---|---|---|---|---|---|---|---|---|\n");
+  const auto path = options.whole_command ? xystage_control::HysteresisPath::kWholeCommand
+                                          : xystage_control::HysteresisPath::kFeedforward;
+  std::printf("the inverse on %s\n", options.whole_command ? "the whole command, feedforward + feedback (--whole-command)"
+                                                            : "the feedforward (the PID's output added after it)");
   std::vector<Shape> shapes{Shape::kTriangle};
   if (options.sines) shapes.push_back(Shape::kSine);
   for (const Shape shape : shapes) {
@@ -153,7 +158,7 @@ int compensationTable(const std::vector<std::uint64_t>& seeds, const TableOption
           std::string refusal;
           for (std::size_t i = 0; i < seeds.size(); ++i) {
             const auto c = config(seeds[i], options);
-            per_seed.emplace_back(play(c, Models{}, axis, r), play(c, models[i], axis, r));
+            per_seed.emplace_back(play(c, Models{}, axis, r, path), play(c, models[i], axis, r, path));
             for (const Figures* f : {&per_seed.back().first, &per_seed.back().second})
               if (!f->ok && refusal.empty()) refusal = f->why_not;
           }

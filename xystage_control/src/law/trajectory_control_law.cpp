@@ -112,25 +112,28 @@ void TrajectoryControlLaw::takeNewMove(const PreparedTrajectory* move, const Mea
     if (!move->moving[a]) new_mode = heldMode(new_mode);
     const bool was_compensating = compensating_[a];
     compensating_[a] = move->moving[a] && usesFeedforward(new_mode) && move->command_compensation[a].has_value();
+    whole_command_[a] = compensating_[a] && move->command_compensation[a]->whole_command;
+    // What the PID starts from: its first output, and the feedforward it adds.
     double first_output = last_command_[a];
+    double first_feedforward = usesFeedforward(new_mode) ? start_reference_[a] / dc_gain_[a] : 0.0;
     if (compensating_[a]) {
       inverse_[a] = move->command_compensation[a]->inverse;
-      if (usesFeedback(new_mode)) {
-        // Closed loop: the inverse starts where it writes the last command again (centred at the model's effective
-        // voltage of that command), and the PID's first output (before the inverse, effective volts) is that voltage.
+      if (whole_command_[a] && usesFeedback(new_mode)) {
+        // The inverse starts where it writes the last command again (centred at the model's effective voltage of
+        // that command), and the PID's first output (before the inverse, effective volts) is that voltage.
         hysteresis::PlaySum forward = move->command_compensation[a]->forward;
         first_output = forward.settle(last_command_[a]);
         inverse_[a].settle(first_output);
       } else {
-        // Open loop nothing corrects an offset: the inverse starts centred at the effective voltage of where the stage
-        // is, the choice with the smallest worst-case error when the path that brought it there is unknown.
-        inverse_[a].settle(start_reference_[a] / dc_gain_[a]);
+        // The inverse starts centred at the effective voltage of where the stage is: the path that brought it there
+        // is unknown, and the centre of each play's band has the smallest worst-case error.
+        const double compensated = inverse_[a].settle(first_feedforward);
+        if (!whole_command_[a]) first_feedforward = compensated;
       }
     }
     if ((new_mode != mode_[a] || compensating_[a] || was_compensating) && usesFeedback(new_mode)) {
       // Bumpless mode switch: the first output equals the last command.
-      const double ff = usesFeedforward(new_mode) ? start_reference_[a] / dc_gain_[a] : 0.0;
-      pid_[a].initialise(start_reference_[a], m.position[a], ff, first_output);
+      pid_[a].initialise(start_reference_[a], m.position[a], first_feedforward, first_output);
     }
     mode_[a] = new_mode;
   }
@@ -192,11 +195,14 @@ void TrajectoryControlLaw::update(const Measurement& m, double period, ControlOu
       case ControllerMode::kFeedback:
         command = pid_[a].update(reference, m.position[a], 0.0, periods).output;
         break;
-      case ControllerMode::kFeedforwardFeedback:
+      case ControllerMode::kFeedforwardFeedback: {
         ff_out = feedforward;
-        command = pid_[a].update(reference, m.position[a], feedforward, periods).output;
-        if (compensating_[a] && std::isfinite(command)) command = inverse_[a].apply(command);
+        const bool on_feedforward = compensating_[a] && !whole_command_[a] && std::isfinite(feedforward);
+        command = pid_[a].update(reference, m.position[a], on_feedforward ? inverse_[a].apply(feedforward) : feedforward,
+                                 periods).output;
+        if (whole_command_[a] && std::isfinite(command)) command = inverse_[a].apply(command);
         break;
+      }
       case ControllerMode::kFeedforward:
         ff_out = feedforward;
         if (compensating_[a] && std::isfinite(feedforward)) {

@@ -17,17 +17,21 @@ bool usesFeedforward(ControllerMode m) {
 
 bool compensateHysteresis(PreparedTrajectory* move,
                           const std::array<std::optional<hysteresis::HysteresisModel>, 2>& models,
-                          const AxisArray& from, const TrajectorySettings& settings, std::string* why_not) {
+                          const AxisArray& from, const TrajectorySettings& settings, std::string* why_not,
+                          HysteresisPath path) {
   if (move->kind != PreparedTrajectory::Kind::kPlay || move->shape == Shape::kIdentify) return true;
   bool any = false;
   for (int a = 0; a < 2; ++a) {
     if (!models[a] || !move->moving[a] || !usesFeedforward(move->mode[a])) continue;
-    // The law passes the whole command through the inverse (feedforward + the PID's output): the PID then acts on the
-    // linear plant it was tuned for. With the inverse on the feedforward alone, every correction of the PID would pass
-    // through the stage's hysteresis (its slope just after each reversal is a0, about 0.65 of the linear plant's, and
-    // its minor loops): at 5 Hz a triangle's corner errors then recover more slowly than on a stage without hysteresis.
+    // The law runs the inverse, from the approach on (the approach's feedforward is compensated too, so the PID's
+    // integral does not hold the hysteresis offset when the trajectory proper begins). With the inverse on the
+    // feedforward alone every correction of the PID passes through the stage's hysteresis (its slope just after a
+    // reversal is a0, ~0.65 of the linear plant's): a 5 Hz triangle's corners recover more slowly than on a stage
+    // without hysteresis, but the smaller loop gain for small corrections also passes less sensor noise (the 10 Hz
+    // sine on X is better so). kWholeCommand passes the PID's output through the inverse too.
     hysteresis::PlaySum inverse = hysteresis::inverseOperator(*models[a]);
-    move->command_compensation[a] = hysteresis::CommandCompensation{hysteresis::forwardOperator(*models[a]), inverse};
+    move->command_compensation[a] = hysteresis::CommandCompensation{hysteresis::forwardOperator(*models[a]), inverse,
+                                                                    path == HysteresisPath::kWholeCommand};
     // The range check: the inverse's voltages for the feedforward alone. The loop starts the inverse from the command
     // it wrote last; here, knowing where the stage is but not the path that brought it there (the state of its
     // plays), the inverse starts centred at v0 = from / G(0): every state consistent with resting at v0 lies within

@@ -116,7 +116,7 @@ void TrajectoryBuilder::setHysteresis(int axis, std::optional<hysteresis::Hyster
 std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryRequest& r, const AxisArray& from,
                                                              std::string* why_not) const {
   std::shared_ptr<PreparedTrajectory> t = buildLinear(r, from, why_not);
-  if (t == nullptr || !compensateHysteresis(t.get(), hysteresis_, from, settings_, why_not)) return nullptr;
+  if (t == nullptr || !compensateHysteresis(t.get(), hysteresis_, from, settings_, why_not, hysteresis_path_)) return nullptr;
   return t;
 }
 

@@ -68,12 +68,13 @@ class PlaySum {
   std::array<double, kMaxPlays> state_{};
 };
 
-/// A model's two directions, as a move hands them to the control law (trajectory.h): the law settles the forward at
-/// the command it wrote last to find the effective voltage the inverse starts from (so the first compensated
-/// command equals that last command), then runs the inverse on every command.
+/// A model's two directions, as a move hands them to the control law (trajectory.h). The law runs the inverse on the
+/// feedforward (the PID's output added after it), or with `whole_command` on feedforward + the PID's output; then it
+/// settles the forward at the command it wrote last to find the effective voltage the inverse starts from.
 struct CommandCompensation {
-  PlaySum forward;  ///< u -> v
-  PlaySum inverse;  ///< v -> u
+  PlaySum forward;             ///< u -> v
+  PlaySum inverse;             ///< v -> u
+  bool whole_command = false;  ///< the PID's output passes through the inverse too
 };
 
 /// u -> v of `model` (validated: ConfigError).

@@ -69,9 +69,10 @@ class TrajectoryControlLaw : public xystage_driver::ControlLaw {
   AxisArray last_command_{};     // V
   std::array<ControllerMode, 2> mode_{ControllerMode::kOff, ControllerMode::kOff};
   // Hysteresis compensation of the active move's command (PreparedTrajectory::command_compensation): the inverse's
-  // own state, running while compensating_.
+  // own state, running while compensating_, on the feedforward or (whole_command_) on feedforward + the PID's output.
   std::array<hysteresis::PlaySum, 2> inverse_{};
   std::array<bool, 2> compensating_{false, false};
+  std::array<bool, 2> whole_command_{false, false};
 };
 
 }  // namespace xystage_control

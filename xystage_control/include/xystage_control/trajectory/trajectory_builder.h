@@ -11,6 +11,7 @@
 
 #include "xystage_control/control/feedforward.h"
 #include "xystage_control/hysteresis/prandtl_ishlinskii.h"
+#include "xystage_control/trajectory/hysteresis_compensation.h"
 #include "xystage_control/trajectory/trajectory.h"
 
 namespace xystage_control {
@@ -21,6 +22,8 @@ class TrajectoryBuilder {
   /// Turns hysteresis compensation on for `axis` (the model validated: ConfigError), or off with nullopt.
   void setHysteresis(int axis, std::optional<hysteresis::HysteresisModel> model);
   const std::optional<hysteresis::HysteresisModel>& hysteresis(int axis) const { return hysteresis_[axis]; }
+  /// Where the loop applies the inverse (hysteresis_compensation.h; default the feedforward).
+  void setHysteresisPath(HysteresisPath path) { hysteresis_path_ = path; }
 
   /// Validate `request` and, when valid, build the whole move from the stage's current position `from` (m).
   /// Returns nullptr and sets *why_not to what was wrong (which field, which value, which limit) otherwise.
@@ -37,6 +40,7 @@ class TrajectoryBuilder {
   TrajectorySettings settings_;
   std::array<InverseModel, 2> inverse_;
   std::array<std::optional<hysteresis::HysteresisModel>, 2> hysteresis_;
+  HysteresisPath hysteresis_path_ = HysteresisPath::kFeedforward;
 };
 
 }  // namespace xystage_control

@@ -82,6 +82,8 @@ class SimulatedSession {
   void setHysteresis(int axis, std::optional<hysteresis::HysteresisModel> model) {
     builder_->setHysteresis(axis, std::move(model));
   }
+  /// Where the inverse goes (TrajectoryBuilder::setHysteresisPath).
+  void setHysteresisPath(HysteresisPath path) { builder_->setHysteresisPath(path); }
   xystage_driver::Sample latest() const;
 
  private:
