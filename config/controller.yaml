@@ -53,9 +53,12 @@ trajectory:
                                  # row aborts the goal with FAULT (saturated amplifier, blocked actuator); 0 = off
 
 # Hysteresis compensation (xystage_control/README.md, "Hysteresis compensation"): the Prandtl-Ishlinskii inverse in
-# front of the plant, applied to the trajectories' feedforward (FEEDFORWARD and FF+FB; not IDENTIFY).
+# front of the plant, applied to the trajectories' feedforward, approach included (FEEDFORWARD and FF+FB; not IDENTIFY).
 feedforward:
   hysteresis_file: ''            # absolute path of a hysteresis.yaml (xystage_identify_hysteresis); '' = off
+  hysteresis_path: feedforward   # feedforward: the PID's output added after the inverse; whole_command: feedforward +
+                                 # the PID's output through the inverse (FF+FB triangles 0.5-5 Hz track better, the
+                                 # 10 Hz sine on X ~1 nm worse: docs/benchmarks.md "Compensation over rates and modes")
 
 # Home: once attached, the controller takes the stage smoothly (a STEP of both axes in FEEDBACK, the default
 # approach) from where the loop starts (0 V on both axes: their rails, where an axis is not regulated) to this

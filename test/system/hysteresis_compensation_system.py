@@ -16,7 +16,7 @@ from loop_arithmetic import loop_width  # this folder: the tests' own arithmetic
 
 NS = "/xystage"
 FREQUENCY = 0.5           # Hz, the fixture's identification rate
-MAX_LOOP_WIDTH = 0.01     # the issue's bar; measured 0.34 % here, about 15 % without the model
+MAX_LOOP_WIDTH = 0.01     # the bar; measured 0.31 % here, about 15 % without the model
 MIN_RANGE = 30e-6         # m: the 32 um p-p goal moved (a stage that did not move has no loop either)
 GOAL_TIMEOUT = 90.0       # s wall
 

@@ -311,6 +311,15 @@ TEST(ControllerParameters, HysteresisFileTurnsCompensationOnOrIsRefusedNamingThe
   ASSERT_TRUE(c.builder->hysteresis(0).has_value());
   EXPECT_NEAR(c.builder->hysteresis(0)->weights[1], 0.05, kExact);
   EXPECT_FALSE(c.builder->hysteresis(1).has_value()) << "the file names x only";
+  EXPECT_EQ(c.builder->hysteresisPath(), HysteresisPath::kFeedforward) << "the repository's default";
+  r["controller"]["feedforward"]["hysteresis_path"] = "whole_command";
+  EXPECT_EQ(loadControllerConfig(xystage_params::ParamTree(r, "/xystage"), "controller").builder->hysteresisPath(),
+            HysteresisPath::kWholeCommand);
+  r["controller"]["feedforward"]["hysteresis_path"] = "feedback";
+  std::string path_why = refusal(r);
+  EXPECT_NE(path_why.find("/xystage/controller/feedforward/hysteresis_path"), std::string::npos) << path_why;
+  EXPECT_NE(path_why.find("must be 'feedforward' or 'whole_command', not 'feedback'"), std::string::npos) << path_why;
+  r["controller"]["feedforward"]["hysteresis_path"] = "feedforward";
 
   r["controller"]["feedforward"]["hysteresis_file"] = bad;
   std::string why = refusal(r);

@@ -139,13 +139,19 @@ void validateLearning(const learning::LearningOptions& o) {
 }
 
 /// feedforward/hysteresis_file: a Prandtl-Ishlinskii model per axis (xystage_identify_hysteresis's file), checked
-/// against the controller's nominal plants and handed to the builder; what it did goes into the notes.
+/// against the controller's nominal plants and handed to the builder; feedforward/hysteresis_path: where the loop
+/// applies its inverse ("feedforward", the default, or "whole_command"); what it did goes into the notes.
 void loadHysteresis(const Section& c, const std::array<xystage_driver::TransferFunction, 2>& plants,
                     ControllerConfig* out) {
   ControllerConfig& config = *out;
   const Section ffs = c.child("feedforward", "feedforward.");
-  std::string hysteresis_file;
+  std::string hysteresis_file, hysteresis_path = "feedforward";
   ffs.optional("hysteresis_file", hysteresis_file);
+  ffs.optional("hysteresis_path", hysteresis_path);
+  if (hysteresis_path != "feedforward" && hysteresis_path != "whole_command")
+    ffs.fail("hysteresis_path", "must be 'feedforward' or 'whole_command', not '" + hysteresis_path + "'");
+  config.builder->setHysteresisPath(hysteresis_path == "whole_command" ? HysteresisPath::kWholeCommand
+                                                                       : HysteresisPath::kFeedforward);
   if (!hysteresis_file.empty()) {
     if (hysteresis_file.front() != '/') {
       ffs.fail("hysteresis_file",
@@ -178,7 +184,8 @@ void loadHysteresis(const Section& c, const std::array<xystage_driver::TransferF
                                " records no plant_dc_gain: not checked against the controller's plant");
       config.builder->setHysteresis(a, *models[a]);
       config.notes.push_back(std::string(kAxisNames[a]) + " axis: hysteresis compensation on (" +
-                             std::to_string(models[a]->thresholds.size()) + " plays, from " + hysteresis_file + ")");
+                             std::to_string(models[a]->thresholds.size()) + " plays, from " + hysteresis_file +
+                             ", on the " + (hysteresis_path == "whole_command" ? "whole command" : "feedforward") + ")");
     }
   }
 }

@@ -24,6 +24,7 @@ class TrajectoryBuilder {
   const std::optional<hysteresis::HysteresisModel>& hysteresis(int axis) const { return hysteresis_[axis]; }
   /// Where the loop applies the inverse (hysteresis_compensation.h; default the feedforward).
   void setHysteresisPath(HysteresisPath path) { hysteresis_path_ = path; }
+  HysteresisPath hysteresisPath() const { return hysteresis_path_; }
 
   /// Validate `request` and, when valid, build the whole move from the stage's current position `from` (m).
   /// Returns nullptr and sets *why_not to what was wrong (which field, which value, which limit) otherwise.
