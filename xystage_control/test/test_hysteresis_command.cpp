@@ -47,12 +47,12 @@ xystage_driver::SimulatorConfig seed1() {
 /// The move's outcome (its samples kept) and `before`, the hold's last sample before it.
 SimulatedSession::Outcome play(const xystage_driver::SimulatorConfig& c, const std::optional<HysteresisModel>& model,
                                const TrajectoryRequest& r, xystage_driver::Sample* before = nullptr,
-                               HysteresisPath path = HysteresisPath::kFeedforward) {
+                               HysteresisPath path = HysteresisPath::kFeedforward, double tail = 0.0) {
   SimulatedSession s(c, defaultGainSet(c.nominal, kTs, GainDesign{}), TrajectorySettings{}, 5.0);
   s.setHysteresis(0, model);
   s.setHysteresisPath(path);
   if (before != nullptr) *before = s.latest();
-  return s.move(r, true);
+  return s.move(r, true, tail);
 }
 
 TrajectoryRequest triangle5Hz(ControllerMode mode) {
@@ -110,21 +110,26 @@ class HysteresisCommandPath : public ::testing::TestWithParam<HysteresisPath> {}
 
 TEST_P(HysteresisCommandPath, ClosedLoopEntersACompensatedMoveWithoutAJump) {
   // Given the stage held in FEEDBACK, when a compensated FF+FB move starts, then its first command is the last one
-  // of the hold (the PID restarts where the inverse gives that command back), not a jump by the hysteresis offset.
+  // of the hold (the PID restarts where the inverse gives that command back), not a jump by the hysteresis offset;
+  // and when it ends, the hold after it (not compensated) takes over from its last command.
   const auto c = seed1();
   xystage_driver::Sample before;
-  const auto o = play(c, identifiedX(c), triangle5Hz(ControllerMode::kFeedforwardFeedback), &before, GetParam());
+  const auto o = play(c, identifiedX(c), triangle5Hz(ControllerMode::kFeedforwardFeedback), &before, GetParam(), 0.05);
   ASSERT_TRUE(o.accepted) << o.why_not;
   const std::uint64_t start = static_cast<std::uint64_t>(o.move->start_index.load());
-  double jump = -1.0;
+  double jump = -1.0, end_jump = -1.0;
+  const std::uint64_t end = start + o.move->totalSamples();
   for (std::size_t i = 0; i < o.samples.size(); ++i) {
     const double previous = i == 0 ? before.command[0] : o.samples[i - 1].command[0];
     if (i == 0) EXPECT_EQ(before.index + 1, o.samples[0].index) << "the hold's last sample is the one before the move";
     const double step = std::abs(o.samples[i].command[0] - previous);
     if (o.samples[i].index == start) jump = step;
+    if (o.samples[i].index == end) end_jump = step;
   }
   ASSERT_GE(jump, 0.0) << "the move's first sample was recorded";
   EXPECT_LT(jump, 1e-3) << "V at the move's first sample";
+  ASSERT_GE(end_jump, 0.0) << "the hold's first sample was recorded";
+  EXPECT_LT(end_jump, 1e-2) << "V at the hold's first sample";
 }
 
 TEST_P(HysteresisCommandPath, AQuasiStaticFeedbackTriangleHasNoBumpWhereItsApproachEnds) {

@@ -51,7 +51,7 @@ void TrajectoryControlLaw::starting(const Measurement& m, const AxisArray& last_
   cursor_ = 0;
   for (int a = 0; a < 2; ++a) {
     last_command_[a] = last_command[a];
-    compensating_[a] = false;
+    compensating_[a] = whole_command_[a] = false;
     reference_[a] = std::isfinite(m.position[a]) ? m.position[a] : 0.0;
     hold_reference_[a] = reference_[a];
     mode_[a] = ControllerMode::kOff;
@@ -74,7 +74,7 @@ void TrajectoryControlLaw::stopping(const Measurement& m) noexcept {
   active_ = nullptr;
   for (int a = 0; a < 2; ++a) {
     mode_[a] = ControllerMode::kOff;
-    compensating_[a] = false;
+    compensating_[a] = whole_command_[a] = false;
   }
   running_.store(false, std::memory_order_release);
 }
@@ -82,7 +82,7 @@ void TrajectoryControlLaw::stopping(const Measurement& m) noexcept {
 void TrajectoryControlLaw::enterHold(int a, double reference, ControllerMode mode, double measured) noexcept {
   // Switch to a hold without a jump in the output: the PID's integral takes up the difference between the
   // voltage written last and the static feedforward of the held point. A hold is not compensated.
-  compensating_[a] = false;
+  compensating_[a] = whole_command_[a] = false;
   hold_reference_[a] = reference;
   const double ff = usesFeedforward(mode) ? reference / dc_gain_[a] : 0.0;
   if (usesFeedback(mode)) pid_[a].initialise(reference, measured, ff, last_command_[a]);
@@ -200,7 +200,7 @@ void TrajectoryControlLaw::update(const Measurement& m, double period, ControlOu
         const bool on_feedforward = compensating_[a] && !whole_command_[a] && std::isfinite(feedforward);
         command = pid_[a].update(reference, m.position[a], on_feedforward ? inverse_[a].apply(feedforward) : feedforward,
                                  periods).output;
-        if (whole_command_[a] && std::isfinite(command)) command = inverse_[a].apply(command);
+        if (compensating_[a] && whole_command_[a] && std::isfinite(command)) command = inverse_[a].apply(command);
         break;
       }
       case ControllerMode::kFeedforward:
