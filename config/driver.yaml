@@ -49,6 +49,8 @@ safety:
   oscillation_swing: 5.0          # V a command reversal must swing to count as large (0 = oscillation detector off)
   oscillation_reversals: 10       # large reversals on one axis ...
   oscillation_window: 0.05        # ... within this many s = OSCILLATION fault (1 kHz 0-10 V chatter: 5 ms)
+  estop_action: hold              # the e-stop input asserted (ESTOP latched in that sample): hold (the last command)
+                                  # | ramp (to stop/rest_voltage over stop/ramp_time, then hold there until reset_fault)
 
 calibration:                      # position = sensor_gain * sensor_voltage + sensor_offset; dac = output_gain * command + output_offset
   x: {sensor_gain: 5.0e-6, sensor_offset: -5.0e-6, output_gain: 1.0, output_offset: 0.0}   # m/V, m, V/V, V

@@ -86,6 +86,7 @@ add_library(xystage_control_trajectory
   src/trajectory/trajectory.cpp
   src/trajectory/trajectory_builder.cpp
   src/trajectory/triangle_trajectory.cpp
+  src/trajectory/trigger_events.cpp
 )
 target_link_libraries(xystage_control_trajectory xystage_control_hysteresis xystage_control_core)
 
@@ -233,7 +234,8 @@ if(CATKIN_ENABLE_TESTING)
     XYSTAGE_SOURCE_ROOT="${CMAKE_CURRENT_SOURCE_DIR}/..")
   add_dependencies(test_controller_config ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
   # In-process integration: SimulatedStage + SteppedLoop (stepped LoopCore), all effects on, fixed seed.
-  catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp test/test_path_simulator.cpp)
+  catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp test/test_path_simulator.cpp
+    test/test_trigger_events.cpp)
   target_link_libraries(test_control_simulator xystage_control_testing GTest::gtest_main)
   # Iterative learning control: filter, rules, store, and passes on the simulator (short moves, ~10 s).
   catkin_add_gtest(test_learning test/test_learning.cpp test/test_learning_goal.cpp)

@@ -140,6 +140,17 @@ TEST(GoalSupervisor, VerdictFaultGivesOneOfThreeReasons) {
   EXPECT_NE(v.reason.find("'/xystage/driver' is gone"), std::string::npos) << v.reason;
 }
 
+TEST(GoalSupervisor, VerdictOfAGoalStoppedByTheEStopNamesTheEStopAndWhatToDo) {
+  namespace fault = xystage_driver::fault;
+  GoalSupervisor s(settings(), {true, false}, 0.0);
+  const GoalVerdict v = s.verdict(MoveOutcome::kFaulted, fault::kSafeState | fault::kEStop, true, kLoop);
+  EXPECT_EQ(v.code, GoalCode::kFault);
+  EXPECT_EQ(v.end, GoalVerdict::End::kAborted);
+  EXPECT_NE(v.reason.find("the e-stop input was asserted during the move (ESTOP|SAFE_STATE)"), std::string::npos)
+      << v.reason;
+  EXPECT_NE(v.reason.find("release the e-stop, then call /xystage/driver/reset_fault"), std::string::npos) << v.reason;
+}
+
 TEST(CheckReady, NamesWhatIsMissingInOrder) {
   Readiness r;  // nothing attached yet
   auto v = checkReady(r, kLoop);

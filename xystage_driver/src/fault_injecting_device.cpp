@@ -13,6 +13,7 @@ bool FaultInjectingDevice::injectFault(const FaultInjection& fault, std::string*
   switch (fault.kind) {
     case FaultKind::kNone: {
       stall_.store(false, std::memory_order_release);
+      estop_.store(false, std::memory_order_release);
       overrun_seconds_.store(0.0, std::memory_order_release);
       std::string device_reason;
       inner_->injectFault(fault, &device_reason);  // a device without injection has nothing to clear
@@ -21,6 +22,10 @@ bool FaultInjectingDevice::injectFault(const FaultInjection& fault, std::string*
     case FaultKind::kControllerStall:
       stall_until_.store(until, std::memory_order_relaxed);
       stall_.store(true, std::memory_order_release);
+      return true;
+    case FaultKind::kEStop:
+      estop_until_.store(until, std::memory_order_relaxed);
+      estop_.store(true, std::memory_order_release);
       return true;
     case FaultKind::kLoopOverrun:
       if (!(fault.value >= 0.0) || fault.value > 1000.0 * sample_period_) {
@@ -41,6 +46,10 @@ bool FaultInjectingDevice::read(DeviceReading& reading) noexcept {
   if (stall_.load(std::memory_order_acquire)) {
     const std::uint64_t until = stall_until_.load(std::memory_order_relaxed);
     if (until == 0 || index < until) reading.status |= fault::kControllerStalled;
+  }
+  if (estop_.load(std::memory_order_acquire)) {
+    const std::uint64_t until = estop_until_.load(std::memory_order_relaxed);
+    if (until == 0 || index < until) reading.estop = true;
   }
   reads_.store(index + 1, std::memory_order_release);
   return ok;

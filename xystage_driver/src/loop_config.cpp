@@ -46,6 +46,22 @@ const char* missedDeadlinePolicyName(MissedDeadlinePolicy policy) {
   return "?";
 }
 
+EStopAction parseEStopAction(const std::string& name) {
+  if (name == "hold") return EStopAction::kHold;
+  if (name == "ramp") return EStopAction::kRamp;
+  throw std::invalid_argument("estop_action must be 'hold' or 'ramp', got '" + name + "'");
+}
+
+const char* estopActionName(EStopAction action) {
+  switch (action) {
+    case EStopAction::kHold:
+      return "hold";
+    case EStopAction::kRamp:
+      return "ramp";
+  }
+  return "?";
+}
+
 // Field names are LoopConfig's own; the loader (ros_params.cpp) maps them to the parameter keys.
 void LoopConfig::validate() const {
   require(std::isfinite(sample_period) && sample_period > 0.0 && sample_period < 1.0, "sample_period",
@@ -74,6 +90,10 @@ void LoopConfig::validate() const {
   }
   require(std::isfinite(stop_ramp_time) && stop_ramp_time >= 0.0 && stop_ramp_time <= 60.0, "stop_ramp_time",
           "must be in [0, 60] s (0 = hold the last command)");
+  require(safety.estop_action == EStopAction::kHold || safety.estop_action == EStopAction::kRamp, "safety.estop_action",
+          "must be hold or ramp");
+  requireRelated(safety.estop_action != EStopAction::kRamp || stop_ramp_time > 0.0,
+                 {"safety.estop_action", "stop_ramp_time"}, "estop_action 'ramp' needs stop_ramp_time > 0 s");
   if (stop_ramp_time > 0.0 && safety.slew_rate > 0.0) {
     // A ramp steeper than the slew limit would end before the output got to rest.
     const double widest =

@@ -18,10 +18,12 @@ LoopCore::LoopCore(Device& device, const LoopConfig& config)
       config_((config.validate(), config)),
       safety_(config_.safety, config_.sample_period, config_.initial_voltage),
       ramp_(config_.stop_ramp_time, config_.rest_voltage, config_.sample_period),
+      estop_ramp_(config_.stop_ramp_time, config_.rest_voltage, config_.sample_period),
       openloop_(config_.initial_voltage) {}
 
 void LoopCore::prepareStart() noexcept {
   ramp_.cancel();
+  estop_ramp_.cancel();
   slot_.clear();
 }
 
@@ -44,6 +46,9 @@ const Sample& LoopCore::cycle(std::uint32_t pacing_flags, std::uint64_t skipped)
   measurement.skipped = skipped32;
   slot_.serve([&](const LawSlot::Request& r) { return handle(r, measurement, live); });
   if (live & fault::kFaultMask) enterSafeState(live & fault::kFaultMask, measurement);
+  if ((live & fault::kEStop) && config_.safety.estop_action == EStopAction::kRamp && !estop_ramp_.active()) {
+    estop_ramp_.begin(safety_.lastCommand());
+  }
   measurement.flags = safety_.flags(live);
 
   ControlOutput output;
@@ -67,17 +72,21 @@ const Sample& LoopCore::cycle(std::uint32_t pacing_flags, std::uint64_t skipped)
   }
   if (safety_.safe()) {
     output.command = safety_.lastCommand();  // hold the last safe output
+    if (estop_ramp_.active()) output.command = estop_ramp_.next();
     output.mode = {ControllerMode::kOff, ControllerMode::kOff};
     output.flags = 0;
+    output.triggers = trigger::kNone;
   }
   if (ramp_.active()) {  // stopping: to rest, also from the safe state (the law is detached; nothing else commands)
     output.command = ramp_.next();
     output.mode = {ControllerMode::kOff, ControllerMode::kOff};
     output.flags = 0;
+    output.triggers = trigger::kNone;
   }
   // The law's own output limit (SATURATED_X/Y) and the driver's clamp to the voltage range both count.
   const std::uint32_t status = safety_.limitOutput(output.command) |
                                (output.flags & (fault::kSaturatedX | fault::kSaturatedY));
+  device_.setTriggerOutputs(output.triggers);
   if (!device_.write(output.command)) enterSafeState(fault::kDeviceError, measurement);
   const std::uint32_t chatter = safety_.checkOscillation(output.command, index);
   if (chatter) enterSafeState(chatter, measurement);  // from the next sample on the output holds this command
@@ -91,6 +100,7 @@ const Sample& LoopCore::cycle(std::uint32_t pacing_flags, std::uint64_t skipped)
   sample_.mode = output.mode;
   sample_.flags = safety_.flags(live) | status | pacing_flags | (skipped > 0 ? fault::kSamplesSkipped : 0u);
   sample_.skipped_before = skipped32;
+  sample_.triggers = output.triggers;
   last_measurement_ = measurement;
   last_live_ = live;
   fault_flags_.store(sample_.flags, std::memory_order_relaxed);
@@ -131,6 +141,7 @@ LawSlot::Reply LoopCore::handle(const LawSlot::Request& request, const Measureme
       reply.ok = r.ok;
       reply.flags = r.flags;
       if (was_safe && r.ok) {
+        estop_ramp_.cancel();  // the output stays where the ramp left it: the law restarts from there
         safe_flag_.store(false, std::memory_order_release);
         if (slot_.law()) slot_.law()->starting(measurement, safety_.lastCommand());
       }

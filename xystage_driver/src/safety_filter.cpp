@@ -12,6 +12,7 @@ std::string describeFaultFlags(std::uint32_t flags) {
       {fault::kSensorStuck, "SENSOR_STUCK"},       {fault::kControllerStalled, "CONTROLLER_STALLED"},
       {fault::kCommandNan, "COMMAND_NAN"},         {fault::kDeviceError, "DEVICE_ERROR"},
       {fault::kOscillation, "OSCILLATION"},        {fault::kMasterLost, "MASTER_LOST"},
+      {fault::kEStop, "ESTOP"},
       {fault::kSaturatedX, "SATURATED_X"},
       {fault::kSaturatedY, "SATURATED_Y"},         {fault::kSlewLimited, "SLEW_LIMITED"},
       {fault::kDeadlineMissed, "DEADLINE_MISSED"}, {fault::kSamplesSkipped, "SAMPLES_SKIPPED"},
@@ -33,6 +34,7 @@ SafetyFilter::SafetyFilter(const SafetyConfig& config, double sample_period, con
 
 std::uint32_t SafetyFilter::checkInput(const DeviceReading& reading) noexcept {
   std::uint32_t flags = reading.status & fault::kFaultMask;
+  if (reading.estop) flags |= fault::kEStop;
   for (int a = 0; a < kAxisCount; ++a) {
     const double p = reading.position[a];
     if (!std::isfinite(p)) {
@@ -181,6 +183,7 @@ std::string SafetyFilter::explainRefusal(std::uint32_t flags) {
   if (flags & fault::kControllerStalled) m << ": controller stall injected";
   if (flags & fault::kDeviceError) m << ": device error";
   if (flags & fault::kOscillation) m << ": command oscillating";
+  if (flags & fault::kEStop) m << ": the e-stop input is still asserted (release it, then reset)";
   return m.str();
 }
 

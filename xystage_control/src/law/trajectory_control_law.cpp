@@ -1,6 +1,7 @@
 #include "xystage_control/law/trajectory_control_law.h"
 
 #include <cmath>
+#include <cstdint>
 
 namespace xystage_control {
 
@@ -49,6 +50,7 @@ void TrajectoryControlLaw::starting(const Measurement& m, const AxisArray& last_
   active_ = nullptr;
   finished_ = false;
   cursor_ = 0;
+  in_tolerance_samples_ = 0;
   for (int a = 0; a < 2; ++a) {
     last_command_[a] = last_command[a];
     reference_[a] = std::isfinite(m.position[a]) ? m.position[a] : 0.0;
@@ -143,6 +145,7 @@ void TrajectoryControlLaw::update(const Measurement& m, double period, ControlOu
     }
   }
   const bool still_playing = playing && !finished_;
+  const AxisArray previous_reference = reference_;
   for (int a = 0; a < 2; ++a) {
     double reference = hold_reference_[a];
     double feedforward = reference / dc_gain_[a];
@@ -191,7 +194,30 @@ void TrajectoryControlLaw::update(const Measurement& m, double period, ControlOu
     out.feedforward[a] = ff_out;
     out.mode[a] = mode;
   }
+  out.triggers = triggerLines(t, still_playing, previous_reference, m);
   if (still_playing) ++cursor_;
+}
+
+std::uint32_t TrajectoryControlLaw::triggerLines(const PreparedTrajectory* t, bool playing,
+                                                 const AxisArray& previous_reference, const Measurement& m) noexcept {
+  namespace trigger = xystage_driver::trigger;
+  if (t == nullptr || t->kind != PreparedTrajectory::Kind::kPlay) {
+    in_tolerance_samples_ = 0;
+    return trigger::kNone;
+  }
+  std::uint32_t lines = trigger::kNone;
+  if (playing) {
+    lines |= trigger::kGoalActive;
+    const std::size_t k = cursor_ - t->approach_samples;  // wraps past events.size() during the approach
+    if (cursor_ >= t->approach_samples && k < t->events.size()) lines |= t->events[k];
+  }
+  bool within = t->in_position_tolerance > 0.0;
+  for (int a = 0; a < 2 && within; ++a) {
+    within = mode_[a] != ControllerMode::kOff && reference_[a] == previous_reference[a] &&
+             std::abs(reference_[a] - m.position[a]) <= t->in_position_tolerance;
+  }
+  in_tolerance_samples_ = within ? in_tolerance_samples_ + (in_tolerance_samples_ < UINT32_MAX ? 1u : 0u) : 0u;
+  return in_tolerance_samples_ >= t->in_position_dwell_samples ? lines | trigger::kInPosition : lines;
 }
 
 }  // namespace xystage_control

@@ -92,6 +92,9 @@ TrajectoryRequest toRequest(const xystage_msgs::TrajectoryGoal& g) {
   r.raster_size = {g.raster_size[0], g.raster_size[1]};
   r.raster_slow_mode = g.raster_slow_mode;
   r.raster_turnaround = g.raster_turnaround;
+  r.raster_pixels = g.raster_pixels;
+  r.in_position_tolerance = g.in_position_tolerance;
+  r.in_position_dwell = g.in_position_dwell;
   if (!g.joint_trajectory.points.empty()) fromJointTrajectory(g, &r);
   r.excitation = g.excitation;
   r.excitation_amplitude = g.excitation_amplitude;

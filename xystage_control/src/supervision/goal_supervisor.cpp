@@ -89,6 +89,9 @@ GoalVerdict GoalSupervisor::verdict(MoveOutcome outcome, std::uint32_t fault_fla
   GoalVerdict v{GoalVerdict::End::kAborted, GoalCode::kFault, ""};
   if (decision_ == Decision::kFollowingError) {
     v.reason = reason_;
+  } else if (fault_flags & xystage_driver::fault::kEStop) {
+    v.reason = "the e-stop input was asserted during the move (" + xystage_driver::describeFaultFlags(fault_flags) +
+               "): the loop holds its safe state; release the e-stop, then call " + loop_name + "/reset_fault";
   } else if (fault_flags & xystage_driver::fault::kSafeState) {
     v.reason = "the loop entered its safe state during the move (" + xystage_driver::describeFaultFlags(fault_flags) +
                "); call " + loop_name + "/reset_fault once the cause is gone";

@@ -12,6 +12,7 @@
 #include "xystage_control/trajectory/linear_shapes.h"
 #include "xystage_control/trajectory/path_trajectory.h"
 #include "xystage_control/trajectory/raster_trajectory.h"
+#include "xystage_control/trajectory/trigger_events.h"
 
 namespace xystage_control {
 namespace {
@@ -117,6 +118,7 @@ std::shared_ptr<PreparedTrajectory> TrajectoryBuilder::build(const TrajectoryReq
                                                              std::string* why_not) const {
   std::shared_ptr<PreparedTrajectory> t = buildLinear(r, from, why_not);
   if (t == nullptr || !compensateHysteresis(t.get(), hysteresis_, from, settings_, why_not)) return nullptr;
+  if (!addTriggerEvents(r, settings_.sample_period, t.get(), why_not)) return nullptr;
   return t;
 }
 

@@ -1,7 +1,8 @@
 // A Device decorator that adds the faults that are not the device's own, for reliability tests on the
 // simulator: a controller stall (reported in every reading's status as a live kControllerStalled
 // condition, so that the loop enters its safe state and refuses a reset while the stall persists) and a
-// loop overrun (every write busy-waits the given time, making the cycle late). Every other fault is
+// loop overrun (every write busy-waits the given time, making the cycle late) and the e-stop input (every
+// reading reports DeviceReading::estop asserted, as a board's e-stop line would). Every other fault is
 // forwarded to the wrapped device; kNone clears both its own and the device's faults.
 #pragma once
 
@@ -35,6 +36,7 @@ class FaultInjectingDevice final : public Device {
   // ---- real-time safe ----
   bool read(DeviceReading& reading) noexcept override;
   bool write(const AxisArray& voltage) noexcept override;
+  void setTriggerOutputs(std::uint32_t lines) noexcept override { inner_->setTriggerOutputs(lines); }
   /// Forwards, and counts the skipped slots as readings (fault durations stay in loop samples).
   void elapse(std::uint64_t periods) noexcept override;
 
@@ -45,6 +47,8 @@ class FaultInjectingDevice final : public Device {
   std::atomic<std::uint64_t> reads_{0};  // readings so far = the loop's sample index of the next one
   std::atomic<bool> stall_{false};
   std::atomic<std::uint64_t> stall_until_{0};  // 0 = until cleared
+  std::atomic<bool> estop_{false};
+  std::atomic<std::uint64_t> estop_until_{0};  // 0 = until cleared
   std::atomic<double> overrun_seconds_{0.0};
   std::atomic<std::uint64_t> overrun_until_{0};
 };

@@ -28,6 +28,15 @@ enum class MissedDeadlinePolicy {
 MissedDeadlinePolicy parseMissedDeadlinePolicy(const std::string& name);
 const char* missedDeadlinePolicyName(MissedDeadlinePolicy policy);
 
+/// What the output does once the e-stop input is asserted (ESTOP is latched in that sample either way).
+enum class EStopAction {
+  kHold,  ///< hold the last command written before the e-stop (the safe state's own behaviour)
+  kRamp,  ///< ramp linearly to rest_voltage over stop_ramp_time, then hold there until a reset
+};
+/// "hold", "ramp"; throws std::invalid_argument naming the bad value otherwise.
+EStopAction parseEStopAction(const std::string& name);
+const char* estopActionName(EStopAction action);
+
 /// Most large reversals the oscillation detector can be asked to count (its fixed-size history).
 constexpr std::uint32_t kMaxOscillationReversals = 64;
 
@@ -48,6 +57,7 @@ struct SafetyConfig {
   double oscillation_swing = 5.0;            ///< V (0 = detector off)
   std::uint32_t oscillation_reversals = 10;  ///< 2 .. kMaxOscillationReversals
   double oscillation_window = 0.05;          ///< s
+  EStopAction estop_action = EStopAction::kHold;  ///< kRamp needs LoopConfig::stop_ramp_time > 0
 
   /// Throws xystage_params::ConfigError naming the offending field(s).
   void validate() const;

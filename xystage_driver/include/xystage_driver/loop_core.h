@@ -5,6 +5,10 @@
 // A fault latches the safe state: the law is stopped and the output holds its last safe value until a reset
 // succeeds, after which an attached law is restarted (starting()) from where the stage is. The stop ramp
 // (StopRamp) replaces the output while the loop is stopping.
+// The e-stop input (DeviceReading::estop) latches ESTOP in the sample it is read asserted, before the law runs:
+// that sample already writes the held command, or the first step of a ramp to rest (safety.estop_action).
+// Trigger lines: the law's ControlOutput::triggers go to Device::setTriggerOutputs() before each write() and
+// into Sample::triggers; they are all low in the safe state and during a stop ramp.
 // The loop's time is index * sample_period. The index advances by one per cycle, or by 1 + skipped when the
 // pacer keeps the loop on the wall-clock grid after a late cycle (cycle()'s `skipped`): the law then gets
 // period = (1 + skipped) * sample_period and Measurement::skipped, the sample kSamplesSkipped. Whoever runs cycle() (SampleLoop's loop thread, or a test's
@@ -89,6 +93,7 @@ class LoopCore {
   SafetyFilter safety_;
   LawSlot slot_;
   StopRamp ramp_;
+  StopRamp estop_ramp_;  // safety.estop_action = ramp: from the e-stop to rest, held until a reset
   std::int64_t (*update_clock_)() noexcept = nullptr;
 
   // loop thread

@@ -1,6 +1,7 @@
 // The loop's safety rules, separated from the loop so that they can be tested sample by sample:
 //   input:  sensor NaN, sensor outside [position_min, position_max], stuck sensor (stuck_samples identical
-//           readings while the command moved by more than stuck_command_change), fault bits the device reports;
+//           readings while the command moved by more than stuck_command_change), fault bits the device reports,
+//           the e-stop input (DeviceReading::estop -> ESTOP, live while asserted);
 //   output: non-finite command (replaced by the last one), clamp to [voltage_min, voltage_max], slew limit;
 //   chatter: oscillation_reversals large reversals (swing >= oscillation_swing) of the written command on one
 //           axis within oscillation_window = OSCILLATION (an unstable loop); latched only, since holding the

@@ -85,7 +85,7 @@ bool DriverCommands::onResetFault(xystage_msgs::ResetFault::Request&, xystage_ms
 
 std::string DriverCommands::refuseInjection(const xystage_msgs::InjectFault::Request& req) const {
   if (backend_ != "simulator") return "fault injection is refused on the '" + backend_ + "' hardware backend";
-  if (req.fault > xystage_msgs::InjectFault::Request::LOOP_OVERRUN) return "unknown fault " + std::to_string(req.fault);
+  if (req.fault > xystage_msgs::InjectFault::Request::ESTOP) return "unknown fault " + std::to_string(req.fault);
   if (req.axis > 1) return "axis must be 0 (X) or 1 (Y), got " + std::to_string(req.axis);
   if (!std::isfinite(req.duration) || req.duration < 0.0 || !std::isfinite(req.value)) {
     return "duration must be >= 0 s and value finite";

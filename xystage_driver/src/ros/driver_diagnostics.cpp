@@ -96,6 +96,9 @@ void DriverDiagnostics::diagnose(diagnostic_updater::DiagnosticStatusWrapper& st
   status.add("saturated samples y", safety.saturated[kAxisY]);
   status.add("slew-limited samples", safety.slew_limited);
   status.add("safe-state entries", safety.faults);
+  status.add("e-stop", stats.fault_flags & fault::kEStop ? "ESTOP latched (reset refused while the input is asserted)"
+                                                         : "not latched");
+  status.add("e-stop action", estopActionName(parts_.loop_config.safety.estop_action));
   status.add("control law attached", loop->controllerAttached());
   const DriverCommands* commands = parts_.commands;
   status.add("open-loop commands", commands && commands->openLoopEnabled() ? "enabled" : "refused");

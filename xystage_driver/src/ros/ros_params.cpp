@@ -64,6 +64,13 @@ void loadLoop(const Section& driver, LoopConfig& c) {
   safety.get("oscillation_swing", c.safety.oscillation_swing);
   safety.get("oscillation_reversals", c.safety.oscillation_reversals);
   safety.get("oscillation_window", c.safety.oscillation_window);
+  std::string estop_action = estopActionName(c.safety.estop_action);
+  safety.optional("estop_action", estop_action);
+  try {
+    c.safety.estop_action = parseEStopAction(estop_action);
+  } catch (const std::invalid_argument& e) {
+    safety.fail("estop_action", e.what());
+  }
 
   const Section stop = driver.child("stop", "loop.");
   stop.get("ramp_time", c.stop_ramp_time, "loop.stop_ramp_time");

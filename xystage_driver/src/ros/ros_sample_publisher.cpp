@@ -51,6 +51,7 @@ void RosSamplePublisher::startBlock(const Sample& first, std::uint64_t lost_befo
   block_->mode_x.reserve(n);
   block_->mode_y.reserve(n);
   block_->flags.reserve(n);
+  block_->triggers.reserve(n);
 }
 
 void RosSamplePublisher::append(const Sample& s) {
@@ -65,6 +66,7 @@ void RosSamplePublisher::append(const Sample& s) {
   block_->mode_x.push_back(static_cast<std::uint8_t>(s.mode[kAxisX]));
   block_->mode_y.push_back(static_cast<std::uint8_t>(s.mode[kAxisY]));
   block_->flags.push_back(s.flags);
+  block_->triggers.push_back(s.triggers);
   block_->count = static_cast<std::uint32_t>(block_->flags.size());
 }
 

@@ -18,7 +18,8 @@ from xystage_bringup.action_client import (EXIT_OK, EXIT_REFUSED, EXIT_UNREACHAB
 MODE_NAMES = {ControllerMode.FEEDBACK: "FEEDBACK", ControllerMode.FEEDFORWARD_FEEDBACK: "FEEDFORWARD_FEEDBACK",
               ControllerMode.FEEDFORWARD: "FEEDFORWARD"}
 FAULT_NAMES = [(getattr(FaultFlags, n), n) for n in ("SAFE_STATE", "SENSOR_NAN", "SENSOR_RANGE", "SENSOR_STUCK",
-                                                    "CONTROLLER_STALLED", "COMMAND_NAN", "DEVICE_ERROR")]
+                                                    "CONTROLLER_STALLED", "COMMAND_NAN", "DEVICE_ERROR",
+                                                    "ESTOP")]
 
 
 # s: once the stack answered (the --timeout budget is for that), later waits on it get at least this long

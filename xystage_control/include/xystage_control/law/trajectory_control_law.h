@@ -4,6 +4,11 @@
 // An axis the move does not drive holds its reference in closed loop whatever the move's mode (FEEDFORWARD becomes
 // FEEDFORWARD_FEEDBACK for it), and a hold never opens a closed loop. update() raises fault::kSaturatedX/Y in the
 // output's flags while an axis's output sits at its limit (output_min / output_max of its gains).
+// Trigger lines (ControlOutput::triggers): GOAL_ACTIVE in every sample of a move (approach and trajectory proper),
+// the move's prepared LINE_START / FRAME_START / PIXEL_CLOCK (trigger_events.h) looked up by sample, and IN_POSITION
+// while a move or its final hold is active, the reference did not change since the previous sample and
+// |reference - position| <= the move's in_position_tolerance on both axes (closed or open loop, not OFF), in each
+// of the last in_position_dwell_samples samples.
 #pragma once
 
 #include <array>
@@ -51,6 +56,8 @@ class TrajectoryControlLaw : public xystage_driver::ControlLaw {
  private:
   void takeNewMove(const PreparedTrajectory* move, const xystage_driver::Measurement& m) noexcept;
   void enterHold(int axis, double reference, ControllerMode mode, double measured) noexcept;
+  std::uint32_t triggerLines(const PreparedTrajectory* move, bool playing, const AxisArray& previous_reference,
+                             const xystage_driver::Measurement& m) noexcept;
 
   AxisArray dc_gain_;
   ControllerMode start_mode_;
@@ -68,6 +75,7 @@ class TrajectoryControlLaw : public xystage_driver::ControlLaw {
   AxisArray hold_reference_{};   // m, reference while holding
   AxisArray last_command_{};     // V
   std::array<ControllerMode, 2> mode_{ControllerMode::kOff, ControllerMode::kOff};
+  std::uint32_t in_tolerance_samples_ = 0;  // samples in a row meeting IN_POSITION's condition
 };
 
 }  // namespace xystage_control

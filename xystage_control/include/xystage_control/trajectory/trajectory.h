@@ -66,6 +66,9 @@ struct TrajectoryRequest {
   AxisArray raster_size{};         ///< m, extent along x and y
   int raster_slow_mode = 0;        ///< 0 = staircase (steps during the retrace), 1 = ramp
   double raster_turnaround = 0.0;  ///< fraction of a trace per rounded turnaround (0 = default, < 0 = sharp)
+  std::int64_t raster_pixels = 0;  ///< RASTER: pixels per line of the PIXEL_CLOCK trigger (0 = no pixel clock)
+  double in_position_tolerance = 0.0;  ///< m, IN_POSITION trigger tolerance (0 = kDefaultInPositionTolerance)
+  double in_position_dwell = 0.0;      ///< s within the tolerance before IN_POSITION (0 = kDefaultInPositionDwell)
   /// Set by a message conversion that could not map the request (joint_trajectory): build() refuses with it.
   std::string input_error;
   // IDENTIFY (identification_trajectory.h).
@@ -145,6 +148,10 @@ struct PreparedTrajectory {
   /// False for an open-loop IDENTIFY: its reference is only the static position G(0) u, which the stage does not
   /// follow above the slowest pole (2 Hz), so the goal's following-error check is off for it.
   bool follows_reference = true;
+  // Trigger lines (trigger_events.h), prepared with the move: the law only looks them up.
+  std::vector<std::uint8_t> events;             ///< trigger:: lines per sample of the trajectory proper (empty: none)
+  double in_position_tolerance = 0.0;           ///< m, IN_POSITION tolerance of this move (0 = no IN_POSITION)
+  std::uint32_t in_position_dwell_samples = 1;  ///< samples in a row within the tolerance before IN_POSITION (>= 1)
   std::string description;  ///< for logs
 
   std::size_t properSamples() const { return reference[moving[0] ? 0 : 1].size(); }
