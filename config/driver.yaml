@@ -6,6 +6,12 @@ backend: simulator                # simulator | comedi (NI-6221-class DAQ, see ~
 pacing: lockstep                  # realtime (wall clock, SCHED_FIFO when permitted) | lockstep (as fast as allowed, publishes /clock)
 sample_period: 5.0e-5             # s, 20 kHz like the paper's xPC loop
 lockstep_max_speed: 5.0           # multiple of real time the lockstep loop may run at (0 = unbounded); bounds ROS traffic
+lockstep_idle: pause              # lockstep while nothing asks for loop time: pause (the loop and /clock stop, so a run
+                                  #   is a function of seed, configuration and goals; docs/workflow.md) | run (runs on:
+                                  #   a goal's start then depends on how long the client took). Realtime always runs.
+                                  #   Asking for time: a move playing or waiting, a request to the loop (attach, reset),
+                                  #   a new open-loop command, an injected fault, ~advance (std_msgs/Float64, s)
+lockstep_idle_tail: 0             # samples the pausing loop runs after the last busy one (0: goals start where it paused)
 ring_capacity: 65536              # samples buffered between the loop and the publishing thread
 lockstep_start_on_subscriber: false  # lockstep: stay at sample 0 until ~/../samples has a subscriber (a recorder gets every sample)
 lockstep_recorder:                # lockstep: back-pressure from the recorder (~/../recorder/written_end), so that a slow
@@ -52,6 +58,15 @@ safety:
   estop_action: hold              # the e-stop input asserted (ESTOP latched in that sample): hold (the last command)
                                   # | ramp (to stop/rest_voltage over stop/ramp_time, then hold there until reset_fault)
 
+# Auxiliary analog inputs (a detector, a photodiode, a lock-in output) sampled in every cycle with the sensors,
+# recorded at full rate in ~/../samples (SampleBlock.aux) and at state rate in ~/../state. At most 4 entries:
+#   - {name: detector, channel: 2, range: 0, scale: 1.0, offset: 0.0, unit: V, source: detector}
+# name (unique) and channel (board AI channel, not a sensor's) are required; range (comedi range index, default 0),
+# scale (unit per V, default 1), offset (unit at 0 V, default 0) and unit (default V) are optional: value = scale *
+# volts + offset. source is read by the simulator only: detector (its detector model, ~simulator/detector, which
+# must then be enabled) or ground (0 V). config/detector_grating.yaml is an example.
+aux_inputs: []
+
 calibration:                      # position = sensor_gain * sensor_voltage + sensor_offset; dac = output_gain * command + output_offset
   x: {sensor_gain: 5.0e-6, sensor_offset: -5.0e-6, output_gain: 1.0, output_offset: 0.0}   # m/V, m, V/V, V
   y: {sensor_gain: 5.0e-6, sensor_offset: -5.0e-6, output_gain: 1.0, output_offset: 0.0}
@@ -76,3 +91,4 @@ comedi:                           # only read when backend is comedi
   ao_aref: ground
   calibration: auto               # auto (softcal if the board is soft-calibrated, else hardcal) | softcal | hardcal | none
   calibration_file: ""            # softcal file; "" = comedilib's default path (written by comedi_soft_calibrate)
+  io: insn_list                   # insn_list (a cycle's reads in one comedi_do_insnlist, its writes in another) | per_channel (one call per channel)

@@ -7,6 +7,8 @@
   <arg name="backend" default="simulator" doc="simulator (the plant model of config/simulator.yaml) or comedi (NI-6221-class DAQ, config/driver.yaml ~comedi)" />
   <arg name="lockstep_max_speed" default="5.0" doc="lockstep only: at most this multiple of real time (0 = unbounded); bounds ROS and rosbag traffic" />
   <arg name="seed" default="" doc="simulator seed (the same seed repeats a lockstep run); '' = the seed in config_dir/simulator.yaml" />
+  <arg name="simulator_plant" default="$(find xystage_bringup)/config/plant.yaml" doc="the simulated stage's plant before the mismatch of simulator.yaml: the shipped paper plant unless named (config_dir's plant.yaml is the controller's model, which identification replaces)"/>
+  <arg name="lockstep_idle" default="" doc="lockstep only: pause (the loop stops while nothing asks for loop time, so the same seed and goals give the same samples) or run (the loop runs on between goals); '' = driver.yaml's (pause)" />
   <arg name="rviz" default="false" doc="start rviz with rviz/xystage.rviz" />
   <arg name="record" default="false" doc="record samples, state, tf and the action into a rosbag (launch/record.launch)" />
   <arg name="bag" default="$(env HOME)/xystage.bag" doc="bag file when record is true (absolute path)" />
@@ -27,6 +29,7 @@
   <arg name="guard_timeout" default="0.1" doc="s of heartbeat silence after which the guard writes the rest voltage" />
   <arg name="master_loss_shutdown_after" default="3.0" doc="s (wall) after the ROS master is lost (killed, restarted) until the driver ends the stack with exit status 3; the loop holds meanwhile" />
   <arg name="config_dir" default="$(find xystage_bringup)/config" doc="folder of the YAML parameter files" />
+  <arg name="aux_config" default="" doc="YAML with the driver's aux_inputs and the simulator's detector, loaded after the others (config/detector_grating.yaml: a detector over a 1 um grating); '' = none" />
   <arg name="home" default="" doc="true / false: the controller goes to home/position of controller.yaml after attaching, or stays where the loop starts (on the 0 V rails); '' = home/at_start of the config (true as shipped)" />
   <arg name="hysteresis_file" default="" doc="absolute path of a hysteresis.yaml (stage_identify --excitation triangle) whose inverse the feedforward applies; '' = what controller.yaml says (off by default)" />
 
@@ -38,6 +41,8 @@
     <arg name="backend" value="$(arg backend)" />
     <arg name="lockstep_max_speed" value="$(arg lockstep_max_speed)" />
     <arg name="seed" value="$(arg seed)" />
+    <arg name="simulator_plant" value="$(arg simulator_plant)" />
+    <arg name="lockstep_idle" value="$(arg lockstep_idle)" />
     <arg name="required" value="true" />
     <arg name="open_loop" value="$(arg open_loop)" />
     <arg name="fault_injection" value="$(arg fault_injection)" />
@@ -47,6 +52,7 @@
     <arg name="guard_timeout" value="$(arg guard_timeout)" />
     <arg name="master_loss_shutdown_after" value="$(arg master_loss_shutdown_after)" />
     <arg name="config_dir" value="$(arg config_dir)" />
+    <arg name="aux_config" value="$(arg aux_config)" />
   </include>
   <include file="$(find xystage_bringup)/launch/controller.launch">
     <arg name="ns" value="$(arg ns)" />

@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "xystage_driver/aux_inputs.h"
 #include "xystage_params/config_error.h"
 
 namespace xystage_driver {
@@ -39,6 +40,7 @@ void ComediConfig::validate() const {
   requireRelated(ai_max > ai_min, {"ai_max", "ai_min"}, "ai_max must exceed ai_min (V)");
   require(calibration == "auto" || calibration == "softcal" || calibration == "hardcal" || calibration == "none",
           "calibration", "must be 'auto', 'softcal', 'hardcal' or 'none', got '" + calibration + "'");
+  require(io == "insn_list" || io == "per_channel", "io", "must be 'insn_list' or 'per_channel', got '" + io + "'");
   for (const auto& [field, name] : {std::pair<const char*, std::string>{"ai_aref", ai_aref},
                                     std::pair<const char*, std::string>{"ao_aref", ao_aref}}) {
     try {
@@ -46,6 +48,11 @@ void ComediConfig::validate() const {
     } catch (const std::invalid_argument& e) {
       throw xystage_params::ConfigError(field, e.what());
     }
+  }
+  validateAuxInputs(aux_inputs);
+  for (int i = 0; i < static_cast<int>(aux_inputs.size()); ++i) {
+    requireRelated(aux_inputs[i].channel != ai_channels[0] && aux_inputs[i].channel != ai_channels[1],
+                   {element("aux_inputs", i) + ".channel", "ai_channels"}, "must not be a sensor channel");
   }
 }
 

@@ -44,6 +44,7 @@ const Sample& LoopCore::cycle(std::uint32_t pacing_flags, std::uint64_t skipped)
   measurement.time = time;
   measurement.position = reading.position;
   measurement.skipped = skipped32;
+  measurement.aux = reading.aux;
   slot_.serve([&](const LawSlot::Request& r) { return handle(r, measurement, live); });
   if (live & fault::kFaultMask) enterSafeState(live & fault::kFaultMask, measurement);
   if ((live & fault::kEStop) && config_.safety.estop_action == EStopAction::kRamp && !estop_ramp_.active()) {
@@ -101,6 +102,7 @@ const Sample& LoopCore::cycle(std::uint32_t pacing_flags, std::uint64_t skipped)
   sample_.flags = safety_.flags(live) | status | pacing_flags | (skipped > 0 ? fault::kSamplesSkipped : 0u);
   sample_.skipped_before = skipped32;
   sample_.triggers = output.triggers;
+  sample_.aux = reading.aux;
   last_measurement_ = measurement;
   last_live_ = live;
   fault_flags_.store(sample_.flags, std::memory_order_relaxed);
@@ -175,8 +177,16 @@ void LoopCore::releaseLaw() noexcept {
   slot_.release();
 }
 
+TimeDemand LoopCore::demand(std::uint64_t next_index) const noexcept {
+  if (ramp_.active() || slot_.waiting() > 0) return TimeDemand::kBusy;
+  if (safety_.safe()) return TimeDemand::kIdle;
+  if (const ControlLaw* law = slot_.law()) return law->demand(next_index);
+  return openloop_.version() != openloop_read_ ? TimeDemand::kBusy : TimeDemand::kIdle;
+}
+
 bool LoopCore::readOpenLoop(AxisArray* command) noexcept {
-  if (openloop_.version() == openloop_seen_) return false;
+  openloop_read_ = openloop_.version();
+  if (openloop_read_ == openloop_seen_) return false;
   return openloop_.tryRead(command, 16);  // writer busy for 16 attempts: keep the previous command this sample
 }
 

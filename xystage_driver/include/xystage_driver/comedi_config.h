@@ -4,6 +4,7 @@
 
 #include <array>
 #include <string>
+#include <vector>
 
 #include "xystage_driver/device.h"
 
@@ -23,8 +24,13 @@ struct ComediConfig {
   std::string ao_aref = "ground";
   std::string calibration = "auto";  ///< auto | softcal | hardcal | none
   std::string calibration_file;      ///< softcal file; empty: comedilib's default path for the device
+  /// How a cycle talks to the board: "insn_list" (the reads in one comedi_do_insnlist, the writes in another: two
+  /// ioctls per cycle, whatever the channel count) or "per_channel" (one comedi_data_read/write per channel).
+  std::string io = "insn_list";
   DeviceLimits limits;
   std::array<AxisCalibration, kAxisCount> axes{};
+  /// Auxiliary analog inputs sampled with the sensors (driver ~aux_inputs, copied by DriverConfig::derive()).
+  std::vector<AuxInputConfig> aux_inputs;
 
   /// Every rule on these values. Throws xystage_params::ConfigError (a std::invalid_argument) naming the
   /// offending field(s) ("ai_aref", "axes[1].sensor_gain").

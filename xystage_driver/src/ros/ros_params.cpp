@@ -37,6 +37,14 @@ void loadLoop(const Section& driver, LoopConfig& c) {
     driver.fail("pacing", e.what());
   }
   driver.get("lockstep_max_speed", c.lockstep_max_speed);
+  std::string idle = lockstepIdleName(c.lockstep_idle);
+  driver.optional("lockstep_idle", idle, "loop.lockstep_idle");
+  try {
+    c.lockstep_idle = parseLockstepIdle(idle);
+  } catch (const std::invalid_argument& e) {
+    driver.fail("lockstep_idle", e.what());
+  }
+  driver.optional("lockstep_idle_tail", c.lockstep_idle_tail);
   std::uint32_t ring = 0;
   driver.get("ring_capacity", ring);
   c.ring_capacity = ring;
@@ -77,9 +85,12 @@ void loadLoop(const Section& driver, LoopConfig& c) {
   stop.get("rest_voltage", c.rest_voltage);
 }
 
+void loadDetector(const Section& sim, DetectorConfig& c);
+
 void loadSimulator(const Section& sim, SimulatorConfig& c) {
   sim.get("seed", c.seed);
   sim.get("initial_voltage", c.initial_voltage);
+  loadDetector(sim, c.detector);
   const Section mismatch = sim.child("mismatch");
   mismatch.get("enabled", c.mismatch.enabled);
   mismatch.get("dc_gain", c.mismatch.dc_gain);
@@ -115,6 +126,66 @@ void loadSimulator(const Section& sim, SimulatorConfig& c) {
   saturation.get("travel", c.saturation.travel);
 }
 
+// simulator/detector: optional as a whole (absent = off, logged); when present every key but the unused
+// shapes' is required.
+void loadDetector(const Section& sim, DetectorConfig& c) {
+  if (!sim.has("detector")) {
+    sim.optional("detector", c.enabled, "simulator.detector.enabled");
+    return;
+  }
+  const Section d = sim.child("detector");
+  d.get("enabled", c.enabled);
+  d.get("gain", c.gain);
+  d.get("offset", c.offset);
+  d.get("noise_rms", c.noise_rms);
+  d.get("bandwidth", c.bandwidth);
+  AxisArray range{};
+  d.get("output_range", range, "simulator.detector.output_min");
+  d.bind("output_range", "simulator.detector.output_max");
+  c.output_min = range[0], c.output_max = range[1];
+  const Section s = d.child("specimen");
+  s.get("kind", c.specimen.kind);
+  s.get("origin", c.specimen.origin);
+  s.get("contrast", c.specimen.contrast);
+  if (c.specimen.kind == "grating") {
+    const Section g = s.child("grating");
+    g.get("pitch", c.specimen.grating.pitch);
+    g.get("duty", c.specimen.grating.duty);
+    g.get("angle", c.specimen.grating.angle);
+  } else if (c.specimen.kind == "checkerboard") {
+    const Section b = s.child("checkerboard");
+    b.get("square", c.specimen.checkerboard.square);
+    b.get("angle", c.specimen.checkerboard.angle);
+  } else if (c.specimen.kind == "emitters") {
+    const Section e = s.child("emitters");
+    e.get("positions", c.specimen.emitters.positions);
+    e.get("sigma", c.specimen.emitters.sigma);
+  }
+}
+
+// ~aux_inputs: a list of {name, channel, range, scale, offset, unit, source}; name and channel required.
+void loadAuxInputs(const Section& driver, std::vector<AuxInputParams>& inputs) {
+  if (!driver.has("aux_inputs")) {
+    std::string none = "none";
+    driver.optional("aux_inputs", none);  // logged: no auxiliary inputs
+    return;
+  }
+  const int n = driver.size("aux_inputs");
+  for (int i = 0; i < n; ++i) {
+    const std::string name = element("aux_inputs", i);
+    const Section s = driver.child(name, name + ".");
+    AuxInputParams p;
+    s.get("name", p.input.name);
+    s.get("channel", p.input.channel);
+    s.optional("range", p.input.range);
+    s.optional("scale", p.input.scale);
+    s.optional("offset", p.input.offset);
+    s.optional("unit", p.input.unit);
+    s.optional("source", p.source);
+    inputs.push_back(p);
+  }
+}
+
 void loadComedi(const Section& comedi, ComediConfig& c) {
   comedi.get("device_file", c.device_file);
   comedi.get("ai_subdevice", c.ai_subdevice);
@@ -131,6 +202,7 @@ void loadComedi(const Section& comedi, ComediConfig& c) {
   comedi.get("ao_aref", c.ao_aref);
   comedi.get("calibration", c.calibration);
   comedi.get("calibration_file", c.calibration_file);
+  comedi.get("io", c.io);
 }
 }  // namespace
 
@@ -185,13 +257,19 @@ DriverConfig loadDriverConfig(const xystage_params::ParamTree& tree, const std::
 
   if (c.backend == "simulator") {
     loadSimulator(driver.child("simulator"), c.simulator);
-    c.simulator.nominal = loadNominalPlants(tree.section("nominal_plant", &b, "simulator.nominal."));
-    const Section cross = tree.section("nominal_plant/cross_coupling_db", &b, "simulator.cross_coupling.");
+    // The simulated stage's own plant (~simulator/plant, loaded by driver.launch from the shipped plant.yaml), not the
+    // controller's nominal_plant: identifying the simulator must not change the stage it then controls.
+    const std::string plant =
+        driver.child("simulator").has("plant/nominal_plant") ? driver_path + "/simulator/plant/nominal_plant" : "nominal_plant";
+    c.simulator.nominal = loadNominalPlants(tree.section(plant, &b, "simulator.nominal."));
+    const Section cross = tree.section(plant + "/cross_coupling_db", &b, "simulator.cross_coupling.");
     cross.get("yx", c.simulator.cross_coupling.yx_db, "simulator.cross_coupling.yx_db");
     cross.get("xy", c.simulator.cross_coupling.xy_db, "simulator.cross_coupling.xy_db");
   } else if (c.backend == "comedi") {
     loadComedi(driver.child("comedi"), c.comedi);
   }
+
+  loadAuxInputs(driver, c.aux_inputs);
 
   const Section publish = driver.child("publish");
   publish.get("state_rate", c.publish.state_rate);

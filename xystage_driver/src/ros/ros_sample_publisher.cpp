@@ -29,6 +29,9 @@ bool due(const Sample& s, std::uint32_t decimation) {
 RosSamplePublisher::RosSamplePublisher(ros::NodeHandle& nh, const PublishConfig& config, const LoopHost& loop,
                                        ActiveGoalLookup active_goal)
     : config_(config), loop_(loop), active_goal_(std::move(active_goal)) {
+  // At most kAuxInputCount names (the device's list is validated); units pad to the names.
+  if (config_.aux_names.size() > static_cast<std::size_t>(kAuxInputCount)) config_.aux_names.resize(kAuxInputCount);
+  config_.aux_units.resize(config_.aux_names.size());
   samples_pub_ = nh.advertise<xystage_msgs::SampleBlock>("samples", kBlockQueue);
   state_pub_ = nh.advertise<xystage_msgs::StageState>("state", kStateQueue);
   joints_pub_ = nh.advertise<sensor_msgs::JointState>("joint_states", kStateQueue);
@@ -51,6 +54,9 @@ void RosSamplePublisher::startBlock(const Sample& first, std::uint64_t lost_befo
   block_->mode_x.reserve(n);
   block_->mode_y.reserve(n);
   block_->flags.reserve(n);
+  block_->aux_names = config_.aux_names;
+  block_->aux_units = config_.aux_units;
+  block_->aux.reserve(n * config_.aux_names.size());
   block_->triggers.reserve(n);
 }
 
@@ -66,11 +72,25 @@ void RosSamplePublisher::append(const Sample& s) {
   block_->mode_x.push_back(static_cast<std::uint8_t>(s.mode[kAxisX]));
   block_->mode_y.push_back(static_cast<std::uint8_t>(s.mode[kAxisY]));
   block_->flags.push_back(s.flags);
+  for (std::size_t j = 0; j < config_.aux_names.size(); ++j) block_->aux.push_back(s.aux[j]);  // sample-major
   block_->triggers.push_back(s.triggers);
   block_->count = static_cast<std::uint32_t>(block_->flags.size());
 }
 
 void RosSamplePublisher::flush() {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  flushBlock();
+}
+
+void RosSamplePublisher::publishWhilePaused() {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  flushBlock();
+  if (!have_latest_) return;
+  // The sample-driven state stopped with the loop: the latest sample's state again (a message per tick).
+  publishState(latest_);
+}
+
+void RosSamplePublisher::flushBlock() {
   if (block_ && block_->count > 0) {
     samples_pub_.publish(block_);
     ++blocks_;
@@ -79,16 +99,21 @@ void RosSamplePublisher::flush() {
 }
 
 void RosSamplePublisher::onSamples(const Sample* samples, std::size_t count, std::uint64_t lost_before) {
-  if (lost_before > 0) flush();  // a loss ends the contiguous block; the next one reports it
+  const std::lock_guard<std::mutex> lock(mutex_);
+  if (lost_before > 0) flushBlock();  // a loss ends the contiguous block; the next one reports it
   for (std::size_t i = 0; i < count; ++i) {
     const Sample& s = samples[i];
-    if (s.skipped_before > 0) flush();  // a skip ends the block too (a block's indices are contiguous)
+    if (s.skipped_before > 0) flushBlock();  // a skip ends the block too (a block's indices are contiguous)
     if (!block_) startBlock(s, i == 0 ? lost_before : 0);
     append(s);
-    if (block_->count >= config_.samples_per_block) flush();
+    if (block_->count >= config_.samples_per_block) flushBlock();
     if (due(s, config_.state_decimation)) publishState(s);
     if (due(s, config_.joint_decimation)) publishJoints(s);
     if (due(s, config_.clock_decimation)) publishClock(s);
+  }
+  if (count > 0) {
+    latest_ = samples[count - 1];
+    have_latest_ = true;
   }
 }
 
@@ -114,6 +139,9 @@ void RosSamplePublisher::publishState(const Sample& s) {
   m->lost_samples = stats.lost_samples;
   m->skipped_samples = stats.skipped_samples;
   if (active_goal_) m->active_goal = active_goal_(s.index);
+  m->aux_names = config_.aux_names;
+  m->aux.assign(s.aux.begin(), s.aux.begin() + static_cast<std::ptrdiff_t>(config_.aux_names.size()));
+  m->triggers = s.triggers;
   state_pub_.publish(m);
 }
 
