@@ -41,8 +41,12 @@ DriverConfig loadAll() {
 XmlRpc::XmlRpcValue value(const std::string& v) { return XmlRpc::XmlRpcValue(v); }
 XmlRpc::XmlRpcValue value(double v) { return XmlRpc::XmlRpcValue(v); }
 XmlRpc::XmlRpcValue value(int v) { return XmlRpc::XmlRpcValue(v); }
-XmlRpc::XmlRpcValue value(bool v) { return XmlRpc::XmlRpcValue(v); }
-XmlRpc::XmlRpcValue value(const XmlRpc::XmlRpcValue& v) { return v; }
+XmlRpc::XmlRpcValue value(bool v) {
+  return XmlRpc::XmlRpcValue(v);
+}
+XmlRpc::XmlRpcValue value(const XmlRpc::XmlRpcValue& v) {
+  return v;
+}
 template <class T>
 XmlRpc::XmlRpcValue value(const std::vector<T>& items) {
   XmlRpc::XmlRpcValue v;
@@ -232,12 +236,14 @@ TEST(RosParams, OutOfRangeValuesAreNamedWithTheAllowedRange) {
 // it, not the controller's nominal_plant (which a lab's identification replaces), is what the simulator perturbs.
 TEST(RosParams, TheSimulatorsPlantIsItsOwnWhenGivenAndTheNominalOtherwise) {
   const double shipped_dc = loadAll().simulator.nominal[kAxisX].frequencyResponse(0.0).real();
-  ScopedParam num("driver/simulator/plant/nominal_plant/x/numerator", std::vector<double>{2.0e-6});
-  ScopedParam den("driver/simulator/plant/nominal_plant/x/denominator", std::vector<double>{1.0, 1.0e3});
-  ScopedParam ynum("driver/simulator/plant/nominal_plant/y/numerator", std::vector<double>{3.0e-6});
-  ScopedParam yden("driver/simulator/plant/nominal_plant/y/denominator", std::vector<double>{1.0, 1.0e3});
-  ScopedParam yx("driver/simulator/plant/nominal_plant/cross_coupling_db/yx", -60.0);
-  ScopedParam xy("driver/simulator/plant/nominal_plant/cross_coupling_db/xy", -55.0);
+  XmlRpc::XmlRpcValue plant;  // the whole subtree, so that the scope's end removes it entirely
+  plant["nominal_plant"]["x"]["numerator"] = value(std::vector<double>{2.0e-6});
+  plant["nominal_plant"]["x"]["denominator"] = value(std::vector<double>{1.0, 1.0e3});
+  plant["nominal_plant"]["y"]["numerator"] = value(std::vector<double>{3.0e-6});
+  plant["nominal_plant"]["y"]["denominator"] = value(std::vector<double>{1.0, 1.0e3});
+  plant["nominal_plant"]["cross_coupling_db"]["yx"] = -60.0;
+  plant["nominal_plant"]["cross_coupling_db"]["xy"] = -55.0;
+  ScopedParam simulator_plant("driver/simulator/plant", plant);
   {
     ScopedParam changed("nominal_plant/x/numerator", std::vector<double>{8.0e-6, 0.0, 0.0, 2.0e9});
     const DriverConfig c = loadAll();
@@ -293,7 +299,7 @@ TEST(RosParams, DetectorExampleLoadsOneDetectorInput) {
   EXPECT_EQ(c.aux_inputs[0].source, "detector");
   EXPECT_TRUE(c.simulator.detector.enabled);
   EXPECT_NEAR(c.simulator.detector.noise_rms, 1e-3, 1e-15);  // simulator.yaml's values stay
-  ASSERT_EQ(c.simulator.aux_inputs.size(), 1u);                // copied to the simulator
+  ASSERT_EQ(c.simulator.aux_inputs.size(), 1u);              // copied to the simulator
 }
 
 TEST(RosParams, AuxInputRefusalsNameTheEntrysKey) {
@@ -306,8 +312,8 @@ TEST(RosParams, AuxInputRefusalsNameTheEntrysKey) {
     EXPECT_NE(e.find("'pd' is used twice"), std::string::npos) << e;
   }
   {
-    ScopedParam p("driver/aux_inputs", auxList({auxEntry("a", 2), auxEntry("b", 3), auxEntry("c", 4),
-                                                auxEntry("d", 5), auxEntry("e", 6)}));
+    ScopedParam p("driver/aux_inputs",
+                  auxList({auxEntry("a", 2), auxEntry("b", 3), auxEntry("c", 4), auxEntry("d", 5), auxEntry("e", 6)}));
     const std::string e = loadError();
     EXPECT_NE(e.find("/params_test/driver/aux_inputs"), std::string::npos) << e;
     EXPECT_NE(e.find("at most 4 inputs, got 5"), std::string::npos) << e;
@@ -350,4 +356,21 @@ TEST(RosParams, DetectorRefusalsNameTheKey) {
   const std::string e = loadError();
   EXPECT_NE(e.find("/params_test/driver/simulator/detector/specimen/grating/pitch ("), std::string::npos) << e;
   EXPECT_NE(e.find("must be > 0 m"), std::string::npos) << e;
+}
+
+TEST(RosParams, ImageSpecimenThatCannotBeReadIsNamedWithItsKey) {
+  ScopedParam kind("driver/simulator/detector/specimen/kind", std::string("image"));
+  ScopedParam on("driver/simulator/detector/enabled", true);
+  ScopedParam file("driver/simulator/detector/specimen/image/file", std::string("/nonexistent/specimen.png"));
+  // The file is read when the stage is built; the parameters themselves are valid.
+  const DriverConfig c = loadAll();
+  EXPECT_EQ(c.simulator.detector.specimen.image.file, "/nonexistent/specimen.png");
+  EXPECT_NEAR(c.simulator.detector.specimen.image.pixel_size, 1e-7, 1e-19);
+  try {
+    makeSpecimen(c.simulator.detector.specimen);
+    FAIL() << "a missing PNG was accepted";
+  } catch (const xystage_params::ConfigError& e) {
+    EXPECT_EQ(e.fields(), std::vector<std::string>{"image.file"});
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/specimen.png"), std::string::npos) << e.what();
+  }
 }
