@@ -23,9 +23,9 @@ namespace trigger {
 constexpr std::uint32_t kNone = 0;
 constexpr std::uint32_t kGoalActive = 1u << 0;  ///< high while a trajectory goal plays
 constexpr std::uint32_t kInPosition = 1u << 1;  ///< high while the error is within the goal's tolerance after a move
-constexpr std::uint32_t kLineStart = 1u << 2;   ///< high in the first sample of each RASTER line (and PATH line)
+constexpr std::uint32_t kLineStart = 1u << 2;   ///< high in the first sample of each RASTER trace
 constexpr std::uint32_t kFrameStart = 1u << 3;  ///< high in the first sample of a RASTER frame
-constexpr std::uint32_t kPixelClock = 1u << 4;  ///< toggles once per pixel (one edge per pixel)
+constexpr std::uint32_t kPixelClock = 1u << 4;  ///< rises at each pixel's first sample, high for its first half
 constexpr int kLineCount = 5;
 constexpr std::uint32_t kAll = (1u << kLineCount) - 1u;
 }  // namespace trigger
