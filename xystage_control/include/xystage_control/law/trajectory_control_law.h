@@ -90,9 +90,10 @@ class TrajectoryControlLaw : public xystage_driver::ControlLaw {
   std::array<ControllerMode, 2> mode_{ControllerMode::kOff, ControllerMode::kOff};
   std::uint32_t in_tolerance_samples_ = 0;  // samples in a row meeting IN_POSITION's condition
   // Hysteresis compensation of the active move's command (PreparedTrajectory::command_compensation): the inverse's
-  // own state, running while compensating_.
+  // own state, running while compensating_, on the feedforward or (whole_command_) on feedforward + the PID's output.
   std::array<hysteresis::PlaySum, 2> inverse_{};
   std::array<bool, 2> compensating_{false, false};
+  std::array<bool, 2> whole_command_{false, false};
 };
 
 }  // namespace xystage_control
