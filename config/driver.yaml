@@ -55,6 +55,8 @@ safety:
   oscillation_swing: 5.0          # V a command reversal must swing to count as large (0 = oscillation detector off)
   oscillation_reversals: 10       # large reversals on one axis ...
   oscillation_window: 0.05        # ... within this many s = OSCILLATION fault (1 kHz 0-10 V chatter: 5 ms)
+  estop_action: hold              # the e-stop input asserted (ESTOP latched in that sample): hold (the last command)
+                                  # | ramp (to stop/rest_voltage over stop/ramp_time, then hold there until reset_fault)
 
 # Auxiliary analog inputs (a detector, a photodiode, a lock-in output) sampled in every cycle with the sensors,
 # recorded at full rate in ~/../samples (SampleBlock.aux) and at state rate in ~/../state. At most 4 entries:
