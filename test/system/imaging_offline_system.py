@@ -23,7 +23,8 @@ from xystage_bringup.recording import close_recording, wait_for_recorder
 
 NS = "/xystage"
 GOAL_TIMEOUT = 180.0
-ORIGIN, SIZE, LINES = [13e-6, 13e-6], [10e-6, 10e-6], 64
+ORIGIN, SIZE = [13e-6, 13e-6], [10e-6, 10e-6]
+LINES = int(os.environ.get("XYSTAGE_IMAGING_LINES", "64"))  # 256: the full 256 x 256 image (4 x longer)
 FIXTURE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "fixtures", "detector_grating_y.yaml")
 SIMULATOR = os.path.join(roslib.packages.get_pkg_dir("xystage_bringup"), "config", "simulator.yaml")
 REPORT = roslib.packages.find_node("xystage_bringup", "stage_report")[0]
