@@ -264,7 +264,7 @@ int runComediBudget(const ComediBudgetOptions& o) {
   printBudget(rows, kRuns, fake);
   std::printf(
       "(hardware timing: the read is the scan the board took, \"missed deadlines\" the cycles that found a backlog; "
-      "its calls per cycle: the buffer query (counted by the fake), poll and read on the device file (not counted), "
+      "its calls per cycle: poll and a non-blocking read of the device file (no ioctl, not counted), "
       "and the write list)\n");
   return 0;
 }

@@ -1,5 +1,6 @@
 #include "xystage_driver/comedi_scan_reader.h"
 
+#include <fcntl.h>
 #include <poll.h>
 #include <unistd.h>
 
@@ -68,11 +69,20 @@ bool ComediScanReader::start(std::string* why_not) {
   failure_.store(0);
   error_.store(0);
   pending_bytes_ = 0;
+  carried_bytes_ = 0;
   comedi_cmd command = command_;  // comedi_command may write into it
   command.chanlist = chanlist_.data();
   if (comedi_command(device_, &command) < 0) {
     if (why_not) *why_not = std::string("comedi_command of the analog-input scans failed (") +
                             comedi_strerror(comedi_errno()) + ")";
+    failure_.store(static_cast<int>(Failure::kNotStarted));
+    return false;
+  }
+  // Non-blocking reads: waitForScans() takes what poll says is there without asking the buffer's contents.
+  const int fd = comedi_fileno(device_);
+  if (fd < 0 || ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK) < 0) {
+    if (why_not) *why_not = std::string("cannot make the analog-input stream non-blocking (") + std::strerror(errno) + ")";
+    comedi_cancel(device_, subdevice_);
     failure_.store(static_cast<int>(Failure::kNotStarted));
     return false;
   }
@@ -92,30 +102,48 @@ void ComediScanReader::fail(Failure failure, int error) noexcept {
 
 std::uint64_t ComediScanReader::waitForScans() noexcept {
   if (failure() != Failure::kNone || !running_) return 0;
-  // poll first: a scan that is already there costs no wait, and the buffer query runs once per cycle.
+  // poll, then read what is there without blocking (start() made the descriptor O_NONBLOCK): no buffer query, so the
+  // cycle's only ioctl is its write list. A partial scan stays at the front of the buffer for the next cycle.
+  const int fd = comedi_fileno(device_);
   for (;;) {
-    pollfd p{comedi_fileno(device_), POLLIN, 0};
+    pollfd p{fd, POLLIN, 0};
     const int ready = ::poll(&p, 1, poll_timeout_ms_);
-    if (ready < 0 && errno != EINTR) {
+    if (ready < 0) {
+      if (errno == EINTR) continue;
       fail(Failure::kIo, errno);
       return 0;
-    }
-    const int bytes = comedi_get_buffer_contents(device_, subdevice_);
-    if (bytes < 0) {
-      const int error = comedi_errno();
-      fail(error == EPIPE ? Failure::kOverflow : Failure::kIo, error);
-      return 0;
-    }
-    if (static_cast<std::size_t>(bytes) >= scan_bytes_) {
-      const std::size_t scans = static_cast<std::size_t>(bytes) / scan_bytes_;
-      pending_bytes_ = scans * scan_bytes_;
-      behind_at_failure_.store(scans, std::memory_order_relaxed);
-      return scans;
     }
     if (ready == 0) {
       fail(Failure::kStopped, ETIMEDOUT);  // no scan for 100 periods: the board's clock stopped
       return 0;
     }
+    const ssize_t n = ::read(fd, buffer_.data() + carried_bytes_, buffer_.size() - carried_bytes_);
+    if (n > 0) {
+      const std::size_t bytes = carried_bytes_ + static_cast<std::size_t>(n);
+      const std::size_t scans = bytes / scan_bytes_;
+      if (scans == 0) {
+        carried_bytes_ = bytes;
+        continue;
+      }
+      pending_bytes_ = scans * scan_bytes_;
+      carried_bytes_ = bytes - pending_bytes_;
+      behind_at_failure_.store(scans, std::memory_order_relaxed);
+      return scans;
+    }
+    if (n < 0 && (errno == EAGAIN || errno == EINTR)) continue;
+    // End of data (0) or an error: an overrun reads as EPIPE on a board; the buffer query (an ioctl, on this path
+    // only) tells an overflow from a stop where the read does not say.
+    const int read_error = n < 0 ? errno : 0;
+    const bool overflow = read_error == EPIPE ||
+                          (comedi_get_buffer_contents(device_, subdevice_) < 0 && comedi_errno() == EPIPE);
+    if (overflow) {
+      fail(Failure::kOverflow, EPIPE);
+    } else if (n == 0) {
+      fail(Failure::kStopped, 0);  // the acquisition ended
+    } else {
+      fail(Failure::kIo, read_error);
+    }
+    return 0;
   }
 }
 
@@ -123,20 +151,6 @@ bool ComediScanReader::takeNewest(lsampl_t* codes) noexcept {
   if (failure() != Failure::kNone || pending_bytes_ == 0) {
     if (failure() == Failure::kNone) fail(Failure::kNotStarted, 0);
     return false;
-  }
-  const int fd = comedi_fileno(device_);
-  std::size_t got = 0;
-  while (got < pending_bytes_) {
-    const ssize_t n = ::read(fd, buffer_.data() + got, pending_bytes_ - got);
-    if (n > 0) {
-      got += static_cast<std::size_t>(n);
-    } else if (n == 0) {
-      fail(Failure::kStopped, 0);  // the acquisition ended
-      return false;
-    } else if (errno != EINTR) {
-      fail(errno == EPIPE ? Failure::kOverflow : Failure::kIo, errno);
-      return false;
-    }
   }
   const unsigned char* newest = buffer_.data() + pending_bytes_ - scan_bytes_;
   for (int c = 0; c < count_; ++c) {
@@ -150,6 +164,7 @@ bool ComediScanReader::takeNewest(lsampl_t* codes) noexcept {
       codes[c] = v;
     }
   }
+  std::memmove(buffer_.data(), buffer_.data() + pending_bytes_, carried_bytes_);  // the partial scan to the front
   pending_bytes_ = 0;
   return true;
 }

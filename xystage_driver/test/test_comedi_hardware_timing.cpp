@@ -241,3 +241,26 @@ TEST_F(HardwareTiming, ACpuHogBesideTheLoopMovesNoSamplingInstant) {
               static_cast<unsigned long long>(loop.timing().scans_behind_max),
               static_cast<unsigned long long>(recorder.lost()));
 }
+
+// Hardware-timed, a cycle's inputs come from the scan stream by poll and read (no ioctl) and its outputs go in one
+// instruction list: one ioctl per cycle.
+TEST_F(HardwareTiming, ACycleMakesOneIoctl) {
+  ComediDevice device(hardwareConfig(), false);
+  std::string why;
+  ASSERT_TRUE(device.open(&why)) << why;
+  SampleLoop loop(device, loopConfig(false));
+  ASSERT_TRUE(loop.start(&why)) << why;
+  ASSERT_TRUE(loop.waitForSamples(200, 10.0));
+  auto cyclesRun = [&] {
+    const LoopStatistics s = loop.statistics();
+    return s.samples - s.skipped_samples;  // indices run (the others were skipped in a backlog)
+  };
+  const std::uint64_t calls = block().io_calls.load();
+  const std::uint64_t cycles = cyclesRun();
+  ASSERT_TRUE(loop.waitForSamples(cycles + 4000, 10.0));
+  const std::uint64_t ran = cyclesRun() - cycles;
+  const std::uint64_t made = block().io_calls.load() - calls;
+  loop.stop();
+  // (a cycle may have started before the first count or ended after the second)
+  EXPECT_NEAR(static_cast<double>(made), static_cast<double>(ran), 2.0) << made << " ioctls in " << ran << " cycles";
+}

@@ -37,10 +37,11 @@ class ComediScanReader {
   std::string describeCommand() const;
 
   // ---- real-time safe ----
-  /// Blocks until a whole scan is buffered; the number of whole scans waiting, 0 on failure.
+  /// Blocks until a whole scan is buffered and reads every whole scan there (non-blocking read, no ioctl); their
+  /// number, 0 on failure.
   std::uint64_t waitForScans() noexcept;
-  /// Reads the scans waitForScans() counted and puts the newest one's codes into codes[0 .. count). False on
-  /// failure (failure() says which).
+  /// Puts the newest of the scans waitForScans() read into codes[0 .. count). False on failure (failure() says
+  /// which).
   bool takeNewest(lsampl_t* codes) noexcept;
   Failure failure() const noexcept { return static_cast<Failure>(failure_.load(std::memory_order_relaxed)); }
 
@@ -56,7 +57,8 @@ class ComediScanReader {
   int poll_timeout_ms_ = 100;
   bool running_ = false;
   std::vector<unsigned char> buffer_;  // sized at configure(): the board's whole buffer
-  std::size_t pending_bytes_ = 0;
+  std::size_t pending_bytes_ = 0;  // whole scans read by the last waitForScans(), at the buffer's front
+  std::size_t carried_bytes_ = 0;  // a partial scan after them, moved to the front by takeNewest()
   std::atomic<int> failure_{0}, error_{0};
   std::atomic<std::uint64_t> behind_at_failure_{0};
 };
