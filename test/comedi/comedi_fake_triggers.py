@@ -4,7 +4,8 @@ NI-6221; the fake records every edge of its DIO output lines with the scan (the 
 loop wrote it. The rising edges of LINE_START must fall exactly on the result's line_first_index samples (except a
 line start the loop skipped in a scan backlog, which carries no event: none may be elsewhere), FRAME_START on the
 first, and GOAL_ACTIVE must rise at the move's first sample and fall after its last (the start-up homing's pulse on
-GOAL_ACTIVE comes before and is left out)."""
+GOAL_ACTIVE comes before and is left out). The auxiliary input on AI2 (scale 2, offset 0.5, mW): the volts the test
+applies there through the fake reach the published SampleBlocks and StageState as 2 V + 0.5."""
 import mmap
 import os
 import struct
@@ -14,11 +15,18 @@ import unittest
 import rospy
 import rostest
 
+from xystage_msgs.msg import SampleBlock, StageState
+
 from xystage_bringup import goals
 from xystage_bringup.action_client import TrajectoryClient
 
 NS = "/xystage"
 EDGE_COUNT, EDGES, EDGE_SIZE, MAX_EDGES = 336, 344, 32, 1024  # fake_comedi_shared.h
+AI_VOLTS = 208                                                 # double ai_volts[16]: V applied to AI2..AI15
+AUX_VOLTS = 1.25                                               # V the test applies to AI2
+# The auxiliary inputs use the range's nominal conversion (no soft calibration), and the fake board's converters
+# carry an uncalibrated offset and gain error (5 mV at 1.25 V here): 20 mV of input bounds it.
+AUX_TOLERANCE_VOLTS = 0.02
 GOAL_ACTIVE, LINE_START, FRAME_START = 0, 2, 3                 # DIO lines of the .test file
 
 
@@ -61,6 +69,11 @@ class FakeTriggers(unittest.TestCase):
         cls.status, cls.result = client.run(raster, 120.0)
         time.sleep(0.5)  # the loop writes the lines' fall in the sample after the move
         cls.edges = edges(cls.shm)[before:]
+        with open(cls.shm, "r+b") as f:
+            struct.pack_into("<d", mmap.mmap(f.fileno(), 4096), AI_VOLTS + 8 * 2, AUX_VOLTS)
+        cls.block = rospy.wait_for_message(NS + "/samples", SampleBlock, 20.0)
+        cls.block = rospy.wait_for_message(NS + "/samples", SampleBlock, 20.0)  # one sampled after the change
+        cls.state = rospy.wait_for_message(NS + "/state", StageState, 20.0)
 
     @classmethod
     def tearDownClass(cls):
@@ -69,6 +82,17 @@ class FakeTriggers(unittest.TestCase):
                 os.unlink(rospy.get_param(param))
             except (KeyError, OSError):
                 pass
+
+    def test_the_auxiliary_input_reaches_the_samples_and_the_state_in_its_unit(self):
+        self.assertEqual((list(self.block.aux_names), list(self.block.aux_units)), (["photodiode"], ["mW"]))
+        self.assertEqual(len(self.block.aux), self.block.count)
+        expected = 2.0 * AUX_VOLTS + 0.5
+        for value in self.block.aux:
+            self.assertAlmostEqual(value, expected, delta=2.0 * AUX_TOLERANCE_VOLTS)
+        self.assertEqual(list(self.state.aux_names), ["photodiode"])
+        self.assertAlmostEqual(self.state.aux[0], expected, delta=2.0 * AUX_TOLERANCE_VOLTS)
+        spread = max(self.block.aux) - min(self.block.aux)
+        self.assertLess(spread, 2.0 * 4 * 20.0 / 65535, "a steady input reads within a few codes")
 
     def rising(self, line):
         return [scan for (l, level, scan) in self.edges if l == line and level == 1]
