@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """rostest (comedi_fake_triggers.test): a RASTER through the comedi backend, hardware-timed, against the fake
 NI-6221; the fake records every edge of its DIO output lines with the scan (the loop's sample index) in which the
-loop wrote it. The rising edges of LINE_START must fall exactly on the result's line_first_index samples (except a
-line start the loop skipped in a scan backlog, which carries no event: none may be elsewhere), FRAME_START on the
+loop wrote it. The rising edges of LINE_START must fall exactly on the result's line_first_index samples, and every
+line start the loop ran must have one (a line start skipped in a scan backlog carries no event; the published sample
+blocks say which indices ran); FRAME_START on the
 first, and GOAL_ACTIVE must rise at the move's first sample and fall after its last (the start-up homing's pulse on
 GOAL_ACTIVE comes before and is left out). The auxiliary input on AI2 (scale 2, offset 0.5, mW): the volts the test
 applies there through the fake reach the published SampleBlocks and StageState as 2 V + 0.5."""
@@ -65,9 +66,14 @@ class FakeTriggers(unittest.TestCase):
         wait_for(lambda: any(l == GOAL_ACTIVE and level == 0 for (l, level, _) in edges(cls.shm)), 60.0,
                  "the start-up homing's GOAL_ACTIVE to fall")
         before = len(edges(cls.shm))
+        # The indices the loop ran (a block ends where the index jumps over scans skipped in a backlog).
+        cls.ran = []
+        subscriber = rospy.Subscriber(NS + "/samples", SampleBlock,
+                                      lambda b: cls.ran.append((b.first_index, b.first_index + b.count)))
         raster = goals.raster("x", 10.0, 6, [14e-6, 15e-6], [8e-6, 6e-6], mode="ff+fb")
         cls.status, cls.result = client.run(raster, 120.0)
         time.sleep(0.5)  # the loop writes the lines' fall in the sample after the move
+        subscriber.unregister()
         cls.edges = edges(cls.shm)[before:]
         with open(cls.shm, "r+b") as f:
             struct.pack_into("<d", mmap.mmap(f.fileno(), 4096), AI_VOLTS + 8 * 2, AUX_VOLTS)
@@ -106,8 +112,12 @@ class FakeTriggers(unittest.TestCase):
         rising = self.rising(LINE_START)
         self.assertTrue(all(scan >= 0 for scan in rising), f"hardware timing records the scan: {rising}")
         self.assertEqual(sorted(set(rising) - set(starts)), [], f"edges off the line starts {starts}")
-        skipped = set(starts) - set(rising)
-        self.assertLessEqual(len(skipped), 1, f"line starts without an edge: {sorted(skipped)} (edges {rising})")
+        # A line start without an edge must be a sample the loop did not run (skipped in a scan backlog: it carries
+        # no event); every one it ran has its edge.
+        without = sorted(set(starts) - set(rising))
+        ran = [s for s in without if any(first <= s < end for first, end in self.ran)]
+        self.assertEqual(ran, [], f"line starts the loop ran without an edge (edges {rising}, starts {starts})")
+        self.assertGreater(len(rising), 0, "no line start ran")
         falls = [scan for (l, level, scan) in self.edges if l == LINE_START and level == 0]
         self.assertEqual(len(falls), len(rising), "every line-start pulse ends")
 
