@@ -87,6 +87,8 @@ class LiveViewBrowserTest(unittest.TestCase):
         self.browser.wait_for("document.getElementById('goal').textContent.startsWith('ACTIVE: CIRCLE')",
                               PAGE_TIMEOUT, "the goal panel to show the running circle")
         # (the approach to the circle's first point, at most 41 um at 100 um/s, is over 1 s of loop time later)
+        # (the goal panel follows the action's status, on the wall clock: the first samples can reach the page later)
+        self.browser.wait_for("liveView.last !== null", PAGE_TIMEOUT, "the page's first sample of the running circle")
         started = self.js("liveView.last.t")
         self.browser.wait_for(f"liveView.last.t >= {started} + 1.0", PAGE_TIMEOUT, "1 s of the circle on the page")
         # When the page's counter of drawn points is read twice while the circle runs
