@@ -100,7 +100,7 @@ add_library(xystage_control_law src/law/trajectory_control_law.cpp)
 target_link_libraries(xystage_control_law xystage_control_trajectory xystage_control_core ${XYSTAGE_DRIVER_CORE})
 
 # supervision/: move monitor, metrics, goal supervisor, the weak handle on the driver's loop, active-goal timeline,
-# the preempt hold, and the player of one move of a goal.
+# the preempt hold, the player of one move of a goal, and the plan of a scan goal's image.
 add_library(xystage_control_supervision
   src/supervision/active_goal_timeline.cpp
   src/supervision/goal_player.cpp
@@ -109,8 +109,10 @@ add_library(xystage_control_supervision
   src/supervision/metrics.cpp
   src/supervision/move_monitor.cpp
   src/supervision/preempt_hold.cpp
+  src/supervision/scan_imaging.cpp
 )
-target_link_libraries(xystage_control_supervision xystage_control_law xystage_control_trajectory ${XYSTAGE_DRIVER_CORE})
+target_link_libraries(xystage_control_supervision xystage_control_law xystage_control_trajectory xystage_control_imaging
+  ${XYSTAGE_DRIVER_CORE})
 
 # learning/: iterative learning control (filter, run, store of YAML files) and the learning goal's pass loop.
 add_library(xystage_control_learning
@@ -146,6 +148,7 @@ add_library(xystage_controller_nodelet
   src/ros/controller_nodelet.cpp
   src/ros/trajectory_messages.cpp
   src/ros/scan_image_messages.cpp
+  src/ros/scan_image_publisher.cpp
 )
 target_link_libraries(xystage_controller_nodelet xystage_control_learning xystage_control_identification
   xystage_control_supervision xystage_control_law xystage_control_imaging ${catkin_LIBRARIES})
@@ -221,6 +224,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_path_inversion.cpp
     test/test_path.cpp
     test/test_identification_trajectory.cpp
+    test/test_scan_imaging.cpp
   )
   target_link_libraries(test_control_core xystage_control_testing GTest::gtest_main)
   # Identification core: excitation, estimation, fit (fast: short signals).

@@ -2,7 +2,7 @@
 # full-rate samples averaged into pixels by the stage's measured position (BINNING_MEASURED: where the stage was) or
 # by its reference (BINNING_REFERENCE: where it was told to be), trace and retrace apart. Published as it builds
 # (after each line) and once complete. Row 0 of `image` is the lowest y; column 0 the lowest x. SI units.
-std_msgs/Header header           # stamp: loop time of the latest sample in it; frame_id: the stage's base frame
+std_msgs/Header header           # stamp: when it was published; frame_id: the stage's base frame
 string goal_id                   # the Trajectory goal that made it
 uint8 TRACE=0
 uint8 RETRACE=1

@@ -49,16 +49,17 @@ bool ScanImager::inRetrace(std::uint64_t index) noexcept {
 }
 
 void ScanImager::addSamples(const xystage_driver::Sample* samples, std::size_t count) {
-  for (std::size_t i = 0; i < count; ++i) {
-    const xystage_driver::Sample& s = samples[i];
-    if (s.index < lines_.first || s.index >= lines_.end) continue;
-    if (!lines_.line_first.empty() && s.index < lines_.line_first.front()) continue;  // the approach to line 0
-    const auto& at = request_.binning == Binning::kMeasured ? s.position : s.reference;
-    ScanImage& image = inRetrace(s.index) ? retrace_ : trace_;
-    image.add(at[0], at[1], s.aux[request_.aux_input]);
-    ++used_;
-    next_index_ = std::max(next_index_, s.index + 1);
-  }
+  for (std::size_t i = 0; i < count; ++i) add(samples[i].index, samples[i]);
+}
+
+void ScanImager::add(std::uint64_t index, const xystage_driver::Sample& s) {
+  if (index < lines_.first || index >= lines_.end) return;
+  if (!lines_.line_first.empty() && index < lines_.line_first.front()) return;  // the approach to line 0
+  const auto& at = request_.binning == Binning::kMeasured ? s.position : s.reference;
+  ScanImage& image = inRetrace(index) ? retrace_ : trace_;
+  image.add(at[0], at[1], s.aux[request_.aux_input]);
+  ++used_;
+  next_index_ = std::max(next_index_, index + 1);
 }
 
 ImageFigures ScanImager::figures() const {

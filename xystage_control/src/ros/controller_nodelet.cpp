@@ -21,6 +21,7 @@
 #include <ros/ros.h>
 
 #include "controller_config.h"
+#include "scan_image_publisher.h"
 #include "single_goal_server.h"
 #include "startup_home.h"
 #include "trajectory_messages.h"
@@ -69,6 +70,8 @@ class ControllerNodelet : public nodelet::Nodelet {
     preempt_ = std::make_unique<PreemptHold>(law_.get(), link_.get(), config_.sample_period);
     player_ = std::make_unique<GoalPlayer>(law_.get(), &monitor_, link_.get(), preempt_.get(), config_.supervisor,
                                            config_.loop_name, config_.sample_period);
+    images_ = std::make_unique<ScanImagePublisher>(pnh);
+    frame_id_ = nh.param<std::string>("stage/frame_id", "xystage_base");
     home_ = std::make_unique<StartupHome>(config_, law_.get(), &monitor_, pnh.resolveName("home/position"));
     NODELET_INFO("controller: looking for the sample loop '%s' (param %s)", config_.loop_name.c_str(),
                  pnh.resolveName("loop").c_str());
@@ -163,6 +166,12 @@ class ControllerNodelet : public nodelet::Nodelet {
     const TrajectoryRequest request = toRequest(*handle.getGoal());
     std::shared_ptr<PreparedTrajectory> move = config_.builder->build(request, now.position, &why);
     if (!move) return end(handle, {GoalVerdict::End::kAborted, GoalCode::kInvalidGoal, why});
+    const std::optional<ImagePlan> image =
+        planImage(toImageGoal(*handle.getGoal()), request, *move, driverAuxInputs(config_.loop_name), &why);
+    if (!image && !why.empty()) return end(handle, {GoalVerdict::End::kAborted, GoalCode::kInvalidGoal, why});
+    const ScanImageLabels labels{handle.getGoalID().id, image ? image->input.name : "",
+                                 image ? image->input.unit : "", frame_id_};
+    const Imaging imaging{image ? &*image : nullptr, labels};
     const LearningRequest learn = toLearningRequest(*handle.getGoal());
     std::unique_ptr<LearningGoal> learning;
     if (learn.active()) {
@@ -179,7 +188,7 @@ class ControllerNodelet : public nodelet::Nodelet {
     Result r;
     GoalVerdict verdict;
     if (!learning) {
-      verdict = play(handle, move, false, &r, [](const MoveProgress& p) { return toFeedback(p); }).verdict;
+      verdict = play(handle, move, false, imaging, &r, [](const MoveProgress& p) { return toFeedback(p); }).verdict;
     } else {
       // Learning: the same goal, built again from where the stage is, once per pass with the next correction added.
       PassPlayer player;
@@ -190,7 +199,7 @@ class ControllerNodelet : public nodelet::Nodelet {
         const auto feedback = [pass, have_last, previous](const MoveProgress& m) {
           return toFeedback(m, pass, have_last ? &previous : nullptr);
         };
-        const GoalPlayer::Played p = play(handle, pass_move, true, &r, feedback);
+        const GoalPlayer::Played p = play(handle, pass_move, true, imaging, &r, feedback);
         last_pass = p.record;
         return PlayedPass{p.verdict, p.record, p.result};
       };
@@ -214,18 +223,38 @@ class ControllerNodelet : public nodelet::Nodelet {
     end(handle, verdict, r);
   }
 
+  /// The image a goal asked for (plan nullptr: none) and its messages' labels.
+  struct Imaging {
+    const ImagePlan* plan;
+    ScanImageLabels labels;
+  };
+
   /// Plays `move` to its end as every goal does (GoalPlayer: monitor, supervisor, the preempt hook), feedback
-  /// through `feedback`; fills the metrics of `r`. `capture`: record its per-sample error (a learning pass).
+  /// through `feedback`; fills the metrics of `r`. `capture`: record its per-sample error (a learning pass). With an
+  /// image plan, its images are published as they build and returned in `r`.
   template <class Feedback>
-  GoalPlayer::Played play(GoalHandle& handle, const std::shared_ptr<PreparedTrajectory>& move, bool capture, Result* r,
-                          Feedback feedback) {
+  GoalPlayer::Played play(GoalHandle& handle, const std::shared_ptr<PreparedTrajectory>& move, bool capture,
+                          const Imaging& imaging, Result* r, Feedback feedback) {
     NODELET_INFO("controller: executing %s", move->description.c_str());
     GoalPlayer::Hooks hooks;
     hooks.preempt_requested = [this] { return server_->preemptRequested(); };
     hooks.shutting_down = [] { return !ros::ok(); };
     hooks.feedback = [&](const MoveProgress& p) { handle.publishFeedback(feedback(p)); };
-    GoalPlayer::Played p = player_->play(move, capture, hooks);
+    if (imaging.plan) {
+      hooks.period = [&](MoveRecord& record) {
+        monitor_.withImager(record, [&](ScanImager& imager) { images_->publishChanged(imager, imaging.labels, false); });
+      };
+    }
+    GoalPlayer::Played p = player_->play(move, capture, hooks, imaging.plan);
     fillResult(p.result, p.missed_deadlines, r);
+    if (ScanImager* imager = p.record->imager()) {  // the monitor is disarmed: nothing feeds it any more
+      const bool complete = p.result.outcome == MoveOutcome::kSucceeded;
+      images_->publishChanged(*imager, imaging.labels, complete);
+      fillImageResult(*imager, imaging.labels, ros::Time::now().toSec(), complete, r);
+      NODELET_INFO("controller: image of '%s' %s: %.1f %% of the trace's pixels filled, from %llu samples",
+                   imaging.labels.input_name.c_str(), complete ? "complete" : "incomplete (the scan did not end)",
+                   r->image_trace_filled * 100.0, static_cast<unsigned long long>(r->image_samples));
+    }
     return p;
   }
 
@@ -242,6 +271,8 @@ class ControllerNodelet : public nodelet::Nodelet {
   std::unique_ptr<dynamic_reconfigure::Server<GainsConfig>> reconfigure_;
   ros::WallTimer attach_timer_;
   std::unique_ptr<StartupHome> home_;
+  std::unique_ptr<ScanImagePublisher> images_;
+  std::string frame_id_;
 };
 
 }  // namespace xystage_control

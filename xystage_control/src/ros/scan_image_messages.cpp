@@ -1,5 +1,6 @@
 #include "scan_image_messages.h"
 
+#include <cmath>
 #include <cstring>
 
 #include <sensor_msgs/image_encodings.h>
@@ -48,6 +49,25 @@ xystage_msgs::ScanImage toScanImageMessage(const ScanImage& image, std::uint8_t 
   std::vector<std::int32_t> signed_counts(counts.begin(), counts.end());
   fill(&m.counts, image, sensor_msgs::image_encodings::TYPE_32SC1, signed_counts, labels.frame_id, stamp_time);
   return m;
+}
+
+void fillImageResult(const ScanImager& imager, const ScanImageLabels& labels, double stamp_time, bool complete,
+                     xystage_msgs::TrajectoryResult* r) {
+  const Binning binning = imager.request().binning;
+  const bool has_retrace = !imager.lines().line_first.empty();
+  r->images.clear();
+  r->images.push_back(
+      toScanImageMessage(imager.trace(), xystage_msgs::ScanImage::TRACE, binning, labels, stamp_time, complete));
+  if (has_retrace) {
+    r->images.push_back(
+        toScanImageMessage(imager.retrace(), xystage_msgs::ScanImage::RETRACE, binning, labels, stamp_time, complete));
+  }
+  const ImageFigures f = imager.figures();
+  r->image_trace_filled = f.trace_filled;
+  r->image_retrace_filled = has_retrace ? f.retrace_filled : std::nan("");
+  r->image_range = {f.value_min, f.value_max};
+  r->image_trace_retrace_shift = has_retrace ? f.trace_retrace_shift : std::nan("");
+  r->image_samples = f.samples_used;
 }
 
 }  // namespace xystage_control

@@ -6,6 +6,7 @@
 
 #include <sensor_msgs/Image.h>
 #include <xystage_msgs/ScanImage.h>
+#include <xystage_msgs/TrajectoryResult.h>
 
 #include "xystage_control/imaging/scan_imager.h"
 
@@ -21,5 +22,9 @@ xystage_msgs::ScanImage toScanImageMessage(const ScanImage& image, std::uint8_t 
 
 /// The means as a 32FC1 image (row 0 = the lowest y), for rviz's Image display.
 sensor_msgs::Image toImageMessage(const ScanImage& image, const std::string& frame_id, double stamp_time);
+
+/// The result's image part: the trace image (and a RASTER's retrace) with `complete`, and the figures.
+void fillImageResult(const ScanImager& imager, const ScanImageLabels& labels, double stamp_time, bool complete,
+                     xystage_msgs::TrajectoryResult* result);
 
 }  // namespace xystage_control

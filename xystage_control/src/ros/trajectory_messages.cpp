@@ -107,6 +107,19 @@ TrajectoryRequest toRequest(const xystage_msgs::TrajectoryGoal& g) {
   return r;
 }
 
+ImageGoal toImageGoal(const xystage_msgs::TrajectoryGoal& g) {
+  static_assert(xystage_msgs::TrajectoryGoal::IMAGE_BINNING_MEASURED == static_cast<int>(Binning::kMeasured) &&
+                    xystage_msgs::TrajectoryGoal::IMAGE_BINNING_REFERENCE == static_cast<int>(Binning::kReference),
+                "Binning must match Trajectory.action's constants");
+  ImageGoal r;
+  r.input = g.image_input;
+  r.pixels = {g.image_pixels[0], g.image_pixels[1]};
+  r.binning = g.image_binning;
+  r.origin = {g.image_origin[0], g.image_origin[1]};
+  r.size = {g.image_size[0], g.image_size[1]};
+  return r;
+}
+
 LearningRequest toLearningRequest(const xystage_msgs::TrajectoryGoal& g) {
   static_assert(static_cast<int>(LearningRequest::kFromZero) == xystage_msgs::TrajectoryGoal::LEARN_FROM_ZERO &&
                     static_cast<int>(LearningRequest::kContinue) == xystage_msgs::TrajectoryGoal::LEARN_CONTINUE &&

@@ -8,6 +8,7 @@
 #include "xystage_control/learning/learning_goal.h"
 #include "xystage_control/supervision/goal_supervisor.h"
 #include "xystage_control/supervision/move_monitor.h"
+#include "xystage_control/supervision/scan_imaging.h"
 #include "xystage_control/trajectory/trajectory.h"
 #include "xystage_msgs/TrajectoryAction.h"
 
@@ -15,6 +16,7 @@ namespace xystage_control {
 
 TrajectoryRequest toRequest(const xystage_msgs::TrajectoryGoal& goal);
 LearningRequest toLearningRequest(const xystage_msgs::TrajectoryGoal& goal);
+ImageGoal toImageGoal(const xystage_msgs::TrajectoryGoal& goal);
 xystage_msgs::TrajectoryFeedback toFeedback(const MoveProgress& progress);
 /// The same during pass `pass` (1-based) of a learning goal, with the last finished pass's errors (none: zeros).
 xystage_msgs::TrajectoryFeedback toFeedback(const MoveProgress& progress, int pass, const PassSummary* last);

@@ -12,10 +12,12 @@ double wallSeconds() {
 
 }  // namespace
 
-GoalPlayer::Played GoalPlayer::play(const std::shared_ptr<PreparedTrajectory>& move, bool capture, const Hooks& hooks) {
+GoalPlayer::Played GoalPlayer::play(const std::shared_ptr<PreparedTrajectory>& move, bool capture, const Hooks& hooks,
+                                    const ImagePlan* image) {
   xystage_driver::LoopStatistics before;
   link_->statistics(&before);
   auto record = std::make_shared<MoveRecord>(move, sample_period_, capture);
+  if (image) record->attachImager(std::make_unique<ScanImager>(image->request, image->lines));
   monitor_->arm(record);
   preempt_->arm(move->mode[0]);
   law_->play(move);
@@ -30,6 +32,7 @@ GoalPlayer::Played GoalPlayer::play(const std::shared_ptr<PreparedTrajectory>& m
     const bool preempt = hooks.preempt_requested() || hooks.shutting_down();
     const MoveProgress p = monitor_->progress(*record);
     if (!preempt) hooks.feedback(p);
+    if (hooks.period) hooks.period(*record);
     const GoalSupervisor::Decision d = supervisor.check(p, wallSeconds(), preempt);
     if (d == GoalSupervisor::Decision::kContinue) continue;
     // Preempt and following error: controlled hold where the reference is; the move's samples stay recorded. A

@@ -94,6 +94,7 @@ void MoveRecord::consume(const Sample& s, std::uint64_t lost_before) {
     if (latest_saturated_[a]) rail_[a] = s.command[a];
   }
   if (t.kind == PreparedTrajectory::Kind::kHold) return;
+  if (imager_ && k >= t.approach_samples) imager_->add(k - t.approach_samples, s);
   // The step starts from the reference held during the pre-step hold (or, without one, from where it was).
   if (t.approach_samples > 0 ? k + 1 == t.approach_samples : k == 0) {
     step_initial_ = t.approach_samples > 0 ? s.reference : s.position;
@@ -277,6 +278,11 @@ void MoveMonitor::abandon(MoveRecord& record, MoveOutcome outcome) {
 MoveResult MoveMonitor::result(const MoveRecord& record) const {
   std::lock_guard<std::mutex> lock(mutex_);
   return record.result();
+}
+
+void MoveMonitor::withImager(const MoveRecord& record, const std::function<void(ScanImager&)>& f) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (record.imager()) f(*record.imager());
 }
 
 }  // namespace xystage_control

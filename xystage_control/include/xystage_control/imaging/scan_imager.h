@@ -42,7 +42,10 @@ class ScanImager {
  public:
   ScanImager(const ImageRequest& request, const ScanLines& lines);  ///< validates both
 
+  /// Samples in index order, placed by their loop index (`lines` in loop indices).
   void addSamples(const xystage_driver::Sample* samples, std::size_t count);
+  /// One sample at `index` on the scale of `lines` (e.g. the sample of the trajectory proper), indices ascending.
+  void add(std::uint64_t index, const xystage_driver::Sample& sample);
   /// Every sample of the scan has been seen (index >= end).
   bool complete() const noexcept { return next_index_ >= lines_.end; }
 
@@ -51,6 +54,7 @@ class ScanImager {
   ScanImage& trace() noexcept { return trace_; }
   ScanImage& retrace() noexcept { return retrace_; }
   const ImageRequest& request() const noexcept { return request_; }
+  const ScanLines& lines() const noexcept { return lines_; }
   ImageFigures figures() const;
 
  private:

@@ -14,6 +14,7 @@
 #include "xystage_control/supervision/loop_link.h"
 #include "xystage_control/supervision/move_monitor.h"
 #include "xystage_control/supervision/preempt_hold.h"
+#include "xystage_control/supervision/scan_imaging.h"
 
 namespace xystage_control {
 
@@ -23,6 +24,8 @@ class GoalPlayer {
     std::function<bool()> preempt_requested;            ///< a cancel or a newer goal has arrived
     std::function<bool()> shutting_down;                ///< the process is going down: stop as on a preempt
     std::function<void(const MoveProgress&)> feedback;  ///< every feedback period while not preempted
+    /// Every feedback period, after feedback (may be empty): e.g. to publish the images as they build.
+    std::function<void(MoveRecord&)> period;
   };
   struct Played {
     GoalVerdict verdict;
@@ -43,8 +46,9 @@ class GoalPlayer {
         sample_period_(sample_period) {}
 
   /// Plays `move` to its end, or until the supervisor ends it. `capture`: record its per-sample error (a learning
-  /// pass).
-  Played play(const std::shared_ptr<PreparedTrajectory>& move, bool capture, const Hooks& hooks);
+  /// pass). `image`: form the image it plans from the move's samples (nullptr: none).
+  Played play(const std::shared_ptr<PreparedTrajectory>& move, bool capture, const Hooks& hooks,
+              const ImagePlan* image = nullptr);
 
  private:
   TrajectoryControlLaw* law_;

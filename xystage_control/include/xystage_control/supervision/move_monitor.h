@@ -6,11 +6,13 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
 
+#include "xystage_control/imaging/scan_imager.h"
 #include "xystage_control/supervision/metrics.h"
 #include "xystage_control/trajectory/trajectory.h"
 #include "xystage_driver/control_law.h"
@@ -87,6 +89,11 @@ class MoveRecord {
   /// m, the position of the latest sample of the move recorded (its last one once done()); a fixed point in the
   /// run to build a following move from, where "the latest sample now" depends on when one asks.
   const AxisArray& lastPosition() const { return last_position_; }
+  /// Image the move's samples of the trajectory proper (`imager`'s lines count them): set before the record is armed;
+  /// the images are allocated by then, so that consume() only adds to them.
+  void attachImager(std::unique_ptr<ScanImager> imager) { imager_ = std::move(imager); }
+  /// nullptr when no image was asked for. Read it through MoveMonitor::withImager while the record is armed.
+  ScanImager* imager() const { return imager_.get(); }
   /// Mark the move ended by the caller (e.g. the loop stopped) with what was recorded so far.
   void abandon(MoveOutcome outcome) {
     if (outcome_ == MoveOutcome::kRunning) outcome_ = outcome;
@@ -120,6 +127,7 @@ class MoveRecord {
   bool capture_ = false;
   std::array<std::vector<double>, 2> proper_error_;
   std::size_t captured_ = 0;
+  std::unique_ptr<ScanImager> imager_;
   void consumeLine(std::uint64_t k, const xystage_driver::Sample& s);
 };
 
@@ -140,6 +148,9 @@ class MoveMonitor : public xystage_driver::SampleObserver {
   /// MoveRecord::abandon under the monitor's lock (the drain thread may be feeding the record).
   void abandon(MoveRecord& record, MoveOutcome outcome);
   MoveResult result(const MoveRecord& record) const;
+  /// Calls `f` with the record's images under the monitor's lock (the drain thread adds to them); not when the record
+  /// has none.
+  void withImager(const MoveRecord& record, const std::function<void(ScanImager&)>& f);
 
  private:
   mutable std::mutex mutex_;
