@@ -1,6 +1,7 @@
 #include "command_line.h"
 
 #include <cmath>
+#include <cstdio>
 #include <optional>
 #include <stdexcept>
 
@@ -51,6 +52,33 @@ int CommandLine::integer() {
   const auto n = parseWhole<int>(text, [](const std::string& t, std::size_t* used) { return std::stoi(t, used); });
   if (!n) throw std::invalid_argument(flag + " needs a whole number, not '" + text + "'");
   return *n;
+}
+
+int runTool(const Tool& tool, int argc, char** argv) {
+  const auto usage = [&](const std::string& why) {
+    std::fprintf(stderr, "%s: %s\n%s", tool.name, why.c_str(), tool.usage);
+    return 2;
+  };
+  CommandLine args(argc, argv);
+  try {
+    while (args.next()) {
+      if (args.isHelp()) {
+        std::fputs(tool.usage, stdout);
+        return 0;
+      }
+      if (!tool.take(args)) return usage("unknown argument '" + args.current() + "'");
+    }
+  } catch (const std::invalid_argument& e) {
+    return usage(e.what());
+  }
+  const std::string missing = tool.missing();
+  if (!missing.empty()) return usage(missing);
+  try {
+    return tool.run();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", tool.name, e.what());
+    return 3;
+  }
 }
 
 }  // namespace xystage_control::identification

@@ -9,6 +9,7 @@
 //   }
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -38,5 +39,19 @@ class CommandLine {
   std::size_t index_ = 0;
   bool started_ = false;
 };
+
+/// One tool's main around its own work, the same in every tool: --help prints the usage (exit 0); an argument
+/// `take` does not know or throws on, or what `missing` reports, prints "<name>: <why>" and the usage on stderr
+/// (exit 2); an exception from `run` prints "<name>: <what>" on stderr (exit 3); otherwise `run`'s exit code.
+struct Tool {
+  const char* name;
+  const char* usage;
+  /// Takes the current argument (and its value, from `args`); false: not one of the tool's.
+  std::function<bool(CommandLine& args)> take;
+  /// "" when the arguments are complete, else what is missing ("--run-x, --run-y and --out are required").
+  std::function<std::string()> missing;
+  std::function<int()> run;
+};
+int runTool(const Tool& tool, int argc, char** argv);
 
 }  // namespace xystage_control::identification

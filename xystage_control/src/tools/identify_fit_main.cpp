@@ -35,11 +35,6 @@ const char* const kUsage =
     "  --out DIR          writes DIR/plant.yaml, DIR/frf.csv, DIR/fit_report.txt (DIR created)\n"
     "example: xystage_identify_fit --run-x out/run_x.yaml --run-y out/run_y.yaml --nominal config/plant.yaml --out out\n";
 
-int usage(const std::string& why) {
-  std::fprintf(stderr, "xystage_identify_fit: %s\n%s", why.c_str(), kUsage);
-  return 2;
-}
-
 std::string amplitudeTable(const std::vector<AmplitudeGain>& gains, const std::optional<NominalPlant>& nominal) {
   std::string s = "gain per excitation amplitude (low-frequency |G| of the excited channel):\n"
                   "  axis  amplitude        f (Hz)   gain (um/V)   vs nominal |G| there\n";
@@ -66,43 +61,39 @@ int main(int argc, char** argv) {
   std::string run_x, run_y, nominal_path, out, hysteresis_path;
   std::vector<std::string> amplitude_runs;
   FitOptions fit;
-  CommandLine args(argc, argv);
-  try {
-    while (args.next()) {
-      if (args.isHelp()) {
-        std::fputs(kUsage, stdout);
-        return 0;
-      } else if (args.is("--run-x")) {
-        run_x = args.value();
-      } else if (args.is("--run-y")) {
-        run_y = args.value();
-      } else if (args.is("--nominal")) {
-        nominal_path = args.value();
-      } else if (args.is("--out")) {
-        out = args.value();
-      } else if (args.is("--amplitude-run")) {
-        amplitude_runs.push_back(args.value());
-      } else if (args.is("--hysteresis")) {
-        hysteresis_path = args.value();
-      } else if (args.is("--min-coherence")) {
-        fit.min_coherence = args.number();
-      } else if (args.is("--order")) {
-        const std::string v = args.value();
-        int m = -1, n = -1;
-        char extra = 0;
-        if (std::sscanf(v.c_str(), "%d/%d%c", &m, &n, &extra) != 2 || m < 0 || n < 1)
-          return usage("--order must be M/N with M >= 0, N >= 1 (e.g. 3/4), not '" + v + "'");
-        fit.numerator_order = m;
-        fit.denominator_order = n;
-      } else {
-        return usage("unknown argument '" + args.current() + "'");
-      }
+  Tool tool{"xystage_identify_fit", kUsage, nullptr, nullptr, nullptr};
+  tool.take = [&](CommandLine& args) {
+    if (args.is("--run-x")) {
+      run_x = args.value();
+    } else if (args.is("--run-y")) {
+      run_y = args.value();
+    } else if (args.is("--nominal")) {
+      nominal_path = args.value();
+    } else if (args.is("--out")) {
+      out = args.value();
+    } else if (args.is("--amplitude-run")) {
+      amplitude_runs.push_back(args.value());
+    } else if (args.is("--hysteresis")) {
+      hysteresis_path = args.value();
+    } else if (args.is("--min-coherence")) {
+      fit.min_coherence = args.number();
+    } else if (args.is("--order")) {
+      const std::string v = args.value();
+      int m = -1, n = -1;
+      char extra = 0;
+      if (std::sscanf(v.c_str(), "%d/%d%c", &m, &n, &extra) != 2 || m < 0 || n < 1)
+        throw std::invalid_argument("--order must be M/N with M >= 0, N >= 1 (e.g. 3/4), not '" + v + "'");
+      fit.numerator_order = m;
+      fit.denominator_order = n;
+    } else {
+      return false;
     }
-  } catch (const std::invalid_argument& e) {
-    return usage(e.what());
-  }
-  if (run_x.empty() || run_y.empty() || out.empty()) return usage("--run-x, --run-y and --out are required");
-  try {
+    return true;
+  };
+  tool.missing = [&] {
+    return run_x.empty() || run_y.empty() || out.empty() ? "--run-x, --run-y and --out are required" : "";
+  };
+  tool.run = [&] {
     std::optional<NominalPlant> nominal;
     if (!nominal_path.empty()) nominal = readNominalPlant(nominal_path);
     std::array<std::optional<xystage_control::hysteresis::HysteresisModel>, 2> models;
@@ -151,9 +142,7 @@ int main(int argc, char** argv) {
     std::printf("cross coupling: yx %.2f dB, xy %.2f dB\n%s", p.yx_db, p.xy_db, table.c_str());
     std::printf("wrote %s/plant.yaml, %s/frf.csv, %s/fit_report.txt%s\n", out.c_str(), out.c_str(), out.c_str(),
                 hysteresis_path.empty() ? "" : (", " + out + "/hysteresis.yaml").c_str());
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "xystage_identify_fit: %s\n", e.what());
-    return 3;
-  }
-  return 0;
+    return 0;
+  };
+  return runTool(tool, argc, argv);
 }

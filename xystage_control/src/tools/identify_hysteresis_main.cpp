@@ -34,11 +34,6 @@ const char* const kUsage =
     "  --plays N      play operators of the model (default 20)\n"
     "example: xystage_identify_hysteresis out/ident --plant config/plant.yaml --out config/hysteresis.yaml\n";
 
-int usage(const std::string& why) {
-  std::fprintf(stderr, "xystage_identify_hysteresis: %s\n%s", why.c_str(), kUsage);
-  return 2;
-}
-
 bool isTriangleRun(const std::string& path) {
   try {
     const YAML::Node root = YAML::LoadFile(path);
@@ -71,29 +66,25 @@ std::vector<std::string> triangleRuns(const std::string& where) {
 int main(int argc, char** argv) {
   std::string where, plant_path, out;
   HysteresisFitOptions options;
-  CommandLine args(argc, argv);
-  try {
-    while (args.next()) {
-      if (args.isHelp()) {
-        std::fputs(kUsage, stdout);
-        return 0;
-      } else if (args.is("--plant")) {
-        plant_path = args.value();
-      } else if (args.is("--out")) {
-        out = args.value();
-      } else if (args.is("--plays")) {
-        options.plays = args.integer();
-      } else if (args.isPositional() && where.empty()) {
-        where = args.current();
-      } else {
-        return usage("unknown argument '" + args.current() + "'");
-      }
+  Tool tool{"xystage_identify_hysteresis", kUsage, nullptr, nullptr, nullptr};
+  tool.take = [&](CommandLine& args) {
+    if (args.is("--plant")) {
+      plant_path = args.value();
+    } else if (args.is("--out")) {
+      out = args.value();
+    } else if (args.is("--plays")) {
+      options.plays = args.integer();
+    } else if (args.isPositional() && where.empty()) {
+      where = args.current();
+    } else {
+      return false;
     }
-  } catch (const std::invalid_argument& e) {
-    return usage(e.what());
-  }
-  if (where.empty() || plant_path.empty() || out.empty()) return usage("RUN_DIR, --plant and --out are required");
-  try {
+    return true;
+  };
+  tool.missing = [&] {
+    return where.empty() || plant_path.empty() || out.empty() ? "RUN_DIR, --plant and --out are required" : "";
+  };
+  tool.run = [&] {
     const NominalPlant plant = readNominalPlant(plant_path);
     const std::vector<std::string> runs = triangleRuns(where);
     if (runs.empty()) throw std::invalid_argument(where + ": no open-loop run with excitation kind 'triangle'");
@@ -126,9 +117,7 @@ int main(int argc, char** argv) {
         return 4;
       }
     std::printf("wrote %s\n", out.c_str());
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "xystage_identify_hysteresis: %s\n", e.what());
-    return 3;
-  }
-  return 0;
+    return 0;
+  };
+  return runTool(tool, argc, argv);
 }

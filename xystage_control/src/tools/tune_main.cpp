@@ -32,49 +32,41 @@ const char* const kUsage =
     "  --out FILE          write the controller YAML; --dry-run: print gains and margins only\n"
     "example: xystage_tune out/plant.yaml --out out/controller.yaml\n";
 
-int usage(const std::string& why) {
-  std::fprintf(stderr, "xystage_tune: %s\n%s", why.c_str(), kUsage);
-  return 2;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string plant_path, out, base = "config/controller.yaml", hysteresis_path;
   bool dry_run = false;
   TuneOptions o;
-  CommandLine args(argc, argv);
-  try {
-    while (args.next()) {
-      if (args.isHelp()) {
-        std::fputs(kUsage, stdout);
-        return 0;
-      } else if (args.is("--crossover")) {
-        o.design.crossover_frequency = args.number();
-      } else if (args.is("--phase-margin")) {
-        o.design.phase_margin = args.number();
-      } else if (args.is("--notch")) {
-        o.notches = true;
-      } else if (args.is("--base")) {
-        base = args.value();
-      } else if (args.is("--hysteresis")) {
-        hysteresis_path = args.value();
-      } else if (args.is("--out")) {
-        out = args.value();
-      } else if (args.is("--dry-run")) {
-        dry_run = true;
-      } else if (args.isPositional() && plant_path.empty()) {
-        plant_path = args.current();
-      } else {
-        return usage("unknown argument '" + args.current() + "'");
-      }
+  Tool tool{"xystage_tune", kUsage, nullptr, nullptr, nullptr};
+  tool.take = [&](CommandLine& args) {
+    if (args.is("--crossover")) {
+      o.design.crossover_frequency = args.number();
+    } else if (args.is("--phase-margin")) {
+      o.design.phase_margin = args.number();
+    } else if (args.is("--notch")) {
+      o.notches = true;
+    } else if (args.is("--base")) {
+      base = args.value();
+    } else if (args.is("--hysteresis")) {
+      hysteresis_path = args.value();
+    } else if (args.is("--out")) {
+      out = args.value();
+    } else if (args.is("--dry-run")) {
+      dry_run = true;
+    } else if (args.isPositional() && plant_path.empty()) {
+      plant_path = args.current();
+    } else {
+      return false;
     }
-  } catch (const std::invalid_argument& e) {
-    return usage(e.what());
-  }
-  if (plant_path.empty()) return usage("the plant YAML is required");
-  if (dry_run == !out.empty()) return usage("give exactly one of --out FILE and --dry-run");
-  try {
+    return true;
+  };
+  tool.missing = [&]() -> std::string {
+    if (plant_path.empty()) return "the plant YAML is required";
+    if (dry_run == !out.empty()) return "give exactly one of --out FILE and --dry-run";
+    return "";
+  };
+  tool.run = [&] {
     const NominalPlant plant = readNominalPlant(plant_path);
     for (int a = 0; a < 2; ++a)
       for (std::complex<double> p : polynomialRoots(plant.plant[a].denominator()))
@@ -113,9 +105,7 @@ int main(int argc, char** argv) {
     } else {
       std::printf("dry run: nothing written\n");
     }
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "xystage_tune: %s\n", e.what());
-    return 3;
-  }
-  return 0;
+    return 0;
+  };
+  return runTool(tool, argc, argv);
 }
