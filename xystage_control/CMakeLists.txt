@@ -68,8 +68,11 @@ add_library(xystage_control_core
 )
 target_link_libraries(xystage_control_core ${XYSTAGE_DRIVER_CORE})
 
-# imaging/: images from scans (detector samples binned by measured or reference position), trace-retrace shift.
-add_library(xystage_control_imaging src/imaging/scan_image.cpp src/imaging/scan_imager.cpp)
+# imaging/: images from scans (detector samples binned by measured or reference position), trace-retrace shift, and
+# their quality against the truth (grating pitch, registration against the driver's specimen rendered on the grid).
+add_library(xystage_control_imaging src/imaging/scan_image.cpp src/imaging/scan_imager.cpp
+  src/imaging/image_quality.cpp)
+target_link_libraries(xystage_control_imaging ${XYSTAGE_DRIVER_CORE})
 
 # hysteresis/: the Prandtl-Ishlinskii model and its inverse (run time; the fit is in identification/).
 add_library(xystage_control_hysteresis src/hysteresis/prandtl_ishlinskii.cpp)
@@ -207,7 +210,7 @@ install(TARGETS control_bench path_bench ilc_bench ident_bench hysteresis_bench 
   xystage_identify_hysteresis RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
-  catkin_add_gtest(test_imaging test/test_scan_image.cpp)
+  catkin_add_gtest(test_imaging test/test_scan_image.cpp test/test_image_quality.cpp)
   target_link_libraries(test_imaging xystage_control_imaging GTest::gtest_main)
   catkin_add_gtest(test_control_core
     test/test_pid.cpp
