@@ -202,11 +202,15 @@ add_executable(ident_bench src/bench/ident_bench.cpp)
 # Hysteresis compensation: open-loop loop width before/after and the tracking errors.
 add_executable(hysteresis_bench src/bench/hysteresis_bench.cpp src/bench/hysteresis_table.cpp
   src/bench/hysteresis_robustness.cpp)
-foreach(bench control_bench path_bench ilc_bench ident_bench hysteresis_bench)
+# Image quality against the truth: measured-position and reference binning against line rate.
+add_executable(imaging_bench src/bench/imaging_bench.cpp)
+target_link_libraries(imaging_bench xystage_control_imaging)
+foreach(bench control_bench path_bench ilc_bench ident_bench hysteresis_bench imaging_bench)
   target_link_libraries(${bench} xystage_control_testing)
 endforeach()
 
-install(TARGETS control_bench path_bench ilc_bench ident_bench hysteresis_bench xystage_identify_fit xystage_tune
+install(TARGETS control_bench path_bench ilc_bench ident_bench hysteresis_bench imaging_bench xystage_identify_fit
+  xystage_tune
   xystage_identify_hysteresis RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
