@@ -12,7 +12,9 @@
 //     bisection), both fast axes, fewer lines per image.
 //
 //   imaging_bench [--seed N] [--pixels N] [--rate HZ] [--sweep-lines N] [--rates R1,R2,...] [--slow staircase|ramp]
-//                 [--ideal]   (every effect of the stage off and a noise-free detector: the binning's own floor)
+//                 [--ideal] [--grating-shift-nm NM]
+//   --ideal: every effect of the stage off and a noise-free detector; --grating-shift-nm: the grating moved along the
+//   fast axis (its edges against the samples' positions)
 //   (--sweep-lines 0: no sweep; --pixels 64 --sweep-lines 4 --rates 1,50: a quick run)
 #include <algorithm>
 #include <cmath>
@@ -34,16 +36,17 @@ using xystage_driver::SimulatorConfig;
 namespace {
 
 constexpr double kNm = 1e9, kUm = 1e6;
-constexpr double kPitch = 1e-6;                      // m, the grating's true pitch
-constexpr double kEdgeOffset = 2.5e-7;               // m, its lines off the whole micrometres (as the fixtures)
-constexpr double kSize = 10e-6;                      // m, the image's side
-constexpr double kOrigin = 13e-6;                    // m, its corner on both axes (centred in the reachable range)
-constexpr double kShippedBandwidth = 2e3;            // Hz, config/simulator.yaml's detector
+constexpr double kPitch = 1e-6;            // m, the grating's true pitch
+constexpr double kEdgeOffset = 2.5e-7;     // m, its lines off the whole micrometres (as the fixtures)
+constexpr double kSize = 10e-6;            // m, the image's side
+constexpr double kOrigin = 13e-6;          // m, its corner on both axes (centred in the reachable range)
+constexpr double kShippedBandwidth = 2e3;  // Hz, config/simulator.yaml's detector
 constexpr double kPitchBar = 0.005, kRegistrationBar = 5e-9;  // the acceptance figures (relative, m)
 
 /// The simulator with the detector on over the grating, wired to aux input 0; the lines cross `fast`.
 /// `ideal`: every effect of the stage off and the detector noise-free (what binning and the estimators contribute).
-SimulatorConfig simulatorWithGrating(std::uint64_t seed, int fast, double bandwidth, bool ideal) {
+/// `shift` (m) moves the grating along the fast axis from its usual place.
+SimulatorConfig simulatorWithGrating(std::uint64_t seed, int fast, double bandwidth, bool ideal, double shift) {
   SimulatorConfig c = ideal ? SimulatorConfig::ideal() : SimulatorConfig();
   c.seed = seed;
   auto& d = c.detector;
@@ -55,7 +58,7 @@ SimulatorConfig simulatorWithGrating(std::uint64_t seed, int fast, double bandwi
   d.specimen.grating.pitch = kPitch;
   d.specimen.grating.angle = fast == 0 ? 0.0 : M_PI / 2;
   d.specimen.origin = {0.0, 0.0};
-  d.specimen.origin[fast] = kEdgeOffset;
+  d.specimen.origin[fast] = kEdgeOffset + shift;
   xystage_driver::AuxInputParams input;
   input.input.name = "detector";
   input.input.channel = 2;
@@ -103,7 +106,7 @@ std::string describeFailure(const MoveResult& m, const std::vector<xystage_drive
   for (const auto& s : samples) flags |= s.flags;
   std::string why = m.outcome == MoveOutcome::kFaulted ? "faulted" : "interrupted";
   const std::pair<std::uint32_t, const char*> names[] = {
-      {fault::kOscillation, "oscillation"}, {fault::kSaturatedX, "x saturated"}, {fault::kSaturatedY, "y saturated"},
+      {fault::kOscillation, "oscillation"},  {fault::kSaturatedX, "x saturated"},   {fault::kSaturatedY, "y saturated"},
       {fault::kSensorRange, "sensor range"}, {fault::kSlewLimited, "slew limited"}, {fault::kSafeState, "safe state"}};
   const char* sep = " (";
   for (const auto& [bit, name] : names) {
@@ -252,10 +255,11 @@ int main(int argc, char** argv) {
   std::int64_t sweep_lines = 32;
   int slow_mode = 0;
   bool ideal = false;
+  double grating_shift = 0.0;  // m
   std::vector<double> rates{1, 2, 5, 10, 20, 50, 100, 200, 500};
   const char* usage =
       "usage: imaging_bench [--seed N] [--pixels N] [--rate HZ] [--sweep-lines N] [--rates R1,R2,...] "
-      "[--slow staircase|ramp] [--ideal]\n";
+      "[--slow staircase|ramp] [--ideal] [--grating-shift-nm NM]\n";
   for (int i = 1; i < argc; ++i) {
     const bool has_value = i + 1 < argc;
     if (std::strcmp(argv[i], "--seed") == 0 && has_value) {
@@ -271,6 +275,8 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "imaging_bench: --rates wants positive numbers separated by commas, got %s\n", argv[i]);
         return 2;
       }
+    } else if (std::strcmp(argv[i], "--grating-shift-nm") == 0 && has_value) {
+      grating_shift = std::atof(argv[++i]) * 1e-9;
     } else if (std::strcmp(argv[i], "--ideal") == 0) {
       ideal = true;
     } else if (std::strcmp(argv[i], "--slow") == 0 && has_value) {
@@ -291,22 +297,24 @@ int main(int argc, char** argv) {
     return 2;
   }
   const TrajectorySettings settings;
-  std::printf("imaging_bench: simulator seed %llu, %s, FF+FB; a %.0f nm line grating "
-              "(contrast 0.8) across the fast axis, its lines %.0f nm off the whole micrometres; detector noise %s; "
-              "images %.0f x %.0f um from (%.0f, %.0f) um, %s slow axis\n",
-              static_cast<unsigned long long>(seed), ideal ? "every effect of the stage OFF" : "every effect of the stage on",
-              kPitch * kNm, kEdgeOffset * kNm, ideal ? "off" : "1 mV RMS", kSize * kUm, kSize * kUm,
-              kOrigin * kUm, kOrigin * kUm, slow_mode == 0 ? "staircase" : "ramp");
-  std::printf("pitch err: the trace image's pitch (spectrum peak) against the true pitch; reg: its registration "
-              "against the specimen rendered on the same grid (cross-correlation peak); tr-retr: retrace against "
-              "trace, along the fast axis\n\n");
+  std::printf(
+      "imaging_bench: simulator seed %llu, %s, FF+FB; a %.0f nm line grating "
+      "(contrast 0.8) across the fast axis, its lines %.1f nm off the whole micrometres; detector noise %s; "
+      "images %.0f x %.0f um from (%.0f, %.0f) um, %s slow axis\n",
+      static_cast<unsigned long long>(seed), ideal ? "every effect of the stage OFF" : "every effect of the stage on",
+      kPitch * kNm, (kEdgeOffset + grating_shift) * kNm, ideal ? "off" : "1 mV RMS", kSize * kUm, kSize * kUm,
+      kOrigin * kUm, kOrigin * kUm, slow_mode == 0 ? "staircase" : "ramp");
+  std::printf(
+      "pitch err: the trace image's pitch (spectrum peak) against the true pitch; reg: its registration "
+      "against the specimen rendered on the same grid (cross-correlation peak); tr-retr: retrace against "
+      "trace, along the fast axis\n\n");
 
   std::printf("== 1. Y fast, %.3g Hz lines, %d x %d pixels (%d lines) ==\n", rate, pixels, pixels, pixels);
   printHeader("detector");
   Case acceptance;
   for (double bandwidth : {0.0, kShippedBandwidth}) {
-    const Case c = imageRaster(simulatorWithGrating(seed, 1, bandwidth, ideal), settings, raster(1, rate, pixels, slow_mode),
-                               pixels);
+    const Case c = imageRaster(simulatorWithGrating(seed, 1, bandwidth, ideal, grating_shift), settings,
+                               raster(1, rate, pixels, slow_mode), pixels);
     char label[64];
     if (bandwidth == 0.0) {
       std::snprintf(label, sizeof(label), "unlimited bandwidth");
@@ -316,27 +324,30 @@ int main(int argc, char** argv) {
     }
     printRow(label, c);
     if (bandwidth > 0.0 && c.accepted) {
-      std::printf("%-22s   (a first-order detector lags a scan of %.0f um/s by v / (2 pi f) = %.1f nm, in either "
-                  "binning)\n",
-                  "", c.speed * kUm, c.speed / (2 * M_PI * bandwidth) * kNm);
+      std::printf(
+          "%-22s   (a first-order detector lags a scan of %.0f um/s by v / (2 pi f) = %.1f nm, in either "
+          "binning)\n",
+          "", c.speed * kUm, c.speed / (2 * M_PI * bandwidth) * kNm);
     }
   }
   if (acceptance.accepted) {
     const bool pass = std::abs(acceptance.measured.pitch_error) <= kPitchBar &&
                       std::abs(acceptance.measured.registration) <= kRegistrationBar;
-    std::printf("measured position, unlimited detector: pitch within %.1f %% and registration within %.0f nm: %s "
-                "(%.3f %%, %.2f nm); by reference %.3f %%, %.2f nm\n",
-                100 * kPitchBar, kRegistrationBar * kNm, pass ? "yes" : "NO", 100 * acceptance.measured.pitch_error,
-                acceptance.measured.registration * kNm, 100 * acceptance.reference.pitch_error,
-                acceptance.reference.registration * kNm);
+    std::printf(
+        "measured position, unlimited detector: pitch within %.1f %% and registration within %.0f nm: %s "
+        "(%.3f %%, %.2f nm); by reference %.3f %%, %.2f nm\n",
+        100 * kPitchBar, kRegistrationBar * kNm, pass ? "yes" : "NO", 100 * acceptance.measured.pitch_error,
+        acceptance.measured.registration * kNm, 100 * acceptance.reference.pitch_error,
+        acceptance.reference.registration * kNm);
   }
   if (sweep_lines == 0) return 0;
 
-  std::printf("\n== 2. Against line rate: %lld lines per image, %d pixels along the fast axis, detector unlimited in "
-              "bandwidth ==\n",
-              static_cast<long long>(sweep_lines), pixels);
+  std::printf(
+      "\n== 2. Against line rate: %lld lines per image, %d pixels along the fast axis, detector unlimited in "
+      "bandwidth ==\n",
+      static_cast<long long>(sweep_lines), pixels);
   for (int fast : {1, 0}) {
-    const SimulatorConfig sim = simulatorWithGrating(seed, fast, 0.0, ideal);
+    const SimulatorConfig sim = simulatorWithGrating(seed, fast, 0.0, ideal, grating_shift);
     printHeader(fast == 0 ? "X fast" : "Y fast");
     const auto play = [&](double r) {
       const Case c = imageRaster(sim, settings, raster(fast, r, sweep_lines, slow_mode), pixels);

@@ -16,7 +16,9 @@ constexpr int kGoldenSteps = 60;                // brackets shrink to 1e-12 of t
 constexpr int kPitchGridPerBin = 16;            // the pitch's coarse search: 1/16 of a transform bin
 constexpr double kStrongPeak = 0.8;             // registration: peaks within 80 % of the highest compete
 
-const char* axisName(int axis) { return axis == 0 ? "x" : "y"; }
+const char* axisName(int axis) {
+  return axis == 0 ? "x" : "y";
+}
 
 void checkAxis(int axis) {
   if (axis != 0 && axis != 1) throw std::invalid_argument("axis must be 0 (x) or 1 (y), got " + std::to_string(axis));
@@ -197,8 +199,8 @@ double registrationShift(const GridImage& image, const GridImage& reference, int
   const std::vector<double> r = windowedProfile(reference, axis, "reference");
   const std::vector<double> a = windowedProfile(image, axis, "image");
   const int n = static_cast<int>(a.size());
-  const int max_lag = std::max(1, std::min(n - 1, max_shift > 0.0 ? static_cast<int>(std::floor(max_shift / pixel))
-                                                                  : n / 4));
+  const int max_lag =
+      std::max(1, std::min(n - 1, max_shift > 0.0 ? static_cast<int>(std::floor(max_shift / pixel)) : n / 4));
   // Cross-spectrum of the zero-padded profiles (a linear correlation), weighted by cos^2(pi f); its Nyquist term is
   // weighted 0, so the correlation at a continuous lag is the real trigonometric sum below.
   const std::size_t N = 2 * static_cast<std::size_t>(n);
