@@ -256,7 +256,7 @@ if(CATKIN_ENABLE_TESTING)
   add_dependencies(test_controller_config ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
   # In-process integration: SimulatedStage + SteppedLoop (stepped LoopCore), all effects on, fixed seed.
   catkin_add_gtest(test_control_simulator test/test_control_simulator.cpp test/test_path_simulator.cpp
-    test/test_trigger_events.cpp)
+    test/test_trigger_events.cpp test/test_imaging_simulator.cpp)
   target_link_libraries(test_control_simulator xystage_control_testing GTest::gtest_main)
   # Iterative learning control: filter, rules, store, and passes on the simulator (short moves, ~10 s).
   catkin_add_gtest(test_learning test/test_learning.cpp test/test_learning_goal.cpp)
