@@ -1,6 +1,7 @@
 // The live view's page logic: one websocket (/ws) in, four canvas plots and the panels out. Everything on the
 // wire is SI (m, s, V); this file converts to um and nm for the labelled axes and read-outs only.
-// window.liveView exposes counters for the headless-browser test (pointsDrawn grows while samples arrive).
+// window.liveView exposes counters for the headless-browser test (pointsDrawn grows while samples arrive; imageFrames
+// lists the scan image frames received, imageDraws counts the image redraws).
 "use strict";
 const UM = 1e6, NM = 1e9, MAX_WINDOW = 10.0;
 const MODES = {FEEDBACK: "FB", FEEDFORWARD_FEEDBACK: "FF+FB", FEEDFORWARD: "FF"};
@@ -174,6 +175,7 @@ function drawBand(g, visible, X, Y, low, high, colour) {
 }
 
 function draw() {
+  drawImage();
   if (!cols || !rows.length || (!undrawn && !redraw)) return;
   const span = Number($("window").value), t1 = rows[rows.length - 1][cols.t], t0 = t1 - span;
   let first = rows.length - 1;
@@ -224,6 +226,7 @@ function showTopics(topics) {
   if (topics.feedback) lv.feedback = topics.feedback;
   if (topics.result) lv.result = topics.result;
   showGoal();
+  for (const part of IMAGE_PARTS) if (topics["image_" + part]) addImage(topics["image_" + part]);
 }
 
 // The auxiliary inputs (names and units from the sample blocks): a plot and a read-out row each.
@@ -293,6 +296,170 @@ function showGoal() {
   const r = lv.result;
   $("result").textContent = r ? `last result ${r.state} ${r.code}${r.reason ? ": " + r.reason : ""}` +
     (r.max_contour ? `, contour error max ${num(r.max_contour, NM, 2)} nm, rms ${num(r.rms_contour, NM, 2)} nm` : "") : "";
+}
+
+// ---- scan image ----
+// The latest frame of each part (trace, retrace) of the image a scan goal builds: 8-bit codes from the server
+// (0 = no sample fell in the pixel, 1..255 = lo..hi linearly), row 0 = the lowest y. Drawn with viridis (a perceptual
+// map: dark purple = lo, yellow = hi); empty pixels as a grey checker, a colour viridis never takes, not as lo.
+const IMAGE_PARTS = ["trace", "retrace"], IMAGE_FRAMES_KEPT = 2000, EMPTY_CODE = 0, TOP_CODE = 255;
+const VIRIDIS = [[68, 1, 84], [72, 40, 120], [62, 73, 137], [49, 104, 142], [38, 130, 142], [31, 158, 137],
+                 [53, 183, 121], [110, 206, 88], [253, 231, 37]];   // at 0, 1/8, .. 1
+const CHECKER = ["#b9bec7", "#eceef2"], CHECKER_PX = 4;
+const imageCodes = {};   // part -> Uint8Array of the latest frame's codes
+let imagePart = "trace", imageDirty = false;
+lv.images = {};          // part -> the latest frame's description (everything but its codes)
+lv.imageFrames = [];     // every frame received: part, goal_id, filled, complete, size, goal state on arrival
+lv.imageDraws = 0;
+lv.imageDrawn = null;    // the frame on the canvas: {part, goal_id, filled, complete}
+lv.imageLayout = null;   // where its pixels are on the canvas (CSS px): x, y, w, h
+
+function viridis(u) {
+  const f = Math.min(Math.max(u, 0), 1) * (VIRIDIS.length - 1), i = Math.min(Math.floor(f), VIRIDIS.length - 2);
+  const a = VIRIDIS[i], b = VIRIDIS[i + 1], w = f - i;
+  return a.map((v, k) => Math.round(v + (b[k] - v) * w));
+}
+const CODE_COLOURS = Array.from({length: TOP_CODE + 1}, (_, c) => viridis((c - 1) / (TOP_CODE - 1)));
+
+// The value the page shows for each pixel of a part's latest frame (null: no sample), row 0 = the lowest y.
+lv.imageValues = (part) => {
+  const f = lv.images[part], codes = imageCodes[part];
+  if (!f || !codes) return null;
+  return Array.from(codes, (c) => (c === EMPTY_CODE || f.lo === null ? null :
+    f.hi > f.lo ? f.lo + (c - 1) * (f.hi - f.lo) / (TOP_CODE - 1) : f.lo));
+};
+
+function addImage(frame) {
+  const bytes = atob(frame.codes), codes = new Uint8Array(bytes.length);
+  for (let i = 0; i < bytes.length; i++) codes[i] = bytes.charCodeAt(i);
+  if (codes.length !== frame.shown_width * frame.shown_height) return;   // not a whole frame: keep the last one
+  const meta = Object.assign({}, frame);
+  delete meta.codes;
+  const status = (lv.status || []).find((s) => s.id === frame.goal_id);
+  meta.goal_state = status ? status.state : null;
+  lv.images[frame.part] = meta;
+  imageCodes[frame.part] = codes;
+  lv.imageFrames.push({part: meta.part, goal_id: meta.goal_id, filled: meta.filled, complete: meta.complete,
+                       width: meta.width, height: meta.height, pixel_size: meta.pixel_size, origin: meta.origin,
+                       goal_state: meta.goal_state, stamp: meta.stamp});
+  if (lv.imageFrames.length > IMAGE_FRAMES_KEPT) lv.imageFrames.shift();
+  $("image-section").hidden = false;
+  if (frame.part === imagePart) imageDirty = true;
+}
+
+function drawImage() {
+  if (!imageDirty) return;
+  imageDirty = false;
+  const f = lv.images[imagePart], codes = imageCodes[imagePart];
+  const canvas = $("image-canvas"), dpr = window.devicePixelRatio || 1;
+  const w = canvas.clientWidth, h = canvas.clientHeight;
+  if (!w || !h) return;
+  if (canvas.width !== Math.round(w * dpr)) { canvas.width = Math.round(w * dpr); canvas.height = Math.round(h * dpr); }
+  const g = canvas.getContext("2d");
+  g.setTransform(dpr, 0, 0, dpr, 0, 0);
+  g.clearRect(0, 0, w, h);
+  showImageInfo(f);
+  if (!f) { lv.imageDrawn = null; lv.imageLayout = null; return; }
+  // the image keeps its physical aspect ratio (pixels may be oblong) inside the room the axes leave
+  const L = 50, R = 92, T = 22, B = 36, room_w = w - L - R, room_h = h - T - B;
+  const ex = f.shown_width * f.shown_pixel_size[0] * UM, ey = f.shown_height * f.shown_pixel_size[1] * UM;
+  const s = Math.min(room_w / ex, room_h / ey), dw = ex * s, dh = ey * s, x0 = L, y0 = T;
+  const ox = f.origin[0] * UM, oy = f.origin[1] * UM;
+  // empty pixels: the checker shows through the transparent ones
+  for (let y = 0; y < dh; y += CHECKER_PX) {
+    for (let x = 0; x < dw; x += CHECKER_PX) {
+      g.fillStyle = CHECKER[((x + y) / CHECKER_PX) % 2];
+      g.fillRect(x0 + x, y0 + y, Math.min(CHECKER_PX, dw - x), Math.min(CHECKER_PX, dh - y));
+    }
+  }
+  const pixels = new ImageData(f.shown_width, f.shown_height);
+  for (let r = 0; r < f.shown_height; r++) {
+    const out = (f.shown_height - 1 - r) * f.shown_width;   // row 0 (lowest y) at the bottom
+    for (let c = 0; c < f.shown_width; c++) {
+      const code = codes[r * f.shown_width + c], o = 4 * (out + c);
+      if (code === EMPTY_CODE) continue;   // transparent
+      const rgb = CODE_COLOURS[code];
+      pixels.data[o] = rgb[0]; pixels.data[o + 1] = rgb[1]; pixels.data[o + 2] = rgb[2]; pixels.data[o + 3] = 255;
+    }
+  }
+  const sprite = document.createElement("canvas");
+  sprite.width = f.shown_width; sprite.height = f.shown_height;
+  sprite.getContext("2d").putImageData(pixels, 0, 0);
+  g.imageSmoothingEnabled = false;   // one block per pixel, no blur into the empty ones
+  g.drawImage(sprite, x0, y0, dw, dh);
+  g.strokeStyle = "#99a"; g.lineWidth = 1; g.strokeRect(x0, y0, dw, dh);
+  // axes in um from the origin and the pixel size
+  g.font = "11px sans-serif"; g.fillStyle = "#1d2430"; g.strokeStyle = "#1d2430";
+  const xs = niceStep(ex, 5), ys = niceStep(ey, 5);
+  g.textAlign = "center"; g.textBaseline = "top";
+  for (let v = Math.ceil(ox / xs - 1e-9) * xs; v <= ox + ex + 1e-9 * xs; v += xs) {
+    const x = x0 + (v - ox) / ex * dw;
+    g.beginPath(); g.moveTo(x, y0 + dh); g.lineTo(x, y0 + dh + 4); g.stroke();
+    g.fillText(fmt(v, xs), x, y0 + dh + 5);
+  }
+  g.fillText("x (µm)", x0 + dw / 2, y0 + dh + 20);
+  g.textAlign = "right"; g.textBaseline = "middle";
+  for (let v = Math.ceil(oy / ys - 1e-9) * ys; v <= oy + ey + 1e-9 * ys; v += ys) {
+    const y = y0 + dh - (v - oy) / ey * dh;
+    g.beginPath(); g.moveTo(x0 - 4, y); g.lineTo(x0, y); g.stroke();
+    g.fillText(fmt(v, ys), x0 - 6, y);
+  }
+  g.save(); g.translate(12, y0 + dh / 2); g.rotate(-Math.PI / 2);
+  g.textAlign = "center"; g.fillText("y (µm)", 0, 0); g.restore();
+  g.textAlign = "left"; g.textBaseline = "alphabetic"; g.font = "bold 12px sans-serif";
+  g.fillText(`${f.input_name} (${f.input_unit || "1"}), ${f.part}`, x0, T - 9);
+  drawColourBar(g, f, x0 + dw + 12, y0, dh);
+  lv.imageLayout = {x: x0, y: y0, w: dw, h: dh};
+  lv.imageDrawn = {part: f.part, goal_id: f.goal_id, filled: f.filled, complete: f.complete};
+  lv.imageDraws += 1;
+}
+
+// The value range of the frame as a bar of the colour map beside the image, labelled in the input's unit (its ends:
+// the frame's min and max), and the key of the empty pixels below it.
+function drawColourBar(g, f, x, y, dh) {
+  const bw = 12, unit = f.input_unit || "1", short = (v) => String(Number(v.toPrecision(4)));
+  for (let j = 0; j < dh; j++) {
+    const rgb = viridis(1 - j / Math.max(dh - 1, 1));
+    g.fillStyle = `rgb(${rgb[0]},${rgb[1]},${rgb[2]})`;
+    g.fillRect(x, y + j, bw, 1);
+  }
+  g.strokeStyle = "#99a"; g.strokeRect(x, y, bw, dh);
+  g.font = "11px sans-serif"; g.fillStyle = "#1d2430"; g.textAlign = "left"; g.textBaseline = "middle";
+  if (f.lo === null) {
+    g.fillText("no value", x + bw + 4, y + dh / 2);
+  } else if (f.hi > f.lo) {
+    const step = niceStep(f.hi - f.lo, 6), at = (v) => y + (f.hi - v) / (f.hi - f.lo) * (dh - 1);
+    for (let v = Math.ceil(f.lo / step - 1e-9) * step; v <= f.hi + 1e-9 * step; v += step) {
+      g.fillRect(x + bw, at(v), 4, 1);
+      if (at(v) > y + 10 && at(v) < y + dh - 10) g.fillText(fmt(v, step), x + bw + 6, at(v));
+    }
+    g.font = "bold 11px sans-serif";
+    g.fillText(`${short(f.hi)} ${unit}`, x - 2, y - 9);
+    g.fillText(`${short(f.lo)} ${unit}`, x - 2, y + dh + 10);
+  } else {
+    g.fillText(`${short(f.lo)} ${unit}`, x + bw + 6, y + dh / 2);
+  }
+  const ky = y + dh + 22;
+  for (let k = 0; k < 4; k++) { g.fillStyle = CHECKER[(k % 2) ^ (k >> 1)]; g.fillRect(x + 5 * (k % 2), ky + 5 * (k >> 1), 5, 5); }
+  g.strokeStyle = "#99a"; g.strokeRect(x, ky, 10, 10);
+  g.font = "11px sans-serif"; g.fillStyle = "#1d2430"; g.fillText("no sample", x + 14, ky + 5);
+}
+
+function showImageInfo(f) {
+  const tag = $("image-state");
+  if (!f) { tag.textContent = ""; tag.className = "tag"; $("image-info").textContent = "no image of this part yet"; return; }
+  tag.textContent = f.complete ? "complete" : "building";
+  tag.className = "tag " + (f.complete ? "complete" : "building");
+  const nm = (v) => (v * NM).toFixed(1);
+  let text = `${(100 * f.filled).toFixed(1)} % of ${f.width} × ${f.height} pixels filled; pixel ` +
+    `${nm(f.pixel_size[0])} × ${nm(f.pixel_size[1])} nm; binned by ${f.binning}`;
+  if (f.reduction > 1) text += `; shown averaged over ${f.reduction} × ${f.reduction} pixels`;
+  if (f.lo !== null) text += `; range ${Number(f.lo.toPrecision(5))} .. ${Number(f.hi.toPrecision(5))} ${f.input_unit}`;
+  $("image-info").textContent = text + `; goal ${f.goal_id}`;
+}
+
+for (const el of document.querySelectorAll("input[name=image-part]")) {
+  el.addEventListener("change", () => { if (el.checked) { imagePart = el.value; imageDirty = true; drawImage(); } });
 }
 
 // ---- gains ----
@@ -370,6 +537,6 @@ $("reset").onclick = () => send({type: "reset_fault"});
 $("apply-gains").onclick = applyGains;
 $("revert-gains").onclick = () => { if (lv.gains) showGains(lv.gains, true); $("gains-msg").textContent = ""; };
 $("window").onchange = () => { redraw = true; draw(); };
-window.addEventListener("resize", () => { redraw = true; draw(); });
+window.addEventListener("resize", () => { redraw = true; imageDirty = true; draw(); });
 setInterval(draw, 50);   // a timer, not requestAnimationFrame: it also runs in a headless browser
 connect();

@@ -5,6 +5,7 @@ import json
 import os
 import socket
 import threading
+import time
 
 import rospkg
 import rospy
@@ -14,7 +15,7 @@ import tornado.netutil
 import tornado.web
 import tornado.websocket
 
-from xystage_bringup.live_view_stage import Commands, StageWatch, clean
+from xystage_bringup.live_view_stage import Commands, ImageWatch, StageWatch, clean
 
 LOCAL_NAMES = {"localhost", socket.gethostname(), socket.getfqdn()}   # Host names a page may use besides addresses
 
@@ -39,6 +40,7 @@ class Socket(tornado.websocket.WebSocketHandler):
     def open(self):
         self.view.clients.add(self)
         samples, snapshot = self.view.watch.hello()
+        snapshot.update(self.view.images.hello())
         self.write_message(json.dumps({"type": "hello", "ns": rospy.get_namespace().rstrip("/"),
                                        "samples": samples, "topics": snapshot, "gains": self.view.gains},
                                       allow_nan=False))
@@ -74,10 +76,17 @@ class LiveView:
         bucket = float(rospy.get_param("~bucket", 0.01))
         history = float(rospy.get_param("~history", 10.0))
         push_rate = float(rospy.get_param("~push_rate", 20.0))
-        for name, value in (("~bucket", bucket), ("~history", history), ("~push_rate", push_rate)):
-            if not value > 0:
-                raise ValueError(f"{rospy.resolve_name(name)} must be > 0, got {value}")
+        image_rate = float(rospy.get_param("~image_rate", 5.0))
+        image_max_pixels = rospy.get_param("~image_max_pixels", 512)
+        for name, value in (("~bucket", bucket), ("~history", history), ("~push_rate", push_rate),
+                            ("~image_rate", image_rate)):
+            if not value > 0 or value == float("inf"):
+                raise ValueError(f"{rospy.resolve_name(name)} must be a finite number > 0, got {value}")
+        if not isinstance(image_max_pixels, int) or isinstance(image_max_pixels, bool) or image_max_pixels < 16:
+            raise ValueError(f"{rospy.resolve_name('~image_max_pixels')} must be an integer >= 16, "
+                             f"got {image_max_pixels!r}")
         self.watch = StageWatch(bucket, history)
+        self.images = ImageWatch(image_rate, image_max_pixels)
         self.commands = Commands(self.watch)
         self.clients = set()
         self.gains = None
@@ -110,6 +119,7 @@ class LiveView:
 
     def push(self):
         samples, topics = self.watch.drain()
+        topics.update(self.images.drain(time.monotonic()))
         if samples or topics:
             self.broadcast({"type": "update", "samples": samples, "topics": topics})
 

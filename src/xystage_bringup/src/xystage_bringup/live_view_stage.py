@@ -1,5 +1,5 @@
-"""The live view's ROS side: what it watches of the stage (samples decimated, state, goal, result, /rosout refusals)
-and what the page's buttons do (gains, stop, reset_fault). The page server is live_view_server.py."""
+"""The live view's ROS side: what it watches of the stage (samples decimated, state, goal, result, /rosout refusals,
+the scan images) and what the page's buttons do (gains, stop, reset_fault). The page server is live_view_server.py."""
 import ast
 import collections
 import contextlib
@@ -12,12 +12,13 @@ import rospy
 from actionlib_msgs.msg import GoalID, GoalStatusArray
 from rosgraph_msgs.msg import Log
 from rospy.numpy_msg import numpy_msg
-from xystage_msgs.msg import (SampleBlock, StageState, TrajectoryActionFeedback, TrajectoryActionGoal,
+from xystage_msgs.msg import (SampleBlock, ScanImage, StageState, TrajectoryActionFeedback, TrajectoryActionGoal,
                               TrajectoryActionResult)
 
 from xystage_bringup.action_client import RESULT_NAMES, STATE_NAMES
 from xystage_bringup.goals import AXES, TYPES
 from xystage_bringup.live_view import EnvelopeDecimator, check_gain_changes, finite_or_none, not_taken
+from xystage_bringup.live_view_image import BINNINGS, PARTS, LatestEach, frame_payload, image_array
 from xystage_bringup.stage_tools import MODE_NAMES, fault_names
 
 TYPE_NAMES = {v: k.upper() for k, v in TYPES.items()}
@@ -146,6 +147,50 @@ class StageWatch:
     def refusal_after(self, count):
         with self.lock:
             return self.refusals[count] if len(self.refusals) > count else None
+
+
+class ImageWatch:
+    """The scan images a RASTER or PATH goal with an image request publishes while it builds (the controller's
+    image/trace and image/retrace, xystage_msgs/ScanImage): the latest of each part, quantised and handed to the page
+    at most `rate` times per wall second (the last frame of a scan always follows, at most 1 / rate late)."""
+
+    def __init__(self, rate: float, max_side: int):
+        self.lock = threading.Lock()
+        self.latest = LatestEach(1.0 / rate)
+        self.max_side = max_side
+        self.snapshot = {}                     # 'image_<part>' -> latest payload (for a page that connects later)
+        self.refused = 0                       # messages whose image could not be read
+        for part in PARTS.values():
+            rospy.Subscriber("controller/image/" + part, ScanImage, self.on_image, callback_args=part, queue_size=2)
+
+    def on_image(self, m, part):
+        with self.lock:
+            self.latest.put(part, m)
+
+    def drain(self, now: float) -> dict:
+        """{'image_<part>': payload} of the frames due at wall time `now` (time.monotonic())."""
+        with self.lock:
+            due = self.latest.take(now)
+        out = {}
+        for part, m in due:
+            try:
+                means = image_array(m.image.encoding, m.image.height, m.image.width, m.image.step,
+                                    m.image.is_bigendian, m.image.data)
+            except ValueError as error:
+                self.refused += 1
+                rospy.logwarn_throttle(10.0, "live_view: %s image of goal %s not shown: %s", part, m.goal_id, error)
+                continue
+            meta = {"part": part, "goal_id": m.goal_id, "input_name": m.input_name, "input_unit": m.input_unit,
+                    "binning": BINNINGS.get(m.binning, str(m.binning)), "origin": list(m.origin),
+                    "pixel_size": list(m.pixel_size), "complete": bool(m.complete), "stamp": m.header.stamp.to_sec()}
+            out["image_" + part] = clean(frame_payload(means, meta, self.max_side))
+        with self.lock:
+            self.snapshot.update(out)
+        return out
+
+    def hello(self) -> dict:
+        with self.lock:
+            return dict(self.snapshot)
 
 
 class Commands:
