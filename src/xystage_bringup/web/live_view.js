@@ -265,11 +265,17 @@ function describeGoal(g) {
   let text = `${g.type} ${g.axes} ${MODES[g.mode] || g.mode}`;
   if (g.type === "STEP") text += ` to (${um(g.target[0])}, ${um(g.target[1])})`;
   else if (g.type === "STAIRCASE") text += ` ${g.step_count} × ${(g.step_height * NM).toFixed(1)} nm`;
+  else if (g.type === "RASTER") {
+    text += ` ${g.raster_lines} lines at ${g.raster_line_rate} Hz, ${g.raster_fast_axis} fast, ` +
+      `${(g.raster_size[0] * UM).toFixed(2)} × ${(g.raster_size[1] * UM).toFixed(2)} µm from ` +
+      `(${(g.raster_origin[0] * UM).toFixed(2)}, ${(g.raster_origin[1] * UM).toFixed(2)}) µm`;
+  } else if (g.type === "PATH") text += ` ${g.path_samples} path points`;
   else {
     text += ` ${g.type === "CIRCLE" ? "radius" : "amplitude"} ${um(g.amplitude)}`;
     text += g.speed > 0 ? `, ${(g.speed * UM).toFixed(1)} µm/s` : `, ${g.frequency} Hz`;
     text += `, ${g.cycles || "default"} cycles`;
   }
+  if (g.image_input) text += `; image of ${g.image_input}, ${g.image_pixels[0]} × ${g.image_pixels[1]} pixels`;
   return text + (g.label ? ` — ${g.label}` : "");
 }
 

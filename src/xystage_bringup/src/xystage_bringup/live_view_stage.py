@@ -102,7 +102,12 @@ class StageWatch:
             "id": m.goal_id.id, "type": TYPE_NAMES.get(g.type, str(g.type)), "axes": AXES_NAMES.get(g.axes, g.axes),
             "mode": MODE_NAMES.get(g.mode, str(g.mode)), "target": g.target, "offset": g.offset,
             "amplitude": g.amplitude, "frequency": g.frequency, "speed": g.speed, "cycles": g.cycles,
-            "step_height": g.step_height, "step_count": g.step_count, "label": g.label})
+            "step_height": g.step_height, "step_count": g.step_count, "label": g.label,
+            "raster_fast_axis": "XY"[g.raster_fast_axis] if g.raster_fast_axis < 2 else str(g.raster_fast_axis),
+            "raster_line_rate": g.raster_line_rate, "raster_lines": g.raster_lines, "raster_origin": g.raster_origin,
+            "raster_size": g.raster_size, "path_samples": max(len(g.path_x), len(g.path_y),
+                                                              len(g.joint_trajectory.points)),
+            "image_input": g.image_input, "image_pixels": list(g.image_pixels)})
 
     def on_status(self, m):
         self._put("status", [{"id": s.goal_id.id, "state": STATE_NAMES.get(s.status, str(s.status))}
