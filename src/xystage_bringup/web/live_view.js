@@ -313,11 +313,11 @@ const VIRIDIS = [[68, 1, 84], [72, 40, 120], [62, 73, 137], [49, 104, 142], [38,
                  [53, 183, 121], [110, 206, 88], [253, 231, 37]];   // at 0, 1/8, .. 1
 const CHECKER = ["#b9bec7", "#eceef2"], CHECKER_PX = 4;
 const imageCodes = {};   // part -> Uint8Array of the latest frame's codes
-let imagePart = "trace", imageDirty = false;
+let imagePart = "trace", imageDirty = false, drawnCodes = null;
 lv.images = {};          // part -> the latest frame's description (everything but its codes)
 lv.imageFrames = [];     // every frame received: part, goal_id, filled, complete, size, goal state on arrival
 lv.imageDraws = 0;
-lv.imageDrawn = null;    // the frame on the canvas: {part, goal_id, filled, complete}
+lv.imageDrawn = null;    // the frame on the canvas: {part, goal_id, filled, complete, shown_width, shown_height}
 lv.imageLayout = null;   // where its pixels are on the canvas (CSS px): x, y, w, h
 
 function viridis(u) {
@@ -333,6 +333,16 @@ lv.imageValues = (part) => {
   if (!f || !codes) return null;
   return Array.from(codes, (c) => (c === EMPTY_CODE || f.lo === null ? null :
     f.hi > f.lo ? f.lo + (c - 1) * (f.hi - f.lo) / (TOP_CODE - 1) : f.lo));
+};
+lv.imageDrawnCodes = () => drawnCodes;   // the codes of the frame on the canvas
+// The canvas colour at the centre of each image pixel [column, row] of the frame on the canvas (row 0 at the bottom).
+lv.imageCanvasColours = (pixels) => {
+  const d = lv.imageDrawn, l = lv.imageLayout, dpr = window.devicePixelRatio || 1;
+  const g = $("image-canvas").getContext("2d");
+  return pixels.map(([c, r]) => {
+    const x = l.x + (c + 0.5) * l.w / d.shown_width, y = l.y + (d.shown_height - 1 - r + 0.5) * l.h / d.shown_height;
+    return Array.from(g.getImageData(Math.floor(x * dpr), Math.floor(y * dpr), 1, 1).data.slice(0, 3));
+  });
 };
 
 function addImage(frame) {
@@ -416,7 +426,9 @@ function drawImage() {
   g.fillText(`${f.input_name} (${f.input_unit || "1"}), ${f.part}`, x0, T - 9);
   drawColourBar(g, f, x0 + dw + 12, y0, dh);
   lv.imageLayout = {x: x0, y: y0, w: dw, h: dh};
-  lv.imageDrawn = {part: f.part, goal_id: f.goal_id, filled: f.filled, complete: f.complete};
+  lv.imageDrawn = {part: f.part, goal_id: f.goal_id, filled: f.filled, complete: f.complete,
+                   shown_width: f.shown_width, shown_height: f.shown_height};
+  drawnCodes = codes;
   lv.imageDraws += 1;
 }
 
@@ -457,7 +469,7 @@ function showImageInfo(f) {
   tag.textContent = f.complete ? "complete" : "building";
   tag.className = "tag " + (f.complete ? "complete" : "building");
   const nm = (v) => (v * NM).toFixed(1);
-  let text = `${(100 * f.filled).toFixed(1)} % of ${f.width} × ${f.height} pixels filled; pixel ` +
+  let text = `${f.input_name} (${f.input_unit || "1"}): ${(100 * f.filled).toFixed(1)} % of ${f.width} × ${f.height} pixels filled; pixel ` +
     `${nm(f.pixel_size[0])} × ${nm(f.pixel_size[1])} nm; binned by ${f.binning}`;
   if (f.reduction > 1) text += `; shown averaged over ${f.reduction} × ${f.reduction} pixels`;
   if (f.lo !== null) text += `; range ${Number(f.lo.toPrecision(5))} .. ${Number(f.hi.toPrecision(5))} ${f.input_unit}`;
