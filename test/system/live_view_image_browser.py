@@ -34,7 +34,8 @@ CHECKER = {(0xb9, 0xbe, 0xc7), (0xec, 0xee, 0xf2)}   # live_view.js: how the pag
 # pixels without and with a sample.
 DRAWN_COLOURS = """(() => {
   const d = liveView.imageDrawn, empty = [], full = [];
-  liveView.imageDrawnCodes().forEach((code, k) => (code === 0 ? empty : full).push([k % d.shown_width, Math.floor(k / d.shown_width)]));
+  liveView.imageDrawnCodes().forEach((code, k) =>
+    (code === 0 ? empty : full).push([k % d.shown_width, Math.floor(k / d.shown_width)]));
   return [d.filled, liveView.imageCanvasColours(empty.slice(0, 20)), liveView.imageCanvasColours(full.slice(0, 20))];
 })()"""
 

@@ -458,18 +458,27 @@ function drawColourBar(g, f, x, y, dh) {
     g.fillText(`${short(f.lo)} ${unit}`, x + bw + 6, y + dh / 2);
   }
   const ky = y + dh + 22;
-  for (let k = 0; k < 4; k++) { g.fillStyle = CHECKER[(k % 2) ^ (k >> 1)]; g.fillRect(x + 5 * (k % 2), ky + 5 * (k >> 1), 5, 5); }
+  for (let k = 0; k < 4; k++) {
+    g.fillStyle = CHECKER[(k % 2) ^ (k >> 1)];
+    g.fillRect(x + 5 * (k % 2), ky + 5 * (k >> 1), 5, 5);
+  }
   g.strokeStyle = "#99a"; g.strokeRect(x, ky, 10, 10);
   g.font = "11px sans-serif"; g.fillStyle = "#1d2430"; g.fillText("no sample", x + 14, ky + 5);
 }
 
 function showImageInfo(f) {
   const tag = $("image-state");
-  if (!f) { tag.textContent = ""; tag.className = "tag"; $("image-info").textContent = "no image of this part yet"; return; }
+  if (!f) {
+    tag.textContent = "";
+    tag.className = "tag";
+    $("image-info").textContent = "no image of this part yet";
+    return;
+  }
   tag.textContent = f.complete ? "complete" : "building";
   tag.className = "tag " + (f.complete ? "complete" : "building");
   const nm = (v) => (v * NM).toFixed(1);
-  let text = `${f.input_name} (${f.input_unit || "1"}): ${(100 * f.filled).toFixed(1)} % of ${f.width} × ${f.height} pixels filled; pixel ` +
+  let text = `${f.input_name} (${f.input_unit || "1"}): ${(100 * f.filled).toFixed(1)} % of ` +
+    `${f.width} × ${f.height} pixels filled; pixel ` +
     `${nm(f.pixel_size[0])} × ${nm(f.pixel_size[1])} nm; binned by ${f.binning}`;
   if (f.reduction > 1) text += `; shown averaged over ${f.reduction} × ${f.reduction} pixels`;
   if (f.lo !== null) text += `; range ${Number(f.lo.toPrecision(5))} .. ${Number(f.hi.toPrecision(5))} ${f.input_unit}`;
