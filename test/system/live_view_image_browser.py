@@ -3,7 +3,11 @@
 asks for a 64 x 64 image of the detector; a headless Chromium shows it building while the goal is ACTIVE (frames
 with a growing filled fraction, empty pixels drawn apart from the colour map), then complete: its size, origin and
 pixel size are the goal's, its pixels the result's image within the page's 8-bit quantisation, the canvas shows
-those pixels' colours with row 0 at the bottom, and the trace/retrace switch shows the other part."""
+those pixels' colours with row 0 at the bottom, the trace/retrace switch shows the other part, and a page that
+connects later gets both complete images; a second raster stopped from the page is shown as incomplete."""
+import asyncio
+import base64
+import json
 import os
 import sys
 import time
@@ -11,12 +15,14 @@ import unittest
 
 import numpy as np
 import rospy
+import tornado.httpclient
+import tornado.websocket
 from actionlib_msgs.msg import GoalStatus
 from xystage_msgs.msg import ScanImage, TrajectoryGoal, TrajectoryResult
 
 from xystage_bringup import goals
 from xystage_bringup.devtools import HeadlessChromium
-from xystage_bringup.live_view_image import TOP_CODE, image_array
+from xystage_bringup.live_view_image import TOP_CODE, image_array, quantise
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.realpath(os.path.abspath(__file__))), "..", "reliability"))
 import stage_testing as st  # noqa: E402
@@ -55,8 +61,9 @@ class LiveViewImageTest(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node("live_view_image_test", anonymous=True)
         st.wait_for(lambda: rospy.has_param(NS + "/live_view/url"), 60.0, f"{NS}/live_view/url")
+        cls.url = rospy.get_param(NS + "/live_view/url")
         cls.action = st.trajectory_client(timeout=60.0)
-        cls.browser = HeadlessChromium(rospy.get_param(NS + "/live_view/url"))
+        cls.browser = HeadlessChromium(cls.url)
         cls.browser.wait_for("liveView.connected", PAGE_TIMEOUT, "the page to connect")
         # Given the raster running, the page read while it is ACTIVE (wall-clock polls: what the page showed)
         cls.action.send_goal(image_goal())
@@ -182,6 +189,52 @@ class LiveViewImageTest(unittest.TestCase):
         finally:
             self.browser.evaluate("document.querySelector('input[name=image-part][value=trace]').click()")
         self.browser.wait_for("liveView.imageDrawn.part === 'trace'", PAGE_TIMEOUT, "the trace on the canvas again")
+
+    def test_a_page_that_connects_later_gets_the_complete_images(self):
+        trace = self.trace()
+        self.browser.wait_for(f"liveView.images.trace && liveView.images.trace.complete && "
+                              f"liveView.images.trace.goal_id === {trace.goal_id!r}", PAGE_TIMEOUT,
+                              "the complete trace image on the page")
+        hello = first_message(self.url.replace("http://", "ws://") + "ws", self.url.rstrip("/"))
+        self.assertEqual(hello["type"], "hello")
+        for part in ("trace", "retrace"):
+            frame = hello["topics"]["image_" + part]
+            self.assertEqual(frame["goal_id"], trace.goal_id)
+            self.assertTrue(frame["complete"], part)
+        frame = hello["topics"]["image_trace"]
+        means = image_array(trace.image.encoding, trace.image.height, trace.image.width, trace.image.step,
+                            trace.image.is_bigendian, trace.image.data).astype(float)
+        codes = np.frombuffer(base64.b64decode(frame["codes"]), dtype=np.uint8).reshape(means.shape)
+        np.testing.assert_array_equal(codes, quantise(means)[0])
+
+    # (named to run last: it replaces the images the other tests read with a stopped goal's)
+    def test_when_stopped_mid_scan_the_image_says_incomplete(self):
+        first = self.trace().goal_id
+        self.action.send_goal(image_goal())
+        self.browser.wait_for(f"liveView.imageDrawn && liveView.imageDrawn.part === 'trace' && "
+                              f"liveView.imageDrawn.goal_id !== {first!r} && liveView.imageDrawn.filled > 0.05",
+                              PAGE_TIMEOUT, "a partial image of the second raster")
+        self.assertEqual(self.browser.evaluate("document.getElementById('image-state').textContent"), "building")
+        self.browser.evaluate("document.getElementById('stop').click()")
+        st.wait_for(lambda: self.action.get_state() in st.TERMINAL_STATES, 30.0, "the raster to end after Stop")
+        self.assertEqual(self.action.get_state(), GoalStatus.PREEMPTED)
+        self.browser.wait_for("document.getElementById('image-state').textContent === 'incomplete: goal PREEMPTED'",
+                              PAGE_TIMEOUT, "the panel to say the stopped image is incomplete")
+        shown = self.browser.evaluate("liveView.images.trace")
+        self.assertNotEqual(shown["goal_id"], first)
+        self.assertFalse(shown["complete"])
+        self.assertLess(shown["filled"], 0.9)
+
+
+def first_message(url, origin):
+    """The first message the live view's websocket sends a page that connects (its hello)."""
+    async def read():
+        connection = await tornado.websocket.websocket_connect(
+            tornado.httpclient.HTTPRequest(url, headers={"Origin": origin}), max_message_size=1 << 26)
+        text = await connection.read_message()
+        connection.close()
+        return json.loads(text)
+    return asyncio.new_event_loop().run_until_complete(asyncio.wait_for(read(), PAGE_TIMEOUT))
 
 
 if __name__ == "__main__":

@@ -222,7 +222,10 @@ function showTopics(topics) {
     });
   }
   if (topics.goal) lv.goal = topics.goal;
-  if (topics.status) lv.status = topics.status;
+  if (topics.status) {
+    lv.status = topics.status;
+    noteImageGoalEnds();
+  }
   if (topics.feedback) lv.feedback = topics.feedback;
   if (topics.result) lv.result = topics.result;
   showGoal();
@@ -353,6 +356,7 @@ function addImage(frame) {
   delete meta.codes;
   const status = (lv.status || []).find((s) => s.id === frame.goal_id);
   meta.goal_state = status ? status.state : null;
+  if (status && GOAL_ENDS.includes(status.state)) meta.goal_ended = status.state;
   lv.images[frame.part] = meta;
   imageCodes[frame.part] = codes;
   lv.imageFrames.push({part: meta.part, goal_id: meta.goal_id, filled: meta.filled, complete: meta.complete,
@@ -466,6 +470,19 @@ function drawColourBar(g, f, x, y, dh) {
   g.font = "11px sans-serif"; g.fillStyle = "#1d2430"; g.fillText("no sample", x + 14, ky + 5);
 }
 
+// A frame that is not complete when its goal was stopped, replaced or aborted stays so: the panel says so instead of
+// "building". (A goal that succeeded sends its complete frame, which may follow the status.) The goal's end state is
+// kept once seen: actionlib drops old goals from its status.
+const GOAL_ENDS = ["PREEMPTED", "ABORTED", "REJECTED", "RECALLED"];
+function noteImageGoalEnds() {
+  let changed = false;
+  for (const f of Object.values(lv.images)) {
+    const s = (lv.status || []).find((e) => e.id === f.goal_id);
+    if (!f.goal_ended && s && GOAL_ENDS.includes(s.state)) { f.goal_ended = s.state; changed = true; }
+  }
+  if (changed) showImageInfo(lv.images[imagePart]);
+}
+
 function showImageInfo(f) {
   const tag = $("image-state");
   if (!f) {
@@ -474,8 +491,9 @@ function showImageInfo(f) {
     $("image-info").textContent = "no image of this part yet";
     return;
   }
-  tag.textContent = f.complete ? "complete" : "building";
-  tag.className = "tag " + (f.complete ? "complete" : "building");
+  const state = f.complete ? "complete" : f.goal_ended ? "incomplete: goal " + f.goal_ended : "building";
+  tag.textContent = state;
+  tag.className = "tag " + (f.complete ? "complete" : f.goal_ended ? "incomplete" : "building");
   const nm = (v) => (v * NM).toFixed(1);
   let text = `${f.input_name} (${f.input_unit || "1"}): ${(100 * f.filled).toFixed(1)} % of ` +
     `${f.width} × ${f.height} pixels filled; pixel ` +
