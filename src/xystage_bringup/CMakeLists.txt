@@ -60,6 +60,7 @@ catkin_install_python(PROGRAMS
   scripts/live_view_screenshot
   scripts/plot_identification
   scripts/plot_line_rate
+  scripts/plot_scan_image
   scripts/namespace_guard
   scripts/stage_rt_check
   examples/trajectory_client_example.py
@@ -88,6 +89,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(tests/launch_params.test)
   add_rostest(tests/firewall.test)
   add_rostest(tests/imaging_core.test)
+  add_rostest(tests/image_goals.test)
   # Tests that kill and restart their own ROS master (on a free port): plain scripts, since rostest owns its
   # master and ends the test when it dies. The script writes JUnit XML like a rostest.
   catkin_run_tests_target("reliability" "master_loss" "reliability-master_loss.xml"

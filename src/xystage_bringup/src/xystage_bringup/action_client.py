@@ -27,11 +27,13 @@ EXIT_REFUSED = 3      # the stack refused the request: invalid goal, gain out of
 EXIT_ABORTED = 4      # the goal started but ended in a fault, or the stage was not ready
 EXIT_PREEMPTED = 5    # the goal was cancelled or replaced by a newer one
 EXIT_UNREACHABLE = 6  # no server / topic / service within --timeout, or the result not within --goal-timeout
+EXIT_SAVE_FAILED = 7  # the goal succeeded but its images could not be written (--save-image)
 EXIT_CODES = {EXIT_OK: "success", EXIT_USAGE: "usage error (bad command line)",
               EXIT_REFUSED: "REFUSED: the stack refused the request and says why (nothing moved)",
               EXIT_ABORTED: "ABORTED: the goal ended in a fault or the stage was not ready",
               EXIT_PREEMPTED: "PREEMPTED: the goal was cancelled or replaced",
-              EXIT_UNREACHABLE: "no server within --timeout, or no result within --goal-timeout"}
+              EXIT_UNREACHABLE: "no server within --timeout, or no result within --goal-timeout",
+              EXIT_SAVE_FAILED: "the goal ran but --save-image could not write its images"}
 
 # A step axis whose reference moved by less than this did not make a step: its figures would be fractions of the
 # sensor noise (1 nm rms in config/simulator.yaml; a 0.16 nm "step" printed 201 % overshoot).
@@ -204,6 +206,8 @@ def format_result(state: int, result, goal=None, start_reference=None) -> str:
             lines += _step_lines(goal, start_reference, result)
     if result.line_rms_error:
         lines += _raster_lines(result)
+    if getattr(result, "images", None):
+        lines += image_lines(result)
     if result.learning_key:
         lines += learning_lines(result, goal)
     return "\n".join(lines)
@@ -252,6 +256,26 @@ def learning_lines(result, goal=None):
             row += "   best"
         lines.append(row)
     lines.append(f"learning status: {result.learning_status}")
+    return lines
+
+
+def image_lines(result):
+    """The image's figures: its grid, filled pixels, the range in the input's unit and the trace-retrace shift."""
+    first = result.images[0]
+    binning = "measured position" if first.binning == first.BINNING_MEASURED else "reference"
+    unit = first.input_unit or "V"
+    percent = lambda v: f"{100 * v:.1f} %" if math.isfinite(v) else "-"
+    filled = f"trace {percent(result.image_trace_filled)}"
+    if math.isfinite(result.image_retrace_filled):
+        filled += f", retrace {percent(result.image_retrace_filled)}"
+    lo, hi = result.image_range
+    value_range = f"{lo:.4g} .. {hi:.4g} {unit}" if math.isfinite(lo) and math.isfinite(hi) else "none (no pixel filled)"
+    shift = result.image_trace_retrace_shift
+    lines = [f"image of {first.input_name!r} by {binning}: {first.image.width} x {first.image.height} pixels of "
+             f"{first.pixel_size[0]*1e9:.1f} x {first.pixel_size[1]*1e9:.1f} nm from ({first.origin[0]*1e6:.3f}, "
+             f"{first.origin[1]*1e6:.3f}) um; {result.image_samples} samples",
+             f"image filled: {filled}; range {value_range}"
+             + (f"; trace-retrace shift {shift*1e9:.1f} nm" if math.isfinite(shift) else "")]
     return lines
 
 

@@ -1,5 +1,5 @@
 """Drive the XY stage from the command line: send one trajectory goal (step, staircase, sine, triangle,
-circle, path, raster) and print its result, or look at / act on the stack (status, cancel, reset-fault, gains).
+circle, path, spiral, raster) and print its result, or look at / act on the stack (status, cancel, reset-fault, gains).
 
 Lengths are SI (m) unless given with a unit suffix option: --amplitude 2.5e-6 == --amplitude-um 2.5
 == --amplitude-nm 2500 (speeds likewise: --speed m/s, --speed-um um/s). Global options (--ns, --timeout,
@@ -25,6 +25,10 @@ Examples (each is run by test/system/stage_client_cli.py):
   stage_client raster --fast y --line-rate 10 --lines 6 --origin-um 16 8.3 --size-um 5 20 --all-lines
   stage_client raster --fast x --line-rate 5 --lines 4 --origin-um 13.5 13.3 --size-um 10 10 --slow ramp
   stage_client raster --fast x --line-rate 10 --lines 4 --origin-um 8.5 8.3 --size-um 20 20   # exit 3, REFUSED: names the fastest line rate
+  stage_client raster --fast y --line-rate 20 --lines 16 --origin-um 14 14 --size-um 3 3 --image detector --image-pixels 16 64 --save-image /tmp/xystage_images
+  stage_client spiral --radius-um 5 --duration 2 --turns 22 --centre-um 18 18 --image detector --image-pixels 40 40
+  stage_client spiral --radius-um 5 --duration 2 --turns 80 --centre-um 18 18   # exit 3, REFUSED: x needs more than 0 .. 10 V
+  stage_client raster --fast y --line-rate 20 --lines 4 --origin-um 14 14 --size-um 3 3 --image photodiode   # exit 3, REFUSED: names the driver's inputs
   stage_client sine --amplitude-um 2.5 --frequency 10 --mode ff+fb --cycles 12 --learn 3
   stage_client sine --amplitude-um 2.5 --frequency 10 --mode ff+fb --cycles 12 --play-learned
   stage_client gains get
@@ -40,8 +44,9 @@ from xystage_bringup import goals
 from xystage_bringup.action_client import EXIT_CODES
 
 UNITS = {"": 1.0, "-um": 1e-6, "-nm": 1e-9}
-GOAL_KINDS = ("step", "staircase", "sine", "triangle", "circle", "path", "raster")
-LEARNING_KINDS = ("sine", "triangle", "circle", "path", "raster")   # the ones with --learn
+GOAL_KINDS = ("step", "staircase", "sine", "triangle", "circle", "path", "spiral", "raster")
+LEARNING_KINDS = ("sine", "triangle", "circle", "path", "spiral", "raster")   # the ones with --learn
+IMAGE_KINDS = ("path", "spiral", "raster")   # the ones with --image
 CSV_UNITS = {"m": 1.0, "um": 1e-6, "nm": 1e-9}
 # s: a loaded machine (load 20) or a graph of two stages takes seconds to connect an action client's five topics
 DEFAULT_TIMEOUT = 30.0
@@ -185,6 +190,39 @@ def build_parser():
                    help="the rows are samples at the loop's 50 us (the t column is ignored, played sample-exact)")
     p.add_argument("--settling-time", type=float, default=0.0, help="s of the path left out of the metrics")
     learning_options(p)
+    path_parser = p
+
+    def image_options(p):
+        g = p.add_argument_group("image of an auxiliary input (the controller bins its full-rate samples by position)")
+        g.add_argument("--image", metavar="INPUT", default="",
+                       help="name of the driver's auxiliary input to image (its ~aux_inputs, e.g. detector); "
+                            "'' = no image")
+        g.add_argument("--image-pixels", type=int, nargs=2, metavar=("NX", "NY"), default=None,
+                       help="columns (along x) and rows (along y) (default: a raster's "
+                            f"{goals.RASTER_IMAGE_PIXELS} along its fast axis x one row per line; a path's "
+                            f"{goals.PATH_IMAGE_PIXELS} x {goals.PATH_IMAGE_PIXELS})")
+        g.add_argument("--image-binning", choices=sorted(goals.IMAGE_BINNINGS), default="measured",
+                       help="each sample to the pixel of its measured position or of its reference")
+        add_length(g, "image-origin", "X Y corner of the image (with --image-size)", nargs=2, default=[0.0, 0.0])
+        add_length(g, "image-size", "X Y extent of the image (0 0: the scan's own: a raster's rectangle, a path's "
+                   "bounding box)", nargs=2, default=[0.0, 0.0])
+        g.add_argument("--save-image", metavar="DIR", default="",
+                       help="write each image of the result to DIR as a 16-bit PNG and a Gwyddion .gsf")
+
+    image_options(path_parser)
+
+    p = command("spiral", "Archimedean spiral from a centre outwards at constant linear speed (X and Y)")
+    common(p, axes_default=None, mode_default="ff+fb")
+    add_length(p, "radius", "outer radius")
+    add_length(p, "centre", "X Y centre", nargs=2, default=[goals.CENTRE, goals.CENTRE])
+    p.add_argument("--duration", type=float, required=True, help="s from the centre to the outer radius (required)")
+    p.add_argument("--turns", type=float, required=True,
+                   help="turns (the turn spacing is radius / turns; keep it below the pixel size) (required)")
+    p.add_argument("--max-turn-rate", type=float, default=goals.MAX_TURN_RATE,
+                   help="turns/s near the centre, where constant linear speed would turn ever faster")
+    p.add_argument("--settling-time", type=float, default=0.0, help="s of the spiral left out of the metrics")
+    image_options(p)
+    learning_options(p)
 
     p = command("raster", "raster scan: fast axis triangle at a line rate, slow axis staircase or ramp")
     common(p, axes_default=None, mode_default="ff+fb")
@@ -198,6 +236,7 @@ def build_parser():
                    help="fraction of a trace per rounded turnaround, <= 0.1 (0: 0.1; negative: sharp corners)")
     p.add_argument("--settling-time", type=float, default=0.0, help="s of the raster left out of the metrics")
     p.add_argument("--all-lines", action="store_true", help="print every line's figures (default: the summary)")
+    image_options(p)
     learning_options(p)
 
     command("status", "state, faults, active goal and reachable range of the stage")

@@ -5,11 +5,13 @@ import os
 import rospy
 
 from xystage_bringup import goals, stage_tools
-from xystage_bringup.client_args import CSV_UNITS, LEARNING_KINDS
+from xystage_bringup.client_args import CSV_UNITS, IMAGE_KINDS, LEARNING_KINDS
 
 
 def make_goal(args, parser):
     goal = make_shape(args, parser)
+    if args.kind in IMAGE_KINDS:
+        add_image(args, parser, goal)
     learn = getattr(args, "learn", 0)
     if learn < 0:
         parser.error(f"{args.kind}: --learn must be >= 0 passes")
@@ -38,12 +40,34 @@ def make_shape(args, parser):
                               args.cycles, args.settling_cycles, getattr(args, "harmonics", 0), args.approach_time)
     if args.kind == "path":
         return path_goal(args, parser)
+    if args.kind == "spiral":
+        try:
+            return goals.spiral(need("radius"), args.duration, args.turns, args.centre, args.mode, args.max_turn_rate,
+                                args.settling_time, args.approach_time)
+        except ValueError as error:
+            parser.error(str(error))
     if args.kind == "raster":
         return goals.raster(args.fast, args.line_rate, args.lines, need("origin"), need("size"), args.slow,
                             args.turnaround, args.mode, args.settling_time, args.approach_time)
     return goals.circle(need("radius"), args.speed, args.frequency, args.centre,
                         1 if args.direction == "ccw" else -1, args.mode, args.cycles, args.settling_cycles,
                         args.approach_time)
+
+
+def add_image(args, parser, goal):
+    """The --image options into the goal; the controller checks them against the move (and names the field)."""
+    given = [name for name, unset in (("--image-pixels", args.image_pixels is None),
+                                      ("--image-binning", args.image_binning == "measured"),
+                                      ("--image-origin", not any(args.image_origin)),
+                                      ("--image-size", not any(args.image_size)),
+                                      ("--save-image", not args.save_image)) if not unset]
+    if not args.image:
+        if given:
+            parser.error(f"{args.kind}: {', '.join(given)} needs --image INPUT")
+        return
+    if args.image_pixels is not None and any(p < 1 for p in args.image_pixels):
+        parser.error(f"{args.kind}: --image-pixels must be two positive integers, got {args.image_pixels}")
+    goals.image(goal, args.image, args.image_pixels, args.image_binning, args.image_origin, args.image_size)
 
 
 def path_goal(args, parser):

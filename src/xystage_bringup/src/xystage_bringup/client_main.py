@@ -8,10 +8,11 @@ import time
 import rospy
 
 from xystage_bringup import stage_tools
-from xystage_bringup.action_client import (EXIT_PREEMPTED, EXIT_UNREACHABLE, ServerUnavailable, format_feedback,
-                                           TrajectoryClient, exit_code, format_result, is_refusal)
+from xystage_bringup.action_client import (EXIT_PREEMPTED, EXIT_SAVE_FAILED, EXIT_UNREACHABLE, ServerUnavailable,
+                                           format_feedback, TrajectoryClient, exit_code, format_result, is_refusal)
 from xystage_bringup.client_args import GOAL_KINDS, build_parser, resolve_lengths
 from xystage_bringup.client_goals import make_goal, refusal_hints
+from xystage_bringup.image_messages import save_images
 
 SHUTDOWN_BUDGET = 0.3     # s, for leaving the ROS graph after the stack could not be reached
 UNREGISTER_BUDGET = 10.0  # s, for leaving it otherwise (the master is there: it answers in ms)
@@ -54,6 +55,14 @@ def run_goal(args, goal):
     if goal.type == goal.RASTER and not getattr(args, "all_lines", False):
         text = "\n".join(line for line in text.splitlines() if not line.startswith("  line "))
     print(text)
+    directory = getattr(args, "save_image", "")
+    if directory and result is not None and result.images:
+        try:
+            for png, gsf in save_images(result.images, directory, goal.label):
+                print(f"wrote {png}\nwrote {gsf}")
+        except (OSError, ValueError) as error:
+            print(f"stage_client: --save-image {directory}: {error}", file=sys.stderr)
+            return EXIT_SAVE_FAILED
     if is_refusal(state, result):
         for hint in refusal_hints(args, goal, result.error_string if result is not None else ""):
             print(hint)
@@ -87,6 +96,13 @@ def main(argv, started):
     if args.kind in GOAL_KINDS:
         resolve_lengths(args)
         goal = make_goal(args, parser)
+        if getattr(args, "save_image", ""):
+            try:   # before anything moves: a scan is not run for images that cannot be written
+                os.makedirs(args.save_image, exist_ok=True)
+            except OSError as error:
+                parser.error(f"--save-image {args.save_image}: {error}")
+            if not os.access(args.save_image, os.W_OK):
+                parser.error(f"--save-image {args.save_image}: not writable")
     if not wait_for_master(started + args.timeout - SHUTDOWN_BUDGET):
         import rosgraph
         print(f"stage_client: no ROS master at {rosgraph.get_master_uri()} within --timeout {args.timeout:g} s "

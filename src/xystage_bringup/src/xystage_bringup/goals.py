@@ -2,6 +2,7 @@
 import copy as _copy
 import math
 
+import numpy as np
 from xystage_msgs.msg import ControllerMode, TrajectoryGoal
 
 MODES = {"fb": ControllerMode.FEEDBACK, "feedback": ControllerMode.FEEDBACK,
@@ -22,6 +23,12 @@ CENTRE = 20.5e-6   # m, middle of the 41 um travel
 # learning_mode of a learning goal
 LEARNING_MODES = {"zero": TrajectoryGoal.LEARN_FROM_ZERO, "continue": TrajectoryGoal.LEARN_CONTINUE,
                   "play": TrajectoryGoal.LEARN_PLAY_SAVED}
+IMAGE_BINNINGS = {"measured": TrajectoryGoal.IMAGE_BINNING_MEASURED,
+                  "reference": TrajectoryGoal.IMAGE_BINNING_REFERENCE}
+RASTER_IMAGE_PIXELS = 256   # default pixels along a raster's fast axis (at most its trace's samples)
+PATH_IMAGE_PIXELS = 128     # default pixels per side of a PATH's image (a 2 s spiral over 10 um fills 128 x 128)
+MAX_TURN_RATE = 100.0       # turns/s, default cap of a spiral's rotation near its centre
+SPIRAL_BRAKE_TURNS = 1.0    # turns at the end of a spiral over which it slows to its starting speed
 
 
 def _base(kind: str, axes: str, mode: str) -> TrajectoryGoal:
@@ -71,16 +78,82 @@ def circle(radius, speed=0.0, frequency=0.0, centre=(CENTRE, CENTRE), direction=
     return goal
 
 
-def path(times, xs, ys, axes="xy", mode="ff+fb", settling_time=0.0, approach_time=0.0) -> TrajectoryGoal:
+def path(times, xs, ys, axes="xy", mode="ff+fb", settling_time=0.0, approach_time=0.0,
+         image_input="", image_pixels=None, image_binning="measured", image_origin=(0.0, 0.0),
+         image_size=(0.0, 0.0)) -> TrajectoryGoal:
     """A PATH goal: positions (m) at `times` (s, strictly increasing), or samples at Ts when `times` is empty.
-    An axis not in `axes` gets no array (the server refuses arrays for held axes)."""
+    An axis not in `axes` gets no array (the server refuses arrays for held axes). image_*: see image()."""
     goal = _base("path", axes, mode)
     goal.path_time = list(times)
     goal.path_x = list(xs) if goal.axes & TrajectoryGoal.AXIS_X else []
     goal.path_y = list(ys) if goal.axes & TrajectoryGoal.AXIS_Y else []
     goal.path_settling_time = settling_time
     goal.approach_time = approach_time
-    return goal
+    return image(goal, image_input, image_pixels, image_binning, image_origin, image_size)
+
+
+def spiral(radius, duration, turns, centre=(CENTRE, CENTRE), mode="ff+fb", max_turn_rate=MAX_TURN_RATE,
+           settling_time=0.0, approach_time=0.0, image_input="", image_pixels=None, image_binning="measured",
+           image_origin=(0.0, 0.0), image_size=(0.0, 0.0)) -> TrajectoryGoal:
+    """An Archimedean spiral PATH from `centre` (m, x y) out to `radius` (m) in `turns` turns (constant turn spacing
+    radius / turns) and `duration` s, as samples at Ts (played sample-exact, counter-clockwise).
+
+    The spiral runs at constant linear speed, not constant angular speed: then every Ts sample covers the same
+    length of path and, the turns being equally spaced, every unit of area gets the same number of samples, so an
+    image's pixels fill evenly (at constant angular speed the outer turns run fastest: the pixels there get the
+    fewest samples and are the first left empty, while the centre is oversampled). Near the centre constant linear
+    speed would need an ever faster rotation (v / r), so the rotation is capped at `max_turn_rate` turns/s (Hz):
+    inside the radius v / (2 pi max_turn_rate) the spiral turns at that rate, outside at the speed that ends it in
+    `duration`. In its last turn it slows smoothly to the speed it starts with: a stop from full speed within
+    one sample would ask the feedforward for more than the amplifier's range. image_*: see image()."""
+    xs, ys = spiral_samples(radius, duration, turns, centre, max_turn_rate)
+    return path([], xs, ys, "xy", mode, settling_time, approach_time, image_input, image_pixels, image_binning,
+                image_origin, image_size)
+
+
+def _spiral_time(theta, a, speed, omega_max, brake):
+    """s to reach each angle of `theta` (rad, ascending from 0) along r = a theta (arc ds/dtheta = a sqrt(1 + theta^2))
+    at linear speed `speed`, turning at most at omega_max, and slowing in the last `brake` rad to the speed at the
+    centre (a omega_max), v^2 along a raised cosine (a deceleration that starts and ends at zero):
+    dt/dtheta = max(1 / omega_max, ds/dtheta / v(theta))."""
+    end_speed = min(speed, a * omega_max)
+    into_brake = np.clip((theta - (theta[-1] - brake)) / brake, 0.0, 1.0)
+    v = np.sqrt(end_speed ** 2 + (speed ** 2 - end_speed ** 2) * 0.5 * (1.0 + np.cos(np.pi * into_brake)))
+    dt = np.maximum(1.0 / omega_max, a * np.sqrt(1.0 + theta ** 2) / v)
+    return np.concatenate(([0.0], np.cumsum(0.5 * (dt[1:] + dt[:-1]) * np.diff(theta))))
+
+
+def spiral_samples(radius, duration, turns, centre=(CENTRE, CENTRE), max_turn_rate=MAX_TURN_RATE):
+    """(xs, ys) m: the spiral of spiral() at the loop's Ts, from the centre (the first sample) to the outer radius
+    (the last). Raises ValueError naming the argument that is out of range."""
+    for name, value in (("radius", radius), ("duration", duration), ("turns", turns),
+                        ("max_turn_rate", max_turn_rate)):
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"spiral: {name} must be > 0, got {value}")
+    if turns / duration > max_turn_rate:
+        raise ValueError(f"spiral: {turns:g} turns in {duration:g} s is more than max_turn_rate "
+                         f"{max_turn_rate:g} turns/s")
+    a = radius / (2.0 * math.pi * turns)       # m per radian: r = a theta
+    end = 2.0 * math.pi * turns
+    theta = np.linspace(0.0, end, max(100000, int(2000 * turns)) + 1)
+    omega_max = 2.0 * math.pi * max_turn_rate
+    brake = 2.0 * math.pi * min(SPIRAL_BRAKE_TURNS, 0.5 * turns)
+    # the linear speed that ends the spiral in `duration` (the time falls as the speed rises: bisection)
+    lo, hi = 1e-12, 1.0
+    for _ in range(80):
+        speed = math.sqrt(lo * hi)
+        if _spiral_time(theta, a, speed, omega_max, brake)[-1] > duration:
+            lo = speed
+        else:
+            hi = speed
+    t_of_theta = _spiral_time(theta, a, hi, omega_max, brake)
+    if t_of_theta[-1] > duration * (1.0 + 1e-9):
+        raise ValueError(f"spiral: {radius:g} m in {turns:g} turns needs more than 1 m/s to end in {duration:g} s")
+    t_of_theta *= duration / t_of_theta[-1]    # the bisection's last relative 1e-15, so that the end is exact
+    count = int(round(duration / SAMPLE_PERIOD)) + 1
+    angle = np.interp(np.arange(count) * (duration / (count - 1)), t_of_theta, theta)
+    r = a * angle
+    return list(centre[0] + r * np.cos(angle)), list(centre[1] + r * np.sin(angle))
 
 
 def identify(axis, excitation="multisine", amplitude=1.0, bias=(5.0, 5.0), band=(1.0, 2000.0), period=1.0,
@@ -106,8 +179,10 @@ def identify(axis, excitation="multisine", amplitude=1.0, bias=(5.0, 5.0), band=
 
 
 def raster(fast_axis, line_rate, lines, origin, size, slow_mode="staircase", turnaround=0.0, mode="ff+fb",
-           settling_time=0.0, approach_time=0.0) -> TrajectoryGoal:
-    """A RASTER goal over the rectangle origin .. origin + size (m, x y), `lines` lines at `line_rate` Hz."""
+           settling_time=0.0, approach_time=0.0, image_input="", image_pixels=None, image_binning="measured",
+           image_origin=(0.0, 0.0), image_size=(0.0, 0.0)) -> TrajectoryGoal:
+    """A RASTER goal over the rectangle origin .. origin + size (m, x y), `lines` lines at `line_rate` Hz.
+    image_*: see image()."""
     goal = _base("raster", "xy", mode)
     goal.raster_fast_axis = {"x": 0, "y": 1}[fast_axis.lower()]
     goal.raster_line_rate = line_rate
@@ -118,6 +193,33 @@ def raster(fast_axis, line_rate, lines, origin, size, slow_mode="staircase", tur
     goal.raster_turnaround = turnaround
     goal.path_settling_time = settling_time
     goal.approach_time = approach_time
+    return image(goal, image_input, image_pixels, image_binning, image_origin, image_size)
+
+
+def default_image_pixels(goal: TrajectoryGoal):
+    """(columns, rows) of an image when none are asked for: a RASTER's RASTER_IMAGE_PIXELS along its fast axis and
+    one row per line along the slow one; a PATH's PATH_IMAGE_PIXELS square."""
+    if goal.type == TrajectoryGoal.RASTER:
+        pixels = [0, 0]
+        pixels[goal.raster_fast_axis], pixels[1 - goal.raster_fast_axis] = RASTER_IMAGE_PIXELS, goal.raster_lines
+        return pixels
+    return [PATH_IMAGE_PIXELS, PATH_IMAGE_PIXELS]
+
+
+def image(goal: TrajectoryGoal, input_name="", pixels=None, binning="measured", origin=(0.0, 0.0),
+          size=(0.0, 0.0)) -> TrajectoryGoal:
+    """`goal` (RASTER or PATH) asking for an image of the auxiliary input `input_name` ("" = none: the image fields
+    stay 0): `pixels` (columns along x, rows along y; None = default_image_pixels), `binning` "measured" (by the
+    measured position) or "reference", `origin` and `size` (m, x y; both size 0 = the scan's own extent)."""
+    if not input_name:
+        return goal
+    if binning not in IMAGE_BINNINGS:
+        raise ValueError(f"image binning must be one of {sorted(IMAGE_BINNINGS)}, got {binning!r}")
+    goal.image_input = input_name
+    goal.image_pixels = [int(p) for p in (pixels if pixels is not None else default_image_pixels(goal))]
+    goal.image_binning = IMAGE_BINNINGS[binning]
+    goal.image_origin = [float(v) for v in origin]
+    goal.image_size = [float(v) for v in size]
     return goal
 
 

@@ -38,7 +38,8 @@ def main(argv):
                         "by measured position and by reference; 16-bit PNG and Gwyddion .gsf) into DIR")
     parser.add_argument("--image-input", help="the auxiliary input to image (default: the bag's first)")
     parser.add_argument("--image-pixels", type=int, nargs=2, metavar=("NX", "NY"),
-                        help="pixels along x and y (default: RASTER 256 along the fast axis x the lines; PATH 256 256)")
+                        help="pixels along x and y (default: the grid of the goal's own image when it asked for one; else RASTER "
+                        "256 along the fast axis x the lines, PATH 256 256)")
     parser.add_argument("--specimen", action="append", metavar="YAML", help="the simulator's detector section "
                         "(config/simulator.yaml, then an aux_config such as config/detector_grating.yaml: later files "
                         "override): the images' pitch and registration are measured against it")

@@ -38,7 +38,17 @@ class GoalImages:
 
 
 def _grid(analysis: GoalAnalysis, pixels: Optional[Tuple[int, int]]) -> Tuple[PixelGrid, str]:
-    goal = analysis.record.goal
+    """The grid the controller imaged the goal on (its result's images) unless `pixels` asks for another; else a
+    raster's rectangle or the path's bounding box."""
+    goal, result = analysis.record.goal, analysis.record.result
+    fast = "xy"[int(goal.raster_fast_axis)] if goal.type == RASTER else "x"
+    images = getattr(result, "images", None)
+    if images and pixels is None:
+        first = images[0]
+        width, height = first.image.width, first.image.height
+        return (PixelGrid((float(first.origin[0]), float(first.origin[1])),
+                          (float(first.pixel_size[0]) * width, float(first.pixel_size[1]) * height), (width, height)),
+                fast)
     if goal.type == RASTER:
         fast = int(goal.raster_fast_axis)
         default = [0, 0]
