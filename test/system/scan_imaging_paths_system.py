@@ -3,13 +3,15 @@
 (test/system/scan_imaging_paths.test), the stack in lockstep with the simulator's detector over a 1 um grating.
 
 The spiral: Archimedean, 10 um across (the "10 um" of a 10 x 10 um field: the disc inscribed in it, radius 5 um),
-2 s, imaged on that field. What it can fill: in T = 2 s the loop takes T / Ts = 40 000 samples; a spiral of turn
-spacing d covers the disc with a path pi R^2 / d long, so its samples are pi R^2 / (d T / Ts) apart. A pixel p is
-filled for certain when both are below p (a turn crosses every pixel's inscribed disc along a chord of at least
-sqrt(p^2 - d^2), longer than a sample step): d < p and pi R^2 / (d 40 000) < p, i.e. p^2 > pi R^2 / 40 000,
-p > 44 nm: 256 x 256 over 10 um (39 nm) cannot be filled in 2 s. 128 x 128 (78 nm) can: 80 turns (d = 62.5 nm,
-chord >= 47 nm) at about 33 nm per sample. Checked: every pixel whose centre lies inside the covered disc less one
-pixel filled, and the grating's pitch from the image within 1 %.
+2 s, imaged on that field. What it can fill: a pixel of side p is filled for certain when the turn spacing d and the
+step between samples are both below p (a turn then crosses the pixel's inscribed disc along a chord of at least
+sqrt(p^2 - d^2), longer than a step). A spiral covers its disc with a path pi R^2 / d long. The samples alone allow
+p > sqrt(pi R^2 Ts / T) = 44 nm (256 x 256 over 10 um is 39 nm: never in 2 s); the stage allows less: X integrates
+above 2 Hz, and the amplifier's range caps its speed about 18 um at ~220 um/s (80 turns at 705 um/s, what 128 x 128
+would need, is refused as 3.2 x too fast; 25 turns run, 26 are refused). 220 um/s x 2 s is ~440 um of path,
+d >= ~180 nm: 22 turns (d = 227 nm) at
+193 um/s (10 nm per sample) fill 40 x 40 pixels of 250 nm (chord >= 105 nm). Checked: every pixel whose centre lies
+inside the covered disc less one pixel filled, nothing outside it, and the grating's pitch from the image within 1 %.
 
 --save-image: stage_client on a small raster writes the trace and retrace images as 16-bit PNG and Gwyddion .gsf;
 they read back with the image's size, pixel size (the .gsf header) and values (the .gsf's exactly, the PNG's within

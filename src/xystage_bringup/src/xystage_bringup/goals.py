@@ -26,7 +26,7 @@ LEARNING_MODES = {"zero": TrajectoryGoal.LEARN_FROM_ZERO, "continue": Trajectory
 IMAGE_BINNINGS = {"measured": TrajectoryGoal.IMAGE_BINNING_MEASURED,
                   "reference": TrajectoryGoal.IMAGE_BINNING_REFERENCE}
 RASTER_IMAGE_PIXELS = 256   # default pixels along a raster's fast axis (at most its trace's samples)
-PATH_IMAGE_PIXELS = 128     # default pixels per side of a PATH's image (a 2 s spiral over 10 um fills 128 x 128)
+PATH_IMAGE_PIXELS = 128     # default pixels per side of a PATH's image (what a path fills depends on it: give them)
 MAX_TURN_RATE = 100.0       # turns/s, default cap of a spiral's rotation near its centre
 SPIRAL_BRAKE_TURNS = 1.0    # turns at the end of a spiral over which it slows to its starting speed
 
@@ -105,7 +105,9 @@ def spiral(radius, duration, turns, centre=(CENTRE, CENTRE), mode="ff+fb", max_t
     speed would need an ever faster rotation (v / r), so the rotation is capped at `max_turn_rate` turns/s (Hz):
     inside the radius v / (2 pi max_turn_rate) the spiral turns at that rate, outside at the speed that ends it in
     `duration`. In its last turn it slows smoothly to the speed it starts with: a stop from full speed within
-    one sample would ask the feedforward for more than the amplifier's range. image_*: see image()."""
+    one sample would ask the feedforward for more than the amplifier's range. The speed is what the duration makes
+    it, about pi radius^2 / (turn spacing x duration): X, an integrator above 2 Hz, reaches ~220 um/s within the
+    amplifier's range (a faster spiral is refused, naming the slowdown that fits). image_*: see image()."""
     xs, ys = spiral_samples(radius, duration, turns, centre, max_turn_rate)
     return path([], xs, ys, "xy", mode, settling_time, approach_time, image_input, image_pixels, image_binning,
                 image_origin, image_size)
