@@ -117,13 +117,13 @@ class ScanImagingRasterTest(unittest.TestCase):
                 filled = live.counts > 0
                 np.testing.assert_allclose(live.mean[filled], offline.mean[filled], rtol=FLOAT32_TOLERANCE,
                                            atol=1e-7, err_msg=f"{by} {part}")
-            # image_samples counts the scan's samples offered to the images (first trace to the end of the last
-            # retrace), those outside the grid too (the turnarounds' overshoot beyond the rectangle)
+            # image_samples counts the scan's samples that fell in a pixel of either image: of those offered (first
+            # trace to the end of the last retrace), not the turnarounds' overshoot beyond the rectangle
             offered = np.count_nonzero((analysis.move.index >= result.line_first_index[0])
                                        & (analysis.move.index <= result.window_last_index))
             binned = int(sum(from_bag[p].counts.sum() for p in from_bag))
             print(f"{by}: {result.image_samples} samples offered, {offered} in the bag's scan, {binned} in pixels")
-            self.assertEqual(int(result.image_samples), offered)
+            self.assertEqual(int(result.image_samples), binned)
             self.assertLessEqual(binned, offered)
 
 

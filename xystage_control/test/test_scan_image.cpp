@@ -115,7 +115,13 @@ TEST(ScanImager, ReferenceBinningShowsTwiceTheLagBetweenTraceAndRetraceAndMeasur
     imager.addSamples(samples.data() + samples.size() / 2, samples.size() - samples.size() / 2);
     EXPECT_TRUE(imager.complete());
     const auto f = imager.figures();
-    EXPECT_EQ(f.samples_used, samples.size());
+    // The samples in a pixel: all but those the lag or a turnaround puts beyond the grid's x edges.
+    std::uint64_t binned = 0;
+    for (const ScanImage* image : {&imager.trace(), &imager.retrace()})
+      for (std::uint32_t c : image->counts()) binned += c;
+    EXPECT_EQ(f.samples_used, binned);
+    EXPECT_LT(f.samples_used, samples.size());
+    EXPECT_GT(f.samples_used, 0.99 * samples.size());
     EXPECT_GT(f.trace_filled, 0.98);
     EXPECT_GT(f.retrace_filled, 0.98);
     EXPECT_NEAR(f.value_min, 0.0, 0.01);

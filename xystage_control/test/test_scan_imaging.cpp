@@ -210,6 +210,11 @@ TEST(ScanImageRecord, TheMoveRecordImagesTheScanSamplesTraceAndRetraceApart) {
   // A pixel's samples spread over it: the mean is within half a pixel of its centre on each axis (0.31 + 2 x 0.125).
   EXPECT_LT(worst, 0.5 * pixel[0] * 1e6 + 2.0 * 0.5 * pixel[1] * 1e6);
   EXPECT_GT(worst, 0.0);
-  // Every sample of the scan, from the first trace to the end of the last retrace, and none of the approach.
-  EXPECT_EQ(f.samples_used, p.plan->lines.end - p.plan->lines.first);
+  // The samples in a pixel: of the scan's, from the first trace to the end of the last retrace (none of the approach),
+  // all but the one per line at the turnaround on the far edge of the fast axis (pixels are half-open).
+  std::uint64_t binned = 0;
+  for (const ScanImage* image : {&imager.trace(), &imager.retrace()})
+    for (std::uint32_t c : image->counts()) binned += c;
+  EXPECT_EQ(f.samples_used, binned);
+  EXPECT_EQ(f.samples_used, p.plan->lines.end - p.plan->lines.first - 64);
 }

@@ -43,13 +43,14 @@ ScanImage::ScanImage(const PixelGrid& grid) : grid_((grid.validate(), grid)) {
   counts_.assign(n, 0u);
 }
 
-void ScanImage::add(double x, double y, double value) noexcept {
+bool ScanImage::add(double x, double y, double value) noexcept {
   int ix = 0, iy = 0;
-  if (!std::isfinite(value) || !grid_.pixelOf(x, y, &ix, &iy)) return;
+  if (!std::isfinite(value) || !grid_.pixelOf(x, y, &ix, &iy)) return false;
   sums_[index(ix, iy)] += value;
   ++counts_[index(ix, iy)];
   changed_first_ = changed_first_ < 0 ? iy : std::min(changed_first_, iy);
   changed_last_ = std::max(changed_last_, iy);
+  return true;
 }
 
 double ScanImage::mean(int ix, int iy) const {

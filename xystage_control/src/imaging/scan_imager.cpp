@@ -57,8 +57,7 @@ void ScanImager::add(std::uint64_t index, const xystage_driver::Sample& s) {
   if (!lines_.line_first.empty() && index < lines_.line_first.front()) return;  // the approach to line 0
   const auto& at = request_.binning == Binning::kMeasured ? s.position : s.reference;
   ScanImage& image = inRetrace(index) ? retrace_ : trace_;
-  image.add(at[0], at[1], s.aux[request_.aux_input]);
-  ++used_;
+  used_ += image.add(at[0], at[1], s.aux[request_.aux_input]);
   next_index_ = std::max(next_index_, index + 1);
 }
 

@@ -28,8 +28,8 @@ class ScanImage {
  public:
   explicit ScanImage(const PixelGrid& grid);  ///< validates the grid
 
-  /// Add one sample; ignored outside the grid or when any value is non-finite.
-  void add(double x, double y, double value) noexcept;
+  /// Add one sample; ignored (false) outside the grid or when any value is non-finite.
+  bool add(double x, double y, double value) noexcept;
 
   const PixelGrid& grid() const noexcept { return grid_; }
   std::uint32_t count(int ix, int iy) const { return counts_[index(ix, iy)]; }

@@ -35,7 +35,7 @@ struct ImageFigures {
   double trace_filled = 0.0, retrace_filled = 0.0;  ///< fraction of pixels with a sample
   double value_min = 0.0, value_max = 0.0;          ///< of the trace image's pixels (the input's unit)
   double trace_retrace_shift = 0.0;                 ///< m, along the fast axis (NaN without a retrace image)
-  std::uint64_t samples_used = 0;
+  std::uint64_t samples_used = 0;                   ///< samples in a pixel of either image
 };
 
 class ScanImager {
