@@ -1,5 +1,7 @@
 #include "xystage_driver/ros/ros_params.h"
 
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "xystage_driver/plant_effects.h"
@@ -17,6 +19,25 @@ std::string withoutDot(const std::string& prefix) {
   return !prefix.empty() && prefix.back() == '.' ? prefix.substr(0, prefix.size() - 1) : prefix;
 }
 
+// A [min, max] list key read into two fields: the struct's `<field>_min` and `<field>_max` are bound to it.
+void getRange(const Section& s, const std::string& key, const std::string& field, double& min, double& max) {
+  AxisArray range{};
+  s.get(key, range, field + "_min");
+  s.bind(key, field + "_max");
+  min = range[0], max = range[1];
+}
+
+// The choice named by `text` (read from `key`), parsed; a name `parse` refuses (std::invalid_argument) fails the key
+// with the parser's reason.
+template <class Parse>
+auto parsed(const Section& s, const std::string& key, const std::string& text, Parse parse) {
+  try {
+    return parse(text);
+  } catch (const std::invalid_argument& e) {
+    s.fail(key, e.what());
+  }
+}
+
 void loadCalibration(const Section& driver, std::array<AxisCalibration, kAxisCount>& calibration) {
   for (int a = 0; a < kAxisCount; ++a) {
     const Section s = driver.child("calibration").child(kAxisNames[a], element("calibration", a) + ".");
@@ -31,19 +52,11 @@ void loadLoop(const Section& driver, LoopConfig& c) {
   driver.get("sample_period", c.sample_period);
   std::string pacing;
   driver.get("pacing", pacing, "loop.pacing");
-  try {
-    c.pacing = parsePacing(pacing);
-  } catch (const std::invalid_argument& e) {
-    driver.fail("pacing", e.what());
-  }
+  c.pacing = parsed(driver, "pacing", pacing, parsePacing);
   driver.get("lockstep_max_speed", c.lockstep_max_speed);
   std::string idle = lockstepIdleName(c.lockstep_idle);
   driver.optional("lockstep_idle", idle, "loop.lockstep_idle");
-  try {
-    c.lockstep_idle = parseLockstepIdle(idle);
-  } catch (const std::invalid_argument& e) {
-    driver.fail("lockstep_idle", e.what());
-  }
+  c.lockstep_idle = parsed(driver, "lockstep_idle", idle, parseLockstepIdle);
   driver.optional("lockstep_idle_tail", c.lockstep_idle_tail);
   std::uint32_t ring = 0;
   driver.get("ring_capacity", ring);
@@ -58,11 +71,7 @@ void loadLoop(const Section& driver, LoopConfig& c) {
   rt.get("spin_margin", c.spin_margin);
   std::string on_missed;
   rt.get("on_missed_deadline", on_missed);
-  try {
-    c.on_missed_deadline = parseMissedDeadlinePolicy(on_missed);
-  } catch (const std::invalid_argument& e) {
-    rt.fail("on_missed_deadline", e.what());
-  }
+  c.on_missed_deadline = parsed(rt, "on_missed_deadline", on_missed, parseMissedDeadlinePolicy);
 
   const Section safety = driver.child("safety", "loop.safety.");
   safety.get("slew_rate", c.safety.slew_rate);
@@ -74,11 +83,7 @@ void loadLoop(const Section& driver, LoopConfig& c) {
   safety.get("oscillation_window", c.safety.oscillation_window);
   std::string estop_action = estopActionName(c.safety.estop_action);
   safety.optional("estop_action", estop_action);
-  try {
-    c.safety.estop_action = parseEStopAction(estop_action);
-  } catch (const std::invalid_argument& e) {
-    safety.fail("estop_action", e.what());
-  }
+  c.safety.estop_action = parsed(safety, "estop_action", estop_action, parseEStopAction);
 
   const Section stop = driver.child("stop", "loop.");
   stop.get("ramp_time", c.stop_ramp_time, "loop.stop_ramp_time");
@@ -114,13 +119,8 @@ void loadSimulator(const Section& sim, SimulatorConfig& c) {
   quant.get("enabled", c.quantisation.enabled);
   quant.get("dac_bits", c.quantisation.dac_bits);
   quant.get("adc_bits", c.quantisation.adc_bits);
-  AxisArray dac{}, adc{};
-  quant.get("dac_range", dac, "simulator.quantisation.dac_min");
-  quant.bind("dac_range", "simulator.quantisation.dac_max");
-  quant.get("adc_range", adc, "simulator.quantisation.adc_min");
-  quant.bind("adc_range", "simulator.quantisation.adc_max");
-  c.quantisation.dac_min = dac[0], c.quantisation.dac_max = dac[1];
-  c.quantisation.adc_min = adc[0], c.quantisation.adc_max = adc[1];
+  getRange(quant, "dac_range", "simulator.quantisation.dac", c.quantisation.dac_min, c.quantisation.dac_max);
+  getRange(quant, "adc_range", "simulator.quantisation.adc", c.quantisation.adc_min, c.quantisation.adc_max);
   const Section saturation = sim.child("saturation");
   saturation.get("voltage", c.saturation.voltage);
   saturation.get("travel", c.saturation.travel);
@@ -139,10 +139,7 @@ void loadDetector(const Section& sim, DetectorConfig& c) {
   d.get("offset", c.offset);
   d.get("noise_rms", c.noise_rms);
   d.get("bandwidth", c.bandwidth);
-  AxisArray range{};
-  d.get("output_range", range, "simulator.detector.output_min");
-  d.bind("output_range", "simulator.detector.output_max");
-  c.output_min = range[0], c.output_max = range[1];
+  getRange(d, "output_range", "simulator.detector.output", c.output_min, c.output_max);
   const Section s = d.child("specimen");
   s.get("kind", c.specimen.kind);
   s.get("origin", c.specimen.origin);
@@ -198,10 +195,7 @@ void loadComedi(const Section& comedi, ComediConfig& c) {
   comedi.get("ao_channels", c.ao_channels);
   comedi.get("ai_range", c.ai_range);
   comedi.get("ao_range", c.ao_range);
-  AxisArray span{};
-  comedi.get("ai_span", span, "comedi.ai_min");
-  comedi.bind("ai_span", "comedi.ai_max");
-  c.ai_min = span[0], c.ai_max = span[1];
+  getRange(comedi, "ai_span", "comedi.ai", c.ai_min, c.ai_max);
   comedi.get("ai_aref", c.ai_aref);
   comedi.get("ao_aref", c.ao_aref);
   comedi.get("calibration", c.calibration);
