@@ -5,7 +5,9 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "bench_pid.h"
 #include "xystage_driver/loop_timing.h"
@@ -151,13 +153,46 @@ void printCheckLine(const char* backend, std::uint64_t cycles, std::uint64_t mis
 }
 
 #ifdef XYSTAGE_HAVE_COMEDI
-int runComediCheck(const ComediBudgetOptions& o, const std::string& io, const std::string& timing) {
+namespace {
+/// The device of one run: comedi/io `io` and comedi/timing `timing` on the bench's device file and period.
+ComediConfig runComediConfig(const ComediBudgetOptions& o, const std::string& io, const std::string& timing) {
   ComediConfig config;
   config.device_file = o.device_file;
   config.io = io;
   config.timing = timing;
   config.sample_period = o.period;
-  ComediDevice device(config, /*publish_heartbeat=*/false);
+  return config;
+}
+
+/// The loop of one run: realtime pacing at the bench's period and spin margin, SCHED_FIFO and mlockall asked for
+/// unless disabled; timing, not the safety layer: the stuck-sensor check is off.
+LoopConfig runLoopConfig(const ComediBudgetOptions& o) {
+  LoopConfig config;
+  config.sample_period = o.period;
+  config.pacing = Pacing::kRealtime;
+  config.spin_margin = o.spin_margin;
+  config.realtime_priority = o.realtime;
+  config.lock_memory = o.realtime;
+  config.safety.stuck_samples = 0;
+  return config;
+}
+
+/// Starts `loop`, the warnings (what the real-time setup was refused) on stderr; false, with the reason there, when
+/// it does not start.
+bool startLoop(SampleLoop& loop) {
+  std::string why;
+  std::vector<std::string> warnings;
+  if (!loop.start(&why, &warnings)) {
+    std::fprintf(stderr, "loop did not start: %s\n", why.c_str());
+    return false;
+  }
+  for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  return true;
+}
+}  // namespace
+
+int runComediCheck(const ComediBudgetOptions& o, const std::string& io, const std::string& timing) {
+  ComediDevice device(runComediConfig(o, io, timing), /*publish_heartbeat=*/false);
   std::string why;
   if (!device.open(&why)) {
     std::fprintf(stderr, "%s\n", why.c_str());
@@ -165,21 +200,9 @@ int runComediCheck(const ComediBudgetOptions& o, const std::string& io, const st
   }
   static CycleBudget budget;
   TimedDevice timed(device, budget);
-  LoopConfig loop_config;
-  loop_config.sample_period = o.period;
-  loop_config.pacing = Pacing::kRealtime;
-  loop_config.spin_margin = o.spin_margin;
-  loop_config.realtime_priority = o.realtime;
-  loop_config.lock_memory = o.realtime;
-  loop_config.safety.stuck_samples = 0;
   TimedLaw law(budget);
-  SampleLoop loop(timed, loop_config);
-  std::vector<std::string> warnings;
-  if (!loop.start(&why, &warnings)) {
-    std::fprintf(stderr, "loop did not start: %s\n", why.c_str());
-    return 1;
-  }
-  for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  SampleLoop loop(timed, runLoopConfig(o));
+  if (!startLoop(loop)) return 1;
   loop.attachController(&law, &why);
   std::this_thread::sleep_for(std::chrono::duration<double>(o.duration));
   loop.detachController(&law);
@@ -206,12 +229,7 @@ int runComediBudget(const ComediBudgetOptions& o) {
   const char* timings[kRuns] = {"software", "software", "hardware"};
   bool fake = false;
   for (int i = 0; i < kRuns; ++i) {
-    ComediConfig config;
-    config.device_file = o.device_file;
-    config.io = styles[i];
-    config.timing = timings[i];
-    config.sample_period = o.period;
-    ComediDevice device(config, /*publish_heartbeat=*/false);
+    ComediDevice device(runComediConfig(o, styles[i], timings[i]), /*publish_heartbeat=*/false);
     std::string why;
     if (!device.open(&why)) {
       std::fprintf(stderr, "%s\n(against the fake: LD_PRELOAD=libxystage_fake_comedi.so, see test/fake_comedi)\n",
@@ -220,21 +238,9 @@ int runComediBudget(const ComediBudgetOptions& o) {
     }
     CycleBudget& budget = budgets[i];
     TimedDevice timed(device, budget);
-    LoopConfig loop_config;
-    loop_config.sample_period = o.period;
-    loop_config.pacing = Pacing::kRealtime;
-    loop_config.spin_margin = o.spin_margin;
-    loop_config.realtime_priority = o.realtime;
-    loop_config.lock_memory = o.realtime;
-    loop_config.safety.stuck_samples = 0;
     TimedLaw law(budget);
-    SampleLoop loop(timed, loop_config);
-    std::vector<std::string> warnings;
-    if (!loop.start(&why, &warnings)) {
-      std::fprintf(stderr, "loop did not start: %s\n", why.c_str());
-      return 1;
-    }
-    for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    SampleLoop loop(timed, runLoopConfig(o));
+    if (!startLoop(loop)) return 1;
     if (!loop.attachController(&law, &why)) std::fprintf(stderr, "attach failed: %s\n", why.c_str());
     std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the law attached, the loop settled
     const FakeCounters before = fakeCounters();
