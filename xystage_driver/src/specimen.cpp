@@ -42,33 +42,30 @@ void SpecimenConfig::validate() const {
   }
 }
 
-LineGrating::LineGrating(const LineGratingConfig& config, const std::array<double, 2>& origin, double contrast)
-    : config_(config),
-      origin_(origin),
+TwoLevelPattern::TwoLevelPattern(const std::array<double, 2>& origin, double angle, double contrast)
+    : origin_(origin),
       bright_(0.5 * (1.0 + contrast)),
       dark_(0.5 * (1.0 - contrast)),
-      cos_(std::cos(config.angle)),
-      sin_(std::sin(config.angle)) {}
+      cos_(std::cos(angle)),
+      sin_(std::sin(angle)) {}
+
+LineGrating::LineGrating(const LineGratingConfig& config, const std::array<double, 2>& origin, double contrast)
+    : TwoLevelPattern(origin, config.angle, contrast), config_(config) {}
 
 double LineGrating::at(double x, double y) const noexcept {
-  const double u = ((x - origin_[0]) * cos_ + (y - origin_[1]) * sin_) / config_.pitch;
+  const double u = inFrame(x, y)[0] / config_.pitch;
   const double phase = u - std::floor(u);  // [0, 1) within a period
-  return phase < config_.duty ? bright_ : dark_;
+  return level(phase < config_.duty);
 }
 
 Checkerboard::Checkerboard(const CheckerboardConfig& config, const std::array<double, 2>& origin, double contrast)
-    : config_(config),
-      origin_(origin),
-      bright_(0.5 * (1.0 + contrast)),
-      dark_(0.5 * (1.0 - contrast)),
-      cos_(std::cos(config.angle)),
-      sin_(std::sin(config.angle)) {}
+    : TwoLevelPattern(origin, config.angle, contrast), config_(config) {}
 
 double Checkerboard::at(double x, double y) const noexcept {
-  const double dx = x - origin_[0], dy = y - origin_[1];
-  const double u = std::floor((dx * cos_ + dy * sin_) / config_.square);
-  const double v = std::floor((-dx * sin_ + dy * cos_) / config_.square);
-  return std::fmod(std::fabs(u + v), 2.0) < 0.5 ? bright_ : dark_;
+  const std::array<double, 2> p = inFrame(x, y);
+  const double u = std::floor(p[0] / config_.square);
+  const double v = std::floor(p[1] / config_.square);
+  return level(std::fmod(std::fabs(u + v), 2.0) < 0.5);
 }
 
 PointEmitters::PointEmitters(const PointEmittersConfig& config, const std::array<double, 2>& origin, double contrast)

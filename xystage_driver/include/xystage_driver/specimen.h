@@ -58,26 +58,39 @@ class Specimen {
   virtual double at(double x, double y) const noexcept = 0;
 };
 
-class LineGrating final : public Specimen {
+/// A pattern of two levels drawn in its own frame: rotated by `angle` about `origin`. The part the binary shapes
+/// share.
+class TwoLevelPattern : public Specimen {
+ protected:
+  TwoLevelPattern(const std::array<double, 2>& origin, double angle, double contrast);
+  /// Stage position (x, y), m, in the pattern's frame: {along, across} its rotated x axis, m.
+  std::array<double, 2> inFrame(double x, double y) const noexcept {
+    const double dx = x - origin_[0], dy = y - origin_[1];
+    return {dx * cos_ + dy * sin_, -dx * sin_ + dy * cos_};
+  }
+  double level(bool bright) const noexcept { return bright ? bright_ : dark_; }
+
+ private:
+  std::array<double, 2> origin_;
+  double bright_, dark_, cos_, sin_;
+};
+
+class LineGrating final : public TwoLevelPattern {
  public:
   LineGrating(const LineGratingConfig& config, const std::array<double, 2>& origin, double contrast);
   double at(double x, double y) const noexcept override;
 
  private:
   LineGratingConfig config_;
-  std::array<double, 2> origin_;
-  double bright_, dark_, cos_, sin_;
 };
 
-class Checkerboard final : public Specimen {
+class Checkerboard final : public TwoLevelPattern {
  public:
   Checkerboard(const CheckerboardConfig& config, const std::array<double, 2>& origin, double contrast);
   double at(double x, double y) const noexcept override;
 
  private:
   CheckerboardConfig config_;
-  std::array<double, 2> origin_;
-  double bright_, dark_, cos_, sin_;
 };
 
 class PointEmitters final : public Specimen {
