@@ -18,18 +18,37 @@ std::unique_ptr<Pacer> makePacer(const LoopConfig& config, ScanSource* scan_sour
   return std::make_unique<LockstepPacer>(config);
 }
 
-// ---- RealtimePacer ----
+// ---- RealtimeThreadPacer ----
 
-RealtimePacer::RealtimePacer(const LoopConfig& config, const PacerClock* clock)
-    : config_(config),
-      period_ns_(static_cast<std::int64_t>(std::llround(config.sample_period * 1e9))),
-      system_clock_(static_cast<std::int64_t>(config.spin_margin * 1e9)),
-      clock_(clock != nullptr ? *clock : system_clock_) {}
+RealtimeThreadPacer::RealtimeThreadPacer(const LoopConfig& config)
+    : config_(config), period_ns_(static_cast<std::int64_t>(std::llround(config.sample_period * 1e9))) {}
 
-std::vector<std::string> RealtimePacer::setUpThread() {
+std::vector<std::string> RealtimeThreadPacer::setUpThread() {
   setup_ = requestRealtime(config_.realtime_priority, config_.priority, config_.lock_memory, config_.cpu);
   return setup_.warnings;
 }
+
+void RealtimeThreadPacer::recordExecution(double execution) noexcept {
+  if (execution > execution_max_.load(std::memory_order_relaxed)) {
+    execution_max_.store(execution, std::memory_order_relaxed);
+  }
+}
+
+void RealtimeThreadPacer::fillTiming(TimingStatistics& t) const {
+  t.period_error_p50 = period_error_histogram_.quantile(0.5);
+  t.period_error_p99 = period_error_histogram_.quantile(0.99);
+  t.period_error_p999 = period_error_histogram_.quantile(0.999);
+  t.execution_max = execution_max_.load(std::memory_order_relaxed);
+  t.sched_fifo = setup_.sched_fifo;
+  t.memory_locked = setup_.memory_locked;
+}
+
+// ---- RealtimePacer ----
+
+RealtimePacer::RealtimePacer(const LoopConfig& config, const PacerClock* clock)
+    : RealtimeThreadPacer(config),
+      system_clock_(static_cast<std::int64_t>(config.spin_margin * 1e9)),
+      clock_(clock != nullptr ? *clock : system_clock_) {}
 
 void RealtimePacer::begin(std::uint64_t first_index) noexcept {
   deadline_ = clock_.now() + period_ns_;
@@ -75,10 +94,7 @@ CycleSlot RealtimePacer::waitForCycle(std::uint64_t index) noexcept {
 
 void RealtimePacer::cycleDone() noexcept {
   const std::int64_t done = clock_.now();
-  const double execution = (done - wake_) * 1e-9;
-  if (execution > execution_max_.load(std::memory_order_relaxed)) {
-    execution_max_.store(execution, std::memory_order_relaxed);
-  }
+  recordExecution((done - wake_) * 1e-9);
   deadline_ += period_ns_;
   if (done > deadline_) {
     // This cycle ended after the next deadline: a miss. Deadlines that passed entirely are not run in a
@@ -108,14 +124,9 @@ TimingStatistics RealtimePacer::timing() const {
   t.latency_p99 = latency_histogram_.quantile(0.99);
   t.latency_p999 = latency_histogram_.quantile(0.999);
   t.latency_max = latency_histogram_.max();
-  t.period_error_p50 = period_error_histogram_.quantile(0.5);
-  t.period_error_p99 = period_error_histogram_.quantile(0.99);
-  t.period_error_p999 = period_error_histogram_.quantile(0.999);
-  t.execution_max = execution_max_.load(std::memory_order_relaxed);
+  fillTiming(t);
   t.drift = drift_.load(std::memory_order_relaxed);
   t.drift_max = drift_max_.load(std::memory_order_relaxed);
-  t.sched_fifo = setup_.sched_fifo;
-  t.memory_locked = setup_.memory_locked;
   return t;
 }
 

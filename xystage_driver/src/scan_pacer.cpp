@@ -7,13 +7,7 @@
 
 namespace xystage_driver {
 
-ScanPacer::ScanPacer(const LoopConfig& config, ScanSource& source)
-    : config_(config), source_(source), period_ns_(std::llround(config.sample_period * 1e9)) {}
-
-std::vector<std::string> ScanPacer::setUpThread() {
-  setup_ = requestRealtime(config_.realtime_priority, config_.priority, config_.lock_memory, config_.cpu);
-  return setup_.warnings;
-}
+ScanPacer::ScanPacer(const LoopConfig& config, ScanSource& source) : RealtimeThreadPacer(config), source_(source) {}
 
 void ScanPacer::begin(std::uint64_t /*first_index*/) noexcept {
   // The board starts scanning now: scans before the loop's first wait would only be a backlog.
@@ -59,23 +53,15 @@ CycleSlot ScanPacer::waitForCycle(std::uint64_t /*index*/) noexcept {
 }
 
 void ScanPacer::cycleDone() noexcept {
-  const double execution = (monotonicNanoseconds() - wake_) * 1e-9;
-  if (execution > execution_max_.load(std::memory_order_relaxed)) {
-    execution_max_.store(execution, std::memory_order_relaxed);
-  }
+  recordExecution((monotonicNanoseconds() - wake_) * 1e-9);
 }
 
 TimingStatistics ScanPacer::timing() const {
   TimingStatistics t;
   t.cycles = cycles_.load(std::memory_order_relaxed);
   t.period_mean = config_.sample_period;  // the board's scan clock
-  t.period_error_p50 = period_error_histogram_.quantile(0.5);
-  t.period_error_p99 = period_error_histogram_.quantile(0.99);
-  t.period_error_p999 = period_error_histogram_.quantile(0.999);
+  fillTiming(t);
   t.period_error_max = period_error_histogram_.max();
-  t.execution_max = execution_max_.load(std::memory_order_relaxed);
-  t.sched_fifo = setup_.sched_fifo;
-  t.memory_locked = setup_.memory_locked;
   t.hardware_timed = true;
   t.scans_behind = scans_behind_.load(std::memory_order_relaxed);
   t.scans_behind_max = scans_behind_max_.load(std::memory_order_relaxed);

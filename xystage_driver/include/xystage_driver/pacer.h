@@ -121,22 +121,42 @@ class ScanSource;
 /// The pacer for `config.pacing`; realtime pacing with a `scan_source` (a hardware-timed device) is paced by it.
 std::unique_ptr<Pacer> makePacer(const LoopConfig& config, ScanSource* scan_source = nullptr);
 
-class RealtimePacer final : public Pacer {
+/// What the two real-time pacers (wall clock, board clock) share: the loop thread's real-time setup, a full ring
+/// that drops the sample, the count of skipped indices, the longest cycle and the period-error histogram.
+class RealtimeThreadPacer : public Pacer {
+ public:
+  std::vector<std::string> setUpThread() override;
+  bool waitOnFullRing() noexcept override { return false; }
+  std::uint64_t skippedSamples() const noexcept override { return skipped_.load(std::memory_order_relaxed); }
+
+ protected:
+  explicit RealtimeThreadPacer(const LoopConfig& config);
+  /// A cycle's read-update-write took `execution` s (loop thread).
+  void recordExecution(double execution) noexcept;
+  /// The shared fields of timing(): period error p50/p99/p999, execution_max, sched_fifo, memory_locked.
+  void fillTiming(TimingStatistics& t) const;
+
+  const LoopConfig config_;
+  const std::int64_t period_ns_;
+  std::atomic<std::uint64_t> skipped_{0};
+  DurationHistogram period_error_histogram_;
+
+ private:
+  std::atomic<double> execution_max_{0.0};
+  RealtimeSetup setup_;  // written before the first cycle, read afterwards
+};
+
+class RealtimePacer final : public RealtimeThreadPacer {
  public:
   /// `clock`: nullptr = the system clock (with config.spin_margin); else it must outlive the pacer.
   explicit RealtimePacer(const LoopConfig& config, const PacerClock* clock = nullptr);
-  std::vector<std::string> setUpThread() override;
   void begin(std::uint64_t first_index) noexcept override;
   CycleSlot waitForCycle(std::uint64_t index) noexcept override;
   void cycleDone() noexcept override;
-  bool waitOnFullRing() noexcept override { return false; }
   std::uint64_t missedDeadlines() const noexcept override { return missed_.load(std::memory_order_relaxed); }
-  std::uint64_t skippedSamples() const noexcept override { return skipped_.load(std::memory_order_relaxed); }
   TimingStatistics timing() const override;
 
  private:
-  const LoopConfig config_;
-  const std::int64_t period_ns_;
   const SystemPacerClock system_clock_;
   const PacerClock& clock_;
   // loop thread
@@ -148,12 +168,10 @@ class RealtimePacer final : public Pacer {
   double period_sum_ = 0.0, period_sq_sum_ = 0.0;
   std::uint64_t period_count_ = 0;
   // any thread
-  std::atomic<std::uint64_t> missed_{0}, skipped_{0};
-  std::atomic<double> period_mean_{0.0}, period_jitter_{0.0}, period_error_max_{0.0}, execution_max_{0.0};
+  std::atomic<std::uint64_t> missed_{0};
+  std::atomic<double> period_mean_{0.0}, period_jitter_{0.0}, period_error_max_{0.0};
   std::atomic<double> drift_{0.0}, drift_max_{0.0};
   DurationHistogram latency_histogram_;
-  DurationHistogram period_error_histogram_;
-  RealtimeSetup setup_;  // written before the first cycle, read afterwards
 };
 
 class LockstepPacer final : public Pacer {

@@ -29,33 +29,25 @@ class ScanSource {
   virtual std::uint64_t waitForScans() noexcept = 0;
 };
 
-class ScanPacer final : public Pacer {
+class ScanPacer final : public RealtimeThreadPacer {
  public:
   /// `source` must outlive the pacer.
   ScanPacer(const LoopConfig& config, ScanSource& source);
-  std::vector<std::string> setUpThread() override;
   void begin(std::uint64_t first_index) noexcept override;
   CycleSlot waitForCycle(std::uint64_t index) noexcept override;
   void cycleDone() noexcept override;
-  bool waitOnFullRing() noexcept override { return false; }
   /// The late cycles: those that found more than one scan waiting (the skipped scans are skippedSamples()).
   std::uint64_t missedDeadlines() const noexcept override { return backlog_events_.load(std::memory_order_relaxed); }
-  std::uint64_t skippedSamples() const noexcept override { return skipped_.load(std::memory_order_relaxed); }
   TimingStatistics timing() const override;
 
  private:
-  const LoopConfig config_;
   ScanSource& source_;
-  const std::int64_t period_ns_;
   bool started_ = false, failed_ = false;
   std::string start_error_;
   std::int64_t wake_ = 0, last_wake_ = 0, fallback_deadline_ = 0;
-  std::atomic<std::uint64_t> skipped_{0}, backlog_events_{0}, scans_behind_{0}, scans_behind_max_{0};
+  std::atomic<std::uint64_t> backlog_events_{0}, scans_behind_{0}, scans_behind_max_{0};
   std::atomic<std::uint64_t> cycles_{0};
-  std::atomic<double> execution_max_{0.0};
   std::atomic<bool> acquisition_failed_{false};
-  DurationHistogram period_error_histogram_;
-  RealtimeSetup setup_;
 };
 
 }  // namespace xystage_driver
