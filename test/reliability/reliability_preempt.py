@@ -136,6 +136,22 @@ class Preempt(unittest.TestCase):
         st.wait_for(lambda: self.recorder.last_index() >= target or self.client.get_state() in st.TERMINAL_STATES,
                     60.0, f"{fraction:.0%} of the goal played")
 
+    @staticmethod
+    def wait_for_end(client, what):
+        """Waits for the goal of `client` to end, then briefly for its result message (the status can announce the
+        end before the result arrives); returns (terminal state name, result or None)."""
+        st.wait_for(lambda: client.get_state() in st.TERMINAL_STATES, 30.0, what)
+        try:
+            st.wait_for(lambda: client.get_result() is not None, 5.0, "the result message")
+        except st.WaitTimeout:
+            pass
+        return st.TERMINAL_STATES[client.get_state()], client.get_result()
+
+    def cancel(self, client, what="the cancelled goal's result"):
+        """Cancels the goal of `client` and waits for its end (wait_for_end)."""
+        client.cancel_goal()
+        return self.wait_for_end(client, what)
+
     def sine(self, cycles):
         return st.sine_goal(amplitude=2.0e-6, frequency=10.0, cycles=cycles, mode=ControllerMode.FEEDBACK)
 
@@ -148,13 +164,7 @@ class Preempt(unittest.TestCase):
             self.run_until(self.sine(160), 0.1)
             time.sleep(random.uniform(0.0, 0.03))
             sent = time.monotonic()
-            self.client.cancel_goal()
-            st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 30.0, "the cancelled goal's result")
-            try:  # the status can announce the end before the result message arrives
-                st.wait_for(lambda: self.client.get_result() is not None, 5.0, "the result message")
-            except st.WaitTimeout:
-                pass
-            state, r = st.TERMINAL_STATES[self.client.get_state()], self.client.get_result()
+            state, r = self.cancel(self.client)
             label = f"cancel {trial + 1}"
             if state != "PREEMPTED" or r is None or r.error_code != TrajectoryResult.PREEMPTED or not r.error_string:
                 self.tally.case(label, False, f"ended {state}, {r.error_string if r else 'no result'!r}")
@@ -205,13 +215,7 @@ class Preempt(unittest.TestCase):
         for attempt in range(1, ATTEMPTS + 1):
             self.run_until(self.sine(14), 1.0, remaining=0.2)
             sent = time.monotonic()
-            self.client.cancel_goal()
-            st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 30.0, "the cancelled goal's result")
-            try:
-                st.wait_for(lambda: self.client.get_result() is not None, 5.0, "the result message")
-            except st.WaitTimeout:
-                pass
-            state, r = st.TERMINAL_STATES[self.client.get_state()], self.client.get_result()
+            state, r = self.cancel(self.client)
             if state == "SUCCEEDED" and r is not None:
                 st.advance(0.05)
                 st.wait_for(lambda: self.recorder.last_index() > r.window_last_index, 30.0, "samples after the end")
@@ -255,12 +259,7 @@ class Preempt(unittest.TestCase):
             self.run_until(self.sine(160), 0.1)
             time.sleep(random.uniform(0.0, 0.03))
             newer.send_goal(self.sine(160))
-            st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 30.0, "the preempted goal's result")
-            try:
-                st.wait_for(lambda: self.client.get_result() is not None, 5.0, "the result message")
-            except st.WaitTimeout:
-                pass
-            state, r = st.TERMINAL_STATES[self.client.get_state()], self.client.get_result()
+            state, r = self.wait_for_end(self.client, "the preempted goal's result")
             text = r.error_string if r is not None else "no result"
             server = SERVER_DELAY.search(text)
             ok = state == "PREEMPTED" and server is not None
@@ -273,12 +272,7 @@ class Preempt(unittest.TestCase):
                     ok = ok and (float(server.group(2)) * 1e-3 <= SERVER_LIMIT or cycles <= SERVER_CYCLES)
                 else:
                     ok = ok and samples <= LOCKSTEP_SAMPLES
-            newer.cancel_goal()
-            st.wait_for(lambda: newer.get_state() in st.TERMINAL_STATES, 30.0, "the newer goal's end")
-            try:
-                st.wait_for(lambda: newer.get_result() is not None, 5.0, "the newer goal's result")
-            except st.WaitTimeout:
-                pass
+            self.cancel(newer, "the newer goal's end")
             # The hold comes first, the newer goal's move after it: its first sample is after the hold's.
             hold = SERVER_HOLD.search(text)
             later = newer.get_result()
@@ -301,13 +295,7 @@ class Preempt(unittest.TestCase):
         seen = []
         self.client.send_goal(goal, feedback_cb=seen.append)
         st.wait_for(lambda: seen or self.client.get_state() in st.TERMINAL_STATES, 60.0, "the goal's first feedback")
-        self.client.cancel_goal()
-        st.wait_for(lambda: self.client.get_state() in st.TERMINAL_STATES, 30.0, "the cancelled goal's result")
-        try:
-            st.wait_for(lambda: self.client.get_result() is not None, 5.0, "the result message")
-        except st.WaitTimeout:
-            pass
-        state, r = st.TERMINAL_STATES[self.client.get_state()], self.client.get_result()
+        state, r = self.cancel(self.client)
         from xystage_bringup.action_client import format_result
         text = format_result(self.client.get_state(), r, goal) if r is not None else "no result"
         ok = (state == "PREEMPTED" and r is not None and r.sample_count == 0
