@@ -69,6 +69,25 @@ class FakeComedi : public ::testing::Test {
     }
     return reading;
   }
+  // One read with the fake failing analog-input `channel` (after a good one, so that the device had read): the
+  // failed read's reading, the fault cleared again.
+  DeviceReading readFailingOn(ComediDevice& device, int channel) {
+    DeviceReading reading;
+    EXPECT_TRUE(device.read(reading));
+    block().faults.read_error_channel_plus_one.store(channel + 1);
+    EXPECT_FALSE(device.read(reading));
+    block().faults.read_error_channel_plus_one.store(0);
+    return reading;
+  }
+  // Two writes with the fake failing analog-output `channel`, then `good_writes` good ones: the failed calls'
+  // detail must survive the good writes until it is taken.
+  void writeFailingTwiceOn(ComediDevice& device, int channel, int good_writes) {
+    block().faults.write_error_channel_plus_one.store(channel + 1);
+    EXPECT_FALSE(device.write({1.0, 2.0}));
+    EXPECT_FALSE(device.write({1.0, 2.0}));
+    block().faults.write_error_channel_plus_one.store(0);
+    for (int i = 0; i < good_writes; ++i) EXPECT_TRUE(device.write({1.0, 2.0}));
+  }
   std::string openError(const ComediConfig& c) {
     ComediDevice device(c);
     std::string why;

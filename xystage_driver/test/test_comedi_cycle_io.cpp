@@ -74,10 +74,7 @@ TEST_F(FakeComedi, AFailedReadListIsADeviceErrorNamingTheListWithBothPositionsUn
   ComediDevice device(config("insn_list"));
   std::string why;
   ASSERT_TRUE(device.open(&why)) << why;
-  DeviceReading reading;
-  ASSERT_TRUE(device.read(reading));
-  block().faults.read_error_channel_plus_one.store(1 + 1);
-  EXPECT_FALSE(device.read(reading));
+  DeviceReading reading = readFailingOn(device, 1);
   EXPECT_TRUE(reading.status & fault::kDeviceError);
   // The kernel's list ioctl says only that the list failed: no position of that call is trusted.
   EXPECT_TRUE(std::isnan(reading.position[0]));
@@ -85,7 +82,6 @@ TEST_F(FakeComedi, AFailedReadListIsADeviceErrorNamingTheListWithBothPositionsUn
   EXPECT_EQ(device.takeIoErrorDetail(), "comedi " + device_file_ +
                                             ": comedi_do_insnlist of the cycle's reads (analog-input subdevice 0 "
                                             "channels 0,1) failed (Input/output error)");
-  block().faults.read_error_channel_plus_one.store(0);
   EXPECT_TRUE(device.read(reading));
   EXPECT_TRUE(std::isfinite(reading.position[1]));
 }
@@ -94,11 +90,7 @@ TEST_F(FakeComedi, AFailedWriteListIsNamedAfterTheNextGoodWrites) {
   ComediDevice device(config("insn_list"));
   std::string why;
   ASSERT_TRUE(device.open(&why)) << why;
-  block().faults.write_error_channel_plus_one.store(1 + 1);
-  EXPECT_FALSE(device.write({1.0, 2.0}));
-  EXPECT_FALSE(device.write({1.0, 2.0}));
-  block().faults.write_error_channel_plus_one.store(0);
-  EXPECT_TRUE(device.write({1.0, 2.0}));
+  writeFailingTwiceOn(device, 1, 1);
   EXPECT_EQ(device.takeIoErrorDetail(), "comedi " + device_file_ +
                                             ": comedi_do_insnlist of the cycle's writes (analog-output subdevice 1 "
                                             "channels 0,1) failed (Input/output error) (2 failed calls)");

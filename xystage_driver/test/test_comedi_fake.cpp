@@ -110,10 +110,7 @@ TEST_F(FakeComedi, PerChannelReadErrorOfOneChannelIsADeviceErrorAndAnUnreadableP
   ComediDevice device(config("per_channel"));
   std::string why;
   ASSERT_TRUE(device.open(&why)) << why;
-  DeviceReading reading;
-  ASSERT_TRUE(device.read(reading));
-  block().faults.read_error_channel_plus_one.store(1 + 1);
-  EXPECT_FALSE(device.read(reading));
+  const DeviceReading reading = readFailingOn(device, 1);
   EXPECT_TRUE(reading.status & fault::kDeviceError);
   EXPECT_TRUE(std::isfinite(reading.position[0]));
   EXPECT_TRUE(std::isnan(reading.position[1]));
@@ -129,12 +126,7 @@ TEST_F(FakeComedi, PerChannelOneSampleWriteFailureIsStillNamedAfterTheNextGoodWr
   ComediDevice device(config("per_channel"));
   std::string why;
   ASSERT_TRUE(device.open(&why)) << why;
-  block().faults.write_error_channel_plus_one.store(0 + 1);
-  EXPECT_FALSE(device.write({1.0, 2.0}));
-  EXPECT_FALSE(device.write({1.0, 2.0}));
-  block().faults.write_error_channel_plus_one.store(0);
-  EXPECT_TRUE(device.write({1.0, 2.0}));
-  EXPECT_TRUE(device.write({1.0, 2.0}));
+  writeFailingTwiceOn(device, 0, 2);
   EXPECT_EQ(device.takeIoErrorDetail(), "comedi " + device_file_ +
                                             ": comedi_data_write of analog-output subdevice 1 channel 0 failed "
                                             "(Input/output error) (2 failed calls)");
