@@ -153,6 +153,10 @@ add_library(xystage_controller_nodelet
   src/ros/scan_image_messages.cpp
   src/ros/scan_image_publisher.cpp
 )
+# GCC 12 segfaulted in its strlen pass on this file's ros::Publisher::publish<M> about once in ten compiles (an
+# internal compiler error); without the two optimisations that pass serves, it does not run.
+set_source_files_properties(src/ros/scan_image_publisher.cpp PROPERTIES
+  COMPILE_OPTIONS "-fno-optimize-strlen;-fno-printf-return-value")
 target_link_libraries(xystage_controller_nodelet xystage_control_learning xystage_control_identification
   xystage_control_supervision xystage_control_law xystage_control_imaging ${catkin_LIBRARIES})
 add_dependencies(xystage_controller_nodelet ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})

@@ -47,9 +47,22 @@ build_workspace() {
     export CMAKE_C_COMPILER_LAUNCHER=ccache CMAKE_CXX_COMPILER_LAUNCHER=ccache
     export CCACHE_BASEDIR="${CCACHE_BASEDIR:-${XYSTAGE_ROOT}}" CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-1}"
   fi
-  local jobs
+  local jobs output
   jobs=$(nproc)
+  output="${XYSTAGE_BUILD}/catkin_make.log"
   log "building in ${XYSTAGE_BUILD} (${jobs} jobs)"
+  if ! run_catkin_make "${jobs}" "$@" 2>&1 | tee "${output}"; then
+    # Debian 12's GCC 12 now and then segfaults in its own passes on a file it compiles the next time (seen on
+    # ros::Publisher::publish<M>): that is the compiler's fault, not the sources'; one more try, then give up.
+    grep -q "internal compiler error" "${output}" || return 1
+    log "the compiler crashed (an internal compiler error, above): building once more"
+    run_catkin_make "${jobs}" "$@"
+  fi
+}
+
+run_catkin_make() {
+  local jobs="$1"
+  shift
   catkin_make --source "${XYSTAGE_ROOT}" --build "${XYSTAGE_BUILD}" \
     -DCATKIN_DEVEL_PREFIX="${XYSTAGE_DEVEL}" \
     -DPYTHON_EXECUTABLE=/usr/bin/python3 \
