@@ -7,6 +7,7 @@ the truth and the registration within 5 nm by measured position; reference binni
 The controller's images are also formed again from the recorded bag by stage_report's imaging (report/images.py, an
 independent implementation): the same samples give the same counts and the same means within float32 rounding."""
 import os
+import time
 import unittest
 
 import numpy as np
@@ -22,6 +23,7 @@ from xystage_bringup.recording import close_recording, wait_for_recorder
 from xystage_bringup.report.analysis import analyse
 from xystage_bringup.report.image_cli import load_specimen
 from xystage_bringup.report.images import goal_images
+from sensor_msgs.msg import Image
 
 NS = "/xystage"
 GOAL_TIMEOUT = 180.0
@@ -43,6 +45,8 @@ class ScanImagingRasterTest(unittest.TestCase):
         cls.bag = rospy.get_param(NS + "/recorder/bag")
         wait_for_recorder(NS + "/recorder", NS + "/samples", 60.0)
         cls.results = {}
+        cls.viewer_images = []   # every bare image for rviz published during both goals
+        rospy.Subscriber(NS + "/controller/image/trace/mean", Image, cls.viewer_images.append, queue_size=100)
         for binning in ("measured", "reference"):
             goal = goals.raster("y", LINE_RATE, LINES, ORIGIN, SIZE, mode="ff+fb", image_input="detector",
                                 image_pixels=(256, 256), image_binning=binning)
@@ -96,6 +100,20 @@ class ScanImagingRasterTest(unittest.TestCase):
         self.assertGreater(abs(reference["core_shift"]), 5.0 * abs(measured["core_shift"]) + 20e-9)
         # and the lag, larger where the line is fastest, stretches the grating: its pitch is off by more
         self.assertGreater(abs(reference["pitch"] - TRUE_PITCH), 3.0 * abs(measured["pitch"] - TRUE_PITCH))
+
+    def test_the_bare_image_for_rviz_is_the_trace_seen_from_above(self):
+        # published while each scan built (frames with empty pixels) and once complete: each goal's complete trace,
+        # its rows in an image viewer's order (the top row is the highest y)
+        time.sleep(1.0)   # wall time (loop time pauses when idle): the last frames travel beside the result
+        frames = [m for m in self.viewer_images if (m.encoding, m.width, m.height) == ("32FC1", 256, 256)]
+        self.assertEqual(len(frames), len(self.viewer_images), "a frame of another size or encoding")
+        shown = [np.frombuffer(m.data, np.float32).reshape(256, 256) for m in frames]
+        self.assertTrue(any(np.isnan(s).any() for s in shown), "no frame while the scan was building")
+        for by, (_, result) in self.results.items():
+            trace = np.flipud(from_message(result.images[0]).mean.astype(np.float32))
+            self.assertTrue(any(np.array_equal(s, trace, equal_nan=True) for s in shown),
+                            f"{by}: no frame equals the result's trace, rows from the highest y")
+            self.assertFalse(any(np.array_equal(s, trace[::-1], equal_nan=True) for s in shown), by)
 
     def test_the_result_trace_retrace_shift_agrees_with_the_imaging_core(self):
         for by, f in self.figures.items():

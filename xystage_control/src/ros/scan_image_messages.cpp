@@ -1,7 +1,9 @@
 #include "scan_image_messages.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <utility>
 
 #include <sensor_msgs/image_encodings.h>
 
@@ -23,9 +25,18 @@ void fill(sensor_msgs::Image* out, const ScanImage& image, const std::string& en
 }
 }  // namespace
 
-sensor_msgs::Image toImageMessage(const ScanImage& image, const std::string& frame_id, double stamp_time) {
+sensor_msgs::Image toImageMessage(const ScanImage& image, const std::string& frame_id, double stamp_time,
+                                  RowOrder order) {
+  std::vector<float> rows = image.rows();
+  if (order == RowOrder::kHighestYFirst) {
+    const std::size_t width = static_cast<std::size_t>(image.grid().pixels[0]);
+    const std::size_t height = static_cast<std::size_t>(image.grid().pixels[1]);
+    for (std::size_t top = 0, bottom = height - 1; top < bottom; ++top, --bottom) {
+      std::swap_ranges(rows.begin() + top * width, rows.begin() + (top + 1) * width, rows.begin() + bottom * width);
+    }
+  }
   sensor_msgs::Image out;
-  fill(&out, image, sensor_msgs::image_encodings::TYPE_32FC1, image.rows(), frame_id, stamp_time);
+  fill(&out, image, sensor_msgs::image_encodings::TYPE_32FC1, rows, frame_id, stamp_time);
   return out;
 }
 

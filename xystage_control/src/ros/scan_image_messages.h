@@ -20,8 +20,13 @@ struct ScanImageLabels {
 xystage_msgs::ScanImage toScanImageMessage(const ScanImage& image, std::uint8_t part, Binning binning,
                                            const ScanImageLabels& labels, double stamp_time, bool complete);
 
-/// The means as a 32FC1 image (row 0 = the lowest y), for rviz's Image display.
-sensor_msgs::Image toImageMessage(const ScanImage& image, const std::string& frame_id, double stamp_time);
+/// The order of an image's rows: ScanImage's (row 0 = the lowest y, as in a Gwyddion field and the counts), or an
+/// image viewer's (row 0 at the top = the highest y: the scan as seen from above the stage, x right, y up).
+enum class RowOrder { kLowestYFirst, kHighestYFirst };
+
+/// The means as a 32FC1 image, NaN where empty.
+sensor_msgs::Image toImageMessage(const ScanImage& image, const std::string& frame_id, double stamp_time,
+                                  RowOrder order = RowOrder::kLowestYFirst);
 
 /// The result's image part: the trace image (and a RASTER's retrace) with `complete`, and the figures.
 void fillImageResult(const ScanImager& imager, const ScanImageLabels& labels, double stamp_time, bool complete,

@@ -17,7 +17,7 @@ void ScanImagePublisher::publishChanged(ScanImager& imager, const ScanImageLabel
     const auto m = toScanImageMessage(imager.trace(), xystage_msgs::ScanImage::TRACE, imager.request().binning, labels,
                                       now, complete);
     trace_.publish(m);
-    trace_mean_.publish(m.image);
+    trace_mean_.publish(toImageMessage(imager.trace(), labels.frame_id, now, RowOrder::kHighestYFirst));
   }
   if (has_retrace && (imager.retrace().takeChangedRows(&first, &last) || complete)) {
     retrace_.publish(toScanImageMessage(imager.retrace(), xystage_msgs::ScanImage::RETRACE, imager.request().binning,

@@ -1,6 +1,6 @@
 // The images of a scan goal on topics while they build: ~image/trace and ~image/retrace (xystage_msgs/ScanImage,
-// for clients, the live view and the bag) and ~image/trace/mean (the bare 32FC1 sensor_msgs/Image, for rviz's Image
-// display). An image is published when rows were added to it since the last time, and once more when complete.
+// for clients, the live view and the bag) and ~image/trace/mean (the bare 32FC1 sensor_msgs/Image for rviz's Image
+// display and image viewers, its top row the highest y: the scan as seen from above the stage). An image is published when rows were added to it since the last time, and once more when complete.
 #pragma once
 
 #include <string>
