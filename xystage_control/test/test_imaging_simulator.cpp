@@ -8,6 +8,7 @@
 #include "xystage_control/imaging/image_quality.h"
 #include "xystage_control/imaging/scan_imager.h"
 #include "xystage_control/testing/simulated_session.h"
+#include "xystage_control/trajectory/raster_trajectory.h"
 
 using namespace xystage_control;
 using xystage_driver::SimulatorConfig;
@@ -42,15 +43,7 @@ struct Figures {
 /// The 10 x 10 um, 256 x 256 image of a Y-fast 20 Hz raster, by `binning`, measured against the rendered specimen.
 std::array<Figures, 2> imageBothWays(const SimulatorConfig& sim) {
   SimulatedSession session(sim, defaultGainSet(sim.nominal, sim.sample_period), TrajectorySettings());
-  TrajectoryRequest r;
-  r.type = static_cast<int>(Shape::kRaster);
-  r.axes = kAxisMaskX | kAxisMaskY;
-  r.mode = static_cast<int>(ControllerMode::kFeedforwardFeedback);
-  r.raster_fast_axis = 1;
-  r.raster_line_rate = 20.0;
-  r.raster_lines = 256;
-  r.raster_origin = {13e-6, 13e-6};
-  r.raster_size = {10e-6, 10e-6};
+  const TrajectoryRequest r = rasterRequest(1, 20.0, 256, {13e-6, 13e-6}, {10e-6, 10e-6});
   const auto o = session.move(r, true);
   EXPECT_TRUE(o.accepted) << o.why_not;
   EXPECT_EQ(o.result.outcome, MoveOutcome::kSucceeded);

@@ -7,6 +7,7 @@
 
 #include "test_config.h"
 #include "xystage_control/trajectory/path_trajectory.h"
+#include "xystage_control/trajectory/raster_trajectory.h"
 
 using namespace xystage_control;
 using namespace xystage_control::testing;
@@ -27,16 +28,7 @@ TrajectoryRequest pathRequest(std::vector<double> t, std::vector<double> x, std:
 }
 
 TrajectoryRequest rasterRequest(int fast, double rate, double size, std::int64_t lines) {
-  TrajectoryRequest r;
-  r.type = static_cast<int>(Shape::kRaster);
-  r.axes = kAxisMaskX | kAxisMaskY;
-  r.mode = static_cast<int>(ControllerMode::kFeedforwardFeedback);
-  r.raster_fast_axis = fast;
-  r.raster_line_rate = rate;
-  r.raster_lines = lines;
-  r.raster_origin = {8e-6, 8e-6};
-  r.raster_size = {size, size};
-  return r;
+  return xystage_control::rasterRequest(fast, rate, lines, {8e-6, 8e-6}, {size, size});
 }
 
 bool has(const std::string& text, const std::string& part) {

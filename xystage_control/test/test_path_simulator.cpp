@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "xystage_control/testing/simulated_session.h"
+#include "xystage_control/trajectory/raster_trajectory.h"
 
 using namespace xystage_control;
 using xystage_driver::SimulatorConfig;
@@ -62,15 +63,7 @@ TEST(PathOnSimulator, TwentyKilohertzSinePathWithFeedforwardAloneTracksLikeTheSi
 TEST(RasterOnSimulator, PerLineMetricsAreThoseOfTheRecordedSamples) {
   SimulatorConfig sim;  // every effect on
   const PidParameterSet gains = defaultGainSet(sim.nominal, kTs);
-  TrajectoryRequest r;
-  r.type = static_cast<int>(Shape::kRaster);
-  r.axes = kAxisMaskX | kAxisMaskY;
-  r.mode = static_cast<int>(ControllerMode::kFeedforwardFeedback);
-  r.raster_fast_axis = 1;
-  r.raster_line_rate = 10.0;
-  r.raster_lines = 4;
-  r.raster_origin = {16e-6, 8.3e-6};
-  r.raster_size = {3e-6, 20e-6};
+  const TrajectoryRequest r = rasterRequest(1, 10.0, 4, {16e-6, 8.3e-6}, {3e-6, 20e-6});
   SimulatedSession session(sim, gains, TrajectorySettings{});
   const auto o = session.move(r, true);
   ASSERT_TRUE(o.accepted) << o.why_not;

@@ -8,6 +8,7 @@
 #include "test_config.h"
 #include "xystage_control/supervision/move_monitor.h"
 #include "xystage_control/supervision/scan_imaging.h"
+#include "xystage_control/trajectory/raster_trajectory.h"
 
 using namespace xystage_control;
 using namespace xystage_control::testing;
@@ -17,16 +18,7 @@ const AxisArray kFrom{18e-6, 18e-6};
 const std::vector<AuxInputLabel> kInputs{{"photodiode", "V"}, {"detector", "nA"}};
 
 TrajectoryRequest raster(int fast = 1, double rate = 20.0, std::int64_t lines = 64) {
-  TrajectoryRequest r;
-  r.type = static_cast<int>(Shape::kRaster);
-  r.axes = kAxisMaskX | kAxisMaskY;
-  r.mode = static_cast<int>(ControllerMode::kFeedforwardFeedback);
-  r.raster_fast_axis = fast;
-  r.raster_line_rate = rate;
-  r.raster_lines = lines;
-  r.raster_origin = {13e-6, 14e-6};
-  r.raster_size = {10e-6, 8e-6};
-  return r;
+  return rasterRequest(fast, rate, lines, {13e-6, 14e-6}, {10e-6, 8e-6});
 }
 
 ImageGoal image(std::int64_t nx = 64, std::int64_t ny = 64) {

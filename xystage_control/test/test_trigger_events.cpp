@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "xystage_control/testing/simulated_session.h"
+#include "xystage_control/trajectory/raster_trajectory.h"
 #include "xystage_control/trajectory/trigger_events.h"
 
 using namespace xystage_control;
@@ -20,15 +21,7 @@ namespace {
 constexpr double kTs = 5e-5;
 
 TrajectoryRequest raster(std::int64_t pixels) {
-  TrajectoryRequest r;
-  r.type = static_cast<int>(Shape::kRaster);
-  r.axes = kAxisMaskX | kAxisMaskY;
-  r.mode = static_cast<int>(ControllerMode::kFeedforwardFeedback);
-  r.raster_fast_axis = 1;
-  r.raster_line_rate = 10.0;  // 1000-sample traces
-  r.raster_lines = 4;
-  r.raster_origin = {16e-6, 8.3e-6};
-  r.raster_size = {3e-6, 20e-6};
+  TrajectoryRequest r = rasterRequest(1, 10.0, 4, {16e-6, 8.3e-6}, {3e-6, 20e-6});  // 1000-sample traces
   r.raster_pixels = pixels;
   return r;
 }

@@ -29,6 +29,7 @@
 #include "xystage_control/imaging/image_quality.h"
 #include "xystage_control/imaging/scan_imager.h"
 #include "xystage_control/testing/simulated_session.h"
+#include "xystage_control/trajectory/raster_trajectory.h"
 
 using namespace xystage_control;
 using xystage_driver::SimulatorConfig;
@@ -67,17 +68,7 @@ SimulatorConfig simulatorWithGrating(std::uint64_t seed, int fast, double bandwi
 }
 
 TrajectoryRequest raster(int fast, double rate, std::int64_t lines, int slow_mode) {
-  TrajectoryRequest r;
-  r.type = static_cast<int>(Shape::kRaster);
-  r.axes = kAxisMaskX | kAxisMaskY;
-  r.mode = static_cast<int>(ControllerMode::kFeedforwardFeedback);
-  r.raster_fast_axis = fast;
-  r.raster_line_rate = rate;
-  r.raster_lines = lines;
-  r.raster_slow_mode = slow_mode;
-  r.raster_size = {kSize, kSize};
-  r.raster_origin = {kOrigin, kOrigin};
-  return r;
+  return rasterRequest(fast, rate, lines, {kOrigin, kOrigin}, {kSize, kSize}, slow_mode);
 }
 
 struct Figures {

@@ -21,6 +21,7 @@
 #include "xystage_control/testing/paper_experiments.h"
 #include "xystage_control/control/path_inversion.h"
 #include "xystage_control/testing/simulated_session.h"
+#include "xystage_control/trajectory/raster_trajectory.h"
 
 using namespace xystage_control;
 using xystage_driver::SimulatorConfig;
@@ -62,17 +63,8 @@ void printResult(const char* label, const SimulatedSession::Outcome& o) {
 }
 
 TrajectoryRequest raster(int fast, double rate, double size, std::int64_t lines, int slow_mode = 0) {
-  TrajectoryRequest r;
-  r.raster_slow_mode = slow_mode;
-  r.type = static_cast<int>(Shape::kRaster);
-  r.axes = kAxisMaskX | kAxisMaskY;
-  r.mode = static_cast<int>(ControllerMode::kFeedforwardFeedback);
-  r.raster_fast_axis = fast;
-  r.raster_line_rate = rate;
-  r.raster_lines = lines;
-  r.raster_size = {size, size};
-  r.raster_origin = {18.5e-6 - size / 2, 18.3e-6 - size / 2};  // centred in the reachable range
-  return r;
+  // centred in the reachable range
+  return rasterRequest(fast, rate, lines, {18.5e-6 - size / 2, 18.3e-6 - size / 2}, {size, size}, slow_mode);
 }
 
 /// Worst trace-line RMS and max error and slow-axis straightness over the lines of a raster result.

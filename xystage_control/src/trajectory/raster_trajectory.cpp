@@ -165,6 +165,21 @@ std::string fastAxisLimits(const TrajectorySettings& s, const std::array<Inverse
 
 }  // namespace
 
+TrajectoryRequest rasterRequest(int fast_axis, double line_rate, std::int64_t lines, const AxisArray& origin,
+                                const AxisArray& size, int slow_mode) {
+  TrajectoryRequest r;
+  r.type = static_cast<int>(Shape::kRaster);
+  r.axes = kAxisMaskX | kAxisMaskY;
+  r.mode = static_cast<int>(ControllerMode::kFeedforwardFeedback);
+  r.raster_fast_axis = fast_axis;
+  r.raster_line_rate = line_rate;
+  r.raster_lines = lines;
+  r.raster_origin = origin;
+  r.raster_size = size;
+  r.raster_slow_mode = slow_mode;
+  return r;
+}
+
 std::shared_ptr<PreparedTrajectory> buildRaster(const TrajectorySettings& s, const std::array<InverseModel, 2>& inverse,
                                                 const TrajectoryRequest& r, const AxisArray& from,
                                                 std::string* why_not) {

@@ -14,6 +14,11 @@ namespace xystage_control {
 
 /// Validates a RASTER request (every refusal names the field and the limit; an amplifier-range refusal names the
 /// fastest line rate and the longest line the axis allows) and builds its move from the stage's position `from`.
+/// A RASTER request in FEEDFORWARD_FEEDBACK over the rectangle of `size` from `origin` (m), the other raster fields
+/// at their defaults: what a C++ caller (a bench, a test, a client node) fills before changing what it needs.
+TrajectoryRequest rasterRequest(int fast_axis, double line_rate, std::int64_t lines, const AxisArray& origin,
+                                const AxisArray& size, int slow_mode = 0);
+
 std::shared_ptr<PreparedTrajectory> buildRaster(const TrajectorySettings& settings,
                                                 const std::array<InverseModel, 2>& inverse, const TrajectoryRequest& r,
                                                 const AxisArray& from, std::string* why_not);
