@@ -9,7 +9,6 @@
 namespace xystage_control {
 
 namespace {
-constexpr int kMaxPixels = 4096;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 [[noreturn]] void refuse(const std::string& field, const std::string& rule, double got) {

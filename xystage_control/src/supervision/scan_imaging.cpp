@@ -9,7 +9,7 @@
 namespace xystage_control {
 
 namespace {
-constexpr std::int64_t kMaxPixels = 4096;
+constexpr std::int64_t kMaxPixels = PixelGrid::kMaxPixels;
 constexpr std::int64_t kMaxTotalPixels = 2048 * 2048;  // the images (trace and retrace) stay within about 100 MB
 const char* const kAxis[2] = {"x", "y"};
 
@@ -57,15 +57,14 @@ bool defaultExtent(const TrajectoryRequest& request, const PreparedTrajectory& m
     const auto first = r.begin() + static_cast<std::ptrdiff_t>(lines.first);
     const auto last = r.begin() + static_cast<std::ptrdiff_t>(lines.end);
     const auto [lo, hi] = std::minmax_element(first, last);
-    // Widened by a millionth so that the path's maximum falls inside the last pixel (pixels are half-open).
-    const double span = std::max(*hi - *lo, 1e-12);
-    (*origin)[a] = *lo;
-    (*size)[a] = span * (1.0 + 1e-6);
     if (*hi - *lo <= 0.0) {
       *why = std::string("image_size: the PATH has no extent along ") + kAxis[a] +
              " to image: give image_origin and image_size";
       return false;
     }
+    // Widened by a millionth so that the path's maximum falls inside the last pixel (pixels are half-open).
+    (*origin)[a] = *lo;
+    (*size)[a] = (*hi - *lo) * (1.0 + 1e-6);
   }
   return true;
 }

@@ -13,6 +13,7 @@ namespace xystage_control {
 /// A rectangle of the XY plane cut into pixels. Row iy covers y in [origin[1] + iy dy, origin[1] + (iy + 1) dy):
 /// row 0 is the lowest y; column ix likewise in x.
 struct PixelGrid {
+  static constexpr int kMaxPixels = 4096;  ///< per side
   std::array<double, 2> origin{0.0, 0.0};  ///< m, corner of pixel (0, 0)
   std::array<double, 2> size{1e-5, 1e-5};  ///< m, width (x) and height (y)
   std::array<int, 2> pixels{256, 256};     ///< columns (x) and rows (y)
